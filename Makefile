@@ -1,0 +1,123 @@
+# radalign — build, test, benchmark, install.
+#   make [O=build]      library and programs, out of tree in $(O)
+#   make deps           install the Debian build and test dependencies
+#   make demo           the main job on the bundled default data
+#   make check          every test, plain and with ASan+UBSan, ends "N passed, N failed"
+#   make bench          benchmarks (never part of pass/fail)
+#   make install        PREFIX=/usr/local DESTDIR=
+
+O ?= build
+PREFIX ?= /usr/local
+BINDIR ?= $(PREFIX)/bin
+DOCDIR ?= $(PREFIX)/share/doc/radalign
+DESTDIR ?=
+PKG_CONFIG ?= pkg-config
+CC = gcc
+CXX = g++
+CLANG ?= clang
+
+# Debian packages: building and testing; benchmarks add Ceres.
+DEB_PKGS := gcc g++ make pkg-config libcjson-dev clang libclang-rt-14-dev python3
+DEB_BENCH_PKGS := libceres-dev libeigen3-dev
+
+PKGS := libcjson
+PKG_CFLAGS = $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
+PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null)
+
+OPT ?= -O2
+WARN := -Wall -Wextra
+ifeq ($(SAN),1)
+SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+endif
+CPPFLAGS_ALL := -Iinclude -D_GNU_SOURCE $(CPPFLAGS)
+CFLAGS_ALL := -std=c11 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CFLAGS)
+CXXFLAGS_ALL := -std=c++17 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CXXFLAGS)
+LDFLAGS_ALL := $(SANFLAGS) $(LDFLAGS)
+LDLIBS_ALL := $(PKG_LIBS) -lm $(LDLIBS)
+
+LIB_SRCS := $(filter-out src/radalign_main.c,$(wildcard src/*.c)) $(wildcard drivers/*.c)
+LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o)
+LIB := $(O)/libradalign.a
+PROGS := $(O)/radalign
+
+TEST_SUPPORT := $(O)/tests/unit/harness.o $(O)/tests/tools/simcorr.o
+UNIT_SRCS := $(wildcard tests/unit/test_*.c)
+UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
+FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
+
+.PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build
+all: $(LIB) $(PROGS)
+tests: all $(UNIT_TESTS)
+
+$(O)/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -Itests/unit -c $< -o $@
+
+$(LIB): $(LIB_OBJS)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(O)/radalign: $(O)/src/radalign_main.o $(LIB)
+	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+
+# the allocation test wraps the allocator to see every call our code makes
+$(O)/tests/unit/test_noalloc: LDFLAGS_ALL += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
+$(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(LIB)
+	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+
+# fuzzers: libFuzzer under clang, ASan+UBSan, built straight from the parser sources
+FUZZ_BINS := $(FUZZ_SRCS:tests/fuzz/%.c=$(O)/fuzz/%)
+fuzz-build: $(FUZZ_BINS)
+$(O)/fuzz/fuzz_corr_csv: tests/fuzz/fuzz_corr_csv.c src/corr_csv.c
+	@mkdir -p $(dir $@)
+	$(CLANG) -std=c11 -g -O1 -Iinclude -D_GNU_SOURCE -fsanitize=fuzzer,address,undefined $^ -lm -o $@
+
+deps:
+	@missing=""; for p in $(DEB_PKGS) $(EXTRA_PKGS); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ "$$(id -u)" != 0 ]; then echo "make deps: as root, run: apt-get install -y$$missing"; exit 1; fi; \
+	echo "make deps: installing$$missing"; \
+	DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing || \
+	{ apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; }
+
+deps-bench:
+	@$(MAKE) --no-print-directory deps EXTRA_PKGS="$(DEB_BENCH_PKGS)"
+
+demo: deps
+	@$(MAKE) --no-print-directory all
+	$(O)/radalign solve --in tests/data/demo-session.csv --bootstrap 1000 --seed 1
+
+check-build:
+	@$(MAKE) --no-print-directory O=$(O) tests
+	@$(MAKE) --no-print-directory O=$(O)/san SAN=1 tests
+	@$(MAKE) --no-print-directory O=$(O) fuzz-build
+
+check: deps
+	@$(MAKE) --no-print-directory check-build
+	@tests/run.sh $(O) $(O)/san
+
+# Ceres is found by its CMake package on Debian (no .pc): link it directly.
+CERES_LIBS ?= -lceres $(shell $(PKG_CONFIG) --libs libglog gflags 2>/dev/null) -lpthread
+$(O)/bench/bench_solve: tests/bench/bench_solve.c tests/bench/bench_ceres.cpp $(O)/tests/tools/simcorr.o $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -c tests/bench/bench_solve.c -o $(O)/bench/bench_solve.o
+	$(CXX) $(CPPFLAGS_ALL) $(CXXFLAGS_ALL) -Wno-unused-parameter $(shell $(PKG_CONFIG) --cflags eigen3) \
+	  -c tests/bench/bench_ceres.cpp -o $(O)/bench/bench_ceres.o
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_solve.o $(O)/bench/bench_ceres.o $(O)/tests/tools/simcorr.o \
+	  $(LIB) $(CERES_LIBS) $(LDLIBS_ALL) -o $@
+
+bench: deps-bench
+	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve
+	$(O)/bench/bench_solve
+
+install: all
+	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(DOCDIR)
+	install -m 0755 $(PROGS) $(DESTDIR)$(BINDIR)/
+	install -m 0644 README.md $(DESTDIR)$(DOCDIR)/
+
+clean:
+	rm -rf $(O)
+
+-include $(wildcard $(O)/src/*.d $(O)/drivers/*.d $(O)/tests/*/*.d)

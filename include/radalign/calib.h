@@ -1,0 +1,64 @@
+/* The two-step calibration (paper section 3) and the paper's baselines. */
+#ifndef RADALIGN_CALIB_H
+#define RADALIGN_CALIB_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radalign/corr.h"
+#include "radalign/lm.h"
+#include "radalign/model.h"
+
+struct ra_calib_options {
+	bool range_offset;      /* step 1 also estimates Δr (7th parameter) */
+	bool weighted;          /* whiten residuals by the radar's covariance */
+	struct ra_noise noise;  /* for items without variances (weighted fits) */
+	double c0_init;         /* step 2 start: target RCS at zero elevation, dBm² */
+	double c2_init;         /* step 2 start: curvature, dBm²/deg² */
+	struct ra_lm_options lm;
+};
+
+/* Defaults: unweighted, no range offset, c0/c2 from the paper's target
+ * (l = 0.32 m at 24 GHz, −3 dB at ±6°). */
+void ra_calib_options_default(struct ra_calib_options *o);
+
+/* Eq. (1): maximum RCS of a triangular trihedral, dBm². */
+double ra_reflector_rcs_dbsm(double edge_m, double frequency_hz);
+/* c2 so that the RCS curve is −3 dB at the vertical FoV edge (half of vfov). */
+double ra_curve_c2_init(double vfov_deg);
+
+struct ra_step_result {
+	enum ra_lm_status status;
+	unsigned iterations;
+	unsigned n_params;
+	double calib[RA_NCALIB];  /* full calibration after this step */
+	double curve[2];          /* c0, c2 (step 2 only) */
+	double cost;              /* ½ Σ residual² (whitened when weighted) */
+	double rms;               /* RMS of the unwhitened residual norm: m, or dB for step 2 */
+	size_t n_used;
+};
+
+/* Step 1: point–circle LM over [p, θ] (+Δr). init: RA_NCALIB values. */
+int ra_step1_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+		   const struct ra_calib_options *o, const double *init,
+		   struct ra_step_result *out);
+
+/* Step 2: RCS LM over [p_z, θy, θx, c0, c2], the rest fixed at step1->calib. */
+int ra_step2_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+		   const struct ra_calib_options *o, const struct ra_step_result *step1,
+		   struct ra_step_result *out);
+
+/* "2D" baseline: p_x, p_y, θz only; 3D points projected on the radar plane;
+ * the other parameters stay at init. */
+int ra_baseline_2d(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,
+		   const double *init, struct ra_step_result *out);
+
+/* "MAN" baseline: only items with RCS ≥ threshold, radar points put at zero
+ * elevation, point–point over all six parameters. Needs ≥ 3 such items
+ * (-ENODATA otherwise). sel: n entries of scratch for the selection. */
+int ra_baseline_man(const struct ra_corr *corr, size_t n, double rcs_threshold,
+		    const struct ra_calib_options *o, const double *init,
+		    uint32_t *sel, struct ra_step_result *out);
+
+#endif

@@ -1,0 +1,28 @@
+/* The correspondence CSV that `radalign solve` and `radalign fim` read:
+ * a header line naming the columns, then one correspondence per line.
+ * Required: range_m, azimuth_deg, rcs_dbsm, x_m, y_m, z_m. Optional:
+ * range_var_m2, azimuth_var_deg2, rcs_var_dbsm2, sensor (lidar|camera).
+ * Other columns are ignored; lines starting with '#' and blank lines too. */
+#ifndef RADALIGN_CORR_CSV_H
+#define RADALIGN_CORR_CSV_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "radalign/corr.h"
+
+struct ra_corr_set {
+	struct ra_corr *items;
+	size_t n, cap;
+	bool has_range_var, has_azimuth_var, has_rcs_var;
+};
+
+/* Parse buf[0..len) (name is used in messages). On error returns a negative
+ * errno and writes "NAME:LINE: field 'F': reason" into err; out is then
+ * empty. The only allocation is out->items (free with ra_corr_set_free). */
+int ra_corr_parse(const char *buf, size_t len, const char *name, struct ra_corr_set *out,
+		  char *err, size_t errlen);
+int ra_corr_read_file(const char *path, struct ra_corr_set *out, char *err, size_t errlen);
+void ra_corr_set_free(struct ra_corr_set *s);
+
+#endif

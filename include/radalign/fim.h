@@ -1,0 +1,78 @@
+/* Identifiability (paper section 4): the Fisher information of either
+ * calibration step, its singular values, numerical rank, condition number,
+ * the Cramér–Rao bound, and a verdict a user can act on. */
+#ifndef RADALIGN_FIM_H
+#define RADALIGN_FIM_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radalign/corr.h"
+#include "radalign/lm.h"
+#include "radalign/model.h"
+
+#define RA_FIM_MAX RA_LM_MAX_PARAMS
+
+enum ra_translation {
+	RA_TRANSLATION_RADAR,  /* p: the 3D sensor's position in the radar frame */
+	RA_TRANSLATION_SENSOR, /* p': the radar's position in the 3D-sensor frame, p = −R·p' */
+};
+
+struct ra_fim_options {
+	int step;                 /* 1 or 2 */
+	enum ra_translation translation; /* step 1 only */
+	bool range_offset;        /* step 1 with Δr */
+	bool weighted;            /* Q from the radar covariance (items' or noise) */
+	struct ra_noise noise;
+	double sigma;             /* unweighted: Q = σ²·I (m for step 1, dB for step 2) */
+	double rank_rtol;         /* singular values ≤ rank_rtol·σ_max count as zero */
+};
+
+/* step 1, radar translation, unweighted, rank_rtol = RA_FIM_RANK_RTOL. */
+#define RA_FIM_RANK_RTOL 1e-8
+void ra_fim_options_default(struct ra_fim_options *o);
+
+struct ra_fim {
+	unsigned n_params;
+	unsigned index[RA_FIM_MAX];    /* RA_* / RA_FULL_* quantity of each parameter */
+	double F[RA_FIM_MAX * RA_FIM_MAX];
+	double sv[RA_FIM_MAX];         /* singular values, descending */
+	double null_dir[RA_FIM_MAX];   /* right singular vector of the smallest one */
+	double condition;              /* σ_max / σ_min (inf when σ_min = 0) */
+	unsigned rank;
+	double rank_tol;               /* the absolute tolerance used for the rank */
+	double diag[RA_FIM_MAX];
+	bool invertible;
+	double crlb[RA_FIM_MAX * RA_FIM_MAX]; /* F⁻¹ (NaN when not invertible) */
+	double crlb_sigma[RA_FIM_MAX];        /* √diag(F⁻¹): m, rad, dBm², dBm²/deg² */
+};
+
+/* FIM at the calibration full[RA_NFULL] (calibration then c0, c2). For the
+ * sensor translation, full[RA_PX..RA_PZ] holds p'. */
+int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+		   const double *full, const struct ra_fim_options *o, struct ra_fim *out);
+
+/* Name of the FIM's parameter k ("p_x", …, "c2"). */
+const char *ra_fim_param_name(const struct ra_fim *f, unsigned k);
+
+enum ra_ident {
+	RA_IDENT_OK = 0,
+	RA_IDENT_WEAK,  /* full rank, but a CRLB σ beyond the limits below */
+	RA_IDENT_NONE,  /* rank-deficient */
+};
+
+const char *ra_ident_name(enum ra_ident v);
+
+struct ra_ident_limits {
+	double translation_m;  /* default 0.25 m */
+	double angle_rad;      /* default 5° */
+};
+
+/* The verdict, with a message saying what is wrong with the data and what to
+ * do about it. full: as for ra_fim_compute (radar translation). */
+enum ra_ident ra_ident_verdict(const struct ra_fim *f, const struct ra_corr *corr, size_t n,
+			       const double *full, const struct ra_ident_limits *lim,
+			       char *msg, size_t msglen);
+
+#endif

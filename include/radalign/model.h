@@ -1,0 +1,68 @@
+/* The measurement models of the two calibration steps and the baselines:
+ * residuals and their analytic Jacobians, shared by the solvers and the FIM. */
+#ifndef RADALIGN_MODEL_H
+#define RADALIGN_MODEL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "radalign/corr.h"
+#include "radalign/lm.h"
+#include "radalign/rotation.h"
+
+enum ra_model_kind {
+	RA_MODEL_POINT_CIRCLE, /* step 1, eq. (4): 2-vector in the radar plane */
+	RA_MODEL_RCS,          /* step 2, eq. (6)–(7): measured minus expected RCS */
+	RA_MODEL_PLANAR,       /* "2D" baseline: the 3D point projected on the radar plane */
+	RA_MODEL_POINT_POINT,  /* "MAN" baseline: radar point put at zero elevation, 3D */
+};
+
+/* Every quantity a model depends on: the calibration, then the RCS curve. */
+enum { RA_FULL_C0 = RA_NCALIB, RA_FULL_C2, RA_NFULL };
+
+/* Radar noise used to whiten residuals of items without variances of their own. */
+struct ra_noise {
+	double range_sigma;   /* m */
+	double azimuth_sigma; /* rad */
+	double rcs_sigma;     /* dB */
+};
+
+struct ra_model {
+	enum ra_model_kind kind;
+	const struct ra_corr *corr;
+	size_t n;
+	bool weighted;
+	struct ra_noise noise;
+	unsigned n_free;
+	unsigned map[RA_LM_MAX_PARAMS]; /* solver index → RA_* / RA_FULL_* index */
+	double full[RA_NFULL];          /* current values of everything */
+	struct ra_rot rot;              /* rotation of full[] */
+};
+
+/* Set up a model over corr[0..n) with start values full[RA_NFULL] and the
+ * free quantities free_idx[0..n_free). -EINVAL on a bad index or count. */
+int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
+		  const struct ra_corr *corr, size_t n, const double *full,
+		  const unsigned *free_idx, unsigned n_free);
+
+/* An LM problem over the model (multiplicity may be NULL). */
+void ra_model_problem(struct ra_model *m, const uint32_t *multiplicity,
+		      struct ra_lm_problem *p);
+
+void ra_model_get_x(const struct ra_model *m, double *x);
+/* Write a solver vector back into m->full (and rebuild the rotation). */
+void ra_model_set_x(struct ra_model *m, const double *x);
+
+/* Residual dimension of a model kind. */
+unsigned ra_model_resid_dim(enum ra_model_kind kind);
+
+/* A 3D-sensor point in the radar frame for a calibration (first 6 entries). */
+void ra_transform_point(const double *calib, const double *xs, double *xr);
+
+/* Elevation of a radar-frame point, degrees. */
+double ra_elevation_deg(const double *xr);
+
+/* Unweighted point–circle reprojection error |e| (metres) of one item. */
+double ra_reprojection_error(const double *calib, const struct ra_corr *c);
+
+#endif

@@ -1,0 +1,4 @@
+#ifndef RADALIGN_VERSION_H
+#define RADALIGN_VERSION_H
+#define RA_VERSION "0.1.0"
+#endif

@@ -1,0 +1,271 @@
+/* CSV is read whole, then parsed field by field with strict number checks:
+ * a correspondence file is small, and a precise message beats a partial read. */
+#include "radalign/corr_csv.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum col {
+	COL_RANGE, COL_AZIMUTH, COL_RCS, COL_X, COL_Y, COL_Z,
+	COL_RANGE_VAR, COL_AZIMUTH_VAR, COL_RCS_VAR, COL_SENSOR,
+	NCOL, N_REQUIRED = COL_RANGE_VAR
+};
+
+static const char *const col_names[NCOL] = {
+	"range_m", "azimuth_deg", "rcs_dbsm", "x_m", "y_m", "z_m",
+	"range_var_m2", "azimuth_var_deg2", "rcs_var_dbsm2", "sensor"};
+
+#define MAX_FIELDS 64
+#define MAX_FIELD_LEN 63
+
+struct span {
+	const char *p;
+	size_t len;
+};
+
+void ra_corr_set_free(struct ra_corr_set *s)
+{
+	free(s->items);
+	memset(s, 0, sizeof *s);
+}
+
+static struct span trim(const char *p, size_t len)
+{
+	while (len && (*p == ' ' || *p == '\t')) {
+		p++;
+		len--;
+	}
+	while (len && (p[len - 1] == ' ' || p[len - 1] == '\t' || p[len - 1] == '\r'))
+		len--;
+	return (struct span){p, len};
+}
+
+/* Split a line on commas; returns the field count or -E2BIG. */
+static int split(struct span line, struct span *f)
+{
+	int n = 0;
+	const char *p = line.p, *end = line.p + line.len;
+	for (;;) {
+		const char *c = memchr(p, ',', (size_t)(end - p));
+		const char *stop = c ? c : end;
+		if (n == MAX_FIELDS)
+			return -E2BIG;
+		f[n++] = trim(p, (size_t)(stop - p));
+		if (!c)
+			return n;
+		p = c + 1;
+	}
+}
+
+static int span_is(struct span s, const char *lit)
+{
+	return strlen(lit) == s.len && memcmp(s.p, lit, s.len) == 0;
+}
+
+static void quote(struct span s, char *buf, size_t size)
+{
+	size_t k = s.len < size - 1 ? s.len : size - 1;
+	if (k > 40)
+		k = 40;
+	for (size_t i = 0; i < k; i++)
+		buf[i] = (s.p[i] >= 32 && s.p[i] < 127) ? s.p[i] : '?';
+	buf[k] = 0;
+	if (k < s.len && k >= 3)
+		memcpy(buf + k - 3, "...", 3);
+}
+
+static int number(struct span s, double *v, const char **why)
+{
+	char tmp[MAX_FIELD_LEN + 1];
+	char *end;
+	if (s.len == 0) {
+		*why = "empty";
+		return -EINVAL;
+	}
+	if (s.len > MAX_FIELD_LEN) {
+		*why = "too long for a number";
+		return -EINVAL;
+	}
+	memcpy(tmp, s.p, s.len);
+	tmp[s.len] = 0;
+	errno = 0;
+	*v = strtod(tmp, &end);
+	if (end != tmp + s.len || end == tmp) {
+		*why = "not a number";
+		return -EINVAL;
+	}
+	if (isnan(*v)) {
+		*why = "NaN is not allowed";
+		return -EINVAL;
+	}
+	if (!isfinite(*v) || errno == ERANGE) {
+		*why = "out of range";
+		return -ERANGE;
+	}
+	return 0;
+}
+
+int ra_corr_parse(const char *buf, size_t len, const char *name, struct ra_corr_set *out,
+		  char *err, size_t errlen)
+{
+	struct span fields[MAX_FIELDS];
+	int colpos[NCOL];
+	int nheader = -1;
+	size_t lineno = 0;
+	const char *p = buf, *end = buf + len;
+	char q[48];
+
+	memset(out, 0, sizeof *out);
+	for (int c = 0; c < NCOL; c++)
+		colpos[c] = -1;
+
+#define FAIL(rc, ...)                                   \
+	do {                                            \
+		int n_ = snprintf(err, errlen, "%s:%zu: ", name, lineno); \
+		if (n_ >= 0 && (size_t)n_ < errlen)      \
+			snprintf(err + n_, errlen - (size_t)n_, __VA_ARGS__); \
+		ra_corr_set_free(out);                  \
+		return rc;                              \
+	} while (0)
+
+	while (p < end) {
+		const char *nl = memchr(p, '\n', (size_t)(end - p));
+		const char *stop = nl ? nl : end;
+		struct span line = trim(p, (size_t)(stop - p));
+		p = nl ? nl + 1 : end;
+		lineno++;
+		if (memchr(line.p, 0, line.len))
+			FAIL(-EINVAL, "NUL byte in line");
+		if (line.len == 0 || line.p[0] == '#')
+			continue;
+		int nf = split(line, fields);
+		if (nf < 0)
+			FAIL(-E2BIG, "more than %d fields", MAX_FIELDS);
+
+		if (nheader < 0) {
+			for (int i = 0; i < nf; i++)
+				for (int c = 0; c < NCOL; c++)
+					if (span_is(fields[i], col_names[c])) {
+						if (colpos[c] >= 0)
+							FAIL(-EINVAL, "column '%s' appears twice in the header", col_names[c]);
+						colpos[c] = i;
+					}
+			for (int c = 0; c < N_REQUIRED; c++)
+				if (colpos[c] < 0)
+					FAIL(-EINVAL, "missing column '%s' in the header (need range_m,azimuth_deg,rcs_dbsm,x_m,y_m,z_m)",
+					     col_names[c]);
+			nheader = nf;
+			out->has_range_var = colpos[COL_RANGE_VAR] >= 0;
+			out->has_azimuth_var = colpos[COL_AZIMUTH_VAR] >= 0;
+			out->has_rcs_var = colpos[COL_RCS_VAR] >= 0;
+			continue;
+		}
+		if (nf != nheader)
+			FAIL(-EINVAL, "expected %d fields as in the header, found %d", nheader, nf);
+
+		struct ra_corr c;
+		double v[NCOL] = {0};
+		memset(&c, 0, sizeof c);
+		for (int k = 0; k < COL_SENSOR; k++) {
+			const char *why;
+			if (colpos[k] < 0)
+				continue;
+			struct span s = fields[colpos[k]];
+			if (number(s, &v[k], &why)) {
+				quote(s, q, sizeof q);
+				FAIL(-EINVAL, "field '%s': %s: '%s'", col_names[k], why, q);
+			}
+		}
+		if (!(v[COL_RANGE] > 0))
+			FAIL(-EINVAL, "field 'range_m': must be positive, got %g", v[COL_RANGE]);
+		if (v[COL_AZIMUTH] <= -180.0 || v[COL_AZIMUTH] > 180.0)
+			FAIL(-EINVAL, "field 'azimuth_deg': must be in (-180, 180], got %g", v[COL_AZIMUTH]);
+		for (int k = COL_RANGE_VAR; k <= COL_RCS_VAR; k++)
+			if (v[k] < 0)
+				FAIL(-EINVAL, "field '%s': a variance cannot be negative, got %g", col_names[k], v[k]);
+		if (colpos[COL_SENSOR] >= 0) {
+			struct span s = fields[colpos[COL_SENSOR]];
+			if (span_is(s, "lidar"))
+				c.sensor = RA_SENSOR_LIDAR;
+			else if (span_is(s, "camera"))
+				c.sensor = RA_SENSOR_CAMERA;
+			else {
+				quote(s, q, sizeof q);
+				FAIL(-EINVAL, "field 'sensor': must be 'lidar' or 'camera', got '%s'", q);
+			}
+		}
+		c.range_m = v[COL_RANGE];
+		c.azimuth_rad = v[COL_AZIMUTH] * (M_PI / 180.0);
+		c.rcs_dbsm = v[COL_RCS];
+		c.x[0] = v[COL_X];
+		c.x[1] = v[COL_Y];
+		c.x[2] = v[COL_Z];
+		c.range_var = v[COL_RANGE_VAR];
+		c.azimuth_var = v[COL_AZIMUTH_VAR] * (M_PI / 180.0) * (M_PI / 180.0);
+		c.rcs_var = v[COL_RCS_VAR];
+		if (out->n == out->cap) {
+			size_t cap = out->cap ? 2 * out->cap : 256;
+			struct ra_corr *items = realloc(out->items, cap * sizeof *items);
+			if (!items)
+				FAIL(-ENOMEM, "out of memory");
+			out->items = items;
+			out->cap = cap;
+		}
+		out->items[out->n++] = c;
+	}
+	if (nheader < 0) {
+		lineno = 0;
+		snprintf(err, errlen, "%s: empty file: no header line (need range_m,azimuth_deg,rcs_dbsm,x_m,y_m,z_m)", name);
+		ra_corr_set_free(out);
+		return -ENODATA;
+	}
+	return 0;
+#undef FAIL
+}
+
+int ra_corr_read_file(const char *path, struct ra_corr_set *out, char *err, size_t errlen)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf = NULL;
+	size_t len = 0, cap = 0;
+	int rc;
+
+	memset(out, 0, sizeof *out);
+	if (!f) {
+		rc = -errno;
+		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(-rc));
+		return rc;
+	}
+	for (;;) {
+		if (len == cap) {
+			size_t ncap = cap ? 2 * cap : 65536;
+			char *nb = realloc(buf, ncap);
+			if (!nb) {
+				free(buf);
+				fclose(f);
+				snprintf(err, errlen, "%s: out of memory", path);
+				return -ENOMEM;
+			}
+			buf = nb;
+			cap = ncap;
+		}
+		size_t got = fread(buf + len, 1, cap - len, f);
+		len += got;
+		if (got == 0)
+			break;
+	}
+	if (ferror(f)) {
+		rc = -EIO;
+		snprintf(err, errlen, "%s: read error", path);
+		free(buf);
+		fclose(f);
+		return rc;
+	}
+	fclose(f);
+	rc = ra_corr_parse(buf, len, path, out, err, errlen);
+	free(buf);
+	return rc;
+}

@@ -1,0 +1,235 @@
+/* Fisher information from the models' analytic Jacobians: F = Σ Jᵢᵀ Q⁻¹ Jᵢ.
+ * The weighted models are already whitened, so F is their JᵀJ; unweighted
+ * ones scale JᵀJ by 1/σ². */
+#include "radalign/fim.h"
+#include "radalign/linalg.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define RAD2DEG (180.0 / M_PI)
+
+void ra_fim_options_default(struct ra_fim_options *o)
+{
+	memset(o, 0, sizeof *o);
+	o->step = 1;
+	o->translation = RA_TRANSLATION_RADAR;
+	o->rank_rtol = RA_FIM_RANK_RTOL;
+}
+
+const char *ra_fim_param_name(const struct ra_fim *f, unsigned k)
+{
+	if (k >= f->n_params)
+		return "?";
+	unsigned q = f->index[k];
+	if (q == RA_FULL_C0)
+		return "c0";
+	if (q == RA_FULL_C2)
+		return "c2";
+	return ra_calib_name(q);
+}
+
+const char *ra_ident_name(enum ra_ident v)
+{
+	switch (v) {
+	case RA_IDENT_OK: return "identifiable";
+	case RA_IDENT_WEAK: return "weakly identifiable";
+	case RA_IDENT_NONE: return "not identifiable";
+	}
+	return "?";
+}
+
+int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+		   const double *full_in, const struct ra_fim_options *o, struct ra_fim *out)
+{
+	static const unsigned step1_idx[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
+	static const unsigned step2_idx[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
+	struct ra_model m;
+	struct ra_lm_problem p;
+	double full[RA_NFULL], x[RA_FIM_MAX], cost;
+	const unsigned *idx;
+	unsigned np;
+	int rc;
+
+	if (!full_in || !o || !out || (o->step != 1 && o->step != 2))
+		return -EINVAL;
+	if (o->step == 2 && o->translation != RA_TRANSLATION_RADAR)
+		return -ENOTSUP;
+	if (!o->weighted && !(o->sigma > 0))
+		return -EINVAL;
+	memset(out, 0, sizeof *out);
+	memcpy(full, full_in, sizeof full);
+
+	struct ra_rot rot;
+	ra_rot_build(full[RA_TZ], full[RA_TY], full[RA_TX], &rot);
+	double pprime[3] = {full[RA_PX], full[RA_PY], full[RA_PZ]};
+	if (o->translation == RA_TRANSLATION_SENSOR) {
+		double p[3];
+		ra_mat3_apply(rot.r, pprime, p);
+		for (int k = 0; k < 3; k++)
+			full[RA_PX + k] = -p[k];
+	}
+
+	if (o->step == 1) {
+		idx = step1_idx;
+		np = o->range_offset ? 7 : 6;
+	} else {
+		idx = step2_idx;
+		np = RA_NSTEP2;
+	}
+	rc = ra_model_init(&m, o->step == 1 ? RA_MODEL_POINT_CIRCLE : RA_MODEL_RCS,
+			   corr, n, full, idx, np);
+	if (rc)
+		return rc;
+	m.weighted = o->weighted;
+	m.noise = o->noise;
+	ra_model_problem(&m, mult, &p);
+	ra_model_get_x(&m, x);
+	rc = ra_lm_normal_equations(&p, x, out->F, NULL, &cost);
+	if (rc)
+		return rc;
+	if (!o->weighted)
+		for (unsigned i = 0; i < np * np; i++)
+			out->F[i] /= o->sigma * o->sigma;
+
+	if (o->translation == RA_TRANSLATION_SENSOR) {
+		/* chain rule through p = −R(θ)·p': F' = Tᵀ·F·T */
+		double T[RA_FIM_MAX * RA_FIM_MAX] = {0}, Fp[RA_FIM_MAX * RA_FIM_MAX];
+		for (unsigned i = 0; i < np; i++)
+			T[i * np + i] = 1.0;
+		for (int a = 0; a < 3; a++) {
+			for (int b = 0; b < 3; b++)
+				T[a * np + b] = -rot.r[a * 3 + b];
+			for (int j = 0; j < 3; j++) {
+				double d[3];
+				ra_mat3_apply(rot.d[j], pprime, d);
+				T[a * np + RA_TZ + j] = -d[a];
+			}
+		}
+		ra_la_congruence(T, out->F, np, Fp);
+		memcpy(out->F, Fp, sizeof Fp);
+	}
+
+	out->n_params = np;
+	memcpy(out->index, idx, sizeof(unsigned) * np);
+	double vecs[RA_FIM_MAX * RA_FIM_MAX];
+	if ((rc = ra_la_sym_eigen(out->F, np, out->sv, vecs)))
+		return rc;
+	for (unsigned i = 0; i < np; i++) {
+		if (out->sv[i] < 0.0) /* PSD by construction: negatives are rounding */
+			out->sv[i] = 0.0;
+		out->diag[i] = out->F[i * np + i];
+		out->null_dir[i] = vecs[i * np + np - 1];
+	}
+	out->rank_tol = o->rank_rtol * out->sv[0];
+	out->rank = 0;
+	for (unsigned i = 0; i < np; i++)
+		out->rank += out->sv[i] > out->rank_tol;
+	out->condition = out->sv[np - 1] > 0 ? out->sv[0] / out->sv[np - 1] : INFINITY;
+	out->invertible = out->rank == np && ra_la_spd_inverse(out->F, np, out->crlb) == 0;
+	for (unsigned i = 0; i < np; i++) {
+		if (!out->invertible) {
+			for (unsigned j = 0; j < np; j++)
+				out->crlb[i * np + j] = NAN;
+			out->crlb_sigma[i] = INFINITY;
+		} else {
+			out->crlb_sigma[i] = sqrt(fmax(out->crlb[i * np + i], 0.0));
+		}
+	}
+	return 0;
+}
+
+/* Scatter of the radar-frame points: eigenvalues of their covariance tell
+ * whether they span a volume, a plane or a line. */
+static void geometry(const struct ra_corr *corr, size_t n, const double *full,
+		     size_t *distinct, double ev[3], double *max_abs_elev)
+{
+	double mean[3] = {0}, cov[9] = {0};
+	*distinct = 0;
+	*max_abs_elev = 0.0;
+	for (size_t i = 0; i < n; i++) {
+		double xr[3];
+		ra_transform_point(full, corr[i].x, xr);
+		*max_abs_elev = fmax(*max_abs_elev, fabs(ra_elevation_deg(xr)));
+		for (int k = 0; k < 3; k++)
+			mean[k] += xr[k];
+		/* distinct within 1 cm of every earlier point */
+		int dup = 0;
+		for (size_t j = 0; j < i && !dup; j++) {
+			double d = 0.0;
+			for (int k = 0; k < 3; k++)
+				d += (corr[i].x[k] - corr[j].x[k]) * (corr[i].x[k] - corr[j].x[k]);
+			dup = d < 1e-4;
+		}
+		*distinct += !dup;
+	}
+	if (n == 0) {
+		ev[0] = ev[1] = ev[2] = 0.0;
+		return;
+	}
+	for (int k = 0; k < 3; k++)
+		mean[k] /= (double)n;
+	for (size_t i = 0; i < n; i++) {
+		double xr[3];
+		ra_transform_point(full, corr[i].x, xr);
+		for (int a = 0; a < 3; a++)
+			for (int b = 0; b < 3; b++)
+				cov[a * 3 + b] += (xr[a] - mean[a]) * (xr[b] - mean[b]) / (double)n;
+	}
+	if (ra_la_sym_eigen(cov, 3, ev, NULL))
+		ev[0] = ev[1] = ev[2] = 0.0;
+}
+
+enum ra_ident ra_ident_verdict(const struct ra_fim *f, const struct ra_corr *corr, size_t n,
+			       const double *full, const struct ra_ident_limits *lim_in,
+			       char *msg, size_t len)
+{
+	struct ra_ident_limits lim = {0.25, 5.0 / RAD2DEG};
+	size_t distinct;
+	double ev[3], max_elev;
+	if (lim_in)
+		lim = *lim_in;
+	geometry(corr, n, full, &distinct, ev, &max_elev);
+
+	if (f->rank < f->n_params) {
+		/* name the parameters the data cannot tell apart */
+		char names[128] = "";
+		size_t used = 0;
+		for (unsigned k = 0; k < f->n_params; k++)
+			if (fabs(f->null_dir[k]) > 0.2 && used < sizeof names)
+				used += (size_t)snprintf(names + used, sizeof names - used, "%s%s",
+							 used ? ", " : "", ra_fim_param_name(f, k));
+		const char *why;
+		if (distinct < 4)
+			why = "fewer than 4 distinct target positions; at least 4 non-coplanar points are needed";
+		else if (max_elev < 0.5)
+			why = "all points lie in the radar plane (elevation 0) — raise or lower the target; at least 4 non-coplanar points are needed";
+		else if (sqrt(ev[1]) < 0.02)
+			why = "all points lie on one line — move the target sideways and up or down";
+		else if (sqrt(ev[2]) < 0.02)
+			why = "all points lie in one plane — raise or lower the target; at least 4 non-coplanar points are needed";
+		else
+			why = "the target positions do not constrain every parameter — spread them in range, azimuth and height";
+		snprintf(msg, len, "not identifiable (FIM rank %u of %u; %s unresolved): %s",
+			 f->rank, f->n_params, names[0] ? names : "a combination", why);
+		return RA_IDENT_NONE;
+	}
+	for (unsigned k = 0; k < f->n_params; k++) {
+		unsigned q = f->index[k];
+		double s = f->crlb_sigma[k];
+		bool trans = q <= RA_PZ || q == RA_DR;
+		bool angle = q >= RA_TZ && q <= RA_TX;
+		if ((trans && s > lim.translation_m) || (angle && s > lim.angle_rad)) {
+			snprintf(msg, len, "weakly identifiable: CRLB sigma of %s is %.3g %s (limit %.3g) — %s",
+				 ra_fim_param_name(f, k), angle ? s * RAD2DEG : s, angle ? "deg" : "m",
+				 angle ? lim.angle_rad * RAD2DEG : lim.translation_m,
+				 max_elev < 3.0 ? "place the target higher and lower, across the vertical field of view"
+						: "collect more target positions across range and azimuth");
+			return RA_IDENT_WEAK;
+		}
+	}
+	snprintf(msg, len, "identifiable: FIM full rank (%u), condition number %.3g", f->rank, f->condition);
+	return RA_IDENT_OK;
+}

@@ -1,0 +1,213 @@
+/* Levenberg–Marquardt with Marquardt's diagonal scaling and Nielsen's damping
+ * update. Written in C rather than on Eigen: the problems have at most eight
+ * parameters, so a few loops over stack arrays are all that is needed and the
+ * solver stays allocation-free and exception-free by construction. */
+#include "radalign/lm.h"
+#include "radalign/linalg.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+_Static_assert(RA_LM_MAX_PARAMS <= RA_LA_MAX, "linalg too small for the LM");
+
+const char *ra_lm_status_name(enum ra_lm_status s)
+{
+	switch (s) {
+	case RA_LM_CONVERGED: return "converged";
+	case RA_LM_MAX_ITERATIONS: return "max_iterations";
+	case RA_LM_DIVERGED: return "diverged";
+	case RA_LM_RANK_DEFICIENT: return "rank_deficient";
+	}
+	return "unknown";
+}
+
+void ra_lm_options_default(struct ra_lm_options *o)
+{
+	o->max_iterations = 100;
+	o->gradient_tol = 1e-12;
+	o->step_tol = 1e-12;
+	o->cost_tol = 1e-14;
+	o->rank_tol = 1e-12;
+}
+
+int ra_lm_normal_equations(const struct ra_lm_problem *p, const double *x,
+			   double *jtj, double *jtr, double *cost)
+{
+	const unsigned np = p->n_params, m = p->resid_dim;
+	double r[RA_LM_MAX_RESID], J[RA_LM_MAX_RESID * RA_LM_MAX_PARAMS];
+	double c = 0.0;
+	int rc;
+
+	if (jtj)
+		memset(jtj, 0, sizeof(double) * np * np);
+	if (jtr)
+		memset(jtr, 0, sizeof(double) * np);
+	if (p->prepare && (rc = p->prepare(p->ctx, x)) < 0)
+		return rc;
+	for (size_t i = 0; i < p->n_items; i++) {
+		double w = p->multiplicity ? (double)p->multiplicity[i] : 1.0;
+		if (w == 0.0)
+			continue;
+		rc = p->eval(p->ctx, i, x, r, jtj || jtr ? J : NULL);
+		if (rc < 0)
+			return rc;
+		for (unsigned k = 0; k < m; k++)
+			c += w * r[k] * r[k];
+		if (jtr)
+			for (unsigned a = 0; a < np; a++) {
+				double s = 0.0;
+				for (unsigned k = 0; k < m; k++)
+					s += J[k * np + a] * r[k];
+				jtr[a] += w * s;
+			}
+		if (jtj)
+			for (unsigned a = 0; a < np; a++)
+				for (unsigned b = a; b < np; b++) {
+					double s = 0.0;
+					for (unsigned k = 0; k < m; k++)
+						s += J[k * np + a] * J[k * np + b];
+					jtj[a * np + b] += w * s;
+				}
+	}
+	if (jtj)
+		for (unsigned a = 0; a < np; a++)
+			for (unsigned b = 0; b < a; b++)
+				jtj[a * np + b] = jtj[b * np + a];
+	*cost = 0.5 * c;
+	return isfinite(c) ? 0 : -ERANGE;
+}
+
+/* Smallest eigenvalue of D^-½·A·D^-½: scale-free, so translations in metres
+ * and angles in radians are judged alike. A parameter whose curvature is
+ * negligible against the largest one (metres against radians differ by far
+ * less than this) carries no information, however independent it looks. */
+static double scaled_min_eigen(const double *a, unsigned n, double tol)
+{
+	double s[RA_LA_MAX * RA_LA_MAX], ev[RA_LA_MAX], dmax = 0.0;
+	for (unsigned i = 0; i < n; i++)
+		dmax = fmax(dmax, a[i * n + i]);
+	for (unsigned i = 0; i < n; i++)
+		if (!(a[i * n + i] > dmax * tol))
+			return 0.0;
+	for (unsigned i = 0; i < n; i++)
+		for (unsigned j = 0; j < n; j++)
+			s[i * n + j] = a[i * n + j] / sqrt(a[i * n + i] * a[j * n + j]);
+	if (ra_la_sym_eigen(s, n, ev, NULL))
+		return 0.0;
+	return ev[n - 1];
+}
+
+int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
+		double *x, struct ra_lm_summary *sum)
+{
+	struct ra_lm_options def;
+	const unsigned np = p ? p->n_params : 0;
+	double A[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], g[RA_LM_MAX_PARAMS];
+	double An[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], gn[RA_LM_MAX_PARAMS];
+	double L[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], h[RA_LM_MAX_PARAMS];
+	double xn[RA_LM_MAX_PARAMS], D[RA_LM_MAX_PARAMS];
+	double cost, cost_n, mu, nu = 2.0;
+
+	if (!p || !x || !sum || !p->eval || np == 0 || np > RA_LM_MAX_PARAMS ||
+	    p->resid_dim == 0 || p->resid_dim > RA_LM_MAX_RESID)
+		return -EINVAL;
+	if (!opt) {
+		ra_lm_options_default(&def);
+		opt = &def;
+	}
+	memset(sum, 0, sizeof *sum);
+	sum->used_items = 0;
+	for (size_t i = 0; i < p->n_items; i++)
+		sum->used_items += p->multiplicity ? p->multiplicity[i] : 1;
+
+	if (ra_lm_normal_equations(p, x, A, g, &cost) < 0) {
+		sum->status = RA_LM_DIVERGED;
+		return 0;
+	}
+	sum->initial_cost = cost;
+	double maxdiag = 0.0;
+	for (unsigned i = 0; i < np; i++)
+		maxdiag = fmax(maxdiag, A[i * np + i]);
+	mu = 1e-4;
+	sum->status = RA_LM_MAX_ITERATIONS;
+
+	for (unsigned it = 0; it < opt->max_iterations; it++) {
+		sum->iterations = it + 1;
+		/* gradient test, each component relative to its curvature and the cost */
+		double gmax = 0.0;
+		for (unsigned i = 0; i < np; i++) {
+			double scale = sqrt(fmax(A[i * np + i], 1e-300) * fmax(2.0 * cost, 1e-300));
+			gmax = fmax(gmax, fabs(g[i]) / scale);
+		}
+		if (gmax <= opt->gradient_tol || cost == 0.0) {
+			sum->status = RA_LM_CONVERGED;
+			break;
+		}
+		/* Marquardt scaling with the diagonal clamped, so a parameter with
+		 * no information still gets a finite, damped step */
+		for (unsigned i = 0; i < np; i++)
+			D[i] = fmin(fmax(A[i * np + i], maxdiag * 1e-12 + 1e-300), 1e32);
+		memcpy(L, A, sizeof(double) * np * np);
+		for (unsigned i = 0; i < np; i++)
+			L[i * np + i] += mu * D[i];
+		if (ra_la_cholesky(L, np)) {
+			mu *= nu;
+			nu *= 2.0;
+			continue;
+		}
+		for (unsigned i = 0; i < np; i++)
+			h[i] = -g[i];
+		ra_la_cholesky_solve(L, np, h);
+
+		double hn = 0.0, xnorm = 0.0;
+		for (unsigned i = 0; i < np; i++) {
+			hn += h[i] * h[i];
+			xnorm += x[i] * x[i];
+			xn[i] = x[i] + h[i];
+		}
+		hn = sqrt(hn);
+		xnorm = sqrt(xnorm);
+		if (hn <= opt->step_tol * (xnorm + opt->step_tol)) {
+			sum->status = RA_LM_CONVERGED;
+			break;
+		}
+		int rc = ra_lm_normal_equations(p, xn, An, gn, &cost_n);
+		double predicted = 0.0;
+		for (unsigned i = 0; i < np; i++)
+			predicted += h[i] * (mu * D[i] * h[i] - g[i]);
+		predicted *= 0.5;
+		double rho = (rc == 0 && predicted > 0.0) ? (cost - cost_n) / predicted : -1.0;
+		if (rho > 0.0) {
+			double decrease = cost - cost_n;
+			memcpy(x, xn, sizeof(double) * np);
+			memcpy(A, An, sizeof(double) * np * np);
+			memcpy(g, gn, sizeof(double) * np);
+			double old = cost;
+			cost = cost_n;
+			double t = 2.0 * rho - 1.0;
+			mu *= fmax(1.0 / 3.0, 1.0 - t * t * t);
+			nu = 2.0;
+			if (decrease <= opt->cost_tol * old) {
+				sum->status = RA_LM_CONVERGED;
+				break;
+			}
+		} else {
+			mu *= nu;
+			nu *= 2.0;
+			if (!isfinite(mu) || mu > 1e32) {
+				/* no step reduces the cost: we are at a minimum to rounding */
+				sum->status = RA_LM_CONVERGED;
+				break;
+			}
+		}
+	}
+	for (unsigned i = 0; i < np; i++)
+		if (!isfinite(x[i]) || !isfinite(cost))
+			sum->status = RA_LM_DIVERGED;
+	sum->final_cost = cost;
+	memcpy(sum->jtj, A, sizeof(double) * np * np);
+	if (sum->status != RA_LM_DIVERGED && scaled_min_eigen(A, np, opt->rank_tol) < opt->rank_tol)
+		sum->status = RA_LM_RANK_DEFICIENT;
+	return 0;
+}

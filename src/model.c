@@ -1,0 +1,242 @@
+/* Residuals and analytic Jacobians. Each evaluation computes the derivative
+ * with respect to every quantity (calibration and curve) and then picks the
+ * free ones: one code path serves step 1, step 2, the baselines and the FIM. */
+#include "radalign/model.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+#define RAD2DEG (180.0 / M_PI)
+
+unsigned ra_model_resid_dim(enum ra_model_kind kind)
+{
+	switch (kind) {
+	case RA_MODEL_POINT_CIRCLE: return 2;
+	case RA_MODEL_RCS: return 1;
+	case RA_MODEL_PLANAR: return 2;
+	case RA_MODEL_POINT_POINT: return 3;
+	}
+	return 0;
+}
+
+int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
+		  const struct ra_corr *corr, size_t n, const double *full,
+		  const unsigned *free_idx, unsigned n_free)
+{
+	if (!m || !full || (n && !corr) || n_free == 0 || n_free > RA_LM_MAX_PARAMS ||
+	    ra_model_resid_dim(kind) == 0)
+		return -EINVAL;
+	memset(m, 0, sizeof *m);
+	m->kind = kind;
+	m->corr = corr;
+	m->n = n;
+	m->n_free = n_free;
+	for (unsigned i = 0; i < n_free; i++) {
+		if (free_idx[i] >= RA_NFULL)
+			return -EINVAL;
+		m->map[i] = free_idx[i];
+	}
+	memcpy(m->full, full, sizeof m->full);
+	ra_rot_build(m->full[RA_TZ], m->full[RA_TY], m->full[RA_TX], &m->rot);
+	return 0;
+}
+
+void ra_model_get_x(const struct ra_model *m, double *x)
+{
+	for (unsigned i = 0; i < m->n_free; i++)
+		x[i] = m->full[m->map[i]];
+}
+
+void ra_model_set_x(struct ra_model *m, const double *x)
+{
+	for (unsigned i = 0; i < m->n_free; i++)
+		m->full[m->map[i]] = x[i];
+	ra_rot_build(m->full[RA_TZ], m->full[RA_TY], m->full[RA_TX], &m->rot);
+}
+
+static int prepare(void *ctx, const double *x)
+{
+	ra_model_set_x(ctx, x);
+	return 0;
+}
+
+void ra_transform_point(const double *calib, const double *xs, double *xr)
+{
+	struct ra_rot rot;
+	ra_rot_build(calib[RA_TZ], calib[RA_TY], calib[RA_TX], &rot);
+	ra_mat3_apply(rot.r, xs, xr);
+	for (int k = 0; k < 3; k++)
+		xr[k] += calib[RA_PX + k];
+}
+
+double ra_elevation_deg(const double *xr)
+{
+	return atan2(xr[2], hypot(xr[0], xr[1])) * RAD2DEG;
+}
+
+double ra_reprojection_error(const double *calib, const struct ra_corr *c)
+{
+	double xr[3];
+	ra_transform_point(calib, c->x, xr);
+	double rho = hypot(xr[0], xr[1]);
+	if (rho == 0.0)
+		return NAN;
+	double s = sqrt(rho * rho + xr[2] * xr[2]) / rho;
+	double mr = c->range_m - (calib[RA_DR]);
+	double ex = mr * cos(c->azimuth_rad) - s * xr[0];
+	double ey = mr * sin(c->azimuth_rad) - s * xr[1];
+	return hypot(ex, ey);
+}
+
+/* Whitening of a radar-plane residual: radial part over σ_r, tangential part
+ * over r·σ_φ (the measured point's covariance, rotated to its azimuth). */
+static int whitening(const struct ra_model *m, const struct ra_corr *c, double W[4])
+{
+	double vr = c->range_var > 0 ? c->range_var : m->noise.range_sigma * m->noise.range_sigma;
+	double va = c->azimuth_var > 0 ? c->azimuth_var : m->noise.azimuth_sigma * m->noise.azimuth_sigma;
+	if (!(vr > 0) || !(va > 0) || !(c->range_m > 0))
+		return -EINVAL;
+	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
+	double sr = sqrt(vr), st = c->range_m * sqrt(va);
+	W[0] = cs / sr;
+	W[1] = sn / sr;
+	W[2] = -sn / st;
+	W[3] = cs / st;
+	return 0;
+}
+
+static int eval(const void *ctx, size_t item, const double *x, double *r, double *J)
+{
+	const struct ra_model *m = ctx;
+	const struct ra_corr *c = &m->corr[item];
+	const double *f = m->full;
+	double xr[3], dx[3][3]; /* dx[j]: d x_r / d θ_j (z, y, x) */
+	double full[RA_LM_MAX_RESID][RA_NFULL];
+	unsigned dim = ra_model_resid_dim(m->kind);
+	(void)x;
+
+	ra_mat3_apply(m->rot.r, c->x, xr);
+	for (int k = 0; k < 3; k++)
+		xr[k] += f[RA_PX + k];
+	for (int j = 0; j < 3; j++)
+		ra_mat3_apply(m->rot.d[j], c->x, dx[j]);
+	memset(full, 0, sizeof full);
+
+	/* g[k][a] = d(prediction_k)/d(x_r[a]); the residual is measured − predicted */
+	double g[RA_LM_MAX_RESID][3];
+	memset(g, 0, sizeof g);
+	double rho2 = xr[0] * xr[0] + xr[1] * xr[1];
+	double rho = sqrt(rho2);
+	double rng = sqrt(rho2 + xr[2] * xr[2]);
+	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
+	double mr = c->range_m - f[RA_DR];
+
+	switch (m->kind) {
+	case RA_MODEL_POINT_CIRCLE: {
+		if (!(rho > 0))
+			return -EDOM;
+		/* prediction q = s·(x, y) with s = |x_r|/ρ: the point rotated down
+		 * onto the radar plane along its range circle */
+		double s = rng / rho;
+		double k = -xr[2] * xr[2] / (rng * rho2 * rho);
+		double ds[3] = {xr[0] * k, xr[1] * k, xr[2] / (rng * rho)};
+		for (int a = 0; a < 3; a++) {
+			g[0][a] = xr[0] * ds[a] + (a == 0 ? s : 0.0);
+			g[1][a] = xr[1] * ds[a] + (a == 1 ? s : 0.0);
+		}
+		r[0] = mr * cs - s * xr[0];
+		r[1] = mr * sn - s * xr[1];
+		full[0][RA_DR] = -cs;
+		full[1][RA_DR] = -sn;
+		break;
+	}
+	case RA_MODEL_PLANAR:
+		g[0][0] = 1.0;
+		g[1][1] = 1.0;
+		r[0] = mr * cs - xr[0];
+		r[1] = mr * sn - xr[1];
+		full[0][RA_DR] = -cs;
+		full[1][RA_DR] = -sn;
+		break;
+	case RA_MODEL_POINT_POINT:
+		for (int a = 0; a < 3; a++)
+			g[a][a] = 1.0;
+		r[0] = mr * cs - xr[0];
+		r[1] = mr * sn - xr[1];
+		r[2] = -xr[2];
+		full[0][RA_DR] = -cs;
+		full[1][RA_DR] = -sn;
+		break;
+	case RA_MODEL_RCS: {
+		if (!(rho > 0))
+			return -EDOM;
+		double psi = atan2(xr[2], rho) * RAD2DEG;
+		double c2 = f[RA_FULL_C2];
+		/* dψ/dx_r in degrees per metre */
+		double dpsi[3] = {-xr[0] * xr[2] / (rho * rng * rng) * RAD2DEG,
+				  -xr[1] * xr[2] / (rho * rng * rng) * RAD2DEG,
+				  rho / (rng * rng) * RAD2DEG};
+		for (int a = 0; a < 3; a++)
+			g[0][a] = 2.0 * c2 * psi * dpsi[a];
+		r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0]);
+		full[0][RA_FULL_C0] = -1.0;
+		full[0][RA_FULL_C2] = -psi * psi;
+		break;
+	}
+	}
+
+	if (J) {
+		for (unsigned k = 0; k < dim; k++) {
+			for (int a = 0; a < 3; a++)
+				full[k][RA_PX + a] = -g[k][a];
+			for (int j = 0; j < 3; j++)
+				full[k][RA_TZ + j] = -(g[k][0] * dx[j][0] + g[k][1] * dx[j][1] +
+						       g[k][2] * dx[j][2]);
+		}
+	}
+
+	if (m->weighted) {
+		if (m->kind == RA_MODEL_RCS) {
+			double v = c->rcs_var > 0 ? c->rcs_var : m->noise.rcs_sigma * m->noise.rcs_sigma;
+			if (!(v > 0))
+				return -EINVAL;
+			double w = 1.0 / sqrt(v);
+			r[0] *= w;
+			for (unsigned j = 0; J && j < RA_NFULL; j++)
+				full[0][j] *= w;
+		} else if (dim == 2) {
+			double W[4];
+			int rc = whitening(m, c, W);
+			if (rc)
+				return rc;
+			double r0 = r[0], r1 = r[1];
+			r[0] = W[0] * r0 + W[1] * r1;
+			r[1] = W[2] * r0 + W[3] * r1;
+			for (unsigned j = 0; J && j < RA_NFULL; j++) {
+				double a = full[0][j], b = full[1][j];
+				full[0][j] = W[0] * a + W[1] * b;
+				full[1][j] = W[2] * a + W[3] * b;
+			}
+		}
+	}
+
+	if (J)
+		for (unsigned k = 0; k < dim; k++)
+			for (unsigned i = 0; i < m->n_free; i++)
+				J[k * m->n_free + i] = full[k][m->map[i]];
+	return 0;
+}
+
+void ra_model_problem(struct ra_model *m, const uint32_t *multiplicity,
+		      struct ra_lm_problem *p)
+{
+	memset(p, 0, sizeof *p);
+	p->n_params = m->n_free;
+	p->resid_dim = ra_model_resid_dim(m->kind);
+	p->n_items = m->n;
+	p->multiplicity = multiplicity;
+	p->prepare = prepare;
+	p->eval = eval;
+	p->ctx = m;
+}

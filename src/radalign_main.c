@@ -1,0 +1,38 @@
+/* radalign: the command-line front end. */
+#include "radalign/cli.h"
+#include "radalign/version.h"
+
+#include <stdio.h>
+#include <string.h>
+
+static void usage(FILE *f)
+{
+	fputs("usage: radalign COMMAND [OPTIONS]\n"
+	      "commands:\n"
+	      "  solve   two-step calibration from a correspondence CSV\n"
+	      "  fim     identifiability (Fisher information, CRLB) of a set of target positions\n"
+	      "run 'radalign COMMAND --help' for its options\n", f);
+}
+
+int main(int argc, char **argv)
+{
+	if (argc < 2) {
+		usage(stderr);
+		return RA_EXIT_USAGE;
+	}
+	if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+		usage(stdout);
+		return RA_EXIT_OK;
+	}
+	if (!strcmp(argv[1], "--version")) {
+		printf("radalign %s\n", RA_VERSION);
+		return RA_EXIT_OK;
+	}
+	if (!strcmp(argv[1], "solve"))
+		return ra_cli_solve(argc - 1, argv + 1);
+	if (!strcmp(argv[1], "fim"))
+		return ra_cli_fim(argc - 1, argv + 1);
+	fprintf(stderr, "radalign: unknown command '%s'\n", argv[1]);
+	usage(stderr);
+	return RA_EXIT_USAGE;
+}
