@@ -45,9 +45,11 @@ UNIT_SRCS := $(wildcard tests/unit/test_*.c)
 UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
 FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 
+.SECONDARY:
 .PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build
 all: $(LIB) $(PROGS)
-tests: all $(UNIT_TESTS)
+TOOLS := $(O)/tests/tools/gen_corr
+tests: all $(UNIT_TESTS) $(TOOLS)
 
 $(O)/%.o: %.c
 	@mkdir -p $(dir $@)
@@ -63,6 +65,9 @@ $(O)/radalign: $(O)/src/radalign_main.o $(LIB)
 # the allocation test wraps the allocator to see every call our code makes
 $(O)/tests/unit/test_noalloc: LDFLAGS_ALL += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 $(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(LIB)
+	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+
+$(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.o $(LIB)
 	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 # fuzzers: libFuzzer under clang, ASan+UBSan, built straight from the parser sources

@@ -121,12 +121,14 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		if (out->sv[i] < 0.0) /* PSD by construction: negatives are rounding */
 			out->sv[i] = 0.0;
 		out->diag[i] = out->F[i * np + i];
-		out->null_dir[i] = vecs[i * np + np - 1];
 	}
 	out->rank_tol = o->rank_rtol * out->sv[0];
 	out->rank = 0;
 	for (unsigned i = 0; i < np; i++)
 		out->rank += out->sv[i] > out->rank_tol;
+	for (unsigned j = out->rank < np ? out->rank : np - 1; j < np; j++)
+		for (unsigned i = 0; i < np; i++)
+			out->null_weight[i] += vecs[i * np + j] * vecs[i * np + j];
 	out->condition = out->sv[np - 1] > 0 ? out->sv[0] / out->sv[np - 1] : INFINITY;
 	out->invertible = out->rank == np && ra_la_spd_inverse(out->F, np, out->crlb) == 0;
 	for (unsigned i = 0; i < np; i++) {
@@ -198,7 +200,7 @@ enum ra_ident ra_ident_verdict(const struct ra_fim *f, const struct ra_corr *cor
 		char names[128] = "";
 		size_t used = 0;
 		for (unsigned k = 0; k < f->n_params; k++)
-			if (fabs(f->null_dir[k]) > 0.2 && used < sizeof names)
+			if (f->null_weight[k] > 0.05 && used < sizeof names)
 				used += (size_t)snprintf(names + used, sizeof names - used, "%s%s",
 							 used ? ", " : "", ra_fim_param_name(f, k));
 		const char *why;

@@ -32,7 +32,6 @@ int main(int argc, char **argv)
 		return ra_cli_solve(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "fim"))
 		return ra_cli_fim(argc - 1, argv + 1);
-	fprintf(stderr, "radalign: unknown command '%s'\n", argv[1]);
-	usage(stderr);
+	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim; see radalign --help)\n", argv[1]);
 	return RA_EXIT_USAGE;
 }

@@ -38,7 +38,9 @@ struct ra_fim {
 	unsigned index[RA_FIM_MAX];    /* RA_* / RA_FULL_* quantity of each parameter */
 	double F[RA_FIM_MAX * RA_FIM_MAX];
 	double sv[RA_FIM_MAX];         /* singular values, descending */
-	double null_dir[RA_FIM_MAX];   /* right singular vector of the smallest one */
+	/* share of each parameter in the null space (the singular vectors at or
+	 * below the tolerance; the smallest one when of full rank), 0..1 */
+	double null_weight[RA_FIM_MAX];
 	double condition;              /* σ_max / σ_min (inf when σ_min = 0) */
 	unsigned rank;
 	double rank_tol;               /* the absolute tolerance used for the rank */

@@ -1,0 +1,106 @@
+#!/bin/bash
+# Command-line tests of `radalign solve` and `radalign fim`: bad input gets one
+# clear message naming file, line and field, exit status 2 and no stdout; good
+# input gives JSON that a third-party parser (python3's json) reads.
+# usage: test_cli.sh BUILD_DIR
+set -u
+B=${1:?build dir}
+R=$B/radalign
+GEN=$B/tests/tools/gen_corr
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+
+# expect_error NAME EXPECTED_STATUS 'MESSAGE FRAGMENT' CMD...
+expect_error() {
+	local name=$1 want=$2 frag=$3
+	shift 3
+	"$@" >"$T/out" 2>"$T/err"
+	local rc=$?
+	[ "$rc" = "$want" ] && ok || bad "$name: exit status $rc, want $want"
+	grep -qF -- "$frag" "$T/err" && ok || bad "$name: stderr lacks '$frag': $(cat "$T/err")"
+	[ ! -s "$T/out" ] && ok || bad "$name: something was written on stdout"
+	[ "$(wc -l <"$T/err")" -le 2 ] && ok || bad "$name: more than one message"
+}
+
+H=range_m,azimuth_deg,rcs_dbsm,x_m,y_m,z_m
+$GEN --n 40 --seed 3 --range-sigma 0.02 --azimuth-sigma 0.3 --rcs-sigma 0.5 >"$T/good.csv"
+
+printf 'range_m,azimuth_deg,x_m,y_m,z_m\n5,1,5,0,0\n' >"$T/nocol.csv"
+expect_error "missing column" 2 "$T/nocol.csv:1: missing column 'rcs_dbsm'" $R solve --in "$T/nocol.csv" --json
+
+{ echo "$H"; echo "5,1,18,5,0,0"; echo "4,2,17,abc,0,0"; } >"$T/nan1.csv"
+expect_error "non-number" 2 "$T/nan1.csv:3: field 'x_m': not a number: 'abc'" $R solve --in "$T/nan1.csv" --json
+
+{ echo "# a comment"; echo "$H"; echo "5,1,18,5,nan,0"; } >"$T/nan2.csv"
+expect_error "NaN" 2 "$T/nan2.csv:3: field 'y_m': NaN is not allowed" $R solve --in "$T/nan2.csv"
+
+{ echo "$H"; echo "5,1,18,5,0"; } >"$T/short.csv"
+expect_error "short row" 2 "$T/short.csv:2: expected 6 fields as in the header, found 5" $R solve --in "$T/short.csv"
+
+{ echo "$H"; echo "-5,1,18,5,0,0"; } >"$T/neg.csv"
+expect_error "negative range" 2 "$T/neg.csv:2: field 'range_m': must be positive" $R solve --in "$T/neg.csv"
+
+: >"$T/empty.csv"
+expect_error "empty file" 2 "$T/empty.csv: empty file: no header line" $R solve --in "$T/empty.csv" --json
+
+head -n 9 "$T/good.csv" >"$T/five.csv" # 4 comment/header lines + 5 rows
+expect_error "too few points" 2 "$T/five.csv: 5 correspondences, fewer than the 6 parameters of step 1" \
+	$R solve --in "$T/five.csv" --json
+head -n 10 "$T/good.csv" >"$T/six.csv"
+expect_error "too few with range offset" 2 "fewer than the 7 parameters of step 1 with the range offset" \
+	$R solve --in "$T/six.csv" --range-offset
+expect_error "missing file" 2 "$T/nope.csv: cannot open: No such file or directory" $R solve --in "$T/nope.csv"
+expect_error "bad option" 2 "unknown or incomplete option '--frobnicate'" $R solve --in "$T/good.csv" --frobnicate
+expect_error "bad init" 2 "--init: expected px,py,pz,tz,ty,tx (6 numbers)" $R solve --in "$T/good.csv" --init 1,2
+expect_error "weighted without variances" 2 "--weighted needs the radar's variances" \
+	$R solve --in "$T/good.csv" --weighted
+expect_error "fim without sigma" 2 "--sigma is required" $R fim --in "$T/good.csv"
+expect_error "fim bad translation" 2 "--translation: expected 'radar' or 'sensor'" \
+	$R fim --in "$T/good.csv" --sigma 0.025 --translation up
+expect_error "unknown command" 2 "unknown command 'solv'" $R solv
+
+# a good solve: JSON with both steps, near the truth
+$R solve --in "$T/good.csv" --json --bootstrap 50 --seed 4 >"$T/solve.json" 2>"$T/err"
+[ $? = 0 ] && ok || bad "solve: exit status $? ($(cat "$T/err"))"
+python3 - "$T/solve.json" <<'PY' && ok || bad "solve JSON content"
+import json, sys
+d = json.load(open(sys.argv[1]))
+s1, s2 = d["step1"], d["step2"]
+assert s1["status"] == "converged" and s2["status"] == "converged", (s1["status"], s2["status"])
+assert set(s1["parameters"]) == {"p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x"}
+assert set(s2["parameters"]) == {"p_z", "theta_y", "theta_x", "c0", "c2"}
+assert s1["parameters"]["theta_z"]["unit"] == "deg" and s1["parameters"]["p_x"]["unit"] == "m"
+assert abs(d["calibration"]["theta_z"] - (-2.21)) < 0.3, d["calibration"]
+assert abs(d["calibration"]["p_x"] - (-0.05)) < 0.03, d["calibration"]
+assert abs(d["calibration"]["theta_y"] - 4.81) < 1.0, d["calibration"]
+assert s1["fim"]["rank"] == 6 and s1["fim"]["verdict"] == "identifiable"
+assert d["bootstrap"]["runs"] == 50 and d["bootstrap"]["used"] + d["bootstrap"]["failed"] == 50
+assert d["bootstrap"]["step2"]["theta_y"]["variance"] < d["bootstrap"]["step1"]["theta_y"]["variance"]
+assert d["baselines"]["2d"]["status"] == "converged"
+assert "rcs_threshold_dbsm" in d["baselines"]["man"]
+PY
+
+# same seed, same bootstrap; the text output names both steps
+$R solve --in "$T/good.csv" --json --bootstrap 50 --seed 4 | cmp -s - "$T/solve.json" && ok || bad "solve not repeatable"
+$R solve --in "$T/good.csv" >"$T/text" && grep -q "^step 2 (RCS): converged" "$T/text" && ok || bad "text output"
+
+# weighted with variance columns, and with the range offset
+$GEN --n 60 --seed 5 --range-sigma 0.02 --azimuth-sigma 0.3 --rcs-sigma 0.5 --variances --truth -0.05,-0.13,0.2,-2.2,4.8,-0.8,0.1 >"$T/w.csv"
+$R solve --in "$T/w.csv" --weighted --range-offset --json >"$T/w.json" && ok || bad "weighted solve"
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["step1"]["weighted"] and abs(d["calibration"]["range_offset"]-0.1) < 0.03, d["calibration"]' "$T/w.json" && ok || bad "weighted range offset"
+
+# fim: the paper's D_4CP (coplanar, zero elevation) is not identifiable; D_4nCP is
+{ echo "$H"; for a in -45 -15 15 45; do python3 -c "import math;a=math.radians($a);print(f'5,$a,18,{5*math.cos(a)},{5*math.sin(a)},0')"; done; } >"$T/d4cp.csv"
+$R fim --in "$T/d4cp.csv" --sigma 0.025 >"$T/fim.txt"
+[ $? = 1 ] && ok || bad "fim D_4CP exit status"
+grep -q "not identifiable" "$T/fim.txt" && grep -q "raise or lower the target" "$T/fim.txt" && ok || bad "fim D_4CP message: $(cat "$T/fim.txt")"
+{ echo "$H"; for p in "-45 -5" "-45 5" "45 -5" "45 5"; do set -- $p; python3 -c "import math;a,e=math.radians($1),math.radians($2);print(f'5,$1,18,{5*math.cos(e)*math.cos(a)},{5*math.cos(e)*math.sin(a)},{5*math.sin(e)}')"; done; } >"$T/d4ncp.csv"
+$R fim --in "$T/d4ncp.csv" --sigma 0.025 --json >"$T/fim.json" && ok || bad "fim D_4nCP exit status"
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["rank"]==6 and d["verdict"]!="not identifiable", d' "$T/fim.json" && ok || bad "fim D_4nCP JSON"
+$R fim --in "$T/good.csv" --sigma 0.025 --translation sensor --at 0,0,0,0,45,0 --json >"$T/fs.json" && ok || bad "fim sensor translation"
+
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]

@@ -1,0 +1,66 @@
+#!/bin/bash
+# Run every test in each build directory given (plain, sanitized, ...), then the
+# fuzzers briefly, and print the grand total "N passed, N failed".
+# usage: tests/run.sh BUILD_DIR [BUILD_DIR...]
+set -u
+cd "$(dirname "$0")/.."
+total_pass=0 total_fail=0
+FUZZ_SECONDS=${FUZZ_SECONDS:-20}
+
+record() { # NAME LOGFILE STATUS
+	local name=$1 log=$2 status=$3 line p f
+	line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$log" | tail -n 1)
+	if [ -z "$line" ]; then
+		p=0 f=1
+		echo "== $name: no result line (exit status $status)"
+		tail -n 20 "$log"
+	else
+		p=${line%% passed*}
+		f=${line#*, }
+		f=${f%% failed}
+		# a crash after the summary still counts as a failure
+		[ "$status" != 0 ] && [ "$f" = 0 ] && f=1
+		echo "== $name: $p passed, $f failed"
+		[ "$f" != 0 ] && grep -E 'FAIL|ERROR|runtime error' "$log" | head -n 20
+	fi
+	total_pass=$((total_pass + p))
+	total_fail=$((total_fail + f))
+}
+
+LOG=$(mktemp -d)
+trap 'rm -rf "$LOG"' EXIT
+for B in "$@"; do
+	for t in "$B"/tests/unit/test_*; do
+		[ -x "$t" ] || continue
+		n=$(basename "$t")
+		UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 timeout 600 "$t" >"$LOG/$n.log" 2>&1
+		record "$t" "$LOG/$n.log" $?
+	done
+	timeout 600 tests/cli/test_cli.sh "$B" >"$LOG/cli.log" 2>&1
+	record "$B cli" "$LOG/cli.log" $?
+done
+
+# fuzzers: a fresh copy of the seed corpus, so the tree is not written to
+B=$1
+for fz in "$B"/fuzz/fuzz_*; do
+	[ -x "$fz" ] || continue
+	n=$(basename "$fz")
+	corpus=tests/fuzz/corpus/${n#fuzz_}
+	work=$LOG/corpus-$n
+	mkdir -p "$work"
+	[ -d "$corpus" ] && cp "$corpus"/* "$work"/ 2>/dev/null
+	timeout $((FUZZ_SECONDS + 60)) "$fz" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 "$work" >"$LOG/$n.log" 2>&1
+	st=$?
+	runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$LOG/$n.log" | grep -oE '[0-9]+$')
+	if [ "$st" = 0 ]; then
+		echo "1 passed, 0 failed" >>"$LOG/$n.log"
+		echo "   ($n: ${runs:-?} inputs in ${FUZZ_SECONDS} s)"
+	else
+		echo "0 passed, 1 failed" >>"$LOG/$n.log"
+		grep -E 'ERROR|SUMMARY|Test unit written' "$LOG/$n.log" | head
+	fi
+	record "$fz" "$LOG/$n.log" 0
+done
+
+echo "$total_pass passed, $total_fail failed"
+[ "$total_fail" = 0 ]

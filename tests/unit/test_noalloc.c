@@ -1,0 +1,83 @@
+/* The solvers allocate nothing: this program is linked with the allocator
+ * wrapped (-Wl,--wrap=malloc,...), so every call from our objects is counted. */
+#include "harness.h"
+#include "simcorr.h"
+
+#include "radalign/bootstrap.h"
+#include "radalign/calib.h"
+#include "radalign/fim.h"
+#include "radalign/misalign.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* volatile: the compiler assumes malloc touches no globals of ours */
+static volatile unsigned long allocs;
+
+void *__real_malloc(size_t);
+void *__real_calloc(size_t, size_t);
+void *__real_realloc(void *, size_t);
+void __real_free(void *);
+void *__wrap_malloc(size_t n) { allocs++; return __real_malloc(n); }
+void *__wrap_calloc(size_t a, size_t b) { allocs++; return __real_calloc(a, b); }
+void *__wrap_realloc(void *p, size_t n) { allocs++; return __real_realloc(p, n); }
+void __wrap_free(void *p) { __real_free(p); }
+
+enum { N = 200, RUNS = 20 };
+static struct ra_corr c[N];
+static uint32_t mult[N], sel[N];
+static double samples[RUNS * RA_BOOT_SAMPLE_LEN];
+
+int main(void)
+{
+	struct sim_opts so;
+	struct ra_rng rng;
+	sim_default(&so);
+	so.range_sigma = 0.02;
+	so.az_sigma_deg = 0.3;
+	so.rcs_sigma = 0.5;
+	so.set_variances = true;
+	ra_rng_seed(&rng, 3);
+	sim_generate(&so, &rng, c, N);
+
+	/* the counter works: our own call is seen */
+	unsigned long before = allocs;
+	void *volatile p = malloc(16);
+	free(p);
+	CHECK(allocs == before + 1, "the wrapper counts (%lu)", allocs - before);
+
+	struct ra_calib_options o;
+	struct ra_step_result s1, s2, b;
+	struct ra_fim f;
+	struct ra_fim_options fo;
+	struct ra_bootstrap_result br;
+	struct ra_misalign m;
+	double full[RA_NFULL] = {0}, init[RA_NCALIB] = {0}, n[3] = {0.01, 0.02, 1}, cov6[36] = {0};
+	ra_calib_options_default(&o);
+	ra_fim_options_default(&fo);
+	fo.sigma = 0.02;
+
+	before = allocs;
+	for (int w = 0; w < 2; w++) {
+		o.weighted = w;
+		o.range_offset = w;
+		CHECK(ra_step1_solve(c, N, NULL, &o, init, &s1) == 0, "step 1");
+		CHECK(ra_step2_solve(c, N, NULL, &o, &s1, &s2) == 0, "step 2");
+		CHECK(ra_bootstrap(c, N, &o, &s1, &s2, RUNS, 1, mult, samples, &br) == 0, "bootstrap");
+		CHECK(ra_baseline_2d(c, N, &o, init, &b) == 0, "2d");
+		CHECK(ra_baseline_man(c, N, 16.0, &o, init, sel, &b) == 0, "man");
+	}
+	memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = s2.curve[0];
+	full[RA_FULL_C2] = s2.curve[1];
+	CHECK(ra_fim_compute(c, N, NULL, full, &fo, &f) == 0, "fim 1");
+	fo.step = 2;
+	CHECK(ra_fim_compute(c, N, NULL, full, &fo, &f) == 0, "fim 2");
+	char msg[256];
+	ra_ident_verdict(&f, c, N, full, NULL, msg, sizeof msg);
+	for (int k = 0; k < 6; k++)
+		cov6[k * 7] = 1e-6;
+	CHECK(ra_misalign_compute(n, NULL, full, cov6, &m) == 0, "misalign");
+	CHECK(allocs == before, "the solvers allocated %lu times", allocs - before);
+	return t_finish();
+}
