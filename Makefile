@@ -91,7 +91,9 @@ deps-bench:
 	@$(MAKE) --no-print-directory deps EXTRA_PKGS="$(DEB_BENCH_PKGS)"
 
 demo: deps
-	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -s all
+	@echo "demo: a synthetic 334-correspondence session (tests/data/demo-session.csv); its truth:"
+	@sed -n 's/^# truth: /  /p' tests/data/demo-session.csv
 	$(O)/radalign solve --in tests/data/demo-session.csv --bootstrap 1000 --seed 1
 
 check-build:

@@ -60,11 +60,11 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 		double e;
 		if (m->kind == RA_MODEL_RCS) {
 			double xr[3];
-			ra_transform_point(m->full, c->x, xr);
+			ra_transform_point_rot(&m->rot, m->full, c->x, xr);
 			double psi = ra_elevation_deg(xr);
 			e = c->rcs_dbsm - (m->full[RA_FULL_C2] * psi * psi + m->full[RA_FULL_C0]);
 		} else {
-			e = ra_reprojection_error(m->full, c);
+			e = ra_reprojection_error(&m->rot, m->full, c);
 		}
 		sum += w * e * e;
 		cnt += w;

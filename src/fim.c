@@ -146,26 +146,31 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 /* Scatter of the radar-frame points: eigenvalues of their covariance tell
  * whether they span a volume, a plane or a line. */
 static void geometry(const struct ra_corr *corr, size_t n, const double *full,
-		     size_t *distinct, double ev[3], double *max_abs_elev)
+		     size_t *distinct /* up to 4 */, double ev[3], double *max_abs_elev)
 {
-	double mean[3] = {0}, cov[9] = {0};
+	double mean[3] = {0}, cov[9] = {0}, seen[4][3];
+	struct ra_rot rot;
+	ra_rot_build(full[RA_TZ], full[RA_TY], full[RA_TX], &rot);
 	*distinct = 0;
 	*max_abs_elev = 0.0;
 	for (size_t i = 0; i < n; i++) {
 		double xr[3];
-		ra_transform_point(full, corr[i].x, xr);
+		ra_transform_point_rot(&rot, full, corr[i].x, xr);
 		*max_abs_elev = fmax(*max_abs_elev, fabs(ra_elevation_deg(xr)));
 		for (int k = 0; k < 3; k++)
 			mean[k] += xr[k];
-		/* distinct within 1 cm of every earlier point */
+		/* distinct (1 cm apart) positions, counted up to the 4 that matter */
 		int dup = 0;
-		for (size_t j = 0; j < i && !dup; j++) {
+		for (size_t j = 0; j < *distinct && !dup; j++) {
 			double d = 0.0;
 			for (int k = 0; k < 3; k++)
-				d += (corr[i].x[k] - corr[j].x[k]) * (corr[i].x[k] - corr[j].x[k]);
+				d += (corr[i].x[k] - seen[j][k]) * (corr[i].x[k] - seen[j][k]);
 			dup = d < 1e-4;
 		}
-		*distinct += !dup;
+		if (!dup && *distinct < 4) {
+			memcpy(seen[*distinct], corr[i].x, sizeof seen[0]);
+			++*distinct;
+		}
 	}
 	if (n == 0) {
 		ev[0] = ev[1] = ev[2] = 0.0;
@@ -175,7 +180,7 @@ static void geometry(const struct ra_corr *corr, size_t n, const double *full,
 		mean[k] /= (double)n;
 	for (size_t i = 0; i < n; i++) {
 		double xr[3];
-		ra_transform_point(full, corr[i].x, xr);
+		ra_transform_point_rot(&rot, full, corr[i].x, xr);
 		for (int a = 0; a < 3; a++)
 			for (int b = 0; b < 3; b++)
 				cov[a * 3 + b] += (xr[a] - mean[a]) * (xr[b] - mean[b]) / (double)n;

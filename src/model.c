@@ -61,13 +61,18 @@ static int prepare(void *ctx, const double *x)
 	return 0;
 }
 
+void ra_transform_point_rot(const struct ra_rot *rot, const double *calib, const double *xs, double *xr)
+{
+	ra_mat3_apply(rot->r, xs, xr);
+	for (int k = 0; k < 3; k++)
+		xr[k] += calib[RA_PX + k];
+}
+
 void ra_transform_point(const double *calib, const double *xs, double *xr)
 {
 	struct ra_rot rot;
 	ra_rot_build(calib[RA_TZ], calib[RA_TY], calib[RA_TX], &rot);
-	ra_mat3_apply(rot.r, xs, xr);
-	for (int k = 0; k < 3; k++)
-		xr[k] += calib[RA_PX + k];
+	ra_transform_point_rot(&rot, calib, xs, xr);
 }
 
 double ra_elevation_deg(const double *xr)
@@ -75,15 +80,15 @@ double ra_elevation_deg(const double *xr)
 	return atan2(xr[2], hypot(xr[0], xr[1])) * RAD2DEG;
 }
 
-double ra_reprojection_error(const double *calib, const struct ra_corr *c)
+double ra_reprojection_error(const struct ra_rot *rot, const double *calib, const struct ra_corr *c)
 {
 	double xr[3];
-	ra_transform_point(calib, c->x, xr);
+	ra_transform_point_rot(rot, calib, c->x, xr);
 	double rho = hypot(xr[0], xr[1]);
 	if (rho == 0.0)
 		return NAN;
 	double s = sqrt(rho * rho + xr[2] * xr[2]) / rho;
-	double mr = c->range_m - (calib[RA_DR]);
+	double mr = c->range_m - calib[RA_DR];
 	double ex = mr * cos(c->azimuth_rad) - s * xr[0];
 	double ey = mr * sin(c->azimuth_rad) - s * xr[1];
 	return hypot(ex, ey);

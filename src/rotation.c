@@ -29,14 +29,3 @@ void ra_rot_build(double tz, double ty, double tx, struct ra_rot *out)
 	mul3(rz, t, out->d[2]);
 }
 
-void ra_mat3_apply(const double *m, const double *x, double *y)
-{
-	for (int i = 0; i < 3; i++)
-		y[i] = m[i * 3] * x[0] + m[i * 3 + 1] * x[1] + m[i * 3 + 2] * x[2];
-}
-
-void ra_mat3_apply_t(const double *m, const double *x, double *y)
-{
-	for (int i = 0; i < 3; i++)
-		y[i] = m[i] * x[0] + m[3 + i] * x[1] + m[6 + i] * x[2];
-}

@@ -56,13 +56,16 @@ void ra_model_set_x(struct ra_model *m, const double *x);
 /* Residual dimension of a model kind. */
 unsigned ra_model_resid_dim(enum ra_model_kind kind);
 
-/* A 3D-sensor point in the radar frame for a calibration (first 6 entries). */
+/* A 3D-sensor point in the radar frame for a calibration (first 6 entries);
+ * the _rot form takes the calibration's rotation already built. */
 void ra_transform_point(const double *calib, const double *xs, double *xr);
+void ra_transform_point_rot(const struct ra_rot *rot, const double *calib, const double *xs, double *xr);
 
 /* Elevation of a radar-frame point, degrees. */
 double ra_elevation_deg(const double *xr);
 
-/* Unweighted point–circle reprojection error |e| (metres) of one item. */
-double ra_reprojection_error(const double *calib, const struct ra_corr *c);
+/* Unweighted point–circle reprojection error |e| (metres) of one item, for
+ * a calibration (with Δr) whose rotation is rot. */
+double ra_reprojection_error(const struct ra_rot *rot, const double *calib, const struct ra_corr *c);
 
 #endif

@@ -12,8 +12,17 @@ struct ra_rot {
 
 void ra_rot_build(double tz, double ty, double tx, struct ra_rot *out);
 
-/* y = M·x and y = Mᵀ·x for a row-major 3×3 M. */
-void ra_mat3_apply(const double *m, const double *x, double *y);
-void ra_mat3_apply_t(const double *m, const double *x, double *y);
+/* y = M·x and y = Mᵀ·x for a row-major 3×3 M (inline: on every item's path). */
+static inline void ra_mat3_apply(const double *m, const double *x, double *y)
+{
+	for (int i = 0; i < 3; i++)
+		y[i] = m[i * 3] * x[0] + m[i * 3 + 1] * x[1] + m[i * 3 + 2] * x[2];
+}
+
+static inline void ra_mat3_apply_t(const double *m, const double *x, double *y)
+{
+	for (int i = 0; i < 3; i++)
+		y[i] = m[i] * x[0] + m[3 + i] * x[1] + m[6 + i] * x[2];
+}
 
 #endif
