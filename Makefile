@@ -17,10 +17,13 @@ CXX = g++
 CLANG ?= clang
 
 # Debian packages: building and testing; benchmarks add Ceres.
-DEB_PKGS := gcc g++ make pkg-config libcjson-dev clang libclang-rt-14-dev python3
+DEB_PKGS := gcc g++ make pkg-config libcjson-dev libpcap-dev libsocketcan-dev can-utils \
+	clang libclang-rt-14-dev python3 python3-pip
+# test-side Python tools (PyPI), pinned
+PIP_PKGS := cantools==45.1.0 dpkt==1.9.8
 DEB_BENCH_PKGS := libceres-dev libeigen3-dev
 
-PKGS := libcjson
+PKGS := libcjson libpcap libsocketcan
 PKG_CFLAGS = $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
 PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null)
 
@@ -46,7 +49,7 @@ UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
 FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 
 .SECONDARY:
-.PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build
+.PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz
 all: $(LIB) $(PROGS)
 TOOLS := $(O)/tests/tools/gen_corr
 tests: all $(UNIT_TESTS) $(TOOLS)
@@ -70,22 +73,38 @@ $(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(LIB)
 $(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.o $(LIB)
 	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
-# fuzzers: libFuzzer under clang, ASan+UBSan, built straight from the parser sources
+# fuzzers: libFuzzer under clang with ASan+UBSan; each links the C library
+# sources (compiled by clang) so any parser can be a target
 FUZZ_BINS := $(FUZZ_SRCS:tests/fuzz/%.c=$(O)/fuzz/%)
+FUZZ_LIB_SRCS := $(filter %.c,$(LIB_SRCS))
 fuzz-build: $(FUZZ_BINS)
-$(O)/fuzz/fuzz_corr_csv: tests/fuzz/fuzz_corr_csv.c src/corr_csv.c
+$(O)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_LIB_SRCS) $(wildcard include/radalign/*.h)
 	@mkdir -p $(dir $@)
-	$(CLANG) -std=c11 -g -O1 -Iinclude -D_GNU_SOURCE -fsanitize=fuzzer,address,undefined $^ -lm -o $@
+	$(CLANG) -std=c11 -g -O1 -Iinclude -D_GNU_SOURCE $(PKG_CFLAGS) -fsanitize=fuzzer,address,undefined \
+	  $< $(FUZZ_LIB_SRCS) $(PKG_LIBS) -lm -o $@
+
+# make fuzz: every fuzzer for FUZZ_SECONDS each (default 300)
+fuzz: fuzz-build
+	@for f in $(FUZZ_BINS); do n=$${f##*/fuzz_}; w=$$(mktemp -d); cp tests/fuzz/corpus/$$n/* $$w/ 2>/dev/null; \
+	  echo "== $$f"; $$f -max_total_time=$${FUZZ_SECONDS:-300} $$w || exit 1; rm -rf $$w; done
 
 deps:
 	@missing=""; for p in $(DEB_PKGS) $(EXTRA_PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
 	done; \
-	if [ -z "$$missing" ]; then exit 0; fi; \
-	if [ "$$(id -u)" != 0 ]; then echo "make deps: as root, run: apt-get install -y$$missing"; exit 1; fi; \
-	echo "make deps: installing$$missing"; \
-	DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing || \
-	{ apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; }
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" != 0 ]; then echo "make deps: as root, run: apt-get install -y$$missing"; exit 1; fi; \
+	  echo "make deps: installing$$missing"; \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing || \
+	  { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; } || exit 1; \
+	fi; \
+	pipmissing=""; for p in $(PIP_PKGS); do \
+	  python3 -c "import importlib.metadata as m,sys; sys.exit(m.version('$${p%%==*}') != '$${p##*==}')" 2>/dev/null || pipmissing="$$pipmissing $$p"; \
+	done; \
+	if [ -n "$$pipmissing" ]; then \
+	  echo "make deps: pip installing$$pipmissing"; \
+	  python3 -m pip install --quiet $$pipmissing 2>/dev/null || python3 -m pip install --quiet --break-system-packages $$pipmissing; \
+	fi
 
 deps-bench:
 	@$(MAKE) --no-print-directory deps EXTRA_PKGS="$(DEB_BENCH_PKGS)"
