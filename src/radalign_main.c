@@ -11,6 +11,7 @@ static void usage(FILE *f)
 	      "commands:\n"
 	      "  solve   two-step calibration from a correspondence CSV\n"
 	      "  fim     identifiability (Fisher information, CRLB) of a set of target positions\n"
+	      "  dump    decoded radar cycles (CAN) or LiDAR revolutions (Velodyne), live or from a file\n"
 	      "run 'radalign COMMAND --help' for its options\n", f);
 }
 
@@ -32,6 +33,8 @@ int main(int argc, char **argv)
 		return ra_cli_solve(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "fim"))
 		return ra_cli_fim(argc - 1, argv + 1);
-	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim; see radalign --help)\n", argv[1]);
+	if (!strcmp(argv[1], "dump"))
+		return ra_cli_dump(argc - 1, argv + 1);
+	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim, dump; see radalign --help)\n", argv[1]);
 	return RA_EXIT_USAGE;
 }

@@ -8,6 +8,7 @@
 struct ra_dump_opts {
 	const char *source;  /* CAN: interface name or FILE.log; LiDAR: udp:PORT or FILE.pcap */
 	const char *radar;   /* CAN: layout name or layout JSON file */
+	unsigned sensor_id;  /* CAN: radar sensor id (IDs shifted by the layout's stride) */
 	const char *model;   /* LiDAR: "hdl32e", "vlp16" or NULL (from the packets) */
 	const char *calibration; /* LiDAR: VeloView XML file or NULL */
 	bool json;           /* one JSON object per line */
