@@ -86,7 +86,7 @@ $(O)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_LIB_SRCS) $(wildcard include/radali
 # make fuzz: every fuzzer for FUZZ_SECONDS each (default 300)
 fuzz: fuzz-build
 	@for f in $(FUZZ_BINS); do n=$${f##*/fuzz_}; w=$$(mktemp -d); cp tests/fuzz/corpus/$$n/* $$w/ 2>/dev/null; \
-	  echo "== $$f"; $$f -max_total_time=$${FUZZ_SECONDS:-300} $$w || exit 1; rm -rf $$w; done
+	  echo "== $$f"; $$f -max_total_time=$${FUZZ_SECONDS:-300} -artifact_prefix=$(O)/ $$w || exit 1; rm -rf $$w; done
 
 deps:
 	@missing=""; for p in $(DEB_PKGS) $(EXTRA_PKGS); do \

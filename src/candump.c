@@ -44,11 +44,12 @@ int ra_candump_parse_line(const char *p, size_t len, struct ra_can_frame *f, cha
 	p++;
 	int64_t sec = 0, usec = 0;
 	int nd = 0;
-	while (p < end && *p >= '0' && *p <= '9' && nd < 12) {
+	while (p < end && *p >= '0' && *p <= '9' && nd < 10) {
 		sec = sec * 10 + (*p++ - '0');
 		nd++;
 	}
-	if (!nd || p == end || *p != '.')
+	/* nanoseconds since the epoch must fit 64 bits (until the year 2255) */
+	if (!nd || p == end || *p != '.' || sec >= 9000000000LL)
 		return fail(why, RA_CANDUMP_NO_TIMESTAMP);
 	p++;
 	nd = 0;
@@ -65,8 +66,11 @@ int ra_candump_parse_line(const char *p, size_t len, struct ra_can_frame *f, cha
 		return fail(why, RA_CANDUMP_NO_IFACE);
 	p++;
 	const char *ifs = p;
-	while (p < end && *p != ' ')
+	while (p < end && *p != ' ') {
+		if (*p < 33 || *p > 126) /* interface names are printable */
+			return fail(why, RA_CANDUMP_NO_IFACE);
 		p++;
+	}
 	size_t ifl = (size_t)(p - ifs);
 	if (ifl == 0 || ifl > 15 || p == end)
 		return fail(why, RA_CANDUMP_NO_IFACE);
@@ -95,8 +99,10 @@ int ra_candump_parse_line(const char *p, size_t len, struct ra_can_frame *f, cha
 			return fail(why, RA_CANDUMP_BAD_ID);
 		f->id = id;
 	} else {
-		/* the error flag is printed in the ID; other IDs are extended */
-		f->id = (id & 0x20000000u) ? (id & ~0x20000000u) | RA_CAN_ERR : (id & RA_CAN_ID_MASK) | RA_CAN_EFF;
+		/* 29 ID bits and the error flag are printed; nothing above */
+		if (id > 0x3fffffffu)
+			return fail(why, RA_CANDUMP_BAD_ID);
+		f->id = (id & 0x20000000u) ? (id & RA_CAN_ID_MASK) | RA_CAN_ERR : id | RA_CAN_EFF;
 	}
 	p++; /* '#' */
 	size_t maxlen = 8;
@@ -150,7 +156,7 @@ int ra_candump_format(const struct ra_can_frame *f, const char *iface, char *buf
 	if (n < 0 || (size_t)n >= size)
 		return -ENOSPC;
 	if (f->id & RA_CAN_RTR)
-		return n + snprintf(buf + n, size - (size_t)n, "R");
+		return n + (f->len ? snprintf(buf + n, size - (size_t)n, "R%u", f->len) : snprintf(buf + n, size - (size_t)n, "R"));
 	if (f->fd)
 		n += snprintf(buf + n, size - (size_t)n, "#0");
 	for (unsigned i = 0; i < f->len && (size_t)n + 3 < size; i++)

@@ -36,8 +36,15 @@ for B in "$@"; do
 		UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 timeout 600 "$t" >"$LOG/$n.log" 2>&1
 		record "$t" "$LOG/$n.log" $?
 	done
-	timeout 600 tests/cli/test_cli.sh "$B" >"$LOG/cli.log" 2>&1
-	record "$B cli" "$LOG/cli.log" $?
+	for t in tests/cli/test_*.sh tests/cli/test_*.py; do
+		[ -f "$t" ] || continue
+		n=$(basename "$t")
+		case "$t" in
+		*.py) timeout 600 python3 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;
+		*) timeout 600 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;
+		esac
+		record "$t ($B)" "$LOG/$n.log" $?
+	done
 done
 
 # fuzzers: a fresh copy of the seed corpus, so the tree is not written to
@@ -49,7 +56,7 @@ for fz in "$B"/fuzz/fuzz_*; do
 	work=$LOG/corpus-$n
 	mkdir -p "$work"
 	[ -d "$corpus" ] && cp "$corpus"/* "$work"/ 2>/dev/null
-	timeout $((FUZZ_SECONDS + 60)) "$fz" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 "$work" >"$LOG/$n.log" 2>&1
+	timeout $((FUZZ_SECONDS + 60)) "$fz" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 -artifact_prefix="$LOG/" "$work" >"$LOG/$n.log" 2>&1
 	st=$?
 	runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$LOG/$n.log" | grep -oE '[0-9]+$')
 	if [ "$st" = 0 ]; then
@@ -58,6 +65,8 @@ for fz in "$B"/fuzz/fuzz_*; do
 	else
 		echo "0 passed, 1 failed" >>"$LOG/$n.log"
 		grep -E 'ERROR|SUMMARY|Test unit written' "$LOG/$n.log" | head
+		# keep the input that failed where the developer can find it
+		mkdir -p "$B/fuzz-failures" && cp "$LOG"/crash-* "$LOG"/leak-* "$LOG"/timeout-* "$B/fuzz-failures/" 2>/dev/null
 	fi
 	record "$fz" "$LOG/$n.log" 0
 done
