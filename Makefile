@@ -134,9 +134,14 @@ $(O)/bench/bench_solve: tests/bench/bench_solve.c tests/bench/bench_ceres.cpp $(
 	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_solve.o $(O)/bench/bench_ceres.o $(O)/tests/tools/simcorr.o \
 	  $(LIB) $(CERES_LIBS) $(LDLIBS_ALL) -o $@
 
+$(O)/bench/bench_radar: tests/bench/bench_radar.c $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $< $(LIB) $(LDLIBS_ALL) -o $@
+
 bench: deps-bench
-	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve
+	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar
 	$(O)/bench/bench_solve
+	$(O)/bench/bench_radar
 
 install: all
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(DOCDIR)

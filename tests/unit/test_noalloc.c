@@ -7,6 +7,7 @@
 #include "radalign/calib.h"
 #include "radalign/fim.h"
 #include "radalign/misalign.h"
+#include "radalign/radar.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -79,5 +80,36 @@ int main(void)
 		cov6[k * 7] = 1e-6;
 	CHECK(ra_misalign_compute(n, NULL, full, cov6, &m) == 0, "misalign");
 	CHECK(allocs == before, "the solvers allocated %lu times", allocs - before);
+
+	/* the radar decoder and encoder: nothing per frame either */
+	static struct ra_radar_decoder dec;
+	static struct ra_radar_codec codec;
+	static struct ra_radar_cycle cyc, out;
+	static struct ra_can_frame frames[300];
+	char err[128];
+	before = allocs;
+	for (unsigned k = 0; ra_radar_layout_builtin_name(k); k++) {
+		const struct ra_radar_layout *l = ra_radar_layout_builtin(ra_radar_layout_builtin_name(k));
+		CHECK(ra_radar_codec_init(&codec, l, 0, err, sizeof err) == 0, "%s", err);
+		CHECK(ra_radar_decoder_init(&dec, l, 0, err, sizeof err) == 0, "%s", err);
+		memset(&cyc, 0, sizeof cyc);
+		cyc.n = 10;
+		for (unsigned i = 0; i < cyc.n; i++) {
+			cyc.det[i].key = i;
+			cyc.det[i].v[RA_F_RANGE] = 4 + i;
+			cyc.det[i].v[RA_F_RCS] = 12;
+			cyc.det[i].v[RA_F_STATUS] = cyc.det[i].v[RA_F_QUALITY] = 1;
+			cyc.det[i].has = (1u << RA_F_RANGE) | (1u << RA_F_AZIMUTH) | (1u << RA_F_RCS) | (1u << RA_F_STATUS) |
+					 (1u << RA_F_QUALITY);
+		}
+		int nf = ra_radar_encode(&codec, &cyc, frames, 300);
+		CHECK(nf > 0, "encode %d", nf);
+		int got = 0;
+		for (int i = 0; i < nf; i++)
+			got += ra_radar_decode(&dec, &frames[i], &out) == 1;
+		got += ra_radar_flush(&dec, &out);
+		CHECK(got == 1 && out.n == 10, "decoded %d cycles, %u detections", got, out.n);
+	}
+	CHECK(allocs == before, "the radar codec allocated %lu times", allocs - before);
 	return t_finish();
 }
