@@ -18,7 +18,8 @@ CLANG ?= clang
 
 # Debian packages: building and testing; benchmarks add Ceres.
 DEB_PKGS := gcc g++ make pkg-config libcjson-dev libpcap-dev libsocketcan-dev can-utils \
-	clang libclang-rt-14-dev python3 python3-pip
+	clang libclang-rt-14-dev python3 python3-pip \
+	qemu-system-x86 busybox-static kmod cpio xz-utils iproute2
 # test-side Python tools (PyPI), pinned
 PIP_PKGS := cantools==45.1.0 dpkt==1.9.8
 DEB_BENCH_PKGS := libceres-dev libeigen3-dev
@@ -49,10 +50,11 @@ UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
 FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 
 .SECONDARY:
-.PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz
+.PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
 all: $(LIB) $(PROGS)
-TOOLS := $(O)/tests/tools/gen_corr
-tests: all $(UNIT_TESTS) $(TOOLS)
+TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log
+VM_TESTS := $(O)/tests/vm/test_socketcan
+tests: all $(UNIT_TESTS) $(TOOLS) $(VM_TESTS)
 
 $(O)/%.o: %.c
 	@mkdir -p $(dir $@)
@@ -71,6 +73,10 @@ $(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(LIB)
 	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 $(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.o $(LIB)
+	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+$(O)/tests/tools/gen_radar_log: $(O)/tests/tools/gen_radar_log.o $(LIB)
+	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+$(O)/tests/vm/test_%: $(O)/tests/vm/test_%.o $(O)/tests/unit/harness.o $(LIB)
 	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 # fuzzers: libFuzzer under clang with ASan+UBSan; each links the C library
@@ -123,6 +129,11 @@ check-build:
 check: deps
 	@$(MAKE) --no-print-directory check-build
 	@tests/run.sh $(O) $(O)/san
+
+# the VM tier alone (also part of make check): real vcan/ISO-TP under qemu
+check-vm: deps
+	@$(MAKE) --no-print-directory O=$(O) tests
+	tests/vm/run.sh $(O)
 
 # Ceres is found by its CMake package on Debian (no .pc): link it directly.
 CERES_LIBS ?= -lceres $(shell $(PKG_CONFIG) --libs libglog gflags 2>/dev/null) -lpthread

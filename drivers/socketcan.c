@@ -1,6 +1,7 @@
 /* SocketCAN (CAN_RAW) source, after can-utils' candump: kernel filters for
  * the layout's IDs, SO_TIMESTAMPNS receive times, the SO_RXQ_OVFL drop
- * counter, non-blocking reads. When the interface disappears (ENODEV) the
+ * counter (the kernel reports it with the next frame it delivers after the
+ * drops), non-blocking reads. When the interface disappears (ENODEV) the
  * socket is reopened by name on the next read; ENETDOWN while it is down is
  * reported and the same socket carries on once it is up again. */
 #include "radalign/can_drivers.h"

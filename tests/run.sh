@@ -47,8 +47,15 @@ for B in "$@"; do
 	done
 done
 
-# fuzzers: a fresh copy of the seed corpus, so the tree is not written to
+# the VM tier: real SocketCAN (vcan) and can-utils under qemu, with the plain build
 B=$1
+if [ "${RADALIGN_SKIP_VM:-0}" != 1 ]; then
+	timeout 900 tests/vm/run.sh "$B" >"$LOG/vm.log" 2>&1
+	record "tests/vm/run.sh ($B)" "$LOG/vm.log" $?
+	grep -E '^vm: ' "$LOG/vm.log" | sed 's/^/   /'
+fi
+
+# fuzzers: a fresh copy of the seed corpus, so the tree is not written to
 for fz in "$B"/fuzz/fuzz_*; do
 	[ -x "$fz" ] || continue
 	n=$(basename "$fz")

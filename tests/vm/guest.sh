@@ -1,0 +1,56 @@
+#!/bin/bash
+# Runs inside the VM (tests/vm/run.sh): real vcan, real can-utils.
+# usage: guest.sh BUILD_DIR
+set -u
+B=$1
+R=$B/radalign
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+T=$(mktemp -d)
+
+ip link add dev vcan0 type vcan && ip link set vcan0 up && ok || bad "vcan0 up"
+
+# 1. the driver: filters, timestamps, the kernel drop counter, bring-up, down/up
+if [ -x "$B/tests/vm/test_socketcan" ]; then
+	timeout 120 "$B/tests/vm/test_socketcan" vcan0 >"$T/sc.log" 2>&1
+	st=$?
+	cat "$T/sc.log"
+	line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$T/sc.log" | tail -n 1)
+	p=${line%% passed*}; f=${line#*, }; f=${f%% failed}
+	[ -n "$line" ] || { p=0; f=1; }
+	[ "$st" != 0 ] && [ "$f" = 0 ] && f=1
+	pass=$((pass + p)); fail=$((fail + f))
+else
+	bad "test_socketcan not built"
+fi
+
+# 2. radalign dump on the live bus fed by canplayer (can-utils) decodes what
+#    the same log decodes from the file, with other traffic filtered out
+LOG=$B/vm-srr208.log
+if [ -f "$LOG" ]; then
+	"$R" dump --can "$LOG" --radar srr208 --json | grep -v summary >"$T/file.json"
+	"$R" dump --can vcan0 --radar srr208 --json --seconds 6 >"$T/live.json" 2>"$T/live.err" &
+	dp=$!
+	sleep 1.5
+	cangen vcan0 -I 123 -n 50 -g 1 &
+	canplayer -I "$LOG" vcan0=can0
+	wait $dp
+	python3 - "$T/file.json" "$T/live.json" <<'PY' && ok || bad "live decode differs from file decode: $(tail -3 "$T/live.err")"
+import json, sys
+f = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+lv = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
+live = [c for c in lv if "detections" in c]
+summ = [c["summary"] for c in lv if "summary" in c][0]
+strip = lambda cs: [(c["counter"], c["complete"], [(d["key"], d["range_m"], d["azimuth_deg"], d["rcs_dbsm"]) for d in c["detections"]]) for c in cs]
+assert strip(f) == strip(live), (len(f), len(live))
+assert summ["rejected"]["unknown_id"] == 0, summ   # the kernel filter kept 0x123 away
+assert summ["kernel_drops"] == 0, summ
+print("live: %d cycles, same as the file" % len(live))
+PY
+else
+	bad "no $LOG"
+fi
+
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]

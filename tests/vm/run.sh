@@ -1,0 +1,90 @@
+#!/bin/bash
+# The VM tier: boots Debian's own kernel under qemu (TCG) with vcan, CAN_RAW,
+# ISO-TP, 9p and overlayfs, shares this machine's root read-only (overlaid
+# with a tmpfs) and the build directory read-write, and runs tests/vm/guest.sh
+# inside with the host's binaries: real SocketCAN for our drivers and real
+# can-utils as the peers. Facts: ../shared/rig/NOTES.md.
+# usage: tests/vm/run.sh BUILD_DIR        (prints "N passed, N failed")
+set -euo pipefail
+B=$(realpath "${1:?build dir}")
+ROOT=$(realpath "$(dirname "$0")/../..")
+CACHE=${RADALIGN_VM_CACHE:-$B/vm}
+mkdir -p "$CACHE"
+
+KPKG=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
+[ -n "$KPKG" ] || { echo "vm: no Debian kernel package found (apt-cache depends linux-image-amd64)"; echo "0 passed, 1 failed"; exit 1; }
+KVER=${KPKG#linux-image-}
+K=$CACHE/$KVER
+if [ ! -f "$K/vmlinux" ]; then
+	rm -rf "$K" && mkdir -p "$K"
+	(cd "$K" && apt-get download "$KPKG" >/dev/null 2>&1) || { echo "vm: cannot download $KPKG"; echo "0 passed, 1 failed"; exit 1; }
+	dpkg -x "$K"/*.deb "$K/root"
+	depmod -b "$K/root" "$KVER"
+	# the uncompressed kernel boots by PVH and skips the xz stage under TCG
+	z=$K/root/boot/vmlinuz-$KVER
+	off=$(LC_ALL=C grep -obUaP '\xFD7zXZ\x00' "$z" | head -n 1 | cut -d: -f1 || true)
+	[ -n "$off" ] || { echo "vm: no xz stream in $z"; echo "0 passed, 1 failed"; exit 1; }
+	tail -c +$((off + 1)) "$z" | xz -dc >"$K/vmlinux.tmp" 2>/dev/null || true
+	[ -s "$K/vmlinux.tmp" ] && mv "$K/vmlinux.tmp" "$K/vmlinux"
+	rm -f "$K"/*.deb
+fi
+
+# initramfs: busybox and the modules, in dependency order
+I=$CACHE/initramfs
+rm -rf "$I" && mkdir -p "$I"/{bin,dev,proc,sys,mnt/host,mnt/rw,newroot,modules}
+cp "$(command -v busybox)" "$I/bin/busybox"
+modprobe -d "$K/root" -S "$KVER" --show-depends -a vcan can-raw can-isotp 9p 9pnet_virtio virtio_pci configfs overlay |
+	awk '$1 == "insmod" && !seen[$2]++ {print $2}' >"$CACHE/modules.list"
+n=0
+while read -r m; do
+	n=$((n + 1))
+	cp "$m" "$I/modules/$(printf %02d $n)-$(basename "$m")"
+done <"$CACHE/modules.list"
+cat >"$I/init" <<INIT
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+for m in /modules/*.ko; do insmod \$m || echo "vm: insmod \$m failed"; done
+mount -t 9p -o trans=virtio,version=9p2000.L,ro host /mnt/host
+mount -t tmpfs tmpfs /mnt/rw
+mkdir -p /mnt/rw/upper /mnt/rw/work
+mount -t overlay overlay -o lowerdir=/mnt/host,upperdir=/mnt/rw/upper,workdir=/mnt/rw/work /newroot
+mount -t 9p -o trans=virtio,version=9p2000.L build /newroot$B
+mount --move /dev /newroot/dev
+mount --move /proc /newroot/proc
+mount --move /sys /newroot/sys
+mount -t configfs none /newroot/sys/kernel/config 2>/dev/null
+mount -t tmpfs tmpfs /newroot/tmp
+chroot /newroot /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root TERM=dumb \
+	/bin/bash -c "cd $ROOT && timeout 600 tests/vm/guest.sh $B >$B/vm-guest.log 2>&1; echo \\\$? >$B/vm-guest.status"
+sync
+poweroff -f
+INIT
+chmod +x "$I/init"
+(cd "$I" && find . | cpio -o -H newc --quiet | gzip -1) >"$CACHE/initramfs.cpio.gz"
+
+# the radar log the guest replays onto vcan0 with canplayer
+"$B/tests/tools/gen_radar_log" srr208 40 7 20 >"$B/vm-srr208.log"
+
+ACCEL="-accel tcg,thread=multi -cpu max"
+# KVM only where the CPU really offers it (NOTES: a kvm_pvm host hangs a stock kernel)
+if [ -w /dev/kvm ] && grep -qE 'vmx|svm' /proc/cpuinfo; then ACCEL="-accel kvm -cpu host"; fi
+rm -f "$B/vm-guest.log" "$B/vm-guest.status"
+start=$(date +%s)
+timeout 900 qemu-system-x86_64 $ACCEL -smp 2 -m 1024 -nographic -no-reboot -nodefaults -serial stdio \
+	-kernel "$K/vmlinux" -initrd "$CACHE/initramfs.cpio.gz" \
+	-append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3" \
+	-virtfs local,path=/,mount_tag=host,security_model=none,readonly=on,multidevs=remap \
+	-virtfs local,path="$B",mount_tag=build,security_model=none,multidevs=remap \
+	>"$CACHE/console.log" 2>&1 || true
+echo "vm: guest ran $(($(date +%s) - start)) s (kernel $KVER)"
+if [ ! -f "$B/vm-guest.status" ]; then
+	echo "vm: the guest did not finish; console:"
+	tail -n 30 "$CACHE/console.log"
+	echo "0 passed, 1 failed"
+	exit 1
+fi
+cat "$B/vm-guest.log"
+exit "$(cat "$B/vm-guest.status")"
