@@ -153,6 +153,7 @@ bench: deps-bench
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar
 	$(O)/bench/bench_solve
 	$(O)/bench/bench_radar
+	@$(MAKE) --no-print-directory bench-velodyne
 
 install: all
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(DOCDIR)
@@ -161,5 +162,36 @@ install: all
 
 clean:
 	rm -rf $(O)
+
+# --- Velodyne benchmark ---
+# bench_velodyne: the decoder from memory and from a pcap file, against PCL's
+# HDLGrabber on the same file when pkg-config finds pcl_io (libpcl-dev,
+# installed for the benchmark only). The allocator is wrapped so the bench
+# counts what our code allocates while it decodes.
+DEB_VELO_BENCH_PKGS := libpcl-dev
+VELO_PCL := $(shell $(PKG_CONFIG) --exists pcl_io 2>/dev/null && echo 1)
+VELO_PCL_CFLAGS = $(patsubst -I%,-isystem %,$(shell $(PKG_CONFIG) --cflags-only-I pcl_io 2>/dev/null))
+VELO_PCL_LIBS := -lpcl_io -lpcl_common
+VELO_WRAP := -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
+ifeq ($(VELO_PCL),1)
+VELO_BENCH_OBJS := $(O)/bench/bench_velodyne.o $(O)/bench/bench_velodyne_pcl.o
+$(O)/bench/bench_velodyne_pcl.o: tests/bench/bench_velodyne_pcl.cpp
+	@mkdir -p $(dir $@)
+	$(CXX) $(CPPFLAGS_ALL) $(CXXFLAGS_ALL) $(VELO_PCL_CFLAGS) -c $< -o $@
+else
+VELO_BENCH_OBJS := $(O)/bench/bench_velodyne.o
+endif
+$(O)/bench/bench_velodyne.o: tests/bench/bench_velodyne.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(if $(VELO_PCL),-DHAVE_PCL) -c $< -o $@
+$(O)/bench/bench_velodyne: $(VELO_BENCH_OBJS) $(LIB)
+	$(CXX) $(LDFLAGS_ALL) $(VELO_WRAP) $^ $(if $(VELO_PCL),$(VELO_PCL_LIBS)) $(LDLIBS_ALL) -o $@
+
+.PHONY: deps-bench-velodyne bench-velodyne
+deps-bench-velodyne:
+	@$(MAKE) --no-print-directory deps EXTRA_PKGS="$(DEB_VELO_BENCH_PKGS)"
+bench-velodyne: deps-bench-velodyne
+	@$(MAKE) --no-print-directory all $(O)/bench/bench_velodyne
+	$(O)/bench/bench_velodyne
 
 -include $(wildcard $(O)/src/*.d $(O)/drivers/*.d $(O)/tests/*/*.d)

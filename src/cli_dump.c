@@ -3,8 +3,6 @@
 #include "radalign/dump.h"
 
 #include <getopt.h>
-/* TEMPORARY until dump_lidar.c lands */
-#pragma weak ra_dump_lidar
 #include <stdio.h>
 #include <string.h>
 
@@ -77,7 +75,5 @@ int ra_cli_dump(int argc, char **argv)
 		return ra_dump_can(&o, stdout);
 	}
 	o.source = lidar;
-	if (!ra_dump_lidar)
-		return ra_cli_usage_error("dump", "--lidar is not built yet");
 	return ra_dump_lidar(&o, stdout);
 }

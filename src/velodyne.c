@@ -1,0 +1,448 @@
+/* Velodyne data and position packets. The layout and the timing constants
+ * are the HDL-32E and VLP-16 manuals' (see PROTOCOLS.md §2); the per-laser
+ * azimuth interpolation is the one VeloView's golden outputs require. */
+#include "radalign/velodyne.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+#include <threads.h>
+
+/* HDL-32E: 32 lasers 1.152 µs apart, one firing every 46.08 µs (one block).
+ * VLP-16: 16 lasers 2.304 µs apart, a sequence every 55.296 µs, two
+ * sequences per block (110.592 µs). */
+#define HDL_LASER_US 1.152
+#define HDL_FIRING_US 46.08
+#define VLP_LASER_US 2.304
+#define VLP_SEQUENCE_US 55.296
+#define VLP_FIRING_US 110.592
+#define CENTIDEG_RAD (M_PI / 18000.0)
+
+static const double hdl32_vert[32] = {
+	-30.67, -9.33, -29.33, -8.00, -28.00, -6.67, -26.67, -5.33,
+	-25.33, -4.00, -24.00, -2.67, -22.67, -1.33, -21.33, 0.00,
+	-20.00, 1.33, -18.67, 2.67, -17.33, 4.00, -16.00, 5.33,
+	-14.67, 6.67, -13.33, 8.00, -12.00, 9.33, -10.67, 10.67};
+static const double vlp16_vert[16] = {
+	-15, 1, -13, 3, -11, 5, -9, 7, -7, 9, -5, 11, -3, 13, -1, 15};
+
+/* cos and sin of every 0.01°: HDL-32E laser azimuths are whole hundredths,
+ * so a table lookup is exact, and it is the decoder's hot path. Static and
+ * filled once, so decoders stay small and nothing is allocated. */
+static double trig[RA_VELO_AZIMUTH_UNITS][2];
+static once_flag trig_once = ONCE_FLAG_INIT;
+
+static void trig_fill(void)
+{
+	for (int i = 0; i < RA_VELO_AZIMUTH_UNITS; i++) {
+		trig[i][0] = cos(i * CENTIDEG_RAD);
+		trig[i][1] = sin(i * CENTIDEG_RAD);
+	}
+}
+
+static inline uint16_t le16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
+static inline uint32_t le32(const uint8_t *p)
+{
+	return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+static inline void put16(uint8_t *p, uint16_t v) { p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); }
+static inline void put32(uint8_t *p, uint32_t v)
+{
+	for (int i = 0; i < 4; i++)
+		p[i] = (uint8_t)(v >> (8 * i));
+}
+
+unsigned ra_velo_lasers(enum ra_velo_model m)
+{
+	return m == RA_VELO_HDL32E ? 32 : m == RA_VELO_VLP16 ? 16 : 0;
+}
+
+unsigned ra_velo_ring(enum ra_velo_model m, unsigned channel)
+{
+	return m == RA_VELO_VLP16 ? channel % 16 : channel;
+}
+
+double ra_velo_elevation_deg(enum ra_velo_model m, unsigned laser)
+{
+	if (m == RA_VELO_HDL32E && laser < 32)
+		return hdl32_vert[laser];
+	if (m == RA_VELO_VLP16 && laser < 16)
+		return vlp16_vert[laser];
+	return NAN;
+}
+
+double ra_velo_firing_offset_us(enum ra_velo_model m, bool dual, unsigned block, unsigned channel)
+{
+	/* dual return: the two blocks of a pair come from one firing */
+	unsigned firing = dual ? block / 2 : block;
+	if (m == RA_VELO_VLP16)
+		return firing * VLP_FIRING_US + (channel / 16) * VLP_SEQUENCE_US + (channel % 16) * VLP_LASER_US;
+	return firing * HDL_FIRING_US + channel * HDL_LASER_US;
+}
+
+double ra_velo_packet_period_us(enum ra_velo_model m, bool dual)
+{
+	double firing = m == RA_VELO_VLP16 ? VLP_FIRING_US : HDL_FIRING_US;
+	return firing * (dual ? RA_VELO_BLOCKS / 2 : RA_VELO_BLOCKS);
+}
+
+const char *ra_velo_model_name(enum ra_velo_model m)
+{
+	return m == RA_VELO_HDL32E ? "hdl32e" : m == RA_VELO_VLP16 ? "vlp16" : "auto";
+}
+
+int ra_velo_model_parse(const char *s, enum ra_velo_model *m)
+{
+	if (!s)
+		return -EINVAL;
+	if (!strcmp(s, "hdl32e"))
+		*m = RA_VELO_HDL32E;
+	else if (!strcmp(s, "vlp16"))
+		*m = RA_VELO_VLP16;
+	else if (!strcmp(s, "auto"))
+		*m = RA_VELO_MODEL_AUTO;
+	else
+		return -EINVAL;
+	return 0;
+}
+
+const char *ra_velo_return_name(uint8_t mode)
+{
+	switch (mode) {
+	case RA_VELO_RET_STRONGEST: return "strongest";
+	case RA_VELO_RET_LAST: return "last";
+	case RA_VELO_RET_DUAL: return "dual";
+	default: return "unknown";
+	}
+}
+
+void ra_velo_calib_default(struct ra_velo_calib *c, enum ra_velo_model m)
+{
+	memset(c, 0, sizeof *c);
+	c->dist_lsb_m = RA_VELO_DISTANCE_LSB_M;
+	c->n_lasers = ra_velo_lasers(m);
+	for (unsigned k = 0; k < c->n_lasers; k++)
+		c->laser[k].vert_deg = ra_velo_elevation_deg(m, k);
+}
+
+static int calib_valid(const struct ra_velo_calib *c, unsigned lasers)
+{
+	if (c->n_lasers < lasers || c->n_lasers > RA_VELO_MAX_LASERS)
+		return 0;
+	if (!(c->dist_lsb_m > 0 && c->dist_lsb_m <= 1))
+		return 0;
+	for (unsigned k = 0; k < lasers; k++) {
+		const struct ra_velo_laser_calib *l = &c->laser[k];
+		if (!(fabs(l->vert_deg) <= 90 && fabs(l->rot_deg) <= 360 && fabs(l->dist_m) <= 10 &&
+		      fabs(l->vert_offset_m) <= 10 && fabs(l->horiz_offset_m) <= 10))
+			return 0;
+	}
+	return 1;
+}
+
+static void geom_from(struct ra_velo_decoder *d, enum ra_velo_model m, const struct ra_velo_calib *c)
+{
+	d->dist_lsb_m[m] = c->dist_lsb_m;
+	for (unsigned k = 0; k < ra_velo_lasers(m); k++) {
+		const struct ra_velo_laser_calib *l = &c->laser[k];
+		struct ra_velo_geom *g = &d->geom[m][k];
+		g->cos_vert = cos(l->vert_deg * (M_PI / 180));
+		g->sin_vert = sin(l->vert_deg * (M_PI / 180));
+		g->cos_rot = cos(l->rot_deg * (M_PI / 180));
+		g->sin_rot = sin(l->rot_deg * (M_PI / 180));
+		g->dist_m = l->dist_m;
+		g->vert_offset_m = l->vert_offset_m;
+		g->horiz_offset_m = l->horiz_offset_m;
+	}
+}
+
+void ra_velo_decoder_init(struct ra_velo_decoder *d, enum ra_velo_model model)
+{
+	struct ra_velo_calib c;
+	call_once(&trig_once, trig_fill);
+	memset(d, 0, sizeof *d);
+	d->model = model;
+	for (enum ra_velo_model m = RA_VELO_HDL32E; m <= RA_VELO_VLP16; m++) {
+		ra_velo_calib_default(&c, m);
+		geom_from(d, m, &c);
+	}
+}
+
+int ra_velo_decoder_set_calib(struct ra_velo_decoder *d, enum ra_velo_model m,
+			      const struct ra_velo_calib *c)
+{
+	int used = 0;
+	for (enum ra_velo_model k = RA_VELO_HDL32E; k <= RA_VELO_VLP16; k++) {
+		if ((m == RA_VELO_MODEL_AUTO || m == k) && calib_valid(c, ra_velo_lasers(k))) {
+			geom_from(d, k, c);
+			used++;
+		}
+	}
+	return used ? 0 : -EINVAL;
+}
+
+void ra_velo_decoder_reset(struct ra_velo_decoder *d)
+{
+	d->have_prev = false;
+	d->prev_azimuth = 0;
+}
+
+/* cos and sin of an azimuth in 0.01° that need not be whole: the table at
+ * the whole part, rotated by the remainder (< 0.01°, so two Taylor terms
+ * are exact to double precision). */
+static inline void trig_at(double a, double *c, double *s)
+{
+	int i = (int)a;
+	double e = (a - i) * CENTIDEG_RAD, ce = 1 - 0.5 * e * e, se = e - e * e * e / 6;
+	if (i >= RA_VELO_AZIMUTH_UNITS)
+		i -= RA_VELO_AZIMUTH_UNITS;
+	*c = trig[i][0] * ce - trig[i][1] * se;
+	*s = trig[i][1] * ce + trig[i][0] * se;
+}
+
+static inline void emit(struct ra_velo_point *p, const struct ra_velo_geom *g, double lsb, unsigned raw,
+			double ca, double sa)
+{
+	double r = raw * lsb + g->dist_m;
+	/* azimuth minus the laser's rotational correction */
+	double c = ca * g->cos_rot + sa * g->sin_rot, s = sa * g->cos_rot - ca * g->sin_rot;
+	double xy = r * g->cos_vert - g->vert_offset_m * g->sin_vert;
+	p->x = (float)(xy * s - g->horiz_offset_m * c);
+	p->y = (float)(xy * c + g->horiz_offset_m * s);
+	p->z = (float)(r * g->sin_vert + g->vert_offset_m * g->cos_vert);
+	p->distance = (float)r;
+}
+
+int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
+		   struct ra_velo_point *pts, size_t cap, struct ra_velo_packet_info *info)
+{
+	if (cap < RA_VELO_MAX_POINTS)
+		return -ENOBUFS;
+	if (len != RA_VELO_PACKET_LEN) {
+		d->stats.bad_length++;
+		return -EMSGSIZE;
+	}
+	uint8_t mode = buf[1204], product = buf[1205];
+	enum ra_velo_model m = d->model;
+	if (m == RA_VELO_MODEL_AUTO) {
+		if (product == RA_VELO_PRODUCT_HDL32E) {
+			m = RA_VELO_HDL32E;
+		} else if (product == RA_VELO_PRODUCT_VLP16) {
+			m = RA_VELO_VLP16;
+		} else {
+			d->stats.unknown_product++;
+			return -EPROTONOSUPPORT;
+		}
+	}
+	if (mode != RA_VELO_RET_STRONGEST && mode != RA_VELO_RET_LAST && mode != RA_VELO_RET_DUAL) {
+		d->stats.bad_return_mode++;
+		return -EPROTONOSUPPORT;
+	}
+	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
+		if (le16(buf + 100 * i) != RA_VELO_BLOCK_FLAG) {
+			d->stats.bad_flag++;
+			return -EBADMSG;
+		}
+	}
+	uint16_t az[RA_VELO_BLOCKS];
+	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
+		az[i] = le16(buf + 100 * i + 2);
+		if (az[i] > RA_VELO_AZIMUTH_UNITS) { /* 36000 does occur: it is 0° */
+			d->stats.bad_azimuth++;
+			return -EBADMSG;
+		}
+	}
+
+	/* The packet is good from here on: update the state. */
+	const bool dual = mode == RA_VELO_RET_DUAL;
+	const int step = dual ? 2 : 1;
+	/* rotation between this firing and the next; the last firing of the
+	 * packet reuses the one before it */
+	unsigned delta[RA_VELO_BLOCKS];
+	for (int i = 0; i < RA_VELO_BLOCKS; i++)
+		delta[i] = i + step < RA_VELO_BLOCKS
+				   ? (unsigned)(az[i + step] + RA_VELO_AZIMUTH_UNITS - az[i]) % RA_VELO_AZIMUTH_UNITS
+				   : delta[i - step];
+
+	info->timestamp_us = le32(buf + 1200);
+	info->model = m;
+	info->return_mode = mode;
+	info->product = product;
+	info->new_revolution = 0;
+	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
+		if (d->have_prev && az[i] < d->prev_azimuth) {
+			info->new_revolution |= (uint16_t)(1u << i);
+			d->stats.revolutions++;
+		}
+		d->have_prev = true;
+		d->prev_azimuth = az[i];
+		info->azimuth[i] = az[i];
+	}
+
+	const double ts = info->timestamp_us, lsb = d->dist_lsb_m[m];
+	const struct ra_velo_geom *geom = d->geom[m];
+	unsigned n = 0, zeros = 0;
+	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
+		const uint8_t *b = buf + 100 * i + 4;
+		const uint8_t ret = dual ? (i % 2 ? RA_VELO_RET_STRONGEST : RA_VELO_RET_LAST) : mode;
+		info->block_start[i] = (uint16_t)n;
+		for (unsigned k = 0; k < RA_VELO_CHANNELS; k++, b += 3) {
+			unsigned raw = le16(b);
+			if (raw == 0) {
+				zeros++;
+				continue;
+			}
+			struct ra_velo_point *p = &pts[n++];
+			double ca, sa, a;
+			unsigned ring;
+			if (m == RA_VELO_HDL32E) {
+				/* laser k fires k·1.152 µs into a 46.08 µs firing,
+				 * k/40 of the way to the next block; rounded to the
+				 * sensor's 0.01°, ties to even (VeloView's golden
+				 * frame 8 point 1 has a tie that must go down) */
+				unsigned q = delta[i] * k, ai = q / 40, rem = q % 40;
+				ai += 2 * rem > 40 || (2 * rem == 40 && (ai & 1));
+				ai += az[i];
+				if (ai >= RA_VELO_AZIMUTH_UNITS)
+					ai -= RA_VELO_AZIMUTH_UNITS;
+				ca = trig[ai][0];
+				sa = trig[ai][1];
+				a = ai;
+				ring = k;
+			} else {
+				unsigned seq = k / 16;
+				ring = k % 16;
+				a = az[i] + delta[i] * ((seq * VLP_SEQUENCE_US + ring * VLP_LASER_US) / VLP_FIRING_US);
+				if (a >= RA_VELO_AZIMUTH_UNITS)
+					a -= RA_VELO_AZIMUTH_UNITS;
+				trig_at(a, &ca, &sa);
+			}
+			emit(p, &geom[ring], lsb, raw, ca, sa);
+			p->intensity = b[2];
+			p->ring = (uint8_t)ring;
+			p->ret = ret;
+			p->block = (uint8_t)i;
+			p->azimuth = (float)(a / 100);
+			p->time_us = ts + ra_velo_firing_offset_us(m, dual, (unsigned)i, k);
+		}
+	}
+	info->block_start[RA_VELO_BLOCKS] = (uint16_t)n;
+	info->n_points = (uint16_t)n;
+	d->stats.packets++;
+	d->stats.points += n;
+	d->stats.no_returns += zeros;
+	return (int)n;
+}
+
+int ra_velo_parse_raw(const uint8_t *buf, size_t len, struct ra_velo_raw *r)
+{
+	if (len != RA_VELO_PACKET_LEN)
+		return -EMSGSIZE;
+	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
+		const uint8_t *b = buf + 100 * i;
+		struct ra_velo_block *o = &r->block[i];
+		if (le16(b) != RA_VELO_BLOCK_FLAG)
+			return -EBADMSG;
+		o->azimuth = le16(b + 2);
+		if (o->azimuth > RA_VELO_AZIMUTH_UNITS)
+			return -EBADMSG;
+		for (int k = 0; k < RA_VELO_CHANNELS; k++) {
+			o->distance[k] = le16(b + 4 + 3 * k);
+			o->intensity[k] = b[6 + 3 * k];
+		}
+	}
+	r->timestamp_us = le32(buf + 1200);
+	r->return_mode = buf[1204];
+	r->product = buf[1205];
+	return 0;
+}
+
+int ra_velo_encode(const struct ra_velo_raw *r, uint8_t *buf, size_t cap)
+{
+	if (cap < RA_VELO_PACKET_LEN)
+		return -ENOBUFS;
+	if (r->timestamp_us >= RA_VELO_US_PER_HOUR)
+		return -EINVAL;
+	for (int i = 0; i < RA_VELO_BLOCKS; i++)
+		if (r->block[i].azimuth > RA_VELO_AZIMUTH_UNITS)
+			return -EINVAL;
+	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
+		uint8_t *b = buf + 100 * i;
+		const struct ra_velo_block *o = &r->block[i];
+		put16(b, RA_VELO_BLOCK_FLAG);
+		put16(b + 2, o->azimuth);
+		for (int k = 0; k < RA_VELO_CHANNELS; k++) {
+			put16(b + 4 + 3 * k, o->distance[k]);
+			b[6 + 3 * k] = o->intensity[k];
+		}
+	}
+	put32(buf + 1200, r->timestamp_us);
+	buf[1204] = r->return_mode;
+	buf[1205] = r->product;
+	return RA_VELO_PACKET_LEN;
+}
+
+uint16_t ra_velo_distance_raw(double metres)
+{
+	if (!(metres > 0))
+		return 0;
+	double v = metres / RA_VELO_DISTANCE_LSB_M + 0.5;
+	return v < 65536 ? (uint16_t)v : 0;
+}
+
+int ra_velo_parse_position(const uint8_t *buf, size_t len, struct ra_velo_position *p)
+{
+	if (len != RA_VELO_POSITION_LEN)
+		return -EMSGSIZE;
+	p->timestamp_us = le32(buf + 198);
+	p->pps = buf[202];
+	size_t n = 0;
+	while (n < sizeof p->nmea - 1 && 206 + n < len && buf[206 + n] >= 0x20 && buf[206 + n] < 0x7f) {
+		p->nmea[n] = (char)buf[206 + n];
+		n++;
+	}
+	p->nmea[n] = 0;
+	return 0;
+}
+
+int ra_velo_data_timestamp(const uint8_t *buf, size_t len, uint32_t *ts)
+{
+	if (len != RA_VELO_PACKET_LEN || le16(buf) != RA_VELO_BLOCK_FLAG)
+		return -EINVAL;
+	*ts = le32(buf + 1200);
+	return 0;
+}
+
+/* Gaps shorter than any supported model's packet period (HDL-32E dual,
+ * 276 µs) are anomalies, not a period to learn; a jump back of more than a
+ * second is a clock reset, not a late packet. */
+#define GAP_MIN_PERIOD_US 200u
+#define GAP_RESYNC_US 1000000u
+
+uint64_t ra_velo_gap_update(struct ra_velo_gap *g, uint32_t ts)
+{
+	if (!g->have) {
+		g->have = true;
+		g->last_us = ts;
+		return 0;
+	}
+	/* timestamps count µs since the top of the hour: differences wrap there */
+	uint64_t gap = ((uint64_t)ts + RA_VELO_US_PER_HOUR - g->last_us) % RA_VELO_US_PER_HOUR;
+	if (gap > RA_VELO_US_PER_HOUR / 2) {
+		g->reordered++;
+		if (RA_VELO_US_PER_HOUR - gap > GAP_RESYNC_US)
+			g->last_us = ts;
+		return 0;
+	}
+	if (gap < GAP_MIN_PERIOD_US) {
+		g->reordered++;
+		return 0;
+	}
+	g->last_us = ts;
+	if (!g->period_us || gap < g->period_us)
+		g->period_us = (uint32_t)gap;
+	uint64_t periods = (gap + g->period_us / 2) / g->period_us;
+	uint64_t lost = periods > 1 ? periods - 1 : 0;
+	g->lost += lost;
+	return lost;
+}
