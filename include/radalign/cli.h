@@ -10,6 +10,7 @@ enum { RA_EXIT_OK = 0, RA_EXIT_FAIL = 1, RA_EXIT_USAGE = 2 };
 int ra_cli_solve(int argc, char **argv);
 int ra_cli_fim(int argc, char **argv);
 int ra_cli_dump(int argc, char **argv);
+int ra_cli_simulate(int argc, char **argv);
 
 /* Helpers shared by the subcommands. */
 int ra_cli_parse_double(const char *s, double *v);

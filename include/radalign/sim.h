@@ -1,0 +1,117 @@
+/* The workshop-session simulator: a world (ground, walls, clutter, people),
+ * the calibration target moved through the paper's session protocol, a drive
+ * for the ground-plane step, and the sensors mounted on the vehicle. It
+ * writes what the real sensors would put on the wire (a candump log of the
+ * radar, a pcap of HDL-32E packets) and the truth beside it.
+ *
+ * Frames: world W (z up, ground through the origin); vehicle V (x forward,
+ * y left, z up, on the ground); each sensor S mounted in V as
+ * x_V = Rz(yaw)·Ry(pitch)·Rx(roll)·x_S + pos. The radar frame has x along
+ * the boresight; the LiDAR frame is the Velodyne's own (y forward at
+ * azimuth 0, azimuth clockwise). */
+#ifndef RADALIGN_SIM_H
+#define RADALIGN_SIM_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radalign/target.h"
+
+#define RA_SIM_MAX_BOXES 16
+#define RA_SIM_MAX_PEOPLE 4
+
+struct ra_mount {
+	double pos[3];
+	double roll_deg, pitch_deg, yaw_deg;
+};
+
+/* A box: walls are thin ones. */
+struct ra_sim_box {
+	double center[3], size[3], yaw_deg;
+	double rcs_dbsm;      /* its radar return */
+	unsigned intensity;   /* LiDAR intensity 0..255 */
+};
+
+/* Someone walking through, back and forth between two points. */
+struct ra_sim_person {
+	double from[2], to[2];
+	double speed_mps;
+};
+
+struct ra_scenario {
+	uint64_t seed;
+	double start_time_s;         /* epoch seconds of t = 0 */
+	/* ground */
+	double slope_deg;            /* rising along +x of the world */
+	double roughness_m;          /* amplitude of the unevenness */
+	double roughness_wavelength_m;
+	unsigned n_boxes, n_people;
+	struct ra_sim_box box[RA_SIM_MAX_BOXES];
+	struct ra_sim_person person[RA_SIM_MAX_PEOPLE];
+	struct ra_target target;
+	/* the session: heights × positions, each pose held rest_s after move_s */
+	unsigned heights, positions_per_height;
+	double height_min_m, height_max_m;    /* reflector above the ground */
+	double range_min_m, range_max_m, azimuth_max_deg;
+	double rest_s, move_s;
+	/* the drive */
+	double drive_s, drive_speed_mps, drive_pitch_deg, drive_roll_deg, drive_period_s;
+	/* sensors */
+	struct ra_mount radar_mount, lidar_mount;
+	char radar_layout[48];
+	double radar_rate_hz;
+	double range_sigma_m, azimuth_sigma_deg, rcs_sigma_db;
+	double rcs_c0_dbsm, rcs_c2;  /* the radar's RCS–elevation curve c2·ψ² + c0 */
+	double detect_threshold_dbsm; /* returns weaker than this are not reported */
+	double detect_probability;
+	double range_bias_m;
+	double cycle_drop_probability;
+	double clutter_per_cycle;    /* mean wall/clutter detections per cycle */
+	double ghost_probability;    /* a multipath ghost of the reflector at twice its range */
+	bool stand_visible;          /* the Delphi effect */
+	double stand_visible_range_m;
+	double lidar_rate_hz;
+	double lidar_range_sigma_m;
+	double lidar_dropout;        /* probability a return is missing */
+};
+
+/* The defaults: the paper's Continental case (radar pitched 4.8°, roll −0.8°),
+ * an SRR208 at 20 Hz, an HDL-32E at 10 Hz, 17 heights, a 2-minute drive. */
+void ra_scenario_default(struct ra_scenario *s);
+
+/* From JSON over the defaults. -EINVAL and "PATH: reason" in err. */
+int ra_scenario_from_json(const char *json, struct ra_scenario *s, char *err, size_t errlen);
+
+/* Rigid transform x_to = R·x_from + t. */
+struct ra_pose {
+	double R[9], t[3];
+};
+
+void ra_mount_pose(const struct ra_mount *m, struct ra_pose *p);
+void ra_pose_apply(const struct ra_pose *p, const double *x, double *y);
+void ra_pose_compose(const struct ra_pose *a, const struct ra_pose *b, struct ra_pose *ab); /* a∘b */
+void ra_pose_inverse(const struct ra_pose *p, struct ra_pose *inv);
+
+/* The session timeline. */
+enum ra_sim_phase { RA_SIM_MOVING, RA_SIM_REST, RA_SIM_DRIVE, RA_SIM_END };
+
+struct ra_sim_state {
+	enum ra_sim_phase phase;
+	int pose_index;             /* target pose, -1 during the drive */
+	double target_pos[3];       /* reflector origin, world */
+	double target_yaw;          /* of the target's x axis, world, rad */
+	struct ra_pose vehicle;     /* V → W */
+};
+
+double ra_sim_duration(const struct ra_scenario *s);
+unsigned ra_sim_pose_count(const struct ra_scenario *s);
+void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state *st);
+
+/* Run the whole session into DIR: radar.log, lidar.pcap, truth.json.
+ * progress (may be NULL) is called now and then with the fraction done.
+ * Returns 0 or a negative errno with a message in err. */
+int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(double done, void *ctx),
+		void *ctx, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,101 @@
+/* radalign simulate: a workshop session from a scenario file. */
+#include "radalign/cli.h"
+#include "radalign/sim.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+static const char sim_help[] =
+	"usage: radalign simulate [--scenario FILE.json] --out DIR [--seed S] [--quiet]\n"
+	"  --scenario FILE  the world, the session and the sensors (default: the built-in workshop)\n"
+	"  --out DIR        writes DIR/radar.log (candump -l), DIR/lidar.pcap (HDL-32E), DIR/truth.json\n"
+	"  --seed S         overrides the scenario's seed (same seed, same bytes)\n"
+	"  --quiet          no progress line\n";
+
+static void progress(double done, void *ctx)
+{
+	time_t *last = ctx;
+	time_t now = time(NULL);
+	if (now == *last && done < 1.0)
+		return;
+	*last = now;
+	fprintf(stderr, "\rradalign simulate: %3.0f%%", done * 100.0);
+	if (done >= 1.0)
+		fputc('\n', stderr);
+}
+
+int ra_cli_simulate(int argc, char **argv)
+{
+	static const struct option opts[] = {{"scenario", required_argument, 0, 's'}, {"out", required_argument, 0, 'o'},
+					     {"seed", required_argument, 0, 'e'},     {"quiet", no_argument, 0, 'q'},
+					     {"help", no_argument, 0, 'h'},          {0, 0, 0, 0}};
+	const char *scen = NULL, *out = NULL;
+	unsigned long long seed = 0;
+	bool have_seed = false, quiet = false;
+	int c;
+	optind = 1;
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+		switch (c) {
+		case 's': scen = optarg; break;
+		case 'o': out = optarg; break;
+		case 'e':
+			if (ra_cli_parse_u64(optarg, &seed))
+				return ra_cli_usage_error("simulate", "--seed: expected a non-negative integer, got '%s'", optarg);
+			have_seed = true;
+			break;
+		case 'q': quiet = true; break;
+		case 'h': fputs(sim_help, stdout); return RA_EXIT_OK;
+		default: return ra_cli_usage_error("simulate", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
+		}
+	}
+	if (optind < argc)
+		return ra_cli_usage_error("simulate", "unexpected argument '%s'", argv[optind]);
+	if (!out)
+		return ra_cli_usage_error("simulate", "--out DIR is required");
+
+	struct ra_scenario s;
+	char err[512];
+	ra_scenario_default(&s);
+	if (scen) {
+		FILE *f = fopen(scen, "r");
+		if (!f) {
+			fprintf(stderr, "radalign simulate: %s: %s\n", scen, strerror(errno));
+			return RA_EXIT_USAGE;
+		}
+		static char buf[1 << 20];
+		size_t n = fread(buf, 1, sizeof buf - 1, f);
+		int big = !feof(f);
+		fclose(f);
+		buf[n] = 0;
+		if (big) {
+			fprintf(stderr, "radalign simulate: %s: larger than 1 MiB\n", scen);
+			return RA_EXIT_USAGE;
+		}
+		if (ra_scenario_from_json(buf, &s, err, sizeof err)) {
+			fprintf(stderr, "radalign simulate: %s: %s\n", scen, err);
+			return RA_EXIT_USAGE;
+		}
+	}
+	if (have_seed)
+		s.seed = seed;
+	if (mkdir(out, 0777) && errno != EEXIST) {
+		fprintf(stderr, "radalign simulate: %s: %s\n", out, strerror(errno));
+		return RA_EXIT_USAGE;
+	}
+	time_t last = 0;
+	int rc = ra_simulate(&s, out, quiet ? NULL : progress, &last, err, sizeof err);
+	if (rc) {
+		fprintf(stderr, "radalign simulate: %s\n", err);
+		return RA_EXIT_FAIL;
+	}
+	if (!quiet)
+		fprintf(stderr, "radalign simulate: %.0f s session (%u target poses, %.0f s drive) written to %s\n",
+			ra_sim_duration(&s), ra_sim_pose_count(&s), s.drive_s, out);
+	return RA_EXIT_OK;
+}

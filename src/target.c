@@ -1,0 +1,91 @@
+#include "radalign/target.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+void ra_target_default(struct ra_target *t)
+{
+	t->height_m = 0.65;
+	t->base_m = 0.75;
+	t->triangle_offset_x = 0.05;
+	t->triangle_center_z = 0.0;
+	t->reflector_edge_m = 0.32;
+	t->pattern_rows = 3;
+	t->pattern_cols = 4;
+	t->square_m = 0.06;
+	t->stand_radius_m = 0.02;
+	t->stand_rcs_dbsm = -10.0;
+}
+
+void ra_target_triangle(const struct ra_target *t, double v[3][3])
+{
+	/* centroid a third of the height above the base */
+	double zc = t->triangle_center_z, x = t->triangle_offset_x;
+	v[0][0] = x, v[0][1] = 0.0, v[0][2] = zc + 2.0 * t->height_m / 3.0;
+	v[1][0] = x, v[1][1] = t->base_m / 2.0, v[1][2] = zc - t->height_m / 3.0;
+	v[2][0] = x, v[2][1] = -t->base_m / 2.0, v[2][2] = zc - t->height_m / 3.0;
+}
+
+static int num(const cJSON *j, const char *where, const char *key, double lo, double hi, double *v, char *err,
+	       size_t len)
+{
+	const cJSON *x = cJSON_GetObjectItemCaseSensitive(j, key);
+	if (!x)
+		return 0;
+	if (!cJSON_IsNumber(x) || !(x->valuedouble >= lo && x->valuedouble <= hi)) {
+		snprintf(err, len, "%s.%s: expected a number in [%g, %g]", where, key, lo, hi);
+		return -EINVAL;
+	}
+	*v = x->valuedouble;
+	return 0;
+}
+
+int ra_target_from_json(const cJSON *j, const char *where, struct ra_target *t, char *err, size_t len)
+{
+	static const char *const keys[] = {"height_m", "base_m", "triangle_offset_x", "triangle_center_z",
+					   "reflector_edge_m", "pattern_rows", "pattern_cols", "square_m",
+					   "stand_radius_m", "stand_rcs_dbsm"};
+	if (!cJSON_IsObject(j)) {
+		snprintf(err, len, "%s: expected an object", where);
+		return -EINVAL;
+	}
+	for (const cJSON *k = j->child; k; k = k->next) {
+		size_t i;
+		for (i = 0; i < sizeof keys / sizeof keys[0] && strcmp(k->string, keys[i]); i++)
+			;
+		if (i == sizeof keys / sizeof keys[0]) {
+			snprintf(err, len, "%s.%s: unknown key", where, k->string);
+			return -EINVAL;
+		}
+	}
+	double rows = t->pattern_rows, cols = t->pattern_cols;
+	if (num(j, where, "height_m", 0.1, 3, &t->height_m, err, len) ||
+	    num(j, where, "base_m", 0.1, 3, &t->base_m, err, len) ||
+	    num(j, where, "triangle_offset_x", -1, 1, &t->triangle_offset_x, err, len) ||
+	    num(j, where, "triangle_center_z", -2, 2, &t->triangle_center_z, err, len) ||
+	    num(j, where, "reflector_edge_m", 0.02, 2, &t->reflector_edge_m, err, len) ||
+	    num(j, where, "pattern_rows", 2, 32, &rows, err, len) || num(j, where, "pattern_cols", 2, 32, &cols, err, len) ||
+	    num(j, where, "square_m", 0.01, 1, &t->square_m, err, len) ||
+	    num(j, where, "stand_radius_m", 0.001, 0.5, &t->stand_radius_m, err, len) ||
+	    num(j, where, "stand_rcs_dbsm", -60, 40, &t->stand_rcs_dbsm, err, len))
+		return -EINVAL;
+	if (rows != floor(rows) || cols != floor(cols)) {
+		snprintf(err, len, "%s.pattern_rows/pattern_cols: expected whole numbers", where);
+		return -EINVAL;
+	}
+	t->pattern_rows = (unsigned)rows;
+	t->pattern_cols = (unsigned)cols;
+	/* the pattern must fit inside the triangle: its top corners lie on the sides */
+	double half_w = t->pattern_cols * t->square_m / 2.0, half_h = t->pattern_rows * t->square_m / 2.0;
+	double top = half_h + t->height_m / 3.0; /* from the base up to the pattern's top edge */
+	double width_at_top = t->base_m * (1.0 - top / t->height_m);
+	if (top >= t->height_m || half_w > width_at_top / 2.0) {
+		snprintf(err, len, "%s: a %ux%u pattern of %g m squares does not fit the %g x %g m triangle", where,
+			 t->pattern_rows, t->pattern_cols, t->square_m, t->base_m, t->height_m);
+		return -EINVAL;
+	}
+	return 0;
+}

@@ -1,0 +1,261 @@
+/* The simulator: scenario errors, determinism, and that what it writes
+ * decodes through radalign's own decoders into what the truth says: the
+ * target detections listed in the truth are in the radar stream where the
+ * truth puts them, their RCS against the true elevation follows the curve,
+ * and the LiDAR sees the target's triangle where the reflector is. */
+#include "harness.h"
+
+#include "radalign/can_drivers.h"
+#include "radalign/lidar_source.h"
+#include "radalign/radar.h"
+#include "radalign/sim.h"
+#include "radalign/velodyne.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#define DEG (M_PI / 180.0)
+
+static const char small[] = "{\"seed\": 5, \"session\": {\"heights\": 4, \"positions_per_height\": 2, \"height_min_m\": 0.3,"
+			    " \"height_max_m\": 1.0, \"rest_s\": 1.5, \"move_s\": 0.5}, \"drive\": {\"duration_s\": 3}}";
+
+static char *slurp(const char *path, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	if (!f)
+		return NULL;
+	fseek(f, 0, SEEK_END);
+	long n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	char *b = malloc((size_t)n + 1);
+	if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
+		free(b);
+		b = NULL;
+	}
+	fclose(f);
+	if (b)
+		b[n] = 0;
+	if (len)
+		*len = (size_t)n;
+	return b;
+}
+
+static void test_errors(void)
+{
+	struct {
+		const char *json, *want;
+	} bad[] = {
+		{"{", "not valid JSON"},
+		{"{\"sesion\": {}}", "scenario.sesion: unknown key"},
+		{"{\"session\": {\"heights\": \"17\"}}", "session.heights: expected a number"},
+		{"{\"session\": {\"heights\": 0}}", "session.heights: 0 is out of range [1, 64]"},
+		{"{\"radar\": {\"mount\": {\"position_m\": [1, 2]}}}", "radar.mount.position_m: expected a list of 3 numbers"},
+		{"{\"radar\": {\"layout\": \"srr209\"}}", "radar.layout: expected a shipped layout"},
+		{"{\"objects\": [{\"center_m\": [1, 2, 3], \"size_m\": [1, 0, 1]}]}", "objects[0].size_m: sizes must be positive"},
+		{"{\"target\": {\"pattern_cols\": 12}}", "target: a 3x12 pattern"},
+		{"{\"lidar\": {\"model\": \"vlp16\"}}", "lidar.model: only \"hdl32e\" is simulated"},
+	};
+	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+		struct ra_scenario s;
+		char err[256] = "";
+		ra_scenario_default(&s);
+		CHECK(ra_scenario_from_json(bad[i].json, &s, err, sizeof err) == -EINVAL, "case %zu refused", i);
+		CHECK(strstr(err, bad[i].want) != NULL, "case %zu: '%s' lacks '%s'", i, err, bad[i].want);
+	}
+}
+
+static int run(const char *dir, uint64_t seed, struct ra_scenario *s)
+{
+	char err[256];
+	ra_scenario_default(s);
+	CHECK(ra_scenario_from_json(small, s, err, sizeof err) == 0, "small scenario: %s", err);
+	s->seed = seed;
+	mkdir(dir, 0777);
+	int rc = ra_simulate(s, dir, NULL, NULL, err, sizeof err);
+	CHECK(rc == 0, "simulate: %s", err);
+	return rc;
+}
+
+static void test_determinism(void)
+{
+	struct ra_scenario s;
+	run("build-test-sim-a", 5, &s);
+	run("build-test-sim-b", 5, &s);
+	run("build-test-sim-c", 6, &s);
+	const char *files[] = {"radar.log", "lidar.pcap", "truth.json"};
+	for (int i = 0; i < 3; i++) {
+		char pa[64], pb[64], pc[64];
+		size_t la, lb, lc;
+		snprintf(pa, sizeof pa, "build-test-sim-a/%s", files[i]);
+		snprintf(pb, sizeof pb, "build-test-sim-b/%s", files[i]);
+		snprintf(pc, sizeof pc, "build-test-sim-c/%s", files[i]);
+		char *a = slurp(pa, &la), *b = slurp(pb, &lb), *c = slurp(pc, &lc);
+		CHECK(a && b && c, "%s written", files[i]);
+		if (a && b && c) {
+			CHECK(la == lb && memcmp(a, b, la) == 0, "%s: same seed, same bytes", files[i]);
+			CHECK(la != lc || memcmp(a, c, la) != 0, "%s: another seed, other bytes", files[i]);
+		}
+		free(a), free(b), free(c);
+	}
+}
+
+/* The truth's target detections against the decoded radar stream. */
+static void test_radar_truth(void)
+{
+	size_t len;
+	char *text = slurp("build-test-sim-a/truth.json", &len);
+	cJSON *truth = text ? cJSON_Parse(text) : NULL;
+	free(text);
+	CHECK(truth != NULL, "truth.json parses");
+	if (!truth)
+		return;
+	const cJSON *dets = cJSON_GetObjectItem(truth, "target_detections");
+	int ndet = cJSON_GetArraySize(dets);
+	CHECK(ndet > 100, "%d target detections in the truth", ndet);
+
+	static struct ra_radar_decoder dec;
+	static struct ra_radar_cycle cyc;
+	struct ra_can_source src;
+	struct ra_candump_opts o = {0};
+	struct ra_can_frame f;
+	char err[128];
+	CHECK(ra_candump_open(&src, "build-test-sim-a/radar.log", &o) == 0, "open radar.log");
+	CHECK(ra_radar_decoder_init(&dec, ra_radar_layout_builtin("srr208"), 0, err, sizeof err) == 0, "%s", err);
+	int i = 0, found = 0, cycles = 0, incomplete = 0;
+	double worst_r = 0, worst_a = 0;
+	/* least squares of RCS = c2·ψ² + c0 over the detections well inside the beam */
+	double s00 = 0, s01 = 0, s11 = 0, b0 = 0, b1 = 0;
+	int nfit = 0;
+	for (int more = 1; more;) {
+		int got;
+		if (src.ops->read(&src, &f) == 0) {
+			got = ra_radar_decode(&dec, &f, &cyc);
+		} else {
+			got = ra_radar_flush(&dec, &cyc);
+			more = 0;
+		}
+		if (got != 1)
+			continue;
+		cycles++;
+		incomplete += !cyc.complete;
+		double t = cyc.t_ns / 1e9;
+		while (i < ndet && cJSON_GetObjectItem(cJSON_GetArrayItem(dets, i), "t")->valuedouble < t - 1e-6)
+			i++;
+		if (i >= ndet)
+			continue;
+		const cJSON *d = cJSON_GetArrayItem(dets, i);
+		if (fabs(cJSON_GetObjectItem(d, "t")->valuedouble - t) > 1e-6)
+			continue;
+		unsigned key = (unsigned)cJSON_GetObjectItem(d, "key")->valuedouble;
+		for (unsigned k = 0; k < cyc.n; k++) {
+			if (cyc.det[k].key != key)
+				continue;
+			found++;
+			double dr = fabs(cyc.det[k].v[RA_F_RANGE] - cJSON_GetObjectItem(d, "range_m")->valuedouble);
+			double da = fabs(cyc.det[k].v[RA_F_AZIMUTH] / DEG - cJSON_GetObjectItem(d, "azimuth_deg")->valuedouble);
+			worst_r = fmax(worst_r, dr);
+			worst_a = fmax(worst_a, da);
+			double el = cJSON_GetObjectItem(d, "elevation_deg")->valuedouble;
+			if (fabs(el) < 8) {
+				double x = el * el, y = cyc.det[k].v[RA_F_RCS];
+				s00 += 1, s01 += x, s11 += x * x, b0 += y, b1 += x * y;
+				nfit++;
+			}
+		}
+		i++;
+	}
+	src.ops->close(&src);
+	printf("radar: %d cycles (%d incomplete), %d of %d truth detections found, worst range error %.3f m, "
+	       "azimuth %.2f deg\n", cycles, incomplete, found, ndet, worst_r, worst_a);
+	CHECK(incomplete == 0, "incomplete cycles %d", incomplete);
+	CHECK(found == ndet, "every target detection of the truth is in the stream: %d of %d", found, ndet);
+	/* noise 0.05 m / 0.5° (5 σ) plus the SRR208's 0.2 m and 2° steps */
+	CHECK(worst_r < 5 * 0.05 + 0.1, "range error %.3f m", worst_r);
+	CHECK(worst_a < 5 * 0.5 + 1.0, "azimuth error %.2f deg", worst_a);
+	double det = s00 * s11 - s01 * s01;
+	double c0 = (b0 * s11 - b1 * s01) / det, c2 = (s00 * b1 - s01 * b0) / det;
+	double t0 = cJSON_GetObjectItem(cJSON_GetObjectItem(truth, "rcs_curve"), "c0_dbsm")->valuedouble;
+	double t2 = cJSON_GetObjectItem(cJSON_GetObjectItem(truth, "rcs_curve"), "c2_dbsm_per_deg2")->valuedouble;
+	printf("RCS curve from %d detections: c0 %.2f (truth %.2f) dBsm, c2 %.4f (truth %.4f)\n", nfit, c0, t0, c2, t2);
+	CHECK(nfit > 50, "detections for the fit: %d", nfit);
+	CHECK(fabs(c0 - t0) < 0.4, "c0 %.2f vs %.2f", c0, t0);
+	CHECK(fabs(c2 - t2) < 0.02, "c2 %.4f vs %.4f", c2, t2);
+	cJSON_Delete(truth);
+}
+
+/* The LiDAR sees the triangle around the reflector during a rest. */
+static void test_lidar_truth(void)
+{
+	size_t len;
+	char *text = slurp("build-test-sim-a/truth.json", &len), err[256];
+	cJSON *truth = text ? cJSON_Parse(text) : NULL;
+	free(text);
+	if (!truth)
+		return;
+	const cJSON *pose = cJSON_GetArrayItem(cJSON_GetObjectItem(truth, "target_poses"), 2);
+	double t0 = cJSON_GetObjectItem(pose, "rest_start")->valuedouble + 0.2;
+	double t1 = t0 + 0.1; /* one revolution at 10 Hz */
+	double refl[3];
+	for (int k = 0; k < 3; k++)
+		refl[k] = cJSON_GetArrayItem(cJSON_GetObjectItem(pose, "reflector_lidar_m"), k)->valuedouble;
+	double packets_truth = cJSON_GetObjectItem(cJSON_GetObjectItem(truth, "counts"), "lidar_packets")->valuedouble;
+	double duration = cJSON_GetObjectItem(truth, "duration_s")->valuedouble;
+
+	struct ra_lidar_source src;
+	struct ra_pcap_opts po = {.dst_port = 2368};
+	static struct ra_velo_decoder dec;
+	static struct ra_velo_point pts[RA_VELO_MAX_POINTS];
+	static struct ra_lidar_packet p;
+	struct ra_velo_packet_info info;
+	CHECK(ra_pcap_open(&src, "build-test-sim-a/lidar.pcap", &po, err, sizeof err) == 0, "open pcap: %s", err);
+	ra_velo_decoder_init(&dec, RA_VELO_MODEL_AUTO);
+	unsigned long packets = 0, near = 0, revs = 0, bad = 0;
+	double sum_off = 0;
+	while (src.ops->read(&src, &p) == 0) {
+		int n = ra_velo_decode(&dec, p.data, p.len, pts, RA_VELO_MAX_POINTS, &info);
+		if (n < 0) {
+			bad++;
+			continue;
+		}
+		packets++;
+		revs += (unsigned)__builtin_popcount(info.new_revolution);
+		double t = p.t_ns / 1e9;
+		if (t < t0 || t > t1)
+			continue;
+		for (int i = 0; i < n; i++) {
+			double dx = pts[i].x - refl[0], dy = pts[i].y - refl[1], dz = pts[i].z - refl[2];
+			double d = sqrt(dx * dx + dy * dy + dz * dz);
+			if (d < 0.5) {
+				near++;
+				sum_off += d;
+			}
+		}
+	}
+	src.ops->close(&src);
+	printf("lidar: %lu packets (truth %.0f), %lu revolutions in %.1f s, %lu points within 0.5 m of the reflector\n",
+	       packets, packets_truth, revs, duration, near);
+	CHECK(bad == 0, "%lu packets refused", bad);
+	CHECK(packets == (unsigned long)packets_truth, "packet count");
+	CHECK(fabs(packets / duration - 1808.4) < 2, "%.1f packets/s (HDL-32E: 1808)", packets / duration);
+	CHECK(labs((long)revs - (long)(duration * 10)) <= 2, "%lu revolutions at 10 Hz", revs);
+	CHECK(near >= 15, "the triangle is seen: %lu points", near);
+	cJSON_Delete(truth);
+}
+
+int main(void)
+{
+	test_errors();
+	test_determinism();
+	test_radar_truth();
+	test_lidar_truth();
+	for (const char *const *d = (const char *const[]){"build-test-sim-a", "build-test-sim-b", "build-test-sim-c", NULL}; *d; d++) {
+		char cmd[128];
+		snprintf(cmd, sizeof cmd, "rm -rf %s", *d);
+		if (system(cmd))
+			fprintf(stderr, "could not remove %s\n", *d);
+	}
+	return t_finish();
+}
