@@ -37,7 +37,7 @@ CPPFLAGS_ALL := -Iinclude -D_GNU_SOURCE $(CPPFLAGS)
 CFLAGS_ALL := -std=c11 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CFLAGS)
 CXXFLAGS_ALL := -std=c++17 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CXXFLAGS)
 LDFLAGS_ALL := $(SANFLAGS) $(LDFLAGS)
-LDLIBS_ALL := $(PKG_LIBS) -lm $(LDLIBS)
+LDLIBS_ALL := $(PKG_LIBS) -lm -lpthread $(LDLIBS)
 
 LIB_SRCS := $(filter-out src/radalign_main.c,$(wildcard src/*.c)) $(wildcard drivers/*.c)
 LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o)

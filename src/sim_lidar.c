@@ -14,7 +14,6 @@ void ra_sim_lidar_init(struct ra_sim_lidar *l, const struct ra_scenario *s)
 	memset(l, 0, sizeof *l);
 	l->s = s;
 	ra_mount_pose(&s->lidar_mount, &l->lidar_in_vehicle);
-	ra_rng_seed(&l->rng, s->seed * 40503u + 3);
 	for (unsigned b = 0; b < RA_VELO_BLOCKS; b++)
 		for (unsigned ch = 0; ch < RA_VELO_CHANNELS; ch++)
 			l->offset_s[b][ch] = ra_velo_firing_offset_us(RA_VELO_HDL32E, false, b, ch) * 1e-6;
@@ -25,10 +24,14 @@ void ra_sim_lidar_init(struct ra_sim_lidar *l, const struct ra_scenario *s)
 	}
 }
 
-void ra_sim_lidar_packet(struct ra_sim_lidar *l, double t, const struct ra_sim_state *st,
+void ra_sim_lidar_packet(const struct ra_sim_lidar *l, uint64_t index, double t, const struct ra_sim_state *st,
 			 struct ra_sim_scene *sc, struct ra_velo_raw *raw)
 {
 	const struct ra_scenario *s = l->s;
+	/* each packet has its own noise stream, so packets can be made in any
+	 * order (in parallel) and still come out the same */
+	struct ra_rng rng;
+	ra_rng_seed(&rng, (s->seed * 40503u + 3) ^ (index * 0x9e3779b97f4a7c15ull));
 	struct ra_pose wl;
 	ra_pose_compose(&st->vehicle, &l->lidar_in_vehicle, &wl);
 	ra_sim_raycast_from(sc, wl.t);
@@ -53,11 +56,11 @@ void ra_sim_lidar_packet(struct ra_sim_lidar *l, double t, const struct ra_sim_s
 				dw[i] = wl.R[i * 3] * dl[0] + wl.R[i * 3 + 1] * dl[1] + wl.R[i * 3 + 2] * dl[2];
 			unsigned inten = 0;
 			double d = ra_sim_raycast(sc, dw, 100.0, &inten);
-			if (!isfinite(d) || ra_rng_uniform(&l->rng) < s->lidar_dropout)
+			if (!isfinite(d) || ra_rng_uniform(&rng) < s->lidar_dropout)
 				continue; /* no return: distance 0 */
-			d += s->lidar_range_sigma_m * ra_rng_normal(&l->rng);
+			d += s->lidar_range_sigma_m * ra_rng_normal(&rng);
 			raw->block[b].distance[ch] = ra_velo_distance_raw(d);
-			int iv = (int)inten + (int)lround(3.0 * ra_rng_normal(&l->rng));
+			int iv = (int)inten + (int)lround(3.0 * ra_rng_normal(&rng));
 			raw->block[b].intensity[ch] = (uint8_t)(iv < 0 ? 0 : iv > 255 ? 255 : iv);
 		}
 	}

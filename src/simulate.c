@@ -9,12 +9,43 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #define DEG (M_PI / 180.0)
+#define MAX_THREADS 8
+#define CHUNK 2048 /* LiDAR packets per job: about 1.1 s of the sensor */
+
+struct lidar_job {
+	const struct ra_sim_lidar *lidar;
+	const struct ra_scenario *s;
+	double period;
+	unsigned long first, n;
+	uint8_t (*pkt)[RA_VELO_PACKET_LEN];
+	int rc;
+};
+
+static void *lidar_chunk(void *arg)
+{
+	struct lidar_job *j = arg;
+	struct ra_sim_state st;
+	struct ra_sim_scene sc;
+	struct ra_velo_raw raw;
+	for (unsigned long k = 0; k < j->n; k++) {
+		double t = (j->first + k) * j->period;
+		ra_sim_state_at(j->s, t, &st);
+		ra_sim_scene_at(j->s, t, &st, &sc);
+		ra_sim_lidar_packet(j->lidar, j->first + k, t, &st, &sc, &raw);
+		if (ra_velo_encode(&raw, j->pkt[k], RA_VELO_PACKET_LEN) != RA_VELO_PACKET_LEN) {
+			j->rc = -EINVAL;
+			break;
+		}
+	}
+	return NULL;
+}
 
 static FILE *open_tmp(const char *dir, const char *name, char *tmp, size_t len)
 {
@@ -145,32 +176,59 @@ int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(d
 			progress(0.1 * t / T, ctx);
 	}
 
-	/* the LiDAR: HDL-32E data packets at the sensor's own period */
+	/* the LiDAR: HDL-32E data packets at the sensor's own period, made in
+	 * chunks by one thread per core and written in order */
 	struct ra_pcap_writer pw;
-	struct ra_velo_raw raw;
-	uint8_t pkt[RA_VELO_PACKET_LEN];
 	double period = ra_velo_packet_period_us(RA_VELO_HDL32E, false) * 1e-6;
-	unsigned long n_packets = 0;
+	unsigned long n_packets = (unsigned long)ceil(T / period);
 	if (!rc && ra_pcap_writer_init(&pw, fpcap, 0xC0A801C9u /* 192.168.1.201 */, 0xFFFFFFFFu))
 		rc = -EIO;
-	for (double t = 0; t < T && !rc; t = ++n_packets * period) {
-		ra_sim_state_at(s, t, &st);
-		ra_sim_scene_at(s, t, &st, &sc);
-		ra_sim_lidar_packet(&lidar, t, &st, &sc, &raw);
-		if (ra_velo_encode(&raw, pkt, sizeof pkt) != RA_VELO_PACKET_LEN) {
-			snprintf(err, len, "LiDAR packet at %.4f s: encoding failed", t);
-			rc = -EINVAL;
-			break;
-		}
-		/* on the wire a little after the last firing */
-		int64_t t_ns = start_ns + (int64_t)llround((t + period) * 1e9) + 50000;
-		if (ra_pcap_write_udp(&pw, t_ns, 2368, 2368, pkt, sizeof pkt)) {
-			snprintf(err, len, "%s: write error", tmp_pcap);
-			rc = -EIO;
-		}
-		if (progress && n_packets % 5000 == 0)
-			progress(0.1 + 0.9 * t / T, ctx);
+	long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+	struct lidar_job jobs[MAX_THREADS];
+	unsigned nthreads = cpus < 1 ? 1 : cpus > MAX_THREADS ? MAX_THREADS : (unsigned)cpus;
+	for (unsigned i = 0; i < nthreads; i++) {
+		jobs[i] = (struct lidar_job){.lidar = &lidar, .s = s, .period = period};
+		jobs[i].pkt = malloc(sizeof(*jobs[i].pkt) * CHUNK);
+		if (!jobs[i].pkt)
+			rc = -ENOMEM;
 	}
+	for (unsigned long first = 0; first < n_packets && !rc; first += (unsigned long)nthreads * CHUNK) {
+		pthread_t th[MAX_THREADS];
+		unsigned started = 0;
+		for (unsigned i = 0; i < nthreads; i++) {
+			jobs[i].first = first + (unsigned long)i * CHUNK;
+			jobs[i].n = jobs[i].first >= n_packets ? 0 : n_packets - jobs[i].first < CHUNK ? n_packets - jobs[i].first : CHUNK;
+			jobs[i].rc = 0;
+			if (i > 0 && jobs[i].n && pthread_create(&th[i], NULL, lidar_chunk, &jobs[i]) == 0)
+				started |= 1u << i;
+			else if (i > 0 && jobs[i].n)
+				lidar_chunk(&jobs[i]); /* no thread: do it here */
+		}
+		lidar_chunk(&jobs[0]);
+		for (unsigned i = 1; i < nthreads; i++)
+			if (started & (1u << i))
+				pthread_join(th[i], NULL);
+		for (unsigned i = 0; i < nthreads && !rc; i++) {
+			if (jobs[i].rc) {
+				snprintf(err, len, "LiDAR packet %lu: encoding failed", jobs[i].first);
+				rc = jobs[i].rc;
+				break;
+			}
+			for (unsigned long k = 0; k < jobs[i].n && !rc; k++) {
+				double t = (jobs[i].first + k) * period;
+				/* on the wire a little after the last firing */
+				int64_t t_ns = start_ns + (int64_t)llround((t + period) * 1e9) + 50000;
+				if (ra_pcap_write_udp(&pw, t_ns, 2368, 2368, jobs[i].pkt[k], RA_VELO_PACKET_LEN)) {
+					snprintf(err, len, "%s: write error", tmp_pcap);
+					rc = -EIO;
+				}
+			}
+		}
+		if (progress)
+			progress(0.1 + 0.9 * (double)first / (double)n_packets, ctx);
+	}
+	for (unsigned i = 0; i < nthreads; i++)
+		free(jobs[i].pkt);
 
 	/* the truth */
 	double cal[6];

@@ -34,14 +34,14 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 struct ra_sim_lidar {
 	const struct ra_scenario *s;
 	struct ra_pose lidar_in_vehicle;
-	struct ra_rng rng;
 	double elev_cos[32], elev_sin[32];
 	double offset_s[RA_VELO_BLOCKS][RA_VELO_CHANNELS]; /* firing times within a packet */
 };
 
 void ra_sim_lidar_init(struct ra_sim_lidar *l, const struct ra_scenario *s);
-/* The HDL-32E data packet fired from t (seconds of session time). */
-void ra_sim_lidar_packet(struct ra_sim_lidar *l, double t, const struct ra_sim_state *st,
+/* The HDL-32E data packet number index, fired from t (seconds of session
+ * time). Depends on nothing but its arguments (thread-safe). */
+void ra_sim_lidar_packet(const struct ra_sim_lidar *l, uint64_t index, double t, const struct ra_sim_state *st,
 			 struct ra_sim_scene *sc, struct ra_velo_raw *raw);
 
 #endif
