@@ -153,6 +153,7 @@ bench: deps-bench
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar
 	$(O)/bench/bench_solve
 	$(O)/bench/bench_radar
+	tests/bench/bench_sim.sh $(O)
 	@$(MAKE) --no-print-directory bench-velodyne
 
 install: all

@@ -245,9 +245,27 @@ static void test_lidar_truth(void)
 	cJSON_Delete(truth);
 }
 
+/* The bundled scenario is the built-in default written out. */
+static void test_bundled(void)
+{
+	struct ra_scenario a, b;
+	char err[256];
+	char *json = slurp("tests/data/scenarios/workshop.json", NULL);
+	CHECK(json != NULL, "bundled scenario present");
+	if (!json)
+		return;
+	ra_scenario_default(&a);
+	ra_scenario_default(&b);
+	CHECK(ra_scenario_from_json(json, &b, err, sizeof err) == 0, "bundled scenario loads: %s", err);
+	CHECK(memcmp(&a, &b, sizeof a) == 0, "bundled scenario = defaults");
+	CHECK(fabs(ra_sim_duration(&a) - 324.0) < 1e-9, "default session lasts %.1f s", ra_sim_duration(&a));
+	free(json);
+}
+
 int main(void)
 {
 	test_errors();
+	test_bundled();
 	test_determinism();
 	test_radar_truth();
 	test_lidar_truth();
