@@ -3,6 +3,8 @@
 #include "radalign/sim.h"
 
 #include <errno.h>
+#include <signal.h>
+#include <unistd.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,10 +14,20 @@
 
 static const char sim_help[] =
 	"usage: radalign simulate [--scenario FILE.json] --out DIR [--seed S] [--quiet]\n"
+	"       radalign simulate [--scenario FILE.json] --live [--can IFACE] [--udp HOST:PORT] [--out DIR]\n"
 	"  --scenario FILE  the world, the session and the sensors (default: the built-in workshop)\n"
 	"  --out DIR        writes DIR/radar.log (candump -l), DIR/lidar.pcap (HDL-32E), DIR/truth.json\n"
 	"  --seed S         overrides the scenario's seed (same seed, same bytes)\n"
-	"  --quiet          no progress line\n";
+	"  --quiet          no progress line\n"
+	"  --live           stream the session in real time: the radar to --can IFACE (SocketCAN),\n"
+	"                   the LiDAR's datagrams to --udp HOST:PORT (e.g. 127.0.0.1:2368)\n";
+
+static volatile sig_atomic_t stop_live;
+static void on_signal(int sig)
+{
+	(void)sig;
+	stop_live = 1;
+}
 
 static void progress(double done, void *ctx)
 {
@@ -33,8 +45,11 @@ int ra_cli_simulate(int argc, char **argv)
 {
 	static const struct option opts[] = {{"scenario", required_argument, 0, 's'}, {"out", required_argument, 0, 'o'},
 					     {"seed", required_argument, 0, 'e'},     {"quiet", no_argument, 0, 'q'},
-					     {"help", no_argument, 0, 'h'},          {0, 0, 0, 0}};
-	const char *scen = NULL, *out = NULL;
+					     {"help", no_argument, 0, 'h'},          {"live", no_argument, 0, 'l'},
+					     {"can", required_argument, 0, 'c'},     {"udp", required_argument, 0, 'u'},
+					     {0, 0, 0, 0}};
+	const char *scen = NULL, *out = NULL, *can = NULL, *udp = NULL;
+	bool live = false;
 	unsigned long long seed = 0;
 	bool have_seed = false, quiet = false;
 	int c;
@@ -50,12 +65,27 @@ int ra_cli_simulate(int argc, char **argv)
 			have_seed = true;
 			break;
 		case 'q': quiet = true; break;
+		case 'l': live = true; break;
+		case 'c': can = optarg; break;
+		case 'u': udp = optarg; break;
 		case 'h': fputs(sim_help, stdout); return RA_EXIT_OK;
 		default: return ra_cli_usage_error("simulate", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}
 	}
 	if (optind < argc)
 		return ra_cli_usage_error("simulate", "unexpected argument '%s'", argv[optind]);
+	if (live && !can && !udp)
+		return ra_cli_usage_error("simulate", "--live needs --can IFACE and/or --udp HOST:PORT");
+	if (!live && (can || udp))
+		return ra_cli_usage_error("simulate", "--can and --udp go with --live");
+	char tmpdir[] = "/tmp/radalign-live.XXXXXX";
+	if (!out && live) {
+		if (!mkdtemp(tmpdir)) {
+			fprintf(stderr, "radalign simulate: cannot make a temporary directory: %s\n", strerror(errno));
+			return RA_EXIT_FAIL;
+		}
+		out = tmpdir;
+	}
 	if (!out)
 		return ra_cli_usage_error("simulate", "--out DIR is required");
 
@@ -97,5 +127,29 @@ int ra_cli_simulate(int argc, char **argv)
 	if (!quiet)
 		fprintf(stderr, "radalign simulate: %.0f s session (%u target poses, %.0f s drive) written to %s\n",
 			ra_sim_duration(&s), ra_sim_pose_count(&s), s.drive_s, out);
+	if (!live)
+		return RA_EXIT_OK;
+	unsigned long frames, packets;
+	signal(SIGINT, on_signal);
+	signal(SIGTERM, on_signal);
+	if (!quiet)
+		fprintf(stderr, "radalign simulate: streaming in real time%s%s%s%s\n", can ? " to " : "", can ? can : "",
+			udp ? " and to udp " : "", udp ? udp : "");
+	rc = ra_sim_live(out, can, udp, &stop_live, &frames, &packets, err, sizeof err);
+	if (out == tmpdir) {
+		char p[512];
+		const char *names[] = {"radar.log", "lidar.pcap", "truth.json"};
+		for (int i = 0; i < 3; i++) {
+			snprintf(p, sizeof p, "%s/%s", tmpdir, names[i]);
+			unlink(p);
+		}
+		rmdir(tmpdir);
+	}
+	if (rc) {
+		fprintf(stderr, "radalign simulate: %s\n", err);
+		return RA_EXIT_USAGE;
+	}
+	if (!quiet)
+		fprintf(stderr, "radalign simulate: sent %lu CAN frames and %lu LiDAR datagrams\n", frames, packets);
 	return RA_EXIT_OK;
 }

@@ -52,5 +52,31 @@ else
 	bad "no $LOG"
 fi
 
+# 3. radalign simulate --live: the session on a real bus and real UDP, read
+#    back live by radalign dump
+ip link set lo up
+printf '{"session": {"heights": 2, "positions_per_height": 1, "rest_s": 1, "move_s": 0.5}, "drive": {"duration_s": 2}}' >"$T/tiny.json"
+"$R" simulate --scenario "$T/tiny.json" --out "$T/tiny" --quiet
+"$R" dump --can vcan0 --radar srr208 --json --seconds 12 >"$T/lcan.json" 2>"$T/lcan.err" &
+p1=$!
+"$R" dump --lidar udp:2368 --json --seconds 12 >"$T/llidar.json" 2>"$T/llidar.err" &
+p2=$!
+sleep 2
+"$R" simulate --scenario "$T/tiny.json" --live --can vcan0 --udp 127.0.0.1:2368 --quiet --out "$T/tiny2"
+wait $p1 $p2
+python3 - "$T/tiny/truth.json" "$T/lcan.json" "$T/llidar.json" <<'PY' && ok || bad "simulate --live: $(tail -2 "$T/lcan.err" "$T/llidar.err")"
+import json, sys
+truth = json.load(open(sys.argv[1]))
+can = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
+lid = [json.loads(l) for l in open(sys.argv[3]) if l.strip()]
+cycles = [c for c in can if "detections" in c]
+lsum = [l["summary"] for l in lid if "summary" in l][0]
+want_c, want_p = truth["counts"]["radar_cycles"], truth["counts"]["lidar_packets"]
+got_p = lsum.get("data_packets", lsum.get("packets"))
+print("live: %d of %d radar cycles, %s of %d LiDAR packets" % (len(cycles), want_c, got_p, want_p))
+assert len(cycles) == want_c, (len(cycles), want_c)
+assert got_p >= 0.98 * want_p, (got_p, want_p)
+PY
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
