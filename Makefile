@@ -18,6 +18,7 @@ CLANG ?= clang
 
 # Debian packages: building and testing; benchmarks add Ceres.
 DEB_PKGS := gcc g++ make pkg-config libcjson-dev libpcap-dev libsocketcan-dev can-utils \
+	libeigen3-dev libpcl-dev libopencv-dev \
 	clang libclang-rt-14-dev python3 python3-pip \
 	qemu-system-x86 busybox-static kmod cpio xz-utils iproute2
 # test-side Python tools (PyPI), pinned
@@ -27,6 +28,12 @@ DEB_BENCH_PKGS := libceres-dev libeigen3-dev
 PKGS := libcjson libpcap libsocketcan
 PKG_CFLAGS = $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
 PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null)
+# the C++ modules (src/*.cpp): PCL for the LiDAR, OpenCV for the camera
+# (OpenCV: flags from pkg-config, and only the four libraries used)
+CXX_PKGS := eigen3 pcl_common pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree
+CXX_PKG_CFLAGS = $(patsubst -I%,-isystem %,$(shell $(PKG_CONFIG) --cflags $(CXX_PKGS) opencv4 2>/dev/null))
+CXX_PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(CXX_PKGS) 2>/dev/null) \
+	-L$(shell $(PKG_CONFIG) --variable=libdir opencv4 2>/dev/null) -lopencv_calib3d -lopencv_imgcodecs -lopencv_imgproc -lopencv_core
 
 OPT ?= -O2
 WARN := -Wall -Wextra
@@ -37,10 +44,11 @@ CPPFLAGS_ALL := -Iinclude -D_GNU_SOURCE $(CPPFLAGS)
 CFLAGS_ALL := -std=c11 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CFLAGS)
 CXXFLAGS_ALL := -std=c++17 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CXXFLAGS)
 LDFLAGS_ALL := $(SANFLAGS) $(LDFLAGS)
-LDLIBS_ALL := $(PKG_LIBS) -lm -lpthread $(LDLIBS)
+LDLIBS_ALL := $(CXX_PKG_LIBS) $(PKG_LIBS) -lm -lpthread $(LDLIBS)
 
 LIB_SRCS := $(filter-out src/radalign_main.c,$(wildcard src/*.c)) $(wildcard drivers/*.c)
-LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o)
+LIB_CXX_SRCS := $(wildcard src/*.cpp)
+LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o) $(LIB_CXX_SRCS:%.cpp=$(O)/%.o)
 LIB := $(O)/libradalign.a
 PROGS := $(O)/radalign
 
@@ -60,34 +68,45 @@ $(O)/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -Itests/unit -c $< -o $@
 
+$(O)/%.o: %.cpp
+	@mkdir -p $(dir $@)
+	$(CXX) $(CPPFLAGS_ALL) $(CXXFLAGS_ALL) $(CXX_PKG_CFLAGS) -c $< -o $@
+
 $(LIB): $(LIB_OBJS)
 	@rm -f $@
 	ar rcs $@ $^
 
 $(O)/radalign: $(O)/src/radalign_main.o $(LIB)
-	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 # the allocation test wraps the allocator to see every call our code makes
 $(O)/tests/unit/test_noalloc: LDFLAGS_ALL += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 $(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(LIB)
-	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 $(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.o $(LIB)
-	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 $(O)/tests/tools/gen_radar_log: $(O)/tests/tools/gen_radar_log.o $(LIB)
-	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 $(O)/tests/vm/test_%: $(O)/tests/vm/test_%.o $(O)/tests/unit/harness.o $(LIB)
-	$(CC) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
-# fuzzers: libFuzzer under clang with ASan+UBSan; each links the C library
-# sources (compiled by clang) so any parser can be a target
+# fuzzers: libFuzzer under clang with ASan+UBSan; the C library sources are
+# compiled by clang into an archive, so each target pulls in only what it uses
 FUZZ_BINS := $(FUZZ_SRCS:tests/fuzz/%.c=$(O)/fuzz/%)
 FUZZ_LIB_SRCS := $(filter %.c,$(LIB_SRCS))
+FUZZ_OBJS := $(FUZZ_LIB_SRCS:%.c=$(O)/fuzz/obj/%.o)
+FUZZ_FLAGS := -std=c11 -g -O1 -Iinclude -D_GNU_SOURCE -fsanitize=address,undefined
 fuzz-build: $(FUZZ_BINS)
-$(O)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_LIB_SRCS) $(wildcard include/radalign/*.h)
+$(O)/fuzz/obj/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(CLANG) -std=c11 -g -O1 -Iinclude -D_GNU_SOURCE $(PKG_CFLAGS) -fsanitize=fuzzer,address,undefined \
-	  $< $(FUZZ_LIB_SRCS) $(PKG_LIBS) -lm -o $@
+	$(CLANG) $(FUZZ_FLAGS) $(PKG_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+$(O)/fuzz/libradalign-fuzz.a: $(FUZZ_OBJS)
+	@rm -f $@
+	ar rcs $@ $^
+$(O)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(O)/fuzz/libradalign-fuzz.a
+	@mkdir -p $(dir $@)
+	$(CLANG) $(FUZZ_FLAGS) $(PKG_CFLAGS) -fsanitize=fuzzer $^ $(PKG_LIBS) -lm -lpthread -o $@
 
 # make fuzz: every fuzzer for FUZZ_SECONDS each (default 300)
 fuzz: fuzz-build
@@ -147,7 +166,8 @@ $(O)/bench/bench_solve: tests/bench/bench_solve.c tests/bench/bench_ceres.cpp $(
 
 $(O)/bench/bench_radar: tests/bench/bench_radar.c $(LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $< $(LIB) $(LDLIBS_ALL) -o $@
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -c $< -o $(O)/bench/bench_radar.o
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_radar.o $(LIB) $(LDLIBS_ALL) -o $@
 
 bench: deps-bench
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar
@@ -195,4 +215,4 @@ bench-velodyne: deps-bench-velodyne
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_velodyne
 	$(O)/bench/bench_velodyne
 
--include $(wildcard $(O)/src/*.d $(O)/drivers/*.d $(O)/tests/*/*.d)
+-include $(wildcard $(O)/src/*.d $(O)/drivers/*.d $(O)/tests/*/*.d $(O)/fuzz/obj/*/*.d)
