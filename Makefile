@@ -52,7 +52,7 @@ LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o) $(LIB_CXX_SRCS:%.cpp=$(O)/%.o)
 LIB := $(O)/libradalign.a
 PROGS := $(O)/radalign
 
-TEST_SUPPORT := $(O)/tests/unit/harness.o $(O)/tests/tools/simcorr.o
+TEST_SUPPORT := $(O)/tests/unit/harness.o $(O)/tests/tools/simcorr.o $(O)/tests/tools/lidar_revs.o
 UNIT_SRCS := $(wildcard tests/unit/test_*.c)
 UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
 FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)

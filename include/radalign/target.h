@@ -11,6 +11,10 @@
 #ifndef RADALIGN_TARGET_H
 #define RADALIGN_TARGET_H
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #include <stddef.h>
 
 struct ra_target {
@@ -36,5 +40,9 @@ int ra_target_from_json(const struct cJSON *j, const char *where, struct ra_targ
 
 /* The triangle's corners in the target frame: apex, left base, right base. */
 void ra_target_triangle(const struct ra_target *t, double v[3][3]);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -1,0 +1,67 @@
+/* Finding the calibration target in one LiDAR revolution (PCL behind a C
+ * API): ground removed by RANSAC, the rest clustered, each cluster of the
+ * right size tested for a plane, the triangle's edge points taken on each
+ * scan line and the known triangle fitted to them; the reflector origin
+ * follows from the target description (target.h). */
+#ifndef RADALIGN_LIDAR_TARGET_H
+#define RADALIGN_LIDAR_TARGET_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radalign/target.h"
+
+struct ra_lidar_pt {
+	float x, y, z;
+	float azimuth_deg; /* the laser's azimuth, for the scan-line edges */
+	uint8_t ring;
+	uint8_t intensity;
+};
+
+struct ra_lidar_target_opts {
+	double range_min_m, range_max_m;  /* where to look (default 1–10 m) */
+	double ground_tolerance_m;        /* points this close to the ground plane are ground (0.08) */
+	double cluster_tolerance_m;       /* neighbour distance within a cluster (0.3) */
+	double plane_tolerance_m;         /* plane inlier distance (0.05) */
+	double azimuth_step_deg;          /* the sensor's horizontal step, for the edge correction (0.166) */
+};
+
+void ra_lidar_target_opts_default(struct ra_lidar_target_opts *o);
+
+enum ra_lidar_target_status {
+	RA_LT_FOUND = 0,
+	RA_LT_NOTHING,       /* no cluster left after the ground */
+	RA_LT_WRONG_SIZE,    /* clusters, none the target's size */
+	RA_LT_NOT_PLANAR,
+	RA_LT_TOO_FEW_LINES, /* fewer than 2 scan lines on the target */
+	RA_LT_OCCLUDED,      /* the edges do not fit the triangle */
+	RA_LT_ERROR,         /* an internal failure (see the message) */
+};
+
+const char *ra_lidar_target_status_name(enum ra_lidar_target_status s);
+
+struct ra_lidar_target_fix {
+	enum ra_lidar_target_status status;
+	double reflector[3];   /* the reflector origin, LiDAR frame, m */
+	double cov[9];         /* its covariance, m² */
+	double normal[3];      /* the triangle's normal, towards the sensor */
+	unsigned lines;        /* scan lines on the target */
+	unsigned points;       /* points on its plane */
+	double edge_rms_m;     /* residual of the edge fit */
+	char reason[96];       /* for anything but RA_LT_FOUND */
+};
+
+/* Look for the target among pts[0..n). Returns 0 (see fix->status), or a
+ * negative errno for bad arguments. Catches every exception. */
+int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct ra_target *t,
+			 const struct ra_lidar_target_opts *o, struct ra_lidar_target_fix *fix);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

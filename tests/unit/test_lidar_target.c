@@ -1,0 +1,153 @@
+/* LiDAR target localisation on a simulated session with clutter and a
+ * person walking: during every rest the reflector is found where the truth
+ * puts it (RMS error bound, looser than the bench's 1.5 cm target), and bad
+ * inputs get reasons. */
+#include "harness.h"
+#include "lidar_revs.h"
+
+#include "radalign/lidar_target.h"
+#include "radalign/sim.h"
+#include "radalign/velodyne.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+static const char scen[] = "{\"seed\": 3, \"people\": [{\"from_m\": [8, -5], \"to_m\": [8, 5]}],"
+			   " \"session\": {\"heights\": 4, \"positions_per_height\": 3, \"height_min_m\": 0.4,"
+			   " \"height_max_m\": 1.6, \"rest_s\": 1.0, \"move_s\": 0.5}, \"drive\": {\"duration_s\": 0}}";
+
+struct ctx {
+	struct ra_target target;
+	cJSON *poses;
+	unsigned rest_revs, found, wrong;
+	double se, worst, time_max, time_sum;
+	unsigned per_pose_found[64], rest_per_pose[64], rest_visible, found_visible;
+	unsigned reasons[8];
+};
+
+static double now(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
+{
+	struct ctx *c = arg;
+	/* which pose is at rest during this revolution (0.1 s)? */
+	int pose = -1;
+	for (int k = 0; k < cJSON_GetArraySize(c->poses); k++) {
+		const cJSON *p = cJSON_GetArrayItem(c->poses, k);
+		if (t0 >= cJSON_GetObjectItem(p, "rest_start")->valuedouble + 0.02 &&
+		    t0 + 0.1 <= cJSON_GetObjectItem(p, "rest_end")->valuedouble)
+			pose = k;
+	}
+	struct ra_lidar_target_fix fix;
+	double t = now();
+	int rc = ra_lidar_target_find(pts, n, &c->target, NULL, &fix);
+	t = now() - t;
+	c->time_sum += t;
+	c->time_max = t > c->time_max ? t : c->time_max;
+	CHECK(rc == 0, "find returns 0");
+	if (pose < 0)
+		return;
+	c->rest_revs++;
+	c->rest_per_pose[pose]++;
+	if (fix.status != RA_LT_FOUND) {
+		c->reasons[fix.status]++;
+		if (getenv("LT_DEBUG"))
+			fprintf(stderr, "pose %d t %.2f: %s\n", pose, t0, fix.reason);
+		return;
+	}
+	const cJSON *p = cJSON_GetArrayItem(c->poses, pose);
+	double e2 = 0;
+	for (int k = 0; k < 3; k++) {
+		double d = fix.reflector[k] - cJSON_GetArrayItem(cJSON_GetObjectItem(p, "reflector_lidar_m"), k)->valuedouble;
+		e2 += d * d;
+	}
+	if (sqrt(e2) > 0.2) {
+		c->wrong++;
+		return;
+	}
+	c->found++;
+	c->per_pose_found[pose]++;
+	c->se += e2;
+	c->worst = sqrt(e2) > c->worst ? sqrt(e2) : c->worst;
+}
+
+int main(void)
+{
+	struct ra_scenario s;
+	char err[256];
+	ra_scenario_default(&s);
+	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
+	mkdir("build-test-lt", 0777);
+	CHECK(ra_simulate(&s, "build-test-lt", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	FILE *f = fopen("build-test-lt/truth.json", "rb");
+	static char buf[1 << 22];
+	size_t len = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+	if (f)
+		fclose(f);
+	buf[len] = 0;
+	cJSON *truth = cJSON_Parse(buf);
+	CHECK(truth != NULL, "truth");
+	static struct ctx c;
+	c.target = s.target;
+	c.poses = cJSON_GetObjectItem(truth, "target_poses");
+	int revs = lidar_revs_from_pcap("build-test-lt/lidar.pcap", on_rev, &c);
+	/* the poses the LiDAR can see: at least two of its lasers cross the
+	 * triangle */
+	unsigned npose = 0, poses_seen = 0;
+	for (int k = 0; k < cJSON_GetArraySize(c.poses); k++) {
+		const cJSON *r = cJSON_GetObjectItem(cJSON_GetArrayItem(c.poses, k), "reflector_lidar_m");
+		double x = cJSON_GetArrayItem(r, 0)->valuedouble, y = cJSON_GetArrayItem(r, 1)->valuedouble;
+		double z = cJSON_GetArrayItem(r, 2)->valuedouble, d = hypot(x, y);
+		/* lasers crossing the triangle where it is wider than its tip */
+		double tip = atan2(z + 2 * s.target.height_m / 3 - 0.07, d) * 180 / M_PI;
+		double bottom = atan2(z - s.target.height_m / 3, d) * 180 / M_PI;
+		int crossing = 0;
+		for (unsigned l = 0; l < 32; l++) {
+			double e = ra_velo_elevation_deg(RA_VELO_HDL32E, l);
+			crossing += e > bottom && e < tip;
+		}
+		if (crossing < 2)
+			continue;
+		npose++;
+		poses_seen += c.per_pose_found[k] > 0;
+		c.rest_visible += c.rest_per_pose[k];
+		c.found_visible += c.per_pose_found[k];
+	}
+	double rms = c.found ? sqrt(c.se / c.found) : 0;
+	printf("lidar target: %d revolutions, %u at rest (%u with the target in view), %u found (%u wrong), %u of %u "
+	       "poses in view; RMS error %.4f m, worst %.4f m; %.2f ms mean, %.2f ms max per revolution\n",
+	       revs, c.rest_revs, c.rest_visible, c.found, c.wrong, poses_seen, npose, rms, c.worst,
+	       1e3 * c.time_sum / (revs > 0 ? revs : 1), 1e3 * c.time_max);
+	for (int r = 1; r < 8; r++)
+		if (c.reasons[r])
+			printf("  not found (%s): %u\n", ra_lidar_target_status_name(r), c.reasons[r]);
+	CHECK(revs > 100, "revolutions %d", revs);
+	CHECK(c.found_visible >= 0.95 * c.rest_visible, "found in %u of %u rest revolutions in view", c.found_visible,
+	      c.rest_visible);
+	CHECK(npose >= 9, "poses in view: %u", npose);
+	CHECK(c.wrong == 0, "%u fixes far from the reflector", c.wrong);
+	CHECK(poses_seen == npose, "every pose found: %u of %u", poses_seen, npose);
+	CHECK(rms < 0.025, "RMS error %.4f m", rms);
+
+	/* bad input: nothing there, and an empty cloud */
+	struct ra_lidar_target_fix fix;
+	struct ra_lidar_pt none[40];
+	memset(none, 0, sizeof none);
+	CHECK(ra_lidar_target_find(none, 0, &s.target, NULL, &fix) == 0 && fix.status == RA_LT_NOTHING && fix.reason[0],
+	      "empty cloud: %s", fix.reason);
+	CHECK(ra_lidar_target_find(NULL, 0, &s.target, NULL, &fix) == -EINVAL, "no points");
+	cJSON_Delete(truth);
+	if (system("rm -rf build-test-lt"))
+		fprintf(stderr, "could not clean up\n");
+	return t_finish();
+}
