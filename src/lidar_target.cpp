@@ -12,6 +12,7 @@
 #include "radalign/lidar_target.h"
 
 #include <pcl/ModelCoefficients.h>
+#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
@@ -64,7 +65,7 @@ const char *ra_lidar_target_status_name(enum ra_lidar_target_status s)
 void ra_lidar_target_opts_default(struct ra_lidar_target_opts *o)
 {
 	o->range_min_m = 1.0;
-	o->range_max_m = 10.0;
+	o->range_max_m = 8.0;
 	o->ground_tolerance_m = 0.08;
 	o->cluster_tolerance_m = 0.3;
 	o->plane_tolerance_m = 0.05;
@@ -77,6 +78,12 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 	if (!pts || !t || !fix)
 		return -EINVAL;
 	std::memset(fix, 0, sizeof *fix);
+	/* PCL prints its RANSAC complaints on stderr; the fix's reason says enough */
+	static bool quiet = false;
+	if (!quiet) {
+		pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+		quiet = true;
+	}
 	ra_lidar_target_opts def;
 	if (!opt) {
 		ra_lidar_target_opts_default(&def);

@@ -13,6 +13,7 @@ static void usage(FILE *f)
 	      "  fim     identifiability (Fisher information, CRLB) of a set of target positions\n"
 	      "  dump    decoded radar cycles (CAN) or LiDAR revolutions (Velodyne), live or from a file\n"
 	      "  simulate  a workshop session: radar.log, lidar.pcap and truth.json\n"
+	      "  register  correspondences from a recorded session (LiDAR target, radar pairs, rest groups)\n"
 	      "run 'radalign COMMAND --help' for its options\n", f);
 }
 
@@ -38,6 +39,8 @@ int main(int argc, char **argv)
 		return ra_cli_dump(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "simulate"))
 		return ra_cli_simulate(argc - 1, argv + 1);
-	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim, dump, simulate; see radalign --help)\n", argv[1]);
+	if (!strcmp(argv[1], "register"))
+		return ra_cli_register(argc - 1, argv + 1);
+	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim, dump, simulate, register; see radalign --help)\n", argv[1]);
 	return RA_EXIT_USAGE;
 }

@@ -23,7 +23,7 @@ struct ra_lidar_pt {
 };
 
 struct ra_lidar_target_opts {
-	double range_min_m, range_max_m;  /* where to look (default 1–10 m) */
+	double range_min_m, range_max_m;  /* where to look (default 1–8 m) */
 	double ground_tolerance_m;        /* points this close to the ground plane are ground (0.08) */
 	double cluster_tolerance_m;       /* neighbour distance within a cluster (0.3) */
 	double plane_tolerance_m;         /* plane inlier distance (0.05) */

@@ -1,0 +1,59 @@
+/* The streaming core: radar CAN frames and LiDAR packets in, in time order;
+ * decoded cycles and revolutions, the target found in each revolution,
+ * pairs, rest groups and correspondences out. `radalign register` feeds it
+ * from recordings; the daemon will feed it from the live drivers. All its
+ * memory is taken at ra_core_init. */
+#ifndef RADALIGN_CORE_H
+#define RADALIGN_CORE_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "radalign/can_source.h"
+#include "radalign/config.h"
+#include "radalign/lidar_source.h"
+#include "radalign/radar.h"
+#include "radalign/register.h"
+#include "radalign/velodyne.h"
+
+#define RA_CORE_MAX_CORR 4096
+#define RA_CORE_MAX_GROUPS 8192
+#define RA_CORE_REV_POINTS 120000
+
+struct ra_core_stats {
+	unsigned long revolutions, targets_found, radar_cycles, lidar_packets, lidar_refused, can_refused;
+	unsigned long lt_status[8]; /* revolutions by ra_lidar_target_status */
+	double find_ms_max, find_ms_sum;
+};
+
+struct ra_core {
+	struct ra_config cfg;
+	struct ra_radar_decoder radar;
+	struct ra_radar_cycle cycle;
+	struct ra_velo_decoder velo;
+	struct ra_velo_point pkt[RA_VELO_MAX_POINTS];
+	struct ra_lidar_pt *cloud;
+	size_t n_cloud;
+	bool rev_open;
+	double rev_t0, rev_t1;
+	struct ra_registrar reg;
+	struct ra_corr *corr;
+	struct ra_reg_group *groups;
+	struct ra_core_stats stats;
+	/* called after each accepted rest group (may be NULL) */
+	void (*on_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
+	void *ctx;
+};
+
+/* lay: the radar layout (from the config's name or file). -errno and err. */
+int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra_radar_layout *lay, char *err,
+		 size_t errlen);
+void ra_core_can(struct ra_core *c, const struct ra_can_frame *f);
+void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p);
+void ra_core_finish(struct ra_core *c);
+void ra_core_free(struct ra_core *c);
+
+/* A layout by shipped name or from a JSON file. */
+int ra_layout_load(const char *spec, struct ra_radar_layout *l, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,151 @@
+/* Correspondence registration (paper section 2.2), streaming: LiDAR target
+ * fixes (one per revolution) and radar cycles, fed in time order, become
+ * rest groups and then averaged correspondences for the estimator.
+ *
+ * Pairing: a radar cycle takes the LiDAR fix nearest in time within a
+ * window; the reflector is mapped into the radar frame with the rough
+ * calibration and projected on the radar plane along its range circle; the
+ * pair is accepted only if exactly one radar detection lies within the gate.
+ * Grouping: while the reflector stays within still_m of where the group
+ * began, pairs join the group; when it moves (or is lost) the group closes
+ * and is accepted, or rejected with a reason (moving, too few pairs, radar
+ * spread too large: obstructed). */
+#ifndef RADALIGN_REGISTER_H
+#define RADALIGN_REGISTER_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radalign/corr.h"
+#include "radalign/lidar_target.h"
+#include "radalign/radar.h"
+#include "radalign/rotation.h"
+
+struct ra_reg_opts {
+	double init[RA_NCALIB];     /* rough radar ← 3D-sensor calibration (m, rad) */
+	double gate_m;              /* radius in the radar plane (0.5) */
+	double window_s;            /* fix–cycle time alignment (0.06) */
+	double azimuth_max_rad;     /* exclusion window, |φ| ≤ (45°) */
+	double rcs_min_dbsm;        /* detections weaker are ignored (−INFINITY: off) */
+	double still_m;             /* the target is at rest while within this (0.03) */
+	double lost_s;              /* no fix for this long closes the group (0.5) */
+	unsigned min_fixes;         /* fixes for a rest (5: half a second at 10 Hz) */
+	unsigned min_pairs;         /* radar pairs for a group (8) */
+	double max_range_sd_m;      /* group spread thresholds (0.15 m, 2°, 3 dB) */
+	double max_azimuth_sd_rad;
+	double max_rcs_sd_db;
+};
+
+void ra_reg_opts_default(struct ra_reg_opts *o);
+
+enum ra_reg_pair_reject {
+	RA_PAIR_NO_FIX,          /* no LiDAR fix within the time window */
+	RA_PAIR_TARGET_NOT_FOUND,/* the nearest revolution did not show the target */
+	RA_PAIR_NONE_IN_GATE,    /* the radar saw nothing where the target is */
+	RA_PAIR_TWO_IN_GATE,     /* more than one candidate */
+	RA_PAIR_OUTSIDE_AZIMUTH, /* beyond the azimuth window */
+	RA_PAIR_WEAK,            /* below the RCS threshold */
+	RA_NPAIR_REJECT
+};
+
+const char *ra_reg_pair_reject_name(enum ra_reg_pair_reject r);
+
+enum ra_reg_group_status {
+	RA_GROUP_ACCEPTED,
+	RA_GROUP_MOVING,         /* too short a rest: the target was being moved */
+	RA_GROUP_TOO_FEW_PAIRS,
+	RA_GROUP_SPREAD,         /* radar range, azimuth or RCS spread over the threshold */
+};
+
+const char *ra_reg_group_status_name(enum ra_reg_group_status s);
+
+struct ra_reg_group {
+	enum ra_reg_group_status status;
+	char reason[96];
+	double t_start, t_end;
+	unsigned fixes, pairs, cycles;
+	double position[3];              /* mean reflector, 3D-sensor frame */
+	double range_mean, range_sd, azimuth_mean, azimuth_sd, rcs_mean, rcs_sd;
+	int corr_index;                  /* its correspondence, or -1 */
+	unsigned rejects[RA_NPAIR_REJECT];
+};
+
+struct ra_reg_stats {
+	uint64_t fixes, fixes_found, cycles, pairs, groups, accepted;
+	uint64_t rejects[RA_NPAIR_REJECT];
+	double max_offset_s;             /* largest fix–cycle time offset used */
+	double sum_offset_s;
+};
+
+#define RA_REG_PENDING 8
+#define RA_REG_MAX_DETS 64
+
+struct ra_reg_pending {
+	double t;
+	unsigned n;
+	float r[RA_REG_MAX_DETS], az[RA_REG_MAX_DETS], rcs[RA_REG_MAX_DETS];
+};
+
+struct ra_registrar {
+	struct ra_reg_opts o;
+	struct ra_rot rot;
+	struct ra_corr *out;
+	size_t n_out, cap_out;
+	struct ra_reg_group *groups;
+	size_t n_groups, cap_groups;
+	/* the last two fixes */
+	bool have_prev, have_last;
+	double t_prev, t_last;
+	struct ra_lidar_target_fix prev, last;
+	/* radar cycles waiting for the fix after them */
+	struct ra_reg_pending pend[RA_REG_PENDING];
+	unsigned n_pend;
+	/* the open group */
+	bool open;
+	struct ra_reg_group g;
+	double anchor[3], sum_x[3];
+	double s_r, s_r2, s_a, s_a2, s_c, s_c2;
+	double last_found_t;
+	bool just_accepted;
+	struct ra_reg_stats stats;
+};
+
+/* out/groups: caller arrays; when full, further groups are counted but not kept. */
+int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_corr *out, size_t cap,
+		struct ra_reg_group *groups, size_t gcap);
+/* Feed in time order. A fix for every revolution, found or not. */
+void ra_reg_fix(struct ra_registrar *r, double t, const struct ra_lidar_target_fix *fix);
+void ra_reg_cycle(struct ra_registrar *r, const struct ra_radar_cycle *c);
+/* End of the session: resolve what is pending and close the open group. */
+void ra_reg_finish(struct ra_registrar *r);
+/* True (once) when the last call accepted a group. */
+bool ra_reg_take_accepted(struct ra_registrar *r);
+
+/* Live guidance over the correspondences so far: the identifiability and
+ * what to do next. */
+struct ra_guidance {
+	unsigned n;                      /* correspondences */
+	unsigned rank;                   /* step-1 FIM rank of 6 */
+	double condition;
+	double crlb_deg[3];              /* step-1 CRLB σ of θz, θy, θx */
+	double crlb_step2_theta_y_deg;   /* step 2 (RCS) CRLB σ of θy */
+	double goal_theta_y_deg;
+	double progress;                 /* 0..1 towards the goal */
+	unsigned more_poses;             /* rough estimate of the poses still needed */
+	unsigned n_hints;
+	char hints[4][120];
+};
+
+struct ra_guidance_opts {
+	double goal_theta_y_deg;         /* 0.05 */
+	double range_sigma_m;            /* for the step-1 FIM (0.05) */
+	double rcs_sigma_db;             /* for the step-2 FIM (0.7) */
+	double c0_dbsm, c2;              /* the RCS curve assumed */
+};
+
+void ra_guidance_opts_default(struct ra_guidance_opts *o);
+void ra_guidance_compute(const struct ra_corr *c, size_t n, const double *calib, const struct ra_guidance_opts *o,
+			 struct ra_guidance *g);
+
+#endif

@@ -1,0 +1,155 @@
+/* The streaming core (see core.h). */
+#include "radalign/core.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+int ra_layout_load(const char *spec, struct ra_radar_layout *l, char *err, size_t len)
+{
+	const struct ra_radar_layout *b = ra_radar_layout_builtin(spec);
+	if (b) {
+		*l = *b;
+		return 0;
+	}
+	FILE *f = fopen(spec, "r");
+	if (!f) {
+		snprintf(err, len, "radar layout %s: not a shipped layout (srr208, ars408-clusters, ars408-objects, esr, mrr) "
+			 "nor a readable file: %s", spec, strerror(errno));
+		return -ENOENT;
+	}
+	static char buf[65536];
+	size_t n = fread(buf, 1, sizeof buf - 1, f);
+	int big = !feof(f);
+	fclose(f);
+	if (big) {
+		snprintf(err, len, "%s: larger than 64 KiB", spec);
+		return -EFBIG;
+	}
+	buf[n] = 0;
+	char e2[256];
+	if (ra_radar_layout_from_json(buf, l, e2, sizeof e2)) {
+		snprintf(err, len, "%s: %s", spec, e2);
+		return -EINVAL;
+	}
+	return 0;
+}
+
+int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra_radar_layout *lay, char *err, size_t len)
+{
+	memset(c, 0, sizeof *c);
+	c->cfg = *cfg;
+	int rc = ra_radar_decoder_init(&c->radar, lay, cfg->radar_sensor_id, err, len);
+	if (rc)
+		return rc;
+	enum ra_velo_model m = RA_VELO_MODEL_AUTO;
+	if (ra_velo_model_parse(cfg->lidar_model, &m))
+		m = RA_VELO_MODEL_AUTO;
+	ra_velo_decoder_init(&c->velo, m);
+	c->cloud = calloc(RA_CORE_REV_POINTS, sizeof *c->cloud);
+	c->corr = calloc(RA_CORE_MAX_CORR, sizeof *c->corr);
+	c->groups = calloc(RA_CORE_MAX_GROUPS, sizeof *c->groups);
+	if (!c->cloud || !c->corr || !c->groups) {
+		ra_core_free(c);
+		snprintf(err, len, "out of memory");
+		return -ENOMEM;
+	}
+	return ra_reg_init(&c->reg, &cfg->reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
+}
+
+void ra_core_free(struct ra_core *c)
+{
+	free(c->cloud);
+	free(c->corr);
+	free(c->groups);
+	c->cloud = NULL;
+	c->corr = NULL;
+	c->groups = NULL;
+}
+
+static void after(struct ra_core *c)
+{
+	if (ra_reg_take_accepted(&c->reg) && c->on_group)
+		c->on_group(c, &c->groups[c->reg.n_groups ? c->reg.n_groups - 1 : 0], c->ctx);
+}
+
+void ra_core_can(struct ra_core *c, const struct ra_can_frame *f)
+{
+	int rc = ra_radar_decode(&c->radar, f, &c->cycle);
+	if (rc < 0)
+		c->stats.can_refused++;
+	if (rc == 1) {
+		c->stats.radar_cycles++;
+		ra_reg_cycle(&c->reg, &c->cycle);
+	}
+}
+
+static double mono_ms(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+/* A revolution is complete: find the target and hand the fix on. */
+static void revolution(struct ra_core *c)
+{
+	struct ra_lidar_target_fix fix;
+	double t = mono_ms();
+	ra_lidar_target_find(c->cloud, c->n_cloud, &c->cfg.target, &c->cfg.lidar_target, &fix);
+	t = mono_ms() - t;
+	c->stats.find_ms_sum += t;
+	if (t > c->stats.find_ms_max)
+		c->stats.find_ms_max = t;
+	c->stats.revolutions++;
+	c->stats.lt_status[fix.status & 7]++;
+	c->stats.targets_found += fix.status == RA_LT_FOUND;
+	ra_reg_fix(&c->reg, 0.5 * (c->rev_t0 + c->rev_t1), &fix);
+	after(c);
+}
+
+void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p)
+{
+	struct ra_velo_packet_info info;
+	if (p->len != RA_VELO_PACKET_LEN)
+		return; /* position packets and anything else */
+	int n = ra_velo_decode(&c->velo, p->data, p->len, c->pkt, RA_VELO_MAX_POINTS, &info);
+	if (n < 0) {
+		c->stats.lidar_refused++;
+		return;
+	}
+	c->stats.lidar_packets++;
+	double t = p->t_ns / 1e9;
+	for (int b = 0; b < RA_VELO_BLOCKS; b++) {
+		if (info.new_revolution & (1u << b)) {
+			if (c->rev_open && c->n_cloud)
+				revolution(c);
+			c->rev_open = true;
+			c->n_cloud = 0;
+			c->rev_t0 = t;
+		}
+		if (!c->rev_open)
+			continue;
+		for (int i = info.block_start[b]; i < info.block_start[b + 1] && c->n_cloud < RA_CORE_REV_POINTS; i++) {
+			const struct ra_velo_point *q = &c->pkt[i];
+			struct ra_lidar_pt *d = &c->cloud[c->n_cloud++];
+			d->x = q->x, d->y = q->y, d->z = q->z;
+			d->azimuth_deg = q->azimuth;
+			d->ring = q->ring;
+			d->intensity = q->intensity;
+		}
+	}
+	c->rev_t1 = t;
+}
+
+void ra_core_finish(struct ra_core *c)
+{
+	if (ra_radar_flush(&c->radar, &c->cycle) == 1) {
+		c->stats.radar_cycles++;
+		ra_reg_cycle(&c->reg, &c->cycle);
+	}
+	ra_reg_finish(&c->reg);
+	after(c);
+}
