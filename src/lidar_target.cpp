@@ -263,6 +263,14 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 				if (wide && (l.v >= vbase - 1e-6 || w >= 0.8 * wmax))
 					use.push_back(l);
 			}
+			// a triangle of the described size shows a line at least half its base wide
+			if (wmax < 0.5 * t->base_m && use.size() >= 2) {
+				if (best_status == RA_LT_WRONG_SIZE || best_status == RA_LT_NOT_PLANAR) {
+					best_status = RA_LT_WRONG_SIZE;
+					best_reason = "a planar cluster, but narrower than half the target's base";
+				}
+				continue;
+			}
 			if (use.size() < 2) {
 				if (best_status < RA_LT_TOO_FEW_LINES || best_status == RA_LT_WRONG_SIZE ||
 				    best_status == RA_LT_NOT_PLANAR) {

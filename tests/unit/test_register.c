@@ -1,0 +1,204 @@
+/* Registration end to end on a simulated session with clutter and a person
+ * walking: the rest poses both sensors can see give accepted groups, none
+ * pairs the wrong radar detection, and the estimator on the result recovers
+ * the true extrinsics within 3σ of its own CRLB. Bad configurations and
+ * sessions give reasons. */
+#include "harness.h"
+
+#include "radalign/calib.h"
+#include "radalign/can_drivers.h"
+#include "radalign/core.h"
+#include "radalign/fim.h"
+#include "radalign/sim.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#define DEG (M_PI / 180.0)
+
+static const char scen[] =
+	"{\"seed\": 11, \"people\": [{\"from_m\": [8, -5], \"to_m\": [8, 5]}],"
+	" \"session\": {\"heights\": 5, \"positions_per_height\": 3, \"height_min_m\": 0.3, \"height_max_m\": 1.1,"
+	" \"rest_s\": 2.0, \"move_s\": 1.0}, \"drive\": {\"duration_s\": 1}}";
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	if (!f)
+		return NULL;
+	static char buf[1 << 23];
+	size_t n = fread(buf, 1, sizeof buf - 1, f);
+	fclose(f);
+	buf[n] = 0;
+	return buf;
+}
+
+static void run_core(struct ra_core *core, const struct ra_config *cfg, const char *dir)
+{
+	static struct ra_radar_layout lay;
+	char err[256], p1[256], p2[256];
+	CHECK(ra_layout_load(cfg->radar_layout, &lay, err, sizeof err) == 0, "%s", err);
+	CHECK(ra_core_init(core, cfg, &lay, err, sizeof err) == 0, "%s", err);
+	snprintf(p1, sizeof p1, "%s/radar.log", dir);
+	snprintf(p2, sizeof p2, "%s/lidar.pcap", dir);
+	struct ra_can_source cs;
+	struct ra_lidar_source ls;
+	struct ra_candump_opts co = {0};
+	struct ra_pcap_opts po = {.dst_port = 2368};
+	CHECK(ra_candump_open(&cs, p1, &co) == 0, "open log");
+	CHECK(ra_pcap_open(&ls, p2, &po, err, sizeof err) == 0, "open pcap: %s", err);
+	static struct ra_lidar_packet pkt;
+	struct ra_can_frame fr;
+	bool hf = cs.ops->read(&cs, &fr) == 0, hp = ls.ops->read(&ls, &pkt) == 0;
+	while (hf || hp) {
+		if (hf && (!hp || fr.t_ns <= pkt.t_ns)) {
+			ra_core_can(core, &fr);
+			hf = cs.ops->read(&cs, &fr) == 0;
+		} else {
+			ra_core_lidar(core, &pkt);
+			hp = ls.ops->read(&ls, &pkt) == 0;
+		}
+	}
+	ra_core_finish(core);
+	cs.ops->close(&cs);
+	ls.ops->close(&ls);
+}
+
+int main(void)
+{
+	struct ra_scenario s;
+	static struct ra_config cfg;
+	static struct ra_core core;
+	char err[512];
+	ra_scenario_default(&s);
+	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
+	mkdir("build-test-reg", 0777);
+	CHECK(ra_simulate(&s, "build-test-reg", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	ra_config_default(&cfg);
+	CHECK(ra_config_read_file("systemd/radalign.json", &cfg, err, sizeof err) == 0, "default config: %s", err);
+	cfg.target = s.target;
+	run_core(&core, &cfg, "build-test-reg");
+
+	cJSON *truth = cJSON_Parse(slurp("build-test-reg/truth.json"));
+	CHECK(truth != NULL, "truth");
+	if (!truth)
+		return t_finish();
+	const cJSON *poses = cJSON_GetObjectItem(truth, "target_poses"), *dets = cJSON_GetObjectItem(truth, "target_detections");
+	int np = cJSON_GetArraySize(poses);
+	unsigned visible = 0, yielded = 0, wrong = 0, accepted = 0;
+	for (int k = 0; k < np; k++) {
+		const cJSON *p = cJSON_GetArrayItem(poses, k);
+		double t0 = cJSON_GetObjectItem(p, "rest_start")->valuedouble, t1 = cJSON_GetObjectItem(p, "rest_end")->valuedouble;
+		/* both sensors see it: the radar in most rest cycles, the LiDAR on 3+ lines */
+		int radar = 0;
+		for (int i = 0; i < cJSON_GetArraySize(dets); i++) {
+			const cJSON *d = cJSON_GetArrayItem(dets, i);
+			double t = cJSON_GetObjectItem(d, "t")->valuedouble;
+			radar += t >= t0 && t < t1 && fabs(cJSON_GetObjectItem(d, "azimuth_deg")->valuedouble) < 44;
+		}
+		const cJSON *rl = cJSON_GetObjectItem(p, "reflector_lidar_m");
+		double x = cJSON_GetArrayItem(rl, 0)->valuedouble, y = cJSON_GetArrayItem(rl, 1)->valuedouble,
+		       z = cJSON_GetArrayItem(rl, 2)->valuedouble, dd = hypot(x, y);
+		double tip = atan2(z + 2 * s.target.height_m / 3 - 0.07, dd) / DEG, bot = atan2(z - s.target.height_m / 3, dd) / DEG;
+		int lines = 0;
+		for (unsigned l = 0; l < 32; l++) {
+			double e = ra_velo_elevation_deg(RA_VELO_HDL32E, l);
+			lines += e > bot && e < tip;
+		}
+		bool vis = radar >= 0.6 * (t1 - t0) * s.radar_rate_hz && lines >= 3;
+		visible += vis;
+		/* the accepted group of this rest, if any */
+		for (size_t g = 0; g < core.reg.n_groups; g++) {
+			const struct ra_reg_group *gr = &core.groups[g];
+			if (gr->status != RA_GROUP_ACCEPTED || gr->t_end < t0 || gr->t_start > t1)
+				continue;
+			accepted++;
+			yielded += vis;
+			double dr = gr->range_mean - cJSON_GetObjectItem(p, "range_m")->valuedouble;
+			double da = gr->azimuth_mean / DEG - cJSON_GetObjectItem(p, "azimuth_deg")->valuedouble;
+			if (fabs(dr) > 0.3 || fabs(da) > 3.0)
+				wrong++;
+			break;
+		}
+	}
+	printf("registration: %d poses, %u seen by both sensors, %u of them accepted; %u accepted in all, %u wrongly paired; "
+	       "%zu correspondences; %.1f ms mean, %.1f ms max to find the target\n", np, visible, yielded, accepted, wrong,
+	       core.reg.n_out, core.stats.find_ms_sum / (core.stats.revolutions ? core.stats.revolutions : 1),
+	       core.stats.find_ms_max);
+	CHECK(visible >= 8, "poses seen by both: %u", visible);
+	CHECK(yielded >= 0.95 * visible, "%u of %u visible rest poses accepted", yielded, visible);
+	CHECK(wrong <= 0.01 * accepted, "%u of %u groups paired the wrong detection", wrong, accepted);
+
+	/* the estimator on the result: within 3σ of its own CRLB */
+	struct ra_calib_options o;
+	struct ra_step_result s1, s2;
+	ra_calib_options_default(&o);
+	o.weighted = true;
+	size_t n = core.reg.n_out;
+	CHECK(ra_step1_solve(core.corr, n, NULL, &o, cfg.reg.init, &s1) == 0 && s1.status == RA_LM_CONVERGED, "step 1");
+	CHECK(ra_step2_solve(core.corr, n, NULL, &o, &s1, &s2) == 0 && s2.status == RA_LM_CONVERGED, "step 2");
+	struct ra_fim f1, f2;
+	struct ra_fim_options fo;
+	double full[RA_NFULL];
+	ra_fim_options_default(&fo);
+	fo.weighted = true;
+	memcpy(full, s1.calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = s2.curve[0];
+	full[RA_FULL_C2] = s2.curve[1];
+	CHECK(ra_fim_compute(core.corr, n, NULL, full, &fo, &f1) == 0, "fim 1");
+	memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
+	fo.step = 2;
+	CHECK(ra_fim_compute(core.corr, n, NULL, full, &fo, &f2) == 0, "fim 2");
+	const cJSON *tc = cJSON_GetObjectItem(truth, "radar_from_lidar");
+	const char *names[6] = {"p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x"};
+	for (int k = 0; k < 6; k++) {
+		double tv = cJSON_GetObjectItem(tc, names[k])->valuedouble * (k >= 3 ? DEG : 1.0);
+		bool weak = k == RA_PZ || k == RA_TY || k == RA_TX;
+		double est = weak ? s2.calib[k] : s1.calib[k];
+		double sd = weak ? f2.crlb_sigma[k == RA_PZ ? 0 : k == RA_TY ? 1 : 2] : f1.crlb_sigma[k];
+		double sc = k >= 3 ? 1 / DEG : 1;
+		printf("  %-8s estimate %10.4f truth %10.4f  error %+.4f = %+.2f sigma\n", names[k], est * sc, tv * sc,
+		       (est - tv) * sc, (est - tv) / sd);
+		CHECK(fabs(est - tv) <= 3 * sd, "%s: error %.2f sigma", names[k], (est - tv) / sd);
+	}
+
+	/* bad input: a target the detector cannot match, a gate that takes in clutter */
+	static struct ra_core c2;
+	struct ra_config bad = cfg;
+	bad.target.height_m = 1.6;
+	bad.target.base_m = 1.8;
+	run_core(&c2, &bad, "build-test-reg");
+	CHECK(c2.reg.n_out == 0 && c2.stats.targets_found == 0, "a wrong target description finds nothing: %zu",
+	      c2.reg.n_out);
+	CHECK(c2.stats.lt_status[RA_LT_WRONG_SIZE] + c2.stats.lt_status[RA_LT_OCCLUDED] > 0, "with reasons");
+	ra_core_free(&c2);
+	bad = cfg;
+	bad.reg.gate_m = 4.0;
+	run_core(&c2, &bad, "build-test-reg");
+	CHECK(c2.reg.stats.rejects[RA_PAIR_TWO_IN_GATE] > 0, "two candidates in a wide gate: %llu",
+	      (unsigned long long)c2.reg.stats.rejects[RA_PAIR_TWO_IN_GATE]);
+	ra_core_free(&c2);
+	struct {
+		const char *json, *want;
+	} cases[] = {{"{\"radar\": {\"layuot\": \"srr208\"}}", "radar.layuot: unknown key"},
+		     {"{\"calibration\": {\"initial\": {\"theta_z\": 400}}}", "calibration.initial.theta_z: 400 is out of range"},
+		     {"{\"registration\": {\"gate_m\": \"wide\"}}", "registration.gate_m: expected a number"},
+		     {"{\"target\": {\"pattern_cols\": 30}}", "does not fit"},
+		     {"{\"lidar\": {\"model\": \"hdl64\"}}", "lidar.model: expected"}};
+	for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+		struct ra_config c;
+		ra_config_default(&c);
+		err[0] = 0;
+		CHECK(ra_config_parse(cases[i].json, &c, err, sizeof err) == -EINVAL, "config case %zu refused", i);
+		CHECK(strstr(err, cases[i].want) != NULL, "config case %zu: '%s' lacks '%s'", i, err, cases[i].want);
+	}
+	ra_core_free(&core);
+	cJSON_Delete(truth);
+	if (system("rm -rf build-test-reg"))
+		fprintf(stderr, "cleanup failed\n");
+	return t_finish();
+}
