@@ -136,9 +136,12 @@ deps-bench:
 
 demo: deps
 	@$(MAKE) --no-print-directory -s all
-	@echo "demo: a synthetic 334-correspondence session (tests/data/demo-session.csv); its truth:"
-	@sed -n 's/^# truth: /  /p' tests/data/demo-session.csv
-	$(O)/radalign solve --in tests/data/demo-session.csv --bootstrap 1000 --seed 1
+	@rm -rf $(O)/demo && mkdir -p $(O)/demo
+	$(O)/radalign simulate --scenario tests/data/scenarios/demo.json --out $(O)/demo/session
+	@echo "demo: the truth: radar pitch $$(python3 -c 'import json;t=json.load(open("$(O)/demo/session/truth.json"))["radar_misalignment"];print("%+.2f deg, roll %+.2f deg" % (t["pitch_deg"], t["roll_deg"]))')"
+	$(O)/radalign check --config systemd/radalign.json --can $(O)/demo/session/radar.log \
+	  --lidar $(O)/demo/session/lidar.pcap --out $(O)/demo/report; status=$$?; \
+	echo "demo: the report is $(O)/demo/report/report.html (exit status $$status: 0 PASS, 1 FAIL or INCONCLUSIVE)"
 
 check-build:
 	@$(MAKE) --no-print-directory O=$(O) tests
@@ -175,6 +178,7 @@ bench: deps-bench
 	$(O)/bench/bench_radar
 	tests/bench/bench_sim.sh $(O)
 	@$(MAKE) --no-print-directory bench-velodyne
+	@$(MAKE) --no-print-directory bench-camera
 
 install: all
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(DOCDIR)
@@ -214,5 +218,19 @@ deps-bench-velodyne:
 bench-velodyne: deps-bench-velodyne
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_velodyne
 	$(O)/bench/bench_velodyne
+
+# --- camera benchmark ---
+# bench_camera: the camera's target localisation on a simulated 48-pose
+# session: reflector error by range band, detection rate, render and detect
+# time per frame.
+$(O)/bench/bench_camera: tests/bench/bench_camera.c $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -c $< -o $(O)/bench/bench_camera.o
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_camera.o $(LIB) $(LDLIBS_ALL) -o $@
+
+.PHONY: bench-camera
+bench-camera:
+	@$(MAKE) --no-print-directory all $(O)/bench/bench_camera
+	$(O)/bench/bench_camera
 
 -include $(wildcard $(O)/src/*.d $(O)/drivers/*.d $(O)/tests/*/*.d $(O)/fuzz/obj/*/*.d)

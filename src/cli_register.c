@@ -119,22 +119,7 @@ int ra_cli_register(int argc, char **argv)
 		fprintf(stderr, "radalign register: %s\n", err);
 		return RA_EXIT_USAGE;
 	}
-	struct ra_can_source cs;
-	struct ra_lidar_source ls;
-	struct ra_candump_opts co = {0};
-	struct ra_pcap_opts po = {.dst_port = RA_VELO_DATA_PORT};
-	int rc = ra_candump_open(&cs, can, &co);
-	if (rc) {
-		fprintf(stderr, "radalign register: %s: %s\n", can, strerror(-rc));
-		ra_core_free(&core);
-		return RA_EXIT_USAGE;
-	}
-	if ((rc = ra_pcap_open(&ls, lidar, &po, err, sizeof err))) {
-		fprintf(stderr, "radalign register: %s: %s\n", lidar, err);
-		cs.ops->close(&cs);
-		ra_core_free(&core);
-		return RA_EXIT_USAGE;
-	}
+	int rc;
 	if (mkdir(out, 0777) && errno != EEXIST) {
 		fprintf(stderr, "radalign register: %s: %s\n", out, strerror(errno));
 		return RA_EXIT_USAGE;
@@ -143,23 +128,12 @@ int ra_cli_register(int argc, char **argv)
 	core.on_group = on_group;
 	core.ctx = &run;
 
-	/* merge the two recordings by time */
-	static struct ra_lidar_packet pkt;
-	struct ra_can_frame fr;
-	bool have_f = cs.ops->read(&cs, &fr) == 0, have_p = ls.ops->read(&ls, &pkt) == 0;
-	while (have_f || have_p) {
-		if (have_f && (!have_p || fr.t_ns <= pkt.t_ns)) {
-			ra_core_can(&core, &fr);
-			have_f = cs.ops->read(&cs, &fr) == 0;
-		} else {
-			ra_core_lidar(&core, &pkt);
-			have_p = ls.ops->read(&ls, &pkt) == 0;
-		}
+	if ((rc = ra_core_run_files(&core, can, lidar, err, sizeof err))) {
+		fprintf(stderr, "radalign register: %s\n", err);
+		ra_core_free(&core);
+		return RA_EXIT_USAGE;
 	}
-	ra_core_finish(&core);
-	uint64_t bad_lines = cs.stats.bad_lines;
-	cs.ops->close(&cs);
-	ls.ops->close(&ls);
+	uint64_t bad_lines = core.stats.bad_log_lines;
 
 	/* the correspondences, as radalign solve reads them */
 	size_t cap = 256 + core.reg.n_out * 200, used = 0;

@@ -51,7 +51,8 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 	c->cloud = calloc(RA_CORE_REV_POINTS, sizeof *c->cloud);
 	c->corr = calloc(RA_CORE_MAX_CORR, sizeof *c->corr);
 	c->groups = calloc(RA_CORE_MAX_GROUPS, sizeof *c->groups);
-	if (!c->cloud || !c->corr || !c->groups) {
+	c->ground = calloc(RA_CORE_MAX_GROUND, sizeof *c->ground);
+	if (!c->cloud || !c->corr || !c->groups || !c->ground) {
 		ra_core_free(c);
 		snprintf(err, len, "out of memory");
 		return -ENOMEM;
@@ -64,6 +65,8 @@ void ra_core_free(struct ra_core *c)
 	free(c->cloud);
 	free(c->corr);
 	free(c->groups);
+	free(c->ground);
+	c->ground = NULL;
 	c->cloud = NULL;
 	c->corr = NULL;
 	c->groups = NULL;
@@ -106,7 +109,17 @@ static void revolution(struct ra_core *c)
 	c->stats.revolutions++;
 	c->stats.lt_status[fix.status & 7]++;
 	c->stats.targets_found += fix.status == RA_LT_FOUND;
-	ra_reg_fix(&c->reg, 0.5 * (c->rev_t0 + c->rev_t1), &fix);
+	double tm = 0.5 * (c->rev_t0 + c->rev_t1);
+	if (fix.ground_valid && c->n_ground < RA_CORE_MAX_GROUND) {
+		struct ra_ground_obs *g = &c->ground[c->n_ground++];
+		g->t = tm;
+		for (int k = 0; k < 3; k++)
+			g->n[k] = (float)fix.ground_normal[k];
+		g->share = (float)fix.ground_share;
+		g->height = (float)fix.ground_d;
+		g->target = fix.status == RA_LT_FOUND;
+	}
+	ra_reg_fix(&c->reg, tm, &fix);
 	after(c);
 }
 

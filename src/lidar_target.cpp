@@ -133,13 +133,25 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 			for (double &g : gn)
 				g /= len;
 		}
+		size_t on_ground = 0;
 		for (size_t i = 0; i < roi->size(); i++) {
 			const auto &p = (*roi)[i];
 			double d = gn[0] * p.x + gn[1] * p.y + gn[2] * p.z + gn[3];
-			if (std::fabs(d) <= opt->ground_tolerance_m)
+			if (std::fabs(d) <= opt->ground_tolerance_m) {
+				on_ground++;
 				continue;
+			}
 			rest->push_back(p);
 			rest_src.push_back(src[i]);
+		}
+		if (gc->values.size() == 4) {
+			// the ground's normal pointing up (towards the sensor above it)
+			double sgn = gn[3] >= 0 ? 1.0 : -1.0;
+			fix->ground_valid = 1;
+			for (int k = 0; k < 3; k++)
+				fix->ground_normal[k] = sgn * gn[k];
+			fix->ground_d = sgn * gn[3];
+			fix->ground_share = (double)on_ground / (double)roi->size();
 		}
 		if (rest->size() < 10) {
 			set_reason(fix, RA_LT_NOTHING, "nothing above the ground within the search range");
@@ -339,7 +351,14 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 			found = true;
 		}
 		if (found) {
+			double g[3] = {fix->ground_normal[0], fix->ground_normal[1], fix->ground_normal[2]};
+			double gd = fix->ground_d, gs = fix->ground_share;
+			int gv = fix->ground_valid;
 			*fix = best;
+			fix->ground_valid = gv;
+			std::memcpy(fix->ground_normal, g, sizeof g);
+			fix->ground_d = gd;
+			fix->ground_share = gs;
 			return 0;
 		}
 		set_reason(fix, best_status, best_reason);

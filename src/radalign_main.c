@@ -14,6 +14,7 @@ static void usage(FILE *f)
 	      "  dump    decoded radar cycles (CAN) or LiDAR revolutions (Velodyne), live or from a file\n"
 	      "  simulate  a workshop session: radar.log, lidar.pcap and truth.json\n"
 	      "  register  correspondences from a recorded session (LiDAR target, radar pairs, rest groups)\n"
+	      "  check     the main job: calibration, ground plane, pitch/roll verdict and the report\n"
 	      "run 'radalign COMMAND --help' for its options\n", f);
 }
 
@@ -41,6 +42,8 @@ int main(int argc, char **argv)
 		return ra_cli_simulate(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "register"))
 		return ra_cli_register(argc - 1, argv + 1);
-	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim, dump, simulate, register; see radalign --help)\n", argv[1]);
+	if (!strcmp(argv[1], "check"))
+		return ra_cli_check(argc - 1, argv + 1);
+	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim, dump, simulate, register, check; see radalign --help)\n", argv[1]);
 	return RA_EXIT_USAGE;
 }

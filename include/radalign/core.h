@@ -19,11 +19,22 @@
 #define RA_CORE_MAX_CORR 4096
 #define RA_CORE_MAX_GROUPS 8192
 #define RA_CORE_REV_POINTS 120000
+#define RA_CORE_MAX_GROUND 72000 /* revolutions kept for the ground (2 h at 10 Hz) */
+
+/* The ground plane seen in one revolution (LiDAR frame). */
+struct ra_ground_obs {
+	double t;
+	float n[3];     /* unit normal, up */
+	float share;    /* of the points within range on the plane */
+	float height;   /* the sensor above the plane, m */
+	uint8_t target; /* the target was found in this revolution */
+};
 
 struct ra_core_stats {
 	unsigned long revolutions, targets_found, radar_cycles, lidar_packets, lidar_refused, can_refused;
 	unsigned long lt_status[8]; /* revolutions by ra_lidar_target_status */
 	double find_ms_max, find_ms_sum;
+	unsigned long bad_log_lines;
 };
 
 struct ra_core {
@@ -39,6 +50,8 @@ struct ra_core {
 	struct ra_registrar reg;
 	struct ra_corr *corr;
 	struct ra_reg_group *groups;
+	struct ra_ground_obs *ground;
+	size_t n_ground;
 	struct ra_core_stats stats;
 	/* called after each accepted rest group (may be NULL) */
 	void (*on_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
@@ -52,6 +65,10 @@ void ra_core_can(struct ra_core *c, const struct ra_can_frame *f);
 void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p);
 void ra_core_finish(struct ra_core *c);
 void ra_core_free(struct ra_core *c);
+
+/* Run a radar log and a LiDAR pcap through the core, merged by time, then
+ * finish it. -errno and err when a file cannot be opened. */
+int ra_core_run_files(struct ra_core *c, const char *can, const char *lidar, char *err, size_t errlen);
 
 /* A layout by shipped name or from a JSON file. */
 int ra_layout_load(const char *spec, struct ra_radar_layout *l, char *err, size_t errlen);

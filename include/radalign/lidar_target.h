@@ -53,6 +53,10 @@ struct ra_lidar_target_fix {
 	unsigned points;       /* points on its plane */
 	double edge_rms_m;     /* residual of the edge fit */
 	char reason[96];       /* for anything but RA_LT_FOUND */
+	/* the ground plane found on the way (also when the target is not):
+	 * n·x + d = 0 with n up, and the share of the points within range on it */
+	int ground_valid;
+	double ground_normal[3], ground_d, ground_share;
 };
 
 /* Look for the target among pts[0..n). Returns 0 (see fix->status), or a

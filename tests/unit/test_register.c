@@ -40,32 +40,12 @@ static char *slurp(const char *path)
 static void run_core(struct ra_core *core, const struct ra_config *cfg, const char *dir)
 {
 	static struct ra_radar_layout lay;
-	char err[256], p1[256], p2[256];
+	char err[256];
 	CHECK(ra_layout_load(cfg->radar_layout, &lay, err, sizeof err) == 0, "%s", err);
 	CHECK(ra_core_init(core, cfg, &lay, err, sizeof err) == 0, "%s", err);
-	snprintf(p1, sizeof p1, "%s/radar.log", dir);
-	snprintf(p2, sizeof p2, "%s/lidar.pcap", dir);
-	struct ra_can_source cs;
-	struct ra_lidar_source ls;
-	struct ra_candump_opts co = {0};
-	struct ra_pcap_opts po = {.dst_port = 2368};
-	CHECK(ra_candump_open(&cs, p1, &co) == 0, "open log");
-	CHECK(ra_pcap_open(&ls, p2, &po, err, sizeof err) == 0, "open pcap: %s", err);
-	static struct ra_lidar_packet pkt;
-	struct ra_can_frame fr;
-	bool hf = cs.ops->read(&cs, &fr) == 0, hp = ls.ops->read(&ls, &pkt) == 0;
-	while (hf || hp) {
-		if (hf && (!hp || fr.t_ns <= pkt.t_ns)) {
-			ra_core_can(core, &fr);
-			hf = cs.ops->read(&cs, &fr) == 0;
-		} else {
-			ra_core_lidar(core, &pkt);
-			hp = ls.ops->read(&ls, &pkt) == 0;
-		}
-	}
-	ra_core_finish(core);
-	cs.ops->close(&cs);
-	ls.ops->close(&ls);
+	CHECK(ra_core_run_files(core, "build-test-reg/radar.log", "build-test-reg/lidar.pcap", err, sizeof err) == 0,
+	      "run: %s", err);
+	(void)dir;
 }
 
 int main(void)

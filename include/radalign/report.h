@@ -1,0 +1,36 @@
+/* The workshop report: report.json (schema_version 1) and a self-contained
+ * report.html whose SVG plots radalign draws itself. */
+#ifndef RADALIGN_REPORT_H
+#define RADALIGN_REPORT_H
+
+#include <stdio.h>
+
+#include "radalign/bootstrap.h"
+#include "radalign/calib.h"
+#include "radalign/fim.h"
+#include "radalign/verdict.h"
+
+struct ra_check_result {
+	const char *config, *can, *lidar;
+	const struct ra_corr *corr;
+	size_t n;
+	struct ra_step_result s1, s2, b2d, man;
+	int man_rc;
+	struct ra_fim f1, f2;
+	enum ra_ident id1;
+	char ident_msg[512];
+	struct ra_bootstrap_result boot;
+	double *samples;           /* boot.runs × RA_BOOT_SAMPLE_LEN, or NULL */
+	double calib[RA_NCALIB], cov6[36];
+	struct ra_ground_result ground;
+	int ground_rc;
+	struct ra_misalign mis, mis_man;
+	struct ra_verdict verdict, verdict_man;
+	double drive_from;
+	const struct ra_core *core;
+};
+
+/* Both files into dir, each written atomically. -errno and err. */
+int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,63 @@
+#!/bin/bash
+# radalign check end to end on simulated sessions: a radar pitched 4.8° fails,
+# a level one passes, both with pitch and roll near the truth; the report's
+# JSON has its schema and the HTML its plots; bad invocations are refused.
+# usage: test_check.sh BUILD_DIR
+set -u
+B=${1:?build dir}
+R=$B/radalign
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+
+scenario() { # NAME PITCH ROLL
+	python3 - "$T/$1.json" "$2" "$3" <<'PY'
+import json, sys
+s = json.load(open("tests/data/scenarios/workshop.json"))
+s["session"].update({"heights": 9, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.4})
+s["drive"]["duration_s"] = 20
+s["radar"]["mount"]["pitch_deg"] = float(sys.argv[2])
+s["radar"]["mount"]["roll_deg"] = float(sys.argv[3])
+json.dump(s, open(sys.argv[1], "w"))
+PY
+}
+
+for case in "tilted 4.8 -0.8 1 FAIL" "level 0.2 0.1 0 PASS"; do
+	set -- $case
+	name=$1 want_rc=$4 want=$5
+	scenario "$name" "$2" "$3"
+	"$R" simulate --quiet --scenario "$T/$name.json" --out "$T/$name" || bad "$name: simulate"
+	"$R" check --quiet --config systemd/radalign.json --can "$T/$name/radar.log" --lidar "$T/$name/lidar.pcap" \
+		--out "$T/$name-out" --bootstrap 100 >"$T/$name.txt" 2>"$T/$name.err"
+	rc=$?
+	[ "$rc" = "$want_rc" ] && ok || bad "$name: exit status $rc, want $want_rc ($(cat "$T/$name.err"))"
+	grep -q "^$want: radar pitch" "$T/$name.txt" && ok || bad "$name: terminal says $(head -1 "$T/$name.txt")"
+	python3 - "$T/$name-out/report.json" "$T/$name/truth.json" "$want" <<'PY' && ok || bad "$name: report.json"
+import json, sys
+r, t, want = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
+assert r["schema_version"] == 1 and r["program"] == "radalign check"
+v = r["verdict"]
+assert v["status"] == want, v
+tp, tr = t["radar_misalignment"]["pitch_deg"], t["radar_misalignment"]["roll_deg"]
+assert abs(v["pitch_deg"] - tp) < 0.5 and abs(v["roll_deg"] - tr) < 0.5, (v, tp, tr)
+assert v["pitch_sigma_deg"] > 0 and v["roll_sigma_deg"] > 0
+for k in ("calibration", "identifiability", "bootstrap", "ground", "correspondences"):
+    assert k in r, k
+assert r["calibration"]["sigma_source"] == "bootstrap" and r["bootstrap"]["used"] > 50
+print("%s: pitch %.2f (truth %.2f) roll %.2f (truth %.2f)" % (want, v["pitch_deg"], tp, v["roll_deg"], tr))
+PY
+	[ "$(grep -c '<svg' "$T/$name-out/report.html")" -ge 4 ] && ok || bad "$name: report.html has no plots"
+done
+
+"$R" check --config systemd/radalign.json --can "$T/none.log" --lidar "$T/level/lidar.pcap" --out "$T/x" 2>"$T/e1"
+[ $? = 2 ] && grep -q "none.log" "$T/e1" && ok || bad "missing log: $(cat "$T/e1")"
+printf '{"radar": {"layout": "srr209"}}' >"$T/badcfg.json"
+"$R" check --config "$T/badcfg.json" --can "$T/level/radar.log" --lidar "$T/level/lidar.pcap" --out "$T/x" 2>"$T/e2"
+[ $? = 2 ] && grep -q "srr209" "$T/e2" && ok || bad "bad layout: $(cat "$T/e2")"
+"$R" check --config systemd/radalign.json --can "$T/level/radar.log" 2>"$T/e3"
+[ $? = 2 ] && grep -q "are required" "$T/e3" && ok || bad "missing options: $(cat "$T/e3")"
+
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]
