@@ -56,6 +56,19 @@ void ra_scenario_default(struct ra_scenario *s)
 	s->lidar_rate_hz = 10.0;
 	s->lidar_range_sigma_m = 0.02;
 	s->lidar_dropout = 0.01;
+	/* the camera, used only when the scenario has a "camera" section: 60°
+	 * across 1280 × 720, 5° down, above the radar */
+	s->camera.mount = (struct ra_mount){{0.50, 0.10, 1.00}, -95.0, 0.0, -90.0};
+	s->camera.width = 1280;
+	s->camera.height = 720;
+	s->camera.fx = s->camera.fy = 640.0 / tan(30.0 * M_PI / 180.0);
+	s->camera.cx = (1280 - 1) / 2.0;
+	s->camera.cy = (720 - 1) / 2.0;
+	s->camera.k1 = -0.10;
+	s->camera.k2 = 0.02;
+	s->camera.rate_hz = 10.0;
+	s->camera.blur_px = 0.7;
+	s->camera.noise_sigma = 2.0;
 }
 
 struct numkey {
@@ -134,6 +147,50 @@ static int mount(const cJSON *j, const char *path, struct ra_mount *m, char *err
 	return pos ? vec(pos, p, m->pos, 3, 50, err, len) : 0;
 }
 
+/* The camera section. Focal lengths and the principal point follow the
+ * image size unless given: 60° across, centred. */
+static int camera(const cJSON *j, struct ra_sim_camera *c, char *err, size_t len)
+{
+	double w = c->width, h = c->height, fx = NAN, fy = NAN, cx = NAN, cy = NAN;
+	const struct numkey ck[] = {{"width", &w, 64, 8192},
+				    {"height", &h, 64, 8192},
+				    {"fx", &fx, 10, 1e5},
+				    {"fy", &fy, 10, 1e5},
+				    {"cx", &cx, 0, 8192},
+				    {"cy", &cy, 0, 8192},
+				    {"k1", &c->k1, -1, 1},
+				    {"k2", &c->k2, -1, 1},
+				    {"rate_hz", &c->rate_hz, 0.1, 60},
+				    {"blur_px", &c->blur_px, 0, 10},
+				    {"noise_sigma", &c->noise_sigma, 0, 50}};
+	static const char *const cxk[] = {"mount", NULL};
+	int rc = numbers(j, "camera", ck, sizeof ck / sizeof ck[0], cxk, err, len);
+	if (rc)
+		return rc;
+	if (w != floor(w) || h != floor(h))
+		return bad(err, len, "camera.width", "width and height are whole numbers of pixels");
+	c->width = (unsigned)w;
+	c->height = (unsigned)h;
+	c->fx = !isnan(fx) ? fx : !isnan(fy) ? fy : (w / 2.0) / tan(30.0 * M_PI / 180.0);
+	c->fy = !isnan(fy) ? fy : c->fx;
+	c->cx = !isnan(cx) ? cx : (w - 1) / 2.0;
+	c->cy = !isnan(cy) ? cy : (h - 1) / 2.0;
+	if (c->cx > w || c->cy > h)
+		return bad(err, len, "camera.cx", "the principal point is outside the image");
+	/* the distortion must not fold back inside the image, or a pixel would
+	 * see two directions: r·(1 + k1·r² + k2·r⁴) rising out to the corner */
+	double ex = fmax(c->cx, w - 1 - c->cx) / c->fx, ey = fmax(c->cy, h - 1 - c->cy) / c->fy;
+	double corner = sqrt(ex * ex + ey * ey), r = 0;
+	for (; r * (1 + c->k1 * r * r + c->k2 * r * r * r * r) < corner; r += 1e-3)
+		if (1 + 3 * c->k1 * r * r + 5 * c->k2 * r * r * r * r <= 0.05)
+			return bad(err, len, "camera.k1", "the radial distortion folds back inside the image");
+	const cJSON *m = cJSON_GetObjectItemCaseSensitive(j, "mount");
+	if (m && (rc = mount(m, "camera.mount", &c->mount, err, len)))
+		return rc;
+	c->enabled = true;
+	return 0;
+}
+
 int ra_scenario_from_json(const char *json, struct ra_scenario *s, char *err, size_t len)
 {
 	int rc = 0;
@@ -146,7 +203,7 @@ int ra_scenario_from_json(const char *json, struct ra_scenario *s, char *err, si
 	const struct numkey top[] = {{"seed", &seed, 0, 9007199254740992.0},
 				     {"start_time", &s->start_time_s, 0, 4e9}};
 	static const char *const top_extra[] = {"ground", "objects", "people", "target", "session", "drive", "radar",
-						"lidar", "comment", NULL};
+						"lidar", "camera", "comment", NULL};
 	if ((rc = numbers(root, "scenario", top, 2, top_extra, err, len)))
 		goto out;
 	if (seed != floor(seed)) {
@@ -307,6 +364,9 @@ int ra_scenario_from_json(const char *json, struct ra_scenario *s, char *err, si
 		if (m && (rc = mount(m, "lidar.mount", &s->lidar_mount, err, len)))
 			goto out;
 	}
+	const cJSON *cam = cJSON_GetObjectItemCaseSensitive(root, "camera");
+	if (cam && (rc = camera(cam, &s->camera, err, len)))
+		goto out;
 out:
 	cJSON_Delete(root);
 	return rc;

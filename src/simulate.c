@@ -3,6 +3,7 @@
  * when complete, so a directory never holds half a session. */
 #include "radalign/candump.h"
 #include "radalign/pcap_writer.h"
+#include "radalign/sim_camera.h"
 #include "radalign/sim_sensors.h"
 
 #include <cjson/cJSON.h>
@@ -298,6 +299,8 @@ int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(d
 	cJSON_AddNumberToObject(counts, "lidar_packets", (double)n_packets);
 	cJSON_AddItemToObject(truth, "counts", counts);
 	cJSON_AddItemToObject(truth, "target_detections", dets);
+	if (!rc && s->camera.enabled)
+		rc = ra_sim_camera_session(s, dir, truth, err, len);
 
 	if (rc) {
 		/* nothing half-written stays behind */

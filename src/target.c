@@ -13,9 +13,14 @@ void ra_target_default(struct ra_target *t)
 	t->triangle_offset_x = 0.05;
 	t->triangle_center_z = 0.0;
 	t->reflector_edge_m = 0.32;
-	t->pattern_rows = 3;
-	t->pattern_cols = 4;
-	t->square_m = 0.06;
+	/* 4 × 5 squares of 6.5 cm: 3 × 4 inner corners, the smallest grid
+	 * OpenCV's chessboard detector takes with some margin, with squares as
+	 * large as fit the triangle so it is still found at 7 m. An odd sum of
+	 * rows and columns makes the board look different turned by 180°, so the
+	 * detector can tell which way up it is from the colours. */
+	t->pattern_rows = 4;
+	t->pattern_cols = 5;
+	t->square_m = 0.065;
 	t->stand_radius_m = 0.02;
 	t->stand_rcs_dbsm = -10.0;
 }

@@ -39,6 +39,23 @@ struct ra_sim_person {
 	double speed_mps;
 };
 
+/* An optional camera (off unless the scenario has a "camera" section). Its
+ * frame is OpenCV's optical frame: x right, y down, z along the optical
+ * axis. The mount places that frame itself in the vehicle, as for the other
+ * sensors: a camera looking straight ahead is roll -90°, pitch 0, yaw -90°,
+ * and tilting it down by a makes roll -90° - a. Pinhole with radial
+ * distortion on normalised coordinates, x_d = x·(1 + k1·r² + k2·r⁴). */
+struct ra_sim_camera {
+	bool enabled;
+	struct ra_mount mount;
+	unsigned width, height;      /* pixels */
+	double fx, fy, cx, cy;       /* pixels; pixel centres at whole numbers */
+	double k1, k2;
+	double rate_hz;              /* frames while the target session runs */
+	double blur_px;              /* Gaussian σ of the optics, pixels */
+	double noise_sigma;          /* Gaussian noise, grey levels of 255 */
+};
+
 struct ra_scenario {
 	uint64_t seed;
 	double start_time_s;         /* epoch seconds of t = 0 */
@@ -74,6 +91,7 @@ struct ra_scenario {
 	double lidar_rate_hz;
 	double lidar_range_sigma_m;
 	double lidar_dropout;        /* probability a return is missing */
+	struct ra_sim_camera camera;
 };
 
 /* The defaults: the paper's Continental case (radar pitched 4.8°, roll −0.8°),
@@ -108,7 +126,8 @@ double ra_sim_duration(const struct ra_scenario *s);
 unsigned ra_sim_pose_count(const struct ra_scenario *s);
 void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state *st);
 
-/* Run the whole session into DIR: radar.log, lidar.pcap, truth.json.
+/* Run the whole session into DIR: radar.log, lidar.pcap, truth.json (and
+ * camera/ when the scenario has a camera).
  * progress (may be NULL) is called now and then with the fraction done.
  * Returns 0 or a negative errno with a message in err. */
 int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(double done, void *ctx),

@@ -4,8 +4,8 @@
  * the detectors.
  *
  * Target frame: origin at the reflector's origin (the trihedral's corner);
- * x towards the radar (the reflector's axis, normal to the triangle), y to
- * the left seen from the radar, z up. The triangle lies in the plane
+ * x towards the radar (the reflector's axis, normal to the triangle), z up,
+ * y = z × x (to the radar's right as it looks at the target). The triangle lies in the plane
  * x = triangle_offset_x, apex up, its centroid at (triangle_offset_x,
  * 0, triangle_center_z). */
 #ifndef RADALIGN_TARGET_H
@@ -23,8 +23,8 @@ struct ra_target {
 	double triangle_offset_x; /* plane of the triangle in the target frame (0.05: in front of the corner) */
 	double triangle_center_z; /* centroid height above the reflector origin (0.0) */
 	double reflector_edge_m;  /* trihedral hypotenuse l (0.32) */
-	/* the pattern: an inner-corner grid of rows × cols squares of square_m,
-	 * centred on the triangle's centroid, inside the triangle */
+	/* the pattern: rows × cols squares of square_m (so (rows−1)×(cols−1)
+	 * inner corners), centred on the triangle's centroid, inside the triangle */
 	unsigned pattern_rows, pattern_cols;
 	double square_m;
 	double stand_radius_m;    /* the stand's post (0.02) */

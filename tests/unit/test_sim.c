@@ -55,7 +55,7 @@ static void test_errors(void)
 		{"{\"radar\": {\"mount\": {\"position_m\": [1, 2]}}}", "radar.mount.position_m: expected a list of 3 numbers"},
 		{"{\"radar\": {\"layout\": \"srr209\"}}", "radar.layout: expected a shipped layout"},
 		{"{\"objects\": [{\"center_m\": [1, 2, 3], \"size_m\": [1, 0, 1]}]}", "objects[0].size_m: sizes must be positive"},
-		{"{\"target\": {\"pattern_cols\": 12}}", "target: a 3x12 pattern"},
+		{"{\"target\": {\"pattern_cols\": 12}}", "target: a 4x12 pattern"},
 		{"{\"lidar\": {\"model\": \"vlp16\"}}", "lidar.model: only \"hdl32e\" is simulated"},
 	};
 	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {

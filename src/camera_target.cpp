@@ -1,0 +1,337 @@
+/* The target in a camera image: OpenCV's sector-based chessboard detector on
+ * the pattern's inner corners, the board's pose by IPPE refined by LM, and
+ * the reflector's origin — the origin of the target frame — with the
+ * covariance of the pose's translation.
+ *
+ * Which way round the detector numbered the corners is not known: it may
+ * start at any corner of the grid, and a labelling mirrored left to right
+ * fits the image just as well (seen from behind). Each labelling is solved;
+ * the mirrored ones face away from the camera, and of the others the one
+ * whose black and white squares fall where the image has them wins (with an
+ * odd rows + cols the board turned by 180° swaps the colours). */
+#include "radalign/camera_target.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <new>
+#include <unistd.h>
+#include <vector>
+
+extern "C" void ra_camera_target_opts_default(struct ra_camera_target_opts *o)
+{
+	o->min_range_m = 0.3;
+	o->max_range_m = 30.0;
+	o->max_rms_px = 1.5;
+	o->min_contrast = 25.0;
+	o->min_sigma_px = 0.07;
+}
+
+namespace {
+
+bool finite(double x) { return std::isfinite(x); }
+
+/* The description must make a board the detector can use, on the triangle. */
+int check_target(const ra_target *t, char *why, size_t len)
+{
+	if (!finite(t->square_m) || !(t->square_m > 0) || !finite(t->height_m) || !(t->height_m > 0) ||
+	    !finite(t->base_m) || !(t->base_m > 0) || !finite(t->triangle_offset_x) || !finite(t->triangle_center_z)) {
+		snprintf(why, len, "target: sizes must be positive and finite");
+		return -EINVAL;
+	}
+	if (t->pattern_rows < 4 || t->pattern_cols < 4 || t->pattern_rows > 32 || t->pattern_cols > 32) {
+		snprintf(why, len,
+			 "target: a %ux%u-square pattern has too few inner corners for the detector (needs at least "
+			 "4x4 squares, 3x3 inner corners; at most 32x32)",
+			 t->pattern_rows, t->pattern_cols);
+		return -EINVAL;
+	}
+	/* as the scenario loader checks it: the top corners inside the sides */
+	double half_w = t->pattern_cols * t->square_m / 2.0, half_h = t->pattern_rows * t->square_m / 2.0;
+	double top = half_h + t->height_m / 3.0;
+	if (top >= t->height_m || half_w > t->base_m * (1.0 - top / t->height_m) / 2.0) {
+		snprintf(why, len, "target: a %ux%u pattern of %g m squares does not fit the %g x %g m triangle",
+			 t->pattern_rows, t->pattern_cols, t->square_m, t->base_m, t->height_m);
+		return -EINVAL;
+	}
+	return 0;
+}
+
+int check_camera(unsigned w, unsigned h, size_t stride, const ra_camera_intrinsics *K, char *why, size_t len)
+{
+	if (w < 16 || h < 16 || w > 16384 || h > 16384) {
+		snprintf(why, len, "image: %ux%u pixels is not a usable size", w, h);
+		return -EINVAL;
+	}
+	if (stride < w) {
+		snprintf(why, len, "image: stride %zu is below the width %u", stride, w);
+		return -EINVAL;
+	}
+	if (K->width != w || K->height != h) {
+		snprintf(why, len, "image: %ux%u pixels but the intrinsics are for %ux%u", w, h, K->width, K->height);
+		return -EINVAL;
+	}
+	if (!finite(K->fx) || !finite(K->fy) || !(K->fx > 0) || !(K->fy > 0) || !finite(K->cx) || !finite(K->cy) ||
+	    K->cx < 0 || K->cy < 0 || K->cx > w || K->cy > h || !finite(K->k1) || !finite(K->k2)) {
+		snprintf(why, len, "intrinsics: fx, fy must be positive, cx, cy inside the image, k1, k2 finite");
+		return -EINVAL;
+	}
+	return 0;
+}
+
+/* Grey level around an image point: the mean of 3 × 3 bilinear samples
+ * half a pixel apart (a little smoothing against the noise). */
+double sample(const cv::Mat &img, cv::Point2f p)
+{
+	double sum = 0;
+	int n = 0;
+	for (int dy = -1; dy <= 1; dy++)
+		for (int dx = -1; dx <= 1; dx++) {
+			float x = p.x + 0.5f * dx, y = p.y + 0.5f * dy;
+			if (x < 0 || y < 0 || x > img.cols - 1 || y > img.rows - 1)
+				continue;
+			int x0 = (int)x, y0 = (int)y, x1 = std::min(x0 + 1, img.cols - 1), y1 = std::min(y0 + 1, img.rows - 1);
+			float fx = x - x0, fy = y - y0;
+			double a = img.at<uint8_t>(y0, x0), b = img.at<uint8_t>(y0, x1), c = img.at<uint8_t>(y1, x0),
+			       d = img.at<uint8_t>(y1, x1);
+			sum += (1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * c + fx * d);
+			n++;
+		}
+	return n ? sum / n : NAN;
+}
+
+struct Candidate {
+	cv::Mat rvec, tvec;
+	double contrast = -1e300, rms = 0;
+	std::vector<cv::Point3f> obj;
+	bool facing = false;
+};
+
+} // namespace
+
+extern "C" int ra_camera_target_detect(const uint8_t *gray, unsigned width, unsigned height, size_t stride,
+				       const struct ra_camera_intrinsics *K, const struct ra_target *tg,
+				       const struct ra_camera_target_opts *opts, struct ra_camera_target *out, char *why,
+				       size_t len)
+{
+	try {
+		if (!gray || !K || !tg || !out) {
+			snprintf(why, len, "missing image, intrinsics, target or result");
+			return -EINVAL;
+		}
+		int rc = check_camera(width, height, stride, K, why, len);
+		if (rc || (rc = check_target(tg, why, len)))
+			return rc;
+		ra_camera_target_opts def;
+		ra_camera_target_opts_default(&def);
+		const ra_camera_target_opts &o = opts ? *opts : def;
+
+		cv::Mat img((int)height, (int)width, CV_8U, const_cast<uint8_t *>(gray), stride);
+		const int W = (int)tg->pattern_cols - 1, H = (int)tg->pattern_rows - 1;
+		std::vector<cv::Point2f> corners;
+		/* EXHAUSTIVE finds the small far boards; ACCURACY would cost four
+		 * times the time for corners no better than cornerSubPix makes them */
+		bool found = cv::findChessboardCornersSB(img, cv::Size(W, H), corners,
+							 cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE);
+		if (!found || corners.size() != (size_t)(W * H)) {
+			snprintf(why, len, "pattern not found (looked for %dx%d inner corners of a %ux%u-square board)", W, H,
+				 tg->pattern_rows, tg->pattern_cols);
+			return -ENOENT;
+		}
+		/* refine on the saddles, the window well inside the smallest square */
+		double spacing = 1e300;
+		for (int j = 0; j < H; j++)
+			for (int i = 0; i < W; i++) {
+				const cv::Point2f &a = corners[(size_t)(j * W + i)];
+				if (i + 1 < W)
+					spacing = std::min(spacing, (double)cv::norm(a - corners[(size_t)(j * W + i + 1)]));
+				if (j + 1 < H)
+					spacing = std::min(spacing, (double)cv::norm(a - corners[(size_t)((j + 1) * W + i)]));
+			}
+		int half = std::max(2, std::min(6, (int)(0.35 * spacing)));
+		cv::cornerSubPix(img, corners, cv::Size(half, half), cv::Size(-1, -1),
+				 cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-4));
+
+		cv::Matx33d Km(K->fx, 0, K->cx, 0, K->fy, K->cy, 0, 0, 1);
+		cv::Mat D = (cv::Mat_<double>(1, 4) << K->k1, K->k2, 0, 0);
+		const double s = tg->square_m, hw = tg->pattern_cols * s / 2, hh = tg->pattern_rows * s / 2;
+		const double x0 = tg->triangle_offset_x, zc = tg->triangle_center_z;
+		/* the square centres and their colours, for the colour test */
+		std::vector<cv::Point3f> centres;
+		std::vector<int> black;
+		for (unsigned j = 0; j < tg->pattern_rows; j++)
+			for (unsigned i = 0; i < tg->pattern_cols; i++) {
+				centres.emplace_back((float)x0, (float)(-hw + (i + 0.5) * s), (float)(zc - hh + (j + 0.5) * s));
+				black.push_back((i + j) % 2 == 0);
+			}
+
+		Candidate best;
+		int n_facing = 0;
+		const int labellings = W == H ? 8 : 4;
+		for (int L = 0; L < labellings; L++) {
+			Candidate c;
+			c.obj.resize(corners.size());
+			for (int j = 0; j < H; j++)
+				for (int i = 0; i < W; i++) {
+					/* detected (i, j) → model (a along target y, b along z) */
+					int a = i, b = j;
+					if (L & 4)
+						a = j, b = i;
+					if (L & 1)
+						a = W - 1 - a;
+					if (L & 2)
+						b = H - 1 - b;
+					c.obj[(size_t)(j * W + i)] = cv::Point3f((float)x0, (float)(-hw + (a + 1) * s),
+										 (float)(zc - hh + (b + 1) * s));
+				}
+			if (!cv::solvePnP(c.obj, corners, Km, D, c.rvec, c.tvec, false, cv::SOLVEPNP_IPPE))
+				continue;
+			cv::solvePnPRefineLM(c.obj, corners, Km, D, c.rvec, c.tvec);
+			cv::Matx33d R;
+			cv::Rodrigues(c.rvec, R);
+			cv::Vec3d t(c.tvec.at<double>(0), c.tvec.at<double>(1), c.tvec.at<double>(2));
+			cv::Vec3d centre = R * cv::Vec3d(x0, 0, zc) + t, normal(R(0, 0), R(1, 0), R(2, 0));
+			c.facing = centre[2] > 0 && normal.dot(centre) < 0;
+			if (!c.facing)
+				continue;
+			n_facing++;
+			std::vector<cv::Point2f> pc;
+			cv::projectPoints(centres, c.rvec, c.tvec, Km, D, pc);
+			double sb = 0, sw = 0;
+			int nb = 0, nw = 0;
+			for (size_t k = 0; k < pc.size(); k++) {
+				double g = sample(img, pc[k]);
+				if (std::isnan(g))
+					continue;
+				if (black[k])
+					sb += g, nb++;
+				else
+					sw += g, nw++;
+			}
+			c.contrast = nb && nw ? sw / nw - sb / nb : -1e300;
+			if (c.contrast > best.contrast)
+				best = c;
+		}
+		if (!n_facing) {
+			snprintf(why, len, "pattern found but no pose has it facing the camera");
+			return -ERANGE;
+		}
+		if (!(best.contrast >= o.min_contrast)) {
+			/* a grid of corners, but not black and white where the board has
+			 * them: something else, or another board */
+			snprintf(why, len,
+				 "pattern not found: a %dx%d corner grid was, but its squares' colours do not match the "
+				 "description (contrast %.1f, want >= %.1f)",
+				 W, H, best.contrast, o.min_contrast);
+			return -ENOENT;
+		}
+
+		/* residuals and the Jacobian of the image points in (rvec, tvec) */
+		std::vector<cv::Point2f> proj;
+		cv::Mat J;
+		cv::projectPoints(best.obj, best.rvec, best.tvec, Km, D, proj, J);
+		double ss = 0;
+		for (size_t k = 0; k < proj.size(); k++) {
+			cv::Point2f d = proj[k] - corners[k];
+			ss += d.x * d.x + d.y * d.y;
+		}
+		const int N = (int)proj.size();
+		double rms = std::sqrt(ss / N);
+		cv::Matx33d R;
+		cv::Rodrigues(best.rvec, R);
+		cv::Vec3d t(best.tvec.at<double>(0), best.tvec.at<double>(1), best.tvec.at<double>(2));
+		double range = cv::norm(R * cv::Vec3d(x0, 0, zc) + t);
+		if (range < o.min_range_m || range > o.max_range_m) {
+			snprintf(why, len, "pattern at %.2f m: outside the believable %.2f..%.2f m (wrong square size?)", range,
+				 o.min_range_m, o.max_range_m);
+			return -ERANGE;
+		}
+		if (rms > o.max_rms_px) {
+			snprintf(why, len, "pattern reprojection RMS %.2f px above %.2f px: corners inconsistent with the board",
+				 rms, o.max_rms_px);
+			return -ERANGE;
+		}
+		/* corner noise from the fit (2N − 6 degrees of freedom), floored so a
+		 * perfect synthetic image does not claim a zero covariance */
+		double sigma = std::max(std::sqrt(ss / std::max(1, 2 * N - 6)), o.min_sigma_px);
+		cv::Mat J6 = J.colRange(0, 6).clone(), info = J6.t() * J6, cov6;
+		if (cv::invert(info, cov6, cv::DECOMP_SVD) == 0) {
+			snprintf(why, len, "pattern pose is degenerate (singular Jacobian)");
+			return -ERANGE;
+		}
+		cov6 *= sigma * sigma;
+		/* the reflector is the target frame's origin: x_c = t */
+		for (int i = 0; i < 3; i++) {
+			out->reflector_m[i] = t[i];
+			out->t[i] = t[i];
+			for (int j = 0; j < 3; j++) {
+				out->cov_m2[i * 3 + j] = 0.5 * (cov6.at<double>(3 + i, 3 + j) + cov6.at<double>(3 + j, 3 + i));
+				out->R[i * 3 + j] = R(i, j);
+			}
+		}
+		out->rms_px = rms;
+		out->sigma_px = sigma;
+		out->contrast = best.contrast;
+		out->corners = (unsigned)N;
+		/* the model's first inner corner (−y, −z side) */
+		std::vector<cv::Point3f> first{cv::Point3f((float)x0, (float)(-hw + s), (float)(zc - hh + s))};
+		std::vector<cv::Point2f> fp;
+		cv::projectPoints(first, best.rvec, best.tvec, Km, D, fp);
+		out->corner_px[0] = fp[0].x;
+		out->corner_px[1] = fp[0].y;
+		return 0;
+	} catch (const std::bad_alloc &) {
+		snprintf(why, len, "camera target: out of memory");
+		return -ENOMEM;
+	} catch (const std::exception &e) {
+		snprintf(why, len, "camera target: OpenCV failed: %s", e.what());
+		return -EIO;
+	} catch (...) {
+		snprintf(why, len, "camera target: unexpected failure");
+		return -EIO;
+	}
+}
+
+extern "C" int ra_camera_image_read(const char *path, uint8_t *buf, size_t cap, unsigned *width, unsigned *height,
+				    char *why, size_t len)
+{
+	try {
+		*width = *height = 0;
+		if (access(path, R_OK)) {
+			int e = errno;
+			snprintf(why, len, "%s: %s", path, strerror(e));
+			return -e;
+		}
+		cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
+		if (m.empty() || m.type() != CV_8U) {
+			snprintf(why, len, "%s: not an image OpenCV can decode (broken or truncated?)", path);
+			return -EINVAL;
+		}
+		*width = (unsigned)m.cols;
+		*height = (unsigned)m.rows;
+		if ((size_t)m.cols * (size_t)m.rows > cap) {
+			snprintf(why, len, "%s: %dx%d pixels do not fit a %zu-byte buffer", path, m.cols, m.rows, cap);
+			return -ENOSPC;
+		}
+		for (int r = 0; r < m.rows; r++)
+			memcpy(buf + (size_t)r * (size_t)m.cols, m.ptr<uint8_t>(r), (size_t)m.cols);
+		return 0;
+	} catch (const std::bad_alloc &) {
+		snprintf(why, len, "%s: out of memory", path);
+		return -ENOMEM;
+	} catch (const std::exception &e) {
+		snprintf(why, len, "%s: OpenCV failed: %s", path, e.what());
+		return -EIO;
+	} catch (...) {
+		snprintf(why, len, "%s: unexpected failure", path);
+		return -EIO;
+	}
+}
