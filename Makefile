@@ -167,15 +167,21 @@ $(O)/bench/bench_solve: tests/bench/bench_solve.c tests/bench/bench_ceres.cpp $(
 	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_solve.o $(O)/bench/bench_ceres.o $(O)/tests/tools/simcorr.o \
 	  $(LIB) $(CERES_LIBS) $(LDLIBS_ALL) -o $@
 
+$(O)/bench/bench_lidar_target: tests/bench/bench_lidar_target.c $(O)/tests/tools/lidar_revs.o $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -c $< -o $(O)/bench/bench_lidar_target.o
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_lidar_target.o $(O)/tests/tools/lidar_revs.o $(LIB) $(LDLIBS_ALL) -o $@
+
 $(O)/bench/bench_radar: tests/bench/bench_radar.c $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -c $< -o $(O)/bench/bench_radar.o
 	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_radar.o $(LIB) $(LDLIBS_ALL) -o $@
 
 bench: deps-bench
-	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar
+	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar $(O)/bench/bench_lidar_target
 	$(O)/bench/bench_solve
 	$(O)/bench/bench_radar
+	$(O)/bench/bench_lidar_target
 	tests/bench/bench_sim.sh $(O)
 	@$(MAKE) --no-print-directory bench-velodyne
 	@$(MAKE) --no-print-directory bench-camera

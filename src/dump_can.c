@@ -190,6 +190,8 @@ int ra_dump_can(const struct ra_dump_opts *o, FILE *out)
 				o->source, strerror(-rc));
 			return RA_EXIT_USAGE;
 		}
+		/* from here on nothing the radar sends is lost: say so */
+		fprintf(stderr, "radalign dump: listening on %s (%s)\n", o->source, lay.name);
 	} else {
 		struct ra_candump_opts co = {.realtime = o->realtime};
 		if ((rc = ra_candump_open(&src, o->source, &co))) {

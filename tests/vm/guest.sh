@@ -25,16 +25,24 @@ else
 	bad "test_socketcan not built"
 fi
 
+# wait until radalign dump says it is listening on vcan0, or a UDP socket is
+# bound to the port: radalign loads PCL and OpenCV, which takes seconds under TCG
+wait_can() { for _ in $(seq 100); do grep -q "listening on vcan0" "$1" 2>/dev/null && return 0; sleep 0.2; done; return 1; }
+wait_udp() { for _ in $(seq 100); do grep -qi ":$(printf %04X "$1") " /proc/net/udp 2>/dev/null && return 0; sleep 0.2; done; return 1; }
+
 # 2. radalign dump on the live bus fed by canplayer (can-utils) decodes what
 #    the same log decodes from the file, with other traffic filtered out
 LOG=$B/vm-srr208.log
 if [ -f "$LOG" ]; then
 	"$R" dump --can "$LOG" --radar srr208 --json | grep -v summary >"$T/file.json"
-	"$R" dump --can vcan0 --radar srr208 --json --seconds 6 >"$T/live.json" 2>"$T/live.err" &
+	"$R" dump --can vcan0 --radar srr208 --json --seconds 20 >"$T/live.json" 2>"$T/live.err" &
 	dp=$!
-	sleep 1.5
+	wait_can "$T/live.err" || bad "dump --can never opened vcan0"
+	sleep 0.5
 	cangen vcan0 -I 123 -n 50 -g 1 &
 	canplayer -I "$LOG" vcan0=can0
+	sleep 1
+	kill -INT $dp 2>/dev/null
 	wait $dp
 	python3 - "$T/file.json" "$T/live.json" <<'PY' && ok || bad "live decode differs from file decode: $(tail -3 "$T/live.err")"
 import json, sys
@@ -43,7 +51,7 @@ lv = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
 live = [c for c in lv if "detections" in c]
 summ = [c["summary"] for c in lv if "summary" in c][0]
 strip = lambda cs: [(c["counter"], c["complete"], [(d["key"], d["range_m"], d["azimuth_deg"], d["rcs_dbsm"]) for d in c["detections"]]) for c in cs]
-assert strip(f) == strip(live), (len(f), len(live))
+assert strip(f) == strip(live), (len(f), len(live), summ)
 assert summ["rejected"]["unknown_id"] == 0, summ   # the kernel filter kept 0x123 away
 assert summ["kernel_drops"] == 0, summ
 print("live: %d cycles, same as the file" % len(live))
@@ -57,12 +65,16 @@ fi
 ip link set lo up
 printf '{"session": {"heights": 2, "positions_per_height": 1, "rest_s": 1, "move_s": 0.5}, "drive": {"duration_s": 2}}' >"$T/tiny.json"
 "$R" simulate --scenario "$T/tiny.json" --out "$T/tiny" --quiet
-"$R" dump --can vcan0 --radar srr208 --json --seconds 12 >"$T/lcan.json" 2>"$T/lcan.err" &
+"$R" dump --can vcan0 --radar srr208 --json --seconds 60 >"$T/lcan.json" 2>"$T/lcan.err" &
 p1=$!
-"$R" dump --lidar udp:2368 --json --seconds 12 >"$T/llidar.json" 2>"$T/llidar.err" &
+"$R" dump --lidar udp:2368 --json --seconds 60 >"$T/llidar.json" 2>"$T/llidar.err" &
 p2=$!
-sleep 2
+wait_can "$T/lcan.err" || bad "dump --can never opened vcan0"
+wait_udp 2368 || bad "dump --lidar never bound 2368"
+sleep 0.5
 "$R" simulate --scenario "$T/tiny.json" --live --can vcan0 --udp 127.0.0.1:2368 --quiet --out "$T/tiny2"
+sleep 1
+kill -INT $p1 $p2 2>/dev/null
 wait $p1 $p2
 python3 - "$T/tiny/truth.json" "$T/lcan.json" "$T/llidar.json" <<'PY' && ok || bad "simulate --live: $(tail -2 "$T/lcan.err" "$T/llidar.err")"
 import json, sys

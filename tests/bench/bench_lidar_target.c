@@ -1,0 +1,112 @@
+/* LiDAR target localisation on a simulated session across 2–7 m (make
+ * bench): reflector position error by range band (target ≤ 1.5 cm RMS) and
+ * the finder's time per revolution (target ≤ 10 ms). */
+#include "lidar_revs.h"
+
+#include "radalign/lidar_target.h"
+#include "radalign/sim.h"
+
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+struct ctx {
+	struct ra_target target;
+	cJSON *poses;
+	double se[5], worst[5];
+	unsigned n[5], rest, found;
+	double t_sum, t_max;
+	unsigned revs;
+};
+
+static double now(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
+{
+	struct ctx *c = arg;
+	struct ra_lidar_target_fix fix;
+	double t = now();
+	ra_lidar_target_find(pts, n, &c->target, NULL, &fix);
+	t = now() - t;
+	c->t_sum += t;
+	c->t_max = t > c->t_max ? t : c->t_max;
+	c->revs++;
+	for (int k = 0; k < cJSON_GetArraySize(c->poses); k++) {
+		const cJSON *p = cJSON_GetArrayItem(c->poses, k);
+		if (t0 < cJSON_GetObjectItem(p, "rest_start")->valuedouble + 0.02 ||
+		    t0 + 0.1 > cJSON_GetObjectItem(p, "rest_end")->valuedouble)
+			continue;
+		c->rest++;
+		if (fix.status != RA_LT_FOUND)
+			return;
+		const cJSON *r = cJSON_GetObjectItem(p, "reflector_lidar_m");
+		double e2 = 0, d = 0;
+		for (int i = 0; i < 3; i++) {
+			double v = cJSON_GetArrayItem(r, i)->valuedouble;
+			e2 += (fix.reflector[i] - v) * (fix.reflector[i] - v);
+			d += v * v;
+		}
+		int band = (int)floor(sqrt(d)) - 2;
+		band = band < 0 ? 0 : band > 4 ? 4 : band;
+		c->found++;
+		c->se[band] += e2;
+		c->n[band]++;
+		if (sqrt(e2) > c->worst[band])
+			c->worst[band] = sqrt(e2);
+		return;
+	}
+}
+
+int main(void)
+{
+	struct ra_scenario s;
+	char err[256];
+	ra_scenario_default(&s);
+	const char *json = "{\"seed\": 4, \"session\": {\"heights\": 8, \"positions_per_height\": 6, \"height_min_m\": 0.3,"
+			   " \"height_max_m\": 1.2, \"range_min_m\": 2.2, \"range_max_m\": 7.5, \"rest_s\": 1.0, \"move_s\": 0.5},"
+			   " \"drive\": {\"duration_s\": 0}}";
+	if (ra_scenario_from_json(json, &s, err, sizeof err)) {
+		fprintf(stderr, "%s\n", err);
+		return 1;
+	}
+	char dir[] = "/tmp/radalign-bench-lt.XXXXXX";
+	if (!mkdtemp(dir) || ra_simulate(&s, dir, NULL, NULL, err, sizeof err)) {
+		fprintf(stderr, "simulate: %s\n", err);
+		return 1;
+	}
+	char path[256];
+	snprintf(path, sizeof path, "%s/truth.json", dir);
+	FILE *f = fopen(path, "rb");
+	static char buf[1 << 23];
+	size_t len = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+	if (f)
+		fclose(f);
+	buf[len] = 0;
+	static struct ctx c;
+	cJSON *truth = cJSON_Parse(buf);
+	c.target = s.target;
+	c.poses = cJSON_GetObjectItem(truth, "target_poses");
+	snprintf(path, sizeof path, "%s/lidar.pcap", dir);
+	lidar_revs_from_pcap(path, on_rev, &c);
+	printf("radalign bench: LiDAR target localisation, %d poses, %u rest revolutions, %u found (out of view ones included)\n",
+	       cJSON_GetArraySize(c.poses), c.rest, c.found);
+	for (int b = 0; b < 5; b++)
+		if (c.n[b])
+			printf("  %d-%d m: %4u fixes, reflector error RMS %.1f mm, worst %.1f mm (target <= 15 mm RMS)\n", b + 2,
+			       b + 3, c.n[b], 1e3 * sqrt(c.se[b] / c.n[b]), 1e3 * c.worst[b]);
+	printf("  time per revolution: %.2f ms mean, %.2f ms worst over %u revolutions (target <= 10 ms)\n",
+	       1e3 * c.t_sum / c.revs, 1e3 * c.t_max, c.revs);
+	cJSON_Delete(truth);
+	char cmd[300];
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	return system(cmd) ? 1 : 0;
+}
