@@ -1,6 +1,7 @@
 /* radalign dump --can: decoded radar cycles from a live interface or a log. */
 #include "radalign/can_drivers.h"
 #include "radalign/cli.h"
+#include "radalign/core.h"
 #include "radalign/dump.h"
 #include "radalign/radar.h"
 
@@ -23,41 +24,6 @@ static void on_signal(int sig)
 {
 	(void)sig;
 	stop = 1;
-}
-
-/* A layout by built-in name or from a JSON file. */
-static int load_layout(const char *spec, struct ra_radar_layout *l, char *err, size_t len)
-{
-	const struct ra_radar_layout *b = ra_radar_layout_builtin(spec);
-	if (b) {
-		*l = *b;
-		return 0;
-	}
-	FILE *f = fopen(spec, "r");
-	if (!f) {
-		char names[128] = "";
-		for (unsigned i = 0; ra_radar_layout_builtin_name(i); i++)
-			snprintf(names + strlen(names), sizeof names - strlen(names), "%s%s", i ? ", " : "",
-				 ra_radar_layout_builtin_name(i));
-		snprintf(err, len, "--radar %s: not a shipped layout (%s) nor a readable layout file: %s", spec, names,
-			 strerror(errno));
-		return -ENOENT;
-	}
-	char buf[65536];
-	size_t n = fread(buf, 1, sizeof buf - 1, f);
-	int big = !feof(f);
-	fclose(f);
-	if (big) {
-		snprintf(err, len, "%s: layout file larger than 64 KiB", spec);
-		return -EFBIG;
-	}
-	buf[n] = 0;
-	char e2[256];
-	if (ra_radar_layout_from_json(buf, l, e2, sizeof e2)) {
-		snprintf(err, len, "%s: %s", spec, e2);
-		return -EINVAL;
-	}
-	return 0;
 }
 
 static void print_cycle(FILE *out, const struct ra_radar_cycle *c, bool json)
@@ -164,7 +130,7 @@ int ra_dump_can(const struct ra_dump_opts *o, FILE *out)
 
 	if (!o->radar)
 		return ra_cli_usage_error("dump", "--can needs --radar LAYOUT (a shipped layout name or a layout file)");
-	if (load_layout(o->radar, &lay, err, sizeof err)) {
+	if (ra_layout_load(o->radar, &lay, err, sizeof err)) {
 		fprintf(stderr, "radalign dump: %s\n", err);
 		return RA_EXIT_USAGE;
 	}
