@@ -338,6 +338,7 @@ int ra_velo_parse_raw(const uint8_t *buf, size_t len, struct ra_velo_raw *r)
 {
 	if (len != RA_VELO_PACKET_LEN)
 		return -EMSGSIZE;
+	memset(r, 0, sizeof *r); /* padding too: callers compare whole structs */
 	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
 		const uint8_t *b = buf + 100 * i;
 		struct ra_velo_block *o = &r->block[i];
