@@ -11,6 +11,19 @@
 #include <stdio.h>
 #include <string.h>
 
+/* Field by field on zeroed memory, so that two scenarios built alike compare
+ * equal byte for byte (a compound literal leaves its padding unspecified). */
+static void set_box(struct ra_sim_box *b, double cx, double cy, double cz, double sx, double sy, double sz,
+		    double yaw, double rcs, unsigned intensity)
+{
+	memset(b, 0, sizeof *b);
+	b->center[0] = cx, b->center[1] = cy, b->center[2] = cz;
+	b->size[0] = sx, b->size[1] = sy, b->size[2] = sz;
+	b->yaw_deg = yaw;
+	b->rcs_dbsm = rcs;
+	b->intensity = intensity;
+}
+
 void ra_scenario_default(struct ra_scenario *s)
 {
 	memset(s, 0, sizeof *s);
@@ -19,10 +32,10 @@ void ra_scenario_default(struct ra_scenario *s)
 	s->roughness_wavelength_m = 3.0;
 	/* a workshop yard: a wall ahead, one to the left, two parked objects */
 	s->n_boxes = 4;
-	s->box[0] = (struct ra_sim_box){{14.0, 0.0, 1.5}, {0.3, 24.0, 3.0}, 0.0, 15.0, 60};
-	s->box[1] = (struct ra_sim_box){{5.0, 11.0, 1.5}, {20.0, 0.3, 3.0}, 0.0, 12.0, 60};
-	s->box[2] = (struct ra_sim_box){{9.0, -7.5, 0.75}, {4.5, 1.8, 1.5}, 10.0, 20.0, 45};
-	s->box[3] = (struct ra_sim_box){{10.5, 5.5, 0.5}, {0.8, 0.8, 1.0}, 0.0, 8.0, 35};
+	set_box(&s->box[0], 14.0, 0.0, 1.5, 0.3, 24.0, 3.0, 0.0, 15.0, 60);
+	set_box(&s->box[1], 5.0, 11.0, 1.5, 20.0, 0.3, 3.0, 0.0, 12.0, 60);
+	set_box(&s->box[2], 9.0, -7.5, 0.75, 4.5, 1.8, 1.5, 10.0, 20.0, 45);
+	set_box(&s->box[3], 10.5, 5.5, 0.5, 0.8, 0.8, 1.0, 0.0, 8.0, 35);
 	ra_target_default(&s->target);
 	s->heights = 17;
 	s->positions_per_height = 4;
@@ -231,7 +244,7 @@ int ra_scenario_from_json(const char *json, struct ra_scenario *s, char *err, si
 			struct ra_sim_box *b = &s->box[s->n_boxes];
 			char p[64], q[80];
 			double inten = 50;
-			*b = (struct ra_sim_box){{0, 0, 0}, {1, 1, 1}, 0, 10, 50};
+			set_box(b, 0, 0, 0, 1, 1, 1, 0, 10, 50);
 			const struct numkey bk[] = {{"yaw_deg", &b->yaw_deg, -180, 180},
 						    {"rcs_dbsm", &b->rcs_dbsm, -40, 50},
 						    {"intensity", &inten, 0, 255}};
