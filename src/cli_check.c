@@ -82,13 +82,10 @@ int ra_cli_check(int argc, char **argv)
 		return ra_cli_usage_error("check", "--config, --can, --lidar and --out are required");
 
 	static struct ra_config cfg;
-	static struct ra_radar_layout lay;
 	static struct ra_core core;
 	static struct ra_check_result r;
 	char err[512];
-	ra_config_default(&cfg);
-	if (ra_config_read_file(cfgp, &cfg, err, sizeof err) || ra_layout_load(cfg.radar_layout, &lay, err, sizeof err) ||
-	    ra_core_init(&core, &cfg, &lay, err, sizeof err)) {
+	if (ra_core_open_config(&core, cfgp, &cfg, err, sizeof err)) {
 		fprintf(stderr, "radalign check: %s\n", err);
 		return RA_EXIT_USAGE;
 	}

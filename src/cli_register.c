@@ -107,15 +107,9 @@ int ra_cli_register(int argc, char **argv)
 		return ra_cli_usage_error("register", "--config, --can, --lidar and --out are required");
 
 	static struct ra_config cfg;
-	static struct ra_radar_layout lay;
 	static struct ra_core core;
 	char err[512];
-	ra_config_default(&cfg);
-	if (ra_config_read_file(cfgp, &cfg, err, sizeof err) || ra_layout_load(cfg.radar_layout, &lay, err, sizeof err)) {
-		fprintf(stderr, "radalign register: %s\n", err);
-		return RA_EXIT_USAGE;
-	}
-	if (ra_core_init(&core, &cfg, &lay, err, sizeof err)) {
+	if (ra_core_open_config(&core, cfgp, &cfg, err, sizeof err)) {
 		fprintf(stderr, "radalign register: %s\n", err);
 		return RA_EXIT_USAGE;
 	}

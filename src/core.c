@@ -60,6 +60,18 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 	return ra_reg_init(&c->reg, &cfg->reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
 }
 
+int ra_core_open_config(struct ra_core *c, const char *path, struct ra_config *cfg, char *err, size_t len)
+{
+	static struct ra_radar_layout lay; /* copied by the decoder */
+	ra_config_default(cfg);
+	int rc = ra_config_read_file(path, cfg, err, len);
+	if (!rc)
+		rc = ra_layout_load(cfg->radar_layout, &lay, err, len);
+	if (!rc)
+		rc = ra_core_init(c, cfg, &lay, err, len);
+	return rc;
+}
+
 void ra_core_free(struct ra_core *c)
 {
 	free(c->cloud);

@@ -66,6 +66,10 @@ void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p);
 void ra_core_finish(struct ra_core *c);
 void ra_core_free(struct ra_core *c);
 
+/* The configuration file at path (over the defaults, into *cfg), its radar
+ * layout, and the core built from them. -errno and err. */
+int ra_core_open_config(struct ra_core *c, const char *path, struct ra_config *cfg, char *err, size_t errlen);
+
 /* Run a radar log and a LiDAR pcap through the core, merged by time, then
  * finish it. -errno and err when a file cannot be opened. */
 int ra_core_run_files(struct ra_core *c, const char *can, const char *lidar, char *err, size_t errlen);

@@ -40,12 +40,12 @@ static char *slurp(const char *path)
 static void run_core(struct ra_core *core, const struct ra_config *cfg, const char *dir)
 {
 	static struct ra_radar_layout lay;
-	char err[256];
+	char err[256], can[256], lidar[256];
 	CHECK(ra_layout_load(cfg->radar_layout, &lay, err, sizeof err) == 0, "%s", err);
 	CHECK(ra_core_init(core, cfg, &lay, err, sizeof err) == 0, "%s", err);
-	CHECK(ra_core_run_files(core, "build-test-reg/radar.log", "build-test-reg/lidar.pcap", err, sizeof err) == 0,
-	      "run: %s", err);
-	(void)dir;
+	snprintf(can, sizeof can, "%s/radar.log", dir);
+	snprintf(lidar, sizeof lidar, "%s/lidar.pcap", dir);
+	CHECK(ra_core_run_files(core, can, lidar, err, sizeof err) == 0, "run: %s", err);
 }
 
 int main(void)
