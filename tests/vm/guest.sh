@@ -90,5 +90,13 @@ assert len(cycles) == want_c, (len(cycles), want_c)
 assert got_p >= 0.98 * want_p, (got_p, want_p)
 PY
 
+# the other parts of the tier (daemon, UDS, GPIO), each a tests/vm/guest_*.sh
+# sourced here: they share ok/bad, $B, $R and $T
+for part in "$(dirname "$0")"/guest_*.sh; do
+	[ -f "$part" ] || continue
+	echo "== ${part##*/}"
+	. "$part"
+done
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
