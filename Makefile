@@ -62,7 +62,7 @@ FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 .PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
 all: $(LIB) $(PROGS)
 TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log
-VM_TESTS := $(O)/tests/vm/test_socketcan
+VM_TESTS := $(patsubst tests/vm/%.c,$(O)/tests/vm/%,$(wildcard tests/vm/*.c))
 tests: all $(UNIT_TESTS) $(TOOLS) $(VM_TESTS)
 
 $(O)/%.o: %.c
@@ -89,7 +89,7 @@ $(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 $(O)/tests/tools/gen_radar_log: $(O)/tests/tools/gen_radar_log.o $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
-$(O)/tests/vm/test_%: $(O)/tests/vm/test_%.o $(O)/tests/unit/harness.o $(LIB)
+$(O)/tests/vm/%: $(O)/tests/vm/%.o $(O)/tests/unit/harness.o $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 # fuzzers: libFuzzer under clang with ASan+UBSan; the C library sources are
