@@ -1,0 +1,49 @@
+/* The main job after the streaming core has run: both calibration steps,
+ * identifiability, the bootstrap and the baselines (ra_check_calibrate),
+ * then the ground over the drive and the verdict (ra_check_ground). The
+ * same code behind `radalign check` and the daemon; the drive-only routine
+ * runs the second half with a stored calibration. */
+#ifndef RADALIGN_CHECK_H
+#define RADALIGN_CHECK_H
+
+#include <stdint.h>
+
+#include "radalign/config.h"
+#include "radalign/core.h"
+#include "radalign/report.h"
+
+struct ra_check_opts {
+	double tolerance_deg;  /* pitch and roll tolerance (1°) */
+	double k_sigma;        /* margin for the verdict in σ (2) */
+	unsigned bootstrap;    /* runs; 0: CRLB (200) */
+	uint64_t seed;
+	double drive_from;     /* the ground from this time (NAN: 2 s after the last pose) */
+	unsigned min_poses;    /* fewer registered poses is an error (7) */
+};
+
+void ra_check_opts_default(struct ra_check_opts *o);
+
+/* Why a check stopped short. */
+enum ra_check_fail {
+	RA_CHECK_OK = 0,
+	RA_CHECK_TOO_FEW_POSES,
+	RA_CHECK_NOT_CONVERGED,
+	RA_CHECK_NO_GROUND,
+	RA_CHECK_NO_MEMORY,
+};
+
+/* The calibration from core's correspondences into r (r is cleared; the
+ * bootstrap samples are allocated: ra_check_result_free). why and err say
+ * what stopped it; 0 on success, -ENODATA / -EDOM / -ENOMEM otherwise. */
+int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *o,
+		       struct ra_check_result *r, enum ra_check_fail *why, char *err, size_t errlen);
+
+/* The ground over the drive and the verdict with r->calib and r->cov6
+ * (from ra_check_calibrate, or a stored calibration). 0, or -ENODATA with
+ * why = RA_CHECK_NO_GROUND. */
+int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *o, struct ra_check_result *r,
+		    enum ra_check_fail *why, char *err, size_t errlen);
+
+void ra_check_result_free(struct ra_check_result *r);
+
+#endif

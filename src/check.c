@@ -1,0 +1,125 @@
+/* The main job's estimation half: see check.h. */
+#include "radalign/check.h"
+#include "radalign/bootstrap.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void ra_check_opts_default(struct ra_check_opts *o)
+{
+	o->tolerance_deg = 1.0;
+	o->k_sigma = 2.0;
+	o->bootstrap = 200;
+	o->seed = 1;
+	o->drive_from = NAN;
+	o->min_poses = 7;
+}
+
+static int fail(enum ra_check_fail *why, enum ra_check_fail w, int rc)
+{
+	if (why)
+		*why = w;
+	return rc;
+}
+
+int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *opt,
+		       struct ra_check_result *r, enum ra_check_fail *why, char *err, size_t errlen)
+{
+	memset(r, 0, sizeof *r);
+	r->core = core;
+	r->corr = core->corr;
+	r->n = core->reg.n_out;
+	r->drive_from = NAN;
+	if (r->n < opt->min_poses) {
+		snprintf(err, errlen, "only %zu target poses were registered (at least %u are needed): is the target in view "
+				      "of both sensors, and the rough calibration close enough?", r->n, opt->min_poses);
+		return fail(why, RA_CHECK_TOO_FEW_POSES, -ENODATA);
+	}
+
+	/* both steps, weighted by the groups' variances */
+	struct ra_calib_options o;
+	ra_calib_options_default(&o);
+	o.weighted = true;
+	o.c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
+	int rc = ra_step1_solve(r->corr, r->n, NULL, &o, cfg->reg.init, &r->s1);
+	if (!rc)
+		rc = ra_step2_solve(r->corr, r->n, NULL, &o, &r->s1, &r->s2);
+	if (rc || r->s1.status != RA_LM_CONVERGED || r->s2.status != RA_LM_CONVERGED) {
+		snprintf(err, errlen, "the calibration did not converge (step 1 %s, step 2 %s)",
+			 ra_lm_status_name(r->s1.status), ra_lm_status_name(r->s2.status));
+		return fail(why, RA_CHECK_NOT_CONVERGED, -EDOM);
+	}
+	ra_final_calibration(&r->s1, &r->s2, r->calib);
+	struct ra_fim_options fo;
+	double full[RA_NFULL];
+	ra_fim_options_default(&fo);
+	fo.weighted = true;
+	memcpy(full, r->s1.calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = r->s2.curve[0];
+	full[RA_FULL_C2] = r->s2.curve[1];
+	ra_fim_compute(r->corr, r->n, NULL, full, &fo, &r->f1);
+	r->id1 = ra_ident_verdict(&r->f1, r->corr, r->n, full, NULL, r->ident_msg, sizeof r->ident_msg);
+	memcpy(full, r->s2.calib, sizeof(double) * RA_NCALIB);
+	fo.step = 2;
+	ra_fim_compute(r->corr, r->n, NULL, full, &fo, &r->f2);
+
+	/* the calibration's covariance: bootstrap, or the CRLB of each step */
+	if (opt->bootstrap) {
+		static uint32_t mult[RA_CORE_MAX_CORR];
+		r->samples = calloc((size_t)opt->bootstrap * RA_BOOT_SAMPLE_LEN, sizeof(double));
+		if (!r->samples) {
+			snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
+			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+		}
+		ra_bootstrap(r->corr, r->n, &o, &r->s1, &r->s2, opt->bootstrap, opt->seed, mult, r->samples, &r->boot);
+	}
+	if (r->boot.used > 10) {
+		memcpy(r->cov6, r->boot.cov6, sizeof r->cov6);
+	} else {
+		const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
+		for (int a = 0; a < 3; a++)
+			for (int b = 0; b < 3; b++) {
+				r->cov6[strong[a] * 6 + strong[b]] = r->f1.crlb[strong[a] * r->f1.n_params + strong[b]];
+				r->cov6[weak[a] * 6 + weak[b]] = r->f2.crlb[a * r->f2.n_params + b];
+			}
+	}
+	/* the baselines */
+	ra_baseline_2d(r->corr, r->n, &o, cfg->reg.init, &r->b2d);
+	static uint32_t sel[RA_CORE_MAX_CORR];
+	r->man_rc = ra_baseline_man(r->corr, r->n, o.c0_init - 2.5, &o, cfg->reg.init, sel, &r->man);
+	return fail(why, RA_CHECK_OK, 0);
+}
+
+int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_check_result *r,
+		    enum ra_check_fail *why, char *err, size_t errlen)
+{
+	/* the drive: after the last target pose */
+	double last_group = 0;
+	for (size_t i = 0; i < core->reg.n_groups; i++)
+		if (core->groups[i].status == RA_GROUP_ACCEPTED && core->groups[i].t_end > last_group)
+			last_group = core->groups[i].t_end;
+	r->drive_from = isfinite(opt->drive_from) ? opt->drive_from : last_group + 2.0;
+	struct ra_ground_opts go;
+	ra_ground_opts_default(&go);
+	r->ground_rc = ra_ground_average(core->ground, core->n_ground, r->drive_from, &go, &r->ground);
+	if (r->ground_rc) {
+		snprintf(err, errlen, "no usable ground plane after %.1f (drive after the target poses)", r->drive_from);
+		return fail(why, RA_CHECK_NO_GROUND, -ENODATA);
+	}
+	ra_misalign_compute(r->ground.n, r->ground.cov, r->calib, r->cov6, &r->mis);
+	ra_verdict_decide(&r->mis, opt->tolerance_deg, opt->k_sigma, &r->verdict);
+	if (r->man_rc == 0 && r->n) {
+		ra_misalign_compute(r->ground.n, r->ground.cov, r->man.calib, NULL, &r->mis_man);
+		ra_verdict_decide(&r->mis_man, opt->tolerance_deg, opt->k_sigma, &r->verdict_man);
+	}
+	return fail(why, RA_CHECK_OK, 0);
+}
+
+void ra_check_result_free(struct ra_check_result *r)
+{
+	free(r->samples);
+	r->samples = NULL;
+}
