@@ -1,5 +1,6 @@
 /* radalign register: correspondences from a recorded session, through the
  * same streaming core the daemon uses, with live guidance after each pose. */
+#include "radalign/atomic_file.h"
 #include "radalign/can_drivers.h"
 #include "radalign/cli.h"
 #include "radalign/core.h"
@@ -55,27 +56,6 @@ static void on_group(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 		gd.n_hints ? "; " : "\n");
 	for (unsigned i = 0; i < gd.n_hints; i++)
 		fprintf(stderr, "%s%s", gd.hints[i], i + 1 < gd.n_hints ? "; " : "\n");
-}
-
-static int write_atomic(const char *dir, const char *name, const char *text, char *err, size_t len)
-{
-	char tmp[4096], path[4096];
-	snprintf(tmp, sizeof tmp, "%s/.%s.tmp", dir, name);
-	snprintf(path, sizeof path, "%s/%s", dir, name);
-	FILE *f = fopen(tmp, "w");
-	if (!f || fputs(text, f) < 0 || fflush(f) || fsync(fileno(f))) {
-		snprintf(err, len, "%.400s: %s", tmp, strerror(errno));
-		if (f)
-			fclose(f);
-		unlink(tmp);
-		return -EIO;
-	}
-	if (fclose(f) || rename(tmp, path)) {
-		snprintf(err, len, "%.400s: %s", path, strerror(errno));
-		unlink(tmp);
-		return -EIO;
-	}
-	return 0;
 }
 
 int ra_cli_register(int argc, char **argv)
@@ -203,9 +183,9 @@ int ra_cli_register(int argc, char **argv)
 	cJSON_AddItemToObject(root, "groups", gr);
 	cJSON_AddItemToObject(root, "guidance", run.guidance);
 	char *js = cJSON_Print(root);
-	rc = write_atomic(out, "correspondences.csv", csv, err, sizeof err);
+	rc = ra_write_atomic(out, "correspondences.csv", csv, strlen(csv), err, sizeof err);
 	if (!rc)
-		rc = write_atomic(out, "registration.json", js ? js : "{}", err, sizeof err);
+		rc = ra_write_atomic(out, "registration.json", js ? js : "{}", js ? strlen(js) : 2, err, sizeof err);
 	free(js);
 	free(csv);
 	cJSON_Delete(root);

@@ -2,9 +2,12 @@
  * the numeric keys with their ranges, so every refusal names its path. */
 #include "radalign/config.h"
 #include "radalign/calib.h"
+#include "radalign/can_source.h"
+#include "radalign/core.h"
 #include "radalign/radar_layout.h"
 
 #include <cjson/cJSON.h>
+#include <arpa/inet.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -22,6 +25,25 @@ void ra_config_default(struct ra_config *c)
 	ra_reg_opts_default(&c->reg);
 	ra_lidar_target_opts_default(&c->lidar_target);
 	ra_guidance_opts_default(&c->guidance);
+	struct ra_daemon_config *d = &c->daemon;
+	strcpy(d->can_interface, "can0");
+	d->lidar_port = 2368;
+	strcpy(d->state_dir, "/var/lib/radalign");
+	d->sensor_timeout_s = 1.0;
+	d->tolerance_deg = 1.0;
+	d->k_sigma = 2.0;
+	d->drive_s = 120;
+	d->bootstrap = 200;
+	d->min_poses = 7;
+	d->collect_idle_s = 20;
+	d->collect_timeout_s = 900;
+	d->max_correction_deg = 5;
+	d->status_id = 0x5A0;
+	d->status_period_s = 0.1;
+	d->uds_req = 0x7B0, d->uds_resp = 0x7B8, d->uds_func = 0x7DF;
+	d->s3_timeout_s = 5.0;
+	d->gpio_line = -1;
+	d->blink_s = 0.5;
 }
 
 struct key {
@@ -75,6 +97,165 @@ static int string(const cJSON *j, const char *path, char *dst, size_t cap, char 
 	return 0;
 }
 
+/* A CAN identifier: a number or a "0x..." string; above 0x7FF it is 29-bit. */
+static int can_id(const cJSON *j, const char *path, uint32_t *id, char *err, size_t len)
+{
+	double v = -1;
+	if (cJSON_IsNumber(j)) {
+		v = j->valuedouble;
+	} else if (cJSON_IsString(j)) {
+		char *end;
+		errno = 0;
+		unsigned long u = strtoul(j->valuestring, &end, 0);
+		if (!errno && end != j->valuestring && !*end && j->valuestring[0] != '-')
+			v = (double)u;
+	} else {
+		snprintf(err, len, "%s: expected a CAN identifier (a number or a string like \"0x7B0\")", path);
+		return -EINVAL;
+	}
+	if (!(v >= 0 && v <= 0x1FFFFFFF) || v != floor(v)) {
+		snprintf(err, len, "%s: not a CAN identifier (0 to 0x1FFFFFFF)", path);
+		return -EINVAL;
+	}
+	*id = (uint32_t)v | (v > 0x7FF ? RA_CAN_EFF : 0);
+	return 0;
+}
+
+static int iface(const cJSON *j, const char *path, char *dst, char *err, size_t len)
+{
+	int rc = string(j, path, dst, 16, err, len);
+	if (rc)
+		snprintf(err, len, "%s: expected an interface name of 1 to 15 characters", path);
+	else if (strchr(dst, '/') || strchr(dst, ' ')) {
+		snprintf(err, len, "%s: '%s' is not an interface name", path, dst);
+		rc = -EINVAL;
+	}
+	return rc;
+}
+
+static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
+{
+	double port = d->lidar_port, timeout = d->sensor_timeout_s * 1e3, boot = d->bootstrap, mp = d->min_poses;
+	const struct key k[] = {{"lidar_port", &port, 1, 65535, 1},
+				{"sensor_timeout_ms", &timeout, 50, 600000, 1},
+				{"tolerance_deg", &d->tolerance_deg, 0.01, 45, 1},
+				{"k_sigma", &d->k_sigma, 0, 10, 1},
+				{"drive_s", &d->drive_s, 1, 7200, 1},
+				{"bootstrap", &boot, 0, 100000, 1},
+				{"min_poses", &mp, 7, RA_CORE_MAX_CORR, 1},
+				{"collect_idle_s", &d->collect_idle_s, 1, 3600, 1},
+				{"collect_timeout_s", &d->collect_timeout_s, 10, 86400, 1},
+				{"max_correction_deg", &d->max_correction_deg, 0.1, 45, 1}};
+	static const char *const x[] = {"can_interface", "lidar_source", "state_dir", "status_frame", "uds", "gpio", NULL};
+	int rc = object(j, "daemon", k, sizeof k / sizeof k[0], x, err, len);
+	if (rc)
+		return rc;
+	d->lidar_port = (uint16_t)port;
+	d->sensor_timeout_s = timeout / 1e3;
+	d->bootstrap = (unsigned)boot;
+	d->min_poses = (unsigned)mp;
+	const cJSON *e;
+	bool uds_if = false;
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "can_interface")) &&
+	    (rc = iface(e, "daemon.can_interface", d->can_interface, err, len)))
+		return rc;
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "lidar_source"))) {
+		struct in_addr a;
+		if ((rc = string(e, "daemon.lidar_source", d->lidar_source, sizeof d->lidar_source, err, len)))
+			return rc;
+		if (inet_pton(AF_INET, d->lidar_source, &a) != 1) {
+			snprintf(err, len, "daemon.lidar_source: '%s' is not an IPv4 address", d->lidar_source);
+			return -EINVAL;
+		}
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "state_dir"))) {
+		if ((rc = string(e, "daemon.state_dir", d->state_dir, sizeof d->state_dir, err, len)))
+			return rc;
+		if (d->state_dir[0] != '/') {
+			snprintf(err, len, "daemon.state_dir: expected an absolute path");
+			return -EINVAL;
+		}
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "status_frame"))) {
+		double period = d->status_period_s * 1e3;
+		const struct key ks[] = {{"period_ms", &period, 10, 10000, 1}};
+		static const char *const xs[] = {"id", NULL};
+		if ((rc = object(e, "daemon.status_frame", ks, 1, xs, err, len)))
+			return rc;
+		d->status_period_s = period / 1e3;
+		const cJSON *i = cJSON_GetObjectItemCaseSensitive(e, "id");
+		if (i && (rc = can_id(i, "daemon.status_frame.id", &d->status_id, err, len)))
+			return rc;
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "uds"))) {
+		double s3 = d->s3_timeout_s * 1e3;
+		const struct key ku[] = {{"s3_timeout_ms", &s3, 500, 60000, 1}};
+		static const char *const xu[] = {"interface", "physical_request_id", "physical_response_id",
+						 "functional_request_id", NULL};
+		if ((rc = object(e, "daemon.uds", ku, 1, xu, err, len)))
+			return rc;
+		d->s3_timeout_s = s3 / 1e3;
+		const cJSON *i;
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "interface"))) {
+			if ((rc = iface(i, "daemon.uds.interface", d->uds_interface, err, len)))
+				return rc;
+			uds_if = true;
+		}
+		static const char *const ids[] = {"physical_request_id", "physical_response_id", "functional_request_id"};
+		uint32_t *dst[] = {&d->uds_req, &d->uds_resp, &d->uds_func};
+		for (int n = 0; n < 3; n++) {
+			char path[64];
+			snprintf(path, sizeof path, "daemon.uds.%s", ids[n]);
+			if ((i = cJSON_GetObjectItemCaseSensitive(e, ids[n])) && (rc = can_id(i, path, dst[n], err, len)))
+				return rc;
+		}
+		if (d->uds_req == d->uds_resp || d->uds_func == d->uds_resp || d->uds_req == d->uds_func) {
+			snprintf(err, len, "daemon.uds: the request, response and functional ids must differ");
+			return -EINVAL;
+		}
+	}
+	if (!uds_if)
+		strcpy(d->uds_interface, d->can_interface);
+	if (d->status_id == d->uds_req || d->status_id == d->uds_resp || d->status_id == d->uds_func) {
+		snprintf(err, len, "daemon.status_frame.id: 0x%X is also a UDS id", (unsigned)(d->status_id & RA_CAN_ID_MASK));
+		return -EINVAL;
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "gpio"))) {
+		double blink = d->blink_s * 1e3, line = -1;
+		const struct key kg[] = {{"blink_ms", &blink, 50, 10000, 1}, {"line", &line, 0, 4095, 1}};
+		static const char *const xg[] = {"chip", "name", "active_low", NULL};
+		if ((rc = object(e, "daemon.gpio", kg, 2, xg, err, len)))
+			return rc;
+		d->blink_s = blink / 1e3;
+		d->gpio_line = (int)line;
+		if (line != floor(line)) {
+			snprintf(err, len, "daemon.gpio.line: expected a line offset (an integer)");
+			return -EINVAL;
+		}
+		const cJSON *i;
+		strcpy(d->gpio_chip, "gpiochip0");
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "chip")) &&
+		    (rc = string(i, "daemon.gpio.chip", d->gpio_chip, sizeof d->gpio_chip, err, len)))
+			return rc;
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "name")) &&
+		    (rc = string(i, "daemon.gpio.name", d->gpio_name, sizeof d->gpio_name, err, len)))
+			return rc;
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "active_low"))) {
+			if (!cJSON_IsBool(i)) {
+				snprintf(err, len, "daemon.gpio.active_low: expected true or false");
+				return -EINVAL;
+			}
+			d->gpio_active_low = cJSON_IsTrue(i);
+		}
+		if ((d->gpio_line >= 0) == (d->gpio_name[0] != 0)) {
+			snprintf(err, len, "daemon.gpio: give exactly one of \"line\" (an offset on the chip) or \"name\"");
+			return -EINVAL;
+		}
+		d->gpio = true;
+	}
+	return 0;
+}
+
 int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len)
 {
 	int rc = 0;
@@ -84,7 +265,7 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 		return -EINVAL;
 	}
 	static const char *const top[] = {"radar", "lidar", "target", "calibration", "registration", "guidance",
-					  "lidar_target", "comment", NULL};
+					  "lidar_target", "daemon", "comment", NULL};
 	if ((rc = object(root, "config", NULL, 0, top, err, len)))
 		goto out;
 	const cJSON *j;
@@ -169,6 +350,8 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 		if ((rc = object(j, "guidance", k, 5, NULL, err, len)))
 			goto out;
 	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "daemon")) && (rc = daemon_section(j, &c->daemon, err, len)))
+		goto out;
 out:
 	cJSON_Delete(root);
 	return rc;

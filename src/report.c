@@ -1,6 +1,7 @@
 /* report.json and report.html. The plots are plain SVG drawn here: a
  * histogram, a scatter with an optional curve; no script, no external file,
  * so the report opens offline in any browser. */
+#include "radalign/atomic_file.h"
 #include "radalign/report.h"
 #include "radalign/model.h"
 #include "radalign/version.h"
@@ -165,27 +166,6 @@ static void scatter(struct buf *b, const char *title, const char *xl, const char
 	out(b, "</svg>\n");
 }
 
-static int write_file(const char *dir, const char *name, const char *text, size_t len, char *err, size_t errlen)
-{
-	char tmp[4096], path[4096];
-	snprintf(tmp, sizeof tmp, "%s/.%s.tmp", dir, name);
-	snprintf(path, sizeof path, "%s/%s", dir, name);
-	FILE *f = fopen(tmp, "w");
-	if (!f || fwrite(text, 1, len, f) != len || fflush(f) || fsync(fileno(f))) {
-		snprintf(err, errlen, "%.300s: %s", tmp, strerror(errno));
-		if (f)
-			fclose(f);
-		unlink(tmp);
-		return -EIO;
-	}
-	if (fclose(f) || rename(tmp, path)) {
-		snprintf(err, errlen, "%.300s: %s", path, strerror(errno));
-		unlink(tmp);
-		return -EIO;
-	}
-	return 0;
-}
-
 static cJSON *calib_json(const double *c, const double *sigma)
 {
 	static const char *const n[6] = {"p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x"};
@@ -279,7 +259,7 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 		snprintf(err, errlen, "out of memory");
 		return -ENOMEM;
 	}
-	int rc = write_file(dir, "report.json", js, strlen(js), err, errlen);
+	int rc = ra_write_atomic(dir, "report.json", js, strlen(js), err, errlen);
 	free(js);
 	if (rc)
 		return rc;
@@ -377,7 +357,7 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 		snprintf(err, errlen, "out of memory");
 		return -ENOMEM;
 	}
-	rc = write_file(dir, "report.html", b.p, b.n, err, errlen);
+	rc = ra_write_atomic(dir, "report.html", b.p, b.n, err, errlen);
 	free(b.p);
 	return rc;
 }

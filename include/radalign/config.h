@@ -4,11 +4,39 @@
 #ifndef RADALIGN_CONFIG_H
 #define RADALIGN_CONFIG_H
 
+#include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "radalign/lidar_target.h"
 #include "radalign/register.h"
 #include "radalign/target.h"
+
+/* The daemon's section ("daemon"): the live interfaces and the routine. */
+struct ra_daemon_config {
+	char can_interface[16];     /* radar input and the status frame */
+	uint16_t lidar_port;        /* Velodyne data UDP port */
+	char lidar_source[16];      /* only datagrams from this IPv4 address ("" any) */
+	char state_dir[256];
+	double sensor_timeout_s;    /* a sensor silent this long is missing */
+	double tolerance_deg, k_sigma;
+	double drive_s;             /* the drive for the ground plane */
+	unsigned bootstrap;
+	unsigned min_poses;         /* fewer: the routine fails "target not seen" */
+	double collect_idle_s;      /* collection ends when no new pose came for this long (with min_poses) */
+	double collect_timeout_s;   /* the routine gives up collecting after this */
+	double max_correction_deg;  /* a correction beyond this is "correction too large" */
+	uint32_t status_id;         /* with RA_CAN_EFF for a 29-bit id */
+	double status_period_s;
+	char uds_interface[16];
+	uint32_t uds_req, uds_resp, uds_func;
+	double s3_timeout_s;
+	bool gpio;                  /* a status line is configured */
+	char gpio_chip[64], gpio_name[64];
+	int gpio_line;              /* -1: by name */
+	bool gpio_active_low;
+	double blink_s;
+};
 
 struct ra_config {
 	char radar_layout[256];   /* a shipped layout name or a layout JSON file */
@@ -18,6 +46,7 @@ struct ra_config {
 	struct ra_reg_opts reg;   /* reg.init is the rough calibration */
 	struct ra_lidar_target_opts lidar_target;
 	struct ra_guidance_opts guidance;
+	struct ra_daemon_config daemon;
 };
 
 void ra_config_default(struct ra_config *c);

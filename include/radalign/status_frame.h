@@ -1,0 +1,34 @@
+/* The periodic CAN status frame (8 bytes, little-endian signals; described
+ * for other tools by systemd/radalign-status.dbc):
+ *   byte 0  bits 0-3 state, bits 4-5 verdict (3: none), bit 6 radar ok, bit 7 LiDAR ok
+ *   byte 1  progress, %
+ *   byte 2-3 pitch, int16, 0.01°   (-32768: no result)
+ *   byte 4-5 roll, int16, 0.01°    (-32768: no result)
+ *   byte 6  detail code (ra_detail)
+ *   byte 7  bits 0-3 alive counter, bits 4-7 zero */
+#ifndef RADALIGN_STATUS_FRAME_H
+#define RADALIGN_STATUS_FRAME_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define RA_STATUS_FRAME_LEN 8
+#define RA_STATUS_NO_ANGLE (-32768)
+
+struct ra_status_frame {
+	uint8_t state;      /* ra_daemon_state */
+	uint8_t verdict;    /* 0 PASS, 1 FAIL, 2 INCONCLUSIVE, 3 none */
+	bool radar_ok, lidar_ok;
+	uint8_t progress;   /* % */
+	bool have_angles;
+	double pitch_deg, roll_deg;
+	uint8_t detail;
+	uint8_t counter;    /* 0..15 */
+};
+
+void ra_status_frame_encode(const struct ra_status_frame *s, uint8_t out[RA_STATUS_FRAME_LEN]);
+/* -EINVAL for a frame that is not 8 bytes or has a field out of range. */
+int ra_status_frame_decode(const uint8_t *data, size_t len, struct ra_status_frame *s);
+
+#endif

@@ -1,0 +1,215 @@
+/* The daemon's small parts: its config section, the state store and the
+ * atomic file, the status frame, sd_notify. */
+#include "harness.h"
+#include "radalign/atomic_file.h"
+#include "radalign/can_source.h"
+#include "radalign/config.h"
+#include "radalign/sd_notify.h"
+#include "radalign/state_store.h"
+#include "radalign/status_frame.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+static void test_config(void)
+{
+	struct ra_config c;
+	char err[400];
+	ra_config_default(&c);
+	CHECK(!strcmp(c.daemon.can_interface, "can0") && c.daemon.lidar_port == 2368 && c.daemon.uds_req == 0x7B0 &&
+		      c.daemon.status_id == 0x5A0 && !c.daemon.gpio,
+	      "defaults");
+	const char *good = "{\"daemon\": {\"can_interface\": \"vcan0\", \"lidar_port\": 2400, \"state_dir\": \"/tmp/x\","
+			   "\"status_frame\": {\"id\": \"0x18FF10AA\", \"period_ms\": 200},"
+			   "\"uds\": {\"physical_request_id\": 1842, \"physical_response_id\": \"0x73A\", \"s3_timeout_ms\": 3000},"
+			   "\"gpio\": {\"chip\": \"gpiochip1\", \"name\": \"RADAR_OK\", \"active_low\": true, \"blink_ms\": 250}}}";
+	int rc = ra_config_parse(good, &c, err, sizeof err);
+	CHECK(rc == 0, "good daemon section: %s", err);
+	struct ra_daemon_config *d = &c.daemon;
+	CHECK(!strcmp(d->can_interface, "vcan0") && !strcmp(d->uds_interface, "vcan0"), "uds interface follows can");
+	CHECK(d->lidar_port == 2400 && !strcmp(d->state_dir, "/tmp/x"), "port, dir");
+	CHECK(d->status_id == (0x18FF10AAu | RA_CAN_EFF), "29-bit status id: %x", (unsigned)d->status_id);
+	CHECK_NEAR(d->status_period_s, 0.2, 1e-12, "period");
+	CHECK(d->uds_req == 1842 && d->uds_resp == 0x73A && d->uds_func == 0x7DF, "uds ids");
+	CHECK_NEAR(d->s3_timeout_s, 3.0, 1e-12, "s3");
+	CHECK(d->gpio && !strcmp(d->gpio_chip, "gpiochip1") && !strcmp(d->gpio_name, "RADAR_OK") && d->gpio_line == -1 &&
+		      d->gpio_active_low,
+	      "gpio");
+	static const struct {
+		const char *json, *want;
+	} bad[] = {
+		{"{\"daemon\": {\"can_interface\": \"a-very-long-interface-name\"}}", "daemon.can_interface"},
+		{"{\"daemon\": {\"lidar_port\": 70000}}", "daemon.lidar_port"},
+		{"{\"daemon\": {\"state_dir\": \"relative\"}}", "daemon.state_dir"},
+		{"{\"daemon\": {\"status_frame\": {\"id\": \"0x2FFFFFFF\"}}}", "daemon.status_frame.id"},
+		{"{\"daemon\": {\"status_frame\": {\"id\": \"12abc\"}}}", "daemon.status_frame.id"},
+		{"{\"daemon\": {\"status_frame\": {\"id\": true}}}", "daemon.status_frame.id"},
+		{"{\"daemon\": {\"uds\": {\"physical_request_id\": \"0x7B8\"}}}", "daemon.uds"},
+		{"{\"daemon\": {\"status_frame\": {\"id\": \"0x7B0\"}}}", "daemon.status_frame.id"},
+		{"{\"daemon\": {\"uds\": {\"s3_timeout_ms\": 10}}}", "daemon.uds.s3_timeout_ms"},
+		{"{\"daemon\": {\"gpio\": {\"chip\": \"gpiochip0\"}}}", "daemon.gpio"},
+		{"{\"daemon\": {\"gpio\": {\"line\": 3, \"name\": \"X\"}}}", "daemon.gpio"},
+		{"{\"daemon\": {\"gpio\": {\"line\": 2.5}}}", "daemon.gpio.line"},
+		{"{\"daemon\": {\"gpio\": {\"line\": 2, \"active_low\": 1}}}", "daemon.gpio.active_low"},
+		{"{\"daemon\": {\"lidar_source\": \"10.0.0.300\"}}", "daemon.lidar_source"},
+		{"{\"daemon\": {\"colour\": 1}}", "daemon.colour"},
+		{"{\"daemon\": {\"min_poses\": 3}}", "daemon.min_poses"},
+		{"{\"daemon\": 5}", "daemon"},
+	};
+	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+		ra_config_default(&c);
+		err[0] = 0;
+		rc = ra_config_parse(bad[i].json, &c, err, sizeof err);
+		CHECK(rc == -EINVAL && !strncmp(err, bad[i].want, strlen(bad[i].want)), "bad case %zu: rc %d '%s'", i, rc, err);
+	}
+}
+
+static void sample(struct ra_stored_result *r)
+{
+	memset(r, 0, sizeof *r);
+	r->mode = 1, r->verdict = 1, r->detail = 4;
+	r->pitch_deg = 4.8712345678901234, r->roll_deg = -0.8, r->pitch_sigma_deg = 0.27, r->roll_sigma_deg = 0.09;
+	r->tolerance_deg = 1;
+	for (int k = 0; k < 6; k++)
+		r->calib[k] = 0.1 * k - 0.25;
+	for (int k = 0; k < 36; k++)
+		r->cov6[k] = 1e-6 * (k % 7);
+	r->n_poses = 12, r->n_ground = 1180, r->time = 1797000000;
+	strcpy(r->correction, "turn the radar \"down\" by 4.9\\");
+}
+
+static void test_store(void)
+{
+	char dir[] = "/tmp/radalign-store-XXXXXX", err[400];
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	struct ra_stored_result a, b;
+	CHECK(ra_store_read_result(dir, &b, err, sizeof err) == -ENOENT, "no result yet: %s", err);
+	sample(&a);
+	CHECK(ra_store_write_result(dir, &a, err, sizeof err) == 0, "write: %s", err);
+	CHECK(ra_store_read_result(dir, &b, err, sizeof err) == 0, "read back: %s", err);
+	CHECK(!memcmp(&a, &b, sizeof a), "round trip is exact");
+	char tmp[600];
+	snprintf(tmp, sizeof tmp, "%s/.result.json.tmp", dir);
+	CHECK(access(tmp, F_OK) != 0, "no temporary left");
+
+	/* every truncation of the file is refused with a reason, never half-read */
+	char text[8192], path[600];
+	int n = ra_store_format_result(&a, text, sizeof text);
+	CHECK(n > 0, "format");
+	int refused = 0;
+	for (int cut = 0; cut < n - 2; cut += 7) {
+		char t2[8192];
+		memcpy(t2, text, (size_t)cut);
+		t2[cut] = 0;
+		refused += ra_store_parse_result(t2, &b, err, sizeof err) == -EINVAL;
+	}
+	CHECK(refused == (n - 3) / 7 + 1, "all %d truncations refused (%d)", (n - 3) / 7 + 1, refused);
+	CHECK(ra_store_format_result(&a, text, 100) == -ENOSPC, "small buffer");
+	const char *wrong[] = {"{\"schema_version\": 2}", "[]", "{\"schema_version\": 1, \"mode\": 1}"};
+	for (int i = 0; i < 3; i++)
+		CHECK(ra_store_parse_result(wrong[i], &b, err, sizeof err) == -EINVAL, "wrong %d", i);
+	snprintf(path, sizeof path, "%s/result.json", dir);
+	FILE *f = fopen(path, "w");
+	fputs("{\"schema_version\": 1, \"mode\": 1, \"verdict\": 7}", f);
+	fclose(f);
+	CHECK(ra_store_read_result(dir, &b, err, sizeof err) == -EINVAL && strstr(err, "verdict"), "bad verdict: %s", err);
+
+	uint8_t st[5] = {0x2f, 0, 0x50, 9, 255}, st2[5];
+	CHECK(ra_store_read_dtc(dir, st2, 5, err, sizeof err) == -ENOENT, "no dtc yet");
+	CHECK(ra_store_write_dtc(dir, st, 5, err, sizeof err) == 0, "dtc write: %s", err);
+	CHECK(ra_store_read_dtc(dir, st2, 5, err, sizeof err) == 0 && !memcmp(st, st2, 5), "dtc round trip: %s", err);
+	CHECK(ra_store_read_dtc(dir, st2, 4, err, sizeof err) == -EINVAL, "dtc count differs");
+	CHECK(ra_store_parse_dtc("{\"schema_version\": 1, \"status\": [1, 2.5]}", st2, 2, err, sizeof err) == -EINVAL,
+	      "fractional status");
+
+	/* the atomic writer's errors */
+	CHECK(ra_write_atomic("/nonexistent-dir", "x", "a", 1, err, sizeof err) == -ENOENT && strstr(err, "create"),
+	      "missing dir: %s", err);
+	char big[64];
+	snprintf(path, sizeof path, "%s/big", dir);
+	CHECK(ra_write_atomic(dir, "big", "0123456789", 10, err, sizeof err) == 0, "write big");
+	CHECK(ra_read_file(path, big, 5, err, sizeof err) == -EFBIG, "too big refused");
+	CHECK(ra_read_file(path, big, 11, err, sizeof err) == 10 && !strcmp(big, "0123456789"), "exact fit");
+	unlink(path);
+	snprintf(path, sizeof path, "%s/dtc.json", dir);
+	unlink(path);
+	snprintf(path, sizeof path, "%s/result.json", dir);
+	unlink(path);
+	CHECK(rmdir(dir) == 0, "only our files were left");
+}
+
+static void test_status_frame(void)
+{
+	struct ra_status_frame s = {.state = 4, .verdict = 1, .radar_ok = true, .lidar_ok = false, .progress = 100,
+				    .have_angles = true, .pitch_deg = 4.875, .roll_deg = -0.8, .detail = 4, .counter = 17};
+	uint8_t d[8];
+	ra_status_frame_encode(&s, d);
+	const uint8_t want[8] = {0x54, 100, 0xE8, 0x01, 0xB0, 0xFF, 4, 1};
+	CHECK(!memcmp(d, want, 8), "encoding %02x %02x %02x %02x %02x %02x %02x %02x", d[0], d[1], d[2], d[3], d[4], d[5],
+	      d[6], d[7]);
+	struct ra_status_frame b;
+	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && b.state == 4 && b.verdict == 1 && b.radar_ok && !b.lidar_ok &&
+		      b.have_angles && fabs(b.pitch_deg - 4.88) < 1e-9 && fabs(b.roll_deg + 0.8) < 1e-9 && b.counter == 1,
+	      "decode");
+	s.have_angles = false;
+	s.verdict = 9;
+	ra_status_frame_encode(&s, d);
+	CHECK(d[2] == 0x00 && d[3] == 0x80 && ((d[0] >> 4) & 3) == 3, "no angles, verdict none");
+	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && !b.have_angles, "decode none");
+	s.have_angles = true, s.pitch_deg = 1e6, s.roll_deg = NAN;
+	ra_status_frame_encode(&s, d);
+	CHECK(d[2] == 0xFF && d[3] == 0x7F && d[4] == 0x01 && d[5] == 0x80, "saturates, NaN is not 'no result'");
+	CHECK(ra_status_frame_decode(d, 7, &b) == -EINVAL, "short");
+	d[0] = 0x0f;
+	CHECK(ra_status_frame_decode(d, 8, &b) == -EINVAL, "bad state");
+}
+
+static void test_notify(void)
+{
+	char path[108];
+	snprintf(path, sizeof path, "/tmp/radalign-notify-%d", (int)getpid());
+	int fd = socket(AF_UNIX, SOCK_DGRAM, 0);
+	struct sockaddr_un a = {.sun_family = AF_UNIX};
+	strcpy(a.sun_path, path);
+	unlink(path);
+	CHECK(bind(fd, (struct sockaddr *)&a, sizeof a) == 0, "bind");
+	struct ra_notify n;
+	unsetenv("NOTIFY_SOCKET");
+	CHECK(ra_notify_open(&n) == 0 && n.fd == -1 && ra_notify_send(&n, "READY=1") == 0, "no-op without systemd");
+	setenv("NOTIFY_SOCKET", path, 1);
+	setenv("WATCHDOG_USEC", "4000000", 1);
+	unsetenv("WATCHDOG_PID");
+	CHECK(ra_notify_open(&n) == 0 && n.fd >= 0 && n.watchdog_usec == 4000000, "open");
+	CHECK(ra_notify_send(&n, "READY=1") == 0, "send");
+	CHECK(ra_notify_status(&n, "collecting\n%d poses", 3) == 0, "status");
+	char buf[256];
+	ssize_t r = recv(fd, buf, sizeof buf - 1, 0);
+	buf[r > 0 ? r : 0] = 0;
+	CHECK(!strcmp(buf, "READY=1"), "got '%s'", buf);
+	r = recv(fd, buf, sizeof buf - 1, 0);
+	buf[r > 0 ? r : 0] = 0;
+	CHECK(!strcmp(buf, "STATUS=collecting 3 poses"), "got '%s'", buf);
+	ra_notify_close(&n);
+	setenv("WATCHDOG_PID", "1", 1);
+	CHECK(ra_notify_open(&n) == 0 && n.watchdog_usec == 0, "watchdog for another pid ignored");
+	ra_notify_close(&n);
+	setenv("NOTIFY_SOCKET", "relative", 1);
+	CHECK(ra_notify_open(&n) == -EINVAL && ra_notify_send(&n, "X=1") == 0, "bad socket name refused, sends skipped");
+	unsetenv("NOTIFY_SOCKET");
+	close(fd);
+	unlink(path);
+}
+
+int main(void)
+{
+	test_config();
+	test_store();
+	test_status_frame();
+	test_notify();
+	return t_finish();
+}
