@@ -47,11 +47,11 @@ CXXFLAGS_ALL := -std=c++17 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) 
 LDFLAGS_ALL := $(SANFLAGS) $(LDFLAGS)
 LDLIBS_ALL := $(CXX_PKG_LIBS) $(PKG_LIBS) -lm -lpthread $(LDLIBS)
 
-LIB_SRCS := $(filter-out src/radalign_main.c,$(wildcard src/*.c)) $(wildcard drivers/*.c)
+LIB_SRCS := $(filter-out src/radalign_main.c src/radalignd_main.c,$(wildcard src/*.c)) $(wildcard drivers/*.c)
 LIB_CXX_SRCS := $(wildcard src/*.cpp)
 LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o) $(LIB_CXX_SRCS:%.cpp=$(O)/%.o)
 LIB := $(O)/libradalign.a
-PROGS := $(O)/radalign
+PROGS := $(O)/radalign $(O)/radalignd
 
 TEST_SUPPORT := $(O)/tests/unit/harness.o $(O)/tests/tools/simcorr.o $(O)/tests/tools/lidar_revs.o
 UNIT_SRCS := $(wildcard tests/unit/test_*.c)
@@ -78,6 +78,8 @@ $(LIB): $(LIB_OBJS)
 	ar rcs $@ $^
 
 $(O)/radalign: $(O)/src/radalign_main.o $(LIB)
+	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+$(O)/radalignd: $(O)/src/radalignd_main.o $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 # the allocation test wraps the allocator to see every call our code makes
@@ -187,10 +189,41 @@ bench: deps-bench
 	@$(MAKE) --no-print-directory bench-velodyne
 	@$(MAKE) --no-print-directory bench-camera
 
+# install: the programs, the systemd units (@BINDIR@, @SYSCONFDIR@ substituted),
+# the sysusers.d snippet (user and group radalign), the udev rule that gives the
+# GPIO chips to that group, the man pages, the default configuration (never over
+# an existing one) and the status frame's DBC. It installs what $(O) holds:
+# `make -o all install O=DIR` installs without building anything.
+SYSCONFDIR ?= /etc
+MANDIR ?= $(PREFIX)/share/man
+DATADIR ?= $(PREFIX)/share/radalign
+SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
+SYSUSERSDIR ?= $(PREFIX)/lib/sysusers.d
+UDEVRULESDIR ?= $(PREFIX)/lib/udev/rules.d
+INSTALL_UNITS := radalignd.service radalign-selftest.service
 install: all
-	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(DOCDIR)
+	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(DOCDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(SYSUSERSDIR) \
+	  $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(SYSCONFDIR)/radalign $(DESTDIR)$(DATADIR) \
+	  $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man5 $(DESTDIR)$(MANDIR)/man8
 	install -m 0755 $(PROGS) $(DESTDIR)$(BINDIR)/
+	for u in $(INSTALL_UNITS); do \
+	  sed -e 's|@BINDIR@|$(BINDIR)|g' -e 's|@SYSCONFDIR@|$(SYSCONFDIR)|g' systemd/$$u.in >$(DESTDIR)$(SYSTEMDUNITDIR)/$$u && \
+	  chmod 0644 $(DESTDIR)$(SYSTEMDUNITDIR)/$$u || exit 1; \
+	done
+	install -m 0644 systemd/radalign.sysusers $(DESTDIR)$(SYSUSERSDIR)/radalign.conf
+	install -m 0644 systemd/60-radalign-gpio.rules $(DESTDIR)$(UDEVRULESDIR)/
+	@if [ -e $(DESTDIR)$(SYSCONFDIR)/radalign/radalign.json ]; then \
+	  echo "install: keeping the existing $(DESTDIR)$(SYSCONFDIR)/radalign/radalign.json"; \
+	else echo "install -m 0644 systemd/radalign.json $(DESTDIR)$(SYSCONFDIR)/radalign/"; \
+	  install -m 0644 systemd/radalign.json $(DESTDIR)$(SYSCONFDIR)/radalign/ || exit 1; fi
+	if [ -f systemd/radalign-status.dbc ]; then install -m 0644 systemd/radalign-status.dbc $(DESTDIR)$(DATADIR)/; fi
+	install -m 0644 systemd/man/radalign.1 $(DESTDIR)$(MANDIR)/man1/
+	install -m 0644 systemd/man/radalign.json.5 $(DESTDIR)$(MANDIR)/man5/
+	install -m 0644 systemd/man/radalignd.8 $(DESTDIR)$(MANDIR)/man8/
 	install -m 0644 README.md $(DESTDIR)$(DOCDIR)/
+	@[ -n "$(DESTDIR)" ] || echo "install: now run systemd-sysusers, udevadm control --reload," \
+	  "udevadm trigger --subsystem-match=gpio, systemctl daemon-reload and" \
+	  "systemctl enable --now radalign-selftest.service radalignd.service"
 
 clean:
 	rm -rf $(O)

@@ -60,6 +60,15 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 	return ra_reg_init(&c->reg, &cfg->reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
 }
 
+void ra_core_reset(struct ra_core *c)
+{
+	c->n_cloud = 0;
+	c->rev_open = false;
+	c->n_ground = 0;
+	memset(&c->stats, 0, sizeof c->stats);
+	ra_reg_init(&c->reg, &c->cfg.reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
+}
+
 int ra_core_open_config(struct ra_core *c, const char *path, struct ra_config *cfg, char *err, size_t len)
 {
 	static struct ra_radar_layout lay; /* copied by the decoder */

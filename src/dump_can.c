@@ -141,14 +141,7 @@ int ra_dump_can(const struct ra_dump_opts *o, FILE *out)
 	bool live = !is_file(o->source);
 	if (live) {
 		uint32_t ids[RA_SOCKETCAN_MAX_FILTERS];
-		size_t n = 0;
-		const struct ra_radar_layout *l = &dec.codec.lay;
-		uint32_t off = dec.codec.id_offset;
-		ids[n++] = l->header_id + off;
-		for (uint32_t id = l->det.id_first; id <= l->det.id_last && n < RA_SOCKETCAN_MAX_FILTERS; id++)
-			ids[n++] = id + off;
-		for (unsigned a = 0; a < l->n_aux && n < RA_SOCKETCAN_MAX_FILTERS; a++)
-			ids[n++] = l->aux[a].id_first + off;
+		size_t n = ra_radar_codec_ids(&dec.codec, ids, RA_SOCKETCAN_MAX_FILTERS);
 		struct ra_socketcan_opts so = {.ids = ids, .n_ids = n};
 		rc = ra_socketcan_open(&src, o->source, &so);
 		if (rc) {

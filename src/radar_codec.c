@@ -128,3 +128,16 @@ void ra_detection_derive(struct ra_detection *d)
 		d->has |= RR;
 	}
 }
+
+size_t ra_radar_codec_ids(const struct ra_radar_codec *c, uint32_t *ids, size_t cap)
+{
+	const struct ra_radar_layout *l = &c->lay;
+	size_t n = 0;
+	if (n < cap)
+		ids[n++] = l->header_id + c->id_offset;
+	for (uint32_t id = l->det.id_first; id <= l->det.id_last && n < cap; id++)
+		ids[n++] = id + c->id_offset;
+	for (unsigned a = 0; a < l->n_aux && n < cap; a++)
+		ids[n++] = l->aux[a].id_first + c->id_offset;
+	return n;
+}

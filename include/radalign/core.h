@@ -64,6 +64,8 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 void ra_core_can(struct ra_core *c, const struct ra_can_frame *f);
 void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p);
 void ra_core_finish(struct ra_core *c);
+/* Forget the session so far (a new routine), keeping the memory. */
+void ra_core_reset(struct ra_core *c);
 void ra_core_free(struct ra_core *c);
 
 /* The configuration file at path (over the defaults, into *cfg), its radar

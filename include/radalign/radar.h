@@ -70,6 +70,10 @@ struct ra_radar_decoder {
 	enum ra_radar_reject last_reject;
 };
 
+/* The identifiers the radar sends (for a kernel receive filter): header,
+ * detection list, auxiliary messages. Their count (at most cap). */
+size_t ra_radar_codec_ids(const struct ra_radar_codec *c, uint32_t *ids, size_t cap);
+
 int ra_radar_decoder_init(struct ra_radar_decoder *d, const struct ra_radar_layout *l, unsigned sensor_id,
 			  char *err, size_t errlen);
 

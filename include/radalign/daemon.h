@@ -1,0 +1,34 @@
+/* radalignd: the event loop (epoll over the radar's CAN socket, the
+ * LiDAR's UDP socket, the UDS ISO-TP sockets, a timerfd and a signalfd)
+ * around the alignment routine (routine.h). It sends the CAN status frame,
+ * drives the status GPIO, serves UDS and speaks sd_notify. The same loop
+ * runs on recordings (replay) for tests and for workshop PCs. */
+#ifndef RADALIGN_DAEMON_H
+#define RADALIGN_DAEMON_H
+
+#include <stdbool.h>
+
+struct ra_daemon_opts {
+	const char *config_path;
+	const char *state_dir;       /* NULL: $STATE_DIRECTORY, else the config's daemon.state_dir */
+	const char *replay_can;      /* a candump log instead of the CAN interface */
+	const char *replay_lidar;    /* a pcap instead of the UDP socket */
+	bool realtime;               /* replay at the recorded pace */
+	int start_mode;              /* start this routine at once (0: wait for a tester) */
+	bool exit_when_done;         /* stop once the started routine has ended */
+	bool self_test;              /* the boot self-test: start it, exit with its outcome */
+	bool no_uds, no_status_frame;
+};
+
+/* Exit codes */
+enum {
+	RA_DAEMON_EXIT_OK = 0,        /* stopped cleanly; self-test: aligned */
+	RA_DAEMON_EXIT_NOT_ALIGNED = 1, /* self-test or routine: misaligned, inconclusive or not calibrated */
+	RA_DAEMON_EXIT_CONFIG = 2,    /* bad config or options */
+	RA_DAEMON_EXIT_SENSOR = 3,    /* self-test: a sensor is missing */
+	RA_DAEMON_EXIT_FAILURE = 4,   /* could not start (sockets, state directory) */
+};
+
+int ra_daemon_run(const struct ra_daemon_opts *o);
+
+#endif
