@@ -1,0 +1,186 @@
+#!/bin/bash
+# radalignd on this machine's kernel (no CAN): its options, --check-config,
+# the workshop routine replayed from a simulated session through the same
+# event loop and state machine as on the vehicle (fast and at the recorded
+# pace give the same stored result byte for byte), the drive-only routine
+# with the stored calibration, the self-test, a broken stored result,
+# sd_notify (READY, STATUS, WATCHDOG, RELOADING, STOPPING), SIGHUP with a bad
+# and a good config, SIGTERM. The live interfaces are tested in tests/vm.
+# usage: test_radalignd.sh BUILD_DIR
+set -u
+B=${1:?build dir}
+D=$B/radalignd
+R=$B/radalign
+T=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$T"' EXIT
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+expect_rc() { # WANT WHAT CMD...
+	local want=$1 what=$2
+	shift 2
+	"$@" >"$T/out" 2>"$T/err"
+	local rc=$?
+	[ "$rc" = "$want" ] && ok || bad "$what: exit status $rc, want $want: $(head -c 300 "$T/err")"
+}
+
+# options and the configuration check
+expect_rc 0 "--help" "$D" --help
+grep -q -- "--self-test" "$T/out" && ok || bad "--help lists --self-test"
+expect_rc 0 "--version" "$D" --version
+grep -q "^radalignd [0-9]" "$T/out" && ok || bad "--version: $(cat "$T/out")"
+expect_rc 2 "unknown option" "$D" --frobnicate
+expect_rc 2 "--realtime without a replay" "$D" --realtime
+expect_rc 2 "one replay file" "$D" --replay-can x.log
+expect_rc 2 "bad --start" "$D" --start everything
+expect_rc 0 "--check-config on the shipped config" "$D" --check-config --config systemd/radalign.json
+grep -q "valid" "$T/out" && ok || bad "--check-config says valid"
+python3 - "$T" <<'PY'
+import json, sys
+t = sys.argv[1]
+c = json.load(open("systemd/radalign.json"))
+c["daemon"] = {"drive_s": 5, "collect_idle_s": 3, "bootstrap": 50}
+json.dump(c, open(t + "/cfg.json", "w"))
+c["daemon"] = {"uds": {"physical_request_id": "0x8000000000"}}
+json.dump(c, open(t + "/bad.json", "w"))
+PY
+expect_rc 2 "--check-config on a bad id" "$D" --check-config --config "$T/bad.json"
+grep -q "daemon.uds.physical_request_id: not a CAN identifier" "$T/err" && ok || bad "bad config message: $(cat "$T/err")"
+printf '{"daemon": {"gpio": {"line": 3, "name": "X"}}' >"$T/broken.json"
+expect_rc 2 "--check-config on broken JSON" "$D" --check-config --config "$T/broken.json"
+grep -q "not valid JSON" "$T/err" && ok || bad "broken JSON message: $(cat "$T/err")"
+expect_rc 2 "missing config" "$D" --config "$T/none.json" --state-dir "$T"
+expect_rc 4 "missing state directory" "$D" --config "$T/cfg.json" --state-dir "$T/nowhere"
+grep -q "state directory $T/nowhere" "$T/err" && ok || bad "state dir message: $(cat "$T/err")"
+mkdir -p "$T/s0"
+expect_rc 4 "missing replay file" "$D" --config "$T/cfg.json" --state-dir "$T/s0" --replay-can "$T/x.log" --replay-lidar "$T/x.pcap"
+
+# a short simulated session: a radar pitched 4.8°, roll -0.8°
+python3 - "$T/small.json" <<'PY'
+import json, sys
+s = json.load(open("tests/data/scenarios/workshop.json"))
+s["session"].update({"heights": 5, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.4, "rest_s": 1.5, "move_s": 0.7})
+s["drive"]["duration_s"] = 6
+json.dump(s, open(sys.argv[1], "w"))
+PY
+"$R" simulate --quiet --scenario "$T/small.json" --out "$T/small" || bad "simulate"
+S=$T/small
+replay() { # STATE_DIR MODE [more options]
+	local dir=$1 mode=$2
+	shift 2
+	mkdir -p "$dir"
+	"$D" --config "$T/cfg.json" --state-dir "$dir" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
+		--start "$mode" --exit-when-done "$@"
+}
+
+# the workshop routine, fast
+expect_rc 1 "workshop replay (a misaligned radar)" replay "$T/fast" workshop
+grep -q "calibrated from [0-9]* target poses" "$T/err" && ok || bad "workshop log: $(cat "$T/err")"
+grep -q "^radalignd: FAIL: radar pitch" "$T/err" && ok || bad "workshop verdict: $(cat "$T/err")"
+python3 - "$T/fast/result.json" "$S/truth.json" "$T/fast/dtc.json" <<'PY' && ok || bad "stored result"
+import json, sys
+r, t, d = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
+m = t["radar_misalignment"]
+assert r["schema_version"] == 1 and r["mode"] == 1 and r["verdict"] == 1, r
+assert abs(r["pitch_deg"] - m["pitch_deg"]) < 3 * r["pitch_sigma_deg"] + 0.1, (r["pitch_deg"], m)
+assert abs(r["roll_deg"] - m["roll_deg"]) < 3 * r["roll_sigma_deg"] + 0.1, (r["roll_deg"], m)
+assert r["n_poses"] >= 7 and r["n_ground"] > 20, r
+assert len(r["calibration"]) == 6 and len(r["covariance"]) == 36
+assert "up" in r["correction"], r["correction"]
+s = d["status"]
+assert len(s) == 5 and s[0] & 0x09 == 0x09, s      # misaligned: testFailed and confirmed
+assert s[1] & 0x01 == 0, s                          # calibrated now: not failed
+print("workshop: pitch %.2f (truth %.2f) roll %.2f (truth %.2f), %d poses" % (r["pitch_deg"], m["pitch_deg"], r["roll_deg"], m["roll_deg"], r["n_poses"]))
+PY
+ls -a "$T/fast" | grep -q '\.tmp$' && bad "a temporary file was left" || ok
+
+# the same as radalign check on the same recording (same core, same estimator)
+"$R" check --quiet --config "$T/cfg.json" --can "$S/radar.log" --lidar "$S/lidar.pcap" --out "$T/check" --bootstrap 50 >/dev/null 2>&1
+python3 - "$T/fast/result.json" "$T/check/report.json" <<'PY' && ok || bad "radalignd and radalign check differ"
+import json, math, sys
+r, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+s2 = c["calibration"]["step2"]
+want = [s2[k]["value"] * (math.pi / 180 if k.startswith("theta") else 1) for k in ("p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x")]
+d = max(abs(a - b) for a, b in zip(r["calibration"], want))
+assert d < 1e-9, (r["calibration"], want)
+v = c["verdict"]   # the drives differ a little (the daemon's starts when the collection ends)
+assert abs(r["pitch_deg"] - v["pitch_deg"]) < 0.2 and abs(r["roll_deg"] - v["roll_deg"]) < 0.2, (r["pitch_deg"], v)
+print("check: the same calibration (largest difference %.1e); pitch %.3f vs the daemon's %.3f" % (d, v["pitch_deg"], r["pitch_deg"]))
+PY
+
+# at the recorded pace: the same result, byte for byte
+expect_rc 1 "workshop replay at the recorded pace" replay "$T/paced" workshop --realtime
+cmp -s "$T/fast/result.json" "$T/paced/result.json" && ok || bad "paced and fast replay stored different results"
+
+# the drive-only routine with the stored calibration
+cp -r "$T/fast" "$T/drive"
+expect_rc 1 "drive-only replay" replay "$T/drive" drive
+python3 - "$T/fast/result.json" "$T/drive/result.json" <<'PY' && ok || bad "drive-only result"
+import json, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert b["calibration"] == a["calibration"] and b["n_poses"] == a["n_poses"], "the calibration is kept"
+assert b["verdict"] == 1 and abs(b["pitch_deg"] - a["pitch_deg"]) < 0.3, (a["pitch_deg"], b["pitch_deg"])
+PY
+# the self-test: sensors stream (in the replay), the stored result says misaligned
+expect_rc 1 "self-test on a misaligned radar" "$D" --config "$T/cfg.json" --state-dir "$T/drive" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
+grep -q "self-test: both sensors stream; stored result FAIL" "$T/err" && ok || bad "self-test log: $(cat "$T/err")"
+
+# a broken stored result: refused with its reason, the daemon starts uncalibrated
+mkdir -p "$T/broken"
+head -c 200 "$T/fast/result.json" >"$T/broken/result.json"
+expect_rc 1 "drive-only without a usable calibration" replay "$T/broken" drive
+grep -q "stored result is unusable" "$T/err" && ok || bad "broken result message: $(cat "$T/err")"
+grep -q "no stored workshop calibration" "$T/err" && ok || bad "drive-only refusal: $(cat "$T/err")"
+cmp -s "$T/broken/result.json" <(head -c 200 "$T/fast/result.json") && ok || bad "the broken file was overwritten"
+
+# sd_notify, SIGHUP and SIGTERM on a paced replay
+python3 - "$T/notify.sock" "$T/notify.log" <<'PY' &
+import socket, sys, time
+s = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+s.bind(sys.argv[1])
+s.settimeout(60)
+with open(sys.argv[2], "w") as f:
+    try:
+        while True:
+            m = s.recv(4096).decode()
+            f.write(m.replace("\n", "|") + "\n")
+            f.flush()
+            if "STOPPING=1" in m:
+                break
+    except socket.timeout:
+        pass
+PY
+lp=$!
+for _ in $(seq 50); do [ -S "$T/notify.sock" ] && break; sleep 0.1; done
+mkdir -p "$T/live"
+NOTIFY_SOCKET=$T/notify.sock WATCHDOG_USEC=300000 "$D" --config "$T/cfg.json" --state-dir "$T/live" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --realtime >"$T/live.out" 2>"$T/live.err" &
+dp=$!
+sleep 2
+cp "$T/cfg.json" "$T/cfg.keep"
+cp "$T/bad.json" "$T/cfg.json"
+kill -HUP $dp
+sleep 1
+cp "$T/cfg.keep" "$T/cfg.json"
+kill -HUP $dp
+sleep 1
+kill -TERM $dp
+wait $dp
+rc=$?
+wait $lp
+[ "$rc" = 0 ] && ok || bad "SIGTERM: exit status $rc: $(tail -3 "$T/live.err")"
+grep -q "reload refused, the running configuration is kept: .*daemon.uds.physical_request_id" "$T/live.err" && ok ||
+	bad "bad reload: $(cat "$T/live.err")"
+grep -q "configuration reloaded" "$T/live.err" && ok || bad "good reload: $(cat "$T/live.err")"
+grep -q "stopping: [1-9][0-9]* radar cycles" "$T/live.err" && ok || bad "clean stop: $(tail -2 "$T/live.err")"
+grep -q "^READY=1$" "$T/notify.log" && ok || bad "no READY=1: $(head -5 "$T/notify.log")"
+grep -q "^STATUS=done: not calibrated\|^STATUS=idle: not calibrated" "$T/notify.log" && ok || bad "no STATUS: $(head -5 "$T/notify.log")"
+w=$(grep -c "^WATCHDOG=1$" "$T/notify.log")
+[ "$w" -ge 8 ] && ok || bad "WATCHDOG=1 sent $w times in ~4 s at 300 ms"
+grep -q "^RELOADING=1$" "$T/notify.log" && ok || bad "no RELOADING=1"
+tail -n 1 "$T/notify.log" | grep -q "^STOPPING=1$" && ok || bad "STOPPING=1 not last: $(tail -2 "$T/notify.log")"
+echo "sd_notify: $(wc -l <"$T/notify.log") messages, $w watchdog"
+
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]
