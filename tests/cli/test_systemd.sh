@@ -1,0 +1,226 @@
+#!/bin/bash
+# The systemd side of radalignd, checked offline with systemd's own tools:
+#   - the unit templates, with @BINDIR@ at BUILD_DIR, pass `systemd-analyze
+#     verify` with no message about our units (it needs ExecStart's binary to
+#     exist and the man pages of Documentation= on MANPATH; it does not look
+#     User= up), and every unit they name exists;
+#   - `systemd-analyze security --offline=yes` rates radalignd.service (and the
+#     self-test) at an exposure of at most 2.5;
+#   - the sysusers.d snippet creates user and group radalign (systemd-sysusers
+#     --root on an empty tree), the group the units run as and the udev rule
+#     gives the GPIO chips to;
+#   - the man pages format without a groff warning and document every option
+#     of `radalignd --help`, every command and option of `radalign`, and every
+#     configuration key the parser (src/config.c, src/target.c) accepts;
+#   - `make install DESTDIR=...` installs exactly the expected files, with
+#     the paths substituted, without building anything and without replacing
+#     an existing configuration.
+# usage: test_systemd.sh BUILD_DIR
+set -u
+B=${1:?build dir}
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+finish() {
+	echo "$pass passed, $fail failed"
+	[ "$fail" = 0 ]
+	exit
+}
+S=$ROOT/systemd
+UNITS="radalignd.service radalign-selftest.service"
+MANS="man/radalign.1 man/radalign.json.5 man/radalignd.8"
+
+for tool in systemd-analyze:systemd systemd-sysusers:systemd groff:groff-base man:man-db make:make; do
+	command -v "${tool%%:*}" >/dev/null && ok || bad "${tool%%:*} is missing (Debian package ${tool#*:})"
+done
+[ -d "$B" ] || { bad "build directory $B does not exist"; finish; }
+B=$(cd "$B" && pwd)
+DAEMON=1
+if [ -x "$B/radalignd" ]; then ok; else
+	DAEMON=0
+	bad "$B/radalignd does not exist: build the daemon first (make O=$B); the unit checks need it (ExecStart=)"
+fi
+
+# --- the man pages: a MANPATH tree for verify's Documentation= check, groff
+# warnings (-ww: all of them), ASCII source (no preconv needed)
+mkdir -p "$T/man/man1" "$T/man/man5" "$T/man/man8"
+for m in $MANS; do
+	f=$S/$m
+	[ -f "$f" ] || { bad "$m is missing"; continue; }
+	cp "$f" "$T/man/man${f##*.}/"
+	w=$(groff -man -Tutf8 -ww -z "$f" 2>&1)
+	[ -z "$w" ] && ok || bad "$m: groff warnings: $w"
+	w=$(MANWIDTH=80 man --warnings -l "$f" 2>&1 >/dev/null)
+	[ -z "$w" ] && ok || bad "$m: man --warnings: $w"
+	LC_ALL=C grep -qP '[^\x00-\x7F]' "$f" && bad "$m: non-ASCII characters (write them as groff escapes)" || ok
+	MANWIDTH=80 man -l "$f" 2>/dev/null | grep -q '^NAME' && ok || bad "$m: man -l renders no NAME section"
+done
+# the source with roff escapes undone, to look names up in
+plain() { sed -e 's/\\-/-/g' -e 's/\\f[BIRP]//g' -e 's/\\&//g' -e 's/\\(dq/"/g' "$1"; }
+# documents PAGE WHAT WORD...: every word appears in the page, as a whole
+# word; with FROM and TO set (sed addresses), between those lines only
+FROM= TO=
+documents() {
+	local page=$1 what=$2 missing="" w
+	shift 2
+	if [ -n "$FROM" ]; then plain "$S/$page" | sed -n "$FROM,${TO}p" >"$T/plain"; else plain "$S/$page" >"$T/plain"; fi
+	for w in "$@"; do
+		grep -qE -- "(^|[^A-Za-z0-9_-])$w([^A-Za-z0-9_-]|\$)" "$T/plain" || missing="$missing $w"
+	done
+	[ -z "$missing" ] && ok || bad "$page does not document these $what:$missing"
+}
+DOPTS="--config --state-dir --check-config --self-test --foreground --version --help"
+if [ "$DAEMON" = 1 ]; then
+	h=$("$B/radalignd" --help)
+	[ -n "$h" ] && ok || bad "radalignd --help printed nothing"
+	# the usage lines' options and those that begin a line of the list
+	DOPTS="$DOPTS $(sed -n '/^usage:/,/^[^ u]/p' <<<"$h" | grep -oE -- '\[--[a-z][a-z-]*|^ +--[a-z][a-z-]*| --[a-z][a-z-]* [A-Z]' |
+		grep -oE -- '--[a-z][a-z-]*' | sort -u | tr '\n' ' ')"
+	DOPTS="$DOPTS $(grep -oE -- '^  --[a-z][a-z-]*' <<<"$h" | tr -d ' ' | tr '\n' ' ')"
+fi
+documents man/radalignd.8 "radalignd options" $(tr ' ' '\n' <<<"$DOPTS" | sort -u)
+# and each has its own entry under OPTIONS (a .TP paragraph that names it)
+entries=$(plain "$S/man/radalignd.8" | sed -n '/^\.SH OPTIONS/,/^\.SH /p' | grep -A1 '^\.TP' | grep -oE '^\.B[IR]? "?--[a-z-]+')
+missing=""
+for o in $(tr ' ' '\n' <<<"$DOPTS" | sort -u); do grep -qE -- "$o\$" <<<"$entries" || missing="$missing $o"; done
+[ -z "$missing" ] && ok || bad "radalignd.8: no entry under OPTIONS for:$missing"
+if [ -x "$B/radalign" ]; then
+	cmds=$("$B/radalign" --help | awk '/^commands:/ {c = 1; next} c && /^  [a-z]/ {print $1}')
+	[ "$(wc -w <<<"$cmds")" -ge 6 ] && ok || bad "radalign --help lists fewer than 6 commands: $cmds"
+	for c in $cmds; do
+		grep -qE "^\.SS \"?radalign $c\"?$" "$S/man/radalign.1" && ok || bad "radalign.1 has no section for 'radalign $c'"
+		FROM="/^\.SS \"radalign $c\"/" TO='/^\.S[SH] /' documents man/radalign.1 "options in its section 'radalign $c'" \
+			$("$B/radalign" "$c" --help 2>&1 | grep -oE -- '--[a-z][a-z-]*' | sort -u)
+	done
+else
+	bad "$B/radalign does not exist: cannot check radalign.1 against its --help"
+fi
+# the configuration keys: every name the parser compares against
+keys=$(cat "$ROOT"/src/config.c <(sed -n '/ra_target_from_json/,/};/p' "$ROOT/src/target.c") |
+	grep -oE '"[a-z][a-z0-9_]+"' | tr -d '"' | sort -u)
+[ "$(wc -w <<<"$keys")" -ge 60 ] && ok || bad "found only $(wc -w <<<"$keys") key names in src/config.c and src/target.c"
+documents man/radalign.json.5 "configuration keys" $keys
+
+# --- the units, from the templates, with @BINDIR@ at the build directory
+mkdir -p "$T/units"
+for u in $UNITS; do
+	sed -e "s|@BINDIR@|$B|g" -e "s|@SYSCONFDIR@|/etc|g" "$S/$u.in" >"$T/units/$u"
+	grep -q '@[A-Z]*@' "$T/units/$u" && bad "$u: a placeholder is left: $(grep -o '@[A-Z]*@' "$T/units/$u" | head -n 1)" || ok
+done
+# verify: it exits 0 even for an unknown key (a warning), so every message that
+# names one of our units is a failure; a broken copy shows the filter sees them
+verify() { (cd "$T/units" && MANPATH=$T/man SYSTEMD_LOG_COLOR=0 systemd-analyze verify --man=yes --recursive-errors=no "$@" 2>&1); }
+if [ "$DAEMON" = 1 ]; then
+	out=$(verify $UNITS)
+	rc=$?
+	ours=$(grep -i radalign <<<"$out")
+	[ "$rc" = 0 ] && [ -z "$ours" ] && ok || bad "systemd-analyze verify (exit status $rc): $out"
+	others=$(grep -vi radalign <<<"$out" | grep -v '^$')
+	[ -n "$others" ] && echo "note: systemd-analyze verify, about units not ours: $others"
+	sed 's/^UMask=0077$/UMask=0077\nNoSuchSetting=1/' "$T/units/radalignd.service" >"$T/units/radalign-broken.service"
+	verify radalign-broken.service | grep -q "radalign-broken.service.*NoSuchSetting" && ok ||
+		bad "systemd-analyze verify did not report an unknown key in a broken copy (the check above sees nothing)"
+	rm -f "$T/units/radalign-broken.service"
+	out=$(cd "$T/units" && MANPATH=$T/man-empty systemd-analyze verify --man=yes radalignd.service 2>&1)
+	grep -q "man radalignd" <<<"$out" && ok || bad "systemd-analyze verify did not miss the man pages without MANPATH: $out"
+fi
+# every unit named in a dependency exists, ours or the system's
+paths=$(systemd-analyze unit-paths 2>/dev/null)
+for u in $UNITS; do
+	for dep in $(grep -E '^(After|Before|Wants|Requires|BindsTo|PartOf|WantedBy|RequiredBy)=' "$T/units/$u" | cut -d= -f2-); do
+		found=0
+		[ -f "$T/units/$dep" ] && found=1
+		for p in $paths /lib/systemd/system /usr/lib/systemd/system; do [ -e "$p/$dep" ] && found=1; done
+		[ "$found" = 1 ] && ok || bad "$u names $dep, which is no unit here"
+	done
+done
+# what the units promise each other and the daemon
+grep -qx 'Type=notify' "$T/units/radalignd.service" && grep -qx 'NotifyAccess=main' "$T/units/radalignd.service" &&
+	grep -qE '^WatchdogSec=' "$T/units/radalignd.service" && ok || bad "radalignd.service: not Type=notify with NotifyAccess=main and a watchdog"
+grep -qx 'Type=oneshot' "$T/units/radalign-selftest.service" && grep -q "^ExecStart=$B/radalignd --self-test" "$T/units/radalign-selftest.service" &&
+	ok || bad "radalign-selftest.service: not a oneshot running radalignd --self-test"
+grep -qE '^After=.*radalign-selftest\.service' "$T/units/radalignd.service" && grep -qx 'Before=radalignd.service' "$T/units/radalign-selftest.service" &&
+	ok || bad "the self-test is not ordered before radalignd (they share the GPIO line)"
+for u in $UNITS; do
+	for k in User=radalign Group=radalign StateDirectory=radalign ProtectSystem=strict NoNewPrivileges=yes \
+		CapabilityBoundingSet= DevicePolicy=closed 'DeviceAllow=char-gpiochip rw' IPAddressDeny=any; do
+		grep -qxF "$k" "$T/units/$u" && ok || bad "$u: no '$k'"
+	done
+done
+
+# --- systemd-analyze security: the exposure figure, at most 2.5
+for u in $UNITS; do
+	out=$(cd "$T/units" && systemd-analyze security --offline=yes --threshold=25 "$u" 2>&1)
+	rc=$?
+	x=$(grep -oE "Overall exposure level for $u: [0-9]+\.[0-9]+ [A-Z]+" <<<"$out" | sed 's/.*: //')
+	echo "systemd-analyze security $u: exposure ${x:-?}"
+	if [ -n "$x" ] && awk -v x="${x%% *}" 'BEGIN {exit !(x <= 2.5)}' && [ "$rc" = 0 ]; then ok; else
+		bad "$u: exposure ${x:-not found} (exit status $rc), want at most 2.5; what counts:"
+		grep '✗' <<<"$out" >&2
+	fi
+done
+
+# --- sysusers: the user and the group, on an empty root
+mkdir -p "$T/sysroot/etc"
+out=$(systemd-sysusers --root="$T/sysroot" "$S/radalign.sysusers" 2>&1)
+[ $? = 0 ] && ok || bad "systemd-sysusers: $out"
+grep -qE '^radalign:x:[0-9]+:[0-9]+:[^:]*:[^:]*:/usr/sbin/nologin$' "$T/sysroot/etc/passwd" 2>/dev/null && ok ||
+	bad "sysusers made no radalign user without a login: $(cat "$T/sysroot/etc/passwd" 2>/dev/null)"
+grep -qE '^radalign:x:[0-9]+:' "$T/sysroot/etc/group" 2>/dev/null && ok || bad "sysusers made no radalign group"
+grep -qE '^SUBSYSTEM=="gpio", KERNEL=="gpiochip\[0-9\]\*", GROUP="radalign", MODE="0660"$' "$S/60-radalign-gpio.rules" && ok ||
+	bad "60-radalign-gpio.rules does not give the GPIO chips to group radalign"
+
+# --- make install: nothing built, the expected files, paths substituted,
+# an existing configuration kept
+if [ "$DAEMON" = 1 ] && [ -x "$B/radalign" ]; then
+	D=$T/dest
+	mk() { make -C "$ROOT" --no-print-directory -o all O="$B" DESTDIR="$D" "$@"; }
+	built=$(mk -n install 2>&1 | grep -E '^(gcc|g\+\+|clang|cc|c\+\+|ar) ')
+	[ -z "$built" ] && ok || bad "make install would build: $built"
+	out=$(mk install 2>&1)
+	[ $? = 0 ] && ok || bad "make install: $out"
+	want="etc/radalign/radalign.json
+usr/local/bin/radalign
+usr/local/bin/radalignd
+usr/local/lib/systemd/system/radalign-selftest.service
+usr/local/lib/systemd/system/radalignd.service
+usr/local/lib/sysusers.d/radalign.conf
+usr/local/lib/udev/rules.d/60-radalign-gpio.rules
+usr/local/share/doc/radalign/README.md
+usr/local/share/man/man1/radalign.1
+usr/local/share/man/man5/radalign.json.5
+usr/local/share/man/man8/radalignd.8"
+	[ -f "$S/radalign-status.dbc" ] && want="$want
+usr/local/share/radalign/radalign-status.dbc"
+	got=$(cd "$D" && find . -type f | sed 's|^\./||' | LC_ALL=C sort)
+	want=$(LC_ALL=C sort <<<"$want")
+	[ "$got" = "$want" ] && ok || bad "make install: files differ from the expected (< expected, > installed):
+$(diff <(echo "$want") <(echo "$got") | grep '^[<>]')"
+	echo "make install DESTDIR=... installed $(wc -l <<<"$got") files"
+	for p in radalign radalignd; do
+		cmp -s "$B/$p" "$D/usr/local/bin/$p" && [ "$(stat -c %a "$D/usr/local/bin/$p")" = 755 ] && ok ||
+			bad "usr/local/bin/$p is not $B/$p with mode 0755"
+	done
+	for u in $UNITS; do
+		f=$D/usr/local/lib/systemd/system/$u
+		sed -e "s|@BINDIR@|/usr/local/bin|g" -e "s|@SYSCONFDIR@|/etc|g" "$S/$u.in" | cmp -s - "$f" && ok ||
+			bad "the installed $u is not its template with /usr/local/bin and /etc"
+		grep -qE '^ExecStart=/usr/local/bin/radalignd ' "$f" && ok || bad "the installed $u: ExecStart is not /usr/local/bin/radalignd"
+	done
+	bad_mode=$(cd "$D" && find . -type f ! -path './usr/local/bin/*' ! -perm 0644 | head -n 3)
+	[ -z "$bad_mode" ] && ok || bad "make install: not mode 0644: $bad_mode"
+	cmp -s "$S/radalign.json" "$D/etc/radalign/radalign.json" && ok || bad "the installed configuration is not systemd/radalign.json"
+	echo '{"comment": "mine"}' >"$D/etc/radalign/radalign.json"
+	out=$(mk install 2>&1)
+	[ $? = 0 ] && grep -q '"mine"' "$D/etc/radalign/radalign.json" && ok ||
+		bad "a second make install replaced the existing configuration (or failed: $out)"
+	# the installed tree is what verify saw: the units' man pages are there
+	for m in radalignd.8 radalign.json.5; do
+		[ -f "$D/usr/local/share/man/man${m##*.}/$m" ] && ok || bad "make install: no man page $m for Documentation="
+	done
+fi
+
+finish
