@@ -13,7 +13,10 @@
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <signal.h>
 #include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 static void test_config(void)
@@ -143,6 +146,43 @@ static void test_store(void)
 	CHECK(rmdir(dir) == 0, "only our files were left");
 }
 
+/* kill -9 at random moments while a child rewrites result.json between two
+ * contents: every time, the file reads back whole as one of them */
+static void test_kill_mid_write(void)
+{
+	char dir[] = "/tmp/radalign-kill-XXXXXX", err[400];
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	struct ra_stored_result a, b, got;
+	sample(&a);
+	sample(&b);
+	b.pitch_deg = -1.25, b.verdict = 0, b.n_poses = 99;
+	CHECK(ra_store_write_result(dir, &a, err, sizeof err) == 0, "first write");
+	int whole = 0, kills = 40;
+	for (int i = 0; i < kills; i++) {
+		pid_t p = fork();
+		if (p == 0) {
+			for (unsigned k = 0;; k++)
+				ra_store_write_result(dir, k & 1 ? &a : &b, err, sizeof err);
+		}
+		struct timespec ts = {0, 1000000L + (long)(rand() % 20) * 500000L};
+		nanosleep(&ts, NULL);
+		kill(p, SIGKILL);
+		waitpid(p, NULL, 0);
+		if (ra_store_read_result(dir, &got, err, sizeof err) == 0 &&
+		    (!memcmp(&got, &a, sizeof got) || !memcmp(&got, &b, sizeof got)))
+			whole++;
+		else
+			fprintf(stderr, "after kill %d: %s\n", i, err);
+	}
+	CHECK(whole == kills, "%d of %d kills left a whole result", whole, kills);
+	char path[600];
+	snprintf(path, sizeof path, "%s/result.json", dir);
+	unlink(path);
+	snprintf(path, sizeof path, "%s/.result.json.tmp", dir);
+	unlink(path);
+	CHECK(rmdir(dir) == 0, "only our files were left");
+}
+
 static void test_status_frame(void)
 {
 	struct ra_status_frame s = {.state = 4, .verdict = 1, .radar_ok = true, .lidar_ok = false, .progress = 100,
@@ -209,6 +249,7 @@ int main(void)
 {
 	test_config();
 	test_store();
+	test_kill_mid_write();
 	test_status_frame();
 	test_notify();
 	return t_finish();
