@@ -3,7 +3,8 @@
 # ISO-TP, 9p and overlayfs, shares this machine's root read-only (overlaid
 # with a tmpfs) and the build directory read-write, and runs tests/vm/guest.sh
 # inside with the host's binaries: real SocketCAN for our drivers and real
-# can-utils as the peers. Facts: ../shared/rig/NOTES.md.
+# can-utils as the peers. Facts: ../shared/rig/NOTES.md. gpio-sim, which
+# Debian's kernel lacks, is built for the guest by tests/vm/gpiosim.sh.
 # usage: tests/vm/run.sh BUILD_DIR        (prints "N passed, N failed")
 set -euo pipefail
 B=$(realpath "${1:?build dir}")
@@ -35,6 +36,15 @@ rm -rf "$I" && mkdir -p "$I"/{bin,dev,proc,sys,mnt/host,mnt/rw,newroot,modules}
 cp "$(command -v busybox)" "$I/bin/busybox"
 modprobe -d "$K/root" -S "$KVER" --show-depends -a vcan can-raw can-isotp 9p 9pnet_virtio virtio_pci configfs overlay |
 	awk '$1 == "insmod" && !seen[$2]++ {print $2}' >"$CACHE/modules.list"
+# gpio-sim is not in Debian's kernel: built out of tree, loaded after configfs;
+# when that fails the guest's GPIO part reports it as a failure
+rm -f "$B/vm-gpiosim.failed"
+if kos=$("$ROOT/tests/vm/gpiosim.sh" "$B" "$KVER" "$CACHE"); then
+	printf '%s\n' $kos >>"$CACHE/modules.list"
+else
+	echo "$(tail -n 1 "$B/vm-gpiosim.log" 2>/dev/null || echo "tests/vm/gpiosim.sh failed")" >"$B/vm-gpiosim.failed"
+	echo "vm: no gpio-sim modules: $(cat "$B/vm-gpiosim.failed")"
+fi
 n=0
 while read -r m; do
 	n=$((n + 1))
