@@ -15,12 +15,14 @@
 static const char sim_help[] =
 	"usage: radalign simulate [--scenario FILE.json] --out DIR [--seed S] [--quiet]\n"
 	"       radalign simulate [--scenario FILE.json] --live [--can IFACE] [--udp HOST:PORT] [--out DIR]\n"
+	"       radalign simulate --live --from DIR [--can IFACE] [--udp HOST:PORT]\n"
 	"  --scenario FILE  the world, the session and the sensors (default: the built-in workshop)\n"
 	"  --out DIR        writes DIR/radar.log (candump -l), DIR/lidar.pcap (HDL-32E), DIR/truth.json\n"
 	"  --seed S         overrides the scenario's seed (same seed, same bytes)\n"
 	"  --quiet          no progress line\n"
 	"  --live           stream the session in real time: the radar to --can IFACE (SocketCAN),\n"
-	"                   the LiDAR's datagrams to --udp HOST:PORT (e.g. 127.0.0.1:2368)\n";
+	"                   the LiDAR's datagrams to --udp HOST:PORT (e.g. 127.0.0.1:2368)\n"
+	"  --from DIR       stream a session written before (DIR/radar.log, DIR/lidar.pcap) instead of generating one\n";
 
 static volatile sig_atomic_t stop_live;
 static void on_signal(int sig)
@@ -47,8 +49,9 @@ int ra_cli_simulate(int argc, char **argv)
 					     {"seed", required_argument, 0, 'e'},     {"quiet", no_argument, 0, 'q'},
 					     {"help", no_argument, 0, 'h'},          {"live", no_argument, 0, 'l'},
 					     {"can", required_argument, 0, 'c'},     {"udp", required_argument, 0, 'u'},
+					     {"from", required_argument, 0, 'f'},
 					     {0, 0, 0, 0}};
-	const char *scen = NULL, *out = NULL, *can = NULL, *udp = NULL;
+	const char *scen = NULL, *out = NULL, *can = NULL, *udp = NULL, *from = NULL;
 	bool live = false;
 	unsigned long long seed = 0;
 	bool have_seed = false, quiet = false;
@@ -68,6 +71,7 @@ int ra_cli_simulate(int argc, char **argv)
 		case 'l': live = true; break;
 		case 'c': can = optarg; break;
 		case 'u': udp = optarg; break;
+		case 'f': from = optarg; break;
 		case 'h': fputs(sim_help, stdout); return RA_EXIT_OK;
 		default: return ra_cli_usage_error("simulate", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}
@@ -78,6 +82,23 @@ int ra_cli_simulate(int argc, char **argv)
 		return ra_cli_usage_error("simulate", "--live needs --can IFACE and/or --udp HOST:PORT");
 	if (!live && (can || udp))
 		return ra_cli_usage_error("simulate", "--can and --udp go with --live");
+	if (from && (!live || scen || out || have_seed))
+		return ra_cli_usage_error("simulate", "--from DIR goes with --live, without --scenario, --out or --seed");
+	unsigned long frames, packets;
+	char err[512];
+	if (from) {
+		signal(SIGINT, on_signal);
+		signal(SIGTERM, on_signal);
+		int rc = ra_sim_live(from, can, udp, &stop_live, &frames, &packets, err, sizeof err);
+		if (rc) {
+			fprintf(stderr, "radalign simulate: %s\n", err);
+			return RA_EXIT_FAIL;
+		}
+		if (!quiet)
+			fprintf(stderr, "radalign simulate: streamed %lu CAN frames and %lu LiDAR datagrams from %s\n", frames,
+				packets, from);
+		return RA_EXIT_OK;
+	}
 	char tmpdir[] = "/tmp/radalign-live.XXXXXX";
 	if (!out && live) {
 		if (!mkdtemp(tmpdir)) {
@@ -90,7 +111,6 @@ int ra_cli_simulate(int argc, char **argv)
 		return ra_cli_usage_error("simulate", "--out DIR is required");
 
 	struct ra_scenario s;
-	char err[512];
 	ra_scenario_default(&s);
 	if (scen) {
 		FILE *f = fopen(scen, "r");
@@ -129,7 +149,6 @@ int ra_cli_simulate(int argc, char **argv)
 			ra_sim_duration(&s), ra_sim_pose_count(&s), s.drive_s, out);
 	if (!live)
 		return RA_EXIT_OK;
-	unsigned long frames, packets;
 	signal(SIGINT, on_signal);
 	signal(SIGTERM, on_signal);
 	if (!quiet)
