@@ -37,8 +37,10 @@ U=$B/tests/vm/uds_serve
 if [ ! -x "$U" ]; then
 	bad "uds_serve not built"
 else
+	t0=$(date +%s)
 	timeout 120 "$U" --driver-test vcan0 >"$T/uds_driver.log" 2>&1
 	st=$?
+	t1=$(date +%s)
 	cat "$T/uds_driver.log"
 	uds_add "uds_serve --driver-test" "$T/uds_driver.log" $st
 
@@ -54,6 +56,7 @@ else
 			--profile engine >"$T/uds_tester.log" 2>&1
 		st=$?
 		cat "$T/uds_tester.log"
+		echo "uds: driver test $((t1 - t0)) s, engine + tester $(($(date +%s) - t1)) s"
 		uds_add "uds_tester.py --profile engine" "$T/uds_tester.log" $st
 	fi
 	kill -TERM $up 2>/dev/null
