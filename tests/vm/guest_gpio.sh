@@ -37,7 +37,9 @@ else
 	g_set=$!
 	for _ in $(seq 50); do [ "$(cat "$g_sys/sim_gpio$g_busy/value")" = 1 ] && break; sleep 0.1; done
 
-	# the driver: by chip, path, label and name, active-low, the errors
+	# the driver: by chip, path, label and name, active-low, the errors; and
+	# the same test built against libgpiod 2 (-DRA_GPIOD_V2) when one is in
+	# $B/tests/vm/gpiod2 (the Makefile does not build it: Debian 12 has 1.6)
 	for g_t in "$B/tests/vm/test_gpio" "$B/tests/vm/gpiod2/test_gpio"; do
 		[ -x "$g_t" ] || { [ "$g_t" = "$B/tests/vm/test_gpio" ] && bad "test_gpio not built"; continue; }
 		echo "-- ${g_t#$B/}"
