@@ -27,7 +27,8 @@ PIP_PKGS := cantools==45.1.0 dpkt==1.9.8 python-can==4.6.1 udsoncan==1.26.1 can-
 DEB_BENCH_PKGS := libceres-dev libeigen3-dev
 
 PKGS := libcjson libpcap libsocketcan libgpiod
-PKG_CFLAGS = $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
+# libgpiod 2 has another API: drivers/gpio_libgpiod.c keeps both
+PKG_CFLAGS = $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null) $(shell $(PKG_CONFIG) --atleast-version=2 libgpiod 2>/dev/null && echo -DRA_GPIOD_V2)
 PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null)
 # the C++ modules (src/*.cpp): PCL for the LiDAR, OpenCV for the camera
 # (OpenCV: flags from pkg-config, and only the four libraries used)

@@ -588,6 +588,13 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 			logf_(LOG_ERR, "event loop: %s", strerror(errno));
 			goto out;
 		}
+		/* the tester first: a request must not wait behind a burst of sensor data */
+		for (int i = 0; i < n; i++) {
+			if (ev[i].data.u32 == EV_UDS_PHYS)
+				uds_request(d, &d->phys, false);
+			else if (ev[i].data.u32 == EV_UDS_FUNC)
+				uds_request(d, &d->func, true);
+		}
 		for (int i = 0; i < n; i++) {
 			switch (ev[i].data.u32) {
 			case EV_SIGNAL: on_signal(d); break;
@@ -603,8 +610,6 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 			}
 			case EV_CAN: drain_live(d, EV_CAN); break;
 			case EV_LIDAR: drain_live(d, EV_LIDAR); break;
-			case EV_UDS_PHYS: uds_request(d, &d->phys, false); break;
-			case EV_UDS_FUNC: uds_request(d, &d->func, true); break;
 			}
 		}
 	}

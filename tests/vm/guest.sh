@@ -5,11 +5,16 @@ set -u
 B=$1
 R=$B/radalign
 pass=0 fail=0
+# this machine's python3 (tests/vm/run.sh), which has the test-side packages
+[ -s "$B/vm-python" ] && PATH=$(dirname "$(cat "$B/vm-python")"):$PATH
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
 T=$(mktemp -d)
 
 ip link add dev vcan0 type vcan && ip link set vcan0 up && ok || bad "vcan0 up"
+# RADALIGN_VM_ONLY=NAME (tests/vm/run.sh): only the part tests/vm/guest_NAME.sh, for work on it
+ONLY=$(cat "$B/vm-only" 2>/dev/null)
+if [ -z "$ONLY" ]; then
 
 # 1. the driver: filters, timestamps, the kernel drop counter, bring-up, down/up
 if [ -x "$B/tests/vm/test_socketcan" ]; then
@@ -76,7 +81,7 @@ sleep 0.5
 sleep 1
 kill -INT $p1 $p2 2>/dev/null
 wait $p1 $p2
-python3 - "$T/tiny/truth.json" "$T/lcan.json" "$T/llidar.json" <<'PY' && ok || bad "simulate --live: $(tail -2 "$T/lcan.err" "$T/llidar.err")"
+python3 - "$T/tiny/truth.json" "$T/lcan.json" "$T/llidar.json" <<'PY' && ok || bad "simulate --live: $(tail -n 2 "$T/lcan.err" "$T/llidar.err")"
 import json, sys
 truth = json.load(open(sys.argv[1]))
 can = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
@@ -90,10 +95,13 @@ assert len(cycles) == want_c, (len(cycles), want_c)
 assert got_p >= 0.98 * want_p, (got_p, want_p)
 PY
 
+fi
+
 # the other parts of the tier (daemon, UDS, GPIO), each a tests/vm/guest_*.sh
 # sourced here: they share ok/bad, $B, $R and $T
 for part in "$(dirname "$0")"/guest_*.sh; do
 	[ -f "$part" ] || continue
+	[ -n "$ONLY" ] && [ "${part##*/}" != "guest_$ONLY.sh" ] && continue
 	echo "== ${part##*/}"
 	. "$part"
 done

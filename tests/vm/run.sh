@@ -75,6 +75,10 @@ INIT
 chmod +x "$I/init"
 (cd "$I" && find . | cpio -o -H newc --quiet | gzip -1) >"$CACHE/initramfs.cpio.gz"
 
+# the guest runs this machine's python3 (with its pip packages: udsoncan, cantools)
+python3 -c 'import sys; print(sys.executable)' >"$B/vm-python"
+printf '%s' "${RADALIGN_VM_ONLY:-}" >"$B/vm-only"
+
 # the radar log the guest replays onto vcan0 with canplayer
 "$B/tests/tools/gen_radar_log" srr208 40 7 20 >"$B/vm-srr208.log"
 

@@ -1,0 +1,148 @@
+# Sourced by guest.sh inside the VM: radalignd on real vcan0 (radar in,
+# status frames out, UDS over the kernel's ISO-TP), loopback UDP (LiDAR)
+# and a gpio-sim line, with python udsoncan as the tester, candump +
+# cantools reading the status frames, and kill -9 in the middle of writes.
+PY=${RA_PYTHON:-python3}
+D=$B/radalignd
+SD=$T/daemon-state
+mkdir -p "$SD"
+ip link set lo up
+
+# gpio-sim: a chip with the status line, when the module is there
+GV=""
+GS=/sys/kernel/config/gpio-sim
+if [ -d "$GS" ]; then
+	mkdir -p $GS/radalignd/bank0/line3
+	echo 8 >$GS/radalignd/bank0/num_lines
+	echo RADALIGND_STATUS >$GS/radalignd/bank0/line3/name
+	echo 1 >$GS/radalignd/live
+	dev=$(cat $GS/radalignd/dev_name) chip=$(cat $GS/radalignd/bank0/chip_name)
+	GV=/sys/devices/platform/$dev/$chip/sim_gpio3/value
+	[ -f "$GV" ] && ok || { bad "gpio-sim: no $GV"; GV=""; }
+else
+	bad "gpio-sim is not loaded: the status GPIO is not tested"
+fi
+
+python3 - "$T/dcfg.json" "$SD" "$GV" "$T/dsession.json" <<'PY'
+import json, sys
+c = json.load(open("systemd/radalign.json"))
+c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 5, "collect_idle_s": 3,
+               "bootstrap": 50, "sensor_timeout_ms": 3000}
+if sys.argv[3]:   # the line by name on the chip gpio-sim made (.../CHIP/sim_gpio3/value)
+    c["daemon"]["gpio"] = {"name": "RADALIGND_STATUS", "chip": sys.argv[3].split("/")[-3], "blink_ms": 400}
+json.dump(c, open(sys.argv[1], "w"))
+s = json.load(open("tests/data/scenarios/workshop.json"))
+s["session"].update({"heights": 5, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.4, "rest_s": 2, "move_s": 0.7})
+s["drive"]["duration_s"] = 14
+json.dump(s, open(sys.argv[4], "w"))
+PY
+echo "daemon: config written (gpio ${GV:-none})"
+# the session is generated first, then streamed live (generating it under TCG takes long)
+"$R" simulate --quiet --scenario "$T/dsession.json" --out "$T/dsess" || bad "simulate"
+
+echo "daemon: session generated: $(ls "$T/dsess" 2>&1 | tr '\n' ' ')"
+wait_ready() { for _ in $(seq 300); do grep -q "radalignd [0-9.]*: radar on vcan0" "$1" 2>/dev/null && return 0; sleep 0.2; done; return 1; }
+
+candump -L vcan0,5A0:7FF >"$T/status.log" 2>/dev/null &
+cdp=$!
+"$D" --config "$T/dcfg.json" >"$T/d1.out" 2>"$T/d1.err" &
+dp=$!
+wait_ready "$T/d1.err" && ok || bad "radalignd did not start: $(tail -3 "$T/d1.err")"
+if [ -n "$GV" ]; then
+	gpioinfo 2>/dev/null | grep -q '"RADALIGND_STATUS" *"radalignd" *output' && ok || bad "gpioinfo: $(gpioinfo 2>&1 | grep RADAR)"
+fi
+
+echo "daemon: radalignd ready; the tester starts"
+# the tester drives the workshop routine while the session plays live
+timeout 400 $PY tests/vm/uds_daemon.py --iface vcan0 --state-dir "$SD" ${GV:+--gpio-value "$GV"} \
+	--sim "$R" simulate --live --from "$T/dsess" --can vcan0 --udp 127.0.0.1:2368 --quiet \
+	>"$T/tester.log" 2>&1
+cat "$T/tester.log"
+line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$T/tester.log" | tail -n 1)
+p=${line%% passed*} f=${line#*, }
+f=${f%% failed}
+[ -n "$line" ] || { p=0 f=1; echo "uds_daemon.py: no result line"; }
+pass=$((pass + p)) fail=$((fail + f))
+[ "$f" = 0 ] || { echo "radalignd said:"; cat "$T/d1.err"; }
+
+sleep 1
+kill -TERM $dp
+wait $dp
+rc=$?
+[ "$rc" = 0 ] && ok || bad "radalignd SIGTERM: exit status $rc: $(tail -3 "$T/d1.err")"
+kill -INT $cdp 2>/dev/null
+wait $cdp 2>/dev/null
+grep -E "routine|FAIL|PASS|calibrated" "$T/d1.err" | head -5
+
+# the status frames, decoded with cantools from the shipped DBC
+python3 - "$T/status.log" "$SD/result.json" <<'PY' && ok || bad "status frames"
+import json, sys, cantools
+db = cantools.database.load_file("systemd/radalign-status.dbc")
+res = json.load(open(sys.argv[2]))
+frames = []
+for l in open(sys.argv[1]):
+    p = l.split()
+    if len(p) < 3:
+        continue
+    t = float(p[0].strip("()"))
+    cid, data = p[2].split("#")
+    frames.append((t, int(cid, 16), bytes.fromhex(data)))
+assert len(frames) > 50, len(frames)
+dec = [db.decode_message(cid, d, decode_choices=False) for _, cid, d in frames]
+gaps = sorted(b[0] - a[0] for a, b in zip(frames, frames[1:]))
+med = gaps[len(gaps) // 2]
+assert 0.05 < med < 0.3, med                      # 100 ms, loosely (TCG)
+states = {m["State"] for m in dec}
+assert {1, 3, 4} <= states, states
+last = dec[-1]
+assert last["State"] == 4 and last["Verdict"] == 1, last
+assert abs(last["Pitch"] - res["pitch_deg"]) < 0.006 and abs(last["Roll"] - res["roll_deg"]) < 0.006, (last, res["pitch_deg"])
+counters = [m["AliveCounter"] for m in dec]
+assert all((b - a) % 16 == 1 for a, b in zip(counters, counters[1:])), "alive counter skips"
+print("status frames: %d, median period %.0f ms, states %s, last %s" % (len(frames), med * 1e3, sorted(states), last))
+PY
+
+# kill -9 while the daemon writes (each ClearDiagnosticInformation fsyncs
+# dtc.json): after every kill the stored files parse and the result is the same
+cp "$SD/result.json" "$T/result.keep"
+for i in 1 2 3 4 5; do
+	"$D" --config "$T/dcfg.json" >"$T/dk.out" 2>"$T/dk.err" &
+	dp=$!
+	wait_ready "$T/dk.err" || bad "restart $i: $(tail -2 "$T/dk.err")"
+	$PY - <<'PY' &
+import socket, time
+s = socket.socket(socket.AF_CAN, socket.SOCK_DGRAM, socket.CAN_ISOTP)
+s.bind(("vcan0", 0x7B8, 0x7B0))
+s.settimeout(0.5)
+s.send(bytes([0x10, 0x03]))
+t0 = time.time()
+while time.time() - t0 < 20:
+    try:
+        s.send(bytes([0x14, 0xFF, 0xFF, 0xFF]))
+        s.recv(64)
+    except OSError:
+        pass
+PY
+	sp=$!
+	sleep "0.$((RANDOM % 9 + 1))"
+	kill -9 $dp
+	wait $dp 2>/dev/null
+	kill $sp 2>/dev/null
+	wait $sp 2>/dev/null
+	python3 - "$SD" "$T/result.keep" <<'PY' && ok || bad "after kill -9 number $i the stored files are broken"
+import json, sys
+d = sys.argv[1]
+assert json.load(open(d + "/dtc.json"))["schema_version"] == 1
+assert open(d + "/result.json").read() == open(sys.argv[2]).read()
+PY
+done
+ls -a "$SD"
+# the restart after the kills reads the result back
+"$D" --config "$T/dcfg.json" --self-test >"$T/st.out" 2>"$T/st.err"
+rc=$?
+[ "$rc" = 3 ] && ok || bad "self-test with no sensor streaming: exit status $rc, want 3: $(tail -2 "$T/st.err")"
+grep -q "self-test: radar data missing" "$T/st.err" && ok || bad "self-test says: $(tail -2 "$T/st.err")"
+if [ -d "$GS/radalignd" ]; then
+	echo 0 >$GS/radalignd/live
+	rmdir $GS/radalignd/bank0/line3 $GS/radalignd/bank0 $GS/radalignd
+fi

@@ -1,0 +1,169 @@
+#!/usr/bin/env python3
+"""The workshop routine driven the way a diagnostic tester does it, against
+the real radalignd over the kernel's ISO-TP, with python udsoncan as the
+tester: extended session, start the routine (mode workshop), then the
+simulated session plays live on vcan0 and UDP, the tester polls the routine
+until it completes and reads the result, the calibration, the state and the
+DTCs, then clears the DTCs (answered 0x78 first). The GPIO line is sampled
+from gpio-sim's sysfs while it runs. Prints "N passed, N failed".
+
+usage: uds_daemon.py --iface vcan0 --state-dir DIR --sim CMD... [--gpio-value PATH]
+"""
+import argparse, json, math, struct, subprocess, sys, threading, time
+
+import isotp
+import udsoncan
+from udsoncan.client import Client
+from udsoncan.connections import IsoTPSocketConnection
+from udsoncan.exceptions import NegativeResponseException
+from udsoncan import services
+
+passed = failed = 0
+
+
+def check(cond, what):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print("FAIL:", what)
+
+
+class Raw(udsoncan.DidCodec):
+    def __init__(self, n):
+        self.n = n
+
+    def encode(self, v):
+        return v
+
+    def decode(self, b):
+        return bytes(b)
+
+    def __len__(self):
+        return self.n
+
+
+RID = 0xF0A1
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--iface", default="vcan0")
+    ap.add_argument("--req", type=lambda s: int(s, 0), default=0x7B0)
+    ap.add_argument("--resp", type=lambda s: int(s, 0), default=0x7B8)
+    ap.add_argument("--state-dir", required=True)
+    ap.add_argument("--gpio-value")
+    ap.add_argument("--timeout", type=float, default=240)
+    ap.add_argument("--sim", nargs=argparse.REMAINDER, required=True)
+    a = ap.parse_args()
+
+    addr = isotp.Address(isotp.AddressingMode.Normal_11bits, txid=a.req, rxid=a.resp)
+    conn = IsoTPSocketConnection(a.iface, addr)
+    conn.tpsock.set_opts(txpad=0xCC)
+    cfg = dict(udsoncan.configs.default_client_config)
+    cfg["data_identifiers"] = {0xA100: Raw(17), 0xA101: Raw(24), 0xA102: Raw(6), 0xF195: udsoncan.AsciiCodec(5)}
+    cfg["request_timeout"] = 30
+    cfg["p2_timeout"] = 10         # TCG on a loaded machine is slow: not the 50 ms P2 the daemon announces
+    cfg["use_server_timing"] = False
+    cfg["exception_on_negative_response"] = True
+    with Client(conn, config=cfg) as c:
+        # before the routine: default session refuses it
+        try:
+            c.start_routine(RID, data=bytes([1]))
+            check(False, "routine start in the default session was accepted")
+        except NegativeResponseException as e:
+            check(e.response.code == 0x7F, "default session: NRC 0x%02X, want 0x7F" % e.response.code)
+        r = c.change_session(3)
+        check(r.positive, "extended session")
+        st = c.read_data_by_identifier(0xA102).service_data.values[0xA102]
+        check(st[0] in (0, 4, 5), "state before the session: %s (idle, done or fault)" % st.hex())
+        # the session starts to play; the routine starts once both sensors stream
+        sim = subprocess.Popen(a.sim)
+        t0 = time.time()
+        while time.time() - t0 < 60:
+            st = c.read_data_by_identifier(0xA102).service_data.values[0xA102]
+            if st[5] & 3 == 3:
+                break
+            time.sleep(0.1)
+        check(st[5] & 3 == 3, "both sensors seen streaming: %s" % st.hex())
+        if st[5] & 3 != 3:
+            sim.kill()
+            print("%d passed, %d failed" % (passed, failed))
+            return 1
+        r = c.start_routine(RID, data=bytes([1]))
+        check(r.positive, "workshop routine started")
+        try:
+            c.start_routine(RID, data=bytes([1]))
+            check(False, "a second start was accepted")
+        except NegativeResponseException as e:
+            check(e.response.code == 0x24, "second start: NRC 0x%02X, want 0x24 (requestSequenceError)" % e.response.code)
+        st = c.read_data_by_identifier(0xA102).service_data.values[0xA102]
+        check(st[0] == 1 and st[1] == 1 and st[2] == 1, "collecting, running, workshop: %s" % st.hex())
+
+        # the session plays while the tester polls (which keeps its session) and samples the GPIO
+        seen = set()
+        t0 = time.time()
+        last = None
+        states = set()
+        while time.time() - t0 < a.timeout:
+            r = c.get_routine_result(RID)
+            rec = r.service_data.routine_status_record
+            last = rec
+            states.add(c.read_data_by_identifier(0xA102).service_data.values[0xA102][0])
+            if a.gpio_value:
+                for _ in range(4):
+                    seen.add(open(a.gpio_value).read().strip())
+                    time.sleep(0.12)
+            else:
+                time.sleep(0.5)
+            if rec[0] in (2, 3, 4):
+                break
+        sim.wait(timeout=60)
+        check(sim.returncode == 0, "simulate --live exit status %s" % sim.returncode)
+        check(last is not None and last[0] == 2, "routine completed: record %s (state, progress, detail, verdict...)" % (last.hex() if last else None))
+        check(last is not None and last[1] == 100, "progress 100%")
+        check({1, 3} <= states, "saw collecting and driving: %s" % sorted(states))
+        if a.gpio_value:
+            check(seen == {"0", "1"}, "the status line blinked while the routine ran: %s" % sorted(seen))
+            time.sleep(0.5)
+            v = open(a.gpio_value).read().strip()
+            check(v == "0", "status line off after a FAIL: %s" % v)
+
+        res = json.load(open(a.state_dir + "/result.json"))
+        d = c.read_data_by_identifier([0xA100, 0xA101, 0xF195]).service_data.values
+        verdict, pitch, roll, sp, sr, npos, nground, t = struct.unpack(">BhhHHHHI", d[0xA100])
+        check(verdict == 1 and verdict == res["verdict"], "DID A100 verdict %d (FAIL), stored %d" % (verdict, res["verdict"]))
+        check(abs(pitch / 100 - res["pitch_deg"]) <= 0.006 and abs(roll / 100 - res["roll_deg"]) <= 0.006,
+              "DID pitch/roll %.2f/%.2f vs stored %.3f/%.3f" % (pitch / 100, roll / 100, res["pitch_deg"], res["roll_deg"]))
+        check(abs(pitch / 100 - 4.8) < 3 * sp / 100 + 0.3, "pitch %.2f near the truth 4.8 (sigma %.2f)" % (pitch / 100, sp / 100))
+        check(npos == res["n_poses"] and nground == res["n_ground"] and t == res["time"], "DID counts and time")
+        cal = struct.unpack(">6i", d[0xA101])
+        want = [res["calibration"][k] * 1e4 for k in range(3)] + [math.degrees(res["calibration"][k]) * 1e3 for k in range(3, 6)]
+        check(all(abs(x - w) <= 0.5 for x, w in zip(cal, want)), "DID A101 calibration %s vs %s" % (cal, want))
+        check(d[0xF195].startswith("0."), "DID F195 version %r" % d[0xF195])
+        print("tester: FAIL pitch %+.2f roll %+.2f (sigma %.2f/%.2f), %d poses, %d drive revolutions" % (pitch / 100, roll / 100, sp / 100, sr / 100, npos, nground))
+
+        r = c.get_dtc_by_status_mask(0x09)
+        codes = {dt.id: dt.status.get_byte_as_int() for dt in r.service_data.dtcs}
+        check(len(codes) >= 1, "confirmed DTCs after a FAIL: %s" % {hex(k): v for k, v in codes.items()})
+        stored = json.load(open(a.state_dir + "/dtc.json"))["status"]
+        check(stored[0] & 0x09 == 0x09, "dtc.json: misaligned failed and confirmed %s" % stored)
+        r = c.clear_dtc(0xFFFFFF)
+        check(r.positive, "ClearDiagnosticInformation (after 0x78)")
+        r = c.get_dtc_by_status_mask(0x09)
+        check(len(r.service_data.dtcs) == 0, "no confirmed DTC after clearing")
+        stored = json.load(open(a.state_dir + "/dtc.json"))["status"]
+        check(all(s == 0x50 for s in stored), "dtc.json cleared: %s" % stored)
+        c.conn.empty_rxqueue()
+        c.conn.send(bytes([0x22, 0x12, 0x34]))
+        resp = c.conn.wait_frame(timeout=5)
+        check(resp == bytes([0x7F, 0x22, 0x31]), "unknown DID: %s, want 7f2231" % (resp.hex() if resp else None))
+        r = c.change_session(1)
+        check(r.positive, "back to the default session")
+    print("%d passed, %d failed" % (passed, failed))
+    return 0 if failed == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
