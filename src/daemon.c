@@ -298,19 +298,21 @@ static void on_signal(struct daemon *d)
 	}
 }
 
+/* A bounded batch per wake-up, so the tester and the timer are served in
+ * between; the clock is read per item because a revolution's target search
+ * can take a while on a slow machine, and liveness is about arrival. */
 static void drain_live(struct daemon *d, int which)
 {
-	double now = mono();
 	for (int k = 0; k < 256; k++) {
 		int rc;
 		if (which == EV_CAN) {
 			rc = d->can.ops->read(&d->can, &d->frame);
 			if (rc == 0)
-				ra_routine_can(&d->rt, &d->frame, now);
+				ra_routine_can(&d->rt, &d->frame, mono());
 		} else {
 			rc = d->lidar.ops->read(&d->lidar, &d->pkt);
 			if (rc == 0)
-				ra_routine_lidar(&d->rt, &d->pkt, now);
+				ra_routine_lidar(&d->rt, &d->pkt, mono());
 		}
 		if (rc == -EAGAIN || rc == -ENODATA)
 			break;

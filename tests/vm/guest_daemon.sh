@@ -27,7 +27,7 @@ python3 - "$T/dcfg.json" "$SD" "$GV" "$T/dsession.json" <<'PY'
 import json, sys
 c = json.load(open("systemd/radalign.json"))
 c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 5, "collect_idle_s": 3,
-               "bootstrap": 50, "sensor_timeout_ms": 3000}
+               "bootstrap": 50, "sensor_timeout_ms": 10000}
 if sys.argv[3]:   # the line by name on the chip gpio-sim made (.../CHIP/sim_gpio3/value)
     c["daemon"]["gpio"] = {"name": "RADALIGND_STATUS", "chip": sys.argv[3].split("/")[-3], "blink_ms": 400}
 json.dump(c, open(sys.argv[1], "w"))

@@ -130,6 +130,9 @@ def main():
             v = open(a.gpio_value).read().strip()
             check(v == "0", "status line off after a FAIL: %s" % v)
 
+        if last is None or last[0] != 2:
+            print("%d passed, %d failed" % (passed, failed + 1))
+            return 1
         res = json.load(open(a.state_dir + "/result.json"))
         d = c.read_data_by_identifier([0xA100, 0xA101, 0xF195]).service_data.values
         verdict, pitch, roll, sp, sr, npos, nground, t = struct.unpack(">BhhHHHHI", d[0xA100])
