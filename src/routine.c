@@ -2,6 +2,7 @@
 #include "radalign/routine.h"
 
 #include <errno.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <math.h>
 #include <stdio.h>
@@ -42,6 +43,8 @@ static void persist_dtc(struct ra_routine *r)
 	else
 		r->dtc_dirty = false;
 }
+
+static void solve_wait(struct ra_routine *r);
 
 static void on_group(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 {
@@ -99,6 +102,7 @@ int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const cha
 
 void ra_routine_free(struct ra_routine *r)
 {
+	solve_wait(r);
 	ra_check_result_free(&r->chk);
 	if (r->core_ready)
 		ra_core_free(&r->core);
@@ -214,6 +218,7 @@ int ra_routine_stop(struct ra_routine *r)
 {
 	if (!ra_routine_running(r))
 		return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR;
+	solve_wait(r);
 	r->rstate = RA_ROUTINE_ABORTED;
 	r->detail = RA_DETAIL_STOPPED;
 	r->progress = 0;
@@ -257,7 +262,11 @@ static enum ra_detail why_few(const struct ra_routine *r)
 	return RA_DETAIL_TOO_FEW_POSES;
 }
 
-static void solve(struct ra_routine *r)
+/* Both calibration steps and the bootstrap: reads the core and writes
+ * r->chk and r->solve_*, nothing else, so it can run on the solver thread
+ * while the event loop goes on serving the tester and the bus (the core is
+ * not fed while solving). */
+static void solve_compute(struct ra_routine *r)
 {
 	struct ra_check_opts co;
 	ra_check_opts_default(&co);
@@ -265,11 +274,24 @@ static void solve(struct ra_routine *r)
 	co.min_poses = r->cfg.daemon.min_poses;
 	co.tolerance_deg = r->cfg.daemon.tolerance_deg;
 	co.k_sigma = r->cfg.daemon.k_sigma;
-	enum ra_check_fail why;
-	char err[600];
+	r->solve_rc = ra_check_calibrate(&r->core, &r->cfg, &co, &r->chk, &r->solve_why, r->solve_err,
+					 sizeof r->solve_err);
+}
+
+static void *solver_thread(void *arg)
+{
+	struct ra_routine *r = arg;
+	solve_compute(r);
+	atomic_store(&r->solve_state, RA_SOLVE_DONE);
+	return NULL;
+}
+
+static void solve_apply(struct ra_routine *r)
+{
+	r->solve_state = RA_SOLVE_IDLE;
 	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
-	if (ra_check_calibrate(&r->core, &r->cfg, &co, &r->chk, &why, err, sizeof err)) {
-		fail(r, why == RA_CHECK_TOO_FEW_POSES ? why_few(r) : RA_DETAIL_NOT_CONVERGED, err);
+	if (r->solve_rc) {
+		fail(r, r->solve_why == RA_CHECK_TOO_FEW_POSES ? why_few(r) : RA_DETAIL_NOT_CONVERGED, r->solve_err);
 		return;
 	}
 	if (r->chk.id1 != RA_IDENT_OK) {
@@ -281,6 +303,38 @@ static void solve(struct ra_routine *r)
 	r->progress = 50;
 	say(r, "calibrated from %zu target poses; now drive straight on level road for %.0f s", r->chk.n,
 	    r->cfg.daemon.drive_s);
+}
+
+/* Live: on the solver thread, checked at each tick. Replay: at once, so
+ * the data's clock decides as it does at any pace. */
+static void solve(struct ra_routine *r)
+{
+	if (r->replay) {
+		solve_compute(r);
+		solve_apply(r);
+		return;
+	}
+	if (r->solve_state == RA_SOLVE_IDLE) {
+		atomic_store(&r->solve_state, RA_SOLVE_RUNNING);
+		if (pthread_create(&r->solver, NULL, solver_thread, r)) {
+			solve_compute(r); /* no thread: block the loop rather than fail */
+			solve_apply(r);
+		}
+		return;
+	}
+	if (atomic_load(&r->solve_state) == RA_SOLVE_DONE) {
+		pthread_join(r->solver, NULL);
+		solve_apply(r);
+	}
+}
+
+/* A stop or shutdown while the solver runs waits for it (bounded by one solve). */
+static void solve_wait(struct ra_routine *r)
+{
+	if (r->solve_state != RA_SOLVE_IDLE) {
+		pthread_join(r->solver, NULL);
+		r->solve_state = RA_SOLVE_IDLE;
+	}
 }
 
 static void finish(struct ra_routine *r)
@@ -446,7 +500,7 @@ void ra_routine_end_of_data(struct ra_routine *r, double now)
 	if (r->state == RA_STATE_COLLECTING)
 		end_collecting(r);
 	if (r->state == RA_STATE_SOLVING)
-		solve(r);
+		solve(r); /* replay: at once */
 	if (r->state == RA_STATE_DRIVING)
 		finish(r);
 	if (ra_routine_running(r) && r->mode == RA_ROUTINE_SELFTEST) {

@@ -7,6 +7,8 @@
 #ifndef RADALIGN_ROUTINE_H
 #define RADALIGN_ROUTINE_H
 
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -16,6 +18,8 @@
 #include "radalign/dtc.h"
 #include "radalign/state_store.h"
 #include "radalign/uds.h"
+
+enum { RA_SOLVE_IDLE, RA_SOLVE_RUNNING, RA_SOLVE_DONE };
 
 struct ra_routine {
 	struct ra_config cfg;
@@ -38,6 +42,13 @@ struct ra_routine {
 	struct ra_stored_result result;
 	uint8_t dtc[RA_DTC_COUNT];
 	bool dtc_dirty;
+	/* the solver thread (live only) */
+	pthread_t solver;
+	atomic_int solve_state; /* RA_SOLVE_* */
+	int solve_rc;
+	enum ra_check_fail solve_why;
+	char solve_err[600];
+
 	char message[400];      /* the last thing worth logging */
 	bool message_new;
 };

@@ -1,0 +1,204 @@
+/* The alignment routine as the live daemon runs it (not replay): the
+ * recorded session fed item by item with the monotonic clock following the
+ * data, so the sensor timeouts, the solver thread and the states are the
+ * live ones; then a radar that goes silent, a stop while solving, the
+ * UDS refusals, the DTCs and the stored result. */
+#include "harness.h"
+#include "radalign/can_drivers.h"
+#include "radalign/lidar_source.h"
+#include "radalign/routine.h"
+#include "radalign/sim.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define DIR_ "build-test-routine"
+
+static const char scen[] =
+	"{\"seed\": 5, \"session\": {\"heights\": 5, \"positions_per_height\": 2, \"height_min_m\": 0.3,"
+	" \"height_max_m\": 1.4, \"rest_s\": 1.5, \"move_s\": 0.7}, \"drive\": {\"duration_s\": 10}}";
+
+static double last_mono;
+
+struct feed {
+	struct ra_can_source can;
+	struct ra_lidar_source lidar;
+	struct ra_can_frame f;
+	struct ra_lidar_packet p;
+	bool hf, hp, ef, ep;
+	double t0;
+};
+
+static void feed_open(struct feed *d)
+{
+	char err[256];
+	memset(d, 0, sizeof *d);
+	struct ra_candump_opts co = {0};
+	struct ra_pcap_opts po = {0};
+	CHECK(ra_candump_open(&d->can, DIR_ "/radar.log", &co) == 0, "candump");
+	CHECK(ra_pcap_open(&d->lidar, DIR_ "/lidar.pcap", &po, err, sizeof err) == 0, "pcap: %s", err);
+	d->t0 = -1;
+}
+
+static void feed_close(struct feed *d)
+{
+	d->can.ops->close(&d->can);
+	d->lidar.ops->close(&d->lidar);
+}
+
+/* The next item in time order into the routine; the "monotonic" clock is the
+ * data's time since the start plus 1000 s. silent_radar drops radar frames.
+ * Ticks every 0.1 s of data. Returns false at the end. */
+static bool step(struct feed *d, struct ra_routine *r, bool silent_radar, double *next_tick)
+{
+	if (!d->hf && !d->ef)
+		d->ef = d->can.ops->read(&d->can, &d->f) != 0, d->hf = !d->ef;
+	if (!d->hp && !d->ep)
+		d->ep = d->lidar.ops->read(&d->lidar, &d->p) != 0, d->hp = !d->ep;
+	if (!d->hf && !d->hp)
+		return false;
+	bool radar = d->hf && (!d->hp || d->f.t_ns <= d->p.t_ns);
+	double t = (radar ? d->f.t_ns : d->p.t_ns) / 1e9;
+	if (d->t0 < 0)
+		d->t0 = t;
+	double mono = 1000 + t - d->t0;
+	last_mono = mono;
+	if (radar) {
+		if (!silent_radar)
+			ra_routine_can(r, &d->f, mono);
+		d->hf = false;
+	} else {
+		ra_routine_lidar(r, &d->p, mono);
+		d->hp = false;
+	}
+	if (mono >= *next_tick) {
+		*next_tick = mono + 0.1;
+		ra_routine_tick(r, mono);
+	}
+	return true;
+}
+
+static void config(struct ra_config *cfg, const char *state)
+{
+	char err[400];
+	ra_config_default(cfg);
+	CHECK(ra_config_read_file("systemd/radalign.json", cfg, err, sizeof err) == 0, "config: %s", err);
+	cfg->daemon.drive_s = 5;
+	cfg->daemon.collect_idle_s = 3;
+	cfg->daemon.bootstrap = 30;
+	snprintf(cfg->daemon.state_dir, sizeof cfg->daemon.state_dir, "%s", state);
+}
+
+int main(void)
+{
+	static struct ra_scenario s;
+	static struct ra_config cfg;
+	static struct ra_routine r;
+	static struct feed d;
+	char err[512], state[256];
+	ra_scenario_default(&s);
+	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
+	mkdir(DIR_, 0777);
+	CHECK(ra_simulate(&s, DIR_, NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	snprintf(state, sizeof state, "%s/state", DIR_);
+	mkdir(state, 0777);
+	unlink(DIR_ "/state/result.json");
+	unlink(DIR_ "/state/dtc.json");
+	config(&cfg, state);
+
+	/* 1. the workshop routine, live */
+	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init: %s", err);
+	CHECK(r.state == RA_STATE_IDLE && !r.have_result, "idle, not calibrated");
+	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, 1000) == RA_UDS_NRC_CONDITIONS_NOT_CORRECT,
+	      "no start before the sensors stream");
+	CHECK(ra_routine_start(&r, RA_ROUTINE_DRIVE_ONLY, 1000) == RA_UDS_NRC_CONDITIONS_NOT_CORRECT,
+	      "no drive-only without a stored calibration");
+	CHECK(ra_routine_start(&r, 9, 1000) == RA_UDS_NRC_REQUEST_OUT_OF_RANGE, "unknown mode");
+	CHECK(ra_routine_stop(&r) == RA_UDS_NRC_REQUEST_SEQUENCE_ERROR, "stop with nothing running");
+	feed_open(&d);
+	double tick = 0;
+	/* half a second of data, then the tester starts the routine */
+	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
+		;
+	double now = last_mono;
+	CHECK(ra_routine_radar_ok(&r, now) && ra_routine_lidar_ok(&r, now), "both sensors stream");
+	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, now) == 0, "workshop start");
+	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, now) == RA_UDS_NRC_CONDITIONS_NOT_CORRECT, "second start");
+	unsigned seen = 0;
+	bool threaded = false;
+	while (step(&d, &r, false, &tick)) {
+		seen |= 1u << r.state;
+		threaded |= r.state == RA_STATE_SOLVING && atomic_load(&r.solve_state) != RA_SOLVE_IDLE;
+		if (r.state == RA_STATE_SOLVING)
+			usleep(20); /* let the solver thread run while data goes on */
+		if (!ra_routine_running(&r))
+			break;
+	}
+	feed_close(&d);
+	CHECK((seen & 0x0e) == 0x0e, "collecting, solving and driving seen: %#x", seen);
+	CHECK(threaded, "the solve ran on the solver thread");
+	CHECK(r.rstate == RA_ROUTINE_COMPLETED && r.state == RA_STATE_DONE, "completed: rstate %u state %u detail %u (%s)",
+	      r.rstate, r.state, r.detail, r.message);
+	CHECK(r.have_result && r.result.verdict == RA_VERDICT_CODE_FAIL, "FAIL (the radar is pitched 4.8 deg)");
+	CHECK(fabs(r.result.pitch_deg - 4.8) < 3 * r.result.pitch_sigma_deg + 0.3, "pitch %.2f +- %.2f",
+	      r.result.pitch_deg, r.result.pitch_sigma_deg);
+	CHECK(r.dtc[RA_DTC_MISALIGNED] & 0x08, "misaligned DTC confirmed: %#x", r.dtc[RA_DTC_MISALIGNED]);
+	CHECK(!(r.dtc[RA_DTC_NOT_CALIBRATED] & 0x01), "not-calibrated DTC passed");
+	struct ra_uds_status st;
+	ra_routine_uds_status(&r, now, &st);
+	CHECK(st.have_result && st.verdict == 1 && st.progress_pct == 100 && st.routine_state == RA_ROUTINE_COMPLETED,
+	      "UDS status");
+	struct ra_stored_result back;
+	CHECK(ra_store_read_result(state, &back, err, sizeof err) == 0 && !memcmp(&back, &r.result, sizeof back),
+	      "stored result = the one in memory: %s", err);
+	ra_routine_free(&r);
+
+	/* 2. the radar goes silent during the routine: it fails, the state is fault */
+	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init 2: %s", err);
+	CHECK(r.state == RA_STATE_DONE && r.have_result, "the stored result is read back");
+	feed_open(&d);
+	tick = 0;
+	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
+		;
+	now = last_mono;
+	CHECK(ra_routine_start(&r, RA_ROUTINE_DRIVE_ONLY, now) == 0, "drive-only start with the stored calibration");
+	for (int k = 0; k < 40000 && step(&d, &r, true, &tick); k++)
+		if (!ra_routine_running(&r))
+			break;
+	CHECK(r.rstate == RA_ROUTINE_FAILED && r.detail == RA_DETAIL_RADAR_MISSING && r.state == RA_STATE_FAULT,
+	      "radar silent: rstate %u detail %u state %u", r.rstate, r.detail, r.state);
+	CHECK(r.dtc[RA_DTC_RADAR_MISSING] & 0x01, "radar-missing DTC failed");
+	for (int k = 0; k < 3000 && step(&d, &r, false, &tick); k++)
+		;
+	CHECK(r.state == RA_STATE_DONE, "the radar is back: done again (%u)", r.state);
+	CHECK(r.have_result && r.result.verdict == RA_VERDICT_CODE_FAIL, "the previous result is kept");
+	feed_close(&d);
+
+	/* 3. stop while the solver runs: joined, aborted */
+	ra_routine_free(&r);
+	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init 3: %s", err);
+	feed_open(&d);
+	tick = 0;
+	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
+		;
+	now = last_mono;
+	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, now) == 0, "workshop start 3");
+	while (step(&d, &r, false, &tick) && r.state != RA_STATE_SOLVING)
+		;
+	step(&d, &r, false, &tick);
+	CHECK(r.state == RA_STATE_SOLVING, "solving");
+	CHECK(ra_routine_stop(&r) == 0 && r.rstate == RA_ROUTINE_ABORTED && r.detail == RA_DETAIL_STOPPED &&
+		      r.state == RA_STATE_DONE && atomic_load(&r.solve_state) == RA_SOLVE_IDLE,
+	      "stopped while solving");
+	feed_close(&d);
+	CHECK(ra_routine_clear_dtcs(&r, 0x123456) == RA_UDS_NRC_REQUEST_OUT_OF_RANGE, "clear an unknown DTC");
+	CHECK(ra_routine_clear_dtcs(&r, RA_DTC_GROUP_ALL) == 0 && r.dtc[RA_DTC_MISALIGNED] == 0x50, "clear all");
+	uint8_t dtc[RA_DTC_COUNT];
+	CHECK(ra_store_read_dtc(state, dtc, RA_DTC_COUNT, err, sizeof err) == 0 && dtc[RA_DTC_MISALIGNED] == 0x50,
+	      "the cleared DTCs are stored");
+	ra_routine_free(&r);
+	return t_finish();
+}
