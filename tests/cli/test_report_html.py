@@ -1,0 +1,590 @@
+#!/usr/bin/env python3
+"""report.html in a real browser: headless Chromium (Debian's `chromium`).
+
+A small simulated session goes through `radalign check`; its report.html is
+opened in headless Chromium driven over the DevTools protocol on a pipe
+(--remote-debugging-pipe: NUL-terminated JSON on fds 3 and 4, standard
+library only). Asserted: no console error, no uncaught exception and no
+browser log error; no request other than the file itself (requests to
+http(s) are failed by the Fetch domain, so nothing leaves the machine, and
+the HTML has no external src/href/url(), no script); the DOM has the
+verdict (matching report.json, in its colour, visible), pitch and roll with
+σ, the MAN baseline, the calibration table (step 1, step 2, final with σ),
+the identifiability verdict and the five SVG figures with their marks; a
+viewport screenshot is a PNG of the requested size, decoded here (zlib), not
+blank, with the verdict's colour in it, and a full-page screenshot has every
+figure painted (not blank inside its box).
+
+Then the detectors are shown to work on broken copies of the report: an
+injected console.error, a throwing script, a syntax error, a NaN in an SVG
+attribute (a console error without any script), an external image and a
+page that paints nothing must each be caught.
+
+usage: test_report_html.py BUILD_DIR [--html FILE] [--keep DIR]
+  --html FILE  check FILE (and report.json beside it, if any) instead of a
+               report made here; the controls are not run
+  --keep DIR   write the screenshots (viewport.png, page.png) to DIR
+Environment: RADALIGN_CHROMIUM (default: chromium on PATH).
+"""
+import base64
+import json
+import os
+import re
+import select
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+import zlib
+
+passed = failed = 0
+T0 = time.monotonic()
+VIEW_W, VIEW_H = 1000, 1400
+
+
+def check(cond, what):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print("FAIL:", what, file=sys.stderr)
+    return bool(cond)
+
+
+def done():
+    print("(%.1f s)" % (time.monotonic() - T0))
+    print("%d passed, %d failed" % (passed, failed))
+    sys.exit(1 if failed else 0)
+
+
+# ---------------------------------------------------------------- PNG ----
+
+def png_decode(data):
+    """(width, height, channels, rows) of an 8-bit non-interlaced PNG; rows
+    are bytes of width*channels. Raises ValueError for anything else."""
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("not a PNG signature")
+    pos, idat, ihdr, seen_end = 8, [], None, False
+    while pos + 8 <= len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        crc = data[pos + 8 + n:pos + 12 + n]
+        if len(body) != n or len(crc) != 4:
+            raise ValueError("truncated chunk %r" % kind)
+        if zlib.crc32(kind + body) != struct.unpack(">I", crc)[0]:
+            raise ValueError("bad CRC in chunk %r" % kind)
+        if kind == b"IHDR":
+            ihdr = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat.append(body)
+        elif kind == b"IEND":
+            seen_end = True
+            break
+        pos += 12 + n
+    if not ihdr or not idat or not seen_end:
+        raise ValueError("missing IHDR, IDAT or IEND")
+    w, h, depth, ctype, _, _, interlace = ihdr
+    channels = {0: 1, 2: 3, 4: 2, 6: 4}.get(ctype)
+    if depth != 8 or channels is None or interlace:
+        raise ValueError("unsupported PNG: depth %d, colour type %d, interlace %d" % (depth, ctype, interlace))
+    raw = zlib.decompress(b"".join(idat))
+    stride = w * channels
+    if len(raw) != h * (stride + 1):
+        raise ValueError("image data is %d bytes, want %d" % (len(raw), h * (stride + 1)))
+    rows, prev = [], bytearray(stride)
+    bpp = channels
+    for y in range(h):
+        f = raw[y * (stride + 1)]
+        line = bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        if f == 0:
+            pass
+        elif f == 1:
+            for i in range(bpp, stride):
+                line[i] = (line[i] + line[i - bpp]) & 255
+        elif f == 2:
+            for i in range(stride):
+                line[i] = (line[i] + prev[i]) & 255
+        elif f == 3:
+            for i in range(stride):
+                left = line[i - bpp] if i >= bpp else 0
+                line[i] = (line[i] + ((left + prev[i]) >> 1)) & 255
+        elif f == 4:
+            for i in range(stride):
+                a = line[i - bpp] if i >= bpp else 0
+                b = prev[i]
+                c = prev[i - bpp] if i >= bpp else 0
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        else:
+            raise ValueError("bad filter %d in row %d" % (f, y))
+        rows.append(bytes(line))
+        prev = line
+    return w, h, channels, rows
+
+
+def pixels(img, box=None):
+    """The RGB triples (as 3-byte strings) of an image or a box (x0, y0, x1, y1) of it."""
+    w, h, ch, rows = img
+    x0, y0, x1, y1 = box or (0, 0, w, h)
+    x0, y0, x1, y1 = max(0, int(x0)), max(0, int(y0)), min(w, int(x1)), min(h, int(y1))
+    for y in range(y0, y1):
+        r = rows[y]
+        for x in range(x0, x1):
+            i = x * ch
+            yield r[i:i + 3] if ch >= 3 else r[i:i + 1] * 3
+
+
+def paint_stats(img, box=None):
+    """(pixels, distinct colours, share that is not white)."""
+    n = nonwhite = 0
+    colours = set()
+    for p in pixels(img, box):
+        n += 1
+        colours.add(p)
+        if p != b"\xff\xff\xff":
+            nonwhite += 1
+    return n, len(colours), (nonwhite / n if n else 0.0)
+
+
+def count_colour(img, rgb, tol=0):
+    k = 0
+    for p in pixels(img):
+        if abs(p[0] - rgb[0]) <= tol and abs(p[1] - rgb[1]) <= tol and abs(p[2] - rgb[2]) <= tol:
+            k += 1
+    return k
+
+
+# ----------------------------------------------------- DevTools on a pipe --
+
+class Browser:
+    """Headless Chromium with --remote-debugging-pipe: it reads commands on
+    fd 3 and writes replies and events on fd 4, each a JSON text ended by NUL."""
+
+    def __init__(self, exe, profile, log_path):
+        to_child_r, self.to_child = os.pipe()
+        self.from_child, from_child_w = os.pipe()
+
+        def fds():  # in the child: our pipe ends as fds 3 and 4
+            a, b = os.dup(to_child_r), os.dup(from_child_w)
+            os.dup2(a, 3)
+            os.dup2(b, 4)
+
+        self.log = open(log_path, "wb")
+        args = [exe, "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                "--no-first-run", "--no-default-browser-check", "--disable-extensions", "--disable-sync",
+                "--disable-component-update", "--disable-default-apps", "--mute-audio", "--hide-scrollbars",
+                "--host-resolver-rules=MAP * ~NOTFOUND", "--user-data-dir=" + profile,
+                "--window-size=%d,%d" % (VIEW_W, VIEW_H), "--remote-debugging-pipe", "about:blank"]
+        self.proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=self.log, stderr=self.log,
+                                     close_fds=False, preexec_fn=fds)
+        os.close(to_child_r)
+        os.close(from_child_w)
+        self.buf = b""
+        self.next_id = 0
+        self.events = []  # (sessionId, method, params) not yet taken
+        self.version = self.call("Browser.getVersion")
+
+    def close(self):
+        try:
+            self.call("Browser.close", timeout=5)
+        except Exception:
+            pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()  # only the browser this test started, by its pid
+            self.proc.wait()
+        for fd in (self.to_child, self.from_child):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        self.log.close()
+
+    def send(self, method, params=None, session=None):
+        self.next_id += 1
+        msg = {"id": self.next_id, "method": method, "params": params or {}}
+        if session:
+            msg["sessionId"] = session
+        data = json.dumps(msg).encode() + b"\0"
+        while data:
+            data = data[os.write(self.to_child, data):]
+        return self.next_id
+
+    def _read_one(self, deadline):
+        while b"\0" not in self.buf:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise TimeoutError("no message from the browser in time")
+            r, _, _ = select.select([self.from_child], [], [], left)
+            if r:
+                chunk = os.read(self.from_child, 1 << 20)
+                if not chunk:
+                    raise EOFError("the browser closed its DevTools pipe (exit status %s)" % self.proc.poll())
+                self.buf += chunk
+        line, self.buf = self.buf.split(b"\0", 1)
+        msg = json.loads(line)
+        if msg.get("method") == "Fetch.requestPaused":
+            # nothing leaves the machine: every intercepted (http, https) request is failed here
+            self.send("Fetch.failRequest", {"requestId": msg["params"]["requestId"], "errorReason": "BlockedByClient"},
+                      msg.get("sessionId"))
+        return msg
+
+    def call(self, method, params=None, session=None, timeout=30):
+        want = self.send(method, params, session)
+        deadline = time.monotonic() + timeout
+        while True:
+            msg = self._read_one(deadline)
+            if msg.get("id") == want:
+                if "error" in msg:
+                    raise RuntimeError("%s: %s" % (method, msg["error"]))
+                return msg.get("result", {})
+            if "method" in msg:
+                self.events.append((msg.get("sessionId"), msg["method"], msg.get("params", {})))
+
+    def wait_event(self, session, method, timeout=30):
+        deadline = time.monotonic() + timeout
+        while True:
+            for i, (s, m, p) in enumerate(self.events):
+                if s == session and m == method:
+                    return p
+            msg = self._read_one(deadline)
+            if "method" in msg:
+                self.events.append((msg.get("sessionId"), msg["method"], msg.get("params", {})))
+
+    def take_events(self, session):
+        mine = [(m, p) for s, m, p in self.events if s == session]
+        self.events = [e for e in self.events if e[0] != session]
+        return mine
+
+    def evaluate(self, session, expr):
+        r = self.call("Runtime.evaluate", {"expression": expr, "returnByValue": True, "awaitPromise": True}, session)
+        if "exceptionDetails" in r:
+            raise RuntimeError("evaluate: %s" % r["exceptionDetails"])
+        return r["result"].get("value")
+
+
+def open_page(br, path, dom_js=None, full_page=False):
+    """Load a file in a new tab; return what was seen: console errors,
+    exceptions, log errors, warnings, requested URLs, DOM facts, the
+    viewport screenshot (PNG bytes) and, if asked, a full-page one."""
+    target = br.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+    sess = br.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+    for m in ("Runtime.enable", "Log.enable", "Network.enable", "Page.enable"):
+        br.call(m, session=sess)
+    br.call("Fetch.enable", {"patterns": [{"urlPattern": "http://*"}, {"urlPattern": "https://*"},
+                                          {"urlPattern": "ws://*"}, {"urlPattern": "wss://*"}]}, sess)
+    br.call("Emulation.setDeviceMetricsOverride",
+            {"width": VIEW_W, "height": VIEW_H, "deviceScaleFactor": 1, "mobile": False}, sess)
+    url = "file://" + os.path.abspath(path)
+    nav = br.call("Page.navigate", {"url": url}, sess)
+    seen = {"url": url, "nav_error": nav.get("errorText")}
+    br.wait_event(sess, "Page.loadEventFired")
+    # let anything queued after load (timers, a frame) run and report
+    br.evaluate(sess, "new Promise(r => requestAnimationFrame(() => setTimeout(r, 100)))")
+    seen["dom"] = br.evaluate(sess, dom_js) if dom_js else None
+    shot = br.call("Page.captureScreenshot", {"format": "png"}, sess)
+    seen["viewport_png"] = base64.b64decode(shot["data"])
+    if full_page:
+        m = br.call("Page.getLayoutMetrics", session=sess)["cssContentSize"]
+        seen["page_size"] = (int(m["width"]), int(m["height"]))
+        shot = br.call("Page.captureScreenshot", {"format": "png", "captureBeyondViewport": True,
+                                                  "clip": {"x": 0, "y": 0, "width": m["width"],
+                                                           "height": m["height"], "scale": 1}}, sess)
+        seen["page_png"] = base64.b64decode(shot["data"])
+    # one more round trip so every event sent before it has arrived
+    br.evaluate(sess, "1")
+    errors, warnings, requests = [], [], []
+    for m, p in br.take_events(sess):
+        if m == "Runtime.consoleAPICalled":
+            text = " ".join(str(a.get("value", a.get("description", ""))) for a in p.get("args", []))
+            if p.get("type") in ("error", "assert"):
+                errors.append("console.%s: %s" % (p["type"], text))
+            elif p.get("type") == "warning":
+                warnings.append("console.warn: " + text)
+        elif m == "Runtime.exceptionThrown":
+            d = p.get("exceptionDetails", {})
+            errors.append("exception: %s %s" % (d.get("text", ""), d.get("exception", {}).get("description", "")))
+        elif m == "Log.entryAdded":
+            e = p.get("entry", {})
+            if e.get("level") == "error":
+                errors.append("log (%s): %s %s" % (e.get("source"), e.get("text"), e.get("url", "")))
+            elif e.get("level") == "warning":
+                warnings.append("log (%s): %s" % (e.get("source"), e.get("text")))
+        elif m == "Network.requestWillBeSent":
+            requests.append(p["request"]["url"])
+        elif m == "Fetch.requestPaused":
+            requests.append(p["request"]["url"])
+    seen.update(errors=errors, warnings=warnings, requests=sorted(set(requests)))
+    br.call("Target.closeTarget", {"targetId": target})
+    return seen
+
+
+DOM_JS = r"""
+(() => {
+  const vis = e => { if (!e) return false; const r = e.getBoundingClientRect(); const s = getComputedStyle(e);
+    return r.width > 0 && r.height > 0 && s.visibility !== 'hidden' && s.display !== 'none' && s.opacity !== '0'; };
+  const text = e => e ? e.textContent.replace(/\s+/g, ' ').trim() : null;
+  const v = document.querySelector('.v');
+  const ps = [...document.querySelectorAll('p')].map(text);
+  const table = document.querySelector('table');
+  const svgs = [...document.querySelectorAll('svg')].map(s => {
+    const r = s.getBoundingClientRect();
+    // text sticking out of its plot (clipped there), rotated labels included
+    const out = [...s.querySelectorAll('text')].filter(t => { const b = t.getBoundingClientRect();
+      return b.left < r.left - 0.5 || b.top < r.top - 0.5 || b.right > r.right + 0.5 || b.bottom > r.bottom + 0.5; })
+      .map(t => text(t));
+    const pl = s.querySelector('polyline');
+    return {title: text(s.querySelector('text')), box: [r.left + scrollX, r.top + scrollY, r.right + scrollX, r.bottom + scrollY],
+            rects: s.querySelectorAll('rect').length, circles: s.querySelectorAll('circle').length,
+            polylines: [...s.querySelectorAll('polyline')].map(p => p.points.numberOfItems),
+            legends: [...s.querySelectorAll('text[fill]')].map(t => [text(t), t.getAttribute('fill')]),
+            clipped_text: out};
+  });
+  return {title: document.title, h1: text(document.querySelector('h1')),
+          verdict: text(v), verdict_visible: vis(v), verdict_colour: v ? getComputedStyle(v).color : null,
+          verdict_size: v ? parseFloat(getComputedStyle(v).fontSize) : 0,
+          h2: [...document.querySelectorAll('h2')].map(text), paragraphs: ps,
+          rows: table ? [...table.rows].map(r => [...r.cells].map(text)) : [],
+          svgs, scripts: document.scripts.length, body_text_len: document.body ? document.body.innerText.length : 0,
+          doc_width: document.documentElement.scrollWidth, view_width: innerWidth};
+})()
+"""
+
+FIGURES = ["Reprojection error", "RCS against elevation", "Target positions",
+           "Bootstrap: theta_y after step 1", "Bootstrap: theta_y after step 2"]
+
+EXTERNAL = re.compile(r"""(?:\b(?:src|href|xlink:href|action|poster|srcset|data)\s*=\s*["']?\s*(?:[a-z][a-z0-9+.-]*:)?//)"""
+                      r"""|url\(\s*["']?\s*(?:[a-z][a-z0-9+.-]*:)?//|@import|<script|<link\b|<iframe|<object|<embed""",
+                      re.I)
+
+
+def rgb_of(css):
+    m = re.match(r"rgba?\((\d+),\s*(\d+),\s*(\d+)", css or "")
+    return tuple(int(g) for g in m.groups()) if m else None
+
+
+def check_report(br, html, rep, keep):
+    """Every assertion on one report.html (rep: its report.json or None)."""
+    src = open(html, encoding="utf-8").read()
+    bad = EXTERNAL.findall(src)
+    check(not bad, "report.html is not self-contained / has script: %s" % bad[:5])
+
+    seen = open_page(br, html, DOM_JS, full_page=True)
+    check(seen["nav_error"] is None, "navigation failed: %s" % seen["nav_error"])
+    check(not seen["errors"], "console errors or exceptions: %s" % seen["errors"])
+    for w in seen["warnings"]:
+        print("note: browser warning:", w)
+    external = [u for u in seen["requests"] if u != seen["url"] and not u.startswith(("data:", "about:"))]
+    check(not external, "requests besides the file itself: %s" % external)
+    check(seen["url"] in seen["requests"], "the DevTools Network domain saw no request for the page (%s)"
+          % seen["requests"])
+
+    d = seen["dom"]
+    check(d["title"] == "radalign report" and d["h1"] == "Radar alignment check", "title %r, h1 %r" % (d["title"], d["h1"]))
+    check(d["scripts"] == 0, "%d scripts in the page" % d["scripts"])
+    check(d["doc_width"] <= d["view_width"], "page wider than the window: %d > %d" % (d["doc_width"], d["view_width"]))
+    want = rep["verdict"]["status"] if rep else None
+    check(d["verdict"] in ("PASS", "FAIL", "INCONCLUSIVE") and (want is None or d["verdict"] == want),
+          "verdict shown %r, report.json %r" % (d["verdict"], want))
+    check(d["verdict_visible"] and d["verdict_size"] >= 24, "verdict not visible or small (%s px)" % d["verdict_size"])
+    text = " ".join(d["paragraphs"])
+    if rep:
+        v = rep["verdict"]
+        line = "Pitch %+.2f° ± %.2f°, roll %+.2f° ± %.2f°" % (v["pitch_deg"], v["pitch_sigma_deg"], v["roll_deg"],
+                                                           v["roll_sigma_deg"])
+        check(line in text, "pitch and roll with σ %r not in the page" % line)
+        check(v["correction"] in text, "correction %r not in the page" % v["correction"])
+        m = rep.get("verdict_man_baseline")
+        check(m and ("MAN baseline" in text and "pitch %+.2f°, roll %+.2f° — %s" % (m["pitch_deg"], m["roll_deg"], m["status"])
+                     in text), "MAN baseline verdict not shown as in report.json (%s)" % m)
+        check(rep["identifiability"]["message"] in text, "identifiability message %r not in the page"
+              % rep["identifiability"]["message"])
+    else:
+        check(re.search(r"Pitch [+-]\d+\.\d\d° ± \d+\.\d\d°, roll [+-]\d+\.\d\d° ± \d+\.\d\d°", text),
+              "pitch and roll with σ not in the page")
+        check("MAN baseline" in text, "MAN baseline not in the page")
+        check("Identifiability:" in text, "identifiability not in the page")
+    check(any(h.startswith("Calibration") for h in d["h2"]) and "Figures" in d["h2"], "sections: %s" % d["h2"])
+    rows = d["rows"]
+    check(len(rows) == 7 and all(len(r) == 7 for r in rows) and rows[0][1:] == [
+        "step 1", "σ (CRLB)", "step 2", "σ (CRLB)", "final", rows[0][6]] and rows[0][6].startswith("σ (")
+          and [r[0] for r in rows[1:]] == ["p_x [m]", "p_y [m]", "p_z [m]", "θz [°]", "θy [°]", "θx [°]"],
+          "calibration table: %s" % rows[:2])
+    if rep and len(rows) == 7:
+        fin = rep["calibration"]["final"]
+        ok = all(abs(float(rows[1 + k][5]) - fin[n]["value"]) < 1e-3 and abs(float(rows[1 + k][6]) - fin[n]["sigma"]) < 1e-3
+                 for k, n in enumerate(["p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x"]))
+        check(ok, "final calibration in the table differs from report.json")
+
+    svgs = d["svgs"]
+    titles = [s["title"] for s in svgs]
+    check(len(svgs) == len(FIGURES) and all(t and t.startswith(f) for t, f in zip(titles, FIGURES)),
+          "figures: %s" % titles)
+    by = {f: s for f in FIGURES for s in svgs if (s["title"] or "").startswith(f)}
+    ncorr = rep["correspondences"] if rep else None
+    if "Reprojection error" in by:
+        s = by["Reprojection error"]
+        check(s["rects"] > 3 and [l[0] for l in s["legends"]] == ["step 1", "step 2", "2D baseline"],
+              "reprojection histogram: %d bars, legend %s" % (s["rects"], s["legends"]))
+    if "RCS against elevation" in by:
+        s = by["RCS against elevation"]
+        check(s["circles"] > 0 and (ncorr is None or s["circles"] == 2 * ncorr) and len(s["polylines"]) == 2
+              and min(s["polylines"]) >= 10, "RCS plot: %d points (%s correspondences), curves %s"
+              % (s["circles"], ncorr, s["polylines"]))
+    if "Target positions" in by:
+        s = by["Target positions"]
+        check(s["circles"] > 0 and (ncorr is None or s["circles"] == ncorr), "target positions: %d points" % s["circles"])
+    for f in FIGURES[3:]:
+        if f in by:
+            check(by[f]["rects"] > 3, "%s: %d bars" % (f, by[f]["rects"]))
+    for s in svgs:
+        if s["clipped_text"]:
+            print("note: text outside its plot %r: %s" % (s["title"], s["clipped_text"]))
+
+    # the viewport screenshot
+    try:
+        img = png_decode(seen["viewport_png"])
+    except ValueError as e:
+        img = None
+        check(False, "viewport screenshot: %s" % e)
+    if img:
+        check(img[:2] == (VIEW_W, VIEW_H), "viewport screenshot is %dx%d, want %dx%d" % (img[0], img[1], VIEW_W, VIEW_H))
+        n, ncol, share = paint_stats(img)
+        check(ncol > 50 and share > 0.02, "viewport screenshot looks blank: %d colours, %.1f%% not white"
+              % (ncol, 100 * share))
+        vc = rgb_of(d["verdict_colour"])
+        k = count_colour(img, vc) if vc else 0
+        check(k > 200, "the verdict's colour %s: %d pixels" % (d["verdict_colour"], k))
+        print("viewport: %dx%d, %d colours, %.1f%% not white, %d pixels in the verdict's colour %s"
+              % (img[0], img[1], ncol, 100 * share, k, d["verdict_colour"]))
+    # the whole page: every figure painted
+    try:
+        page = png_decode(seen["page_png"])
+    except ValueError as e:
+        page = None
+        check(False, "full-page screenshot: %s" % e)
+    if page:
+        check(page[:2] == seen["page_size"], "full-page screenshot %dx%d, page %dx%d" % (page[:2] + seen["page_size"]))
+        blank = []
+        for s in svgs:
+            n, ncol, share = paint_stats(page, s["box"])
+            if n < 10000 or ncol < 8 or share < 0.01:
+                blank.append("%s (%d px, %d colours, %.1f%%)" % (s["title"], n, ncol, 100 * share))
+        check(not blank, "figures not painted: %s" % blank)
+        print("page: %dx%d, %d figures" % (page[0], page[1], len(svgs)))
+    if keep:
+        os.makedirs(keep, exist_ok=True)
+        open(os.path.join(keep, "viewport.png"), "wb").write(seen["viewport_png"])
+        open(os.path.join(keep, "page.png"), "wb").write(seen["page_png"])
+    return seen
+
+
+def controls(br, html, tmp):
+    """Broken copies of the report: each detector must fire."""
+    src = open(html, encoding="utf-8").read()
+
+    def variant(name, extra):
+        p = os.path.join(tmp, name + ".html")
+        open(p, "w", encoding="utf-8").write(src.replace("</body>", extra + "</body>", 1))
+        return open_page(br, p)
+
+    def caught(name, found, what):
+        check(found, "control %s: %s was not detected" % (name, what))
+        print("control %s: %s" % (name, ("caught: %s" % found[0]) if found else "NOT caught"))
+
+    s = variant("console", "<script>console.error('injected by the test')</script>")
+    caught("console", [e for e in s["errors"] if "console.error" in e and "injected by the test" in e],
+           "an injected console.error")
+    s = variant("throw", "<script>radalign_no_such_function();</script>")
+    caught("throw", [e for e in s["errors"] if "exception" in e and "radalign_no_such_function" in e],
+           "a throwing script")
+    s = variant("syntax", "<script>let = = ;</script>")
+    caught("syntax", [e for e in s["errors"] if "exception" in e and "SyntaxError" in e], "a broken script")
+    s = variant("svg-nan", "<svg width='20' height='20'><circle cx='nan' cy='5' r='2'/></svg>")
+    caught("svg-nan", [e for e in s["errors"] if "cx" in e and "nan" in e], "a NaN in an SVG attribute (no script)")
+    s = variant("external", "<img src='http://radalign.invalid/x.png'>")
+    caught("external", [u for u in s["requests"] if u == "http://radalign.invalid/x.png"], "an external image")
+    caught("external-static", EXTERNAL.findall(open(os.path.join(tmp, "external.html")).read()),
+           "an external image (in the HTML)")
+    s = variant("blank", "<style>body{visibility:hidden}</style>")
+    n, ncol, share = paint_stats(png_decode(s["viewport_png"]))
+    caught("blank", ["%d colours, %.1f%% not white" % (ncol, 100 * share)] if ncol <= 50 or share <= 0.02 else [],
+           "a page that paints nothing")
+    check(not s["errors"], "the blank page had errors: %s" % s["errors"])
+
+
+def make_report(build, tmp):
+    here = os.path.dirname(os.path.abspath(__file__))
+    top = os.path.dirname(os.path.dirname(here))
+    scen = json.load(open(os.path.join(top, "tests/data/scenarios/workshop.json")))
+    scen["session"].update({"heights": 8, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.4})
+    scen["drive"]["duration_s"] = 8
+    scen["radar"]["mount"]["pitch_deg"] = 4.8
+    scen["radar"]["mount"]["roll_deg"] = -0.8
+    sp = os.path.join(tmp, "scenario.json")
+    json.dump(scen, open(sp, "w"))
+    r = subprocess.run([build + "/radalign", "simulate", "--quiet", "--scenario", sp, "--out", tmp + "/session"],
+                       capture_output=True, text=True, timeout=300)
+    check(r.returncode == 0, "simulate: exit %d %s" % (r.returncode, r.stderr))
+    r = subprocess.run([build + "/radalign", "check", "--quiet", "--config", os.path.join(top, "systemd/radalign.json"),
+                        "--can", tmp + "/session/radar.log", "--lidar", tmp + "/session/lidar.pcap",
+                        "--out", tmp + "/out", "--bootstrap", "80"], capture_output=True, text=True, timeout=300)
+    check(r.returncode in (0, 1) and os.path.exists(tmp + "/out/report.html"),
+          "check: exit %d %s" % (r.returncode, r.stderr))
+    # (not the terminal's verdict line: tests/run.sh greps a failed test's log for FAIL)
+    print("report made in %.1f s (radalign check exit status %d)" % (time.monotonic() - T0, r.returncode))
+    return tmp + "/out/report.html"
+
+
+def main():
+    sys.stdout.reconfigure(line_buffering=True)  # keep stdout and stderr in order in a log
+    args = sys.argv[1:]
+    if not args or args[0].startswith("-"):
+        print(__doc__, file=sys.stderr)
+        sys.exit(2)
+    build, html, keep = args[0], None, None
+    i = 1
+    while i < len(args):
+        if args[i] in ("--html", "--keep") and i + 1 < len(args):
+            if args[i] == "--html":
+                html = args[i + 1]
+            else:
+                keep = args[i + 1]
+            i += 2
+        else:
+            print("unknown argument %r" % args[i], file=sys.stderr)
+            sys.exit(2)
+    exe = os.environ.get("RADALIGN_CHROMIUM") or shutil.which("chromium")
+    if not check(exe and os.access(exe, os.X_OK), "no chromium (Debian package chromium; make deps)"):
+        done()
+    with tempfile.TemporaryDirectory() as tmp:
+        report_made = html is None
+        if report_made:
+            html = make_report(build, tmp)
+            if failed:
+                done()
+        rj = os.path.join(os.path.dirname(os.path.abspath(html)), "report.json")
+        rep = json.load(open(rj)) if os.path.exists(rj) else None
+        t1 = time.monotonic()
+        br = Browser(exe, os.path.join(tmp, "profile"), os.path.join(tmp, "chromium.log"))
+        try:
+            print("browser: %s" % br.version.get("product"))
+            check_report(br, html, rep, keep)
+            if report_made:
+                controls(br, html, tmp)
+        except (TimeoutError, EOFError, RuntimeError, OSError) as e:
+            check(False, "DevTools: %s: %s" % (type(e).__name__, e))
+            sys.stderr.write(open(os.path.join(tmp, "chromium.log"), errors="replace").read()[-3000:])
+        finally:
+            br.close()
+        print("browser part: %.1f s" % (time.monotonic() - t1))
+    done()
+
+
+if __name__ == "__main__":
+    main()
