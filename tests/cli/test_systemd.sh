@@ -177,7 +177,13 @@ grep -qE '^SUBSYSTEM=="gpio", KERNEL=="gpiochip\[0-9\]\*", GROUP="radalign", MOD
 # an existing configuration kept
 if [ "$DAEMON" = 1 ] && [ -x "$B/radalign" ]; then
 	D=$T/dest
-	mk() { make -C "$ROOT" --no-print-directory -o all O="$B" DESTDIR="$D" "$@"; }
+	# a make of our own: nothing from a calling make (make check) or the
+	# environment moves the paths; -o all: install what $B holds, build nothing
+	mk() {
+		env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL -u BINDIR -u DOCDIR -u SYSCONFDIR -u MANDIR -u DATADIR \
+			-u SYSTEMDUNITDIR -u SYSUSERSDIR -u UDEVRULESDIR \
+			make -C "$ROOT" --no-print-directory -o all O="$B" DESTDIR="$D" PREFIX=/usr/local "$@"
+	}
 	built=$(mk -n install 2>&1 | grep -E '^(gcc|g\+\+|clang|cc|c\+\+|ar) ')
 	[ -z "$built" ] && ok || bad "make install would build: $built"
 	out=$(mk install 2>&1)
