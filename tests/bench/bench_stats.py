@@ -1,0 +1,337 @@
+#!/usr/bin/env python3
+"""The statistics over simulated sessions (issue #6, "What must be shown").
+
+Each session: the bundled workshop (tests/data/scenarios/workshop.json) with the
+radar's mount pitch and roll drawn from a seeded RNG in +-3 deg and a seed of its
+own, made smaller for time (17 heights x 3 positions, 0.15-2 m, a 20 s drive by
+default); `radalign simulate`, then `radalign check --bootstrap 100` with
+systemd/radalign.json; the verdict and the MAN baseline's from report.json against
+truth.json. Each session's files are deleted when it is done (a pcap is ~0.1-0.3 GB).
+
+It prints figures and asserts nothing (a benchmark): RMS error and bias of pitch and
+roll (RCS method and MAN baseline), the verdict against the truth bands, PASS outside
++-1.2 deg and FAIL inside +-0.8 deg, the RCS-vs-MAN pitch error variance ratio, the
+time per session; and writes one CSV row per session.
+
+usage: bench_stats.py BUILD_DIR [--sessions N] [--jobs J] [--csv FILE] [--seed S]
+                      [--heights H] [--positions P] [--drive S] [--bootstrap B]
+                      [--set KEY=JSON ...] [--layout NAME] [--first I]
+       bench_stats.py --summarise FILE.csv [FILE.csv ...]   (the figures again from CSVs)
+
+--set changes the scenario (dotted key, JSON value), e.g.
+  --set radar.rcs_sigma_db=0 --set radar.detect_threshold_dbsm=-40
+--layout NAME simulates another radar layout and checks with a copy of the config
+that names it. Runs at most 2 sessions at a time (the machine has 2 cores).
+
+tests/cli/test_stats.py imports make_scenario() and run_session() from here.
+"""
+import argparse
+import csv
+import json
+import math
+import multiprocessing
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+BASE_SCENARIO = os.path.join(ROOT, "tests", "data", "scenarios", "workshop.json")
+BASE_CONFIG = os.path.join(ROOT, "systemd", "radalign.json")
+PASS_BAND, FAIL_BAND = 0.8, 1.2  # no FAIL with both inside 0.8, no PASS with one outside 1.2
+MAX_JOBS = 2
+
+
+def truth_angles(i, seed):
+    """Session i's true radar mount pitch and roll (deg), uniform in +-3."""
+    rng = random.Random(seed * 1000003 + i)
+    return round(rng.uniform(-3, 3), 4), round(rng.uniform(-3, 3), 4)
+
+
+def set_key(s, dotted, value):
+    d = s
+    keys = dotted.split(".")
+    for k in keys[:-1]:
+        d = d.setdefault(k, {})
+    d[keys[-1]] = value
+
+
+def make_scenario(pitch, roll, seed, heights=17, positions=3, hmin=0.15, hmax=2.0, drive_s=20.0, sets=(),
+                  layout=None):
+    """The workshop scenario with the radar mounted at (pitch, roll), its own seed, smaller."""
+    s = json.load(open(BASE_SCENARIO))
+    s["seed"] = int(seed)
+    s["session"].update({"heights": heights, "positions_per_height": positions, "height_min_m": hmin,
+                         "height_max_m": hmax})
+    s["drive"]["duration_s"] = float(drive_s)
+    s["radar"]["mount"]["pitch_deg"] = float(pitch)
+    s["radar"]["mount"]["roll_deg"] = float(roll)
+    if layout:
+        s["radar"]["layout"] = layout
+    for k, v in sets:
+        set_key(s, k, v)
+    return s
+
+
+def band(p, r):
+    m = max(abs(p), abs(r))
+    return "inside" if m <= PASS_BAND else "outside" if m > FAIL_BAND else "middle"
+
+
+def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONFIG, keep=False):
+    """Simulate and check one session in work/name*; returns a dict (no files left unless keep)."""
+    radalign = os.path.join(build, "radalign")
+    scen = os.path.join(work, name + ".json")
+    sdir, odir = os.path.join(work, name), os.path.join(work, name + "-out")
+    json.dump(scenario, open(scen, "w"))
+    row = {"name": name, "scenario_seed": scenario.get("seed")}
+    try:
+        t0 = time.monotonic()
+        p = subprocess.run([radalign, "simulate", "--quiet", "--scenario", scen, "--out", sdir],
+                           capture_output=True, text=True)
+        t1 = time.monotonic()
+        row["sim_s"] = t1 - t0
+        if p.returncode != 0:
+            row.update(status="SIM_ERROR", exit=p.returncode, error=p.stderr.strip())
+            return row
+        truth = json.load(open(os.path.join(sdir, "truth.json")))
+        tm = truth["radar_misalignment"]
+        row["true_pitch"], row["true_roll"] = tm["pitch_deg"], tm["roll_deg"]
+        tc = truth["radar_from_lidar"]
+        row["true_theta_x"], row["true_theta_y"], row["true_p_z"] = tc["theta_x"], tc["theta_y"], tc["p_z"]
+        row["poses_simulated"] = len(truth["target_poses"])
+        c = subprocess.run([radalign, "check", "--quiet", "--config", config, "--can", os.path.join(sdir, "radar.log"),
+                            "--lidar", os.path.join(sdir, "lidar.pcap"), "--out", odir, "--bootstrap", str(bootstrap)],
+                           capture_output=True, text=True)
+        row["check_s"] = time.monotonic() - t1
+        row["exit"] = c.returncode
+        row["stdout"] = c.stdout.strip()
+        rep = os.path.join(odir, "report.json")
+        if not os.path.exists(rep):
+            row.update(status="ERROR", error=c.stderr.strip())
+            return row
+        r = json.load(open(rep))
+        v = r["verdict"]
+        row.update(status=v["status"], pitch=v["pitch_deg"], roll=v["roll_deg"], pitch_sigma=v["pitch_sigma_deg"],
+                   roll_sigma=v["roll_sigma_deg"], advice=v.get("advice", ""), error=c.stderr.strip())
+        row["pitch_err"] = row["pitch"] - row["true_pitch"]
+        row["roll_err"] = row["roll"] - row["true_roll"]
+        m = r.get("verdict_man_baseline")
+        if isinstance(m, dict) and "pitch_deg" in m:
+            row.update(man_status=m["status"], man_pitch=m["pitch_deg"], man_roll=m["roll_deg"])
+            row["man_pitch_err"] = m["pitch_deg"] - row["true_pitch"]
+            row["man_roll_err"] = m["roll_deg"] - row["true_roll"]
+        cal = r["calibration"]["final"]
+        row["theta_x"], row["theta_y"], row["p_z"] = (cal["theta_x"]["value"], cal["theta_y"]["value"],
+                                                      cal["p_z"]["value"])
+        row["c0"], row["c2"] = r["calibration"]["rcs_c0_dbsm"], r["calibration"]["rcs_c2_dbsm_per_deg2"]
+        row["poses"] = r["correspondences"]
+        row["identifiability"] = r["identifiability"]["verdict"]
+        row["boot_used"] = r["bootstrap"]["used"]
+        g = r["ground"]
+        row["ground_used"], row["ground_outliers"] = g["used"], g["outliers"]
+        nl = g["normal_lidar"]
+        row["ground_tilt_lidar_deg"] = math.degrees(math.acos(min(1.0, abs(nl[2]) / math.sqrt(sum(x * x for x in nl)))))
+        return row
+    finally:
+        if not keep:
+            shutil.rmtree(sdir, ignore_errors=True)
+            shutil.rmtree(odir, ignore_errors=True)
+            if os.path.exists(scen):
+                os.unlink(scen)
+
+
+def _job(a):
+    i, args, work, config = a
+    pitch, roll = truth_angles(i, args.seed)
+    sets = [(k, v) for k, v in args.set]
+    s = make_scenario(pitch, roll, seed=args.seed * 100000 + i, heights=args.heights, positions=args.positions,
+                      drive_s=args.drive, sets=sets, layout=args.layout)
+    row = run_session(args.build, s, work, name="s%04d" % i, bootstrap=args.bootstrap, config=config)
+    row["session"] = i
+    row["mount_pitch"], row["mount_roll"] = pitch, roll
+    return row
+
+
+def stats(xs):
+    n = len(xs)
+    if not n:
+        return None
+    mean = sum(xs) / n
+    var = sum((x - mean) ** 2 for x in xs) / (n - 1) if n > 1 else float("nan")
+    rms = math.sqrt(sum(x * x for x in xs) / n)
+    return {"n": n, "mean": mean, "sd": math.sqrt(var), "var": var, "rms": rms, "se": math.sqrt(var / n),
+            "maxabs": max(abs(x) for x in xs)}
+
+
+def summarise(rows, wall, args):
+    P = print
+    ok = [r for r in rows if "pitch_err" in r]
+    bad = [r for r in rows if "pitch_err" not in r]
+    if args.summarise:
+        what = "from " + ", ".join(args.summarise)
+    else:
+        what = "%d heights x %d positions, %.0f s drive, bootstrap %d, seed %d%s%s" % (
+            args.heights, args.positions, args.drive, args.bootstrap, args.seed,
+            "".join(" --set %s=%s" % (k, json.dumps(v)) for k, v in args.set),
+            " layout " + args.layout if args.layout else "")
+    P("bench_stats: %d sessions (%s), %d with a verdict, %d without" % (len(rows), what, len(ok), len(bad)))
+    for r in bad:
+        P("  session %d: %s: %s" % (r["session"], r.get("status"), (r.get("error") or "").splitlines()[-1:]))
+    if not ok:
+        return
+    P("")
+    P("%-22s %9s %9s %9s %9s %9s" % ("error (deg)", "RMS", "bias", "+-se", "sd", "max|e|"))
+    for label, key in (("pitch (RCS method)", "pitch_err"), ("roll (RCS method)", "roll_err"),
+                       ("pitch (MAN baseline)", "man_pitch_err"), ("roll (MAN baseline)", "man_roll_err")):
+        s = stats([r[key] for r in ok if key in r])
+        if s:
+            P("%-22s %9.4f %+9.4f %9.4f %9.4f %9.4f   (n %d)" % (label, s["rms"], s["mean"], s["se"], s["sd"],
+                                                               s["maxabs"], s["n"]))
+    sp = stats([r["pitch_err"] for r in ok])
+    sm = stats([r["man_pitch_err"] for r in ok if "man_pitch_err" in r])
+    P("targets: pitch RMS %.4f, roll RMS %.4f (<= 0.1 deg)" % (sp["rms"], stats([r["roll_err"] for r in ok])["rms"]))
+    if sm:
+        P("RCS-vs-MAN pitch error variance: MAN %.4f deg^2 / RCS %.5f deg^2 = %.1fx (>= 10x); "
+          "by MSE (bias included) %.1fx" % (sm["var"], sp["var"], sm["var"] / sp["var"],
+                                             sm["rms"] ** 2 / sp["rms"] ** 2))
+    # the reported sigma against the actual error
+    zp = [r["pitch_err"] / r["pitch_sigma"] for r in ok if r["pitch_sigma"] > 0]
+    zr = [r["roll_err"] / r["roll_sigma"] for r in ok if r["roll_sigma"] > 0]
+    P("reported sigma: median pitch %.3f, roll %.3f deg; |error| <= 2 sigma: pitch %d/%d, roll %d/%d; "
+      "RMS error/sigma: pitch %.2f, roll %.2f" % (
+          sorted(r["pitch_sigma"] for r in ok)[len(ok) // 2], sorted(r["roll_sigma"] for r in ok)[len(ok) // 2],
+          sum(abs(z) <= 2 for z in zp), len(zp), sum(abs(z) <= 2 for z in zr), len(zr),
+          stats(zp)["rms"], stats(zr)["rms"]))
+    # the calibration angles behind pitch and roll (LiDAR at yaw -90: pitch ~ theta_x, roll ~ -theta_y)
+    ex = stats([r["theta_x"] - r["true_theta_x"] for r in ok])
+    ey = stats([r["theta_y"] - r["true_theta_y"] for r in ok])
+    ez = stats([r["p_z"] - r["true_p_z"] for r in ok])
+    P("calibration error: theta_x bias %+.4f (RMS %.4f) deg, theta_y bias %+.4f (RMS %.4f) deg, "
+      "p_z bias %+.4f (RMS %.4f) m; ground tilt in the LiDAR frame: mean %.4f deg" % (
+          ex["mean"], ex["rms"], ey["mean"], ey["rms"], ez["mean"], ez["rms"],
+          sum(r["ground_tilt_lidar_deg"] for r in ok) / len(ok)))
+    P("poses registered per session: mean %.1f (min %d, max %d) of %d simulated" % (
+        sum(r["poses"] for r in ok) / len(ok), min(r["poses"] for r in ok), max(r["poses"] for r in ok),
+        ok[0]["poses_simulated"]))
+    P("")
+    P("verdict against the truth bands (max(|pitch|,|roll|) true):")
+    cols = ["PASS", "FAIL", "INCONCLUSIVE", "no verdict"]
+    P("  %-26s %6s %6s %13s %11s %6s" % ("", *cols, "total"))
+    for b, lab in (("inside", "inside +-0.8 (both)"), ("middle", "0.8 .. 1.2"), ("outside", "outside +-1.2 (either)")):
+        rs = [r for r in rows if "true_pitch" in r and band(r["true_pitch"], r["true_roll"]) == b]
+        cnt = [sum(r.get("status") == c for r in rs) for c in cols[:3]]
+        cnt.append(len(rs) - sum(cnt))
+        P("  %-26s %6d %6d %13d %11d %6d" % (lab, *cnt, len(rs)))
+    pass_out = [r for r in rows if r.get("status") == "PASS" and band(r["true_pitch"], r["true_roll"]) == "outside"]
+    fail_in = [r for r in rows if r.get("status") == "FAIL" and band(r["true_pitch"], r["true_roll"]) == "inside"]
+    P("PASS with a true angle outside +-1.2 deg: %d; FAIL with both inside +-0.8 deg: %d (both must be 0)" % (
+        len(pass_out), len(fail_in)))
+    for r in pass_out + fail_in:
+        P("  session %d: %s, truth %+.2f/%+.2f, measured %+.2f/%+.2f +- %.2f/%.2f" % (
+            r["session"], r["status"], r["true_pitch"], r["true_roll"], r["pitch"], r["roll"], r["pitch_sigma"],
+            r["roll_sigma"]))
+    sims = [r["sim_s"] for r in rows if "sim_s" in r]
+    checks = [r["check_s"] for r in rows if "check_s" in r]
+    P("")
+    P("time per session: simulate %.1f s, check %.1f s (mean, %d at a time)" % (
+        sum(sims) / max(1, len(sims)), sum(checks) / max(1, len(checks)), args.jobs) +
+      ("" if math.isnan(wall) else "; wall %.1f min for %d sessions = %.1f s per session" % (
+          wall / 60, len(rows), wall / max(1, len(rows)))))
+
+
+FIELDS = ["session", "scenario_seed", "mount_pitch", "mount_roll", "true_pitch", "true_roll", "band", "status", "exit",
+          "pitch", "roll", "pitch_sigma", "roll_sigma", "pitch_err", "roll_err", "man_status", "man_pitch", "man_roll",
+          "man_pitch_err", "man_roll_err", "theta_x", "true_theta_x", "theta_y", "true_theta_y", "p_z", "true_p_z",
+          "c0", "c2", "poses", "poses_simulated", "identifiability", "boot_used", "ground_used", "ground_outliers",
+          "ground_tilt_lidar_deg", "sim_s", "check_s", "error"]
+
+
+def read_csv(paths):
+    """Rows of earlier runs, numbers as numbers (empty fields left out)."""
+    rows = []
+    for p in paths:
+        for r in csv.DictReader(open(p)):
+            row = {}
+            for k, v in r.items():
+                if v == "" or v is None:
+                    continue
+                try:
+                    row[k] = int(v) if k in ("session", "scenario_seed", "exit", "poses", "poses_simulated",
+                                             "boot_used", "ground_used", "ground_outliers") else float(v)
+                except ValueError:
+                    row[k] = v
+            rows.append(row)
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("build", nargs="?")
+    ap.add_argument("--summarise", nargs="+", metavar="CSV", help="print the figures of earlier runs' CSVs")
+    ap.add_argument("--sessions", "-n", type=int, default=200)
+    ap.add_argument("--first", type=int, default=0, help="index of the first session (to split a run)")
+    ap.add_argument("--jobs", "-j", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--csv", help="per-session CSV (default: a file in a new temp dir)")
+    ap.add_argument("--heights", type=int, default=17)
+    ap.add_argument("--positions", type=int, default=3)
+    ap.add_argument("--drive", type=float, default=20.0)
+    ap.add_argument("--bootstrap", type=int, default=100)
+    ap.add_argument("--layout")
+    ap.add_argument("--set", action="append", default=[], type=lambda a: (a.split("=", 1)[0], json.loads(a.split("=", 1)[1])))
+    args = ap.parse_args()
+    if args.summarise:
+        rows = sorted(read_csv(args.summarise), key=lambda r: r["session"])
+        summarise(rows, float("nan"), args)
+        return
+    if not args.build:
+        ap.error("BUILD_DIR is required")
+    args.jobs = max(1, min(MAX_JOBS, args.jobs))
+    args.build = os.path.abspath(args.build)
+    if not os.access(os.path.join(args.build, "radalign"), os.X_OK):
+        sys.exit("bench_stats: %s/radalign: not built" % args.build)
+    work = tempfile.mkdtemp(prefix="radalign-stats-")
+    config = BASE_CONFIG
+    if args.layout:
+        cfg = json.load(open(BASE_CONFIG))
+        cfg["radar"]["layout"] = args.layout
+        config = os.path.join(work, "config.json")
+        json.dump(cfg, open(config, "w"))
+    csv_path = args.csv or os.path.join(tempfile.mkdtemp(prefix="radalign-stats-csv-"), "sessions.csv")
+    print("bench_stats: %d sessions, %d at a time, work in %s, CSV %s" % (args.sessions, args.jobs, work, csv_path),
+          flush=True)
+    rows = []
+    t0 = time.monotonic()
+    jobs = [(i, args, work, config) for i in range(args.first, args.first + args.sessions)]
+    try:
+        with open(csv_path, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
+            w.writeheader()
+            with multiprocessing.Pool(args.jobs) as pool:
+                for row in pool.imap_unordered(_job, jobs):
+                    if "true_pitch" in row:
+                        row["band"] = band(row["true_pitch"], row["true_roll"])
+                    rows.append(row)
+                    w.writerow(row)
+                    f.flush()
+                    el = time.monotonic() - t0
+                    print("  [%3d/%d %5.0f s] session %d: truth %+.2f/%+.2f -> %s %s" % (
+                        len(rows), len(jobs), el, row["session"], row["mount_pitch"], row["mount_roll"],
+                        row.get("status"), "%+.2f/%+.2f +- %.2f/%.2f (MAN %+.2f)" % (
+                            row["pitch"], row["roll"], row["pitch_sigma"], row["roll_sigma"],
+                            row.get("man_pitch", float("nan"))) if "pitch" in row else
+                        (row.get("error") or "").splitlines()[-1:]), flush=True)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    rows.sort(key=lambda r: r["session"])
+    print("")
+    summarise(rows, time.monotonic() - t0, args)
+    print("per-session CSV: %s" % csv_path)
+
+
+if __name__ == "__main__":
+    main()
