@@ -20,7 +20,7 @@ CLANG ?= clang
 DEB_PKGS := gcc g++ make pkg-config libcjson-dev libpcap-dev libsocketcan-dev can-utils \
 	libeigen3-dev libpcl-dev libopencv-dev \
 	clang libclang-rt-14-dev python3 python3-pip \
-	libgpiod-dev gpiod systemd chromium fonts-dejavu-core \
+	libgpiod-dev gpiod systemd groff-base man-db chromium fonts-dejavu-core \
 	qemu-system-x86 busybox-static kmod cpio xz-utils iproute2
 # test-side Python tools (PyPI), pinned
 PIP_PKGS := cantools==45.1.0 dpkt==1.9.8 python-can==4.6.1 udsoncan==1.26.1 can-isotp==2.0.7

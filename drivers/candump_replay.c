@@ -15,6 +15,7 @@
 struct replay {
 	FILE *f;
 	bool realtime, have_next, eof;
+	double speed; /* recorded seconds per wall second */
 	char iface[16];
 	struct ra_can_frame next;
 	int64_t t0_log, t0_mono;
@@ -74,7 +75,7 @@ static int replay_read(struct ra_can_source *s, struct ra_can_frame *f)
 			r->t0_mono = now;
 			r->t0_log = r->next.t_ns;
 		}
-		if (now < r->t0_mono + (r->next.t_ns - r->t0_log))
+		if (now < r->t0_mono + (int64_t)((r->next.t_ns - r->t0_log) / r->speed))
 			return -EAGAIN;
 	}
 	*f = r->next;
@@ -94,7 +95,7 @@ static int64_t replay_next_due(const struct ra_can_source *s)
 	const struct replay *r = s->priv;
 	if (!r->realtime || !r->have_next || !r->t0_mono)
 		return -1;
-	return r->t0_mono + (r->next.t_ns - r->t0_log);
+	return r->t0_mono + (int64_t)((r->next.t_ns - r->t0_log) / r->speed);
 }
 
 static void replay_close(struct ra_can_source *s)
@@ -128,8 +129,10 @@ int ra_candump_open(struct ra_can_source *s, const char *path, const struct ra_c
 		free(r);
 		return -e;
 	}
+	r->speed = 1.0;
 	if (o) {
 		r->realtime = o->realtime;
+		r->speed = o->speed > 0 ? o->speed : 1.0;
 		if (o->iface)
 			snprintf(r->iface, sizeof r->iface, "%s", o->iface);
 	}

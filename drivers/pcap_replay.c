@@ -206,7 +206,8 @@ static int64_t replay_due(const struct ra_lidar_source *s)
 		r->first_rec_ns = r->pending.t_ns;
 		r->start_mono_ns = mono_ns();
 	}
-	return r->start_mono_ns + (r->pending.t_ns - r->first_rec_ns);
+	double speed = r->o.speed > 0 ? r->o.speed : 1.0;
+	return r->start_mono_ns + (int64_t)((r->pending.t_ns - r->first_rec_ns) / speed);
 }
 
 static int replay_read(struct ra_lidar_source *s, struct ra_lidar_packet *p)

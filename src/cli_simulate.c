@@ -14,15 +14,16 @@
 
 static const char sim_help[] =
 	"usage: radalign simulate [--scenario FILE.json] --out DIR [--seed S] [--quiet]\n"
-	"       radalign simulate [--scenario FILE.json] --live [--can IFACE] [--udp HOST:PORT] [--out DIR]\n"
-	"       radalign simulate --live --from DIR [--can IFACE] [--udp HOST:PORT]\n"
+	"       radalign simulate [--scenario FILE.json] --live [--can IFACE] [--udp HOST:PORT] [--out DIR] [--speed F]\n"
+	"       radalign simulate --live --from DIR [--can IFACE] [--udp HOST:PORT] [--speed F]\n"
 	"  --scenario FILE  the world, the session and the sensors (default: the built-in workshop)\n"
 	"  --out DIR        writes DIR/radar.log (candump -l), DIR/lidar.pcap (HDL-32E), DIR/truth.json\n"
 	"  --seed S         overrides the scenario's seed (same seed, same bytes)\n"
 	"  --quiet          no progress line\n"
 	"  --live           stream the session in real time: the radar to --can IFACE (SocketCAN),\n"
 	"                   the LiDAR's datagrams to --udp HOST:PORT (e.g. 127.0.0.1:2368)\n"
-	"  --from DIR       stream a session written before (DIR/radar.log, DIR/lidar.pcap) instead of generating one\n";
+	"  --from DIR       stream a session written before (DIR/radar.log, DIR/lidar.pcap) instead of generating one\n"
+	"  --speed F        with --live: F recorded seconds per second (default 1; below 1 for a slow machine)\n";
 
 static volatile sig_atomic_t stop_live;
 static void on_signal(int sig)
@@ -49,9 +50,10 @@ int ra_cli_simulate(int argc, char **argv)
 					     {"seed", required_argument, 0, 'e'},     {"quiet", no_argument, 0, 'q'},
 					     {"help", no_argument, 0, 'h'},          {"live", no_argument, 0, 'l'},
 					     {"can", required_argument, 0, 'c'},     {"udp", required_argument, 0, 'u'},
-					     {"from", required_argument, 0, 'f'},
+					     {"from", required_argument, 0, 'f'},     {"speed", required_argument, 0, 'p'},
 					     {0, 0, 0, 0}};
 	const char *scen = NULL, *out = NULL, *can = NULL, *udp = NULL, *from = NULL;
+	double speed = 1.0;
 	bool live = false;
 	unsigned long long seed = 0;
 	bool have_seed = false, quiet = false;
@@ -72,6 +74,10 @@ int ra_cli_simulate(int argc, char **argv)
 		case 'c': can = optarg; break;
 		case 'u': udp = optarg; break;
 		case 'f': from = optarg; break;
+		case 'p':
+			if (ra_cli_parse_double(optarg, &speed) || !(speed >= 0.01 && speed <= 100))
+				return ra_cli_usage_error("simulate", "--speed: expected 0.01 to 100, got '%s'", optarg);
+			break;
 		case 'h': fputs(sim_help, stdout); return RA_EXIT_OK;
 		default: return ra_cli_usage_error("simulate", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}
@@ -82,6 +88,8 @@ int ra_cli_simulate(int argc, char **argv)
 		return ra_cli_usage_error("simulate", "--live needs --can IFACE and/or --udp HOST:PORT");
 	if (!live && (can || udp))
 		return ra_cli_usage_error("simulate", "--can and --udp go with --live");
+	if (speed != 1.0 && !live)
+		return ra_cli_usage_error("simulate", "--speed goes with --live");
 	if (from && (!live || scen || out || have_seed))
 		return ra_cli_usage_error("simulate", "--from DIR goes with --live, without --scenario, --out or --seed");
 	unsigned long frames, packets;
@@ -89,7 +97,7 @@ int ra_cli_simulate(int argc, char **argv)
 	if (from) {
 		signal(SIGINT, on_signal);
 		signal(SIGTERM, on_signal);
-		int rc = ra_sim_live(from, can, udp, &stop_live, &frames, &packets, err, sizeof err);
+		int rc = ra_sim_live(from, can, udp, speed, &stop_live, &frames, &packets, err, sizeof err);
 		if (rc) {
 			fprintf(stderr, "radalign simulate: %s\n", err);
 			return RA_EXIT_FAIL;
@@ -154,7 +162,7 @@ int ra_cli_simulate(int argc, char **argv)
 	if (!quiet)
 		fprintf(stderr, "radalign simulate: streaming in real time%s%s%s%s\n", can ? " to " : "", can ? can : "",
 			udp ? " and to udp " : "", udp ? udp : "");
-	rc = ra_sim_live(out, can, udp, &stop_live, &frames, &packets, err, sizeof err);
+	rc = ra_sim_live(out, can, udp, speed, &stop_live, &frames, &packets, err, sizeof err);
 	if (out == tmpdir) {
 		char p[512];
 		const char *names[] = {"radar.log", "lidar.pcap", "truth.json"};

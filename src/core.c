@@ -122,7 +122,9 @@ static void revolution(struct ra_core *c)
 {
 	struct ra_lidar_target_fix fix;
 	double t = mono_ms();
-	ra_lidar_target_find(c->cloud, c->n_cloud, &c->cfg.target, &c->cfg.lidar_target, &fix);
+	struct ra_lidar_target_opts o = c->cfg.lidar_target;
+	o.ground_only = c->ground_only;
+	ra_lidar_target_find(c->cloud, c->n_cloud, &c->cfg.target, &o, &fix);
 	t = mono_ms() - t;
 	c->stats.find_ms_sum += t;
 	if (t > c->stats.find_ms_max)

@@ -310,9 +310,12 @@ static void drain_live(struct daemon *d, int which)
 			if (rc == 0)
 				ra_routine_can(&d->rt, &d->frame, mono());
 		} else {
+			unsigned long revs = d->rt.core.stats.revolutions;
 			rc = d->lidar.ops->read(&d->lidar, &d->pkt);
 			if (rc == 0)
 				ra_routine_lidar(&d->rt, &d->pkt, mono());
+			if (d->rt.core.stats.revolutions != revs)
+				break; /* one target search per wake-up */
 		}
 		if (rc == -EAGAIN || rc == -ENODATA)
 			break;

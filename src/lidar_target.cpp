@@ -67,6 +67,7 @@ void ra_lidar_target_opts_default(struct ra_lidar_target_opts *o)
 	o->range_min_m = 1.0;
 	o->range_max_m = 8.0;
 	o->ground_tolerance_m = 0.08;
+	o->ground_only = 0;
 	o->cluster_tolerance_m = 0.3;
 	o->plane_tolerance_m = 0.05;
 	o->azimuth_step_deg = 0.166;
@@ -152,6 +153,10 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 				fix->ground_normal[k] = sgn * gn[k];
 			fix->ground_d = sgn * gn[3];
 			fix->ground_share = (double)on_ground / (double)roi->size();
+		}
+		if (opt->ground_only) {
+			set_reason(fix, RA_LT_NOTHING, "the ground only (no target search)");
+			return 0;
 		}
 		if (rest->size() < 10) {
 			set_reason(fix, RA_LT_NOTHING, "nothing above the ground within the search range");

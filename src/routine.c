@@ -122,6 +122,7 @@ static bool collecting_data(const struct ra_routine *r)
 void ra_routine_can(struct ra_routine *r, const struct ra_can_frame *f, double mono_now)
 {
 	unsigned long before = r->core.stats.radar_cycles;
+	r->radar_frames++;
 	ra_core_can(&r->core, f);
 	if (r->core.stats.radar_cycles != before) {
 		r->radar_cycles++;
@@ -160,6 +161,8 @@ static void enter(struct ra_routine *r, enum ra_daemon_state s)
 {
 	r->state = s;
 	r->t_state = r->t_data;
+	/* the drive needs the ground, not the target: a fraction of the work */
+	r->core.ground_only = s == RA_STATE_DRIVING;
 }
 
 static void fail(struct ra_routine *r, enum ra_detail d, const char *why)
@@ -422,8 +425,15 @@ static void sensors(struct ra_routine *r, double now)
 		if (r->state != RA_STATE_FAULT)
 			say(r, "%s", !radar ? "no radar frames: check the CAN bus and daemon.can_interface"
 					    : "no LiDAR packets: check the Ethernet link and daemon.lidar_port");
-		if (ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST)
-			fail(r, !radar ? RA_DETAIL_RADAR_MISSING : RA_DETAIL_LIDAR_MISSING, "a sensor stopped streaming");
+		if (ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST) {
+			char why[300];
+			snprintf(why, sizeof why,
+				 "a sensor stopped streaming (radar: %lu frames, %lu cycles, the last %.1f s ago; LiDAR: %lu "
+				 "packets, the last %.1f s ago; %lu revolutions searched, the slowest %.0f ms)",
+				 r->radar_frames, r->radar_cycles, now - r->mono_radar, r->lidar_packets, now - r->mono_lidar,
+				 r->core.stats.revolutions, r->core.stats.find_ms_max);
+			fail(r, !radar ? RA_DETAIL_RADAR_MISSING : RA_DETAIL_LIDAR_MISSING, why);
+		}
 		else if (!ra_routine_running(r))
 			r->state = RA_STATE_FAULT;
 	} else if (r->state == RA_STATE_FAULT) {

@@ -62,7 +62,7 @@ static int udp_socket(const char *dest, char *err, size_t len)
 	return fd;
 }
 
-int ra_sim_live(const char *dir, const char *can_if, const char *udp_dest, volatile sig_atomic_t *stop,
+int ra_sim_live(const char *dir, const char *can_if, const char *udp_dest, double speed, volatile sig_atomic_t *stop,
 		unsigned long *sent_frames, unsigned long *sent_packets, char *err, size_t len)
 {
 	struct ra_can_source cs;
@@ -74,7 +74,7 @@ int ra_sim_live(const char *dir, const char *can_if, const char *udp_dest, volat
 	if (can_if) {
 		if ((cfd = can_socket(can_if, err, len)) < 0)
 			return -ENODEV;
-		struct ra_candump_opts o = {.realtime = true};
+		struct ra_candump_opts o = {.realtime = true, .speed = speed};
 		snprintf(path, sizeof path, "%s/radar.log", dir);
 		if ((rc = ra_candump_open(&cs, path, &o))) {
 			snprintf(err, len, "%s: %s", path, strerror(-rc));
@@ -88,7 +88,7 @@ int ra_sim_live(const char *dir, const char *can_if, const char *udp_dest, volat
 			rc = -EINVAL;
 			goto out;
 		}
-		struct ra_pcap_opts o = {.realtime = true};
+		struct ra_pcap_opts o = {.realtime = true, .speed = speed};
 		snprintf(path, sizeof path, "%s/lidar.pcap", dir);
 		char e2[256];
 		if ((rc = ra_pcap_open(&ls, path, &o, e2, sizeof e2))) {

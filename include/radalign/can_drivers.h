@@ -10,6 +10,7 @@
 
 struct ra_candump_opts {
 	bool realtime;      /* pace frames as recorded; otherwise as fast as possible */
+	double speed;       /* with realtime: recorded seconds per second (0: 1) */
 	const char *iface;  /* only frames of this interface (NULL: all) */
 };
 

@@ -53,6 +53,7 @@ struct ra_core {
 	struct ra_ground_obs *ground;
 	size_t n_ground;
 	struct ra_core_stats stats;
+	bool ground_only;  /* revolutions give the ground plane only (the drive) */
 	/* called after each accepted rest group (may be NULL) */
 	void (*on_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
 	void *ctx;

@@ -61,6 +61,7 @@ struct ra_lidar_source {
  * options; UDP. Timestamps are the records' own, in either mode. */
 struct ra_pcap_opts {
 	bool realtime;     /* pace to the recorded timestamps (from the first record) */
+	double speed;      /* with realtime: recorded seconds per second (0: 1) */
 	uint16_t dst_port; /* deliver only UDP to this port; 0: every UDP packet */
 };
 /* 0, or a negative errno with libpcap's reason in err. The source owns

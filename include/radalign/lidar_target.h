@@ -28,6 +28,7 @@ struct ra_lidar_target_opts {
 	double cluster_tolerance_m;       /* neighbour distance within a cluster (0.3) */
 	double plane_tolerance_m;         /* plane inlier distance (0.05) */
 	double azimuth_step_deg;          /* the sensor's horizontal step, for the edge correction (0.166) */
+	int ground_only;                  /* the ground plane only, no target search (the drive) */
 };
 
 void ra_lidar_target_opts_default(struct ra_lidar_target_opts *o);

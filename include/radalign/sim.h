@@ -133,11 +133,12 @@ void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state 
 int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(double done, void *ctx),
 		void *ctx, char *err, size_t errlen);
 
-/* Stream the session in DIR in real time: radar.log to CAN interface
- * can_if, lidar.pcap's datagrams to udp_dest ("HOST:PORT"); either may be
- * NULL. Stops at the end or when *stop is set. */
+/* Stream the session in DIR in real time (speed: recorded seconds per
+ * second, 1 = real time): radar.log to CAN interface can_if, lidar.pcap's
+ * datagrams to udp_dest ("HOST:PORT"); either may be NULL. Stops at the end
+ * or when *stop is set. */
 #include <signal.h>
-int ra_sim_live(const char *dir, const char *can_if, const char *udp_dest, volatile sig_atomic_t *stop,
+int ra_sim_live(const char *dir, const char *can_if, const char *udp_dest, double speed, volatile sig_atomic_t *stop,
 		unsigned long *sent_frames, unsigned long *sent_packets, char *err, size_t errlen);
 
 #endif

@@ -26,14 +26,17 @@ fi
 python3 - "$T/dcfg.json" "$SD" "$GV" "$T/dsession.json" <<'PY'
 import json, sys
 c = json.load(open("systemd/radalign.json"))
-c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 5, "collect_idle_s": 3,
+# the session plays at 1/4 speed (the target finder under TCG takes ~0.3 s a
+# revolution): the daemon sees a world 4x slower, so its windows in time are 4x
+c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 20, "collect_idle_s": 12,
                "bootstrap": 50, "sensor_timeout_ms": 10000}
+c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
 if sys.argv[3]:   # the line by name on the chip gpio-sim made (.../CHIP/sim_gpio3/value)
     c["daemon"]["gpio"] = {"name": "RADALIGND_STATUS", "chip": sys.argv[3].split("/")[-3], "blink_ms": 400}
 json.dump(c, open(sys.argv[1], "w"))
 s = json.load(open("tests/data/scenarios/workshop.json"))
-s["session"].update({"heights": 5, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.4, "rest_s": 2, "move_s": 0.7})
-s["drive"]["duration_s"] = 14
+s["session"].update({"heights": 6, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.2, "rest_s": 2, "move_s": 0.7})
+s["drive"]["duration_s"] = 10
 json.dump(s, open(sys.argv[4], "w"))
 PY
 echo "daemon: config written (gpio ${GV:-none})"
@@ -55,7 +58,7 @@ fi
 echo "daemon: radalignd ready; the tester starts"
 # the tester drives the workshop routine while the session plays live
 timeout 400 $PY tests/vm/uds_daemon.py --iface vcan0 --state-dir "$SD" ${GV:+--gpio-value "$GV"} \
-	--sim "$R" simulate --live --from "$T/dsess" --can vcan0 --udp 127.0.0.1:2368 --quiet \
+	--sim "$R" simulate --live --from "$T/dsess" --can vcan0 --udp 127.0.0.1:2368 --speed 0.25 --quiet \
 	>"$T/tester.log" 2>&1
 cat "$T/tester.log"
 line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$T/tester.log" | tail -n 1)
