@@ -36,7 +36,7 @@ struct ra_routine {
 	double drive_from;      /* data time the drive began */
 	double mono_radar, mono_lidar, mono_start; /* receive times (monotonic s) */
 	bool replay;            /* no sensor timeouts: the data's pace is not the clock's */
-	unsigned long radar_cycles, lidar_packets;
+	unsigned long radar_frames, radar_cycles, lidar_packets;
 
 	bool have_result;
 	struct ra_stored_result result;
