@@ -54,6 +54,7 @@ static void out(struct buf *b, const char *fmt, ...)
 #define H 260
 #define ML 50
 #define MB 36
+#define MR 28 /* right margin: the last x tick label is centred on the axis end */
 
 struct series {
 	const double *x, *y;
@@ -68,10 +69,10 @@ static void axes(struct buf *b, const char *title, const char *xl, const char *y
 	       "<rect width='100%%' height='100%%' fill='white'/>"
 	       "<text x='%d' y='14' font-size='13' font-family='sans-serif'>%s</text>"
 	       "<line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/><line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/>",
-	    W, H, W, H, ML, title, ML, H - MB, W - 10, H - MB, ML, 20, ML, H - MB);
+	    W, H, W, H, ML, title, ML, H - MB, W - MR, H - MB, ML, 20, ML, H - MB);
 	for (int i = 0; i <= 4; i++) {
 		double xv = x0 + (x1 - x0) * i / 4, yv = y0 + (y1 - y0) * i / 4;
-		int px = ML + (W - 10 - ML) * i / 4, py = H - MB - (H - MB - 20) * i / 4;
+		int px = ML + (W - MR - ML) * i / 4, py = H - MB - (H - MB - 20) * i / 4;
 		out(b, "<text x='%d' y='%d' font-size='10' text-anchor='middle' font-family='sans-serif'>%.3g</text>", px,
 		    H - MB + 13, xv);
 		out(b, "<text x='%d' y='%d' font-size='10' text-anchor='end' font-family='sans-serif'>%.3g</text>", ML - 3, py + 3,
@@ -83,7 +84,7 @@ static void axes(struct buf *b, const char *title, const char *xl, const char *y
 	       "text-anchor='middle'>%s</text>", H / 2, H / 2, yl);
 }
 
-static double sx(double v, double x0, double x1) { return ML + (W - 10 - ML) * (v - x0) / (x1 - x0); }
+static double sx(double v, double x0, double x1) { return ML + (W - MR - ML) * (v - x0) / (x1 - x0); }
 static double sy(double v, double y0, double y1) { return H - MB - (H - MB - 20) * (v - y0) / (y1 - y0); }
 
 static void range_of(const double *v, size_t n, double *lo, double *hi)
@@ -117,6 +118,7 @@ static void histogram(struct buf *b, const char *title, const char *xl, const st
 			if (++cnt[k][j] > top)
 				top = cnt[k][j];
 		}
+	top = (top + 3) / 4 * 4; /* four whole-number ticks */
 	axes(b, title, xl, "count", lo, hi, 0, top);
 	for (int k = 0; k < ns && k < 8; k++) {
 		for (int j = 0; j < bins; j++) {
@@ -133,8 +135,17 @@ static void histogram(struct buf *b, const char *title, const char *xl, const st
 	out(b, "</svg>\n");
 }
 
-static void scatter(struct buf *b, const char *title, const char *xl, const char *yl, const struct series *s, int ns,
-		    const double *curve, int ncurves)
+/* A blue-to-red ramp for a value in [0, 1]. */
+static void ramp(double f, char out_[8])
+{
+	f = f < 0 ? 0 : f > 1 ? 1 : f;
+	snprintf(out_, 8, "#%02x%02x%02x", (int)(40 + 200 * f), (int)(60 + 60 * (1 - fabs(2 * f - 1))), (int)(220 - 190 * f));
+}
+
+/* color_by: a value per point of series 0 coloured on a ramp (NULL: the
+ * series' colour); box: a rectangle x0 x1 y0 y1 drawn dashed and kept in view. */
+static void scatter2(struct buf *b, const char *title, const char *xl, const char *yl, const struct series *s, int ns,
+		     const double *curve, int ncurves, const double *color_by, const double *box)
 {
 	double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
 	for (int k = 0; k < ns; k++) {
@@ -144,14 +155,39 @@ static void scatter(struct buf *b, const char *title, const char *xl, const char
 		range_of(s[k].y, s[k].n, &a, &c);
 		y0 = fmin(y0, a), y1 = fmax(y1, c);
 	}
+	if (box) {
+		x0 = fmin(x0, box[0]), x1 = fmax(x1, box[1]), y0 = fmin(y0, box[2]), y1 = fmax(y1, box[3]);
+	}
+	/* a margin so no point sits on an axis */
+	double mx = 0.04 * (x1 - x0), my = 0.04 * (y1 - y0);
+	x0 -= mx, x1 += mx, y0 -= my, y1 += my;
 	axes(b, title, xl, yl, x0, x1, y0, y1);
+	if (box)
+		out(b, "<rect x='%.1f' y='%.1f' width='%.1f' height='%.1f' fill='none' stroke='#555' stroke-dasharray='4 3'/>",
+		    sx(box[0], x0, x1), sy(box[3], y0, y1), sx(box[1], x0, x1) - sx(box[0], x0, x1),
+		    sy(box[2], y0, y1) - sy(box[3], y0, y1));
+	double c0 = INFINITY, c1 = -INFINITY;
+	if (color_by)
+		range_of(color_by, s[0].n, &c0, &c1);
 	for (int k = 0; k < ns; k++) {
-		for (size_t i = 0; i < s[k].n; i++)
-			if (isfinite(s[k].x[i]) && isfinite(s[k].y[i]))
-				out(b, "<circle cx='%.1f' cy='%.1f' r='2.2' fill='%s' fill-opacity='0.7'/>", sx(s[k].x[i], x0, x1),
-				    sy(s[k].y[i], y0, y1), s[k].color);
-		out(b, "<text x='%d' y='%d' font-size='11' fill='%s' font-family='sans-serif'>%s</text>", W - 150, 30 + 14 * k,
+		for (size_t i = 0; i < s[k].n; i++) {
+			if (!isfinite(s[k].x[i]) || !isfinite(s[k].y[i]))
+				continue;
+			char col[8];
+			snprintf(col, sizeof col, "%s", s[k].color);
+			if (color_by && k == 0 && isfinite(color_by[i]))
+				ramp((color_by[i] - c0) / (c1 - c0), col);
+			out(b, "<circle cx='%.1f' cy='%.1f' r='2.4' fill='%s' fill-opacity='0.8'/>", sx(s[k].x[i], x0, x1),
+			    sy(s[k].y[i], y0, y1), col);
+		}
+		out(b, "<text x='%d' y='%d' font-size='11' fill='%s' font-family='sans-serif'>%s</text>", W - 160, 30 + 14 * k,
 		    s[k].color, s[k].label);
+	}
+	if (color_by) {
+		char lo_c[8], hi_c[8];
+		ramp(0, lo_c), ramp(1, hi_c);
+		out(b, "<text x='%d' y='44' font-size='10' font-family='sans-serif'><tspan fill='%s'>&#9679; %.1f</tspan> "
+		       "<tspan fill='%s'>&#9679; %.1f dBm&#178;</tspan></text>", W - 160, lo_c, c0, hi_c, c1);
 	}
 	/* curves c2·x² + c0, in the series' colours */
 	for (int k = 0; k < ncurves && k < ns; k++) {
@@ -164,6 +200,31 @@ static void scatter(struct buf *b, const char *title, const char *xl, const char
 		out(b, "'/>");
 	}
 	out(b, "</svg>\n");
+}
+
+static void scatter(struct buf *b, const char *title, const char *xl, const char *yl, const struct series *s, int ns,
+		    const double *curve, int ncurves)
+{
+	scatter2(b, title, xl, yl, s, ns, curve, ncurves, NULL, NULL);
+}
+
+/* Least squares y = c0 + c2·x² (the RCS curve's form) over finite pairs. */
+static void fit_curve(const double *x, const double *y, size_t n, double *c0, double *c2)
+{
+	double s1 = 0, su = 0, suu = 0, sy_ = 0, suy = 0;
+	for (size_t i = 0; i < n; i++) {
+		if (!isfinite(x[i]) || !isfinite(y[i]))
+			continue;
+		double u = x[i] * x[i];
+		s1 += 1, su += u, suu += u * u, sy_ += y[i], suy += u * y[i];
+	}
+	double det = s1 * suu - su * su;
+	if (s1 < 2 || fabs(det) < 1e-12) {
+		*c0 = s1 ? sy_ / s1 : 0, *c2 = 0;
+		return;
+	}
+	*c2 = (s1 * suy - su * sy_) / det;
+	*c0 = (sy_ - *c2 * su) / s1;
 }
 
 static cJSON *calib_json(const double *c, const double *sigma)
@@ -328,11 +389,15 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 				      {e3, NULL, n, "#2ca02c", "2D baseline"}};
 		histogram(&b, "Reprojection error", "error [m]", h, 3, 20);
 		struct series sc[2] = {{el1, rcs, n, "#1f77b4", "after step 1"}, {el2, rcs, n, "#d62728", "after step 2"}};
-		double curves[4] = {r->s2.curve[0], r->s2.curve[1], r->s2.curve[0], r->s2.curve[1]};
-		scatter(&b, "RCS against elevation", "elevation [deg]", "RCS [dBm2]", sc, 2, curves, 2);
-		struct series fov[1] = {{az, elr, n, "#9467bd", "target positions"}};
-		scatter(&b, "Target positions in the radar's view (nominal FoV: |elevation| < 6 deg)", "azimuth [deg]",
-			"elevation [deg]", fov, 1, NULL, 0);
+		/* after step 1: the curve fitted to the step-1 elevations; after step 2: the one step 2 estimated */
+		double curves[4] = {0, 0, r->s2.curve[0], r->s2.curve[1]};
+		fit_curve(el1, rcs, n, &curves[0], &curves[1]);
+		scatter(&b, "RCS against elevation", "elevation [deg]", "RCS [dBm&#178;]", sc, 2, curves, 2);
+		struct series fov[1] = {{az, elr, n, "#555555", "by RCS; dashed: nominal FoV"}};
+		double azmax = r->core ? r->core->cfg.reg.azimuth_max_rad / DEG : 45;
+		double box[4] = {-azmax, azmax, -6, 6};
+		scatter2(&b, "Target positions in the radar's view", "azimuth [deg]", "elevation [deg]", fov, 1, NULL, 0, rcs,
+			 box);
 		if (r->samples && r->boot.runs) {
 			size_t m = r->boot.runs;
 			double *ty1 = calloc(2 * m, sizeof(double)), *ty2 = ty1 ? ty1 + m : NULL;

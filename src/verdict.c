@@ -126,15 +126,18 @@ void ra_verdict_decide(const struct ra_misalign *m, double tol, double k, struct
 		v->status = RA_VERDICT_INCONCLUSIVE;
 	/* pitch > 0: the boresight points down (below the horizon) */
 	snprintf(v->correction, sizeof v->correction,
-		 "turn the radar %s by %.2f deg (pitch %+.2f to 0) and roll it back by %.2f deg (roll %+.2f to 0)",
-		 v->pitch_deg > 0 ? "up" : "down", ap, v->pitch_deg, ar, v->roll_deg);
+		 "turn the radar %s by %.2f deg (pitch %+.2f to 0) and roll it %s by %.2f deg, seen from behind it "
+		 "looking along its boresight (roll %+.2f to 0)",
+		 v->pitch_deg > 0 ? "up" : "down", ap, v->pitch_deg,
+		 /* roll is right-handed about the boresight with y to the left: positive raised the left side */
+		 v->roll_deg > 0 ? "counter-clockwise" : "clockwise", ar, v->roll_deg);
 	if (v->status == RA_VERDICT_INCONCLUSIVE)
 		snprintf(v->advice, sizeof v->advice,
-			 "the uncertainty (pitch %.2f, roll %.2f deg at %.0f sigma) straddles the %.1f deg tolerance: "
-			 "collect more target poses above and below the radar plane, or drive longer",
+			 "The uncertainty (pitch %.2f, roll %.2f deg at %.0f sigma) straddles the %.1f deg tolerance: "
+			 "collect more target poses above and below the radar plane, or drive longer.",
 			 sp, sr, k, tol);
 	else if (v->status == RA_VERDICT_FAIL)
-		snprintf(v->advice, sizeof v->advice, "outside the %.1f deg tolerance: correct the mounting and check again", tol);
+		snprintf(v->advice, sizeof v->advice, "Outside the %.1f deg tolerance: correct the mounting and check again.", tol);
 	else
-		snprintf(v->advice, sizeof v->advice, "within the %.1f deg tolerance", tol);
+		snprintf(v->advice, sizeof v->advice, "Within the %.1f deg tolerance.", tol);
 }
