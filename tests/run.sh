@@ -44,6 +44,8 @@ for B in "$@"; do
 		*) timeout 600 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;
 		esac
 		record "$t ($B)" "$LOG/$n.log" $?
+		# figures a test prints for the record (the units' exposure)
+		grep -h '^systemd-analyze security' "$LOG/$n.log" | sed 's/^/   /'
 	done
 done
 
