@@ -7,6 +7,7 @@ cd "$(dirname "$0")/.."
 total_pass=0 total_fail=0
 FUZZ_SECONDS=${FUZZ_SECONDS:-20}
 
+t_start=$SECONDS
 record() { # NAME LOGFILE STATUS
 	local name=$1 log=$2 status=$3 line p f
 	line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$log" | tail -n 1)
@@ -20,11 +21,12 @@ record() { # NAME LOGFILE STATUS
 		f=${f%% failed}
 		# a crash after the summary still counts as a failure
 		[ "$status" != 0 ] && [ "$f" = 0 ] && f=1
-		echo "== $name: $p passed, $f failed"
+		echo "== $name: $p passed, $f failed ($((SECONDS - t_start)) s)"
 		[ "$f" != 0 ] && grep -E 'FAIL|ERROR|runtime error' "$log" | head -n 20
 	fi
 	total_pass=$((total_pass + p))
 	total_fail=$((total_fail + f))
+	t_start=$SECONDS
 }
 
 LOG=$(mktemp -d)
@@ -39,6 +41,11 @@ for B in "$@"; do
 	for t in tests/cli/test_*.sh tests/cli/test_*.py; do
 		[ -f "$t" ] || continue
 		n=$(basename "$t")
+		# the statistics and the browser run many whole sessions; their C paths run
+		# under the sanitizers in test_check and test_radalignd, at a fraction of the time
+		case "$B:$n" in
+		*san*:test_stats.py | *san*:test_report_html.py) continue ;;
+		esac
 		case "$t" in
 		*.py) timeout 600 python3 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;
 		*) timeout 600 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;

@@ -23,7 +23,7 @@ else
 	bad "gpio-sim is not loaded: the status GPIO is not tested"
 fi
 
-python3 - "$T/dcfg.json" "$SD" "$GV" "$T/dsession.json" <<'PY'
+python3 - "$T/dcfg.json" "$SD" "$GV" <<'PY'
 import json, sys
 c = json.load(open("systemd/radalign.json"))
 # the session plays at 1/4 speed (the target finder under TCG takes ~0.3 s a
@@ -34,16 +34,14 @@ c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
 if sys.argv[3]:   # the line by name on the chip gpio-sim made (.../CHIP/sim_gpio3/value)
     c["daemon"]["gpio"] = {"name": "RADALIGND_STATUS", "chip": sys.argv[3].split("/")[-3], "blink_ms": 400}
 json.dump(c, open(sys.argv[1], "w"))
-s = json.load(open("tests/data/scenarios/workshop.json"))
-s["session"].update({"heights": 6, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.2, "rest_s": 2, "move_s": 0.7})
-s["drive"]["duration_s"] = 10
-json.dump(s, open(sys.argv[4], "w"))
 PY
 echo "daemon: config written (gpio ${GV:-none})"
-# the session is generated first, then streamed live (generating it under TCG takes long)
-"$R" simulate --quiet --scenario "$T/dsession.json" --out "$T/dsess" || bad "simulate"
+# the session (tests/vm/daemon_session.json), simulated on the host by run.sh:
+# generating it under TCG takes a minute
+DS=$B/vm-dsess
+[ -f "$DS/lidar.pcap" ] || { bad "no $DS: run.sh simulates it"; "$R" simulate --quiet --scenario tests/vm/daemon_session.json --out "$DS"; }
 
-echo "daemon: session generated: $(ls "$T/dsess" 2>&1 | tr '\n' ' ')"
+echo "daemon: session: $(ls "$DS" 2>&1 | tr '\n' ' ')"
 wait_ready() { for _ in $(seq 300); do grep -q "radalignd [0-9.]*: radar on vcan0" "$1" 2>/dev/null && return 0; sleep 0.2; done; return 1; }
 
 candump -L vcan0,5A0:7FF >"$T/status.log" 2>/dev/null &
@@ -58,7 +56,7 @@ fi
 echo "daemon: radalignd ready; the tester starts"
 # the tester drives the workshop routine while the session plays live
 timeout 400 $PY tests/vm/uds_daemon.py --iface vcan0 --state-dir "$SD" ${GV:+--gpio-value "$GV"} \
-	--sim "$R" simulate --live --from "$T/dsess" --can vcan0 --udp 127.0.0.1:2368 --speed 0.25 --quiet \
+	--sim "$R" simulate --live --from "$DS" --can vcan0 --udp 127.0.0.1:2368 --speed 0.25 --quiet \
 	>"$T/tester.log" 2>&1
 cat "$T/tester.log"
 line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$T/tester.log" | tail -n 1)

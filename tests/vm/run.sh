@@ -79,6 +79,10 @@ chmod +x "$I/init"
 python3 -c 'import sys; print(sys.executable)' >"$B/vm-python"
 printf '%s' "${RADALIGN_VM_ONLY:-}" >"$B/vm-only"
 
+# the session guest_daemon.sh plays live to radalignd: simulated here, in seconds
+rm -rf "$B/vm-dsess"
+"$B/radalign" simulate --quiet --scenario "$ROOT/tests/vm/daemon_session.json" --out "$B/vm-dsess"
+
 # the radar log the guest replays onto vcan0 with canplayer
 "$B/tests/tools/gen_radar_log" srr208 40 7 20 >"$B/vm-srr208.log"
 

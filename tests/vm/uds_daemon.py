@@ -157,7 +157,9 @@ def main():
         r = c.get_dtc_by_status_mask(0x09)
         check(len(r.service_data.dtcs) == 0, "no confirmed DTC after clearing")
         stored = json.load(open(a.state_dir + "/dtc.json"))["status"]
-        check(all(s == 0x50 for s in stored), "dtc.json cleared: %s" % stored)
+        # cleared: no testFailed, confirmed or failed-since-clear bit (a sensor test that
+        # has run again since may have cleared the not-completed bits too)
+        check(all(s & 0x29 == 0 for s in stored) and stored[0] == 0x50, "dtc.json cleared: %s" % stored)
         c.conn.empty_rxqueue()
         c.conn.send(bytes([0x22, 0x12, 0x34]))
         resp = c.conn.wait_frame(timeout=5)
