@@ -125,7 +125,7 @@ int ra_cli_check(int argc, char **argv)
 	const struct ra_verdict *v = &r.verdict;
 	printf("%s: radar pitch %+.2f +- %.2f deg, roll %+.2f +- %.2f deg (tolerance +-%.1f deg)\n", ra_verdict_name(v->status),
 	       v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, tol);
-	printf("  %s; %s\n", v->advice, v->correction);
+	printf("  %s\n  Correction: %s.\n", v->advice, v->correction);
 	printf("  from %zu target poses and %u drive revolutions; report: %s/report.html\n", r.n, r.ground.used, out);
 	ra_core_free(&core);
 	return v->status == RA_VERDICT_PASS ? RA_EXIT_OK : RA_EXIT_FAIL;
