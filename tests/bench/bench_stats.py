@@ -15,13 +15,19 @@ time per session; and writes one CSV row per session.
 
 usage: bench_stats.py BUILD_DIR [--sessions N] [--jobs J] [--csv FILE] [--seed S]
                       [--heights H] [--positions P] [--drive S] [--bootstrap B]
-                      [--set KEY=JSON ...] [--layout NAME] [--first I]
+                      [--set KEY=JSON ...] [--layout NAME] [--first I] [--keep-json DIR]
        bench_stats.py --summarise FILE.csv [FILE.csv ...]   (the figures again from CSVs)
 
 --set changes the scenario (dotted key, JSON value), e.g.
   --set radar.rcs_sigma_db=0 --set radar.detect_threshold_dbsm=-40
 --layout NAME simulates another radar layout and checks with a copy of the config
 that names it. Runs at most 2 sessions at a time (the machine has 2 cores).
+
+Also printed: the reported sigma against the actual error, the calibration angles'
+bias, and the error split into the calibration's part (the estimated calibration with
+the true ground normal) and the ground's (the true calibration with the measured normal).
+
+Measured here (2 cores shared with other jobs): 22 s per session, 73 min for the 200.
 
 tests/cli/test_stats.py imports make_scenario() and run_session() from here.
 """
@@ -76,13 +82,31 @@ def make_scenario(pitch, roll, seed, heights=17, positions=3, hmin=0.15, hmax=2.
     return s
 
 
+def _rot(tz, ty, tx):
+    """Rz(tz)·Ry(ty)·Rx(tx), degrees, as ra_rot_build (x_radar = R·x_lidar + p)."""
+    tz, ty, tx = (math.radians(a) for a in (tz, ty, tx))
+    cz, sz, cy, sy, cx, sx = math.cos(tz), math.sin(tz), math.cos(ty), math.sin(ty), math.cos(tx), math.sin(tx)
+    return [[cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+            [-sy, cy * sx, cy * cx]]
+
+
+def pitch_roll(cal, n):
+    """Radar pitch and roll (deg) from the ground normal n in the LiDAR frame and a calibration (deg)."""
+    R = _rot(cal["theta_z"], cal["theta_y"], cal["theta_x"])
+    l = math.sqrt(sum(x * x for x in n))
+    nr = [sum(R[i][k] * n[k] / l for k in range(3)) for i in range(3)]
+    return math.degrees(-math.asin(nr[0])), math.degrees(math.atan2(nr[1], nr[2]))
+
+
 def band(p, r):
     m = max(abs(p), abs(r))
     return "inside" if m <= PASS_BAND else "outside" if m > FAIL_BAND else "middle"
 
 
-def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONFIG, keep=False):
-    """Simulate and check one session in work/name*; returns a dict (no files left unless keep)."""
+def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONFIG, keep=False, keep_json=None):
+    """Simulate and check one session in work/name*; returns a dict (no files left unless keep;
+    keep_json: a directory to copy truth.json and report.json into, as NAME-truth.json, NAME-report.json)."""
     radalign = os.path.join(build, "radalign")
     scen = os.path.join(work, name + ".json")
     sdir, odir = os.path.join(work, name), os.path.join(work, name + "-out")
@@ -135,8 +159,30 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
         row["ground_used"], row["ground_outliers"] = g["used"], g["outliers"]
         nl = g["normal_lidar"]
         row["ground_tilt_lidar_deg"] = math.degrees(math.acos(min(1.0, abs(nl[2]) / math.sqrt(sum(x * x for x in nl)))))
+        row["ground_nx_lidar_deg"] = math.degrees(math.asin(nl[0]))
+        row["ground_ny_lidar_deg"] = math.degrees(math.asin(nl[1]))
+        # the error split: the estimated calibration with the true ground normal (the LiDAR's up in
+        # the vehicle, from its mount), and the true calibration with the measured normal
+        lm = truth["mounts"]["lidar"]
+        R_vl = _rot(lm["yaw_deg"], lm["pitch_deg"], lm["roll_deg"])
+        n_true = [R_vl[2][i] for i in range(3)]  # vehicle z in the LiDAR frame: row 3 of R(lidar->vehicle)
+        est = {k: cal[k]["value"] for k in ("theta_z", "theta_y", "theta_x")}
+        pc, rc = pitch_roll(est, n_true)
+        pg, rg = pitch_roll(tc, nl)
+        pa, ra = pitch_roll(est, nl)
+        row["pitch_err_calib"], row["roll_err_calib"] = pc - row["true_pitch"], rc - row["true_roll"]
+        row["pitch_err_ground"], row["roll_err_ground"] = pg - row["true_pitch"], rg - row["true_roll"]
+        row["recompute_dev"] = max(abs(pa - row["pitch"]), abs(ra - row["roll"]))
+        row["theta_z_err"] = cal["theta_z"]["value"] - tc["theta_z"]
+        row["p_x_err"], row["p_y_err"] = cal["p_x"]["value"] - tc["p_x"], cal["p_y"]["value"] - tc["p_y"]
         return row
     finally:
+        if keep_json:
+            for src, dst in ((os.path.join(sdir, "truth.json"), name + "-truth.json"),
+                             (os.path.join(odir, "report.json"), name + "-report.json"),
+                             (scen, name + "-scenario.json")):
+                if os.path.exists(src):
+                    shutil.copy(src, os.path.join(keep_json, dst))
         if not keep:
             shutil.rmtree(sdir, ignore_errors=True)
             shutil.rmtree(odir, ignore_errors=True)
@@ -150,7 +196,8 @@ def _job(a):
     sets = [(k, v) for k, v in args.set]
     s = make_scenario(pitch, roll, seed=args.seed * 100000 + i, heights=args.heights, positions=args.positions,
                       drive_s=args.drive, sets=sets, layout=args.layout)
-    row = run_session(args.build, s, work, name="s%04d" % i, bootstrap=args.bootstrap, config=config)
+    row = run_session(args.build, s, work, name="s%04d" % i, bootstrap=args.bootstrap, config=config,
+                      keep_json=args.keep_json)
     row["session"] = i
     row["mount_pitch"], row["mount_roll"] = pitch, roll
     return row
@@ -214,6 +261,16 @@ def summarise(rows, wall, args):
       "p_z bias %+.4f (RMS %.4f) m; ground tilt in the LiDAR frame: mean %.4f deg" % (
           ex["mean"], ex["rms"], ey["mean"], ey["rms"], ez["mean"], ez["rms"],
           sum(r["ground_tilt_lidar_deg"] for r in ok) / len(ok)))
+    if all("pitch_err_calib" in r for r in ok):
+        f = lambda k: stats([r[k] for r in ok])
+        P("error split (bias, RMS): calibration with the true ground: pitch %+.4f, %.4f, roll %+.4f, %.4f; "
+          "true calibration with the measured ground: pitch %+.4f, %.4f, roll %+.4f, %.4f deg "
+          "(recomputed vs reported: %.1e deg)" % (
+              f("pitch_err_calib")["mean"], f("pitch_err_calib")["rms"], f("roll_err_calib")["mean"],
+              f("roll_err_calib")["rms"], f("pitch_err_ground")["mean"], f("pitch_err_ground")["rms"],
+              f("roll_err_ground")["mean"], f("roll_err_ground")["rms"], max(r["recompute_dev"] for r in ok)))
+        P("step-1 error: theta_z bias %+.4f (RMS %.4f) deg, p_x %+.4f, p_y %+.4f m" % (
+            f("theta_z_err")["mean"], f("theta_z_err")["rms"], f("p_x_err")["mean"], f("p_y_err")["mean"]))
     P("poses registered per session: mean %.1f (min %d, max %d) of %d simulated" % (
         sum(r["poses"] for r in ok) / len(ok), min(r["poses"] for r in ok), max(r["poses"] for r in ok),
         ok[0]["poses_simulated"]))
@@ -247,7 +304,9 @@ FIELDS = ["session", "scenario_seed", "mount_pitch", "mount_roll", "true_pitch",
           "pitch", "roll", "pitch_sigma", "roll_sigma", "pitch_err", "roll_err", "man_status", "man_pitch", "man_roll",
           "man_pitch_err", "man_roll_err", "theta_x", "true_theta_x", "theta_y", "true_theta_y", "p_z", "true_p_z",
           "c0", "c2", "poses", "poses_simulated", "identifiability", "boot_used", "ground_used", "ground_outliers",
-          "ground_tilt_lidar_deg", "sim_s", "check_s", "error"]
+          "ground_tilt_lidar_deg", "ground_nx_lidar_deg", "ground_ny_lidar_deg", "pitch_err_calib",
+          "roll_err_calib", "pitch_err_ground", "roll_err_ground", "recompute_dev", "theta_z_err", "p_x_err", "p_y_err",
+          "sim_s", "check_s", "error"]
 
 
 def read_csv(paths):
@@ -282,6 +341,7 @@ def main():
     ap.add_argument("--drive", type=float, default=20.0)
     ap.add_argument("--bootstrap", type=int, default=100)
     ap.add_argument("--layout")
+    ap.add_argument("--keep-json", metavar="DIR", help="keep each session's truth.json, report.json and scenario here")
     ap.add_argument("--set", action="append", default=[], type=lambda a: (a.split("=", 1)[0], json.loads(a.split("=", 1)[1])))
     args = ap.parse_args()
     if args.summarise:
@@ -292,6 +352,8 @@ def main():
         ap.error("BUILD_DIR is required")
     args.jobs = max(1, min(MAX_JOBS, args.jobs))
     args.build = os.path.abspath(args.build)
+    if args.keep_json:
+        os.makedirs(args.keep_json, exist_ok=True)
     if not os.access(os.path.join(args.build, "radalign"), os.X_OK):
         sys.exit("bench_stats: %s/radalign: not built" % args.build)
     work = tempfile.mkdtemp(prefix="radalign-stats-")
