@@ -22,7 +22,7 @@ static const char check_help[] =
 	"  --tolerance DEG  mounting tolerance for pitch and roll (default 1)\n"
 	"  --bootstrap N    bootstrap runs for the calibration's uncertainty (default 200; 0: CRLB)\n"
 	"  --drive-from T   ground plane from this time on (epoch s; default: 2 s after the last target pose)\n"
-	"  writes DIR/correspondences.csv, DIR/report.json and DIR/report.html\n";
+	"  writes DIR/report.json and DIR/report.html (the correspondences are in report.json)\n";
 
 static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 {
