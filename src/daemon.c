@@ -115,9 +115,7 @@ static int uds_stop(void *ctx)
 
 static int uds_clear(void *ctx, uint32_t group)
 {
-	struct daemon *d = ctx;
-	if (group != RA_DTC_GROUP_ALL && ra_dtc_find(group) < 0)
-		return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
+	struct daemon *d = ctx; /* the engine has checked the group */
 	d->clear_pending = true;
 	d->clear_group = group;
 	return RA_UDS_PENDING;
@@ -264,14 +262,18 @@ static void reload(struct daemon *d)
 	}
 	if (strcmp(c.daemon.can_interface, d->cfg.daemon.can_interface) || c.daemon.lidar_port != d->cfg.daemon.lidar_port ||
 	    c.daemon.uds_req != d->cfg.daemon.uds_req || c.daemon.uds_resp != d->cfg.daemon.uds_resp ||
-	    c.daemon.uds_func != d->cfg.daemon.uds_func || strcmp(c.daemon.uds_interface, d->cfg.daemon.uds_interface))
-		logf_(LOG_WARN, "reload: interface and identifier changes take effect at the next restart");
+	    c.daemon.uds_func != d->cfg.daemon.uds_func || strcmp(c.daemon.uds_interface, d->cfg.daemon.uds_interface) ||
+	    strcmp(c.radar_layout, d->cfg.radar_layout) || c.radar_sensor_id != d->cfg.radar_sensor_id)
+		logf_(LOG_WARN, "reload: interface, identifier and radar layout changes take effect at the next restart");
 	struct ra_radar_layout lay;
 	if (ra_layout_load(c.radar_layout, &lay, err, sizeof err)) {
 		logf_(LOG_ERR, "reload refused, the running configuration is kept: %s", err);
 		return;
 	}
-	/* keep the live interfaces as opened, take everything else */
+	/* keep the live interfaces and the radar's decoder (its ids are in the
+	 * socket's kernel filter) as opened, take everything else */
+	memcpy(c.radar_layout, d->cfg.radar_layout, sizeof c.radar_layout);
+	c.radar_sensor_id = d->cfg.radar_sensor_id;
 	memcpy(c.daemon.can_interface, d->cfg.daemon.can_interface, sizeof c.daemon.can_interface);
 	memcpy(c.daemon.uds_interface, d->cfg.daemon.uds_interface, sizeof c.daemon.uds_interface);
 	c.daemon.lidar_port = d->cfg.daemon.lidar_port;
