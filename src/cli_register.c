@@ -4,6 +4,7 @@
 #include "radalign/can_drivers.h"
 #include "radalign/cli.h"
 #include "radalign/core.h"
+#include "radalign/report.h"
 #include "radalign/version.h"
 
 #include <cjson/cJSON.h>
@@ -152,6 +153,7 @@ int ra_cli_register(int argc, char **argv)
 	for (int k = 0; k < 7; k++)
 		cJSON_AddNumberToObject(lt, ra_lidar_target_status_name(k), core.stats.lt_status[k]);
 	cJSON_AddItemToObject(st, "revolutions_by_target_status", lt);
+	cJSON_AddItemToObject(st, "rcs_floor", ra_report_rcs_floor_json(&core.reg.floor));
 	cJSON_AddItemToObject(root, "stats", st);
 	for (size_t i = 0; i < core.reg.n_groups; i++) {
 		const struct ra_reg_group *g = &core.groups[i];
@@ -172,6 +174,8 @@ int ra_cli_register(int argc, char **argv)
 		cJSON_AddNumberToObject(o, "azimuth_sd_deg", g->azimuth_sd / DEG);
 		cJSON_AddNumberToObject(o, "rcs_mean_dbsm", g->rcs_mean);
 		cJSON_AddNumberToObject(o, "rcs_sd_db", g->rcs_sd);
+		if (g->rcs_shift_db != 0)
+			cJSON_AddNumberToObject(o, "rcs_floor_shift_db", g->rcs_shift_db);
 		cJSON_AddNumberToObject(o, "correspondence", g->corr_index);
 		cJSON *gj = cJSON_CreateObject();
 		for (int k = 0; k < RA_NPAIR_REJECT; k++)

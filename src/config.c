@@ -274,9 +274,22 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 		double az = c->reg.azimuth_max_rad / DEG, rcs = isfinite(c->reg.rcs_min_dbsm) ? c->reg.rcs_min_dbsm : -100;
 		const struct key k[] = {{"sensor_id", &sid, 0, 7, 1}, {"azimuth_window_deg", &az, 1, 90, 1},
 					{"rcs_min_dbsm", &rcs, -100, 50, 1}};
-		static const char *const x[] = {"layout", NULL};
+		static const char *const x[] = {"layout", "detection_floor_dbsm", NULL};
 		if ((rc = object(j, "radar", k, 3, x, err, len)))
 			goto out;
+		const cJSON *fl = cJSON_GetObjectItemCaseSensitive(j, "detection_floor_dbsm");
+		if (fl && cJSON_IsString(fl) && !strcmp(fl->valuestring, "auto")) {
+			c->reg.rcs_floor_mode = RA_RCS_FLOOR_AUTO;
+		} else if (fl && cJSON_IsString(fl) && !strcmp(fl->valuestring, "off")) {
+			c->reg.rcs_floor_mode = RA_RCS_FLOOR_OFF;
+		} else if (fl && cJSON_IsNumber(fl) && fl->valuedouble >= -100 && fl->valuedouble <= 50) {
+			c->reg.rcs_floor_mode = RA_RCS_FLOOR_FIXED;
+			c->reg.rcs_floor_dbsm = fl->valuedouble;
+		} else if (fl) {
+			snprintf(err, len, "radar.detection_floor_dbsm: expected \"auto\", \"off\" or a number in [-100, 50]");
+			rc = -EINVAL;
+			goto out;
+		}
 		c->radar_sensor_id = (unsigned)sid;
 		c->reg.azimuth_max_rad = az * DEG;
 		c->reg.rcs_min_dbsm = rcs <= -100 ? -INFINITY : rcs;

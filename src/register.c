@@ -42,6 +42,8 @@ void ra_reg_opts_default(struct ra_reg_opts *o)
 	o->max_range_sd_m = 0.15;
 	o->max_azimuth_sd_rad = 2.0 * DEG;
 	o->max_rcs_sd_db = 3.0;
+	o->rcs_floor_mode = RA_RCS_FLOOR_AUTO;
+	o->rcs_floor_dbsm = NAN;
 }
 
 int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_corr *out, size_t cap,
@@ -56,6 +58,7 @@ int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_c
 	r->cap_out = cap;
 	r->groups = groups;
 	r->cap_groups = gcap;
+	r->rcs_min_seen = INFINITY;
 	return 0;
 }
 
@@ -246,6 +249,8 @@ void ra_reg_cycle(struct ra_registrar *r, const struct ra_radar_cycle *c)
 		p->r[p->n] = (float)d->v[RA_F_RANGE];
 		p->az[p->n] = (float)d->v[RA_F_AZIMUTH];
 		p->rcs[p->n] = (d->has & (1u << RA_F_RCS)) ? (float)d->v[RA_F_RCS] : 0.0f;
+		if ((d->has & (1u << RA_F_RCS)) && d->v[RA_F_RCS] < r->rcs_min_seen)
+			r->rcs_min_seen = d->v[RA_F_RCS];
 		p->n++;
 	}
 }
@@ -281,6 +286,23 @@ void ra_reg_finish(struct ra_registrar *r)
 {
 	resolve(r, true);
 	close_group(r);
+	/* what the pairing never sees: below the radar's floor, or below the
+	 * configured RCS threshold */
+	double floor = NAN;
+	if (r->o.rcs_floor_mode == RA_RCS_FLOOR_AUTO)
+		floor = r->rcs_min_seen;
+	else if (r->o.rcs_floor_mode == RA_RCS_FLOOR_FIXED)
+		floor = r->o.rcs_floor_dbsm;
+	if (r->o.rcs_floor_mode != RA_RCS_FLOOR_OFF && isfinite(r->o.rcs_min_dbsm) &&
+	    !(floor >= r->o.rcs_min_dbsm))
+		floor = r->o.rcs_min_dbsm;
+	if (r->o.rcs_floor_mode == RA_RCS_FLOOR_OFF) {
+		memset(&r->floor, 0, sizeof r->floor);
+		r->floor.floor_dbsm = r->floor.sigma_db = NAN;
+		snprintf(r->floor.note, sizeof r->floor.note, "off in the configuration");
+		return;
+	}
+	ra_rcs_floor_correct(r->out, r->n_out, r->groups, r->n_groups, floor, &r->floor);
 }
 
 bool ra_reg_take_accepted(struct ra_registrar *r)

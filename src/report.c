@@ -3,7 +3,9 @@
  * so the report opens offline in any browser. */
 #include "radalign/atomic_file.h"
 #include "radalign/report.h"
+#include "radalign/core.h"
 #include "radalign/model.h"
+#include "radalign/rcs_floor.h"
 #include "radalign/version.h"
 
 #include <cjson/cJSON.h>
@@ -258,6 +260,27 @@ static cJSON *verdict_json(const struct ra_verdict *v)
 	return o;
 }
 
+cJSON *ra_report_rcs_floor_json(const struct ra_rcs_floor_result *f)
+{
+	cJSON *o = cJSON_CreateObject();
+	if (!o)
+		return NULL;
+	if (isfinite(f->floor_dbsm))
+		cJSON_AddNumberToObject(o, "floor_dbsm", f->floor_dbsm);
+	else
+		cJSON_AddNullToObject(o, "floor_dbsm");
+	if (isfinite(f->sigma_db))
+		cJSON_AddNumberToObject(o, "sigma_db", f->sigma_db);
+	else
+		cJSON_AddNullToObject(o, "sigma_db");
+	cJSON_AddNumberToObject(o, "pooled_from", f->pooled);
+	cJSON_AddNumberToObject(o, "corrected", f->corrected);
+	cJSON_AddNumberToObject(o, "max_shift_db", f->max_shift_db);
+	if (f->note[0])
+		cJSON_AddStringToObject(o, "note", f->note);
+	return o;
+}
+
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen)
 {
 	/* the final σ of each parameter: bootstrap when run, else the CRLB of its step */
@@ -314,6 +337,8 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 	cJSON_AddNumberToObject(gd, "spread_deg", r->ground.spread_deg);
 	cJSON_AddItemToObject(root, "ground", gd);
 	cJSON_AddNumberToObject(root, "correspondences", (double)r->n);
+	if (r->core)
+		cJSON_AddItemToObject(root, "rcs_floor", ra_report_rcs_floor_json(&r->core->reg.floor));
 	char *js = cJSON_Print(root);
 	cJSON_Delete(root);
 	if (!js) {

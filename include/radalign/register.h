@@ -20,6 +20,7 @@
 #include "radalign/corr.h"
 #include "radalign/lidar_target.h"
 #include "radalign/radar.h"
+#include "radalign/rcs_floor.h"
 #include "radalign/rotation.h"
 
 struct ra_reg_opts {
@@ -35,6 +36,11 @@ struct ra_reg_opts {
 	double max_range_sd_m;      /* group spread thresholds (0.15 m, 2°, 3 dB) */
 	double max_azimuth_sd_rad;
 	double max_rcs_sd_db;
+	/* The radar's detection floor, for the RCS of rests near it
+	 * (rcs_floor.h): AUTO takes the weakest return the radar reports in
+	 * the session, FIXED rcs_floor_dbsm, OFF leaves the means as seen. */
+	enum { RA_RCS_FLOOR_AUTO, RA_RCS_FLOOR_FIXED, RA_RCS_FLOOR_OFF } rcs_floor_mode;
+	double rcs_floor_dbsm;
 };
 
 void ra_reg_opts_default(struct ra_reg_opts *o);
@@ -67,6 +73,7 @@ struct ra_reg_group {
 	unsigned fixes, pairs, cycles;
 	double position[3];              /* mean reflector, 3D-sensor frame */
 	double range_mean, range_sd, azimuth_mean, azimuth_sd, rcs_mean, rcs_sd;
+	double rcs_shift_db;             /* its RCS moved by this for the detection floor */
 	int corr_index;                  /* its correspondence, or -1 */
 	unsigned rejects[RA_NPAIR_REJECT];
 };
@@ -108,6 +115,8 @@ struct ra_registrar {
 	double s_r, s_r2, s_a, s_a2, s_c, s_c2;
 	double last_found_t;
 	bool just_accepted;
+	double rcs_min_seen;             /* the weakest return reported (dBsm) */
+	struct ra_rcs_floor_result floor; /* set by ra_reg_finish */
 	struct ra_reg_stats stats;
 };
 
@@ -117,7 +126,8 @@ int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_c
 /* Feed in time order. A fix for every revolution, found or not. */
 void ra_reg_fix(struct ra_registrar *r, double t, const struct ra_lidar_target_fix *fix);
 void ra_reg_cycle(struct ra_registrar *r, const struct ra_radar_cycle *c);
-/* End of the session: resolve what is pending and close the open group. */
+/* End of the session: resolve what is pending, close the open group, and
+ * correct the RCS of rests near the detection floor (r->floor says how). */
 void ra_reg_finish(struct ra_registrar *r);
 /* True (once) when the last call accepted a group. */
 bool ra_reg_take_accepted(struct ra_registrar *r);

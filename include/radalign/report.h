@@ -30,6 +30,14 @@ struct ra_check_result {
 	const struct ra_core *core;
 };
 
+struct cJSON;
+struct ra_rcs_floor_result;
+
+/* How the RCS was corrected for the radar's detection floor, as a JSON
+ * object (registration.json's and report.json's `rcs_floor`); NULL when
+ * out of memory. */
+struct cJSON *ra_report_rcs_floor_json(const struct ra_rcs_floor_result *f);
+
 /* Both files into dir, each written atomically. -errno and err. */
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
 

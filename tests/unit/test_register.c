@@ -109,6 +109,15 @@ int main(void)
 	       "%zu correspondences; %.1f ms mean, %.1f ms max to find the target\n", np, visible, yielded, accepted, wrong,
 	       core.reg.n_out, core.stats.find_ms_sum / (core.stats.revolutions ? core.stats.revolutions : 1),
 	       core.stats.find_ms_max);
+	/* the detection floor: the weakest return the radar reported, the
+	 * simulated radar's threshold (to its 0.5 dB quantisation) */
+	printf("detection floor %.2f dBsm (simulated %.2f), RCS sigma %.3f dB pooled from %u rests, %u rests corrected\n",
+	       core.reg.floor.floor_dbsm, s.detect_threshold_dbsm, core.reg.floor.sigma_db, core.reg.floor.pooled,
+	       core.reg.floor.corrected);
+	CHECK(core.reg.floor.floor_dbsm >= s.detect_threshold_dbsm - 0.25 &&
+		      core.reg.floor.floor_dbsm <= s.detect_threshold_dbsm + 0.5,
+	      "floor %.2f", core.reg.floor.floor_dbsm);
+	CHECK(fabs(core.reg.floor.sigma_db - s.rcs_sigma_db) < 0.15, "pooled RCS sigma %.3f", core.reg.floor.sigma_db);
 	CHECK(visible >= 8, "poses seen by both: %u", visible);
 	CHECK(yielded >= 0.95 * visible, "%u of %u visible rest poses accepted", yielded, visible);
 	CHECK(wrong <= 0.01 * accepted, "%u of %u groups paired the wrong detection", wrong, accepted);
@@ -168,13 +177,26 @@ int main(void)
 		     {"{\"calibration\": {\"initial\": {\"theta_z\": 400}}}", "calibration.initial.theta_z: 400 is out of range"},
 		     {"{\"registration\": {\"gate_m\": \"wide\"}}", "registration.gate_m: expected a number"},
 		     {"{\"target\": {\"pattern_cols\": 30}}", "does not fit"},
-		     {"{\"lidar\": {\"model\": \"hdl64\"}}", "lidar.model: expected"}};
+		     {"{\"lidar\": {\"model\": \"hdl64\"}}", "lidar.model: expected"},
+		     {"{\"radar\": {\"detection_floor_dbsm\": \"low\"}}", "radar.detection_floor_dbsm: expected"},
+		     {"{\"radar\": {\"detection_floor_dbsm\": 90}}", "radar.detection_floor_dbsm: expected"}};
 	for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
 		struct ra_config c;
 		ra_config_default(&c);
 		err[0] = 0;
 		CHECK(ra_config_parse(cases[i].json, &c, err, sizeof err) == -EINVAL, "config case %zu refused", i);
 		CHECK(strstr(err, cases[i].want) != NULL, "config case %zu: '%s' lacks '%s'", i, err, cases[i].want);
+	}
+	{
+		struct ra_config c;
+		ra_config_default(&c);
+		CHECK(c.reg.rcs_floor_mode == RA_RCS_FLOOR_AUTO, "the floor is automatic by default");
+		CHECK(ra_config_parse("{\"radar\": {\"detection_floor_dbsm\": -3.5}}", &c, err, sizeof err) == 0 &&
+			      c.reg.rcs_floor_mode == RA_RCS_FLOOR_FIXED && c.reg.rcs_floor_dbsm == -3.5,
+		      "a fixed floor: %s", err);
+		CHECK(ra_config_parse("{\"radar\": {\"detection_floor_dbsm\": \"off\"}}", &c, err, sizeof err) == 0 &&
+			      c.reg.rcs_floor_mode == RA_RCS_FLOOR_OFF,
+		      "the floor off: %s", err);
 	}
 	ra_core_free(&core);
 	cJSON_Delete(truth);
