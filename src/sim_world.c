@@ -135,8 +135,18 @@ void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state 
 		double td = t - n * per, R = 3.0, w = s->drive_speed_mps / R, a = w * td;
 		double x = 5.0 + R * sin(a), y = -R * cos(a) + 0.0;
 		double yaw = a; /* tangent of the circle */
-		double pitch = s->drive_pitch_deg * sin(2 * M_PI * td / s->drive_period_s) - s->slope_deg * cos(yaw);
-		double roll = s->drive_roll_deg * sin(2 * M_PI * td / (1.37 * s->drive_period_s)) + s->slope_deg * sin(yaw);
+		/* lying on the plane z = tan(slope)·x: the vehicle's z axis, Rz(yaw)·Ry(pitch)·Rx(roll)·e_z
+		 * = Rz(yaw)·(sin(pitch)·cos(roll), −sin(roll), cos(pitch)·cos(roll)), must be the
+		 * plane's normal n = (−sin(slope), 0, cos(slope)), i.e. Rz(−yaw)·n =
+		 * (−sin(slope)·cos(yaw), sin(slope)·sin(yaw), cos(slope)). So roll =
+		 * −asin(sin(slope)·sin(yaw)) and pitch = atan2(−sin(slope)·cos(yaw), cos(slope)):
+		 * ≈ −slope·sin(yaw) and −slope·cos(yaw). Heading +y (yaw 90°) the left side (−x) is
+		 * downhill: roll −slope, the left side down. The rocking is added on top. */
+		double sl = s->slope_deg * DEG;
+		double pitch = s->drive_pitch_deg * sin(2 * M_PI * td / s->drive_period_s) +
+			       atan2(-sin(sl) * cos(yaw), cos(sl)) / DEG;
+		double roll = s->drive_roll_deg * sin(2 * M_PI * td / (1.37 * s->drive_period_s)) -
+			      asin(sin(sl) * sin(yaw)) / DEG;
 		struct ra_mount m = {{x, y, ra_sim_ground_z(s, x, y)}, roll, pitch, yaw / DEG};
 		ra_mount_pose(&m, &st->vehicle);
 		st->phase = RA_SIM_DRIVE;

@@ -8,7 +8,8 @@ Five small simulated sessions with fixed seeds and fixed true pitch/roll: two in
 true angle beyond 2 deg must FAIL) and a loose error bound (|error| <= 3 sigma + 0.15
 deg, pitch and roll). Then the bad sessions, none of which may PASS, each with its
 reason: no drive after the target poses, a drive on a slope, too few target poses, a
-radar that never sees the target.
+radar that never sees the target. A plane slope is level ground to the vehicle driving on
+it, so that session must also be measured as well as a level one.
 
 usage: test_stats.py BUILD_DIR        (ends "N passed, N failed"; exit 1 on a failure)
 """
@@ -38,11 +39,13 @@ GOOD = [
 BAD = [
     # the session ends 0.5 s after the last pose: no revolution left for the ground
     ("no-drive", 1.5, 0.3, 611, dict(drive_s=0.0), [], "ground"),
-    # the whole yard (and so the drive) on an 8 deg slope, the radar pitched 1.6 deg. On a plane
-    # slope the vehicle-relative ground is level and a FAIL is right; the simulator's drive
-    # (src/sim_world.c) rolls the vehicle by +slope*sin(yaw) where lying on the plane needs
-    # -slope*sin(yaw), so today the vehicle tilts up to twice the slope against the ground it
-    # sees and the roll comes out wrong with a large sigma. Either way: never a PASS.
+    # the whole yard (and so the drive) on an 8 deg slope, the radar pitched 1.6 deg. The vehicle
+    # lies on the plane at every heading (src/sim_world.c), so the ground is level in the vehicle
+    # frame: the check must measure the truth as on level ground (checked below: a verdict, never
+    # a PASS, the errors within the good sessions' bound and the ground's share of them small).
+    # Before the simulator's roll sign was fixed the vehicle tilted up to 16 deg against the plane
+    # it drove on and the robust average took every revolution (its 3-MAD limit grew with the
+    # spread): roll came out 2.4 deg wrong.
     ("slope", 1.6, 0.4, 612, {}, [("ground.slope_deg", 8.0)], None),
     # 2 x 2 poses: fewer than the 7 radalign check needs
     ("few-poses", 0.2, 0.1, 613, dict(heights=2, positions=2, drive_s=10.0), [], "target poses"),
@@ -118,6 +121,20 @@ def main():
         print("%-10s %s" % (name, fmt(row)))
         check(row.get("status") not in ("PASS", "SIM_ERROR", None), "%s: %s" % (name, fmt(row)))
         check(row.get("exit") == 1, "%s: exit status %s, want 1 (no PASS)" % (name, row.get("exit")))
+        if name == "slope":
+            # a plane slope is level ground to the vehicle: a verdict measured as on the flat
+            check("pitch" in row, "slope: no verdict: %s" % fmt(row))
+        if name == "slope" and "pitch" in row:
+            for a in ("pitch", "roll"):
+                lim = 3 * row[a + "_sigma"] + 0.15
+                check(abs(row[a + "_err"]) <= lim, "slope: %s error %+.3f beyond 3 sigma + 0.15 = %.3f" % (
+                    a, row[a + "_err"], lim))
+                # the true calibration with the measured ground normal: the ground's own error
+                check(abs(row[a + "_err_ground"]) <= 0.1, "slope: the ground alone puts %s %+.3f deg off" % (
+                    a, row[a + "_err_ground"]))
+            check(row["ground_outliers"] <= 0.1 * (row["ground_used"] + row["ground_outliers"]),
+                  "slope: %d of %d revolutions left out of the ground average" % (
+                      row["ground_outliers"], row["ground_used"] + row["ground_outliers"]))
         if "pitch" in row:
             # a verdict: it must keep the rules against the truth and say why
             b = bs.band(row["true_pitch"], row["true_roll"])

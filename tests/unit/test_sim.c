@@ -245,6 +245,35 @@ static void test_lidar_truth(void)
 	cJSON_Delete(truth);
 }
 
+/* Driving on a slope the vehicle lies on the plane at every heading: its z
+ * axis is the plane's normal (the rocking switched off), so the ground the
+ * LiDAR sees is level in the vehicle frame. */
+static void test_slope_drive(void)
+{
+	struct ra_scenario s;
+	ra_scenario_default(&s);
+	s.slope_deg = 8.0;
+	s.drive_pitch_deg = s.drive_roll_deg = 0.0;
+	double sl = s.slope_deg * DEG, n[3] = {-sin(sl), 0.0, cos(sl)};
+	double t0 = ra_sim_duration(&s) - s.drive_s, worst = 0.0, worst_t = t0;
+	unsigned drive = 0;
+	for (double t = t0 + 0.05; t < ra_sim_duration(&s); t += 0.1) {
+		struct ra_sim_state st;
+		ra_sim_state_at(&s, t, &st);
+		if (st.phase != RA_SIM_DRIVE)
+			continue;
+		drive++;
+		const double *R = st.vehicle.R;
+		double c = R[2] * n[0] + R[5] * n[1] + R[8] * n[2];
+		double a = acos(fmin(1.0, c)) / DEG;
+		if (a > worst)
+			worst = a, worst_t = t;
+	}
+	CHECK(drive > 100, "%u drive states", drive);
+	/* the old roll sign tilted the vehicle by up to twice the slope (16 deg) */
+	CHECK(worst < 1e-6, "on an 8 deg slope the vehicle tilts %.3g deg from the ground at t = %.1f", worst, worst_t);
+}
+
 /* The bundled scenario is the built-in default written out. */
 static void test_bundled(void)
 {
@@ -266,6 +295,7 @@ int main(void)
 {
 	test_errors();
 	test_bundled();
+	test_slope_drive();
 	test_determinism();
 	test_radar_truth();
 	test_lidar_truth();
