@@ -75,6 +75,18 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 		}
 		ra_bootstrap(r->corr, r->n, &o, &r->s1, &r->s2, opt->bootstrap, opt->seed, mult, r->samples, &r->boot);
+		r->boot_all = r->boot;
+		/* runs degrees away from the rest (resamples that lost the poses pinning an
+		 * angle) would set the σ of the verdict: left out by a stated rule, counted */
+		r->boot_rejected = calloc(opt->bootstrap, 1);
+		double *scratch = calloc(opt->bootstrap, sizeof(double));
+		if (!r->boot_rejected || !scratch) {
+			free(scratch);
+			snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
+			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+		}
+		ra_bootstrap_reject(r->samples, RA_BOOT_OUTLIER_K, r->boot_rejected, scratch, &r->boot);
+		free(scratch);
 	}
 	if (r->boot.used > 10) {
 		memcpy(r->cov6, r->boot.cov6, sizeof r->cov6);
@@ -110,6 +122,10 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 		return fail(why, RA_CHECK_NO_GROUND, -ENODATA);
 	}
 	ra_misalign_compute(r->ground.n, r->ground.cov, r->calib, r->cov6, &r->mis);
+	if (r->boot_all.used > 10)
+		ra_misalign_compute(r->ground.n, r->ground.cov, r->calib, r->boot_all.cov6, &r->mis_all);
+	else
+		r->mis_all = r->mis;
 	ra_verdict_decide(&r->mis, opt->tolerance_deg, opt->k_sigma, &r->verdict);
 	if (r->man_rc == 0 && r->n) {
 		ra_misalign_compute(r->ground.n, r->ground.cov, r->man.calib, NULL, &r->mis_man);
@@ -122,4 +138,6 @@ void ra_check_result_free(struct ra_check_result *r)
 {
 	free(r->samples);
 	r->samples = NULL;
+	free(r->boot_rejected);
+	r->boot_rejected = NULL;
 }

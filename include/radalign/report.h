@@ -19,12 +19,15 @@ struct ra_check_result {
 	struct ra_fim f1, f2;
 	enum ra_ident id1;
 	char ident_msg[512];
-	struct ra_bootstrap_result boot;
+	struct ra_bootstrap_result boot;     /* the runs kept (ra_bootstrap_reject) */
+	struct ra_bootstrap_result boot_all; /* every converged run, outliers included */
 	double *samples;           /* boot.runs × RA_BOOT_SAMPLE_LEN, or NULL */
+	unsigned char *boot_rejected; /* boot.runs flags: an outlier left out, or NULL */
 	double calib[RA_NCALIB], cov6[36];
 	struct ra_ground_result ground;
 	int ground_rc;
 	struct ra_misalign mis, mis_man;
+	struct ra_misalign mis_all; /* mis with boot_all's covariance (what the outliers would do) */
 	struct ra_verdict verdict, verdict_man;
 	double drive_from;
 	const struct ra_core *core;

@@ -368,6 +368,29 @@ static void test_bootstrap(void)
 	      a.step1[RA_TY].var, a.step2[RA_S2_TY].var);
 	CHECK(a.cov6[4 * 6 + 4] == a.step2[RA_S2_TY].var || fabs(a.cov6[4 * 6 + 4] / a.step2[RA_S2_TY].var - 1) < 1e-9,
 	      "cov6 uses step 2 for theta_y");
+
+	/* the outlier rule: on these well-behaved runs it keeps every run and the
+	 * same statistics; one run moved far away is rejected, and only that one */
+	struct ra_bootstrap_result e = a;
+	unsigned char rej[50];
+	double scratch[50];
+	CHECK(ra_bootstrap_reject(samples, RA_BOOT_OUTLIER_K, rej, scratch, &e) == 0 && e.used == a.used &&
+	      e.rejected == 0, "no outlier among %u runs: %u rejected", a.used, e.rejected);
+	CHECK(fabs(e.cov6[4 * 6 + 4] / a.cov6[4 * 6 + 4] - 1) < 1e-9 && fabs(e.step1[RA_TZ].var / a.step1[RA_TZ].var - 1) < 1e-9,
+	      "the same statistics when nothing is rejected");
+	unsigned far = 0;
+	while (isnan(samples[far * RA_BOOT_SAMPLE_LEN + RA_TZ]))
+		far++;
+	samples[far * RA_BOOT_SAMPLE_LEN + RA_NCALIB + RA_S2_TY] += 3.0 * DEG;
+	e = a;
+	CHECK(ra_bootstrap_reject(samples, RA_BOOT_OUTLIER_K, rej, scratch, &e) == 1 && rej[far] == 1 &&
+	      e.used == a.used - 1 && e.rejected == 1, "the moved run rejected: %u", e.rejected);
+	for (unsigned i = 0; i < 50; i++)
+		if (i != far && rej[i])
+			CHECK(0, "run %u rejected as well", i);
+	/* and the σ it would have inflated stays near the original */
+	CHECK(fabs(sqrt(e.cov6[4 * 6 + 4] / a.cov6[4 * 6 + 4]) - 1) < 0.2, "theta_y sigma %g vs %g without the outlier",
+	      sqrt(e.cov6[4 * 6 + 4]), sqrt(a.cov6[4 * 6 + 4]));
 }
 
 static void test_baselines(void)
