@@ -17,6 +17,10 @@
 
 #define DEG (M_PI / 180.0)
 
+/* the rule of ra_bootstrap_reject, as the report states it */
+#define BOOT_RULE "a converged run is rejected when any of its six final parameters lies more than outlier_k " \
+		  "robust sigma (1.4826 x the median absolute deviation over the converged runs) from their median"
+
 struct buf {
 	char *p;
 	size_t n, cap;
@@ -55,6 +59,7 @@ static void out(struct buf *b, const char *fmt, ...)
 #define ML 50
 #define MB 36
 #define MR 28 /* right margin: the last x tick label is centred on the axis end */
+#define MT 34 /* top margin: the title, and a line for the values beyond the range */
 
 struct series {
 	const double *x, *y;
@@ -65,14 +70,14 @@ struct series {
 static void axes(struct buf *b, const char *title, const char *xl, const char *yl, double x0, double x1, double y0,
 		 double y1)
 {
-	out(b, "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' viewBox='0 0 %d %d'>"
+	out(b, "<figure><svg xmlns='http://www.w3.org/2000/svg' class='plot' width='%d' height='%d' viewBox='0 0 %d %d'>"
 	       "<rect width='100%%' height='100%%' fill='white'/>"
 	       "<text x='%d' y='14' font-size='13' font-family='sans-serif'>%s</text>"
 	       "<line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/><line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/>",
-	    W, H, W, H, ML, title, ML, H - MB, W - MR, H - MB, ML, 20, ML, H - MB);
+	    W, H, W, H, ML, title, ML, H - MB, W - MR, H - MB, ML, MT, ML, H - MB);
 	for (int i = 0; i <= 4; i++) {
 		double xv = x0 + (x1 - x0) * i / 4, yv = y0 + (y1 - y0) * i / 4;
-		int px = ML + (W - MR - ML) * i / 4, py = H - MB - (H - MB - 20) * i / 4;
+		int px = ML + (W - MR - ML) * i / 4, py = H - MB - (H - MB - MT) * i / 4;
 		out(b, "<text x='%d' y='%d' font-size='10' text-anchor='middle' font-family='sans-serif'>%.3g</text>", px,
 		    H - MB + 13, xv);
 		out(b, "<text x='%d' y='%d' font-size='10' text-anchor='end' font-family='sans-serif'>%.3g</text>", ML - 3, py + 3,
@@ -85,7 +90,7 @@ static void axes(struct buf *b, const char *title, const char *xl, const char *y
 }
 
 static double sx(double v, double x0, double x1) { return ML + (W - MR - ML) * (v - x0) / (x1 - x0); }
-static double sy(double v, double y0, double y1) { return H - MB - (H - MB - 20) * (v - y0) / (y1 - y0); }
+static double sy(double v, double y0, double y1) { return H - MB - (H - MB - MT) * (v - y0) / (y1 - y0); }
 
 static void range_of(const double *v, size_t n, double *lo, double *hi)
 {
@@ -99,40 +104,112 @@ static void range_of(const double *v, size_t n, double *lo, double *hi)
 		*lo -= 0.5, *hi += 0.5;
 }
 
-/* Overlaid histograms of several value sets on one axis. */
-static void histogram(struct buf *b, const char *title, const char *xl, const struct series *s, int ns, int bins)
+static int cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return x < y ? -1 : x > y;
+}
+
+/* The range a histogram is drawn over: the median ± HIST_K robust σ (1.4826 ×
+ * the median absolute deviation) of the finite values, within their min and
+ * max, so one run degrees away does not squeeze the rest into a bar or two;
+ * what falls outside is counted at the edges. tmp: n doubles. */
+#define HIST_K 5.0
+static void robust_range(const double *v, size_t n, double *tmp, double *lo, double *hi)
+{
+	size_t m = 0;
+	range_of(v, n, lo, hi);
+	for (size_t i = 0; i < n; i++)
+		if (isfinite(v[i]))
+			tmp[m++] = v[i];
+	if (m < 4)
+		return;
+	qsort(tmp, m, sizeof *tmp, cmp_double);
+	double med = tmp[m / 2];
+	for (size_t i = 0; i < m; i++)
+		tmp[i] = fabs(tmp[i] - med);
+	qsort(tmp, m, sizeof *tmp, cmp_double);
+	double r = HIST_K * 1.4826 * tmp[m / 2];
+	if (!(r > 0))
+		return;
+	*lo = fmax(*lo, med - r);
+	*hi = fmin(*hi, med + r);
+	if (*hi - *lo < 1e-12)
+		range_of(v, n, lo, hi);
+}
+
+/* Histograms of several value sets on one axis, the bars of a bin side by
+ * side (not drawn over each other). robust: over robust_range of all the
+ * values, those beyond it counted at the edges ("1 run below -0.60 deg");
+ * what names one value ("run"), unit follows a number at the edges. */
+static void histogram(struct buf *b, const char *title, const char *xl, const struct series *s, int ns, int bins,
+		      bool robust, const char *what, const char *unit)
 {
 	double lo = INFINITY, hi = -INFINITY;
+	size_t total = 0;
 	for (int k = 0; k < ns; k++) {
 		double a, c;
 		range_of(s[k].x, s[k].n, &a, &c);
 		lo = fmin(lo, a), hi = fmax(hi, c);
+		total += s[k].n;
+	}
+	if (robust && total) {
+		/* all sets together, so they share the axis */
+		double *all = malloc(sizeof(double) * total * 2);
+		if (all) {
+			size_t m = 0;
+			for (int k = 0; k < ns; k++)
+				for (size_t i = 0; i < s[k].n; i++)
+					all[m++] = s[k].x[i];
+			robust_range(all, m, all + total, &lo, &hi);
+			free(all);
+		}
 	}
 	int cnt[8][64] = {{0}}, top = 1;
+	unsigned below = 0, above = 0;
+	bins = bins > 64 ? 64 : bins;
 	for (int k = 0; k < ns && k < 8; k++)
 		for (size_t i = 0; i < s[k].n; i++) {
-			if (!isfinite(s[k].x[i]))
+			double v = s[k].x[i];
+			if (!isfinite(v))
 				continue;
-			int j = (int)((s[k].x[i] - lo) / (hi - lo) * bins);
+			if (v < lo) {
+				below++;
+				continue;
+			}
+			if (v > hi) {
+				above++;
+				continue;
+			}
+			int j = (int)((v - lo) / (hi - lo) * bins);
 			j = j < 0 ? 0 : j >= bins ? bins - 1 : j;
 			if (++cnt[k][j] > top)
 				top = cnt[k][j];
 		}
 	top = (top + 3) / 4 * 4; /* four whole-number ticks */
 	axes(b, title, xl, "count", lo, hi, 0, top);
-	for (int k = 0; k < ns && k < 8; k++) {
+	int nk = ns < 8 ? ns : 8;
+	for (int k = 0; k < nk; k++) {
 		for (int j = 0; j < bins; j++) {
 			if (!cnt[k][j])
 				continue;
 			double x = sx(lo + (hi - lo) * j / bins, lo, hi), x2 = sx(lo + (hi - lo) * (j + 1) / bins, lo, hi);
-			double y = sy(cnt[k][j], 0, top);
-			out(b, "<rect x='%.1f' y='%.1f' width='%.1f' height='%.1f' fill='%s' fill-opacity='0.45'/>", x, y,
-			    x2 - x, (H - MB) - y, s[k].color);
+			double w = (x2 - x) / nk, y = sy(cnt[k][j], 0, top);
+			out(b, "<rect x='%.1f' y='%.1f' width='%.1f' height='%.1f' fill='%s' fill-opacity='0.8'/>", x + w * k, y,
+			    w, (H - MB) - y, s[k].color);
 		}
-		out(b, "<text x='%d' y='%d' font-size='11' fill='%s' font-family='sans-serif'>%s</text>", W - 150, 30 + 14 * k,
-		    s[k].color, s[k].label);
+		out(b, "<text x='%d' y='%d' font-size='11' fill='%s' font-family='sans-serif' text-anchor='end'>%s</text>",
+		    W - MR, MT + 12 + 14 * k, s[k].color, s[k].label);
 	}
-	out(b, "</svg>\n");
+	if (below)
+		out(b, "<text class='beyond' data-side='below' data-count='%u' x='%d' y='%d' font-size='10' "
+		       "font-family='sans-serif'>&#9664; %u %s%s below %.3g%s</text>",
+		    below, ML, MT - 6, below, what, below == 1 ? "" : "s", lo, unit);
+	if (above)
+		out(b, "<text class='beyond' data-side='above' data-count='%u' x='%d' y='%d' font-size='10' "
+		       "font-family='sans-serif' text-anchor='end'>%u %s%s beyond %.3g%s &#9654;</text>",
+		    above, W - MR, MT - 6, above, what, above == 1 ? "" : "s", hi, unit);
+	out(b, "</svg></figure>\n");
 }
 
 /* A blue-to-red ramp for a value in [0, 1]. */
@@ -180,14 +257,15 @@ static void scatter2(struct buf *b, const char *title, const char *xl, const cha
 			out(b, "<circle cx='%.1f' cy='%.1f' r='2.4' fill='%s' fill-opacity='0.8'/>", sx(s[k].x[i], x0, x1),
 			    sy(s[k].y[i], y0, y1), col);
 		}
-		out(b, "<text x='%d' y='%d' font-size='11' fill='%s' font-family='sans-serif'>%s</text>", W - 160, 30 + 14 * k,
-		    s[k].color, s[k].label);
+		out(b, "<text x='%d' y='%d' font-size='11' fill='%s' font-family='sans-serif' text-anchor='end'>%s</text>",
+		    W - MR, MT + 12 + 14 * k, s[k].color, s[k].label);
 	}
 	if (color_by) {
 		char lo_c[8], hi_c[8];
 		ramp(0, lo_c), ramp(1, hi_c);
-		out(b, "<text x='%d' y='44' font-size='10' font-family='sans-serif'><tspan fill='%s'>&#9679; %.1f</tspan> "
-		       "<tspan fill='%s'>&#9679; %.1f dBm&#178;</tspan></text>", W - 160, lo_c, c0, hi_c, c1);
+		out(b, "<text x='%d' y='%d' font-size='10' font-family='sans-serif' text-anchor='end'><tspan fill='%s'>&#9679; "
+		       "%.1f</tspan> <tspan fill='%s'>&#9679; %.1f dBm&#178;</tspan></text>", W - MR, MT + 12 + 14 * ns, lo_c, c0,
+		    hi_c, c1);
 	}
 	/* curves c2·x² + c0, in the series' colours */
 	for (int k = 0; k < ncurves && k < ns; k++) {
@@ -199,7 +277,7 @@ static void scatter2(struct buf *b, const char *title, const char *xl, const cha
 		}
 		out(b, "'/>");
 	}
-	out(b, "</svg>\n");
+	out(b, "</svg></figure>\n");
 }
 
 static void scatter(struct buf *b, const char *title, const char *xl, const char *yl, const struct series *s, int ns,
@@ -258,6 +336,89 @@ static cJSON *verdict_json(const struct ra_verdict *v)
 	return o;
 }
 
+static const char *verdict_colour(enum ra_verdict_status st)
+{
+	return st == RA_VERDICT_PASS ? "#1a7f37" : st == RA_VERDICT_FAIL ? "#cf222e" : "#9a6700";
+}
+
+/* One row of the verdict's table: pitch and roll with σ, and the verdict. */
+static void method_row(struct buf *b, const char *id, const char *name, const struct ra_verdict *v, const char *mark)
+{
+	out(b, "<tr data-method='%s'><th>%s</th><td>%+.2f&deg; &plusmn; %.2f&deg;%s</td><td>%+.2f&deg; &plusmn; "
+	       "%.2f&deg;%s</td><td style='color:%s;font-weight:bold'>%s</td></tr>",
+	    id, name, v->pitch_deg, v->pitch_sigma_deg, mark, v->roll_deg, v->roll_sigma_deg, mark,
+	    verdict_colour(v->status), ra_verdict_name(v->status));
+}
+
+/* A parameter of a FIM in HTML ("&theta;y") and its unit scale. */
+static const char *fim_param_html(const struct ra_fim *f, unsigned k, double *scale, const char **unit)
+{
+	static const char *const html[RA_NCALIB] = {"p_x", "p_y", "p_z", "&theta;z", "&theta;y", "&theta;x", "&Delta;r"};
+	unsigned q = f->index[k];
+	bool angle = q >= RA_TZ && q <= RA_TX;
+	*scale = angle ? 1 / DEG : 1;
+	*unit = angle ? "&deg;" : q == RA_FULL_C0 ? " dBm&sup2;" : q == RA_FULL_C2 ? " dBm&sup2;/deg&sup2;" : " m";
+	return q < RA_NCALIB ? html[q] : q == RA_FULL_C0 ? "c0" : "c2";
+}
+
+/* The step-2 CRLB σ of calibration parameter q, or NaN when step 2 does not refine it. */
+static double step2_sigma(const struct ra_fim *f2, unsigned q)
+{
+	for (unsigned k = 0; k < f2->n_params; k++)
+		if (f2->index[k] == q)
+			return f2->crlb_sigma[k];
+	return NAN;
+}
+
+/* Poorly observed: a step-1 CRLB σ of at least POOR_FRACTION of the limit
+ * ra_ident_verdict uses (0.25 m, 5°: so 0.025 m, 0.5°), or, rank-deficient,
+ * a share of the null space (as the verdict's message names them). */
+#define POOR_FRACTION 0.1
+#define LIMIT_M 0.25
+#define LIMIT_DEG 5.0
+static bool poorly_observed(const struct ra_fim *f, unsigned k, double *fraction)
+{
+	unsigned q = f->index[k];
+	bool angle = q >= RA_TZ && q <= RA_TX;
+	double s = f->crlb_sigma[k];
+	*fraction = angle ? s / DEG / LIMIT_DEG : s / LIMIT_M;
+	if (f->rank < f->n_params)
+		return f->null_weight[k] > 0.05;
+	return !isfinite(s) || *fraction >= POOR_FRACTION;
+}
+
+/* The identifiability verdict, near the top: rank, condition and the
+ * parameters the data observe poorly, with their CRLB σ before and after
+ * step 2. */
+static void ident_box(struct buf *b, const struct ra_check_result *r)
+{
+	const struct ra_fim *f = &r->f1;
+	const char *cls = r->id1 == RA_IDENT_OK ? "identifiable" : r->id1 == RA_IDENT_WEAK ? "weak" : "none";
+	out(b, "<div class='box fim fim-%s' id='fim'><p><b class='t'>Identifiability: %s</b> &mdash; step-1 FIM rank "
+	       "<span class='rank'>%u</span> of %u, condition number <span class='cond'>%.3g</span>",
+	    cls, ra_ident_name(r->id1), f->rank, f->n_params, f->condition);
+	if (r->f2.n_params)
+		out(b, "; step 2 (RCS): rank %u of %u, condition number %.3g", r->f2.rank, r->f2.n_params, r->f2.condition);
+	out(b, ".</p><p>Poorly observed by step 1 (%s):",
+	    f->rank < f->n_params ? "in the FIM's null space" : "CRLB &sigma; of at least 0.025 m or 0.5&deg;");
+	unsigned listed = 0;
+	for (unsigned k = 0; k < f->n_params; k++) {
+		double frac, sc;
+		if (!poorly_observed(f, k, &frac))
+			continue;
+		const char *unit, *name = fim_param_html(f, k, &sc, &unit);
+		double s2 = step2_sigma(&r->f2, f->index[k]);
+		out(b, "%s <span class='poor'>%s</span> (&sigma; %.3g%s", listed ? "," : "", name, f->crlb_sigma[k] * sc, unit);
+		if (isfinite(s2))
+			out(b, ", %.3g%s after step 2", s2 * sc, unit);
+		out(b, ")");
+		listed++;
+	}
+	if (!listed)
+		out(b, " none");
+	out(b, ".</p><p>%s</p></div>\n", r->ident_msg);
+}
+
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen)
 {
 	/* the final σ of each parameter: bootstrap when run, else the CRLB of its step */
@@ -298,10 +459,46 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 	cJSON_AddStringToObject(idn, "message", r->ident_msg);
 	cJSON_AddNumberToObject(idn, "rank", r->f1.rank);
 	cJSON_AddNumberToObject(idn, "condition_number", isfinite(r->f1.condition) ? r->f1.condition : -1);
+	cJSON_AddNumberToObject(idn, "n_params", r->f1.n_params);
+	/* the step-1 parameters ident_box calls poorly observed */
+	cJSON *poor = cJSON_AddArrayToObject(idn, "poorly_observed");
+	for (unsigned k = 0; k < r->f1.n_params; k++) {
+		double frac;
+		if (!poorly_observed(&r->f1, k, &frac))
+			continue;
+		cJSON *p = cJSON_CreateObject();
+		unsigned q = r->f1.index[k];
+		double sc = q >= RA_TZ && q <= RA_TX ? 1 / DEG : 1, s2 = step2_sigma(&r->f2, q);
+		cJSON_AddStringToObject(p, "parameter", ra_fim_param_name(&r->f1, k));
+		if (isfinite(r->f1.crlb_sigma[k]))
+			cJSON_AddNumberToObject(p, "crlb_sigma", r->f1.crlb_sigma[k] * sc);
+		if (isfinite(s2))
+			cJSON_AddNumberToObject(p, "crlb_sigma_step2", s2 * sc);
+		cJSON_AddStringToObject(p, "unit", sc != 1 ? "deg" : "m");
+		cJSON_AddItemToArray(poor, p);
+	}
+	cJSON *id2 = cJSON_CreateObject();
+	cJSON_AddNumberToObject(id2, "rank", r->f2.rank);
+	cJSON_AddNumberToObject(id2, "n_params", r->f2.n_params);
+	cJSON_AddNumberToObject(id2, "condition_number", isfinite(r->f2.condition) ? r->f2.condition : -1);
+	cJSON_AddItemToObject(idn, "step2", id2);
 	cJSON_AddItemToObject(root, "identifiability", idn);
 	cJSON *bt = cJSON_CreateObject();
 	cJSON_AddNumberToObject(bt, "runs", r->boot.runs);
 	cJSON_AddNumberToObject(bt, "used", r->boot.used);
+	cJSON_AddNumberToObject(bt, "failed", r->boot.failed);
+	cJSON_AddNumberToObject(bt, "rejected", r->boot.rejected);
+	cJSON_AddNumberToObject(bt, "outlier_k", RA_BOOT_OUTLIER_K);
+	cJSON_AddStringToObject(bt, "outlier_rule", BOOT_RULE);
+	cJSON *rj = cJSON_AddArrayToObject(bt, "rejected_runs");
+	for (unsigned i = 0; r->boot_rejected && i < r->boot.runs; i++)
+		if (r->boot_rejected[i])
+			cJSON_AddItemToArray(rj, cJSON_CreateNumber(i));
+	/* what the verdict's σ would have been with the rejected runs kept */
+	cJSON *wo = cJSON_CreateObject();
+	cJSON_AddNumberToObject(wo, "pitch_sigma_deg", r->mis_all.pitch_sigma / DEG);
+	cJSON_AddNumberToObject(wo, "roll_sigma_deg", r->mis_all.roll_sigma / DEG);
+	cJSON_AddItemToObject(bt, "with_rejected", wo);
 	cJSON_AddItemToObject(root, "bootstrap", bt);
 	cJSON *gd = cJSON_CreateObject();
 	cJSON_AddNumberToObject(gd, "revolutions", r->ground.total);
@@ -328,22 +525,43 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 	/* the HTML */
 	struct buf b = {0};
 	const struct ra_verdict *v = &r->verdict;
-	const char *col = v->status == RA_VERDICT_PASS ? "#1a7f37" : v->status == RA_VERDICT_FAIL ? "#cf222e" : "#9a6700";
 	out(&b, "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>radalign report</title>"
-		"<style>body{font-family:sans-serif;max-width:900px;margin:2em auto;color:#222}"
+		"<style>body{font-family:sans-serif;max-width:900px;margin:2em auto;padding:0 1em;color:#222}"
 		"table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
-		"th{background:#f3f3f3}.v{font-size:2em;font-weight:bold;color:%s}svg{margin:4px}</style></head><body>\n",
-	    col);
-	out(&b, "<h1>Radar alignment check</h1><p class='v'>%s</p>", ra_verdict_name(v->status));
+		"th{background:#f3f3f3}.v{font-size:2em;font-weight:bold;color:%s;margin:0.2em 0}"
+		".box{border:1px solid #ccc;border-left:6px solid #888;padding:0.4em 1em;margin:1em 0}"
+		".box p{margin:0.4em 0}.verdict{border-left-color:%s}"
+		".fim-identifiable{border-left-color:#1a7f37}.fim-weak{border-left-color:#9a6700}"
+		".fim-none{border-left-color:#cf222e}.fim b.t{font-size:1.15em}"
+		".note{color:#555;font-size:small}#methods th{text-align:left}"
+		".figs{display:flex;flex-wrap:wrap;gap:12px}.figs figure{margin:0;flex:1 1 360px;max-width:420px;min-width:0}"
+		"svg.plot{display:block;width:100%%;max-width:420px;height:auto}"
+		".beyond{fill:#8a4b00}</style></head><body>\n",
+	    verdict_colour(v->status), verdict_colour(v->status));
+	out(&b, "<h1>Radar alignment check</h1>");
+
+	/* the verdict, with the MAN baseline's beside it */
+	out(&b, "<div class='box verdict' id='verdict'><p class='v'>%s</p>", ra_verdict_name(v->status));
 	out(&b, "<p>Pitch <b>%+.2f&deg; &plusmn; %.2f&deg;</b>, roll <b>%+.2f&deg; &plusmn; %.2f&deg;</b> against a tolerance "
-		"of &plusmn;%.1f&deg; (decided at %.0f&sigma;). %s.</p><p>Correction: %s.</p>",
+		"of &plusmn;%.1f&deg; (decided at %.0f&sigma;). %s</p><p>Correction: %s.</p>",
 	    v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, v->tolerance_deg, v->k_sigma, v->advice,
 	    v->correction);
+	out(&b, "<table id='methods'><tr><th>method</th><th>pitch</th><th>roll</th><th>verdict</th></tr>");
+	method_row(&b, "rcs", "RCS method (this check)", v, "");
 	if (r->man_rc == 0)
-		out(&b, "<p>MAN baseline (RCS-maximum correspondences at zero elevation): pitch %+.2f&deg;, roll %+.2f&deg; "
-			"&mdash; %s.</p>", r->verdict_man.pitch_deg, r->verdict_man.roll_deg, ra_verdict_name(r->verdict_man.status));
-	out(&b, "<h2>Calibration (LiDAR in the radar frame)</h2><table><tr><th></th><th>step 1</th><th>&sigma; (CRLB)</th>"
-		"<th>step 2</th><th>&sigma; (CRLB)</th><th>final</th><th>&sigma; (%s)</th></tr>",
+		method_row(&b, "man", "MAN baseline", &r->verdict_man, "*");
+	else
+		out(&b, "<tr data-method='man'><th>MAN baseline</th><td colspan='3'>not run: fewer than 3 correspondences at "
+			"the RCS maximum</td></tr>");
+	out(&b, "</table><p class='note'>MAN baseline: the paper's 2D comparison, only the correspondences near the RCS "
+		"maximum, put at zero elevation, six parameters point to point.%s</p></div>\n",
+	    r->man_rc == 0 ? " * Its &sigma; is the ground's alone: the MAN calibration's own uncertainty is not "
+			     "estimated, so its verdict is more confident than it should be." : "");
+
+	ident_box(&b, r);
+
+	out(&b, "<h2>Calibration (LiDAR in the radar frame)</h2><table id='calibration'><tr><th></th><th>step 1</th>"
+		"<th>&sigma; (CRLB)</th><th>step 2</th><th>&sigma; (CRLB)</th><th>final</th><th>&sigma; (%s)</th></tr>",
 	    r->boot.used ? "bootstrap" : "CRLB");
 	static const char *const names[6] = {"p_x [m]", "p_y [m]", "p_z [m]", "&theta;z [&deg;]", "&theta;y [&deg;]",
 					     "&theta;x [&deg;]"};
@@ -358,7 +576,14 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 		out(&b, "<td>%.4f</td><td>%.4f</td></tr>", r->calib[k] * sc, sig[k] * sc);
 	}
 	out(&b, "</table><p>RCS curve after step 2: %.2f dBm&sup2; %+.4f dBm&sup2;/deg&sup2; &middot; &psi;&sup2;. "
-		"%zu correspondences. Identifiability: %s</p>", r->s2.curve[0], r->s2.curve[1], r->n, r->ident_msg);
+		"%zu correspondences.</p>", r->s2.curve[0], r->s2.curve[1], r->n);
+	if (r->boot.runs)
+		out(&b, "<p id='bootstrap'>Bootstrap: %u runs, %u used for the &sigma;; %u did not converge, %u rejected as "
+			"outliers (a run with any of its six final parameters more than %.0f robust &sigma; from the median of "
+			"the runs; robust &sigma; = 1.4826 &times; the median absolute deviation). With the rejected runs kept "
+			"the verdict's &sigma; would be pitch %.2f&deg;, roll %.2f&deg;.</p>",
+		    r->boot.runs, r->boot.used, r->boot.failed, r->boot.rejected, RA_BOOT_OUTLIER_K,
+		    r->mis_all.pitch_sigma / DEG, r->mis_all.roll_sigma / DEG);
 	out(&b, "<p>Ground: %u of %u drive revolutions used (%u outliers, %u with too little ground), spread %.2f&deg;.</p>",
 	    r->ground.used, r->ground.total, r->ground.outliers, r->ground.low_share, r->ground.spread_deg);
 
@@ -384,10 +609,10 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 		rcs[i] = r->corr[i].rcs_dbsm;
 	}
 	if (e1) {
-		out(&b, "<h2>Figures</h2>");
+		out(&b, "<h2>Figures</h2><div class='figs'>");
 		struct series h[3] = {{e1, NULL, n, "#1f77b4", "step 1"}, {e2, NULL, n, "#d62728", "step 2"},
 				      {e3, NULL, n, "#2ca02c", "2D baseline"}};
-		histogram(&b, "Reprojection error", "error [m]", h, 3, 20);
+		histogram(&b, "Reprojection error", "error [m]", h, 3, 20, true, "correspondence", " m");
 		struct series sc[2] = {{el1, rcs, n, "#1f77b4", "after step 1"}, {el2, rcs, n, "#d62728", "after step 2"}};
 		/* after step 1: the curve fitted to the step-1 elevations; after step 2: the one step 2 estimated */
 		double curves[4] = {0, 0, r->s2.curve[0], r->s2.curve[1]};
@@ -407,12 +632,13 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 			}
 			if (ty1) {
 				struct series bs[1] = {{ty1, NULL, m, "#1f77b4", "theta_y, step 1"}};
-				histogram(&b, "Bootstrap: theta_y after step 1", "theta_y [deg]", bs, 1, 30);
+				histogram(&b, "Bootstrap: theta_y after step 1", "theta_y [deg]", bs, 1, 30, true, "run", "&#176;");
 				struct series bs2[1] = {{ty2, NULL, m, "#d62728", "theta_y, step 2"}};
-				histogram(&b, "Bootstrap: theta_y after step 2", "theta_y [deg]", bs2, 1, 30);
+				histogram(&b, "Bootstrap: theta_y after step 2", "theta_y [deg]", bs2, 1, 30, true, "run", "&#176;");
 			}
 			free(ty1);
 		}
+		out(&b, "</div>");
 	}
 	free(e1);
 	out(&b, "<p style='color:#666;font-size:small'>radalign %s &middot; %s &middot; %s</p></body></html>\n", RA_VERSION,

@@ -331,7 +331,10 @@ DOM_JS = r"""
   const text = e => e ? e.textContent.replace(/\s+/g, ' ').trim() : null;
   const v = document.querySelector('.v');
   const ps = [...document.querySelectorAll('p')].map(text);
-  const table = document.querySelector('table');
+  const table = document.querySelector('table#calibration');
+  const vb = document.querySelector('#verdict'), fim = document.querySelector('#fim');
+  const methods = [...document.querySelectorAll('#verdict table#methods tr[data-method]')].map(r =>
+    ({method: r.dataset.method, cells: [...r.cells].map(text)}));
   const svgs = [...document.querySelectorAll('svg')].map(s => {
     const r = s.getBoundingClientRect();
     // text sticking out of its plot (clipped there), rotated labels included
@@ -343,6 +346,7 @@ DOM_JS = r"""
             rects: s.querySelectorAll('rect').length, circles: s.querySelectorAll('circle').length,
             polylines: [...s.querySelectorAll('polyline')].map(p => p.points.numberOfItems),
             legends: [...s.querySelectorAll('text[fill]')].map(t => [text(t), t.getAttribute('fill')]),
+            beyond: [...s.querySelectorAll('text.beyond')].map(t => [t.dataset.side, +t.dataset.count]),
             clipped_text: out};
   });
   return {title: document.title, h1: text(document.querySelector('h1')),
@@ -350,6 +354,11 @@ DOM_JS = r"""
           verdict_size: v ? parseFloat(getComputedStyle(v).fontSize) : 0,
           h2: [...document.querySelectorAll('h2')].map(text), paragraphs: ps,
           rows: table ? [...table.rows].map(r => [...r.cells].map(text)) : [],
+          verdict_in_block: !!(vb && v && vb.contains(v)), methods,
+          fim: fim ? {text: text(fim), visible: vis(fim), top: fim.getBoundingClientRect().top + scrollY,
+                      rank: text(fim.querySelector('.rank')), cond: text(fim.querySelector('.cond')),
+                      poor: [...fim.querySelectorAll('.poor')].map(text)} : null,
+          calib_top: table ? table.getBoundingClientRect().top + scrollY : null,
           svgs, scripts: document.scripts.length, body_text_len: document.body ? document.body.innerText.length : 0,
           doc_width: document.documentElement.scrollWidth, view_width: innerWidth};
 })()
@@ -366,6 +375,51 @@ EXTERNAL = re.compile(r"""(?:\b(?:src|href|xlink:href|action|poster|srcset|data)
 def rgb_of(css):
     m = re.match(r"rgba?\((\d+),\s*(\d+),\s*(\d+)", css or "")
     return tuple(int(g) for g in m.groups()) if m else None
+
+
+def overlaps(a, b):
+    """Two boxes [x0, y0, x1, y1] share an area (touching edges do not count)."""
+    return min(a[2], b[2]) - max(a[0], b[0]) > 0.5 and min(a[3], b[3]) - max(a[1], b[1]) > 0.5
+
+
+def layout_problems(svgs, d):
+    """What is wrong with the figures' layout: overlapping figures, figures
+    outside the window, a page wider than the window."""
+    bad = ["overlap: %s / %s" % (a["title"], b["title"]) for i, a in enumerate(svgs) for b in svgs[i + 1:]
+           if overlaps(a["box"], b["box"])]
+    bad += ["outside the window: %s" % s["title"] for s in svgs
+            if s["box"][2] > d["view_width"] + 0.5 or s["box"][0] < -0.5]
+    if d["doc_width"] > d["view_width"]:
+        bad.append("page %d px wide" % d["doc_width"])
+    return bad
+
+
+def layout_ok(svgs, d, width):
+    bad = layout_problems(svgs, d)
+    check(not bad, "layout at %d px: %s" % (width, bad))
+
+
+LAYOUT_WIDTHS = (1280, 800, 600)
+
+
+def check_layout(br, html, keep):
+    """The figures at other window widths: none overlapping, none cut off."""
+    global VIEW_W
+    saved = VIEW_W
+    try:
+        for w in LAYOUT_WIDTHS:
+            VIEW_W = w
+            seen = open_page(br, html, DOM_JS, full_page=bool(keep))
+            d = seen["dom"]
+            check(len(d["svgs"]) == len(FIGURES), "at %d px: %d figures" % (w, len(d["svgs"])))
+            layout_ok(d["svgs"], d, w)
+            rows = sorted({round(s["box"][1]) for s in d["svgs"]})
+            print("layout at %d px: %d figures in %d rows" % (w, len(d["svgs"]), len(rows)))
+            if keep:
+                os.makedirs(keep, exist_ok=True)
+                open(os.path.join(keep, "page-%d.png" % w), "wb").write(seen["page_png"])
+    finally:
+        VIEW_W = saved
 
 
 def check_report(br, html, rep, keep):
@@ -399,16 +453,35 @@ def check_report(br, html, rep, keep):
                                                            v["roll_sigma_deg"])
         check(line in text, "pitch and roll with σ %r not in the page" % line)
         check(v["correction"] in text, "correction %r not in the page" % v["correction"])
-        m = rep.get("verdict_man_baseline")
-        check(m and ("MAN baseline" in text and "pitch %+.2f°, roll %+.2f° — %s" % (m["pitch_deg"], m["roll_deg"], m["status"])
-                     in text), "MAN baseline verdict not shown as in report.json (%s)" % m)
-        check(rep["identifiability"]["message"] in text, "identifiability message %r not in the page"
-              % rep["identifiability"]["message"])
+        # the MAN baseline in the verdict's own block, a row beside the RCS method's
+        rows_m = {r["method"]: r["cells"] for r in d["methods"]}
+        check(d["verdict_in_block"], "the verdict is not inside the #verdict block")
+        for key, name, vv in (("rcs", "RCS method", v), ("man", "MAN baseline", rep.get("verdict_man_baseline"))):
+            want_cells = vv and ["%+.2f° ± %.2f°" % (vv["pitch_deg"], vv["pitch_sigma_deg"]),
+                                 "%+.2f° ± %.2f°" % (vv["roll_deg"], vv["roll_sigma_deg"]), vv["status"]]
+            got = rows_m.get(key)
+            check(got and want_cells and got[0].startswith(name) and [c.rstrip("*") for c in got[1:]] == want_cells,
+                  "%s row in the verdict's table %s, want %s" % (name, got, want_cells))
+        idn = rep["identifiability"]
+        f = d["fim"]
+        check(f and f["visible"], "no visible #fim box")
+        if f:
+            check(f["rank"] == str(idn["rank"]) and f["cond"] == "%.3g" % idn["condition_number"]
+                  and idn["verdict"] in f["text"] and idn["message"] in f["text"],
+                  "FIM box %r against report.json %s" % (f["text"], idn))
+            want_poor = [p["parameter"].replace("theta_", "θ") for p in idn.get("poorly_observed", [])]
+            check(f["poor"] == want_poor, "FIM box names %s poorly observed, report.json %s" % (f["poor"], want_poor))
+            # near the top: above the calibration table, within the first screen
+            check(d["calib_top"] is not None and f["top"] < d["calib_top"] and f["top"] < VIEW_H,
+                  "FIM box at %s px, calibration table at %s" % (f["top"], d["calib_top"]))
+        b = rep["bootstrap"]
+        check(b["used"] + b.get("failed", 0) + b.get("rejected", 0) == b["runs"]
+              and len(b.get("rejected_runs", [])) == b.get("rejected"), "bootstrap counts: %s" % b)
     else:
         check(re.search(r"Pitch [+-]\d+\.\d\d° ± \d+\.\d\d°, roll [+-]\d+\.\d\d° ± \d+\.\d\d°", text),
               "pitch and roll with σ not in the page")
-        check("MAN baseline" in text, "MAN baseline not in the page")
-        check("Identifiability:" in text, "identifiability not in the page")
+        check(any(r["method"] == "man" for r in d["methods"]), "MAN baseline not in the verdict's table")
+        check(d["fim"] and d["fim"]["visible"] and "Identifiability:" in d["fim"]["text"], "no identifiability box")
     check(any(h.startswith("Calibration") for h in d["h2"]) and "Figures" in d["h2"], "sections: %s" % d["h2"])
     rows = d["rows"]
     check(len(rows) == 7 and all(len(r) == 7 for r in rows) and rows[0][1:] == [
@@ -443,8 +516,13 @@ def check_report(br, html, rep, keep):
         if f in by:
             check(by[f]["rects"] > 3, "%s: %d bars" % (f, by[f]["rects"]))
     for s in svgs:
-        if s["clipped_text"]:
-            print("note: text outside its plot %r: %s" % (s["title"], s["clipped_text"]))
+        check(not s["clipped_text"], "text outside its plot %r: %s" % (s["title"], s["clipped_text"]))
+    if rep and rep["bootstrap"].get("rejected"):
+        # a rejected run is degrees away: the histograms are drawn without it and count it at an edge
+        n_beyond = max(sum(c for _, c in by[f]["beyond"]) for f in FIGURES[3:] if f in by)
+        check(n_beyond >= 1, "%d bootstrap runs rejected, none counted beyond a histogram's range"
+              % rep["bootstrap"]["rejected"])
+    layout_ok(svgs, d, VIEW_W)
 
     # the viewport screenshot
     try:
@@ -511,6 +589,9 @@ def controls(br, html, tmp):
     caught("external", [u for u in s["requests"] if u == "http://radalign.invalid/x.png"], "an external image")
     caught("external-static", EXTERNAL.findall(open(os.path.join(tmp, "external.html")).read()),
            "an external image (in the HTML)")
+    s = variant("overlap", "<style>.figs figure{margin-top:-150px}</style>")
+    s = open_page(br, os.path.join(tmp, "overlap.html"), DOM_JS)
+    caught("overlap", layout_problems(s["dom"]["svgs"], s["dom"]), "figures drawn over each other")
     s = variant("blank", "<style>body{visibility:hidden}</style>")
     n, ncol, share = paint_stats(png_decode(s["viewport_png"]))
     caught("blank", ["%d colours, %.1f%% not white" % (ncol, 100 * share)] if ncol <= 50 or share <= 0.02 else [],
@@ -575,6 +656,7 @@ def main():
         try:
             print("browser: %s" % br.version.get("product"))
             check_report(br, html, rep, keep)
+            check_layout(br, html, keep)
             if report_made:
                 controls(br, html, tmp)
         except (TimeoutError, EOFError, RuntimeError, OSError) as e:
