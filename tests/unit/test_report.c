@@ -1,0 +1,140 @@
+/* report.html's bootstrap histograms over a robust range: one run degrees
+ * away from the rest is counted at the edge ("1 run below …"), not drawn,
+ * so the axis keeps the spread of the other runs; and report.json counts the
+ * rejected runs. The report is written from a hand-made check result. */
+#include "harness.h"
+#include "simcorr.h"
+
+#include "radalign/report.h"
+#include "radalign/rng.h"
+
+#include <cjson/cJSON.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define DEG (M_PI / 180.0)
+#define RUNS 60
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	if (!f)
+		return NULL;
+	fseek(f, 0, SEEK_END);
+	long n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	char *b = malloc((size_t)n + 1);
+	if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
+		free(b);
+		b = NULL;
+	}
+	fclose(f);
+	if (b)
+		b[n] = 0;
+	return b;
+}
+
+/* The first x tick label of the plot titled title (the lower end of its axis). */
+static double first_tick(const char *html, const char *title, const char **svg_end, const char **svg)
+{
+	const char *p = strstr(html, title);
+	*svg = p;
+	*svg_end = p ? strstr(p, "</svg>") : NULL;
+	if (!p)
+		return NAN;
+	const char *t = strstr(p, "text-anchor='middle' font-family='sans-serif'>");
+	return t ? atof(strchr(t, '>') + 1) : NAN;
+}
+
+int main(void)
+{
+	enum { N = 40 };
+	static struct ra_corr c[N];
+	struct sim_opts so;
+	struct ra_rng rng;
+	sim_default(&so);
+	so.range_sigma = 0.02;
+	so.az_sigma_deg = 0.2;
+	so.rcs_sigma = 0.5;
+	ra_rng_seed(&rng, 3);
+	sim_generate(&so, &rng, c, N);
+
+	static struct ra_check_result r;
+	struct ra_calib_options o;
+	ra_calib_options_default(&o);
+	r.config = "test.json", r.can = "radar.log", r.lidar = "lidar.pcap";
+	r.corr = c, r.n = N;
+	CHECK(ra_step1_solve(c, N, NULL, &o, so.truth, &r.s1) == 0, "step 1");
+	CHECK(ra_step2_solve(c, N, NULL, &o, &r.s1, &r.s2) == 0, "step 2");
+	ra_final_calibration(&r.s1, &r.s2, r.calib);
+	r.b2d = r.s1;
+	r.man_rc = -1;
+
+	/* the runs: θy within ±0.3° of the estimate, one at −3° (a degenerate resample) */
+	r.samples = calloc(RUNS * RA_BOOT_SAMPLE_LEN, sizeof(double));
+	r.boot_rejected = calloc(RUNS, 1);
+	double scratch[RUNS];
+	CHECK(r.samples && r.boot_rejected, "memory");
+	if (!r.samples || !r.boot_rejected)
+		return t_finish();
+	for (unsigned i = 0; i < RUNS; i++) {
+		double *row = r.samples + i * RA_BOOT_SAMPLE_LEN;
+		memcpy(row, r.s1.calib, sizeof(double) * RA_NCALIB);
+		row[RA_NCALIB + RA_S2_PZ] = r.s2.calib[RA_PZ] + 0.001 * ra_rng_normal(&rng);
+		row[RA_NCALIB + RA_S2_TY] = r.s2.calib[RA_TY] + 0.1 * DEG * ra_rng_normal(&rng);
+		row[RA_NCALIB + RA_S2_TX] = r.s2.calib[RA_TX] + 0.1 * DEG * ra_rng_normal(&rng);
+		row[RA_NCALIB + RA_S2_C0] = r.s2.curve[0];
+		row[RA_NCALIB + RA_S2_C2] = r.s2.curve[1];
+		for (unsigned k = 0; k < 6; k++)
+			if (k != RA_PZ && k != RA_TY && k != RA_TX)
+				row[k] += (k < 3 ? 0.001 : 0.05 * DEG) * ra_rng_normal(&rng);
+	}
+	double ty = r.s2.calib[RA_TY];
+	r.samples[7 * RA_BOOT_SAMPLE_LEN + RA_NCALIB + RA_S2_TY] = ty - 3.0 * DEG;
+	r.boot.runs = RUNS;
+	r.boot.used = RUNS;
+	r.boot.step2[RA_S2_TY].mean = ty; /* a two-step bootstrap */
+	CHECK(ra_bootstrap_reject(r.samples, RA_BOOT_OUTLIER_K, r.boot_rejected, scratch, &r.boot) == 1 &&
+	      r.boot_rejected[7], "the run at -3 deg rejected: %u", r.boot.rejected);
+	memcpy(r.cov6, r.boot.cov6, sizeof r.cov6);
+
+	char dir[] = "/tmp/radalign-test-report-XXXXXX", err[256] = "", path[300];
+	CHECK(mkdtemp(dir) != NULL, "temporary directory");
+	CHECK(ra_report_write(&r, dir, err, sizeof err) == 0, "report written: %s", err);
+	snprintf(path, sizeof path, "%s/report.html", dir);
+	char *html = slurp(path);
+	CHECK(html != NULL, "report.html read");
+	if (html) {
+		const char *svg, *end;
+		double lo = first_tick(html, "Bootstrap: theta_y after step 2", &end, &svg);
+		/* the axis starts within the spread of the runs, not at the outlier */
+		CHECK(isfinite(lo) && lo > ty / DEG - 1.0, "the step-2 histogram starts at %g deg (theta_y %.3f, outlier %.3f)",
+		      lo, ty / DEG, ty / DEG - 3.0);
+		const char *below = svg ? strstr(svg, "data-side='below' data-count='1'") : NULL;
+		CHECK(below && below < end && strstr(below, "1 run below"), "the outlier counted at the lower edge");
+		/* and the step-1 histogram, without an outlier, shows everything */
+		const char *svg1, *end1;
+		first_tick(html, "Bootstrap: theta_y after step 1", &end1, &svg1);
+		const char *b1 = svg1 ? strstr(svg1, "class='beyond'") : NULL;
+		CHECK(svg1 && (!b1 || b1 > end1), "nothing beyond the step-1 histogram's range");
+		CHECK(strstr(html, "id='fim'") && strstr(html, "id='methods'"), "the FIM box and the methods table");
+		free(html);
+	}
+	snprintf(path, sizeof path, "%s/report.json", dir);
+	char *js = slurp(path);
+	cJSON *root = js ? cJSON_Parse(js) : NULL;
+	cJSON *bt = root ? cJSON_GetObjectItem(root, "bootstrap") : NULL;
+	cJSON *rr = bt ? cJSON_GetObjectItem(bt, "rejected_runs") : NULL;
+	CHECK(bt && cJSON_GetObjectItem(bt, "rejected")->valuedouble == 1 && cJSON_GetArraySize(rr) == 1 &&
+	      cJSON_GetArrayItem(rr, 0)->valuedouble == 7 && cJSON_GetObjectItem(bt, "used")->valuedouble == RUNS - 1,
+	      "report.json: bootstrap rejected 1 (run 7), used %d", RUNS - 1);
+	cJSON_Delete(root);
+	free(js);
+	snprintf(path, sizeof path, "rm -rf %s", dir);
+	if (system(path))
+		fprintf(stderr, "could not remove %s\n", dir);
+	free(r.samples);
+	free(r.boot_rejected);
+	return t_finish();
+}
