@@ -84,7 +84,8 @@ static void close_group(struct ra_registrar *r)
 	}
 	if (g->fixes < r->o.min_fixes) {
 		g->status = RA_GROUP_MOVING;
-		snprintf(g->reason, sizeof g->reason, "at rest for only %u revolutions: the target was moving", g->fixes);
+		snprintf(g->reason, sizeof g->reason, "at rest for only %u %s: the target was moving", g->fixes,
+			 r->o.sensor == RA_SENSOR_CAMERA ? "frames" : "revolutions");
 	} else if (g->pairs < r->o.min_pairs) {
 		g->status = RA_GROUP_TOO_FEW_PAIRS;
 		unsigned worst = 0;
@@ -113,7 +114,7 @@ static void close_group(struct ra_registrar *r)
 			c->azimuth_var = fmax(g->azimuth_sd * g->azimuth_sd, 1e-5) / n;
 			c->rcs_var = fmax(g->rcs_sd * g->rcs_sd, 1e-2) / n;
 			memcpy(c->x, g->position, sizeof c->x);
-			c->sensor = RA_SENSOR_LIDAR;
+			c->sensor = r->o.sensor;
 			g->corr_index = (int)r->n_out++;
 		}
 		r->stats.accepted++;

@@ -1,6 +1,8 @@
-/* Correspondence registration (paper section 2.2), streaming: LiDAR target
- * fixes (one per revolution) and radar cycles, fed in time order, become
- * rest groups and then averaged correspondences for the estimator.
+/* Correspondence registration (paper section 2.2), streaming: target fixes
+ * of one 3D sensor (a LiDAR revolution or a camera frame each) and radar
+ * cycles, fed in time order, become rest groups and then averaged
+ * correspondences for the estimator. A camera's fixes come in the same
+ * struct (ra_lidar_target_fix: status, reflector, covariance).
  *
  * Pairing: a radar cycle takes the LiDAR fix nearest in time within a
  * window; the reflector is mapped into the radar frame with the rough
@@ -35,6 +37,7 @@ struct ra_reg_opts {
 	double max_range_sd_m;      /* group spread thresholds (0.15 m, 2°, 3 dB) */
 	double max_azimuth_sd_rad;
 	double max_rcs_sd_db;
+	enum ra_sensor sensor;      /* whose fixes: the correspondences carry it (RA_SENSOR_LIDAR) */
 };
 
 void ra_reg_opts_default(struct ra_reg_opts *o);
