@@ -25,6 +25,7 @@ void ra_config_default(struct ra_config *c)
 	ra_reg_opts_default(&c->reg);
 	ra_lidar_target_opts_default(&c->lidar_target);
 	ra_guidance_opts_default(&c->guidance);
+	ra_camera_target_opts_default(&c->camera.target);
 	struct ra_daemon_config *d = &c->daemon;
 	strcpy(d->can_interface, "can0");
 	d->lidar_port = 2368;
@@ -256,6 +257,16 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 	return 0;
 }
 
+/* A rough calibration object: metres and degrees in, metres and radians kept. */
+static int initial(const cJSON *j, const char *path, double *p, char *err, size_t len)
+{
+	const struct key k[] = {{"p_x", &p[RA_PX], -20, 20, 1},       {"p_y", &p[RA_PY], -20, 20, 1},
+				{"p_z", &p[RA_PZ], -20, 20, 1},       {"theta_z", &p[RA_TZ], -180, 180, DEG},
+				{"theta_y", &p[RA_TY], -90, 90, DEG}, {"theta_x", &p[RA_TX], -180, 180, DEG},
+				{"range_offset", &p[RA_DR], -2, 2, 1}};
+	return object(j, path, k, 7, NULL, err, len);
+}
+
 int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len)
 {
 	int rc = 0;
@@ -265,7 +276,7 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 		return -EINVAL;
 	}
 	static const char *const top[] = {"radar", "lidar", "target", "calibration", "registration", "guidance",
-					  "lidar_target", "daemon", "comment", NULL};
+					  "lidar_target", "camera_target", "daemon", "comment", NULL};
 	if ((rc = object(root, "config", NULL, 0, top, err, len)))
 		goto out;
 	const cJSON *j;
@@ -300,17 +311,17 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 	if ((j = cJSON_GetObjectItemCaseSensitive(root, "target")) && (rc = ra_target_from_json(j, "target", &c->target, err, len)))
 		goto out;
 	if ((j = cJSON_GetObjectItemCaseSensitive(root, "calibration"))) {
-		static const char *const x[] = {"initial", NULL};
+		static const char *const x[] = {"initial", "initial_camera", NULL};
 		if ((rc = object(j, "calibration", NULL, 0, x, err, len)))
 			goto out;
 		const cJSON *i = cJSON_GetObjectItemCaseSensitive(j, "initial");
-		double *p = c->reg.init;
-		const struct key k[] = {{"p_x", &p[RA_PX], -20, 20, 1},        {"p_y", &p[RA_PY], -20, 20, 1},
-					{"p_z", &p[RA_PZ], -20, 20, 1},        {"theta_z", &p[RA_TZ], -180, 180, DEG},
-					{"theta_y", &p[RA_TY], -90, 90, DEG},  {"theta_x", &p[RA_TX], -180, 180, DEG},
-					{"range_offset", &p[RA_DR], -2, 2, 1}};
-		if (i && (rc = object(i, "calibration.initial", k, 7, NULL, err, len)))
+		if (i && (rc = initial(i, "calibration.initial", c->reg.init, err, len)))
 			goto out;
+		if ((i = cJSON_GetObjectItemCaseSensitive(j, "initial_camera"))) {
+			if ((rc = initial(i, "calibration.initial_camera", c->camera.initial, err, len)))
+				goto out;
+			c->camera.have_initial = true;
+		}
 	}
 	if ((j = cJSON_GetObjectItemCaseSensitive(root, "registration"))) {
 		struct ra_reg_opts *o = &c->reg;
@@ -324,10 +335,27 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 					{"max_range_sd_m", &o->max_range_sd_m, 0.001, 5, 1},
 					{"max_azimuth_sd_deg", &o->max_azimuth_sd_rad, 0.01, 30, DEG},
 					{"max_rcs_sd_db", &o->max_rcs_sd_db, 0.01, 30, 1}};
-		if ((rc = object(j, "registration", k, 9, NULL, err, len)))
+		static const char *const x[] = {"camera", NULL};
+		if ((rc = object(j, "registration", k, 9, x, err, len)))
 			goto out;
 		o->min_fixes = (unsigned)mf;
 		o->min_pairs = (unsigned)mp;
+		const cJSON *cam = cJSON_GetObjectItemCaseSensitive(j, "camera");
+		if (cam) {
+			struct ra_camera_config *cc = &c->camera;
+			double cmf = cc->min_fixes;
+			const struct key kc[] = {{"window_s", &cc->window_s, 0.001, 1, 1},
+						 {"lost_s", &cc->lost_s, 0.05, 10, 1},
+						 {"min_fixes", &cmf, 1, 1000, 1}};
+			if ((rc = object(cam, "registration.camera", kc, 3, NULL, err, len)))
+				goto out;
+			if (cmf != floor(cmf)) {
+				snprintf(err, len, "registration.camera.min_fixes: expected a whole number");
+				rc = -EINVAL;
+				goto out;
+			}
+			cc->min_fixes = (unsigned)cmf;
+		}
 	}
 	if ((j = cJSON_GetObjectItemCaseSensitive(root, "lidar_target"))) {
 		struct ra_lidar_target_opts *o = &c->lidar_target;
@@ -339,6 +367,20 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 					{"azimuth_step_deg", &o->azimuth_step_deg, 0.01, 2, 1}};
 		if ((rc = object(j, "lidar_target", k, 6, NULL, err, len)))
 			goto out;
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "camera_target"))) {
+		struct ra_camera_target_opts *o = &c->camera.target;
+		const struct key k[] = {{"min_range_m", &o->min_range_m, 0.05, 100, 1},
+					{"max_range_m", &o->max_range_m, 0.5, 500, 1},
+					{"max_rms_px", &o->max_rms_px, 0.05, 20, 1},
+					{"min_contrast", &o->min_contrast, 0, 255, 1}};
+		if ((rc = object(j, "camera_target", k, 4, NULL, err, len)))
+			goto out;
+		if (o->min_range_m >= o->max_range_m) {
+			snprintf(err, len, "camera_target.min_range_m: must be below max_range_m");
+			rc = -EINVAL;
+			goto out;
+		}
 	}
 	if ((j = cJSON_GetObjectItemCaseSensitive(root, "guidance"))) {
 		struct ra_guidance_opts *o = &c->guidance;

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "radalign/camera_target.h"
 #include "radalign/lidar_target.h"
 #include "radalign/register.h"
 #include "radalign/target.h"
@@ -38,6 +39,17 @@ struct ra_daemon_config {
 	double blink_s;
 };
 
+/* The camera's part ("calibration.initial_camera", "registration.camera"):
+ * used only when a session has camera frames. */
+struct ra_camera_config {
+	bool have_initial;           /* initial was given: a camera needs it */
+	double initial[RA_NCALIB];   /* rough radar ← camera calibration (m, rad) */
+	/* registration timing; 0: from the frame rate (ra_core_camera_init) */
+	double window_s, lost_s;
+	unsigned min_fixes;
+	struct ra_camera_target_opts target;
+};
+
 struct ra_config {
 	char radar_layout[256];   /* a shipped layout name or a layout JSON file */
 	unsigned radar_sensor_id;
@@ -46,6 +58,7 @@ struct ra_config {
 	struct ra_reg_opts reg;   /* reg.init is the rough calibration */
 	struct ra_lidar_target_opts lidar_target;
 	struct ra_guidance_opts guidance;
+	struct ra_camera_config camera;
 	struct ra_daemon_config daemon;
 };
 
