@@ -67,6 +67,13 @@ void ra_core_reset(struct ra_core *c)
 	c->n_ground = 0;
 	memset(&c->stats, 0, sizeof c->stats);
 	ra_reg_init(&c->reg, &c->cfg.reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
+	if (c->camera) {
+		struct ra_reg_opts o = c->cam_reg.o;
+		double dt = c->cam_stats.frame_dt_s;
+		memset(&c->cam_stats, 0, sizeof c->cam_stats);
+		c->cam_stats.frame_dt_s = dt;
+		ra_reg_init(&c->cam_reg, &o, c->cam_corr, RA_CORE_MAX_CORR, c->cam_groups, RA_CORE_MAX_GROUPS);
+	}
 }
 
 int ra_core_open_config(struct ra_core *c, const char *path, struct ra_config *cfg, char *err, size_t len)
@@ -87,6 +94,13 @@ void ra_core_free(struct ra_core *c)
 	free(c->corr);
 	free(c->groups);
 	free(c->ground);
+	free(c->image);
+	free(c->cam_corr);
+	free(c->cam_groups);
+	c->image = NULL;
+	c->cam_corr = NULL;
+	c->cam_groups = NULL;
+	c->camera = false;
 	c->ground = NULL;
 	c->cloud = NULL;
 	c->corr = NULL;
@@ -107,6 +121,8 @@ void ra_core_can(struct ra_core *c, const struct ra_can_frame *f)
 	if (rc == 1) {
 		c->stats.radar_cycles++;
 		ra_reg_cycle(&c->reg, &c->cycle);
+		if (c->camera)
+			ra_reg_cycle(&c->cam_reg, &c->cycle);
 	}
 }
 
@@ -185,7 +201,10 @@ void ra_core_finish(struct ra_core *c)
 	if (ra_radar_flush(&c->radar, &c->cycle) == 1) {
 		c->stats.radar_cycles++;
 		ra_reg_cycle(&c->reg, &c->cycle);
+		if (c->camera)
+			ra_reg_cycle(&c->cam_reg, &c->cycle);
 	}
 	ra_reg_finish(&c->reg);
 	after(c);
+	ra_core_camera_finish(c);
 }

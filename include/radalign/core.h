@@ -1,14 +1,18 @@
-/* The streaming core: radar CAN frames and LiDAR packets in, in time order;
- * decoded cycles and revolutions, the target found in each revolution,
- * pairs, rest groups and correspondences out. `radalign register` feeds it
- * from recordings; the daemon will feed it from the live drivers. All its
- * memory is taken at ra_core_init. */
+/* The streaming core: radar CAN frames, LiDAR packets and (optionally)
+ * camera frames in, in time order; decoded cycles and revolutions, the
+ * target found in each revolution and each frame, pairs, rest groups and
+ * correspondences out: one registrar pairs the radar with the LiDAR,
+ * another (when the camera is on) the radar with the camera, and every
+ * radar cycle goes to both. `radalign register` feeds it from recordings;
+ * the daemon feeds it from the live drivers. All its memory is taken at
+ * ra_core_init (the camera's at ra_core_camera_init). */
 #ifndef RADALIGN_CORE_H
 #define RADALIGN_CORE_H
 
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "radalign/camera_target.h"
 #include "radalign/can_source.h"
 #include "radalign/config.h"
 #include "radalign/lidar_source.h"
@@ -37,6 +41,27 @@ struct ra_core_stats {
 	unsigned long bad_log_lines;
 };
 
+/* What became of a camera frame. */
+enum ra_cam_frame_status {
+	RA_CAM_FOUND = 0,
+	RA_CAM_NOT_FOUND,       /* no pattern in the image */
+	RA_CAM_NOT_BELIEVABLE,  /* a pose, but out of range, a poor fit or facing away */
+	RA_CAM_UNREADABLE,      /* the file is missing or not an image (skipped) */
+	RA_CAM_WRONG_SIZE,      /* not the intrinsics' size (skipped) */
+	RA_CAM_ERROR,           /* the detector failed */
+	RA_CAM_NSTATUS
+};
+
+const char *ra_cam_frame_status_name(enum ra_cam_frame_status s);
+
+struct ra_core_camera_stats {
+	unsigned long frames, found;
+	unsigned long status[RA_CAM_NSTATUS];
+	double detect_ms_sum, detect_ms_max; /* over the frames given to the detector */
+	double frame_dt_s;                   /* the frame period the timing was set for */
+	char last_reason[96];                /* the last miss's reason, for the operator */
+};
+
 struct ra_core {
 	struct ra_config cfg;
 	struct ra_radar_decoder radar;
@@ -53,9 +78,19 @@ struct ra_core {
 	struct ra_ground_obs *ground;
 	size_t n_ground;
 	struct ra_core_stats stats;
+	/* the camera: off until ra_core_camera_init */
+	bool camera;
+	struct ra_camera_intrinsics K;
+	uint8_t *image;                      /* one frame, K.width × K.height, for the file runner */
+	struct ra_registrar cam_reg;
+	struct ra_corr *cam_corr;
+	struct ra_reg_group *cam_groups;
+	struct ra_core_camera_stats cam_stats;
 	bool ground_only;  /* revolutions give the ground plane only (the drive) */
 	/* called after each accepted rest group (may be NULL) */
 	void (*on_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
+	/* the same for the camera's groups (may be NULL) */
+	void (*on_camera_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
 	void *ctx;
 };
 
@@ -65,6 +100,24 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 void ra_core_can(struct ra_core *c, const struct ra_can_frame *f);
 void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p);
 void ra_core_finish(struct ra_core *c);
+
+/* Turn the camera on: its intrinsics and frame period (s) set the second
+ * registrar (radar ← camera with cfg.camera.initial; window_s, lost_s and
+ * min_fixes from cfg.camera, or, where those are 0, scaled from the frame
+ * period as the LiDAR's defaults are for 10 Hz: 0.6 period, 5 periods but at
+ * least 0.5 s, half a second of frames but at least 3). Allocates the image
+ * buffer and the camera's correspondences. -EINVAL (no
+ * calibration.initial_camera, bad intrinsics), -ENOMEM; err says why. */
+int ra_core_camera_init(struct ra_core *c, const struct ra_camera_intrinsics *K, double frame_dt_s, char *err,
+			size_t errlen);
+/* One camera frame at time t (epoch s): the target looked for, the fix to
+ * the camera registrar. gray: width × height, rows stride bytes apart. */
+void ra_core_camera(struct ra_core *c, double t, const uint8_t *gray, unsigned width, unsigned height, size_t stride);
+/* A frame that could not be used (RA_CAM_UNREADABLE, RA_CAM_WRONG_SIZE):
+ * counted with its reason, not given to the registrar. */
+void ra_core_camera_skip(struct ra_core *c, enum ra_cam_frame_status why, const char *reason);
+/* The camera registrar's end of session (ra_core_finish calls it). */
+void ra_core_camera_finish(struct ra_core *c);
 /* Forget the session so far (a new routine), keeping the memory. */
 void ra_core_reset(struct ra_core *c);
 void ra_core_free(struct ra_core *c);
@@ -76,6 +129,15 @@ int ra_core_open_config(struct ra_core *c, const char *path, struct ra_config *c
 /* Run a radar log and a LiDAR pcap through the core, merged by time, then
  * finish it. -errno and err when a file cannot be opened. */
 int ra_core_run_files(struct ra_core *c, const char *can, const char *lidar, char *err, size_t errlen);
+
+/* The same with a camera: lidar may be NULL (no LiDAR), camera a session's
+ * camera directory (intrinsics.json and frames.csv), or a session directory
+ * holding camera/; NULL for none. The camera is turned on with the frame
+ * period of frames.csv (its median step). -errno and err for a file that
+ * cannot be opened or read (frames.csv, intrinsics.json, a broken line);
+ * frames whose image cannot be read are counted and skipped. */
+int ra_core_run_session(struct ra_core *c, const char *can, const char *lidar, const char *camera, char *err,
+			size_t errlen);
 
 /* A layout by shipped name or from a JSON file. */
 int ra_layout_load(const char *spec, struct ra_radar_layout *l, char *err, size_t errlen);
