@@ -118,6 +118,61 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 	return fail(why, RA_CHECK_OK, 0);
 }
 
+int ra_check_camera(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *opt,
+		    struct ra_check_result *r, char *err, size_t errlen)
+{
+	struct ra_camera_result *c = &r->cam;
+	memset(c, 0, sizeof *c);
+	c->present = true;
+	if (!core->camera) {
+		snprintf(c->message, sizeof c->message, "the session has no camera");
+		c->rc = -EINVAL;
+		goto out;
+	}
+	c->corr = core->cam_corr;
+	c->n = core->cam_reg.n_out;
+	if (c->n < opt->min_poses) {
+		snprintf(c->message, sizeof c->message, "only %zu camera poses were registered (at least %u are needed): is "
+			 "the pattern in the camera's view, and calibration.initial_camera close enough?", c->n, opt->min_poses);
+		c->rc = -ENODATA;
+		goto out;
+	}
+	struct ra_calib_options o;
+	ra_calib_options_default(&o);
+	o.weighted = true;
+	o.c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
+	int rc = ra_step1_solve(c->corr, c->n, NULL, &o, cfg->camera.initial, &c->s1);
+	if (!rc)
+		rc = ra_step2_solve(c->corr, c->n, NULL, &o, &c->s1, &c->s2);
+	if (rc || c->s1.status != RA_LM_CONVERGED || c->s2.status != RA_LM_CONVERGED) {
+		snprintf(c->message, sizeof c->message, "the camera calibration did not converge (step 1 %s, step 2 %s)",
+			 ra_lm_status_name(c->s1.status), ra_lm_status_name(c->s2.status));
+		c->rc = -EDOM;
+		goto out;
+	}
+	ra_final_calibration(&c->s1, &c->s2, c->calib);
+	struct ra_fim_options fo;
+	double full[RA_NFULL];
+	ra_fim_options_default(&fo);
+	fo.weighted = true;
+	memcpy(full, c->s1.calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = c->s2.curve[0];
+	full[RA_FULL_C2] = c->s2.curve[1];
+	ra_fim_compute(c->corr, c->n, NULL, full, &fo, &c->f1);
+	c->id1 = ra_ident_verdict(&c->f1, c->corr, c->n, full, NULL, c->ident_msg, sizeof c->ident_msg);
+	memcpy(full, c->s2.calib, sizeof(double) * RA_NCALIB);
+	fo.step = 2;
+	ra_fim_compute(c->corr, c->n, NULL, full, &fo, &c->f2);
+	/* as the final calibration: p_x, p_y, θz from step 1, the rest from step 2 */
+	for (int k = 0; k < 6; k++)
+		c->sigma[k] = c->f1.crlb_sigma[k];
+	c->sigma[RA_PZ] = c->f2.crlb_sigma[0], c->sigma[RA_TY] = c->f2.crlb_sigma[1], c->sigma[RA_TX] = c->f2.crlb_sigma[2];
+out:
+	if (c->rc)
+		snprintf(err, errlen, "camera: %s", c->message);
+	return c->rc;
+}
+
 void ra_check_result_free(struct ra_check_result *r)
 {
 	free(r->samples);

@@ -17,8 +17,10 @@
 #include <sys/stat.h>
 
 static const char check_help[] =
-	"usage: radalign check --config FILE --can radar.log --lidar lidar.pcap --out DIR\n"
+	"usage: radalign check --config FILE --can radar.log --lidar lidar.pcap [--camera DIR] --out DIR\n"
 	"                      [--tolerance DEG] [--bootstrap N] [--seed S] [--drive-from T] [--quiet]\n"
+	"  --camera DIR     also calibrate the camera (DIR: the session or its camera/ directory,\n"
+	"                   with intrinsics.json and frames.csv); the verdict stays the LiDAR's\n"
 	"  --tolerance DEG  mounting tolerance for pitch and roll (default 1)\n"
 	"  --bootstrap N    bootstrap runs for the calibration's uncertainty (default 200; 0: CRLB)\n"
 	"  --drive-from T   ground plane from this time on (epoch s; default: 2 s after the last target pose)\n"
@@ -39,7 +41,7 @@ int ra_cli_check(int argc, char **argv)
 					     {"bootstrap", required_argument, 0, 'b'}, {"seed", required_argument, 0, 's'},
 					     {"drive-from", required_argument, 0, 'd'}, {"quiet", no_argument, 0, 'q'},
 					     {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
-	const char *cfgp = NULL, *can = NULL, *lidar = NULL, *out = NULL;
+	const char *cfgp = NULL, *can = NULL, *lidar = NULL, *camera = NULL, *out = NULL;
 	double tol = 1.0, drive_from = NAN;
 	unsigned long long boot = 200, seed = 1;
 	bool quiet = false;
@@ -51,7 +53,7 @@ int ra_cli_check(int argc, char **argv)
 		case 'c': cfgp = optarg; break;
 		case 'r': can = optarg; break;
 		case 'l': lidar = optarg; break;
-		case 'm': return ra_cli_usage_error("check", "--camera: the camera path is not available yet");
+		case 'm': camera = optarg; break;
 		case 'o': out = optarg; break;
 		case 't':
 			if (ra_cli_parse_double(optarg, &tol) || !(tol > 0 && tol < 45))
@@ -94,7 +96,13 @@ int ra_cli_check(int argc, char **argv)
 	}
 	core.on_group = progress;
 	core.ctx = &quiet;
-	if (ra_core_run_files(&core, can, lidar, err, sizeof err)) {
+	if (camera && !cfg.camera.have_initial) {
+		fprintf(stderr, "radalign check: %s: --camera needs calibration.initial_camera (the rough radar <- camera "
+			"calibration)\n", cfgp);
+		ra_core_free(&core);
+		return RA_EXIT_USAGE;
+	}
+	if (ra_core_run_session(&core, can, lidar, camera, err, sizeof err)) {
 		fprintf(stderr, "radalign check: %s\n", err);
 		ra_core_free(&core);
 		return RA_EXIT_USAGE;
@@ -108,13 +116,19 @@ int ra_cli_check(int argc, char **argv)
 	int rc = ra_check_calibrate(&core, &cfg, &co, &r, NULL, err, sizeof err);
 	if (!rc)
 		rc = ra_check_ground(&core, &co, &r, NULL, err, sizeof err);
+	if (!rc && camera) {
+		/* the camera's own calibration: reported, not part of the verdict */
+		char e2[300];
+		if (ra_check_camera(&core, &cfg, &co, &r, e2, sizeof e2))
+			fprintf(stderr, "radalign check: %s\n", e2);
+	}
 	if (rc) {
 		fprintf(stderr, "radalign check: %s\n", err);
 		ra_check_result_free(&r);
 		ra_core_free(&core);
 		return RA_EXIT_FAIL;
 	}
-	r.config = cfgp, r.can = can, r.lidar = lidar;
+	r.config = cfgp, r.can = can, r.lidar = lidar, r.camera = camera;
 	rc = ra_report_write(&r, out, err, sizeof err);
 	ra_check_result_free(&r);
 	if (rc) {
@@ -127,6 +141,10 @@ int ra_cli_check(int argc, char **argv)
 	       v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, tol);
 	printf("  %s\n  Correction: %s.\n", v->advice, v->correction);
 	printf("  from %zu target poses and %u drive revolutions; report: %s/report.html\n", r.n, r.ground.used, out);
+	if (camera && r.cam.rc == 0)
+		printf("  camera (%zu poses, %s): p = [%.4f, %.4f, %.4f] m, theta = [%.3f, %.3f, %.3f] deg\n", r.cam.n,
+		       ra_ident_name(r.cam.id1), r.cam.calib[RA_PX], r.cam.calib[RA_PY], r.cam.calib[RA_PZ],
+		       r.cam.calib[RA_TZ] * 180 / M_PI, r.cam.calib[RA_TY] * 180 / M_PI, r.cam.calib[RA_TX] * 180 / M_PI);
 	ra_core_free(&core);
 	return v->status == RA_VERDICT_PASS ? RA_EXIT_OK : RA_EXIT_FAIL;
 }

@@ -2,6 +2,7 @@
  * histogram, a scatter with an optional curve; no script, no external file,
  * so the report opens offline in any browser. */
 #include "radalign/atomic_file.h"
+#include "radalign/core.h"
 #include "radalign/report.h"
 #include "radalign/model.h"
 #include "radalign/version.h"
@@ -258,6 +259,96 @@ static cJSON *verdict_json(const struct ra_verdict *v)
 	return o;
 }
 
+static const char *camera_status(const struct ra_camera_result *c)
+{
+	return c->rc == 0 ? "solved" : c->rc == -ENODATA ? "too_few_poses" : c->rc == -EDOM ? "not_converged" : "no_camera";
+}
+
+/* The camera section: its frames and groups from the core, its calibration. */
+static cJSON *camera_json(const struct ra_check_result *r)
+{
+	const struct ra_camera_result *c = &r->cam;
+	cJSON *o = cJSON_CreateObject();
+	cJSON_AddStringToObject(o, "status", camera_status(c));
+	if (c->rc)
+		cJSON_AddStringToObject(o, "message", c->message);
+	const struct ra_core *k = r->core;
+	if (k && k->camera) {
+		const struct ra_core_camera_stats *st = &k->cam_stats;
+		cJSON *fr = cJSON_CreateObject(), *by = cJSON_CreateObject();
+		cJSON_AddNumberToObject(fr, "total", st->frames);
+		cJSON_AddNumberToObject(fr, "found", st->found);
+		for (int i = 0; i < RA_CAM_NSTATUS; i++)
+			cJSON_AddNumberToObject(by, ra_cam_frame_status_name(i), st->status[i]);
+		cJSON_AddItemToObject(fr, "by_status", by);
+		unsigned long det = st->frames - st->status[RA_CAM_UNREADABLE] - st->status[RA_CAM_WRONG_SIZE];
+		cJSON_AddNumberToObject(fr, "detect_ms_mean", det ? st->detect_ms_sum / det : 0);
+		cJSON_AddNumberToObject(fr, "detect_ms_max", st->detect_ms_max);
+		cJSON_AddNumberToObject(fr, "period_s", st->frame_dt_s);
+		cJSON_AddItemToObject(o, "frames", fr);
+		const struct ra_reg_stats *rs = &k->cam_reg.stats;
+		cJSON_AddNumberToObject(o, "groups", (double)rs->groups);
+		cJSON_AddNumberToObject(o, "accepted", (double)rs->accepted);
+		cJSON_AddNumberToObject(o, "pairs", (double)rs->pairs);
+		cJSON_AddNumberToObject(o, "time_offset_max_s", rs->max_offset_s);
+		cJSON_AddNumberToObject(o, "time_offset_mean_s", rs->pairs ? rs->sum_offset_s / rs->pairs : 0);
+	}
+	cJSON_AddNumberToObject(o, "poses", (double)c->n);
+	if (c->rc == 0) {
+		double s1sig[6], s2sig[6] = {NAN, NAN, NAN, NAN, NAN, NAN};
+		for (int i = 0; i < 6; i++)
+			s1sig[i] = c->f1.crlb_sigma[i];
+		s2sig[RA_PZ] = c->f2.crlb_sigma[0], s2sig[RA_TY] = c->f2.crlb_sigma[1], s2sig[RA_TX] = c->f2.crlb_sigma[2];
+		cJSON *cal = cJSON_CreateObject();
+		cJSON_AddItemToObject(cal, "step1", calib_json(c->s1.calib, s1sig));
+		cJSON_AddItemToObject(cal, "step2", calib_json(c->s2.calib, s2sig));
+		cJSON_AddItemToObject(cal, "final", calib_json(c->calib, c->sigma));
+		cJSON_AddNumberToObject(cal, "rcs_c0_dbsm", c->s2.curve[0]);
+		cJSON_AddNumberToObject(cal, "rcs_c2_dbsm_per_deg2", c->s2.curve[1]);
+		cJSON_AddStringToObject(cal, "step1_status", ra_lm_status_name(c->s1.status));
+		cJSON_AddStringToObject(cal, "step2_status", ra_lm_status_name(c->s2.status));
+		cJSON_AddNumberToObject(cal, "step1_rms_m", c->s1.rms);
+		cJSON_AddNumberToObject(cal, "step2_rms_dbsm", c->s2.rms);
+		cJSON_AddStringToObject(cal, "sigma_source", "crlb");
+		cJSON_AddItemToObject(o, "calibration", cal);
+		cJSON *idn = cJSON_CreateObject();
+		cJSON_AddStringToObject(idn, "verdict", ra_ident_name(c->id1));
+		cJSON_AddStringToObject(idn, "message", c->ident_msg);
+		cJSON_AddNumberToObject(idn, "rank", c->f1.rank);
+		cJSON_AddNumberToObject(idn, "condition_number", isfinite(c->f1.condition) ? c->f1.condition : -1);
+		cJSON_AddItemToObject(o, "identifiability", idn);
+	}
+	return o;
+}
+
+/* The camera's short section of the HTML. */
+static void camera_html(struct buf *b, const struct ra_check_result *r)
+{
+	const struct ra_camera_result *c = &r->cam;
+	const struct ra_core *k = r->core;
+	out(b, "<h2>Camera (in the radar frame)</h2>");
+	if (k && k->camera)
+		out(b, "<p>%lu frames, the target found in %lu; %llu rest groups, %zu accepted as camera poses; radar "
+			"cycles paired up to %.3f s from a frame.</p>", k->cam_stats.frames, k->cam_stats.found,
+		    (unsigned long long)k->cam_reg.stats.groups, c->n, k->cam_reg.stats.max_offset_s);
+	if (c->rc) {
+		out(b, "<p>Not calibrated: ");
+		for (const char *q = c->message; *q; q++) /* the message is ours, but keep the page well formed */
+			out(b, "%s", *q == '<' ? "&lt;" : *q == '>' ? "&gt;" : *q == '&' ? "&amp;" : (char[2]){*q, 0});
+		out(b, "</p>");
+		return;
+	}
+	static const char *const names[6] = {"p_x [m]", "p_y [m]", "p_z [m]", "&theta;z [&deg;]", "&theta;y [&deg;]",
+					     "&theta;x [&deg;]"};
+	out(b, "<table><tr><th></th><th>final</th><th>&sigma; (CRLB)</th></tr>");
+	for (int i = 0; i < 6; i++) {
+		double sc = i >= 3 ? 1 / DEG : 1;
+		out(b, "<tr><th>%s</th><td>%.4f</td><td>%.4f</td></tr>", names[i], c->calib[i] * sc, c->sigma[i] * sc);
+	}
+	out(b, "</table><p>p_x, p_y, &theta;z from step 1, p_z, &theta;y, &theta;x from step 2. Identifiability: %s. "
+		"The verdict above uses the LiDAR only.</p>", c->ident_msg);
+}
+
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen)
 {
 	/* the final σ of each parameter: bootstrap when run, else the CRLB of its step */
@@ -273,6 +364,8 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 	cJSON_AddStringToObject(in, "config", r->config);
 	cJSON_AddStringToObject(in, "can", r->can);
 	cJSON_AddStringToObject(in, "lidar", r->lidar);
+	if (r->cam.present && r->camera)
+		cJSON_AddStringToObject(in, "camera", r->camera);
 	cJSON_AddItemToObject(root, "inputs", in);
 	cJSON_AddItemToObject(root, "verdict", verdict_json(&r->verdict));
 	if (r->man_rc == 0)
@@ -314,6 +407,8 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 	cJSON_AddNumberToObject(gd, "spread_deg", r->ground.spread_deg);
 	cJSON_AddItemToObject(root, "ground", gd);
 	cJSON_AddNumberToObject(root, "correspondences", (double)r->n);
+	if (r->cam.present)
+		cJSON_AddItemToObject(root, "camera", camera_json(r));
 	char *js = cJSON_Print(root);
 	cJSON_Delete(root);
 	if (!js) {
@@ -361,6 +456,9 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 		"%zu correspondences. Identifiability: %s</p>", r->s2.curve[0], r->s2.curve[1], r->n, r->ident_msg);
 	out(&b, "<p>Ground: %u of %u drive revolutions used (%u outliers, %u with too little ground), spread %.2f&deg;.</p>",
 	    r->ground.used, r->ground.total, r->ground.outliers, r->ground.low_share, r->ground.spread_deg);
+
+	if (r->cam.present)
+		camera_html(&b, r);
 
 	/* reprojection errors per correspondence, the two steps and the 2D baseline */
 	size_t n = r->n;

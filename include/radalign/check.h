@@ -44,6 +44,14 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *o, struct ra_check_result *r,
 		    enum ra_check_fail *why, char *err, size_t errlen);
 
+/* The radar ← camera calibration from core's camera correspondences into
+ * r->cam (after ra_check_calibrate, which clears r): both steps weighted,
+ * σ from each step's CRLB, the step-1 identifiability. 0, or -ENODATA
+ * (fewer than o->min_poses camera poses), -EDOM (no convergence), -EINVAL
+ * (the core has no camera), with the reason in r->cam.message and err. */
+int ra_check_camera(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *o,
+		    struct ra_check_result *r, char *err, size_t errlen);
+
 void ra_check_result_free(struct ra_check_result *r);
 
 #endif

@@ -1,8 +1,10 @@
-/* The workshop report: report.json (schema_version 1) and a self-contained
+/* The workshop report: report.json (schema_version 1; the camera section
+ * is additive) and a self-contained
  * report.html whose SVG plots radalign draws itself. */
 #ifndef RADALIGN_REPORT_H
 #define RADALIGN_REPORT_H
 
+#include <stdbool.h>
 #include <stdio.h>
 
 #include "radalign/bootstrap.h"
@@ -10,8 +12,24 @@
 #include "radalign/fim.h"
 #include "radalign/verdict.h"
 
+/* The radar ← camera calibration (radalign check --camera): both steps on
+ * the camera's correspondences, σ from the CRLB of each step. The verdict
+ * does not use it. */
+struct ra_camera_result {
+	bool present;               /* the check had a camera */
+	int rc;                     /* 0 solved; -ENODATA too few poses; -EDOM not converged */
+	char message[256];          /* why not, when rc */
+	const struct ra_corr *corr;
+	size_t n;
+	struct ra_step_result s1, s2;
+	struct ra_fim f1, f2;
+	enum ra_ident id1;
+	char ident_msg[512];
+	double calib[RA_NCALIB], sigma[6];
+};
+
 struct ra_check_result {
-	const char *config, *can, *lidar;
+	const char *config, *can, *lidar, *camera;
 	const struct ra_corr *corr;
 	size_t n;
 	struct ra_step_result s1, s2, b2d, man;
@@ -28,6 +46,7 @@ struct ra_check_result {
 	struct ra_verdict verdict, verdict_man;
 	double drive_from;
 	const struct ra_core *core;
+	struct ra_camera_result cam;
 };
 
 /* Both files into dir, each written atomically. -errno and err. */
