@@ -43,8 +43,9 @@ for B in "$@"; do
 		n=$(basename "$t")
 		# the statistics and the browser run many whole sessions; their C paths run
 		# under the sanitizers in test_check and test_radalignd, at a fraction of the time
+		# (the camera's: in test_camera_register; its frames cost ~0.1 s each to detect)
 		case "$B:$n" in
-		*san*:test_stats.py | *san*:test_report_html.py) continue ;;
+		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh) continue ;;
 		esac
 		case "$t" in
 		*.py) timeout 600 python3 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;
