@@ -208,6 +208,7 @@ int ra_cli_register(int argc, char **argv)
 
 	if ((rc = ra_core_run_session(&core, can, lidar, camera, err, sizeof err))) {
 		fprintf(stderr, "radalign register: %s\n", err);
+		cJSON_Delete(run.guidance);
 		ra_core_free(&core);
 		return RA_EXIT_USAGE;
 	}
