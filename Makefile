@@ -83,8 +83,6 @@ $(O)/radalign: $(O)/src/radalign_main.o $(LIB)
 $(O)/radalignd: $(O)/src/radalignd_main.o $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
-# the allocation test wraps the allocator to see every call our code makes
-$(O)/tests/unit/test_noalloc: LDFLAGS_ALL += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 $(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 

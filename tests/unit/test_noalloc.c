@@ -1,5 +1,9 @@
-/* The solvers allocate nothing: this program is linked with the allocator
- * wrapped (-Wl,--wrap=malloc,...), so every call from our objects is counted. */
+/* Nothing allocates in steady state: the solvers and the radar codec. The
+ * allocator is replaced in this program, so every call in the process is
+ * counted, also those made inside shared libraries (PCL, libstdc++'s operator
+ * new, libc): a -Wl,--wrap would only see the calls our own objects make.
+ * Under AddressSanitizer, which owns the allocator, its allocation hook
+ * counts instead. */
 #include "harness.h"
 #include "simcorr.h"
 
@@ -9,20 +13,53 @@
 #include "radalign/misalign.h"
 #include "radalign/radar.h"
 
+#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* volatile: the compiler assumes malloc touches no globals of ours */
-static volatile unsigned long allocs;
 
-void *__real_malloc(size_t);
-void *__real_calloc(size_t, size_t);
-void *__real_realloc(void *, size_t);
-void __real_free(void *);
-void *__wrap_malloc(size_t n) { allocs++; return __real_malloc(n); }
-void *__wrap_calloc(size_t a, size_t b) { allocs++; return __real_calloc(a, b); }
-void *__wrap_realloc(void *p, size_t n) { allocs++; return __real_realloc(p, n); }
-void __wrap_free(void *p) { __real_free(p); }
+/* volatile: the compiler assumes malloc touches no globals of ours */
+static volatile unsigned long allocs, alloc_bytes;
+
+static void count(size_t n)
+{
+	__atomic_fetch_add(&allocs, 1, __ATOMIC_RELAXED);
+	__atomic_fetch_add(&alloc_bytes, n, __ATOMIC_RELAXED);
+}
+
+#ifdef __SANITIZE_ADDRESS__
+int __sanitizer_install_malloc_and_free_hooks(void (*m)(const volatile void *, size_t), void (*f)(const volatile void *));
+static void on_malloc(const volatile void *p, size_t n)
+{
+	(void)p;
+	count(n);
+}
+static void on_free(const volatile void *p) { (void)p; }
+static void counting_start(void) { __sanitizer_install_malloc_and_free_hooks(on_malloc, on_free); }
+#else
+/* glibc's own entry points, exported for allocators that wrap it */
+void *__libc_malloc(size_t);
+void *__libc_calloc(size_t, size_t);
+void *__libc_realloc(void *, size_t);
+void *__libc_memalign(size_t, size_t);
+void __libc_free(void *);
+void *malloc(size_t n) { count(n); return __libc_malloc(n); }
+void *calloc(size_t a, size_t b) { count(a * b); return __libc_calloc(a, b); }
+void *realloc(void *p, size_t n) { count(n); return __libc_realloc(p, n); }
+void free(void *p) { __libc_free(p); }
+void *memalign(size_t a, size_t n) { count(n); return __libc_memalign(a, n); }
+void *aligned_alloc(size_t a, size_t n) { count(n); return __libc_memalign(a, n); }
+int posix_memalign(void **r, size_t a, size_t n)
+{
+	count(n);
+	void *p = __libc_memalign(a, n);
+	if (!p)
+		return ENOMEM;
+	*r = p;
+	return 0;
+}
+static void counting_start(void) {}
+#endif
 
 enum { N = 200, RUNS = 20 };
 static struct ra_corr c[N];
@@ -41,11 +78,16 @@ int main(void)
 	ra_rng_seed(&rng, 3);
 	sim_generate(&so, &rng, c, N);
 
-	/* the counter works: our own call is seen */
+	counting_start();
+	/* the counter works: our own call is seen, and one made inside libc */
 	unsigned long before = allocs;
 	void *volatile p = malloc(16);
 	free(p);
-	CHECK(allocs == before + 1, "the wrapper counts (%lu)", allocs - before);
+	CHECK(allocs == before + 1, "the counter sees our malloc (%lu)", allocs - before);
+	before = allocs;
+	char *volatile d = strdup("inside a shared library");
+	free(d);
+	CHECK(allocs == before + 1, "the counter sees libc's (%lu)", allocs - before);
 
 	struct ra_calib_options o;
 	struct ra_step_result s1, s2, b;
@@ -111,5 +153,6 @@ int main(void)
 		CHECK(got == 1 && out.n == 10, "decoded %d cycles, %u detections", got, out.n);
 	}
 	CHECK(allocs == before, "the radar codec allocated %lu times", allocs - before);
+
 	return t_finish();
 }
