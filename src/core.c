@@ -52,7 +52,8 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 	c->corr = calloc(RA_CORE_MAX_CORR, sizeof *c->corr);
 	c->groups = calloc(RA_CORE_MAX_GROUPS, sizeof *c->groups);
 	c->ground = calloc(RA_CORE_MAX_GROUND, sizeof *c->ground);
-	if (!c->cloud || !c->corr || !c->groups || !c->ground) {
+	int frc = ra_lidar_target_ctx_new(RA_CORE_REV_POINTS, &c->finder);
+	if (!c->cloud || !c->corr || !c->groups || !c->ground || frc) {
 		ra_core_free(c);
 		snprintf(err, len, "out of memory");
 		return -ENOMEM;
@@ -87,6 +88,8 @@ void ra_core_free(struct ra_core *c)
 	free(c->corr);
 	free(c->groups);
 	free(c->ground);
+	ra_lidar_target_ctx_free(c->finder);
+	c->finder = NULL;
 	c->ground = NULL;
 	c->cloud = NULL;
 	c->corr = NULL;
@@ -124,7 +127,7 @@ static void revolution(struct ra_core *c)
 	double t = mono_ms();
 	struct ra_lidar_target_opts o = c->cfg.lidar_target;
 	o.ground_only = c->ground_only;
-	ra_lidar_target_find(c->cloud, c->n_cloud, &c->cfg.target, &o, &fix);
+	ra_lidar_target_find(c->finder, c->cloud, c->n_cloud, &c->cfg.target, &o, &fix);
 	t = mono_ms() - t;
 	c->stats.find_ms_sum += t;
 	if (t > c->stats.find_ms_max)

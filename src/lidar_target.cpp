@@ -1,6 +1,16 @@
-// LiDAR target localisation. PCL does the ground plane (RANSAC), the
-// clustering and each cluster's plane; the triangle fit on the scan-line
-// edges is our own, small linear least squares.
+// LiDAR target localisation. The ground plane (RANSAC), the clustering
+// and each cluster's plane (RANSAC), then the triangle fit on the
+// scan-line edges, a small linear least squares.
+//
+// Memory: everything a revolution needs lives in ra_lidar_target_ctx, sized
+// at creation for the largest revolution. PCL's SACSegmentation and
+// EuclideanClusterExtraction were used here before; they allocate on every
+// call (a new model, sampler and kd-tree each time, index vectors grown
+// point by point: some 26,700 allocations and 48 MB per revolution, 44 MB
+// of it in the clustering), so the RANSAC and the clustering are our own,
+// over preallocated buffers. PCL still holds the clouds and does the plane
+// refit (computeMeanAndCovarianceMatrix, eigen33: loops over a cloud and a
+// closed-form 3x3 eigensolver, no allocation).
 //
 // Triangle fit: in the target plane, with u horizontal and v up, an upright
 // triangle of base b and height h with centroid (cu, cv) has its side edges
@@ -11,27 +21,25 @@
 // width gets one azimuth step (at that range) back.
 #include "radalign/lidar_target.h"
 
-#include <pcl/ModelCoefficients.h>
-#include <pcl/console/print.h>
+#include <pcl/common/centroid.h>
+#include <pcl/common/eigen.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
-#include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <map>
+#include <memory>
+#include <new>
 #include <vector>
 
 namespace {
 
 const double DEG = M_PI / 180.0;
+typedef pcl::PointCloud<pcl::PointXYZ> Cloud;
 
 void set_reason(ra_lidar_target_fix *f, ra_lidar_target_status s, const char *msg)
 {
@@ -43,6 +51,243 @@ struct Line {
 	double umin, umax, v, range;
 	unsigned n;
 };
+
+// A fixed array whose pages the kernel maps only when first written (new[]
+// of a trivial type does not touch it): the worst case is reserved, the
+// resident memory is what revolutions have needed so far.
+template <typename T> struct Buf {
+	std::unique_ptr<T[]> p;
+	void init(size_t n) { p.reset(new T[n]); }
+	T &operator[](size_t i) { return p[i]; }
+	const T &operator[](size_t i) const { return p[i]; }
+};
+
+// A point in the clustering, sorted by its grid cell.
+struct CellPt {
+	uint64_t key;
+	float x, y, z;
+	int roi; // index into the region of interest
+};
+
+// An occupied grid cell: its points are sorted[start, end); those before
+// free are in a cluster already, so a search scans [free, end) only.
+struct Cell {
+	uint64_t key;
+	uint32_t start, end, free;
+	int32_t nb[9]; // per (dx, dy): the first cell at or after (x+dx, y+dy, z−1), −1 before computed
+};
+
+struct QPt {
+	float x, y, z;
+	uint32_t cell;
+};
+
+struct Cluster {
+	uint32_t start, size; // in clustered[]
+};
+
+// A small, fixed-seed generator: each RANSAC run starts from the same seed,
+// so a revolution's result depends on its points only (not on what came
+// before it, which differs between a paced and a fast replay).
+struct Rng {
+	uint64_t s;
+	uint64_t next()
+	{
+		uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+		z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+		z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+		return z ^ (z >> 31);
+	}
+	size_t below(size_t n) { return (size_t)(next() % n); }
+};
+
+} // namespace
+
+struct ra_lidar_target_ctx {
+	size_t cap;
+	Cloud roi;             // the points within the search range
+	Buf<uint32_t> roi_src; // their index in the revolution
+	Cloud sparse;          // every 8th of them, for the ground's RANSAC
+	Buf<int> rest;         // roi points off the ground
+	Buf<CellPt> sorted;
+	Buf<Cell> cells;
+	Buf<QPt> queue;        // the clustering's breadth-first queue
+	Buf<int> clustered;    // roi indices, cluster after cluster
+	Buf<Cluster> clusters;
+	Cloud cpts;            // one cluster's points
+	Buf<uint32_t> csrc;    // their index in the revolution
+	pcl::Indices inliers;  // of a plane (reserved: push_back does not allocate)
+	Line lines[256];       // per laser (ring)
+	Line all[256], use[256];
+};
+
+namespace {
+
+// RANSAC of a plane through cloud, as PCL's RandomSampleConsensus does it:
+// three distinct random points a model, its inliers counted (|distance| <
+// thr), the best kept, the number of samples lowered as the inlier share
+// grows (99% confidence of one outlier-free sample), at most max_it; then the
+// plane refitted to the best model's inliers (least squares: the smallest
+// eigenvector of their covariance, as PCL's optimizeModelCoefficients does)
+// and the inliers re-selected against it. With axis, a sample plane whose
+// normal is further than eps from it counts no inliers (PCL's
+// SACMODEL_PERPENDICULAR_PLANE). Returns false when no model was found; else
+// coeff = (unit normal, d) and inl its inliers.
+bool ransac_plane(const Cloud &c, double thr, int max_it, const Eigen::Vector3d *axis, double eps,
+		  pcl::Indices &inl, double coeff[4])
+{
+	const size_t n = c.size();
+	inl.clear();
+	if (n < 3)
+		return false;
+	Rng rng{12345};
+	const float fthr = (float)thr;
+	const double log_p = std::log(1.0 - 0.99), cos_eps = std::cos(eps);
+	double k = max_it;
+	int it = 0, skipped = 0;
+	size_t best = 0;
+	float bm[4] = {0, 0, 0, 0};
+	while (it < k && skipped < 10 * max_it) {
+		size_t a = rng.below(n), b = rng.below(n), d = rng.below(n);
+		if (a == b || a == d || b == d) {
+			skipped++;
+			continue;
+		}
+		Eigen::Vector3d p0(c[a].x, c[a].y, c[a].z), p1(c[b].x, c[b].y, c[b].z), p2(c[d].x, c[d].y, c[d].z);
+		Eigen::Vector3d nr = (p1 - p0).cross(p2 - p0);
+		double len = nr.norm();
+		if (!(len > 1e-12)) { // collinear: no plane
+			skipped++;
+			continue;
+		}
+		nr /= len;
+		size_t cnt = 0;
+		if (!axis || std::fabs(nr.dot(*axis)) >= cos_eps) {
+			const float m0 = (float)nr.x(), m1 = (float)nr.y(), m2 = (float)nr.z(), m3 = (float)-nr.dot(p0);
+			for (size_t i = 0; i < n; i++)
+				cnt += std::fabs(m0 * c[i].x + m1 * c[i].y + m2 * c[i].z + m3) < fthr;
+			if (cnt > best) {
+				best = cnt;
+				bm[0] = m0, bm[1] = m1, bm[2] = m2, bm[3] = m3;
+				double w = (double)cnt / (double)n;
+				double p_none = std::min(std::max(1.0 - w * w * w, 1e-12), 1.0 - 1e-12);
+				k = log_p / std::log(p_none);
+			}
+		}
+		if (++it > max_it)
+			break;
+	}
+	if (!best)
+		return false;
+	for (size_t i = 0; i < n; i++)
+		if (std::fabs(bm[0] * c[i].x + bm[1] * c[i].y + bm[2] * c[i].z + bm[3]) < fthr)
+			inl.push_back((int)i);
+	double m[4] = {bm[0], bm[1], bm[2], bm[3]};
+	if (inl.size() > 3) {
+		Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+		Eigen::Vector4d centroid = Eigen::Vector4d::Zero();
+		pcl::computeMeanAndCovarianceMatrix(c, inl, cov, centroid);
+		double ev;
+		Eigen::Vector3d nv;
+		pcl::eigen33(cov, ev, nv);
+		if (std::isfinite(nv.x()) && nv.norm() > 0.5) {
+			nv.normalize();
+			m[0] = nv.x(), m[1] = nv.y(), m[2] = nv.z();
+			m[3] = -nv.dot(centroid.head<3>());
+		}
+		inl.clear();
+		const float r0 = (float)m[0], r1 = (float)m[1], r2 = (float)m[2], r3 = (float)m[3];
+		for (size_t i = 0; i < n; i++)
+			if (std::fabs(r0 * c[i].x + r1 * c[i].y + r2 * c[i].z + r3) < fthr)
+				inl.push_back((int)i);
+	}
+	std::memcpy(coeff, m, sizeof m);
+	return true;
+}
+
+const int CELL_OFF = 1 << 20; // cell coordinates in 21 bits each
+
+uint64_t cell_key(int ix, int iy, int iz)
+{
+	return ((uint64_t)(ix + CELL_OFF) << 42) | ((uint64_t)(iy + CELL_OFF) << 21) | (uint64_t)(iz + CELL_OFF);
+}
+
+// Euclidean clustering of the rest points, as PCL's EuclideanClusterExtraction
+// defines it: the connected components of "closer than tol", kept when their
+// size is in [min_size, max_size], largest first. On a grid of cells tol on a
+// side, a point's neighbours lie in the 3x3x3 cells around its own; with the
+// key's z lowest, each (dx, dy) column of three is one run of sorted cells.
+// Returns the number of clusters.
+size_t cluster(ra_lidar_target_ctx &x, size_t m, double tol, uint32_t min_size, uint32_t max_size)
+{
+	const double inv = 1.0 / tol;
+	const float tol2 = (float)(tol * tol);
+	for (size_t i = 0; i < m; i++) {
+		const pcl::PointXYZ &p = x.roi[x.rest[i]];
+		CellPt &q = x.sorted[i];
+		q.key = cell_key((int)std::floor(p.x * inv), (int)std::floor(p.y * inv), (int)std::floor(p.z * inv));
+		q.x = p.x, q.y = p.y, q.z = p.z;
+		q.roi = x.rest[i];
+	}
+	// std::sort sorts in place (std::stable_sort would allocate)
+	std::sort(&x.sorted[0], &x.sorted[0] + m, [](const CellPt &a, const CellPt &b) { return a.key < b.key; });
+	size_t nc = 0;
+	for (size_t i = 0; i < m; i++) {
+		if (nc == 0 || x.cells[nc - 1].key != x.sorted[i].key) {
+			Cell &c = x.cells[nc++];
+			c.key = x.sorted[i].key;
+			c.start = c.free = (uint32_t)i;
+			c.nb[0] = -1;
+		}
+		x.cells[nc - 1].end = (uint32_t)i + 1;
+	}
+	size_t nq = 0, ncl = 0;
+	for (size_t c0 = 0; c0 < nc; c0++) {
+		while (x.cells[c0].free < x.cells[c0].end) {
+			// a new cluster from the first free point of this cell
+			Cell &s = x.cells[c0];
+			const CellPt &q = x.sorted[s.free++];
+			const size_t first = nq;
+			x.queue[nq] = QPt{q.x, q.y, q.z, (uint32_t)c0};
+			x.clustered[nq++] = q.roi;
+			for (size_t h = first; h < nq; h++) {
+				const QPt p = x.queue[h];
+				Cell &pc = x.cells[p.cell];
+				if (pc.nb[0] < 0) {
+					for (int dx = -1, j = 0; dx <= 1; dx++)
+						for (int dy = -1; dy <= 1; dy++, j++) {
+							uint64_t k = pc.key + (uint64_t)((int64_t)dx * (1ll << 42) + (int64_t)dy * (1ll << 21) - 1);
+							const Cell *e = std::lower_bound(&x.cells[0], &x.cells[0] + nc, k,
+									[](const Cell &c, uint64_t v) { return c.key < v; });
+							pc.nb[j] = (int32_t)(e - &x.cells[0]);
+						}
+				}
+				for (int j = 0; j < 9; j++) {
+					const uint64_t last =
+					    pc.key + (uint64_t)((int64_t)(j / 3 - 1) * (1ll << 42) + (int64_t)(j % 3 - 1) * (1ll << 21) + 1);
+					for (size_t ci = (size_t)pc.nb[j]; ci < nc && x.cells[ci].key <= last; ci++) {
+						Cell &nb = x.cells[ci];
+						for (uint32_t i = nb.free; i < nb.end; i++) {
+							CellPt &r = x.sorted[i];
+							float dx = r.x - p.x, dy = r.y - p.y, dz = r.z - p.z;
+							if (dx * dx + dy * dy + dz * dz > tol2)
+								continue;
+							x.queue[nq] = QPt{r.x, r.y, r.z, (uint32_t)ci};
+							x.clustered[nq++] = r.roi;
+							std::swap(r, x.sorted[nb.free++]);
+						}
+					}
+				}
+			}
+			uint32_t size = (uint32_t)(nq - first);
+			if (size >= min_size && size <= max_size)
+				x.clusters[ncl++] = Cluster{(uint32_t)first, size};
+		}
+	}
+	std::sort(&x.clusters[0], &x.clusters[0] + ncl,
+		  [](const Cluster &a, const Cluster &b) { return a.size > b.size || (a.size == b.size && a.start < b.start); });
+	return ncl;
+}
 
 } // namespace
 
@@ -73,107 +318,113 @@ void ra_lidar_target_opts_default(struct ra_lidar_target_opts *o)
 	o->azimuth_step_deg = 0.166;
 }
 
-int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct ra_target *t,
-			 const struct ra_lidar_target_opts *opt, struct ra_lidar_target_fix *fix)
+int ra_lidar_target_ctx_new(size_t max_points, struct ra_lidar_target_ctx **out)
 {
-	if (!pts || !t || !fix)
+	if (!out || max_points == 0 || max_points > (size_t)INT32_MAX)
+		return -EINVAL;
+	*out = nullptr;
+	try {
+		std::unique_ptr<ra_lidar_target_ctx> x(new ra_lidar_target_ctx);
+		x->cap = max_points;
+		x->roi.reserve(max_points);
+		x->roi_src.init(max_points);
+		x->sparse.reserve(max_points / 8 + 1);
+		x->rest.init(max_points);
+		x->sorted.init(max_points);
+		x->cells.init(max_points);
+		x->queue.init(max_points);
+		x->clustered.init(max_points);
+		x->clusters.init(max_points);
+		x->cpts.reserve(max_points);
+		x->csrc.init(max_points);
+		x->inliers.reserve(max_points);
+		*out = x.release();
+		return 0;
+	} catch (...) {
+		return -ENOMEM;
+	}
+}
+
+void ra_lidar_target_ctx_free(struct ra_lidar_target_ctx *ctx)
+{
+	delete ctx;
+}
+
+int ra_lidar_target_find(struct ra_lidar_target_ctx *ctx, const struct ra_lidar_pt *pts, size_t n,
+			 const struct ra_target *t, const struct ra_lidar_target_opts *opt,
+			 struct ra_lidar_target_fix *fix)
+{
+	if (!ctx || !pts || !t || !fix)
 		return -EINVAL;
 	std::memset(fix, 0, sizeof *fix);
-	/* PCL prints its RANSAC complaints on stderr; the fix's reason says enough */
-	static bool quiet = false;
-	if (!quiet) {
-		pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-		quiet = true;
+	if (n > ctx->cap) {
+		set_reason(fix, RA_LT_ERROR, "more points than the finder was made for");
+		return -E2BIG;
 	}
 	ra_lidar_target_opts def;
 	if (!opt) {
 		ra_lidar_target_opts_default(&def);
 		opt = &def;
 	}
+	// the grid's cell coordinates must fit their 21 bits (the config allows far less)
+	if (!(opt->cluster_tolerance_m > 0) || !(opt->range_max_m / opt->cluster_tolerance_m < CELL_OFF / 2)) {
+		set_reason(fix, RA_LT_ERROR, "cluster tolerance too small for the search range");
+		return 0;
+	}
+	ra_lidar_target_ctx &x = *ctx;
 	try {
 		// 1. the region of interest
-		pcl::PointCloud<pcl::PointXYZ>::Ptr roi(new pcl::PointCloud<pcl::PointXYZ>);
-		std::vector<size_t> src;
-		roi->reserve(n / 2);
+		x.roi.clear();
 		for (size_t i = 0; i < n; i++) {
 			double r = std::sqrt(pts[i].x * pts[i].x + pts[i].y * pts[i].y + pts[i].z * pts[i].z);
 			if (r < opt->range_min_m || r > opt->range_max_m)
 				continue;
-			roi->push_back(pcl::PointXYZ(pts[i].x, pts[i].y, pts[i].z));
-			src.push_back(i);
+			x.roi_src[x.roi.size()] = (uint32_t)i;
+			x.roi.push_back(pcl::PointXYZ(pts[i].x, pts[i].y, pts[i].z));
 		}
-		if (roi->size() < 30) {
+		const size_t nroi = x.roi.size();
+		if (nroi < 30) {
 			set_reason(fix, RA_LT_NOTHING, "no returns within the search range");
 			return 0;
 		}
-		// 2. the ground: the dominant plane roughly perpendicular to the sensor's z
-		pcl::SACSegmentation<pcl::PointXYZ> seg;
-		pcl::PointIndices::Ptr ground(new pcl::PointIndices);
-		pcl::ModelCoefficients::Ptr gc(new pcl::ModelCoefficients);
-		seg.setOptimizeCoefficients(true);
-		seg.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
-		seg.setAxis(Eigen::Vector3f(0, 0, 1));
-		seg.setEpsAngle(20.0 * DEG);
-		seg.setMethodType(pcl::SAC_RANSAC);
-		seg.setDistanceThreshold(opt->ground_tolerance_m / 2);
-		seg.setMaxIterations(60);
-		// the plane is found on every 8th point (it has thousands), then every
-		// point is judged against it
-		pcl::PointCloud<pcl::PointXYZ>::Ptr sparse(new pcl::PointCloud<pcl::PointXYZ>);
-		for (size_t i = 0; i < roi->size(); i += 8)
-			sparse->push_back((*roi)[i]);
-		seg.setInputCloud(sparse);
-		seg.segment(*ground, *gc);
-		pcl::PointCloud<pcl::PointXYZ>::Ptr rest(new pcl::PointCloud<pcl::PointXYZ>);
-		std::vector<size_t> rest_src;
+		// 2. the ground: the dominant plane roughly perpendicular to the
+		// sensor's z, found on every 8th point (it has thousands), then every
+		// point judged against it
+		x.sparse.clear();
+		for (size_t i = 0; i < nroi; i += 8)
+			x.sparse.push_back(x.roi[i]);
+		const Eigen::Vector3d zaxis(0, 0, 1);
 		double gn[4] = {0, 0, 1, 0};
-		if (gc->values.size() == 4) {
-			for (int k = 0; k < 4; k++)
-				gn[k] = gc->values[k];
-			double len = std::sqrt(gn[0] * gn[0] + gn[1] * gn[1] + gn[2] * gn[2]);
-			for (double &g : gn)
-				g /= len;
-		}
-		size_t on_ground = 0;
-		for (size_t i = 0; i < roi->size(); i++) {
-			const auto &p = (*roi)[i];
+		const bool ground = ransac_plane(x.sparse, opt->ground_tolerance_m / 2, 60, &zaxis, 20.0 * DEG, x.inliers, gn);
+		size_t on_ground = 0, nrest = 0;
+		for (size_t i = 0; i < nroi; i++) {
+			const auto &p = x.roi[i];
 			double d = gn[0] * p.x + gn[1] * p.y + gn[2] * p.z + gn[3];
-			if (std::fabs(d) <= opt->ground_tolerance_m) {
+			if (std::fabs(d) <= opt->ground_tolerance_m)
 				on_ground++;
-				continue;
-			}
-			rest->push_back(p);
-			rest_src.push_back(src[i]);
+			else
+				x.rest[nrest++] = (int)i;
 		}
-		if (gc->values.size() == 4) {
+		if (ground) {
 			// the ground's normal pointing up (towards the sensor above it)
 			double sgn = gn[3] >= 0 ? 1.0 : -1.0;
 			fix->ground_valid = 1;
 			for (int k = 0; k < 3; k++)
 				fix->ground_normal[k] = sgn * gn[k];
 			fix->ground_d = sgn * gn[3];
-			fix->ground_share = (double)on_ground / (double)roi->size();
+			fix->ground_share = (double)on_ground / (double)nroi;
 		}
 		if (opt->ground_only) {
 			set_reason(fix, RA_LT_NOTHING, "the ground only (no target search)");
 			return 0;
 		}
-		if (rest->size() < 10) {
+		if (nrest < 10) {
 			set_reason(fix, RA_LT_NOTHING, "nothing above the ground within the search range");
 			return 0;
 		}
 		// 3. clusters
-		pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-		tree->setInputCloud(rest);
-		std::vector<pcl::PointIndices> clusters;
-		pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-		ec.setClusterTolerance(opt->cluster_tolerance_m);
-		ec.setMinClusterSize(8);
-		ec.setMaxClusterSize(20000);
-		ec.setSearchMethod(tree);
-		ec.setInputCloud(rest);
-		ec.extract(clusters);
-		if (clusters.empty()) {
+		const size_t nclusters = cluster(x, nrest, opt->cluster_tolerance_m, 8, 20000);
+		if (nclusters == 0) {
 			set_reason(fix, RA_LT_NOTHING, "no cluster above the ground");
 			return 0;
 		}
@@ -182,11 +433,13 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 		const char *best_reason = "no cluster of the target's size";
 		bool found = false;
 		ra_lidar_target_fix best{};
-		for (const auto &cl : clusters) {
+		for (size_t ci = 0; ci < nclusters; ci++) {
+			const Cluster cl = x.clusters[ci];
+			const int *members = &x.clustered[cl.start];
 			// 4. size: the target fits in a sphere of its diagonal (plus the stand below)
 			Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
-			for (int idx : cl.indices) {
-				const auto &p = (*rest)[idx];
+			for (uint32_t k = 0; k < cl.size; k++) {
+				const auto &p = x.roi[members[k]];
 				lo = lo.cwiseMin(Eigen::Vector3d(p.x, p.y, p.z));
 				hi = hi.cwiseMax(Eigen::Vector3d(p.x, p.y, p.z));
 			}
@@ -195,32 +448,22 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 			if (horiz > diag * 1.3 || horiz < t->base_m * 0.3)
 				continue;
 			// 5. the plane of the triangle
-			pcl::PointCloud<pcl::PointXYZ>::Ptr cpts(new pcl::PointCloud<pcl::PointXYZ>);
-			std::vector<size_t> csrc;
-			for (int idx : cl.indices) {
-				cpts->push_back((*rest)[idx]);
-				csrc.push_back(rest_src[idx]);
+			x.cpts.clear();
+			for (uint32_t k = 0; k < cl.size; k++) {
+				x.csrc[k] = x.roi_src[members[k]];
+				x.cpts.push_back(x.roi[members[k]]);
 			}
-			pcl::SACSegmentation<pcl::PointXYZ> ps;
-			pcl::PointIndices::Ptr in(new pcl::PointIndices);
-			pcl::ModelCoefficients::Ptr pc(new pcl::ModelCoefficients);
-			ps.setOptimizeCoefficients(true);
-			ps.setModelType(pcl::SACMODEL_PLANE);
-			ps.setMethodType(pcl::SAC_RANSAC);
-			ps.setDistanceThreshold(opt->plane_tolerance_m);
-			ps.setMaxIterations(100);
-			ps.setInputCloud(cpts);
-			ps.segment(*in, *pc);
-			if (pc->values.size() != 4 || in->indices.size() < 0.6 * cpts->size()) {
+			double pc[4];
+			const bool planar = ransac_plane(x.cpts, opt->plane_tolerance_m, 100, nullptr, 0, x.inliers, pc);
+			if (!planar || x.inliers.size() < 0.6 * x.cpts.size()) {
 				if (best_status == RA_LT_WRONG_SIZE) {
 					best_status = RA_LT_NOT_PLANAR;
 					best_reason = "a cluster of the target's size is not planar";
 				}
 				continue;
 			}
-			Eigen::Vector3d nrm(pc->values[0], pc->values[1], pc->values[2]);
-			nrm.normalize();
-			double d0 = pc->values[3] / Eigen::Vector3d(pc->values[0], pc->values[1], pc->values[2]).norm();
+			Eigen::Vector3d nrm(pc[0], pc[1], pc[2]); // unit
+			double d0 = pc[3];
 			if (d0 < 0) { // orient the normal towards the sensor (origin)
 				nrm = -nrm;
 				d0 = -d0;
@@ -236,20 +479,20 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 			}
 			Eigen::Vector3d ev = (up - nrm * nrm.dot(up)).normalized(); // v: up in the plane
 			Eigen::Vector3d eu = ev.cross(nrm).normalized();             // u: horizontal in the plane
-			// 6. edges per scan line
-			std::map<int, Line> lines;
+			// 6. edges per scan line (laser ring), in ring order
+			bool seen[256] = {false};
 			double res2 = 0;
-			for (int idx : in->indices) {
-				const ra_lidar_pt &q = pts[csrc[idx]];
+			for (int idx : x.inliers) {
+				const ra_lidar_pt &q = pts[x.csrc[idx]];
 				Eigen::Vector3d p(q.x, q.y, q.z);
 				double dist = nrm.dot(p) + d0;
 				res2 += dist * dist;
 				double u = eu.dot(p), v = ev.dot(p);
-				auto it = lines.find(q.ring);
-				if (it == lines.end()) {
-					lines[q.ring] = Line{u, u, v, p.norm(), 1};
+				Line &l = x.lines[q.ring];
+				if (!seen[q.ring]) {
+					seen[q.ring] = true;
+					l = Line{u, u, v, p.norm(), 1};
 				} else {
-					Line &l = it->second;
 					l.umin = std::min(l.umin, u);
 					l.umax = std::max(l.umax, u);
 					l.v += v;
@@ -257,38 +500,44 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 					l.n++;
 				}
 			}
-			std::vector<Line> all, use;
-			for (auto &kv : lines) {
-				Line l = kv.second;
+			size_t nall = 0, nuse = 0;
+			for (int r = 0; r < 256; r++) {
+				if (!seen[r])
+					continue;
+				Line l = x.lines[r];
 				l.v /= l.n;
 				l.range /= l.n;
 				if (l.n >= 3)
-					all.push_back(l);
+					x.all[nall++] = l;
 			}
 			// the stand's post sits in the plane too: below the widest line
 			// (the base) only the post is left, much narrower; drop those lines
 			double wmax = 0, vbase = 0;
-			for (const Line &l : all)
+			for (size_t k = 0; k < nall; k++) {
+				const Line &l = x.all[k];
 				if (l.umax - l.umin > wmax) {
 					wmax = l.umax - l.umin;
 					vbase = l.v;
 				}
-			for (const Line &l : all) {
+			}
+			for (size_t k = 0; k < nall; k++) {
+				const Line &l = x.all[k];
 				double w = l.umax - l.umin;
 				/* narrower than this is the post, or the very tip */
 				bool wide = w >= std::max(0.08, 3 * opt->azimuth_step_deg * DEG * l.range);
 				if (wide && (l.v >= vbase - 1e-6 || w >= 0.8 * wmax))
-					use.push_back(l);
+					x.use[nuse++] = l;
 			}
+			const Line *use = x.use;
 			// a triangle of the described size shows a line at least half its base wide
-			if (wmax < 0.5 * t->base_m && use.size() >= 2) {
+			if (wmax < 0.5 * t->base_m && nuse >= 2) {
 				if (best_status == RA_LT_WRONG_SIZE || best_status == RA_LT_NOT_PLANAR) {
 					best_status = RA_LT_WRONG_SIZE;
 					best_reason = "a planar cluster, but narrower than half the target's base";
 				}
 				continue;
 			}
-			if (use.size() < 2) {
+			if (nuse < 2) {
 				if (best_status < RA_LT_TOO_FEW_LINES || best_status == RA_LT_WRONG_SIZE ||
 				    best_status == RA_LT_NOT_PLANAR) {
 					best_status = RA_LT_TOO_FEW_LINES;
@@ -299,15 +548,17 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 			// 7. the triangle: cu from the middles, cv from the widths
 			const double b = t->base_m, h = t->height_m;
 			double su = 0, sv = 0;
-			for (const Line &l : use) {
+			for (const Line *l_ = use; l_ < use + nuse; l_++) {
+				const Line &l = *l_;
 				double w = (l.umax - l.umin) + opt->azimuth_step_deg * DEG * l.range;
 				su += 0.5 * (l.umin + l.umax);
 				sv += w * h / b + l.v;
 			}
-			double cu = su / use.size(), cv = sv / use.size() - 2.0 * h / 3.0;
+			double cu = su / nuse, cv = sv / nuse - 2.0 * h / 3.0;
 			double ru = 0, rw = 0;
 			bool bad_width = false;
-			for (const Line &l : use) {
+			for (const Line *l_ = use; l_ < use + nuse; l_++) {
+				const Line &l = *l_;
 				double w = (l.umax - l.umin) + opt->azimuth_step_deg * DEG * l.range;
 				double wpred = (b / h) * (cv + 2.0 * h / 3.0 - l.v);
 				ru += std::pow(0.5 * (l.umin + l.umax) - cu, 2);
@@ -315,7 +566,7 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 				if (w > b * 1.15)
 					bad_width = true;
 			}
-			double m = (double)use.size();
+			double m = (double)nuse;
 			double edge_rms = std::sqrt((ru + rw) / (2 * m));
 			if (bad_width || edge_rms > 0.06) {
 				if (best_status != RA_LT_OCCLUDED) {
@@ -330,7 +581,7 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 			Eigen::Vector3d centroid = on_plane + eu * (cu - eu.dot(on_plane)) + ev * (cv - ev.dot(on_plane));
 			Eigen::Vector3d refl = centroid - nrm * t->triangle_offset_x - ev * t->triangle_center_z;
 			// covariance: plane depth from its residual, u and v from the edge residuals
-			double n_in = (double)in->indices.size();
+			double n_in = (double)x.inliers.size();
 			double var_n = std::max(res2 / n_in, 1e-6) / n_in;
 			double su2 = std::max(ru / std::max(m - 1, 1.0), 1e-6) / m;
 			double sv2 = std::max(rw / std::max(m - 1, 1.0), 1e-6) * (h / b) * (h / b) / m;
@@ -347,8 +598,8 @@ int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct r
 				for (int j = 0; j < 3; j++)
 					f.cov[k * 3 + j] = C(k, j);
 			}
-			f.lines = (unsigned)use.size();
-			f.points = (unsigned)in->indices.size();
+			f.lines = (unsigned)nuse;
+			f.points = (unsigned)x.inliers.size();
 			f.edge_rms_m = edge_rms;
 			// two candidates: keep the one with more lines (then fewer residuals)
 			if (!found || f.lines > best.lines || (f.lines == best.lines && f.edge_rms_m < best.edge_rms_m))

@@ -45,6 +45,7 @@ struct ra_core {
 	struct ra_velo_point pkt[RA_VELO_MAX_POINTS];
 	struct ra_lidar_pt *cloud;
 	size_t n_cloud;
+	struct ra_lidar_target_ctx *finder; /* the target finder's memory */
 	bool rev_open;
 	double rev_t0, rev_t1;
 	struct ra_registrar reg;

@@ -1,8 +1,10 @@
-/* Finding the calibration target in one LiDAR revolution (PCL behind a C
+/* Finding the calibration target in one LiDAR revolution (C++ behind a C
  * API): ground removed by RANSAC, the rest clustered, each cluster of the
  * right size tested for a plane, the triangle's edge points taken on each
  * scan line and the known triangle fitted to them; the reflector origin
- * follows from the target description (target.h). */
+ * follows from the target description (target.h). All the working memory
+ * is in a context made once (ra_lidar_target_ctx_new): a revolution
+ * allocates nothing. */
 #ifndef RADALIGN_LIDAR_TARGET_H
 #define RADALIGN_LIDAR_TARGET_H
 
@@ -60,10 +62,20 @@ struct ra_lidar_target_fix {
 	double ground_normal[3], ground_d, ground_share;
 };
 
-/* Look for the target among pts[0..n). Returns 0 (see fix->status), or a
- * negative errno for bad arguments. Catches every exception. */
-int ra_lidar_target_find(const struct ra_lidar_pt *pts, size_t n, const struct ra_target *t,
-			 const struct ra_lidar_target_opts *o, struct ra_lidar_target_fix *fix);
+/* The finder's buffers for revolutions of up to max_points points, taken
+ * here once and reused by every ra_lidar_target_find (their pages are
+ * touched as revolutions need them). 0, -EINVAL or -ENOMEM. */
+struct ra_lidar_target_ctx;
+int ra_lidar_target_ctx_new(size_t max_points, struct ra_lidar_target_ctx **out);
+void ra_lidar_target_ctx_free(struct ra_lidar_target_ctx *ctx);
+
+/* Look for the target among pts[0..n), n <= the context's max_points.
+ * Returns 0 (see fix->status), -EINVAL for bad arguments, -E2BIG for too
+ * many points. Allocates nothing; catches every exception. One context
+ * serves one thread at a time. */
+int ra_lidar_target_find(struct ra_lidar_target_ctx *ctx, const struct ra_lidar_pt *pts, size_t n,
+			 const struct ra_target *t, const struct ra_lidar_target_opts *o,
+			 struct ra_lidar_target_fix *fix);
 
 #ifdef __cplusplus
 }

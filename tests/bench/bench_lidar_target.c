@@ -15,6 +15,7 @@
 #include <time.h>
 
 struct ctx {
+	struct ra_lidar_target_ctx *finder;
 	struct ra_target target;
 	cJSON *poses;
 	double se[5], worst[5];
@@ -35,7 +36,7 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 	struct ctx *c = arg;
 	struct ra_lidar_target_fix fix;
 	double t = now();
-	ra_lidar_target_find(pts, n, &c->target, NULL, &fix);
+	ra_lidar_target_find(c->finder, pts, n, &c->target, NULL, &fix);
 	t = now() - t;
 	c->t_sum += t;
 	c->t_max = t > c->t_max ? t : c->t_max;
@@ -93,6 +94,10 @@ int main(void)
 	buf[len] = 0;
 	static struct ctx c;
 	cJSON *truth = cJSON_Parse(buf);
+	if (ra_lidar_target_ctx_new(LIDAR_REV_MAX, &c.finder)) {
+		fprintf(stderr, "out of memory\n");
+		return 1;
+	}
 	c.target = s.target;
 	c.poses = cJSON_GetObjectItem(truth, "target_poses");
 	snprintf(path, sizeof path, "%s/lidar.pcap", dir);
@@ -106,6 +111,7 @@ int main(void)
 	printf("  time per revolution: %.2f ms mean, %.2f ms worst over %u revolutions (target <= 10 ms)\n",
 	       1e3 * c.t_sum / c.revs, 1e3 * c.t_max, c.revs);
 	cJSON_Delete(truth);
+	ra_lidar_target_ctx_free(c.finder);
 	char cmd[300];
 	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
 	return system(cmd) ? 1 : 0;

@@ -22,6 +22,7 @@ static const char scen[] = "{\"seed\": 3, \"people\": [{\"from_m\": [8, -5], \"t
 			   " \"height_max_m\": 1.6, \"rest_s\": 1.0, \"move_s\": 0.5}, \"drive\": {\"duration_s\": 0}}";
 
 struct ctx {
+	struct ra_lidar_target_ctx *finder;
 	struct ra_target target;
 	cJSON *poses;
 	unsigned rest_revs, found, wrong;
@@ -50,7 +51,7 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 	}
 	struct ra_lidar_target_fix fix;
 	double t = now();
-	int rc = ra_lidar_target_find(pts, n, &c->target, NULL, &fix);
+	int rc = ra_lidar_target_find(c->finder, pts, n, &c->target, NULL, &fix);
 	t = now() - t;
 	c->time_sum += t;
 	c->time_max = t > c->time_max ? t : c->time_max;
@@ -98,6 +99,7 @@ int main(void)
 	cJSON *truth = cJSON_Parse(buf);
 	CHECK(truth != NULL, "truth");
 	static struct ctx c;
+	CHECK(ra_lidar_target_ctx_new(LIDAR_REV_MAX, &c.finder) == 0, "the finder's context");
 	c.target = s.target;
 	c.poses = cJSON_GetObjectItem(truth, "target_poses");
 	int revs = lidar_revs_from_pcap("build-test-lt/lidar.pcap", on_rev, &c);
@@ -143,9 +145,17 @@ int main(void)
 	struct ra_lidar_target_fix fix;
 	struct ra_lidar_pt none[40];
 	memset(none, 0, sizeof none);
-	CHECK(ra_lidar_target_find(none, 0, &s.target, NULL, &fix) == 0 && fix.status == RA_LT_NOTHING && fix.reason[0],
+	CHECK(ra_lidar_target_find(c.finder, none, 0, &s.target, NULL, &fix) == 0 && fix.status == RA_LT_NOTHING &&
+		      fix.reason[0],
 	      "empty cloud: %s", fix.reason);
-	CHECK(ra_lidar_target_find(NULL, 0, &s.target, NULL, &fix) == -EINVAL, "no points");
+	CHECK(ra_lidar_target_find(c.finder, NULL, 0, &s.target, NULL, &fix) == -EINVAL, "no points");
+	CHECK(ra_lidar_target_find(NULL, none, 40, &s.target, NULL, &fix) == -EINVAL, "no context");
+	CHECK(ra_lidar_target_find(c.finder, none, LIDAR_REV_MAX + 1, &s.target, NULL, &fix) == -E2BIG &&
+		      fix.status == RA_LT_ERROR,
+	      "more points than the context holds: %s", fix.reason);
+	struct ra_lidar_target_ctx *bad = NULL;
+	CHECK(ra_lidar_target_ctx_new(0, &bad) == -EINVAL && bad == NULL, "a context for no points");
+	ra_lidar_target_ctx_free(c.finder);
 	cJSON_Delete(truth);
 	if (system("rm -rf build-test-lt"))
 		fprintf(stderr, "could not clean up\n");

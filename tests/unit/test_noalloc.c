@@ -1,17 +1,23 @@
-/* Nothing allocates in steady state: the solvers and the radar codec. The
+/* Nothing allocates in steady state: the solvers, the radar codec, the LiDAR
+ * target finder (both modes) and the streaming core's LiDAR path. The
  * allocator is replaced in this program, so every call in the process is
  * counted, also those made inside shared libraries (PCL, libstdc++'s operator
  * new, libc): a -Wl,--wrap would only see the calls our own objects make.
  * Under AddressSanitizer, which owns the allocator, its allocation hook
  * counts instead. */
 #include "harness.h"
+#include "lidar_revs.h"
 #include "simcorr.h"
 
 #include "radalign/bootstrap.h"
 #include "radalign/calib.h"
+#include "radalign/core.h"
 #include "radalign/fim.h"
+#include "radalign/lidar_source.h"
+#include "radalign/lidar_target.h"
 #include "radalign/misalign.h"
 #include "radalign/radar.h"
+#include "radalign/sim.h"
 
 #include <errno.h>
 #include <stdlib.h>
@@ -65,6 +71,112 @@ enum { N = 200, RUNS = 20 };
 static struct ra_corr c[N];
 static uint32_t mult[N], sel[N];
 static double samples[RUNS * RA_BOOT_SAMPLE_LEN];
+
+/* The LiDAR side on a short simulated session (target poses, then a drive):
+ * every revolution through the finder in both modes, after a warm-up one. */
+static const char scen[] = "{\"seed\": 5, \"people\": [{\"from_m\": [8, -5], \"to_m\": [8, 5]}],"
+			   " \"session\": {\"heights\": 2, \"positions_per_height\": 2, \"height_min_m\": 0.6,"
+			   " \"height_max_m\": 1.0, \"range_min_m\": 3, \"range_max_m\": 5, \"rest_s\": 1.0, \"move_s\": 0.5},"
+			   " \"drive\": {\"duration_s\": 2}}";
+
+struct lt_run {
+	struct ra_lidar_target_ctx *finder;
+	struct ra_target target;
+	struct ra_lidar_target_opts opts[2]; /* target search, ground only */
+	unsigned revs, found, ground;
+	unsigned long allocs[2], bytes[2], worst_bytes[2];
+};
+
+static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
+{
+	(void)t0;
+	struct lt_run *r = arg;
+	struct ra_lidar_target_fix fix;
+	for (int m = 0; m < 2; m++) {
+		unsigned long a = allocs, b = alloc_bytes;
+		int rc = ra_lidar_target_find(r->finder, pts, n, &r->target, &r->opts[m], &fix);
+		a = allocs - a;
+		b = alloc_bytes - b;
+		CHECK(rc == 0, "find %d", rc);
+		if (r->revs == 0)
+			continue; /* the warm-up revolution may take what it needs */
+		r->allocs[m] += a;
+		r->bytes[m] += b;
+		if (b > r->worst_bytes[m])
+			r->worst_bytes[m] = b;
+		r->found += m == 0 && fix.status == RA_LT_FOUND;
+		r->ground += m == 1 && fix.ground_valid;
+	}
+	r->revs++;
+}
+
+static void lidar_checks(void)
+{
+	static struct ra_scenario s;
+	char err[256], dir[] = "/tmp/radalign-test-noalloc.XXXXXX", path[300];
+	ra_scenario_default(&s);
+	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	CHECK(ra_simulate(&s, dir, NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	char pcap[300];
+	snprintf(pcap, sizeof pcap, "%s/lidar.pcap", dir);
+
+	static struct lt_run r;
+	CHECK(ra_lidar_target_ctx_new(LIDAR_REV_MAX, &r.finder) == 0, "the finder's context");
+	r.target = s.target;
+	ra_lidar_target_opts_default(&r.opts[0]);
+	r.opts[1] = r.opts[0];
+	r.opts[1].ground_only = 1;
+	int revs = lidar_revs_from_pcap(pcap, on_rev, &r);
+	printf("noalloc: LiDAR finder over %u revolutions after the warm-up (target found in %u, ground in %u): "
+	       "target search %lu allocations, %lu bytes (worst revolution %lu); ground only %lu allocations, %lu bytes "
+	       "(worst %lu)\n", r.revs ? r.revs - 1 : 0, r.found, r.ground, r.allocs[0], r.bytes[0], r.worst_bytes[0],
+	       r.allocs[1], r.bytes[1], r.worst_bytes[1]);
+	CHECK(revs >= 40, "revolutions %d", revs);
+	CHECK(r.found >= 10 && r.ground >= (unsigned)revs - 2, "the session exercises the finder: %u found, %u ground",
+	      r.found, r.ground);
+	CHECK(r.allocs[0] == 0, "the target search allocated %lu times (%lu bytes) over %u revolutions", r.allocs[0],
+	      r.bytes[0], r.revs - 1);
+	CHECK(r.allocs[1] == 0, "the ground-only search allocated %lu times (%lu bytes) over %u revolutions", r.allocs[1],
+	      r.bytes[1], r.revs - 1);
+
+	ra_lidar_target_ctx_free(r.finder);
+
+	/* the same packets through the streaming core, as the daemon feeds it:
+	 * target search for the first half, then the drive's ground only */
+	static struct ra_core core;
+	static struct ra_config cfg;
+	static struct ra_lidar_packet pkt;
+	struct ra_lidar_source src;
+	struct ra_pcap_opts po = {.dst_port = 2368};
+	ra_config_default(&cfg);
+	CHECK(ra_core_init(&core, &cfg, ra_radar_layout_builtin(cfg.radar_layout), err, sizeof err) == 0, "core: %s", err);
+	CHECK(ra_pcap_open(&src, pcap, &po, err, sizeof err) == 0, "%s", err);
+	unsigned long core_allocs = 0, core_bytes = 0, counted = 0;
+	while (src.ops->read(&src, &pkt) == 0) {
+		core.ground_only = core.stats.revolutions >= (unsigned long)revs / 2;
+		unsigned long a = allocs, b = alloc_bytes, warm = core.stats.revolutions >= 1;
+		ra_core_lidar(&core, &pkt);
+		if (warm) {
+			core_allocs += allocs - a;
+			core_bytes += alloc_bytes - b;
+			counted++;
+		}
+	}
+	src.ops->close(&src);
+	printf("noalloc: the core over %lu packets (%lu revolutions, target found in %lu, %lu ground planes): "
+	       "%lu allocations, %lu bytes\n", counted, core.stats.revolutions, core.stats.targets_found, core.n_ground,
+	       core_allocs, core_bytes);
+	CHECK(core.stats.revolutions >= (unsigned long)revs - 1 && core.stats.targets_found >= 5 && core.n_ground >= 40,
+	      "the core saw %lu revolutions, %lu targets, %zu ground planes", core.stats.revolutions,
+	      core.stats.targets_found, core.n_ground);
+	CHECK(core_allocs == 0, "the core's LiDAR path allocated %lu times (%lu bytes)", core_allocs, core_bytes);
+	ra_core_free(&core);
+
+	snprintf(path, sizeof path, "rm -rf %s", dir);
+	if (system(path))
+		fprintf(stderr, "could not remove %s\n", dir);
+}
 
 int main(void)
 {
@@ -154,5 +266,6 @@ int main(void)
 	}
 	CHECK(allocs == before, "the radar codec allocated %lu times", allocs - before);
 
+	lidar_checks();
 	return t_finish();
 }
