@@ -123,16 +123,19 @@ struct ra_lidar_target_ctx {
 
 namespace {
 
-// RANSAC of a plane through cloud, as PCL's RandomSampleConsensus does it:
-// three distinct random points a model, its inliers counted (|distance| <
-// thr), the best kept, the number of samples lowered as the inlier share
-// grows (99% confidence of one outlier-free sample), at most max_it; then the
-// plane refitted to the best model's inliers (least squares: the smallest
-// eigenvector of their covariance, as PCL's optimizeModelCoefficients does)
-// and the inliers re-selected against it. With axis, a sample plane whose
-// normal is further than eps from it counts no inliers (PCL's
-// SACMODEL_PERPENDICULAR_PLANE). Returns false when no model was found; else
-// coeff = (unit normal, d) and inl its inliers.
+// RANSAC of a plane through cloud: three distinct random points a model,
+// its inliers counted (|distance| < thr), the best kept over max_it samples;
+// then the plane refitted to the best model's inliers (least squares: the
+// smallest eigenvector of their covariance, as PCL's optimizeModelCoefficients
+// does) and the inliers re-selected against it. With axis, a sample plane
+// whose normal is further than eps from it counts no inliers (PCL's
+// SACMODEL_PERPENDICULAR_PLANE). All max_it samples are drawn: PCL's adaptive
+// stop (99% confidence of one outlier-free sample) ends after 3-5 samples
+// when most points are inliers, and which of those few won moved the
+// reflector by millimetres from one seed to the next; the whole budget costs
+// ~0.3 ms a revolution and keeps the best-supported plane (bench: RMS 0.5-1 mm
+// lower in every range band, the same with any seed). Returns false when no
+// model was found; else coeff = (unit normal, d) and inl its inliers.
 bool ransac_plane(const Cloud &c, double thr, int max_it, const Eigen::Vector3d *axis, double eps,
 		  pcl::Indices &inl, double coeff[4])
 {
@@ -142,12 +145,11 @@ bool ransac_plane(const Cloud &c, double thr, int max_it, const Eigen::Vector3d 
 		return false;
 	Rng rng{12345};
 	const float fthr = (float)thr;
-	const double log_p = std::log(1.0 - 0.99), cos_eps = std::cos(eps);
-	double k = max_it;
+	const double cos_eps = std::cos(eps);
 	int it = 0, skipped = 0;
 	size_t best = 0;
 	float bm[4] = {0, 0, 0, 0};
-	while (it < k && skipped < 10 * max_it) {
+	while (it < max_it && skipped < 10 * max_it) {
 		size_t a = rng.below(n), b = rng.below(n), d = rng.below(n);
 		if (a == b || a == d || b == d) {
 			skipped++;
@@ -169,13 +171,9 @@ bool ransac_plane(const Cloud &c, double thr, int max_it, const Eigen::Vector3d 
 			if (cnt > best) {
 				best = cnt;
 				bm[0] = m0, bm[1] = m1, bm[2] = m2, bm[3] = m3;
-				double w = (double)cnt / (double)n;
-				double p_none = std::min(std::max(1.0 - w * w * w, 1e-12), 1.0 - 1e-12);
-				k = log_p / std::log(p_none);
 			}
 		}
-		if (++it > max_it)
-			break;
+		it++;
 	}
 	if (!best)
 		return false;
