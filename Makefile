@@ -30,9 +30,11 @@ PKGS := libcjson libpcap libsocketcan libgpiod
 # libgpiod 2 has another API: drivers/gpio_libgpiod.c keeps both
 PKG_CFLAGS = $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null) $(shell $(PKG_CONFIG) --atleast-version=2 libgpiod 2>/dev/null && echo -DRA_GPIOD_V2)
 PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null)
-# the C++ modules (src/*.cpp): PCL for the LiDAR, OpenCV for the camera
+# the C++ modules (src/*.cpp): PCL for the LiDAR finder (its cloud type and
+# plane refit, header templates: nothing of PCL is linked into the programs),
+# OpenCV for the camera
 # (OpenCV: flags from pkg-config, and only the four libraries used)
-CXX_PKGS := eigen3 pcl_common pcl_sample_consensus pcl_segmentation pcl_search pcl_kdtree
+CXX_PKGS := eigen3 pcl_common
 CXX_PKG_CFLAGS = $(patsubst -I%,-isystem %,$(shell $(PKG_CONFIG) --cflags $(CXX_PKGS) opencv4 2>/dev/null))
 CXX_PKG_LIBS = $(shell $(PKG_CONFIG) --libs $(CXX_PKGS) 2>/dev/null) \
 	-L$(shell $(PKG_CONFIG) --variable=libdir opencv4 2>/dev/null) -lopencv_calib3d -lopencv_imgcodecs -lopencv_imgproc -lopencv_core
