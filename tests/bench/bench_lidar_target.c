@@ -1,6 +1,9 @@
 /* LiDAR target localisation on a simulated session across 2–7 m (make
  * bench): reflector position error by range band (target ≤ 1.5 cm RMS) and
- * the finder's time per revolution (target ≤ 10 ms). */
+ * the finder's time per revolution (target ≤ 10 ms); then the time on the
+ * bundled workshop session with its drive (what `radalign register` reports
+ * there), once as it comes and as the best of 3 runs per revolution, which
+ * leaves out what other load on a shared machine adds. */
 #include "lidar_revs.h"
 
 #include "radalign/lidar_target.h"
@@ -67,6 +70,58 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 	}
 }
 
+struct timing {
+	struct ra_lidar_target_ctx *finder;
+	struct ra_target target;
+	double first_sum, first_max, best_sum, best_max;
+	unsigned revs, found;
+};
+
+static void on_rev_timed(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
+{
+	(void)t0;
+	struct timing *c = arg;
+	struct ra_lidar_target_fix fix;
+	double best = 1e9;
+	for (int k = 0; k < 3; k++) {
+		double t = now();
+		ra_lidar_target_find(c->finder, pts, n, &c->target, NULL, &fix);
+		t = now() - t;
+		if (k == 0) {
+			c->first_sum += t;
+			c->first_max = t > c->first_max ? t : c->first_max;
+		}
+		best = t < best ? t : best;
+	}
+	c->best_sum += best;
+	c->best_max = best > c->best_max ? best : c->best_max;
+	c->found += fix.status == RA_LT_FOUND;
+	c->revs++;
+}
+
+/* The bundled session (the built-in workshop: 17 x 4 poses, then the drive). */
+static int bundled(struct ra_lidar_target_ctx *finder)
+{
+	static struct ra_scenario s;
+	char err[256], dir[] = "/tmp/radalign-bench-lt-full.XXXXXX", path[300];
+	ra_scenario_default(&s);
+	if (!mkdtemp(dir) || ra_simulate(&s, dir, NULL, NULL, err, sizeof err)) {
+		fprintf(stderr, "simulate: %s\n", err);
+		return 1;
+	}
+	static struct timing c;
+	c.finder = finder;
+	c.target = s.target;
+	snprintf(path, sizeof path, "%s/lidar.pcap", dir);
+	lidar_revs_from_pcap(path, on_rev_timed, &c);
+	printf("  the bundled session (%u revolutions with the drive, target found in %u): %.2f ms mean, %.2f ms worst "
+	       "per revolution; best of 3 runs each: %.2f ms mean, %.2f ms worst\n",
+	       c.revs, c.found, 1e3 * c.first_sum / (c.revs ? c.revs : 1), 1e3 * c.first_max,
+	       1e3 * c.best_sum / (c.revs ? c.revs : 1), 1e3 * c.best_max);
+	snprintf(path, sizeof path, "rm -rf %s", dir);
+	return system(path) ? 1 : 0;
+}
+
 int main(void)
 {
 	struct ra_scenario s;
@@ -111,8 +166,10 @@ int main(void)
 	printf("  time per revolution: %.2f ms mean, %.2f ms worst over %u revolutions (target <= 10 ms)\n",
 	       1e3 * c.t_sum / c.revs, 1e3 * c.t_max, c.revs);
 	cJSON_Delete(truth);
-	ra_lidar_target_ctx_free(c.finder);
 	char cmd[300];
 	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
-	return system(cmd) ? 1 : 0;
+	int rc = system(cmd) ? 1 : 0;
+	rc |= bundled(c.finder);
+	ra_lidar_target_ctx_free(c.finder);
+	return rc;
 }
