@@ -34,6 +34,7 @@ static const char solve_help[] =
 	"  --target-rcs DBSM    RCS start c0 directly (overrides the two above)\n"
 	"  --vfov DEG           radar vertical field of view for the c2 start (default 12)\n"
 	"  --man-threshold DBSM RCS threshold of the MAN baseline (default 16)\n"
+	"  --sensor lidar|camera  use that sensor's rows only (needed when the file holds both)\n"
 	"  --json               one JSON object on stdout\n";
 
 struct solve_args {
@@ -44,10 +45,11 @@ struct solve_args {
 	unsigned long long boot, seed;
 	double edge, freq_ghz, target_rcs, vfov, man_threshold;
 	bool have_target_rcs;
+	int sensor; /* -1: the file's only sensor */
 };
 
 enum { O_IN = 256, O_INIT, O_RANGE_OFFSET, O_WEIGHTED, O_RSIG, O_ASIG, O_CSIG, O_BOOT, O_SEED,
-       O_EDGE, O_FREQ, O_TRCS, O_VFOV, O_MAN, O_JSON, O_HELP };
+       O_EDGE, O_FREQ, O_TRCS, O_VFOV, O_MAN, O_SENSOR, O_JSON, O_HELP };
 
 static const struct option solve_opts[] = {
 	{"in", required_argument, 0, O_IN},
@@ -64,6 +66,7 @@ static const struct option solve_opts[] = {
 	{"target-rcs", required_argument, 0, O_TRCS},
 	{"vfov", required_argument, 0, O_VFOV},
 	{"man-threshold", required_argument, 0, O_MAN},
+	{"sensor", required_argument, 0, O_SENSOR},
 	{"json", no_argument, 0, O_JSON},
 	{"help", no_argument, 0, O_HELP},
 	{0, 0, 0, 0}};
@@ -84,6 +87,7 @@ static int parse_args(int argc, char **argv, struct solve_args *a)
 	a->freq_ghz = 24.0;
 	a->vfov = 12.0;
 	a->man_threshold = 16.0;
+	a->sensor = -1;
 	optind = 1;
 	opterr = 0;
 	while ((c = getopt_long(argc, argv, "", solve_opts, NULL)) != -1) {
@@ -124,6 +128,14 @@ static int parse_args(int argc, char **argv, struct solve_args *a)
 		case O_MAN:
 			if (ra_cli_parse_double(optarg, &a->man_threshold))
 				return ra_cli_usage_error(CMD, "--man-threshold: expected a number, got '%s'", optarg);
+			break;
+		case O_SENSOR:
+			if (!strcmp(optarg, "lidar"))
+				a->sensor = RA_SENSOR_LIDAR;
+			else if (!strcmp(optarg, "camera"))
+				a->sensor = RA_SENSOR_CAMERA;
+			else
+				return ra_cli_usage_error(CMD, "--sensor: expected 'lidar' or 'camera', got '%s'", optarg);
 			break;
 		case O_JSON: a->json = true; break;
 		case O_HELP: fputs(solve_help, stdout); return -1;
@@ -298,6 +310,24 @@ int ra_cli_solve(int argc, char **argv)
 	if (ra_corr_read_file(a.in, &set, err, sizeof err)) {
 		fprintf(stderr, "radalign solve: %s\n", err);
 		return RA_EXIT_USAGE;
+	}
+	/* one 3D sensor per calibration: a LiDAR and a camera row describe
+	 * different frames */
+	size_t per[2] = {0, 0};
+	for (size_t i = 0; i < set.n; i++)
+		per[set.items[i].sensor == RA_SENSOR_CAMERA]++;
+	if (a.sensor < 0 && per[0] && per[1]) {
+		fprintf(stderr, "radalign solve: %s: %zu LiDAR and %zu camera rows: choose one with --sensor lidar or "
+				"--sensor camera\n", a.in, per[0], per[1]);
+		ra_corr_set_free(&set);
+		return RA_EXIT_USAGE;
+	}
+	if (a.sensor >= 0) {
+		size_t keep = 0;
+		for (size_t i = 0; i < set.n; i++)
+			if ((int)set.items[i].sensor == a.sensor)
+				set.items[keep++] = set.items[i];
+		set.n = keep;
 	}
 	unsigned np1 = a.range_offset ? 7 : 6;
 	if (set.n < np1) {

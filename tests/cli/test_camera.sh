@@ -77,6 +77,20 @@ assert sum(1 for g in j["camera"]["groups"] if g["status"] == "accepted") == len
 assert j["stats"]["revolutions"] == 0 and all(g["sensor"] == "camera" for g in j["guidance"])
 PY
 
+# radalign solve takes one sensor's rows: a mixed file is refused unless --sensor picks one
+grep -v '^#' "$T/reg/correspondences.csv" >"$T/cam.csv"
+{ cat "$T/cam.csv"; tail -n +2 "$T/cam.csv" | sed 's/,camera$/,lidar/'; } >"$T/mixed.csv"
+"$R" solve --in "$T/mixed.csv" --weighted --json >/dev/null 2>"$T/err"; rc=$?
+[ $rc = 2 ] && grep -q "LiDAR and .* camera rows: choose one with --sensor" "$T/err" && ok || bad "mixed rows: $rc $(cat "$T/err")"
+"$R" solve --in "$T/mixed.csv" --sensor camera --weighted --json >"$T/s_mixed.json" 2>"$T/err" &&
+	"$R" solve --in "$T/cam.csv" --weighted --json >"$T/s_cam.json" 2>>"$T/err" &&
+	python3 -c "
+import json, sys; a, b = (json.load(open(f)) for f in sys.argv[1:])
+assert a['calibration'] == b['calibration'] and a['input']['correspondences'] == b['input']['correspondences'], (a, b)" \
+		"$T/s_mixed.json" "$T/s_cam.json" && ok || bad "--sensor camera differs from the camera rows alone: $(cat "$T/err")"
+"$R" solve --in "$T/cam.csv" --sensor radar >/dev/null 2>"$T/err"; rc=$?
+[ $rc = 2 ] && grep -q "sensor: expected 'lidar' or 'camera'" "$T/err" && ok || bad "--sensor radar: $rc $(cat "$T/err")"
+
 # bad camera input, on copies of a few frames
 mk() { # DIR: intrinsics and the first four frames
 	mkdir -p "$1" && cp "$T/s/camera/intrinsics.json" "$T/s/camera"/frame_00000[0-3].png "$1"/ &&
