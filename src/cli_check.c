@@ -2,11 +2,14 @@
  * verdict: registration, both calibration steps, identifiability, bootstrap,
  * the ground over the drive, pitch and roll against the tolerance, and the
  * report. */
+#include "radalign/atomic_file.h"
 #include "radalign/check.h"
 #include "radalign/cli.h"
 #include "radalign/core.h"
+#include "radalign/corr_csv.h"
 #include "radalign/report.h"
 #include "radalign/verdict.h"
+#include "radalign/version.h"
 
 #include <errno.h>
 #include <getopt.h>
@@ -24,13 +27,36 @@ static const char check_help[] =
 	"  --tolerance DEG  mounting tolerance for pitch and roll (default 1)\n"
 	"  --bootstrap N    bootstrap runs for the calibration's uncertainty (default 200; 0: CRLB)\n"
 	"  --drive-from T   ground plane from this time on (epoch s; default: 2 s after the last target pose)\n"
-	"  writes DIR/report.json and DIR/report.html (the correspondences are in report.json)\n";
+	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it)\n";
 
 static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 {
 	(void)g;
 	if (!*(bool *)ctx)
 		fprintf(stderr, "\rradalign check: %zu target poses registered", c->reg.n_out);
+}
+
+/* DIR/correspondences.csv as radalign solve reads it: the LiDAR's rows, then the camera's. */
+static int write_correspondences(const struct ra_core *c, const char *dir, char *err, size_t errlen)
+{
+	size_t n_cam = c->camera ? c->cam_reg.n_out : 0, n = c->reg.n_out + n_cam, used = 0;
+	size_t cap = 256 + n * RA_CORR_CSV_ROW_MAX;
+	char *csv = malloc(cap);
+	if (!csv) {
+		snprintf(err, errlen, "out of memory");
+		return -ENOMEM;
+	}
+	used += (size_t)snprintf(csv, cap, "# radalign check %s: %zu correspondences (%zu lidar, %zu camera)\n" RA_CORR_CSV_HEADER,
+				 RA_VERSION, n, c->reg.n_out, n_cam);
+	int rc = ra_corr_csv_rows(csv, &used, cap, c->corr, c->reg.n_out);
+	if (!rc && n_cam)
+		rc = ra_corr_csv_rows(csv, &used, cap, c->cam_corr, n_cam);
+	if (!rc)
+		rc = ra_write_atomic(dir, "correspondences.csv", csv, used, err, errlen);
+	else
+		snprintf(err, errlen, "correspondences.csv: %s", strerror(-rc));
+	free(csv);
+	return rc;
 }
 
 int ra_cli_check(int argc, char **argv)
@@ -110,6 +136,12 @@ int ra_cli_check(int argc, char **argv)
 	if (!quiet)
 		fprintf(stderr, "\rradalign check: %zu target poses registered from %lu revolutions and %lu radar cycles\n",
 			core.reg.n_out, core.stats.revolutions, core.stats.radar_cycles);
+	/* the correspondences first, so they are there to look at when the solve fails */
+	if (write_correspondences(&core, out, err, sizeof err)) {
+		fprintf(stderr, "radalign check: %s\n", err);
+		ra_core_free(&core);
+		return RA_EXIT_FAIL;
+	}
 	struct ra_check_opts co;
 	ra_check_opts_default(&co);
 	co.tolerance_deg = tol, co.bootstrap = (unsigned)boot, co.seed = seed, co.drive_from = drive_from;

@@ -4,6 +4,7 @@
 #include "radalign/can_drivers.h"
 #include "radalign/cli.h"
 #include "radalign/core.h"
+#include "radalign/corr_csv.h"
 #include "radalign/report.h"
 #include "radalign/version.h"
 
@@ -147,18 +148,6 @@ static cJSON *camera_json(const struct ra_core *c, const char *dir)
 	return cam;
 }
 
-static size_t csv_rows(char *csv, size_t used, size_t cap, const struct ra_corr *corr, size_t n)
-{
-	for (size_t i = 0; i < n; i++) {
-		const struct ra_corr *k = &corr[i];
-		used += (size_t)snprintf(csv + used, cap - used, "%.6f,%.6f,%.4f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%s\n",
-					 k->range_m, k->azimuth_rad / DEG, k->rcs_dbsm, k->x[0], k->x[1], k->x[2], k->range_var,
-					 k->azimuth_var / (DEG * DEG), k->rcs_var,
-					 k->sensor == RA_SENSOR_CAMERA ? "camera" : "lidar");
-	}
-	return used;
-}
-
 int ra_cli_register(int argc, char **argv)
 {
 	static const struct option opts[] = {{"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'r'},
@@ -220,7 +209,7 @@ int ra_cli_register(int argc, char **argv)
 
 	/* the correspondences, as radalign solve reads them: the LiDAR's, then the camera's */
 	size_t n_cam = core.camera ? core.cam_reg.n_out : 0, n_all = core.reg.n_out + n_cam;
-	size_t cap = 512 + n_all * 200, used = 0;
+	size_t cap = 512 + n_all * RA_CORR_CSV_ROW_MAX, used = 0;
 	char *csv = malloc(cap);
 	if (!csv) {
 		ra_core_free(&core);
@@ -228,12 +217,12 @@ int ra_cli_register(int argc, char **argv)
 	}
 	used += (size_t)snprintf(csv + used, cap - used,
 				 "# radalign register %s: %zu correspondences (%zu lidar, %zu camera) from %s, %s and %s\n"
-				 "range_m,azimuth_deg,rcs_dbsm,x_m,y_m,z_m,range_var_m2,azimuth_var_deg2,rcs_var_dbsm2,sensor\n",
+				 RA_CORR_CSV_HEADER,
 				 RA_VERSION, n_all, core.reg.n_out, n_cam, can, lidar ? lidar : "no lidar",
 				 camera ? camera : "no camera");
-	used = csv_rows(csv, used, cap, core.corr, core.reg.n_out);
+	ra_corr_csv_rows(csv, &used, cap, core.corr, core.reg.n_out);
 	if (n_cam)
-		used = csv_rows(csv, used, cap, core.cam_corr, n_cam);
+		ra_corr_csv_rows(csv, &used, cap, core.cam_corr, n_cam);
 	/* and what happened */
 	cJSON *root = cJSON_CreateObject(), *st = cJSON_CreateObject(), *rej = cJSON_CreateObject();
 	cJSON_AddStringToObject(root, "program", "radalign register");

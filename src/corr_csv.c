@@ -269,3 +269,20 @@ int ra_corr_read_file(const char *path, struct ra_corr_set *out, char *err, size
 	free(buf);
 	return rc;
 }
+
+int ra_corr_csv_rows(char *buf, size_t *used, size_t cap, const struct ra_corr *c, size_t n)
+{
+	for (size_t i = 0; i < n; i++) {
+		const struct ra_corr *k = &c[i];
+		if (*used >= cap)
+			return -ENOSPC;
+		int w = snprintf(buf + *used, cap - *used, "%.6f,%.6f,%.4f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%s\n", k->range_m,
+				 k->azimuth_rad * (180.0 / M_PI), k->rcs_dbsm, k->x[0], k->x[1], k->x[2], k->range_var,
+				 k->azimuth_var * (180.0 / M_PI) * (180.0 / M_PI), k->rcs_var,
+				 k->sensor == RA_SENSOR_CAMERA ? "camera" : "lidar");
+		if (w < 0 || (size_t)w >= cap - *used)
+			return -ENOSPC;
+		*used += (size_t)w;
+	}
+	return 0;
+}

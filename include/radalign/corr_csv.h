@@ -25,4 +25,14 @@ int ra_corr_parse(const char *buf, size_t len, const char *name, struct ra_corr_
 int ra_corr_read_file(const char *path, struct ra_corr_set *out, char *err, size_t errlen);
 void ra_corr_set_free(struct ra_corr_set *s);
 
+/* The header line (with its newline) of the CSV written below. */
+#define RA_CORR_CSV_HEADER \
+	"range_m,azimuth_deg,rcs_dbsm,x_m,y_m,z_m,range_var_m2,azimuth_var_deg2,rcs_var_dbsm2,sensor\n"
+/* Bytes a row takes at most. */
+#define RA_CORR_CSV_ROW_MAX 200
+
+/* Append n correspondences as rows to buf at *used (cap bytes in all;
+ * RA_CORR_CSV_ROW_MAX per row is enough); -ENOSPC when they do not fit. */
+int ra_corr_csv_rows(char *buf, size_t *used, size_t cap, const struct ra_corr *c, size_t n);
+
 #endif

@@ -49,6 +49,18 @@ assert r["calibration"]["sigma_source"] == "bootstrap" and r["bootstrap"]["used"
 print("%s: pitch %.2f (truth %.2f) roll %.2f (truth %.2f)" % (want, v["pitch_deg"], tp, v["roll_deg"], tr))
 PY
 	[ "$(grep -c '<svg' "$T/$name-out/report.html")" -ge 4 ] && ok || bad "$name: report.html has no plots"
+	# the correspondences beside the report: radalign solve on them gives the report's calibration
+	"$R" solve --in "$T/$name-out/correspondences.csv" --init=-0.05,-0.1,0.2,-90,0,0 --weighted --json \
+		>"$T/$name-solve.json" 2>"$T/$name-solve.err" || bad "$name: solve on correspondences.csv: $(cat "$T/$name-solve.err")"
+	python3 - "$T/$name-out/report.json" "$T/$name-solve.json" <<'PY' && ok || bad "$name: correspondences.csv"
+import json, sys
+r, s = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert s["input"]["correspondences"] == r["correspondences"], (s["input"], r["correspondences"])
+for k, v in s["calibration"].items():
+    if k in r["calibration"]["final"]:
+        tol = 1e-3 if k.startswith("theta") else 1e-4
+        assert abs(v - r["calibration"]["final"][k]["value"]) < tol, (k, v, r["calibration"]["final"][k])
+PY
 done
 
 "$R" check --config systemd/radalign.json --can "$T/none.log" --lidar "$T/level/lidar.pcap" --out "$T/x" 2>"$T/e1"
