@@ -25,6 +25,37 @@ static int fail(enum ra_check_fail *why, enum ra_check_fail w, int rc)
 	return rc;
 }
 
+/* Both steps weighted by the groups' variances, the final calibration, the
+ * FIM of each step and the identifiability verdict; o is left as the
+ * bootstrap needs it. 0, or -EDOM when a step did not converge. */
+static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_config *cfg, const double *init,
+		      struct ra_calib_options *o, struct ra_step_result *s1, struct ra_step_result *s2, double *calib,
+		      struct ra_fim *f1, struct ra_fim *f2, enum ra_ident *id1, char *msg, size_t msglen)
+{
+	ra_calib_options_default(o);
+	o->weighted = true;
+	o->c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
+	int rc = ra_step1_solve(corr, n, NULL, o, init, s1);
+	if (!rc)
+		rc = ra_step2_solve(corr, n, NULL, o, s1, s2);
+	if (rc || s1->status != RA_LM_CONVERGED || s2->status != RA_LM_CONVERGED)
+		return -EDOM;
+	ra_final_calibration(s1, s2, calib);
+	struct ra_fim_options fo;
+	double full[RA_NFULL];
+	ra_fim_options_default(&fo);
+	fo.weighted = true;
+	memcpy(full, s1->calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = s2->curve[0];
+	full[RA_FULL_C2] = s2->curve[1];
+	ra_fim_compute(corr, n, NULL, full, &fo, f1);
+	*id1 = ra_ident_verdict(f1, corr, n, full, NULL, msg, msglen);
+	memcpy(full, s2->calib, sizeof(double) * RA_NCALIB);
+	fo.step = 2;
+	ra_fim_compute(corr, n, NULL, full, &fo, f2);
+	return 0;
+}
+
 int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *opt,
 		       struct ra_check_result *r, enum ra_check_fail *why, char *err, size_t errlen)
 {
@@ -39,32 +70,13 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		return fail(why, RA_CHECK_TOO_FEW_POSES, -ENODATA);
 	}
 
-	/* both steps, weighted by the groups' variances */
 	struct ra_calib_options o;
-	ra_calib_options_default(&o);
-	o.weighted = true;
-	o.c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
-	int rc = ra_step1_solve(r->corr, r->n, NULL, &o, cfg->reg.init, &r->s1);
-	if (!rc)
-		rc = ra_step2_solve(r->corr, r->n, NULL, &o, &r->s1, &r->s2);
-	if (rc || r->s1.status != RA_LM_CONVERGED || r->s2.status != RA_LM_CONVERGED) {
+	if (both_steps(r->corr, r->n, cfg, cfg->reg.init, &o, &r->s1, &r->s2, r->calib, &r->f1, &r->f2, &r->id1,
+		       r->ident_msg, sizeof r->ident_msg)) {
 		snprintf(err, errlen, "the calibration did not converge (step 1 %s, step 2 %s)",
 			 ra_lm_status_name(r->s1.status), ra_lm_status_name(r->s2.status));
 		return fail(why, RA_CHECK_NOT_CONVERGED, -EDOM);
 	}
-	ra_final_calibration(&r->s1, &r->s2, r->calib);
-	struct ra_fim_options fo;
-	double full[RA_NFULL];
-	ra_fim_options_default(&fo);
-	fo.weighted = true;
-	memcpy(full, r->s1.calib, sizeof(double) * RA_NCALIB);
-	full[RA_FULL_C0] = r->s2.curve[0];
-	full[RA_FULL_C2] = r->s2.curve[1];
-	ra_fim_compute(r->corr, r->n, NULL, full, &fo, &r->f1);
-	r->id1 = ra_ident_verdict(&r->f1, r->corr, r->n, full, NULL, r->ident_msg, sizeof r->ident_msg);
-	memcpy(full, r->s2.calib, sizeof(double) * RA_NCALIB);
-	fo.step = 2;
-	ra_fim_compute(r->corr, r->n, NULL, full, &fo, &r->f2);
 
 	/* the calibration's covariance: bootstrap, or the CRLB of each step */
 	if (opt->bootstrap) {
@@ -154,31 +166,13 @@ int ra_check_camera(const struct ra_core *core, const struct ra_config *cfg, con
 		goto out;
 	}
 	struct ra_calib_options o;
-	ra_calib_options_default(&o);
-	o.weighted = true;
-	o.c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
-	int rc = ra_step1_solve(c->corr, c->n, NULL, &o, cfg->camera.initial, &c->s1);
-	if (!rc)
-		rc = ra_step2_solve(c->corr, c->n, NULL, &o, &c->s1, &c->s2);
-	if (rc || c->s1.status != RA_LM_CONVERGED || c->s2.status != RA_LM_CONVERGED) {
+	if (both_steps(c->corr, c->n, cfg, cfg->camera.initial, &o, &c->s1, &c->s2, c->calib, &c->f1, &c->f2, &c->id1,
+		       c->ident_msg, sizeof c->ident_msg)) {
 		snprintf(c->message, sizeof c->message, "the camera calibration did not converge (step 1 %s, step 2 %s)",
 			 ra_lm_status_name(c->s1.status), ra_lm_status_name(c->s2.status));
 		c->rc = -EDOM;
 		goto out;
 	}
-	ra_final_calibration(&c->s1, &c->s2, c->calib);
-	struct ra_fim_options fo;
-	double full[RA_NFULL];
-	ra_fim_options_default(&fo);
-	fo.weighted = true;
-	memcpy(full, c->s1.calib, sizeof(double) * RA_NCALIB);
-	full[RA_FULL_C0] = c->s2.curve[0];
-	full[RA_FULL_C2] = c->s2.curve[1];
-	ra_fim_compute(c->corr, c->n, NULL, full, &fo, &c->f1);
-	c->id1 = ra_ident_verdict(&c->f1, c->corr, c->n, full, NULL, c->ident_msg, sizeof c->ident_msg);
-	memcpy(full, c->s2.calib, sizeof(double) * RA_NCALIB);
-	fo.step = 2;
-	ra_fim_compute(c->corr, c->n, NULL, full, &fo, &c->f2);
 	/* as the final calibration: p_x, p_y, θz from step 1, the rest from step 2 */
 	for (int k = 0; k < 6; k++)
 		c->sigma[k] = c->f1.crlb_sigma[k];
