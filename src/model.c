@@ -5,6 +5,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdbool.h>
 #include <string.h>
 
 #define RAD2DEG (180.0 / M_PI)
@@ -94,20 +95,61 @@ double ra_reprojection_error(const struct ra_rot *rot, const double *calib, cons
 	return hypot(ex, ey);
 }
 
-/* Whitening of a radar-plane residual: radial part over σ_r, tangential part
- * over r·σ_φ (the measured point's covariance, rotated to its azimuth). */
-static int whitening(const struct ra_model *m, const struct ra_corr *c, double W[4])
+static bool has_x_cov(const struct ra_corr *c)
+{
+	for (int k = 0; k < 9; k++)
+		if (c->x_cov[k] != 0.0)
+			return true;
+	return false;
+}
+
+/* u·Σ·vᵀ for 3-vectors u, v and Σ 3×3 row-major */
+static double quad3(const double *u, const double *S, const double *v)
+{
+	double q = 0.0;
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++)
+			q += u[a] * S[a * 3 + b] * v[b];
+	return q;
+}
+
+/* Whitening of a radar-plane residual. Its covariance, in the measured
+ * point's radial/tangential axes, is diag(σ_r², r²·σ_φ²) from the radar plus,
+ * when the 3D point has a covariance, Uᵀ·G·Σ_x·Gᵀ·U (G = d residual / d x_s
+ * at the current estimate, U the axes): the effective variance of an
+ * errors-in-variables fit. W = L⁻¹·Uᵀ with L the Cholesky factor of that
+ * 2×2, so WᵀW is its inverse; without Σ_x, L = diag(σ_r, r·σ_φ) as before.
+ * The 2×2 is kept whole (not its diagonal): a depth error along the camera's
+ * ray moves the residual radially and tangentially together. */
+static int whitening(const struct ra_model *m, const struct ra_corr *c, const double gx[2][3], double W[4])
 {
 	double vr = c->range_var > 0 ? c->range_var : m->noise.range_sigma * m->noise.range_sigma;
 	double va = c->azimuth_var > 0 ? c->azimuth_var : m->noise.azimuth_sigma * m->noise.azimuth_sigma;
 	if (!(vr > 0) || !(va > 0) || !(c->range_m > 0))
 		return -EINVAL;
 	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
-	double sr = sqrt(vr), st = c->range_m * sqrt(va);
-	W[0] = cs / sr;
-	W[1] = sn / sr;
-	W[2] = -sn / st;
-	W[3] = cs / st;
+	double a = vr, b = 0.0, d = c->range_m * c->range_m * va; /* [[a, b], [b, d]] */
+	if (gx) {
+		/* the residual's x_s-gradient along the radial and tangential axes */
+		double ur[3], ut[3];
+		for (int k = 0; k < 3; k++) {
+			ur[k] = cs * gx[0][k] + sn * gx[1][k];
+			ut[k] = -sn * gx[0][k] + cs * gx[1][k];
+		}
+		a += quad3(ur, c->x_cov, ur);
+		b += quad3(ur, c->x_cov, ut);
+		d += quad3(ut, c->x_cov, ut);
+	}
+	double l11 = sqrt(a), l21 = b / l11, e = d - l21 * l21;
+	if (!(e > 0))
+		return -EINVAL; /* Σ_x not positive semi-definite */
+	double l22 = sqrt(e);
+	/* L⁻¹ = [[1/l11, 0], [−l21/(l11·l22), 1/l22]], times Uᵀ = [[cs, sn], [−sn, cs]] */
+	double i21 = -l21 / (l11 * l22);
+	W[0] = cs / l11;
+	W[1] = sn / l11;
+	W[2] = i21 * cs - sn / l22;
+	W[3] = i21 * sn + cs / l22;
 	return 0;
 }
 
@@ -202,8 +244,20 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 	}
 
 	if (m->weighted) {
+		/* gx[k] = d prediction_k / d x_s = g[k]·R: how the 3D point's error
+		 * moves residual k (the sign does not matter for a variance) */
+		double gx[RA_LM_MAX_RESID][3];
+		bool eiv = has_x_cov(c);
+		if (eiv)
+			for (unsigned k = 0; k < dim; k++)
+				for (int b = 0; b < 3; b++)
+					gx[k][b] = g[k][0] * m->rot.r[b] + g[k][1] * m->rot.r[3 + b] +
+						   g[k][2] * m->rot.r[6 + b];
 		if (m->kind == RA_MODEL_RCS) {
 			double v = c->rcs_var > 0 ? c->rcs_var : m->noise.rcs_sigma * m->noise.rcs_sigma;
+			/* through the elevation and the curve's slope 2·c2·ψ */
+			if (eiv)
+				v += quad3(gx[0], c->x_cov, gx[0]);
 			if (!(v > 0))
 				return -EINVAL;
 			double w = 1.0 / sqrt(v);
@@ -212,7 +266,7 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 				full[0][j] *= w;
 		} else if (dim == 2) {
 			double W[4];
-			int rc = whitening(m, c, W);
+			int rc = whitening(m, c, eiv ? (const double(*)[3])gx : NULL, W);
 			if (rc)
 				return rc;
 			double r0 = r[0], r1 = r[1];

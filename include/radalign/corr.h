@@ -15,6 +15,10 @@ struct ra_corr {
 	 * weighted fit; 0 means "not given" (the solver options then apply). */
 	double range_var, azimuth_var, rcs_var;
 	double x[3];        /* reflector origin in the 3D-sensor frame, metres */
+	/* Covariance of x (row-major, m², 3D-sensor frame); all zero means "not
+	 * given": x is then taken as exact. When given, the weighted fits and the
+	 * FIM add its effect on each residual (J_x·Σ_x·J_xᵀ) to the radar's. */
+	double x_cov[9];
 	enum ra_sensor sensor;
 };
 

@@ -31,7 +31,7 @@ struct ra_model {
 	enum ra_model_kind kind;
 	const struct ra_corr *corr;
 	size_t n;
-	bool weighted;
+	bool weighted;                  /* whitened by the radar's and, when given, the 3D point's covariance */
 	struct ra_noise noise;
 	unsigned n_free;
 	unsigned map[RA_LM_MAX_PARAMS]; /* solver index → RA_* / RA_FULL_* index */
