@@ -1,6 +1,7 @@
 /* Registration: pairing, gating and rest groups (see register.h). */
 #include "radalign/register.h"
 #include "radalign/model.h"
+#include "radalign/linalg.h"
 
 #include <errno.h>
 #include <math.h>
@@ -67,6 +68,46 @@ static double dist3(const double *a, const double *b)
 	return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
 }
 
+/* Covariance of the group's mean position. The fixes of one rest are not
+ * independent: the target, the scan lines on it (LiDAR) and the rendered
+ * pattern (camera) are the same each time, so part of the error is common to
+ * every fix. Model each fix as x_i = x + b + w_i with b common (cov B) and w_i
+ * independent (cov W); the finder's covariance claims B + W per fix (mean C),
+ * the scatter of the fixes about their mean estimates W (S). Then
+ * cov(mean) = B + W/n with B = (C − S)₊ (its negative part dropped) and W = S.
+ * Measured on the simulated sessions (test_camera_register, seed 6): the
+ * camera's per-frame covariance is ~3× the frames' scatter and the group means
+ * are off by about the per-frame σ (8 mm RMS), so dividing by n would claim a
+ * σ √n ≈ 2.6× too small; the LiDAR's scatter exceeds its per-revolution covariance,
+ * which then gives S/n, the mean of independent fixes. One fix: C. */
+static void mean_cov(const struct ra_registrar *r, struct ra_reg_group *g)
+{
+	double n = g->fixes, *out = g->position_cov;
+	memset(out, 0, sizeof g->position_cov);
+	if (!(n > 0))
+		return;
+	double S[9] = {0}, D[9], ev[3], V[9];
+	for (int k = 0; k < 9; k++)
+		if (n > 1)
+			S[k] = (r->sum_xx[k] - n * g->position[k / 3] * g->position[k % 3]) / (n - 1);
+	for (int k = 0; k < 9; k++)
+		D[k] = r->sum_cov[k] / n - S[k];
+	/* B = (C − S)₊: the eigen-decomposition with the negative eigenvalues at 0 */
+	if (ra_la_sym_eigen(D, 3, ev, V) == 0) {
+		for (int a = 0; a < 3; a++)
+			for (int b = 0; b < 3; b++)
+				for (int j = 0; j < 3; j++)
+					out[a * 3 + b] += fmax(ev[j], 0.0) * V[a * 3 + j] * V[b * 3 + j];
+	}
+	/* (Jacobi does not converge: only the scatter's part, as for independent fixes) */
+	for (int k = 0; k < 9; k++)
+		out[k] += S[k] / n;
+	/* exactly symmetric, as the estimator's whitening assumes */
+	for (int a = 0; a < 3; a++)
+		for (int b = a + 1; b < 3; b++)
+			out[a * 3 + b] = out[b * 3 + a] = 0.5 * (out[a * 3 + b] + out[b * 3 + a]);
+}
+
 static void close_group(struct ra_registrar *r)
 {
 	if (!r->open)
@@ -76,6 +117,7 @@ static void close_group(struct ra_registrar *r)
 	double n = g->pairs;
 	for (int k = 0; k < 3; k++)
 		g->position[k] = g->fixes ? r->sum_x[k] / g->fixes : NAN;
+	mean_cov(r, g);
 	g->corr_index = -1;
 	if (n > 0) {
 		g->range_mean = r->s_r / n;
@@ -117,6 +159,7 @@ static void close_group(struct ra_registrar *r)
 			c->azimuth_var = fmax(g->azimuth_sd * g->azimuth_sd, 1e-5) / n;
 			c->rcs_var = fmax(g->rcs_sd * g->rcs_sd, 1e-2) / n;
 			memcpy(c->x, g->position, sizeof c->x);
+			memcpy(c->x_cov, g->position_cov, sizeof c->x_cov);
 			c->sensor = r->o.sensor;
 			g->corr_index = (int)r->n_out++;
 		}
@@ -135,6 +178,8 @@ static void open_group(struct ra_registrar *r, double t, const struct ra_lidar_t
 	r->g.t_start = r->g.t_end = t;
 	memcpy(r->anchor, f->reflector, sizeof r->anchor);
 	memset(r->sum_x, 0, sizeof r->sum_x);
+	memset(r->sum_cov, 0, sizeof r->sum_cov);
+	memset(r->sum_xx, 0, sizeof r->sum_xx);
 	r->s_r = r->s_r2 = r->s_a = r->s_a2 = r->s_c = r->s_c2 = 0;
 }
 
@@ -277,6 +322,10 @@ void ra_reg_fix(struct ra_registrar *r, double t, const struct ra_lidar_target_f
 		r->g.t_end = t;
 		for (int k = 0; k < 3; k++)
 			r->sum_x[k] += f->reflector[k];
+		for (int k = 0; k < 9; k++) {
+			r->sum_cov[k] += f->cov[k];
+			r->sum_xx[k] += f->reflector[k / 3] * f->reflector[k % 3];
+		}
 		r->last_found_t = t;
 	} else if (r->open && t - r->last_found_t > r->o.lost_s) {
 		close_group(r);

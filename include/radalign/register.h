@@ -75,6 +75,7 @@ struct ra_reg_group {
 	double t_start, t_end;
 	unsigned fixes, pairs, cycles;
 	double position[3];              /* mean reflector, 3D-sensor frame */
+	double position_cov[9];          /* its covariance as the correspondence carries it (see close_group) */
 	double range_mean, range_sd, azimuth_mean, azimuth_sd, rcs_mean, rcs_sd;
 	double rcs_shift_db;             /* its RCS moved by this for the detection floor */
 	int corr_index;                  /* its correspondence, or -1 */
@@ -115,6 +116,7 @@ struct ra_registrar {
 	bool open;
 	struct ra_reg_group g;
 	double anchor[3], sum_x[3];
+	double sum_cov[9], sum_xx[9];    /* Σ of the fixes' covariances and of x·xᵀ */
 	double s_r, s_r2, s_a, s_a2, s_c, s_c2;
 	double last_found_t;
 	bool just_accepted;

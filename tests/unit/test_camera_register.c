@@ -25,7 +25,7 @@
  * quarter of its default) keep the test short (detection time goes with the
  * pixels); the core scales its camera timing from the frame period. */
 static const char scen[] =
-	"{\"seed\": 6, \"people\": [{\"from_m\": [8, -5], \"to_m\": [8, 5]}],"
+	"{\"seed\": %d, \"people\": [{\"from_m\": [8, -5], \"to_m\": [8, 5]}],"
 	" \"session\": {\"heights\": 5, \"positions_per_height\": 3, \"height_min_m\": 0.3, \"height_max_m\": 1.1,"
 	" \"range_min_m\": 2.5, \"range_max_m\": 6, \"azimuth_max_deg\": 20, \"rest_s\": 1.2, \"move_s\": 0.6},"
 	" \"drive\": {\"duration_s\": 1}, \"camera\": {\"rate_hz\": 5, \"width\": 640, \"height\": 360}}";
@@ -63,14 +63,20 @@ static double num(const cJSON *o, const char *k)
 	return v ? v->valuedouble : NAN;
 }
 
-int main(void)
+/* One simulated session: registration checks, then the estimator on the
+ * camera's correspondences within 3σ of its CRLB. Returns the number of
+ * camera correspondences (the session's files stay in DIR). */
+static size_t session(int seed, struct ra_config *cfgp)
 {
+	char sj[sizeof scen + 16];
+	snprintf(sj, sizeof sj, scen, seed);
+	printf("seed %d\n", seed);
 	struct ra_scenario s;
 	static struct ra_config cfg;
 	static struct ra_core core;
 	char err[512];
 	ra_scenario_default(&s);
-	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
+	CHECK(ra_scenario_from_json(sj, &s, err, sizeof err) == 0, "%s", err);
 	sh("rm -rf " DIR);
 	mkdir(DIR, 0777);
 	CHECK(ra_simulate(&s, DIR, NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
@@ -89,7 +95,7 @@ int main(void)
 	cJSON *truth = cJSON_Parse(slurp(DIR "/truth.json"));
 	CHECK(truth != NULL, "truth");
 	if (!truth)
-		return t_finish();
+		return 0;
 	const cJSON *poses = cJSON_GetObjectItem(truth, "target_poses"), *dets = cJSON_GetObjectItem(truth, "target_detections");
 	int np = cJSON_GetArraySize(poses);
 	unsigned visible = 0, yielded = 0, wrong = 0, accepted = 0, near = 0;
@@ -180,6 +186,38 @@ int main(void)
 		       (est - tv) * sc, (est - tv) / sd);
 		CHECK(isfinite(sd) && sd > 0 && fabs(est - tv) <= 3 * sd, "%s: error %.2f sigma", names[k], (est - tv) / sd);
 	}
+	/* the camera's points carry their covariance, and it widens the bound:
+	 * printed against the bound that takes them as exact */
+	unsigned with_cov = 0;
+	for (size_t i = 0; i < n; i++)
+		with_cov += core.cam_corr[i].x_cov[0] > 0 && core.cam_corr[i].x_cov[4] > 0 && core.cam_corr[i].x_cov[8] > 0;
+	CHECK(with_cov == n, "%u of %zu camera correspondences carry a position covariance", with_cov, n);
+	{
+		static struct ra_corr bare[4096];
+		struct ra_fim b1, b2;
+		size_t nb = n < 4096 ? n : 4096;
+		memcpy(bare, core.cam_corr, nb * sizeof bare[0]);
+		for (size_t i = 0; i < nb; i++)
+			memset(bare[i].x_cov, 0, sizeof bare[i].x_cov);
+		fo.step = 1;
+		memcpy(full, s1.calib, sizeof(double) * RA_NCALIB);
+		full[RA_FULL_C0] = s2.curve[0];
+		full[RA_FULL_C2] = s2.curve[1];
+		int r1 = ra_fim_compute(bare, nb, NULL, full, &fo, &b1);
+		fo.step = 2;
+		memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
+		int r2 = ra_fim_compute(bare, nb, NULL, full, &fo, &b2);
+		CHECK(r1 == 0 && r2 == 0, "bare FIMs");
+		printf("  CRLB sigma with / without the camera's position covariance: p_x %.4f / %.4f m, p_y %.4f / %.4f m, "
+		       "theta_z %.3f / %.3f deg (step 1); p_z %.4f / %.4f m, theta_y %.3f / %.3f deg, theta_x %.3f / %.3f "
+		       "deg (step 2)\n",
+		       f1.crlb_sigma[0], b1.crlb_sigma[0], f1.crlb_sigma[1], b1.crlb_sigma[1], f1.crlb_sigma[3] / DEG,
+		       b1.crlb_sigma[3] / DEG, f2.crlb_sigma[0], b2.crlb_sigma[0], f2.crlb_sigma[1] / DEG,
+		       b2.crlb_sigma[1] / DEG, f2.crlb_sigma[2] / DEG, b2.crlb_sigma[2] / DEG);
+		for (unsigned k = 0; k < 3; k++)
+			CHECK(f2.crlb_sigma[k] >= b2.crlb_sigma[k], "step 2 %s: a position covariance cannot narrow the bound",
+			      ra_fim_param_name(&f2, k));
+	}
 	/* for comparison (not checked here: test_register does): the LiDAR on the same session */
 	struct ra_step_result l1, l2;
 	if (ra_step1_solve(core.corr, core.reg.n_out, NULL, &o, cfg.reg.init, &l1) == 0 &&
@@ -190,6 +228,23 @@ int main(void)
 	}
 	cJSON_Delete(truth);
 	ra_core_free(&core);
+	*cfgp = cfg;
+	return n;
+}
+
+int main(int argc, char **argv)
+{
+	static struct ra_config cfg;
+	char err[512];
+	size_t n;
+	if (argc > 1) { /* another seed by hand: test_camera_register SEED */
+		n = session(atoi(argv[1]), &cfg);
+	} else {
+		/* two draws of the camera's error for the 3σ checks (seed 5's θx was
+		 * reported 3.6σ off when the bound took the camera's points as exact) */
+		session(5, &cfg);
+		n = session(6, &cfg);
+	}
 
 	/* the camera alone (no LiDAR) gives the same camera groups */
 	static struct ra_core c2;
