@@ -1,6 +1,7 @@
 /* CSV is read whole, then parsed field by field with strict number checks:
  * a correspondence file is small, and a precise message beats a partial read. */
 #include "radalign/corr_csv.h"
+#include "radalign/linalg.h"
 
 #include <errno.h>
 #include <math.h>
@@ -10,13 +11,20 @@
 
 enum col {
 	COL_RANGE, COL_AZIMUTH, COL_RCS, COL_X, COL_Y, COL_Z,
-	COL_RANGE_VAR, COL_AZIMUTH_VAR, COL_RCS_VAR, COL_SENSOR,
+	COL_RANGE_VAR, COL_AZIMUTH_VAR, COL_RCS_VAR,
+	/* the position's covariance: its six distinct entries, all or none */
+	COL_XX, COL_XY, COL_XZ, COL_YY, COL_YZ, COL_ZZ,
+	COL_SENSOR,
 	NCOL, N_REQUIRED = COL_RANGE_VAR
 };
 
 static const char *const col_names[NCOL] = {
 	"range_m", "azimuth_deg", "rcs_dbsm", "x_m", "y_m", "z_m",
-	"range_var_m2", "azimuth_var_deg2", "rcs_var_dbsm2", "sensor"};
+	"range_var_m2", "azimuth_var_deg2", "rcs_var_dbsm2",
+	"cov_xx_m2", "cov_xy_m2", "cov_xz_m2", "cov_yy_m2", "cov_yz_m2", "cov_zz_m2", "sensor"};
+
+/* row-major 3×3 index of each covariance column */
+static const int cov_at[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
 
 #define MAX_FIELDS 64
 #define MAX_FIELD_LEN 63
@@ -161,6 +169,17 @@ int ra_corr_parse(const char *buf, size_t len, const char *name, struct ra_corr_
 			out->has_range_var = colpos[COL_RANGE_VAR] >= 0;
 			out->has_azimuth_var = colpos[COL_AZIMUTH_VAR] >= 0;
 			out->has_rcs_var = colpos[COL_RCS_VAR] >= 0;
+			int ncov = 0;
+			for (int c = COL_XX; c <= COL_ZZ; c++)
+				ncov += colpos[c] >= 0;
+			/* a partial covariance is a mistake, not a diagonal: refuse it */
+			if (ncov != 0 && ncov != 6)
+				for (int c = COL_XX; c <= COL_ZZ; c++)
+					if (colpos[c] < 0)
+						FAIL(-EINVAL, "missing column '%s': the position covariance takes all six of "
+							      "cov_xx_m2,cov_xy_m2,cov_xz_m2,cov_yy_m2,cov_yz_m2,cov_zz_m2",
+						     col_names[c]);
+			out->has_x_cov = ncov == 6;
 			continue;
 		}
 		if (nf != nheader)
@@ -186,6 +205,18 @@ int ra_corr_parse(const char *buf, size_t len, const char *name, struct ra_corr_
 		for (int k = COL_RANGE_VAR; k <= COL_RCS_VAR; k++)
 			if (v[k] < 0)
 				FAIL(-EINVAL, "field '%s': a variance cannot be negative, got %g", col_names[k], v[k]);
+		for (int k = COL_XX; k <= COL_ZZ; k++) {
+			int a = cov_at[k - COL_XX][0], b = cov_at[k - COL_XX][1];
+			c.x_cov[a * 3 + b] = c.x_cov[b * 3 + a] = v[k];
+		}
+		/* positive semi-definite (up to rounding of the printed values), or
+		 * the effective variance could come out negative */
+		if (out->has_x_cov) {
+			double ev[3];
+			if (ra_la_sym_eigen(c.x_cov, 3, ev, NULL) ||
+			    ev[2] < -1e-6 * fmax(ev[0], 0.0) - 1e-15)
+				FAIL(-EINVAL, "the position covariance (cov_*_m2) is not positive semi-definite");
+		}
 		if (colpos[COL_SENSOR] >= 0) {
 			struct span s = fields[colpos[COL_SENSOR]];
 			if (span_is(s, "lidar"))
@@ -276,9 +307,12 @@ int ra_corr_csv_rows(char *buf, size_t *used, size_t cap, const struct ra_corr *
 		const struct ra_corr *k = &c[i];
 		if (*used >= cap)
 			return -ENOSPC;
-		int w = snprintf(buf + *used, cap - *used, "%.6f,%.6f,%.4f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%s\n", k->range_m,
+		/* %.9g: the solve on the file must reproduce the fit in memory */
+		int w = snprintf(buf + *used, cap - *used,
+				 "%.6f,%.6f,%.4f,%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%s\n", k->range_m,
 				 k->azimuth_rad * (180.0 / M_PI), k->rcs_dbsm, k->x[0], k->x[1], k->x[2], k->range_var,
-				 k->azimuth_var * (180.0 / M_PI) * (180.0 / M_PI), k->rcs_var,
+				 k->azimuth_var * (180.0 / M_PI) * (180.0 / M_PI), k->rcs_var, k->x_cov[0], k->x_cov[1],
+				 k->x_cov[2], k->x_cov[4], k->x_cov[5], k->x_cov[8],
 				 k->sensor == RA_SENSOR_CAMERA ? "camera" : "lidar");
 		if (w < 0 || (size_t)w >= cap - *used)
 			return -ENOSPC;

@@ -92,6 +92,27 @@ $GEN --n 60 --seed 5 --range-sigma 0.02 --azimuth-sigma 0.3 --rcs-sigma 0.5 --va
 $R solve --in "$T/w.csv" --weighted --range-offset --json >"$T/w.json" && ok || bad "weighted solve"
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["step1"]["weighted"] and abs(d["calibration"]["range_offset"]-0.1) < 0.03, d["calibration"]' "$T/w.json" && ok || bad "weighted range offset"
 
+# the position covariance columns: all six or none, positive semi-definite; given,
+# they widen the weighted fit's bound (step 2 sees them through the RCS slope)
+C6=cov_xx_m2,cov_xy_m2,cov_xz_m2,cov_yy_m2,cov_yz_m2,cov_zz_m2
+awk -F, -v OFS=, '/^#/ {print; next} /^range_m/ {print $0, "cov_xx_m2,cov_xy_m2,cov_xz_m2,cov_yy_m2,cov_yz_m2,cov_zz_m2"; next}
+	{print $0, "1e-4,0,0,1e-4,0,4e-4"}' "$T/w.csv" >"$T/wc.csv"
+$R solve --in "$T/w.csv" --weighted --json >"$T/w0.json" && $R solve --in "$T/wc.csv" --weighted --json >"$T/wc.json" &&
+	python3 - "$T/w0.json" "$T/wc.json" <<'PY' && ok || bad "position covariance columns"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:])
+for step, ks in (("step1", ("p_x", "p_y", "theta_z")), ("step2", ("p_z", "theta_y", "theta_x"))):
+    for k in ks:
+        sa, sb = a[step]["parameters"][k]["crlb_sigma"], b[step]["parameters"][k]["crlb_sigma"]
+        assert sb > 1.02 * sa, (step, k, sa, sb)
+PY
+{ echo "$H,cov_xx_m2,cov_yy_m2,cov_zz_m2"; echo "5,1,18,5,0,0,1e-4,1e-4,1e-4"; } >"$T/cov3.csv"
+expect_error "partial covariance" 2 "$T/cov3.csv:1: missing column 'cov_xy_m2': the position covariance takes all six" \
+	$R solve --in "$T/cov3.csv"
+{ echo "$H,$C6"; echo "5,1,18,5,0,0,1e-4,2e-4,0,1e-4,0,1e-4"; } >"$T/covnp.csv"
+expect_error "indefinite covariance" 2 "$T/covnp.csv:2: the position covariance (cov_*_m2) is not positive semi-definite" \
+	$R solve --in "$T/covnp.csv"
+
 # fim: the paper's D_4CP (coplanar, zero elevation) is not identifiable; D_4nCP is
 { echo "$H"; for a in -45 -15 15 45; do python3 -c "import math;a=math.radians($a);print(f'5,$a,18,{5*math.cos(a)},{5*math.sin(a)},0')"; done; } >"$T/d4cp.csv"
 $R fim --in "$T/d4cp.csv" --sigma 0.025 >"$T/fim.txt"
