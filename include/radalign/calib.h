@@ -12,7 +12,7 @@
 
 struct ra_calib_options {
 	bool range_offset;      /* step 1 also estimates Δr (7th parameter) */
-	bool weighted;          /* whiten residuals by the radar's covariance */
+	bool weighted;          /* whiten residuals by the radar's covariance (+ the 3D point's, x_cov) */
 	struct ra_noise noise;  /* for items without variances (weighted fits) */
 	double c0_init;         /* step 2 start: target RCS at zero elevation, dBm² */
 	double c2_init;         /* step 2 start: curvature, dBm²/deg² */

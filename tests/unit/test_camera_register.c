@@ -2,8 +2,9 @@
  * rest poses the camera and the radar both see give accepted camera groups,
  * none pairs the wrong radar detection, the camera's reflector is within
  * 1 cm RMS of the truth up to 5 m, and the two-step estimator on the camera
- * correspondences recovers radar_from_camera within 3σ of its CRLB. Bad
- * camera input gives clear errors or counted, skipped frames. */
+ * correspondences recovers radar_from_camera within 3σ of its CRLB (the
+ * camera's position covariance included), on two sessions (seeds 5 and 6).
+ * Bad camera input gives clear errors or counted, skipped frames. */
 #include "harness.h"
 
 #include "radalign/calib.h"
