@@ -44,7 +44,7 @@ void ra_scenario_default(struct ra_scenario *s)
 	s->range_min_m = 2.0;
 	s->range_max_m = 7.0;
 	s->azimuth_max_deg = 40.0;
-	s->rest_s = 2.0;
+	s->rest_s = 4.0; /* each pose held 4 s: with 2 s the RCS noise left pitch short of 0.1° (README) */
 	s->move_s = 1.0;
 	s->drive_s = 120.0;
 	s->drive_speed_mps = 1.5;

@@ -287,7 +287,7 @@ static void test_bundled(void)
 	ra_scenario_default(&b);
 	CHECK(ra_scenario_from_json(json, &b, err, sizeof err) == 0, "bundled scenario loads: %s", err);
 	CHECK(memcmp(&a, &b, sizeof a) == 0, "bundled scenario = defaults");
-	CHECK(fabs(ra_sim_duration(&a) - 324.0) < 1e-9, "default session lasts %.1f s", ra_sim_duration(&a));
+	CHECK(fabs(ra_sim_duration(&a) - 460.0) < 1e-9, "default session lasts %.1f s", ra_sim_duration(&a));
 	free(json);
 }
 
