@@ -56,7 +56,8 @@ LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o) $(LIB_CXX_SRCS:%.cpp=$(O)/%.o)
 LIB := $(O)/libradalign.a
 PROGS := $(O)/radalign $(O)/radalignd
 
-TEST_SUPPORT := $(O)/tests/unit/harness.o $(O)/tests/tools/simcorr.o $(O)/tests/tools/lidar_revs.o
+TEST_SUPPORT := $(O)/tests/unit/harness.o $(O)/tests/tools/simcorr.o $(O)/tests/tools/lidar_revs.o \
+		$(O)/tests/tools/truth_check.o
 UNIT_SRCS := $(wildcard tests/unit/test_*.c)
 UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
 FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)

@@ -6,6 +6,7 @@
  * camera's position covariance included), on two sessions (seeds 5 and 6).
  * Bad camera input gives clear errors or counted, skipped frames. */
 #include "harness.h"
+#include "truth_check.h"
 
 #include "radalign/calib.h"
 #include "radalign/core.h"
@@ -155,38 +156,21 @@ static size_t session(int seed, struct ra_config *cfgp)
 	CHECK(core.reg.n_out > 0 && core.corr[0].sensor == RA_SENSOR_LIDAR, "the LiDAR's still there: %zu", core.reg.n_out);
 
 	/* the estimator on the camera's correspondences: within 3σ of its CRLB */
-	struct ra_calib_options o;
-	struct ra_step_result s1, s2;
-	ra_calib_options_default(&o);
-	o.weighted = true;
 	size_t n = core.cam_reg.n_out;
-	CHECK(ra_step1_solve(core.cam_corr, n, NULL, &o, cfg.camera.initial, &s1) == 0 && s1.status == RA_LM_CONVERGED,
-	      "step 1");
-	CHECK(ra_step2_solve(core.cam_corr, n, NULL, &o, &s1, &s2) == 0 && s2.status == RA_LM_CONVERGED, "step 2");
-	struct ra_fim f1, f2;
-	struct ra_fim_options fo;
-	double full[RA_NFULL];
-	ra_fim_options_default(&fo);
-	fo.weighted = true;
-	memcpy(full, s1.calib, sizeof(double) * RA_NCALIB);
-	full[RA_FULL_C0] = s2.curve[0];
-	full[RA_FULL_C2] = s2.curve[1];
-	CHECK(ra_fim_compute(core.cam_corr, n, NULL, full, &fo, &f1) == 0, "fim 1");
-	memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
-	fo.step = 2;
-	CHECK(ra_fim_compute(core.cam_corr, n, NULL, full, &fo, &f2) == 0, "fim 2");
 	const cJSON *tc = cJSON_GetObjectItem(truth, "radar_from_camera");
 	const char *names[6] = {"p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x"};
-	for (int k = 0; k < 6; k++) {
-		double tv = num(tc, names[k]) * (k >= 3 ? DEG : 1.0);
-		bool weak = k == RA_PZ || k == RA_TY || k == RA_TX;
-		double est = weak ? s2.calib[k] : s1.calib[k];
-		double sd = weak ? f2.crlb_sigma[k == RA_PZ ? 0 : k == RA_TY ? 1 : 2] : f1.crlb_sigma[k];
-		double sc = k >= 3 ? 1 / DEG : 1;
-		printf("  camera %-8s estimate %10.4f truth %10.4f  error %+.4f = %+.2f sigma\n", names[k], est * sc, tv * sc,
-		       (est - tv) * sc, (est - tv) / sd);
-		CHECK(isfinite(sd) && sd > 0 && fabs(est - tv) <= 3 * sd, "%s: error %.2f sigma", names[k], (est - tv) / sd);
-	}
+	double tv[6];
+	for (int k = 0; k < 6; k++)
+		tv[k] = num(tc, names[k]) * (k >= 3 ? DEG : 1.0);
+	struct t_truth_run run;
+	t_check_against_truth("camera", core.cam_corr, n, cfg.camera.initial, tv, 3.0, &run);
+	const struct ra_fim f1 = run.f1, f2 = run.f2;
+	struct ra_fim_options fo;
+	ra_fim_options_default(&fo);
+	fo.weighted = true;
+	struct ra_calib_options o;
+	ra_calib_options_default(&o);
+	o.weighted = true;
 	/* the camera's points carry their covariance, and it widens the bound:
 	 * printed against the bound that takes them as exact */
 	unsigned with_cov = 0;
@@ -201,13 +185,9 @@ static size_t session(int seed, struct ra_config *cfgp)
 		for (size_t i = 0; i < nb; i++)
 			memset(bare[i].x_cov, 0, sizeof bare[i].x_cov);
 		fo.step = 1;
-		memcpy(full, s1.calib, sizeof(double) * RA_NCALIB);
-		full[RA_FULL_C0] = s2.curve[0];
-		full[RA_FULL_C2] = s2.curve[1];
-		int r1 = ra_fim_compute(bare, nb, NULL, full, &fo, &b1);
+		int r1 = ra_fim_compute(bare, nb, NULL, run.full1, &fo, &b1);
 		fo.step = 2;
-		memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
-		int r2 = ra_fim_compute(bare, nb, NULL, full, &fo, &b2);
+		int r2 = ra_fim_compute(bare, nb, NULL, run.full2, &fo, &b2);
 		CHECK(r1 == 0 && r2 == 0, "bare FIMs");
 		printf("  CRLB sigma with / without the camera's position covariance: p_x %.4f / %.4f m, p_y %.4f / %.4f m, "
 		       "theta_z %.3f / %.3f deg (step 1); p_z %.4f / %.4f m, theta_y %.3f / %.3f deg, theta_x %.3f / %.3f "

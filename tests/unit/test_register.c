@@ -4,6 +4,7 @@
  * the true extrinsics within 3σ of its own CRLB. Bad configurations and
  * sessions give reasons. */
 #include "harness.h"
+#include "truth_check.h"
 
 #include "radalign/calib.h"
 #include "radalign/can_drivers.h"
@@ -123,37 +124,13 @@ int main(void)
 	CHECK(wrong <= 0.01 * accepted, "%u of %u groups paired the wrong detection", wrong, accepted);
 
 	/* the estimator on the result: within 3σ of its own CRLB */
-	struct ra_calib_options o;
-	struct ra_step_result s1, s2;
-	ra_calib_options_default(&o);
-	o.weighted = true;
-	size_t n = core.reg.n_out;
-	CHECK(ra_step1_solve(core.corr, n, NULL, &o, cfg.reg.init, &s1) == 0 && s1.status == RA_LM_CONVERGED, "step 1");
-	CHECK(ra_step2_solve(core.corr, n, NULL, &o, &s1, &s2) == 0 && s2.status == RA_LM_CONVERGED, "step 2");
-	struct ra_fim f1, f2;
-	struct ra_fim_options fo;
-	double full[RA_NFULL];
-	ra_fim_options_default(&fo);
-	fo.weighted = true;
-	memcpy(full, s1.calib, sizeof(double) * RA_NCALIB);
-	full[RA_FULL_C0] = s2.curve[0];
-	full[RA_FULL_C2] = s2.curve[1];
-	CHECK(ra_fim_compute(core.corr, n, NULL, full, &fo, &f1) == 0, "fim 1");
-	memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
-	fo.step = 2;
-	CHECK(ra_fim_compute(core.corr, n, NULL, full, &fo, &f2) == 0, "fim 2");
 	const cJSON *tc = cJSON_GetObjectItem(truth, "radar_from_lidar");
 	const char *names[6] = {"p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x"};
-	for (int k = 0; k < 6; k++) {
-		double tv = cJSON_GetObjectItem(tc, names[k])->valuedouble * (k >= 3 ? DEG : 1.0);
-		bool weak = k == RA_PZ || k == RA_TY || k == RA_TX;
-		double est = weak ? s2.calib[k] : s1.calib[k];
-		double sd = weak ? f2.crlb_sigma[k == RA_PZ ? 0 : k == RA_TY ? 1 : 2] : f1.crlb_sigma[k];
-		double sc = k >= 3 ? 1 / DEG : 1;
-		printf("  %-8s estimate %10.4f truth %10.4f  error %+.4f = %+.2f sigma\n", names[k], est * sc, tv * sc,
-		       (est - tv) * sc, (est - tv) / sd);
-		CHECK(fabs(est - tv) <= 3 * sd, "%s: error %.2f sigma", names[k], (est - tv) / sd);
-	}
+	double tv[6];
+	for (int k = 0; k < 6; k++)
+		tv[k] = cJSON_GetObjectItem(tc, names[k])->valuedouble * (k >= 3 ? DEG : 1.0);
+	struct t_truth_run run;
+	t_check_against_truth("lidar", core.corr, core.reg.n_out, cfg.reg.init, tv, 3.0, &run);
 
 	/* bad input: a target the detector cannot match, a gate that takes in clutter */
 	static struct ra_core c2;
