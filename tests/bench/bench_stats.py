@@ -27,7 +27,7 @@ Also printed: the reported sigma against the actual error, the calibration angle
 bias, and the error split into the calibration's part (the estimated calibration with
 the true ground normal) and the ground's (the true calibration with the measured normal).
 
-Measured here (2 cores shared with other jobs): 22 s per session, 73 min for the 200.
+Measured here (2 cores, 2 at a time): 12.6 s per session, 42 min for the 200 (4 s rests).
 
 tests/cli/test_stats.py imports make_scenario() and run_session() from here.
 """
