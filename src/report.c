@@ -323,6 +323,35 @@ static cJSON *calib_json(const double *c, const double *sigma)
 	return o;
 }
 
+/* Each step's CRLB σ over the six parameters (NAN where step 2 does not refine one). */
+static void step_sigmas(const struct ra_fim *f1, const struct ra_fim *f2, double *s1sig, double *s2sig)
+{
+	for (int k = 0; k < 6; k++)
+		s1sig[k] = f1->crlb_sigma[k], s2sig[k] = NAN;
+	s2sig[RA_PZ] = f2->crlb_sigma[0], s2sig[RA_TY] = f2->crlb_sigma[1], s2sig[RA_TX] = f2->crlb_sigma[2];
+}
+
+/* Both steps, the final calibration with sigma, the RCS curve and the fits'
+ * status: report.json's `calibration` (and the camera's). */
+static cJSON *steps_json(const struct ra_step_result *s1, const struct ra_step_result *s2, const struct ra_fim *f1,
+			 const struct ra_fim *f2, const double *calib, const double *sigma, const char *source)
+{
+	double s1sig[6], s2sig[6];
+	step_sigmas(f1, f2, s1sig, s2sig);
+	cJSON *cal = cJSON_CreateObject();
+	cJSON_AddItemToObject(cal, "step1", calib_json(s1->calib, s1sig));
+	cJSON_AddItemToObject(cal, "step2", calib_json(s2->calib, s2sig));
+	cJSON_AddItemToObject(cal, "final", calib_json(calib, sigma));
+	cJSON_AddNumberToObject(cal, "rcs_c0_dbsm", s2->curve[0]);
+	cJSON_AddNumberToObject(cal, "rcs_c2_dbsm_per_deg2", s2->curve[1]);
+	cJSON_AddStringToObject(cal, "step1_status", ra_lm_status_name(s1->status));
+	cJSON_AddStringToObject(cal, "step2_status", ra_lm_status_name(s2->status));
+	cJSON_AddNumberToObject(cal, "step1_rms_m", s1->rms);
+	cJSON_AddNumberToObject(cal, "step2_rms_dbsm", s2->rms);
+	cJSON_AddStringToObject(cal, "sigma_source", source);
+	return cal;
+}
+
 static cJSON *verdict_json(const struct ra_verdict *v)
 {
 	cJSON *o = cJSON_CreateObject();
@@ -478,22 +507,8 @@ static cJSON *camera_json(const struct ra_check_result *r)
 	}
 	cJSON_AddNumberToObject(o, "poses", (double)c->n);
 	if (c->rc == 0) {
-		double s1sig[6], s2sig[6] = {NAN, NAN, NAN, NAN, NAN, NAN};
-		for (int i = 0; i < 6; i++)
-			s1sig[i] = c->f1.crlb_sigma[i];
-		s2sig[RA_PZ] = c->f2.crlb_sigma[0], s2sig[RA_TY] = c->f2.crlb_sigma[1], s2sig[RA_TX] = c->f2.crlb_sigma[2];
-		cJSON *cal = cJSON_CreateObject();
-		cJSON_AddItemToObject(cal, "step1", calib_json(c->s1.calib, s1sig));
-		cJSON_AddItemToObject(cal, "step2", calib_json(c->s2.calib, s2sig));
-		cJSON_AddItemToObject(cal, "final", calib_json(c->calib, c->sigma));
-		cJSON_AddNumberToObject(cal, "rcs_c0_dbsm", c->s2.curve[0]);
-		cJSON_AddNumberToObject(cal, "rcs_c2_dbsm_per_deg2", c->s2.curve[1]);
-		cJSON_AddStringToObject(cal, "step1_status", ra_lm_status_name(c->s1.status));
-		cJSON_AddStringToObject(cal, "step2_status", ra_lm_status_name(c->s2.status));
-		cJSON_AddNumberToObject(cal, "step1_rms_m", c->s1.rms);
-		cJSON_AddNumberToObject(cal, "step2_rms_dbsm", c->s2.rms);
-		cJSON_AddStringToObject(cal, "sigma_source", "crlb");
-		cJSON_AddItemToObject(o, "calibration", cal);
+		cJSON_AddItemToObject(o, "calibration",
+				      steps_json(&c->s1, &c->s2, &c->f1, &c->f2, c->calib, c->sigma, "crlb"));
 		cJSON *idn = cJSON_CreateObject();
 		cJSON_AddStringToObject(idn, "verdict", ra_ident_name(c->id1));
 		cJSON_AddStringToObject(idn, "message", c->ident_msg);
@@ -553,21 +568,9 @@ int ra_report_write(const struct ra_check_result *r, const char *dir, char *err,
 	cJSON_AddItemToObject(root, "verdict", verdict_json(&r->verdict));
 	if (r->man_rc == 0)
 		cJSON_AddItemToObject(root, "verdict_man_baseline", verdict_json(&r->verdict_man));
-	cJSON *cal = cJSON_CreateObject();
-	double s1sig[6], s2sig[6] = {NAN, NAN, NAN, NAN, NAN, NAN};
-	for (int k = 0; k < 6; k++)
-		s1sig[k] = r->f1.crlb_sigma[k];
-	s2sig[RA_PZ] = r->f2.crlb_sigma[0], s2sig[RA_TY] = r->f2.crlb_sigma[1], s2sig[RA_TX] = r->f2.crlb_sigma[2];
-	cJSON_AddItemToObject(cal, "step1", calib_json(r->s1.calib, s1sig));
-	cJSON_AddItemToObject(cal, "step2", calib_json(r->s2.calib, s2sig));
-	cJSON_AddItemToObject(cal, "final", calib_json(r->calib, sig));
-	cJSON_AddNumberToObject(cal, "rcs_c0_dbsm", r->s2.curve[0]);
-	cJSON_AddNumberToObject(cal, "rcs_c2_dbsm_per_deg2", r->s2.curve[1]);
-	cJSON_AddStringToObject(cal, "step1_status", ra_lm_status_name(r->s1.status));
-	cJSON_AddStringToObject(cal, "step2_status", ra_lm_status_name(r->s2.status));
-	cJSON_AddNumberToObject(cal, "step1_rms_m", r->s1.rms);
-	cJSON_AddNumberToObject(cal, "step2_rms_dbsm", r->s2.rms);
-	cJSON_AddStringToObject(cal, "sigma_source", r->boot.used ? "bootstrap" : "crlb");
+	double s1sig[6], s2sig[6];
+	step_sigmas(&r->f1, &r->f2, s1sig, s2sig);
+	cJSON *cal = steps_json(&r->s1, &r->s2, &r->f1, &r->f2, r->calib, sig, r->boot.used ? "bootstrap" : "crlb");
 	cJSON_AddItemToObject(root, "calibration", cal);
 	cJSON *idn = cJSON_CreateObject();
 	cJSON_AddStringToObject(idn, "verdict", ra_ident_name(r->id1));
