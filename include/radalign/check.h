@@ -6,11 +6,56 @@
 #ifndef RADALIGN_CHECK_H
 #define RADALIGN_CHECK_H
 
+#include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "radalign/config.h"
 #include "radalign/core.h"
-#include "radalign/report.h"
+#include "radalign/bootstrap.h"
+#include "radalign/calib.h"
+#include "radalign/fim.h"
+#include "radalign/verdict.h"
+
+/* The radar ← camera calibration (radalign check --camera): both steps on
+ * the camera's correspondences, σ from the CRLB of each step. The verdict
+ * does not use it. */
+struct ra_camera_result {
+	bool present;               /* the check had a camera */
+	int rc;                     /* 0 solved; -ENODATA too few poses; -EDOM not converged */
+	char message[256];          /* why not, when rc */
+	const struct ra_corr *corr;
+	size_t n;
+	struct ra_step_result s1, s2;
+	struct ra_fim f1, f2;
+	enum ra_ident id1;
+	char ident_msg[512];
+	double calib[RA_NCALIB], sigma[6];
+};
+
+struct ra_check_result {
+	const char *config, *can, *lidar, *camera;
+	const struct ra_corr *corr;
+	size_t n;
+	struct ra_step_result s1, s2, b2d, man;
+	int man_rc;
+	struct ra_fim f1, f2;
+	enum ra_ident id1;
+	char ident_msg[512];
+	struct ra_bootstrap_result boot;     /* the runs kept (ra_bootstrap_reject) */
+	struct ra_bootstrap_result boot_all; /* every converged run, outliers included */
+	double *samples;           /* boot.runs × RA_BOOT_SAMPLE_LEN, or NULL */
+	unsigned char *boot_rejected; /* boot.runs flags: an outlier left out, or NULL */
+	double calib[RA_NCALIB], cov6[36];
+	struct ra_ground_result ground;
+	int ground_rc;
+	struct ra_misalign mis, mis_man;
+	struct ra_misalign mis_all; /* mis with boot_all's covariance (what the outliers would do) */
+	struct ra_verdict verdict, verdict_man;
+	double drive_from;
+	const struct ra_core *core;
+	struct ra_camera_result cam;
+};
 
 struct ra_check_opts {
 	double tolerance_deg;  /* pitch and roll tolerance (1°) */

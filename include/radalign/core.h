@@ -15,6 +15,7 @@
 #include "radalign/camera_target.h"
 #include "radalign/can_source.h"
 #include "radalign/config.h"
+#include "radalign/ground.h"
 #include "radalign/lidar_source.h"
 #include "radalign/radar.h"
 #include "radalign/register.h"
@@ -24,15 +25,6 @@
 #define RA_CORE_MAX_GROUPS 8192
 #define RA_CORE_REV_POINTS 120000
 #define RA_CORE_MAX_GROUND 72000 /* revolutions kept for the ground (2 h at 10 Hz) */
-
-/* The ground plane seen in one revolution (LiDAR frame). */
-struct ra_ground_obs {
-	double t;
-	float n[3];     /* unit normal, up */
-	float share;    /* of the points within range on the plane */
-	float height;   /* the sensor above the plane, m */
-	uint8_t target; /* the target was found in this revolution */
-};
 
 struct ra_core_stats {
 	unsigned long revolutions, targets_found, radar_cycles, lidar_packets, lidar_refused, can_refused;

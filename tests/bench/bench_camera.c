@@ -5,8 +5,8 @@
  * frame. */
 #include "radalign/camera_files.h"
 #include "radalign/camera_target.h"
-#include "radalign/sim.h"
-#include "radalign/sim_camera.h"
+#include "sim/sim.h"
+#include "sim/sim_camera.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>

@@ -18,7 +18,7 @@ ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
 
 if $R dump --lidar "$HDL" 2>&1 >/dev/null | grep -q 'not built yet'; then
-	echo "SKIP: $R has no dump --lidar linked in yet (src/cli_dump.c still declares ra_dump_lidar weak)"
+	echo "SKIP: $R has no dump --lidar linked in yet (src/cli/cli_dump.c still declares ra_dump_lidar weak)"
 	echo "0 passed, 0 failed"
 	exit 0
 fi

@@ -11,7 +11,7 @@
 #     gives the GPIO chips to;
 #   - the man pages format without a groff warning and document every option
 #     of `radalignd --help`, every command and option of `radalign`, and every
-#     configuration key the parser (src/config.c, src/target.c) accepts;
+#     configuration key the parser (src/core/config.c, src/perceive/target.c) accepts;
 #   - `make install DESTDIR=...` installs exactly the expected files, with
 #     the paths substituted, without building anything and without replacing
 #     an existing configuration.
@@ -99,9 +99,9 @@ else
 	bad "$B/radalign does not exist: cannot check radalign.1 against its --help"
 fi
 # the configuration keys: every name the parser compares against
-keys=$(cat "$ROOT"/src/config.c <(sed -n '/ra_target_from_json/,/};/p' "$ROOT/src/target.c") |
+keys=$(cat "$ROOT"/src/core/config.c <(sed -n '/ra_target_from_json/,/};/p' "$ROOT/src/perceive/target.c") |
 	grep -oE '"[a-z][a-z0-9_]+"' | tr -d '"' | sort -u)
-[ "$(wc -w <<<"$keys")" -ge 60 ] && ok || bad "found only $(wc -w <<<"$keys") key names in src/config.c and src/target.c"
+[ "$(wc -w <<<"$keys")" -ge 60 ] && ok || bad "found only $(wc -w <<<"$keys") key names in src/core/config.c and src/perceive/target.c"
 documents man/radalign.json.5 "configuration keys" $keys
 
 # --- the units, from the templates, with @BINDIR@ at the build directory

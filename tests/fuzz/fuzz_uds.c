@@ -8,7 +8,7 @@
  *   flags bit 0 functional, bits 1-2 what the ops answer (0, 0x22, pending,
  *   a bogus value), bit 3 complete the pending request instead of sending,
  *   bit 4 poll, bits 5-7 seconds that pass before the record. */
-#include "radalign/uds.h"
+#include "diag/uds.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -5,7 +5,7 @@
  *                 [--el-min DEG] [--el-max DEG] */
 #include "simcorr.h"
 
-#include "radalign/cli.h"
+#include "cli/cli.h"
 
 #include <math.h>
 #include <stdio.h>

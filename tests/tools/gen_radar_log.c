@@ -3,7 +3,7 @@
  * usage: gen_radar_log LAYOUT CYCLES SEED [PERIOD_MS] > FILE.log */
 #include "radalign/candump.h"
 #include "radalign/radar.h"
-#include "radalign/rng.h"
+#include "util/rng.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -8,7 +8,7 @@
 #include <stddef.h>
 
 #include "radalign/corr.h"
-#include "radalign/rng.h"
+#include "util/rng.h"
 
 struct sim_opts {
 	double r_min, r_max;          /* m */

@@ -11,7 +11,7 @@
 #include "radalign/calib.h"
 #include "radalign/core.h"
 #include "radalign/fim.h"
-#include "radalign/sim.h"
+#include "sim/sim.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>

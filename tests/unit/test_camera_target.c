@@ -7,8 +7,8 @@
 
 #include "radalign/camera_files.h"
 #include "radalign/camera_target.h"
-#include "radalign/sim.h"
-#include "radalign/sim_camera.h"
+#include "sim/sim.h"
+#include "sim/sim_camera.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>

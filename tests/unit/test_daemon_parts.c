@@ -1,12 +1,12 @@
 /* The daemon's small parts: its config section, the state store and the
  * atomic file, the status frame, sd_notify. */
 #include "harness.h"
-#include "radalign/atomic_file.h"
+#include "output/atomic_file.h"
 #include "radalign/can_source.h"
 #include "radalign/config.h"
-#include "radalign/sd_notify.h"
-#include "radalign/state_store.h"
-#include "radalign/status_frame.h"
+#include "daemon/sd_notify.h"
+#include "output/state_store.h"
+#include "diag/status_frame.h"
 
 #include <errno.h>
 #include <stdlib.h>

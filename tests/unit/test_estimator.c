@@ -7,7 +7,7 @@
 #include "radalign/linalg.h"
 #include "radalign/misalign.h"
 #include "radalign/model.h"
-#include "radalign/rng.h"
+#include "util/rng.h"
 #include "radalign/rotation.h"
 
 #include <errno.h>

@@ -5,7 +5,7 @@
 #include "radalign/calib.h"
 #include "radalign/fim.h"
 #include "radalign/linalg.h"
-#include "radalign/rng.h"
+#include "util/rng.h"
 
 #include <errno.h>
 #include <string.h>

@@ -6,7 +6,7 @@
 #include "lidar_revs.h"
 
 #include "radalign/lidar_target.h"
-#include "radalign/sim.h"
+#include "sim/sim.h"
 #include "radalign/velodyne.h"
 
 #include <cjson/cJSON.h>

@@ -10,7 +10,7 @@
 
 #include "radalign/calib.h"
 #include "radalign/fim.h"
-#include "radalign/rng.h"
+#include "util/rng.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -17,7 +17,7 @@
 #include "radalign/lidar_target.h"
 #include "radalign/misalign.h"
 #include "radalign/radar.h"
-#include "radalign/sim.h"
+#include "sim/sim.h"
 
 #include <errno.h>
 #include <stdlib.h>

@@ -5,7 +5,7 @@
 #include "radalign/can_drivers.h"
 #include "radalign/candump.h"
 #include "radalign/radar.h"
-#include "radalign/rng.h"
+#include "util/rng.h"
 
 #include <errno.h>
 #include <stdlib.h>

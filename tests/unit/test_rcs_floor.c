@@ -4,7 +4,7 @@
 #include "harness.h"
 #include "radalign/rcs_floor.h"
 #include "radalign/register.h"
-#include "radalign/rng.h"
+#include "util/rng.h"
 
 #include <string.h>
 

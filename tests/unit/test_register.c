@@ -10,7 +10,7 @@
 #include "radalign/can_drivers.h"
 #include "radalign/core.h"
 #include "radalign/fim.h"
-#include "radalign/sim.h"
+#include "sim/sim.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>

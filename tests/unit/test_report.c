@@ -5,8 +5,8 @@
 #include "harness.h"
 #include "simcorr.h"
 
-#include "radalign/report.h"
-#include "radalign/rng.h"
+#include "output/report.h"
+#include "util/rng.h"
 
 #include <cjson/cJSON.h>
 #include <stdlib.h>

@@ -6,8 +6,8 @@
 #include "harness.h"
 #include "radalign/can_drivers.h"
 #include "radalign/lidar_source.h"
-#include "radalign/routine.h"
-#include "radalign/sim.h"
+#include "daemon/routine.h"
+#include "sim/sim.h"
 
 #include <errno.h>
 #include <stdlib.h>

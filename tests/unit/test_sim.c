@@ -8,7 +8,7 @@
 #include "radalign/can_drivers.h"
 #include "radalign/lidar_source.h"
 #include "radalign/radar.h"
-#include "radalign/sim.h"
+#include "sim/sim.h"
 #include "radalign/velodyne.h"
 
 #include <cjson/cJSON.h>

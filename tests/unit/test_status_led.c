@@ -5,7 +5,7 @@
 #include "harness.h"
 
 #include "radalign/status_gpio.h"
-#include "radalign/status_led.h"
+#include "diag/status_led.h"
 
 #include <errno.h>
 #include <math.h>

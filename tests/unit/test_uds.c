@@ -6,9 +6,9 @@
  * argument checks (the host kernel has no CAN; real ISO-TP is the VM tier). */
 #include "harness.h"
 
-#include "radalign/dtc.h"
+#include "diag/dtc.h"
 #include "radalign/isotp.h"
-#include "radalign/uds.h"
+#include "diag/uds.h"
 
 #include <errno.h>
 #include <math.h>

@@ -5,7 +5,7 @@
  * code. Also revolution marks, dual-return pairs and the loss estimator. */
 #include "harness.h"
 
-#include "radalign/rng.h"
+#include "util/rng.h"
 #include "radalign/velodyne.h"
 
 #include <errno.h>

@@ -17,7 +17,7 @@
 #include "harness.h"
 
 #include "radalign/isotp.h"
-#include "radalign/uds.h"
+#include "diag/uds.h"
 
 #include <errno.h>
 #include <linux/can.h>

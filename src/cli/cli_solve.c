@@ -1,0 +1,519 @@
+/* radalign solve: both calibration steps, their identifiability and CRLB,
+ * the bootstrap, and the paper's 2D and MAN baselines, from a CSV. */
+#include "radalign/bootstrap.h"
+#include "radalign/calib.h"
+#include "cli/cli.h"
+#include "radalign/corr_csv.h"
+#include "radalign/fim.h"
+#include "radalign/version.h"
+
+#include <cjson/cJSON.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "util/units.h"
+#define CMD "solve"
+
+static const char solve_help[] =
+	"usage: radalign solve --in FILE.csv [options]\n"
+	"  --in FILE            correspondences (range_m,azimuth_deg,rcs_dbsm,x_m,y_m,z_m)\n"
+	"  --init P             rough calibration px,py,pz,tz,ty,tx (m, deg); default 0\n"
+	"  --range-offset       also estimate the radar range offset (7th parameter)\n"
+	"  --weighted           weight residuals by the radar's range/azimuth (and RCS) variance\n"
+	"  --range-sigma M      range noise for items without range_var_m2\n"
+	"  --azimuth-sigma RA_DEG  azimuth noise for items without azimuth_var_deg2\n"
+	"  --rcs-sigma DB       RCS noise for items without rcs_var_dbsm2\n"
+	"  --bootstrap N        bootstrap runs (default 0: none)\n"
+	"  --seed S             bootstrap seed (default 1)\n"
+	"  --reflector-edge M   corner reflector hypotenuse for the RCS start (default 0.32)\n"
+	"  --frequency GHZ      radar frequency for the RCS start (default 24)\n"
+	"  --target-rcs DBSM    RCS start c0 directly (overrides the two above)\n"
+	"  --vfov RA_DEG           radar vertical field of view for the c2 start (default 12)\n"
+	"  --man-threshold DBSM RCS threshold of the MAN baseline (default 16)\n"
+	"  --sensor lidar|camera  use that sensor's rows only (needed when the file holds both)\n"
+	"  --json               one JSON object on stdout\n";
+
+struct solve_args {
+	const char *in;
+	double init[RA_NCALIB];
+	bool range_offset, weighted, json;
+	double range_sigma, azimuth_sigma_deg, rcs_sigma;
+	unsigned long long boot, seed;
+	double edge, freq_ghz, target_rcs, vfov, man_threshold;
+	bool have_target_rcs;
+	int sensor; /* -1: the file's only sensor */
+};
+
+enum { O_IN = 256, O_INIT, O_RANGE_OFFSET, O_WEIGHTED, O_RSIG, O_ASIG, O_CSIG, O_BOOT, O_SEED,
+       O_EDGE, O_FREQ, O_TRCS, O_VFOV, O_MAN, O_SENSOR, O_JSON, O_HELP };
+
+static const struct option solve_opts[] = {
+	{"in", required_argument, 0, O_IN},
+	{"init", required_argument, 0, O_INIT},
+	{"range-offset", no_argument, 0, O_RANGE_OFFSET},
+	{"weighted", no_argument, 0, O_WEIGHTED},
+	{"range-sigma", required_argument, 0, O_RSIG},
+	{"azimuth-sigma", required_argument, 0, O_ASIG},
+	{"rcs-sigma", required_argument, 0, O_CSIG},
+	{"bootstrap", required_argument, 0, O_BOOT},
+	{"seed", required_argument, 0, O_SEED},
+	{"reflector-edge", required_argument, 0, O_EDGE},
+	{"frequency", required_argument, 0, O_FREQ},
+	{"target-rcs", required_argument, 0, O_TRCS},
+	{"vfov", required_argument, 0, O_VFOV},
+	{"man-threshold", required_argument, 0, O_MAN},
+	{"sensor", required_argument, 0, O_SENSOR},
+	{"json", no_argument, 0, O_JSON},
+	{"help", no_argument, 0, O_HELP},
+	{0, 0, 0, 0}};
+
+static int positive(const char *opt, const char *s, double *v)
+{
+	if (ra_cli_parse_double(s, v) || !(*v > 0))
+		return ra_cli_usage_error(CMD, "%s: expected a positive number, got '%s'", opt, s);
+	return 0;
+}
+
+static int parse_args(int argc, char **argv, struct solve_args *a)
+{
+	int c;
+	memset(a, 0, sizeof *a);
+	a->seed = 1;
+	a->edge = 0.32;
+	a->freq_ghz = 24.0;
+	a->vfov = 12.0;
+	a->man_threshold = 16.0;
+	a->sensor = -1;
+	optind = 1;
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, "", solve_opts, NULL)) != -1) {
+		double v;
+		switch (c) {
+		case O_IN: a->in = optarg; break;
+		case O_INIT:
+			if (ra_cli_parse_list(optarg, a->init, 6))
+				return ra_cli_usage_error(CMD, "--init: expected px,py,pz,tz,ty,tx (6 numbers), got '%s'", optarg);
+			for (int k = RA_TZ; k <= RA_TX; k++)
+				a->init[k] *= RA_DEG;
+			break;
+		case O_RANGE_OFFSET: a->range_offset = true; break;
+		case O_WEIGHTED: a->weighted = true; break;
+		case O_RSIG: if (positive("--range-sigma", optarg, &a->range_sigma)) return RA_EXIT_USAGE; break;
+		case O_ASIG: if (positive("--azimuth-sigma", optarg, &a->azimuth_sigma_deg)) return RA_EXIT_USAGE; break;
+		case O_CSIG: if (positive("--rcs-sigma", optarg, &a->rcs_sigma)) return RA_EXIT_USAGE; break;
+		case O_BOOT:
+			if (ra_cli_parse_u64(optarg, &a->boot) || a->boot > 1000000)
+				return ra_cli_usage_error(CMD, "--bootstrap: expected a run count 0..1000000, got '%s'", optarg);
+			break;
+		case O_SEED:
+			if (ra_cli_parse_u64(optarg, &a->seed))
+				return ra_cli_usage_error(CMD, "--seed: expected a non-negative integer, got '%s'", optarg);
+			break;
+		case O_EDGE: if (positive("--reflector-edge", optarg, &a->edge)) return RA_EXIT_USAGE; break;
+		case O_FREQ: if (positive("--frequency", optarg, &a->freq_ghz)) return RA_EXIT_USAGE; break;
+		case O_TRCS:
+			if (ra_cli_parse_double(optarg, &v))
+				return ra_cli_usage_error(CMD, "--target-rcs: expected a number, got '%s'", optarg);
+			a->target_rcs = v;
+			a->have_target_rcs = true;
+			break;
+		case O_VFOV:
+			if (positive("--vfov", optarg, &a->vfov))
+				return RA_EXIT_USAGE;
+			break;
+		case O_MAN:
+			if (ra_cli_parse_double(optarg, &a->man_threshold))
+				return ra_cli_usage_error(CMD, "--man-threshold: expected a number, got '%s'", optarg);
+			break;
+		case O_SENSOR:
+			if (!strcmp(optarg, "lidar"))
+				a->sensor = RA_SENSOR_LIDAR;
+			else if (!strcmp(optarg, "camera"))
+				a->sensor = RA_SENSOR_CAMERA;
+			else
+				return ra_cli_usage_error(CMD, "--sensor: expected 'lidar' or 'camera', got '%s'", optarg);
+			break;
+		case O_JSON: a->json = true; break;
+		case O_HELP: fputs(solve_help, stdout); return -1;
+		default:
+			return ra_cli_usage_error(CMD, "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
+		}
+	}
+	if (optind < argc)
+		return ra_cli_usage_error(CMD, "unexpected argument '%s'", argv[optind]);
+	if (!a->in)
+		return ra_cli_usage_error(CMD, "--in FILE.csv is required");
+	return 0;
+}
+
+/* Unit of a quantity and its value as reported (degrees for angles). */
+static const char *unit_of(unsigned q)
+{
+	if (q >= RA_TZ && q <= RA_TX)
+		return "deg";
+	if (q == RA_FULL_C0)
+		return "dBsm";
+	if (q == RA_FULL_C2)
+		return "dBsm/deg^2";
+	return "m";
+}
+static double shown(unsigned q, double v) { return (q >= RA_TZ && q <= RA_TX) ? v / RA_DEG : v; }
+static double shown_var(unsigned q, double v) { return (q >= RA_TZ && q <= RA_TX) ? v / (RA_DEG * RA_DEG) : v; }
+static const char *qname(unsigned q)
+{
+	return q == RA_FULL_C0 ? "c0" : q == RA_FULL_C2 ? "c2" : ra_calib_name(q);
+}
+static double step_value(const struct ra_step_result *r, unsigned q)
+{
+	return q == RA_FULL_C0 ? r->curve[0] : q == RA_FULL_C2 ? r->curve[1] : r->calib[q];
+}
+
+static cJSON *num(double v) { return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull(); }
+
+struct step_report {
+	const char *title;
+	const struct ra_step_result *res;
+	const struct ra_fim *fim;
+	enum ra_ident ident;
+	const char *ident_msg;
+	bool weighted;
+	double sigma; /* residual σ used for the CRLB (unweighted), NaN if weighted */
+};
+
+static cJSON *fim_json(const struct ra_fim *f)
+{
+	cJSON *o = cJSON_CreateObject(), *sv = cJSON_CreateArray(), *dg = cJSON_CreateObject();
+	for (unsigned k = 0; k < f->n_params; k++) {
+		cJSON_AddItemToArray(sv, num(f->sv[k]));
+		cJSON_AddItemToObject(dg, ra_fim_param_name(f, k), num(f->diag[k]));
+	}
+	cJSON_AddItemToObject(o, "singular_values", sv);
+	cJSON_AddItemToObject(o, "condition_number", num(f->condition));
+	cJSON_AddNumberToObject(o, "rank", f->rank);
+	cJSON_AddNumberToObject(o, "n_params", f->n_params);
+	cJSON_AddItemToObject(o, "rank_tolerance", num(f->rank_tol));
+	cJSON_AddNumberToObject(o, "rank_rtol", RA_FIM_RANK_RTOL);
+	cJSON_AddItemToObject(o, "diagonal", dg);
+	return o;
+}
+
+static cJSON *step_json(const struct step_report *s)
+{
+	cJSON *o = cJSON_CreateObject(), *params = cJSON_CreateObject();
+	cJSON_AddStringToObject(o, "status", ra_lm_status_name(s->res->status));
+	cJSON_AddNumberToObject(o, "iterations", s->res->iterations);
+	cJSON_AddNumberToObject(o, "correspondences", (double)s->res->n_used);
+	cJSON_AddBoolToObject(o, "weighted", s->weighted);
+	cJSON_AddItemToObject(o, "cost", num(s->res->cost));
+	cJSON_AddItemToObject(o, s->fim->index[0] == RA_PZ && s->fim->n_params == RA_NSTEP2
+				     ? "rms_rcs_error_dbsm" : "rms_reprojection_error_m",
+			      num(s->res->rms));
+	if (!s->weighted)
+		cJSON_AddItemToObject(o, "residual_sigma", num(s->sigma));
+	for (unsigned k = 0; k < s->fim->n_params; k++) {
+		unsigned q = s->fim->index[k];
+		cJSON *p = cJSON_CreateObject();
+		cJSON_AddItemToObject(p, "value", num(shown(q, step_value(s->res, q))));
+		cJSON_AddItemToObject(p, "crlb_sigma", num(shown(q, s->fim->crlb_sigma[k])));
+		cJSON_AddStringToObject(p, "unit", unit_of(q));
+		cJSON_AddItemToObject(params, qname(q), p);
+	}
+	cJSON_AddItemToObject(o, "parameters", params);
+	cJSON *fj = fim_json(s->fim);
+	cJSON_AddStringToObject(fj, "verdict", ra_ident_name(s->ident));
+	cJSON_AddStringToObject(fj, "message", s->ident_msg);
+	cJSON_AddItemToObject(o, "fim", fj);
+	return o;
+}
+
+static void step_text(FILE *f, const struct step_report *s)
+{
+	fprintf(f, "%s: %s after %u iterations, %zu correspondences, RMS %s %.4g %s\n",
+		s->title, ra_lm_status_name(s->res->status), s->res->iterations, s->res->n_used,
+		s->fim->n_params == RA_NSTEP2 ? "RCS error" : "reprojection error", s->res->rms,
+		s->fim->n_params == RA_NSTEP2 ? "dBsm" : "m");
+	for (unsigned k = 0; k < s->fim->n_params; k++) {
+		unsigned q = s->fim->index[k];
+		fprintf(f, "  %-13s %12.6f %-11s CRLB sigma %.3g\n", qname(q),
+			shown(q, step_value(s->res, q)), unit_of(q), shown(q, s->fim->crlb_sigma[k]));
+	}
+	fprintf(f, "  FIM: rank %u of %u (tolerance %.3g), condition number %.3g\n", s->fim->rank,
+		s->fim->n_params, s->fim->rank_tol, s->fim->condition);
+	fprintf(f, "  %s\n", s->ident_msg);
+}
+
+static cJSON *calib_json(const double *c, bool range_offset)
+{
+	cJSON *o = cJSON_CreateObject();
+	for (unsigned k = 0; k < (range_offset ? RA_NCALIB : 6u); k++)
+		cJSON_AddItemToObject(o, ra_calib_name(k), num(shown(k, c[k])));
+	return o;
+}
+
+static cJSON *baseline_json(int rc, const struct ra_step_result *r, const unsigned *idx, unsigned n,
+			    const char *why)
+{
+	cJSON *o = cJSON_CreateObject();
+	if (rc) {
+		cJSON_AddStringToObject(o, "status", "not_run");
+		cJSON_AddStringToObject(o, "reason", why);
+		return o;
+	}
+	cJSON_AddStringToObject(o, "status", ra_lm_status_name(r->status));
+	cJSON_AddNumberToObject(o, "correspondences", (double)r->n_used);
+	cJSON_AddItemToObject(o, "rms_reprojection_error_m", num(r->rms));
+	cJSON *p = cJSON_CreateObject();
+	for (unsigned k = 0; k < n; k++)
+		cJSON_AddItemToObject(p, ra_calib_name(idx[k]), num(shown(idx[k], r->calib[idx[k]])));
+	cJSON_AddItemToObject(o, "parameters", p);
+	return o;
+}
+
+static cJSON *boot_json(const struct ra_bootstrap_result *b, unsigned long long seed, bool range_offset)
+{
+	static const unsigned s2q[RA_NSTEP2] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
+	cJSON *o = cJSON_CreateObject(), *s1 = cJSON_CreateObject(), *s2 = cJSON_CreateObject();
+	cJSON_AddNumberToObject(o, "runs", b->runs);
+	cJSON_AddNumberToObject(o, "used", b->used);
+	cJSON_AddNumberToObject(o, "failed", b->failed);
+	cJSON_AddNumberToObject(o, "seed", (double)seed);
+	for (unsigned k = 0; k < (range_offset ? RA_NCALIB : 6u); k++) {
+		cJSON *p = cJSON_CreateObject();
+		cJSON_AddItemToObject(p, "mean", num(shown(k, b->step1[k].mean)));
+		cJSON_AddItemToObject(p, "variance", num(shown_var(k, b->step1[k].var)));
+		cJSON_AddItemToObject(s1, ra_calib_name(k), p);
+	}
+	for (unsigned k = 0; k < RA_NSTEP2; k++) {
+		cJSON *p = cJSON_CreateObject();
+		cJSON_AddItemToObject(p, "mean", num(shown(s2q[k], b->step2[k].mean)));
+		cJSON_AddItemToObject(p, "variance", num(shown_var(s2q[k], b->step2[k].var)));
+		cJSON_AddItemToObject(s2, ra_step2_name(k), p);
+	}
+	cJSON_AddItemToObject(o, "step1", s1);
+	cJSON_AddItemToObject(o, "step2", s2);
+	return o;
+}
+
+int ra_cli_solve(int argc, char **argv)
+{
+	struct solve_args a;
+	struct ra_corr_set set;
+	char err[512], msg1[512], msg2[512];
+	int rc = parse_args(argc, argv, &a);
+	if (rc)
+		return rc < 0 ? RA_EXIT_OK : rc;
+
+	if (ra_corr_read_file(a.in, &set, err, sizeof err)) {
+		fprintf(stderr, "radalign solve: %s\n", err);
+		return RA_EXIT_USAGE;
+	}
+	/* one 3D sensor per calibration: a LiDAR and a camera row describe
+	 * different frames */
+	size_t per[2] = {0, 0};
+	for (size_t i = 0; i < set.n; i++)
+		per[set.items[i].sensor == RA_SENSOR_CAMERA]++;
+	if (a.sensor < 0 && per[0] && per[1]) {
+		fprintf(stderr, "radalign solve: %s: %zu LiDAR and %zu camera rows: choose one with --sensor lidar or "
+				"--sensor camera\n", a.in, per[0], per[1]);
+		ra_corr_set_free(&set);
+		return RA_EXIT_USAGE;
+	}
+	if (a.sensor >= 0) {
+		size_t keep = 0;
+		for (size_t i = 0; i < set.n; i++)
+			if ((int)set.items[i].sensor == a.sensor)
+				set.items[keep++] = set.items[i];
+		set.n = keep;
+	}
+	unsigned np1 = a.range_offset ? 7 : 6;
+	if (set.n < np1) {
+		fprintf(stderr, "radalign solve: %s: %zu correspondences, fewer than the %u parameters of step 1%s\n",
+			a.in, set.n, np1, a.range_offset ? " with the range offset" : "");
+		ra_corr_set_free(&set);
+		return RA_EXIT_USAGE;
+	}
+
+	struct ra_calib_options o;
+	ra_calib_options_default(&o);
+	o.range_offset = a.range_offset;
+	o.weighted = a.weighted;
+	o.noise.range_sigma = a.range_sigma;
+	o.noise.azimuth_sigma = a.azimuth_sigma_deg * RA_DEG;
+	o.noise.rcs_sigma = a.rcs_sigma;
+	o.c0_init = a.have_target_rcs ? a.target_rcs : ra_reflector_rcs_dbsm(a.edge, a.freq_ghz * 1e9);
+	o.c2_init = ra_curve_c2_init(a.vfov);
+	bool w2 = a.weighted && (set.has_rcs_var || a.rcs_sigma > 0);
+	if (a.weighted && !((set.has_range_var || a.range_sigma > 0) &&
+			    (set.has_azimuth_var || a.azimuth_sigma_deg > 0))) {
+		fprintf(stderr, "radalign solve: %s: --weighted needs the radar's variances: add columns "
+				"range_var_m2 and azimuth_var_deg2 or give --range-sigma and --azimuth-sigma\n",
+			a.in);
+		ra_corr_set_free(&set);
+		return RA_EXIT_USAGE;
+	}
+	/* an item with a zero variance column falls back to the sigma options */
+	for (size_t i = 0; a.weighted && i < set.n; i++) {
+		const struct ra_corr *c = &set.items[i];
+		if ((c->range_var == 0 && !(a.range_sigma > 0)) || (c->azimuth_var == 0 && !(a.azimuth_sigma_deg > 0))) {
+			fprintf(stderr, "radalign solve: %s: correspondence %zu has a zero range or azimuth variance "
+					"and no --range-sigma/--azimuth-sigma to fall back on\n", a.in, i + 1);
+			ra_corr_set_free(&set);
+			return RA_EXIT_USAGE;
+		}
+	}
+
+	struct ra_step_result s1, s2, b2d, bman;
+	struct ra_fim f1, f2;
+	struct ra_fim_options fo;
+	double full[RA_NFULL];
+	int exit_code = RA_EXIT_OK;
+
+	rc = ra_step1_solve(set.items, set.n, NULL, &o, a.init, &s1);
+	if (rc) {
+		fprintf(stderr, "radalign solve: %s: step 1 could not run (%s)\n", a.in, strerror(-rc));
+		ra_corr_set_free(&set);
+		return RA_EXIT_FAIL;
+	}
+	ra_fim_options_default(&fo);
+	fo.range_offset = a.range_offset;
+	fo.weighted = a.weighted;
+	fo.noise = o.noise;
+	double sig1 = NAN, sig2 = NAN;
+	if (!a.weighted) {
+		double dof = 2.0 * (double)set.n - np1;
+		sig1 = dof > 0 ? sqrt(2.0 * s1.cost / dof) : NAN;
+		fo.sigma = sig1 > 0 ? sig1 : 1e-12; /* a perfect fit: information is unbounded */
+	}
+	memcpy(full, s1.calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = o.c0_init;
+	full[RA_FULL_C2] = o.c2_init;
+	if (ra_fim_compute(set.items, set.n, NULL, full, &fo, &f1)) {
+		fprintf(stderr, "radalign solve: %s: the step-1 FIM could not be computed\n", a.in);
+		ra_corr_set_free(&set);
+		return RA_EXIT_FAIL;
+	}
+	enum ra_ident id1 = ra_ident_verdict(&f1, set.items, set.n, full, NULL, msg1, sizeof msg1);
+
+	o.weighted = w2;
+	rc = ra_step2_solve(set.items, set.n, NULL, &o, &s1, &s2);
+	if (rc) {
+		fprintf(stderr, "radalign solve: %s: step 2 could not run (%s)\n", a.in, strerror(-rc));
+		ra_corr_set_free(&set);
+		return RA_EXIT_FAIL;
+	}
+	fo.step = 2;
+	fo.weighted = w2;
+	if (!w2) {
+		double dof = (double)set.n - RA_NSTEP2;
+		sig2 = dof > 0 ? sqrt(2.0 * s2.cost / dof) : NAN;
+		fo.sigma = sig2 > 0 ? sig2 : 1e-12;
+	}
+	memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = s2.curve[0];
+	full[RA_FULL_C2] = s2.curve[1];
+	if (ra_fim_compute(set.items, set.n, NULL, full, &fo, &f2)) {
+		fprintf(stderr, "radalign solve: %s: the step-2 FIM could not be computed\n", a.in);
+		ra_corr_set_free(&set);
+		return RA_EXIT_FAIL;
+	}
+	enum ra_ident id2 = ra_ident_verdict(&f2, set.items, set.n, full, NULL, msg2, sizeof msg2);
+	o.weighted = a.weighted;
+
+	/* baselines */
+	static const unsigned idx2d[] = {RA_PX, RA_PY, RA_TZ};
+	static const unsigned idx6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX};
+	int rc2d = ra_baseline_2d(set.items, set.n, &o, a.init, &b2d);
+	uint32_t *scratch = calloc(set.n, sizeof *scratch);
+	int rcman = scratch ? ra_baseline_man(set.items, set.n, a.man_threshold, &o, a.init, scratch, &bman)
+			    : -1;
+
+	struct ra_bootstrap_result boot;
+	int rcboot = -1;
+	if (a.boot && scratch) {
+		struct ra_calib_options ob = o;
+		rcboot = ra_bootstrap(set.items, set.n, &ob, &s1, &s2, (unsigned)a.boot, a.seed, scratch, NULL, &boot);
+	}
+	free(scratch);
+
+	double calib[RA_NCALIB];
+	ra_final_calibration(&s1, &s2, calib);
+	if (s1.status != RA_LM_CONVERGED || s2.status != RA_LM_CONVERGED || id1 == RA_IDENT_NONE)
+		exit_code = RA_EXIT_FAIL;
+
+	struct step_report r1 = {"step 1 (point-circle reprojection)", &s1, &f1, id1, msg1, a.weighted, sig1};
+	struct step_report r2 = {"step 2 (RCS)", &s2, &f2, id2, msg2, w2, sig2};
+	char man_why[128];
+	snprintf(man_why, sizeof man_why, "fewer than 3 correspondences with RCS >= %g dBsm", a.man_threshold);
+
+	if (a.json) {
+		cJSON *root = cJSON_CreateObject();
+		cJSON_AddStringToObject(root, "program", "radalign solve");
+		cJSON_AddStringToObject(root, "version", RA_VERSION);
+		cJSON *in = cJSON_CreateObject();
+		cJSON_AddStringToObject(in, "file", a.in);
+		cJSON_AddNumberToObject(in, "correspondences", (double)set.n);
+		cJSON_AddItemToObject(root, "input", in);
+		cJSON *op = cJSON_CreateObject();
+		cJSON_AddBoolToObject(op, "range_offset", a.range_offset);
+		cJSON_AddBoolToObject(op, "weighted", a.weighted);
+		cJSON_AddItemToObject(op, "c0_init_dbsm", num(o.c0_init));
+		cJSON_AddItemToObject(op, "c2_init_dbsm_per_deg2", num(o.c2_init));
+		cJSON_AddItemToObject(op, "init", calib_json(a.init, false));
+		cJSON_AddItemToObject(root, "options", op);
+		cJSON_AddItemToObject(root, "step1", step_json(&r1));
+		cJSON_AddItemToObject(root, "step2", step_json(&r2));
+		cJSON_AddItemToObject(root, "calibration", calib_json(calib, a.range_offset));
+		if (rcboot == 0)
+			cJSON_AddItemToObject(root, "bootstrap", boot_json(&boot, a.seed, a.range_offset));
+		cJSON *bl = cJSON_CreateObject();
+		cJSON_AddItemToObject(bl, "2d", baseline_json(rc2d, &b2d, idx2d, 3, "fewer than 2 correspondences"));
+		cJSON *man = baseline_json(rcman, &bman, idx6, 6, man_why);
+		cJSON_AddItemToObject(man, "rcs_threshold_dbsm", num(a.man_threshold));
+		cJSON_AddItemToObject(bl, "man", man);
+		cJSON_AddItemToObject(root, "baselines", bl);
+		char *text = cJSON_Print(root);
+		if (text) {
+			fputs(text, stdout);
+			fputc('\n', stdout);
+		}
+		free(text);
+		cJSON_Delete(root);
+	} else {
+		printf("radalign solve: %zu correspondences from %s (%s%s)\n", set.n, a.in,
+		       a.weighted ? "weighted" : "unweighted", a.range_offset ? ", range offset" : "");
+		step_text(stdout, &r1);
+		step_text(stdout, &r2);
+		printf("calibration (3D sensor in the radar frame): p = [%.4f, %.4f, %.4f] m, "
+		       "theta_z,y,x = [%.3f, %.3f, %.3f] deg",
+		       calib[0], calib[1], calib[2], calib[3] / RA_DEG, calib[4] / RA_DEG, calib[5] / RA_DEG);
+		if (a.range_offset)
+			printf(", range offset %.4f m", calib[RA_DR]);
+		printf("\n");
+		if (rcboot == 0) {
+			printf("bootstrap: %u runs (seed %llu), %u failed\n", boot.runs, a.seed, boot.failed);
+			for (unsigned k = 0; k < np1; k++)
+				printf("  step 1 %-13s mean %12.6f variance %.3g (%s)^2\n", ra_calib_name(k),
+				       shown(k, boot.step1[k].mean), shown_var(k, boot.step1[k].var), unit_of(k));
+			static const unsigned s2q[RA_NSTEP2] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
+			for (unsigned k = 0; k < RA_NSTEP2; k++)
+				printf("  step 2 %-13s mean %12.6f variance %.3g (%s)^2\n", ra_step2_name(k),
+				       shown(s2q[k], boot.step2[k].mean), shown_var(s2q[k], boot.step2[k].var), unit_of(s2q[k]));
+		}
+		if (rc2d == 0)
+			printf("baseline 2D (p_x, p_y, theta_z only): p_x %.4f m, p_y %.4f m, theta_z %.3f deg, RMS %.4g m\n",
+			       b2d.calib[RA_PX], b2d.calib[RA_PY], b2d.calib[RA_TZ] / RA_DEG, b2d.rms);
+		if (rcman == 0)
+			printf("baseline MAN (%zu correspondences with RCS >= %g dBsm at zero elevation): "
+			       "p = [%.4f, %.4f, %.4f] m, theta_z,y,x = [%.3f, %.3f, %.3f] deg\n",
+			       bman.n_used, a.man_threshold, bman.calib[0], bman.calib[1], bman.calib[2],
+			       bman.calib[3] / RA_DEG, bman.calib[4] / RA_DEG, bman.calib[5] / RA_DEG);
+		else
+			printf("baseline MAN: not run (%s)\n", man_why);
+	}
+	ra_corr_set_free(&set);
+	return exit_code;
+}

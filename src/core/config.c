@@ -1,0 +1,436 @@
+/* The configuration file. Like the scenario loader: a table per object of
+ * the numeric keys with their ranges, so every refusal names its path. */
+#include "radalign/config.h"
+#include "radalign/calib.h"
+#include "radalign/can_source.h"
+#include "radalign/core.h"
+#include "radalign/radar_layout.h"
+
+#include <cjson/cJSON.h>
+#include <arpa/inet.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "util/units.h"
+
+void ra_config_default(struct ra_config *c)
+{
+	memset(c, 0, sizeof *c);
+	strcpy(c->radar_layout, "srr208");
+	strcpy(c->lidar_model, "auto");
+	ra_target_default(&c->target);
+	ra_reg_opts_default(&c->reg);
+	ra_lidar_target_opts_default(&c->lidar_target);
+	ra_guidance_opts_default(&c->guidance);
+	ra_camera_target_opts_default(&c->camera.target);
+	struct ra_daemon_config *d = &c->daemon;
+	strcpy(d->can_interface, "can0");
+	d->lidar_port = 2368;
+	strcpy(d->state_dir, "/var/lib/radalign");
+	d->sensor_timeout_s = 1.0;
+	d->tolerance_deg = 1.0;
+	d->k_sigma = 2.0;
+	d->drive_s = 120;
+	d->bootstrap = 200;
+	d->min_poses = 7;
+	d->collect_idle_s = 20;
+	d->collect_timeout_s = 900;
+	d->max_correction_deg = 5;
+	d->status_id = 0x5A0;
+	d->status_period_s = 0.1;
+	d->uds_req = 0x7B0, d->uds_resp = 0x7B8, d->uds_func = 0x7DF;
+	d->s3_timeout_s = 5.0;
+	d->gpio_line = -1;
+	d->blink_s = 0.5;
+}
+
+struct key {
+	const char *name;
+	double *dst;
+	double lo, hi, scale; /* stored = value · scale */
+};
+
+static int object(const cJSON *j, const char *path, const struct key *k, size_t n, const char *const *extra, char *err,
+		  size_t len)
+{
+	if (!cJSON_IsObject(j)) {
+		snprintf(err, len, "%s: expected an object", path);
+		return -EINVAL;
+	}
+	for (const cJSON *e = j->child; e; e = e->next) {
+		size_t i;
+		for (i = 0; i < n && strcmp(k[i].name, e->string); i++)
+			;
+		if (i == n) {
+			int ok = 0;
+			for (const char *const *x = extra; x && *x && !ok; x++)
+				ok = !strcmp(*x, e->string);
+			if (!ok) {
+				snprintf(err, len, "%s.%s: unknown key", path, e->string);
+				return -EINVAL;
+			}
+			continue;
+		}
+		if (!cJSON_IsNumber(e)) {
+			snprintf(err, len, "%s.%s: expected a number", path, e->string);
+			return -EINVAL;
+		}
+		if (!(e->valuedouble >= k[i].lo && e->valuedouble <= k[i].hi)) {
+			snprintf(err, len, "%s.%s: %g is out of range [%g, %g]", path, e->string, e->valuedouble, k[i].lo,
+				 k[i].hi);
+			return -EINVAL;
+		}
+		*k[i].dst = e->valuedouble * k[i].scale;
+	}
+	return 0;
+}
+
+static int string(const cJSON *j, const char *path, char *dst, size_t cap, char *err, size_t len)
+{
+	if (!cJSON_IsString(j) || !j->valuestring[0] || strlen(j->valuestring) >= cap) {
+		snprintf(err, len, "%s: expected a non-empty string", path);
+		return -EINVAL;
+	}
+	strcpy(dst, j->valuestring);
+	return 0;
+}
+
+/* A CAN identifier: a number or a "0x..." string; above 0x7FF it is 29-bit. */
+static int can_id(const cJSON *j, const char *path, uint32_t *id, char *err, size_t len)
+{
+	double v = -1;
+	if (cJSON_IsNumber(j)) {
+		v = j->valuedouble;
+	} else if (cJSON_IsString(j)) {
+		char *end;
+		errno = 0;
+		unsigned long u = strtoul(j->valuestring, &end, 0);
+		if (!errno && end != j->valuestring && !*end && j->valuestring[0] != '-')
+			v = (double)u;
+	} else {
+		snprintf(err, len, "%s: expected a CAN identifier (a number or a string like \"0x7B0\")", path);
+		return -EINVAL;
+	}
+	if (!(v >= 0 && v <= 0x1FFFFFFF) || v != floor(v)) {
+		snprintf(err, len, "%s: not a CAN identifier (0 to 0x1FFFFFFF)", path);
+		return -EINVAL;
+	}
+	*id = (uint32_t)v | (v > 0x7FF ? RA_CAN_EFF : 0);
+	return 0;
+}
+
+static int iface(const cJSON *j, const char *path, char *dst, char *err, size_t len)
+{
+	int rc = string(j, path, dst, 16, err, len);
+	if (rc)
+		snprintf(err, len, "%s: expected an interface name of 1 to 15 characters", path);
+	else if (strchr(dst, '/') || strchr(dst, ' ')) {
+		snprintf(err, len, "%s: '%s' is not an interface name", path, dst);
+		rc = -EINVAL;
+	}
+	return rc;
+}
+
+static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
+{
+	double port = d->lidar_port, timeout = d->sensor_timeout_s * 1e3, boot = d->bootstrap, mp = d->min_poses;
+	const struct key k[] = {{"lidar_port", &port, 1, 65535, 1},
+				{"sensor_timeout_ms", &timeout, 50, 600000, 1},
+				{"tolerance_deg", &d->tolerance_deg, 0.01, 45, 1},
+				{"k_sigma", &d->k_sigma, 0, 10, 1},
+				{"drive_s", &d->drive_s, 1, 7200, 1},
+				{"bootstrap", &boot, 0, 100000, 1},
+				{"min_poses", &mp, 7, RA_CORE_MAX_CORR, 1},
+				{"collect_idle_s", &d->collect_idle_s, 1, 3600, 1},
+				{"collect_timeout_s", &d->collect_timeout_s, 10, 86400, 1},
+				{"max_correction_deg", &d->max_correction_deg, 0.1, 45, 1}};
+	static const char *const x[] = {"can_interface", "lidar_source", "state_dir", "status_frame", "uds", "gpio", NULL};
+	int rc = object(j, "daemon", k, sizeof k / sizeof k[0], x, err, len);
+	if (rc)
+		return rc;
+	d->lidar_port = (uint16_t)port;
+	d->sensor_timeout_s = timeout / 1e3;
+	d->bootstrap = (unsigned)boot;
+	d->min_poses = (unsigned)mp;
+	const cJSON *e;
+	bool uds_if = false;
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "can_interface")) &&
+	    (rc = iface(e, "daemon.can_interface", d->can_interface, err, len)))
+		return rc;
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "lidar_source"))) {
+		struct in_addr a;
+		if ((rc = string(e, "daemon.lidar_source", d->lidar_source, sizeof d->lidar_source, err, len)))
+			return rc;
+		if (inet_pton(AF_INET, d->lidar_source, &a) != 1) {
+			snprintf(err, len, "daemon.lidar_source: '%s' is not an IPv4 address", d->lidar_source);
+			return -EINVAL;
+		}
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "state_dir"))) {
+		if ((rc = string(e, "daemon.state_dir", d->state_dir, sizeof d->state_dir, err, len)))
+			return rc;
+		if (d->state_dir[0] != '/') {
+			snprintf(err, len, "daemon.state_dir: expected an absolute path");
+			return -EINVAL;
+		}
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "status_frame"))) {
+		double period = d->status_period_s * 1e3;
+		const struct key ks[] = {{"period_ms", &period, 10, 10000, 1}};
+		static const char *const xs[] = {"id", NULL};
+		if ((rc = object(e, "daemon.status_frame", ks, 1, xs, err, len)))
+			return rc;
+		d->status_period_s = period / 1e3;
+		const cJSON *i = cJSON_GetObjectItemCaseSensitive(e, "id");
+		if (i && (rc = can_id(i, "daemon.status_frame.id", &d->status_id, err, len)))
+			return rc;
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "uds"))) {
+		double s3 = d->s3_timeout_s * 1e3;
+		const struct key ku[] = {{"s3_timeout_ms", &s3, 500, 60000, 1}};
+		static const char *const xu[] = {"interface", "physical_request_id", "physical_response_id",
+						 "functional_request_id", NULL};
+		if ((rc = object(e, "daemon.uds", ku, 1, xu, err, len)))
+			return rc;
+		d->s3_timeout_s = s3 / 1e3;
+		const cJSON *i;
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "interface"))) {
+			if ((rc = iface(i, "daemon.uds.interface", d->uds_interface, err, len)))
+				return rc;
+			uds_if = true;
+		}
+		static const char *const ids[] = {"physical_request_id", "physical_response_id", "functional_request_id"};
+		uint32_t *dst[] = {&d->uds_req, &d->uds_resp, &d->uds_func};
+		for (int n = 0; n < 3; n++) {
+			char path[64];
+			snprintf(path, sizeof path, "daemon.uds.%s", ids[n]);
+			if ((i = cJSON_GetObjectItemCaseSensitive(e, ids[n])) && (rc = can_id(i, path, dst[n], err, len)))
+				return rc;
+		}
+		if (d->uds_req == d->uds_resp || d->uds_func == d->uds_resp || d->uds_req == d->uds_func) {
+			snprintf(err, len, "daemon.uds: the request, response and functional ids must differ");
+			return -EINVAL;
+		}
+	}
+	if (!uds_if)
+		strcpy(d->uds_interface, d->can_interface);
+	if (d->status_id == d->uds_req || d->status_id == d->uds_resp || d->status_id == d->uds_func) {
+		snprintf(err, len, "daemon.status_frame.id: 0x%X is also a UDS id", (unsigned)(d->status_id & RA_CAN_ID_MASK));
+		return -EINVAL;
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "gpio"))) {
+		double blink = d->blink_s * 1e3, line = -1;
+		const struct key kg[] = {{"blink_ms", &blink, 50, 10000, 1}, {"line", &line, 0, 4095, 1}};
+		static const char *const xg[] = {"chip", "name", "active_low", NULL};
+		if ((rc = object(e, "daemon.gpio", kg, 2, xg, err, len)))
+			return rc;
+		d->blink_s = blink / 1e3;
+		d->gpio_line = (int)line;
+		if (line != floor(line)) {
+			snprintf(err, len, "daemon.gpio.line: expected a line offset (an integer)");
+			return -EINVAL;
+		}
+		const cJSON *i;
+		strcpy(d->gpio_chip, "gpiochip0");
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "chip")) &&
+		    (rc = string(i, "daemon.gpio.chip", d->gpio_chip, sizeof d->gpio_chip, err, len)))
+			return rc;
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "name")) &&
+		    (rc = string(i, "daemon.gpio.name", d->gpio_name, sizeof d->gpio_name, err, len)))
+			return rc;
+		if ((i = cJSON_GetObjectItemCaseSensitive(e, "active_low"))) {
+			if (!cJSON_IsBool(i)) {
+				snprintf(err, len, "daemon.gpio.active_low: expected true or false");
+				return -EINVAL;
+			}
+			d->gpio_active_low = cJSON_IsTrue(i);
+		}
+		if ((d->gpio_line >= 0) == (d->gpio_name[0] != 0)) {
+			snprintf(err, len, "daemon.gpio: give exactly one of \"line\" (an offset on the chip) or \"name\"");
+			return -EINVAL;
+		}
+		d->gpio = true;
+	}
+	return 0;
+}
+
+/* A rough calibration object: metres and degrees in, metres and radians kept. */
+static int initial(const cJSON *j, const char *path, double *p, char *err, size_t len)
+{
+	const struct key k[] = {{"p_x", &p[RA_PX], -20, 20, 1},       {"p_y", &p[RA_PY], -20, 20, 1},
+				{"p_z", &p[RA_PZ], -20, 20, 1},       {"theta_z", &p[RA_TZ], -180, 180, RA_DEG},
+				{"theta_y", &p[RA_TY], -90, 90, RA_DEG}, {"theta_x", &p[RA_TX], -180, 180, RA_DEG},
+				{"range_offset", &p[RA_DR], -2, 2, 1}};
+	return object(j, path, k, 7, NULL, err, len);
+}
+
+int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len)
+{
+	int rc = 0;
+	cJSON *root = cJSON_Parse(json);
+	if (!root) {
+		snprintf(err, len, "config: not valid JSON");
+		return -EINVAL;
+	}
+	static const char *const top[] = {"radar", "lidar", "target", "calibration", "registration", "guidance",
+					  "lidar_target", "camera_target", "daemon", "comment", NULL};
+	if ((rc = object(root, "config", NULL, 0, top, err, len)))
+		goto out;
+	const cJSON *j;
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "radar"))) {
+		double sid = c->radar_sensor_id;
+		double az = c->reg.azimuth_max_rad / RA_DEG, rcs = isfinite(c->reg.rcs_min_dbsm) ? c->reg.rcs_min_dbsm : -100;
+		const struct key k[] = {{"sensor_id", &sid, 0, 7, 1}, {"azimuth_window_deg", &az, 1, 90, 1},
+					{"rcs_min_dbsm", &rcs, -100, 50, 1}};
+		static const char *const x[] = {"layout", "detection_floor_dbsm", NULL};
+		if ((rc = object(j, "radar", k, 3, x, err, len)))
+			goto out;
+		const cJSON *fl = cJSON_GetObjectItemCaseSensitive(j, "detection_floor_dbsm");
+		if (fl && cJSON_IsString(fl) && !strcmp(fl->valuestring, "auto")) {
+			c->reg.rcs_floor_mode = RA_RCS_FLOOR_AUTO;
+		} else if (fl && cJSON_IsString(fl) && !strcmp(fl->valuestring, "off")) {
+			c->reg.rcs_floor_mode = RA_RCS_FLOOR_OFF;
+		} else if (fl && cJSON_IsNumber(fl) && fl->valuedouble >= -100 && fl->valuedouble <= 50) {
+			c->reg.rcs_floor_mode = RA_RCS_FLOOR_FIXED;
+			c->reg.rcs_floor_dbsm = fl->valuedouble;
+		} else if (fl) {
+			snprintf(err, len, "radar.detection_floor_dbsm: expected \"auto\", \"off\" or a number in [-100, 50]");
+			rc = -EINVAL;
+			goto out;
+		}
+		c->radar_sensor_id = (unsigned)sid;
+		c->reg.azimuth_max_rad = az * RA_DEG;
+		c->reg.rcs_min_dbsm = rcs <= -100 ? -INFINITY : rcs;
+		const cJSON *l = cJSON_GetObjectItemCaseSensitive(j, "layout");
+		if (l && (rc = string(l, "radar.layout", c->radar_layout, sizeof c->radar_layout, err, len)))
+			goto out;
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "lidar"))) {
+		static const char *const x[] = {"model", NULL};
+		if ((rc = object(j, "lidar", NULL, 0, x, err, len)))
+			goto out;
+		const cJSON *m = cJSON_GetObjectItemCaseSensitive(j, "model");
+		if (m && (rc = string(m, "lidar.model", c->lidar_model, sizeof c->lidar_model, err, len)))
+			goto out;
+		if (strcmp(c->lidar_model, "auto") && strcmp(c->lidar_model, "hdl32e") && strcmp(c->lidar_model, "vlp16")) {
+			snprintf(err, len, "lidar.model: expected \"auto\", \"hdl32e\" or \"vlp16\"");
+			rc = -EINVAL;
+			goto out;
+		}
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "target")) && (rc = ra_target_from_json(j, "target", &c->target, err, len)))
+		goto out;
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "calibration"))) {
+		static const char *const x[] = {"initial", "initial_camera", NULL};
+		if ((rc = object(j, "calibration", NULL, 0, x, err, len)))
+			goto out;
+		const cJSON *i = cJSON_GetObjectItemCaseSensitive(j, "initial");
+		if (i && (rc = initial(i, "calibration.initial", c->reg.init, err, len)))
+			goto out;
+		if ((i = cJSON_GetObjectItemCaseSensitive(j, "initial_camera"))) {
+			if ((rc = initial(i, "calibration.initial_camera", c->camera.initial, err, len)))
+				goto out;
+			c->camera.have_initial = true;
+		}
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "registration"))) {
+		struct ra_reg_opts *o = &c->reg;
+		double mf = o->min_fixes, mp = o->min_pairs;
+		const struct key k[] = {{"gate_m", &o->gate_m, 0.05, 5, 1},
+					{"window_s", &o->window_s, 0.001, 1, 1},
+					{"still_m", &o->still_m, 0.002, 1, 1},
+					{"lost_s", &o->lost_s, 0.05, 10, 1},
+					{"min_fixes", &mf, 1, 1000, 1},
+					{"min_pairs", &mp, 1, 1000, 1},
+					{"max_range_sd_m", &o->max_range_sd_m, 0.001, 5, 1},
+					{"max_azimuth_sd_deg", &o->max_azimuth_sd_rad, 0.01, 30, RA_DEG},
+					{"max_rcs_sd_db", &o->max_rcs_sd_db, 0.01, 30, 1}};
+		static const char *const x[] = {"camera", NULL};
+		if ((rc = object(j, "registration", k, 9, x, err, len)))
+			goto out;
+		o->min_fixes = (unsigned)mf;
+		o->min_pairs = (unsigned)mp;
+		const cJSON *cam = cJSON_GetObjectItemCaseSensitive(j, "camera");
+		if (cam) {
+			struct ra_camera_config *cc = &c->camera;
+			double cmf = cc->min_fixes;
+			const struct key kc[] = {{"window_s", &cc->window_s, 0.001, 1, 1},
+						 {"lost_s", &cc->lost_s, 0.05, 10, 1},
+						 {"min_fixes", &cmf, 1, 1000, 1}};
+			if ((rc = object(cam, "registration.camera", kc, 3, NULL, err, len)))
+				goto out;
+			if (cmf != floor(cmf)) {
+				snprintf(err, len, "registration.camera.min_fixes: expected a whole number");
+				rc = -EINVAL;
+				goto out;
+			}
+			cc->min_fixes = (unsigned)cmf;
+		}
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "lidar_target"))) {
+		struct ra_lidar_target_opts *o = &c->lidar_target;
+		const struct key k[] = {{"range_min_m", &o->range_min_m, 0.1, 100, 1},
+					{"range_max_m", &o->range_max_m, 0.5, 200, 1},
+					{"ground_tolerance_m", &o->ground_tolerance_m, 0.01, 1, 1},
+					{"cluster_tolerance_m", &o->cluster_tolerance_m, 0.02, 2, 1},
+					{"plane_tolerance_m", &o->plane_tolerance_m, 0.005, 0.5, 1},
+					{"azimuth_step_deg", &o->azimuth_step_deg, 0.01, 2, 1}};
+		if ((rc = object(j, "lidar_target", k, 6, NULL, err, len)))
+			goto out;
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "camera_target"))) {
+		struct ra_camera_target_opts *o = &c->camera.target;
+		const struct key k[] = {{"min_range_m", &o->min_range_m, 0.05, 100, 1},
+					{"max_range_m", &o->max_range_m, 0.5, 500, 1},
+					{"max_rms_px", &o->max_rms_px, 0.05, 20, 1},
+					{"min_contrast", &o->min_contrast, 0, 255, 1}};
+		if ((rc = object(j, "camera_target", k, 4, NULL, err, len)))
+			goto out;
+		if (o->min_range_m >= o->max_range_m) {
+			snprintf(err, len, "camera_target.min_range_m: must be below max_range_m");
+			rc = -EINVAL;
+			goto out;
+		}
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "guidance"))) {
+		struct ra_guidance_opts *o = &c->guidance;
+		const struct key k[] = {{"goal_theta_y_deg", &o->goal_theta_y_deg, 0.001, 10, 1},
+					{"range_sigma_m", &o->range_sigma_m, 0.001, 2, 1},
+					{"rcs_sigma_db", &o->rcs_sigma_db, 0.01, 10, 1},
+					{"c0_dbsm", &o->c0_dbsm, -20, 50, 1},
+					{"c2", &o->c2, -5, 0, 1}};
+		if ((rc = object(j, "guidance", k, 5, NULL, err, len)))
+			goto out;
+	}
+	if ((j = cJSON_GetObjectItemCaseSensitive(root, "daemon")) && (rc = daemon_section(j, &c->daemon, err, len)))
+		goto out;
+out:
+	cJSON_Delete(root);
+	return rc;
+}
+
+int ra_config_read_file(const char *path, struct ra_config *c, char *err, size_t len)
+{
+	FILE *f = fopen(path, "r");
+	if (!f) {
+		snprintf(err, len, "%s: %s", path, strerror(errno));
+		return -errno;
+	}
+	static char buf[1 << 20];
+	size_t n = fread(buf, 1, sizeof buf - 1, f);
+	int big = !feof(f);
+	fclose(f);
+	if (big) {
+		snprintf(err, len, "%s: larger than 1 MiB", path);
+		return -EFBIG;
+	}
+	buf[n] = 0;
+	char e2[400];
+	int rc = ra_config_parse(buf, c, e2, sizeof e2);
+	if (rc)
+		snprintf(err, len, "%s: %s", path, e2);
+	return rc;
+}

@@ -1,0 +1,631 @@
+/* radalignd's event loop: see daemon.h. Everything is opened at start;
+ * the loop itself allocates nothing. Only this layer logs. */
+#include "daemon/daemon.h"
+#include "radalign/can_drivers.h"
+#include "radalign/isotp.h"
+#include "daemon/routine.h"
+#include "daemon/sd_notify.h"
+#include "diag/status_frame.h"
+#include "radalign/status_gpio.h"
+#include "diag/status_led.h"
+#include "radalign/version.h"
+
+#include <errno.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <math.h>
+#include <net/if.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <sys/ioctl.h>
+#include <sys/signalfd.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/timerfd.h>
+#include <time.h>
+#include <unistd.h>
+
+enum { EV_SIGNAL, EV_TIMER, EV_CAN, EV_LIDAR, EV_UDS_PHYS, EV_UDS_FUNC };
+
+struct daemon {
+	struct ra_daemon_opts o;
+	char config_path[1024], state_dir[256];
+	struct ra_config cfg;
+	struct ra_routine rt;
+	struct ra_can_source can;
+	struct ra_lidar_source lidar;
+	bool can_open, lidar_open, can_ended, lidar_ended;
+	bool have_frame, have_pkt;
+	struct ra_can_frame frame;
+	struct ra_lidar_packet pkt;
+	int status_fd;
+	struct ra_uds_transport phys, func;
+	bool uds_open;
+	struct ra_uds_server uds;
+	struct ra_uds_status ust;
+	bool clear_pending;
+	uint32_t clear_group;
+	struct ra_gpio_line gpio;
+	const struct ra_gpio_ops *gpio_ops;
+	struct ra_notify notify;
+	int ep, tfd, sfd;
+	uint8_t counter;
+	double next_watchdog, data_tick;
+	char status[300];
+	bool stop;
+	unsigned long status_sent, status_errors, uds_requests;
+};
+
+static bool journal;
+
+static void logf_(int prio, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void logf_(int prio, const char *fmt, ...)
+{
+	char buf[1024];
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(buf, sizeof buf, fmt, ap);
+	va_end(ap);
+	if (journal)
+		fprintf(stderr, "<%d>%s\n", prio, buf);
+	else
+		fprintf(stderr, "radalignd: %s\n", buf);
+}
+#define LOG_ERR 3
+#define LOG_WARN 4
+#define LOG_NOTICE 5
+#define LOG_INFO 6
+
+static double mono(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (double)t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static int watch(struct daemon *d, int fd, int tag)
+{
+	struct epoll_event e = {.events = EPOLLIN, .data.u32 = (uint32_t)tag};
+	return fd < 0 ? 0 : epoll_ctl(d->ep, EPOLL_CTL_ADD, fd, &e) ? -errno : 0;
+}
+
+static int load_config(const char *path, struct ra_config *cfg, char *err, size_t errlen)
+{
+	ra_config_default(cfg);
+	return ra_config_read_file(path, cfg, err, errlen);
+}
+
+/* UDS hooks: the routine answers; clearing DTCs writes to storage, so it is
+ * answered 0x78 first and completed once the write is done. */
+static int uds_start(void *ctx, uint8_t mode)
+{
+	struct daemon *d = ctx;
+	return ra_routine_start(&d->rt, mode, mono());
+}
+
+static int uds_stop(void *ctx)
+{
+	struct daemon *d = ctx;
+	return ra_routine_stop(&d->rt);
+}
+
+static int uds_clear(void *ctx, uint32_t group)
+{
+	struct daemon *d = ctx; /* the engine has checked the group */
+	d->clear_pending = true;
+	d->clear_group = group;
+	return RA_UDS_PENDING;
+}
+
+static int open_status_socket(struct daemon *d, char *err, size_t errlen)
+{
+	int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+	if (fd < 0) {
+		snprintf(err, errlen, "status frame: CAN socket: %s", strerror(errno));
+		return -errno;
+	}
+	struct sockaddr_can a = {.can_family = AF_CAN};
+	a.can_ifindex = (int)if_nametoindex(d->cfg.daemon.can_interface);
+	/* transmit only: no receive filter matches anything */
+	setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, NULL, 0);
+	if (!a.can_ifindex || bind(fd, (struct sockaddr *)&a, sizeof a)) {
+		int e = a.can_ifindex ? errno : ENODEV;
+		snprintf(err, errlen, "status frame: %s: %s", d->cfg.daemon.can_interface, strerror(e));
+		close(fd);
+		return -e;
+	}
+	d->status_fd = fd;
+	return 0;
+}
+
+static void send_status(struct daemon *d, double now)
+{
+	if (d->status_fd < 0)
+		return;
+	struct ra_routine *r = &d->rt;
+	struct ra_status_frame s = {
+		.state = (uint8_t)r->state,
+		.verdict = r->have_result ? r->result.verdict : 3,
+		.radar_ok = ra_routine_radar_ok(r, now),
+		.lidar_ok = ra_routine_lidar_ok(r, now),
+		.progress = r->progress,
+		.have_angles = r->have_result,
+		.pitch_deg = r->result.pitch_deg,
+		.roll_deg = r->result.roll_deg,
+		.detail = r->detail,
+		.counter = d->counter++,
+	};
+	struct can_frame f;
+	memset(&f, 0, sizeof f);
+	f.can_id = d->cfg.daemon.status_id & RA_CAN_ID_MASK;
+	if (d->cfg.daemon.status_id & RA_CAN_EFF)
+		f.can_id |= CAN_EFF_FLAG;
+	f.can_dlc = RA_STATUS_FRAME_LEN;
+	ra_status_frame_encode(&s, f.data);
+	if (write(d->status_fd, &f, sizeof f) == (ssize_t)sizeof f)
+		d->status_sent++;
+	else if (d->status_errors++ == 0)
+		logf_(LOG_WARN, "status frame: %s (further errors counted, not logged)", strerror(errno));
+}
+
+static void set_gpio(struct daemon *d, double now)
+{
+	if (!d->gpio.ops)
+		return;
+	int v = ra_status_led_value(d->rt.state, d->rt.have_result ? d->rt.result.verdict : RA_LED_VERDICT_NONE, now,
+				    d->cfg.daemon.blink_s);
+	if (v >= 0 && v != d->gpio.value)
+		d->gpio_ops->set(&d->gpio, v);
+}
+
+static void uds_send(struct daemon *d, const uint8_t *resp, size_t n)
+{
+	if (!n)
+		return;
+	int rc = d->phys.ops->send(&d->phys, resp, n);
+	if (rc)
+		logf_(LOG_WARN, "UDS: response 0x%02X not sent: %s", resp[0], strerror(-rc));
+}
+
+static void uds_request(struct daemon *d, struct ra_uds_transport *t, bool functional)
+{
+	static uint8_t req[RA_UDS_MAX_MSG], resp[RA_UDS_MAX_MSG];
+	for (;;) {
+		int n = t->ops->recv(t, req, sizeof req);
+		if (n == -EAGAIN)
+			return;
+		if (n < 0) {
+			logf_(LOG_INFO, "UDS: a request was not received whole: %s", strerror(-n));
+			return;
+		}
+		double now = mono();
+		d->uds_requests++;
+		ra_routine_uds_status(&d->rt, now, &d->ust);
+		size_t m = ra_uds_handle(&d->uds, req, (size_t)n, functional, now, resp, sizeof resp);
+		uds_send(d, resp, m);
+		if (d->clear_pending) {
+			/* the 0x78 went out: now the write, then the final answer */
+			d->clear_pending = false;
+			int rc = ra_routine_clear_dtcs(&d->rt, d->clear_group);
+			ra_routine_uds_status(&d->rt, mono(), &d->ust);
+			m = ra_uds_complete(&d->uds, rc, mono(), resp, sizeof resp);
+			uds_send(d, resp, m);
+		}
+	}
+}
+
+static void report_messages(struct daemon *d)
+{
+	if (d->rt.message_new) {
+		d->rt.message_new = false;
+		logf_(LOG_NOTICE, "%s", d->rt.message);
+	}
+	char s[300];
+	ra_routine_describe(&d->rt, s, sizeof s);
+	if (strcmp(s, d->status)) {
+		strcpy(d->status, s);
+		ra_notify_status(&d->notify, "%s", s);
+	}
+}
+
+static void tick(struct daemon *d, double now)
+{
+	ra_routine_tick(&d->rt, now);
+	report_messages(d);
+	send_status(d, now);
+	set_gpio(d, now);
+	if (d->notify.watchdog_usec && now >= d->next_watchdog) {
+		ra_notify_send(&d->notify, "WATCHDOG=1");
+		d->next_watchdog = now + d->notify.watchdog_usec * 0.5e-6;
+	}
+	if (d->uds_open)
+		ra_uds_tick(&d->uds, now);
+}
+
+/* SIGHUP: a new config, refused as a whole when it is bad. The interfaces
+ * stay as they were opened; the routine takes the new settings when idle. */
+static void reload(struct daemon *d)
+{
+	static struct ra_config c;
+	char err[600];
+	if (load_config(d->config_path, &c, err, sizeof err)) {
+		logf_(LOG_ERR, "reload refused, the running configuration is kept: %s", err);
+		return;
+	}
+	if (ra_routine_running(&d->rt)) {
+		logf_(LOG_WARN, "reload refused: a routine is running (stop it or wait)");
+		return;
+	}
+	if (strcmp(c.daemon.can_interface, d->cfg.daemon.can_interface) || c.daemon.lidar_port != d->cfg.daemon.lidar_port ||
+	    c.daemon.uds_req != d->cfg.daemon.uds_req || c.daemon.uds_resp != d->cfg.daemon.uds_resp ||
+	    c.daemon.uds_func != d->cfg.daemon.uds_func || strcmp(c.daemon.uds_interface, d->cfg.daemon.uds_interface) ||
+	    strcmp(c.radar_layout, d->cfg.radar_layout) || c.radar_sensor_id != d->cfg.radar_sensor_id)
+		logf_(LOG_WARN, "reload: interface, identifier and radar layout changes take effect at the next restart");
+	struct ra_radar_layout lay;
+	if (ra_layout_load(c.radar_layout, &lay, err, sizeof err)) {
+		logf_(LOG_ERR, "reload refused, the running configuration is kept: %s", err);
+		return;
+	}
+	/* keep the live interfaces and the radar's decoder (its ids are in the
+	 * socket's kernel filter) as opened, take everything else */
+	memcpy(c.radar_layout, d->cfg.radar_layout, sizeof c.radar_layout);
+	c.radar_sensor_id = d->cfg.radar_sensor_id;
+	memcpy(c.daemon.can_interface, d->cfg.daemon.can_interface, sizeof c.daemon.can_interface);
+	memcpy(c.daemon.uds_interface, d->cfg.daemon.uds_interface, sizeof c.daemon.uds_interface);
+	c.daemon.lidar_port = d->cfg.daemon.lidar_port;
+	c.daemon.uds_req = d->cfg.daemon.uds_req, c.daemon.uds_resp = d->cfg.daemon.uds_resp;
+	c.daemon.uds_func = d->cfg.daemon.uds_func;
+	d->cfg = c;
+	d->rt.cfg = c;
+	d->rt.core.cfg = c;
+	ra_core_reset(&d->rt.core);
+	logf_(LOG_NOTICE, "configuration reloaded from %s", d->config_path);
+}
+
+static void on_signal(struct daemon *d)
+{
+	struct signalfd_siginfo si;
+	while (read(d->sfd, &si, sizeof si) == (ssize_t)sizeof si) {
+		if (si.ssi_signo == SIGHUP) {
+			ra_notify_send(&d->notify, "RELOADING=1");
+			reload(d);
+			ra_notify_send(&d->notify, "READY=1");
+		} else {
+			d->stop = true;
+		}
+	}
+}
+
+/* A bounded batch per wake-up, so the tester and the timer are served in
+ * between; the clock is read per item because a revolution's target search
+ * can take a while on a slow machine, and liveness is about arrival. */
+static void drain_live(struct daemon *d, int which)
+{
+	for (int k = 0; k < 256; k++) {
+		int rc;
+		if (which == EV_CAN) {
+			rc = d->can.ops->read(&d->can, &d->frame);
+			if (rc == 0)
+				ra_routine_can(&d->rt, &d->frame, mono());
+		} else {
+			unsigned long revs = d->rt.core.stats.revolutions;
+			rc = d->lidar.ops->read(&d->lidar, &d->pkt);
+			if (rc == 0)
+				ra_routine_lidar(&d->rt, &d->pkt, mono());
+			if (d->rt.core.stats.revolutions != revs)
+				break; /* one target search per wake-up */
+		}
+		if (rc == -EAGAIN || rc == -ENODATA)
+			break;
+	}
+}
+
+/* Replay: the two recordings merged by time; the routine is ticked on the
+ * data's clock, so a fast replay decides exactly as a paced one. Returns
+ * the epoll timeout in ms (-1: nothing due; 0: more now). */
+static int pump_replay(struct daemon *d)
+{
+	for (int k = 0; k < 4096; k++) {
+		if (!d->have_frame && !d->can_ended) {
+			int rc = d->can.ops->read(&d->can, &d->frame);
+			if (rc == 0)
+				d->have_frame = true;
+			else if (rc != -EAGAIN)
+				d->can_ended = true;
+		}
+		if (!d->have_pkt && !d->lidar_ended) {
+			int rc = d->lidar.ops->read(&d->lidar, &d->pkt);
+			if (rc == 0)
+				d->have_pkt = true;
+			else if (rc != -EAGAIN)
+				d->lidar_ended = true;
+		}
+		/* wait for a source that is only paused, so the merge stays in order */
+		bool can_wait = !d->have_frame && !d->can_ended, lidar_wait = !d->have_pkt && !d->lidar_ended;
+		if ((d->have_frame && lidar_wait) || (d->have_pkt && can_wait) || (can_wait && lidar_wait)) {
+			int64_t due = -1, a = d->can.ops->next_due_ns(&d->can), b = d->lidar.ops->next_due_ns(&d->lidar);
+			if (can_wait && a >= 0)
+				due = a;
+			if (lidar_wait && b >= 0 && (due < 0 || b < due))
+				due = b;
+			struct timespec t;
+			clock_gettime(CLOCK_MONOTONIC, &t);
+			int64_t now = (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+			return due < 0 ? 1 : due <= now ? 0 : (int)((due - now) / 1000000 + 1);
+		}
+		if (!d->have_frame && !d->have_pkt)
+			return -1; /* both ended */
+		double now = mono();
+		if (d->have_frame && (!d->have_pkt || d->frame.t_ns <= d->pkt.t_ns)) {
+			ra_routine_can(&d->rt, &d->frame, now);
+			d->have_frame = false;
+		} else {
+			ra_routine_lidar(&d->rt, &d->pkt, now);
+			d->have_pkt = false;
+		}
+		if (d->rt.t_data >= d->data_tick) {
+			d->data_tick = d->rt.t_data + d->cfg.daemon.status_period_s;
+			tick(d, now);
+		}
+	}
+	return 0;
+}
+
+static int open_sources(struct daemon *d, char *err, size_t errlen)
+{
+	int rc;
+	if (d->o.replay_can) {
+		struct ra_candump_opts co = {.realtime = d->o.realtime};
+		if ((rc = ra_candump_open(&d->can, d->o.replay_can, &co))) {
+			snprintf(err, errlen, "%s: %s", d->o.replay_can, strerror(-rc));
+			return rc;
+		}
+	} else {
+		uint32_t ids[RA_SOCKETCAN_MAX_FILTERS];
+		struct ra_socketcan_opts so = {.ids = ids};
+		so.n_ids = ra_radar_codec_ids(&d->rt.core.radar.codec, ids, RA_SOCKETCAN_MAX_FILTERS);
+		if ((rc = ra_socketcan_open(&d->can, d->cfg.daemon.can_interface, &so))) {
+			snprintf(err, errlen, "radar CAN on %s: %s", d->cfg.daemon.can_interface,
+				 rc == -EAFNOSUPPORT ? "this kernel has no CAN support" : strerror(-rc));
+			return rc;
+		}
+	}
+	d->can_open = true;
+	if (d->o.replay_lidar) {
+		struct ra_pcap_opts po = {.realtime = d->o.realtime, .dst_port = 0};
+		if ((rc = ra_pcap_open(&d->lidar, d->o.replay_lidar, &po, err, errlen)))
+			return rc;
+	} else {
+		struct ra_velo_udp_opts uo = {.port = d->cfg.daemon.lidar_port,
+					      .source_addr = d->cfg.daemon.lidar_source[0] ? d->cfg.daemon.lidar_source : NULL};
+		if ((rc = ra_velo_udp_open(&d->lidar, &uo, err, errlen)))
+			return rc;
+	}
+	d->lidar_open = true;
+	return 0;
+}
+
+static int open_uds(struct daemon *d, char *err, size_t errlen)
+{
+	struct ra_isotp_opts io;
+	ra_isotp_opts_default(&io);
+	io.rx_id = (d->cfg.daemon.uds_req & RA_CAN_ID_MASK) | (d->cfg.daemon.uds_req & RA_CAN_EFF ? RA_ISOTP_EFF : 0);
+	io.tx_id = (d->cfg.daemon.uds_resp & RA_CAN_ID_MASK) | (d->cfg.daemon.uds_resp & RA_CAN_EFF ? RA_ISOTP_EFF : 0);
+	io.tx_wait_ms = 20;
+	int rc = ra_isotp_open(&d->phys, d->cfg.daemon.uds_interface, &io);
+	if (!rc) {
+		io.rx_id = (d->cfg.daemon.uds_func & RA_CAN_ID_MASK) | (d->cfg.daemon.uds_func & RA_CAN_EFF ? RA_ISOTP_EFF : 0);
+		rc = ra_isotp_open(&d->func, d->cfg.daemon.uds_interface, &io);
+		if (rc)
+			d->phys.ops->close(&d->phys);
+	}
+	if (rc) {
+		snprintf(err, errlen, "UDS over ISO-TP on %s: %s", d->cfg.daemon.uds_interface,
+			 rc == -EAFNOSUPPORT ? "this kernel has no CAN ISO-TP support" : strerror(-rc));
+		return rc;
+	}
+	struct ra_uds_ops ops = {.routine_start = uds_start, .routine_stop = uds_stop, .clear_dtcs = uds_clear, .ctx = d};
+	ra_uds_init(&d->uds, &ops, &d->ust, d->cfg.daemon.s3_timeout_s, RA_VERSION);
+	d->uds_open = true;
+	return 0;
+}
+
+static int exit_code(const struct daemon *d)
+{
+	const struct ra_routine *r = &d->rt;
+	if (d->o.self_test && r->rstate == RA_ROUTINE_FAILED)
+		return RA_DAEMON_EXIT_SENSOR;
+	if (d->o.self_test || d->o.start_mode)
+		return r->have_result && r->result.verdict == RA_VERDICT_CODE_PASS && r->rstate != RA_ROUTINE_FAILED
+			       ? RA_DAEMON_EXIT_OK
+			       : RA_DAEMON_EXIT_NOT_ALIGNED;
+	return RA_DAEMON_EXIT_OK;
+}
+
+static void shutdown_all(struct daemon *d)
+{
+	if (d->uds_open) {
+		d->phys.ops->close(&d->phys);
+		d->func.ops->close(&d->func);
+	}
+	if (d->gpio.ops)
+		d->gpio_ops->close(&d->gpio);
+	if (d->status_fd >= 0)
+		close(d->status_fd);
+	if (d->can_open)
+		d->can.ops->close(&d->can);
+	if (d->lidar_open)
+		d->lidar.ops->close(&d->lidar);
+	if (d->tfd >= 0)
+		close(d->tfd);
+	if (d->sfd >= 0)
+		close(d->sfd);
+	if (d->ep >= 0)
+		close(d->ep);
+	ra_routine_free(&d->rt);
+	ra_notify_close(&d->notify);
+}
+
+int ra_daemon_run(const struct ra_daemon_opts *o)
+{
+	static struct daemon dd;
+	struct daemon *d = &dd;
+	memset(d, 0, sizeof *d);
+	d->o = *o;
+	d->status_fd = d->ep = d->tfd = d->sfd = -1;
+	d->phys.fd = d->func.fd = -1;
+	journal = getenv("JOURNAL_STREAM") != NULL;
+	char err[800];
+	snprintf(d->config_path, sizeof d->config_path, "%s", o->config_path);
+	if (load_config(d->config_path, &d->cfg, err, sizeof err)) {
+		logf_(LOG_ERR, "%s", err);
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	const char *sd = o->state_dir ? o->state_dir : getenv("STATE_DIRECTORY");
+	/* systemd may list several directories separated by ':'; ours is the first */
+	const char *dir = sd && *sd ? sd : d->cfg.daemon.state_dir;
+	size_t dl = strcspn(dir, ":");
+	if (dl >= sizeof d->state_dir) {
+		logf_(LOG_ERR, "state directory path too long");
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	memcpy(d->state_dir, dir, dl);
+	d->state_dir[dl] = 0;
+	struct stat st;
+	if (stat(d->state_dir, &st) || !S_ISDIR(st.st_mode)) {
+		logf_(LOG_ERR, "state directory %s: %s", d->state_dir, errno ? strerror(errno) : "not a directory");
+		return RA_DAEMON_EXIT_FAILURE;
+	}
+	ra_notify_open(&d->notify);
+	int rc = ra_routine_init(&d->rt, &d->cfg, d->state_dir, mono(), err, sizeof err);
+	if (rc) {
+		logf_(LOG_ERR, "%s", err);
+		ra_notify_close(&d->notify);
+		return rc == -ENOMEM ? RA_DAEMON_EXIT_FAILURE : RA_DAEMON_EXIT_CONFIG;
+	}
+	d->rt.replay = o->replay_can || o->replay_lidar;
+	report_messages(d);
+	int code = RA_DAEMON_EXIT_FAILURE;
+	if ((rc = open_sources(d, err, sizeof err))) {
+		logf_(LOG_ERR, "%s", err);
+		goto out;
+	}
+	if (!d->rt.replay && !o->no_status_frame && (rc = open_status_socket(d, err, sizeof err))) {
+		logf_(LOG_ERR, "%s", err);
+		goto out;
+	}
+	if (!d->rt.replay && !o->no_uds && !o->self_test && (rc = open_uds(d, err, sizeof err))) {
+		logf_(LOG_ERR, "%s", err);
+		goto out;
+	}
+	if (d->cfg.daemon.gpio) {
+		d->gpio_ops = &ra_gpio_libgpiod;
+		const struct ra_daemon_config *c = &d->cfg.daemon;
+		rc = d->gpio_ops->open(&d->gpio, c->gpio_chip, c->gpio_line, c->gpio_name[0] ? c->gpio_name : NULL,
+				       c->gpio_active_low, "radalignd");
+		if (rc) {
+			logf_(LOG_ERR, "status GPIO %s %s: %s", c->gpio_chip, c->gpio_name[0] ? c->gpio_name : "", ra_gpio_strerror(rc));
+			goto out;
+		}
+	}
+
+	sigset_t mask;
+	sigemptyset(&mask);
+	sigaddset(&mask, SIGTERM);
+	sigaddset(&mask, SIGINT);
+	sigaddset(&mask, SIGHUP);
+	sigprocmask(SIG_BLOCK, &mask, NULL);
+	signal(SIGPIPE, SIG_IGN);
+	d->sfd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
+	d->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+	d->ep = epoll_create1(EPOLL_CLOEXEC);
+	if (d->sfd < 0 || d->tfd < 0 || d->ep < 0) {
+		logf_(LOG_ERR, "event loop: %s", strerror(errno));
+		goto out;
+	}
+	long ns = (long)(d->cfg.daemon.status_period_s * 1e9);
+	struct itimerspec its = {.it_interval = {ns / 1000000000, ns % 1000000000}, .it_value = {ns / 1000000000, ns % 1000000000}};
+	timerfd_settime(d->tfd, 0, &its, NULL);
+	if (watch(d, d->sfd, EV_SIGNAL) || watch(d, d->tfd, EV_TIMER) ||
+	    (!d->rt.replay && (watch(d, d->can.ops->fd(&d->can), EV_CAN) || watch(d, d->lidar.ops->fd(&d->lidar), EV_LIDAR))) ||
+	    (d->uds_open && (watch(d, d->phys.fd, EV_UDS_PHYS) || watch(d, d->func.fd, EV_UDS_FUNC)))) {
+		logf_(LOG_ERR, "event loop: %s", strerror(errno));
+		goto out;
+	}
+	int start = o->self_test ? RA_ROUTINE_SELFTEST : o->start_mode;
+	if (start && (rc = ra_routine_start(&d->rt, (uint8_t)start, mono()))) {
+		logf_(LOG_ERR, "cannot start the %s routine (UDS NRC 0x%02X)%s",
+		      start == RA_ROUTINE_WORKSHOP ? "workshop" : start == RA_ROUTINE_DRIVE_ONLY ? "drive-only" : "self-test", rc,
+		      start == RA_ROUTINE_DRIVE_ONLY ? ": no stored workshop calibration" : "");
+		code = RA_DAEMON_EXIT_NOT_ALIGNED;
+		goto out;
+	}
+	report_messages(d);
+	if (d->rt.replay)
+		logf_(LOG_INFO, "replaying %s and %s%s", o->replay_can, o->replay_lidar, o->realtime ? " at the recorded pace" : "");
+	else
+		logf_(LOG_INFO, "radalignd %s: radar on %s, LiDAR on UDP %u, UDS 0x%X/0x%X (functional 0x%X), status 0x%X every %.0f ms",
+		      RA_VERSION, d->cfg.daemon.can_interface, d->cfg.daemon.lidar_port, (unsigned)(d->cfg.daemon.uds_req & RA_CAN_ID_MASK),
+		      (unsigned)(d->cfg.daemon.uds_resp & RA_CAN_ID_MASK), (unsigned)(d->cfg.daemon.uds_func & RA_CAN_ID_MASK),
+		      (unsigned)(d->cfg.daemon.status_id & RA_CAN_ID_MASK), d->cfg.daemon.status_period_s * 1e3);
+	ra_notify_send(&d->notify, "READY=1");
+	bool started = start != 0, ended = false;
+	while (!d->stop) {
+		int timeout = -1;
+		if (d->rt.replay && !ended) {
+			timeout = pump_replay(d);
+			if (timeout < 0) {
+				ended = true;
+				ra_routine_end_of_data(&d->rt, mono());
+				report_messages(d);
+			}
+		}
+		if ((started || o->exit_when_done) && (o->self_test || o->exit_when_done) && !ra_routine_running(&d->rt) &&
+		    (!d->rt.replay || ended || d->rt.rstate != RA_ROUTINE_RUNNING))
+			break;
+		if (d->rt.replay && ended && !started)
+			break;
+		struct epoll_event ev[8];
+		int n = epoll_wait(d->ep, ev, 8, timeout);
+		if (n < 0 && errno != EINTR) {
+			logf_(LOG_ERR, "event loop: %s", strerror(errno));
+			goto out;
+		}
+		/* the tester first: a request must not wait behind a burst of sensor data */
+		for (int i = 0; i < n; i++) {
+			if (ev[i].data.u32 == EV_UDS_PHYS)
+				uds_request(d, &d->phys, false);
+			else if (ev[i].data.u32 == EV_UDS_FUNC)
+				uds_request(d, &d->func, true);
+		}
+		for (int i = 0; i < n; i++) {
+			switch (ev[i].data.u32) {
+			case EV_SIGNAL: on_signal(d); break;
+			case EV_TIMER: {
+				uint64_t x;
+				if (read(d->tfd, &x, sizeof x) > 0 && !d->rt.replay)
+					tick(d, mono());
+				else if (d->rt.replay) {
+					report_messages(d);
+					set_gpio(d, mono());
+				}
+				break;
+			}
+			case EV_CAN: drain_live(d, EV_CAN); break;
+			case EV_LIDAR: drain_live(d, EV_LIDAR); break;
+			}
+		}
+	}
+	ra_notify_send(&d->notify, "STOPPING=1");
+	report_messages(d);
+	code = exit_code(d);
+	logf_(LOG_INFO, "stopping: %lu radar cycles, %lu LiDAR packets, %lu UDS requests, %lu status frames", d->rt.radar_cycles,
+	      d->rt.lidar_packets, d->uds_requests, d->status_sent);
+out:
+	shutdown_all(d);
+	return code;
+}

@@ -1,0 +1,102 @@
+/* radalignd: the on-vehicle daemon's command line. */
+#include "radalign/config.h"
+#include "daemon/daemon.h"
+#include "diag/uds.h"
+#include "radalign/version.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+
+static const char help[] =
+	"usage: radalignd [--config FILE] [--state-dir DIR] [--check-config] [--self-test]\n"
+	"                 [--start MODE] [--exit-when-done] [--replay-can LOG --replay-lidar PCAP [--realtime]]\n"
+	"                 [--no-uds] [--no-status-frame] [--foreground] [--version] [--help]\n"
+	"Radar-to-LiDAR alignment service: reads the radar on CAN and the Velodyne LiDAR on UDP, runs the\n"
+	"alignment routine when a tester starts it over UDS (or --start), sends a CAN status frame and\n"
+	"drives the status GPIO.\n"
+	"  --config FILE       the configuration (default /etc/radalign/radalign.json)\n"
+	"  --state-dir DIR     results and DTCs (default $STATE_DIRECTORY, else daemon.state_dir)\n"
+	"  --check-config      validate the configuration and exit (0 valid, 2 not)\n"
+	"  --self-test         the boot self-test: both sensors stream, a stored result exists; sets the\n"
+	"                      DTCs and exits 0 aligned, 1 misaligned or not calibrated, 3 a sensor missing\n"
+	"  --start MODE        start a routine at once: workshop, drive (with the stored calibration), self-test\n"
+	"  --exit-when-done    exit when the started routine has ended (status as for --self-test)\n"
+	"  --replay-can LOG    read the radar from a candump -l log instead of the CAN interface\n"
+	"  --replay-lidar PCAP read the LiDAR from a pcap instead of UDP (both --replay options together)\n"
+	"  --realtime          replay at the recorded pace (default: as fast as possible)\n"
+	"  --no-uds            do not serve UDS;  --no-status-frame: do not send the status frame\n"
+	"  --foreground        accepted for init scripts: radalignd never forks\n";
+
+int main(int argc, char **argv)
+{
+	static const struct option opts[] = {
+		{"config", required_argument, 0, 'c'},     {"state-dir", required_argument, 0, 's'},
+		{"check-config", no_argument, 0, 'k'},     {"self-test", no_argument, 0, 't'},
+		{"start", required_argument, 0, 'S'},      {"exit-when-done", no_argument, 0, 'x'},
+		{"replay-can", required_argument, 0, 'r'}, {"replay-lidar", required_argument, 0, 'l'},
+		{"realtime", no_argument, 0, 'R'},         {"no-uds", no_argument, 0, 'U'},
+		{"no-status-frame", no_argument, 0, 'F'},  {"foreground", no_argument, 0, 'f'},
+		{"version", no_argument, 0, 'V'},          {"help", no_argument, 0, 'h'},
+		{0, 0, 0, 0}};
+	struct ra_daemon_opts o = {.config_path = "/etc/radalign/radalign.json"};
+	bool check = false;
+	int c;
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+		switch (c) {
+		case 'c': o.config_path = optarg; break;
+		case 's': o.state_dir = optarg; break;
+		case 'k': check = true; break;
+		case 't': o.self_test = true; break;
+		case 'S':
+			if (!strcmp(optarg, "workshop"))
+				o.start_mode = RA_ROUTINE_WORKSHOP;
+			else if (!strcmp(optarg, "drive"))
+				o.start_mode = RA_ROUTINE_DRIVE_ONLY;
+			else if (!strcmp(optarg, "self-test"))
+				o.start_mode = RA_ROUTINE_SELFTEST;
+			else {
+				fprintf(stderr, "radalignd: --start: expected workshop, drive or self-test, got '%s'\n", optarg);
+				return RA_DAEMON_EXIT_CONFIG;
+			}
+			break;
+		case 'x': o.exit_when_done = true; break;
+		case 'r': o.replay_can = optarg; break;
+		case 'l': o.replay_lidar = optarg; break;
+		case 'R': o.realtime = true; break;
+		case 'U': o.no_uds = true; break;
+		case 'F': o.no_status_frame = true; break;
+		case 'f': break;
+		case 'V': printf("radalignd %s\n", RA_VERSION); return 0;
+		case 'h': fputs(help, stdout); return 0;
+		default:
+			fprintf(stderr, "radalignd: unknown or incomplete option '%s' (see --help)\n", argv[optind - 1]);
+			return RA_DAEMON_EXIT_CONFIG;
+		}
+	}
+	if (optind < argc) {
+		fprintf(stderr, "radalignd: unexpected argument '%s'\n", argv[optind]);
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	if (!o.replay_can != !o.replay_lidar) {
+		fprintf(stderr, "radalignd: --replay-can and --replay-lidar go together\n");
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	if (o.realtime && !o.replay_can) {
+		fprintf(stderr, "radalignd: --realtime is for a replay\n");
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	if (check) {
+		static struct ra_config cfg;
+		char err[800];
+		ra_config_default(&cfg);
+		if (ra_config_read_file(o.config_path, &cfg, err, sizeof err)) {
+			fprintf(stderr, "radalignd: %s\n", err);
+			return RA_DAEMON_EXIT_CONFIG;
+		}
+		printf("%s: valid\n", o.config_path);
+		return 0;
+	}
+	return ra_daemon_run(&o);
+}

@@ -1,0 +1,572 @@
+/* The alignment routine's state machine: see routine.h. */
+#include "daemon/routine.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+static const char *const state_names[] = {"idle", "collecting target poses", "solving", "driving", "done", "fault"};
+
+const char *ra_daemon_state_name(enum ra_daemon_state s)
+{
+	return (unsigned)s < 6 ? state_names[s] : "?";
+}
+
+static void say(struct ra_routine *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void say(struct ra_routine *r, const char *fmt, ...)
+{
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(r->message, sizeof r->message, fmt, ap);
+	va_end(ap);
+	r->message_new = true;
+}
+
+static void dtc(struct ra_routine *r, enum ra_dtc d, bool failed)
+{
+	uint8_t before = r->dtc[d];
+	ra_dtc_report(&r->dtc[d], failed);
+	r->dtc_dirty |= r->dtc[d] != before;
+}
+
+static void persist_dtc(struct ra_routine *r)
+{
+	char err[400];
+	if (!r->dtc_dirty)
+		return;
+	if (ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err))
+		say(r, "cannot store the DTCs: %s", err);
+	else
+		r->dtc_dirty = false;
+}
+
+static void solve_wait(struct ra_routine *r);
+
+static void on_group(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
+{
+	struct ra_routine *r = ctx;
+	(void)c;
+	r->t_last_pose = g->t_end;
+}
+
+int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const char *state_dir, double mono_now, char *err,
+		    size_t errlen)
+{
+	memset(r, 0, sizeof *r);
+	r->cfg = *cfg;
+	if (strlen(state_dir) >= sizeof r->state_dir) {
+		snprintf(err, errlen, "%s: state directory path too long", state_dir);
+		return -ENAMETOOLONG;
+	}
+	strcpy(r->state_dir, state_dir);
+	struct ra_radar_layout lay;
+	int rc = ra_layout_load(cfg->radar_layout, &lay, err, errlen);
+	if (!rc)
+		rc = ra_core_init(&r->core, cfg, &lay, err, errlen);
+	if (rc)
+		return rc;
+	r->core_ready = true;
+	r->core.on_group = on_group;
+	r->core.ctx = r;
+	r->mono_start = mono_now;
+	r->mono_radar = r->mono_lidar = -1e300;
+
+	char e[400];
+	rc = ra_store_read_result(r->state_dir, &r->result, e, sizeof e);
+	r->have_result = rc == 0;
+	if (rc && rc != -ENOENT)
+		say(r, "the stored result is unusable, starting uncalibrated: %s", e);
+	rc = ra_store_read_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, e, sizeof e);
+	if (rc) {
+		if (rc != -ENOENT && !r->message_new)
+			say(r, "the stored DTCs are unusable, starting with none: %s", e);
+		for (int k = 0; k < RA_DTC_COUNT; k++)
+			ra_dtc_clear(&r->dtc[k]);
+	}
+	for (int k = 0; k < RA_DTC_COUNT; k++)
+		ra_dtc_new_cycle(&r->dtc[k]);
+	r->dtc_dirty = true;
+	dtc(r, RA_DTC_NOT_CALIBRATED, !r->have_result);
+	if (r->have_result && r->result.verdict != RA_VERDICT_CODE_INCONCLUSIVE)
+		dtc(r, RA_DTC_MISALIGNED, r->result.verdict == RA_VERDICT_CODE_FAIL);
+	r->state = r->have_result ? RA_STATE_DONE : RA_STATE_IDLE;
+	r->rstate = RA_ROUTINE_NOT_STARTED;
+	r->progress = r->have_result ? 100 : 0;
+	persist_dtc(r);
+	return 0;
+}
+
+void ra_routine_free(struct ra_routine *r)
+{
+	solve_wait(r);
+	ra_check_result_free(&r->chk);
+	if (r->core_ready)
+		ra_core_free(&r->core);
+	r->core_ready = false;
+}
+
+bool ra_routine_running(const struct ra_routine *r)
+{
+	return r->rstate == RA_ROUTINE_RUNNING;
+}
+
+static bool collecting_data(const struct ra_routine *r)
+{
+	return r->state == RA_STATE_COLLECTING || r->state == RA_STATE_DRIVING;
+}
+
+void ra_routine_can(struct ra_routine *r, const struct ra_can_frame *f, double mono_now)
+{
+	unsigned long before = r->core.stats.radar_cycles;
+	r->radar_frames++;
+	ra_core_can(&r->core, f);
+	if (r->core.stats.radar_cycles != before) {
+		r->radar_cycles++;
+		r->mono_radar = mono_now;
+	}
+}
+
+void ra_routine_lidar(struct ra_routine *r, const struct ra_lidar_packet *p, double mono_now)
+{
+	/* a data packet: 12 blocks, each starting 0xFF 0xEE */
+	if (p->len != RA_VELO_PACKET_LEN || p->data[0] != 0xFF || p->data[1] != 0xEE)
+		return;
+	r->lidar_packets++;
+	r->mono_lidar = mono_now;
+	if (p->t_ns / 1e9 > r->t_data) {
+		if (r->t_data == 0) /* the first data: the routine's clock starts here */
+			r->t_state = r->t_last_pose = r->drive_from = p->t_ns / 1e9;
+		r->t_data = p->t_ns / 1e9;
+	}
+	/* the target finder runs only while a routine needs it */
+	if (collecting_data(r))
+		ra_core_lidar(&r->core, p);
+}
+
+bool ra_routine_radar_ok(const struct ra_routine *r, double mono_now)
+{
+	return r->replay ? r->radar_cycles > 0 : mono_now - r->mono_radar <= r->cfg.daemon.sensor_timeout_s;
+}
+
+bool ra_routine_lidar_ok(const struct ra_routine *r, double mono_now)
+{
+	return r->replay ? r->lidar_packets > 0 : mono_now - r->mono_lidar <= r->cfg.daemon.sensor_timeout_s;
+}
+
+static void enter(struct ra_routine *r, enum ra_daemon_state s)
+{
+	r->state = s;
+	r->t_state = r->t_data;
+	/* the drive needs the ground, not the target: a fraction of the work */
+	r->core.ground_only = s == RA_STATE_DRIVING;
+}
+
+static void fail(struct ra_routine *r, enum ra_detail d, const char *why)
+{
+	r->rstate = RA_ROUTINE_FAILED;
+	r->detail = (uint8_t)d;
+	enter(r, d == RA_DETAIL_RADAR_MISSING || d == RA_DETAIL_LIDAR_MISSING ? RA_STATE_FAULT
+		 : r->have_result			  ? RA_STATE_DONE
+							  : RA_STATE_IDLE);
+	r->progress = 0;
+	say(r, "the alignment routine failed: %s: %s", ra_detail_text(d), why);
+	persist_dtc(r);
+}
+
+int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
+{
+	if (mode != RA_ROUTINE_WORKSHOP && mode != RA_ROUTINE_DRIVE_ONLY && mode != RA_ROUTINE_SELFTEST)
+		return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
+	if (ra_routine_running(r))
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	if (mode == RA_ROUTINE_DRIVE_ONLY && !(r->have_result && r->result.mode == RA_ROUTINE_WORKSHOP))
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT; /* no calibration to drive with */
+	if (mode != RA_ROUTINE_SELFTEST &&
+	    !(ra_routine_radar_ok(r, mono_now) && ra_routine_lidar_ok(r, mono_now)) && !r->replay)
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT; /* a sensor is missing */
+	r->mode = mode;
+	r->rstate = RA_ROUTINE_RUNNING;
+	r->detail = RA_DETAIL_NONE;
+	r->progress = 0;
+	ra_check_result_free(&r->chk);
+	if (mode == RA_ROUTINE_SELFTEST) {
+		r->t_state = mono_now; /* the self-test waits on the clock, not the data */
+		say(r, "self-test started");
+		return 0;
+	}
+	ra_core_reset(&r->core);
+	r->t_last_pose = r->t_data;
+	if (mode == RA_ROUTINE_WORKSHOP) {
+		enter(r, RA_STATE_COLLECTING);
+		say(r, "workshop routine started: place the target in front of the vehicle");
+	} else {
+		memset(&r->chk, 0, sizeof r->chk);
+		memcpy(r->chk.calib, r->result.calib, sizeof r->chk.calib);
+		memcpy(r->chk.cov6, r->result.cov6, sizeof r->chk.cov6);
+		r->chk.man_rc = -1;
+		r->chk.n = r->result.n_poses;
+		enter(r, RA_STATE_DRIVING);
+		r->drive_from = r->t_data;
+		say(r, "drive-only routine started with the stored calibration: drive straight on level road for %.0f s",
+		    r->cfg.daemon.drive_s);
+	}
+	return 0;
+}
+
+int ra_routine_stop(struct ra_routine *r)
+{
+	if (!ra_routine_running(r))
+		return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR;
+	solve_wait(r);
+	r->rstate = RA_ROUTINE_ABORTED;
+	r->detail = RA_DETAIL_STOPPED;
+	r->progress = 0;
+	if (r->state != RA_STATE_FAULT)
+		enter(r, r->have_result ? RA_STATE_DONE : RA_STATE_IDLE);
+	say(r, "the routine was stopped");
+	return 0;
+}
+
+int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group)
+{
+	int one = -1;
+	if (group != RA_DTC_GROUP_ALL && (one = ra_dtc_find(group)) < 0)
+		return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
+	for (int k = 0; k < RA_DTC_COUNT; k++)
+		if (one < 0 || k == one)
+			ra_dtc_clear(&r->dtc[k]);
+	r->dtc_dirty = true;
+	char err[400];
+	if (ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err)) {
+		say(r, "cannot store the cleared DTCs: %s", err);
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	}
+	r->dtc_dirty = false;
+	say(r, "DTCs cleared (%s)", one < 0 ? "all" : ra_dtc_name((enum ra_dtc)one));
+	return 0;
+}
+
+/* Why too few poses were registered, from the registrar's counts. */
+static enum ra_detail why_few(const struct ra_routine *r)
+{
+	const struct ra_reg_stats *s = &r->core.reg.stats;
+	uint64_t crowd = s->rejects[RA_PAIR_TWO_IN_GATE], quiet = s->rejects[RA_PAIR_NONE_IN_GATE] + s->rejects[RA_PAIR_WEAK];
+	uint64_t spread = 0;
+	for (size_t i = 0; i < r->core.reg.n_groups; i++)
+		spread += r->core.groups[i].status == RA_GROUP_SPREAD;
+	if (s->fixes_found && (crowd > quiet || spread > s->accepted))
+		return RA_DETAIL_INTERFERING_OBJECT;
+	if (s->fixes_found && quiet > s->pairs)
+		return RA_DETAIL_TARGET_ENERGY_LOW;
+	return RA_DETAIL_TOO_FEW_POSES;
+}
+
+/* Both calibration steps and the bootstrap: reads the core and writes
+ * r->chk and r->solve_*, nothing else, so it can run on the solver thread
+ * while the event loop goes on serving the tester and the bus (the core is
+ * not fed while solving). */
+static void solve_compute(struct ra_routine *r)
+{
+	struct ra_check_opts co;
+	ra_check_opts_default(&co);
+	co.bootstrap = r->cfg.daemon.bootstrap;
+	co.min_poses = r->cfg.daemon.min_poses;
+	co.tolerance_deg = r->cfg.daemon.tolerance_deg;
+	co.k_sigma = r->cfg.daemon.k_sigma;
+	r->solve_rc = ra_check_calibrate(&r->core, &r->cfg, &co, &r->chk, &r->solve_why, r->solve_err,
+					 sizeof r->solve_err);
+}
+
+static void *solver_thread(void *arg)
+{
+	struct ra_routine *r = arg;
+	solve_compute(r);
+	atomic_store(&r->solve_state, RA_SOLVE_DONE);
+	return NULL;
+}
+
+static void solve_apply(struct ra_routine *r)
+{
+	r->solve_state = RA_SOLVE_IDLE;
+	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
+	if (r->solve_rc) {
+		fail(r, r->solve_why == RA_CHECK_TOO_FEW_POSES ? why_few(r) : RA_DETAIL_NOT_CONVERGED, r->solve_err);
+		return;
+	}
+	if (r->chk.id1 != RA_IDENT_OK) {
+		fail(r, RA_DETAIL_NOT_IDENTIFIABLE, r->chk.ident_msg);
+		return;
+	}
+	enter(r, RA_STATE_DRIVING);
+	r->drive_from = r->t_data;
+	r->progress = 50;
+	say(r, "calibrated from %zu target poses; now drive straight on level road for %.0f s", r->chk.n,
+	    r->cfg.daemon.drive_s);
+}
+
+/* Live: on the solver thread, checked at each tick. Replay: at once, so
+ * the data's clock decides as it does at any pace. */
+static void solve(struct ra_routine *r)
+{
+	if (r->replay) {
+		solve_compute(r);
+		solve_apply(r);
+		return;
+	}
+	if (r->solve_state == RA_SOLVE_IDLE) {
+		atomic_store(&r->solve_state, RA_SOLVE_RUNNING);
+		if (pthread_create(&r->solver, NULL, solver_thread, r)) {
+			solve_compute(r); /* no thread: block the loop rather than fail */
+			solve_apply(r);
+		}
+		return;
+	}
+	if (atomic_load(&r->solve_state) == RA_SOLVE_DONE) {
+		pthread_join(r->solver, NULL);
+		solve_apply(r);
+	}
+}
+
+/* A stop or shutdown while the solver runs waits for it (bounded by one solve). */
+static void solve_wait(struct ra_routine *r)
+{
+	if (r->solve_state != RA_SOLVE_IDLE) {
+		pthread_join(r->solver, NULL);
+		r->solve_state = RA_SOLVE_IDLE;
+	}
+}
+
+static void finish(struct ra_routine *r)
+{
+	struct ra_check_opts co;
+	ra_check_opts_default(&co);
+	co.tolerance_deg = r->cfg.daemon.tolerance_deg;
+	co.k_sigma = r->cfg.daemon.k_sigma;
+	co.drive_from = r->drive_from;
+	enum ra_check_fail why;
+	char err[600];
+	if (ra_check_ground(&r->core, &co, &r->chk, &why, err, sizeof err)) {
+		fail(r, RA_DETAIL_NO_GROUND, err);
+		return;
+	}
+	const struct ra_verdict *v = &r->chk.verdict;
+	struct ra_stored_result *s = &r->result;
+	bool kept = r->mode == RA_ROUTINE_DRIVE_ONLY;
+	unsigned poses = kept ? s->n_poses : (unsigned)r->chk.n;
+	memset(s, 0, sizeof *s);
+	s->mode = r->mode;
+	s->verdict = v->status == RA_VERDICT_PASS ? RA_VERDICT_CODE_PASS
+		     : v->status == RA_VERDICT_FAIL ? RA_VERDICT_CODE_FAIL
+						    : RA_VERDICT_CODE_INCONCLUSIVE;
+	s->pitch_deg = v->pitch_deg, s->roll_deg = v->roll_deg;
+	s->pitch_sigma_deg = v->pitch_sigma_deg, s->roll_sigma_deg = v->roll_sigma_deg;
+	s->tolerance_deg = v->tolerance_deg;
+	memcpy(s->calib, r->chk.calib, sizeof s->calib);
+	memcpy(s->cov6, r->chk.cov6, sizeof s->cov6);
+	s->n_poses = poses;
+	s->n_ground = r->chk.ground.used;
+	s->time = (int64_t)r->t_data;
+	snprintf(s->correction, sizeof s->correction, "%s", v->correction);
+	double worst = fmax(fabs(v->pitch_deg), fabs(v->roll_deg));
+	s->detail = worst > r->cfg.daemon.max_correction_deg ? RA_DETAIL_CORRECTION_TOO_LARGE : RA_DETAIL_NONE;
+	/* the drive-only routine keeps the workshop calibration for the next drive */
+	if (kept)
+		s->mode = RA_ROUTINE_WORKSHOP;
+	char err2[400];
+	if (ra_store_write_result(r->state_dir, s, err2, sizeof err2)) {
+		r->have_result = true; /* in memory: the tester can still read it */
+		r->rstate = RA_ROUTINE_FAILED;
+		r->detail = RA_DETAIL_STORAGE;
+		enter(r, RA_STATE_DONE);
+		say(r, "the result could not be stored: %s", err2);
+		return;
+	}
+	r->have_result = true;
+	r->rstate = RA_ROUTINE_COMPLETED;
+	r->detail = s->detail;
+	r->progress = 100;
+	dtc(r, RA_DTC_NOT_CALIBRATED, false);
+	if (s->verdict != RA_VERDICT_CODE_INCONCLUSIVE)
+		dtc(r, RA_DTC_MISALIGNED, s->verdict == RA_VERDICT_CODE_FAIL);
+	enter(r, RA_STATE_DONE);
+	persist_dtc(r);
+	say(r, "%s: radar pitch %+.2f +- %.2f deg, roll %+.2f +- %.2f deg (tolerance +-%.1f deg); %s",
+	    ra_verdict_name(v->status), v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg,
+	    v->tolerance_deg, v->status == RA_VERDICT_INCONCLUSIVE ? v->advice : v->correction);
+}
+
+static void end_collecting(struct ra_routine *r)
+{
+	if (r->core.reg.n_out >= r->cfg.daemon.min_poses) {
+		enter(r, RA_STATE_SOLVING);
+		r->progress = 50;
+		return;
+	}
+	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
+	char why[200];
+	snprintf(why, sizeof why, "%zu target poses registered, %u needed", r->core.reg.n_out, r->cfg.daemon.min_poses);
+	fail(r, why_few(r), why);
+}
+
+static void sensors(struct ra_routine *r, double now)
+{
+	if (r->replay || now - r->mono_start < r->cfg.daemon.sensor_timeout_s)
+		return;
+	bool radar = ra_routine_radar_ok(r, now), lidar = ra_routine_lidar_ok(r, now);
+	dtc(r, RA_DTC_RADAR_MISSING, !radar);
+	dtc(r, RA_DTC_LIDAR_MISSING, !lidar);
+	if (r->dtc_dirty)
+		persist_dtc(r);
+	if (!radar || !lidar) {
+		if (r->state != RA_STATE_FAULT)
+			say(r, "%s", !radar ? "no radar frames: check the CAN bus and daemon.can_interface"
+					    : "no LiDAR packets: check the Ethernet link and daemon.lidar_port");
+		if (ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST) {
+			char why[300];
+			snprintf(why, sizeof why,
+				 "a sensor stopped streaming (radar: %lu frames, %lu cycles, the last %.1f s ago; LiDAR: %lu "
+				 "packets, the last %.1f s ago; %lu revolutions searched, the slowest %.0f ms)",
+				 r->radar_frames, r->radar_cycles, now - r->mono_radar, r->lidar_packets, now - r->mono_lidar,
+				 r->core.stats.revolutions, r->core.stats.find_ms_max);
+			fail(r, !radar ? RA_DETAIL_RADAR_MISSING : RA_DETAIL_LIDAR_MISSING, why);
+		}
+		else if (!ra_routine_running(r))
+			r->state = RA_STATE_FAULT;
+	} else if (r->state == RA_STATE_FAULT) {
+		r->state = r->have_result ? RA_STATE_DONE : RA_STATE_IDLE;
+		say(r, "both sensors stream again");
+	}
+}
+
+static void self_test(struct ra_routine *r, double now)
+{
+	bool radar = ra_routine_radar_ok(r, now), lidar = ra_routine_lidar_ok(r, now);
+	if (!(radar && lidar) && now - r->t_state < r->cfg.daemon.sensor_timeout_s)
+		return; /* give both sensors their timeout */
+	dtc(r, RA_DTC_RADAR_MISSING, !radar);
+	dtc(r, RA_DTC_LIDAR_MISSING, !lidar);
+	dtc(r, RA_DTC_NOT_CALIBRATED, !r->have_result);
+	r->progress = 100;
+	if (!radar || !lidar) {
+		r->rstate = RA_ROUTINE_FAILED;
+		r->detail = !radar ? RA_DETAIL_RADAR_MISSING : RA_DETAIL_LIDAR_MISSING;
+		say(r, "self-test: %s", ra_detail_text((enum ra_detail)r->detail));
+	} else {
+		r->rstate = RA_ROUTINE_COMPLETED;
+		r->detail = RA_DETAIL_NONE;
+		say(r, "self-test: both sensors stream; %s", !r->have_result ? "not calibrated"
+							     : r->result.verdict == RA_VERDICT_CODE_PASS ? "stored result PASS"
+							     : r->result.verdict == RA_VERDICT_CODE_FAIL ? "stored result FAIL (misaligned)"
+												       : "stored result INCONCLUSIVE");
+	}
+	persist_dtc(r);
+}
+
+void ra_routine_tick(struct ra_routine *r, double now)
+{
+	sensors(r, now);
+	if (!ra_routine_running(r))
+		return;
+	const struct ra_daemon_config *d = &r->cfg.daemon;
+	if (r->mode == RA_ROUTINE_SELFTEST) {
+		self_test(r, now);
+		return;
+	}
+	switch (r->state) {
+	case RA_STATE_COLLECTING: {
+		size_t n = r->core.reg.n_out;
+		r->progress = (uint8_t)(n >= d->min_poses ? 45 : 45 * n / d->min_poses);
+		if (n >= d->min_poses && r->t_data - r->t_last_pose >= d->collect_idle_s)
+			end_collecting(r);
+		else if (r->t_data - r->t_state >= d->collect_timeout_s)
+			end_collecting(r);
+		break;
+	}
+	case RA_STATE_SOLVING:
+		solve(r);
+		break;
+	case RA_STATE_DRIVING: {
+		double f = (r->t_data - r->drive_from) / d->drive_s;
+		unsigned base = r->mode == RA_ROUTINE_WORKSHOP ? 50 : 0, span = 100 - base;
+		r->progress = (uint8_t)(base + span * fmin(f, 0.99));
+		if (f >= 1)
+			finish(r);
+		break;
+	}
+	default:
+		break;
+	}
+}
+
+void ra_routine_end_of_data(struct ra_routine *r, double now)
+{
+	ra_core_finish(&r->core);
+	if (!ra_routine_running(r))
+		return;
+	if (r->state == RA_STATE_COLLECTING)
+		end_collecting(r);
+	if (r->state == RA_STATE_SOLVING)
+		solve(r); /* replay: at once */
+	if (r->state == RA_STATE_DRIVING)
+		finish(r);
+	if (ra_routine_running(r) && r->mode == RA_ROUTINE_SELFTEST) {
+		r->t_state = now - 1e9; /* no more data will come: decide now */
+		self_test(r, now);
+	}
+}
+
+void ra_routine_uds_status(const struct ra_routine *r, double now, struct ra_uds_status *st)
+{
+	memset(st, 0, sizeof *st);
+	st->daemon_state = (uint8_t)r->state;
+	st->routine_state = r->rstate;
+	st->routine_mode = r->mode;
+	st->progress_pct = r->progress;
+	st->detail = r->detail;
+	st->have_result = r->have_result;
+	st->verdict = r->have_result ? r->result.verdict : RA_VERDICT_CODE_NONE;
+	st->pitch_deg = r->have_result ? r->result.pitch_deg : NAN;
+	st->roll_deg = r->have_result ? r->result.roll_deg : NAN;
+	st->pitch_sigma_deg = r->have_result ? r->result.pitch_sigma_deg : NAN;
+	st->roll_sigma_deg = r->have_result ? r->result.roll_sigma_deg : NAN;
+	for (int k = 0; k < 6; k++)
+		st->calib[k] = r->have_result ? r->result.calib[k] : NAN;
+	st->n_poses = (uint16_t)(r->have_result ? (r->result.n_poses > 65535 ? 65535 : r->result.n_poses) : 0);
+	st->n_ground = (uint16_t)(r->have_result ? (r->result.n_ground > 65535 ? 65535 : r->result.n_ground) : 0);
+	st->result_time = r->have_result ? (uint32_t)r->result.time : 0;
+	st->radar_ok = ra_routine_radar_ok(r, now);
+	st->lidar_ok = ra_routine_lidar_ok(r, now);
+	memcpy(st->dtc_status, r->dtc, sizeof st->dtc_status);
+}
+
+void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)
+{
+	switch (r->state) {
+	case RA_STATE_COLLECTING:
+		snprintf(buf, len, "collecting target poses: %zu registered, %u needed (%u%%)", r->core.reg.n_out,
+			 r->cfg.daemon.min_poses, r->progress);
+		break;
+	case RA_STATE_DRIVING:
+		snprintf(buf, len, "driving: %.0f of %.0f s (%u%%)", fmax(0, r->t_data - r->drive_from), r->cfg.daemon.drive_s,
+			 r->progress);
+		break;
+	case RA_STATE_DONE:
+	case RA_STATE_IDLE:
+		if (r->have_result)
+			snprintf(buf, len, "%s: %s, pitch %+.2f, roll %+.2f deg%s%s", ra_daemon_state_name(r->state),
+				 r->result.verdict == 0 ? "PASS" : r->result.verdict == 1 ? "FAIL" : "INCONCLUSIVE",
+				 r->result.pitch_deg, r->result.roll_deg, r->detail ? "; " : "",
+				 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
+		else
+			snprintf(buf, len, "%s: not calibrated%s%s", ra_daemon_state_name(r->state), r->detail ? "; " : "",
+				 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
+		break;
+	default:
+		snprintf(buf, len, "%s%s%s", ra_daemon_state_name(r->state), r->detail ? ": " : "",
+			 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
+	}
+}

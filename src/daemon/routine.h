@@ -1,0 +1,83 @@
+/* The daemon's alignment routine: a state machine over the streaming core
+ * (idle, collecting target poses, solving, driving, done, fault), fed the
+ * live or replayed radar frames and LiDAR packets, and ticked by the event
+ * loop. It keeps the stored result and the DTCs in the state directory.
+ * No I/O of its own besides the state directory; the daemon (daemon.c)
+ * owns the sockets, the timers, the GPIO and the UDS server. */
+#ifndef RADALIGN_ROUTINE_H
+#define RADALIGN_ROUTINE_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "radalign/check.h"
+#include "radalign/config.h"
+#include "radalign/core.h"
+#include "diag/dtc.h"
+#include "output/state_store.h"
+#include "diag/uds.h"
+
+enum { RA_SOLVE_IDLE, RA_SOLVE_RUNNING, RA_SOLVE_DONE };
+
+struct ra_routine {
+	struct ra_config cfg;
+	char state_dir[256];
+	struct ra_core core;
+	bool core_ready;
+	struct ra_check_result chk;
+
+	enum ra_daemon_state state;
+	uint8_t mode, rstate, detail, progress;
+	double t_state;         /* data time the state was entered */
+	double t_data;          /* the latest sensor timestamp (s since the epoch) */
+	double t_last_pose;     /* data time of the last accepted pose */
+	double drive_from;      /* data time the drive began */
+	double mono_radar, mono_lidar, mono_start; /* receive times (monotonic s) */
+	bool replay;            /* no sensor timeouts: the data's pace is not the clock's */
+	unsigned long radar_frames, radar_cycles, lidar_packets;
+
+	bool have_result;
+	struct ra_stored_result result;
+	uint8_t dtc[RA_DTC_COUNT];
+	bool dtc_dirty;
+	/* the solver thread (live only) */
+	pthread_t solver;
+	atomic_int solve_state; /* RA_SOLVE_* */
+	int solve_rc;
+	enum ra_check_fail solve_why;
+	char solve_err[600];
+
+	char message[400];      /* the last thing worth logging */
+	bool message_new;
+};
+
+/* Config and state dir; loads the stored result and DTCs (a broken file is
+ * reported in r->message and treated as none). -errno with err. */
+int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const char *state_dir, double mono_now, char *err,
+		    size_t errlen);
+void ra_routine_free(struct ra_routine *r);
+
+void ra_routine_can(struct ra_routine *r, const struct ra_can_frame *f, double mono_now);
+void ra_routine_lidar(struct ra_routine *r, const struct ra_lidar_packet *p, double mono_now);
+/* Advance the state machine. */
+void ra_routine_tick(struct ra_routine *r, double mono_now);
+/* Replay only: no more data; the collection and the drive end now. */
+void ra_routine_end_of_data(struct ra_routine *r, double mono_now);
+
+/* 0, or a UDS NRC (0x22 conditions not correct, 0x31 unknown mode, 0x24 stop with nothing running). */
+int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now);
+int ra_routine_stop(struct ra_routine *r);
+/* Clear DTCs (RA_DTC_GROUP_ALL or one code); persisted. 0, or 0x31 for an unknown DTC, 0x22 when the write failed. */
+int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group);
+
+bool ra_routine_running(const struct ra_routine *r);
+bool ra_routine_radar_ok(const struct ra_routine *r, double mono_now);
+bool ra_routine_lidar_ok(const struct ra_routine *r, double mono_now);
+void ra_routine_uds_status(const struct ra_routine *r, double mono_now, struct ra_uds_status *st);
+const char *ra_daemon_state_name(enum ra_daemon_state s);
+/* One line for STATUS= and the log: "collecting target poses: 5 of 7 (40%)" */
+void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len);
+
+#endif

@@ -1,0 +1,173 @@
+/* The UDS (ISO 14229-1) diagnostic server engine: sessions, S3,
+ * TesterPresent, ReadDataByIdentifier, the alignment routine, DTCs.
+ * Pure: bytes in, bytes out, no I/O and no clock of its own (`now` is passed
+ * in, seconds on any monotonic scale), no allocation. The transport
+ * (ISO-TP, isotp.h) and the daemon's state live outside; the daemon refreshes
+ * struct ra_uds_status before each request and acts through ra_uds_ops. */
+#ifndef RADALIGN_UDS_H
+#define RADALIGN_UDS_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "diag/dtc.h"
+
+enum ra_daemon_state { RA_STATE_IDLE, RA_STATE_COLLECTING, RA_STATE_SOLVING, RA_STATE_DRIVING, RA_STATE_DONE, RA_STATE_FAULT };
+
+/* Why the routine stopped short or what it is waiting for. */
+enum ra_detail {
+	RA_DETAIL_NONE = 0,
+	RA_DETAIL_TARGET_ENERGY_LOW,
+	RA_DETAIL_INTERFERING_OBJECT,
+	RA_DETAIL_NOT_IDENTIFIABLE,
+	RA_DETAIL_CORRECTION_TOO_LARGE,
+	RA_DETAIL_TOO_FEW_POSES,
+	RA_DETAIL_NO_GROUND,
+	RA_DETAIL_NOT_CONVERGED,
+	RA_DETAIL_RADAR_MISSING,
+	RA_DETAIL_LIDAR_MISSING,
+	RA_DETAIL_STOPPED,
+	RA_DETAIL_STORAGE,
+	RA_DETAIL_COUNT
+};
+const char *ra_detail_text(enum ra_detail d); /* "target energy too low", ... */
+
+enum ra_routine_mode { RA_ROUTINE_WORKSHOP = 1, RA_ROUTINE_DRIVE_ONLY = 2, RA_ROUTINE_SELFTEST = 3 };
+enum ra_routine_state {
+	RA_ROUTINE_NOT_STARTED = 0,
+	RA_ROUTINE_RUNNING = 1,
+	RA_ROUTINE_COMPLETED = 2,
+	RA_ROUTINE_ABORTED = 3,
+	RA_ROUTINE_FAILED = 4
+};
+enum ra_verdict_code { RA_VERDICT_CODE_PASS = 0, RA_VERDICT_CODE_FAIL = 1, RA_VERDICT_CODE_INCONCLUSIVE = 2, RA_VERDICT_CODE_NONE = 0xFF };
+
+/* Identifiers. The routine is in the system-supplier range (0xF000-0xFEFF),
+ * the DIDs in the vehicle-manufacturer range (0x0100-0xA5FF) plus two
+ * standard ones. */
+#define RA_UDS_RID_ALIGNMENT 0xF0A1      /* radar alignment check */
+#define RA_UDS_DID_RESULT 0xA100         /* last result, 17 bytes */
+#define RA_UDS_DID_CALIBRATION 0xA101    /* calibration, 24 bytes */
+#define RA_UDS_DID_STATE 0xA102          /* state and progress, 6 bytes */
+#define RA_UDS_DID_ACTIVE_SESSION 0xF186 /* ActiveDiagnosticSessionDataIdentifier, 1 byte */
+#define RA_UDS_DID_SW_VERSION 0xF195     /* systemSupplierECUSoftwareVersionNumber, ASCII */
+
+#define RA_UDS_SESSION_DEFAULT 0x01
+#define RA_UDS_SESSION_EXTENDED 0x03
+
+/* Negative response codes used (ISO 14229-1 A.1) */
+#define RA_UDS_NRC_GENERAL_REJECT 0x10
+#define RA_UDS_NRC_SERVICE_NOT_SUPPORTED 0x11
+#define RA_UDS_NRC_SUBFUNCTION_NOT_SUPPORTED 0x12
+#define RA_UDS_NRC_INCORRECT_LENGTH 0x13
+#define RA_UDS_NRC_RESPONSE_TOO_LONG 0x14
+#define RA_UDS_NRC_BUSY_REPEAT_REQUEST 0x21
+#define RA_UDS_NRC_CONDITIONS_NOT_CORRECT 0x22
+#define RA_UDS_NRC_REQUEST_SEQUENCE_ERROR 0x24
+#define RA_UDS_NRC_REQUEST_OUT_OF_RANGE 0x31
+#define RA_UDS_PENDING 0x78 /* requestCorrectlyReceived-ResponsePending */
+#define RA_UDS_NRC_SUBFUNCTION_NOT_IN_SESSION 0x7E
+#define RA_UDS_NRC_SERVICE_NOT_IN_SESSION 0x7F
+
+#define RA_UDS_MAX_MSG 4095        /* the largest classic ISO-TP message */
+#define RA_UDS_MAX_DIDS 16         /* per ReadDataByIdentifier request; more is 0x13 */
+#define RA_UDS_SW_VERSION_MAX 32   /* bytes of 0xF195 */
+#define RA_UDS_P2_MS 50            /* P2server_max announced by 0x10 */
+#define RA_UDS_P2STAR_MS 5000      /* P2*server_max announced by 0x10 */
+/* A pending request repeats 0x78 this often (well inside P2*) */
+#define RA_UDS_PENDING_REPEAT_S 4.0
+
+#define RA_UDS_RESULT_DID_LEN 17
+#define RA_UDS_CALIBRATION_DID_LEN 24
+#define RA_UDS_STATE_DID_LEN 6
+#define RA_UDS_ROUTINE_RECORD_LEN 12 /* routineStatusRecord of requestRoutineResults */
+
+/* Fixed-point "not available" values (a NaN, or no result yet) */
+#define RA_UDS_NA_I16 0x7FFF
+#define RA_UDS_NA_U16 0xFFFF
+#define RA_UDS_NA_I32 0x7FFFFFFF
+
+struct ra_uds_status {          /* the daemon's view; the daemon refreshes it before each request */
+	uint8_t daemon_state, routine_state, routine_mode, progress_pct, detail;
+	bool have_result;
+	uint8_t verdict;            /* ra_verdict_code */
+	double pitch_deg, roll_deg, pitch_sigma_deg, roll_sigma_deg;
+	double calib[6];            /* p_x p_y p_z in m, theta_z theta_y theta_x in rad */
+	uint16_t n_poses, n_ground;
+	uint32_t result_time;       /* unix seconds of the result */
+	bool radar_ok, lidar_ok;    /* sensors streaming now */
+	uint8_t dtc_status[RA_DTC_COUNT];
+};
+
+struct ra_uds_ops {
+	/* 0 accepted, a positive NRC to refuse (e.g. 0x22), or RA_UDS_PENDING
+	 * when the final answer comes later through ra_uds_complete. Any NULL
+	 * hook: routine_start/stop answer 0x22; clear_dtcs clears the status
+	 * bytes in struct ra_uds_status only. */
+	int (*routine_start)(void *ctx, uint8_t mode);
+	int (*routine_stop)(void *ctx);
+	/* group: RA_DTC_GROUP_ALL or one DTC's number. The daemon persists the
+	 * cleared status; may return RA_UDS_PENDING. */
+	int (*clear_dtcs)(void *ctx, uint32_t group);
+	void *ctx;
+};
+
+struct ra_uds_server {
+	struct ra_uds_ops ops;
+	struct ra_uds_status *st;
+	double s3_timeout_s;
+	char sw_version[RA_UDS_SW_VERSION_MAX + 1];
+	uint8_t session;
+	double last_activity;       /* S3 runs from here */
+	/* the request waiting for ra_uds_complete */
+	bool pending;
+	uint8_t pending_sid;
+	uint32_t pending_group;     /* 0x14: the group to clear once it succeeds */
+	uint8_t pending_pos[8];     /* its positive response, built when it came */
+	uint8_t pending_pos_len;
+	double pending_last_78;     /* when the last 0x78 went out */
+};
+
+void ra_uds_init(struct ra_uds_server *s, const struct ra_uds_ops *ops, struct ra_uds_status *st, double s3_timeout_s,
+		 const char *sw_version);
+
+/* One request (physical, or functional when `functional`); writes the
+ * response into resp (at most min(cap, RA_UDS_MAX_MSG) bytes) and returns
+ * its length, 0 for no response. Send the response on the physical channel
+ * also for a functional request (ISO 15765-2: functional is single-frame,
+ * requests only). While a request is pending, TesterPresent is served and
+ * every other request gets 0x21 busyRepeatRequest. */
+size_t ra_uds_handle(struct ra_uds_server *s, const uint8_t *req, size_t n, bool functional, double now, uint8_t *resp,
+		     size_t cap);
+
+/* The pending request's final answer: rc 0 (its positive response, sent even
+ * when the request asked to suppress it: a 0x78 went out), or an NRC.
+ * RA_UDS_PENDING repeats 0x78 and keeps waiting; anything that is not an NRC
+ * becomes 0x10 generalReject. 0 when nothing is pending. */
+size_t ra_uds_complete(struct ra_uds_server *s, int rc, double now, uint8_t *resp, size_t cap);
+bool ra_uds_pending(const struct ra_uds_server *s);
+
+/* S3: back to the default session after s3_timeout_s without a request in a
+ * non-default session (only the session changes; a running routine keeps
+ * running). ra_uds_handle ticks first by itself. */
+void ra_uds_tick(struct ra_uds_server *s, double now);
+
+/* ra_uds_tick, and while a request is pending a repeated 0x78 into resp
+ * every RA_UDS_PENDING_REPEAT_S (returns its length; 0 for nothing to send). */
+size_t ra_uds_poll(struct ra_uds_server *s, double now, uint8_t *resp, size_t cap);
+
+/* When ra_uds_poll next has something to do (S3 expiry or a 0x78 repeat), on
+ * the `now` scale; -1 for never (default session, nothing pending). */
+double ra_uds_next_deadline(const struct ra_uds_server *s);
+
+uint8_t ra_uds_session(const struct ra_uds_server *s);
+
+/* The encoders behind 0x22 and 0x31 0x03, usable for logs and tests.
+ * ra_uds_did_read: the DID's data record (without the DID) into out; its
+ * length, -ENOENT for an unknown DID, -ENOSPC when cap is too small. */
+int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, size_t cap);
+/* The routineStatusRecord of requestRoutineResults (RA_UDS_ROUTINE_RECORD_LEN bytes). */
+void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_ROUTINE_RECORD_LEN]);
+
+#endif

@@ -1,0 +1,146 @@
+/* What the UDS server reads out: the data identifiers, the routine's result
+ * record and their fixed-point encodings (big-endian, as UDS is). A value
+ * that is not a number, or a result that does not exist yet, reads as the
+ * type's "not available" pattern rather than as a plausible 0. */
+#include "diag/uds.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+static const char *const detail_texts[RA_DETAIL_COUNT] = {
+	[RA_DETAIL_NONE] = "none",
+	[RA_DETAIL_TARGET_ENERGY_LOW] = "target energy too low",
+	[RA_DETAIL_INTERFERING_OBJECT] = "interfering object near the target",
+	[RA_DETAIL_NOT_IDENTIFIABLE] = "calibration not identifiable from the poses",
+	[RA_DETAIL_CORRECTION_TOO_LARGE] = "correction too large",
+	[RA_DETAIL_TOO_FEW_POSES] = "too few target poses",
+	[RA_DETAIL_NO_GROUND] = "no usable ground plane",
+	[RA_DETAIL_NOT_CONVERGED] = "solver did not converge",
+	[RA_DETAIL_RADAR_MISSING] = "radar data missing",
+	[RA_DETAIL_LIDAR_MISSING] = "LiDAR data missing",
+	[RA_DETAIL_STOPPED] = "stopped by the tester",
+	[RA_DETAIL_STORAGE] = "storage error",
+};
+
+const char *ra_detail_text(enum ra_detail d)
+{
+	return (unsigned)d < RA_DETAIL_COUNT ? detail_texts[d] : "unknown detail";
+}
+
+/* Round x (already scaled) into [lo, hi]; the caller has checked it is finite.
+ * Clamping before the conversion keeps lround defined for any input. */
+static long long clamp_round(double x, double lo, double hi)
+{
+	if (x < lo)
+		x = lo;
+	if (x > hi)
+		x = hi;
+	return llround(x);
+}
+
+/* 0.01° as int16; 0x7FFF is reserved for "not available" */
+static uint16_t centideg_i16(double deg, bool valid)
+{
+	if (!valid || !isfinite(deg))
+		return RA_UDS_NA_I16;
+	return (uint16_t)(int16_t)clamp_round(deg * 100.0, -32768.0, 32766.0);
+}
+
+/* 0.01° as uint16 (a σ); 0xFFFF is "not available" */
+static uint16_t centideg_u16(double deg, bool valid)
+{
+	if (!valid || !isfinite(deg) || deg < 0)
+		return RA_UDS_NA_U16;
+	return (uint16_t)clamp_round(deg * 100.0, 0.0, 65534.0);
+}
+
+static uint32_t fixed_i32(double scaled)
+{
+	if (!isfinite(scaled))
+		return RA_UDS_NA_I32;
+	return (uint32_t)(int32_t)clamp_round(scaled, -2147483648.0, 2147483646.0);
+}
+
+static uint8_t *put16(uint8_t *p, unsigned v)
+{
+	p[0] = (uint8_t)(v >> 8);
+	p[1] = (uint8_t)v;
+	return p + 2;
+}
+
+static uint8_t *put32(uint8_t *p, uint32_t v)
+{
+	p[0] = (uint8_t)(v >> 24);
+	p[1] = (uint8_t)(v >> 16);
+	p[2] = (uint8_t)(v >> 8);
+	p[3] = (uint8_t)v;
+	return p + 4;
+}
+
+/* verdict, pitch, roll, σ pitch, σ roll: shared by the result DID and the
+ * routine's result record */
+static uint8_t *put_verdict(uint8_t *p, const struct ra_uds_status *st, bool with_verdict)
+{
+	bool r = st->have_result;
+	if (with_verdict)
+		*p++ = r ? st->verdict : RA_VERDICT_CODE_NONE;
+	p = put16(p, centideg_i16(st->pitch_deg, r));
+	p = put16(p, centideg_i16(st->roll_deg, r));
+	p = put16(p, centideg_u16(st->pitch_sigma_deg, r));
+	return put16(p, centideg_u16(st->roll_sigma_deg, r));
+}
+
+void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_ROUTINE_RECORD_LEN])
+{
+	out[0] = st->routine_state;
+	out[1] = st->progress_pct;
+	out[2] = st->detail;
+	out[3] = st->have_result ? st->verdict : RA_VERDICT_CODE_NONE;
+	put_verdict(out + 4, st, false);
+}
+
+int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, size_t cap)
+{
+	const struct ra_uds_status *st = s->st;
+	uint8_t buf[RA_UDS_SW_VERSION_MAX > RA_UDS_CALIBRATION_DID_LEN ? RA_UDS_SW_VERSION_MAX : RA_UDS_CALIBRATION_DID_LEN];
+	uint8_t *p = buf;
+	switch (did) {
+	case RA_UDS_DID_RESULT:
+		p = put_verdict(p, st, true);
+		p = put16(p, st->n_poses);
+		p = put16(p, st->n_ground);
+		p = put32(p, st->result_time);
+		break;
+	case RA_UDS_DID_CALIBRATION:
+		for (int i = 0; i < 3; i++) /* m -> 0.1 mm */
+			p = put32(p, fixed_i32(st->calib[i] * 1e4));
+		for (int i = 3; i < 6; i++) /* rad -> 0.001° */
+			p = put32(p, fixed_i32(st->calib[i] * (180.0 / M_PI) * 1e3));
+		break;
+	case RA_UDS_DID_STATE:
+		*p++ = st->daemon_state;
+		*p++ = st->routine_state;
+		*p++ = st->routine_mode;
+		*p++ = st->progress_pct;
+		*p++ = st->detail;
+		*p++ = (uint8_t)((st->radar_ok ? 1 : 0) | (st->lidar_ok ? 2 : 0));
+		break;
+	case RA_UDS_DID_ACTIVE_SESSION:
+		*p++ = s->session;
+		break;
+	case RA_UDS_DID_SW_VERSION: {
+		size_t n = strlen(s->sw_version);
+		memcpy(p, s->sw_version, n);
+		p += n;
+		break;
+	}
+	default:
+		return -ENOENT;
+	}
+	size_t n = (size_t)(p - buf);
+	if (n > cap)
+		return -ENOSPC;
+	memcpy(out, buf, n);
+	return (int)n;
+}

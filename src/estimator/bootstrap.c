@@ -1,0 +1,223 @@
+/* Resampling is done with multiplicities (how often each correspondence is
+ * drawn) so no data is copied; the mean and (co)variance are accumulated with
+ * Welford's update so nothing but the caller's scratch is needed. */
+#include "radalign/bootstrap.h"
+#include "util/rng.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void ra_final_calibration(const struct ra_step_result *s1, const struct ra_step_result *s2,
+			  double *calib)
+{
+	memcpy(calib, s1->calib, sizeof(double) * RA_NCALIB);
+	if (s2) {
+		calib[RA_PZ] = s2->calib[RA_PZ];
+		calib[RA_TY] = s2->calib[RA_TY];
+		calib[RA_TX] = s2->calib[RA_TX];
+	}
+}
+
+int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,
+		 const struct ra_step_result *step1, const struct ra_step_result *step2,
+		 unsigned runs, uint64_t seed, uint32_t *mult, double *samples,
+		 struct ra_bootstrap_result *out)
+{
+	struct ra_rng rng;
+	double m1[RA_NCALIB] = {0}, q1[RA_NCALIB] = {0};
+	double m2[RA_NSTEP2] = {0}, q2[RA_NSTEP2] = {0};
+	double m6[6] = {0}, c6[36] = {0};
+
+	if (!corr || !o || !step1 || !mult || !out || n == 0 || runs == 0)
+		return -EINVAL;
+	memset(out, 0, sizeof *out);
+	out->runs = runs;
+	ra_rng_seed(&rng, seed);
+
+	for (unsigned run = 0; run < runs; run++) {
+		struct ra_step_result r1, r2;
+		double *row = samples ? samples + (size_t)run * RA_BOOT_SAMPLE_LEN : NULL;
+		memset(mult, 0, sizeof(uint32_t) * n);
+		for (size_t k = 0; k < n; k++)
+			mult[ra_rng_below(&rng, n)]++;
+
+		int rc = ra_step1_solve(corr, n, mult, o, step1->calib, &r1);
+		int ok = rc == 0 && r1.status == RA_LM_CONVERGED;
+		if (ok && step2) {
+			/* step 2 starts from its own full-data curve, like its estimate */
+			struct ra_calib_options o2 = *o;
+			o2.c0_init = step2->curve[0];
+			o2.c2_init = step2->curve[1];
+			struct ra_step_result s1 = r1;
+			s1.calib[RA_PZ] = step2->calib[RA_PZ];
+			s1.calib[RA_TY] = step2->calib[RA_TY];
+			s1.calib[RA_TX] = step2->calib[RA_TX];
+			rc = ra_step2_solve(corr, n, mult, &o2, &s1, &r2);
+			ok = rc == 0 && r2.status == RA_LM_CONVERGED;
+		}
+		if (!ok) {
+			out->failed++;
+			for (unsigned k = 0; row && k < RA_BOOT_SAMPLE_LEN; k++)
+				row[k] = NAN;
+			continue;
+		}
+		out->used++;
+		double inv = 1.0 / out->used;
+		for (unsigned k = 0; k < RA_NCALIB; k++) {
+			double d = r1.calib[k] - m1[k];
+			m1[k] += d * inv;
+			q1[k] += d * (r1.calib[k] - m1[k]);
+		}
+		double s2v[RA_NSTEP2] = {0};
+		if (step2) {
+			s2v[RA_S2_PZ] = r2.calib[RA_PZ];
+			s2v[RA_S2_TY] = r2.calib[RA_TY];
+			s2v[RA_S2_TX] = r2.calib[RA_TX];
+			s2v[RA_S2_C0] = r2.curve[0];
+			s2v[RA_S2_C2] = r2.curve[1];
+			for (unsigned k = 0; k < RA_NSTEP2; k++) {
+				double d = s2v[k] - m2[k];
+				m2[k] += d * inv;
+				q2[k] += d * (s2v[k] - m2[k]);
+			}
+		}
+		double fin[RA_NCALIB];
+		ra_final_calibration(&r1, step2 ? &r2 : NULL, fin);
+		double d6[6];
+		for (unsigned k = 0; k < 6; k++) {
+			d6[k] = fin[k] - m6[k];
+			m6[k] += d6[k] * inv;
+		}
+		for (unsigned a = 0; a < 6; a++)
+			for (unsigned b = 0; b < 6; b++)
+				c6[a * 6 + b] += d6[a] * (fin[b] - m6[b]);
+		if (row) {
+			memcpy(row, r1.calib, sizeof(double) * RA_NCALIB);
+			memcpy(row + RA_NCALIB, s2v, sizeof s2v);
+		}
+	}
+	double den = out->used > 1 ? (double)(out->used - 1) : NAN;
+	for (unsigned k = 0; k < RA_NCALIB; k++) {
+		out->step1[k].mean = out->used ? m1[k] : NAN;
+		out->step1[k].var = q1[k] / den;
+	}
+	for (unsigned k = 0; k < RA_NSTEP2; k++) {
+		out->step2[k].mean = step2 && out->used ? m2[k] : NAN;
+		out->step2[k].var = step2 ? q2[k] / den : NAN;
+	}
+	for (unsigned k = 0; k < 36; k++)
+		out->cov6[k] = c6[k] / den;
+	return 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return x < y ? -1 : x > y;
+}
+
+static double median_of(double *v, size_t n)
+{
+	qsort(v, n, sizeof *v, cmp_double);
+	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* The final six of a sample row, in the order of cov6 (as ra_final_calibration). */
+static void final_of_row(const double *row, bool has2, double *fin)
+{
+	for (unsigned k = 0; k < 6; k++)
+		fin[k] = row[k];
+	if (!has2)
+		return;
+	fin[RA_PZ] = row[RA_NCALIB + RA_S2_PZ];
+	fin[RA_TY] = row[RA_NCALIB + RA_S2_TY];
+	fin[RA_TX] = row[RA_NCALIB + RA_S2_TX];
+}
+
+int ra_bootstrap_reject(const double *samples, double k, unsigned char *rejected, double *scratch,
+			struct ra_bootstrap_result *out)
+{
+	if (!samples || !scratch || !out || !(k > 0))
+		return -EINVAL;
+	unsigned runs = out->runs;
+	/* ra_bootstrap leaves step 2's means NaN when it ran step 1 only */
+	bool has2 = isfinite(out->step2[RA_S2_TY].mean);
+	double med[6], lim[6];
+	for (unsigned p = 0; p < 6; p++) {
+		size_t m = 0;
+		for (unsigned run = 0; run < runs; run++) {
+			double fin[6];
+			final_of_row(samples + (size_t)run * RA_BOOT_SAMPLE_LEN, has2, fin);
+			if (isfinite(fin[p]))
+				scratch[m++] = fin[p];
+		}
+		if (m < 3) {
+			lim[p] = INFINITY;
+			med[p] = 0;
+			continue;
+		}
+		med[p] = median_of(scratch, m);
+		for (size_t i = 0; i < m; i++)
+			scratch[i] = fabs(scratch[i] - med[p]);
+		double mad = median_of(scratch, m);
+		lim[p] = mad > 0 ? k * 1.4826 * mad : INFINITY;
+	}
+
+	/* again over the runs kept: the same Welford updates as ra_bootstrap */
+	double m1[RA_NCALIB] = {0}, q1[RA_NCALIB] = {0};
+	double m2[RA_NSTEP2] = {0}, q2[RA_NSTEP2] = {0};
+	double m6[6] = {0}, c6[36] = {0};
+	unsigned used = 0, nrej = 0;
+	for (unsigned run = 0; run < runs; run++) {
+		const double *row = samples + (size_t)run * RA_BOOT_SAMPLE_LEN;
+		double fin[6];
+		final_of_row(row, has2, fin);
+		bool failed = !isfinite(row[RA_TY]), out_ = false;
+		for (unsigned p = 0; p < 6 && !failed; p++)
+			out_ = out_ || fabs(fin[p] - med[p]) > lim[p];
+		if (rejected)
+			rejected[run] = out_;
+		if (failed)
+			continue;
+		if (out_) {
+			nrej++;
+			continue;
+		}
+		used++;
+		double inv = 1.0 / used;
+		for (unsigned j = 0; j < RA_NCALIB; j++) {
+			double d = row[j] - m1[j];
+			m1[j] += d * inv;
+			q1[j] += d * (row[j] - m1[j]);
+		}
+		for (unsigned j = 0; j < RA_NSTEP2; j++) {
+			double v = row[RA_NCALIB + j], d = v - m2[j];
+			m2[j] += d * inv;
+			q2[j] += d * (v - m2[j]);
+		}
+		double d6[6];
+		for (unsigned a = 0; a < 6; a++) {
+			d6[a] = fin[a] - m6[a];
+			m6[a] += d6[a] * inv;
+		}
+		for (unsigned a = 0; a < 6; a++)
+			for (unsigned b = 0; b < 6; b++)
+				c6[a * 6 + b] += d6[a] * (fin[b] - m6[b]);
+	}
+	out->used = used;
+	out->rejected = nrej;
+	double den = used > 1 ? (double)(used - 1) : NAN;
+	for (unsigned j = 0; j < RA_NCALIB; j++) {
+		out->step1[j].mean = used ? m1[j] : NAN;
+		out->step1[j].var = q1[j] / den;
+	}
+	for (unsigned j = 0; j < RA_NSTEP2; j++) {
+		out->step2[j].mean = has2 && used ? m2[j] : NAN;
+		out->step2[j].var = has2 ? q2[j] / den : NAN;
+	}
+	for (unsigned j = 0; j < 36; j++)
+		out->cov6[j] = c6[j] / den;
+	return (int)nrej;
+}

@@ -1,0 +1,301 @@
+/* Residuals and analytic Jacobians. Each evaluation computes the derivative
+ * with respect to every quantity (calibration and curve) and then picks the
+ * free ones: one code path serves step 1, step 2, the baselines and the FIM. */
+#include "radalign/model.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdbool.h>
+#include <string.h>
+
+#include "util/units.h"
+
+unsigned ra_model_resid_dim(enum ra_model_kind kind)
+{
+	switch (kind) {
+	case RA_MODEL_POINT_CIRCLE: return 2;
+	case RA_MODEL_RCS: return 1;
+	case RA_MODEL_PLANAR: return 2;
+	case RA_MODEL_POINT_POINT: return 3;
+	}
+	return 0;
+}
+
+int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
+		  const struct ra_corr *corr, size_t n, const double *full,
+		  const unsigned *free_idx, unsigned n_free)
+{
+	if (!m || !full || (n && !corr) || n_free == 0 || n_free > RA_LM_MAX_PARAMS ||
+	    ra_model_resid_dim(kind) == 0)
+		return -EINVAL;
+	memset(m, 0, sizeof *m);
+	m->kind = kind;
+	m->corr = corr;
+	m->n = n;
+	m->n_free = n_free;
+	for (unsigned i = 0; i < n_free; i++) {
+		if (free_idx[i] >= RA_NFULL)
+			return -EINVAL;
+		m->map[i] = free_idx[i];
+	}
+	memcpy(m->full, full, sizeof m->full);
+	ra_rot_build(m->full[RA_TZ], m->full[RA_TY], m->full[RA_TX], &m->rot);
+	return 0;
+}
+
+void ra_model_get_x(const struct ra_model *m, double *x)
+{
+	for (unsigned i = 0; i < m->n_free; i++)
+		x[i] = m->full[m->map[i]];
+}
+
+void ra_model_set_x(struct ra_model *m, const double *x)
+{
+	for (unsigned i = 0; i < m->n_free; i++)
+		m->full[m->map[i]] = x[i];
+	ra_rot_build(m->full[RA_TZ], m->full[RA_TY], m->full[RA_TX], &m->rot);
+}
+
+static int prepare(void *ctx, const double *x)
+{
+	ra_model_set_x(ctx, x);
+	return 0;
+}
+
+void ra_transform_point_rot(const struct ra_rot *rot, const double *calib, const double *xs, double *xr)
+{
+	ra_mat3_apply(rot->r, xs, xr);
+	for (int k = 0; k < 3; k++)
+		xr[k] += calib[RA_PX + k];
+}
+
+void ra_transform_point(const double *calib, const double *xs, double *xr)
+{
+	struct ra_rot rot;
+	ra_rot_build(calib[RA_TZ], calib[RA_TY], calib[RA_TX], &rot);
+	ra_transform_point_rot(&rot, calib, xs, xr);
+}
+
+double ra_elevation_deg(const double *xr)
+{
+	return atan2(xr[2], hypot(xr[0], xr[1])) * RA_RAD2DEG;
+}
+
+double ra_reprojection_error(const struct ra_rot *rot, const double *calib, const struct ra_corr *c)
+{
+	double xr[3];
+	ra_transform_point_rot(rot, calib, c->x, xr);
+	double rho = hypot(xr[0], xr[1]);
+	if (rho == 0.0)
+		return NAN;
+	double s = sqrt(rho * rho + xr[2] * xr[2]) / rho;
+	double mr = c->range_m - calib[RA_DR];
+	double ex = mr * cos(c->azimuth_rad) - s * xr[0];
+	double ey = mr * sin(c->azimuth_rad) - s * xr[1];
+	return hypot(ex, ey);
+}
+
+static bool has_x_cov(const struct ra_corr *c)
+{
+	for (int k = 0; k < 9; k++)
+		if (c->x_cov[k] != 0.0)
+			return true;
+	return false;
+}
+
+/* u·Σ·vᵀ for 3-vectors u, v and Σ 3×3 row-major */
+static double quad3(const double *u, const double *S, const double *v)
+{
+	double q = 0.0;
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++)
+			q += u[a] * S[a * 3 + b] * v[b];
+	return q;
+}
+
+/* Whitening of a radar-plane residual. Its covariance, in the measured
+ * point's radial/tangential axes, is diag(σ_r², r²·σ_φ²) from the radar plus,
+ * when the 3D point has a covariance, Uᵀ·G·Σ_x·Gᵀ·U (G = d residual / d x_s
+ * at the current estimate, U the axes): the effective variance of an
+ * errors-in-variables fit. W = L⁻¹·Uᵀ with L the Cholesky factor of that
+ * 2×2, so WᵀW is its inverse; without Σ_x, L = diag(σ_r, r·σ_φ) as before.
+ * The 2×2 is kept whole (not its diagonal): a depth error along the camera's
+ * ray moves the residual radially and tangentially together. */
+static int whitening(const struct ra_model *m, const struct ra_corr *c, const double gx[2][3], double W[4])
+{
+	double vr = c->range_var > 0 ? c->range_var : m->noise.range_sigma * m->noise.range_sigma;
+	double va = c->azimuth_var > 0 ? c->azimuth_var : m->noise.azimuth_sigma * m->noise.azimuth_sigma;
+	if (!(vr > 0) || !(va > 0) || !(c->range_m > 0))
+		return -EINVAL;
+	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
+	double a = vr, b = 0.0, d = c->range_m * c->range_m * va; /* [[a, b], [b, d]] */
+	if (gx) {
+		/* the residual's x_s-gradient along the radial and tangential axes */
+		double ur[3], ut[3];
+		for (int k = 0; k < 3; k++) {
+			ur[k] = cs * gx[0][k] + sn * gx[1][k];
+			ut[k] = -sn * gx[0][k] + cs * gx[1][k];
+		}
+		a += quad3(ur, c->x_cov, ur);
+		b += quad3(ur, c->x_cov, ut);
+		d += quad3(ut, c->x_cov, ut);
+	}
+	double l11 = sqrt(a), l21 = b / l11, e = d - l21 * l21;
+	if (!(e > 0))
+		return -EINVAL; /* Σ_x not positive semi-definite */
+	double l22 = sqrt(e);
+	/* L⁻¹ = [[1/l11, 0], [−l21/(l11·l22), 1/l22]], times Uᵀ = [[cs, sn], [−sn, cs]] */
+	double i21 = -l21 / (l11 * l22);
+	W[0] = cs / l11;
+	W[1] = sn / l11;
+	W[2] = i21 * cs - sn / l22;
+	W[3] = i21 * sn + cs / l22;
+	return 0;
+}
+
+static int eval(const void *ctx, size_t item, const double *x, double *r, double *J)
+{
+	const struct ra_model *m = ctx;
+	const struct ra_corr *c = &m->corr[item];
+	const double *f = m->full;
+	double xr[3], dx[3][3]; /* dx[j]: d x_r / d θ_j (z, y, x) */
+	double full[RA_LM_MAX_RESID][RA_NFULL];
+	unsigned dim = ra_model_resid_dim(m->kind);
+	(void)x;
+
+	ra_mat3_apply(m->rot.r, c->x, xr);
+	for (int k = 0; k < 3; k++)
+		xr[k] += f[RA_PX + k];
+	for (int j = 0; j < 3; j++)
+		ra_mat3_apply(m->rot.d[j], c->x, dx[j]);
+	memset(full, 0, sizeof full);
+
+	/* g[k][a] = d(prediction_k)/d(x_r[a]); the residual is measured − predicted */
+	double g[RA_LM_MAX_RESID][3];
+	memset(g, 0, sizeof g);
+	double rho2 = xr[0] * xr[0] + xr[1] * xr[1];
+	double rho = sqrt(rho2);
+	double rng = sqrt(rho2 + xr[2] * xr[2]);
+	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
+	double mr = c->range_m - f[RA_DR];
+
+	switch (m->kind) {
+	case RA_MODEL_POINT_CIRCLE: {
+		if (!(rho > 0))
+			return -EDOM;
+		/* prediction q = s·(x, y) with s = |x_r|/ρ: the point rotated down
+		 * onto the radar plane along its range circle */
+		double s = rng / rho;
+		double k = -xr[2] * xr[2] / (rng * rho2 * rho);
+		double ds[3] = {xr[0] * k, xr[1] * k, xr[2] / (rng * rho)};
+		for (int a = 0; a < 3; a++) {
+			g[0][a] = xr[0] * ds[a] + (a == 0 ? s : 0.0);
+			g[1][a] = xr[1] * ds[a] + (a == 1 ? s : 0.0);
+		}
+		r[0] = mr * cs - s * xr[0];
+		r[1] = mr * sn - s * xr[1];
+		full[0][RA_DR] = -cs;
+		full[1][RA_DR] = -sn;
+		break;
+	}
+	case RA_MODEL_PLANAR:
+		g[0][0] = 1.0;
+		g[1][1] = 1.0;
+		r[0] = mr * cs - xr[0];
+		r[1] = mr * sn - xr[1];
+		full[0][RA_DR] = -cs;
+		full[1][RA_DR] = -sn;
+		break;
+	case RA_MODEL_POINT_POINT:
+		for (int a = 0; a < 3; a++)
+			g[a][a] = 1.0;
+		r[0] = mr * cs - xr[0];
+		r[1] = mr * sn - xr[1];
+		r[2] = -xr[2];
+		full[0][RA_DR] = -cs;
+		full[1][RA_DR] = -sn;
+		break;
+	case RA_MODEL_RCS: {
+		if (!(rho > 0))
+			return -EDOM;
+		double psi = atan2(xr[2], rho) * RA_RAD2DEG;
+		double c2 = f[RA_FULL_C2];
+		/* dψ/dx_r in degrees per metre */
+		double dpsi[3] = {-xr[0] * xr[2] / (rho * rng * rng) * RA_RAD2DEG,
+				  -xr[1] * xr[2] / (rho * rng * rng) * RA_RAD2DEG,
+				  rho / (rng * rng) * RA_RAD2DEG};
+		for (int a = 0; a < 3; a++)
+			g[0][a] = 2.0 * c2 * psi * dpsi[a];
+		r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0]);
+		full[0][RA_FULL_C0] = -1.0;
+		full[0][RA_FULL_C2] = -psi * psi;
+		break;
+	}
+	}
+
+	if (J) {
+		for (unsigned k = 0; k < dim; k++) {
+			for (int a = 0; a < 3; a++)
+				full[k][RA_PX + a] = -g[k][a];
+			for (int j = 0; j < 3; j++)
+				full[k][RA_TZ + j] = -(g[k][0] * dx[j][0] + g[k][1] * dx[j][1] +
+						       g[k][2] * dx[j][2]);
+		}
+	}
+
+	if (m->weighted) {
+		/* gx[k] = d prediction_k / d x_s = g[k]·R: how the 3D point's error
+		 * moves residual k (the sign does not matter for a variance) */
+		double gx[RA_LM_MAX_RESID][3];
+		bool eiv = has_x_cov(c);
+		if (eiv)
+			for (unsigned k = 0; k < dim; k++)
+				for (int b = 0; b < 3; b++)
+					gx[k][b] = g[k][0] * m->rot.r[b] + g[k][1] * m->rot.r[3 + b] +
+						   g[k][2] * m->rot.r[6 + b];
+		if (m->kind == RA_MODEL_RCS) {
+			double v = c->rcs_var > 0 ? c->rcs_var : m->noise.rcs_sigma * m->noise.rcs_sigma;
+			/* through the elevation and the curve's slope 2·c2·ψ */
+			if (eiv)
+				v += quad3(gx[0], c->x_cov, gx[0]);
+			if (!(v > 0))
+				return -EINVAL;
+			double w = 1.0 / sqrt(v);
+			r[0] *= w;
+			for (unsigned j = 0; J && j < RA_NFULL; j++)
+				full[0][j] *= w;
+		} else if (dim == 2) {
+			double W[4];
+			int rc = whitening(m, c, eiv ? (const double(*)[3])gx : NULL, W);
+			if (rc)
+				return rc;
+			double r0 = r[0], r1 = r[1];
+			r[0] = W[0] * r0 + W[1] * r1;
+			r[1] = W[2] * r0 + W[3] * r1;
+			for (unsigned j = 0; J && j < RA_NFULL; j++) {
+				double a = full[0][j], b = full[1][j];
+				full[0][j] = W[0] * a + W[1] * b;
+				full[1][j] = W[2] * a + W[3] * b;
+			}
+		}
+	}
+
+	if (J)
+		for (unsigned k = 0; k < dim; k++)
+			for (unsigned i = 0; i < m->n_free; i++)
+				J[k * m->n_free + i] = full[k][m->map[i]];
+	return 0;
+}
+
+void ra_model_problem(struct ra_model *m, const uint32_t *multiplicity,
+		      struct ra_lm_problem *p)
+{
+	memset(p, 0, sizeof *p);
+	p->n_params = m->n_free;
+	p->resid_dim = ra_model_resid_dim(m->kind);
+	p->n_items = m->n;
+	p->multiplicity = multiplicity;
+	p->prepare = prepare;
+	p->eval = eval;
+	p->ctx = m;
+}

@@ -1,0 +1,47 @@
+/* The simulator's sensor models (internal to sim_*.c and simulate.c). */
+#ifndef RADALIGN_SIM_SENSORS_H
+#define RADALIGN_SIM_SENSORS_H
+
+#include "radalign/radar.h"
+#include "util/rng.h"
+#include "sim/sim_world.h"
+#include "radalign/velodyne.h"
+
+/* What the truth records of the target's detection in a cycle. */
+struct ra_sim_target_hit {
+	bool present;          /* the target is in the scene */
+	bool detected;         /* and the radar reported it */
+	uint32_t key;
+	double range_m, azimuth_rad, elevation_deg, rcs_expected_dbsm, rcs_dbsm;
+	double reflector_radar[3], reflector_lidar[3];
+};
+
+struct ra_sim_radar {
+	const struct ra_scenario *s;
+	struct ra_radar_codec codec;
+	struct ra_pose radar_from_vehicle;
+	struct ra_pose lidar_from_vehicle;
+	struct ra_rng rng;
+	uint32_t counter;
+};
+
+int ra_sim_radar_init(struct ra_sim_radar *r, const struct ra_scenario *s, char *err, size_t errlen);
+/* One radar cycle at t: fills c (detections sorted by range, keys 0..) and
+ * hit. Returns 0, or 1 when the cycle is dropped (nothing sent). */
+int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_state *st,
+		       const struct ra_sim_scene *sc, struct ra_radar_cycle *c, struct ra_sim_target_hit *hit);
+
+struct ra_sim_lidar {
+	const struct ra_scenario *s;
+	struct ra_pose lidar_in_vehicle;
+	double elev_cos[32], elev_sin[32];
+	double offset_s[RA_VELO_BLOCKS][RA_VELO_CHANNELS]; /* firing times within a packet */
+};
+
+void ra_sim_lidar_init(struct ra_sim_lidar *l, const struct ra_scenario *s);
+/* The HDL-32E data packet number index, fired from t (seconds of session
+ * time). Depends on nothing but its arguments (thread-safe). */
+void ra_sim_lidar_packet(const struct ra_sim_lidar *l, uint64_t index, double t, const struct ra_sim_state *st,
+			 struct ra_sim_scene *sc, struct ra_velo_raw *raw);
+
+#endif

@@ -1,0 +1,339 @@
+/* radalign simulate: the whole session into radar.log, lidar.pcap and
+ * truth.json. Each file is written under a temporary name and renamed
+ * when complete, so a directory never holds half a session. */
+#include "radalign/candump.h"
+#include "sim/pcap_writer.h"
+#include "sim/sim_camera.h"
+#include "sim/sim_sensors.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "util/units.h"
+#define MAX_THREADS 8
+#define CHUNK 2048 /* LiDAR packets per job: about 1.1 s of the sensor */
+
+struct lidar_job {
+	const struct ra_sim_lidar *lidar;
+	const struct ra_scenario *s;
+	double period;
+	unsigned long first, n;
+	uint8_t (*pkt)[RA_VELO_PACKET_LEN];
+	int rc;
+};
+
+static void *lidar_chunk(void *arg)
+{
+	struct lidar_job *j = arg;
+	struct ra_sim_state st;
+	struct ra_sim_scene sc;
+	struct ra_velo_raw raw;
+	for (unsigned long k = 0; k < j->n; k++) {
+		double t = (j->first + k) * j->period;
+		ra_sim_state_at(j->s, t, &st);
+		ra_sim_scene_at(j->s, t, &st, &sc);
+		ra_sim_lidar_packet(j->lidar, j->first + k, t, &st, &sc, &raw);
+		if (ra_velo_encode(&raw, j->pkt[k], RA_VELO_PACKET_LEN) != RA_VELO_PACKET_LEN) {
+			j->rc = -EINVAL;
+			break;
+		}
+	}
+	return NULL;
+}
+
+static FILE *open_tmp(const char *dir, const char *name, char *tmp, size_t len)
+{
+	snprintf(tmp, len, "%s/.%s.tmp", dir, name);
+	FILE *f = fopen(tmp, "wb");
+	if (f)
+		setvbuf(f, NULL, _IOFBF, 1 << 20);
+	return f;
+}
+
+static int commit(FILE *f, const char *tmp, const char *dir, const char *name)
+{
+	char path[4096];
+	int rc = 0;
+	if (fflush(f) || fsync(fileno(f)))
+		rc = -errno;
+	if (fclose(f) && !rc)
+		rc = -errno;
+	snprintf(path, sizeof path, "%s/%s", dir, name);
+	if (!rc && rename(tmp, path))
+		rc = -errno;
+	if (rc)
+		unlink(tmp);
+	return rc;
+}
+
+/* Radar ← LiDAR in the estimator's convention: x_r = Rz·Ry·Rx·x_l + p. */
+static void truth_calibration(const struct ra_scenario *s, double *c)
+{
+	struct ra_pose vr, vl, rv, rl;
+	ra_mount_pose(&s->radar_mount, &vr);
+	ra_mount_pose(&s->lidar_mount, &vl);
+	ra_pose_inverse(&vr, &rv);
+	ra_pose_compose(&rv, &vl, &rl);
+	memcpy(c, rl.t, 3 * sizeof(double));
+	c[3] = atan2(rl.R[3], rl.R[0]);
+	c[4] = -asin(rl.R[6]);
+	c[5] = atan2(rl.R[7], rl.R[8]);
+}
+
+static cJSON *vec3(const double *v)
+{
+	return cJSON_CreateDoubleArray(v, 3);
+}
+
+static cJSON *mount_json(const struct ra_mount *m)
+{
+	cJSON *o = cJSON_CreateObject();
+	cJSON_AddItemToObject(o, "position_m", vec3(m->pos));
+	cJSON_AddNumberToObject(o, "roll_deg", m->roll_deg);
+	cJSON_AddNumberToObject(o, "pitch_deg", m->pitch_deg);
+	cJSON_AddNumberToObject(o, "yaw_deg", m->yaw_deg);
+	return o;
+}
+
+int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(double, void *), void *ctx,
+		char *err, size_t len)
+{
+	static struct ra_sim_radar radar;
+	static struct ra_radar_cycle cyc;
+	static struct ra_can_frame frames[1024];
+	struct ra_sim_lidar lidar;
+	struct ra_sim_state st;
+	struct ra_sim_scene sc;
+	struct ra_sim_target_hit hit;
+	char tmp_log[4096], tmp_pcap[4096], tmp_truth[4096], line[256];
+	int rc = 0;
+
+	if (ra_sim_radar_init(&radar, s, err, len))
+		return -EINVAL;
+	ra_sim_lidar_init(&lidar, s);
+	FILE *flog = open_tmp(dir, "radar.log", tmp_log, sizeof tmp_log);
+	FILE *fpcap = flog ? open_tmp(dir, "lidar.pcap", tmp_pcap, sizeof tmp_pcap) : NULL;
+	if (!flog || !fpcap) {
+		rc = -errno;
+		snprintf(err, len, "%s: cannot write: %s", dir, strerror(errno));
+		if (flog) {
+			fclose(flog);
+			unlink(tmp_log);
+		}
+		return rc;
+	}
+	const double T = ra_sim_duration(s);
+	/* whole nanoseconds from here: epoch seconds times 1e9 would round */
+	const int64_t start_ns = (int64_t)llround(s->start_time_s * 1e6) * 1000;
+	cJSON *truth = cJSON_CreateObject(), *dets = cJSON_CreateArray();
+
+	/* the radar: one cycle every 1/rate, frames 0.2 ms apart on the bus */
+	unsigned long n_cycles = 0, n_dropped = 0, n_target = 0;
+	for (double t = 0; t < T && !rc; t = ++n_cycles / s->radar_rate_hz) {
+		ra_sim_state_at(s, t, &st);
+		ra_sim_scene_at(s, t, &st, &sc);
+		if (ra_sim_radar_cycle(&radar, t, &st, &sc, &cyc, &hit)) {
+			n_dropped++;
+			continue;
+		}
+		int64_t t_ns = start_ns + (int64_t)llround(t * 1e9);
+		cyc.t_ns = t_ns;
+		int nf = ra_radar_encode(&radar.codec, &cyc, frames, 1024);
+		if (nf < 0) {
+			snprintf(err, len, "radar cycle at %.3f s: encoding failed (%s)", t, strerror(-nf));
+			rc = nf;
+			break;
+		}
+		for (int i = 0; i < nf; i++) {
+			frames[i].t_ns = t_ns + (int64_t)i * 200000;
+			ra_candump_format(&frames[i], "can0", line, sizeof line);
+			fputs(line, flog);
+			fputc('\n', flog);
+		}
+		if (hit.detected) {
+			n_target++;
+			cJSON *d = cJSON_CreateObject();
+			cJSON_AddNumberToObject(d, "t", (double)t_ns / 1e9);
+			if (radar.codec.lay.counter.len) /* as the header carries it */
+				cJSON_AddNumberToObject(d, "counter", (double)(cyc.counter & ((1ull << radar.codec.lay.counter.len) - 1)));
+			cJSON_AddNumberToObject(d, "key", hit.key);
+			cJSON_AddNumberToObject(d, "pose", st.pose_index);
+			cJSON_AddStringToObject(d, "phase", st.phase == RA_SIM_REST ? "rest" : "moving");
+			cJSON_AddNumberToObject(d, "range_m", hit.range_m);
+			cJSON_AddNumberToObject(d, "azimuth_deg", hit.azimuth_rad / RA_DEG);
+			cJSON_AddNumberToObject(d, "elevation_deg", hit.elevation_deg);
+			cJSON_AddNumberToObject(d, "rcs_dbsm", hit.rcs_dbsm);
+			cJSON_AddNumberToObject(d, "rcs_expected_dbsm", hit.rcs_expected_dbsm);
+			cJSON_AddItemToArray(dets, d);
+		}
+		if (progress && n_cycles % 200 == 0)
+			progress(0.1 * t / T, ctx);
+	}
+
+	/* the LiDAR: HDL-32E data packets at the sensor's own period, made in
+	 * chunks by one thread per core and written in order */
+	struct ra_pcap_writer pw;
+	double period = ra_velo_packet_period_us(RA_VELO_HDL32E, false) * 1e-6;
+	unsigned long n_packets = (unsigned long)ceil(T / period);
+	if (!rc && ra_pcap_writer_init(&pw, fpcap, 0xC0A801C9u /* 192.168.1.201 */, 0xFFFFFFFFu))
+		rc = -EIO;
+	long cpus = sysconf(_SC_NPROCESSORS_ONLN);
+	struct lidar_job jobs[MAX_THREADS];
+	unsigned nthreads = cpus < 1 ? 1 : cpus > MAX_THREADS ? MAX_THREADS : (unsigned)cpus;
+	for (unsigned i = 0; i < nthreads; i++) {
+		jobs[i] = (struct lidar_job){.lidar = &lidar, .s = s, .period = period};
+		jobs[i].pkt = malloc(sizeof(*jobs[i].pkt) * CHUNK);
+		if (!jobs[i].pkt)
+			rc = -ENOMEM;
+	}
+	for (unsigned long first = 0; first < n_packets && !rc; first += (unsigned long)nthreads * CHUNK) {
+		pthread_t th[MAX_THREADS];
+		unsigned started = 0;
+		for (unsigned i = 0; i < nthreads; i++) {
+			jobs[i].first = first + (unsigned long)i * CHUNK;
+			jobs[i].n = jobs[i].first >= n_packets ? 0 : n_packets - jobs[i].first < CHUNK ? n_packets - jobs[i].first : CHUNK;
+			jobs[i].rc = 0;
+			if (i > 0 && jobs[i].n && pthread_create(&th[i], NULL, lidar_chunk, &jobs[i]) == 0)
+				started |= 1u << i;
+			else if (i > 0 && jobs[i].n)
+				lidar_chunk(&jobs[i]); /* no thread: do it here */
+		}
+		lidar_chunk(&jobs[0]);
+		for (unsigned i = 1; i < nthreads; i++)
+			if (started & (1u << i))
+				pthread_join(th[i], NULL);
+		for (unsigned i = 0; i < nthreads && !rc; i++) {
+			if (jobs[i].rc) {
+				snprintf(err, len, "LiDAR packet %lu: encoding failed", jobs[i].first);
+				rc = jobs[i].rc;
+				break;
+			}
+			for (unsigned long k = 0; k < jobs[i].n && !rc; k++) {
+				double t = (jobs[i].first + k) * period;
+				/* on the wire a little after the last firing */
+				int64_t t_ns = start_ns + (int64_t)llround((t + period) * 1e9) + 50000;
+				if (ra_pcap_write_udp(&pw, t_ns, 2368, 2368, jobs[i].pkt[k], RA_VELO_PACKET_LEN)) {
+					snprintf(err, len, "%s: write error", tmp_pcap);
+					rc = -EIO;
+				}
+			}
+		}
+		if (progress)
+			progress(0.1 + 0.9 * (double)first / (double)n_packets, ctx);
+	}
+	for (unsigned i = 0; i < nthreads; i++)
+		free(jobs[i].pkt);
+
+	/* the truth */
+	double cal[6];
+	truth_calibration(s, cal);
+	struct ra_pose vr, rv;
+	ra_mount_pose(&s->radar_mount, &vr);
+	ra_pose_inverse(&vr, &rv);
+	double up[3] = {0, 0, 1}, n_r[3];
+	for (int i = 0; i < 3; i++)
+		n_r[i] = rv.R[i * 3] * up[0] + rv.R[i * 3 + 1] * up[1] + rv.R[i * 3 + 2] * up[2];
+	cJSON_AddNumberToObject(truth, "schema_version", 1);
+	cJSON_AddNumberToObject(truth, "seed", (double)s->seed);
+	cJSON_AddNumberToObject(truth, "start_time", s->start_time_s);
+	cJSON_AddNumberToObject(truth, "duration_s", T);
+	cJSON_AddStringToObject(truth, "radar_layout", s->radar_layout);
+	cJSON *c = cJSON_CreateObject();
+	cJSON_AddNumberToObject(c, "p_x", cal[0]);
+	cJSON_AddNumberToObject(c, "p_y", cal[1]);
+	cJSON_AddNumberToObject(c, "p_z", cal[2]);
+	cJSON_AddNumberToObject(c, "theta_z", cal[3] / RA_DEG);
+	cJSON_AddNumberToObject(c, "theta_y", cal[4] / RA_DEG);
+	cJSON_AddNumberToObject(c, "theta_x", cal[5] / RA_DEG);
+	cJSON_AddItemToObject(truth, "radar_from_lidar", c);
+	cJSON *curve = cJSON_CreateObject();
+	cJSON_AddNumberToObject(curve, "c0_dbsm", s->rcs_c0_dbsm);
+	cJSON_AddNumberToObject(curve, "c2_dbsm_per_deg2", s->rcs_c2);
+	cJSON_AddItemToObject(truth, "rcs_curve", curve);
+	cJSON *mis = cJSON_CreateObject();
+	cJSON_AddNumberToObject(mis, "pitch_deg", -asin(n_r[0]) / RA_DEG);
+	cJSON_AddNumberToObject(mis, "roll_deg", atan2(n_r[1], n_r[2]) / RA_DEG);
+	cJSON_AddItemToObject(mis, "ground_normal_radar", vec3(n_r));
+	cJSON_AddItemToObject(truth, "radar_misalignment", mis);
+	cJSON *mounts = cJSON_CreateObject();
+	cJSON_AddItemToObject(mounts, "radar", mount_json(&s->radar_mount));
+	cJSON_AddItemToObject(mounts, "lidar", mount_json(&s->lidar_mount));
+	cJSON_AddItemToObject(truth, "mounts", mounts);
+	cJSON *poses = cJSON_CreateArray();
+	double per = s->move_s + s->rest_s;
+	for (unsigned k = 0; k < ra_sim_pose_count(s); k++) {
+		double t_rest = k * per + s->move_s;
+		ra_sim_state_at(s, t_rest, &st);
+		ra_sim_scene_at(s, t_rest, &st, &sc);
+		ra_sim_radar_cycle(&radar, t_rest, &st, &sc, &cyc, &hit); /* for the geometry only */
+		cJSON *p = cJSON_CreateObject();
+		cJSON_AddNumberToObject(p, "pose", k);
+		cJSON_AddNumberToObject(p, "move_start", s->start_time_s + k * per);
+		cJSON_AddNumberToObject(p, "rest_start", s->start_time_s + t_rest);
+		cJSON_AddNumberToObject(p, "rest_end", s->start_time_s + (k + 1) * per);
+		cJSON_AddItemToObject(p, "reflector_world_m", vec3(st.target_pos));
+		cJSON_AddItemToObject(p, "reflector_lidar_m", vec3(hit.reflector_lidar));
+		cJSON_AddItemToObject(p, "reflector_radar_m", vec3(hit.reflector_radar));
+		cJSON_AddNumberToObject(p, "range_m", hit.range_m);
+		cJSON_AddNumberToObject(p, "azimuth_deg", hit.azimuth_rad / RA_DEG);
+		cJSON_AddNumberToObject(p, "elevation_deg", hit.elevation_deg);
+		cJSON_AddNumberToObject(p, "target_yaw_deg", st.target_yaw / RA_DEG);
+		cJSON_AddItemToArray(poses, p);
+	}
+	cJSON_AddItemToObject(truth, "target_poses", poses);
+	cJSON *drive = cJSON_CreateObject();
+	cJSON_AddNumberToObject(drive, "start", s->start_time_s + ra_sim_pose_count(s) * per);
+	cJSON_AddNumberToObject(drive, "end", s->start_time_s + T);
+	cJSON_AddItemToObject(truth, "drive", drive);
+	cJSON *counts = cJSON_CreateObject();
+	cJSON_AddNumberToObject(counts, "radar_cycles", (double)(n_cycles - n_dropped));
+	cJSON_AddNumberToObject(counts, "radar_cycles_dropped", (double)n_dropped);
+	cJSON_AddNumberToObject(counts, "target_detections", (double)n_target);
+	cJSON_AddNumberToObject(counts, "lidar_packets", (double)n_packets);
+	cJSON_AddItemToObject(truth, "counts", counts);
+	cJSON_AddItemToObject(truth, "target_detections", dets);
+	if (!rc && s->camera.enabled)
+		rc = ra_sim_camera_session(s, dir, truth, err, len);
+
+	if (rc) {
+		/* nothing half-written stays behind */
+		fclose(flog);
+		fclose(fpcap);
+		unlink(tmp_log);
+		unlink(tmp_pcap);
+		cJSON_Delete(truth);
+		return rc;
+	}
+	int r1 = commit(flog, tmp_log, dir, "radar.log");
+	int r2 = commit(fpcap, tmp_pcap, dir, "lidar.pcap");
+	if (r1 || r2) {
+		rc = r1 ? r1 : r2;
+		snprintf(err, len, "%s: cannot write the session: %s", dir, strerror(-rc));
+	}
+	if (!rc) {
+		FILE *ft = open_tmp(dir, "truth.json", tmp_truth, sizeof tmp_truth);
+		char *text = cJSON_Print(truth);
+		if (!ft || !text || fputs(text, ft) < 0 || fputc('\n', ft) < 0) {
+			rc = -EIO;
+			snprintf(err, len, "%s: cannot write truth.json", dir);
+			if (ft) {
+				fclose(ft);
+				unlink(tmp_truth);
+			}
+		} else if ((rc = commit(ft, tmp_truth, dir, "truth.json"))) {
+			snprintf(err, len, "%s: cannot write truth.json: %s", dir, strerror(-rc));
+		}
+		free(text);
+	}
+	cJSON_Delete(truth);
+	if (progress)
+		progress(1.0, ctx);
+	return rc;
+}
