@@ -59,36 +59,3 @@ int ra_write_atomic(const char *dir, const char *name, const void *buf, size_t l
 	close(dfd);
 	return rc;
 }
-
-long ra_read_file(const char *path, char *buf, size_t cap, char *err, size_t errlen)
-{
-	int fd = open(path, O_RDONLY | O_CLOEXEC);
-	if (fd < 0)
-		return failed("open", path, err, errlen);
-	size_t n = 0;
-	for (;;) {
-		ssize_t r = read(fd, buf + n, cap - 1 - n);
-		if (r < 0 && errno == EINTR)
-			continue;
-		if (r < 0) {
-			int rc = failed("read", path, err, errlen);
-			close(fd);
-			return rc;
-		}
-		if (r == 0)
-			break;
-		n += (size_t)r;
-		if (n == cap - 1) {
-			char c;
-			if (read(fd, &c, 1) > 0) {
-				close(fd);
-				snprintf(err, errlen, "%.300s: larger than %zu bytes", path, cap - 1);
-				return -EFBIG;
-			}
-			break;
-		}
-	}
-	close(fd);
-	buf[n] = 0;
-	return (long)n;
-}

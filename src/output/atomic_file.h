@@ -9,8 +9,4 @@
 /* dir/name := buf[0..len). 0, or -errno with the failing step in err. */
 int ra_write_atomic(const char *dir, const char *name, const void *buf, size_t len, char *err, size_t errlen);
 
-/* The whole file into buf (NUL-terminated, at most cap - 1 bytes). Its
- * length, or -errno (-EFBIG when larger) with err. */
-long ra_read_file(const char *path, char *buf, size_t cap, char *err, size_t errlen);
-
 #endif

@@ -2,6 +2,7 @@
  * (no allocation when writing) and read back with cJSON. */
 #include "output/state_store.h"
 #include "output/atomic_file.h"
+#include "util/file.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>

@@ -2,6 +2,7 @@
  * atomic file, the status frame, sd_notify. */
 #include "harness.h"
 #include "output/atomic_file.h"
+#include "util/file.h"
 #include "radalign/can_source.h"
 #include "radalign/config.h"
 #include "daemon/sd_notify.h"

@@ -1,0 +1,70 @@
+/* Reading whole files: the configuration, layouts, calibration XML, the
+ * camera's session files, the state store. One reader, so every caller gets
+ * the same size limit and the same message shape ("PATH: why"). */
+#include "util/file.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static int failed(const char *what, const char *path, char *err, size_t errlen)
+{
+	int e = errno ? errno : EIO;
+	snprintf(err, errlen, "%.300s: %s: %s", path, what, strerror(e));
+	return -e;
+}
+
+long ra_read_file(const char *path, char *buf, size_t cap, char *err, size_t errlen)
+{
+	int fd = open(path, O_RDONLY | O_CLOEXEC);
+	if (fd < 0)
+		return failed("open", path, err, errlen);
+	size_t n = 0;
+	for (;;) {
+		ssize_t r = read(fd, buf + n, cap - 1 - n);
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r < 0) {
+			int rc = failed("read", path, err, errlen);
+			close(fd);
+			return rc;
+		}
+		if (r == 0)
+			break;
+		n += (size_t)r;
+		if (n == cap - 1) {
+			char c;
+			if (read(fd, &c, 1) > 0) {
+				close(fd);
+				snprintf(err, errlen, "%.300s: larger than %zu bytes", path, cap - 1);
+				return -EFBIG;
+			}
+			break;
+		}
+	}
+	close(fd);
+	buf[n] = 0;
+	return (long)n;
+}
+
+char *ra_read_file_alloc(const char *path, size_t max, size_t *len, char *err, size_t errlen)
+{
+	char *buf = malloc(max + 1);
+	if (!buf) {
+		snprintf(err, errlen, "%.300s: out of memory for %zu bytes", path, max + 1);
+		errno = ENOMEM;
+		return NULL;
+	}
+	long n = ra_read_file(path, buf, max + 1, err, errlen);
+	if (n < 0) {
+		free(buf);
+		errno = (int)-n;
+		return NULL;
+	}
+	if (len)
+		*len = (size_t)n;
+	return buf;
+}

@@ -1,0 +1,16 @@
+/* Whole-file reads. */
+#ifndef RADALIGN_UTIL_FILE_H
+#define RADALIGN_UTIL_FILE_H
+
+#include <stddef.h>
+
+/* The whole file into buf (NUL-terminated, at most cap - 1 bytes). Its
+ * length, or -errno (-EFBIG when larger) with err ("PATH: step: why"). */
+long ra_read_file(const char *path, char *buf, size_t cap, char *err, size_t errlen);
+
+/* The same into a buffer of max + 1 bytes taken here (the caller frees
+ * it); *len (may be NULL) its length. NULL with errno and err on failure
+ * (EFBIG when the file is larger than max). */
+char *ra_read_file_alloc(const char *path, size_t max, size_t *len, char *err, size_t errlen);
+
+#endif
