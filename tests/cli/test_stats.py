@@ -40,7 +40,7 @@ BAD = [
     # the session ends 0.5 s after the last pose: no revolution left for the ground
     ("no-drive", 1.5, 0.3, 611, dict(drive_s=0.0), [], "ground"),
     # the whole yard (and so the drive) on an 8 deg slope, the radar pitched 1.6 deg. The vehicle
-    # lies on the plane at every heading (src/sim_world.c), so the ground is level in the vehicle
+    # lies on the plane at every heading (src/sim/sim_world.c), so the ground is level in the vehicle
     # frame: the check must measure the truth as on level ground (checked below: a verdict, never
     # a PASS, the errors within the good sessions' bound and the ground's share of them small).
     # Before the simulator's roll sign was fixed the vehicle tilted up to 16 deg against the plane
