@@ -1,5 +1,7 @@
 /* The misalignment verdict (paper section 5.4): PASS, FAIL or
- * INCONCLUSIVE from the radar's pitch and roll against the ground. */
+ * INCONCLUSIVE from the radar's pitch and roll against the ground, and
+ * NONE where a verdict is reported but no result exists yet (the daemon's
+ * UDS data, status frame and status line). */
 #ifndef RADALIGN_VERDICT_H
 #define RADALIGN_VERDICT_H
 
@@ -7,9 +9,20 @@
 
 #include "radalign/misalign.h"
 
-enum ra_verdict_status { RA_VERDICT_PASS, RA_VERDICT_FAIL, RA_VERDICT_INCONCLUSIVE };
+/* The one verdict enum of the program. The numbers are the ones the daemon's
+ * result.json stores (0 PASS, 1 FAIL, 2 INCONCLUSIVE; a stored result always
+ * has one of those): never renumber them. The wire encodings are diag's
+ * ra_verdict_uds_byte (uds.h) and ra_verdict_frame_value (status_frame.h). */
+enum ra_verdict_status {
+	RA_VERDICT_PASS = 0,
+	RA_VERDICT_FAIL = 1,
+	RA_VERDICT_INCONCLUSIVE = 2,
+	RA_VERDICT_NONE = 3, /* no result */
+	RA_VERDICT_COUNT
+};
 
-const char *ra_verdict_name(enum ra_verdict_status v); /* "PASS", "FAIL", "INCONCLUSIVE" */
+/* "PASS", "FAIL", "INCONCLUSIVE", "NONE"; "unknown" for anything else */
+const char *ra_verdict_name(enum ra_verdict_status v);
 
 struct ra_verdict {
 	enum ra_verdict_status status;

@@ -148,8 +148,8 @@ static void send_status(struct daemon *d, double now)
 		return;
 	struct ra_routine *r = &d->rt;
 	struct ra_status_frame s = {
-		.state = (uint8_t)r->state,
-		.verdict = r->have_result ? r->result.verdict : 3,
+		.state = r->state,
+		.verdict = ra_routine_verdict(r),
 		.radar_ok = ra_routine_radar_ok(r, now),
 		.lidar_ok = ra_routine_lidar_ok(r, now),
 		.progress = r->progress,
@@ -176,8 +176,7 @@ static void set_gpio(struct daemon *d, double now)
 {
 	if (!d->gpio.ops)
 		return;
-	int v = ra_status_led_value(d->rt.state, d->rt.have_result ? d->rt.result.verdict : RA_LED_VERDICT_NONE, now,
-				    d->cfg.daemon.blink_s);
+	int v = ra_status_led_value(d->rt.state, ra_routine_verdict(&d->rt), now, d->cfg.daemon.blink_s);
 	if (v >= 0 && v != d->gpio.value)
 		d->gpio_ops->set(&d->gpio, v);
 }
@@ -440,7 +439,7 @@ static int exit_code(const struct daemon *d)
 	if (d->o.self_test && r->rstate == RA_ROUTINE_FAILED)
 		return RA_DAEMON_EXIT_SENSOR;
 	if (d->o.self_test || d->o.start_mode)
-		return r->have_result && r->result.verdict == RA_VERDICT_CODE_PASS && r->rstate != RA_ROUTINE_FAILED
+		return ra_routine_verdict(r) == RA_VERDICT_PASS && r->rstate != RA_ROUTINE_FAILED
 			       ? RA_DAEMON_EXIT_OK
 			       : RA_DAEMON_EXIT_NOT_ALIGNED;
 	return RA_DAEMON_EXIT_OK;

@@ -9,11 +9,11 @@
 #include <string.h>
 #include <time.h>
 
-static const char *const state_names[] = {"idle", "collecting target poses", "solving", "driving", "done", "fault"};
+static const char *const state_names[RA_STATE_COUNT] = {"idle", "collecting target poses", "solving", "driving", "done", "fault"};
 
 const char *ra_daemon_state_name(enum ra_daemon_state s)
 {
-	return (unsigned)s < 6 ? state_names[s] : "?";
+	return (unsigned)s < RA_STATE_COUNT ? state_names[s] : "?";
 }
 
 static void say(struct ra_routine *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -91,8 +91,8 @@ int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const cha
 		ra_dtc_new_cycle(&r->dtc[k]);
 	r->dtc_dirty = true;
 	dtc(r, RA_DTC_NOT_CALIBRATED, !r->have_result);
-	if (r->have_result && r->result.verdict != RA_VERDICT_CODE_INCONCLUSIVE)
-		dtc(r, RA_DTC_MISALIGNED, r->result.verdict == RA_VERDICT_CODE_FAIL);
+	if (r->have_result && r->result.verdict != RA_VERDICT_INCONCLUSIVE)
+		dtc(r, RA_DTC_MISALIGNED, r->result.verdict == RA_VERDICT_FAIL);
 	r->state = r->have_result ? RA_STATE_DONE : RA_STATE_IDLE;
 	r->rstate = RA_ROUTINE_NOT_STARTED;
 	r->progress = r->have_result ? 100 : 0;
@@ -112,6 +112,11 @@ void ra_routine_free(struct ra_routine *r)
 bool ra_routine_running(const struct ra_routine *r)
 {
 	return r->rstate == RA_ROUTINE_RUNNING;
+}
+
+enum ra_verdict_status ra_routine_verdict(const struct ra_routine *r)
+{
+	return r->have_result ? r->result.verdict : RA_VERDICT_NONE;
 }
 
 static bool collecting_data(const struct ra_routine *r)
@@ -359,9 +364,7 @@ static void finish(struct ra_routine *r)
 	unsigned poses = kept ? s->n_poses : (unsigned)r->chk.n;
 	memset(s, 0, sizeof *s);
 	s->mode = r->mode;
-	s->verdict = v->status == RA_VERDICT_PASS ? RA_VERDICT_CODE_PASS
-		     : v->status == RA_VERDICT_FAIL ? RA_VERDICT_CODE_FAIL
-						    : RA_VERDICT_CODE_INCONCLUSIVE;
+	s->verdict = v->status;
 	s->pitch_deg = v->pitch_deg, s->roll_deg = v->roll_deg;
 	s->pitch_sigma_deg = v->pitch_sigma_deg, s->roll_sigma_deg = v->roll_sigma_deg;
 	s->tolerance_deg = v->tolerance_deg;
@@ -390,8 +393,8 @@ static void finish(struct ra_routine *r)
 	r->detail = s->detail;
 	r->progress = 100;
 	dtc(r, RA_DTC_NOT_CALIBRATED, false);
-	if (s->verdict != RA_VERDICT_CODE_INCONCLUSIVE)
-		dtc(r, RA_DTC_MISALIGNED, s->verdict == RA_VERDICT_CODE_FAIL);
+	if (s->verdict != RA_VERDICT_INCONCLUSIVE)
+		dtc(r, RA_DTC_MISALIGNED, s->verdict == RA_VERDICT_FAIL);
 	enter(r, RA_STATE_DONE);
 	persist_dtc(r);
 	say(r, "%s: radar pitch %+.2f +- %.2f deg, roll %+.2f +- %.2f deg (tolerance +-%.1f deg); %s",
@@ -458,10 +461,9 @@ static void self_test(struct ra_routine *r, double now)
 	} else {
 		r->rstate = RA_ROUTINE_COMPLETED;
 		r->detail = RA_DETAIL_NONE;
-		say(r, "self-test: both sensors stream; %s", !r->have_result ? "not calibrated"
-							     : r->result.verdict == RA_VERDICT_CODE_PASS ? "stored result PASS"
-							     : r->result.verdict == RA_VERDICT_CODE_FAIL ? "stored result FAIL (misaligned)"
-												       : "stored result INCONCLUSIVE");
+		enum ra_verdict_status v = ra_routine_verdict(r);
+		say(r, "self-test: both sensors stream; %s%s%s", v == RA_VERDICT_NONE ? "not calibrated" : "stored result ",
+		    v == RA_VERDICT_NONE ? "" : ra_verdict_name(v), v == RA_VERDICT_FAIL ? " (misaligned)" : "");
 	}
 	persist_dtc(r);
 }
@@ -528,7 +530,7 @@ void ra_routine_uds_status(const struct ra_routine *r, double now, struct ra_uds
 	st->progress_pct = r->progress;
 	st->detail = r->detail;
 	st->have_result = r->have_result;
-	st->verdict = r->have_result ? r->result.verdict : RA_VERDICT_CODE_NONE;
+	st->verdict = ra_routine_verdict(r);
 	st->pitch_deg = r->have_result ? r->result.pitch_deg : NAN;
 	st->roll_deg = r->have_result ? r->result.roll_deg : NAN;
 	st->pitch_sigma_deg = r->have_result ? r->result.pitch_sigma_deg : NAN;
@@ -558,7 +560,7 @@ void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)
 	case RA_STATE_IDLE:
 		if (r->have_result)
 			snprintf(buf, len, "%s: %s, pitch %+.2f, roll %+.2f deg%s%s", ra_daemon_state_name(r->state),
-				 r->result.verdict == 0 ? "PASS" : r->result.verdict == 1 ? "FAIL" : "INCONCLUSIVE",
+				 ra_verdict_name(r->result.verdict),
 				 r->result.pitch_deg, r->result.roll_deg, r->detail ? "; " : "",
 				 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
 		else

@@ -15,6 +15,7 @@
 #include "radalign/check.h"
 #include "radalign/config.h"
 #include "radalign/core.h"
+#include "diag/daemon_state.h"
 #include "diag/dtc.h"
 #include "output/state_store.h"
 #include "diag/uds.h"
@@ -73,6 +74,8 @@ int ra_routine_stop(struct ra_routine *r);
 int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group);
 
 bool ra_routine_running(const struct ra_routine *r);
+/* The stored result's verdict; RA_VERDICT_NONE when there is none. */
+enum ra_verdict_status ra_routine_verdict(const struct ra_routine *r);
 bool ra_routine_radar_ok(const struct ra_routine *r, double mono_now);
 bool ra_routine_lidar_ok(const struct ra_routine *r, double mono_now);
 void ra_routine_uds_status(const struct ra_routine *r, double mono_now, struct ra_uds_status *st);

@@ -1,5 +1,6 @@
 /* See status_frame.h. */
 #include "diag/status_frame.h"
+#include "util/bytes.h"
 
 #include <errno.h>
 #include <math.h>
@@ -15,23 +16,42 @@ static int16_t centi(double deg)
 	return (int16_t)v;
 }
 
-static void put16(uint8_t *p, int16_t v)
+/* No default case: -Wswitch names a new verdict left out here. */
+unsigned ra_verdict_frame_value(enum ra_verdict_status v)
 {
-	uint16_t u = (uint16_t)v;
-	p[0] = (uint8_t)(u & 0xff);
-	p[1] = (uint8_t)(u >> 8);
+	switch (v) {
+	case RA_VERDICT_PASS:
+		return 0;
+	case RA_VERDICT_FAIL:
+		return 1;
+	case RA_VERDICT_INCONCLUSIVE:
+		return 2;
+	case RA_VERDICT_NONE:
+	case RA_VERDICT_COUNT:
+		break;
+	}
+	return 3; /* none, and anything that is not a verdict */
 }
 
-static int16_t get16(const uint8_t *p)
+int ra_verdict_from_frame_value(unsigned f, enum ra_verdict_status *v)
 {
-	return (int16_t)(uint16_t)(p[0] | (p[1] << 8));
+	for (int k = 0; k < RA_VERDICT_COUNT; k++)
+		if (ra_verdict_frame_value((enum ra_verdict_status)k) == f) {
+			*v = (enum ra_verdict_status)k;
+			return 0;
+		}
+	return -EINVAL;
 }
+
+/* the angles are little-endian signals (the DBC's @1) */
+static void put16(uint8_t *p, int16_t v) { ra_put_le16(p, (uint16_t)v); }
+static int16_t get16(const uint8_t *p) { return (int16_t)ra_get_le16(p); }
 
 void ra_status_frame_encode(const struct ra_status_frame *s, uint8_t out[RA_STATUS_FRAME_LEN])
 {
 	memset(out, 0, RA_STATUS_FRAME_LEN);
-	out[0] = (uint8_t)((s->state & 0x0f) | ((s->verdict > 3 ? 3 : s->verdict) << 4) | (s->radar_ok ? 0x40 : 0) |
-			   (s->lidar_ok ? 0x80 : 0));
+	out[0] = (uint8_t)(((unsigned)s->state & 0x0f) | ra_verdict_frame_value(s->verdict) << 4 |
+			   (s->radar_ok ? 0x40 : 0) | (s->lidar_ok ? 0x80 : 0));
 	out[1] = s->progress > 100 ? 100 : s->progress;
 	put16(out + 2, s->have_angles ? centi(s->pitch_deg) : RA_STATUS_NO_ANGLE);
 	put16(out + 4, s->have_angles ? centi(s->roll_deg) : RA_STATUS_NO_ANGLE);
@@ -41,11 +61,12 @@ void ra_status_frame_encode(const struct ra_status_frame *s, uint8_t out[RA_STAT
 
 int ra_status_frame_decode(const uint8_t *d, size_t len, struct ra_status_frame *s)
 {
-	if (len != RA_STATUS_FRAME_LEN || (d[0] & 0x0f) > 5 || d[1] > 100 || (d[7] & 0xf0))
+	if (len != RA_STATUS_FRAME_LEN || (d[0] & 0x0f) >= RA_STATE_COUNT || d[1] > 100 || (d[7] & 0xf0))
 		return -EINVAL;
 	memset(s, 0, sizeof *s);
-	s->state = d[0] & 0x0f;
-	s->verdict = (d[0] >> 4) & 3;
+	if (ra_verdict_from_frame_value((d[0] >> 4) & 3u, &s->verdict))
+		return -EINVAL;
+	s->state = (enum ra_daemon_state)(d[0] & 0x0f);
 	s->radar_ok = d[0] & 0x40;
 	s->lidar_ok = d[0] & 0x80;
 	s->progress = d[1];

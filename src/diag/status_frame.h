@@ -1,6 +1,7 @@
 /* The periodic CAN status frame (8 bytes, little-endian signals; described
  * for other tools by systemd/radalign-status.dbc):
- *   byte 0  bits 0-3 state, bits 4-5 verdict (3: none), bit 6 radar ok, bit 7 LiDAR ok
+ *   byte 0  bits 0-3 state (ra_daemon_state), bits 4-5 verdict (ra_verdict_frame_value:
+ *           0 PASS, 1 FAIL, 2 INCONCLUSIVE, 3 none), bit 6 radar ok, bit 7 LiDAR ok
  *   byte 1  progress, %
  *   byte 2-3 pitch, int16, 0.01°   (-32768: no result)
  *   byte 4-5 roll, int16, 0.01°    (-32768: no result)
@@ -13,12 +14,15 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "diag/daemon_state.h"
+#include "radalign/verdict.h"
+
 #define RA_STATUS_FRAME_LEN 8
 #define RA_STATUS_NO_ANGLE (-32768)
 
 struct ra_status_frame {
-	uint8_t state;      /* ra_daemon_state */
-	uint8_t verdict;    /* 0 PASS, 1 FAIL, 2 INCONCLUSIVE, 3 none */
+	enum ra_daemon_state state;
+	enum ra_verdict_status verdict; /* RA_VERDICT_NONE without a result */
 	bool radar_ok, lidar_ok;
 	uint8_t progress;   /* % */
 	bool have_angles;
@@ -26,6 +30,12 @@ struct ra_status_frame {
 	uint8_t detail;
 	uint8_t counter;    /* 0..15 */
 };
+
+/* The Verdict signal's value (the DBC's VAL_ table): 0 PASS, 1 FAIL,
+ * 2 INCONCLUSIVE, 3 none; a value outside the enum is sent as none. */
+unsigned ra_verdict_frame_value(enum ra_verdict_status v);
+/* The inverse: 0, or -EINVAL for a value that is no verdict's. */
+int ra_verdict_from_frame_value(unsigned f, enum ra_verdict_status *v);
 
 void ra_status_frame_encode(const struct ra_status_frame *s, uint8_t out[RA_STATUS_FRAME_LEN]);
 /* -EINVAL for a frame that is not 8 bytes or has a field out of range. */

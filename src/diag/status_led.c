@@ -5,30 +5,23 @@
  * fire one tick early, see no change and skip a blink. */
 #include "diag/status_led.h"
 
-#include "radalign/verdict.h"
-
-#include <assert.h>
 #include <errno.h>
 #include <math.h>
 #include <stdint.h>
 
-static_assert(RA_LED_VERDICT_PASS == (int)RA_VERDICT_PASS && RA_LED_VERDICT_FAIL == (int)RA_VERDICT_FAIL &&
-		      RA_LED_VERDICT_INCONCLUSIVE == (int)RA_VERDICT_INCONCLUSIVE,
-	      "the LED's verdict codes are the verdict module's");
-
 enum mode { STEADY_OFF, STEADY_ON, BLINK, INVALID };
 
-static enum mode mode_of(int state, int verdict)
+static enum mode mode_of(enum ra_daemon_state state, enum ra_verdict_status verdict)
 {
 	switch (state) {
-	case RA_LED_STATE_IDLE:
-	case RA_LED_STATE_DONE:
-		return verdict == RA_LED_VERDICT_PASS ? STEADY_ON : STEADY_OFF;
-	case RA_LED_STATE_COLLECTING:
-	case RA_LED_STATE_SOLVING:
-	case RA_LED_STATE_DRIVING:
+	case RA_STATE_IDLE:
+	case RA_STATE_DONE:
+		return verdict == RA_VERDICT_PASS ? STEADY_ON : STEADY_OFF;
+	case RA_STATE_COLLECTING:
+	case RA_STATE_SOLVING:
+	case RA_STATE_DRIVING:
 		return BLINK;
-	case RA_LED_STATE_FAULT:
+	case RA_STATE_FAULT:
 		return STEADY_OFF;
 	default:
 		return INVALID;
@@ -62,7 +55,8 @@ static int64_t floor_div(int64_t a, int64_t b)
 	return (a % b != 0 && (a < 0) != (b < 0)) ? q - 1 : q;
 }
 
-int ra_status_led_value(int daemon_state, int verdict, double now_s, double blink_period_s)
+int ra_status_led_value(enum ra_daemon_state daemon_state, enum ra_verdict_status verdict, double now_s,
+			double blink_period_s)
 {
 	switch (mode_of(daemon_state, verdict)) {
 	case STEADY_ON:
@@ -80,7 +74,8 @@ int ra_status_led_value(int daemon_state, int verdict, double now_s, double blin
 	return (floor_div(us, h) & 1) ? 0 : 1;
 }
 
-double ra_status_led_next_change(int daemon_state, int verdict, double now_s, double blink_period_s)
+double ra_status_led_next_change(enum ra_daemon_state daemon_state, enum ra_verdict_status verdict, double now_s,
+				 double blink_period_s)
 {
 	if (mode_of(daemon_state, verdict) != BLINK)
 		return INFINITY;

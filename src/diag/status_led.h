@@ -6,23 +6,8 @@
 #ifndef RADALIGN_STATUS_LED_H
 #define RADALIGN_STATUS_LED_H
 
-/* daemon_state codes */
-enum {
-	RA_LED_STATE_IDLE = 0,
-	RA_LED_STATE_COLLECTING = 1,
-	RA_LED_STATE_SOLVING = 2,
-	RA_LED_STATE_DRIVING = 3,
-	RA_LED_STATE_DONE = 4,
-	RA_LED_STATE_FAULT = 5,
-};
-
-/* verdict codes: the first three are enum ra_verdict_status's */
-enum {
-	RA_LED_VERDICT_PASS = 0,
-	RA_LED_VERDICT_FAIL = 1,
-	RA_LED_VERDICT_INCONCLUSIVE = 2,
-	RA_LED_VERDICT_NONE = 0xFF,
-};
+#include "diag/daemon_state.h"
+#include "radalign/verdict.h"
 
 /* 1 on, 0 off, -EINVAL for an unknown state or, while blinking, a period
  * that is not a positive finite number. On: idle or done with a PASS
@@ -30,11 +15,13 @@ enum {
  * (collecting, solving, driving): on for the first half of each period,
  * periods counted from now_s = 0 (pass the time since the check started
  * to begin on an "on"). Times are taken to the microsecond. */
-int ra_status_led_value(int daemon_state, int verdict, double now_s, double blink_period_s);
+int ra_status_led_value(enum ra_daemon_state daemon_state, enum ra_verdict_status verdict, double now_s,
+			double blink_period_s);
 
 /* The first time after now_s at which ra_status_led_value changes, or
  * INFINITY when it stays as it is (steady, or invalid arguments). At the
  * time returned the new value holds, so a timer armed for it sees it. */
-double ra_status_led_next_change(int daemon_state, int verdict, double now_s, double blink_period_s);
+double ra_status_led_next_change(enum ra_daemon_state daemon_state, enum ra_verdict_status verdict, double now_s,
+				 double blink_period_s);
 
 #endif

@@ -5,6 +5,7 @@
  * and suppressPosRspMsgIndicationBit rules, sessions and S3, and requests
  * answered later (0x78). The data records are in uds_data.c. */
 #include "diag/uds.h"
+#include "util/bytes.h"
 
 #include <string.h>
 
@@ -42,7 +43,8 @@ static void put8(struct reply *r, unsigned v)
 
 static void put16(struct reply *r, unsigned v)
 {
-	uint8_t b[2] = {(uint8_t)(v >> 8), (uint8_t)v};
+	uint8_t b[2];
+	ra_put_be16(b, (uint16_t)v);
 	put(r, b, 2);
 }
 

@@ -2,8 +2,9 @@
  * TesterPresent, ReadDataByIdentifier, the alignment routine, DTCs.
  * Pure: bytes in, bytes out, no I/O and no clock of its own (`now` is passed
  * in, seconds on any monotonic scale), no allocation. The transport
- * (ISO-TP, isotp.h) and the daemon's state live outside; the daemon refreshes
- * struct ra_uds_status before each request and acts through ra_uds_ops. */
+ * (ISO-TP, isotp.h) and the daemon's state (diag/daemon_state.h) live
+ * outside; the daemon refreshes struct ra_uds_status before each request
+ * and acts through ra_uds_ops. */
 #ifndef RADALIGN_UDS_H
 #define RADALIGN_UDS_H
 
@@ -12,8 +13,7 @@
 #include <stdint.h>
 
 #include "diag/dtc.h"
-
-enum ra_daemon_state { RA_STATE_IDLE, RA_STATE_COLLECTING, RA_STATE_SOLVING, RA_STATE_DRIVING, RA_STATE_DONE, RA_STATE_FAULT };
+#include "radalign/verdict.h"
 
 /* Why the routine stopped short or what it is waiting for. */
 enum ra_detail {
@@ -41,7 +41,13 @@ enum ra_routine_state {
 	RA_ROUTINE_ABORTED = 3,
 	RA_ROUTINE_FAILED = 4
 };
-enum ra_verdict_code { RA_VERDICT_CODE_PASS = 0, RA_VERDICT_CODE_FAIL = 1, RA_VERDICT_CODE_INCONCLUSIVE = 2, RA_VERDICT_CODE_NONE = 0xFF };
+
+/* The verdict byte of the result DID and the routine's result record:
+ * 0x00 PASS, 0x01 FAIL, 0x02 INCONCLUSIVE, 0xFF none (no result yet); a
+ * value outside the enum reads as none. */
+uint8_t ra_verdict_uds_byte(enum ra_verdict_status v);
+/* The inverse: 0, or -EINVAL for a byte that is no verdict's. */
+int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 
 /* Identifiers. The routine is in the system-supplier range (0xF000-0xFEFF),
  * the DIDs in the vehicle-manufacturer range (0x0100-0xA5FF) plus two
@@ -89,9 +95,10 @@ enum ra_verdict_code { RA_VERDICT_CODE_PASS = 0, RA_VERDICT_CODE_FAIL = 1, RA_VE
 #define RA_UDS_NA_I32 0x7FFFFFFF
 
 struct ra_uds_status {          /* the daemon's view; the daemon refreshes it before each request */
-	uint8_t daemon_state, routine_state, routine_mode, progress_pct, detail;
+	uint8_t daemon_state;       /* enum ra_daemon_state (diag/daemon_state.h), as sent */
+	uint8_t routine_state, routine_mode, progress_pct, detail;
 	bool have_result;
-	uint8_t verdict;            /* ra_verdict_code */
+	enum ra_verdict_status verdict; /* sent as ra_verdict_uds_byte; none without a result */
 	double pitch_deg, roll_deg, pitch_sigma_deg, roll_sigma_deg;
 	double calib[6];            /* p_x p_y p_z in m, theta_z theta_y theta_x in rad */
 	uint16_t n_poses, n_ground;

@@ -3,6 +3,7 @@
  * that is not a number, or a result that does not exist yet, reads as the
  * type's "not available" pattern rather than as a plausible 0. */
 #include "diag/uds.h"
+#include "util/bytes.h"
 
 #include <errno.h>
 #include <math.h>
@@ -62,20 +63,49 @@ static uint32_t fixed_i32(double scaled)
 	return (uint32_t)(int32_t)clamp_round(scaled, -2147483648.0, 2147483646.0);
 }
 
+/* No default case: -Wswitch names a new verdict left out here. */
+uint8_t ra_verdict_uds_byte(enum ra_verdict_status v)
+{
+	switch (v) {
+	case RA_VERDICT_PASS:
+		return 0x00;
+	case RA_VERDICT_FAIL:
+		return 0x01;
+	case RA_VERDICT_INCONCLUSIVE:
+		return 0x02;
+	case RA_VERDICT_NONE:
+	case RA_VERDICT_COUNT:
+		break;
+	}
+	return 0xFF; /* none, and anything that is not a verdict */
+}
+
+int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v)
+{
+	for (int k = 0; k < RA_VERDICT_COUNT; k++)
+		if (ra_verdict_uds_byte((enum ra_verdict_status)k) == b) {
+			*v = (enum ra_verdict_status)k;
+			return 0;
+		}
+	return -EINVAL;
+}
+
+/* big-endian fields, advancing */
 static uint8_t *put16(uint8_t *p, unsigned v)
 {
-	p[0] = (uint8_t)(v >> 8);
-	p[1] = (uint8_t)v;
+	ra_put_be16(p, (uint16_t)v);
 	return p + 2;
 }
 
 static uint8_t *put32(uint8_t *p, uint32_t v)
 {
-	p[0] = (uint8_t)(v >> 24);
-	p[1] = (uint8_t)(v >> 16);
-	p[2] = (uint8_t)(v >> 8);
-	p[3] = (uint8_t)v;
+	ra_put_be32(p, v);
 	return p + 4;
+}
+
+static uint8_t verdict_byte(const struct ra_uds_status *st)
+{
+	return ra_verdict_uds_byte(st->have_result ? st->verdict : RA_VERDICT_NONE);
 }
 
 /* verdict, pitch, roll, σ pitch, σ roll: shared by the result DID and the
@@ -84,7 +114,7 @@ static uint8_t *put_verdict(uint8_t *p, const struct ra_uds_status *st, bool wit
 {
 	bool r = st->have_result;
 	if (with_verdict)
-		*p++ = r ? st->verdict : RA_VERDICT_CODE_NONE;
+		*p++ = verdict_byte(st);
 	p = put16(p, centideg_i16(st->pitch_deg, r));
 	p = put16(p, centideg_i16(st->roll_deg, r));
 	p = put16(p, centideg_u16(st->pitch_sigma_deg, r));
@@ -96,7 +126,7 @@ void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_RO
 	out[0] = st->routine_state;
 	out[1] = st->progress_pct;
 	out[2] = st->detail;
-	out[3] = st->have_result ? st->verdict : RA_VERDICT_CODE_NONE;
+	out[3] = verdict_byte(st);
 	put_verdict(out + 4, st, false);
 }
 

@@ -7,9 +7,22 @@
 #include <stdio.h>
 #include <string.h>
 
+/* No default case: -Wswitch names a new verdict left out here. */
 const char *ra_verdict_name(enum ra_verdict_status v)
 {
-	return v == RA_VERDICT_PASS ? "PASS" : v == RA_VERDICT_FAIL ? "FAIL" : "INCONCLUSIVE";
+	switch (v) {
+	case RA_VERDICT_PASS:
+		return "PASS";
+	case RA_VERDICT_FAIL:
+		return "FAIL";
+	case RA_VERDICT_INCONCLUSIVE:
+		return "INCONCLUSIVE";
+	case RA_VERDICT_NONE:
+		return "NONE";
+	case RA_VERDICT_COUNT:
+		break;
+	}
+	return "unknown";
 }
 
 void ra_verdict_decide(const struct ra_misalign *m, double tol, double k, struct ra_verdict *v)

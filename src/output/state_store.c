@@ -49,7 +49,7 @@ int ra_store_format_result(const struct ra_stored_result *r, char *buf, size_t c
 {
 	struct out o = {buf, 0, cap, false};
 	put(&o, "{\"schema_version\": %d, \"mode\": %u, \"verdict\": %u, \"detail\": %u,\n", RA_STORE_SCHEMA, r->mode,
-	    r->verdict, r->detail);
+	    (unsigned)r->verdict, r->detail);
 	put(&o, " \"pitch_deg\": %.17g, \"roll_deg\": %.17g, \"pitch_sigma_deg\": %.17g, \"roll_sigma_deg\": %.17g,\n",
 	    r->pitch_deg, r->roll_deg, r->pitch_sigma_deg, r->roll_sigma_deg);
 	put(&o, " \"tolerance_deg\": %.17g, \"n_poses\": %u, \"n_ground\": %u, \"time\": %lld,\n \"correction\": ",
@@ -108,7 +108,7 @@ int ra_store_parse_result(const char *json, struct ra_stored_result *r, char *er
 	if (!rc)
 		rc = number(root, "mode", 0, 255, &v[1], err, errlen);
 	if (!rc)
-		rc = number(root, "verdict", 0, 2, &v[2], err, errlen);
+		rc = number(root, "verdict", RA_VERDICT_PASS, RA_VERDICT_INCONCLUSIVE, &v[2], err, errlen);
 	if (!rc)
 		rc = number(root, "detail", 0, 255, &v[3], err, errlen);
 	if (!rc)
@@ -143,7 +143,7 @@ int ra_store_parse_result(const char *json, struct ra_stored_result *r, char *er
 	cJSON_Delete(root);
 	if (rc)
 		return rc;
-	r->mode = (uint8_t)v[1], r->verdict = (uint8_t)v[2], r->detail = (uint8_t)v[3];
+	r->mode = (uint8_t)v[1], r->verdict = (enum ra_verdict_status)v[2], r->detail = (uint8_t)v[3];
 	r->n_poses = (unsigned)v[4], r->n_ground = (unsigned)v[5], r->time = (int64_t)v[6];
 	return 0;
 }

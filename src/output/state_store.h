@@ -10,12 +10,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "radalign/verdict.h"
+
 #define RA_STORE_SCHEMA 1
 #define RA_STORE_MAX_DTC 16
 
 struct ra_stored_result {
 	uint8_t mode;              /* the routine that produced it (ra_routine_mode) */
-	uint8_t verdict;           /* ra_verdict_code: 0 PASS, 1 FAIL, 2 INCONCLUSIVE */
+	enum ra_verdict_status verdict; /* PASS, FAIL or INCONCLUSIVE, stored as the enum's number (0, 1, 2) */
 	uint8_t detail;            /* ra_detail */
 	double pitch_deg, roll_deg, pitch_sigma_deg, roll_sigma_deg;
 	double tolerance_deg;

@@ -77,7 +77,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	st.have_result = data[5] & 1;
 	st.radar_ok = data[5] & 2;
 	st.lidar_ok = data[5] & 4;
-	st.verdict = data[6];
+	st.verdict = (enum ra_verdict_status)data[6]; /* out of range too: sent as none */
 	st.pitch_deg = pick_double(data + 7);
 	st.roll_deg = pick_double(data + 15);
 	st.pitch_sigma_deg = pick_double(data + 23);

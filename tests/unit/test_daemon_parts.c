@@ -76,7 +76,7 @@ static void test_config(void)
 static void sample(struct ra_stored_result *r)
 {
 	memset(r, 0, sizeof *r);
-	r->mode = 1, r->verdict = 1, r->detail = 4;
+	r->mode = 1, r->verdict = RA_VERDICT_FAIL, r->detail = 4;
 	r->pitch_deg = 4.8712345678901234, r->roll_deg = -0.8, r->pitch_sigma_deg = 0.27, r->roll_sigma_deg = 0.09;
 	r->tolerance_deg = 1;
 	for (int k = 0; k < 6; k++)
@@ -156,7 +156,7 @@ static void test_kill_mid_write(void)
 	struct ra_stored_result a, b, got;
 	sample(&a);
 	sample(&b);
-	b.pitch_deg = -1.25, b.verdict = 0, b.n_poses = 99;
+	b.pitch_deg = -1.25, b.verdict = RA_VERDICT_PASS, b.n_poses = 99;
 	CHECK(ra_store_write_result(dir, &a, err, sizeof err) == 0, "first write");
 	int whole = 0, kills = 40;
 	for (int i = 0; i < kills; i++) {
@@ -186,22 +186,24 @@ static void test_kill_mid_write(void)
 
 static void test_status_frame(void)
 {
-	struct ra_status_frame s = {.state = 4, .verdict = 1, .radar_ok = true, .lidar_ok = false, .progress = 100,
-				    .have_angles = true, .pitch_deg = 4.875, .roll_deg = -0.8, .detail = 4, .counter = 17};
+	struct ra_status_frame s = {.state = RA_STATE_DONE, .verdict = RA_VERDICT_FAIL, .radar_ok = true,
+				    .lidar_ok = false, .progress = 100, .have_angles = true, .pitch_deg = 4.875,
+				    .roll_deg = -0.8, .detail = 4, .counter = 17};
 	uint8_t d[8];
 	ra_status_frame_encode(&s, d);
 	const uint8_t want[8] = {0x54, 100, 0xE8, 0x01, 0xB0, 0xFF, 4, 1};
 	CHECK(!memcmp(d, want, 8), "encoding %02x %02x %02x %02x %02x %02x %02x %02x", d[0], d[1], d[2], d[3], d[4], d[5],
 	      d[6], d[7]);
 	struct ra_status_frame b;
-	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && b.state == 4 && b.verdict == 1 && b.radar_ok && !b.lidar_ok &&
-		      b.have_angles && fabs(b.pitch_deg - 4.88) < 1e-9 && fabs(b.roll_deg + 0.8) < 1e-9 && b.counter == 1,
+	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && b.state == RA_STATE_DONE && b.verdict == RA_VERDICT_FAIL &&
+		      b.radar_ok && !b.lidar_ok && b.have_angles && fabs(b.pitch_deg - 4.88) < 1e-9 &&
+		      fabs(b.roll_deg + 0.8) < 1e-9 && b.counter == 1,
 	      "decode");
 	s.have_angles = false;
-	s.verdict = 9;
+	s.verdict = (enum ra_verdict_status)9; /* not a verdict: sent as none */
 	ra_status_frame_encode(&s, d);
 	CHECK(d[2] == 0x00 && d[3] == 0x80 && ((d[0] >> 4) & 3) == 3, "no angles, verdict none");
-	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && !b.have_angles, "decode none");
+	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && !b.have_angles && b.verdict == RA_VERDICT_NONE, "decode none");
 	s.have_angles = true, s.pitch_deg = 1e6, s.roll_deg = NAN;
 	ra_status_frame_encode(&s, d);
 	CHECK(d[2] == 0xFF && d[3] == 0x7F && d[4] == 0x01 && d[5] == 0x80, "saturates, NaN is not 'no result'");

@@ -142,14 +142,14 @@ int main(void)
 	CHECK(threaded, "the solve ran on the solver thread");
 	CHECK(r.rstate == RA_ROUTINE_COMPLETED && r.state == RA_STATE_DONE, "completed: rstate %u state %u detail %u (%s)",
 	      r.rstate, r.state, r.detail, r.message);
-	CHECK(r.have_result && r.result.verdict == RA_VERDICT_CODE_FAIL, "FAIL (the radar is pitched 4.8 deg)");
+	CHECK(r.have_result && r.result.verdict == RA_VERDICT_FAIL, "FAIL (the radar is pitched 4.8 deg)");
 	CHECK(fabs(r.result.pitch_deg - 4.8) < 3 * r.result.pitch_sigma_deg + 0.3, "pitch %.2f +- %.2f",
 	      r.result.pitch_deg, r.result.pitch_sigma_deg);
 	CHECK(r.dtc[RA_DTC_MISALIGNED] & 0x08, "misaligned DTC confirmed: %#x", r.dtc[RA_DTC_MISALIGNED]);
 	CHECK(!(r.dtc[RA_DTC_NOT_CALIBRATED] & 0x01), "not-calibrated DTC passed");
 	struct ra_uds_status st;
 	ra_routine_uds_status(&r, now, &st);
-	CHECK(st.have_result && st.verdict == 1 && st.progress_pct == 100 && st.routine_state == RA_ROUTINE_COMPLETED,
+	CHECK(st.have_result && st.verdict == RA_VERDICT_FAIL && st.progress_pct == 100 && st.routine_state == RA_ROUTINE_COMPLETED,
 	      "UDS status");
 	struct ra_stored_result back;
 	CHECK(ra_store_read_result(state, &back, err, sizeof err) == 0 && !memcmp(&back, &r.result, sizeof back),
@@ -174,7 +174,7 @@ int main(void)
 	for (int k = 0; k < 3000 && step(&d, &r, false, &tick); k++)
 		;
 	CHECK(r.state == RA_STATE_DONE, "the radar is back: done again (%u)", r.state);
-	CHECK(r.have_result && r.result.verdict == RA_VERDICT_CODE_FAIL, "the previous result is kept");
+	CHECK(r.have_result && r.result.verdict == RA_VERDICT_FAIL, "the previous result is kept");
 	feed_close(&d);
 
 	/* 3. stop while the solver runs: joined, aborted */

@@ -19,28 +19,28 @@ static void steady(void)
 	const double times[] = {0, 0.25, 0.5, 0.75, 1e6 + 0.3, -3.2};
 	for (size_t i = 0; i < sizeof times / sizeof times[0]; i++) {
 		double t = times[i];
-		CHECK(value(RA_LED_STATE_DONE, RA_LED_VERDICT_PASS, t) == 1, "done + PASS is on at %g", t);
-		CHECK(value(RA_LED_STATE_IDLE, RA_LED_VERDICT_PASS, t) == 1, "idle with a stored PASS is on at %g", t);
-		CHECK(value(RA_LED_STATE_DONE, RA_LED_VERDICT_FAIL, t) == 0, "FAIL is off");
-		CHECK(value(RA_LED_STATE_DONE, RA_LED_VERDICT_INCONCLUSIVE, t) == 0, "INCONCLUSIVE is off");
-		CHECK(value(RA_LED_STATE_DONE, RA_LED_VERDICT_NONE, t) == 0, "done without a result is off");
-		CHECK(value(RA_LED_STATE_IDLE, RA_LED_VERDICT_NONE, t) == 0, "idle without a result is off");
-		CHECK(value(RA_LED_STATE_IDLE, RA_LED_VERDICT_FAIL, t) == 0, "idle with a stored FAIL is off");
-		CHECK(value(RA_LED_STATE_FAULT, RA_LED_VERDICT_PASS, t) == 0, "fault is off even after a PASS");
-		CHECK(value(RA_LED_STATE_FAULT, RA_LED_VERDICT_NONE, t) == 0, "fault is off");
-		CHECK(value(RA_LED_STATE_DONE, 7, t) == 0, "an unknown verdict is not a PASS");
-		CHECK(isinf(next(RA_LED_STATE_DONE, RA_LED_VERDICT_PASS, t)), "steady on never changes");
-		CHECK(isinf(next(RA_LED_STATE_DONE, RA_LED_VERDICT_FAIL, t)), "off never changes");
-		CHECK(isinf(next(RA_LED_STATE_FAULT, RA_LED_VERDICT_PASS, t)), "fault never changes");
+		CHECK(value(RA_STATE_DONE, RA_VERDICT_PASS, t) == 1, "done + PASS is on at %g", t);
+		CHECK(value(RA_STATE_IDLE, RA_VERDICT_PASS, t) == 1, "idle with a stored PASS is on at %g", t);
+		CHECK(value(RA_STATE_DONE, RA_VERDICT_FAIL, t) == 0, "FAIL is off");
+		CHECK(value(RA_STATE_DONE, RA_VERDICT_INCONCLUSIVE, t) == 0, "INCONCLUSIVE is off");
+		CHECK(value(RA_STATE_DONE, RA_VERDICT_NONE, t) == 0, "done without a result is off");
+		CHECK(value(RA_STATE_IDLE, RA_VERDICT_NONE, t) == 0, "idle without a result is off");
+		CHECK(value(RA_STATE_IDLE, RA_VERDICT_FAIL, t) == 0, "idle with a stored FAIL is off");
+		CHECK(value(RA_STATE_FAULT, RA_VERDICT_PASS, t) == 0, "fault is off even after a PASS");
+		CHECK(value(RA_STATE_FAULT, RA_VERDICT_NONE, t) == 0, "fault is off");
+		CHECK(value(RA_STATE_DONE, 7, t) == 0, "an unknown verdict is not a PASS");
+		CHECK(isinf(next(RA_STATE_DONE, RA_VERDICT_PASS, t)), "steady on never changes");
+		CHECK(isinf(next(RA_STATE_DONE, RA_VERDICT_FAIL, t)), "off never changes");
+		CHECK(isinf(next(RA_STATE_FAULT, RA_VERDICT_PASS, t)), "fault never changes");
 	}
 	/* a steady value does not depend on a blink period */
-	CHECK(ra_status_led_value(RA_LED_STATE_DONE, RA_LED_VERDICT_PASS, 1, 0) == 1, "period unused when steady");
+	CHECK(ra_status_led_value(RA_STATE_DONE, RA_VERDICT_PASS, 1, 0) == 1, "period unused when steady");
 }
 
 static void blink(void)
 {
-	const int states[] = {RA_LED_STATE_COLLECTING, RA_LED_STATE_SOLVING, RA_LED_STATE_DRIVING};
-	const int verdicts[] = {RA_LED_VERDICT_PASS, RA_LED_VERDICT_FAIL, RA_LED_VERDICT_NONE};
+	const int states[] = {RA_STATE_COLLECTING, RA_STATE_SOLVING, RA_STATE_DRIVING};
+	const int verdicts[] = {RA_VERDICT_PASS, RA_VERDICT_FAIL, RA_VERDICT_NONE};
 	for (int s = 0; s < 3; s++)
 		for (int v = 0; v < 3; v++) {
 			int st = states[s], vd = verdicts[v];
@@ -57,14 +57,14 @@ static void blink(void)
 	for (size_t p = 0; p < 4; p++) {
 		int on = 0, n = 0;
 		for (double t = 0; t < 20 * periods[p] - 1e-9; t += periods[p] / 1000, n++)
-			on += ra_status_led_value(RA_LED_STATE_SOLVING, RA_LED_VERDICT_NONE, t, periods[p]);
+			on += ra_status_led_value(RA_STATE_SOLVING, RA_VERDICT_NONE, t, periods[p]);
 		CHECK(fabs((double)on / n - 0.5) < 0.002, "period %g: on %d of %d samples", periods[p], on, n);
 	}
 
-	CHECK_NEAR(next(RA_LED_STATE_COLLECTING, RA_LED_VERDICT_NONE, 0), 0.5, 1e-12, "from 0: off at 0.5");
-	CHECK_NEAR(next(RA_LED_STATE_COLLECTING, RA_LED_VERDICT_NONE, 0.5), 1.0, 1e-12, "from 0.5: on at 1");
-	CHECK_NEAR(next(RA_LED_STATE_COLLECTING, RA_LED_VERDICT_NONE, 0.7), 1.0, 1e-12, "from 0.7: on at 1");
-	CHECK_NEAR(next(RA_LED_STATE_COLLECTING, RA_LED_VERDICT_NONE, -0.2), 0.0, 1e-12, "from -0.2: on at 0");
+	CHECK_NEAR(next(RA_STATE_COLLECTING, RA_VERDICT_NONE, 0), 0.5, 1e-12, "from 0: off at 0.5");
+	CHECK_NEAR(next(RA_STATE_COLLECTING, RA_VERDICT_NONE, 0.5), 1.0, 1e-12, "from 0.5: on at 1");
+	CHECK_NEAR(next(RA_STATE_COLLECTING, RA_VERDICT_NONE, 0.7), 1.0, 1e-12, "from 0.7: on at 1");
+	CHECK_NEAR(next(RA_STATE_COLLECTING, RA_VERDICT_NONE, -0.2), 0.0, 1e-12, "from -0.2: on at 0");
 }
 
 /* A timer armed for each change in turn, far into the uptime where plain
@@ -77,18 +77,18 @@ static void timer_walk(void)
 	for (size_t s = 0; s < 4; s++)
 		for (size_t p = 0; p < 3; p++) {
 			double T = periods[p], t = starts[s];
-			int v = ra_status_led_value(RA_LED_STATE_DRIVING, RA_LED_VERDICT_NONE, t, T);
+			int v = ra_status_led_value(RA_STATE_DRIVING, RA_VERDICT_NONE, t, T);
 			int flips = 0, bad_step = 0, no_flip = 0, early = 0;
 			for (int i = 0; i < 10000; i++) {
-				double n = ra_status_led_next_change(RA_LED_STATE_DRIVING, RA_LED_VERDICT_NONE, t, T);
+				double n = ra_status_led_next_change(RA_STATE_DRIVING, RA_VERDICT_NONE, t, T);
 				if (!(n > t))
 					early++;
 				if (i > 0 && fabs((n - t) - T / 2) > 2e-6)
 					bad_step++;
 				/* just before the change it is still the old value */
-				if (ra_status_led_value(RA_LED_STATE_DRIVING, RA_LED_VERDICT_NONE, n - 2e-6, T) != v)
+				if (ra_status_led_value(RA_STATE_DRIVING, RA_VERDICT_NONE, n - 2e-6, T) != v)
 					early++;
-				int w = ra_status_led_value(RA_LED_STATE_DRIVING, RA_LED_VERDICT_NONE, n, T);
+				int w = ra_status_led_value(RA_STATE_DRIVING, RA_VERDICT_NONE, n, T);
 				if (w == v)
 					no_flip++;
 				else
@@ -104,20 +104,20 @@ static void timer_walk(void)
 
 static void invalid(void)
 {
-	CHECK(value(6, RA_LED_VERDICT_PASS, 0) == -EINVAL, "unknown state");
-	CHECK(value(-1, RA_LED_VERDICT_PASS, 0) == -EINVAL, "negative state");
-	CHECK(isinf(next(6, RA_LED_VERDICT_PASS, 0)), "unknown state: no timer");
+	CHECK(value(6, RA_VERDICT_PASS, 0) == -EINVAL, "unknown state");
+	CHECK(value(-1, RA_VERDICT_PASS, 0) == -EINVAL, "negative state");
+	CHECK(isinf(next(6, RA_VERDICT_PASS, 0)), "unknown state: no timer");
 	const double bad[] = {0, -1, NAN, INFINITY, 1e300};
 	for (int i = 0; i < 5; i++) {
-		CHECK(ra_status_led_value(RA_LED_STATE_SOLVING, RA_LED_VERDICT_NONE, 1, bad[i]) == -EINVAL,
+		CHECK(ra_status_led_value(RA_STATE_SOLVING, RA_VERDICT_NONE, 1, bad[i]) == -EINVAL,
 		      "blink period %g refused", bad[i]);
-		CHECK(isinf(ra_status_led_next_change(RA_LED_STATE_SOLVING, RA_LED_VERDICT_NONE, 1, bad[i])),
+		CHECK(isinf(ra_status_led_next_change(RA_STATE_SOLVING, RA_VERDICT_NONE, 1, bad[i])),
 		      "blink period %g: no timer", bad[i]);
 	}
-	CHECK(value(RA_LED_STATE_SOLVING, RA_LED_VERDICT_NONE, NAN) == -EINVAL, "NaN time");
-	CHECK(isinf(next(RA_LED_STATE_SOLVING, RA_LED_VERDICT_NONE, NAN)), "NaN time: no timer");
+	CHECK(value(RA_STATE_SOLVING, RA_VERDICT_NONE, NAN) == -EINVAL, "NaN time");
+	CHECK(isinf(next(RA_STATE_SOLVING, RA_VERDICT_NONE, NAN)), "NaN time: no timer");
 	/* a tiny period still blinks, at one microsecond per half */
-	CHECK(ra_status_led_value(RA_LED_STATE_SOLVING, RA_LED_VERDICT_NONE, 1e-6, 1e-9) == 0, "1 us halves");
+	CHECK(ra_status_led_value(RA_STATE_SOLVING, RA_VERDICT_NONE, 1e-6, 1e-9) == 0, "1 us halves");
 }
 
 static void null_driver(void)

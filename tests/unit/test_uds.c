@@ -8,6 +8,7 @@
 
 #include "diag/dtc.h"
 #include "radalign/isotp.h"
+#include "diag/daemon_state.h"
 #include "diag/uds.h"
 
 #include <errno.h>
@@ -291,7 +292,7 @@ static void test_routine(void)
 	st.progress_pct = 100;
 	st.detail = RA_DETAIL_NONE;
 	st.have_result = true;
-	st.verdict = RA_VERDICT_CODE_FAIL;
+	st.verdict = RA_VERDICT_FAIL;
 	st.pitch_deg = 4.87;
 	st.roll_deg = -0.84;
 	st.pitch_sigma_deg = 0.27;
@@ -315,7 +316,7 @@ static void test_fixed_point(void)
 	reset();
 	uint8_t rec[RA_UDS_ROUTINE_RECORD_LEN];
 	st.have_result = true;
-	st.verdict = RA_VERDICT_CODE_PASS;
+	st.verdict = RA_VERDICT_PASS;
 	/* rounding half away from zero, clamping, NaN and negative σ */
 	st.pitch_deg = 4.875;      /* 487.5 -> 488 = 0x01E8 */
 	st.roll_deg = -0.125;      /* -12.5 -> -13 = 0xFFF3 */
@@ -395,7 +396,7 @@ static void test_read_data(void)
 	st.n_ground = 120;
 	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 FF 7F FF 7F FF FF FF FF FF 00 22 00 78 00 00 00 00");
 	st.have_result = true;
-	st.verdict = RA_VERDICT_CODE_INCONCLUSIVE;
+	st.verdict = RA_VERDICT_INCONCLUSIVE;
 	st.pitch_deg = -1.23;      /* -123 = 0xFF85 */
 	st.roll_deg = 0.5;         /* 50 = 0x0032 */
 	st.pitch_sigma_deg = 0.6;  /* 60 = 0x003C */

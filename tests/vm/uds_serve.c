@@ -17,6 +17,7 @@
 #include "harness.h"
 
 #include "radalign/isotp.h"
+#include "diag/daemon_state.h"
 #include "diag/uds.h"
 
 #include <errno.h>
@@ -270,7 +271,7 @@ static void canned_result(struct ra_uds_status *st)
 	st->progress_pct = 100;
 	st->detail = RA_DETAIL_NONE;
 	st->have_result = true;
-	st->verdict = RA_VERDICT_CODE_FAIL;
+	st->verdict = RA_VERDICT_FAIL;
 	st->pitch_deg = 4.87;
 	st->roll_deg = -0.84;
 	st->pitch_sigma_deg = 0.27;
