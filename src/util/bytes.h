@@ -1,6 +1,6 @@
-/* Byte packing for the wire formats: UDS and the status frame are
- * big-endian (ISO 14229, the DBC's Motorola signals), pcap files and
- * Velodyne packets little-endian. */
+/* Byte packing for the wire formats: UDS is big-endian (ISO 14229); the
+ * status frame (its DBC's Intel signals, @1), pcap files and Velodyne
+ * packets are little-endian. */
 #ifndef RADALIGN_UTIL_BYTES_H
 #define RADALIGN_UTIL_BYTES_H
 
