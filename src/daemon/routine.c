@@ -9,7 +9,11 @@
 #include <string.h>
 #include <time.h>
 
-static const char *const state_names[RA_STATE_COUNT] = {"idle", "collecting target poses", "solving", "driving", "done", "fault"};
+static const char *const state_names[RA_STATE_COUNT] = {
+	[RA_STATE_IDLE] = "idle",       [RA_STATE_COLLECTING] = "collecting target poses",
+	[RA_STATE_SOLVING] = "solving", [RA_STATE_DRIVING] = "driving",
+	[RA_STATE_DONE] = "done",       [RA_STATE_FAULT] = "fault",
+};
 
 const char *ra_daemon_state_name(enum ra_daemon_state s)
 {

@@ -149,7 +149,8 @@ int main(void)
 	CHECK(!(r.dtc[RA_DTC_NOT_CALIBRATED] & 0x01), "not-calibrated DTC passed");
 	struct ra_uds_status st;
 	ra_routine_uds_status(&r, now, &st);
-	CHECK(st.have_result && st.verdict == RA_VERDICT_FAIL && st.progress_pct == 100 && st.routine_state == RA_ROUTINE_COMPLETED,
+	CHECK(st.have_result && st.verdict == RA_VERDICT_FAIL && st.progress_pct == 100 &&
+		      st.routine_state == RA_ROUTINE_COMPLETED,
 	      "UDS status");
 	struct ra_stored_result back;
 	CHECK(ra_store_read_result(state, &back, err, sizeof err) == 0 && !memcmp(&back, &r.result, sizeof back),
