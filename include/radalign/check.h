@@ -46,6 +46,7 @@ struct ra_check_result {
 	struct ra_bootstrap_result boot_all; /* every converged run, outliers included */
 	double *samples;           /* boot.runs × RA_BOOT_SAMPLE_LEN, or NULL */
 	unsigned char *boot_rejected; /* boot.runs flags: an outlier left out, or NULL */
+	uint32_t *scratch;         /* n entries: the bootstrap's multiplicities, the MAN selection */
 	double calib[RA_NCALIB], cov6[36];
 	struct ra_ground_result ground;
 	int ground_rc;

@@ -5,6 +5,7 @@
 #include "cli/cli.h"
 #include "radalign/corr_csv.h"
 #include "radalign/fim.h"
+#include "radalign/two_step.h"
 #include "radalign/version.h"
 
 #include <cjson/cJSON.h>
@@ -25,14 +26,14 @@ static const char solve_help[] =
 	"  --range-offset       also estimate the radar range offset (7th parameter)\n"
 	"  --weighted           weight residuals by the radar's range/azimuth (and RCS) variance\n"
 	"  --range-sigma M      range noise for items without range_var_m2\n"
-	"  --azimuth-sigma RA_DEG  azimuth noise for items without azimuth_var_deg2\n"
+	"  --azimuth-sigma DEG  azimuth noise for items without azimuth_var_deg2\n"
 	"  --rcs-sigma DB       RCS noise for items without rcs_var_dbsm2\n"
 	"  --bootstrap N        bootstrap runs (default 0: none)\n"
 	"  --seed S             bootstrap seed (default 1)\n"
 	"  --reflector-edge M   corner reflector hypotenuse for the RCS start (default 0.32)\n"
 	"  --frequency GHZ      radar frequency for the RCS start (default 24)\n"
 	"  --target-rcs DBSM    RCS start c0 directly (overrides the two above)\n"
-	"  --vfov RA_DEG           radar vertical field of view for the c2 start (default 12)\n"
+	"  --vfov DEG           radar vertical field of view for the c2 start (default 12)\n"
 	"  --man-threshold DBSM RCS threshold of the MAN baseline (default 16)\n"
 	"  --sensor lidar|camera  use that sensor's rows only (needed when the file holds both)\n"
 	"  --json               one JSON object on stdout\n";
@@ -149,6 +150,9 @@ static int parse_args(int argc, char **argv, struct solve_args *a)
 		return ra_cli_usage_error(CMD, "--in FILE.csv is required");
 	return 0;
 }
+
+/* The quantities of step 2, in the order of ra_bootstrap_result.step2. */
+static const unsigned s2q[RA_NSTEP2] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
 
 /* Unit of a quantity and its value as reported (degrees for angles). */
 static const char *unit_of(unsigned q)
@@ -275,7 +279,6 @@ static cJSON *baseline_json(int rc, const struct ra_step_result *r, const unsign
 
 static cJSON *boot_json(const struct ra_bootstrap_result *b, unsigned long long seed, bool range_offset)
 {
-	static const unsigned s2q[RA_NSTEP2] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
 	cJSON *o = cJSON_CreateObject(), *s1 = cJSON_CreateObject(), *s2 = cJSON_CreateObject();
 	cJSON_AddNumberToObject(o, "runs", b->runs);
 	cJSON_AddNumberToObject(o, "used", b->used);
@@ -298,222 +301,248 @@ static cJSON *boot_json(const struct ra_bootstrap_result *b, unsigned long long 
 	return o;
 }
 
-int ra_cli_solve(int argc, char **argv)
-{
-	struct solve_args a;
-	struct ra_corr_set set;
-	char err[512], msg1[512], msg2[512];
-	int rc = parse_args(argc, argv, &a);
-	if (rc)
-		return rc < 0 ? RA_EXIT_OK : rc;
+/* Everything the solve computed, for the printers. */
+struct solve_run {
+	struct ra_two_step_opts opts;
+	struct ra_two_step_result ts;
+	struct ra_step_result b2d, bman;
+	int rc2d, rcman, rcboot; /* 0: that part ran */
+	struct ra_bootstrap_result boot;
+	char man_why[128];
+};
 
-	if (ra_corr_read_file(a.in, &set, err, sizeof err)) {
+static const unsigned idx2d[] = {RA_PX, RA_PY, RA_TZ};
+static const unsigned idx6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX};
+
+/* --weighted needs a range and an azimuth variance for every item: from its
+ * columns, or the sigma options for an item whose column is zero. */
+static int check_weights(const struct solve_args *a, const struct ra_corr_set *set)
+{
+	if (!((set->has_range_var || a->range_sigma > 0) && (set->has_azimuth_var || a->azimuth_sigma_deg > 0))) {
+		fprintf(stderr, "radalign solve: %s: --weighted needs the radar's variances: add columns "
+				"range_var_m2 and azimuth_var_deg2 or give --range-sigma and --azimuth-sigma\n",
+			a->in);
+		return RA_EXIT_USAGE;
+	}
+	for (size_t i = 0; i < set->n; i++) {
+		const struct ra_corr *c = &set->items[i];
+		if ((c->range_var == 0 && !(a->range_sigma > 0)) || (c->azimuth_var == 0 && !(a->azimuth_sigma_deg > 0))) {
+			fprintf(stderr, "radalign solve: %s: correspondence %zu has a zero range or azimuth variance "
+					"and no --range-sigma/--azimuth-sigma to fall back on\n", a->in, i + 1);
+			return RA_EXIT_USAGE;
+		}
+	}
+	return 0;
+}
+
+/* The CSV, one sensor's rows, enough of them for step 1, and the variances
+ * --weighted needs. 0, or an exit code with set freed. */
+static int read_input(const struct solve_args *a, struct ra_corr_set *set)
+{
+	char err[512];
+	if (ra_corr_read_file(a->in, set, err, sizeof err)) {
 		fprintf(stderr, "radalign solve: %s\n", err);
 		return RA_EXIT_USAGE;
 	}
 	/* one 3D sensor per calibration: a LiDAR and a camera row describe
 	 * different frames */
 	size_t per[2] = {0, 0};
-	for (size_t i = 0; i < set.n; i++)
-		per[set.items[i].sensor == RA_SENSOR_CAMERA]++;
-	if (a.sensor < 0 && per[0] && per[1]) {
+	for (size_t i = 0; i < set->n; i++)
+		per[set->items[i].sensor == RA_SENSOR_CAMERA]++;
+	int rc = 0;
+	if (a->sensor < 0 && per[0] && per[1]) {
 		fprintf(stderr, "radalign solve: %s: %zu LiDAR and %zu camera rows: choose one with --sensor lidar or "
-				"--sensor camera\n", a.in, per[0], per[1]);
-		ra_corr_set_free(&set);
-		return RA_EXIT_USAGE;
+				"--sensor camera\n", a->in, per[0], per[1]);
+		rc = RA_EXIT_USAGE;
 	}
-	if (a.sensor >= 0) {
+	if (!rc && a->sensor >= 0) {
 		size_t keep = 0;
-		for (size_t i = 0; i < set.n; i++)
-			if ((int)set.items[i].sensor == a.sensor)
-				set.items[keep++] = set.items[i];
-		set.n = keep;
+		for (size_t i = 0; i < set->n; i++)
+			if ((int)set->items[i].sensor == a->sensor)
+				set->items[keep++] = set->items[i];
+		set->n = keep;
 	}
-	unsigned np1 = a.range_offset ? 7 : 6;
-	if (set.n < np1) {
+	unsigned np1 = a->range_offset ? 7 : 6;
+	if (!rc && set->n < np1) {
 		fprintf(stderr, "radalign solve: %s: %zu correspondences, fewer than the %u parameters of step 1%s\n",
-			a.in, set.n, np1, a.range_offset ? " with the range offset" : "");
-		ra_corr_set_free(&set);
-		return RA_EXIT_USAGE;
+			a->in, set->n, np1, a->range_offset ? " with the range offset" : "");
+		rc = RA_EXIT_USAGE;
 	}
+	if (!rc && a->weighted)
+		rc = check_weights(a, set);
+	if (rc)
+		ra_corr_set_free(set);
+	return rc;
+}
 
-	struct ra_calib_options o;
-	ra_calib_options_default(&o);
-	o.range_offset = a.range_offset;
-	o.weighted = a.weighted;
-	o.noise.range_sigma = a.range_sigma;
-	o.noise.azimuth_sigma = a.azimuth_sigma_deg * RA_DEG;
-	o.noise.rcs_sigma = a.rcs_sigma;
-	o.c0_init = a.have_target_rcs ? a.target_rcs : ra_reflector_rcs_dbsm(a.edge, a.freq_ghz * 1e9);
-	o.c2_init = ra_curve_c2_init(a.vfov);
-	bool w2 = a.weighted && (set.has_rcs_var || a.rcs_sigma > 0);
-	if (a.weighted && !((set.has_range_var || a.range_sigma > 0) &&
-			    (set.has_azimuth_var || a.azimuth_sigma_deg > 0))) {
-		fprintf(stderr, "radalign solve: %s: --weighted needs the radar's variances: add columns "
-				"range_var_m2 and azimuth_var_deg2 or give --range-sigma and --azimuth-sigma\n",
-			a.in);
-		ra_corr_set_free(&set);
-		return RA_EXIT_USAGE;
-	}
-	/* an item with a zero variance column falls back to the sigma options */
-	for (size_t i = 0; a.weighted && i < set.n; i++) {
-		const struct ra_corr *c = &set.items[i];
-		if ((c->range_var == 0 && !(a.range_sigma > 0)) || (c->azimuth_var == 0 && !(a.azimuth_sigma_deg > 0))) {
-			fprintf(stderr, "radalign solve: %s: correspondence %zu has a zero range or azimuth variance "
-					"and no --range-sigma/--azimuth-sigma to fall back on\n", a.in, i + 1);
-			ra_corr_set_free(&set);
-			return RA_EXIT_USAGE;
-		}
-	}
+/* solve's policy in ra_two_step's options: the command line's weighting,
+ * noise, range offset and start; c0 from the reflector (or --target-rcs),
+ * c2 from the vertical FoV; step 2 weighted only with an RCS variance. */
+static void two_step_policy(const struct solve_args *a, const struct ra_corr_set *set, struct ra_two_step_opts *o)
+{
+	ra_two_step_opts_default(o);
+	o->calib.range_offset = a->range_offset;
+	o->calib.weighted = a->weighted;
+	o->calib.noise.range_sigma = a->range_sigma;
+	o->calib.noise.azimuth_sigma = a->azimuth_sigma_deg * RA_DEG;
+	o->calib.noise.rcs_sigma = a->rcs_sigma;
+	o->calib.c0_init = a->have_target_rcs ? a->target_rcs : ra_reflector_rcs_dbsm(a->edge, a->freq_ghz * 1e9);
+	o->calib.c2_init = ra_curve_c2_init(a->vfov);
+	memcpy(o->init, a->init, sizeof o->init);
+	o->step2_unweighted = a->weighted && !(set->has_rcs_var || a->rcs_sigma > 0);
+}
 
-	struct ra_step_result s1, s2, b2d, bman;
-	struct ra_fim f1, f2;
-	struct ra_fim_options fo;
-	double full[RA_NFULL];
-	int exit_code = RA_EXIT_OK;
-
-	rc = ra_step1_solve(set.items, set.n, NULL, &o, a.init, &s1);
-	if (rc) {
-		fprintf(stderr, "radalign solve: %s: step 1 could not run (%s)\n", a.in, strerror(-rc));
-		ra_corr_set_free(&set);
+/* Both steps (ra_two_step); a step or a FIM that could not run is an error,
+ * said in the order they depend on each other. */
+static int solve_steps(const struct solve_args *a, const struct ra_corr_set *set, struct solve_run *s)
+{
+	two_step_policy(a, set, &s->opts);
+	ra_two_step(set->items, set->n, &s->opts, &s->ts);
+	const struct ra_two_step_result *t = &s->ts;
+	if (t->step_rc[0]) {
+		fprintf(stderr, "radalign solve: %s: step 1 could not run (%s)\n", a->in, strerror(-t->step_rc[0]));
 		return RA_EXIT_FAIL;
 	}
-	ra_fim_options_default(&fo);
-	fo.range_offset = a.range_offset;
-	fo.weighted = a.weighted;
-	fo.noise = o.noise;
-	double sig1 = NAN, sig2 = NAN;
-	if (!a.weighted) {
-		double dof = 2.0 * (double)set.n - np1;
-		sig1 = dof > 0 ? sqrt(2.0 * s1.cost / dof) : NAN;
-		fo.sigma = sig1 > 0 ? sig1 : 1e-12; /* a perfect fit: information is unbounded */
-	}
-	memcpy(full, s1.calib, sizeof(double) * RA_NCALIB);
-	full[RA_FULL_C0] = o.c0_init;
-	full[RA_FULL_C2] = o.c2_init;
-	if (ra_fim_compute(set.items, set.n, NULL, full, &fo, &f1)) {
-		fprintf(stderr, "radalign solve: %s: the step-1 FIM could not be computed\n", a.in);
-		ra_corr_set_free(&set);
+	if (t->fim_rc[0]) {
+		fprintf(stderr, "radalign solve: %s: the step-1 FIM could not be computed\n", a->in);
 		return RA_EXIT_FAIL;
 	}
-	enum ra_ident id1 = ra_ident_verdict(&f1, set.items, set.n, full, NULL, msg1, sizeof msg1);
-
-	o.weighted = w2;
-	rc = ra_step2_solve(set.items, set.n, NULL, &o, &s1, &s2);
-	if (rc) {
-		fprintf(stderr, "radalign solve: %s: step 2 could not run (%s)\n", a.in, strerror(-rc));
-		ra_corr_set_free(&set);
+	if (t->step_rc[1]) {
+		fprintf(stderr, "radalign solve: %s: step 2 could not run (%s)\n", a->in, strerror(-t->step_rc[1]));
 		return RA_EXIT_FAIL;
 	}
-	fo.step = 2;
-	fo.weighted = w2;
-	if (!w2) {
-		double dof = (double)set.n - RA_NSTEP2;
-		sig2 = dof > 0 ? sqrt(2.0 * s2.cost / dof) : NAN;
-		fo.sigma = sig2 > 0 ? sig2 : 1e-12;
-	}
-	memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
-	full[RA_FULL_C0] = s2.curve[0];
-	full[RA_FULL_C2] = s2.curve[1];
-	if (ra_fim_compute(set.items, set.n, NULL, full, &fo, &f2)) {
-		fprintf(stderr, "radalign solve: %s: the step-2 FIM could not be computed\n", a.in);
-		ra_corr_set_free(&set);
+	if (t->fim_rc[1]) {
+		fprintf(stderr, "radalign solve: %s: the step-2 FIM could not be computed\n", a->in);
 		return RA_EXIT_FAIL;
 	}
-	enum ra_ident id2 = ra_ident_verdict(&f2, set.items, set.n, full, NULL, msg2, sizeof msg2);
-	o.weighted = a.weighted;
+	return 0;
+}
 
-	/* baselines */
-	static const unsigned idx2d[] = {RA_PX, RA_PY, RA_TZ};
-	static const unsigned idx6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX};
-	int rc2d = ra_baseline_2d(set.items, set.n, &o, a.init, &b2d);
-	uint32_t *scratch = calloc(set.n, sizeof *scratch);
-	int rcman = scratch ? ra_baseline_man(set.items, set.n, a.man_threshold, &o, a.init, scratch, &bman)
-			    : -1;
-
-	struct ra_bootstrap_result boot;
-	int rcboot = -1;
-	if (a.boot && scratch) {
-		struct ra_calib_options ob = o;
-		rcboot = ra_bootstrap(set.items, set.n, &ob, &s1, &s2, (unsigned)a.boot, a.seed, scratch, NULL, &boot);
-	}
+/* The paper's 2D and MAN baselines, and the bootstrap, with step 1's options. */
+static void solve_extras(const struct solve_args *a, const struct ra_corr_set *set, struct solve_run *s)
+{
+	const struct ra_calib_options *o = &s->opts.calib;
+	s->rc2d = ra_baseline_2d(set->items, set->n, o, a->init, &s->b2d);
+	uint32_t *scratch = calloc(set->n, sizeof *scratch);
+	s->rcman = scratch ? ra_baseline_man(set->items, set->n, a->man_threshold, o, a->init, scratch, &s->bman) : -1;
+	s->rcboot = -1;
+	if (a->boot && scratch)
+		s->rcboot = ra_bootstrap(set->items, set->n, o, &s->ts.s1, &s->ts.s2, (unsigned)a->boot, a->seed, scratch,
+					 NULL, &s->boot);
 	free(scratch);
+	snprintf(s->man_why, sizeof s->man_why, "fewer than 3 correspondences with RCS >= %g dBsm", a->man_threshold);
+}
 
-	double calib[RA_NCALIB];
-	ra_final_calibration(&s1, &s2, calib);
-	if (s1.status != RA_LM_CONVERGED || s2.status != RA_LM_CONVERGED || id1 == RA_IDENT_NONE)
-		exit_code = RA_EXIT_FAIL;
-
-	struct step_report r1 = {"step 1 (point-circle reprojection)", &s1, &f1, id1, msg1, a.weighted, sig1};
-	struct step_report r2 = {"step 2 (RCS)", &s2, &f2, id2, msg2, w2, sig2};
-	char man_why[128];
-	snprintf(man_why, sizeof man_why, "fewer than 3 correspondences with RCS >= %g dBsm", a.man_threshold);
-
-	if (a.json) {
-		cJSON *root = cJSON_CreateObject();
-		cJSON_AddStringToObject(root, "program", "radalign solve");
-		cJSON_AddStringToObject(root, "version", RA_VERSION);
-		cJSON *in = cJSON_CreateObject();
-		cJSON_AddStringToObject(in, "file", a.in);
-		cJSON_AddNumberToObject(in, "correspondences", (double)set.n);
-		cJSON_AddItemToObject(root, "input", in);
-		cJSON *op = cJSON_CreateObject();
-		cJSON_AddBoolToObject(op, "range_offset", a.range_offset);
-		cJSON_AddBoolToObject(op, "weighted", a.weighted);
-		cJSON_AddItemToObject(op, "c0_init_dbsm", num(o.c0_init));
-		cJSON_AddItemToObject(op, "c2_init_dbsm_per_deg2", num(o.c2_init));
-		cJSON_AddItemToObject(op, "init", calib_json(a.init, false));
-		cJSON_AddItemToObject(root, "options", op);
-		cJSON_AddItemToObject(root, "step1", step_json(&r1));
-		cJSON_AddItemToObject(root, "step2", step_json(&r2));
-		cJSON_AddItemToObject(root, "calibration", calib_json(calib, a.range_offset));
-		if (rcboot == 0)
-			cJSON_AddItemToObject(root, "bootstrap", boot_json(&boot, a.seed, a.range_offset));
-		cJSON *bl = cJSON_CreateObject();
-		cJSON_AddItemToObject(bl, "2d", baseline_json(rc2d, &b2d, idx2d, 3, "fewer than 2 correspondences"));
-		cJSON *man = baseline_json(rcman, &bman, idx6, 6, man_why);
-		cJSON_AddItemToObject(man, "rcs_threshold_dbsm", num(a.man_threshold));
-		cJSON_AddItemToObject(bl, "man", man);
-		cJSON_AddItemToObject(root, "baselines", bl);
-		char *text = cJSON_Print(root);
-		if (text) {
-			fputs(text, stdout);
-			fputc('\n', stdout);
-		}
-		free(text);
-		cJSON_Delete(root);
-	} else {
-		printf("radalign solve: %zu correspondences from %s (%s%s)\n", set.n, a.in,
-		       a.weighted ? "weighted" : "unweighted", a.range_offset ? ", range offset" : "");
-		step_text(stdout, &r1);
-		step_text(stdout, &r2);
-		printf("calibration (3D sensor in the radar frame): p = [%.4f, %.4f, %.4f] m, "
-		       "theta_z,y,x = [%.3f, %.3f, %.3f] deg",
-		       calib[0], calib[1], calib[2], calib[3] / RA_DEG, calib[4] / RA_DEG, calib[5] / RA_DEG);
-		if (a.range_offset)
-			printf(", range offset %.4f m", calib[RA_DR]);
-		printf("\n");
-		if (rcboot == 0) {
-			printf("bootstrap: %u runs (seed %llu), %u failed\n", boot.runs, a.seed, boot.failed);
-			for (unsigned k = 0; k < np1; k++)
-				printf("  step 1 %-13s mean %12.6f variance %.3g (%s)^2\n", ra_calib_name(k),
-				       shown(k, boot.step1[k].mean), shown_var(k, boot.step1[k].var), unit_of(k));
-			static const unsigned s2q[RA_NSTEP2] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
-			for (unsigned k = 0; k < RA_NSTEP2; k++)
-				printf("  step 2 %-13s mean %12.6f variance %.3g (%s)^2\n", ra_step2_name(k),
-				       shown(s2q[k], boot.step2[k].mean), shown_var(s2q[k], boot.step2[k].var), unit_of(s2q[k]));
-		}
-		if (rc2d == 0)
-			printf("baseline 2D (p_x, p_y, theta_z only): p_x %.4f m, p_y %.4f m, theta_z %.3f deg, RMS %.4g m\n",
-			       b2d.calib[RA_PX], b2d.calib[RA_PY], b2d.calib[RA_TZ] / RA_DEG, b2d.rms);
-		if (rcman == 0)
-			printf("baseline MAN (%zu correspondences with RCS >= %g dBsm at zero elevation): "
-			       "p = [%.4f, %.4f, %.4f] m, theta_z,y,x = [%.3f, %.3f, %.3f] deg\n",
-			       bman.n_used, a.man_threshold, bman.calib[0], bman.calib[1], bman.calib[2],
-			       bman.calib[3] / RA_DEG, bman.calib[4] / RA_DEG, bman.calib[5] / RA_DEG);
-		else
-			printf("baseline MAN: not run (%s)\n", man_why);
+static void print_json(const struct solve_args *a, const struct ra_corr_set *set, const struct solve_run *s)
+{
+	const struct ra_two_step_result *t = &s->ts;
+	struct step_report r1 = {"", &t->s1, &t->f1, t->id1, t->msg1, a->weighted, t->sigma1};
+	struct step_report r2 = {"", &t->s2, &t->f2, t->id2, t->msg2, t->step2_weighted, t->sigma2};
+	cJSON *root = cJSON_CreateObject();
+	cJSON_AddStringToObject(root, "program", "radalign solve");
+	cJSON_AddStringToObject(root, "version", RA_VERSION);
+	cJSON *in = cJSON_CreateObject();
+	cJSON_AddStringToObject(in, "file", a->in);
+	cJSON_AddNumberToObject(in, "correspondences", (double)set->n);
+	cJSON_AddItemToObject(root, "input", in);
+	cJSON *op = cJSON_CreateObject();
+	cJSON_AddBoolToObject(op, "range_offset", a->range_offset);
+	cJSON_AddBoolToObject(op, "weighted", a->weighted);
+	cJSON_AddItemToObject(op, "c0_init_dbsm", num(s->opts.calib.c0_init));
+	cJSON_AddItemToObject(op, "c2_init_dbsm_per_deg2", num(s->opts.calib.c2_init));
+	cJSON_AddItemToObject(op, "init", calib_json(a->init, false));
+	cJSON_AddItemToObject(root, "options", op);
+	cJSON_AddItemToObject(root, "step1", step_json(&r1));
+	cJSON_AddItemToObject(root, "step2", step_json(&r2));
+	cJSON_AddItemToObject(root, "calibration", calib_json(t->calib, a->range_offset));
+	if (s->rcboot == 0)
+		cJSON_AddItemToObject(root, "bootstrap", boot_json(&s->boot, a->seed, a->range_offset));
+	cJSON *bl = cJSON_CreateObject();
+	cJSON_AddItemToObject(bl, "2d", baseline_json(s->rc2d, &s->b2d, idx2d, 3, "fewer than 2 correspondences"));
+	cJSON *man = baseline_json(s->rcman, &s->bman, idx6, 6, s->man_why);
+	cJSON_AddItemToObject(man, "rcs_threshold_dbsm", num(a->man_threshold));
+	cJSON_AddItemToObject(bl, "man", man);
+	cJSON_AddItemToObject(root, "baselines", bl);
+	char *text = cJSON_Print(root);
+	if (text) {
+		fputs(text, stdout);
+		fputc('\n', stdout);
 	}
+	free(text);
+	cJSON_Delete(root);
+}
+
+static void print_boot_text(const struct solve_args *a, const struct ra_bootstrap_result *b)
+{
+	printf("bootstrap: %u runs (seed %llu), %u failed\n", b->runs, a->seed, b->failed);
+	for (unsigned k = 0; k < (a->range_offset ? 7u : 6u); k++)
+		printf("  step 1 %-13s mean %12.6f variance %.3g (%s)^2\n", ra_calib_name(k), shown(k, b->step1[k].mean),
+		       shown_var(k, b->step1[k].var), unit_of(k));
+	for (unsigned k = 0; k < RA_NSTEP2; k++)
+		printf("  step 2 %-13s mean %12.6f variance %.3g (%s)^2\n", ra_step2_name(k),
+		       shown(s2q[k], b->step2[k].mean), shown_var(s2q[k], b->step2[k].var), unit_of(s2q[k]));
+}
+
+static void print_text(const struct solve_args *a, const struct ra_corr_set *set, const struct solve_run *s)
+{
+	const struct ra_two_step_result *t = &s->ts;
+	const double *calib = t->calib;
+	struct step_report r1 = {"step 1 (point-circle reprojection)", &t->s1, &t->f1, t->id1, t->msg1, a->weighted,
+				 t->sigma1};
+	struct step_report r2 = {"step 2 (RCS)", &t->s2, &t->f2, t->id2, t->msg2, t->step2_weighted, t->sigma2};
+	printf("radalign solve: %zu correspondences from %s (%s%s)\n", set->n, a->in,
+	       a->weighted ? "weighted" : "unweighted", a->range_offset ? ", range offset" : "");
+	step_text(stdout, &r1);
+	step_text(stdout, &r2);
+	printf("calibration (3D sensor in the radar frame): p = [%.4f, %.4f, %.4f] m, "
+	       "theta_z,y,x = [%.3f, %.3f, %.3f] deg",
+	       calib[0], calib[1], calib[2], calib[3] / RA_DEG, calib[4] / RA_DEG, calib[5] / RA_DEG);
+	if (a->range_offset)
+		printf(", range offset %.4f m", calib[RA_DR]);
+	printf("\n");
+	if (s->rcboot == 0)
+		print_boot_text(a, &s->boot);
+	const struct ra_step_result *b2d = &s->b2d, *bman = &s->bman;
+	if (s->rc2d == 0)
+		printf("baseline 2D (p_x, p_y, theta_z only): p_x %.4f m, p_y %.4f m, theta_z %.3f deg, RMS %.4g m\n",
+		       b2d->calib[RA_PX], b2d->calib[RA_PY], b2d->calib[RA_TZ] / RA_DEG, b2d->rms);
+	if (s->rcman == 0)
+		printf("baseline MAN (%zu correspondences with RCS >= %g dBsm at zero elevation): "
+		       "p = [%.4f, %.4f, %.4f] m, theta_z,y,x = [%.3f, %.3f, %.3f] deg\n",
+		       bman->n_used, a->man_threshold, bman->calib[0], bman->calib[1], bman->calib[2],
+		       bman->calib[3] / RA_DEG, bman->calib[4] / RA_DEG, bman->calib[5] / RA_DEG);
+	else
+		printf("baseline MAN: not run (%s)\n", s->man_why);
+}
+
+int ra_cli_solve(int argc, char **argv)
+{
+	struct solve_args a;
+	struct ra_corr_set set;
+	int rc = parse_args(argc, argv, &a);
+	if (rc)
+		return rc < 0 ? RA_EXIT_OK : rc;
+	if ((rc = read_input(&a, &set)))
+		return rc;
+	/* the run is a few kilobytes of FIMs and messages: off the stack */
+	struct solve_run *s = calloc(1, sizeof *s);
+	if (!s) {
+		fprintf(stderr, "radalign solve: out of memory\n");
+		ra_corr_set_free(&set);
+		return RA_EXIT_FAIL;
+	}
+	rc = solve_steps(&a, &set, s);
+	if (!rc) {
+		solve_extras(&a, &set, s);
+		const struct ra_two_step_result *t = &s->ts;
+		if (t->s1.status != RA_LM_CONVERGED || t->s2.status != RA_LM_CONVERGED || t->id1 == RA_IDENT_NONE)
+			rc = RA_EXIT_FAIL;
+		if (a.json)
+			print_json(&a, &set, s);
+		else
+			print_text(&a, &set, s);
+	}
+	free(s);
 	ra_corr_set_free(&set);
-	return exit_code;
+	return rc;
 }

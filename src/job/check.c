@@ -1,6 +1,7 @@
 /* The main job's estimation half: see check.h. */
 #include "radalign/check.h"
 #include "radalign/bootstrap.h"
+#include "radalign/two_step.h"
 
 #include <errno.h>
 #include <math.h>
@@ -25,34 +26,34 @@ static int fail(enum ra_check_fail *why, enum ra_check_fail w, int rc)
 	return rc;
 }
 
-/* Both steps weighted by the groups' variances, the final calibration, the
- * FIM of each step and the identifiability verdict; o is left as the
- * bootstrap needs it. 0, or -EDOM when a step did not converge. */
+/* The job's policy for the two steps (ra_two_step): weighted by the groups'
+ * variances, c0 from the configured reflector at 24 GHz, and a step that did
+ * not converge stops the job. The steps' results go to s1, s2 always (the
+ * error message names their status); the calibration, the FIMs and the
+ * step-1 verdict only on success. o is left as the bootstrap and the
+ * baselines need it (o->calib). 0, or -EDOM when a step failed. */
 static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_config *cfg, const double *init,
-		      struct ra_calib_options *o, struct ra_step_result *s1, struct ra_step_result *s2, double *calib,
+		      struct ra_two_step_opts *o, struct ra_step_result *s1, struct ra_step_result *s2, double *calib,
 		      struct ra_fim *f1, struct ra_fim *f2, enum ra_ident *id1, char *msg, size_t msglen)
 {
-	ra_calib_options_default(o);
-	o->weighted = true;
-	o->c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
-	int rc = ra_step1_solve(corr, n, NULL, o, init, s1);
-	if (!rc)
-		rc = ra_step2_solve(corr, n, NULL, o, s1, s2);
-	if (rc || s1->status != RA_LM_CONVERGED || s2->status != RA_LM_CONVERGED)
+	struct ra_two_step_result t;
+	ra_two_step_opts_default(o);
+	o->calib.weighted = true;
+	o->calib.c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
+	memcpy(o->init, init, sizeof o->init);
+	o->require_convergence = true;
+	int rc = ra_two_step(corr, n, o, &t);
+	*s1 = t.s1;
+	*s2 = t.s2;
+	if (rc == -EDOM || t.step_rc[0] || t.step_rc[1])
 		return -EDOM;
-	ra_final_calibration(s1, s2, calib);
-	struct ra_fim_options fo;
-	double full[RA_NFULL];
-	ra_fim_options_default(&fo);
-	fo.weighted = true;
-	memcpy(full, s1->calib, sizeof(double) * RA_NCALIB);
-	full[RA_FULL_C0] = s2->curve[0];
-	full[RA_FULL_C2] = s2->curve[1];
-	ra_fim_compute(corr, n, NULL, full, &fo, f1);
-	*id1 = ra_ident_verdict(f1, corr, n, full, NULL, msg, msglen);
-	memcpy(full, s2->calib, sizeof(double) * RA_NCALIB);
-	fo.step = 2;
-	ra_fim_compute(corr, n, NULL, full, &fo, f2);
+	/* a FIM that could not be computed leaves what it did and its verdict,
+	 * as the job always had it */
+	memcpy(calib, t.calib, sizeof t.calib);
+	*f1 = t.f1;
+	*f2 = t.f2;
+	*id1 = t.id1;
+	snprintf(msg, msglen, "%s", t.msg1);
 	return 0;
 }
 
@@ -70,7 +71,7 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		return fail(why, RA_CHECK_TOO_FEW_POSES, -ENODATA);
 	}
 
-	struct ra_calib_options o;
+	struct ra_two_step_opts o;
 	if (both_steps(r->corr, r->n, cfg, cfg->reg.init, &o, &r->s1, &r->s2, r->calib, &r->f1, &r->f2, &r->id1,
 		       r->ident_msg, sizeof r->ident_msg)) {
 		snprintf(err, errlen, "the calibration did not converge (step 1 %s, step 2 %s)",
@@ -78,15 +79,22 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		return fail(why, RA_CHECK_NOT_CONVERGED, -EDOM);
 	}
 
+	/* the bootstrap's multiplicities, then the MAN baseline's selection: the
+	 * result's own, so two checks can run at once */
+	r->scratch = calloc(r->n ? r->n : 1, sizeof *r->scratch);
+	if (!r->scratch) {
+		snprintf(err, errlen, "no memory for the scratch of %zu target poses", r->n);
+		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+	}
 	/* the calibration's covariance: bootstrap, or the CRLB of each step */
 	if (opt->bootstrap) {
-		static uint32_t mult[RA_CORE_MAX_CORR];
 		r->samples = calloc((size_t)opt->bootstrap * RA_BOOT_SAMPLE_LEN, sizeof(double));
 		if (!r->samples) {
 			snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
 			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 		}
-		ra_bootstrap(r->corr, r->n, &o, &r->s1, &r->s2, opt->bootstrap, opt->seed, mult, r->samples, &r->boot);
+		ra_bootstrap(r->corr, r->n, &o.calib, &r->s1, &r->s2, opt->bootstrap, opt->seed, r->scratch, r->samples,
+			     &r->boot);
 		r->boot_all = r->boot;
 		/* runs degrees away from the rest (resamples that lost the poses pinning an
 		 * angle) would set the σ of the verdict: left out by a stated rule, counted */
@@ -111,9 +119,9 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 			}
 	}
 	/* the baselines */
-	ra_baseline_2d(r->corr, r->n, &o, cfg->reg.init, &r->b2d);
-	static uint32_t sel[RA_CORE_MAX_CORR];
-	r->man_rc = ra_baseline_man(r->corr, r->n, o.c0_init - 2.5, &o, cfg->reg.init, sel, &r->man);
+	ra_baseline_2d(r->corr, r->n, &o.calib, cfg->reg.init, &r->b2d);
+	r->man_rc = ra_baseline_man(r->corr, r->n, o.calib.c0_init - 2.5, &o.calib, cfg->reg.init, r->scratch,
+				    &r->man);
 	return fail(why, RA_CHECK_OK, 0);
 }
 
@@ -165,7 +173,7 @@ int ra_check_camera(const struct ra_core *core, const struct ra_config *cfg, con
 		c->rc = -ENODATA;
 		goto out;
 	}
-	struct ra_calib_options o;
+	struct ra_two_step_opts o;
 	if (both_steps(c->corr, c->n, cfg, cfg->camera.initial, &o, &c->s1, &c->s2, c->calib, &c->f1, &c->f2, &c->id1,
 		       c->ident_msg, sizeof c->ident_msg)) {
 		snprintf(c->message, sizeof c->message, "the camera calibration did not converge (step 1 %s, step 2 %s)",
@@ -189,4 +197,6 @@ void ra_check_result_free(struct ra_check_result *r)
 	r->samples = NULL;
 	free(r->boot_rejected);
 	r->boot_rejected = NULL;
+	free(r->scratch);
+	r->scratch = NULL;
 }

@@ -1,0 +1,81 @@
+/* The two-step calibration as one call (paper section 3): step 1 (point–
+ * circle over p, θ and optionally Δr), step 2 (RCS over p_z, θy, θx, c0,
+ * c2 with the rest fixed), the final calibration, the Fisher information of
+ * each step and the identifiability verdict. Every policy the callers
+ * differ in (radalign solve, radalign check for the LiDAR and the camera,
+ * the daemon's routine) is a field of ra_two_step_opts; the baselines and
+ * the bootstrap stay with the caller and take opts.calib.
+ * Pure math: no I/O, no allocation, no clock; everything lives in the
+ * result the caller passes. */
+#ifndef RADALIGN_TWO_STEP_H
+#define RADALIGN_TWO_STEP_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "radalign/calib.h"
+#include "radalign/corr.h"
+#include "radalign/fim.h"
+
+/* Length of each identifiability message in the result (with its NUL). */
+#define RA_TWO_STEP_MSG_LEN 512
+
+struct ra_two_step_opts {
+	/* Step 1's options, also what the bootstrap and the baselines take:
+	 * weighting, range offset, noise for items without variances, the c0/c2
+	 * start of step 2, the LM's limits. Default: ra_calib_options_default
+	 * (unweighted, no range offset, zero noise, c0 18.47 dBm² for l = 0.32 m
+	 * at 24 GHz, c2 −3 dB at ±6°). */
+	struct ra_calib_options calib;
+	/* Step 1's start: p (m), θ (rad), Δr (m). Default all 0. */
+	double init[RA_NCALIB];
+	/* Step 2 unweighted although calib.weighted: for data with no RCS
+	 * variance (no rcs_var column and no noise.rcs_sigma). Default false:
+	 * step 2 weighted as step 1. */
+	bool step2_unweighted;
+	/* Stop with -EDOM after the two steps when either did not converge,
+	 * leaving calib, the FIMs and the verdicts cleared (radalign check);
+	 * default false: go on and report them anyway (radalign solve). */
+	bool require_convergence;
+	/* Compute both FIMs and both identifiability verdicts. Default true. An
+	 * unweighted step's FIM uses Q = σ²·I with σ the residual's own
+	 * (√(2·cost / (residuals − parameters)); 1e-12 for a perfect fit, whose
+	 * information is unbounded). Without it f1 and f2 stay zero and id1,
+	 * id2 RA_IDENT_OK with empty messages: no verdict at all. */
+	bool fim;
+	/* The verdict's limits on the CRLB σ; default NULL: ra_ident_verdict's
+	 * (0.25 m, 5°). */
+	const struct ra_ident_limits *ident_limits;
+};
+
+void ra_two_step_opts_default(struct ra_two_step_opts *o);
+
+struct ra_two_step_result {
+	/* 0, or the step's -errno (step 2 does not run after step 1 failed) */
+	int step_rc[2];
+	/* 0, or ra_fim_compute's -errno; the verdict is still made from what
+	 * it left (step 1's FIM is computed whenever step 1 ran, step 2's when
+	 * step 2 ran) */
+	int fim_rc[2];
+	struct ra_step_result s1, s2;
+	bool step2_weighted;       /* what step 2 ran with */
+	/* p_x, p_y, θz (and Δr) from step 1, p_z, θy, θx from step 2 */
+	double calib[RA_NCALIB];
+	/* step 1's FIM (at s1.calib) and step 2's (at s2.calib, s2.curve) */
+	struct ra_fim f1, f2;
+	/* residual σ behind an unweighted step's FIM (m, dB); NaN when weighted */
+	double sigma1, sigma2;
+	enum ra_ident id1, id2;
+	char msg1[RA_TWO_STEP_MSG_LEN], msg2[RA_TWO_STEP_MSG_LEN];
+};
+
+/* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared
+ * first). Returns 0 when both steps ran and, with o->fim, both FIMs were
+ * computed; otherwise the first failure in the order step 1, step 2,
+ * convergence (-EDOM, with o->require_convergence), FIM 1, FIM 2, each
+ * also kept in r; -EINVAL for bad arguments. Converging is not success:
+ * look at r->s1.status and r->s2.status. */
+int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o,
+		struct ra_two_step_result *r);
+
+#endif
