@@ -1,0 +1,143 @@
+/* The job's calibration half (ra_check_calibrate) is reentrant: two checks
+ * on two threads at once give, bit for bit, what each gives alone. The
+ * daemon runs it on its solver thread; with the function-local static
+ * multiplicity and selection buffers it once had, the two bootstraps
+ * overwrote each other's resamples and the answers differed. Also: the
+ * result's scratch is freed (and cleared) by ra_check_result_free, and the
+ * job's calibration is ra_two_step's with the job's policy. */
+#include "harness.h"
+#include "simcorr.h"
+
+#include "radalign/check.h"
+#include "radalign/config.h"
+#include "radalign/core.h"
+#include "radalign/two_step.h"
+#include "util/rng.h"
+
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { N = 40, RUNS = 3 };
+
+struct job {
+	struct ra_core *core;
+	struct ra_config cfg;
+	struct ra_check_opts opt;
+	struct ra_check_result r;
+	int rc;
+	char err[256];
+};
+
+static struct ra_corr corr_a[N], corr_b[N];
+
+static void data(struct ra_corr *c, uint64_t seed, double pitch_deg)
+{
+	struct sim_opts so;
+	struct ra_rng rng;
+	sim_default(&so);
+	so.truth[RA_TY] = pitch_deg * M_PI / 180.0;
+	so.range_sigma = 0.03;
+	so.az_sigma_deg = 0.4;
+	so.rcs_sigma = 0.6;
+	so.set_variances = true;
+	ra_rng_seed(&rng, seed);
+	sim_generate(&so, &rng, c, N);
+}
+
+static void job_init(struct job *j, struct ra_corr *c)
+{
+	memset(j, 0, sizeof *j);
+	/* only corr and reg.n_out are read by the calibration */
+	j->core = calloc(1, sizeof *j->core);
+	j->core->corr = c;
+	j->core->reg.n_out = N;
+	ra_config_default(&j->cfg);
+	memset(j->cfg.reg.init, 0, sizeof j->cfg.reg.init);
+	ra_check_opts_default(&j->opt);
+	j->opt.bootstrap = 60;
+	j->opt.min_poses = 7;
+}
+
+static void *job_run(void *arg)
+{
+	struct job *j = arg;
+	j->rc = ra_check_calibrate(j->core, &j->cfg, &j->opt, &j->r, NULL, j->err, sizeof j->err);
+	return NULL;
+}
+
+static bool same(const struct ra_check_result *a, const struct ra_check_result *b)
+{
+	return !memcmp(a->calib, b->calib, sizeof a->calib) && !memcmp(a->cov6, b->cov6, sizeof a->cov6) &&
+	       a->boot.used == b->boot.used && a->boot.rejected == b->boot.rejected &&
+	       !memcmp(a->boot.cov6, b->boot.cov6, sizeof a->boot.cov6) &&
+	       !memcmp(a->samples, b->samples, sizeof(double) * a->boot.runs * RA_BOOT_SAMPLE_LEN) &&
+	       a->man_rc == b->man_rc && !memcmp(a->man.calib, b->man.calib, sizeof a->man.calib);
+}
+
+static void test_two_threads(void)
+{
+	struct job alone[2], par[2];
+	data(corr_a, 5, 4.8);
+	data(corr_b, 17, -1.2);
+	job_init(&alone[0], corr_a);
+	job_init(&alone[1], corr_b);
+	job_run(&alone[0]);
+	job_run(&alone[1]);
+	CHECK(alone[0].rc == 0 && alone[1].rc == 0, "both check alone (%s / %s)", alone[0].err, alone[1].err);
+	CHECK(alone[0].r.boot.used > 50 && alone[1].r.boot.used > 50, "the bootstraps ran (%u, %u)",
+	      alone[0].r.boot.used, alone[1].r.boot.used);
+	CHECK(alone[0].r.man_rc == 0, "the MAN baseline ran (%d)", alone[0].r.man_rc);
+	/* several rounds: one lucky interleaving must not pass a shared buffer */
+	for (int round = 0; round < RUNS; round++) {
+		pthread_t t[2];
+		for (int k = 0; k < 2; k++) {
+			job_init(&par[k], k ? corr_b : corr_a);
+			CHECK(pthread_create(&t[k], NULL, job_run, &par[k]) == 0, "thread %d", k);
+		}
+		for (int k = 0; k < 2; k++)
+			pthread_join(t[k], NULL);
+		for (int k = 0; k < 2; k++) {
+			CHECK(par[k].rc == 0, "round %d, check %d on its thread: %s", round, k, par[k].err);
+			CHECK(same(&par[k].r, &alone[k].r), "round %d: check %d on two threads = alone", round, k);
+			ra_check_result_free(&par[k].r);
+			CHECK(!par[k].r.scratch && !par[k].r.samples && !par[k].r.boot_rejected, "freed and cleared");
+			free(par[k].core);
+		}
+	}
+	for (int k = 0; k < 2; k++) {
+		ra_check_result_free(&alone[k].r);
+		free(alone[k].core);
+	}
+}
+
+/* The job's steps are ra_two_step's with the job's policy, and a check
+ * without the bootstrap still has its MAN baseline (the scratch is there). */
+static void test_policy(void)
+{
+	struct job j;
+	data(corr_a, 23, 2.0);
+	job_init(&j, corr_a);
+	j.opt.bootstrap = 0;
+	job_run(&j);
+	CHECK(j.rc == 0 && j.r.man_rc == 0 && j.r.scratch && !j.r.samples, "no bootstrap: the MAN baseline ran");
+	struct ra_two_step_opts o;
+	struct ra_two_step_result t;
+	ra_two_step_opts_default(&o);
+	o.calib.weighted = true;
+	o.calib.c0_init = ra_reflector_rcs_dbsm(j.cfg.target.reflector_edge_m, 24e9);
+	o.require_convergence = true;
+	CHECK(ra_two_step(corr_a, N, &o, &t) == 0, "ra_two_step with the job's policy");
+	CHECK(!memcmp(t.calib, j.r.calib, sizeof t.calib) && !memcmp(t.f1.F, j.r.f1.F, sizeof t.f1.F) &&
+	      !memcmp(t.f2.F, j.r.f2.F, sizeof t.f2.F) && t.id1 == j.r.id1 && !strcmp(t.msg1, j.r.ident_msg),
+	      "the job's calibration, FIMs and verdict are ra_two_step's");
+	ra_check_result_free(&j.r);
+	free(j.core);
+}
+
+int main(void)
+{
+	test_two_threads();
+	test_policy();
+	return t_finish();
+}
