@@ -3,6 +3,7 @@
  * Welford's update so nothing but the caller's scratch is needed. */
 #include "radalign/bootstrap.h"
 #include "util/rng.h"
+#include "util/sort.h"
 
 #include <errno.h>
 #include <math.h>
@@ -112,15 +113,9 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 	return 0;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
-}
-
 static double median_of(double *v, size_t n)
 {
-	qsort(v, n, sizeof *v, cmp_double);
+	qsort(v, n, sizeof *v, ra_cmp_double); /* v holds no NaN: finite runs only */
 	return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 

@@ -3,13 +3,12 @@
  * ones scale JᵀJ by 1/σ². */
 #include "radalign/fim.h"
 #include "radalign/linalg.h"
+#include "util/units.h"
 
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-
-#define RAD2DEG (180.0 / M_PI)
 
 void ra_fim_options_default(struct ra_fim_options *o)
 {
@@ -193,7 +192,7 @@ enum ra_ident ra_ident_verdict(const struct ra_fim *f, const struct ra_corr *cor
 			       const double *full, const struct ra_ident_limits *lim_in,
 			       char *msg, size_t len)
 {
-	struct ra_ident_limits lim = {0.25, 5.0 / RAD2DEG};
+	struct ra_ident_limits lim = {0.25, 5.0 / RA_RAD2DEG};
 	size_t distinct;
 	double ev[3], max_elev;
 	if (lim_in)
@@ -230,8 +229,8 @@ enum ra_ident ra_ident_verdict(const struct ra_fim *f, const struct ra_corr *cor
 		bool angle = q >= RA_TZ && q <= RA_TX;
 		if ((trans && s > lim.translation_m) || (angle && s > lim.angle_rad)) {
 			snprintf(msg, len, "weakly identifiable: CRLB sigma of %s is %.3g %s (limit %.3g) — %s",
-				 ra_fim_param_name(f, k), angle ? s * RAD2DEG : s, angle ? "deg" : "m",
-				 angle ? lim.angle_rad * RAD2DEG : lim.translation_m,
+				 ra_fim_param_name(f, k), angle ? s * RA_RAD2DEG : s, angle ? "deg" : "m",
+				 angle ? lim.angle_rad * RA_RAD2DEG : lim.translation_m,
 				 max_elev < 3.0 ? "place the target higher and lower, across the vertical field of view"
 						: "collect more target positions across range and azimuth");
 			return RA_IDENT_WEAK;

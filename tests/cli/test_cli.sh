@@ -122,6 +122,10 @@ grep -q "not identifiable" "$T/fim.txt" && grep -q "raise or lower the target" "
 $R fim --in "$T/d4ncp.csv" --sigma 0.025 --json >"$T/fim.json" && ok || bad "fim D_4nCP exit status"
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["rank"]==6 and d["verdict"]!="not identifiable", d' "$T/fim.json" && ok || bad "fim D_4nCP JSON"
 $R fim --in "$T/good.csv" --sigma 0.025 --translation sensor --at 0,0,0,0,45,0 --json >"$T/fs.json" && ok || bad "fim sensor translation"
+# the help names the units of its values (the move to util/units.h once
+# rewrote "DEG" there as "RA_DEG")
+$R solve --help >"$T/help" && grep -q -- "--azimuth-sigma DEG " "$T/help" && grep -q -- "--vfov DEG " "$T/help" &&
+	! grep -q RA_ "$T/help" && ok || bad "solve --help: $(grep -- -sigma "$T/help")"
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
