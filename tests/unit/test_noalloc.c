@@ -17,6 +17,7 @@
 #include "radalign/lidar_target.h"
 #include "radalign/misalign.h"
 #include "radalign/radar.h"
+#include "radalign/two_step.h"
 #include "sim/sim.h"
 
 #include <errno.h>
@@ -206,6 +207,7 @@ int main(void)
 	struct ra_fim f;
 	struct ra_fim_options fo;
 	struct ra_bootstrap_result br;
+	static struct ra_two_step_result ts;
 	struct ra_misalign m;
 	double full[RA_NFULL] = {0}, init[RA_NCALIB] = {0}, n[3] = {0.01, 0.02, 1}, cov6[36] = {0};
 	ra_calib_options_default(&o);
@@ -221,6 +223,10 @@ int main(void)
 		CHECK(ra_bootstrap(c, N, &o, &s1, &s2, RUNS, 1, mult, samples, &br) == 0, "bootstrap");
 		CHECK(ra_baseline_2d(c, N, &o, init, &b) == 0, "2d");
 		CHECK(ra_baseline_man(c, N, 16.0, &o, init, sel, &b) == 0, "man");
+		struct ra_two_step_opts to;
+		ra_two_step_opts_default(&to);
+		to.calib = o;
+		CHECK(ra_two_step(c, N, &to, &ts) == 0, "two-step");
 	}
 	memcpy(full, s2.calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = s2.curve[0];
