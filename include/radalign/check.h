@@ -79,7 +79,8 @@ enum ra_check_fail {
 };
 
 /* The calibration from core's correspondences into r (r is cleared; the
- * bootstrap samples are allocated: ra_check_result_free). why and err say
+ * bootstrap samples and the resampling scratch are allocated in r, so
+ * checks on different results can run at once: ra_check_result_free). why and err say
  * what stopped it; 0 on success, -ENODATA / -EDOM / -ENOMEM otherwise. */
 int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *o,
 		       struct ra_check_result *r, enum ra_check_fail *why, char *err, size_t errlen);

@@ -418,19 +418,25 @@ static int solve_steps(const struct solve_args *a, const struct ra_corr_set *set
 	return 0;
 }
 
-/* The paper's 2D and MAN baselines, and the bootstrap, with step 1's options. */
-static void solve_extras(const struct solve_args *a, const struct ra_corr_set *set, struct solve_run *s)
+/* The paper's 2D and MAN baselines, with step 1's options; sel: n entries. */
+static void solve_baselines(const struct solve_args *a, const struct ra_corr_set *set, uint32_t *sel,
+			    struct solve_run *s)
 {
 	const struct ra_calib_options *o = &s->opts.calib;
 	s->rc2d = ra_baseline_2d(set->items, set->n, o, a->init, &s->b2d);
-	uint32_t *scratch = calloc(set->n, sizeof *scratch);
-	s->rcman = scratch ? ra_baseline_man(set->items, set->n, a->man_threshold, o, a->init, scratch, &s->bman) : -1;
-	s->rcboot = -1;
-	if (a->boot && scratch)
-		s->rcboot = ra_bootstrap(set->items, set->n, o, &s->ts.s1, &s->ts.s2, (unsigned)a->boot, a->seed, scratch,
-					 NULL, &s->boot);
-	free(scratch);
+	s->rcman = sel ? ra_baseline_man(set->items, set->n, a->man_threshold, o, a->init, sel, &s->bman) : -1;
 	snprintf(s->man_why, sizeof s->man_why, "fewer than 3 correspondences with RCS >= %g dBsm", a->man_threshold);
+}
+
+/* --bootstrap N: resamples from the two steps' estimates, with step 1's
+ * options for both steps; mult: n entries. */
+static void solve_bootstrap(const struct solve_args *a, const struct ra_corr_set *set, uint32_t *mult,
+			    struct solve_run *s)
+{
+	s->rcboot = -1;
+	if (a->boot && mult)
+		s->rcboot = ra_bootstrap(set->items, set->n, &s->opts.calib, &s->ts.s1, &s->ts.s2, (unsigned)a->boot,
+					 a->seed, mult, NULL, &s->boot);
 }
 
 static void print_json(const struct solve_args *a, const struct ra_corr_set *set, const struct solve_run *s)
@@ -533,7 +539,11 @@ int ra_cli_solve(int argc, char **argv)
 	}
 	rc = solve_steps(&a, &set, s);
 	if (!rc) {
-		solve_extras(&a, &set, s);
+		/* the MAN selection, then the bootstrap's multiplicities */
+		uint32_t *scratch = calloc(set.n, sizeof *scratch);
+		solve_baselines(&a, &set, scratch, s);
+		solve_bootstrap(&a, &set, scratch, s);
+		free(scratch);
 		const struct ra_two_step_result *t = &s->ts;
 		if (t->s1.status != RA_LM_CONVERGED || t->s2.status != RA_LM_CONVERGED || t->id1 == RA_IDENT_NONE)
 			rc = RA_EXIT_FAIL;
