@@ -1,10 +1,11 @@
 /* Finding the calibration target in one LiDAR revolution (C++ behind a C
- * API): ground removed by RANSAC, the rest clustered, each cluster of the
- * right size tested for a plane, the triangle's edge points taken on each
- * scan line and the known triangle fitted to them; the reflector origin
- * follows from the target description (target.h). All the working memory
- * is in a context made once (ra_lidar_target_ctx_new): a revolution
- * allocates nothing. */
+ * API): the ground found and removed (the ground plane module,
+ * ground_plane.h, on the finder's own buffers), the rest clustered, each
+ * cluster of the right size tested for a plane, the triangle's edge points
+ * taken on each scan line and the known triangle fitted to them; the
+ * reflector origin follows from the target description (target.h). All the
+ * working memory is in a context made once (ra_lidar_target_ctx_new): a
+ * revolution allocates nothing. */
 #ifndef RADALIGN_LIDAR_TARGET_H
 #define RADALIGN_LIDAR_TARGET_H
 
@@ -30,7 +31,8 @@ struct ra_lidar_target_opts {
 	double cluster_tolerance_m;       /* neighbour distance within a cluster (0.3) */
 	double plane_tolerance_m;         /* plane inlier distance (0.05) */
 	double azimuth_step_deg;          /* the sensor's horizontal step, for the edge correction (0.166) */
-	int ground_only;                  /* the ground plane only, no target search (the drive) */
+	int ground_only;                  /* the ground plane only, no target search (what
+					   * ra_ground_plane_fit does alone, with the same plane) */
 };
 
 void ra_lidar_target_opts_default(struct ra_lidar_target_opts *o);
@@ -57,7 +59,9 @@ struct ra_lidar_target_fix {
 	double edge_rms_m;     /* residual of the edge fit */
 	char reason[96];       /* for anything but RA_LT_FOUND */
 	/* the ground plane found on the way (also when the target is not):
-	 * n·x + d = 0 with n up, and the share of the points within range on it */
+	 * n·x + d = 0 with n up, and the share of the points within range on it;
+	 * bit for bit what ra_ground_plane_fit gives with the same range and
+	 * tolerance */
 	int ground_valid;
 	double ground_normal[3], ground_d, ground_share;
 };

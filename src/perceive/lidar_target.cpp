@@ -1,16 +1,14 @@
-// LiDAR target localisation. The ground plane (RANSAC), the clustering
-// and each cluster's plane (RANSAC), then the triangle fit on the
-// scan-line edges, a small linear least squares.
+// LiDAR target localisation. The ground plane (perceive/ground_plane.cpp),
+// the clustering and each cluster's plane (RANSAC, perceive/plane.cpp), then
+// the triangle fit on the scan-line edges, a small linear least squares.
 //
 // Memory: everything a revolution needs lives in ra_lidar_target_ctx, sized
-// at creation for the largest revolution. PCL's SACSegmentation and
-// EuclideanClusterExtraction were used here before; they allocate on every
-// call (a new model, sampler and kd-tree each time, index vectors grown
-// point by point: some 26,700 allocations and 48 MB per revolution, 44 MB
-// of it in the clustering), so the RANSAC and the clustering are our own,
-// over preallocated buffers. PCL still holds the clouds and does the plane
-// refit (computeMeanAndCovarianceMatrix, eigen33: loops over a cloud and a
-// closed-form 3x3 eigensolver, no allocation).
+// at creation for the largest revolution. PCL's EuclideanClusterExtraction
+// was used here before; it allocates on every call (a new kd-tree each time,
+// index vectors grown point by point: with PCL's RANSAC some 26,700
+// allocations and 48 MB per revolution, 44 MB of it in the clustering), so
+// the clustering is our own, over preallocated buffers. PCL still holds the
+// clouds and does the plane refits.
 //
 // Triangle fit: in the target plane, with u horizontal and v up, an upright
 // triangle of base b and height h with centroid (cu, cv) has its side edges
@@ -20,12 +18,10 @@
 // the target lies half a step inside the true edge on average, so each
 // width gets one azimuth step (at that range) back.
 #include "radalign/lidar_target.h"
+#include "perceive/plane.h"
 #include "util/units.h"
 
-#include <pcl/common/centroid.h>
-#include <pcl/common/eigen.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cerrno>
@@ -33,14 +29,13 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <memory>
 #include <new>
-#include <vector>
+
+using ra_perceive::Cloud;
 
 namespace {
-
-
-typedef pcl::PointCloud<pcl::PointXYZ> Cloud;
 
 void set_reason(ra_lidar_target_fix *f, ra_lidar_target_status s, const char *msg)
 {
@@ -87,21 +82,6 @@ struct Cluster {
 	uint32_t start, size; // in clustered[]
 };
 
-// A small, fixed-seed generator: each RANSAC run starts from the same seed,
-// so a revolution's result depends on its points only (not on what came
-// before it, which differs between a paced and a fast replay).
-struct Rng {
-	uint64_t s;
-	uint64_t next()
-	{
-		uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-		z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-		z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-		return z ^ (z >> 31);
-	}
-	size_t below(size_t n) { return (size_t)(next() % n); }
-};
-
 } // namespace
 
 struct ra_lidar_target_ctx {
@@ -123,86 +103,6 @@ struct ra_lidar_target_ctx {
 };
 
 namespace {
-
-// RANSAC of a plane through cloud: three distinct random points a model,
-// its inliers counted (|distance| < thr), the best kept over max_it samples;
-// then the plane refitted to the best model's inliers (least squares: the
-// smallest eigenvector of their covariance, as PCL's optimizeModelCoefficients
-// does) and the inliers re-selected against it. With axis, a sample plane
-// whose normal is further than eps from it counts no inliers (PCL's
-// SACMODEL_PERPENDICULAR_PLANE). All max_it samples are drawn: PCL's adaptive
-// stop (99% confidence of one outlier-free sample) ends after 3-5 samples
-// when most points are inliers, and which of those few won moved the
-// reflector by millimetres from one seed to the next; the whole budget costs
-// ~0.3 ms a revolution and keeps the best-supported plane (bench: RMS 0.5-1 mm
-// lower in every range band, the same with any seed). Returns false when no
-// model was found; else coeff = (unit normal, d) and inl its inliers.
-bool ransac_plane(const Cloud &c, double thr, int max_it, const Eigen::Vector3d *axis, double eps,
-		  pcl::Indices &inl, double coeff[4])
-{
-	const size_t n = c.size();
-	inl.clear();
-	if (n < 3)
-		return false;
-	Rng rng{12345};
-	const float fthr = (float)thr;
-	const double cos_eps = std::cos(eps);
-	int it = 0, skipped = 0;
-	size_t best = 0;
-	float bm[4] = {0, 0, 0, 0};
-	while (it < max_it && skipped < 10 * max_it) {
-		size_t a = rng.below(n), b = rng.below(n), d = rng.below(n);
-		if (a == b || a == d || b == d) {
-			skipped++;
-			continue;
-		}
-		Eigen::Vector3d p0(c[a].x, c[a].y, c[a].z), p1(c[b].x, c[b].y, c[b].z), p2(c[d].x, c[d].y, c[d].z);
-		Eigen::Vector3d nr = (p1 - p0).cross(p2 - p0);
-		double len = nr.norm();
-		if (!(len > 1e-12)) { // collinear: no plane
-			skipped++;
-			continue;
-		}
-		nr /= len;
-		size_t cnt = 0;
-		if (!axis || std::fabs(nr.dot(*axis)) >= cos_eps) {
-			const float m0 = (float)nr.x(), m1 = (float)nr.y(), m2 = (float)nr.z(), m3 = (float)-nr.dot(p0);
-			for (size_t i = 0; i < n; i++)
-				cnt += std::fabs(m0 * c[i].x + m1 * c[i].y + m2 * c[i].z + m3) < fthr;
-			if (cnt > best) {
-				best = cnt;
-				bm[0] = m0, bm[1] = m1, bm[2] = m2, bm[3] = m3;
-			}
-		}
-		it++;
-	}
-	if (!best)
-		return false;
-	for (size_t i = 0; i < n; i++)
-		if (std::fabs(bm[0] * c[i].x + bm[1] * c[i].y + bm[2] * c[i].z + bm[3]) < fthr)
-			inl.push_back((int)i);
-	double m[4] = {bm[0], bm[1], bm[2], bm[3]};
-	if (inl.size() > 3) {
-		Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-		Eigen::Vector4d centroid = Eigen::Vector4d::Zero();
-		pcl::computeMeanAndCovarianceMatrix(c, inl, cov, centroid);
-		double ev;
-		Eigen::Vector3d nv;
-		pcl::eigen33(cov, ev, nv);
-		if (std::isfinite(nv.x()) && nv.norm() > 0.5) {
-			nv.normalize();
-			m[0] = nv.x(), m[1] = nv.y(), m[2] = nv.z();
-			m[3] = -nv.dot(centroid.head<3>());
-		}
-		inl.clear();
-		const float r0 = (float)m[0], r1 = (float)m[1], r2 = (float)m[2], r3 = (float)m[3];
-		for (size_t i = 0; i < n; i++)
-			if (std::fabs(r0 * c[i].x + r1 * c[i].y + r2 * c[i].z + r3) < fthr)
-				inl.push_back((int)i);
-	}
-	std::memcpy(coeff, m, sizeof m);
-	return true;
-}
 
 const int CELL_OFF = 1 << 20; // cell coordinates in 21 bits each
 
@@ -288,6 +188,302 @@ size_t cluster(ra_lidar_target_ctx &x, size_t m, double tol, uint32_t min_size, 
 	return ncl;
 }
 
+// The best reason so far for not finding the target, over the clusters.
+struct Outcome {
+	ra_lidar_target_status status;
+	const char *reason;
+};
+
+// The plane of a cluster, as the triangle's frame: unit normal towards the
+// sensor (nrm·x + d0 = 0, d0 >= 0), v up in the plane, u horizontal in it.
+struct Frame {
+	Eigen::Vector3d nrm, eu, ev;
+	double d0;
+};
+
+// The triangle fitted to the scan lines: its centroid (cu, cv) in the plane,
+// the squared residuals of the middles (ru) and the widths (rw).
+struct Tri {
+	double cu, cv, ru, rw, edge_rms;
+	bool bad_width;
+};
+
+// 1.–2. The region of interest and the ground in it (the fix gets the
+// ground), the points off the ground into x.rest. false when the search
+// ends here (the fix says why).
+bool roi_and_ground(ra_lidar_target_ctx &x, const ra_lidar_pt *pts, size_t n, const ra_lidar_target_opts *opt,
+		    ra_lidar_target_fix *fix, double gn[4], size_t &nrest)
+{
+	const size_t nroi = ra_perceive::roi_select(pts, n, opt->range_min_m, opt->range_max_m, x.roi, &x.roi_src[0]);
+	if (nroi < ra_perceive::MIN_ROI_POINTS) {
+		set_reason(fix, RA_LT_NOTHING, "no returns within the search range");
+		return false;
+	}
+	ra_ground_plane g;
+	ra_perceive::ground_fit(x.roi, opt->ground_tolerance_m, x.sparse, x.inliers, gn, &g, &x.rest[0], &nrest);
+	if (g.valid) {
+		fix->ground_valid = 1;
+		for (int k = 0; k < 3; k++)
+			fix->ground_normal[k] = g.n[k];
+		fix->ground_d = g.d;
+		fix->ground_share = g.share;
+	}
+	if (opt->ground_only) {
+		set_reason(fix, RA_LT_NOTHING, "the ground only (no target search)");
+		return false;
+	}
+	if (nrest < 10) {
+		set_reason(fix, RA_LT_NOTHING, "nothing above the ground within the search range");
+		return false;
+	}
+	return true;
+}
+
+// 4. Size: the target fits in a sphere of its diagonal (plus the stand below).
+bool size_fits(const ra_lidar_target_ctx &x, const Cluster &cl, const ra_target *t)
+{
+	const double diag = std::sqrt(t->base_m * t->base_m + t->height_m * t->height_m);
+	const int *members = &x.clustered[cl.start];
+	Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+	for (uint32_t k = 0; k < cl.size; k++) {
+		const auto &p = x.roi[members[k]];
+		lo = lo.cwiseMin(Eigen::Vector3d(p.x, p.y, p.z));
+		hi = hi.cwiseMax(Eigen::Vector3d(p.x, p.y, p.z));
+	}
+	Eigen::Vector3d ext = hi - lo;
+	double horiz = std::sqrt(ext.x() * ext.x() + ext.y() * ext.y());
+	return !(horiz > diag * 1.3 || horiz < t->base_m * 0.3);
+}
+
+// 5. The plane of the triangle: planar and upright (against the ground's
+// normal gn, as fitted). Returns null and fills fr, or why not.
+const char *cluster_plane(ra_lidar_target_ctx &x, const Cluster &cl, const ra_lidar_target_opts *opt,
+			  const double gn[4], Frame &fr)
+{
+	const int *members = &x.clustered[cl.start];
+	x.cpts.clear();
+	for (uint32_t k = 0; k < cl.size; k++) {
+		x.csrc[k] = x.roi_src[members[k]];
+		x.cpts.push_back(x.roi[members[k]]);
+	}
+	double pc[4];
+	const bool planar = ra_perceive::ransac_plane(x.cpts, opt->plane_tolerance_m, 100, nullptr, 0, x.inliers, pc);
+	if (!planar || x.inliers.size() < 0.6 * x.cpts.size())
+		return "a cluster of the target's size is not planar";
+	fr.nrm = Eigen::Vector3d(pc[0], pc[1], pc[2]); // unit
+	fr.d0 = pc[3];
+	if (fr.d0 < 0) { // orient the normal towards the sensor (origin)
+		fr.nrm = -fr.nrm;
+		fr.d0 = -fr.d0;
+	}
+	// a target stands upright: its normal is nearly horizontal
+	Eigen::Vector3d up(gn[0], gn[1], gn[2]);
+	if (std::fabs(fr.nrm.dot(up)) > std::sin(30.0 * RA_DEG))
+		return "the plane found is not upright";
+	fr.ev = (up - fr.nrm * fr.nrm.dot(up)).normalized(); // v: up in the plane
+	fr.eu = fr.ev.cross(fr.nrm).normalized();             // u: horizontal in the plane
+	return nullptr;
+}
+
+// 6a. Each scan line's (laser ring's) extent in u and mean v and range over
+// the plane's inliers, in ring order into x.all (lines of 3 points or more).
+// Returns their count; res2 gets the inliers' squared distances to the plane.
+size_t gather_lines(ra_lidar_target_ctx &x, const ra_lidar_pt *pts, const Frame &fr, double &res2)
+{
+	bool seen[256] = {false};
+	res2 = 0;
+	for (int idx : x.inliers) {
+		const ra_lidar_pt &q = pts[x.csrc[idx]];
+		Eigen::Vector3d p(q.x, q.y, q.z);
+		double dist = fr.nrm.dot(p) + fr.d0;
+		res2 += dist * dist;
+		double u = fr.eu.dot(p), v = fr.ev.dot(p);
+		Line &l = x.lines[q.ring];
+		if (!seen[q.ring]) {
+			seen[q.ring] = true;
+			l = Line{u, u, v, p.norm(), 1};
+		} else {
+			l.umin = std::min(l.umin, u);
+			l.umax = std::max(l.umax, u);
+			l.v += v;
+			l.range += p.norm();
+			l.n++;
+		}
+	}
+	size_t nall = 0;
+	for (int r = 0; r < 256; r++) {
+		if (!seen[r])
+			continue;
+		Line l = x.lines[r];
+		l.v /= l.n;
+		l.range /= l.n;
+		if (l.n >= 3)
+			x.all[nall++] = l;
+	}
+	return nall;
+}
+
+// 6b. The lines on the triangle into x.use; wmax gets the widest's width.
+// The stand's post sits in the plane too: below the widest line (the base)
+// only the post is left, much narrower; those lines are dropped.
+size_t pick_lines(ra_lidar_target_ctx &x, size_t nall, const ra_lidar_target_opts *opt, double &wmax)
+{
+	double vbase = 0;
+	wmax = 0;
+	for (size_t k = 0; k < nall; k++) {
+		const Line &l = x.all[k];
+		if (l.umax - l.umin > wmax) {
+			wmax = l.umax - l.umin;
+			vbase = l.v;
+		}
+	}
+	size_t nuse = 0;
+	for (size_t k = 0; k < nall; k++) {
+		const Line &l = x.all[k];
+		double w = l.umax - l.umin;
+		/* narrower than this is the post, or the very tip */
+		bool wide = w >= std::max(0.08, 3 * opt->azimuth_step_deg * RA_DEG * l.range);
+		if (wide && (l.v >= vbase - 1e-6 || w >= 0.8 * wmax))
+			x.use[nuse++] = l;
+	}
+	return nuse;
+}
+
+// 7. The triangle: cu from the middles, cv from the widths, then the
+// residuals of both against it.
+Tri fit_triangle(const Line *use, size_t nuse, const ra_target *t, const ra_lidar_target_opts *opt)
+{
+	const double b = t->base_m, h = t->height_m;
+	double su = 0, sv = 0;
+	for (const Line *l_ = use; l_ < use + nuse; l_++) {
+		const Line &l = *l_;
+		double w = (l.umax - l.umin) + opt->azimuth_step_deg * RA_DEG * l.range;
+		su += 0.5 * (l.umin + l.umax);
+		sv += w * h / b + l.v;
+	}
+	Tri tr;
+	tr.cu = su / nuse, tr.cv = sv / nuse - 2.0 * h / 3.0;
+	tr.ru = 0, tr.rw = 0;
+	tr.bad_width = false;
+	for (const Line *l_ = use; l_ < use + nuse; l_++) {
+		const Line &l = *l_;
+		double w = (l.umax - l.umin) + opt->azimuth_step_deg * RA_DEG * l.range;
+		double wpred = (b / h) * (tr.cv + 2.0 * h / 3.0 - l.v);
+		tr.ru += std::pow(0.5 * (l.umin + l.umax) - tr.cu, 2);
+		tr.rw += std::pow(w - wpred, 2);
+		if (w > b * 1.15)
+			tr.bad_width = true;
+	}
+	double m = (double)nuse;
+	tr.edge_rms = std::sqrt((tr.ru + tr.rw) / (2 * m));
+	return tr;
+}
+
+// 8. The reflector: behind the triangle's centroid by the target's offsets;
+// its covariance from the plane's depth residual (res2 over n_in inliers)
+// and the edge residuals in u and v.
+void reflector_fix(const Frame &fr, const Tri &tr, const ra_target *t, double res2, size_t n_inliers,
+		   size_t nuse, ra_lidar_target_fix &f)
+{
+	const double b = t->base_m, h = t->height_m;
+	Eigen::Vector3d on_plane = -fr.d0 * fr.nrm; // the plane point nearest the origin
+	Eigen::Vector3d centroid = on_plane + fr.eu * (tr.cu - fr.eu.dot(on_plane)) + fr.ev * (tr.cv - fr.ev.dot(on_plane));
+	Eigen::Vector3d refl = centroid - fr.nrm * t->triangle_offset_x - fr.ev * t->triangle_center_z;
+	double m = (double)nuse;
+	double n_in = (double)n_inliers;
+	double var_n = std::max(res2 / n_in, 1e-6) / n_in;
+	double su2 = std::max(tr.ru / std::max(m - 1, 1.0), 1e-6) / m;
+	double sv2 = std::max(tr.rw / std::max(m - 1, 1.0), 1e-6) * (h / b) * (h / b) / m;
+	Eigen::Matrix3d B;
+	B.col(0) = fr.nrm;
+	B.col(1) = fr.eu;
+	B.col(2) = fr.ev;
+	Eigen::Matrix3d C = B * Eigen::Vector3d(var_n, su2, sv2).asDiagonal() * B.transpose();
+	f = ra_lidar_target_fix{};
+	f.status = RA_LT_FOUND;
+	for (int k = 0; k < 3; k++) {
+		f.reflector[k] = refl[k];
+		f.normal[k] = fr.nrm[k];
+		for (int j = 0; j < 3; j++)
+			f.cov[k * 3 + j] = C(k, j);
+	}
+	f.lines = (unsigned)nuse;
+	f.points = (unsigned)n_inliers;
+	f.edge_rms_m = tr.edge_rms;
+}
+
+// Steps 4–8 on one cluster: true with f the fix when it is the target; else
+// o gains the reason when it says more than the one it holds.
+bool try_cluster(ra_lidar_target_ctx &x, const ra_lidar_pt *pts, const Cluster &cl, const ra_target *t,
+		 const ra_lidar_target_opts *opt, const double gn[4], Outcome &o, ra_lidar_target_fix &f)
+{
+	if (!size_fits(x, cl, t))
+		return false;
+	Frame fr;
+	if (const char *why = cluster_plane(x, cl, opt, gn, fr)) {
+		if (o.status == RA_LT_WRONG_SIZE)
+			o = Outcome{RA_LT_NOT_PLANAR, why};
+		return false;
+	}
+	double res2, wmax;
+	const size_t nall = gather_lines(x, pts, fr, res2);
+	const size_t nuse = pick_lines(x, nall, opt, wmax);
+	// a triangle of the described size shows a line at least half its base wide
+	if (wmax < 0.5 * t->base_m && nuse >= 2) {
+		if (o.status == RA_LT_WRONG_SIZE || o.status == RA_LT_NOT_PLANAR)
+			o = Outcome{RA_LT_WRONG_SIZE, "a planar cluster, but narrower than half the target's base"};
+		return false;
+	}
+	if (nuse < 2) {
+		if (o.status < RA_LT_TOO_FEW_LINES || o.status == RA_LT_WRONG_SIZE || o.status == RA_LT_NOT_PLANAR)
+			o = Outcome{RA_LT_TOO_FEW_LINES,
+				    "fewer than 2 scan lines cross the triangle (out of view, too far, or only the stand seen)"};
+		return false;
+	}
+	const Tri tr = fit_triangle(x.use, nuse, t, opt);
+	if (tr.bad_width || tr.edge_rms > 0.06) {
+		if (o.status != RA_LT_OCCLUDED)
+			o = Outcome{RA_LT_OCCLUDED, tr.bad_width ? "a scan line is wider than the triangle" :
+								   "the edges do not fit the triangle (partly hidden?)"};
+		return false;
+	}
+	reflector_fix(fr, tr, t, res2, x.inliers.size(), nuse, f);
+	return true;
+}
+
+// 3.–8. The clusters off the ground, each tried; the fix the best target
+// found, with the ground the fix holds already kept.
+void search(ra_lidar_target_ctx &x, const ra_lidar_pt *pts, size_t nrest, const ra_target *t,
+	    const ra_lidar_target_opts *opt, const double gn[4], ra_lidar_target_fix *fix)
+{
+	const size_t nclusters = cluster(x, nrest, opt->cluster_tolerance_m, 8, 20000);
+	if (nclusters == 0) {
+		set_reason(fix, RA_LT_NOTHING, "no cluster above the ground");
+		return;
+	}
+	Outcome o{RA_LT_WRONG_SIZE, "no cluster of the target's size"};
+	bool found = false;
+	ra_lidar_target_fix best{};
+	for (size_t ci = 0; ci < nclusters; ci++) {
+		ra_lidar_target_fix f;
+		if (!try_cluster(x, pts, x.clusters[ci], t, opt, gn, o, f))
+			continue;
+		// two candidates: keep the one with more lines (then fewer residuals)
+		if (!found || f.lines > best.lines || (f.lines == best.lines && f.edge_rms_m < best.edge_rms_m))
+			best = f;
+		found = true;
+	}
+	if (!found) {
+		set_reason(fix, o.status, o.reason);
+		return;
+	}
+	best.ground_valid = fix->ground_valid;
+	std::memcpy(best.ground_normal, fix->ground_normal, sizeof best.ground_normal);
+	best.ground_d = fix->ground_d;
+	best.ground_share = fix->ground_share;
+	*fix = best;
+}
+
 } // namespace
 
 extern "C" {
@@ -370,253 +566,11 @@ int ra_lidar_target_find(struct ra_lidar_target_ctx *ctx, const struct ra_lidar_
 		set_reason(fix, RA_LT_ERROR, "cluster tolerance too small for the search range");
 		return 0;
 	}
-	ra_lidar_target_ctx &x = *ctx;
 	try {
-		// 1. the region of interest
-		x.roi.clear();
-		for (size_t i = 0; i < n; i++) {
-			double r = std::sqrt(pts[i].x * pts[i].x + pts[i].y * pts[i].y + pts[i].z * pts[i].z);
-			if (r < opt->range_min_m || r > opt->range_max_m)
-				continue;
-			x.roi_src[x.roi.size()] = (uint32_t)i;
-			x.roi.push_back(pcl::PointXYZ(pts[i].x, pts[i].y, pts[i].z));
-		}
-		const size_t nroi = x.roi.size();
-		if (nroi < 30) {
-			set_reason(fix, RA_LT_NOTHING, "no returns within the search range");
-			return 0;
-		}
-		// 2. the ground: the dominant plane roughly perpendicular to the
-		// sensor's z, found on every 8th point (it has thousands), then every
-		// point judged against it
-		x.sparse.clear();
-		for (size_t i = 0; i < nroi; i += 8)
-			x.sparse.push_back(x.roi[i]);
-		const Eigen::Vector3d zaxis(0, 0, 1);
-		double gn[4] = {0, 0, 1, 0};
-		const bool ground = ransac_plane(x.sparse, opt->ground_tolerance_m / 2, 60, &zaxis, 20.0 * RA_DEG, x.inliers, gn);
-		size_t on_ground = 0, nrest = 0;
-		for (size_t i = 0; i < nroi; i++) {
-			const auto &p = x.roi[i];
-			double d = gn[0] * p.x + gn[1] * p.y + gn[2] * p.z + gn[3];
-			if (std::fabs(d) <= opt->ground_tolerance_m)
-				on_ground++;
-			else
-				x.rest[nrest++] = (int)i;
-		}
-		if (ground) {
-			// the ground's normal pointing up (towards the sensor above it)
-			double sgn = gn[3] >= 0 ? 1.0 : -1.0;
-			fix->ground_valid = 1;
-			for (int k = 0; k < 3; k++)
-				fix->ground_normal[k] = sgn * gn[k];
-			fix->ground_d = sgn * gn[3];
-			fix->ground_share = (double)on_ground / (double)nroi;
-		}
-		if (opt->ground_only) {
-			set_reason(fix, RA_LT_NOTHING, "the ground only (no target search)");
-			return 0;
-		}
-		if (nrest < 10) {
-			set_reason(fix, RA_LT_NOTHING, "nothing above the ground within the search range");
-			return 0;
-		}
-		// 3. clusters
-		const size_t nclusters = cluster(x, nrest, opt->cluster_tolerance_m, 8, 20000);
-		if (nclusters == 0) {
-			set_reason(fix, RA_LT_NOTHING, "no cluster above the ground");
-			return 0;
-		}
-		const double diag = std::sqrt(t->base_m * t->base_m + t->height_m * t->height_m);
-		ra_lidar_target_status best_status = RA_LT_WRONG_SIZE;
-		const char *best_reason = "no cluster of the target's size";
-		bool found = false;
-		ra_lidar_target_fix best{};
-		for (size_t ci = 0; ci < nclusters; ci++) {
-			const Cluster cl = x.clusters[ci];
-			const int *members = &x.clustered[cl.start];
-			// 4. size: the target fits in a sphere of its diagonal (plus the stand below)
-			Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
-			for (uint32_t k = 0; k < cl.size; k++) {
-				const auto &p = x.roi[members[k]];
-				lo = lo.cwiseMin(Eigen::Vector3d(p.x, p.y, p.z));
-				hi = hi.cwiseMax(Eigen::Vector3d(p.x, p.y, p.z));
-			}
-			Eigen::Vector3d ext = hi - lo;
-			double horiz = std::sqrt(ext.x() * ext.x() + ext.y() * ext.y());
-			if (horiz > diag * 1.3 || horiz < t->base_m * 0.3)
-				continue;
-			// 5. the plane of the triangle
-			x.cpts.clear();
-			for (uint32_t k = 0; k < cl.size; k++) {
-				x.csrc[k] = x.roi_src[members[k]];
-				x.cpts.push_back(x.roi[members[k]]);
-			}
-			double pc[4];
-			const bool planar = ransac_plane(x.cpts, opt->plane_tolerance_m, 100, nullptr, 0, x.inliers, pc);
-			if (!planar || x.inliers.size() < 0.6 * x.cpts.size()) {
-				if (best_status == RA_LT_WRONG_SIZE) {
-					best_status = RA_LT_NOT_PLANAR;
-					best_reason = "a cluster of the target's size is not planar";
-				}
-				continue;
-			}
-			Eigen::Vector3d nrm(pc[0], pc[1], pc[2]); // unit
-			double d0 = pc[3];
-			if (d0 < 0) { // orient the normal towards the sensor (origin)
-				nrm = -nrm;
-				d0 = -d0;
-			}
-			// a target stands upright: its normal is nearly horizontal
-			Eigen::Vector3d up(gn[0], gn[1], gn[2]);
-			if (std::fabs(nrm.dot(up)) > std::sin(30.0 * RA_DEG)) {
-				if (best_status == RA_LT_WRONG_SIZE) {
-					best_status = RA_LT_NOT_PLANAR;
-					best_reason = "the plane found is not upright";
-				}
-				continue;
-			}
-			Eigen::Vector3d ev = (up - nrm * nrm.dot(up)).normalized(); // v: up in the plane
-			Eigen::Vector3d eu = ev.cross(nrm).normalized();             // u: horizontal in the plane
-			// 6. edges per scan line (laser ring), in ring order
-			bool seen[256] = {false};
-			double res2 = 0;
-			for (int idx : x.inliers) {
-				const ra_lidar_pt &q = pts[x.csrc[idx]];
-				Eigen::Vector3d p(q.x, q.y, q.z);
-				double dist = nrm.dot(p) + d0;
-				res2 += dist * dist;
-				double u = eu.dot(p), v = ev.dot(p);
-				Line &l = x.lines[q.ring];
-				if (!seen[q.ring]) {
-					seen[q.ring] = true;
-					l = Line{u, u, v, p.norm(), 1};
-				} else {
-					l.umin = std::min(l.umin, u);
-					l.umax = std::max(l.umax, u);
-					l.v += v;
-					l.range += p.norm();
-					l.n++;
-				}
-			}
-			size_t nall = 0, nuse = 0;
-			for (int r = 0; r < 256; r++) {
-				if (!seen[r])
-					continue;
-				Line l = x.lines[r];
-				l.v /= l.n;
-				l.range /= l.n;
-				if (l.n >= 3)
-					x.all[nall++] = l;
-			}
-			// the stand's post sits in the plane too: below the widest line
-			// (the base) only the post is left, much narrower; drop those lines
-			double wmax = 0, vbase = 0;
-			for (size_t k = 0; k < nall; k++) {
-				const Line &l = x.all[k];
-				if (l.umax - l.umin > wmax) {
-					wmax = l.umax - l.umin;
-					vbase = l.v;
-				}
-			}
-			for (size_t k = 0; k < nall; k++) {
-				const Line &l = x.all[k];
-				double w = l.umax - l.umin;
-				/* narrower than this is the post, or the very tip */
-				bool wide = w >= std::max(0.08, 3 * opt->azimuth_step_deg * RA_DEG * l.range);
-				if (wide && (l.v >= vbase - 1e-6 || w >= 0.8 * wmax))
-					x.use[nuse++] = l;
-			}
-			const Line *use = x.use;
-			// a triangle of the described size shows a line at least half its base wide
-			if (wmax < 0.5 * t->base_m && nuse >= 2) {
-				if (best_status == RA_LT_WRONG_SIZE || best_status == RA_LT_NOT_PLANAR) {
-					best_status = RA_LT_WRONG_SIZE;
-					best_reason = "a planar cluster, but narrower than half the target's base";
-				}
-				continue;
-			}
-			if (nuse < 2) {
-				if (best_status < RA_LT_TOO_FEW_LINES || best_status == RA_LT_WRONG_SIZE ||
-				    best_status == RA_LT_NOT_PLANAR) {
-					best_status = RA_LT_TOO_FEW_LINES;
-					best_reason = "fewer than 2 scan lines cross the triangle (out of view, too far, or only the stand seen)";
-				}
-				continue;
-			}
-			// 7. the triangle: cu from the middles, cv from the widths
-			const double b = t->base_m, h = t->height_m;
-			double su = 0, sv = 0;
-			for (const Line *l_ = use; l_ < use + nuse; l_++) {
-				const Line &l = *l_;
-				double w = (l.umax - l.umin) + opt->azimuth_step_deg * RA_DEG * l.range;
-				su += 0.5 * (l.umin + l.umax);
-				sv += w * h / b + l.v;
-			}
-			double cu = su / nuse, cv = sv / nuse - 2.0 * h / 3.0;
-			double ru = 0, rw = 0;
-			bool bad_width = false;
-			for (const Line *l_ = use; l_ < use + nuse; l_++) {
-				const Line &l = *l_;
-				double w = (l.umax - l.umin) + opt->azimuth_step_deg * RA_DEG * l.range;
-				double wpred = (b / h) * (cv + 2.0 * h / 3.0 - l.v);
-				ru += std::pow(0.5 * (l.umin + l.umax) - cu, 2);
-				rw += std::pow(w - wpred, 2);
-				if (w > b * 1.15)
-					bad_width = true;
-			}
-			double m = (double)nuse;
-			double edge_rms = std::sqrt((ru + rw) / (2 * m));
-			if (bad_width || edge_rms > 0.06) {
-				if (best_status != RA_LT_OCCLUDED) {
-					best_status = RA_LT_OCCLUDED;
-					best_reason = bad_width ? "a scan line is wider than the triangle" :
-								  "the edges do not fit the triangle (partly hidden?)";
-				}
-				continue;
-			}
-			// 8. the reflector: behind the triangle's centroid by the target's offsets
-			Eigen::Vector3d on_plane = -d0 * nrm; // the plane point nearest the origin
-			Eigen::Vector3d centroid = on_plane + eu * (cu - eu.dot(on_plane)) + ev * (cv - ev.dot(on_plane));
-			Eigen::Vector3d refl = centroid - nrm * t->triangle_offset_x - ev * t->triangle_center_z;
-			// covariance: plane depth from its residual, u and v from the edge residuals
-			double n_in = (double)x.inliers.size();
-			double var_n = std::max(res2 / n_in, 1e-6) / n_in;
-			double su2 = std::max(ru / std::max(m - 1, 1.0), 1e-6) / m;
-			double sv2 = std::max(rw / std::max(m - 1, 1.0), 1e-6) * (h / b) * (h / b) / m;
-			Eigen::Matrix3d B;
-			B.col(0) = nrm;
-			B.col(1) = eu;
-			B.col(2) = ev;
-			Eigen::Matrix3d C = B * Eigen::Vector3d(var_n, su2, sv2).asDiagonal() * B.transpose();
-			ra_lidar_target_fix f{};
-			f.status = RA_LT_FOUND;
-			for (int k = 0; k < 3; k++) {
-				f.reflector[k] = refl[k];
-				f.normal[k] = nrm[k];
-				for (int j = 0; j < 3; j++)
-					f.cov[k * 3 + j] = C(k, j);
-			}
-			f.lines = (unsigned)nuse;
-			f.points = (unsigned)x.inliers.size();
-			f.edge_rms_m = edge_rms;
-			// two candidates: keep the one with more lines (then fewer residuals)
-			if (!found || f.lines > best.lines || (f.lines == best.lines && f.edge_rms_m < best.edge_rms_m))
-				best = f;
-			found = true;
-		}
-		if (found) {
-			double g[3] = {fix->ground_normal[0], fix->ground_normal[1], fix->ground_normal[2]};
-			double gd = fix->ground_d, gs = fix->ground_share;
-			int gv = fix->ground_valid;
-			*fix = best;
-			fix->ground_valid = gv;
-			std::memcpy(fix->ground_normal, g, sizeof g);
-			fix->ground_d = gd;
-			fix->ground_share = gs;
-			return 0;
-		}
-		set_reason(fix, best_status, best_reason);
+		double gn[4]; // the ground as fitted: the target's "up"
+		size_t nrest = 0;
+		if (roi_and_ground(*ctx, pts, n, opt, fix, gn, nrest))
+			search(*ctx, pts, nrest, t, opt, gn, fix);
 		return 0;
 	} catch (const std::exception &e) {
 		set_reason(fix, RA_LT_ERROR, e.what());
