@@ -115,6 +115,215 @@ struct Candidate {
 	bool facing = false;
 };
 
+/* The camera and the board: what every step below works with. */
+struct Board {
+	cv::Mat img;
+	cv::Matx33d Km;
+	cv::Mat D;
+	int W, H;                /* inner corners per row, per column */
+	double s, hw, hh, x0, zc; /* square, half width and height, the pattern's centre in the target frame */
+};
+
+/* 1. The inner corners, refined on the saddles with the window well inside
+ * the smallest square. -ENOENT when the pattern is not there. */
+int find_corners(const Board &bd, const ra_target *tg, std::vector<cv::Point2f> &corners, char *why, size_t len)
+{
+	const int W = bd.W, H = bd.H;
+	/* EXHAUSTIVE finds the small far boards; ACCURACY would cost four
+	 * times the time for corners no better than cornerSubPix makes them */
+	bool found = cv::findChessboardCornersSB(bd.img, cv::Size(W, H), corners,
+						 cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE);
+	if (!found || corners.size() != (size_t)(W * H)) {
+		snprintf(why, len, "pattern not found (looked for %dx%d inner corners of a %ux%u-square board)", W, H,
+			 tg->pattern_rows, tg->pattern_cols);
+		return -ENOENT;
+	}
+	double spacing = 1e300;
+	for (int j = 0; j < H; j++)
+		for (int i = 0; i < W; i++) {
+			const cv::Point2f &a = corners[(size_t)(j * W + i)];
+			if (i + 1 < W)
+				spacing = std::min(spacing, (double)cv::norm(a - corners[(size_t)(j * W + i + 1)]));
+			if (j + 1 < H)
+				spacing = std::min(spacing, (double)cv::norm(a - corners[(size_t)((j + 1) * W + i)]));
+		}
+	int half = std::max(2, std::min(6, (int)(0.35 * spacing)));
+	cv::cornerSubPix(bd.img, corners, cv::Size(half, half), cv::Size(-1, -1),
+			 cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-4));
+	return 0;
+}
+
+/* The model's inner corners under labelling L: the detector's (i, j) taken
+ * as model (a along target y, b along z), the axes swapped (L & 4) and
+ * mirrored (L & 1, L & 2). */
+void label_corners(const Board &bd, int L, std::vector<cv::Point3f> &obj)
+{
+	const int W = bd.W, H = bd.H;
+	obj.resize((size_t)(W * H));
+	for (int j = 0; j < H; j++)
+		for (int i = 0; i < W; i++) {
+			int a = i, b = j;
+			if (L & 4)
+				a = j, b = i;
+			if (L & 1)
+				a = W - 1 - a;
+			if (L & 2)
+				b = H - 1 - b;
+			obj[(size_t)(j * W + i)] = cv::Point3f((float)bd.x0, (float)(-bd.hw + (a + 1) * bd.s),
+							       (float)(bd.zc - bd.hh + (b + 1) * bd.s));
+		}
+}
+
+/* White minus black: the mean grey level at the projected square centres pc
+ * of each colour (-1e300 when a colour has no sample in the image). */
+double contrast_at(const cv::Mat &img, const std::vector<cv::Point2f> &pc, const std::vector<int> &black)
+{
+	double sb = 0, sw = 0;
+	int nb = 0, nw = 0;
+	for (size_t k = 0; k < pc.size(); k++) {
+		double g = sample(img, pc[k]);
+		if (std::isnan(g))
+			continue;
+		if (black[k])
+			sb += g, nb++;
+		else
+			sw += g, nw++;
+	}
+	return nb && nw ? sw / nw - sb / nb : -1e300;
+}
+
+/* 2. Each labelling solved; of those facing the camera, the one whose
+ * squares' colours match the image best into best. Returns how many faced. */
+int best_labelling(const Board &bd, const ra_target *tg, const std::vector<cv::Point2f> &corners, Candidate &best)
+{
+	/* the square centres and their colours, for the colour test */
+	std::vector<cv::Point3f> centres;
+	std::vector<int> black;
+	for (unsigned j = 0; j < tg->pattern_rows; j++)
+		for (unsigned i = 0; i < tg->pattern_cols; i++) {
+			centres.emplace_back((float)bd.x0, (float)(-bd.hw + (i + 0.5) * bd.s),
+					     (float)(bd.zc - bd.hh + (j + 0.5) * bd.s));
+			black.push_back((i + j) % 2 == 0);
+		}
+	int n_facing = 0;
+	const int labellings = bd.W == bd.H ? 8 : 4;
+	for (int L = 0; L < labellings; L++) {
+		Candidate c;
+		label_corners(bd, L, c.obj);
+		if (!cv::solvePnP(c.obj, corners, bd.Km, bd.D, c.rvec, c.tvec, false, cv::SOLVEPNP_IPPE))
+			continue;
+		cv::solvePnPRefineLM(c.obj, corners, bd.Km, bd.D, c.rvec, c.tvec);
+		cv::Matx33d R;
+		cv::Rodrigues(c.rvec, R);
+		cv::Vec3d t(c.tvec.at<double>(0), c.tvec.at<double>(1), c.tvec.at<double>(2));
+		cv::Vec3d centre = R * cv::Vec3d(bd.x0, 0, bd.zc) + t, normal(R(0, 0), R(1, 0), R(2, 0));
+		c.facing = centre[2] > 0 && normal.dot(centre) < 0;
+		if (!c.facing)
+			continue;
+		n_facing++;
+		std::vector<cv::Point2f> pc;
+		cv::projectPoints(centres, c.rvec, c.tvec, bd.Km, bd.D, pc);
+		c.contrast = contrast_at(bd.img, pc, black);
+		if (c.contrast > best.contrast)
+			best = c;
+	}
+	return n_facing;
+}
+
+/* 3. The pose believable (range, reprojection RMS) and its translation's
+ * covariance from the Jacobian, into out. -ERANGE when it is not. */
+int pose_result(const Board &bd, const Candidate &best, const std::vector<cv::Point2f> &corners,
+		const ra_camera_target_opts &o, ra_camera_target *out, char *why, size_t len)
+{
+	/* residuals and the Jacobian of the image points in (rvec, tvec) */
+	std::vector<cv::Point2f> proj;
+	cv::Mat J;
+	cv::projectPoints(best.obj, best.rvec, best.tvec, bd.Km, bd.D, proj, J);
+	double ss = 0;
+	for (size_t k = 0; k < proj.size(); k++) {
+		cv::Point2f d = proj[k] - corners[k];
+		ss += d.x * d.x + d.y * d.y;
+	}
+	const int N = (int)proj.size();
+	double rms = std::sqrt(ss / N);
+	cv::Matx33d R;
+	cv::Rodrigues(best.rvec, R);
+	cv::Vec3d t(best.tvec.at<double>(0), best.tvec.at<double>(1), best.tvec.at<double>(2));
+	double range = cv::norm(R * cv::Vec3d(bd.x0, 0, bd.zc) + t);
+	if (range < o.min_range_m || range > o.max_range_m) {
+		snprintf(why, len, "pattern at %.2f m: outside the believable %.2f..%.2f m (wrong square size?)", range,
+			 o.min_range_m, o.max_range_m);
+		return -ERANGE;
+	}
+	if (rms > o.max_rms_px) {
+		snprintf(why, len, "pattern reprojection RMS %.2f px above %.2f px: corners inconsistent with the board",
+			 rms, o.max_rms_px);
+		return -ERANGE;
+	}
+	/* corner noise from the fit (2N − 6 degrees of freedom), floored so a
+	 * perfect synthetic image does not claim a zero covariance */
+	double sigma = std::max(std::sqrt(ss / std::max(1, 2 * N - 6)), o.min_sigma_px);
+	cv::Mat J6 = J.colRange(0, 6).clone(), info = J6.t() * J6, cov6;
+	if (cv::invert(info, cov6, cv::DECOMP_SVD) == 0) {
+		snprintf(why, len, "pattern pose is degenerate (singular Jacobian)");
+		return -ERANGE;
+	}
+	cov6 *= sigma * sigma;
+	/* the reflector is the target frame's origin: x_c = t */
+	for (int i = 0; i < 3; i++) {
+		out->reflector_m[i] = t[i];
+		out->t[i] = t[i];
+		for (int j = 0; j < 3; j++) {
+			out->cov_m2[i * 3 + j] = 0.5 * (cov6.at<double>(3 + i, 3 + j) + cov6.at<double>(3 + j, 3 + i));
+			out->R[i * 3 + j] = R(i, j);
+		}
+	}
+	out->rms_px = rms;
+	out->sigma_px = sigma;
+	out->contrast = best.contrast;
+	out->corners = (unsigned)N;
+	return 0;
+}
+
+/* 4. Where the model's first inner corner (−y, −z side) shows in the image. */
+void first_corner(const Board &bd, const Candidate &best, ra_camera_target *out)
+{
+	std::vector<cv::Point3f> first{cv::Point3f((float)bd.x0, (float)(-bd.hw + bd.s), (float)(bd.zc - bd.hh + bd.s))};
+	std::vector<cv::Point2f> fp;
+	cv::projectPoints(first, best.rvec, best.tvec, bd.Km, bd.D, fp);
+	out->corner_px[0] = fp[0].x;
+	out->corner_px[1] = fp[0].y;
+}
+
+/* The detection's steps, once the arguments are checked. */
+int detect(const Board &bd, const ra_target *tg, const ra_camera_target_opts &o, ra_camera_target *out, char *why,
+	   size_t len)
+{
+	std::vector<cv::Point2f> corners;
+	int rc = find_corners(bd, tg, corners, why, len);
+	if (rc)
+		return rc;
+	Candidate best;
+	if (!best_labelling(bd, tg, corners, best)) {
+		snprintf(why, len, "pattern found but no pose has it facing the camera");
+		return -ERANGE;
+	}
+	if (!(best.contrast >= o.min_contrast)) {
+		/* a grid of corners, but not black and white where the board has
+		 * them: something else, or another board */
+		snprintf(why, len,
+			 "pattern not found: a %dx%d corner grid was, but its squares' colours do not match the "
+			 "description (contrast %.1f, want >= %.1f)",
+			 bd.W, bd.H, best.contrast, o.min_contrast);
+		return -ENOENT;
+	}
+	rc = pose_result(bd, best, corners, o, out, why, len);
+	if (rc)
+		return rc;
+	first_corner(bd, best, out);
+	return 0;
+}
+
 } // namespace
 
 extern "C" int ra_camera_target_detect(const uint8_t *gray, unsigned width, unsigned height, size_t stride,
@@ -133,161 +342,14 @@ extern "C" int ra_camera_target_detect(const uint8_t *gray, unsigned width, unsi
 		ra_camera_target_opts def;
 		ra_camera_target_opts_default(&def);
 		const ra_camera_target_opts &o = opts ? *opts : def;
-
-		cv::Mat img((int)height, (int)width, CV_8U, const_cast<uint8_t *>(gray), stride);
-		const int W = (int)tg->pattern_cols - 1, H = (int)tg->pattern_rows - 1;
-		std::vector<cv::Point2f> corners;
-		/* EXHAUSTIVE finds the small far boards; ACCURACY would cost four
-		 * times the time for corners no better than cornerSubPix makes them */
-		bool found = cv::findChessboardCornersSB(img, cv::Size(W, H), corners,
-							 cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE);
-		if (!found || corners.size() != (size_t)(W * H)) {
-			snprintf(why, len, "pattern not found (looked for %dx%d inner corners of a %ux%u-square board)", W, H,
-				 tg->pattern_rows, tg->pattern_cols);
-			return -ENOENT;
-		}
-		/* refine on the saddles, the window well inside the smallest square */
-		double spacing = 1e300;
-		for (int j = 0; j < H; j++)
-			for (int i = 0; i < W; i++) {
-				const cv::Point2f &a = corners[(size_t)(j * W + i)];
-				if (i + 1 < W)
-					spacing = std::min(spacing, (double)cv::norm(a - corners[(size_t)(j * W + i + 1)]));
-				if (j + 1 < H)
-					spacing = std::min(spacing, (double)cv::norm(a - corners[(size_t)((j + 1) * W + i)]));
-			}
-		int half = std::max(2, std::min(6, (int)(0.35 * spacing)));
-		cv::cornerSubPix(img, corners, cv::Size(half, half), cv::Size(-1, -1),
-				 cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-4));
-
-		cv::Matx33d Km(K->fx, 0, K->cx, 0, K->fy, K->cy, 0, 0, 1);
-		cv::Mat D = (cv::Mat_<double>(1, 4) << K->k1, K->k2, 0, 0);
-		const double s = tg->square_m, hw = tg->pattern_cols * s / 2, hh = tg->pattern_rows * s / 2;
-		const double x0 = tg->triangle_offset_x, zc = tg->triangle_center_z;
-		/* the square centres and their colours, for the colour test */
-		std::vector<cv::Point3f> centres;
-		std::vector<int> black;
-		for (unsigned j = 0; j < tg->pattern_rows; j++)
-			for (unsigned i = 0; i < tg->pattern_cols; i++) {
-				centres.emplace_back((float)x0, (float)(-hw + (i + 0.5) * s), (float)(zc - hh + (j + 0.5) * s));
-				black.push_back((i + j) % 2 == 0);
-			}
-
-		Candidate best;
-		int n_facing = 0;
-		const int labellings = W == H ? 8 : 4;
-		for (int L = 0; L < labellings; L++) {
-			Candidate c;
-			c.obj.resize(corners.size());
-			for (int j = 0; j < H; j++)
-				for (int i = 0; i < W; i++) {
-					/* detected (i, j) → model (a along target y, b along z) */
-					int a = i, b = j;
-					if (L & 4)
-						a = j, b = i;
-					if (L & 1)
-						a = W - 1 - a;
-					if (L & 2)
-						b = H - 1 - b;
-					c.obj[(size_t)(j * W + i)] = cv::Point3f((float)x0, (float)(-hw + (a + 1) * s),
-										 (float)(zc - hh + (b + 1) * s));
-				}
-			if (!cv::solvePnP(c.obj, corners, Km, D, c.rvec, c.tvec, false, cv::SOLVEPNP_IPPE))
-				continue;
-			cv::solvePnPRefineLM(c.obj, corners, Km, D, c.rvec, c.tvec);
-			cv::Matx33d R;
-			cv::Rodrigues(c.rvec, R);
-			cv::Vec3d t(c.tvec.at<double>(0), c.tvec.at<double>(1), c.tvec.at<double>(2));
-			cv::Vec3d centre = R * cv::Vec3d(x0, 0, zc) + t, normal(R(0, 0), R(1, 0), R(2, 0));
-			c.facing = centre[2] > 0 && normal.dot(centre) < 0;
-			if (!c.facing)
-				continue;
-			n_facing++;
-			std::vector<cv::Point2f> pc;
-			cv::projectPoints(centres, c.rvec, c.tvec, Km, D, pc);
-			double sb = 0, sw = 0;
-			int nb = 0, nw = 0;
-			for (size_t k = 0; k < pc.size(); k++) {
-				double g = sample(img, pc[k]);
-				if (std::isnan(g))
-					continue;
-				if (black[k])
-					sb += g, nb++;
-				else
-					sw += g, nw++;
-			}
-			c.contrast = nb && nw ? sw / nw - sb / nb : -1e300;
-			if (c.contrast > best.contrast)
-				best = c;
-		}
-		if (!n_facing) {
-			snprintf(why, len, "pattern found but no pose has it facing the camera");
-			return -ERANGE;
-		}
-		if (!(best.contrast >= o.min_contrast)) {
-			/* a grid of corners, but not black and white where the board has
-			 * them: something else, or another board */
-			snprintf(why, len,
-				 "pattern not found: a %dx%d corner grid was, but its squares' colours do not match the "
-				 "description (contrast %.1f, want >= %.1f)",
-				 W, H, best.contrast, o.min_contrast);
-			return -ENOENT;
-		}
-
-		/* residuals and the Jacobian of the image points in (rvec, tvec) */
-		std::vector<cv::Point2f> proj;
-		cv::Mat J;
-		cv::projectPoints(best.obj, best.rvec, best.tvec, Km, D, proj, J);
-		double ss = 0;
-		for (size_t k = 0; k < proj.size(); k++) {
-			cv::Point2f d = proj[k] - corners[k];
-			ss += d.x * d.x + d.y * d.y;
-		}
-		const int N = (int)proj.size();
-		double rms = std::sqrt(ss / N);
-		cv::Matx33d R;
-		cv::Rodrigues(best.rvec, R);
-		cv::Vec3d t(best.tvec.at<double>(0), best.tvec.at<double>(1), best.tvec.at<double>(2));
-		double range = cv::norm(R * cv::Vec3d(x0, 0, zc) + t);
-		if (range < o.min_range_m || range > o.max_range_m) {
-			snprintf(why, len, "pattern at %.2f m: outside the believable %.2f..%.2f m (wrong square size?)", range,
-				 o.min_range_m, o.max_range_m);
-			return -ERANGE;
-		}
-		if (rms > o.max_rms_px) {
-			snprintf(why, len, "pattern reprojection RMS %.2f px above %.2f px: corners inconsistent with the board",
-				 rms, o.max_rms_px);
-			return -ERANGE;
-		}
-		/* corner noise from the fit (2N − 6 degrees of freedom), floored so a
-		 * perfect synthetic image does not claim a zero covariance */
-		double sigma = std::max(std::sqrt(ss / std::max(1, 2 * N - 6)), o.min_sigma_px);
-		cv::Mat J6 = J.colRange(0, 6).clone(), info = J6.t() * J6, cov6;
-		if (cv::invert(info, cov6, cv::DECOMP_SVD) == 0) {
-			snprintf(why, len, "pattern pose is degenerate (singular Jacobian)");
-			return -ERANGE;
-		}
-		cov6 *= sigma * sigma;
-		/* the reflector is the target frame's origin: x_c = t */
-		for (int i = 0; i < 3; i++) {
-			out->reflector_m[i] = t[i];
-			out->t[i] = t[i];
-			for (int j = 0; j < 3; j++) {
-				out->cov_m2[i * 3 + j] = 0.5 * (cov6.at<double>(3 + i, 3 + j) + cov6.at<double>(3 + j, 3 + i));
-				out->R[i * 3 + j] = R(i, j);
-			}
-		}
-		out->rms_px = rms;
-		out->sigma_px = sigma;
-		out->contrast = best.contrast;
-		out->corners = (unsigned)N;
-		/* the model's first inner corner (−y, −z side) */
-		std::vector<cv::Point3f> first{cv::Point3f((float)x0, (float)(-hw + s), (float)(zc - hh + s))};
-		std::vector<cv::Point2f> fp;
-		cv::projectPoints(first, best.rvec, best.tvec, Km, D, fp);
-		out->corner_px[0] = fp[0].x;
-		out->corner_px[1] = fp[0].y;
-		return 0;
+		Board bd;
+		bd.img = cv::Mat((int)height, (int)width, CV_8U, const_cast<uint8_t *>(gray), stride);
+		bd.Km = cv::Matx33d(K->fx, 0, K->cx, 0, K->fy, K->cy, 0, 0, 1);
+		bd.D = (cv::Mat_<double>(1, 4) << K->k1, K->k2, 0, 0);
+		bd.W = (int)tg->pattern_cols - 1, bd.H = (int)tg->pattern_rows - 1;
+		bd.s = tg->square_m, bd.hw = tg->pattern_cols * bd.s / 2, bd.hh = tg->pattern_rows * bd.s / 2;
+		bd.x0 = tg->triangle_offset_x, bd.zc = tg->triangle_center_z;
+		return detect(bd, tg, o, out, why, len);
 	} catch (const std::bad_alloc &) {
 		snprintf(why, len, "camera target: out of memory");
 		return -ENOMEM;
