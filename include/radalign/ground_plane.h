@@ -33,7 +33,8 @@ struct ra_ground_plane {
 	unsigned on_plane;    /* of them within the tolerance of the plane */
 };
 
-/* A context for revolutions of up to max_points points. 0, -EINVAL or -ENOMEM. */
+/* A context for revolutions of up to max_points points into *out (NULL on
+ * failure). 0, -EINVAL or -ENOMEM. */
 struct ra_ground_plane_ctx;
 int ra_ground_plane_ctx_new(size_t max_points, struct ra_ground_plane_ctx **out);
 void ra_ground_plane_ctx_free(struct ra_ground_plane_ctx *ctx);

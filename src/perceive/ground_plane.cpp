@@ -73,9 +73,11 @@ void ra_ground_plane_opts_default(struct ra_ground_plane_opts *o)
 
 int ra_ground_plane_ctx_new(size_t max_points, struct ra_ground_plane_ctx **out)
 {
-	if (!out || max_points == 0 || max_points > (size_t)INT32_MAX)
+	if (!out)
 		return -EINVAL;
 	*out = nullptr;
+	if (max_points == 0 || max_points > (size_t)INT32_MAX)
+		return -EINVAL;
 	try {
 		std::unique_ptr<ra_ground_plane_ctx> x(new ra_ground_plane_ctx);
 		x->cap = max_points;

@@ -1,7 +1,7 @@
 /* Nothing allocates in steady state: the solvers, the radar codec, the LiDAR
- * target finder (both modes) and the streaming core's LiDAR path. The
- * allocator is replaced in this program, so every call in the process is
- * counted, also those made inside shared libraries (PCL, libstdc++'s operator
+ * target finder (both modes), the ground plane module alone and the
+ * streaming core's LiDAR path. The allocator is replaced in this program, so
+ * every call in the process is counted, also those made inside shared libraries (PCL, libstdc++'s operator
  * new, libc): a -Wl,--wrap would only see the calls our own objects make.
  * Under AddressSanitizer, which owns the allocator, its allocation hook
  * counts instead. */
@@ -13,6 +13,7 @@
 #include "radalign/calib.h"
 #include "radalign/core.h"
 #include "radalign/fim.h"
+#include "radalign/ground_plane.h"
 #include "radalign/lidar_source.h"
 #include "radalign/lidar_target.h"
 #include "radalign/misalign.h"
@@ -82,9 +83,10 @@ static const char scen[] = "{\"seed\": 5, \"people\": [{\"from_m\": [8, -5], \"t
 struct lt_run {
 	struct ra_lidar_target_ctx *finder;
 	struct ra_target target;
+	struct ra_ground_plane_ctx *gp;      /* the ground plane module alone */
 	struct ra_lidar_target_opts opts[2]; /* target search, ground only */
-	unsigned revs, found, ground;
-	unsigned long allocs[2], bytes[2], worst_bytes[2];
+	unsigned revs, found, ground, planes;
+	unsigned long allocs[3], bytes[3], worst_bytes[3];
 };
 
 static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
@@ -107,6 +109,19 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 		r->found += m == 0 && fix.status == RA_LT_FOUND;
 		r->ground += m == 1 && fix.ground_valid;
 	}
+	struct ra_ground_plane g;
+	unsigned long a = allocs, b = alloc_bytes;
+	int rc = ra_ground_plane_fit(r->gp, pts, n, NULL, &g);
+	a = allocs - a;
+	b = alloc_bytes - b;
+	CHECK(rc == 0, "ground plane %d", rc);
+	if (r->revs) {
+		r->allocs[2] += a;
+		r->bytes[2] += b;
+		if (b > r->worst_bytes[2])
+			r->worst_bytes[2] = b;
+		r->planes += g.valid;
+	}
 	r->revs++;
 }
 
@@ -123,6 +138,7 @@ static void lidar_checks(void)
 
 	static struct lt_run r;
 	CHECK(ra_lidar_target_ctx_new(LIDAR_REV_MAX, &r.finder) == 0, "the finder's context");
+	CHECK(ra_ground_plane_ctx_new(LIDAR_REV_MAX, &r.gp) == 0, "the ground plane's context");
 	r.target = s.target;
 	ra_lidar_target_opts_default(&r.opts[0]);
 	r.opts[1] = r.opts[0];
@@ -132,6 +148,8 @@ static void lidar_checks(void)
 	       "target search %lu allocations, %lu bytes (worst revolution %lu); ground only %lu allocations, %lu bytes "
 	       "(worst %lu)\n", r.revs ? r.revs - 1 : 0, r.found, r.ground, r.allocs[0], r.bytes[0], r.worst_bytes[0],
 	       r.allocs[1], r.bytes[1], r.worst_bytes[1]);
+	printf("noalloc: the ground plane module over the same revolutions (a plane in %u): %lu allocations, %lu bytes "
+	       "(worst %lu)\n", r.planes, r.allocs[2], r.bytes[2], r.worst_bytes[2]);
 	CHECK(revs >= 40, "revolutions %d", revs);
 	CHECK(r.found >= 10 && r.ground >= (unsigned)revs - 2, "the session exercises the finder: %u found, %u ground",
 	      r.found, r.ground);
@@ -139,8 +157,11 @@ static void lidar_checks(void)
 	      r.bytes[0], r.revs - 1);
 	CHECK(r.allocs[1] == 0, "the ground-only search allocated %lu times (%lu bytes) over %u revolutions", r.allocs[1],
 	      r.bytes[1], r.revs - 1);
-
+	CHECK(r.planes >= (unsigned)revs - 2, "the ground plane module found %u planes", r.planes);
+	CHECK(r.allocs[2] == 0, "the ground plane module allocated %lu times (%lu bytes) over %u revolutions", r.allocs[2],
+	      r.bytes[2], r.revs - 1);
 	ra_lidar_target_ctx_free(r.finder);
+	ra_ground_plane_ctx_free(r.gp);
 
 	/* the same packets through the streaming core, as the daemon feeds it:
 	 * target search for the first half, then the drive's ground only */
