@@ -1,10 +1,10 @@
 /* Nothing allocates in steady state: the solvers, the radar codec, the LiDAR
  * target finder (both modes), the ground plane module alone and the
  * streaming core's LiDAR path. The allocator is replaced in this program, so
- * every call in the process is counted, also those made inside shared libraries (PCL, libstdc++'s operator
- * new, libc): a -Wl,--wrap would only see the calls our own objects make.
- * Under AddressSanitizer, which owns the allocator, its allocation hook
- * counts instead. */
+ * every call in the process is counted, also those made inside shared
+ * libraries (PCL, libstdc++'s operator new, libc): a -Wl,--wrap would only
+ * see the calls our own objects make. Under AddressSanitizer, which owns the
+ * allocator, its allocation hook counts instead. */
 #include "harness.h"
 #include "lidar_revs.h"
 #include "simcorr.h"
