@@ -7,6 +7,7 @@
 #include "lidar_revs.h"
 
 #include "radalign/lidar_target.h"
+#include "util/clock.h"
 #include "sim/sim.h"
 
 #include <cjson/cJSON.h>
@@ -15,7 +16,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 
 struct ctx {
 	struct ra_lidar_target_ctx *finder;
@@ -27,20 +27,13 @@ struct ctx {
 	unsigned revs;
 };
 
-static double now(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return t.tv_sec + t.tv_nsec * 1e-9;
-}
-
 static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
 {
 	struct ctx *c = arg;
 	struct ra_lidar_target_fix fix;
-	double t = now();
+	double t = ra_mono_s();
 	ra_lidar_target_find(c->finder, pts, n, &c->target, NULL, &fix);
-	t = now() - t;
+	t = ra_mono_s() - t;
 	c->t_sum += t;
 	c->t_max = t > c->t_max ? t : c->t_max;
 	c->revs++;
@@ -84,9 +77,9 @@ static void on_rev_timed(const struct ra_lidar_pt *pts, size_t n, double t0, voi
 	struct ra_lidar_target_fix fix;
 	double best = 1e9;
 	for (int k = 0; k < 3; k++) {
-		double t = now();
+		double t = ra_mono_s();
 		ra_lidar_target_find(c->finder, pts, n, &c->target, NULL, &fix);
-		t = now() - t;
+		t = ra_mono_s() - t;
 		if (k == 0) {
 			c->first_sum += t;
 			c->first_max = t > c->first_max ? t : c->first_max;

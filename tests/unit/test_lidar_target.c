@@ -6,6 +6,7 @@
 #include "lidar_revs.h"
 
 #include "radalign/lidar_target.h"
+#include "util/clock.h"
 #include "sim/sim.h"
 #include "radalign/velodyne.h"
 
@@ -15,7 +16,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 
 static const char scen[] = "{\"seed\": 3, \"people\": [{\"from_m\": [8, -5], \"to_m\": [8, 5]}],"
 			   " \"session\": {\"heights\": 4, \"positions_per_height\": 3, \"height_min_m\": 0.4,"
@@ -31,13 +31,6 @@ struct ctx {
 	unsigned reasons[8];
 };
 
-static double now(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return t.tv_sec + t.tv_nsec * 1e-9;
-}
-
 static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
 {
 	struct ctx *c = arg;
@@ -50,9 +43,9 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 			pose = k;
 	}
 	struct ra_lidar_target_fix fix;
-	double t = now();
+	double t = ra_mono_s();
 	int rc = ra_lidar_target_find(c->finder, pts, n, &c->target, NULL, &fix);
-	t = now() - t;
+	t = ra_mono_s() - t;
 	c->time_sum += t;
 	c->time_max = t > c->time_max ? t : c->time_max;
 	CHECK(rc == 0, "find returns 0");
