@@ -9,6 +9,7 @@
 #include "radalign/ground_plane.h"
 #include "radalign/lidar_target.h"
 #include "sim/sim.h"
+#include "util/units.h"
 
 #include <errno.h>
 #include <math.h>
@@ -31,7 +32,7 @@ static size_t add(size_t n, double x, double y, double z)
 {
 	if (n < MAXP) {
 		cloud[n].x = (float)x, cloud[n].y = (float)y, cloud[n].z = (float)z;
-		cloud[n].azimuth_deg = (float)(atan2(y, x) * 180 / M_PI);
+		cloud[n].azimuth_deg = (float)(atan2(y, x) * RA_RAD2DEG);
 		cloud[n].ring = 0, cloud[n].intensity = 0;
 		n++;
 	}
@@ -59,13 +60,13 @@ static size_t tilted_ground(const double n[3], double h, double noise, int box)
 static void tilt_checks(struct ra_ground_plane_ctx *ctx)
 {
 	/* pitch 3° and roll −1.5°: the up vector turned about y, then x */
-	const double p = 3.0 * M_PI / 180, r = -1.5 * M_PI / 180, h = 1.7;
+	const double p = 3.0 * RA_DEG, r = -1.5 * RA_DEG, h = 1.7;
 	const double n[3] = {sin(p) * cos(r), -sin(r), cos(p) * cos(r)};
 	size_t np = tilted_ground(n, h, 0.01, 1);
 	struct ra_ground_plane g;
 	CHECK(ra_ground_plane_fit(ctx, cloud, np, NULL, &g) == 0 && g.valid, "a plane in a tilted ground");
 	double dot = g.n[0] * n[0] + g.n[1] * n[1] + g.n[2] * n[2];
-	double err_deg = acos(dot > 1 ? 1 : dot) * 180 / M_PI;
+	double err_deg = acos(dot > 1 ? 1 : dot) * RA_RAD2DEG;
 	printf("ground plane: %zu points, %u in range, %u on the plane (share %.3f); normal %.3f° from the truth, "
 	       "height %.4f m (truth %.2f)\n", np, g.in_range, g.on_plane, g.share, err_deg, g.d, h);
 	/* 1 cm of noise over thousands of points: the least-squares refit
@@ -83,7 +84,7 @@ static void tilt_checks(struct ra_ground_plane_ctx *ctx)
 
 	/* a plane steeper than the 20° a ground may lean: none (every sample
 	 * of three of its points leans 25°) */
-	const double q = 25.0 * M_PI / 180, steep[3] = {sin(q), 0, cos(q)};
+	const double q = 25.0 * RA_DEG, steep[3] = {sin(q), 0, cos(q)};
 	np = tilted_ground(steep, h, 0, 0);
 	CHECK(ra_ground_plane_fit(ctx, cloud, np, NULL, &g) == 0 && !g.valid, "a 25° slope is no ground");
 	CHECK(ra_ground_plane_obs(&g, 0, 0, &o) == -ENODATA, "no observation without a plane");
