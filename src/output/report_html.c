@@ -1,0 +1,319 @@
+/* report.html: one self-contained page (inline style, SVG plots from
+ * svg.h), the verdict first. Every number on it is the job's result from
+ * struct ra_check_result; what is computed here is presentation only (the
+ * figures' per-correspondence errors and angles, a curve fitted to draw
+ * over the step-1 elevations, the histograms' robust ranges in svg.c). */
+#include "output/atomic_file.h"
+#include "output/report.h"
+#include "output/report_parts.h"
+#include "output/svg.h"
+#include "radalign/model.h"
+#include "radalign/version.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "util/units.h"
+
+#define out ra_svg_printf
+
+static const char *verdict_colour(enum ra_verdict_status st)
+{
+	return st == RA_VERDICT_PASS ? "#1a7f37" : st == RA_VERDICT_FAIL ? "#cf222e" : "#9a6700";
+}
+
+/* The page's head and style; the verdict's colour marks its box. */
+static void page_head(struct ra_svg_buf *b, const struct ra_verdict *v)
+{
+	out(b, "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>radalign report</title>"
+	       "<style>body{font-family:sans-serif;max-width:900px;margin:2em auto;padding:0 1em;color:#222}"
+	       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
+	       "th{background:#f3f3f3}.v{font-size:2em;font-weight:bold;color:%s;margin:0.2em 0}"
+	       ".box{border:1px solid #ccc;border-left:6px solid #888;padding:0.4em 1em;margin:1em 0}"
+	       ".box p{margin:0.4em 0}.verdict{border-left-color:%s}"
+	       ".fim-identifiable{border-left-color:#1a7f37}.fim-weak{border-left-color:#9a6700}"
+	       ".fim-none{border-left-color:#cf222e}.fim b.t{font-size:1.15em}"
+	       ".note{color:#555;font-size:small}#methods th{text-align:left}"
+	       ".figs{display:flex;flex-wrap:wrap;gap:12px}.figs figure{margin:0;flex:1 1 360px;max-width:420px;min-width:0}"
+	       "svg.plot{display:block;width:100%%;max-width:420px;height:auto}"
+	       ".beyond{fill:#8a4b00}</style></head><body>\n",
+	    verdict_colour(v->status), verdict_colour(v->status));
+	out(b, "<h1>Radar alignment check</h1>");
+}
+
+/* One row of the verdict's table: pitch and roll with σ, and the verdict. */
+static void method_row(struct ra_svg_buf *b, const char *id, const char *name, const struct ra_verdict *v,
+		       const char *mark)
+{
+	out(b, "<tr data-method='%s'><th>%s</th><td>%+.2f&deg; &plusmn; %.2f&deg;%s</td><td>%+.2f&deg; &plusmn; "
+	       "%.2f&deg;%s</td><td style='color:%s;font-weight:bold'>%s</td></tr>",
+	    id, name, v->pitch_deg, v->pitch_sigma_deg, mark, v->roll_deg, v->roll_sigma_deg, mark,
+	    verdict_colour(v->status), ra_verdict_name(v->status));
+}
+
+/* The verdict, with the MAN baseline's beside it. */
+static void verdict_box(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	const struct ra_verdict *v = &r->verdict;
+	out(b, "<div class='box verdict' id='verdict'><p class='v'>%s</p>", ra_verdict_name(v->status));
+	out(b, "<p>Pitch <b>%+.2f&deg; &plusmn; %.2f&deg;</b>, roll <b>%+.2f&deg; &plusmn; %.2f&deg;</b> against a tolerance "
+	       "of &plusmn;%.1f&deg; (decided at %.0f&sigma;). %s</p><p>Correction: %s.</p>",
+	    v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, v->tolerance_deg, v->k_sigma, v->advice,
+	    v->correction);
+	out(b, "<table id='methods'><tr><th>method</th><th>pitch</th><th>roll</th><th>verdict</th></tr>");
+	method_row(b, "rcs", "RCS method (this check)", v, "");
+	if (r->man_rc == 0)
+		method_row(b, "man", "MAN baseline", &r->verdict_man, "*");
+	else
+		out(b, "<tr data-method='man'><th>MAN baseline</th><td colspan='3'>not run: fewer than 3 correspondences at "
+		       "the RCS maximum</td></tr>");
+	out(b, "</table><p class='note'>MAN baseline: the paper's 2D comparison, only the correspondences near the RCS "
+	       "maximum, put at zero elevation, six parameters point to point.%s</p></div>\n",
+	    r->man_rc == 0 ? " * Its &sigma; is the ground's alone: the MAN calibration's own uncertainty is not "
+			     "estimated, so its verdict is more confident than it should be." : "");
+}
+
+/* A parameter of a FIM in HTML ("&theta;y") and its unit scale. */
+static const char *fim_param_html(const struct ra_fim *f, unsigned k, double *scale, const char **unit)
+{
+	static const char *const html[RA_NCALIB] = {"p_x", "p_y", "p_z", "&theta;z", "&theta;y", "&theta;x", "&Delta;r"};
+	unsigned q = f->index[k];
+	bool angle = q >= RA_TZ && q <= RA_TX;
+	*scale = angle ? 1 / RA_DEG : 1;
+	*unit = angle ? "&deg;" : q == RA_FULL_C0 ? " dBm&sup2;" : q == RA_FULL_C2 ? " dBm&sup2;/deg&sup2;" : " m";
+	return q < RA_NCALIB ? html[q] : q == RA_FULL_C0 ? "c0" : "c2";
+}
+
+/* The identifiability verdict, near the top: rank, condition and the
+ * parameters the data observe poorly, with their CRLB σ before and after
+ * step 2. */
+static void ident_box(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	const struct ra_fim *f = &r->f1;
+	const char *cls = r->id1 == RA_IDENT_OK ? "identifiable" : r->id1 == RA_IDENT_WEAK ? "weak" : "none";
+	out(b, "<div class='box fim fim-%s' id='fim'><p><b class='t'>Identifiability: %s</b> &mdash; step-1 FIM rank "
+	       "<span class='rank'>%u</span> of %u, condition number <span class='cond'>%.3g</span>",
+	    cls, ra_ident_name(r->id1), f->rank, f->n_params, f->condition);
+	if (r->f2.n_params)
+		out(b, "; step 2 (RCS): rank %u of %u, condition number %.3g", r->f2.rank, r->f2.n_params, r->f2.condition);
+	out(b, ".</p><p>Poorly observed by step 1 (%s):",
+	    f->rank < f->n_params ? "in the FIM's null space" : "CRLB &sigma; of at least 0.025 m or 0.5&deg;");
+	unsigned listed = 0;
+	for (unsigned k = 0; k < f->n_params; k++) {
+		double frac, sc;
+		if (!ra_report_poorly_observed(f, k, &frac))
+			continue;
+		const char *unit, *name = fim_param_html(f, k, &sc, &unit);
+		double s2 = ra_report_step2_sigma(&r->f2, f->index[k]);
+		out(b, "%s <span class='poor'>%s</span> (&sigma; %.3g%s", listed ? "," : "", name, f->crlb_sigma[k] * sc, unit);
+		if (isfinite(s2))
+			out(b, ", %.3g%s after step 2", s2 * sc, unit);
+		out(b, ")");
+		listed++;
+	}
+	if (!listed)
+		out(b, " none");
+	out(b, ".</p><p>%s</p></div>\n", r->ident_msg);
+}
+
+static const char *const param_names[6] = {"p_x [m]", "p_y [m]", "p_z [m]", "&theta;z [&deg;]", "&theta;y [&deg;]",
+					   "&theta;x [&deg;]"};
+
+/* The LiDAR's calibration: both steps with their CRLB σ, the final with its σ. */
+static void calibration_table(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	double s1sig[6], s2sig[6], sig[6];
+	ra_report_step_sigmas(&r->f1, &r->f2, s1sig, s2sig);
+	ra_report_final_sigma(r, sig);
+	out(b, "<h2>Calibration (LiDAR in the radar frame)</h2><table id='calibration'><tr><th></th><th>step 1</th>"
+	       "<th>&sigma; (CRLB)</th><th>step 2</th><th>&sigma; (CRLB)</th><th>final</th><th>&sigma; (%s)</th></tr>",
+	    r->boot.used ? "bootstrap" : "CRLB");
+	for (int k = 0; k < 6; k++) {
+		double sc = k >= 3 ? 1 / RA_DEG : 1;
+		bool weak = k == RA_PZ || k == RA_TY || k == RA_TX;
+		out(b, "<tr><th>%s</th><td>%.4f</td><td>%.4f</td>", param_names[k], r->s1.calib[k] * sc, s1sig[k] * sc);
+		if (weak)
+			out(b, "<td>%.4f</td><td>%.4f</td>", r->s2.calib[k] * sc, s2sig[k] * sc);
+		else
+			out(b, "<td>&ndash;</td><td>&ndash;</td>");
+		out(b, "<td>%.4f</td><td>%.4f</td></tr>", r->calib[k] * sc, sig[k] * sc);
+	}
+	out(b, "</table><p>RCS curve after step 2: %.2f dBm&sup2; %+.4f dBm&sup2;/deg&sup2; &middot; &psi;&sup2;. "
+	       "%zu correspondences.</p>", r->s2.curve[0], r->s2.curve[1], r->n);
+}
+
+/* The bootstrap's runs and the ground's revolutions, as the job counted them. */
+static void runs_paragraphs(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	if (r->boot.runs)
+		out(b, "<p id='bootstrap'>Bootstrap: %u runs, %u used for the &sigma;; %u did not converge, %u rejected as "
+		       "outliers (a run with any of its six final parameters more than %.0f robust &sigma; from the median of "
+		       "the runs; robust &sigma; = 1.4826 &times; the median absolute deviation). With the rejected runs kept "
+		       "the verdict's &sigma; would be pitch %.2f&deg;, roll %.2f&deg;.</p>",
+		    r->boot.runs, r->boot.used, r->boot.failed, r->boot.rejected, RA_BOOT_OUTLIER_K,
+		    r->mis_all.pitch_sigma / RA_DEG, r->mis_all.roll_sigma / RA_DEG);
+	out(b, "<p>Ground: %u of %u drive revolutions used (%u outliers, %u with too little ground), spread %.2f&deg;.</p>",
+	    r->ground.used, r->ground.total, r->ground.outliers, r->ground.low_share, r->ground.spread_deg);
+}
+
+/* The camera's short section. */
+static void camera_html(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	const struct ra_camera_result *c = &r->cam;
+	const struct ra_core *k = r->core;
+	out(b, "<h2>Camera (in the radar frame)</h2>");
+	if (k && k->camera)
+		out(b, "<p>%lu frames, the target found in %lu; %llu rest groups, %zu accepted as camera poses; radar "
+		       "cycles paired up to %.3f s from a frame.</p>", k->cam_stats.frames, k->cam_stats.found,
+		    (unsigned long long)k->cam_reg.stats.groups, c->n, k->cam_reg.stats.max_offset_s);
+	if (c->rc) {
+		out(b, "<p>Not calibrated: ");
+		for (const char *q = c->message; *q; q++) /* the message is ours, but keep the page well formed */
+			out(b, "%s", *q == '<' ? "&lt;" : *q == '>' ? "&gt;" : *q == '&' ? "&amp;" : (char[2]){*q, 0});
+		out(b, "</p>");
+		return;
+	}
+	out(b, "<table><tr><th></th><th>final</th><th>&sigma; (CRLB)</th></tr>");
+	for (int i = 0; i < 6; i++) {
+		double sc = i >= 3 ? 1 / RA_DEG : 1;
+		out(b, "<tr><th>%s</th><td>%.4f</td><td>%.4f</td></tr>", param_names[i], c->calib[i] * sc, c->sigma[i] * sc);
+	}
+	out(b, "</table><p>p_x, p_y, &theta;z from step 1, p_z, &theta;y, &theta;x from step 2. Identifiability: %s. "
+	       "The verdict above uses the LiDAR only.</p>", c->ident_msg);
+}
+
+/* What the figures draw per correspondence: the reprojection errors of
+ * the two steps and the 2D baseline, the elevations after each step, the
+ * azimuth, the RCS. Presentation: each calibration is the job's; this only
+ * maps the correspondences through them. One allocation (e1), n each. */
+struct fig_data {
+	size_t n;
+	double *e1, *e2, *e3, *el1, *el2, *rcs, *az, *elr;
+};
+
+static int fig_data_fill(struct fig_data *d, const struct ra_check_result *r)
+{
+	size_t n = r->n;
+	d->n = n;
+	d->e1 = calloc(n * 8 + 1, sizeof(double));
+	if (!d->e1)
+		return -ENOMEM;
+	d->e2 = d->e1 + n, d->e3 = d->e2 + n, d->el1 = d->e3 + n, d->el2 = d->el1 + n, d->rcs = d->el2 + n,
+	d->az = d->rcs + n, d->elr = d->az + n;
+	struct ra_rot r1, r2, r3;
+	ra_rot_build(r->s1.calib[RA_TZ], r->s1.calib[RA_TY], r->s1.calib[RA_TX], &r1);
+	ra_rot_build(r->calib[RA_TZ], r->calib[RA_TY], r->calib[RA_TX], &r2);
+	ra_rot_build(r->b2d.calib[RA_TZ], r->b2d.calib[RA_TY], r->b2d.calib[RA_TX], &r3);
+	for (size_t i = 0; i < n; i++) {
+		double xr[3];
+		d->e1[i] = ra_reprojection_error(&r1, r->s1.calib, &r->corr[i]);
+		d->e2[i] = ra_reprojection_error(&r2, r->calib, &r->corr[i]);
+		d->e3[i] = ra_reprojection_error(&r3, r->b2d.calib, &r->corr[i]);
+		ra_transform_point_rot(&r1, r->s1.calib, r->corr[i].x, xr);
+		d->el1[i] = ra_elevation_deg(xr);
+		ra_transform_point_rot(&r2, r->calib, r->corr[i].x, xr);
+		d->el2[i] = ra_elevation_deg(xr);
+		d->elr[i] = d->el2[i];
+		d->az[i] = atan2(xr[1], xr[0]) / RA_DEG;
+		d->rcs[i] = r->corr[i].rcs_dbsm;
+	}
+	return 0;
+}
+
+/* Least squares y = c0 + c2·x² (the RCS curve's form) over finite pairs:
+ * the curve drawn over the step-1 elevations, which the job never fits
+ * (its step 2 fits its own, r->s2.curve). Presentation only. */
+static void fit_curve(const double *x, const double *y, size_t n, double *c0, double *c2)
+{
+	double s1 = 0, su = 0, suu = 0, sy_ = 0, suy = 0;
+	for (size_t i = 0; i < n; i++) {
+		if (!isfinite(x[i]) || !isfinite(y[i]))
+			continue;
+		double u = x[i] * x[i];
+		s1 += 1, su += u, suu += u * u, sy_ += y[i], suy += u * y[i];
+	}
+	double det = s1 * suu - su * su;
+	if (s1 < 2 || fabs(det) < 1e-12) {
+		*c0 = s1 ? sy_ / s1 : 0, *c2 = 0;
+		return;
+	}
+	*c2 = (s1 * suy - su * sy_) / det;
+	*c0 = (sy_ - *c2 * su) / s1;
+}
+
+/* The bootstrap's θy after each step, one histogram each. */
+static void bootstrap_figures(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	size_t m = r->boot.runs;
+	double *ty1 = calloc(2 * m, sizeof(double)), *ty2 = ty1 ? ty1 + m : NULL;
+	if (!ty1)
+		return;
+	for (size_t i = 0; i < m; i++) {
+		ty1[i] = r->samples[i * RA_BOOT_SAMPLE_LEN + RA_TY] / RA_DEG;
+		ty2[i] = r->samples[i * RA_BOOT_SAMPLE_LEN + RA_NCALIB + RA_S2_TY] / RA_DEG;
+	}
+	struct ra_svg_series bs[1] = {{ty1, NULL, m, "#1f77b4", "theta_y, step 1"}};
+	ra_svg_histogram(b, &(struct ra_svg_hist){"Bootstrap: theta_y after step 1", "theta_y [deg]", 30, true, "run",
+						  "&#176;"}, bs, 1);
+	struct ra_svg_series bs2[1] = {{ty2, NULL, m, "#d62728", "theta_y, step 2"}};
+	ra_svg_histogram(b, &(struct ra_svg_hist){"Bootstrap: theta_y after step 2", "theta_y [deg]", 30, true, "run",
+						  "&#176;"}, bs2, 1);
+	free(ty1);
+}
+
+static void figures(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	struct fig_data d;
+	if (fig_data_fill(&d, r))
+		return;
+	size_t n = d.n;
+	out(b, "<h2>Figures</h2><div class='figs'>");
+	struct ra_svg_series h[3] = {{d.e1, NULL, n, "#1f77b4", "step 1"}, {d.e2, NULL, n, "#d62728", "step 2"},
+				     {d.e3, NULL, n, "#2ca02c", "2D baseline"}};
+	ra_svg_histogram(b, &(struct ra_svg_hist){"Reprojection error", "error [m]", 20, true, "correspondence", " m"}, h,
+			 3);
+	struct ra_svg_series sc[2] = {{d.el1, d.rcs, n, "#1f77b4", "after step 1"},
+				      {d.el2, d.rcs, n, "#d62728", "after step 2"}};
+	/* after step 1: the curve fitted to the step-1 elevations; after step 2: the one step 2 estimated */
+	double curves[4] = {0, 0, r->s2.curve[0], r->s2.curve[1]};
+	fit_curve(d.el1, d.rcs, n, &curves[0], &curves[1]);
+	ra_svg_scatter(b, &(struct ra_svg_scatter){.title = "RCS against elevation", .xlabel = "elevation [deg]",
+						   .ylabel = "RCS [dBm&#178;]", .curves = curves, .ncurves = 2},
+		       sc, 2);
+	struct ra_svg_series fov[1] = {{d.az, d.elr, n, "#555555", "by RCS; dashed: nominal FoV"}};
+	double azmax = r->core ? r->core->cfg.reg.azimuth_max_rad / RA_DEG : 45;
+	double box[4] = {-azmax, azmax, -6, 6};
+	ra_svg_scatter(b, &(struct ra_svg_scatter){.title = "Target positions in the radar's view",
+						   .xlabel = "azimuth [deg]", .ylabel = "elevation [deg]",
+						   .color_by = d.rcs, .color_unit = "dBm&#178;", .box = box},
+		       fov, 1);
+	if (r->samples && r->boot.runs)
+		bootstrap_figures(b, r);
+	out(b, "</div>");
+	free(d.e1);
+}
+
+int ra_report_write_html(const struct ra_check_result *r, const char *dir, char *err, size_t errlen)
+{
+	struct ra_svg_buf b = {0};
+	page_head(&b, &r->verdict);
+	verdict_box(&b, r);
+	ident_box(&b, r);
+	calibration_table(&b, r);
+	runs_paragraphs(&b, r);
+	if (r->cam.present)
+		camera_html(&b, r);
+	figures(&b, r);
+	out(&b, "<p style='color:#666;font-size:small'>radalign %s &middot; %s &middot; %s</p></body></html>\n",
+	    RA_VERSION, r->can, r->lidar);
+	if (b.oom) {
+		free(b.p);
+		snprintf(err, errlen, "out of memory");
+		return -ENOMEM;
+	}
+	int rc = ra_write_atomic(dir, "report.html", b.p, b.n, err, errlen);
+	free(b.p);
+	return rc;
+}

@@ -1,0 +1,39 @@
+/* The parts of the workshop report (private to the output wing): report.c
+ * (the entry points, and what both files read off the job's result),
+ * report_json.c (report.json) and report_html.c (report.html, its plots
+ * from svg.h). Nothing here estimates: σ and the verdict are the job's,
+ * from struct ra_check_result. */
+#ifndef RADALIGN_OUTPUT_REPORT_PARTS_H
+#define RADALIGN_OUTPUT_REPORT_PARTS_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "radalign/check.h"
+
+/* the rule of ra_bootstrap_reject, as the report states it */
+#define RA_REPORT_BOOT_RULE                                                                                          \
+	"a converged run is rejected when any of its six final parameters lies more than outlier_k "                 \
+	"robust sigma (1.4826 x the median absolute deviation over the converged runs) from their median"
+
+/* The final σ of each calibration parameter: the square roots of the
+ * diagonal of the job's covariance r->cov6 (bootstrap when run, else the
+ * CRLB of each parameter's step). */
+void ra_report_final_sigma(const struct ra_check_result *r, double sig[6]);
+
+/* Each step's CRLB σ over the six parameters, from the job's FIMs (NAN
+ * where step 2 does not refine one). */
+void ra_report_step_sigmas(const struct ra_fim *f1, const struct ra_fim *f2, double s1sig[6], double s2sig[6]);
+
+/* The step-2 CRLB σ of calibration parameter q, or NaN when step 2 does not refine it. */
+double ra_report_step2_sigma(const struct ra_fim *f2, unsigned q);
+
+/* Whether step-1 parameter k is poorly observed, as both files list it;
+ * fraction: its σ over the identifiability limit. */
+bool ra_report_poorly_observed(const struct ra_fim *f, unsigned k, double *fraction);
+
+/* dir/report.json and dir/report.html, each written atomically. -errno and err. */
+int ra_report_write_json(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
+int ra_report_write_html(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
+
+#endif
