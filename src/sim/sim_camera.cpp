@@ -343,157 +343,239 @@ static void scene_polys(const ra_scenario *s, const ra_sim_scene &sc, const cv::
 		}
 }
 
+/* A frame's view: the camera's pose, and the view's bounds as planes
+ * through the lens in the camera frame (n·p + d >= 0 inside), the near
+ * plane first; the canvas reaches a pixel beyond them all round. */
+namespace {
+struct View {
+	const ra_sim_camera_renderer *r;
+	const ra_sim_camera *c;
+	ra_pose cw;    /* camera ← world */
+	cv::Vec3d cam; /* the lens in the world */
+	cv::Vec3d pn[5];
+	double pd[5];
+};
+} // namespace
+
+static void view_at(const ra_sim_camera_renderer *r, const ra_sim_state &st, View &v)
+{
+	const ra_sim_camera &c = r->s->camera;
+	v.r = r;
+	v.c = &c;
+	ra_pose wc;
+	ra_sim_camera_from_world(r->s, &st, &v.cw);
+	ra_pose_inverse(&v.cw, &wc);
+	v.cam = cv::Vec3d(wc.t[0], wc.t[1], wc.t[2]);
+	double u0 = r->ox - 1, u1 = r->ox + r->canvas.width + 1, v0 = r->oy - 1, v1 = r->oy + r->canvas.height + 1;
+	v.pn[0] = cv::Vec3d(0, 0, 1);
+	v.pn[1] = cv::Vec3d(c.fx, 0, c.cx - u0);
+	v.pn[2] = cv::Vec3d(-c.fx, 0, u1 - c.cx);
+	v.pn[3] = cv::Vec3d(0, c.fy, c.cy - v0);
+	v.pn[4] = cv::Vec3d(0, -c.fy, v1 - c.cy);
+	v.pd[0] = -NEAR_M;
+	for (int k = 1; k < 5; k++)
+		v.pd[k] = 0;
+}
+
+/* A polygon clipped to the view, in canvas pixel coordinates; false (and
+ * out empty) when less than a triangle of it is in view. */
+static bool to_canvas(const View &v, const Poly &p, std::vector<cv::Point2d> &out)
+{
+	std::vector<cv::Vec3d> q;
+	for (const auto &w : p.p)
+		q.push_back(to_cam(v.cw, w));
+	for (int k = 0; k < 5 && q.size() >= 3; k++)
+		q = clip(q, v.pn[k], v.pd[k]);
+	out.clear();
+	if (q.size() < 3)
+		return false;
+	const ra_sim_camera &c = *v.c;
+	for (const auto &x : q)
+		out.emplace_back(c.fx * x[0] / x[2] + c.cx - v.r->ox, c.fy * x[1] / x[2] + c.cy - v.r->oy);
+	return true;
+}
+
+/* A canvas polygon filled into the supersampled img: big pixel centres sit
+ * at (i + 0.5)·S − 0.5 for canvas pixel i. */
+static void fill(cv::Mat &img, const std::vector<cv::Point2d> &q, double grey)
+{
+	std::vector<cv::Point> pts;
+	for (const auto &x : q)
+		pts.emplace_back((int)std::lround(((x.x + 0.5) * SUPER - 0.5) * (1 << SHIFT)),
+				 (int)std::lround(((x.y + 0.5) * SUPER - 0.5) * (1 << SHIFT)));
+	cv::fillConvexPoly(img, pts.data(), (int)pts.size(), cv::Scalar(grey), cv::LINE_8, SHIFT);
+}
+
+/* The sky and everything behind the target (all of it, without one),
+ * supersampled and averaged into r->f32. Whether anything but the target
+ * stands in front of it. */
+static bool draw_behind(ra_sim_camera_renderer *r, const View &v, const std::vector<Poly> &polys,
+			double target_depth)
+{
+	std::vector<cv::Point2d> q;
+	bool any_near = false;
+	r->big.setTo(cv::Scalar(SKY));
+	for (const Poly &p : polys) {
+		if (p.exact || p.depth < target_depth) {
+			any_near |= !p.exact;
+			continue;
+		}
+		if (to_canvas(v, p, q))
+			fill(r->big, q, p.grey);
+	}
+	cv::resize(r->big, r->small, r->canvas, 0, 0, cv::INTER_AREA);
+	r->small.convertTo(r->f32, CV_32F);
+	return any_near;
+}
+
+/* The target's polygons in canvas coordinates, in order, into tq; whether
+ * the target lies wholly in front of the lens (only then is it drawn). */
+static bool target_outlines(const View &v, const std::vector<Poly> &polys,
+			    std::vector<std::vector<cv::Point2d>> &tq)
+{
+	bool whole = true;
+	for (const Poly &p : polys)
+		if (p.exact) {
+			std::vector<cv::Point2d> x;
+			for (const auto &w : p.p)
+				whole &= to_cam(v.cw, w)[2] > NEAR_M;
+			to_canvas(v, p, x);
+			tq.push_back(x);
+		}
+	return whole;
+}
+
+/* The triangle's and the squares' exact coverage of each canvas pixel into
+ * r->cov_tri and r->cov_black (cleared under the triangle first); touched:
+ * the pixels covered. */
+static void target_coverage(ra_sim_camera_renderer *r, const std::vector<Poly> &polys,
+			    const std::vector<std::vector<cv::Point2d>> &tq, cv::Rect &touched)
+{
+	size_t k = 0;
+	for (const Poly &p : polys) {
+		if (!p.exact)
+			continue;
+		const std::vector<cv::Point2d> &x = tq[k++];
+		if (x.size() < 3)
+			continue;
+		double lx = 1e300, hx = -1e300, ly = 1e300, hy = -1e300;
+		for (const auto &v : x)
+			lx = std::min(lx, v.x), hx = std::max(hx, v.x), ly = std::min(ly, v.y), hy = std::max(hy, v.y);
+		cv::Rect box((int)std::floor(lx) - 1, (int)std::floor(ly) - 1, (int)(hx - lx) + 4, (int)(hy - ly) + 4);
+		box &= cv::Rect(0, 0, r->canvas.width, r->canvas.height);
+		if (p.exact == 1 && box.area()) {
+			r->cov_tri(box).setTo(0);
+			r->cov_black(box).setTo(0);
+		}
+		add_coverage(p.exact == 1 ? r->cov_tri : r->cov_black, x, touched);
+	}
+}
+
+/* The target: each pixel's covered fraction, exactly, so its corners land
+ * where the geometry puts them; the squares lie on the triangle. */
+static void draw_target(ra_sim_camera_renderer *r, const View &v, const std::vector<Poly> &polys)
+{
+	r->cov_tri.create(r->canvas, CV_32F);
+	r->cov_black.create(r->canvas, CV_32F);
+	std::vector<std::vector<cv::Point2d>> tq;
+	if (!target_outlines(v, polys, tq))
+		return;
+	cv::Rect touched;
+	target_coverage(r, polys, tq, touched);
+	for (int j = touched.y; j < touched.y + touched.height; j++) {
+		float *px = r->f32.ptr<float>(j);
+		const float *at = r->cov_tri.ptr<float>(j), *ab = r->cov_black.ptr<float>(j);
+		for (int i = touched.x; i < touched.x + touched.width; i++) {
+			float t_ = std::min(at[i], 1.0f), b_ = std::min(ab[i], t_);
+			px[i] = px[i] * (1 - t_) + (float)TRIANGLE * (t_ - b_) + (float)BLACK * b_;
+		}
+	}
+}
+
+/* What stands in front of the target, laid over r->f32 by its coverage. */
+static void draw_in_front(ra_sim_camera_renderer *r, const View &v, const std::vector<Poly> &polys,
+			  double target_depth)
+{
+	std::vector<cv::Point2d> q;
+	r->big.setTo(cv::Scalar(0));
+	r->near_mask.create(r->big.size(), CV_8U);
+	r->near_mask.setTo(cv::Scalar(0));
+	for (const Poly &p : polys)
+		if (!p.exact && p.depth < target_depth && to_canvas(v, p, q)) {
+			fill(r->big, q, p.grey);
+			fill(r->near_mask, q, 255);
+		}
+	cv::Mat grey, mask;
+	cv::resize(r->big, grey, r->canvas, 0, 0, cv::INTER_AREA);
+	cv::resize(r->near_mask, mask, r->canvas, 0, 0, cv::INTER_AREA);
+	grey.convertTo(r->near_grey, CV_32F);
+	mask.convertTo(mask, CV_32F, 1.0 / 255);
+	cv::Mat keep = 1.0 - mask;
+	r->f32 = r->f32.mul(keep) + r->near_grey;
+}
+
+/* The canvas through the lens (its distortion, then blur) and the sensor's
+ * noise, seeded by the frame number, into img. */
+static void lens_and_noise(ra_sim_camera_renderer *r, uint64_t frame, uint8_t *img, size_t stride)
+{
+	const ra_scenario *s = r->s;
+	const ra_sim_camera &c = s->camera;
+	cv::remap(r->f32, r->out32, r->mapx, r->mapy, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+	if (c.blur_px > 0)
+		cv::GaussianBlur(r->out32, r->out32, cv::Size(0, 0), c.blur_px, c.blur_px, cv::BORDER_REPLICATE);
+	ra_rng rng;
+	ra_rng_seed(&rng, (s->seed + 0x63616d657261ull) * 0x9E3779B97F4A7C15ull + frame);
+	for (unsigned v = 0; v < c.height; v++) {
+		const float *src = r->out32.ptr<float>((int)v);
+		uint8_t *dst = img + (size_t)v * stride;
+		for (unsigned u = 0; u < c.width; u++) {
+			double g = src[u] + (c.noise_sigma > 0 ? c.noise_sigma * ra_rng_normal(&rng) : 0.0);
+			dst[u] = (uint8_t)(g <= 0 ? 0 : g >= 255 ? 255 : std::lround(g));
+		}
+	}
+}
+
+/* The frame at t: the scene's polygons far to near, the target exactly,
+ * what stands in front of it, then the lens. */
+static void render_frame(ra_sim_camera_renderer *r, double t, uint64_t frame, uint8_t *img, size_t stride)
+{
+	const ra_scenario *s = r->s;
+	ra_sim_state st;
+	ra_sim_scene sc;
+	ra_sim_state_at(s, t, &st);
+	ra_sim_scene_at(s, t, &st, &sc);
+	View v;
+	view_at(r, st, v);
+	std::vector<Poly> polys;
+	scene_polys(s, sc, v.cam, polys);
+	/* far to near by object; an object's own polygons keep their order */
+	std::stable_sort(polys.begin(), polys.end(), [](const Poly &a, const Poly &b) {
+		return a.depth != b.depth ? a.depth > b.depth : a.group < b.group;
+	});
+	/* the target's distance splits the rest: behind it, drawn first;
+	 * in front of it, laid over it */
+	double target_depth = INFINITY;
+	for (const Poly &p : polys)
+		if (p.exact)
+			target_depth = p.depth;
+	bool any_near = draw_behind(r, v, polys, target_depth);
+	if (std::isfinite(target_depth))
+		draw_target(r, v, polys);
+	if (any_near)
+		draw_in_front(r, v, polys, target_depth);
+	lens_and_noise(r, frame, img, stride);
+}
+
 extern "C" int ra_sim_camera_render(struct ra_sim_camera_renderer *r, double t, uint64_t frame, uint8_t *img,
 				    size_t stride, char *err, size_t len)
 {
 	try {
-		const ra_scenario *s = r->s;
-		const ra_sim_camera &c = s->camera;
+		const ra_sim_camera &c = r->s->camera;
 		if (stride < c.width) {
 			snprintf(err, len, "camera: stride %zu below the width %u", stride, c.width);
 			return -EINVAL;
 		}
-		ra_sim_state st;
-		ra_sim_scene sc;
-		ra_sim_state_at(s, t, &st);
-		ra_sim_scene_at(s, t, &st, &sc);
-		ra_pose cw, wc;
-		ra_sim_camera_from_world(s, &st, &cw);
-		ra_pose_inverse(&cw, &wc);
-		cv::Vec3d cam(wc.t[0], wc.t[1], wc.t[2]);
-
-		std::vector<Poly> polys;
-		scene_polys(s, sc, cam, polys);
-		/* far to near by object; an object's own polygons keep their order */
-		std::stable_sort(polys.begin(), polys.end(), [](const Poly &a, const Poly &b) {
-			return a.depth != b.depth ? a.depth > b.depth : a.group < b.group;
-		});
-
-		/* the view's bounds as planes through the lens, in the camera frame */
-		double u0 = r->ox - 1, u1 = r->ox + r->canvas.width + 1, v0 = r->oy - 1, v1 = r->oy + r->canvas.height + 1;
-		const cv::Vec3d pn[5] = {{0, 0, 1}, {c.fx, 0, c.cx - u0}, {-c.fx, 0, u1 - c.cx}, {0, c.fy, c.cy - v0},
-					 {0, -c.fy, v1 - c.cy}};
-		const double pd[5] = {-NEAR_M, 0, 0, 0, 0};
-		/* a polygon clipped to the view, in canvas pixel coordinates */
-		auto to_canvas = [&](const Poly &p, std::vector<cv::Point2d> &out) {
-			std::vector<cv::Vec3d> q;
-			for (const auto &w : p.p)
-				q.push_back(to_cam(cw, w));
-			for (int k = 0; k < 5 && q.size() >= 3; k++)
-				q = clip(q, pn[k], pd[k]);
-			out.clear();
-			if (q.size() < 3)
-				return false;
-			for (const auto &x : q)
-				out.emplace_back(c.fx * x[0] / x[2] + c.cx - r->ox, c.fy * x[1] / x[2] + c.cy - r->oy);
-			return true;
-		};
-		/* big pixel centres sit at (i + 0.5)·S − 0.5 for canvas pixel i */
-		auto fill = [&](cv::Mat &img, const std::vector<cv::Point2d> &q, double grey) {
-			std::vector<cv::Point> pts;
-			for (const auto &x : q)
-				pts.emplace_back((int)std::lround(((x.x + 0.5) * SUPER - 0.5) * (1 << SHIFT)),
-						 (int)std::lround(((x.y + 0.5) * SUPER - 0.5) * (1 << SHIFT)));
-			cv::fillConvexPoly(img, pts.data(), (int)pts.size(), cv::Scalar(grey), cv::LINE_8, SHIFT);
-		};
-		/* the target's distance splits the rest: behind it, drawn first;
-		 * in front of it, laid over it */
-		double target_depth = INFINITY;
-		for (const Poly &p : polys)
-			if (p.exact)
-				target_depth = p.depth;
-		std::vector<cv::Point2d> q;
-		bool any_near = false;
-		r->big.setTo(cv::Scalar(SKY));
-		for (const Poly &p : polys) {
-			if (p.exact || p.depth < target_depth) {
-				any_near |= !p.exact;
-				continue;
-			}
-			if (to_canvas(p, q))
-				fill(r->big, q, p.grey);
-		}
-		cv::resize(r->big, r->small, r->canvas, 0, 0, cv::INTER_AREA);
-		r->small.convertTo(r->f32, CV_32F);
-
-		/* the target: each pixel's covered fraction, exactly, so its corners
-		 * land where the geometry puts them; the squares lie on the triangle */
-		if (std::isfinite(target_depth)) {
-			r->cov_tri.create(r->canvas, CV_32F);
-			r->cov_black.create(r->canvas, CV_32F);
-			cv::Rect touched;
-			std::vector<std::vector<cv::Point2d>> tq;
-			bool whole = true;
-			for (const Poly &p : polys)
-				if (p.exact) {
-					std::vector<cv::Point2d> x;
-					/* only a target wholly in front of the lens is drawn exactly */
-					for (const auto &w : p.p)
-						whole &= to_cam(cw, w)[2] > NEAR_M;
-					to_canvas(p, x);
-					tq.push_back(x);
-				}
-			if (whole) {
-				size_t k = 0;
-				for (const Poly &p : polys) {
-					if (!p.exact)
-						continue;
-					const std::vector<cv::Point2d> &x = tq[k++];
-					if (x.size() < 3)
-						continue;
-					cv::Rect bb;
-					double lx = 1e300, hx = -1e300, ly = 1e300, hy = -1e300;
-					for (const auto &v : x)
-						lx = std::min(lx, v.x), hx = std::max(hx, v.x), ly = std::min(ly, v.y), hy = std::max(hy, v.y);
-					cv::Rect box((int)std::floor(lx) - 1, (int)std::floor(ly) - 1, (int)(hx - lx) + 4, (int)(hy - ly) + 4);
-					box &= cv::Rect(0, 0, r->canvas.width, r->canvas.height);
-					if (p.exact == 1 && box.area()) {
-						r->cov_tri(box).setTo(0);
-						r->cov_black(box).setTo(0);
-					}
-					add_coverage(p.exact == 1 ? r->cov_tri : r->cov_black, x, touched);
-				}
-				for (int j = touched.y; j < touched.y + touched.height; j++) {
-					float *v = r->f32.ptr<float>(j);
-					const float *at = r->cov_tri.ptr<float>(j), *ab = r->cov_black.ptr<float>(j);
-					for (int i = touched.x; i < touched.x + touched.width; i++) {
-						float t_ = std::min(at[i], 1.0f), b_ = std::min(ab[i], t_);
-						v[i] = v[i] * (1 - t_) + (float)TRIANGLE * (t_ - b_) + (float)BLACK * b_;
-					}
-				}
-			}
-		}
-		/* what is in front of the target, by its coverage */
-		if (any_near) {
-			r->big.setTo(cv::Scalar(0));
-			r->near_mask.create(r->big.size(), CV_8U);
-			r->near_mask.setTo(cv::Scalar(0));
-			for (const Poly &p : polys)
-				if (!p.exact && p.depth < target_depth && to_canvas(p, q)) {
-					fill(r->big, q, p.grey);
-					fill(r->near_mask, q, 255);
-				}
-			cv::Mat grey, mask;
-			cv::resize(r->big, grey, r->canvas, 0, 0, cv::INTER_AREA);
-			cv::resize(r->near_mask, mask, r->canvas, 0, 0, cv::INTER_AREA);
-			grey.convertTo(r->near_grey, CV_32F);
-			mask.convertTo(mask, CV_32F, 1.0 / 255);
-			cv::Mat keep = 1.0 - mask;
-			r->f32 = r->f32.mul(keep) + r->near_grey;
-		}
-		cv::remap(r->f32, r->out32, r->mapx, r->mapy, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-		if (c.blur_px > 0)
-			cv::GaussianBlur(r->out32, r->out32, cv::Size(0, 0), c.blur_px, c.blur_px, cv::BORDER_REPLICATE);
-		ra_rng rng;
-		ra_rng_seed(&rng, (s->seed + 0x63616d657261ull) * 0x9E3779B97F4A7C15ull + frame);
-		for (unsigned v = 0; v < c.height; v++) {
-			const float *src = r->out32.ptr<float>((int)v);
-			uint8_t *dst = img + (size_t)v * stride;
-			for (unsigned u = 0; u < c.width; u++) {
-				double g = src[u] + (c.noise_sigma > 0 ? c.noise_sigma * ra_rng_normal(&rng) : 0.0);
-				dst[u] = (uint8_t)(g <= 0 ? 0 : g >= 255 ? 255 : std::lround(g));
-			}
-		}
+		render_frame(r, t, frame, img, stride);
 		return 0;
 	} catch (const std::bad_alloc &) {
 		snprintf(err, len, "camera frame at %.3f s: out of memory", t);
