@@ -13,6 +13,8 @@
 
 #include <cjson/cJSON.h>
 #include <errno.h>
+#include <stdbool.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -100,6 +102,71 @@ static void test_determinism(void)
 		}
 		free(a), free(b), free(c);
 	}
+}
+
+/* ra_simulate is reentrant (its radar state is per run, not a
+ * function-local static): two sessions made at once, by two threads started
+ * together, are each byte for byte the session made alone. A race shows
+ * only when the radar passes overlap (about one round in two before
+ * the fix), so five rounds. */
+struct concurrent_run {
+	const char *dir;
+	pthread_barrier_t *go;
+	int rc;
+};
+
+static void *concurrent_sim(void *arg)
+{
+	struct concurrent_run *c = arg;
+	struct ra_scenario s;
+	char err[256];
+	ra_scenario_default(&s);
+	c->rc = ra_scenario_from_json(small, &s, err, sizeof err);
+	s.seed = 5;
+	mkdir(c->dir, 0777);
+	pthread_barrier_wait(c->go);
+	if (!c->rc)
+		c->rc = ra_simulate(&s, c->dir, NULL, NULL, err, sizeof err);
+	return NULL;
+}
+
+/* dir/name has the bytes of build-test-sim-a/name (test_determinism's, seed 5 alone). */
+static bool same_as_alone(const char *dir, const char *name)
+{
+	char pa[64], pd[64];
+	size_t la, ld;
+	snprintf(pa, sizeof pa, "build-test-sim-a/%s", name);
+	snprintf(pd, sizeof pd, "%s/%s", dir, name);
+	char *a = slurp(pa, &la), *d = slurp(pd, &ld);
+	bool same = a && d && la == ld && memcmp(a, d, la) == 0;
+	free(a), free(d);
+	return same;
+}
+
+static void test_reentrant(void)
+{
+	const char *files[] = {"radar.log", "lidar.pcap", "truth.json"};
+	bool same[3] = {true, true, true}, made = true;
+	for (int round = 0; round < 5; round++) {
+		pthread_barrier_t go;
+		pthread_barrier_init(&go, NULL, 2);
+		struct concurrent_run c[2] = {{"build-test-sim-d", &go, 0}, {"build-test-sim-e", &go, 0}};
+		pthread_t th;
+		if (pthread_create(&th, NULL, concurrent_sim, &c[0])) {
+			pthread_barrier_destroy(&go);
+			made = false;
+			break;
+		}
+		concurrent_sim(&c[1]);
+		pthread_join(th, NULL);
+		pthread_barrier_destroy(&go);
+		made &= c[0].rc == 0 && c[1].rc == 0;
+		for (int i = 0; i < 3; i++)
+			same[i] &= same_as_alone(c[0].dir, files[i]) && same_as_alone(c[1].dir, files[i]);
+	}
+	CHECK(made, "two sessions made at once, five times");
+	for (int i = 0; i < 3; i++)
+		CHECK(same[i], "%s: made alongside another, the same bytes as alone", files[i]);
 }
 
 /* The truth's target detections against the decoded radar stream. */
@@ -297,9 +364,12 @@ int main(void)
 	test_bundled();
 	test_slope_drive();
 	test_determinism();
+	test_reentrant();
 	test_radar_truth();
 	test_lidar_truth();
-	for (const char *const *d = (const char *const[]){"build-test-sim-a", "build-test-sim-b", "build-test-sim-c", NULL}; *d; d++) {
+	static const char *const dirs[] = {"build-test-sim-a", "build-test-sim-b", "build-test-sim-c", "build-test-sim-d",
+					   "build-test-sim-e", NULL};
+	for (const char *const *d = dirs; *d; d++) {
 		char cmd[128];
 		snprintf(cmd, sizeof cmd, "rm -rf %s", *d);
 		if (system(cmd))
