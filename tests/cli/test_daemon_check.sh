@@ -1,0 +1,64 @@
+#!/bin/bash
+# The daemon's routine in replay and radalign check give the same answer on
+# the same recording: pitch, roll and the six calibration parameters to 1e-9
+# (issue 12). The sessions are chosen so that the registrar's RCS detection
+# floor corrects some rests (report.json's rcs_floor.corrected > 0; asserted):
+# that correction is applied when the registrar is sealed, which the daemon
+# once skipped. Both programs use the shipped configuration unchanged.
+# usage: test_daemon_check.sh BUILD_DIR
+set -u
+B=${1:?build dir}
+D=$B/radalignd
+R=$B/radalign
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+
+# SEED:PITCH (the demo scenario; PITCH "-" keeps its 4.8 deg). Seed 2 is the
+# demo session itself (make demo).
+sessions="2:- 11:- 12:- 13:- 14:- 21:2.5"
+case "$B" in *san*) sessions="2:-" ;; esac
+
+for s in $sessions; do
+	seed=${s%%:*} pitch=${s#*:}
+	S=$T/s$seed
+	python3 - "$T/scn.json" "$pitch" <<'PY'
+import json, sys
+s = json.load(open("tests/data/scenarios/demo.json"))
+if sys.argv[2] != "-":
+    s["radar"]["mount"]["pitch_deg"] = float(sys.argv[2])
+json.dump(s, open(sys.argv[1], "w"))
+PY
+	"$R" simulate --quiet --scenario "$T/scn.json" --seed "$seed" --out "$S" || { bad "seed $seed: simulate"; continue; }
+	"$R" check --quiet --config systemd/radalign.json --can "$S/radar.log" --lidar "$S/lidar.pcap" \
+		--out "$S/check" >"$S/check.txt" 2>"$S/check.err"
+	[ -f "$S/check/report.json" ] && ok || bad "seed $seed: check wrote no report: $(cat "$S/check.err")"
+	mkdir -p "$S/state"
+	"$D" --config systemd/radalign.json --state-dir "$S/state" --replay-can "$S/radar.log" \
+		--replay-lidar "$S/lidar.pcap" --start workshop --exit-when-done >"$S/d.out" 2>"$S/d.err"
+	[ -f "$S/state/result.json" ] && ok || bad "seed $seed: the daemon stored no result: $(cat "$S/d.err")"
+	python3 - "$S/check/report.json" "$S/state/result.json" "$seed" "$pitch" <<'PY' && ok || bad "seed $seed: radalignd and radalign check differ"
+import json, math, sys
+c, r = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+fl = c["rcs_floor"]
+fin = c["calibration"]["final"]
+want = [fin[k]["value"] * (math.pi / 180 if k.startswith("theta") else 1)
+        for k in ("p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x")]
+v = c["verdict"]
+dc = max(abs(a - b) for a, b in zip(r["calibration"], want))
+dp, dr = abs(r["pitch_deg"] - v["pitch_deg"]), abs(r["roll_deg"] - v["roll_deg"])
+print("seed %s (pitch %s): rcs_floor corrected %d; check pitch %+.6f roll %+.6f, daemon pitch %+.6f roll %+.6f; "
+      "calibration differs by %.1e" % (sys.argv[3], sys.argv[4], fl["corrected"], v["pitch_deg"], v["roll_deg"],
+                                      r["pitch_deg"], r["roll_deg"], dc))
+assert fl["corrected"] > 0, "the session's floor corrects nothing: it cannot tell"
+assert dp < 1e-9 and dr < 1e-9, (dp, dr)
+assert dc < 1e-9, dc
+assert r["n_poses"] == len(c["correspondences"]) and r["n_ground"] == c["ground"]["used"], (r["n_poses"], r["n_ground"])
+PY
+	rm -f "$S/lidar.pcap" # 300 MB each
+done
+
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ]
