@@ -79,7 +79,15 @@ struct ra_core {
 	struct ra_corr *cam_corr;
 	struct ra_reg_group *cam_groups;
 	struct ra_core_camera_stats cam_stats;
-	bool ground_only;  /* revolutions give the ground plane only (the drive) */
+	bool ground_only;  /* revolutions give the ground plane only (the drive; set by the seal) */
+	/* The job's phases, decided from the data alone so that every program
+	 * feeding the same recording splits it the same way. The data clock runs
+	 * on the LiDAR's decoded packets since the last reset. */
+	bool collect_rule;   /* seal when ra_core_collect_over says so, not only at the end of data */
+	bool sealed;         /* ra_core_seal ran: the registrars take no more input */
+	bool clock_started;
+	double t_begin, t_now; /* the first and the latest LiDAR packet (epoch s) */
+	double t_last_pose;  /* the last accepted pose's end (t_begin before the first) */
 	/* called after each accepted rest group (may be NULL) */
 	void (*on_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
 	/* the same for the camera's groups (may be NULL) */
@@ -92,7 +100,24 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 		 size_t errlen);
 void ra_core_can(struct ra_core *c, const struct ra_can_frame *f);
 void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p);
+/* The end of data: seals the core if it is not sealed yet. */
 void ra_core_finish(struct ra_core *c);
+
+/* The seal: the radar decoder flushed, the registrar finished (its RCS
+ * detection-floor correction included) and the camera's too; from here on
+ * the registrars ignore further input and the revolutions give the ground
+ * only, so a solver may read the correspondences while the core is still fed
+ * the drive. Nobody solves before it. Idempotent. */
+void ra_core_seal(struct ra_core *c);
+/* The collection's end, the daemon's rule on the data clock: cfg.daemon's
+ * collect_idle_s after the last accepted pose once min_poses are registered,
+ * or collect_timeout_s after the first packet. (The end of data ends it too:
+ * ra_core_finish.) */
+bool ra_core_collect_over(const struct ra_core *c);
+/* Where the drive for the ground begins: 2 s after the last accepted pose
+ * (its rest group's end), or 2 s after the epoch when there is none, that is
+ * every revolution kept. */
+double ra_core_drive_start(const struct ra_core *c);
 
 /* Turn the camera on: its intrinsics and frame period (s) set the second
  * registrar (radar ← camera with cfg.camera.initial; window_s, lost_s and

@@ -122,6 +122,9 @@ int ra_cli_check(int argc, char **argv)
 	}
 	core.on_group = progress;
 	core.ctx = &quiet;
+	/* the registrar is sealed where the daemon's collection would end, so
+	 * both give the same answer on the same recording */
+	core.collect_rule = true;
 	if (camera && !cfg.camera.have_initial) {
 		fprintf(stderr, "radalign check: %s: --camera needs calibration.initial_camera (the rough radar <- camera "
 			"calibration)\n", cfgp);
@@ -145,6 +148,7 @@ int ra_cli_check(int argc, char **argv)
 	struct ra_check_opts co;
 	ra_check_opts_default(&co);
 	co.tolerance_deg = tol, co.bootstrap = (unsigned)boot, co.seed = seed, co.drive_from = drive_from;
+	co.min_poses = cfg.daemon.min_poses; /* the collection's rule: the daemon's */
 	int rc = ra_check_calibrate(&core, &cfg, &co, &r, NULL, err, sizeof err);
 	if (!rc)
 		rc = ra_check_ground(&core, &co, &r, NULL, err, sizeof err);

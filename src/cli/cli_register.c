@@ -198,6 +198,7 @@ int ra_cli_register(int argc, char **argv)
 	core.on_group = on_group;
 	core.on_camera_group = on_camera_group;
 	core.ctx = &run;
+	core.collect_rule = true; /* the registration radalign check makes */
 
 	if ((rc = ra_core_run_session(&core, can, lidar, camera, err, sizeof err))) {
 		fprintf(stderr, "radalign register: %s\n", err);

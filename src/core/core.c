@@ -63,6 +63,8 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 
 void ra_core_reset(struct ra_core *c)
 {
+	c->sealed = c->ground_only = c->clock_started = false;
+	c->t_begin = c->t_now = c->t_last_pose = 0;
 	c->n_cloud = 0;
 	c->rev_open = false;
 	c->n_ground = 0;
@@ -112,8 +114,23 @@ void ra_core_free(struct ra_core *c)
 
 static void after(struct ra_core *c)
 {
-	if (ra_reg_take_accepted(&c->reg) && c->on_group)
-		c->on_group(c, &c->groups[c->reg.n_groups ? c->reg.n_groups - 1 : 0], c->ctx);
+	if (!ra_reg_take_accepted(&c->reg))
+		return;
+	const struct ra_reg_group *g = &c->groups[c->reg.n_groups ? c->reg.n_groups - 1 : 0];
+	c->t_last_pose = g->t_end;
+	if (c->on_group)
+		c->on_group(c, g, c->ctx);
+}
+
+/* A decoded radar cycle to both registrars, until the seal. */
+static void radar_cycle(struct ra_core *c)
+{
+	c->stats.radar_cycles++;
+	if (c->sealed)
+		return;
+	ra_reg_cycle(&c->reg, &c->cycle);
+	if (c->camera)
+		ra_reg_cycle(&c->cam_reg, &c->cycle);
 }
 
 void ra_core_can(struct ra_core *c, const struct ra_can_frame *f)
@@ -121,12 +138,27 @@ void ra_core_can(struct ra_core *c, const struct ra_can_frame *f)
 	int rc = ra_radar_decode(&c->radar, f, &c->cycle);
 	if (rc < 0)
 		c->stats.can_refused++;
-	if (rc == 1) {
-		c->stats.radar_cycles++;
-		ra_reg_cycle(&c->reg, &c->cycle);
-		if (c->camera)
-			ra_reg_cycle(&c->cam_reg, &c->cycle);
-	}
+	if (rc == 1)
+		radar_cycle(c);
+}
+
+bool ra_core_collect_over(const struct ra_core *c)
+{
+	const struct ra_daemon_config *d = &c->cfg.daemon;
+	if (!c->clock_started)
+		return false;
+	if (c->reg.n_out >= d->min_poses && c->t_now - c->t_last_pose >= d->collect_idle_s)
+		return true;
+	return c->t_now - c->t_begin >= d->collect_timeout_s;
+}
+
+double ra_core_drive_start(const struct ra_core *c)
+{
+	double last = 0;
+	for (size_t i = 0; i < c->reg.n_groups; i++)
+		if (c->groups[i].status == RA_GROUP_ACCEPTED && c->groups[i].t_end > last)
+			last = c->groups[i].t_end;
+	return last + 2.0;
 }
 
 static double mono_ms(void)
@@ -161,6 +193,8 @@ static void revolution(struct ra_core *c)
 		g->height = (float)fix.ground_d;
 		g->target = fix.status == RA_LT_FOUND;
 	}
+	if (c->sealed)
+		return;
 	ra_reg_fix(&c->reg, tm, &fix);
 	after(c);
 }
@@ -197,17 +231,30 @@ void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p)
 		}
 	}
 	c->rev_t1 = t;
+	if (!c->clock_started) {
+		c->clock_started = true;
+		c->t_begin = c->t_last_pose = t;
+	}
+	if (t > c->t_now)
+		c->t_now = t;
+	if (c->collect_rule && !c->sealed && ra_core_collect_over(c))
+		ra_core_seal(c);
+}
+
+void ra_core_seal(struct ra_core *c)
+{
+	if (c->sealed)
+		return;
+	if (ra_radar_flush(&c->radar, &c->cycle) == 1)
+		radar_cycle(c);
+	ra_reg_finish(&c->reg);
+	after(c);
+	ra_core_camera_finish(c);
+	c->sealed = true;
+	c->ground_only = true; /* the target is of no more use */
 }
 
 void ra_core_finish(struct ra_core *c)
 {
-	if (ra_radar_flush(&c->radar, &c->cycle) == 1) {
-		c->stats.radar_cycles++;
-		ra_reg_cycle(&c->reg, &c->cycle);
-		if (c->camera)
-			ra_reg_cycle(&c->cam_reg, &c->cycle);
-	}
-	ra_reg_finish(&c->reg);
-	after(c);
-	ra_core_camera_finish(c);
+	ra_core_seal(c);
 }

@@ -113,6 +113,8 @@ void ra_core_camera(struct ra_core *c, double t, const uint8_t *gray, unsigned w
 		snprintf(fix.reason, sizeof fix.reason, "%s", why);
 		snprintf(st->last_reason, sizeof st->last_reason, "%s", why);
 	}
+	if (c->sealed)
+		return; /* counted, but the registrar is finished */
 	ra_reg_fix(&c->cam_reg, t, &fix);
 	after(c);
 }

@@ -1,6 +1,7 @@
 /* radalignd's event loop: see daemon.h. Everything is opened at start;
  * the loop itself allocates nothing. Only this layer logs. */
 #include "daemon/daemon.h"
+#include "core/feed.h"
 #include "radalign/can_drivers.h"
 #include "radalign/isotp.h"
 #include "daemon/routine.h"
@@ -38,10 +39,10 @@ struct daemon {
 	struct ra_routine rt;
 	struct ra_can_source can;
 	struct ra_lidar_source lidar;
-	bool can_open, lidar_open, can_ended, lidar_ended;
-	bool have_frame, have_pkt;
-	struct ra_can_frame frame;
+	bool can_open, lidar_open;
+	struct ra_can_frame frame; /* live: the item being read */
 	struct ra_lidar_packet pkt;
+	struct ra_feed feed;       /* replay: the recordings merged by time */
 	int status_fd;
 	struct ra_uds_transport phys, func;
 	bool uds_open;
@@ -324,55 +325,43 @@ static void drain_live(struct daemon *d, int which)
 	}
 }
 
-/* Replay: the two recordings merged by time; the routine is ticked on the
- * data's clock, so a fast replay decides exactly as a paced one. Returns
- * the epoll timeout in ms (-1: nothing due; 0: more now). */
+/* Replay: the feeder merges the recordings by time and hands each item to
+ * the routine, which is ticked on the data's clock, so a fast replay
+ * decides exactly as a paced one. */
+static void replayed(struct daemon *d)
+{
+	if (d->rt.t_data >= d->data_tick) {
+		d->data_tick = d->rt.t_data + d->cfg.daemon.status_period_s;
+		tick(d, mono());
+	}
+}
+
+static void replay_can(void *ctx, const struct ra_can_frame *f)
+{
+	struct daemon *d = ctx;
+	ra_routine_can(&d->rt, f, mono());
+	replayed(d);
+}
+
+static void replay_lidar(void *ctx, const struct ra_lidar_packet *p)
+{
+	struct daemon *d = ctx;
+	ra_routine_lidar(&d->rt, p, mono());
+	replayed(d);
+}
+
+/* A bounded step of the replay. Returns the epoll timeout in ms (-1: the
+ * recordings have ended; 0: more now). */
 static int pump_replay(struct daemon *d)
 {
-	for (int k = 0; k < 4096; k++) {
-		if (!d->have_frame && !d->can_ended) {
-			int rc = d->can.ops->read(&d->can, &d->frame);
-			if (rc == 0)
-				d->have_frame = true;
-			else if (rc != -EAGAIN)
-				d->can_ended = true;
-		}
-		if (!d->have_pkt && !d->lidar_ended) {
-			int rc = d->lidar.ops->read(&d->lidar, &d->pkt);
-			if (rc == 0)
-				d->have_pkt = true;
-			else if (rc != -EAGAIN)
-				d->lidar_ended = true;
-		}
-		/* wait for a source that is only paused, so the merge stays in order */
-		bool can_wait = !d->have_frame && !d->can_ended, lidar_wait = !d->have_pkt && !d->lidar_ended;
-		if ((d->have_frame && lidar_wait) || (d->have_pkt && can_wait) || (can_wait && lidar_wait)) {
-			int64_t due = -1, a = d->can.ops->next_due_ns(&d->can), b = d->lidar.ops->next_due_ns(&d->lidar);
-			if (can_wait && a >= 0)
-				due = a;
-			if (lidar_wait && b >= 0 && (due < 0 || b < due))
-				due = b;
-			struct timespec t;
-			clock_gettime(CLOCK_MONOTONIC, &t);
-			int64_t now = (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
-			return due < 0 ? 1 : due <= now ? 0 : (int)((due - now) / 1000000 + 1);
-		}
-		if (!d->have_frame && !d->have_pkt)
-			return -1; /* both ended */
-		double now = mono();
-		if (d->have_frame && (!d->have_pkt || d->frame.t_ns <= d->pkt.t_ns)) {
-			ra_routine_can(&d->rt, &d->frame, now);
-			d->have_frame = false;
-		} else {
-			ra_routine_lidar(&d->rt, &d->pkt, now);
-			d->have_pkt = false;
-		}
-		if (d->rt.t_data >= d->data_tick) {
-			d->data_tick = d->rt.t_data + d->cfg.daemon.status_period_s;
-			tick(d, now);
-		}
-	}
-	return 0;
+	int64_t due;
+	enum ra_feed_status st = ra_feed_step(&d->feed, 4096, &due);
+	if (st != RA_FEED_WAIT)
+		return st == RA_FEED_ENDED ? -1 : 0;
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	int64_t now = (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+	return due < 0 ? 1 : due <= now ? 0 : (int)((due - now) / 1000000 + 1);
 }
 
 static int open_sources(struct daemon *d, char *err, size_t errlen)
@@ -399,6 +388,8 @@ static int open_sources(struct daemon *d, char *err, size_t errlen)
 		struct ra_pcap_opts po = {.realtime = d->o.realtime, .dst_port = 0};
 		if ((rc = ra_pcap_open(&d->lidar, d->o.replay_lidar, &po, err, errlen)))
 			return rc;
+		struct ra_feed_sink sink = {.can = replay_can, .lidar = replay_lidar, .ctx = d};
+		ra_feed_init(&d->feed, &d->rt.core, &d->can, &d->lidar, &sink);
 	} else {
 		struct ra_velo_udp_opts uo = {.port = d->cfg.daemon.lidar_port,
 					      .source_addr = d->cfg.daemon.lidar_source[0] ? d->cfg.daemon.lidar_source : NULL};
@@ -470,15 +461,10 @@ static void shutdown_all(struct daemon *d)
 	ra_notify_close(&d->notify);
 }
 
-int ra_daemon_run(const struct ra_daemon_opts *o)
+/* Init, first half: the configuration, the state directory, the routine
+ * (its stored result and DTCs). 0, or the exit status. */
+static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
 {
-	static struct daemon dd;
-	struct daemon *d = &dd;
-	memset(d, 0, sizeof *d);
-	d->o = *o;
-	d->status_fd = d->ep = d->tfd = d->sfd = -1;
-	d->phys.fd = d->func.fd = -1;
-	journal = getenv("JOURNAL_STREAM") != NULL;
 	char err[800];
 	snprintf(d->config_path, sizeof d->config_path, "%s", o->config_path);
 	if (load_config(d->config_path, &d->cfg, err, sizeof err)) {
@@ -504,23 +490,26 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	int rc = ra_routine_init(&d->rt, &d->cfg, d->state_dir, mono(), err, sizeof err);
 	if (rc) {
 		logf_(LOG_ERR, "%s", err);
-		ra_notify_close(&d->notify);
 		return rc == -ENOMEM ? RA_DAEMON_EXIT_FAILURE : RA_DAEMON_EXIT_CONFIG;
 	}
 	d->rt.replay = o->replay_can || o->replay_lidar;
 	report_messages(d);
-	int code = RA_DAEMON_EXIT_FAILURE;
-	if ((rc = open_sources(d, err, sizeof err))) {
+	return 0;
+}
+
+/* Init, second half: the sensors, the status frame, UDS and the GPIO. */
+static int init_io(struct daemon *d)
+{
+	const struct ra_daemon_opts *o = &d->o;
+	char err[800];
+	int rc = open_sources(d, err, sizeof err);
+	if (!rc && !d->rt.replay && !o->no_status_frame)
+		rc = open_status_socket(d, err, sizeof err);
+	if (!rc && !d->rt.replay && !o->no_uds && !o->self_test)
+		rc = open_uds(d, err, sizeof err);
+	if (rc) {
 		logf_(LOG_ERR, "%s", err);
-		goto out;
-	}
-	if (!d->rt.replay && !o->no_status_frame && (rc = open_status_socket(d, err, sizeof err))) {
-		logf_(LOG_ERR, "%s", err);
-		goto out;
-	}
-	if (!d->rt.replay && !o->no_uds && !o->self_test && (rc = open_uds(d, err, sizeof err))) {
-		logf_(LOG_ERR, "%s", err);
-		goto out;
+		return RA_DAEMON_EXIT_FAILURE;
 	}
 	if (d->cfg.daemon.gpio) {
 		d->gpio_ops = &ra_gpio_libgpiod;
@@ -529,10 +518,15 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 				       c->gpio_active_low, "radalignd");
 		if (rc) {
 			logf_(LOG_ERR, "status GPIO %s %s: %s", c->gpio_chip, c->gpio_name[0] ? c->gpio_name : "", ra_gpio_strerror(rc));
-			goto out;
+			return RA_DAEMON_EXIT_FAILURE;
 		}
 	}
+	return 0;
+}
 
+/* The event loop's own descriptors: signals, the status timer, epoll. */
+static int init_loop(struct daemon *d)
+{
 	sigset_t mask;
 	sigemptyset(&mask);
 	sigaddset(&mask, SIGTERM);
@@ -545,7 +539,7 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	d->ep = epoll_create1(EPOLL_CLOEXEC);
 	if (d->sfd < 0 || d->tfd < 0 || d->ep < 0) {
 		logf_(LOG_ERR, "event loop: %s", strerror(errno));
-		goto out;
+		return RA_DAEMON_EXIT_FAILURE;
 	}
 	long ns = (long)(d->cfg.daemon.status_period_s * 1e9);
 	struct itimerspec its = {.it_interval = {ns / 1000000000, ns % 1000000000}, .it_value = {ns / 1000000000, ns % 1000000000}};
@@ -554,15 +548,21 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	    (!d->rt.replay && (watch(d, d->can.ops->fd(&d->can), EV_CAN) || watch(d, d->lidar.ops->fd(&d->lidar), EV_LIDAR))) ||
 	    (d->uds_open && (watch(d, d->phys.fd, EV_UDS_PHYS) || watch(d, d->func.fd, EV_UDS_FUNC)))) {
 		logf_(LOG_ERR, "event loop: %s", strerror(errno));
-		goto out;
+		return RA_DAEMON_EXIT_FAILURE;
 	}
-	int start = o->self_test ? RA_ROUTINE_SELFTEST : o->start_mode;
+	return 0;
+}
+
+/* --start / --self-test, the start-up line, READY=1. */
+static int init_start(struct daemon *d)
+{
+	const struct ra_daemon_opts *o = &d->o;
+	int start = o->self_test ? RA_ROUTINE_SELFTEST : o->start_mode, rc;
 	if (start && (rc = ra_routine_start(&d->rt, (uint8_t)start, mono()))) {
 		logf_(LOG_ERR, "cannot start the %s routine (UDS NRC 0x%02X)%s",
 		      start == RA_ROUTINE_WORKSHOP ? "workshop" : start == RA_ROUTINE_DRIVE_ONLY ? "drive-only" : "self-test", rc,
 		      start == RA_ROUTINE_DRIVE_ONLY ? ": no stored workshop calibration" : "");
-		code = RA_DAEMON_EXIT_NOT_ALIGNED;
-		goto out;
+		return RA_DAEMON_EXIT_NOT_ALIGNED;
 	}
 	report_messages(d);
 	if (d->rt.replay)
@@ -573,7 +573,44 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 		      (unsigned)(d->cfg.daemon.uds_resp & RA_CAN_ID_MASK), (unsigned)(d->cfg.daemon.uds_func & RA_CAN_ID_MASK),
 		      (unsigned)(d->cfg.daemon.status_id & RA_CAN_ID_MASK), d->cfg.daemon.status_period_s * 1e3);
 	ra_notify_send(&d->notify, "READY=1");
-	bool started = start != 0, ended = false;
+	return 0;
+}
+
+/* One wake-up's events: the tester first, so a request does not wait
+ * behind a burst of sensor data. */
+static void dispatch(struct daemon *d, const struct epoll_event *ev, int n)
+{
+	for (int i = 0; i < n; i++) {
+		if (ev[i].data.u32 == EV_UDS_PHYS)
+			uds_request(d, &d->phys, false);
+		else if (ev[i].data.u32 == EV_UDS_FUNC)
+			uds_request(d, &d->func, true);
+	}
+	for (int i = 0; i < n; i++) {
+		switch (ev[i].data.u32) {
+		case EV_SIGNAL: on_signal(d); break;
+		case EV_TIMER: {
+			uint64_t x;
+			if (read(d->tfd, &x, sizeof x) > 0 && !d->rt.replay)
+				tick(d, mono());
+			else if (d->rt.replay) {
+				report_messages(d);
+				set_gpio(d, mono());
+			}
+			break;
+		}
+		case EV_CAN: drain_live(d, EV_CAN); break;
+		case EV_LIDAR: drain_live(d, EV_LIDAR); break;
+		}
+	}
+}
+
+/* The loop, until a signal stops it or (with --exit-when-done, the
+ * self-test, a replay) there is nothing left to do. 0, or the exit status. */
+static int run_loop(struct daemon *d)
+{
+	const struct ra_daemon_opts *o = &d->o;
+	bool started = (o->self_test ? RA_ROUTINE_SELFTEST : o->start_mode) != 0, ended = false;
 	while (!d->stop) {
 		int timeout = -1;
 		if (d->rt.replay && !ended) {
@@ -593,33 +630,30 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 		int n = epoll_wait(d->ep, ev, 8, timeout);
 		if (n < 0 && errno != EINTR) {
 			logf_(LOG_ERR, "event loop: %s", strerror(errno));
-			goto out;
+			return RA_DAEMON_EXIT_FAILURE;
 		}
-		/* the tester first: a request must not wait behind a burst of sensor data */
-		for (int i = 0; i < n; i++) {
-			if (ev[i].data.u32 == EV_UDS_PHYS)
-				uds_request(d, &d->phys, false);
-			else if (ev[i].data.u32 == EV_UDS_FUNC)
-				uds_request(d, &d->func, true);
-		}
-		for (int i = 0; i < n; i++) {
-			switch (ev[i].data.u32) {
-			case EV_SIGNAL: on_signal(d); break;
-			case EV_TIMER: {
-				uint64_t x;
-				if (read(d->tfd, &x, sizeof x) > 0 && !d->rt.replay)
-					tick(d, mono());
-				else if (d->rt.replay) {
-					report_messages(d);
-					set_gpio(d, mono());
-				}
-				break;
-			}
-			case EV_CAN: drain_live(d, EV_CAN); break;
-			case EV_LIDAR: drain_live(d, EV_LIDAR); break;
-			}
-		}
+		dispatch(d, ev, n);
 	}
+	return 0;
+}
+
+/* chrony's order: init (state, I/O, the loop's descriptors, the start),
+ * the loop, fini. */
+int ra_daemon_run(const struct ra_daemon_opts *o)
+{
+	static struct daemon dd;
+	struct daemon *d = &dd;
+	memset(d, 0, sizeof *d);
+	d->o = *o;
+	d->status_fd = d->ep = d->tfd = d->sfd = -1;
+	d->phys.fd = d->func.fd = -1;
+	d->notify.fd = -1;
+	journal = getenv("JOURNAL_STREAM") != NULL;
+	int code = init_state(d, o);
+	if (code)
+		goto out; /* nothing opened but, perhaps, the notify socket */
+	if ((code = init_io(d)) || (code = init_loop(d)) || (code = init_start(d)) || (code = run_loop(d)))
+		goto out;
 	ra_notify_send(&d->notify, "STOPPING=1");
 	report_messages(d);
 	code = exit_code(d);
@@ -627,5 +661,6 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	      d->rt.lidar_packets, d->uds_requests, d->status_sent);
 out:
 	shutdown_all(d);
+	ra_feed_free(&d->feed);
 	return code;
 }

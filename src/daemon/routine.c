@@ -45,13 +45,7 @@ static void persist_dtc(struct ra_routine *r)
 }
 
 static void solve_wait(struct ra_routine *r);
-
-static void on_group(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
-{
-	struct ra_routine *r = ctx;
-	(void)c;
-	r->t_last_pose = g->t_end;
-}
+static void end_collecting(struct ra_routine *r);
 
 int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const char *state_dir, double mono_now, char *err,
 		    size_t errlen)
@@ -70,8 +64,9 @@ int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const cha
 	if (rc)
 		return rc;
 	r->core_ready = true;
-	r->core.on_group = on_group;
-	r->core.ctx = r;
+	/* the collection ends by the core's rule on the data clock, the one
+	 * radalign check seals at: the same recording, the same answer */
+	r->core.collect_rule = true;
 	r->mono_start = mono_now;
 	r->mono_radar = r->mono_lidar = -1e300;
 
@@ -114,9 +109,11 @@ bool ra_routine_running(const struct ra_routine *r)
 	return r->rstate == RA_ROUTINE_RUNNING;
 }
 
+/* The solve reads the sealed registrar only, so the drive's ground goes on
+ * being gathered while it runs. */
 static bool collecting_data(const struct ra_routine *r)
 {
-	return r->state == RA_STATE_COLLECTING || r->state == RA_STATE_DRIVING;
+	return r->state == RA_STATE_COLLECTING || r->state == RA_STATE_SOLVING || r->state == RA_STATE_DRIVING;
 }
 
 void ra_routine_can(struct ra_routine *r, const struct ra_can_frame *f, double mono_now)
@@ -139,12 +136,15 @@ void ra_routine_lidar(struct ra_routine *r, const struct ra_lidar_packet *p, dou
 	r->mono_lidar = mono_now;
 	if (p->t_ns / 1e9 > r->t_data) {
 		if (r->t_data == 0) /* the first data: the routine's clock starts here */
-			r->t_state = r->t_last_pose = r->drive_from = p->t_ns / 1e9;
+			r->t_state = r->drive_from = p->t_ns / 1e9;
 		r->t_data = p->t_ns / 1e9;
 	}
 	/* the target finder runs only while a routine needs it */
-	if (collecting_data(r))
-		ra_core_lidar(&r->core, p);
+	if (!collecting_data(r))
+		return;
+	ra_core_lidar(&r->core, p);
+	if (r->state == RA_STATE_COLLECTING && r->core.sealed)
+		end_collecting(r);
 }
 
 bool ra_routine_radar_ok(const struct ra_routine *r, double mono_now)
@@ -161,8 +161,6 @@ static void enter(struct ra_routine *r, enum ra_daemon_state s)
 {
 	r->state = s;
 	r->t_state = r->t_data;
-	/* the drive needs the ground, not the target: a fraction of the work */
-	r->core.ground_only = s == RA_STATE_DRIVING;
 }
 
 static void fail(struct ra_routine *r, enum ra_detail d, const char *why)
@@ -199,7 +197,6 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 		return 0;
 	}
 	ra_core_reset(&r->core);
-	r->t_last_pose = r->t_data;
 	if (mode == RA_ROUTINE_WORKSHOP) {
 		enter(r, RA_STATE_COLLECTING);
 		say(r, "workshop routine started: place the target in front of the vehicle");
@@ -209,6 +206,7 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 		memcpy(r->chk.cov6, r->result.cov6, sizeof r->chk.cov6);
 		r->chk.man_rc = -1;
 		r->chk.n = r->result.n_poses;
+		ra_core_seal(&r->core); /* no registration: the ground only */
 		enter(r, RA_STATE_DRIVING);
 		r->drive_from = r->t_data;
 		say(r, "drive-only routine started with the stored calibration: drive straight on level road for %.0f s",
@@ -265,10 +263,11 @@ static enum ra_detail why_few(const struct ra_routine *r)
 	return RA_DETAIL_TOO_FEW_POSES;
 }
 
-/* Both calibration steps and the bootstrap: reads the core and writes
- * r->chk and r->solve_*, nothing else, so it can run on the solver thread
- * while the event loop goes on serving the tester and the bus (the core is
- * not fed while solving). */
+/* Both calibration steps and the bootstrap: reads the sealed registrar's
+ * correspondences and writes r->chk and r->solve_*, nothing else, so it can
+ * run on the solver thread while the event loop goes on serving the tester
+ * and the bus and feeding the core the drive (after the seal the core
+ * touches only its ground, its counters and the target finder's memory). */
 static void solve_compute(struct ra_routine *r)
 {
 	struct ra_check_opts co;
@@ -302,7 +301,7 @@ static void solve_apply(struct ra_routine *r)
 		return;
 	}
 	enter(r, RA_STATE_DRIVING);
-	r->drive_from = r->t_data;
+	r->drive_from = ra_core_drive_start(&r->core); /* radalign check's drive */
 	r->progress = 50;
 	say(r, "calibrated from %zu target poses; now drive straight on level road for %.0f s", r->chk.n,
 	    r->cfg.daemon.drive_s);
@@ -477,13 +476,9 @@ void ra_routine_tick(struct ra_routine *r, double now)
 		return;
 	}
 	switch (r->state) {
-	case RA_STATE_COLLECTING: {
+	case RA_STATE_COLLECTING: { /* its end: ra_routine_lidar, when the core seals */
 		size_t n = r->core.reg.n_out;
 		r->progress = (uint8_t)(n >= d->min_poses ? 45 : 45 * n / d->min_poses);
-		if (n >= d->min_poses && r->t_data - r->t_last_pose >= d->collect_idle_s)
-			end_collecting(r);
-		else if (r->t_data - r->t_state >= d->collect_timeout_s)
-			end_collecting(r);
 		break;
 	}
 	case RA_STATE_SOLVING:

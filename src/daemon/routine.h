@@ -32,8 +32,7 @@ struct ra_routine {
 	uint8_t mode, rstate, detail, progress;
 	double t_state;         /* data time the state was entered */
 	double t_data;          /* the latest sensor timestamp (s since the epoch) */
-	double t_last_pose;     /* data time of the last accepted pose */
-	double drive_from;      /* data time the drive began */
+	double drive_from;      /* data time the drive began (ra_core_drive_start, as radalign check's) */
 	double mono_radar, mono_lidar, mono_start; /* receive times (monotonic s) */
 	bool replay;            /* no sensor timeouts: the data's pace is not the clock's */
 	unsigned long radar_frames, radar_cycles, lidar_packets;

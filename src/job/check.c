@@ -120,12 +120,8 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_check_result *r,
 		    enum ra_check_fail *why, char *err, size_t errlen)
 {
-	/* the drive: after the last target pose */
-	double last_group = 0;
-	for (size_t i = 0; i < core->reg.n_groups; i++)
-		if (core->groups[i].status == RA_GROUP_ACCEPTED && core->groups[i].t_end > last_group)
-			last_group = core->groups[i].t_end;
-	r->drive_from = isfinite(opt->drive_from) ? opt->drive_from : last_group + 2.0;
+	/* the drive: after the last target pose (the daemon's rule too) */
+	r->drive_from = isfinite(opt->drive_from) ? opt->drive_from : ra_core_drive_start(core);
 	struct ra_ground_opts go;
 	ra_ground_opts_default(&go);
 	r->ground_rc = ra_ground_average(core->ground, core->n_ground, r->drive_from, &go, &r->ground);

@@ -55,7 +55,7 @@ print("seed %s (pitch %s): rcs_floor corrected %d; check pitch %+.6f roll %+.6f,
 assert fl["corrected"] > 0, "the session's floor corrects nothing: it cannot tell"
 assert dp < 1e-9 and dr < 1e-9, (dp, dr)
 assert dc < 1e-9, dc
-assert r["n_poses"] == len(c["correspondences"]) and r["n_ground"] == c["ground"]["used"], (r["n_poses"], r["n_ground"])
+assert r["n_poses"] == c["correspondences"] and r["n_ground"] == c["ground"]["used"], (r["n_poses"], r["n_ground"])
 PY
 	rm -f "$S/lidar.pcap" # 300 MB each
 done

@@ -1,0 +1,64 @@
+/* The feeder: the one place that merges the sources by time. A radar CAN
+ * source, a LiDAR source and (for radalign check) a camera's recorded frames
+ * go into the streaming core, or into a sink that forwards them (the
+ * daemon's routine), in timestamp order. The work is cut in bounded steps so
+ * an event loop can call it between its other duties; radalign check steps
+ * it to the end. A source that is only paused (a replay at the recorded
+ * pace: read gives -EAGAIN) is waited for, so the merge stays in order.
+ *
+ * Owned by one thread (the daemon's event loop, or the CLI). The sources
+ * are borrowed: the caller opens and closes them. */
+#ifndef RADALIGN_FEED_H
+#define RADALIGN_FEED_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "radalign/camera_files.h"
+#include "radalign/core.h"
+
+/* Where the items go; NULL functions: straight into the core. */
+struct ra_feed_sink {
+	void (*can)(void *ctx, const struct ra_can_frame *f);
+	void (*lidar)(void *ctx, const struct ra_lidar_packet *p);
+	void *ctx;
+};
+
+/* The camera's recorded frames: DIR itself, or DIR/camera of a session. */
+struct ra_feed_camera {
+	char dir[4096];
+	struct ra_camera_frame *f;
+	size_t n, next;
+};
+
+struct ra_feed {
+	struct ra_core *core;
+	struct ra_can_source *can;     /* may be NULL */
+	struct ra_lidar_source *lidar; /* may be NULL */
+	struct ra_feed_sink sink;
+	bool have_frame, have_pkt, can_ended, lidar_ended;
+	struct ra_can_frame frame;     /* the next item of each source */
+	struct ra_lidar_packet pkt;
+	struct ra_feed_camera cam;     /* n == 0: no camera */
+};
+
+enum ra_feed_status {
+	RA_FEED_MORE,  /* the step's budget is spent: call again now */
+	RA_FEED_WAIT,  /* a paced source is not due yet (*due_ns says when, -1: unknown) */
+	RA_FEED_ENDED, /* every source has ended */
+};
+
+/* sink may be NULL (the core). */
+void ra_feed_init(struct ra_feed *f, struct ra_core *core, struct ra_can_source *can, struct ra_lidar_source *lidar,
+		  const struct ra_feed_sink *sink);
+/* Add the camera's frames (dir: the camera directory, or a session holding
+ * camera/) and turn the core's camera on with their frame period (the
+ * median step). -errno and err. */
+int ra_feed_camera_open(struct ra_feed *f, const char *dir, char *err, size_t errlen);
+/* At most max_items items, in time order. *due_ns (CLOCK_MONOTONIC ns) is
+ * set with RA_FEED_WAIT. */
+enum ra_feed_status ra_feed_step(struct ra_feed *f, unsigned max_items, int64_t *due_ns);
+void ra_feed_free(struct ra_feed *f);
+
+#endif
