@@ -63,6 +63,7 @@ struct ra_check_opts {
 	unsigned bootstrap;    /* runs; 0: CRLB (200) */
 	uint64_t seed;
 	double drive_from;     /* the ground from this time (NAN: 2 s after the last pose) */
+	double drive_s;        /* ... over this long at most (INFINITY: to the end of data) */
 	unsigned min_poses;    /* fewer registered poses is an error (7) */
 };
 

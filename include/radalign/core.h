@@ -88,6 +88,7 @@ struct ra_core {
 	bool clock_started;
 	double t_begin, t_now; /* the first and the latest LiDAR packet (epoch s) */
 	double t_last_pose;  /* the last accepted pose's end (t_begin before the first) */
+	double t_rev;        /* the last completed revolution's mid-time (its ground's time) */
 	/* called after each accepted rest group (may be NULL) */
 	void (*on_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
 	/* the same for the camera's groups (may be NULL) */

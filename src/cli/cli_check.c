@@ -27,6 +27,8 @@ static const char check_help[] =
 	"  --tolerance DEG  mounting tolerance for pitch and roll (default 1)\n"
 	"  --bootstrap N    bootstrap runs for the calibration's uncertainty (default 200; 0: CRLB)\n"
 	"  --drive-from T   ground plane from this time on (epoch s; default: 2 s after the last target pose)\n"
+	"                   for daemon.drive_s at most; the target poses until the daemon's collection would\n"
+	"                   end (daemon.collect_idle_s after the last one): the daemon's answer, as radalignd gives it\n"
 	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it)\n";
 
 static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
@@ -148,7 +150,8 @@ int ra_cli_check(int argc, char **argv)
 	struct ra_check_opts co;
 	ra_check_opts_default(&co);
 	co.tolerance_deg = tol, co.bootstrap = (unsigned)boot, co.seed = seed, co.drive_from = drive_from;
-	co.min_poses = cfg.daemon.min_poses; /* the collection's rule: the daemon's */
+	co.min_poses = cfg.daemon.min_poses; /* the collection's and the drive's rules: the daemon's */
+	co.drive_s = cfg.daemon.drive_s;
 	int rc = ra_check_calibrate(&core, &cfg, &co, &r, NULL, err, sizeof err);
 	if (!rc)
 		rc = ra_check_ground(&core, &co, &r, NULL, err, sizeof err);

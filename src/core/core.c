@@ -64,7 +64,7 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 void ra_core_reset(struct ra_core *c)
 {
 	c->sealed = c->ground_only = c->clock_started = false;
-	c->t_begin = c->t_now = c->t_last_pose = 0;
+	c->t_begin = c->t_now = c->t_last_pose = c->t_rev = 0;
 	c->n_cloud = 0;
 	c->rev_open = false;
 	c->n_ground = 0;
@@ -184,6 +184,7 @@ static void revolution(struct ra_core *c)
 	c->stats.lt_status[fix.status & 7]++;
 	c->stats.targets_found += fix.status == RA_LT_FOUND;
 	double tm = 0.5 * (c->rev_t0 + c->rev_t1);
+	c->t_rev = tm;
 	if (fix.ground_valid && c->n_ground < RA_CORE_MAX_GROUND) {
 		struct ra_ground_obs *g = &c->ground[c->n_ground++];
 		g->t = tm;

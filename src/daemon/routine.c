@@ -346,6 +346,7 @@ static void finish(struct ra_routine *r)
 	co.tolerance_deg = r->cfg.daemon.tolerance_deg;
 	co.k_sigma = r->cfg.daemon.k_sigma;
 	co.drive_from = r->drive_from;
+	co.drive_s = r->cfg.daemon.drive_s;
 	enum ra_check_fail why;
 	char err[600];
 	if (ra_check_ground(&r->core, &co, &r->chk, &why, err, sizeof err)) {
@@ -488,7 +489,8 @@ void ra_routine_tick(struct ra_routine *r, double now)
 		double f = (r->t_data - r->drive_from) / d->drive_s;
 		unsigned base = r->mode == RA_ROUTINE_WORKSHOP ? 50 : 0, span = 100 - base;
 		r->progress = (uint8_t)(base + span * fmin(f, 0.99));
-		if (f >= 1)
+		/* every revolution of the drive's span is in (radalign check's span) */
+		if (r->core.t_rev >= r->drive_from + d->drive_s)
 			finish(r);
 		break;
 	}

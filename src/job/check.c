@@ -15,6 +15,7 @@ void ra_check_opts_default(struct ra_check_opts *o)
 	o->bootstrap = 200;
 	o->seed = 1;
 	o->drive_from = NAN;
+	o->drive_s = INFINITY;
 	o->min_poses = 7;
 }
 
@@ -122,9 +123,13 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 {
 	/* the drive: after the last target pose (the daemon's rule too) */
 	r->drive_from = isfinite(opt->drive_from) ? opt->drive_from : ra_core_drive_start(core);
+	/* ... and its end: the revolutions are kept in time order */
+	size_t n = 0;
+	while (n < core->n_ground && core->ground[n].t < r->drive_from + opt->drive_s)
+		n++;
 	struct ra_ground_opts go;
 	ra_ground_opts_default(&go);
-	r->ground_rc = ra_ground_average(core->ground, core->n_ground, r->drive_from, &go, &r->ground);
+	r->ground_rc = ra_ground_average(core->ground, n, r->drive_from, &go, &r->ground);
 	if (r->ground_rc) {
 		snprintf(err, errlen, "no usable ground plane after %.1f (drive after the target poses)", r->drive_from);
 		return fail(why, RA_CHECK_NO_GROUND, -ENODATA);
