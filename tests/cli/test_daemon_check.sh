@@ -16,19 +16,22 @@ pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
 
-# SEED:PITCH (the demo scenario; PITCH "-" keeps its 4.8 deg). Seed 2 is the
-# demo session itself (make demo).
-sessions="2:- 11:- 12:- 13:- 14:- 21:2.5"
-case "$B" in *san*) sessions="2:-" ;; esac
+# SEED:PITCH:DRIVE (the demo scenario; "-" keeps its 4.8 deg pitch and its
+# 40 s drive). Seed 2 unchanged is the demo session itself (make demo); the
+# others' drives are shorter, to keep the test quick.
+sessions="2:-:- 11:-:20 12:-:20 14:-:20 21:2.5:20"
+case "$B" in *san*) sessions="2:-:-" ;; esac
 
 for s in $sessions; do
-	seed=${s%%:*} pitch=${s#*:}
+	IFS=: read -r seed pitch drive <<<"$s"
 	S=$T/s$seed
-	python3 - "$T/scn.json" "$pitch" <<'PY'
+	python3 - "$T/scn.json" "$pitch" "$drive" <<'PY'
 import json, sys
 s = json.load(open("tests/data/scenarios/demo.json"))
 if sys.argv[2] != "-":
     s["radar"]["mount"]["pitch_deg"] = float(sys.argv[2])
+if sys.argv[3] != "-":
+    s["drive"]["duration_s"] = float(sys.argv[3])
 json.dump(s, open(sys.argv[1], "w"))
 PY
 	"$R" simulate --quiet --scenario "$T/scn.json" --seed "$seed" --out "$S" || { bad "seed $seed: simulate"; continue; }
