@@ -75,11 +75,16 @@ struct ra_radar_layout {
 	uint32_t other_ids[RA_LAYOUT_MAX_OTHER];
 };
 
-/* The shipped layouts: "srr208" (Continental SRR208/SRR20X clusters),
- * "ars408-clusters", "ars408-objects", "esr" (Delphi ESR tracks with 0x540
- * power), "mrr" (Delphi/Aptiv MRR detections). NULL when unknown. */
+/* The shipped layouts, by name; their one table is src/sensor/radar_layouts.c
+ * (a layout added there is known to every message, help text and test).
+ * NULL when unknown. */
 const struct ra_radar_layout *ra_radar_layout_builtin(const char *name);
 const char *ra_radar_layout_builtin_name(unsigned i); /* NULL past the end */
+
+/* The shipped names joined by ", " ("srr208, ars408-clusters, ...") into buf,
+ * for messages and help texts. Returns the length the whole list needs (as
+ * snprintf: the text is cut short when that is >= cap). */
+size_t ra_radar_layout_builtin_list(char *buf, size_t cap);
 
 /* Check a layout and fill in its derived values (min_len). -EINVAL with a
  * reason in err. */

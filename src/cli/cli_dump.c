@@ -1,17 +1,19 @@
 /* radalign dump: argument parsing; the work is in dump_can.c and dump_lidar.c. */
 #include "cli/cli.h"
 #include "cli/dump.h"
+#include "radalign/radar_layout.h"
 
 #include <getopt.h>
 #include <stdio.h>
 #include <string.h>
 
+/* printf format: %s is the list of shipped layouts, from their table */
 static const char dump_help[] =
 	"usage: radalign dump --can IFACE|FILE.log --radar LAYOUT [--sensor-id N] [--json] [--realtime] [--seconds N]\n"
 	"       radalign dump --lidar udp:PORT|FILE.pcap [--model hdl32e|vlp16] [--calibration FILE.xml]\n"
 	"                     [--json] [--realtime] [--seconds N]\n"
 	"  --can SRC       a CAN interface (SocketCAN) or a candump -l log\n"
-	"  --radar LAYOUT  srr208, ars408-clusters, ars408-objects, esr, mrr, or a layout JSON file\n"
+	"  --radar LAYOUT  %s, or a layout JSON file\n"
 	"  --sensor-id N   radar sensor id 0..7 (Continental IDs += 0x10 x N)\n"
 	"  --lidar SRC     udp:PORT (live Velodyne) or a pcap file\n"
 	"  --model M       force the LiDAR model (the factory byte of early VLP-16s is wrong)\n"
@@ -61,7 +63,12 @@ int ra_cli_dump(int argc, char **argv)
 				return ra_cli_usage_error("dump", "--seconds: expected a number of seconds, got '%s'", optarg);
 			o.max_seconds = (long)v;
 			break;
-		case O_HELP: fputs(dump_help, stdout); return RA_EXIT_OK;
+		case O_HELP: {
+			char names[200];
+			ra_radar_layout_builtin_list(names, sizeof names);
+			printf(dump_help, names);
+			return RA_EXIT_OK;
+		}
 		default:
 			return ra_cli_usage_error("dump", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}

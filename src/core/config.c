@@ -1,5 +1,6 @@
 /* The configuration file. Like the scenario loader: a table per object of
- * the numeric keys with their ranges, so every refusal names its path. */
+ * the numeric keys with their ranges (util/json_keys.h), so every refusal
+ * names its path. One function per section of the file. */
 #include "radalign/config.h"
 #include "radalign/calib.h"
 #include "radalign/can_source.h"
@@ -14,6 +15,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "util/file.h"
+#include "util/json_keys.h"
 #include "util/units.h"
 
 void ra_config_default(struct ra_config *c)
@@ -45,47 +48,6 @@ void ra_config_default(struct ra_config *c)
 	d->s3_timeout_s = 5.0;
 	d->gpio_line = -1;
 	d->blink_s = 0.5;
-}
-
-struct key {
-	const char *name;
-	double *dst;
-	double lo, hi, scale; /* stored = value · scale */
-};
-
-static int object(const cJSON *j, const char *path, const struct key *k, size_t n, const char *const *extra, char *err,
-		  size_t len)
-{
-	if (!cJSON_IsObject(j)) {
-		snprintf(err, len, "%s: expected an object", path);
-		return -EINVAL;
-	}
-	for (const cJSON *e = j->child; e; e = e->next) {
-		size_t i;
-		for (i = 0; i < n && strcmp(k[i].name, e->string); i++)
-			;
-		if (i == n) {
-			int ok = 0;
-			for (const char *const *x = extra; x && *x && !ok; x++)
-				ok = !strcmp(*x, e->string);
-			if (!ok) {
-				snprintf(err, len, "%s.%s: unknown key", path, e->string);
-				return -EINVAL;
-			}
-			continue;
-		}
-		if (!cJSON_IsNumber(e)) {
-			snprintf(err, len, "%s.%s: expected a number", path, e->string);
-			return -EINVAL;
-		}
-		if (!(e->valuedouble >= k[i].lo && e->valuedouble <= k[i].hi)) {
-			snprintf(err, len, "%s.%s: %g is out of range [%g, %g]", path, e->string, e->valuedouble, k[i].lo,
-				 k[i].hi);
-			return -EINVAL;
-		}
-		*k[i].dst = e->valuedouble * k[i].scale;
-	}
-	return 0;
 }
 
 static int string(const cJSON *j, const char *path, char *dst, size_t cap, char *err, size_t len)
@@ -137,7 +99,7 @@ static int iface(const cJSON *j, const char *path, char *dst, char *err, size_t 
 static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
 {
 	double port = d->lidar_port, timeout = d->sensor_timeout_s * 1e3, boot = d->bootstrap, mp = d->min_poses;
-	const struct key k[] = {{"lidar_port", &port, 1, 65535, 1},
+	const struct ra_json_num k[] = {{"lidar_port", &port, 1, 65535, 1},
 				{"sensor_timeout_ms", &timeout, 50, 600000, 1},
 				{"tolerance_deg", &d->tolerance_deg, 0.01, 45, 1},
 				{"k_sigma", &d->k_sigma, 0, 10, 1},
@@ -148,7 +110,7 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 				{"collect_timeout_s", &d->collect_timeout_s, 10, 86400, 1},
 				{"max_correction_deg", &d->max_correction_deg, 0.1, 45, 1}};
 	static const char *const x[] = {"can_interface", "lidar_source", "state_dir", "status_frame", "uds", "gpio", NULL};
-	int rc = object(j, "daemon", k, sizeof k / sizeof k[0], x, err, len);
+	int rc = ra_json_numbers(j, "daemon", k, sizeof k / sizeof k[0], x, err, len);
 	if (rc)
 		return rc;
 	d->lidar_port = (uint16_t)port;
@@ -179,9 +141,9 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 	}
 	if ((e = cJSON_GetObjectItemCaseSensitive(j, "status_frame"))) {
 		double period = d->status_period_s * 1e3;
-		const struct key ks[] = {{"period_ms", &period, 10, 10000, 1}};
+		const struct ra_json_num ks[] = {{"period_ms", &period, 10, 10000, 1}};
 		static const char *const xs[] = {"id", NULL};
-		if ((rc = object(e, "daemon.status_frame", ks, 1, xs, err, len)))
+		if ((rc = ra_json_numbers(e, "daemon.status_frame", ks, 1, xs, err, len)))
 			return rc;
 		d->status_period_s = period / 1e3;
 		const cJSON *i = cJSON_GetObjectItemCaseSensitive(e, "id");
@@ -190,10 +152,10 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 	}
 	if ((e = cJSON_GetObjectItemCaseSensitive(j, "uds"))) {
 		double s3 = d->s3_timeout_s * 1e3;
-		const struct key ku[] = {{"s3_timeout_ms", &s3, 500, 60000, 1}};
+		const struct ra_json_num ku[] = {{"s3_timeout_ms", &s3, 500, 60000, 1}};
 		static const char *const xu[] = {"interface", "physical_request_id", "physical_response_id",
 						 "functional_request_id", NULL};
-		if ((rc = object(e, "daemon.uds", ku, 1, xu, err, len)))
+		if ((rc = ra_json_numbers(e, "daemon.uds", ku, 1, xu, err, len)))
 			return rc;
 		d->s3_timeout_s = s3 / 1e3;
 		const cJSON *i;
@@ -223,9 +185,9 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 	}
 	if ((e = cJSON_GetObjectItemCaseSensitive(j, "gpio"))) {
 		double blink = d->blink_s * 1e3, line = -1;
-		const struct key kg[] = {{"blink_ms", &blink, 50, 10000, 1}, {"line", &line, 0, 4095, 1}};
+		const struct ra_json_num kg[] = {{"blink_ms", &blink, 50, 10000, 1}, {"line", &line, 0, 4095, 1}};
 		static const char *const xg[] = {"chip", "name", "active_low", NULL};
-		if ((rc = object(e, "daemon.gpio", kg, 2, xg, err, len)))
+		if ((rc = ra_json_numbers(e, "daemon.gpio", kg, 2, xg, err, len)))
 			return rc;
 		d->blink_s = blink / 1e3;
 		d->gpio_line = (int)line;
@@ -260,86 +222,113 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 /* A rough calibration object: metres and degrees in, metres and radians kept. */
 static int initial(const cJSON *j, const char *path, double *p, char *err, size_t len)
 {
-	const struct key k[] = {{"p_x", &p[RA_PX], -20, 20, 1},       {"p_y", &p[RA_PY], -20, 20, 1},
+	const struct ra_json_num k[] = {{"p_x", &p[RA_PX], -20, 20, 1},       {"p_y", &p[RA_PY], -20, 20, 1},
 				{"p_z", &p[RA_PZ], -20, 20, 1},       {"theta_z", &p[RA_TZ], -180, 180, RA_DEG},
 				{"theta_y", &p[RA_TY], -90, 90, RA_DEG}, {"theta_x", &p[RA_TX], -180, 180, RA_DEG},
 				{"range_offset", &p[RA_DR], -2, 2, 1}};
-	return object(j, path, k, 7, NULL, err, len);
+	return ra_json_numbers(j, path, k, 7, NULL, err, len);
 }
 
-int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len)
+/* A section's reader: j is the section's object (present), c the configuration. */
+typedef int section_fn(const cJSON *j, struct ra_config *c, char *err, size_t len);
+
+/* radar.detection_floor_dbsm: "auto", "off" or a fixed floor. */
+static int detection_floor(const cJSON *fl, struct ra_reg_opts *o, char *err, size_t len)
 {
-	int rc = 0;
-	cJSON *root = cJSON_Parse(json);
-	if (!root) {
-		snprintf(err, len, "config: not valid JSON");
+	if (cJSON_IsString(fl) && !strcmp(fl->valuestring, "auto")) {
+		o->rcs_floor_mode = RA_RCS_FLOOR_AUTO;
+	} else if (cJSON_IsString(fl) && !strcmp(fl->valuestring, "off")) {
+		o->rcs_floor_mode = RA_RCS_FLOOR_OFF;
+	} else if (cJSON_IsNumber(fl) && fl->valuedouble >= -100 && fl->valuedouble <= 50) {
+		o->rcs_floor_mode = RA_RCS_FLOOR_FIXED;
+		o->rcs_floor_dbsm = fl->valuedouble;
+	} else {
+		snprintf(err, len, "radar.detection_floor_dbsm: expected \"auto\", \"off\" or a number in [-100, 50]");
 		return -EINVAL;
 	}
-	static const char *const top[] = {"radar", "lidar", "target", "calibration", "registration", "guidance",
-					  "lidar_target", "camera_target", "daemon", "comment", NULL};
-	if ((rc = object(root, "config", NULL, 0, top, err, len)))
-		goto out;
-	const cJSON *j;
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "radar"))) {
-		double sid = c->radar_sensor_id;
-		double az = c->reg.azimuth_max_rad / RA_DEG, rcs = isfinite(c->reg.rcs_min_dbsm) ? c->reg.rcs_min_dbsm : -100;
-		const struct key k[] = {{"sensor_id", &sid, 0, 7, 1}, {"azimuth_window_deg", &az, 1, 90, 1},
+	return 0;
+}
+
+static int radar_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	double sid = c->radar_sensor_id;
+	double az = c->reg.azimuth_max_rad / RA_DEG, rcs = isfinite(c->reg.rcs_min_dbsm) ? c->reg.rcs_min_dbsm : -100;
+	const struct ra_json_num k[] = {{"sensor_id", &sid, 0, 7, 1}, {"azimuth_window_deg", &az, 1, 90, 1},
 					{"rcs_min_dbsm", &rcs, -100, 50, 1}};
-		static const char *const x[] = {"layout", "detection_floor_dbsm", NULL};
-		if ((rc = object(j, "radar", k, 3, x, err, len)))
-			goto out;
-		const cJSON *fl = cJSON_GetObjectItemCaseSensitive(j, "detection_floor_dbsm");
-		if (fl && cJSON_IsString(fl) && !strcmp(fl->valuestring, "auto")) {
-			c->reg.rcs_floor_mode = RA_RCS_FLOOR_AUTO;
-		} else if (fl && cJSON_IsString(fl) && !strcmp(fl->valuestring, "off")) {
-			c->reg.rcs_floor_mode = RA_RCS_FLOOR_OFF;
-		} else if (fl && cJSON_IsNumber(fl) && fl->valuedouble >= -100 && fl->valuedouble <= 50) {
-			c->reg.rcs_floor_mode = RA_RCS_FLOOR_FIXED;
-			c->reg.rcs_floor_dbsm = fl->valuedouble;
-		} else if (fl) {
-			snprintf(err, len, "radar.detection_floor_dbsm: expected \"auto\", \"off\" or a number in [-100, 50]");
-			rc = -EINVAL;
-			goto out;
-		}
-		c->radar_sensor_id = (unsigned)sid;
-		c->reg.azimuth_max_rad = az * RA_DEG;
-		c->reg.rcs_min_dbsm = rcs <= -100 ? -INFINITY : rcs;
-		const cJSON *l = cJSON_GetObjectItemCaseSensitive(j, "layout");
-		if (l && (rc = string(l, "radar.layout", c->radar_layout, sizeof c->radar_layout, err, len)))
-			goto out;
+	static const char *const x[] = {"layout", "detection_floor_dbsm", NULL};
+	int rc = ra_json_numbers(j, "radar", k, 3, x, err, len);
+	if (rc)
+		return rc;
+	const cJSON *fl = cJSON_GetObjectItemCaseSensitive(j, "detection_floor_dbsm");
+	if (fl && (rc = detection_floor(fl, &c->reg, err, len)))
+		return rc;
+	c->radar_sensor_id = (unsigned)sid;
+	c->reg.azimuth_max_rad = az * RA_DEG;
+	c->reg.rcs_min_dbsm = rcs <= -100 ? -INFINITY : rcs;
+	const cJSON *l = cJSON_GetObjectItemCaseSensitive(j, "layout");
+	return l ? string(l, "radar.layout", c->radar_layout, sizeof c->radar_layout, err, len) : 0;
+}
+
+static int lidar_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	static const char *const x[] = {"model", NULL};
+	int rc = ra_json_numbers(j, "lidar", NULL, 0, x, err, len);
+	if (rc)
+		return rc;
+	const cJSON *m = cJSON_GetObjectItemCaseSensitive(j, "model");
+	if (m && (rc = string(m, "lidar.model", c->lidar_model, sizeof c->lidar_model, err, len)))
+		return rc;
+	if (strcmp(c->lidar_model, "auto") && strcmp(c->lidar_model, "hdl32e") && strcmp(c->lidar_model, "vlp16")) {
+		snprintf(err, len, "lidar.model: expected \"auto\", \"hdl32e\" or \"vlp16\"");
+		return -EINVAL;
 	}
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "lidar"))) {
-		static const char *const x[] = {"model", NULL};
-		if ((rc = object(j, "lidar", NULL, 0, x, err, len)))
-			goto out;
-		const cJSON *m = cJSON_GetObjectItemCaseSensitive(j, "model");
-		if (m && (rc = string(m, "lidar.model", c->lidar_model, sizeof c->lidar_model, err, len)))
-			goto out;
-		if (strcmp(c->lidar_model, "auto") && strcmp(c->lidar_model, "hdl32e") && strcmp(c->lidar_model, "vlp16")) {
-			snprintf(err, len, "lidar.model: expected \"auto\", \"hdl32e\" or \"vlp16\"");
-			rc = -EINVAL;
-			goto out;
-		}
+	return 0;
+}
+
+static int target_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	return ra_target_from_json(j, "target", &c->target, err, len);
+}
+
+static int calibration_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	static const char *const x[] = {"initial", "initial_camera", NULL};
+	int rc = ra_json_numbers(j, "calibration", NULL, 0, x, err, len);
+	if (rc)
+		return rc;
+	const cJSON *i = cJSON_GetObjectItemCaseSensitive(j, "initial");
+	if (i && (rc = initial(i, "calibration.initial", c->reg.init, err, len)))
+		return rc;
+	if ((i = cJSON_GetObjectItemCaseSensitive(j, "initial_camera"))) {
+		if ((rc = initial(i, "calibration.initial_camera", c->camera.initial, err, len)))
+			return rc;
+		c->camera.have_initial = true;
 	}
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "target")) && (rc = ra_target_from_json(j, "target", &c->target, err, len)))
-		goto out;
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "calibration"))) {
-		static const char *const x[] = {"initial", "initial_camera", NULL};
-		if ((rc = object(j, "calibration", NULL, 0, x, err, len)))
-			goto out;
-		const cJSON *i = cJSON_GetObjectItemCaseSensitive(j, "initial");
-		if (i && (rc = initial(i, "calibration.initial", c->reg.init, err, len)))
-			goto out;
-		if ((i = cJSON_GetObjectItemCaseSensitive(j, "initial_camera"))) {
-			if ((rc = initial(i, "calibration.initial_camera", c->camera.initial, err, len)))
-				goto out;
-			c->camera.have_initial = true;
-		}
+	return 0;
+}
+
+static int registration_camera(const cJSON *cam, struct ra_camera_config *cc, char *err, size_t len)
+{
+	double cmf = cc->min_fixes;
+	const struct ra_json_num kc[] = {{"window_s", &cc->window_s, 0.001, 1, 1},
+					 {"lost_s", &cc->lost_s, 0.05, 10, 1},
+					 {"min_fixes", &cmf, 1, 1000, 1}};
+	int rc = ra_json_numbers(cam, "registration.camera", kc, 3, NULL, err, len);
+	if (rc)
+		return rc;
+	if (cmf != floor(cmf)) {
+		snprintf(err, len, "registration.camera.min_fixes: expected a whole number");
+		return -EINVAL;
 	}
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "registration"))) {
-		struct ra_reg_opts *o = &c->reg;
-		double mf = o->min_fixes, mp = o->min_pairs;
-		const struct key k[] = {{"gate_m", &o->gate_m, 0.05, 5, 1},
+	cc->min_fixes = (unsigned)cmf;
+	return 0;
+}
+
+static int registration_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	struct ra_reg_opts *o = &c->reg;
+	double mf = o->min_fixes, mp = o->min_pairs;
+	const struct ra_json_num k[] = {{"gate_m", &o->gate_m, 0.05, 5, 1},
 					{"window_s", &o->window_s, 0.001, 1, 1},
 					{"still_m", &o->still_m, 0.002, 1, 1},
 					{"lost_s", &o->lost_s, 0.05, 10, 1},
@@ -348,89 +337,124 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 					{"max_range_sd_m", &o->max_range_sd_m, 0.001, 5, 1},
 					{"max_azimuth_sd_deg", &o->max_azimuth_sd_rad, 0.01, 30, RA_DEG},
 					{"max_rcs_sd_db", &o->max_rcs_sd_db, 0.01, 30, 1}};
-		static const char *const x[] = {"camera", NULL};
-		if ((rc = object(j, "registration", k, 9, x, err, len)))
-			goto out;
-		o->min_fixes = (unsigned)mf;
-		o->min_pairs = (unsigned)mp;
-		const cJSON *cam = cJSON_GetObjectItemCaseSensitive(j, "camera");
-		if (cam) {
-			struct ra_camera_config *cc = &c->camera;
-			double cmf = cc->min_fixes;
-			const struct key kc[] = {{"window_s", &cc->window_s, 0.001, 1, 1},
-						 {"lost_s", &cc->lost_s, 0.05, 10, 1},
-						 {"min_fixes", &cmf, 1, 1000, 1}};
-			if ((rc = object(cam, "registration.camera", kc, 3, NULL, err, len)))
-				goto out;
-			if (cmf != floor(cmf)) {
-				snprintf(err, len, "registration.camera.min_fixes: expected a whole number");
-				rc = -EINVAL;
-				goto out;
-			}
-			cc->min_fixes = (unsigned)cmf;
-		}
-	}
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "lidar_target"))) {
-		struct ra_lidar_target_opts *o = &c->lidar_target;
-		const struct key k[] = {{"range_min_m", &o->range_min_m, 0.1, 100, 1},
+	static const char *const x[] = {"camera", NULL};
+	int rc = ra_json_numbers(j, "registration", k, 9, x, err, len);
+	if (rc)
+		return rc;
+	o->min_fixes = (unsigned)mf;
+	o->min_pairs = (unsigned)mp;
+	const cJSON *cam = cJSON_GetObjectItemCaseSensitive(j, "camera");
+	return cam ? registration_camera(cam, &c->camera, err, len) : 0;
+}
+
+static int lidar_target_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	struct ra_lidar_target_opts *o = &c->lidar_target;
+	const struct ra_json_num k[] = {{"range_min_m", &o->range_min_m, 0.1, 100, 1},
 					{"range_max_m", &o->range_max_m, 0.5, 200, 1},
 					{"ground_tolerance_m", &o->ground_tolerance_m, 0.01, 1, 1},
 					{"cluster_tolerance_m", &o->cluster_tolerance_m, 0.02, 2, 1},
 					{"plane_tolerance_m", &o->plane_tolerance_m, 0.005, 0.5, 1},
 					{"azimuth_step_deg", &o->azimuth_step_deg, 0.01, 2, 1}};
-		if ((rc = object(j, "lidar_target", k, 6, NULL, err, len)))
-			goto out;
-	}
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "camera_target"))) {
-		struct ra_camera_target_opts *o = &c->camera.target;
-		const struct key k[] = {{"min_range_m", &o->min_range_m, 0.05, 100, 1},
+	return ra_json_numbers(j, "lidar_target", k, 6, NULL, err, len);
+}
+
+static int camera_target_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	struct ra_camera_target_opts *o = &c->camera.target;
+	const struct ra_json_num k[] = {{"min_range_m", &o->min_range_m, 0.05, 100, 1},
 					{"max_range_m", &o->max_range_m, 0.5, 500, 1},
 					{"max_rms_px", &o->max_rms_px, 0.05, 20, 1},
 					{"min_contrast", &o->min_contrast, 0, 255, 1}};
-		if ((rc = object(j, "camera_target", k, 4, NULL, err, len)))
-			goto out;
-		if (o->min_range_m >= o->max_range_m) {
-			snprintf(err, len, "camera_target.min_range_m: must be below max_range_m");
-			rc = -EINVAL;
-			goto out;
-		}
+	int rc = ra_json_numbers(j, "camera_target", k, 4, NULL, err, len);
+	if (rc)
+		return rc;
+	if (o->min_range_m >= o->max_range_m) {
+		snprintf(err, len, "camera_target.min_range_m: must be below max_range_m");
+		return -EINVAL;
 	}
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "guidance"))) {
-		struct ra_guidance_opts *o = &c->guidance;
-		const struct key k[] = {{"goal_theta_y_deg", &o->goal_theta_y_deg, 0.001, 10, 1},
+	return 0;
+}
+
+static int guidance_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	struct ra_guidance_opts *o = &c->guidance;
+	const struct ra_json_num k[] = {{"goal_theta_y_deg", &o->goal_theta_y_deg, 0.001, 10, 1},
 					{"range_sigma_m", &o->range_sigma_m, 0.001, 2, 1},
 					{"rcs_sigma_db", &o->rcs_sigma_db, 0.01, 10, 1},
 					{"c0_dbsm", &o->c0_dbsm, -20, 50, 1},
 					{"c2", &o->c2, -5, 0, 1}};
-		if ((rc = object(j, "guidance", k, 5, NULL, err, len)))
-			goto out;
+	return ra_json_numbers(j, "guidance", k, 5, NULL, err, len);
+}
+
+static int daemon_section_of(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	return daemon_section(j, &c->daemon, err, len);
+}
+
+/* The sections in the order they are read (a refusal names the first bad one). */
+static const struct {
+	const char *key;
+	section_fn *read;
+} sections[] = {
+	{"radar", radar_section},
+	{"lidar", lidar_section},
+	{"target", target_section},
+	{"calibration", calibration_section},
+	{"registration", registration_section},
+	{"lidar_target", lidar_target_section},
+	{"camera_target", camera_target_section},
+	{"guidance", guidance_section},
+	{"daemon", daemon_section_of},
+};
+#define N_SECTIONS (sizeof sections / sizeof sections[0])
+
+static int config_root(const cJSON *root, struct ra_config *c, char *err, size_t len)
+{
+	const char *top[N_SECTIONS + 2];
+	for (size_t i = 0; i < N_SECTIONS; i++)
+		top[i] = sections[i].key;
+	top[N_SECTIONS] = "comment";
+	top[N_SECTIONS + 1] = NULL;
+	int rc = ra_json_numbers(root, "config", NULL, 0, top, err, len);
+	for (size_t i = 0; i < N_SECTIONS && !rc; i++) {
+		const cJSON *j = cJSON_GetObjectItemCaseSensitive(root, sections[i].key);
+		if (j)
+			rc = sections[i].read(j, c, err, len);
 	}
-	if ((j = cJSON_GetObjectItemCaseSensitive(root, "daemon")) && (rc = daemon_section(j, &c->daemon, err, len)))
-		goto out;
-out:
+	return rc;
+}
+
+int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len)
+{
+	cJSON *root = cJSON_Parse(json);
+	if (!root) {
+		snprintf(err, len, "config: not valid JSON");
+		return -EINVAL;
+	}
+	int rc = config_root(root, c, err, len);
 	cJSON_Delete(root);
 	return rc;
 }
 
+/* A configuration is a few kilobytes; a mebibyte is not one. */
+#define CONFIG_FILE_MAX ((1 << 20) - 1)
+
 int ra_config_read_file(const char *path, struct ra_config *c, char *err, size_t len)
 {
-	FILE *f = fopen(path, "r");
-	if (!f) {
-		snprintf(err, len, "%s: %s", path, strerror(errno));
-		return -errno;
+	char why[400];
+	char *json = ra_read_file_alloc(path, CONFIG_FILE_MAX, NULL, why, sizeof why);
+	if (!json) {
+		int e = errno;
+		if (e == EFBIG)
+			snprintf(err, len, "%s: larger than 1 MiB", path);
+		else
+			snprintf(err, len, "%s: %s", path, strerror(e));
+		return -e;
 	}
-	static char buf[1 << 20];
-	size_t n = fread(buf, 1, sizeof buf - 1, f);
-	int big = !feof(f);
-	fclose(f);
-	if (big) {
-		snprintf(err, len, "%s: larger than 1 MiB", path);
-		return -EFBIG;
-	}
-	buf[n] = 0;
-	char e2[400];
-	int rc = ra_config_parse(buf, c, e2, sizeof e2);
+	int rc = ra_config_parse(json, c, why, sizeof why);
+	free(json);
 	if (rc)
-		snprintf(err, len, "%s: %s", path, e2);
+		snprintf(err, len, "%s: %s", path, why);
 	return rc;
 }

@@ -5,7 +5,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
+
+#include "util/clock.h"
+#include "util/file.h"
+
+/* A layout file is a page of JSON; anything larger is not one. */
+#define LAYOUT_FILE_MAX 65535
 
 int ra_layout_load(const char *spec, struct ra_radar_layout *l, char *err, size_t len)
 {
@@ -14,24 +19,24 @@ int ra_layout_load(const char *spec, struct ra_radar_layout *l, char *err, size_
 		*l = *b;
 		return 0;
 	}
-	FILE *f = fopen(spec, "r");
-	if (!f) {
-		snprintf(err, len, "radar layout %s: not a shipped layout (srr208, ars408-clusters, ars408-objects, esr, mrr) "
-			 "nor a readable file: %s", spec, strerror(errno));
-		return -ENOENT;
+	char why[400];
+	char *json = ra_read_file_alloc(spec, LAYOUT_FILE_MAX, NULL, why, sizeof why);
+	if (!json) {
+		int e = errno;
+		if (e == EFBIG) {
+			snprintf(err, len, "%s: larger than 64 KiB", spec);
+			return -EFBIG;
+		}
+		char names[200];
+		ra_radar_layout_builtin_list(names, sizeof names);
+		snprintf(err, len, "radar layout %s: not a shipped layout (%s) nor a readable file: %s", spec, names,
+			 strerror(e));
+		return e == ENOMEM ? -ENOMEM : -ENOENT;
 	}
-	static char buf[65536];
-	size_t n = fread(buf, 1, sizeof buf - 1, f);
-	int big = !feof(f);
-	fclose(f);
-	if (big) {
-		snprintf(err, len, "%s: larger than 64 KiB", spec);
-		return -EFBIG;
-	}
-	buf[n] = 0;
-	char e2[256];
-	if (ra_radar_layout_from_json(buf, l, e2, sizeof e2)) {
-		snprintf(err, len, "%s: %s", spec, e2);
+	int rc = ra_radar_layout_from_json(json, l, why, sizeof why);
+	free(json);
+	if (rc) {
+		snprintf(err, len, "%s: %s", spec, why);
 		return -EINVAL;
 	}
 	return 0;
@@ -79,7 +84,7 @@ void ra_core_reset(struct ra_core *c)
 
 int ra_core_open_config(struct ra_core *c, const char *path, struct ra_config *cfg, char *err, size_t len)
 {
-	static struct ra_radar_layout lay; /* copied by the decoder */
+	struct ra_radar_layout lay; /* copied by the decoder */
 	ra_config_default(cfg);
 	int rc = ra_config_read_file(path, cfg, err, len);
 	if (!rc)
@@ -129,22 +134,15 @@ void ra_core_can(struct ra_core *c, const struct ra_can_frame *f)
 	}
 }
 
-static double mono_ms(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
-}
-
 /* A revolution is complete: find the target and hand the fix on. */
 static void revolution(struct ra_core *c)
 {
 	struct ra_lidar_target_fix fix;
-	double t = mono_ms();
+	double t = ra_mono_ms();
 	struct ra_lidar_target_opts o = c->cfg.lidar_target;
 	o.ground_only = c->ground_only;
 	ra_lidar_target_find(c->finder, c->cloud, c->n_cloud, &c->cfg.target, &o, &fix);
-	t = mono_ms() - t;
+	t = ra_mono_ms() - t;
 	c->stats.find_ms_sum += t;
 	if (t > c->stats.find_ms_max)
 		c->stats.find_ms_max = t;

@@ -6,6 +6,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "util/json_keys.h"
+
 void ra_target_default(struct ra_target *t)
 {
 	t->height_m = 0.65;
@@ -34,49 +36,24 @@ void ra_target_triangle(const struct ra_target *t, double v[3][3])
 	v[2][0] = x, v[2][1] = -t->base_m / 2.0, v[2][2] = zc - t->height_m / 3.0;
 }
 
-static int num(const cJSON *j, const char *where, const char *key, double lo, double hi, double *v, char *err,
-	       size_t len)
-{
-	const cJSON *x = cJSON_GetObjectItemCaseSensitive(j, key);
-	if (!x)
-		return 0;
-	if (!cJSON_IsNumber(x) || !(x->valuedouble >= lo && x->valuedouble <= hi)) {
-		snprintf(err, len, "%s.%s: expected a number in [%g, %g]", where, key, lo, hi);
-		return -EINVAL;
-	}
-	*v = x->valuedouble;
-	return 0;
-}
-
+/* The target's keys and their ranges (util/json_keys.h): the same refusals as
+ * the rest of the configuration ("target.height_m: 5 is out of range [0.1, 3]"). */
 int ra_target_from_json(const cJSON *j, const char *where, struct ra_target *t, char *err, size_t len)
 {
-	static const char *const keys[] = {"height_m", "base_m", "triangle_offset_x", "triangle_center_z",
-					   "reflector_edge_m", "pattern_rows", "pattern_cols", "square_m",
-					   "stand_radius_m", "stand_rcs_dbsm"};
-	if (!cJSON_IsObject(j)) {
-		snprintf(err, len, "%s: expected an object", where);
-		return -EINVAL;
-	}
-	for (const cJSON *k = j->child; k; k = k->next) {
-		size_t i;
-		for (i = 0; i < sizeof keys / sizeof keys[0] && strcmp(k->string, keys[i]); i++)
-			;
-		if (i == sizeof keys / sizeof keys[0]) {
-			snprintf(err, len, "%s.%s: unknown key", where, k->string);
-			return -EINVAL;
-		}
-	}
 	double rows = t->pattern_rows, cols = t->pattern_cols;
-	if (num(j, where, "height_m", 0.1, 3, &t->height_m, err, len) ||
-	    num(j, where, "base_m", 0.1, 3, &t->base_m, err, len) ||
-	    num(j, where, "triangle_offset_x", -1, 1, &t->triangle_offset_x, err, len) ||
-	    num(j, where, "triangle_center_z", -2, 2, &t->triangle_center_z, err, len) ||
-	    num(j, where, "reflector_edge_m", 0.02, 2, &t->reflector_edge_m, err, len) ||
-	    num(j, where, "pattern_rows", 2, 32, &rows, err, len) || num(j, where, "pattern_cols", 2, 32, &cols, err, len) ||
-	    num(j, where, "square_m", 0.01, 1, &t->square_m, err, len) ||
-	    num(j, where, "stand_radius_m", 0.001, 0.5, &t->stand_radius_m, err, len) ||
-	    num(j, where, "stand_rcs_dbsm", -60, 40, &t->stand_rcs_dbsm, err, len))
-		return -EINVAL;
+	const struct ra_json_num k[] = {{"height_m", &t->height_m, 0.1, 3, 1},
+					{"base_m", &t->base_m, 0.1, 3, 1},
+					{"triangle_offset_x", &t->triangle_offset_x, -1, 1, 1},
+					{"triangle_center_z", &t->triangle_center_z, -2, 2, 1},
+					{"reflector_edge_m", &t->reflector_edge_m, 0.02, 2, 1},
+					{"pattern_rows", &rows, 2, 32, 1},
+					{"pattern_cols", &cols, 2, 32, 1},
+					{"square_m", &t->square_m, 0.01, 1, 1},
+					{"stand_radius_m", &t->stand_radius_m, 0.001, 0.5, 1},
+					{"stand_rcs_dbsm", &t->stand_rcs_dbsm, -60, 40, 1}};
+	int rc = ra_json_numbers(j, where, k, sizeof k / sizeof k[0], NULL, err, len);
+	if (rc)
+		return rc;
 	if (rows != floor(rows) || cols != floor(cols)) {
 		snprintf(err, len, "%s.pattern_rows/pattern_cols: expected whole numbers", where);
 		return -EINVAL;

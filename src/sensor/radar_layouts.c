@@ -3,6 +3,7 @@
 #include "radalign/radar_layout.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #define MOT(st, ln, f, o) {.start = (st), .len = (ln), .intel = false, .is_signed = false, .factor = (f), .offset = (o)}
@@ -171,4 +172,16 @@ const struct ra_radar_layout *ra_radar_layout_builtin(const char *name)
 const char *ra_radar_layout_builtin_name(unsigned i)
 {
 	return i < sizeof builtin / sizeof builtin[0] ? builtin[i]->name : NULL;
+}
+
+size_t ra_radar_layout_builtin_list(char *buf, size_t cap)
+{
+	size_t n = 0;
+	if (cap)
+		buf[0] = 0;
+	for (unsigned i = 0; i < sizeof builtin / sizeof builtin[0]; i++) {
+		int w = snprintf(n < cap ? buf + n : NULL, n < cap ? cap - n : 0, "%s%s", i ? ", " : "", builtin[i]->name);
+		n += (size_t)w;
+	}
+	return n;
 }

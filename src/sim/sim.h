@@ -76,7 +76,7 @@ struct ra_scenario {
 	double drive_s, drive_speed_mps, drive_pitch_deg, drive_roll_deg, drive_period_s;
 	/* sensors */
 	struct ra_mount radar_mount, lidar_mount;
-	char radar_layout[48];
+	char radar_layout[256];      /* a shipped layout name or a layout JSON file (as the config's) */
 	double radar_rate_hz;
 	double range_sigma_m, azimuth_sigma_deg, rcs_sigma_db;
 	double rcs_c0_dbsm, rcs_c2;  /* the radar's RCS–elevation curve c2·ψ² + c0 */

@@ -5,6 +5,7 @@
  * pattern applies to every return alike; a return weaker than the
  * detection threshold is not reported. */
 #include "sim/sim_sensors.h"
+#include "radalign/core.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -17,12 +18,13 @@ int ra_sim_radar_init(struct ra_sim_radar *r, const struct ra_scenario *s, char 
 {
 	memset(r, 0, sizeof *r);
 	r->s = s;
-	const struct ra_radar_layout *l = ra_radar_layout_builtin(s->radar_layout);
-	if (!l) {
-		snprintf(err, len, "radar.layout: unknown layout '%s'", s->radar_layout);
+	struct ra_radar_layout l; /* copied by the codec */
+	char why[400];
+	if (ra_layout_load(s->radar_layout, &l, why, sizeof why)) {
+		snprintf(err, len, "radar.layout: %s", why);
 		return -1;
 	}
-	if (ra_radar_codec_init(&r->codec, l, 0, err, len))
+	if (ra_radar_codec_init(&r->codec, &l, 0, err, len))
 		return -1;
 	struct ra_pose m;
 	ra_mount_pose(&s->radar_mount, &m);
