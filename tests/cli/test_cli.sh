@@ -123,5 +123,49 @@ $R fim --in "$T/d4ncp.csv" --sigma 0.025 --json >"$T/fim.json" && ok || bad "fim
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["rank"]==6 and d["verdict"]!="not identifiable", d' "$T/fim.json" && ok || bad "fim D_4nCP JSON"
 $R fim --in "$T/good.csv" --sigma 0.025 --translation sensor --at 0,0,0,0,45,0 --json >"$T/fs.json" && ok || bad "fim sensor translation"
 
+# the shipped radar layouts: the names dump --help lists are the table's
+# (src/sensor/radar_layouts.c), the refusal of an unknown layout lists the same,
+# and dump takes each of them
+TABLE=$(dirname "$0")/../../src/sensor/radar_layouts.c
+table=$(sed -n 's/^[[:space:]]*\.name = "\([^"]*\)",$/\1/p' "$TABLE" | sort | paste -sd' ')
+help=$($R dump --help | sed -n 's/^  --radar LAYOUT  \(.*\), or a layout JSON file$/\1/p')
+[ -n "$table" ] && [ "$(echo "$help" | tr -d ',' | tr ' ' '\n' | sort | paste -sd' ')" = "$table" ] && ok ||
+	bad "dump --help lists '$help', the table has '$table'"
+expect_error "unknown layout" 2 "not a shipped layout ($help) nor a readable file" \
+	$R dump --can "$T/none.log" --radar srr209
+printf '(1765000000.000000) can0 70B#00\n' >"$T/one.log"
+for name in $(echo "$help" | tr -d ','); do
+	$R dump --can "$T/one.log" --radar "$name" --json >/dev/null 2>"$T/err" && ok || bad "dump --radar $name: $(cat "$T/err")"
+done
+
+# radalign simulate takes a layout JSON file as radar.layout, as check does: the
+# SRR208 written as JSON (the README's example) gives the shipped one's radar.log,
+# and dump decodes it alike through either
+cat >"$T/srr208.json" <<'JSON'
+{"name": "srr208-json", "sensor_id_stride": 16, "coordinates": "polar", "azimuth_unit": "deg",
+ "header": {"id": "0x70B", "count": "0|8@1+", "counter": "8|2@1+"},
+ "detection": {"id": "0x70C", "key": "0|8@1+", "fields": {"rcs": "8|8@1+ (0.5,-50)", "range": "16|8@1+ (0.2,0)",
+               "azimuth": "24|7@1+ (2,-90)", "range_rate": "34|11@0+ (0.05,-35)"}},
+ "other_ids": ["0x60A", "0x60B"]}
+JSON
+for k in name json; do
+	lay=srr208
+	[ $k = json ] && lay=$T/srr208.json
+	printf '{"seed": 3, "session": {"heights": 2, "positions_per_height": 2, "rest_s": 1, "move_s": 0.5},
+	 "drive": {"duration_s": 1}, "radar": {"layout": "%s"}}\n' "$lay" >"$T/sc-$k.json"
+	$R simulate --quiet --scenario "$T/sc-$k.json" --out "$T/sim-$k" 2>"$T/err" && ok ||
+		bad "simulate with layout $lay: $(cat "$T/err")"
+	$R dump --can "$T/sim-$k/radar.log" --radar "$lay" --json >"$T/dump-$k.json" 2>"$T/err" && ok ||
+		bad "dump --radar $lay: $(cat "$T/err")"
+done
+[ "$(wc -l <"$T/sim-name/radar.log")" -gt 100 ] && cmp -s "$T/sim-name/radar.log" "$T/sim-json/radar.log" && ok ||
+	bad "simulate: the JSON SRR208 wrote another radar.log than the shipped one"
+# (the last line, the summary, names the layout: "srr208" against "srr208-json")
+[ "$(wc -l <"$T/dump-name.json")" -gt 50 ] && cmp -s <(head -n -1 "$T/dump-name.json") <(head -n -1 "$T/dump-json.json") && ok ||
+	bad "dump: the JSON SRR208 decodes the session otherwise than the shipped one"
+printf '{"radar": {"layout": "%s"}}\n' "$T/nope.json" >"$T/sc-nope.json"
+expect_error "simulate unknown layout" 2 "radar.layout: expected a shipped layout ($help) or a readable layout JSON file" \
+	$R simulate --quiet --scenario "$T/sc-nope.json" --out "$T/sim-nope"
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]

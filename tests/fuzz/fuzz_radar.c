@@ -13,8 +13,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
 	if (size < 1)
 		return 0;
-	const char *name = ra_radar_layout_builtin_name(data[0] % 5);
-	if (ra_radar_decoder_init(&dec, ra_radar_layout_builtin(name), data[0] / 5 % 3, NULL, 0))
+	static unsigned n_layouts; /* from the table, so a layout added there is fuzzed too */
+	if (!n_layouts)
+		while (ra_radar_layout_builtin_name(n_layouts))
+			n_layouts++;
+	const char *name = ra_radar_layout_builtin_name(data[0] % n_layouts);
+	if (ra_radar_decoder_init(&dec, ra_radar_layout_builtin(name), data[0] / n_layouts % 3, NULL, 0))
 		return 0;
 	size_t i = 1;
 	while (i + 4 <= size) {

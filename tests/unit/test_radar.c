@@ -4,6 +4,7 @@
 
 #include "radalign/can_drivers.h"
 #include "radalign/candump.h"
+#include "radalign/core.h"
 #include "radalign/radar.h"
 #include "util/rng.h"
 
@@ -389,9 +390,39 @@ static void test_replay_pacing(void)
 	remove("build-test-pace.log");
 }
 
+/* The table of shipped layouts is the one source of their names: each name
+ * resolves to itself, the list that messages and help texts print is the
+ * table's, and ra_layout_load knows each name and lists them all when it
+ * refuses one (its round trip is test_layout_round_trip). */
+static void test_builtin_table(void)
+{
+	char list[512], want[512] = "", err[512];
+	unsigned n = 0;
+	for (const char *name; (name = ra_radar_layout_builtin_name(n)); n++) {
+		const struct ra_radar_layout *l = ra_radar_layout_builtin(name);
+		CHECK(l && !strcmp(l->name, name), "'%s' resolves to itself", name);
+		struct ra_radar_layout copy;
+		CHECK(ra_layout_load(name, &copy, err, sizeof err) == 0 && l && !memcmp(&copy, l, sizeof copy),
+		      "ra_layout_load('%s') is the shipped layout: %s", name, err);
+		for (unsigned k = 0; k < n; k++)
+			CHECK(strcmp(ra_radar_layout_builtin_name(k), name), "'%s' listed twice", name);
+		snprintf(want + strlen(want), sizeof want - strlen(want), "%s%s", n ? ", " : "", name);
+	}
+	CHECK(n >= 5, "%u shipped layouts", n);
+	size_t need = ra_radar_layout_builtin_list(list, sizeof list);
+	CHECK(need == strlen(want) && !strcmp(list, want), "list '%s' is the table's '%s'", list, want);
+	char small[8];
+	CHECK(ra_radar_layout_builtin_list(small, sizeof small) == need && strlen(small) == sizeof small - 1 &&
+		      !strncmp(small, want, sizeof small - 1), "a short buffer: cut, the whole length returned");
+	CHECK(ra_layout_load("no-such-layout.json", &(struct ra_radar_layout){0}, err, sizeof err) == -ENOENT,
+	      "unknown and unreadable refused");
+	CHECK(strstr(err, want) != NULL, "the refusal lists the table: %s", err);
+}
+
 int main(void)
 {
 	test_signals();
+	test_builtin_table();
 	for (unsigned i = 0; ra_radar_layout_builtin_name(i); i++)
 		test_layout_round_trip(ra_radar_layout_builtin_name(i));
 	test_bad_frames();
