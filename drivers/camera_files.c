@@ -8,34 +8,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-static char *slurp(const char *path, size_t max, int *rc)
-{
-	FILE *f = fopen(path, "rb");
-	if (!f) {
-		*rc = -errno;
-		return NULL;
-	}
-	char *b = malloc(max + 1);
-	size_t n = b ? fread(b, 1, max, f) : 0;
-	int big = b && !feof(f);
-	fclose(f);
-	if (!b || big) {
-		free(b);
-		*rc = b ? -EFBIG : -ENOMEM;
-		return NULL;
-	}
-	b[n] = 0;
-	*rc = 0;
-	return b;
-}
+#include "util/file.h"
+
+/* The intrinsics are a few lines of JSON. */
+#define INTRINSICS_MAX ((1 << 16) - 1)
 
 int ra_camera_intrinsics_read(const char *path, struct ra_camera_intrinsics *K, char *err, size_t len)
 {
-	int rc;
-	char *text = slurp(path, 1 << 16, &rc);
+	char why[320];
+	char *text = ra_read_file_alloc(path, INTRINSICS_MAX, NULL, why, sizeof why);
 	if (!text) {
-		snprintf(err, len, "%s: %s", path, strerror(-rc));
-		return rc;
+		int e = errno;
+		snprintf(err, len, "%s: %s", path, strerror(e));
+		return -e;
 	}
 	cJSON *j = cJSON_Parse(text);
 	free(text);
@@ -46,7 +31,7 @@ int ra_camera_intrinsics_read(const char *path, struct ra_camera_intrinsics *K, 
 	}
 	static const char *const keys[] = {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2"};
 	double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-	rc = 0;
+	int rc = 0;
 	for (int i = 0; i < 8 && !rc; i++) {
 		const cJSON *x = cJSON_GetObjectItemCaseSensitive(j, keys[i]);
 		if (!x && i >= 6)

@@ -8,7 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
+
+#include "util/clock.h"
 
 #define LINE_MAX_LEN 512
 
@@ -21,13 +22,6 @@ struct replay {
 	int64_t t0_log, t0_mono;
 	char line[LINE_MAX_LEN];
 };
-
-static int64_t mono_ns(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
-}
 
 /* Read ahead to the next good frame; bad lines are counted and skipped. */
 static void fill(struct ra_can_source *s)
@@ -70,7 +64,7 @@ static int replay_read(struct ra_can_source *s, struct ra_can_frame *f)
 	if (!r->have_next)
 		return ferror(r->f) ? -EIO : -ENODATA;
 	if (r->realtime) {
-		int64_t now = mono_ns();
+		int64_t now = ra_mono_ns();
 		if (!r->t0_mono) {
 			r->t0_mono = now;
 			r->t0_log = r->next.t_ns;

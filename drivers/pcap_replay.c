@@ -10,7 +10,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
+
+#include "util/clock.h"
 
 #ifndef DLT_LINUX_SLL2
 #define DLT_LINUX_SLL2 276
@@ -135,13 +136,6 @@ enum ra_frame_verdict ra_frame_udp(int linktype, const uint8_t *f, size_t caplen
 	return ipv4_udp(f + off, caplen - off, wirelen - off, v);
 }
 
-static int64_t mono_ns(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
-}
-
 /* The next deliverable record into r->pending, counting what is skipped. */
 static void fetch(struct ra_lidar_source *s, struct replay *r)
 {
@@ -204,7 +198,7 @@ static int64_t replay_due(const struct ra_lidar_source *s)
 	if (!r->started) {
 		r->started = true;
 		r->first_rec_ns = r->pending.t_ns;
-		r->start_mono_ns = mono_ns();
+		r->start_mono_ns = ra_mono_ns();
 	}
 	double speed = r->o.speed > 0 ? r->o.speed : 1.0;
 	return r->start_mono_ns + (int64_t)((r->pending.t_ns - r->first_rec_ns) / speed);
@@ -221,7 +215,7 @@ static int replay_read(struct ra_lidar_source *s, struct ra_lidar_packet *p)
 			r->pending_rc = -ENODATA; /* reported once */
 		return rc;
 	}
-	if (r->o.realtime && mono_ns() < replay_due(s))
+	if (r->o.realtime && ra_mono_ns() < replay_due(s))
 		return -EAGAIN;
 	const struct ra_lidar_packet *q = &r->pending;
 	p->t_ns = q->t_ns;

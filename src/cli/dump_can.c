@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "util/clock.h"
 #include "util/units.h"
 
 static volatile sig_atomic_t stop;
@@ -160,8 +161,7 @@ int ra_dump_can(const struct ra_dump_opts *o, FILE *out)
 	}
 	signal(SIGINT, on_signal);
 	signal(SIGTERM, on_signal);
-	struct timespec t0;
-	clock_gettime(CLOCK_MONOTONIC, &t0);
+	double t0 = ra_mono_s();
 	while (!stop) {
 		struct ra_can_frame f;
 		rc = src.ops->read(&src, &f);
@@ -171,9 +171,9 @@ int ra_dump_can(const struct ra_dump_opts *o, FILE *out)
 			if (live) {
 				struct pollfd p = {.fd = src.ops->fd(&src), .events = POLLIN};
 				poll(&p, p.fd >= 0 ? 1 : 0, 200);
-				struct timespec now;
-				clock_gettime(CLOCK_MONOTONIC, &now);
-				if (o->max_seconds && now.tv_sec - t0.tv_sec >= o->max_seconds)
+				/* elapsed time, not a difference of whole seconds (which
+				 * ended --seconds 1 at the next second's turn) */
+				if (o->max_seconds && ra_mono_s() - t0 >= o->max_seconds)
 					break;
 			} else {
 				int64_t due = src.ops->next_due_ns(&src);

@@ -16,6 +16,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "util/clock.h"
+
 #define CMD "dump"
 
 static volatile sig_atomic_t stop;
@@ -306,13 +308,13 @@ int ra_dump_lidar(const struct ra_dump_opts *o, FILE *out)
 	stop = 0;
 	void (*old_int)(int) = signal(SIGINT, on_signal);
 	void (*old_term)(int) = signal(SIGTERM, on_signal);
-	struct timespec t0, now;
-	clock_gettime(CLOCK_MONOTONIC, &t0);
+	double t0 = ra_mono_s();
 	const char *read_error = NULL;
 	while (!stop) {
 		if (live && o->max_seconds) {
-			clock_gettime(CLOCK_MONOTONIC, &now);
-			if (now.tv_sec - t0.tv_sec >= o->max_seconds)
+			/* elapsed time, not a difference of whole seconds (which
+			 * ended --seconds 1 at the next second's turn) */
+			if (ra_mono_s() - t0 >= o->max_seconds)
 				break;
 		}
 		uint64_t lost_before = src.stats.lost;

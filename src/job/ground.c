@@ -9,18 +9,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "util/sort.h"
 #include "util/units.h"
 
 void ra_ground_opts_default(struct ra_ground_opts *o)
 {
 	o->min_share = 0.3;
 	o->outlier_deg = 0.5;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-	return x < y ? -1 : x > y;
 }
 
 int ra_ground_average(const struct ra_ground_obs *o, size_t n, double t_from, const struct ra_ground_opts *opt,
@@ -43,7 +38,7 @@ int ra_ground_average(const struct ra_ground_obs *o, size_t n, double t_from, co
 			free(buf);
 			return -ENODATA;
 		}
-		qsort(tmp, m, sizeof *tmp, cmp_double);
+		qsort(tmp, m, sizeof *tmp, ra_cmp_double);
 		med[k] = tmp[m / 2];
 	}
 	double l = sqrt(med[0] * med[0] + med[1] * med[1] + med[2] * med[2]);
@@ -62,7 +57,7 @@ int ra_ground_average(const struct ra_ground_obs *o, size_t n, double t_from, co
 		ang[na++] = acos(fmin(1.0, c)) / RA_DEG;
 	}
 	memcpy(tmp, ang, sizeof(double) * na);
-	qsort(tmp, na, sizeof *tmp, cmp_double);
+	qsort(tmp, na, sizeof *tmp, ra_cmp_double);
 	double mad = na ? tmp[na / 2] : 0;
 	double lim = fmax(opt->outlier_deg, 3.0 * mad);
 	double s[3] = {0}, ss[9] = {0};

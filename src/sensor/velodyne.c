@@ -8,6 +8,8 @@
 #include <string.h>
 #include <threads.h>
 
+#include "util/bytes.h"
+
 /* HDL-32E: 32 lasers 1.152 µs apart, one firing every 46.08 µs (one block).
  * VLP-16: 16 lasers 2.304 µs apart, a sequence every 55.296 µs, two
  * sequences per block (110.592 µs). */
@@ -38,18 +40,6 @@ static void trig_fill(void)
 		trig[i][0] = cos(i * CENTIDEG_RAD);
 		trig[i][1] = sin(i * CENTIDEG_RAD);
 	}
-}
-
-static inline uint16_t le16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
-static inline uint32_t le32(const uint8_t *p)
-{
-	return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-static inline void put16(uint8_t *p, uint16_t v) { p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); }
-static inline void put32(uint8_t *p, uint32_t v)
-{
-	for (int i = 0; i < 4; i++)
-		p[i] = (uint8_t)(v >> (8 * i));
 }
 
 unsigned ra_velo_lasers(enum ra_velo_model m)
@@ -239,14 +229,14 @@ int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
 		return -EPROTONOSUPPORT;
 	}
 	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
-		if (le16(buf + 100 * i) != RA_VELO_BLOCK_FLAG) {
+		if (ra_get_le16(buf + 100 * i) != RA_VELO_BLOCK_FLAG) {
 			d->stats.bad_flag++;
 			return -EBADMSG;
 		}
 	}
 	uint16_t az[RA_VELO_BLOCKS];
 	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
-		az[i] = le16(buf + 100 * i + 2);
+		az[i] = ra_get_le16(buf + 100 * i + 2);
 		if (az[i] > RA_VELO_AZIMUTH_UNITS) { /* 36000 does occur: it is 0° */
 			d->stats.bad_azimuth++;
 			return -EBADMSG;
@@ -264,7 +254,7 @@ int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
 				   ? (unsigned)(az[i + step] + RA_VELO_AZIMUTH_UNITS - az[i]) % RA_VELO_AZIMUTH_UNITS
 				   : delta[i - step];
 
-	info->timestamp_us = le32(buf + 1200);
+	info->timestamp_us = ra_get_le32(buf + 1200);
 	info->model = m;
 	info->return_mode = mode;
 	info->product = product;
@@ -287,7 +277,7 @@ int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
 		const uint8_t ret = dual ? (i % 2 ? RA_VELO_RET_STRONGEST : RA_VELO_RET_LAST) : mode;
 		info->block_start[i] = (uint16_t)n;
 		for (unsigned k = 0; k < RA_VELO_CHANNELS; k++, b += 3) {
-			unsigned raw = le16(b);
+			unsigned raw = ra_get_le16(b);
 			if (raw == 0) {
 				zeros++;
 				continue;
@@ -342,17 +332,17 @@ int ra_velo_parse_raw(const uint8_t *buf, size_t len, struct ra_velo_raw *r)
 	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
 		const uint8_t *b = buf + 100 * i;
 		struct ra_velo_block *o = &r->block[i];
-		if (le16(b) != RA_VELO_BLOCK_FLAG)
+		if (ra_get_le16(b) != RA_VELO_BLOCK_FLAG)
 			return -EBADMSG;
-		o->azimuth = le16(b + 2);
+		o->azimuth = ra_get_le16(b + 2);
 		if (o->azimuth > RA_VELO_AZIMUTH_UNITS)
 			return -EBADMSG;
 		for (int k = 0; k < RA_VELO_CHANNELS; k++) {
-			o->distance[k] = le16(b + 4 + 3 * k);
+			o->distance[k] = ra_get_le16(b + 4 + 3 * k);
 			o->intensity[k] = b[6 + 3 * k];
 		}
 	}
-	r->timestamp_us = le32(buf + 1200);
+	r->timestamp_us = ra_get_le32(buf + 1200);
 	r->return_mode = buf[1204];
 	r->product = buf[1205];
 	return 0;
@@ -370,14 +360,14 @@ int ra_velo_encode(const struct ra_velo_raw *r, uint8_t *buf, size_t cap)
 	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
 		uint8_t *b = buf + 100 * i;
 		const struct ra_velo_block *o = &r->block[i];
-		put16(b, RA_VELO_BLOCK_FLAG);
-		put16(b + 2, o->azimuth);
+		ra_put_le16(b, RA_VELO_BLOCK_FLAG);
+		ra_put_le16(b + 2, o->azimuth);
 		for (int k = 0; k < RA_VELO_CHANNELS; k++) {
-			put16(b + 4 + 3 * k, o->distance[k]);
+			ra_put_le16(b + 4 + 3 * k, o->distance[k]);
 			b[6 + 3 * k] = o->intensity[k];
 		}
 	}
-	put32(buf + 1200, r->timestamp_us);
+	ra_put_le32(buf + 1200, r->timestamp_us);
 	buf[1204] = r->return_mode;
 	buf[1205] = r->product;
 	return RA_VELO_PACKET_LEN;
@@ -395,7 +385,7 @@ int ra_velo_parse_position(const uint8_t *buf, size_t len, struct ra_velo_positi
 {
 	if (len != RA_VELO_POSITION_LEN)
 		return -EMSGSIZE;
-	p->timestamp_us = le32(buf + 198);
+	p->timestamp_us = ra_get_le32(buf + 198);
 	p->pps = buf[202];
 	size_t n = 0;
 	while (n < sizeof p->nmea - 1 && 206 + n < len && buf[206 + n] >= 0x20 && buf[206 + n] < 0x7f) {
@@ -408,9 +398,9 @@ int ra_velo_parse_position(const uint8_t *buf, size_t len, struct ra_velo_positi
 
 int ra_velo_data_timestamp(const uint8_t *buf, size_t len, uint32_t *ts)
 {
-	if (len != RA_VELO_PACKET_LEN || le16(buf) != RA_VELO_BLOCK_FLAG)
+	if (len != RA_VELO_PACKET_LEN || ra_get_le16(buf) != RA_VELO_BLOCK_FLAG)
 		return -EINVAL;
-	*ts = le32(buf + 1200);
+	*ts = ra_get_le32(buf + 1200);
 	return 0;
 }
 

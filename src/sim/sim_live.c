@@ -97,7 +97,7 @@ int ra_sim_live(const char *dir, const char *can_if, const char *udp_dest, doubl
 		}
 		have_lidar = true;
 	}
-	static struct ra_lidar_packet p;
+	struct ra_lidar_packet p;
 	while (!*stop && (have_can || have_lidar)) {
 		int64_t due = -1;
 		if (have_can) {

@@ -102,12 +102,22 @@ static cJSON *mount_json(const struct ra_mount *m)
 	return o;
 }
 
-int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(double, void *), void *ctx,
-		char *err, size_t len)
+/* The radar's state and one cycle's detections and frames: some 100 KiB,
+ * taken from the heap once per session rather than from a static (which
+ * would make two sessions at once share them) or the stack. */
+#define CYCLE_FRAMES 1024
+struct radar_work {
+	struct ra_sim_radar radar;
+	struct ra_radar_cycle cyc;
+	struct ra_can_frame frames[CYCLE_FRAMES];
+};
+
+static int simulate(const struct ra_scenario *s, const char *dir, void (*progress)(double, void *), void *ctx,
+		    struct radar_work *w, char *err, size_t len)
 {
-	static struct ra_sim_radar radar;
-	static struct ra_radar_cycle cyc;
-	static struct ra_can_frame frames[1024];
+	struct ra_sim_radar *radar = &w->radar;
+	struct ra_radar_cycle *cyc = &w->cyc;
+	struct ra_can_frame *frames = w->frames;
 	struct ra_sim_lidar lidar;
 	struct ra_sim_state st;
 	struct ra_sim_scene sc;
@@ -115,7 +125,7 @@ int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(d
 	char tmp_log[4096], tmp_pcap[4096], tmp_truth[4096], line[256];
 	int rc = 0;
 
-	if (ra_sim_radar_init(&radar, s, err, len))
+	if (ra_sim_radar_init(radar, s, err, len))
 		return -EINVAL;
 	ra_sim_lidar_init(&lidar, s);
 	FILE *flog = open_tmp(dir, "radar.log", tmp_log, sizeof tmp_log);
@@ -139,13 +149,13 @@ int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(d
 	for (double t = 0; t < T && !rc; t = ++n_cycles / s->radar_rate_hz) {
 		ra_sim_state_at(s, t, &st);
 		ra_sim_scene_at(s, t, &st, &sc);
-		if (ra_sim_radar_cycle(&radar, t, &st, &sc, &cyc, &hit)) {
+		if (ra_sim_radar_cycle(radar, t, &st, &sc, cyc, &hit)) {
 			n_dropped++;
 			continue;
 		}
 		int64_t t_ns = start_ns + (int64_t)llround(t * 1e9);
-		cyc.t_ns = t_ns;
-		int nf = ra_radar_encode(&radar.codec, &cyc, frames, 1024);
+		cyc->t_ns = t_ns;
+		int nf = ra_radar_encode(&radar->codec, cyc, frames, CYCLE_FRAMES);
 		if (nf < 0) {
 			snprintf(err, len, "radar cycle at %.3f s: encoding failed (%s)", t, strerror(-nf));
 			rc = nf;
@@ -161,8 +171,8 @@ int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(d
 			n_target++;
 			cJSON *d = cJSON_CreateObject();
 			cJSON_AddNumberToObject(d, "t", (double)t_ns / 1e9);
-			if (radar.codec.lay.counter.len) /* as the header carries it */
-				cJSON_AddNumberToObject(d, "counter", (double)(cyc.counter & ((1ull << radar.codec.lay.counter.len) - 1)));
+			if (radar->codec.lay.counter.len) /* as the header carries it */
+				cJSON_AddNumberToObject(d, "counter", (double)(cyc->counter & ((1ull << radar->codec.lay.counter.len) - 1)));
 			cJSON_AddNumberToObject(d, "key", hit.key);
 			cJSON_AddNumberToObject(d, "pose", st.pose_index);
 			cJSON_AddStringToObject(d, "phase", st.phase == RA_SIM_REST ? "rest" : "moving");
@@ -272,7 +282,7 @@ int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(d
 		double t_rest = k * per + s->move_s;
 		ra_sim_state_at(s, t_rest, &st);
 		ra_sim_scene_at(s, t_rest, &st, &sc);
-		ra_sim_radar_cycle(&radar, t_rest, &st, &sc, &cyc, &hit); /* for the geometry only */
+		ra_sim_radar_cycle(radar, t_rest, &st, &sc, cyc, &hit); /* for the geometry only */
 		cJSON *p = cJSON_CreateObject();
 		cJSON_AddNumberToObject(p, "pose", k);
 		cJSON_AddNumberToObject(p, "move_start", s->start_time_s + k * per);
@@ -335,5 +345,18 @@ int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(d
 	cJSON_Delete(truth);
 	if (progress)
 		progress(1.0, ctx);
+	return rc;
+}
+
+int ra_simulate(const struct ra_scenario *s, const char *dir, void (*progress)(double, void *), void *ctx,
+		char *err, size_t len)
+{
+	struct radar_work *w = calloc(1, sizeof *w); /* zeroed as the statics were */
+	if (!w) {
+		snprintf(err, len, "out of memory");
+		return -ENOMEM;
+	}
+	int rc = simulate(s, dir, progress, ctx, w, err, len);
+	free(w);
 	return rc;
 }
