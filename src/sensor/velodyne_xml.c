@@ -1,7 +1,9 @@
 /* VeloView's calibration XML (a boost_serialization archive). Only the
  * elements the decoder needs are looked up, by name, inside each <px>
  * element of <points_>: a full XML parser would add a dependency for a file
- * whose layout boost fixes. Lengths in the file are centimetres. */
+ * whose layout boost fixes. Lengths in the file are centimetres. The
+ * parser takes a buffer; reading the file is drivers/velodyne_calib_file.c
+ * (sensor/ does no I/O). */
 #include "radalign/velodyne.h"
 
 #include <errno.h>
@@ -10,8 +12,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-#define MAX_XML_BYTES (16u << 20)
 
 struct ctx {
 	const char *buf, *name;
@@ -162,47 +162,4 @@ int ra_velo_calib_parse_xml(const char *buf, size_t len, const char *name,
 			return fail(&x, NULL, "laser %u missing (ids 0..%u must all be listed)", k, top - 1);
 	c->n_lasers = top;
 	return 0;
-}
-
-int ra_velo_calib_read_xml(const char *path, struct ra_velo_calib *c, char *err, size_t errlen)
-{
-	FILE *f = fopen(path, "rb");
-	if (!f) {
-		int e = errno;
-		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(e));
-		return -e;
-	}
-	size_t cap = 1 << 16, n = 0;
-	char *buf = malloc(cap);
-	int rc = 0;
-	while (buf) {
-		n += fread(buf + n, 1, cap - n, f);
-		if (n < cap)
-			break;
-		if (cap >= MAX_XML_BYTES) {
-			snprintf(err, errlen, "%s: larger than %u bytes", path, MAX_XML_BYTES);
-			rc = -EFBIG;
-			break;
-		}
-		char *nb = realloc(buf, cap * 2);
-		if (!nb) {
-			free(buf);
-			buf = NULL;
-			break;
-		}
-		buf = nb;
-		cap *= 2;
-	}
-	if (!buf) {
-		snprintf(err, errlen, "%s: out of memory", path);
-		rc = -ENOMEM;
-	} else if (!rc && ferror(f)) {
-		snprintf(err, errlen, "%s: read error", path);
-		rc = -EIO;
-	}
-	fclose(f);
-	if (!rc)
-		rc = ra_velo_calib_parse_xml(buf, n, path, c, err, errlen);
-	free(buf);
-	return rc;
 }
