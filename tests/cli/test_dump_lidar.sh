@@ -167,6 +167,16 @@ key = lambda r: (r["revolution"], r["points"], r["packets"], r["azimuth_first_de
 assert [key(r) for r in live[:-1]] == [key(r) for r in file[:-1]], "revolutions"
 PY
 
+# --seconds N on a live source counts elapsed time: --seconds 1 with nothing
+# arriving lasts a second (it ended at the next whole second's turn before,
+# after 0 to 1 s)
+port=$(python3 -c "import socket; s=socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
+t0=$(date +%s.%N)
+$R dump --lidar "udp:$port" --seconds 1 --json >/dev/null 2>"$T/err"
+t1=$(date +%s.%N)
+python3 -c "import sys; d = float(sys.argv[2]) - float(sys.argv[1]); sys.exit(0 if 0.99 <= d < 2.5 else 1)" "$t0" "$t1" && ok ||
+	bad "live --seconds 1 lasted $(python3 -c "import sys; print(float(sys.argv[2]) - float(sys.argv[1]))" "$t0" "$t1") s"
+
 # bad input: one message, exit status 2, nothing on stdout
 expect_error "missing file" 2 "nope.pcap: No such file or directory" $R dump --lidar "$T/nope.pcap"
 printf 'not a capture\n' >"$T/junk.pcap"
