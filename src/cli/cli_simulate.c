@@ -12,6 +12,8 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "util/file.h"
+
 static const char sim_help[] =
 	"usage: radalign simulate [--scenario FILE.json] --out DIR [--seed S] [--quiet]\n"
 	"       radalign simulate [--scenario FILE.json] --live [--can IFACE] [--udp HOST:PORT] [--out DIR] [--speed F]\n"
@@ -42,6 +44,25 @@ static void progress(double done, void *ctx)
 	fprintf(stderr, "\rradalign simulate: %3.0f%%", done * 100.0);
 	if (done >= 1.0)
 		fputc('\n', stderr);
+}
+
+/* The scenario file over the defaults in s: 0, or -1 with a message printed. */
+static int read_scenario(const char *path, struct ra_scenario *s)
+{
+	char why[400], err[512];
+	char *json = ra_read_file_alloc(path, (1 << 20) - 1, NULL, why, sizeof why);
+	if (!json) {
+		if (errno == EFBIG)
+			fprintf(stderr, "radalign simulate: %s: larger than 1 MiB\n", path);
+		else
+			fprintf(stderr, "radalign simulate: %s: %s\n", path, strerror(errno));
+		return -1;
+	}
+	int rc = ra_scenario_from_json(json, s, err, sizeof err);
+	free(json);
+	if (rc)
+		fprintf(stderr, "radalign simulate: %s: %s\n", path, err);
+	return rc ? -1 : 0;
 }
 
 int ra_cli_simulate(int argc, char **argv)
@@ -120,26 +141,8 @@ int ra_cli_simulate(int argc, char **argv)
 
 	struct ra_scenario s;
 	ra_scenario_default(&s);
-	if (scen) {
-		FILE *f = fopen(scen, "r");
-		if (!f) {
-			fprintf(stderr, "radalign simulate: %s: %s\n", scen, strerror(errno));
-			return RA_EXIT_USAGE;
-		}
-		static char buf[1 << 20];
-		size_t n = fread(buf, 1, sizeof buf - 1, f);
-		int big = !feof(f);
-		fclose(f);
-		buf[n] = 0;
-		if (big) {
-			fprintf(stderr, "radalign simulate: %s: larger than 1 MiB\n", scen);
-			return RA_EXIT_USAGE;
-		}
-		if (ra_scenario_from_json(buf, &s, err, sizeof err)) {
-			fprintf(stderr, "radalign simulate: %s: %s\n", scen, err);
-			return RA_EXIT_USAGE;
-		}
-	}
+	if (scen && read_scenario(scen, &s))
+		return RA_EXIT_USAGE;
 	if (have_seed)
 		s.seed = seed;
 	if (mkdir(out, 0777) && errno != EEXIST) {

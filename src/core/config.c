@@ -96,6 +96,90 @@ static int iface(const cJSON *j, const char *path, char *dst, char *err, size_t 
 	return rc;
 }
 
+static int daemon_status_frame(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
+{
+	int rc;
+	double period = d->status_period_s * 1e3;
+	const struct ra_json_num ks[] = {{"period_ms", &period, 10, 10000, 1}};
+	static const char *const xs[] = {"id", NULL};
+	if ((rc = ra_json_numbers(j, "daemon.status_frame", ks, 1, xs, err, len)))
+		return rc;
+	d->status_period_s = period / 1e3;
+	const cJSON *i = cJSON_GetObjectItemCaseSensitive(j, "id");
+	if (i && (rc = can_id(i, "daemon.status_frame.id", &d->status_id, err, len)))
+		return rc;
+	return 0;
+}
+
+/* daemon.uds; *uds_if is set when it names its own interface. */
+static int daemon_uds(const cJSON *j, struct ra_daemon_config *d, bool *uds_if, char *err, size_t len)
+{
+	int rc;
+	double s3 = d->s3_timeout_s * 1e3;
+	const struct ra_json_num ku[] = {{"s3_timeout_ms", &s3, 500, 60000, 1}};
+	static const char *const xu[] = {"interface", "physical_request_id", "physical_response_id",
+					 "functional_request_id", NULL};
+	if ((rc = ra_json_numbers(j, "daemon.uds", ku, 1, xu, err, len)))
+		return rc;
+	d->s3_timeout_s = s3 / 1e3;
+	const cJSON *i;
+	if ((i = cJSON_GetObjectItemCaseSensitive(j, "interface"))) {
+		if ((rc = iface(i, "daemon.uds.interface", d->uds_interface, err, len)))
+			return rc;
+		*uds_if = true;
+	}
+	static const char *const ids[] = {"physical_request_id", "physical_response_id", "functional_request_id"};
+	uint32_t *dst[] = {&d->uds_req, &d->uds_resp, &d->uds_func};
+	for (int n = 0; n < 3; n++) {
+		char path[64];
+		snprintf(path, sizeof path, "daemon.uds.%s", ids[n]);
+		if ((i = cJSON_GetObjectItemCaseSensitive(j, ids[n])) && (rc = can_id(i, path, dst[n], err, len)))
+			return rc;
+	}
+	if (d->uds_req == d->uds_resp || d->uds_func == d->uds_resp || d->uds_req == d->uds_func) {
+		snprintf(err, len, "daemon.uds: the request, response and functional ids must differ");
+		return -EINVAL;
+	}
+	return 0;
+}
+
+static int daemon_gpio(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
+{
+	int rc;
+	double blink = d->blink_s * 1e3, line = -1;
+	const struct ra_json_num kg[] = {{"blink_ms", &blink, 50, 10000, 1}, {"line", &line, 0, 4095, 1}};
+	static const char *const xg[] = {"chip", "name", "active_low", NULL};
+	if ((rc = ra_json_numbers(j, "daemon.gpio", kg, 2, xg, err, len)))
+		return rc;
+	d->blink_s = blink / 1e3;
+	d->gpio_line = (int)line;
+	if (line != floor(line)) {
+		snprintf(err, len, "daemon.gpio.line: expected a line offset (an integer)");
+		return -EINVAL;
+	}
+	const cJSON *i;
+	strcpy(d->gpio_chip, "gpiochip0");
+	if ((i = cJSON_GetObjectItemCaseSensitive(j, "chip")) &&
+	    (rc = string(i, "daemon.gpio.chip", d->gpio_chip, sizeof d->gpio_chip, err, len)))
+		return rc;
+	if ((i = cJSON_GetObjectItemCaseSensitive(j, "name")) &&
+	    (rc = string(i, "daemon.gpio.name", d->gpio_name, sizeof d->gpio_name, err, len)))
+		return rc;
+	if ((i = cJSON_GetObjectItemCaseSensitive(j, "active_low"))) {
+		if (!cJSON_IsBool(i)) {
+			snprintf(err, len, "daemon.gpio.active_low: expected true or false");
+			return -EINVAL;
+		}
+		d->gpio_active_low = cJSON_IsTrue(i);
+	}
+	if ((d->gpio_line >= 0) == (d->gpio_name[0] != 0)) {
+		snprintf(err, len, "daemon.gpio: give exactly one of \"line\" (an offset on the chip) or \"name\"");
+		return -EINVAL;
+	}
+	d->gpio = true;
+	return 0;
+}
+
 static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
 {
 	double port = d->lidar_port, timeout = d->sensor_timeout_s * 1e3, boot = d->bootstrap, mp = d->min_poses;
@@ -139,83 +223,18 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 			return -EINVAL;
 		}
 	}
-	if ((e = cJSON_GetObjectItemCaseSensitive(j, "status_frame"))) {
-		double period = d->status_period_s * 1e3;
-		const struct ra_json_num ks[] = {{"period_ms", &period, 10, 10000, 1}};
-		static const char *const xs[] = {"id", NULL};
-		if ((rc = ra_json_numbers(e, "daemon.status_frame", ks, 1, xs, err, len)))
-			return rc;
-		d->status_period_s = period / 1e3;
-		const cJSON *i = cJSON_GetObjectItemCaseSensitive(e, "id");
-		if (i && (rc = can_id(i, "daemon.status_frame.id", &d->status_id, err, len)))
-			return rc;
-	}
-	if ((e = cJSON_GetObjectItemCaseSensitive(j, "uds"))) {
-		double s3 = d->s3_timeout_s * 1e3;
-		const struct ra_json_num ku[] = {{"s3_timeout_ms", &s3, 500, 60000, 1}};
-		static const char *const xu[] = {"interface", "physical_request_id", "physical_response_id",
-						 "functional_request_id", NULL};
-		if ((rc = ra_json_numbers(e, "daemon.uds", ku, 1, xu, err, len)))
-			return rc;
-		d->s3_timeout_s = s3 / 1e3;
-		const cJSON *i;
-		if ((i = cJSON_GetObjectItemCaseSensitive(e, "interface"))) {
-			if ((rc = iface(i, "daemon.uds.interface", d->uds_interface, err, len)))
-				return rc;
-			uds_if = true;
-		}
-		static const char *const ids[] = {"physical_request_id", "physical_response_id", "functional_request_id"};
-		uint32_t *dst[] = {&d->uds_req, &d->uds_resp, &d->uds_func};
-		for (int n = 0; n < 3; n++) {
-			char path[64];
-			snprintf(path, sizeof path, "daemon.uds.%s", ids[n]);
-			if ((i = cJSON_GetObjectItemCaseSensitive(e, ids[n])) && (rc = can_id(i, path, dst[n], err, len)))
-				return rc;
-		}
-		if (d->uds_req == d->uds_resp || d->uds_func == d->uds_resp || d->uds_req == d->uds_func) {
-			snprintf(err, len, "daemon.uds: the request, response and functional ids must differ");
-			return -EINVAL;
-		}
-	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "status_frame")) && (rc = daemon_status_frame(e, d, err, len)))
+		return rc;
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "uds")) && (rc = daemon_uds(e, d, &uds_if, err, len)))
+		return rc;
 	if (!uds_if)
 		strcpy(d->uds_interface, d->can_interface);
 	if (d->status_id == d->uds_req || d->status_id == d->uds_resp || d->status_id == d->uds_func) {
 		snprintf(err, len, "daemon.status_frame.id: 0x%X is also a UDS id", (unsigned)(d->status_id & RA_CAN_ID_MASK));
 		return -EINVAL;
 	}
-	if ((e = cJSON_GetObjectItemCaseSensitive(j, "gpio"))) {
-		double blink = d->blink_s * 1e3, line = -1;
-		const struct ra_json_num kg[] = {{"blink_ms", &blink, 50, 10000, 1}, {"line", &line, 0, 4095, 1}};
-		static const char *const xg[] = {"chip", "name", "active_low", NULL};
-		if ((rc = ra_json_numbers(e, "daemon.gpio", kg, 2, xg, err, len)))
-			return rc;
-		d->blink_s = blink / 1e3;
-		d->gpio_line = (int)line;
-		if (line != floor(line)) {
-			snprintf(err, len, "daemon.gpio.line: expected a line offset (an integer)");
-			return -EINVAL;
-		}
-		const cJSON *i;
-		strcpy(d->gpio_chip, "gpiochip0");
-		if ((i = cJSON_GetObjectItemCaseSensitive(e, "chip")) &&
-		    (rc = string(i, "daemon.gpio.chip", d->gpio_chip, sizeof d->gpio_chip, err, len)))
-			return rc;
-		if ((i = cJSON_GetObjectItemCaseSensitive(e, "name")) &&
-		    (rc = string(i, "daemon.gpio.name", d->gpio_name, sizeof d->gpio_name, err, len)))
-			return rc;
-		if ((i = cJSON_GetObjectItemCaseSensitive(e, "active_low"))) {
-			if (!cJSON_IsBool(i)) {
-				snprintf(err, len, "daemon.gpio.active_low: expected true or false");
-				return -EINVAL;
-			}
-			d->gpio_active_low = cJSON_IsTrue(i);
-		}
-		if ((d->gpio_line >= 0) == (d->gpio_name[0] != 0)) {
-			snprintf(err, len, "daemon.gpio: give exactly one of \"line\" (an offset on the chip) or \"name\"");
-			return -EINVAL;
-		}
-		d->gpio = true;
-	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "gpio")) && (rc = daemon_gpio(e, d, err, len)))
+		return rc;
 	return 0;
 }
 

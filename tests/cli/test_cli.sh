@@ -139,18 +139,11 @@ for name in $(echo "$help" | tr -d ','); do
 done
 
 # radalign simulate takes a layout JSON file as radar.layout, as check does: the
-# SRR208 written as JSON (the README's example) gives the shipped one's radar.log,
+# SRR208 written as JSON (tests/data/layouts/srr208.json) gives the shipped one's radar.log,
 # and dump decodes it alike through either
-cat >"$T/srr208.json" <<'JSON'
-{"name": "srr208-json", "sensor_id_stride": 16, "coordinates": "polar", "azimuth_unit": "deg",
- "header": {"id": "0x70B", "count": "0|8@1+", "counter": "8|2@1+"},
- "detection": {"id": "0x70C", "key": "0|8@1+", "fields": {"rcs": "8|8@1+ (0.5,-50)", "range": "16|8@1+ (0.2,0)",
-               "azimuth": "24|7@1+ (2,-90)", "range_rate": "34|11@0+ (0.05,-35)"}},
- "other_ids": ["0x60A", "0x60B"]}
-JSON
 for k in name json; do
 	lay=srr208
-	[ $k = json ] && lay=$T/srr208.json
+	[ $k = json ] && lay=$(dirname "$0")/../data/layouts/srr208.json
 	printf '{"seed": 3, "session": {"heights": 2, "positions_per_height": 2, "rest_s": 1, "move_s": 0.5},
 	 "drive": {"duration_s": 1}, "radar": {"layout": "%s"}}\n' "$lay" >"$T/sc-$k.json"
 	$R simulate --quiet --scenario "$T/sc-$k.json" --out "$T/sim-$k" 2>"$T/err" && ok ||

@@ -6,6 +6,7 @@
 #include "radalign/candump.h"
 #include "radalign/core.h"
 #include "radalign/radar.h"
+#include "util/file.h"
 #include "util/rng.h"
 
 #include <errno.h>
@@ -230,12 +231,8 @@ static void test_bad_frames(void)
 	CHECK_NEAR(out.det[0].v[RA_F_AZIMUTH] / DEG, -70.0, 1e-9, "azimuth");
 }
 
-static const char srr208_json[] =
-	"{\"name\": \"srr208-json\", \"sensor_id_stride\": 16, \"coordinates\": \"polar\", \"azimuth_unit\": \"deg\","
-	" \"header\": {\"id\": \"0x70B\", \"count\": \"0|8@1+\", \"counter\": \"8|2@1+\"},"
-	" \"detection\": {\"id\": \"0x70C\", \"key\": \"0|8@1+\", \"fields\": {\"rcs\": \"8|8@1+ (0.5,-50)\","
-	" \"range\": \"16|8@1+ (0.2,0)\", \"azimuth\": \"24|7@1+ (2,-90)\", \"range_rate\": \"34|11@0+ (0.05,-35)\"}},"
-	" \"other_ids\": [\"0x60A\", \"0x60B\"]}";
+/* the shipped srr208 written as a layout file (the README's example) */
+#define SRR208_JSON "tests/data/layouts/srr208.json"
 
 static void test_json_layout(void)
 {
@@ -245,7 +242,10 @@ static void test_json_layout(void)
 	static struct ra_radar_cycle in, oa, ob;
 	static struct ra_can_frame frames[300];
 	char err[256];
-	int rc = ra_radar_layout_from_json(srr208_json, &jl, err, sizeof err);
+	char *srr208_json = ra_read_file_alloc(SRR208_JSON, 65535, NULL, err, sizeof err);
+	CHECK(srr208_json != NULL, "%s", err);
+	int rc = srr208_json ? ra_radar_layout_from_json(srr208_json, &jl, err, sizeof err) : -1;
+	free(srr208_json);
 	CHECK(rc == 0, "srr208 as JSON: %s", err);
 	CHECK(ra_radar_decoder_init(&a, &jl, 1, err, sizeof err) == 0, "%s", err);
 	CHECK(ra_radar_decoder_init(&b, ra_radar_layout_builtin("srr208"), 1, err, sizeof err) == 0, "%s", err);

@@ -296,24 +296,16 @@ static void test_bundled(void)
  * the shipped name; a broken file is refused naming the file and the path. */
 static void test_json_layout(void)
 {
-	static const char srr208_json[] =
-		"{\"name\": \"srr208-json\", \"sensor_id_stride\": 16, \"coordinates\": \"polar\", \"azimuth_unit\": \"deg\","
-		" \"header\": {\"id\": \"0x70B\", \"count\": \"0|8@1+\", \"counter\": \"8|2@1+\"},"
-		" \"detection\": {\"id\": \"0x70C\", \"key\": \"0|8@1+\", \"fields\": {\"rcs\": \"8|8@1+ (0.5,-50)\","
-		" \"range\": \"16|8@1+ (0.2,0)\", \"azimuth\": \"24|7@1+ (2,-90)\", \"range_rate\": \"34|11@0+ (0.05,-35)\"}},"
-		" \"other_ids\": [\"0x60A\", \"0x60B\"]}";
-	FILE *f = fopen("build-test-sim-layout.json", "w");
-	CHECK(f && fputs(srr208_json, f) >= 0 && fclose(f) == 0, "layout file written");
-	f = fopen("build-test-sim-badlayout.json", "w");
+	FILE *f = fopen("build-test-sim-badlayout.json", "w");
 	CHECK(f && fputs("{\"name\": \"x\", \"colour\": 1}", f) >= 0 && fclose(f) == 0, "bad layout file written");
 
 	struct ra_scenario s;
 	char err[512] = "";
 	ra_scenario_default(&s);
 	CHECK(ra_scenario_from_json(small, &s, err, sizeof err) == 0, "small: %s", err);
-	CHECK(ra_scenario_from_json("{\"radar\": {\"layout\": \"build-test-sim-layout.json\"}}", &s, err, sizeof err) == 0,
+	CHECK(ra_scenario_from_json("{\"radar\": {\"layout\": \"tests/data/layouts/srr208.json\"}}", &s, err, sizeof err) == 0,
 	      "a layout file: %s", err);
-	CHECK(!strcmp(s.radar_layout, "build-test-sim-layout.json"), "kept as given: %s", s.radar_layout);
+	CHECK(!strcmp(s.radar_layout, "tests/data/layouts/srr208.json"), "kept as given: %s", s.radar_layout);
 	s.seed = 5;
 	mkdir("build-test-sim-j", 0777);
 	CHECK(ra_simulate(&s, "build-test-sim-j", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
@@ -329,7 +321,6 @@ static void test_json_layout(void)
 	err[0] = 0;
 	CHECK(ra_scenario_from_json("{\"radar\": {\"layout\": 3}}", &s, err, sizeof err) == -EINVAL, "a number refused");
 	CHECK(strstr(err, "radar.layout: expected a shipped layout (srr208, ") != NULL, "%s", err);
-	remove("build-test-sim-layout.json");
 	remove("build-test-sim-badlayout.json");
 }
 
