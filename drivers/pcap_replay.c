@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "util/bytes.h"
 #include "util/clock.h"
 
 #ifndef DLT_LINUX_SLL2
@@ -32,12 +33,6 @@ struct replay {
 	char err[PCAP_ERRBUF_SIZE];
 };
 
-static inline uint16_t be16(const uint8_t *p) { return (uint16_t)(p[0] << 8 | p[1]); }
-static inline uint32_t be32(const uint8_t *p)
-{
-	return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
-}
-
 /* A header that does not fit in caplen: cut by the snap length if the frame
  * on the wire was long enough, else simply short. */
 static enum ra_frame_verdict short_of(size_t need, size_t wirelen)
@@ -52,7 +47,7 @@ static enum ra_frame_verdict ipv4_udp(const uint8_t *ip, size_t caplen, size_t w
 		return short_of(20, wirelen);
 	if (ip[0] >> 4 != 4)
 		return RA_FRAME_NOT_UDP;
-	size_t ihl = (size_t)(ip[0] & 15) * 4, total = be16(ip + 2);
+	size_t ihl = (size_t)(ip[0] & 15) * 4, total = ra_get_be16(ip + 2);
 	if (ihl < 20 || total < ihl)
 		return RA_FRAME_MALFORMED;
 	/* The 2014 VLP-16's position packets claim an IP length of 1234 in a
@@ -60,7 +55,7 @@ static enum ra_frame_verdict ipv4_udp(const uint8_t *ip, size_t caplen, size_t w
 	 * datagram and the UDP length decides. */
 	if (total > wirelen)
 		total = wirelen;
-	if (be16(ip + 6) & 0x3fff)
+	if (ra_get_be16(ip + 6) & 0x3fff)
 		return RA_FRAME_FRAGMENT;   /* more-fragments flag or an offset */
 	if (ip[9] != 17)
 		return RA_FRAME_NOT_UDP;
@@ -69,13 +64,13 @@ static enum ra_frame_verdict ipv4_udp(const uint8_t *ip, size_t caplen, size_t w
 	if (total > caplen)
 		return RA_FRAME_TRUNCATED;
 	const uint8_t *udp = ip + ihl;
-	size_t ulen = be16(udp + 4);
+	size_t ulen = ra_get_be16(udp + 4);
 	if (ulen < 8 || ulen > total - ihl)
 		return RA_FRAME_MALFORMED;
-	v->src_addr = be32(ip + 12);
-	v->dst_addr = be32(ip + 16);
-	v->src_port = be16(udp);
-	v->dst_port = be16(udp + 2);
+	v->src_addr = ra_get_be32(ip + 12);
+	v->dst_addr = ra_get_be32(ip + 16);
+	v->src_port = ra_get_be16(udp);
+	v->dst_port = ra_get_be16(udp + 2);
 	v->payload = udp + 8;
 	v->len = ulen - 8;
 	return RA_FRAME_UDP;
@@ -93,26 +88,26 @@ enum ra_frame_verdict ra_frame_udp(int linktype, const uint8_t *f, size_t caplen
 		if (caplen < 14)
 			return short_of(14, wirelen);
 		off = 12;
-		proto = be16(f + off);
+		proto = ra_get_be16(f + off);
 		/* 802.1Q, 802.1ad and the old QinQ tag: 4 bytes each */
 		while (proto == 0x8100 || proto == 0x88a8 || proto == 0x9100) {
 			off += 4;
 			if (caplen < off + 2)
 				return short_of(off + 2, wirelen);
-			proto = be16(f + off);
+			proto = ra_get_be16(f + off);
 		}
 		off += 2;
 		break;
 	case DLT_LINUX_SLL:
 		if (caplen < 16)
 			return short_of(16, wirelen);
-		proto = be16(f + 14);
+		proto = ra_get_be16(f + 14);
 		off = 16;
 		break;
 	case DLT_LINUX_SLL2:
 		if (caplen < 20)
 			return short_of(20, wirelen);
-		proto = be16(f);
+		proto = ra_get_be16(f);
 		off = 20;
 		break;
 	case DLT_NULL:
