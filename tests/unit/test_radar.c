@@ -4,7 +4,9 @@
 
 #include "radalign/can_drivers.h"
 #include "radalign/candump.h"
+#include "radalign/core.h"
 #include "radalign/radar.h"
+#include "util/file.h"
 #include "util/rng.h"
 
 #include <errno.h>
@@ -229,12 +231,8 @@ static void test_bad_frames(void)
 	CHECK_NEAR(out.det[0].v[RA_F_AZIMUTH] / DEG, -70.0, 1e-9, "azimuth");
 }
 
-static const char srr208_json[] =
-	"{\"name\": \"srr208-json\", \"sensor_id_stride\": 16, \"coordinates\": \"polar\", \"azimuth_unit\": \"deg\","
-	" \"header\": {\"id\": \"0x70B\", \"count\": \"0|8@1+\", \"counter\": \"8|2@1+\"},"
-	" \"detection\": {\"id\": \"0x70C\", \"key\": \"0|8@1+\", \"fields\": {\"rcs\": \"8|8@1+ (0.5,-50)\","
-	" \"range\": \"16|8@1+ (0.2,0)\", \"azimuth\": \"24|7@1+ (2,-90)\", \"range_rate\": \"34|11@0+ (0.05,-35)\"}},"
-	" \"other_ids\": [\"0x60A\", \"0x60B\"]}";
+/* the shipped srr208 written as a layout file (the README's example) */
+#define SRR208_JSON "tests/data/layouts/srr208.json"
 
 static void test_json_layout(void)
 {
@@ -244,7 +242,10 @@ static void test_json_layout(void)
 	static struct ra_radar_cycle in, oa, ob;
 	static struct ra_can_frame frames[300];
 	char err[256];
-	int rc = ra_radar_layout_from_json(srr208_json, &jl, err, sizeof err);
+	char *srr208_json = ra_read_file_alloc(SRR208_JSON, 65535, NULL, err, sizeof err);
+	CHECK(srr208_json != NULL, "%s", err);
+	int rc = srr208_json ? ra_radar_layout_from_json(srr208_json, &jl, err, sizeof err) : -1;
+	free(srr208_json);
 	CHECK(rc == 0, "srr208 as JSON: %s", err);
 	CHECK(ra_radar_decoder_init(&a, &jl, 1, err, sizeof err) == 0, "%s", err);
 	CHECK(ra_radar_decoder_init(&b, ra_radar_layout_builtin("srr208"), 1, err, sizeof err) == 0, "%s", err);
@@ -389,9 +390,39 @@ static void test_replay_pacing(void)
 	remove("build-test-pace.log");
 }
 
+/* The table of shipped layouts is the one source of their names: each name
+ * resolves to itself, the list that messages and help texts print is the
+ * table's, and ra_layout_load knows each name and lists them all when it
+ * refuses one (its round trip is test_layout_round_trip). */
+static void test_builtin_table(void)
+{
+	char list[512], want[512] = "", err[512];
+	unsigned n = 0;
+	for (const char *name; (name = ra_radar_layout_builtin_name(n)); n++) {
+		const struct ra_radar_layout *l = ra_radar_layout_builtin(name);
+		CHECK(l && !strcmp(l->name, name), "'%s' resolves to itself", name);
+		struct ra_radar_layout copy;
+		CHECK(ra_layout_load(name, &copy, err, sizeof err) == 0 && l && !memcmp(&copy, l, sizeof copy),
+		      "ra_layout_load('%s') is the shipped layout: %s", name, err);
+		for (unsigned k = 0; k < n; k++)
+			CHECK(strcmp(ra_radar_layout_builtin_name(k), name), "'%s' listed twice", name);
+		snprintf(want + strlen(want), sizeof want - strlen(want), "%s%s", n ? ", " : "", name);
+	}
+	CHECK(n >= 5, "%u shipped layouts", n);
+	size_t need = ra_radar_layout_builtin_list(list, sizeof list);
+	CHECK(need == strlen(want) && !strcmp(list, want), "list '%s' is the table's '%s'", list, want);
+	char small[8];
+	CHECK(ra_radar_layout_builtin_list(small, sizeof small) == need && strlen(small) == sizeof small - 1 &&
+		      !strncmp(small, want, sizeof small - 1), "a short buffer: cut, the whole length returned");
+	CHECK(ra_layout_load("no-such-layout.json", &(struct ra_radar_layout){0}, err, sizeof err) == -ENOENT,
+	      "unknown and unreadable refused");
+	CHECK(strstr(err, want) != NULL, "the refusal lists the table: %s", err);
+}
+
 int main(void)
 {
 	test_signals();
+	test_builtin_table();
 	for (unsigned i = 0; ra_radar_layout_builtin_name(i); i++)
 		test_layout_round_trip(ra_radar_layout_builtin_name(i));
 	test_bad_frames();
