@@ -13,6 +13,8 @@
 
 #define LINE_MAX_LEN 512
 
+_Static_assert(RA_CANDUMP_NERROR <= RA_CAN_BAD_REASONS, "ra_can_stats counts every candump reason");
+
 struct replay {
 	FILE *f;
 	bool realtime, have_next, eof;
@@ -20,8 +22,23 @@ struct replay {
 	char iface[16];
 	struct ra_can_frame next;
 	int64_t t0_log, t0_mono;
+	uint64_t line_no;
 	char line[LINE_MAX_LEN];
 };
+
+/* A refused line: counted by reason, the first few kept by number so a
+ * report can point at them. */
+static void bad_line(struct ra_can_source *s, uint64_t line_no, enum ra_candump_error why)
+{
+	struct ra_can_stats *st = &s->stats;
+	if (st->bad_lines < RA_CAN_BAD_FIRST) {
+		st->bad_first[st->bad_lines].line = line_no;
+		st->bad_first[st->bad_lines].why = (uint8_t)why;
+	}
+	st->bad_lines++;
+	if ((unsigned)why < RA_CAN_BAD_REASONS)
+		st->bad_by_reason[why]++;
+}
 
 /* Read ahead to the next good frame; bad lines are counted and skipped. */
 static void fill(struct ra_can_source *s)
@@ -32,13 +49,14 @@ static void fill(struct ra_can_source *s)
 			r->eof = true;
 			break;
 		}
+		r->line_no++;
 		size_t len = strlen(r->line);
 		if (len && r->line[len - 1] != '\n' && !feof(r->f)) {
 			/* longer than any candump line: skip the rest of it */
 			int c;
 			while ((c = fgetc(r->f)) != EOF && c != '\n')
 				;
-			s->stats.bad_lines++;
+			bad_line(s, r->line_no, RA_CANDUMP_TOO_LONG);
 			continue;
 		}
 		while (len && (r->line[len - 1] == '\n' || r->line[len - 1] == '\r'))
@@ -47,8 +65,13 @@ static void fill(struct ra_can_source *s)
 			continue;
 		char iface[16];
 		enum ra_candump_error why;
+		uint64_t dropped;
+		if (ra_candump_parse_dropcount(r->line, len, &dropped) == 0) {
+			s->stats.kernel_drops += dropped;
+			continue;
+		}
 		if (ra_candump_parse_line(r->line, len, &r->next, iface, sizeof iface, &why)) {
-			s->stats.bad_lines++;
+			bad_line(s, r->line_no, why);
 			continue;
 		}
 		if (r->iface[0] && strcmp(iface, r->iface))

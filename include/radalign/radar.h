@@ -34,12 +34,14 @@ struct ra_radar_cycle {
 enum ra_radar_reject {
 	RA_REJ_UNKNOWN_ID,   /* not a message of this layout */
 	RA_REJ_SHORT,        /* DLC too small for the message's signals */
-	RA_REJ_FRAME_TYPE,   /* RTR, error, extended-ID or FD frame where classic was expected */
+	RA_REJ_FRAME_TYPE,   /* RTR or extended-ID frame where a classic data frame was expected */
 	RA_REJ_NO_HEADER,    /* list data before any header */
 	RA_REJ_TOO_MANY,     /* more detection messages than the header announced */
 	RA_REJ_DUPLICATE,    /* a key seen twice in one cycle */
 	RA_REJ_BAD_KEY,      /* key ≥ RA_RADAR_MAX_DET */
 	RA_REJ_UNMATCHED,    /* auxiliary data for a detection not in this cycle */
+	RA_REJ_FD,           /* a CAN FD frame: no shipped layout is FD, so none is decoded */
+	RA_REJ_ERROR_FRAME,  /* a bus error frame: counted, never decoded */
 	RA_NREJECT
 };
 

@@ -1,5 +1,6 @@
 /* radalign dump --can: decoded radar cycles from a live interface or a log. */
 #include "radalign/can_drivers.h"
+#include "radalign/candump.h"
 #include "cli/cli.h"
 #include "radalign/core.h"
 #include "cli/dump.h"
@@ -74,6 +75,42 @@ static void print_cycle(FILE *out, const struct ra_radar_cycle *c, bool json)
 	}
 }
 
+/* Which lines were refused and why: the reasons' counts and the first
+ * few line numbers, so a user can open the log at them. */
+static void print_bad_lines(FILE *out, const struct ra_can_stats *st)
+{
+	fprintf(out, ", %" PRIu64 " bad log lines (", st->bad_lines);
+	const char *sep = "";
+	for (int w = 0; w < RA_CANDUMP_NERROR; w++)
+		if (st->bad_by_reason[w]) {
+			fprintf(out, "%s%" PRIu64 " %s", sep, st->bad_by_reason[w], ra_candump_error_name(w));
+			sep = ", ";
+		}
+	fprintf(out, "; first at line");
+	uint64_t n = st->bad_lines < RA_CAN_BAD_FIRST ? st->bad_lines : RA_CAN_BAD_FIRST;
+	for (uint64_t i = 0; i < n; i++)
+		fprintf(out, "%s %" PRIu64 " (%s)", i ? "," : "", st->bad_first[i].line,
+			ra_candump_error_name(st->bad_first[i].why));
+	fputc(')', out);
+}
+
+static void add_bad_lines_json(cJSON *sum, const struct ra_can_stats *st)
+{
+	cJSON *why = cJSON_CreateObject(), *first = cJSON_CreateArray();
+	for (int w = 1; w < RA_CANDUMP_NERROR; w++)
+		if (st->bad_by_reason[w])
+			cJSON_AddNumberToObject(why, ra_candump_error_name(w), (double)st->bad_by_reason[w]);
+	uint64_t n = st->bad_lines < RA_CAN_BAD_FIRST ? st->bad_lines : RA_CAN_BAD_FIRST;
+	for (uint64_t i = 0; i < n; i++) {
+		cJSON *j = cJSON_CreateObject();
+		cJSON_AddNumberToObject(j, "line", (double)st->bad_first[i].line);
+		cJSON_AddStringToObject(j, "reason", ra_candump_error_name(st->bad_first[i].why));
+		cJSON_AddItemToArray(first, j);
+	}
+	cJSON_AddItemToObject(sum, "bad_line_reasons", why);
+	cJSON_AddItemToObject(sum, "bad_lines_first", first);
+}
+
 static void print_summary(FILE *out, const struct ra_radar_decoder *d, const struct ra_can_source *s, bool json)
 {
 	const struct ra_radar_stats *st = &d->stats;
@@ -92,6 +129,7 @@ static void print_summary(FILE *out, const struct ra_radar_decoder *d, const str
 			cJSON_AddNumberToObject(rej, ra_radar_reject_name(r), (double)st->rejected[r]);
 		cJSON_AddItemToObject(sum, "rejected", rej);
 		cJSON_AddNumberToObject(sum, "bad_lines", (double)s->stats.bad_lines);
+		add_bad_lines_json(sum, &s->stats);
 		cJSON_AddNumberToObject(sum, "kernel_drops", (double)s->stats.kernel_drops);
 		cJSON_AddItemToObject(o, "summary", sum);
 		char *t = cJSON_PrintUnformatted(o);
@@ -108,7 +146,7 @@ static void print_summary(FILE *out, const struct ra_radar_decoder *d, const str
 		if (st->rejected[r])
 			fprintf(out, ", %" PRIu64 " rejected (%s)", st->rejected[r], ra_radar_reject_name(r));
 	if (s->stats.bad_lines)
-		fprintf(out, ", %" PRIu64 " bad log lines", s->stats.bad_lines);
+		print_bad_lines(out, &s->stats);
 	if (s->stats.kernel_drops)
 		fprintf(out, ", %" PRIu64 " dropped by the kernel", s->stats.kernel_drops);
 	fputc('\n', out);

@@ -12,7 +12,7 @@ static const char *const field_names[RA_NFIELDS] = {
 const char *ra_det_field_name(enum ra_det_field f) { return (unsigned)f < RA_NFIELDS ? field_names[f] : "?"; }
 
 static const char *const reject_names[RA_NREJECT] = {
-	"unknown_id", "short_frame", "frame_type", "no_header", "too_many", "duplicate", "bad_key", "unmatched"};
+	"unknown_id", "short_frame", "frame_type", "no_header", "too_many", "duplicate", "bad_key", "unmatched", "can_fd", "error_frame"};
 
 const char *ra_radar_reject_name(enum ra_radar_reject r) { return (unsigned)r < RA_NREJECT ? reject_names[r] : "?"; }
 

@@ -138,7 +138,13 @@ int ra_radar_decode(struct ra_radar_decoder *d, const struct ra_can_frame *f, st
 {
 	const struct ra_radar_layout *l = &d->codec.lay;
 	d->stats.frames++;
-	if (f->id & (RA_CAN_RTR | RA_CAN_ERR | RA_CAN_EFF) || f->fd)
+	/* before the ID: an error frame's "ID" is its error class, and an FD
+	 * frame on a layout's ID is still not that layout's message */
+	if (f->id & RA_CAN_ERR)
+		return reject(d, RA_REJ_ERROR_FRAME);
+	if (f->fd)
+		return reject(d, RA_REJ_FD);
+	if (f->id & (RA_CAN_RTR | RA_CAN_EFF))
 		return reject(d, RA_REJ_FRAME_TYPE);
 	if ((f->id & RA_CAN_ID_MASK) < d->codec.id_offset)
 		return reject(d, RA_REJ_UNKNOWN_ID);

@@ -209,6 +209,13 @@ static void test_bad_frames(void)
 	CHECK(ra_radar_decode(&dec, &f, &out) == -EBADMSG && dec.last_reject == RA_REJ_FRAME_TYPE, "rtr");
 	f.id = 0x70C | RA_CAN_EFF;
 	CHECK(ra_radar_decode(&dec, &f, &out) == -EBADMSG && dec.last_reject == RA_REJ_FRAME_TYPE, "extended");
+	/* an FD frame on a layout ID and an error frame: each counted as itself */
+	f.id = 0x70C;
+	f.fd = 1;
+	CHECK(ra_radar_decode(&dec, &f, &out) == -EBADMSG && dec.last_reject == RA_REJ_FD, "fd");
+	f.fd = 0;
+	f.id = 0x70C | RA_CAN_ERR;
+	CHECK(ra_radar_decode(&dec, &f, &out) == -EBADMSG && dec.last_reject == RA_REJ_ERROR_FRAME, "error frame");
 	frame_from_hex("0280140A00000000", &f);
 	f.id = 0x70C;
 	CHECK(ra_radar_decode(&dec, &f, &out) == 1 && out.complete && out.n == 2, "second cluster completes");
@@ -304,10 +311,42 @@ static void test_candump_lines(void)
 	CHECK(ra_candump_parse_line(rtr, strlen(rtr), &f, NULL, 0, &why) == 0 && (f.id & RA_CAN_RTR), "rtr");
 	const char *fd = "(1.000001) vcan0 123##1" "00112233445566778899AABB";
 	CHECK(ra_candump_parse_line(fd, strlen(fd), &f, NULL, 0, &why) == 0 && f.fd && f.len == 12, "fd");
+	CHECK(f.fd_flags == RA_CANFD_BRS, "fd flags %u", f.fd_flags);
+	/* candump -l -x: "(%010lu.%06lu) %*s %s%s", the last " R" or " T";
+	 * interfaces right-aligned to the longest name */
+	const char *x_tx = "(0000000001.000001)  vcan0 70C#0011223344556677 T";
+	CHECK(ra_candump_parse_line(x_tx, strlen(x_tx), &f, ifc, sizeof ifc, &why) == 0 && f.dir == RA_CAN_DIR_TX &&
+		      f.len == 8 && f.data[7] == 0x77 && !strcmp(ifc, "vcan0"),
+	      "-x tx: %s", ra_candump_error_name(why));
+	ra_candump_format(&f, "vcan0", buf, sizeof buf);
+	CHECK(!strcmp(buf, "(1.000001) vcan0 70C#0011223344556677 T"), "format keeps the direction: %s", buf);
+	const char *x_rtr = "(0000000001.000001) vcan10 123#R R";
+	CHECK(ra_candump_parse_line(x_rtr, strlen(x_rtr), &f, NULL, 0, &why) == 0 && (f.id & RA_CAN_RTR) &&
+		      f.dir == RA_CAN_DIR_RX,
+	      "-x rtr");
+	const char *x_fd = "(0000000001.000001) vcan0 123##3AABB R";
+	CHECK(ra_candump_parse_line(x_fd, strlen(x_fd), &f, NULL, 0, &why) == 0 && f.fd && f.len == 2 &&
+		      f.fd_flags == (RA_CANFD_BRS | RA_CANFD_ESI),
+	      "-x fd");
+	const char *err = "(0000000001.000001) vcan0 20000080#0000000000000000 R";
+	CHECK(ra_candump_parse_line(err, strlen(err), &f, NULL, 0, &why) == 0 && (f.id & RA_CAN_ERR) &&
+		      (f.id & RA_CAN_ID_MASK) == 0x80,
+	      "error frame");
+	const char *len8 = "(001.000001) vcan0 123#11.22.33.44.55.66.77.88_C";
+	CHECK(ra_candump_parse_line(len8, strlen(len8), &f, NULL, 0, &why) == 0 && f.len == 8 && f.data[7] == 0x88,
+	      "-tz time, dots and a raw DLC: %s", ra_candump_error_name(why));
+	uint64_t drops = 0;
+	const char *dc = "DROPCOUNT: dropped 12 CAN frames on 'can0' socket (total drops 12)";
+	CHECK(ra_candump_parse_dropcount(dc, strlen(dc), &drops) == 0 && drops == 12, "dropcount");
 	struct {
 		const char *line;
 		enum ra_candump_error why;
-	} bad[] = {{"1.0 can0 123#00", RA_CANDUMP_NO_TIMESTAMP}, {"(1.00) can0 123#00", RA_CANDUMP_NO_TIMESTAMP},
+	} bad[] = {{"(1.000000) can0 123#00 X", RA_CANDUMP_BAD_DIRECTION},
+		   {"(1.000000) can0 123#00 R R", RA_CANDUMP_BAD_DIRECTION},
+		   {"(1.000000) can0 123#11:22:33334444#00", RA_CANDUMP_CAN_XL},
+		   {"(1.000000) can0 123#0011223344556677_7", RA_CANDUMP_BAD_DATA},
+		   {"(1.000000) can0 123#R9", RA_CANDUMP_BAD_DATA},
+		   {"1.0 can0 123#00", RA_CANDUMP_NO_TIMESTAMP}, {"(1.00) can0 123#00", RA_CANDUMP_NO_TIMESTAMP},
 		   {"(1.000000)can0 123#00", RA_CANDUMP_NO_IFACE},  {"(1.000000) can0 12G#00", RA_CANDUMP_BAD_ID},
 		   {"(1.000000) can0 1234#00", RA_CANDUMP_BAD_ID},  {"(1.000000) can0 800#00", RA_CANDUMP_BAD_ID},
 		   {"(1.000000) can0 123#0", RA_CANDUMP_BAD_DATA},  {"(1.000000) can0 123#000102030405060708", RA_CANDUMP_BAD_DATA},
