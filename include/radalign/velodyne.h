@@ -31,7 +31,7 @@
 #define RA_VELO_US_PER_HOUR 3600000000u
 
 enum ra_velo_model {
-	RA_VELO_MODEL_AUTO = 0, /* from the packet's product byte */
+	RA_VELO_MODEL_AUTO = 0, /* from the packets: timing and the product byte */
 	RA_VELO_HDL32E,
 	RA_VELO_VLP16,
 };
@@ -85,6 +85,32 @@ struct ra_velo_stats {
 	uint64_t bad_flag;      /* a block not starting FF EE */
 	uint64_t bad_azimuth;   /* a block azimuth above 36000 (36000 itself occurs in
 				 * real captures at the wrap and is taken as 0°) */
+	/* auto model only (see ra_velo_decoder.autodet): */
+	uint64_t model_pending;     /* refused while the evidence was not enough to decide */
+	uint64_t model_conflict;    /* refused: the evidence disagreed (see the note) */
+	uint64_t product_mismatch;  /* decoded, but the product byte names the other model */
+};
+
+/* The auto model's decision, kept across packets. Evidence per packet: the
+ * block azimuth step (a block is 46.08 µs on the HDL-32E, 110.592 µs on the
+ * VLP-16, so at 5–20 Hz the HDL's step is 0.083–0.33° and the VLP's
+ * 0.20–0.80°: below 0.19° only the HDL, above 0.35° only the VLP), the
+ * packet period from consecutive device timestamps (552.96 µs HDL-32E,
+ * 1327.1 µs VLP-16; half in dual return) and the product byte (0x21, 0x22;
+ * 0 from early firmware, no evidence; the 2014 VLP-16 sample says 0x21).
+ * The model is fixed once two of the three agree and none disagrees, or
+ * when step and period agree against the byte (decoded, counted as
+ * product_mismatch, said in the note). Step against period, or the byte
+ * against the only timing evidence, refuses every packet (model_conflict)
+ * with the reason in the note. Until then a packet is decoded with the one
+ * evidence present, or refused (model_pending) if none or if it
+ * contradicts the byte. */
+struct ra_velo_autodet {
+	enum ra_velo_model fixed;   /* RA_VELO_MODEL_AUTO until decided */
+	bool refused;
+	bool have_prev;
+	uint32_t prev_timestamp_us;
+	char note[224];             /* the evidence and the decision, or why refused */
 };
 
 /* Per-laser calibration, VeloView's fields (its XML's cm converted to m). */
@@ -116,12 +142,13 @@ struct ra_velo_decoder {
 	struct ra_velo_geom geom[3][RA_VELO_MAX_LASERS]; /* by model, by laser */
 	bool have_prev;
 	uint16_t prev_azimuth;          /* last block's azimuth, across packets */
+	struct ra_velo_autodet autodet; /* model AUTO only */
 	struct ra_velo_stats stats;
 };
 
-/* model: RA_VELO_MODEL_AUTO takes it from byte 1205 (0x21 HDL-32E, 0x22
- * VLP-16); a forced model ignores that byte (the 2014 VLP-16 sample says
- * 0x21). Built-in vertical tables, no other correction. */
+/* model: RA_VELO_MODEL_AUTO decides from the packets (struct
+ * ra_velo_autodet); a forced model ignores the product byte (the 2014
+ * VLP-16 sample says 0x21). Built-in vertical tables, no other correction. */
 void ra_velo_decoder_init(struct ra_velo_decoder *d, enum ra_velo_model model);
 /* Use calibration c for model m (for both models if m is AUTO). -EINVAL if
  * c has fewer lasers than the model or a value is out of range. */
@@ -133,7 +160,9 @@ void ra_velo_decoder_reset(struct ra_velo_decoder *d);
 /* Decode one data packet into pts[0..cap) (cap ≥ RA_VELO_MAX_POINTS) in
  * block order, channel 0..31 within a block, returns with raw distance 0
  * dropped. Returns the number of points, or -EMSGSIZE (length), -EPROTONOSUPPORT
- * (product or return mode), -EBADMSG (flag or azimuth), -ENOBUFS (cap).
+ * (product or return mode), -EBADMSG (flag or azimuth), -ENOBUFS (cap), and in
+ * auto model -EAGAIN (not decided yet) or -EPROTO (the evidence disagrees:
+ * d->autodet.note says how).
  *
  * Each laser's azimuth is the block's, advanced by its firing time: with Δ
  * the rotation to the next firing in the packet (the last firing reuses the

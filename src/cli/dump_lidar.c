@@ -157,6 +157,15 @@ static void on_packet(struct dump *d, const struct ra_velo_packet_info *info, in
 	}
 }
 
+/* Whether the auto model's decision deserves a word: it waited, was
+ * refused, or overrode the product byte. */
+static bool model_doubted(const struct ra_velo_decoder *dec)
+{
+	const struct ra_velo_stats *v = &dec->stats;
+	return dec->model == RA_VELO_MODEL_AUTO && dec->autodet.note[0] &&
+	       (v->model_pending || v->model_conflict || v->product_mismatch);
+}
+
 static void summary(struct dump *d, const struct ra_velo_decoder *dec, const struct ra_lidar_source *s,
 		    const char *source, const char *err)
 {
@@ -187,6 +196,16 @@ static void summary(struct dump *d, const struct ra_velo_decoder *dec, const str
 		cJSON_AddNumberToObject(rej, "bad_return_mode", (double)v->bad_return_mode);
 		cJSON_AddNumberToObject(rej, "bad_flag", (double)v->bad_flag);
 		cJSON_AddNumberToObject(rej, "bad_azimuth", (double)v->bad_azimuth);
+		/* the auto model's doubts, only when there were any (keeps the
+		 * usual summary as it was) */
+		if (v->model_pending)
+			cJSON_AddNumberToObject(rej, "model_pending", (double)v->model_pending);
+		if (v->model_conflict)
+			cJSON_AddNumberToObject(rej, "model_conflict", (double)v->model_conflict);
+		if (v->product_mismatch)
+			cJSON_AddNumberToObject(sum, "product_mismatch", (double)v->product_mismatch);
+		if (model_doubted(dec))
+			cJSON_AddStringToObject(sum, "model_note", dec->autodet.note);
 		cJSON_AddItemToObject(sum, "rejected", rej);
 		cJSON_AddNumberToObject(src, "reordered", (double)l->reordered);
 		cJSON_AddNumberToObject(src, "kernel_drops", (double)l->kernel_drops);
@@ -220,7 +239,8 @@ static void summary(struct dump *d, const struct ra_velo_decoder *dec, const str
 	const struct { const char *name; uint64_t n; } skipped[] = {
 		{"wrong length", v->bad_length}, {"unknown product", v->unknown_product},
 		{"bad return mode", v->bad_return_mode}, {"bad block flag", v->bad_flag},
-		{"bad azimuth", v->bad_azimuth}, {"reordered", l->reordered}, {"dropped by the kernel", l->kernel_drops},
+		{"bad azimuth", v->bad_azimuth}, {"before the model was known", v->model_pending},
+		{"the model's evidence disagreed", v->model_conflict}, {"reordered", l->reordered}, {"dropped by the kernel", l->kernel_drops},
 		{"filtered", l->filtered}, {"not UDP", l->not_udp}, {"IP fragments", l->fragments},
 		{"truncated", l->truncated}, {"malformed", l->malformed}, {"unreadable records", l->bad_records},
 		{"read errors", l->errors}};
@@ -228,6 +248,8 @@ static void summary(struct dump *d, const struct ra_velo_decoder *dec, const str
 		if (skipped[i].n)
 			fprintf(d->out, ", %" PRIu64 " %s", skipped[i].n, skipped[i].name);
 	fputc('\n', d->out);
+	if (model_doubted(dec))
+		fprintf(d->out, "model: %s\n", dec->autodet.note);
 	if (d->nmea[0])
 		fprintf(d->out, "last NMEA: %s\n", d->nmea);
 }

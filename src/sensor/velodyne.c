@@ -5,6 +5,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 #include <threads.h>
 
@@ -175,6 +176,121 @@ void ra_velo_decoder_reset(struct ra_velo_decoder *d)
 {
 	d->have_prev = false;
 	d->prev_azimuth = 0;
+	d->autodet.have_prev = false; /* a decided model stays: one sensor per stream */
+}
+
+/* Auto model evidence (struct ra_velo_autodet). Thresholds: 5–20 Hz with a
+ * 5% margin; a period within 3% of a model's. */
+#define STEP_ONLY_HDL_DEG 0.19
+#define STEP_ONLY_VLP_DEG 0.35
+#define PERIOD_TOLERANCE 0.03
+
+static enum ra_velo_model step_says(const uint16_t *az, bool dual, double *step_deg)
+{
+	const int step = dual ? 2 : 1, n = (RA_VELO_BLOCKS - 1) / step;
+	unsigned sum = 0;
+	for (int i = 0; i + step < RA_VELO_BLOCKS; i += step)
+		sum += (unsigned)(az[i + step] + RA_VELO_AZIMUTH_UNITS - az[i]) % RA_VELO_AZIMUTH_UNITS;
+	*step_deg = sum / (100.0 * n);
+	if (*step_deg > 0 && *step_deg < STEP_ONLY_HDL_DEG)
+		return RA_VELO_HDL32E;
+	return *step_deg > STEP_ONLY_VLP_DEG && *step_deg < 5 ? RA_VELO_VLP16 : RA_VELO_MODEL_AUTO;
+}
+
+static enum ra_velo_model period_says(struct ra_velo_autodet *a, uint32_t ts, bool dual, double *period_us)
+{
+	bool had = a->have_prev;
+	uint32_t prev = a->prev_timestamp_us;
+	a->have_prev = true;
+	a->prev_timestamp_us = ts;
+	*period_us = 0;
+	if (!had)
+		return RA_VELO_MODEL_AUTO;
+	*period_us = (double)((ts + RA_VELO_US_PER_HOUR - prev) % RA_VELO_US_PER_HOUR);
+	for (enum ra_velo_model m = RA_VELO_HDL32E; m <= RA_VELO_VLP16; m++) {
+		double want = ra_velo_packet_period_us(m, dual);
+		if (fabs(*period_us - want) <= PERIOD_TOLERANCE * want)
+			return m;
+	}
+	return RA_VELO_MODEL_AUTO; /* a lost packet, or neither */
+}
+
+static int auto_refuse(struct ra_velo_decoder *d)
+{
+	d->autodet.refused = true;
+	d->stats.model_conflict++;
+	return -EPROTO;
+}
+
+/* The byte against the timing: step and period together outvote it (early
+ * VLP-16 firmware writes 0x21); one timing evidence alone does not. */
+static int auto_byte_disagrees(struct ra_velo_decoder *d, enum ra_velo_model b, enum ra_velo_model s,
+			       enum ra_velo_model r, uint8_t product, double step, double period)
+{
+	struct ra_velo_autodet *a = &d->autodet;
+	enum ra_velo_model t = s ? s : r;
+	if (s && r) {
+		snprintf(a->note, sizeof a->note,
+			 "decoded as %s: block azimuth step %.3f deg and packet period %.1f us say %s, the product byte "
+			 "0x%02X says %s (early VLP-16 firmware writes 0x21)",
+			 ra_velo_model_name(t), step, period, ra_velo_model_name(t), product, ra_velo_model_name(b));
+		a->fixed = t;
+		d->stats.product_mismatch++;
+		return 0;
+	}
+	if (r) {
+		snprintf(a->note, sizeof a->note,
+			 "refused: the product byte 0x%02X says %s, the packet period %.1f us says %s (block azimuth "
+			 "step %.3f deg fits both): set lidar.model",
+			 product, ra_velo_model_name(b), period, ra_velo_model_name(r), step);
+		return auto_refuse(d);
+	}
+	d->stats.model_pending++; /* the next packet brings the period */
+	return -EAGAIN;
+}
+
+static int auto_model(struct ra_velo_decoder *d, const uint16_t *az, bool dual, uint8_t product, uint32_t ts,
+		      enum ra_velo_model *m)
+{
+	struct ra_velo_autodet *a = &d->autodet;
+	double step, period;
+	enum ra_velo_model s = step_says(az, dual, &step), r = period_says(a, ts, dual, &period);
+	enum ra_velo_model b = product == RA_VELO_PRODUCT_HDL32E  ? RA_VELO_HDL32E
+			       : product == RA_VELO_PRODUCT_VLP16 ? RA_VELO_VLP16
+								  : RA_VELO_MODEL_AUTO;
+	if (a->refused)
+		return auto_refuse(d);
+	if (a->fixed) {
+		if (b && b != a->fixed)
+			d->stats.product_mismatch++;
+		*m = a->fixed;
+		return 0;
+	}
+	if (s && r && s != r) {
+		snprintf(a->note, sizeof a->note,
+			 "refused: the block azimuth step %.3f deg says %s, the packet period %.1f us says %s: set "
+			 "lidar.model",
+			 step, ra_velo_model_name(s), period, ra_velo_model_name(r));
+		return auto_refuse(d);
+	}
+	enum ra_velo_model t = s ? s : r;
+	if (b && t && b != t) {
+		int rc = auto_byte_disagrees(d, b, s, r, product, step, period);
+		*m = a->fixed;
+		return rc;
+	}
+	enum ra_velo_model e = b ? b : t;
+	if (!e) {
+		d->stats.model_pending++;
+		return -EAGAIN;
+	}
+	if ((b == e) + (s == e) + (r == e) >= 2) {
+		a->fixed = e;
+		snprintf(a->note, sizeof a->note, "%s: product byte 0x%02X, block azimuth step %.3f deg%s", ra_velo_model_name(e),
+			 product, step, r ? ", packet period as the model's" : "");
+	}
+	*m = e;
+	return 0;
 }
 
 /* cos and sin of an azimuth in 0.01° that need not be whole: the table at
@@ -214,16 +330,16 @@ int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
 	}
 	uint8_t mode = buf[1204], product = buf[1205];
 	enum ra_velo_model m = d->model;
-	if (m == RA_VELO_MODEL_AUTO) {
-		if (product == RA_VELO_PRODUCT_HDL32E) {
-			m = RA_VELO_HDL32E;
-		} else if (product == RA_VELO_PRODUCT_VLP16) {
-			m = RA_VELO_VLP16;
-		} else {
-			d->stats.unknown_product++;
-			return -EPROTONOSUPPORT;
-		}
+	/* both factory bytes 0: early firmware that states neither; it has
+	 * single return only, so strongest */
+	const bool no_factory = mode == 0 && product == 0;
+	if (m == RA_VELO_MODEL_AUTO && product != RA_VELO_PRODUCT_HDL32E && product != RA_VELO_PRODUCT_VLP16 &&
+	    !no_factory) {
+		d->stats.unknown_product++;
+		return -EPROTONOSUPPORT;
 	}
+	if (no_factory)
+		mode = RA_VELO_RET_STRONGEST;
 	if (mode != RA_VELO_RET_STRONGEST && mode != RA_VELO_RET_LAST && mode != RA_VELO_RET_DUAL) {
 		d->stats.bad_return_mode++;
 		return -EPROTONOSUPPORT;
@@ -243,8 +359,13 @@ int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
 		}
 	}
 
-	/* The packet is good from here on: update the state. */
 	const bool dual = mode == RA_VELO_RET_DUAL;
+	if (d->model == RA_VELO_MODEL_AUTO) {
+		int rc = auto_model(d, az, dual, product, ra_get_le32(buf + 1200), &m);
+		if (rc)
+			return rc;
+	}
+	/* The packet is good from here on: update the state. */
 	const int step = dual ? 2 : 1;
 	/* rotation between this firing and the next; the last firing of the
 	 * packet reuses the one before it */

@@ -6,8 +6,11 @@
 
 #include "radalign/lidar_source.h"
 #include "radalign/velodyne.h"
+#include "util/bytes.h"
+#include "util/file.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -100,6 +103,7 @@ struct run {
 	struct ra_velo_stats stats;
 	struct ra_lidar_stats src;
 	bool dual_seen;
+	struct ra_velo_autodet autodet;
 };
 
 static struct ra_velo_point pts[RA_VELO_MAX_POINTS];
@@ -160,6 +164,7 @@ static int decode_capture(const char *pcap, enum ra_velo_model model, const stru
 	}
 	r->frames++; /* the last, partial one */
 	r->stats = d.stats;
+	r->autodet = d.autodet;
 	r->src = s.stats;
 	s.ops->close(&s);
 	return rc == -ENODATA ? 0 : rc;
@@ -226,6 +231,62 @@ static int golden_case(const char *name, const char *pcap, const char *test, enu
 	return bad;
 }
 
+/* A copy of a capture with every data packet's factory bytes (1204, 1205)
+ * zeroed, as early firmware sends them. */
+static int zero_factory_bytes(const char *in, const char *out)
+{
+	size_t n;
+	char err[128];
+	uint8_t *b = (uint8_t *)ra_read_file_alloc(in, 1u << 24, &n, err, sizeof err);
+	if (!b)
+		return -1;
+	size_t off = 24, zeroed = 0;
+	while (off + 16 <= n) {
+		uint32_t incl = ra_get_le32(b + off + 8);
+		if (incl == 42 + RA_VELO_PACKET_LEN && off + 16 + incl <= n) {
+			b[off + 16 + 42 + 1204] = b[off + 16 + 42 + 1205] = 0;
+			zeroed++;
+		}
+		off += 16 + incl;
+	}
+	FILE *f = fopen(out, "wb");
+	int rc = f && fwrite(b, 1, n, f) == n ? (int)zeroed : -1;
+	if (f)
+		fclose(f);
+	free(b);
+	return rc;
+}
+
+/* "auto" must not decode a VLP-16 as an HDL-32E: the real capture's byte
+ * says 0x21, its block azimuth step (0.8 deg) and packet period (1327 us)
+ * say VLP-16, which wins; without the factory bytes the timing decides
+ * alone and the capture reproduces VeloView exactly. */
+static void test_auto_model(const char *vlp, const char *vlp_test)
+{
+	struct golden g;
+	struct run r;
+	CHECK(read_golden(vlp_test, &g) == 0 && decode_capture(vlp, RA_VELO_MODEL_AUTO, NULL, &g, &r) == 0,
+	      "vlp-16 auto: decodes");
+	CHECK(r.autodet.fixed == RA_VELO_VLP16 && r.stats.packets == 1901 && r.stats.model_pending == 1 &&
+		      r.stats.product_mismatch == 1901 && r.stats.model_conflict == 0,
+	      "vlp-16 auto: VLP-16 from the second packet on (%s; %llu packets, %llu pending)", r.autodet.note,
+	      (unsigned long long)r.stats.packets, (unsigned long long)r.stats.model_pending);
+	CHECK(strstr(r.autodet.note, "0x21") && strstr(r.autodet.note, "vlp16"), "the note says why: %s",
+	      r.autodet.note);
+	/* one packet of frame 0 waited for the evidence; the rest is VeloView's */
+	CHECK(golden_case("vlp-16 auto", vlp, vlp_test, RA_VELO_MODEL_AUTO, NULL, 1901, false) == 1,
+	      "vlp-16 auto: only frame 0's count differs");
+
+	const char *z = "build-test-vlp16-zeroed.pcap";
+	CHECK(zero_factory_bytes(vlp, z) == 1902, "zeroed copy written");
+	CHECK(golden_case("vlp-16 zeroed, auto", z, vlp_test, RA_VELO_MODEL_AUTO, NULL, 1902, true) == 0,
+	      "vlp-16 with factory bytes 0 (early firmware), auto: VLP-16, reproduces VeloView");
+	CHECK(decode_capture(z, RA_VELO_MODEL_AUTO, NULL, &g, &r) == 0 && r.autodet.fixed == RA_VELO_VLP16 &&
+		      r.stats.model_pending == 0 && r.stats.product_mismatch == 0,
+	      "zeroed: decided VLP-16 (%s)", r.autodet.note);
+	remove(z);
+}
+
 static void test_golden(void)
 {
 	const char *hdl = DATA "monterey-first-100-packets.pcap", *vlp = DATA "vlp-16-test-90deg-1-50-frames.pcap";
@@ -248,8 +309,9 @@ static void test_golden(void)
 
 	/* the comparison can fail: the VLP-16 capture says 0x21 (HDL-32E), and
 	 * decoded as that it does not reproduce VeloView */
-	CHECK(golden_case("vlp-16 as its product byte", vlp, vlp_test, RA_VELO_MODEL_AUTO, NULL, 1902, false) > 0,
+	CHECK(golden_case("vlp-16 as an hdl32e", vlp, vlp_test, RA_VELO_HDL32E, NULL, 1902, false) > 0,
 	      "the VLP-16 capture decoded as HDL-32E differs from VeloView");
+	test_auto_model(vlp, vlp_test);
 }
 
 /* The first two data packets of the monterey capture, as templates. */
