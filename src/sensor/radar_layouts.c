@@ -106,10 +106,16 @@ static const struct ra_radar_layout ars408_objects = {
 };
 
 /* Delphi ESR: 64 track slots 0x500–0x53F every scan, track power in 0x540
- * (7 tracks per group; power in dB with a −10 dB offset, as Apollo reads it). */
+ * (7 tracks per group; power in dB with a −10 dB offset, as Apollo reads it).
+ * CAN_TX_TRACK_ANGLE is positive to the right of boresight: openpilot's
+ * Volvo ESR interface flips it for a left-positive lateral offset (yRel =
+ * −r·sin a), as its Ford MRR code does for CAN_DET_AZIMUTH; Apollo uses the
+ * angle as sent, in a pipeline never checked for the lateral sign. Our
+ * azimuth is left-positive, so the scale is negative ("azimuth_positive":
+ * "right" in a layout file). */
 static const struct ra_radar_layout esr = {
 	.name = "esr",
-	.azimuth_scale = RA_DEG,
+	.azimuth_scale = -RA_DEG,
 	.count_mode = RA_COUNT_FIXED,
 	.header_id = 0x4E0,
 	.counter = MOT(31, 16, 1, 0),
@@ -135,10 +141,12 @@ static const struct ra_radar_layout esr = {
 	.other_ids = {0x4E1, 0x4E2, 0x4E3, 0x4F0, 0x4F1, 0x5F2, 0x5F3, 0x5F4, 0x5E4, 0x5E8},
 };
 
-/* Delphi/Aptiv MRR (Ford CADS): 64 detection slots 0x120–0x15F. */
+/* Delphi/Aptiv MRR (Ford CADS): 64 detection slots 0x120–0x15F.
+ * CAN_DET_AZIMUTH is positive to the right (openpilot's Ford radar
+ * interface: yRel = −sin(azimuth)·dist, "left is positive"): negative scale. */
 static const struct ra_radar_layout mrr = {
 	.name = "mrr",
-	.azimuth_scale = 1.0,
+	.azimuth_scale = -1.0,
 	.count_mode = RA_COUNT_FIXED,
 	.header_id = 0x170,
 	.counter = MOT(31, 16, 1, 0),

@@ -209,7 +209,7 @@ def case_esr(tmp, rng):
             p = physical(db, fid, data)
             power[k] = rng.randint(0, 31) - 10
             if p["CAN_TX_TRACK_STATUS"] != 0:
-                want["det"][k] = {"range_m": p["CAN_TX_TRACK_RANGE"], "azimuth_deg": p["CAN_TX_TRACK_ANGLE"],
+                want["det"][k] = {"range_m": p["CAN_TX_TRACK_RANGE"], "azimuth_deg": -p["CAN_TX_TRACK_ANGLE"],
                                   "range_rate_mps": p["CAN_TX_TRACK_RANGE_RATE"],
                                   "status": p["CAN_TX_TRACK_STATUS"], "rcs_dbsm": float(power[k])}
         for g in range(10):
@@ -252,7 +252,7 @@ def case_mrr(tmp, rng):
             n = "%02d" % (k + 1)
             if p["CAN_DET_VALID_LEVEL_" + n] != 0:
                 want["det"][k] = {"range_m": p["CAN_DET_RANGE_" + n],
-                                  "azimuth_deg": math.degrees(p["CAN_DET_AZIMUTH_" + n]),
+                                  "azimuth_deg": -math.degrees(p["CAN_DET_AZIMUTH_" + n]),
                                   "range_rate_mps": p["CAN_DET_RANGE_RATE_" + n], "rcs_dbsm": p["CAN_DET_AMPLITUDE_" + n]}
         expected.append(want)
         t += 0.05
@@ -263,9 +263,34 @@ def case_mrr(tmp, rng):
     check(sum(summary.get("rejected", {}).values()) == 0, "mrr: rejected %s" % summary.get("rejected"))
 
 
+def case_left_target(tmp, rng):
+    """A target 10 deg (ESR) / 0.2 rad (MRR) to the LEFT of boresight is
+    sent as a negative DBC angle (openpilot's Volvo ESR and Ford MRR
+    interfaces negate it for left-positive yRel); our azimuth is positive."""
+    esr = cantools.database.load_file("tests/data/dbc/ESR.dbc")
+    mrr = cantools.database.load_file("tests/data/dbc/FORD_CADS.dbc")
+    for db, layout, hdr, det, fields, want in (
+            (esr, "esr", "ESR_Status", "Target1",
+             {"CAN_TX_TRACK_RANGE": 20.0, "CAN_TX_TRACK_ANGLE": -10.0, "CAN_TX_TRACK_STATUS": 3}, 10.0),
+            (mrr, "mrr", "MRR_Header_InformationDetections", "MRR_Detection_001",
+             {"CAN_DET_RANGE_01": 20.0, "CAN_DET_AZIMUTH_01": -0.2, "CAN_DET_VALID_LEVEL_01": 1},
+             math.degrees(0.2))):
+        hv = {s.name: 0 for s in db.get_message_by_name(hdr).signals}
+        dv = {s.name: (s.offset if s.offset > 0 else 0) for s in db.get_message_by_name(det).signals}
+        dv.update(fields)
+        frames = [(5000.0,) + encode(db, hdr, hv), (5000.001,) + encode(db, det, dv),
+                  (5000.1,) + encode(db, hdr, hv)]
+        log = "%s/left_%s.log" % (tmp, layout)
+        write_log(log, frames)
+        cycles, _ = run_dump(log, layout)
+        az = [d["azimuth_deg"] for c in cycles for d in c["detections"] if abs(d["range_m"] - 20) < 0.1]
+        check(len(az) >= 1 and abs(az[0] - want) < 0.05,
+              "%s: a target on the left has azimuth %s deg, want +%.2f" % (layout, az, want))
+
+
 rng = random.Random(2019)
 with tempfile.TemporaryDirectory() as tmp:
-    for case in (case_srr208, case_ars408, case_esr, case_mrr):
+    for case in (case_srr208, case_ars408, case_esr, case_mrr, case_left_target):
         try:
             case(tmp, rng)
         except Exception as e:  # a broken case is a failure, not a crash of the suite
