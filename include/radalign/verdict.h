@@ -21,6 +21,20 @@ enum ra_verdict_status {
 	RA_VERDICT_COUNT
 };
 
+/* Whether the stored result is the latest word on the radar. A routine that
+ * starts over a result marks it PREVIOUS on disk before it collects anything,
+ * so a stop, a failure, kill -9 or a power cut mid-routine leaves "previous
+ * result, re-check interrupted", never the old verdict as if current; only a
+ * completed routine writes CURRENT. The daemon's result.json stores it as
+ * "validity": "current" or "previous" (absent in older files: current). The
+ * wire encodings: DID 0xA100's last byte (0x00, 0x01, 0xFF none) and the
+ * status frame's ResultState signal (0, 1, 2 none). */
+enum ra_result_validity {
+	RA_RESULT_CURRENT = 0,
+	RA_RESULT_PREVIOUS = 1, /* superseded by a re-check that is running or did not complete */
+	RA_RESULT_NONE = 2,     /* no stored result (never in a file) */
+};
+
 /* "PASS", "FAIL", "INCONCLUSIVE", "NONE"; "unknown" for anything else */
 const char *ra_verdict_name(enum ra_verdict_status v);
 

@@ -150,7 +150,7 @@ static void send_status(struct daemon *d, double now)
 	struct ra_routine *r = &d->rt;
 	struct ra_status_frame s = {
 		.state = r->state,
-		.verdict = ra_routine_verdict(r),
+		.verdict = ra_routine_current_verdict(r),
 		.radar_ok = ra_routine_radar_ok(r, now),
 		.lidar_ok = ra_routine_lidar_ok(r, now),
 		.progress = r->progress,
@@ -159,6 +159,7 @@ static void send_status(struct daemon *d, double now)
 		.roll_deg = r->result.roll_deg,
 		.detail = r->detail,
 		.counter = d->counter++,
+		.result_state = ra_routine_validity(r),
 	};
 	struct can_frame f;
 	memset(&f, 0, sizeof f);
@@ -177,7 +178,8 @@ static void set_gpio(struct daemon *d, double now)
 {
 	if (!d->gpio.ops)
 		return;
-	int v = ra_status_led_value(d->rt.state, ra_routine_verdict(&d->rt), now, d->cfg.daemon.blink_s);
+	/* a previous result is no PASS: the line shows "not calibrated" */
+	int v = ra_status_led_value(d->rt.state, ra_routine_current_verdict(&d->rt), now, d->cfg.daemon.blink_s);
 	if (v >= 0 && v != d->gpio.value)
 		d->gpio_ops->set(&d->gpio, v);
 }
@@ -210,7 +212,7 @@ static void uds_request(struct daemon *d, struct ra_uds_transport *t, bool funct
 		if (d->clear_pending) {
 			/* the 0x78 went out: now the write, then the final answer */
 			d->clear_pending = false;
-			int rc = ra_routine_clear_dtcs(&d->rt, d->clear_group);
+			int rc = ra_routine_clear_dtcs(&d->rt, d->clear_group, mono());
 			ra_routine_uds_status(&d->rt, mono(), &d->ust);
 			m = ra_uds_complete(&d->uds, rc, mono(), resp, sizeof resp);
 			uds_send(d, resp, m);
@@ -430,7 +432,7 @@ static int exit_code(const struct daemon *d)
 	if (d->o.self_test && r->rstate == RA_ROUTINE_FAILED)
 		return RA_DAEMON_EXIT_SENSOR;
 	if (d->o.self_test || d->o.start_mode)
-		return ra_routine_verdict(r) == RA_VERDICT_PASS && r->rstate != RA_ROUTINE_FAILED
+		return ra_routine_current_verdict(r) == RA_VERDICT_PASS && r->rstate != RA_ROUTINE_FAILED
 			       ? RA_DAEMON_EXIT_OK
 			       : RA_DAEMON_EXIT_NOT_ALIGNED;
 	return RA_DAEMON_EXIT_OK;

@@ -118,6 +118,35 @@ enum ra_verdict_status ra_routine_verdict(const struct ra_routine *r)
 	return r->have_result ? r->result.verdict : RA_VERDICT_NONE;
 }
 
+enum ra_result_validity ra_routine_validity(const struct ra_routine *r)
+{
+	return !r->have_result ? RA_RESULT_NONE : r->result.validity;
+}
+
+enum ra_verdict_status ra_routine_current_verdict(const struct ra_routine *r)
+{
+	return ra_routine_validity(r) == RA_RESULT_CURRENT ? r->result.verdict : RA_VERDICT_NONE;
+}
+
+/* A routine that will compute a new result marks the stored one previous,
+ * on disk first: whatever ends this run (a stop, a fault, kill -9, a power
+ * cut) the old verdict is never again presented as current. 0, or the NRC
+ * 0x22 when the mark cannot be stored (a run that could leave a stale PASS
+ * behind is not started). */
+static int supersede(struct ra_routine *r)
+{
+	if (!r->have_result || r->result.validity != RA_RESULT_CURRENT)
+		return 0;
+	char err[400];
+	r->result.validity = RA_RESULT_PREVIOUS;
+	if (ra_store_write_result(r->state_dir, &r->result, err, sizeof err)) {
+		r->result.validity = RA_RESULT_CURRENT;
+		say(r, "routine not started: the stored result cannot be marked superseded: %s", err);
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	}
+	return 0;
+}
+
 /* The solve reads the sealed registrar only, so the drive's ground goes on
  * being gathered while it runs. */
 static bool collecting_data(const struct ra_routine *r)
@@ -195,6 +224,9 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 	if (mode != RA_ROUTINE_SELFTEST &&
 	    !(ra_routine_radar_ok(r, mono_now) && ra_routine_lidar_ok(r, mono_now)) && !r->replay)
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT; /* a sensor is missing */
+	int rc = mode == RA_ROUTINE_SELFTEST ? 0 : supersede(r);
+	if (rc)
+		return rc;
 	r->mode = mode;
 	r->rstate = RA_ROUTINE_RUNNING;
 	r->detail = RA_DETAIL_NONE;
@@ -238,7 +270,31 @@ int ra_routine_stop(struct ra_routine *r)
 	return 0;
 }
 
-int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group)
+/* After a clear, the monitors whose condition is known now report again at
+ * once (ISO 14229-1: testFailed re-evaluated), so a DTC whose fault still
+ * holds is back before the tester reads the DTCs: "not calibrated" from the
+ * stored result, "misaligned" from a current one, the sensors once their
+ * timeout has run. "Target not seen" is known only from a workshop run and
+ * stays "not completed since the clear". */
+static void reevaluate(struct ra_routine *r, int one, double now)
+{
+	bool mine[RA_DTC_COUNT];
+	for (int k = 0; k < RA_DTC_COUNT; k++)
+		mine[k] = one < 0 || k == one;
+	if (mine[RA_DTC_NOT_CALIBRATED])
+		dtc(r, RA_DTC_NOT_CALIBRATED, !r->have_result);
+	if (mine[RA_DTC_MISALIGNED] && ra_routine_validity(r) == RA_RESULT_CURRENT &&
+	    r->result.verdict != RA_VERDICT_INCONCLUSIVE)
+		dtc(r, RA_DTC_MISALIGNED, r->result.verdict == RA_VERDICT_FAIL);
+	if (!r->replay && now - r->mono_start >= r->cfg.daemon.sensor_timeout_s) {
+		if (mine[RA_DTC_RADAR_MISSING])
+			dtc(r, RA_DTC_RADAR_MISSING, !ra_routine_radar_ok(r, now));
+		if (mine[RA_DTC_LIDAR_MISSING])
+			dtc(r, RA_DTC_LIDAR_MISSING, !ra_routine_lidar_ok(r, now));
+	}
+}
+
+int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group, double mono_now)
 {
 	int one = -1;
 	if (group != RA_DTC_GROUP_ALL && (one = ra_dtc_find(group)) < 0)
@@ -246,6 +302,7 @@ int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group)
 	for (int k = 0; k < RA_DTC_COUNT; k++)
 		if (one < 0 || k == one)
 			ra_dtc_clear(&r->dtc[k]);
+	reevaluate(r, one, mono_now);
 	r->dtc_dirty = true;
 	char err[400];
 	if (ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err)) {
@@ -253,7 +310,9 @@ int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group)
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
 	}
 	r->dtc_dirty = false;
-	say(r, "DTCs cleared (%s)", one < 0 ? "all" : ra_dtc_name((enum ra_dtc)one));
+	unsigned again = ra_dtc_count_matching(r->dtc, RA_DTC_TF);
+	say(r, "DTCs cleared (%s); %u set again at once (their condition still holds)",
+	    one < 0 ? "all" : ra_dtc_name((enum ra_dtc)one), again);
 	return 0;
 }
 
@@ -380,6 +439,7 @@ static void finish(struct ra_routine *r)
 	snprintf(s->correction, sizeof s->correction, "%s", v->correction);
 	double worst = fmax(fabs(v->pitch_deg), fabs(v->roll_deg));
 	s->detail = worst > r->cfg.daemon.max_correction_deg ? RA_DETAIL_CORRECTION_TOO_LARGE : RA_DETAIL_NONE;
+	s->validity = RA_RESULT_CURRENT;
 	/* the drive-only routine keeps the workshop calibration for the next drive */
 	if (kept)
 		s->mode = RA_ROUTINE_WORKSHOP;
@@ -466,8 +526,10 @@ static void self_test(struct ra_routine *r, double now)
 		r->rstate = RA_ROUTINE_COMPLETED;
 		r->detail = RA_DETAIL_NONE;
 		enum ra_verdict_status v = ra_routine_verdict(r);
-		say(r, "self-test: both sensors stream; %s%s%s", v == RA_VERDICT_NONE ? "not calibrated" : "stored result ",
-		    v == RA_VERDICT_NONE ? "" : ra_verdict_name(v), v == RA_VERDICT_FAIL ? " (misaligned)" : "");
+		bool prev = ra_routine_validity(r) == RA_RESULT_PREVIOUS;
+		say(r, "self-test: both sensors stream; %s%s%s%s", v == RA_VERDICT_NONE ? "not calibrated" : prev ? "previous result " : "stored result ",
+		    v == RA_VERDICT_NONE ? "" : ra_verdict_name(v), v == RA_VERDICT_FAIL ? " (misaligned)" : "",
+		    prev ? ", re-check interrupted: run the routine again" : "");
 	}
 	persist_dtc(r);
 }
@@ -532,6 +594,7 @@ void ra_routine_uds_status(const struct ra_routine *r, double now, struct ra_uds
 	st->detail = r->detail;
 	st->have_result = r->have_result;
 	st->verdict = ra_routine_verdict(r);
+	st->validity = ra_routine_validity(r);
 	st->pitch_deg = r->have_result ? r->result.pitch_deg : NAN;
 	st->roll_deg = r->have_result ? r->result.roll_deg : NAN;
 	st->pitch_sigma_deg = r->have_result ? r->result.pitch_sigma_deg : NAN;
@@ -560,7 +623,8 @@ void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)
 	case RA_STATE_DONE:
 	case RA_STATE_IDLE:
 		if (r->have_result)
-			snprintf(buf, len, "%s: %s, pitch %+.2f, roll %+.2f deg%s%s", ra_daemon_state_name(r->state),
+			snprintf(buf, len, "%s: %s%s, pitch %+.2f, roll %+.2f deg%s%s", ra_daemon_state_name(r->state),
+				 r->result.validity == RA_RESULT_PREVIOUS ? "previous result, re-check interrupted: " : "",
 				 ra_verdict_name(r->result.verdict),
 				 r->result.pitch_deg, r->result.roll_deg, r->detail ? "; " : "",
 				 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");

@@ -66,15 +66,24 @@ void ra_routine_tick(struct ra_routine *r, double mono_now);
 /* Replay only: no more data; the collection and the drive end now. */
 void ra_routine_end_of_data(struct ra_routine *r, double mono_now);
 
-/* 0, or a UDS NRC (0x22 conditions not correct, 0x31 unknown mode, 0x24 stop with nothing running). */
+/* 0, or a UDS NRC (0x22 conditions not correct, 0x31 unknown mode, 0x24 stop with nothing running).
+ * A workshop or drive-only start marks the stored result previous in the
+ * state directory first (0x22 when that write fails). */
 int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now);
 int ra_routine_stop(struct ra_routine *r);
-/* Clear DTCs (RA_DTC_GROUP_ALL or one code); persisted. 0, or 0x31 for an unknown DTC, 0x22 when the write failed. */
-int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group);
+/* Clear DTCs (RA_DTC_GROUP_ALL or one code) and re-run at once the tests
+ * whose outcome is known (a condition that still holds is set again); persisted.
+ * 0, or 0x31 for an unknown DTC, 0x22 when the write failed. */
+int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group, double mono_now);
 
 bool ra_routine_running(const struct ra_routine *r);
-/* The stored result's verdict; RA_VERDICT_NONE when there is none. */
+/* The stored result's verdict (current or previous); RA_VERDICT_NONE when there is none. */
 enum ra_verdict_status ra_routine_verdict(const struct ra_routine *r);
+/* RA_RESULT_NONE, CURRENT, or PREVIOUS (a re-check started since: running or interrupted). */
+enum ra_result_validity ra_routine_validity(const struct ra_routine *r);
+/* The verdict to act on (the status frame's Verdict, the GPIO, the exit
+ * status): the stored one when current, else RA_VERDICT_NONE. */
+enum ra_verdict_status ra_routine_current_verdict(const struct ra_routine *r);
 bool ra_routine_radar_ok(const struct ra_routine *r, double mono_now);
 bool ra_routine_lidar_ok(const struct ra_routine *r, double mono_now);
 void ra_routine_uds_status(const struct ra_routine *r, double mono_now, struct ra_uds_status *st);

@@ -56,12 +56,14 @@ void ra_status_frame_encode(const struct ra_status_frame *s, uint8_t out[RA_STAT
 	put16(out + 2, s->have_angles ? centi(s->pitch_deg) : RA_STATUS_NO_ANGLE);
 	put16(out + 4, s->have_angles ? centi(s->roll_deg) : RA_STATUS_NO_ANGLE);
 	out[6] = s->detail;
-	out[7] = s->counter & 0x0f;
+	unsigned rs = s->result_state <= RA_RESULT_NONE ? (unsigned)s->result_state : RA_RESULT_NONE;
+	out[7] = (uint8_t)((s->counter & 0x0f) | rs << 4);
 }
 
 int ra_status_frame_decode(const uint8_t *d, size_t len, struct ra_status_frame *s)
 {
-	if (len != RA_STATUS_FRAME_LEN || (d[0] & 0x0f) >= RA_STATE_COUNT || d[1] > 100 || (d[7] & 0xf0))
+	if (len != RA_STATUS_FRAME_LEN || (d[0] & 0x0f) >= RA_STATE_COUNT || d[1] > 100 || (d[7] & 0xc0) ||
+	    ((d[7] >> 4) & 3u) > RA_RESULT_NONE)
 		return -EINVAL;
 	memset(s, 0, sizeof *s);
 	if (ra_verdict_from_frame_value((d[0] >> 4) & 3u, &s->verdict))
@@ -76,5 +78,6 @@ int ra_status_frame_decode(const uint8_t *d, size_t len, struct ra_status_frame 
 	s->roll_deg = s->have_angles ? r / 100.0 : NAN;
 	s->detail = d[6];
 	s->counter = d[7] & 0x0f;
+	s->result_state = (enum ra_result_validity)((d[7] >> 4) & 3u);
 	return 0;
 }

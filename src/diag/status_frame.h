@@ -6,7 +6,12 @@
  *   byte 2-3 pitch, int16, 0.01°   (-32768: no result)
  *   byte 4-5 roll, int16, 0.01°    (-32768: no result)
  *   byte 6  detail code (ra_detail)
- *   byte 7  bits 0-3 alive counter, bits 4-7 zero */
+ *   byte 7  bits 0-3 alive counter, bits 4-5 result state (ra_result_validity:
+ *           0 current, 1 previous result with a re-check running or interrupted,
+ *           2 none), bits 6-7 zero
+ * The verdict is the current result's: none while the result is previous, so
+ * a receiver that knows nothing of the result state never takes an old PASS
+ * for a new one; pitch and roll are the stored result's, current or previous. */
 #ifndef RADALIGN_STATUS_FRAME_H
 #define RADALIGN_STATUS_FRAME_H
 
@@ -29,6 +34,7 @@ struct ra_status_frame {
 	double pitch_deg, roll_deg;
 	uint8_t detail;
 	uint8_t counter;    /* 0..15 */
+	enum ra_result_validity result_state; /* RA_RESULT_NONE without a result */
 };
 
 /* The Verdict signal's value (the DBC's VAL_ table): 0 PASS, 1 FAIL,

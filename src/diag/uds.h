@@ -46,6 +46,9 @@ enum ra_routine_state {
  * 0x00 PASS, 0x01 FAIL, 0x02 INCONCLUSIVE, 0xFF none (no result yet); a
  * value outside the enum reads as none. */
 uint8_t ra_verdict_uds_byte(enum ra_verdict_status v);
+/* DID 0xA100's last byte: 0x00 current, 0x01 previous result (a re-check
+ * is running or was interrupted), 0xFF no result. */
+uint8_t ra_validity_uds_byte(bool have_result, enum ra_result_validity v);
 /* The inverse: 0, or -EINVAL for a byte that is no verdict's. */
 int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 
@@ -53,7 +56,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
  * the DIDs in the vehicle-manufacturer range (0x0100-0xA5FF) plus two
  * standard ones. */
 #define RA_UDS_RID_ALIGNMENT 0xF0A1      /* radar alignment check */
-#define RA_UDS_DID_RESULT 0xA100         /* last result, 17 bytes */
+#define RA_UDS_DID_RESULT 0xA100         /* last result, 18 bytes (its validity last) */
 #define RA_UDS_DID_CALIBRATION 0xA101    /* calibration, 24 bytes */
 #define RA_UDS_DID_STATE 0xA102          /* state and progress, 6 bytes */
 #define RA_UDS_DID_ACTIVE_SESSION 0xF186 /* ActiveDiagnosticSessionDataIdentifier, 1 byte */
@@ -84,7 +87,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 /* A pending request repeats 0x78 this often (well inside P2*) */
 #define RA_UDS_PENDING_REPEAT_S 4.0
 
-#define RA_UDS_RESULT_DID_LEN 17
+#define RA_UDS_RESULT_DID_LEN 18
 #define RA_UDS_CALIBRATION_DID_LEN 24
 #define RA_UDS_STATE_DID_LEN 6
 #define RA_UDS_ROUTINE_RECORD_LEN 12 /* routineStatusRecord of requestRoutineResults */
@@ -99,6 +102,7 @@ struct ra_uds_status {          /* the daemon's view; the daemon refreshes it be
 	uint8_t routine_state, routine_mode, progress_pct, detail;
 	bool have_result;
 	enum ra_verdict_status verdict; /* sent as ra_verdict_uds_byte; none without a result */
+	enum ra_result_validity validity; /* of the stored result (with have_result) */
 	double pitch_deg, roll_deg, pitch_sigma_deg, roll_sigma_deg;
 	double calib[6];            /* p_x p_y p_z in m, theta_z theta_y theta_x in rad */
 	uint16_t n_poses, n_ground;
@@ -174,7 +178,11 @@ uint8_t ra_uds_session(const struct ra_uds_server *s);
  * ra_uds_did_read: the DID's data record (without the DID) into out; its
  * length, -ENOENT for an unknown DID, -ENOSPC when cap is too small. */
 int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, size_t cap);
-/* The routineStatusRecord of requestRoutineResults (RA_UDS_ROUTINE_RECORD_LEN bytes). */
+/* The routineStatusRecord of requestRoutineResults (RA_UDS_ROUTINE_RECORD_LEN
+ * bytes): the routine's state, progress and detail, and the verdict and
+ * angles only when the stored result is current, i.e. the last run's; a run
+ * that failed or was stopped reports its detail with no verdict (0xFF) and
+ * "not available" angles, never the result it set out to replace. */
 void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_ROUTINE_RECORD_LEN]);
 
 #endif

@@ -90,6 +90,13 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v)
 	return -EINVAL;
 }
 
+uint8_t ra_validity_uds_byte(bool have_result, enum ra_result_validity v)
+{
+	if (!have_result)
+		return 0xFF;
+	return v == RA_RESULT_CURRENT ? 0x00 : v == RA_RESULT_PREVIOUS ? 0x01 : 0xFF;
+}
+
 /* big-endian fields, advancing */
 static uint8_t *put16(uint8_t *p, unsigned v)
 {
@@ -110,11 +117,10 @@ static uint8_t verdict_byte(const struct ra_uds_status *st)
 
 /* verdict, pitch, roll, σ pitch, σ roll: shared by the result DID and the
  * routine's result record */
-static uint8_t *put_verdict(uint8_t *p, const struct ra_uds_status *st, bool with_verdict)
+static uint8_t *put_verdict(uint8_t *p, const struct ra_uds_status *st, bool r, bool with_verdict)
 {
-	bool r = st->have_result;
 	if (with_verdict)
-		*p++ = verdict_byte(st);
+		*p++ = r ? verdict_byte(st) : 0xFF;
 	p = put16(p, centideg_i16(st->pitch_deg, r));
 	p = put16(p, centideg_i16(st->roll_deg, r));
 	p = put16(p, centideg_u16(st->pitch_sigma_deg, r));
@@ -126,8 +132,10 @@ void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_RO
 	out[0] = st->routine_state;
 	out[1] = st->progress_pct;
 	out[2] = st->detail;
-	out[3] = verdict_byte(st);
-	put_verdict(out + 4, st, false);
+	/* the result DID keeps the previous result (flagged); this record is the run's */
+	bool current = st->have_result && st->validity == RA_RESULT_CURRENT;
+	out[3] = current ? verdict_byte(st) : 0xFF;
+	put_verdict(out + 4, st, current, false);
 }
 
 int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, size_t cap)
@@ -137,10 +145,11 @@ int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, s
 	uint8_t *p = buf;
 	switch (did) {
 	case RA_UDS_DID_RESULT:
-		p = put_verdict(p, st, true);
+		p = put_verdict(p, st, st->have_result, true);
 		p = put16(p, st->n_poses);
 		p = put16(p, st->n_ground);
 		p = put32(p, st->result_time);
+		*p++ = ra_validity_uds_byte(st->have_result, st->validity);
 		break;
 	case RA_UDS_DID_CALIBRATION:
 		for (int i = 0; i < 3; i++) /* m -> 0.1 mm */

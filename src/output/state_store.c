@@ -61,7 +61,9 @@ int ra_store_format_result(const struct ra_stored_result *r, char *buf, size_t c
 	put(&o, "],\n \"covariance\": [");
 	for (int k = 0; k < 36; k++)
 		put(&o, "%s%.17g", k ? ", " : "", r->cov6[k]);
-	put(&o, "]}\n");
+	/* a current result is written as older versions wrote it, byte for
+	 * byte (they knew no other state); only "previous" needs the key */
+	put(&o, "]%s}\n", r->validity == RA_RESULT_PREVIOUS ? ",\n \"validity\": \"previous\"" : "");
 	return o.full ? -ENOSPC : (int)o.n;
 }
 
@@ -92,6 +94,23 @@ static int array(const cJSON *root, const char *key, double *v, int n, double li
 		v[k] = e->valuedouble;
 	}
 	return 0;
+}
+
+/* "validity": absent (a file of an older version, which knew no other
+ * state) is current */
+static int validity(const cJSON *root, enum ra_result_validity *v, char *err, size_t errlen)
+{
+	const cJSON *j = cJSON_GetObjectItemCaseSensitive(root, "validity");
+	if (!j || (cJSON_IsString(j) && !strcmp(j->valuestring, "current"))) {
+		*v = RA_RESULT_CURRENT;
+		return 0;
+	}
+	if (cJSON_IsString(j) && !strcmp(j->valuestring, "previous")) {
+		*v = RA_RESULT_PREVIOUS;
+		return 0;
+	}
+	snprintf(err, errlen, "validity: expected \"current\" or \"previous\"");
+	return -EINVAL;
 }
 
 int ra_store_parse_result(const char *json, struct ra_stored_result *r, char *err, size_t errlen)
@@ -140,6 +159,8 @@ int ra_store_parse_result(const char *json, struct ra_stored_result *r, char *er
 			strcpy(r->correction, c->valuestring);
 		}
 	}
+	if (!rc)
+		rc = validity(root, &r->validity, err, errlen);
 	cJSON_Delete(root);
 	if (rc)
 		return rc;

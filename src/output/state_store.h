@@ -26,6 +26,7 @@ struct ra_stored_result {
 	unsigned n_poses, n_ground;
 	int64_t time;              /* unix seconds */
 	char correction[200];
+	enum ra_result_validity validity; /* CURRENT or PREVIOUS */
 };
 
 /* JSON text of r into buf; its length, or -ENOSPC. */

@@ -8,6 +8,7 @@
 #include "radalign/lidar_source.h"
 #include "daemon/routine.h"
 #include "sim/sim.h"
+#include "diag/status_led.h"
 
 #include <errno.h>
 #include <stdlib.h>
@@ -92,6 +93,84 @@ static void config(struct ra_config *cfg, const char *state)
 	snprintf(cfg->daemon.state_dir, sizeof cfg->daemon.state_dir, "%s", state);
 }
 
+/* A stored PASS and a re-check that never completes (stopped, then the
+ * daemon killed): the GPIO never shows the old PASS, neither while the
+ * routine runs nor after; restarted, the result loads as previous. */
+static void previous_pass(const struct ra_config *cfg)
+{
+	static struct ra_routine r;
+	char err[512], dir[] = DIR_ "/pass";
+	mkdir(dir, 0777);
+	struct ra_stored_result res;
+	CHECK(ra_store_read_result(DIR_ "/state", &res, err, sizeof err) == 0, "a stored result to copy: %s", err);
+	res.verdict = RA_VERDICT_PASS;
+	res.validity = RA_RESULT_CURRENT;
+	CHECK(ra_store_write_result(dir, &res, err, sizeof err) == 0, "PASS written: %s", err);
+	CHECK(ra_routine_init(&r, cfg, dir, 1000, err, sizeof err) == 0, "init: %s", err);
+	r.replay = true; /* no sensors here: let the start through */
+	CHECK(ra_status_led_value(r.state, ra_routine_current_verdict(&r), 1000, 1) == 1, "a current PASS lights the line");
+	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, 1000) == 0, "workshop start over the PASS");
+	for (double t = 1000; t < 1002; t += 0.1)
+		CHECK(ra_status_led_value(r.state, ra_routine_current_verdict(&r), t, 1) ==
+			      (((long)((t - 1000) * 2 + 1e-9)) & 1 ? 0 : 1),
+		      "collecting: the line blinks");
+	CHECK(ra_routine_stop(&r) == 0 && r.state == RA_STATE_DONE, "stopped");
+	CHECK(ra_status_led_value(r.state, ra_routine_current_verdict(&r), 1003, 1) == 0,
+	      "stopped re-check: the line is off, not PASS");
+	struct ra_uds_status st;
+	ra_routine_uds_status(&r, 1003, &st);
+	uint8_t rec[RA_UDS_ROUTINE_RECORD_LEN];
+	ra_uds_routine_record(&st, rec);
+	CHECK(rec[0] == RA_ROUTINE_ABORTED && rec[2] == RA_DETAIL_STOPPED && rec[3] == 0xFF, "stopped run's record: no PASS");
+	ra_routine_free(&r); /* as kill -9 would: nothing more is written */
+	CHECK(ra_routine_init(&r, cfg, dir, 2000, err, sizeof err) == 0, "restart: %s", err);
+	CHECK(r.have_result && ra_routine_validity(&r) == RA_RESULT_PREVIOUS && r.result.verdict == RA_VERDICT_PASS &&
+		      ra_routine_current_verdict(&r) == RA_VERDICT_NONE,
+	      "restarted: previous result, re-check interrupted (validity %d)", ra_routine_validity(&r));
+	CHECK(ra_status_led_value(r.state, ra_routine_current_verdict(&r), 2000, 1) == 0, "restarted: the line is off");
+	ra_routine_describe(&r, err, sizeof err);
+	CHECK(strstr(err, "previous result, re-check interrupted") != NULL, "described: %s", err);
+	ra_routine_free(&r);
+	/* a start that cannot mark the result superseded does not start */
+	res.validity = RA_RESULT_CURRENT;
+	CHECK(ra_store_write_result(dir, &res, err, sizeof err) == 0, "PASS again: %s", err);
+	CHECK(ra_routine_init(&r, cfg, dir, 1000, err, sizeof err) == 0, "init: %s", err);
+	r.replay = true;
+	unlink(DIR_ "/pass/result.json");
+	unlink(DIR_ "/pass/dtc.json");
+	CHECK(rmdir(dir) == 0, "state directory removed");
+	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, 1000) == RA_UDS_NRC_CONDITIONS_NOT_CORRECT &&
+		      !ra_routine_running(&r) && ra_routine_current_verdict(&r) == RA_VERDICT_PASS,
+	      "unwritable state: the start is refused, the PASS stays current (%s)", r.message);
+	ra_routine_free(&r);
+}
+
+/* 14 FF FF FF with no stored calibration: "not calibrated" is set again at
+ * once; the sensors' DTCs once their timeout has run */
+static void clear_reevaluates(const struct ra_config *cfg)
+{
+	static struct ra_routine r;
+	char err[512], dir[] = DIR_ "/clear";
+	mkdir(dir, 0777);
+	unlink(DIR_ "/clear/result.json");
+	unlink(DIR_ "/clear/dtc.json");
+	CHECK(ra_routine_init(&r, cfg, dir, 1000, err, sizeof err) == 0, "init: %s", err);
+	CHECK(r.dtc[RA_DTC_NOT_CALIBRATED] & RA_DTC_TF, "not calibrated at start: %#x", r.dtc[RA_DTC_NOT_CALIBRATED]);
+	CHECK(ra_routine_clear_dtcs(&r, RA_DTC_GROUP_ALL, 1000.1) == 0, "clear all");
+	CHECK((r.dtc[RA_DTC_NOT_CALIBRATED] & (RA_DTC_TF | RA_DTC_CDTC)) == (RA_DTC_TF | RA_DTC_CDTC),
+	      "not calibrated set again at once: %#x", r.dtc[RA_DTC_NOT_CALIBRATED]);
+	CHECK(r.dtc[RA_DTC_RADAR_MISSING] == 0x50, "inside the sensor timeout: the radar untested since the clear (%#x)",
+	      r.dtc[RA_DTC_RADAR_MISSING]);
+	CHECK(r.dtc[RA_DTC_TARGET_NOT_SEEN] == 0x50, "target not seen: untested since the clear");
+	uint8_t back[RA_DTC_COUNT];
+	CHECK(ra_store_read_dtc(dir, back, RA_DTC_COUNT, err, sizeof err) == 0 && !memcmp(back, r.dtc, sizeof back),
+	      "stored as re-evaluated");
+	CHECK(ra_routine_clear_dtcs(&r, ra_dtc_code(RA_DTC_RADAR_MISSING), 1000 + cfg->daemon.sensor_timeout_s + 1) == 0 &&
+		      (r.dtc[RA_DTC_RADAR_MISSING] & RA_DTC_TF) && (r.dtc[RA_DTC_NOT_CALIBRATED] & RA_DTC_TF),
+	      "no radar past its timeout: set again at once (%#x)", r.dtc[RA_DTC_RADAR_MISSING]);
+	ra_routine_free(&r);
+}
+
 int main(void)
 {
 	static struct ra_scenario s;
@@ -165,17 +244,35 @@ int main(void)
 	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
 		;
 	now = last_mono;
+	CHECK(r.result.validity == RA_RESULT_CURRENT && ra_routine_current_verdict(&r) == RA_VERDICT_FAIL,
+	      "the stored result is current before the re-check");
 	CHECK(ra_routine_start(&r, RA_ROUTINE_DRIVE_ONLY, now) == 0, "drive-only start with the stored calibration");
+	/* the re-check runs: the stored result is previous, on disk already */
+	CHECK(ra_routine_validity(&r) == RA_RESULT_PREVIOUS && ra_routine_current_verdict(&r) == RA_VERDICT_NONE,
+	      "running: previous result, no current verdict");
+	CHECK(ra_store_read_result(state, &back, err, sizeof err) == 0 && back.validity == RA_RESULT_PREVIOUS &&
+		      back.verdict == RA_VERDICT_FAIL,
+	      "running: result.json says previous (%s)", err);
 	for (int k = 0; k < 40000 && step(&d, &r, true, &tick); k++)
 		if (!ra_routine_running(&r))
 			break;
 	CHECK(r.rstate == RA_ROUTINE_FAILED && r.detail == RA_DETAIL_RADAR_MISSING && r.state == RA_STATE_FAULT,
 	      "radar silent: rstate %u detail %u state %u", r.rstate, r.detail, r.state);
+	/* the failed run's 31 03 record is the run's: its detail, no verdict, no angles */
+	ra_routine_uds_status(&r, last_mono, &st);
+	uint8_t rec[RA_UDS_ROUTINE_RECORD_LEN];
+	ra_uds_routine_record(&st, rec);
+	CHECK(rec[0] == RA_ROUTINE_FAILED && rec[2] == RA_DETAIL_RADAR_MISSING && rec[3] == 0xFF && rec[4] == 0x7F &&
+		      rec[5] == 0xFF,
+	      "failed run's record: %02X %02X %02X %02X %02X%02X", rec[0], rec[1], rec[2], rec[3], rec[4], rec[5]);
+	CHECK(st.have_result && st.validity == RA_RESULT_PREVIOUS && st.verdict == RA_VERDICT_FAIL,
+	      "the result DID: the previous FAIL, flagged previous");
 	CHECK(r.dtc[RA_DTC_RADAR_MISSING] & 0x01, "radar-missing DTC failed");
 	for (int k = 0; k < 3000 && step(&d, &r, false, &tick); k++)
 		;
 	CHECK(r.state == RA_STATE_DONE, "the radar is back: done again (%u)", r.state);
 	CHECK(r.have_result && r.result.verdict == RA_VERDICT_FAIL, "the previous result is kept");
+	CHECK(ra_routine_validity(&r) == RA_RESULT_PREVIOUS, "... as previous");
 	feed_close(&d);
 
 	/* 3. stop while the solver runs: joined, aborted */
@@ -195,11 +292,14 @@ int main(void)
 		      r.state == RA_STATE_DONE && atomic_load(&r.solve_state) == RA_SOLVE_IDLE,
 	      "stopped while solving");
 	feed_close(&d);
-	CHECK(ra_routine_clear_dtcs(&r, 0x123456) == RA_UDS_NRC_REQUEST_OUT_OF_RANGE, "clear an unknown DTC");
-	CHECK(ra_routine_clear_dtcs(&r, RA_DTC_GROUP_ALL) == 0 && r.dtc[RA_DTC_MISALIGNED] == 0x50, "clear all");
+	CHECK(ra_routine_clear_dtcs(&r, 0x123456, now) == RA_UDS_NRC_REQUEST_OUT_OF_RANGE, "clear an unknown DTC");
+	CHECK(ra_routine_clear_dtcs(&r, RA_DTC_GROUP_ALL, now) == 0 && r.dtc[RA_DTC_MISALIGNED] == 0x50, "clear all");
 	uint8_t dtc[RA_DTC_COUNT];
 	CHECK(ra_store_read_dtc(state, dtc, RA_DTC_COUNT, err, sizeof err) == 0 && dtc[RA_DTC_MISALIGNED] == 0x50,
 	      "the cleared DTCs are stored");
 	ra_routine_free(&r);
+
+	previous_pass(&cfg);
+	clear_reevaluates(&cfg);
 	return t_finish();
 }

@@ -394,7 +394,7 @@ static void test_read_data(void)
 	/* no result yet: verdict and angles not available, counts as they are */
 	st.n_poses = 34;
 	st.n_ground = 120;
-	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 FF 7F FF 7F FF FF FF FF FF 00 22 00 78 00 00 00 00");
+	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 FF 7F FF 7F FF FF FF FF FF 00 22 00 78 00 00 00 00 FF");
 	st.have_result = true;
 	st.verdict = RA_VERDICT_INCONCLUSIVE;
 	st.pitch_deg = -1.23;      /* -123 = 0xFF85 */
@@ -402,7 +402,11 @@ static void test_read_data(void)
 	st.pitch_sigma_deg = 0.6;  /* 60 = 0x003C */
 	st.roll_sigma_deg = 0.125; /* 12.5 -> 13 = 0x000D */
 	st.result_time = 1700000000; /* 0x6553F100 */
-	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 02 FF 85 00 32 00 3C 00 0D 00 22 00 78 65 53 F1 00");
+	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 02 FF 85 00 32 00 3C 00 0D 00 22 00 78 65 53 F1 00 00");
+	/* a routine started since: the same result, flagged previous in the last byte */
+	st.validity = RA_RESULT_PREVIOUS;
+	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 02 FF 85 00 32 00 3C 00 0D 00 22 00 78 65 53 F1 00 01");
+	st.validity = RA_RESULT_CURRENT;
 	/* the software version, as ASCII */
 	EXPECT(PHYS, 0, "22 F1 95", "62 F1 95 72 61 64 61 6C 69 67 6E 20 30 2E 31 2E 30");
 	/* several in one request, in the order asked, repeats included */
@@ -410,7 +414,7 @@ static void test_read_data(void)
 	send_req(PHYS, 0, "22 A1 00 A1 01 A1 02 F1 86 F1 95", sizeof resp);
 	CHECK(rlen == 1 + 5 * 2 + RA_UDS_RESULT_DID_LEN + RA_UDS_CALIBRATION_DID_LEN + RA_UDS_STATE_DID_LEN + 1 + 14,
 	      "every DID at once: %zu bytes", rlen);
-	CHECK(resp[1] == 0xA1 && resp[2] == 0x00 && resp[3 + 17] == 0xA1 && resp[3 + 17 + 1] == 0x01, "DIDs in order");
+	CHECK(resp[1] == 0xA1 && resp[2] == 0x00 && resp[3 + 18] == 0xA1 && resp[3 + 18 + 1] == 0x01, "DIDs in order");
 	/* an unknown DID among known ones is left out */
 	EXPECT(PHYS, 0, "22 12 34 F1 86", "62 F1 86 01");
 	EXPECT(FUNC, 0, "22 12 34 F1 86", "62 F1 86 01");
@@ -421,8 +425,8 @@ static void test_read_data(void)
 	/* the encoder directly */
 	uint8_t out[64];
 	CHECK(ra_uds_did_read(&srv, 0x1234, out, sizeof out) == -ENOENT, "unknown DID");
-	CHECK(ra_uds_did_read(&srv, RA_UDS_DID_RESULT, out, 16) == -ENOSPC, "too small");
-	CHECK(ra_uds_did_read(&srv, RA_UDS_DID_RESULT, out, 17) == RA_UDS_RESULT_DID_LEN, "result length");
+	CHECK(ra_uds_did_read(&srv, RA_UDS_DID_RESULT, out, 17) == -ENOSPC, "too small");
+	CHECK(ra_uds_did_read(&srv, RA_UDS_DID_RESULT, out, 18) == RA_UDS_RESULT_DID_LEN, "result length");
 	CHECK(ra_uds_did_read(&srv, RA_UDS_DID_CALIBRATION, out, 64) == RA_UDS_CALIBRATION_DID_LEN, "calibration length");
 	CHECK(ra_uds_did_read(&srv, RA_UDS_DID_STATE, out, 64) == RA_UDS_STATE_DID_LEN, "state length");
 	/* a long version is cut at RA_UDS_SW_VERSION_MAX */

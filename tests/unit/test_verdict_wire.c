@@ -145,6 +145,30 @@ static void test_uds(void)
 	uint8_t rec[RA_UDS_ROUTINE_RECORD_LEN];
 	ra_uds_routine_record(&st, rec);
 	CHECK(rec[3] == 0xFF, "no result: none, whatever the verdict field says");
+	/* the DID's last byte is the validity; the routine record shows a
+	 * verdict only for a current result (a previous one is not this run's) */
+	static const struct {
+		bool have;
+		enum ra_result_validity v;
+		uint8_t did_last, did_verdict, rec_verdict;
+	} vs[] = {{true, RA_RESULT_CURRENT, 0x00, 0x00, 0x00},
+		  {true, RA_RESULT_PREVIOUS, 0x01, 0x00, 0xFF},
+		  {false, RA_RESULT_CURRENT, 0xFF, 0xFF, 0xFF}};
+	for (size_t k = 0; k < sizeof vs / sizeof vs[0]; k++) {
+		memset(&st, 0, sizeof st);
+		st.have_result = vs[k].have;
+		st.validity = vs[k].v;
+		st.verdict = RA_VERDICT_PASS;
+		st.pitch_deg = 0.5;
+		ra_uds_init(&srv, NULL, &st, 5, "x");
+		uint8_t did[RA_UDS_RESULT_DID_LEN];
+		int n = ra_uds_did_read(&srv, RA_UDS_DID_RESULT, did, sizeof did);
+		ra_uds_routine_record(&st, rec);
+		CHECK(n == 18 && did[17] == vs[k].did_last && did[0] == vs[k].did_verdict && rec[3] == vs[k].rec_verdict &&
+			      (rec[4] == 0x7F) == (vs[k].rec_verdict == 0xFF),
+		      "validity %zu: DID byte 17 0x%02X, verdict 0x%02X, record verdict 0x%02X pitch %02X%02X", k, did[17],
+		      did[0], rec[3], rec[4], rec[5]);
+	}
 }
 
 static void test_frame_verdict(const struct signal *sig)
@@ -194,6 +218,30 @@ static void test_frame_state(const struct signal *sig)
 	}
 }
 
+/* ResultState (bits 60-61): the DBC's values are the enum's, where the DBC
+ * says, decoded again; the value beyond "none" is refused */
+static void test_frame_result_state(const struct signal *sig)
+{
+	static const char *const names[] = {"current", "previous result, re-check running or interrupted", "none"};
+	CHECK(sig->start == 60 && sig->len == 2, "ResultState at 60|2: %u|%u", sig->start, sig->len);
+	CHECK(sig->n == 3, "the DBC's ResultState table has %d values", sig->n);
+	for (unsigned v = 0; v < 4; v++) {
+		struct ra_status_frame f = {.state = RA_STATE_DONE, .verdict = RA_VERDICT_NONE,
+					    .result_state = (enum ra_result_validity)v, .counter = 9}, d;
+		uint8_t out[RA_STATUS_FRAME_LEN];
+		ra_status_frame_encode(&f, out);
+		unsigned want = v > RA_RESULT_NONE ? RA_RESULT_NONE : v;
+		CHECK(frame_bits(out, sig) == want, "result state %u: the frame's bits are %u", v, frame_bits(out, sig));
+		CHECK(ra_status_frame_decode(out, sizeof out, &d) == 0 && d.result_state == want && d.counter == 9,
+		      "result state %u: decoded", v);
+		const char *name = dbc_name(sig, v);
+		CHECK(v < 3 ? name && !strcmp(name, names[v]) : !name, "result state %u: \"%s\" in the DBC", v,
+		      name ? name : "(absent)");
+		out[7] = (uint8_t)(out[7] | 0x30);
+		CHECK(ra_status_frame_decode(out, sizeof out, &d) == -EINVAL, "result state 3 is refused");
+	}
+}
+
 static void test_frame(void)
 {
 	char err[300];
@@ -201,11 +249,13 @@ static void test_frame(void)
 	CHECK(dbc != NULL, "%s", err);
 	if (!dbc)
 		return;
-	struct signal verdict, state;
+	struct signal verdict, state, rs;
 	CHECK(dbc_signal(dbc, "Verdict", &verdict), "the DBC's Verdict signal and value table parse");
 	CHECK(dbc_signal(dbc, "State", &state), "the DBC's State signal and value table parse");
+	CHECK(dbc_signal(dbc, "ResultState", &rs), "the DBC's ResultState signal and value table parse");
 	test_frame_verdict(&verdict);
 	test_frame_state(&state);
+	test_frame_result_state(&rs);
 	free(dbc);
 }
 
@@ -246,7 +296,21 @@ static void test_store(void)
 		char again[4096];
 		CHECK(ra_store_format_result(&r, again, sizeof again) > 0 && !strcmp(again, text),
 		      "%s is written as the old code wrote it:\n%s", doc[k].name, again);
+		CHECK(r.validity == RA_RESULT_CURRENT, "an old result.json loads as current");
+		/* previous: one more key, read back as previous */
+		r.validity = RA_RESULT_PREVIOUS;
+		struct ra_stored_result b;
+		CHECK(ra_store_format_result(&r, again, sizeof again) > 0 && strstr(again, "\"validity\": \"previous\"") &&
+			      ra_store_parse_result(again, &b, err, sizeof err) == 0 && b.validity == RA_RESULT_PREVIOUS &&
+			      b.verdict == r.verdict,
+		      "%s previous: round trip (%s)", doc[k].name, err);
 	}
+	struct ra_stored_result b;
+	snprintf(text, sizeof text, old_result, 0);
+	char *end = strrchr(text, '}');
+	snprintf(end, sizeof text - (size_t)(end - text), ", \"validity\": \"stale\"}\n");
+	CHECK(ra_store_parse_result(text, &b, err, sizeof err) == -EINVAL && strstr(err, "validity"),
+	      "an unknown validity is refused: %s", err);
 }
 
 int main(void)
