@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/epoll.h>
+#include <stddef.h>
 #include <sys/ioctl.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
@@ -96,8 +97,32 @@ static int watch(struct daemon *d, int fd, int tag)
 
 static int load_config(const char *path, struct ra_config *cfg, char *err, size_t errlen)
 {
+	return ra_daemon_check_config(path, cfg, err, errlen);
+}
+
+/* Start-up, SIGHUP and --check-config all come here, so --check-config
+ * passes exactly what start-up accepts: the file, the radar layout it
+ * names, and the decoder for that layout and sensor id (the routine's core
+ * builds the same one). Nothing is opened. */
+int ra_daemon_check_config(const char *path, struct ra_config *cfg, char *err, size_t errlen)
+{
 	ra_config_default(cfg);
-	return ra_config_read_file(path, cfg, err, errlen);
+	int rc = ra_config_read_file(path, cfg, err, errlen);
+	if (rc)
+		return rc;
+	struct ra_radar_layout *lay = malloc(sizeof *lay);
+	struct ra_radar_decoder *dec = malloc(sizeof *dec);
+	char e[400];
+	if (!lay || !dec)
+		rc = -ENOMEM, snprintf(e, sizeof e, "out of memory");
+	else if (!(rc = ra_layout_load(cfg->radar_layout, lay, e, sizeof e)))
+		rc = ra_radar_decoder_init(dec, lay, cfg->radar_sensor_id, e, sizeof e);
+	if (rc)
+		snprintf(err, errlen, "%.300s: radar.layout \"%.200s\" (sensor_id %u): %s", path, cfg->radar_layout,
+			 cfg->radar_sensor_id, e);
+	free(lay);
+	free(dec);
+	return rc;
 }
 
 /* UDS hooks: the routine answers; clearing DTCs writes to storage, so it is
@@ -248,44 +273,113 @@ static void tick(struct daemon *d, double now)
 		ra_uds_tick(&d->uds, now);
 }
 
-/* SIGHUP: a new config, refused as a whole when it is bad. The interfaces
- * stay as they were opened; the routine takes the new settings when idle. */
-static void reload(struct daemon *d)
+/* SIGHUP: every configuration key, and whether a reload applies it or it
+ * waits for the next start. A key that names an interface, an identifier
+ * the kernel filters on, the radar's decoder or a device the daemon holds
+ * is read at start only; the rest is taken at once (the routine is idle). */
+enum { KEY_STR, KEY_BYTES };
+static const struct reload_key {
+	const char *name;
+	size_t off, size;
+	int kind;
+	bool live;
+} reload_keys[] = {
+#define K(name, field, kind, live) {name, offsetof(struct ra_config, field), sizeof(((struct ra_config *)0)->field), kind, live}
+	K("radar.layout", radar_layout, KEY_STR, false),
+	K("radar.sensor_id", radar_sensor_id, KEY_BYTES, false),
+	K("lidar.model", lidar_model, KEY_STR, false),
+	K("daemon.can_interface", daemon.can_interface, KEY_STR, false),
+	K("daemon.lidar_port", daemon.lidar_port, KEY_BYTES, false),
+	K("daemon.lidar_source", daemon.lidar_source, KEY_STR, false),
+	K("daemon.state_dir", daemon.state_dir, KEY_STR, false),
+	K("daemon.uds.interface", daemon.uds_interface, KEY_STR, false),
+	K("daemon.uds.physical_request_id", daemon.uds_req, KEY_BYTES, false),
+	K("daemon.uds.physical_response_id", daemon.uds_resp, KEY_BYTES, false),
+	K("daemon.uds.functional_request_id", daemon.uds_func, KEY_BYTES, false),
+	K("daemon.gpio", daemon.gpio, KEY_BYTES, false),
+	K("daemon.gpio.chip", daemon.gpio_chip, KEY_STR, false),
+	K("daemon.gpio.name", daemon.gpio_name, KEY_STR, false),
+	K("daemon.gpio.line", daemon.gpio_line, KEY_BYTES, false),
+	K("daemon.gpio.active_low", daemon.gpio_active_low, KEY_BYTES, false),
+	K("daemon.gpio.blink_ms", daemon.blink_s, KEY_BYTES, true),
+	K("daemon.status_frame.id", daemon.status_id, KEY_BYTES, true),
+	K("daemon.status_frame.period_ms", daemon.status_period_s, KEY_BYTES, true),
+	K("daemon.uds.s3_timeout_ms", daemon.s3_timeout_s, KEY_BYTES, true),
+	K("daemon.sensor_timeout_ms", daemon.sensor_timeout_s, KEY_BYTES, true),
+	K("daemon.tolerance_deg", daemon.tolerance_deg, KEY_BYTES, true),
+	K("daemon.k_sigma", daemon.k_sigma, KEY_BYTES, true),
+	K("daemon.drive_s", daemon.drive_s, KEY_BYTES, true),
+	K("daemon.bootstrap", daemon.bootstrap, KEY_BYTES, true),
+	K("daemon.min_poses", daemon.min_poses, KEY_BYTES, true),
+	K("daemon.collect_idle_s", daemon.collect_idle_s, KEY_BYTES, true),
+	K("daemon.collect_timeout_s", daemon.collect_timeout_s, KEY_BYTES, true),
+	K("daemon.max_correction_deg", daemon.max_correction_deg, KEY_BYTES, true),
+	K("target", target, KEY_BYTES, true),
+	/* also radar.azimuth_window_deg, rcs_min_dbsm, detection_floor_dbsm and calibration.initial */
+	K("registration", reg, KEY_BYTES, true),
+	K("lidar_target", lidar_target, KEY_BYTES, true),
+	K("guidance", guidance, KEY_BYTES, true),
+	K("camera", camera, KEY_BYTES, true),
+#undef K
+};
+
+static bool key_changed(const struct reload_key *k, const struct ra_config *a, const struct ra_config *b)
+{
+	const char *x = (const char *)a + k->off, *y = (const char *)b + k->off;
+	return k->kind == KEY_STR ? strncmp(x, y, k->size) != 0 : memcmp(x, y, k->size) != 0;
+}
+
+/* The changed keys' names, live ones into applied, the others into later;
+ * those are put back to the running values in *c. */
+static void reload_diff(const struct ra_config *run, struct ra_config *c, char *applied, char *later, size_t len)
+{
+	applied[0] = later[0] = 0;
+	for (size_t i = 0; i < sizeof reload_keys / sizeof reload_keys[0]; i++) {
+		const struct reload_key *k = &reload_keys[i];
+		if (!key_changed(k, run, c))
+			continue;
+		char *list = k->live ? applied : later;
+		size_t n = strlen(list);
+		snprintf(list + n, len - n, "%s%s", n ? ", " : "", k->name);
+		if (!k->live)
+			memcpy((char *)c + k->off, (const char *)run + k->off, k->size);
+	}
+}
+
+static void arm_status_timer(struct daemon *d)
+{
+	long ns = (long)(d->cfg.daemon.status_period_s * 1e9);
+	struct itimerspec its = {.it_interval = {ns / 1000000000, ns % 1000000000}, .it_value = {ns / 1000000000, ns % 1000000000}};
+	timerfd_settime(d->tfd, 0, &its, NULL);
+}
+
+/* The new config, refused as a whole when it is bad or a routine runs.
+ * NULL when applied, else why not (for the log and STATUS=). */
+static const char *reload(struct daemon *d, char *why, size_t len)
 {
 	static struct ra_config c;
-	char err[600];
+	char err[600], applied[700], later[500];
 	if (load_config(d->config_path, &c, err, sizeof err)) {
-		logf_(LOG_ERR, "reload refused, the running configuration is kept: %s", err);
-		return;
+		snprintf(why, len, "reload refused, the running configuration is kept: %s", err);
+		return why;
 	}
 	if (ra_routine_running(&d->rt)) {
-		logf_(LOG_WARN, "reload refused: a routine is running (stop it or wait)");
-		return;
+		snprintf(why, len, "reload refused: a routine is running (stop it or wait)");
+		return why;
 	}
-	if (strcmp(c.daemon.can_interface, d->cfg.daemon.can_interface) || c.daemon.lidar_port != d->cfg.daemon.lidar_port ||
-	    c.daemon.uds_req != d->cfg.daemon.uds_req || c.daemon.uds_resp != d->cfg.daemon.uds_resp ||
-	    c.daemon.uds_func != d->cfg.daemon.uds_func || strcmp(c.daemon.uds_interface, d->cfg.daemon.uds_interface) ||
-	    strcmp(c.radar_layout, d->cfg.radar_layout) || c.radar_sensor_id != d->cfg.radar_sensor_id)
-		logf_(LOG_WARN, "reload: interface, identifier and radar layout changes take effect at the next restart");
-	struct ra_radar_layout lay;
-	if (ra_layout_load(c.radar_layout, &lay, err, sizeof err)) {
-		logf_(LOG_ERR, "reload refused, the running configuration is kept: %s", err);
-		return;
-	}
-	/* keep the live interfaces and the radar's decoder (its ids are in the
-	 * socket's kernel filter) as opened, take everything else */
-	memcpy(c.radar_layout, d->cfg.radar_layout, sizeof c.radar_layout);
-	c.radar_sensor_id = d->cfg.radar_sensor_id;
-	memcpy(c.daemon.can_interface, d->cfg.daemon.can_interface, sizeof c.daemon.can_interface);
-	memcpy(c.daemon.uds_interface, d->cfg.daemon.uds_interface, sizeof c.daemon.uds_interface);
-	c.daemon.lidar_port = d->cfg.daemon.lidar_port;
-	c.daemon.uds_req = d->cfg.daemon.uds_req, c.daemon.uds_resp = d->cfg.daemon.uds_resp;
-	c.daemon.uds_func = d->cfg.daemon.uds_func;
+	reload_diff(&d->cfg, &c, applied, later, sizeof applied);
+	bool period = c.daemon.status_period_s != d->cfg.daemon.status_period_s;
 	d->cfg = c;
 	d->rt.cfg = c;
 	d->rt.core.cfg = c;
 	ra_core_reset(&d->rt.core);
-	logf_(LOG_NOTICE, "configuration reloaded from %s", d->config_path);
+	d->uds.s3_timeout_s = c.daemon.s3_timeout_s;
+	if (period)
+		arm_status_timer(d);
+	logf_(LOG_NOTICE, "configuration reloaded from %s; applied: %s", d->config_path, applied[0] ? applied : "no change");
+	if (later[0])
+		logf_(LOG_WARN, "reload: %s changed, taking effect at the next restart (the running values are kept)", later);
+	return NULL;
 }
 
 static void on_signal(struct daemon *d)
@@ -293,9 +387,19 @@ static void on_signal(struct daemon *d)
 	struct signalfd_siginfo si;
 	while (read(d->sfd, &si, sizeof si) == (ssize_t)sizeof si) {
 		if (si.ssi_signo == SIGHUP) {
-			ra_notify_send(&d->notify, "RELOADING=1");
-			reload(d);
-			ra_notify_send(&d->notify, "READY=1");
+			/* Type=notify-reload wants the reload's start on CLOCK_MONOTONIC */
+			char msg[1024], why[700];
+			snprintf(msg, sizeof msg, "RELOADING=1\nMONOTONIC_USEC=%llu", (unsigned long long)(mono() * 1e6));
+			ra_notify_send(&d->notify, msg);
+			const char *refused = reload(d, why, sizeof why);
+			if (refused)
+				logf_(LOG_ERR, "%s", refused);
+			snprintf(msg, sizeof msg, "READY=1\nSTATUS=%.300s%s%.600s", d->status, d->status[0] ? "; " : "",
+				 refused ? refused : "configuration reloaded");
+			for (char *p = strchr(msg, '='); p && *p; p++)
+				if (*p == '\n' && strncmp(p + 1, "STATUS=", 7))
+					*p = ' '; /* no newline inside STATUS= */
+			ra_notify_send(&d->notify, msg);
 		} else {
 			d->stop = true;
 		}
@@ -542,9 +646,7 @@ static int init_loop(struct daemon *d)
 		logf_(LOG_ERR, "event loop: %s", strerror(errno));
 		return RA_DAEMON_EXIT_FAILURE;
 	}
-	long ns = (long)(d->cfg.daemon.status_period_s * 1e9);
-	struct itimerspec its = {.it_interval = {ns / 1000000000, ns % 1000000000}, .it_value = {ns / 1000000000, ns % 1000000000}};
-	timerfd_settime(d->tfd, 0, &its, NULL);
+	arm_status_timer(d);
 	if (watch(d, d->sfd, EV_SIGNAL) || watch(d, d->tfd, EV_TIMER) ||
 	    (!d->rt.replay && (watch(d, d->can.ops->fd(&d->can), EV_CAN) || watch(d, d->lidar.ops->fd(&d->lidar), EV_LIDAR))) ||
 	    (d->uds_open && (watch(d, d->phys.fd, EV_UDS_PHYS) || watch(d, d->func.fd, EV_UDS_FUNC)))) {

@@ -7,6 +7,7 @@
 #define RADALIGN_DAEMON_H
 
 #include <stdbool.h>
+#include <stddef.h>
 
 struct ra_daemon_opts {
 	const char *config_path;
@@ -30,5 +31,11 @@ enum {
 };
 
 int ra_daemon_run(const struct ra_daemon_opts *o);
+
+struct ra_config;
+/* Everything start-up checks in the configuration before it opens a device
+ * (the file, the radar layout, the decoder with the sensor id), shared by
+ * start-up, SIGHUP and --check-config. 0, or -errno with err. */
+int ra_daemon_check_config(const char *path, struct ra_config *cfg, char *err, size_t errlen);
 
 #endif

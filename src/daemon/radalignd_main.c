@@ -90,8 +90,7 @@ int main(int argc, char **argv)
 	if (check) {
 		static struct ra_config cfg;
 		char err[800];
-		ra_config_default(&cfg);
-		if (ra_config_read_file(o.config_path, &cfg, err, sizeof err)) {
+		if (ra_daemon_check_config(o.config_path, &cfg, err, sizeof err)) {
 			fprintf(stderr, "radalignd: %s\n", err);
 			return RA_DAEMON_EXIT_CONFIG;
 		}

@@ -46,6 +46,27 @@ json.dump(c, open(t + "/bad.json", "w"))
 PY
 expect_rc 2 "--check-config on a bad id" "$D" --check-config --config "$T/bad.json"
 grep -q "daemon.uds.physical_request_id: not a CAN identifier" "$T/err" && ok || bad "bad config message: $(cat "$T/err")"
+# a layout that does not exist: refused by --check-config as by start-up
+python3 - "$T" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1] + "/cfg.json"))
+c["radar"]["layout"] = "srr999"
+json.dump(c, open(sys.argv[1] + "/badlayout.json", "w"))
+c["radar"]["layout"] = "srr208"
+c["radar"]["sensor_id"] = 7
+json.dump(c, open(sys.argv[1] + "/badsensor.json", "w"))
+PY
+expect_rc 2 "--check-config on an unknown radar layout" "$D" --check-config --config "$T/badlayout.json"
+grep -q 'radar.layout "srr999"' "$T/err" && ok || bad "bad layout message: $(cat "$T/err")"
+mkdir -p "$T/sl"
+expect_rc 2 "start-up on an unknown radar layout" "$D" --config "$T/badlayout.json" --state-dir "$T/sl" --no-uds
+for f in cfg badlayout badsensor; do # --check-config and start-up agree
+	"$D" --check-config --config "$T/$f.json" >/dev/null 2>&1
+	a=$?
+	timeout 5 "$D" --config "$T/$f.json" --state-dir "$T/sl" --replay-can /dev/null --replay-lidar /dev/null --self-test >/dev/null 2>&1
+	b=$?
+	[ "$a" = 0 ] && [ "$b" != 2 ] || { [ "$a" = 2 ] && [ "$b" = 2 ]; } && ok || bad "$f: --check-config $a, start-up $b"
+done
 printf '{"daemon": {"gpio": {"line": 3, "name": "X"}}' >"$T/broken.json"
 expect_rc 2 "--check-config on broken JSON" "$D" --check-config --config "$T/broken.json"
 grep -q "not valid JSON" "$T/err" && ok || bad "broken JSON message: $(cat "$T/err")"
@@ -112,6 +133,31 @@ PY
 expect_rc 1 "workshop replay at the recorded pace" replay "$T/paced" workshop --realtime
 cmp -s "$T/fast/result.json" "$T/paced/result.json" && ok || bad "paced and fast replay stored different results"
 
+# kill -9 mid-routine over a stored PASS: on the next start the result is
+# "previous result, re-check interrupted", never the old PASS as current
+mkdir -p "$T/k9"
+python3 - "$T/fast/result.json" "$T/k9/result.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+r["verdict"] = 0
+json.dump(r, open(sys.argv[2], "w"))
+PY
+expect_rc 0 "self-test over a stored PASS" "$D" --config "$T/cfg.json" --state-dir "$T/k9" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
+grep -q "self-test: both sensors stream; stored result PASS" "$T/err" && ok || bad "self-test PASS log: $(cat "$T/err")"
+"$D" --config "$T/cfg.json" --state-dir "$T/k9" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
+	--realtime --start workshop >"$T/k9.out" 2>"$T/k9.err" &
+kp=$!
+sleep 1.5
+kill -9 $kp
+wait $kp 2>/dev/null
+python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert r.get('validity')=='previous' and r['verdict']==0, r" \
+	"$T/k9/result.json" && ok || bad "kill -9 mid-routine: result.json not marked previous: $(tail -c 200 "$T/k9/result.json")"
+expect_rc 1 "self-test after kill -9 mid-routine: not aligned" "$D" --config "$T/cfg.json" --state-dir "$T/k9" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
+grep -q "self-test: both sensors stream; previous result PASS, re-check interrupted" "$T/err" && ok ||
+	bad "self-test after kill -9: $(cat "$T/err")"
+
 # the drive-only routine with the stored calibration
 cp -r "$T/fast" "$T/drive"
 expect_rc 1 "drive-only replay" replay "$T/drive" drive
@@ -162,7 +208,12 @@ cp "$T/cfg.json" "$T/cfg.keep"
 cp "$T/bad.json" "$T/cfg.json"
 kill -HUP $dp
 sleep 1
-cp "$T/cfg.keep" "$T/cfg.json"
+python3 - "$T/cfg.keep" "$T/cfg.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+c["daemon"].update({"lidar_port": 2369, "status_frame": {"period_ms": 50}, "uds": {"s3_timeout_ms": 4000}})
+json.dump(c, open(sys.argv[2], "w"))
+PY
 kill -HUP $dp
 sleep 1
 kill -TERM $dp
@@ -172,13 +223,19 @@ wait $lp
 [ "$rc" = 0 ] && ok || bad "SIGTERM: exit status $rc: $(tail -3 "$T/live.err")"
 grep -q "reload refused, the running configuration is kept: .*daemon.uds.physical_request_id" "$T/live.err" && ok ||
 	bad "bad reload: $(cat "$T/live.err")"
-grep -q "configuration reloaded" "$T/live.err" && ok || bad "good reload: $(cat "$T/live.err")"
+grep -q "configuration reloaded from .*; applied: daemon.status_frame.period_ms, daemon.uds.s3_timeout_ms" "$T/live.err" && ok ||
+	bad "good reload: the live keys not named: $(cat "$T/live.err")"
+grep -q "reload: daemon.lidar_port changed, taking effect at the next restart" "$T/live.err" && ok ||
+	bad "good reload: the restart key not named: $(cat "$T/live.err")"
 grep -q "stopping: [1-9][0-9]* radar cycles" "$T/live.err" && ok || bad "clean stop: $(tail -2 "$T/live.err")"
 grep -q "^READY=1$" "$T/notify.log" && ok || bad "no READY=1: $(head -5 "$T/notify.log")"
 grep -q "^STATUS=done: not calibrated\|^STATUS=idle: not calibrated" "$T/notify.log" && ok || bad "no STATUS: $(head -5 "$T/notify.log")"
 w=$(grep -c "^WATCHDOG=1$" "$T/notify.log")
 [ "$w" -ge 8 ] && ok || bad "WATCHDOG=1 sent $w times in ~4 s at 300 ms"
-grep -q "^RELOADING=1$" "$T/notify.log" && ok || bad "no RELOADING=1"
+grep -q "^RELOADING=1|MONOTONIC_USEC=[0-9]*$" "$T/notify.log" && ok || bad "no RELOADING=1 with MONOTONIC_USEC"
+grep -q "^READY=1|STATUS=.*reload refused, the running configuration is kept: .*physical_request_id" "$T/notify.log" && ok ||
+	bad "the refused reload is not in STATUS=: $(grep READY "$T/notify.log")"
+grep -q "^READY=1|STATUS=.*configuration reloaded$" "$T/notify.log" && ok || bad "the reload is not in STATUS="
 tail -n 1 "$T/notify.log" | grep -q "^STOPPING=1$" && ok || bad "STOPPING=1 not last: $(tail -2 "$T/notify.log")"
 echo "sd_notify: $(wc -l <"$T/notify.log") messages, $w watchdog"
 

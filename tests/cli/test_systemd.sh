@@ -24,6 +24,20 @@ trap 'rm -rf "$T"' EXIT
 pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+# the status DBC loads in cantools; the existing signals keep their bits,
+# ResultState sits in byte 7's free bits 4-5
+python3 - "$ROOT/systemd/radalign-status.dbc" <<'PY' && ok || bad "the status DBC does not load in cantools with the expected signals"
+import sys, cantools
+m = cantools.database.load_file(sys.argv[1]).get_message_by_name("RadalignStatus")
+want = {"State": (0, 4), "Verdict": (4, 2), "RadarOk": (6, 1), "LidarOk": (7, 1), "Progress": (8, 8), "Pitch": (16, 16),
+        "Roll": (32, 16), "Detail": (48, 8), "AliveCounter": (56, 4), "ResultState": (60, 2)}
+got = {s.name: (s.start, s.length) for s in m.signals}
+assert got == want, got
+d = m.decode(bytes([0x34, 0, 0x10, 0x00, 0, 0, 0, 0x15]))
+assert d["State"] == "done" and d["Verdict"] == "none" and d["AliveCounter"] == 5, d
+assert d["ResultState"] == "previous result, re-check running or interrupted", d
+PY
+
 finish() {
 	echo "$pass passed, $fail failed"
 	[ "$fail" = 0 ]
@@ -228,5 +242,19 @@ $(diff <(echo "$want") <(echo "$got") | grep '^[<>]')"
 		[ -f "$D/usr/local/share/man/man${m##*.}/$m" ] && ok || bad "make install: no man page $m for Documentation="
 	done
 fi
+
+# the status DBC loads in cantools; the existing signals keep their bits,
+# ResultState sits in byte 7's free bits 4-5
+python3 - "$ROOT/systemd/radalign-status.dbc" <<'PY' && ok || bad "the status DBC does not load in cantools with the expected signals"
+import sys, cantools
+m = cantools.database.load_file(sys.argv[1]).get_message_by_name("RadalignStatus")
+want = {"State": (0, 4), "Verdict": (4, 2), "RadarOk": (6, 1), "LidarOk": (7, 1), "Progress": (8, 8), "Pitch": (16, 16),
+        "Roll": (32, 16), "Detail": (48, 8), "AliveCounter": (56, 4), "ResultState": (60, 2)}
+got = {s.name: (s.start, s.length) for s in m.signals}
+assert got == want, got
+d = m.decode(bytes([0x34, 0, 0x10, 0x00, 0, 0, 0, 0x15]))
+assert d["State"] == "done" and d["Verdict"] == "none" and d["AliveCounter"] == 5, d
+assert d["ResultState"] == "previous result, re-check running or interrupted", d
+PY
 
 finish
