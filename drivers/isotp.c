@@ -37,7 +37,10 @@ static int isotp_recv(struct ra_uds_transport *t, uint8_t *buf, size_t cap)
 		t->stats.rx_errors++;
 		return -e;
 	}
-	if ((size_t)n > cap) {
+	/* a functional socket listens without Flow Control: a message longer
+	 * than a classic single frame was a First Frame and its Consecutive
+	 * Frames, which functional addressing does not allow */
+	if ((size_t)n > cap || (t->single_frame_only && n > 7)) {
 		t->stats.rx_errors++;
 		return -EMSGSIZE;
 	}
@@ -109,13 +112,14 @@ int ra_isotp_open(struct ra_uds_transport *t, const char *ifname, const struct r
 	    (o->stmin > 0x7F && (o->stmin < 0xF1 || o->stmin > 0xF9)))
 		return -EINVAL;
 	t->tx_wait_ms = o->tx_wait_ms;
+	t->single_frame_only = o->functional;
 
 	int fd = socket(PF_CAN, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_ISOTP);
 	if (fd < 0)
 		return errno == EPROTONOSUPPORT ? -EAFNOSUPPORT : -errno;
 	int rc = 0;
 	struct can_isotp_options opts = {
-		.flags = o->padding >= 0 ? CAN_ISOTP_TX_PADDING : 0,
+		.flags = (o->padding >= 0 ? CAN_ISOTP_TX_PADDING : 0) | (o->functional ? CAN_ISOTP_LISTEN_MODE : 0),
 		.frame_txtime = CAN_ISOTP_DEFAULT_FRAME_TXTIME,
 		.txpad_content = (uint8_t)(o->padding >= 0 ? o->padding : 0),
 		.rxpad_content = CAN_ISOTP_DEFAULT_PAD_CONTENT,

@@ -38,6 +38,7 @@ struct ra_uds_transport {
 	const struct ra_uds_transport_ops *ops;
 	int fd;                /* for epoll: EPOLLIN has a message; -1 when closed */
 	int tx_wait_ms;
+	bool single_frame_only; /* a functional socket (ra_isotp_opts.functional) */
 	struct ra_uds_transport_stats stats;
 	void *priv;            /* a fake's state; unused by the ISO-TP driver */
 };
@@ -52,6 +53,10 @@ struct ra_isotp_opts {
 	uint8_t block_size;    /* BS in the flow control frames we send; 0: the whole message at once */
 	uint8_t stmin;         /* STmin we ask for, ISO 15765-2 encoding (0-0x7F ms, 0xF1-0xF9 100-900 us) */
 	int tx_wait_ms;        /* send waits up to this long for the previous message to go out; 0: never */
+	bool functional;       /* a functional request id: receive only single frames (ISO 15765-2
+				  functional addressing is single-frame), so a First Frame gets no
+				  Flow Control (the socket is in CAN_ISOTP_LISTEN_MODE) and a longer
+				  message is dropped (-EMSGSIZE); the socket cannot send */
 };
 
 /* Defaults: no ids (set them), padding 0xCC, BS 0, STmin 0, no waiting. */

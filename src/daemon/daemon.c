@@ -515,6 +515,7 @@ static int open_uds(struct daemon *d, char *err, size_t errlen)
 	int rc = ra_isotp_open(&d->phys, d->cfg.daemon.uds_interface, &io);
 	if (!rc) {
 		io.rx_id = (d->cfg.daemon.uds_func & RA_CAN_ID_MASK) | (d->cfg.daemon.uds_func & RA_CAN_EFF ? RA_ISOTP_EFF : 0);
+		io.functional = true; /* single frames only: a First Frame there gets no Flow Control */
 		rc = ra_isotp_open(&d->func, d->cfg.daemon.uds_interface, &io);
 		if (rc)
 			d->phys.ops->close(&d->phys);

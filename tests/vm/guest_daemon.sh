@@ -53,6 +53,15 @@ if [ -n "$GV" ]; then
 	gpioinfo 2>/dev/null | grep -q '"RADALIGND_STATUS" *"radalignd" *output' && ok || bad "gpioinfo: $(gpioinfo 2>&1 | grep RADAR)"
 fi
 
+# ISO 15765-2: a First Frame on the functional id gets no Flow Control
+timeout 5 candump -T 400 -L vcan0,7B8:7FF >"$T/ff.log" 2>/dev/null &
+ffp=$!
+sleep 0.2
+cansend vcan0 7DF#100B22F186A100A1
+wait $ffp
+[ ! -s "$T/ff.log" ] && ok || bad "radalignd answered a functional First Frame: $(head -2 "$T/ff.log")"
+echo "daemon: functional First Frame: $(wc -l <"$T/ff.log") frames on 0x7B8 within 400 ms"
+
 echo "daemon: radalignd ready; the tester starts"
 # the tester drives the workshop routine while the session plays live
 timeout 400 $PY tests/vm/uds_daemon.py --iface vcan0 --state-dir "$SD" ${GV:+--gpio-value "$GV"} \

@@ -62,7 +62,7 @@ def main():
     conn = IsoTPSocketConnection(a.iface, addr)
     conn.tpsock.set_opts(txpad=0xCC)
     cfg = dict(udsoncan.configs.default_client_config)
-    cfg["data_identifiers"] = {0xA100: Raw(17), 0xA101: Raw(24), 0xA102: Raw(6), 0xF195: udsoncan.AsciiCodec(5)}
+    cfg["data_identifiers"] = {0xA100: Raw(18), 0xA101: Raw(24), 0xA102: Raw(6), 0xF195: udsoncan.AsciiCodec(5)}
     cfg["request_timeout"] = 30
     cfg["p2_timeout"] = 10         # TCG on a loaded machine is slow: not the 50 ms P2 the daemon announces
     cfg["use_server_timing"] = False
@@ -135,7 +135,8 @@ def main():
             return 1
         res = json.load(open(a.state_dir + "/result.json"))
         d = c.read_data_by_identifier([0xA100, 0xA101, 0xF195]).service_data.values
-        verdict, pitch, roll, sp, sr, npos, nground, t = struct.unpack(">BhhHHHHI", d[0xA100])
+        verdict, pitch, roll, sp, sr, npos, nground, t, validity = struct.unpack(">BhhHHHHIB", d[0xA100])
+        check(validity == 0 and res.get("validity", "current") == "current", "DID A100 validity %d (current)" % validity)
         check(verdict == 1 and verdict == res["verdict"], "DID A100 verdict %d (FAIL), stored %d" % (verdict, res["verdict"]))
         check(abs(pitch / 100 - res["pitch_deg"]) <= 0.006 and abs(roll / 100 - res["roll_deg"]) <= 0.006,
               "DID pitch/roll %.2f/%.2f vs stored %.3f/%.3f" % (pitch / 100, roll / 100, res["pitch_deg"], res["roll_deg"]))

@@ -101,6 +101,36 @@ static int raw_read(int fd, struct can_frame *f, int ms)
 	return read(fd, f, sizeof *f) == (ssize_t)sizeof *f ? 0 : -EIO;
 }
 
+/* ISO 15765-2: functional requests are single frames. A First Frame on the
+ * functional id (7DF#10 0B 22 ...) gets no Flow Control from the functional
+ * socket: nothing on 0x7B8 within 200 ms, and nothing received. */
+static void functional_first_frame(const char *ifc, struct ra_uds_transport *func)
+{
+	int tx = raw_open(ifc, 0x7DF), obs = raw_open(ifc, 0x7B8);
+	CHECK(tx >= 0 && obs >= 0, "raw sockets: %d %d", tx, obs);
+	if (tx < 0 || obs < 0)
+		goto out;
+	struct can_frame ff = {.can_id = 0x7DF, .can_dlc = 8, .data = {0x10, 0x0B, 0x22, 0xF1, 0x86, 0xA1, 0x00, 0xA1}};
+	CHECK(write(tx, &ff, sizeof ff) == (ssize_t)sizeof ff, "First Frame on 0x7DF sent");
+	struct can_frame f;
+	int rc = raw_read(obs, &f, 200);
+	CHECK(rc == -ETIMEDOUT, "no Flow Control on 0x7B8 after a functional First Frame (got %03X#%02X%02X%02X)",
+	      rc ? 0 : f.can_id, rc ? 0 : f.data[0], rc ? 0 : f.data[1], rc ? 0 : f.data[2]);
+	uint8_t buf[64];
+	CHECK(func->ops->recv(func, buf, sizeof buf) == -EAGAIN, "nothing received from the First Frame alone");
+	/* the tester sends the rest anyway: the whole message is dropped */
+	struct can_frame cf = {.can_id = 0x7DF, .can_dlc = 8, .data = {0x21, 0x02, 0xA1, 0x01, 0xCC, 0xCC, 0xCC, 0xCC}};
+	CHECK(write(tx, &cf, sizeof cf) == (ssize_t)sizeof cf, "Consecutive Frame sent");
+	usleep(50000);
+	CHECK(func->ops->recv(func, buf, sizeof buf) != 11, "a multi-frame functional message is not delivered");
+	CHECK(func->ops->recv(func, buf, sizeof buf) == -EAGAIN, "and nothing after it");
+out:
+	if (tx >= 0)
+		close(tx);
+	if (obs >= 0)
+		close(obs);
+}
+
 /* One single frame of n bytes from a socket with the given padding, as the
  * bus sees it. */
 static void check_padding(const char *ifc, int padding, size_t n)
@@ -194,7 +224,9 @@ static int driver_test(const char *ifc)
 	struct ra_isotp_opts of = o;
 	of.rx_id = 0x7DF;
 	of.tx_id = 0x7B8;
+	of.functional = true;
 	CHECK(ra_isotp_open(&func, ifc, &of) == 0, "functional socket");
+	of.functional = false;
 	of.rx_id = 0x7B8;
 	of.tx_id = 0x7DF;
 	CHECK(ra_isotp_open(&fcli, ifc, &of) == 0, "functional tester socket");
@@ -202,6 +234,7 @@ static int driver_test(const char *ifc)
 	CHECK(fcli.ops->send(&fcli, tp, 2) == 0, "functional send");
 	CHECK(recv_wait(&func, buf, sizeof buf, 1000) == 2 && buf[0] == 0x3E, "functional request received");
 	CHECK(srv.ops->recv(&srv, buf, sizeof buf) == -EAGAIN, "not on the physical socket");
+	functional_first_frame(ifc, &func);
 
 	/* a peer that never sends flow control: the kernel gives up (N_Bs) and
 	 * says so on the socket */
@@ -372,6 +405,7 @@ static int serve(const char *ifc, uint32_t req_id, uint32_t resp_id, uint32_t fu
 	o.tx_id = resp_id;
 	int rc = ra_isotp_open(&phys, ifc, &o);
 	o.rx_id = func_id;
+	o.functional = true;
 	if (!rc && (rc = ra_isotp_open(&func, ifc, &o)))
 		phys.ops->close(&phys);
 	if (rc) {

@@ -77,7 +77,7 @@ class Rest(udsoncan.DidCodec):
 
 
 DID_CONFIG = {
-    DID_RESULT: Struct(">BhhHHHHI"),  # verdict, pitch, roll, σ pitch, σ roll (0.01°), poses, ground, unix s
+    DID_RESULT: Struct(">BhhHHHHIB"),  # verdict, pitch, roll, σ pitch, σ roll (0.01°), poses, ground, unix s, validity
     DID_CALIB: Struct(">6i"),         # p_x p_y p_z (0.1 mm), θz θy θx (0.001°)
     DID_STATE: Struct(">6B"),         # daemon state, routine state, mode, progress %, detail, sensors ok bits
     DID_SESSION: Struct(">B"),
@@ -341,6 +341,7 @@ class Tester:
         if res:
             d = dict(verdict=res[0], pitch_deg=centi(res[1]), roll_deg=centi(res[2]), pitch_sigma_deg=centi(res[3], NAU16),
                      roll_sigma_deg=centi(res[4], NAU16), n_poses=res[5], n_ground=res[6], result_time=res[7])
+            t.check(res[8] == 0, "DID A100 validity 0x%02X (current)" % res[8])
             rec = self.data.get("record")
             if rec:
                 t.check(all(d[k] == rec[k] for k in ("verdict", "pitch_deg", "roll_deg", "pitch_sigma_deg",
