@@ -33,6 +33,16 @@ struct ra_camera_result {
 	double calib[RA_NCALIB], sigma[6];
 };
 
+/* Who and what a check was run for, as the workshop files it: the caller
+ * (the CLI) fills this in; the report prints it. NULL or "": not known. */
+struct ra_check_header {
+	const char *vehicle;        /* --vehicle, else the config's vehicle.vin */
+	const char *radar_part, *radar_serial; /* vehicle.radar_part, vehicle.radar_serial */
+	const char *operator_name;  /* --operator */
+	char config_sha256[65];     /* of the configuration file's bytes, hex */
+	int64_t time_s;             /* when the check ran, epoch s (0: not known) */
+};
+
 struct ra_check_result {
 	const char *config, *can, *lidar, *camera;
 	const struct ra_corr *corr;
@@ -54,7 +64,18 @@ struct ra_check_result {
 	struct ra_misalign mis_all; /* mis with boot_all's covariance (what the outliers would do) */
 	struct ra_verdict verdict, verdict_man;
 	double drive_from;
+	double drive_to;           /* the last revolution the ground's window took (NAN before ra_check_ground) */
+	/* the verdict's quantities per bootstrap run: the radar's pitch and roll
+	 * against the ground (rad) from each run's final calibration and the
+	 * ground normal, 2 × boot.runs [pitch, roll] pairs (NaN where a run
+	 * failed), or NULL */
+	double *boot_pitch_roll;
+	/* the drive: each of core->ground's revolutions' normal as the radar's
+	 * pitch and roll (rad, through the final calibration), 2 × n_drive, or NULL */
+	double *drive_pitch_roll;
+	size_t n_drive;
 	const struct ra_core *core;
+	struct ra_check_header header;
 	struct ra_camera_result cam;
 };
 

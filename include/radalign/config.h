@@ -50,6 +50,13 @@ struct ra_camera_config {
 	struct ra_camera_target_opts target;
 };
 
+/* The vehicle the check is for ("vehicle"), as the report's header names
+ * it; every key optional ("" when not given). */
+struct ra_vehicle_config {
+	char vin[18];             /* 17 characters (ISO 3779: digits and capitals but I, O, Q) */
+	char radar_part[64], radar_serial[64];
+};
+
 struct ra_config {
 	char radar_layout[256];   /* a shipped layout name or a layout JSON file */
 	unsigned radar_sensor_id;
@@ -60,6 +67,7 @@ struct ra_config {
 	struct ra_guidance_opts guidance;
 	struct ra_camera_config camera;
 	struct ra_daemon_config daemon;
+	struct ra_vehicle_config vehicle;
 };
 
 void ra_config_default(struct ra_config *c);

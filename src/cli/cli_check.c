@@ -18,10 +18,15 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
+
+#include "util/file.h"
+#include "util/sha256.h"
 
 static const char check_help[] =
 	"usage: radalign check --config FILE --can radar.log --lidar lidar.pcap [--camera DIR] --out DIR\n"
-	"                      [--tolerance DEG] [--bootstrap N] [--seed S] [--drive-from T] [--quiet]\n"
+	"                      [--tolerance DEG] [--bootstrap N] [--seed S] [--drive-from T]\n"
+	"                      [--vehicle ID] [--operator NAME] [--quiet]\n"
 	"  --camera DIR     also calibrate the camera (DIR: the session or its camera/ directory,\n"
 	"                   with intrinsics.json and frames.csv); the verdict stays the LiDAR's\n"
 	"  --tolerance DEG  mounting tolerance for pitch and roll (default 1)\n"
@@ -29,6 +34,8 @@ static const char check_help[] =
 	"  --drive-from T   ground plane from this time on (epoch s; default: 2 s after the last target pose)\n"
 	"                   for daemon.drive_s at most; the target poses until the daemon's collection would\n"
 	"                   end (daemon.collect_idle_s after the last one): the daemon's answer, as radalignd gives it\n"
+	"  --vehicle ID     the vehicle in the report's header (default: the config's vehicle.vin)\n"
+	"  --operator NAME  who ran the check, in the report's header\n"
 	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it)\n";
 
 static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
@@ -61,6 +68,38 @@ static int write_correspondences(const struct ra_core *c, const char *dir, char 
 	return rc;
 }
 
+/* A header field from the command line: printable, 1 to max bytes (UTF-8
+ * passes: only control characters are refused). */
+static int header_text(const char *s, size_t max)
+{
+	size_t n = strlen(s);
+	for (size_t i = 0; i < n; i++)
+		if ((unsigned char)s[i] < 0x20 || s[i] == 0x7f)
+			return -EINVAL;
+	return n && n <= max ? 0 : -EINVAL;
+}
+
+/* The report's header: the vehicle (--vehicle, else the config's VIN), the
+ * radar's part and serial from the config, the operator, when the check
+ * started and the SHA-256 of the configuration file's bytes (as read now:
+ * "" when it cannot be read again). */
+static void fill_header(struct ra_check_header *h, const struct ra_config *cfg, const char *cfgp,
+			const char *vehicle, const char *operator_name, int64_t started)
+{
+	memset(h, 0, sizeof *h);
+	h->vehicle = vehicle ? vehicle : cfg->vehicle.vin;
+	h->radar_part = cfg->vehicle.radar_part;
+	h->radar_serial = cfg->vehicle.radar_serial;
+	h->operator_name = operator_name;
+	h->time_s = started;
+	size_t len;
+	char why[300];
+	char *bytes = ra_read_file_alloc(cfgp, 1 << 20, &len, why, sizeof why);
+	if (bytes)
+		ra_sha256_hex(bytes, len, h->config_sha256);
+	free(bytes);
+}
+
 int ra_cli_check(int argc, char **argv)
 {
 	static const struct option opts[] = {{"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'r'},
@@ -68,8 +107,10 @@ int ra_cli_check(int argc, char **argv)
 					     {"out", required_argument, 0, 'o'},    {"tolerance", required_argument, 0, 't'},
 					     {"bootstrap", required_argument, 0, 'b'}, {"seed", required_argument, 0, 's'},
 					     {"drive-from", required_argument, 0, 'd'}, {"quiet", no_argument, 0, 'q'},
+					     {"vehicle", required_argument, 0, 'V'}, {"operator", required_argument, 0, 'P'},
 					     {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
 	const char *cfgp = NULL, *can = NULL, *lidar = NULL, *camera = NULL, *out = NULL;
+	const char *vehicle = NULL, *operator_name = NULL;
 	double tol = 1.0, drive_from = NAN;
 	unsigned long long boot = 200, seed = 1;
 	bool quiet = false;
@@ -99,6 +140,16 @@ int ra_cli_check(int argc, char **argv)
 			if (ra_cli_parse_double(optarg, &drive_from))
 				return ra_cli_usage_error("check", "--drive-from: expected a time in epoch seconds, got '%s'", optarg);
 			break;
+		case 'V':
+			if (header_text(optarg, 63))
+				return ra_cli_usage_error("check", "--vehicle: expected 1 to 63 printable characters, got '%s'", optarg);
+			vehicle = optarg;
+			break;
+		case 'P':
+			if (header_text(optarg, 127))
+				return ra_cli_usage_error("check", "--operator: expected 1 to 127 printable characters, got '%s'", optarg);
+			operator_name = optarg;
+			break;
 		case 'q': quiet = true; break;
 		case 'h': fputs(check_help, stdout); return RA_EXIT_OK;
 		default: return ra_cli_usage_error("check", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
@@ -109,6 +160,7 @@ int ra_cli_check(int argc, char **argv)
 	if (!cfgp || !can || !lidar || !out)
 		return ra_cli_usage_error("check", "--config, --can, --lidar and --out are required");
 
+	int64_t started = (int64_t)time(NULL);
 	static struct ra_config cfg;
 	static struct ra_core core;
 	static struct ra_check_result r;
@@ -168,6 +220,7 @@ int ra_cli_check(int argc, char **argv)
 		return RA_EXIT_FAIL;
 	}
 	r.config = cfgp, r.can = can, r.lidar = lidar, r.camera = camera;
+	fill_header(&r.header, &cfg, cfgp, vehicle, operator_name, started);
 	rc = ra_report_write(&r, out, err, sizeof err);
 	ra_check_result_free(&r);
 	if (rc) {

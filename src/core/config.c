@@ -406,6 +406,38 @@ static int guidance_section(const cJSON *j, struct ra_config *c, char *err, size
 	return ra_json_numbers(j, "guidance", k, 5, NULL, err, len);
 }
 
+/* A VIN as ISO 3779 writes it: 17 digits and capital letters, no I, O or Q
+ * (they read as 1 and 0). A typo here would file the report under the
+ * wrong vehicle, so it is refused rather than copied. */
+static int vin(const cJSON *j, char *dst, char *err, size_t len)
+{
+	const char *v = cJSON_IsString(j) ? j->valuestring : NULL;
+	bool ok = v && strlen(v) == 17;
+	for (size_t i = 0; ok && v[i]; i++)
+		ok = ((v[i] >= '0' && v[i] <= '9') || (v[i] >= 'A' && v[i] <= 'Z')) && !strchr("IOQ", v[i]);
+	if (!ok) {
+		snprintf(err, len, "vehicle.vin: expected 17 characters, digits and capital letters except I, O and Q");
+		return -EINVAL;
+	}
+	strcpy(dst, v);
+	return 0;
+}
+
+static int vehicle_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	static const char *const x[] = {"vin", "radar_part", "radar_serial", NULL};
+	struct ra_vehicle_config *v = &c->vehicle;
+	int rc = ra_json_numbers(j, "vehicle", NULL, 0, x, err, len);
+	const cJSON *e;
+	if (!rc && (e = cJSON_GetObjectItemCaseSensitive(j, "vin")))
+		rc = vin(e, v->vin, err, len);
+	if (!rc && (e = cJSON_GetObjectItemCaseSensitive(j, "radar_part")))
+		rc = string(e, "vehicle.radar_part", v->radar_part, sizeof v->radar_part, err, len);
+	if (!rc && (e = cJSON_GetObjectItemCaseSensitive(j, "radar_serial")))
+		rc = string(e, "vehicle.radar_serial", v->radar_serial, sizeof v->radar_serial, err, len);
+	return rc;
+}
+
 static int daemon_section_of(const cJSON *j, struct ra_config *c, char *err, size_t len)
 {
 	return daemon_section(j, &c->daemon, err, len);
@@ -425,6 +457,7 @@ static const struct {
 	{"camera_target", camera_target_section},
 	{"guidance", guidance_section},
 	{"daemon", daemon_section_of},
+	{"vehicle", vehicle_section},
 };
 #define N_SECTIONS (sizeof sections / sizeof sections[0])
 

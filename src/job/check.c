@@ -66,6 +66,7 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 	r->corr = core->corr;
 	r->n = core->reg.n_out;
 	r->drive_from = NAN;
+	r->drive_to = NAN;
 	if (r->n < opt->min_poses) {
 		snprintf(err, errlen, "only %zu target poses were registered (at least %u are needed): is the target in view "
 				      "of both sensors, and the rough calibration close enough?", r->n, opt->min_poses);
@@ -126,6 +127,60 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 	return fail(why, RA_CHECK_OK, 0);
 }
 
+/* Each bootstrap run's pitch and roll against the ground: the run's final
+ * calibration (step-1 p_x, p_y, θz, step-2 p_z, θy, θx) with the drive's
+ * normal, the same formula as the verdict's. The figures of the verdict's
+ * quantities draw these; the σ of the verdict stays the propagated one. */
+static int boot_pitch_roll(struct ra_check_result *r)
+{
+	free(r->boot_pitch_roll);
+	r->boot_pitch_roll = NULL;
+	if (!r->samples || !r->boot.runs)
+		return 0;
+	r->boot_pitch_roll = malloc(sizeof(double) * 2 * r->boot.runs);
+	if (!r->boot_pitch_roll)
+		return -ENOMEM;
+	for (unsigned i = 0; i < r->boot.runs; i++) {
+		const double *row = r->samples + (size_t)i * RA_BOOT_SAMPLE_LEN;
+		double c[RA_NCALIB];
+		memcpy(c, row, sizeof c);
+		c[RA_PZ] = row[RA_NCALIB + RA_S2_PZ];
+		c[RA_TY] = row[RA_NCALIB + RA_S2_TY];
+		c[RA_TX] = row[RA_NCALIB + RA_S2_TX];
+		struct ra_misalign m;
+		bool ok = isfinite(c[RA_TZ]) && isfinite(c[RA_TY]) && isfinite(c[RA_TX]) &&
+			  ra_misalign_compute(r->ground.n, NULL, c, NULL, &m) == 0;
+		r->boot_pitch_roll[2 * i] = ok ? m.pitch_rad : NAN;
+		r->boot_pitch_roll[2 * i + 1] = ok ? m.roll_rad : NAN;
+	}
+	return 0;
+}
+
+/* Every revolution's ground normal as the radar's pitch and roll through
+ * the final calibration: the figure of the drive (how the normal moved,
+ * and where the window was). */
+static int drive_pitch_roll(const struct ra_core *core, struct ra_check_result *r)
+{
+	free(r->drive_pitch_roll);
+	r->drive_pitch_roll = NULL;
+	r->n_drive = 0;
+	if (!core->n_ground)
+		return 0;
+	r->drive_pitch_roll = malloc(sizeof(double) * 2 * core->n_ground);
+	if (!r->drive_pitch_roll)
+		return -ENOMEM;
+	for (size_t i = 0; i < core->n_ground; i++) {
+		const struct ra_ground_obs *g = &core->ground[i];
+		double nv[3] = {g->n[0], g->n[1], g->n[2]};
+		struct ra_misalign m;
+		bool ok = ra_misalign_compute(nv, NULL, r->calib, NULL, &m) == 0;
+		r->drive_pitch_roll[2 * i] = ok ? m.pitch_rad : NAN;
+		r->drive_pitch_roll[2 * i + 1] = ok ? m.roll_rad : NAN;
+	}
+	r->n_drive = core->n_ground;
+	return 0;
+}
+
 int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_check_result *r,
 		    enum ra_check_fail *why, char *err, size_t errlen)
 {
@@ -135,6 +190,7 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 	size_t n = 0;
 	while (n < core->n_ground && core->ground[n].t < r->drive_from + opt->drive_s)
 		n++;
+	r->drive_to = n ? core->ground[n - 1].t : NAN;
 	struct ra_ground_opts go;
 	ra_ground_opts_default(&go);
 	r->ground_rc = ra_ground_average(core->ground, n, r->drive_from, &go, &r->ground);
@@ -152,6 +208,10 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 		ra_misalign_compute(r->ground.n, r->ground.cov, r->man.calib, NULL, &r->mis_man);
 		ra_verdict_decide(&r->mis_man, opt->tolerance_deg, opt->k_sigma, &r->verdict_man);
 	}
+	/* the figures' data: without memory for them the verdict stands, the
+	 * report leaves those figures out (the arrays stay NULL) */
+	(void)boot_pitch_roll(r);
+	(void)drive_pitch_roll(core, r);
 	return fail(why, RA_CHECK_OK, 0);
 }
 
@@ -200,4 +260,9 @@ void ra_check_result_free(struct ra_check_result *r)
 	r->boot_rejected = NULL;
 	free(r->scratch);
 	r->scratch = NULL;
+	free(r->boot_pitch_roll);
+	r->boot_pitch_roll = NULL;
+	free(r->drive_pitch_roll);
+	r->drive_pitch_roll = NULL;
+	r->n_drive = 0;
 }

@@ -5,6 +5,8 @@
 #include "output/report_parts.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <time.h>
 
 #include "util/units.h"
 
@@ -45,6 +47,24 @@ bool ra_report_poorly_observed(const struct ra_fim *f, unsigned k, double *fract
 	if (f->rank < f->n_params)
 		return f->null_weight[k] > 0.05;
 	return !isfinite(s) || *fraction >= POOR_FRACTION;
+}
+
+void ra_report_times(int64_t t, char utc[32], char local[48])
+{
+	utc[0] = local[0] = 0;
+	if (t <= 0)
+		return;
+	time_t tt = (time_t)t;
+	struct tm tm;
+	if (gmtime_r(&tt, &tm))
+		strftime(utc, 32, "%Y-%m-%dT%H:%M:%SZ", &tm);
+	if (localtime_r(&tt, &tm))
+		strftime(local, 48, "%Y-%m-%d %H:%M:%S %z", &tm);
+}
+
+const char *ra_report_field(const char *s)
+{
+	return s && *s ? s : NULL;
 }
 
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen)

@@ -1,4 +1,4 @@
-/* The workshop report: report.json (schema_version 1; the camera section
+/* The workshop report: report.json (schema_version 2, with its header; the camera section
  * is additive) and a self-contained
  * report.html whose SVG plots radalign draws itself. */
 #ifndef RADALIGN_REPORT_H

@@ -38,41 +38,96 @@ static void page_head(struct ra_svg_buf *b, const struct ra_verdict *v)
 	       ".note{color:#555;font-size:small}#methods th{text-align:left}"
 	       ".figs{display:flex;flex-wrap:wrap;gap:12px}.figs figure{margin:0;flex:1 1 360px;max-width:420px;min-width:0}"
 	       "svg.plot{display:block;width:100%%;max-width:420px;height:auto}"
-	       ".beyond{fill:#8a4b00}</style></head><body>\n",
+	       ".beyond{fill:#8a4b00}"
+	       ".hdr{display:grid;grid-template-columns:repeat(auto-fit,minmax(250px,1fr));gap:2px 18px;"
+	       "font-size:small;border-bottom:1px solid #ccc;padding-bottom:0.4em}.hdr b{color:#555;font-weight:normal}"
+	       ".hdr .hash{word-break:break-all}tr.baseline th,tr.baseline td{color:#888;background:#fafafa}"
+	       "@media print{@page{size:A4;margin:12mm}body{max-width:none;margin:0;padding:0;font-size:10pt}"
+	       "body{-webkit-print-color-adjust:exact;print-color-adjust:exact}h1{font-size:16pt;margin:0 0 0.3em}"
+	       ".box,table,figure{break-inside:avoid}h2{break-after:avoid}.v{font-size:20pt}}"
+	       "</style></head><body>\n",
 	    verdict_colour(v->status), verdict_colour(v->status));
 	out(b, "<h1>Radar alignment check</h1>");
 }
 
-/* One row of the verdict's table: pitch and roll with σ, and the verdict. */
-static void method_row(struct ra_svg_buf *b, const char *id, const char *name, const struct ra_verdict *v,
-		       const char *mark)
+/* Text from the command line or the configuration, escaped for the page. */
+static void html_text(struct ra_svg_buf *b, const char *t)
 {
-	out(b, "<tr data-method='%s'><th>%s</th><td>%+.2f&deg; &plusmn; %.2f&deg;%s</td><td>%+.2f&deg; &plusmn; "
-	       "%.2f&deg;%s</td><td style='color:%s;font-weight:bold'>%s</td></tr>",
-	    id, name, v->pitch_deg, v->pitch_sigma_deg, mark, v->roll_deg, v->roll_sigma_deg, mark,
+	for (const char *q = t; *q; q++)
+		out(b, "%s", *q == '<' ? "&lt;" : *q == '>' ? "&gt;" : *q == '&' ? "&amp;" : *q == '\'' ? "&#39;"
+							  : (char[2]){*q, 0});
+}
+
+static void header_item(struct ra_svg_buf *b, const char *id, const char *name, const char *value, const char *cls)
+{
+	out(b, "<div id='hdr-%s'%s><b>%s</b> ", id, cls, name);
+	if (ra_report_field(value))
+		html_text(b, value);
+	else
+		out(b, "&ndash;");
+	out(b, "</div>");
+}
+
+/* The header a workshop files the report by: when, which vehicle and radar,
+ * who, with which software and configuration (its SHA-256). */
+static void header_block(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	const struct ra_check_header *h = &r->header;
+	char utc[32], local[48];
+	ra_report_times(h->time_s, utc, local);
+	out(b, "<div class='hdr' id='header'>");
+	header_item(b, "time-utc", "Date (UTC)", utc, "");
+	header_item(b, "time-local", "Date (local)", local, "");
+	header_item(b, "vehicle", "Vehicle", h->vehicle, "");
+	header_item(b, "operator", "Operator", h->operator_name, "");
+	header_item(b, "radar-part", "Radar part", h->radar_part, "");
+	header_item(b, "radar-serial", "Radar serial", h->radar_serial, "");
+	header_item(b, "software", "Software", "radalign " RA_VERSION, "");
+	header_item(b, "config", "Configuration", r->config, "");
+	header_item(b, "config-sha256", "SHA-256", h->config_sha256, " class='hash'");
+	out(b, "</div>\n");
+}
+
+/* One row of the verdict's table: pitch and roll with σ, and the verdict. */
+static void method_row(struct ra_svg_buf *b, const char *id, const char *name, const struct ra_verdict *v)
+{
+	out(b, "<tr data-method='%s'><th>%s</th><td>%+.2f&deg; &plusmn; %.2f&deg;</td><td>%+.2f&deg; &plusmn; "
+	       "%.2f&deg;</td><td style='color:%s;font-weight:bold'>%s</td></tr>",
+	    id, name, v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg,
 	    verdict_colour(v->status), ra_verdict_name(v->status));
 }
 
-/* The verdict, with the MAN baseline's beside it. */
+/* The MAN baseline's row: greyed, for comparison, not a verdict. It has no
+ * σ of its own (its calibration's uncertainty is not estimated), so none is
+ * shown; what it is worth is how far it lands from this check's result. */
+static void baseline_row(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	const struct ra_verdict *m = &r->verdict_man, *v = &r->verdict;
+	out(b, "<tr data-method='man' class='baseline'><th>MAN baseline (comparison)</th><td>%+.2f&deg;</td>"
+	       "<td>%+.2f&deg;</td><td class='man-note'>not a verdict; no &sigma;: the MAN baseline has none; "
+	       "%+.2f&deg; pitch, %+.2f&deg; roll from this check</td></tr>",
+	    m->pitch_deg, m->roll_deg, m->pitch_deg - v->pitch_deg, m->roll_deg - v->roll_deg);
+}
+
+/* The verdict, with the MAN baseline's result beside it for comparison. */
 static void verdict_box(struct ra_svg_buf *b, const struct ra_check_result *r)
 {
 	const struct ra_verdict *v = &r->verdict;
 	out(b, "<div class='box verdict' id='verdict'><p class='v'>%s</p>", ra_verdict_name(v->status));
 	out(b, "<p>Pitch <b>%+.2f&deg; &plusmn; %.2f&deg;</b>, roll <b>%+.2f&deg; &plusmn; %.2f&deg;</b> against a tolerance "
-	       "of &plusmn;%.1f&deg; (decided at %.0f&sigma;). %s</p><p>Correction: %s.</p>",
+	       "of &plusmn;%.1f&deg; (decided at %.0f&sigma;). %s</p><p id='correction'>Correction: %s.</p>",
 	    v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, v->tolerance_deg, v->k_sigma, v->advice,
 	    v->correction);
 	out(b, "<table id='methods'><tr><th>method</th><th>pitch</th><th>roll</th><th>verdict</th></tr>");
-	method_row(b, "rcs", "RCS method (this check)", v, "");
+	method_row(b, "rcs", "RCS method (this check)", v);
 	if (r->man_rc == 0)
-		method_row(b, "man", "MAN baseline", &r->verdict_man, "*");
+		baseline_row(b, r);
 	else
-		out(b, "<tr data-method='man'><th>MAN baseline</th><td colspan='3'>not run: fewer than 3 correspondences at "
-		       "the RCS maximum</td></tr>");
+		out(b, "<tr data-method='man' class='baseline'><th>MAN baseline (comparison)</th><td colspan='3'>not run: "
+		       "fewer than 3 correspondences at the RCS maximum</td></tr>");
 	out(b, "</table><p class='note'>MAN baseline: the paper's 2D comparison, only the correspondences near the RCS "
-	       "maximum, put at zero elevation, six parameters point to point.%s</p></div>\n",
-	    r->man_rc == 0 ? " * Its &sigma; is the ground's alone: the MAN calibration's own uncertainty is not "
-			     "estimated, so its verdict is more confident than it should be." : "");
+	       "maximum, put at zero elevation, six parameters point to point. Shown for comparison only: the verdict is "
+	       "the RCS method's.</p></div>\n");
 }
 
 /* A parameter of a FIM in HTML ("&theta;y") and its unit scale. */
@@ -170,8 +225,7 @@ static void camera_html(struct ra_svg_buf *b, const struct ra_check_result *r)
 		    (unsigned long long)k->cam_reg.stats.groups, c->n, k->cam_reg.stats.max_offset_s);
 	if (c->rc) {
 		out(b, "<p>Not calibrated: ");
-		for (const char *q = c->message; *q; q++) /* the message is ours, but keep the page well formed */
-			out(b, "%s", *q == '<' ? "&lt;" : *q == '>' ? "&gt;" : *q == '&' ? "&amp;" : (char[2]){*q, 0});
+		html_text(b, c->message); /* the message is ours, but keep the page well formed */
 		out(b, "</p>");
 		return;
 	}
@@ -243,24 +297,95 @@ static void fit_curve(const double *x, const double *y, size_t n, double *c0, do
 	*c0 = (sy_ - *c2 * su) / s1;
 }
 
-/* The bootstrap's θy after each step, one histogram each. */
-static void bootstrap_figures(struct ra_svg_buf *b, const struct ra_check_result *r)
+/* One bootstrap histogram of the runs' values v (m of them), in its unit. */
+static void boot_hist(struct ra_svg_buf *b, const char *title, const char *xlabel, const char *label,
+		      const char *colour, const double *v, size_t m, const char *unit)
+{
+	struct ra_svg_series s[1] = {{v, NULL, m, colour, label}};
+	ra_svg_histogram(b, &(struct ra_svg_hist){title, xlabel, 30, true, "run", unit}, s, 1);
+}
+
+/* The verdict's quantities per bootstrap run, as the job computed them:
+ * the radar's pitch and roll against the ground. */
+static void verdict_figures(struct ra_svg_buf *b, const struct ra_check_result *r, double *tmp)
 {
 	size_t m = r->boot.runs;
-	double *ty1 = calloc(2 * m, sizeof(double)), *ty2 = ty1 ? ty1 + m : NULL;
-	if (!ty1)
+	if (!r->boot_pitch_roll)
 		return;
-	for (size_t i = 0; i < m; i++) {
-		ty1[i] = r->samples[i * RA_BOOT_SAMPLE_LEN + RA_TY] / RA_DEG;
-		ty2[i] = r->samples[i * RA_BOOT_SAMPLE_LEN + RA_NCALIB + RA_S2_TY] / RA_DEG;
+	for (size_t i = 0; i < m; i++)
+		tmp[i] = r->boot_pitch_roll[2 * i] / RA_DEG, tmp[m + i] = r->boot_pitch_roll[2 * i + 1] / RA_DEG;
+	boot_hist(b, "Bootstrap: radar pitch against the ground", "pitch [deg]", "pitch", "#6a3d9a", tmp, m, "&#176;");
+	boot_hist(b, "Bootstrap: radar roll against the ground", "roll [deg]", "roll", "#b15928", tmp + m, m, "&#176;");
+}
+
+/* p_z, θy and θx after each step (the paper's Fig. 11): the parameters
+ * step 2 refines, one histogram per step so each keeps its own spread. */
+static void fig11_figures(struct ra_svg_buf *b, const struct ra_check_result *r, double *tmp)
+{
+	static const struct {
+		unsigned s1, s2;
+		const char *name, *xlabel, *unit;
+		double scale;
+	} q[3] = {{RA_PZ, RA_S2_PZ, "p_z", "p_z [m]", " m", 1}, {RA_TY, RA_S2_TY, "theta_y", "theta_y [deg]", "&#176;", 1 / RA_DEG},
+		  {RA_TX, RA_S2_TX, "theta_x", "theta_x [deg]", "&#176;", 1 / RA_DEG}};
+	size_t m = r->boot.runs;
+	for (int k = 0; k < 3; k++) {
+		char t1[64], t2[64], l1[32], l2[32];
+		for (size_t i = 0; i < m; i++) {
+			tmp[i] = r->samples[i * RA_BOOT_SAMPLE_LEN + q[k].s1] * q[k].scale;
+			tmp[m + i] = r->samples[i * RA_BOOT_SAMPLE_LEN + RA_NCALIB + q[k].s2] * q[k].scale;
+		}
+		snprintf(t1, sizeof t1, "Bootstrap: %s after step 1", q[k].name);
+		snprintf(t2, sizeof t2, "Bootstrap: %s after step 2", q[k].name);
+		snprintf(l1, sizeof l1, "%s, step 1", q[k].name);
+		snprintf(l2, sizeof l2, "%s, step 2", q[k].name);
+		boot_hist(b, t1, q[k].xlabel, l1, "#1f77b4", tmp, m, q[k].unit);
+		boot_hist(b, t2, q[k].xlabel, l2, "#d62728", tmp + m, m, q[k].unit);
 	}
-	struct ra_svg_series bs[1] = {{ty1, NULL, m, "#1f77b4", "theta_y, step 1"}};
-	ra_svg_histogram(b, &(struct ra_svg_hist){"Bootstrap: theta_y after step 1", "theta_y [deg]", 30, true, "run",
-						  "&#176;"}, bs, 1);
-	struct ra_svg_series bs2[1] = {{ty2, NULL, m, "#d62728", "theta_y, step 2"}};
-	ra_svg_histogram(b, &(struct ra_svg_hist){"Bootstrap: theta_y after step 2", "theta_y [deg]", 30, true, "run",
-						  "&#176;"}, bs2, 1);
-	free(ty1);
+}
+
+static void bootstrap_figures(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	double *tmp = calloc(2 * (size_t)r->boot.runs, sizeof(double));
+	if (!tmp)
+		return;
+	verdict_figures(b, r, tmp);
+	fig11_figures(b, r, tmp);
+	free(tmp);
+}
+
+/* At most this many revolutions per series in the drive's figure: a long
+ * drive is thinned evenly (presentation only; the job used every one). */
+#define DRIVE_MAX_POINTS 1500
+
+/* The drive: each revolution's ground normal as the radar's pitch and roll
+ * (the job's, through the final calibration) over time, the window the
+ * ground was averaged over dashed. Times from the first revolution. */
+static void drive_figure(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	const struct ra_core *k = r->core;
+	if (!r->drive_pitch_roll || !k || r->n_drive != k->n_ground || !r->n_drive)
+		return;
+	size_t n = r->n_drive, step = (n + DRIVE_MAX_POINTS - 1) / DRIVE_MAX_POINTS, m = 0;
+	double *t = malloc(sizeof(double) * 3 * ((n + step - 1) / step)), t0 = k->ground[0].t;
+	if (!t)
+		return;
+	size_t cap = (n + step - 1) / step;
+	double *p = t + cap, *ro = p + cap, lo = INFINITY, hi = -INFINITY;
+	for (size_t i = 0; i < n; i += step, m++) {
+		t[m] = k->ground[i].t - t0;
+		p[m] = r->drive_pitch_roll[2 * i] / RA_DEG, ro[m] = r->drive_pitch_roll[2 * i + 1] / RA_DEG;
+		if (isfinite(p[m]) && isfinite(ro[m]))
+			lo = fmin(lo, fmin(p[m], ro[m])), hi = fmax(hi, fmax(p[m], ro[m]));
+	}
+	double box[4] = {r->drive_from - t0, r->drive_to - t0, lo, hi};
+	bool window = isfinite(box[0]) && isfinite(box[1]) && isfinite(lo);
+	struct ra_svg_series s[2] = {{t, p, m, "#6a3d9a", "pitch"}, {t, ro, m, "#b15928", "roll"}};
+	ra_svg_scatter(b, &(struct ra_svg_scatter){.title = "Drive: the ground normal as pitch and roll",
+						   .xlabel = "time from the first revolution [s]; dashed: the window used",
+						   .ylabel = "angle [deg]", .box = window ? box : NULL},
+		       s, 2);
+	free(t);
 }
 
 static void figures(struct ra_svg_buf *b, const struct ra_check_result *r)
@@ -291,6 +416,7 @@ static void figures(struct ra_svg_buf *b, const struct ra_check_result *r)
 		       fov, 1);
 	if (r->samples && r->boot.runs)
 		bootstrap_figures(b, r);
+	drive_figure(b, r);
 	out(b, "</div>");
 	free(d.e1);
 }
@@ -299,6 +425,7 @@ int ra_report_write_html(const struct ra_check_result *r, const char *dir, char 
 {
 	struct ra_svg_buf b = {0};
 	page_head(&b, &r->verdict);
+	header_block(&b, r);
 	verdict_box(&b, r);
 	ident_box(&b, r);
 	calibration_table(&b, r);

@@ -1,4 +1,4 @@
-/* report.json (schema_version 1; the camera section is additive): the
+/* report.json (schema_version 2: the header, the MAN baseline without a verdict; the camera section is additive): the
  * job's result as it came out of struct ra_check_result, in the units of
  * the report (degrees, metres). */
 #include "output/atomic_file.h"
@@ -226,10 +226,51 @@ static cJSON *ground_json(const struct ra_check_result *r)
 	cJSON_AddNumberToObject(gd, "outliers", r->ground.outliers);
 	cJSON_AddNumberToObject(gd, "low_share", r->ground.low_share);
 	cJSON_AddNumberToObject(gd, "drive_from", r->drive_from);
+	if (isfinite(r->drive_to))
+		cJSON_AddNumberToObject(gd, "drive_to", r->drive_to);
 	cJSON_AddItemToObject(gd, "normal_lidar", cJSON_CreateDoubleArray(r->ground.n, 3));
 	cJSON_AddItemToObject(gd, "normal_radar", cJSON_CreateDoubleArray(r->mis.n_radar, 3));
 	cJSON_AddNumberToObject(gd, "spread_deg", r->ground.spread_deg);
 	return gd;
+}
+
+/* A string, or null when not known. */
+static void add_field(cJSON *o, const char *key, const char *v)
+{
+	if (ra_report_field(v))
+		cJSON_AddStringToObject(o, key, v);
+	else
+		cJSON_AddNullToObject(o, key);
+}
+
+/* Who, what and when, as the workshop files it (schema 2). */
+static cJSON *header_json(const struct ra_check_result *r)
+{
+	const struct ra_check_header *h = &r->header;
+	char utc[32], local[48];
+	ra_report_times(h->time_s, utc, local);
+	cJSON *o = cJSON_CreateObject();
+	add_field(o, "time_utc", utc);
+	add_field(o, "time_local", local);
+	add_field(o, "vehicle", h->vehicle);
+	add_field(o, "radar_part", h->radar_part);
+	add_field(o, "radar_serial", h->radar_serial);
+	add_field(o, "operator", h->operator_name);
+	cJSON_AddStringToObject(o, "software_version", RA_VERSION);
+	add_field(o, "config", r->config);
+	add_field(o, "config_sha256", h->config_sha256);
+	return o;
+}
+
+/* The MAN baseline: the paper's comparison, not a second verdict, so no
+ * status word and no σ (its calibration's own uncertainty is not estimated). */
+static cJSON *baseline_man_json(const struct ra_check_result *r)
+{
+	cJSON *o = cJSON_CreateObject();
+	cJSON_AddNumberToObject(o, "pitch_deg", r->verdict_man.pitch_deg);
+	cJSON_AddNumberToObject(o, "roll_deg", r->verdict_man.roll_deg);
+	cJSON_AddStringToObject(o, "note", "for comparison only, not a verdict; no sigma: the MAN baseline has none");
+	return o;
 }
 
 static cJSON *report_json(const struct ra_check_result *r)
@@ -237,13 +278,16 @@ static cJSON *report_json(const struct ra_check_result *r)
 	double sig[6];
 	ra_report_final_sigma(r, sig);
 	cJSON *root = cJSON_CreateObject();
-	cJSON_AddNumberToObject(root, "schema_version", 1);
+	/* 2: `header` added; verdict_man_baseline (a verdict object, with a
+	 * status) replaced by baseline_man (pitch and roll only) */
+	cJSON_AddNumberToObject(root, "schema_version", 2);
 	cJSON_AddStringToObject(root, "program", "radalign check");
 	cJSON_AddStringToObject(root, "version", RA_VERSION);
+	cJSON_AddItemToObject(root, "header", header_json(r));
 	cJSON_AddItemToObject(root, "inputs", inputs_json(r));
 	cJSON_AddItemToObject(root, "verdict", verdict_json(&r->verdict));
 	if (r->man_rc == 0)
-		cJSON_AddItemToObject(root, "verdict_man_baseline", verdict_json(&r->verdict_man));
+		cJSON_AddItemToObject(root, "baseline_man", baseline_man_json(r));
 	cJSON_AddItemToObject(root, "calibration", steps_json(&r->s1, &r->s2, &r->f1, &r->f2, r->calib, sig,
 							      r->boot.used ? "bootstrap" : "crlb"));
 	cJSON_AddItemToObject(root, "identifiability", ident_json(r));

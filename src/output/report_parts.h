@@ -8,6 +8,7 @@
 
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
 
 #include "radalign/check.h"
 
@@ -31,6 +32,13 @@ double ra_report_step2_sigma(const struct ra_fim *f2, unsigned q);
 /* Whether step-1 parameter k is poorly observed, as both files list it;
  * fraction: its σ over the identifiability limit. */
 bool ra_report_poorly_observed(const struct ra_fim *f, unsigned k, double *fraction);
+
+/* The header's time of the check, UTC ("2026-03-01T09:30:00Z") and local
+ * with its offset ("2026-03-01 10:30:00 +0100"); "" when not known. */
+void ra_report_times(int64_t t, char utc[32], char local[48]);
+
+/* A header field, or NULL when the caller gave none (NULL or ""). */
+const char *ra_report_field(const char *s);
 
 /* dir/report.json and dir/report.html, each written atomically. -errno and err. */
 int ra_report_write_json(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);

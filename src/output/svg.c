@@ -45,7 +45,71 @@ void ra_svg_printf(struct ra_svg_buf *b, const char *fmt, ...)
 
 #define out ra_svg_printf
 
-/* The figure's frame: the title, both axes with five ticks each, the labels. */
+int ra_svg_nice_ticks(double lo, double hi, int max_ticks, double *ticks, int cap, int *decimals)
+{
+	*decimals = 0;
+	if (!isfinite(lo) || !isfinite(hi) || cap < 1 || max_ticks < 1)
+		return 0;
+	if (lo > hi) {
+		double t = lo;
+		lo = hi, hi = t;
+	}
+	double span = hi - lo;
+	if (!(span > 1e-12 * fmax(1.0, fmax(fabs(lo), fabs(hi))))) {
+		ticks[0] = lo;
+		double a = fabs(lo);
+		*decimals = a > 0 && a < 1 ? (int)ceil(-log10(a)) + 2 : 0;
+		return 1;
+	}
+	/* the classic choice: from the power of ten at or below span / max_ticks
+	 * up, the first of 1, 2, 5 times it whose ticks fit; should that leave a
+	 * single tick (a step wider than the range's own multiples), the finer
+	 * step before it, a few ticks over max_ticks rather than an axis with
+	 * one number */
+	static const double mant[3] = {1, 2, 5};
+	double p = pow(10, floor(log10(span / max_ticks))), step = 0, finer = 0;
+	for (int d = 0; d < 3 && !step; d++, p *= 10)
+		for (int i = 0; i < 3 && !step; i++) {
+			double st = mant[i] * p;
+			double cnt = floor(hi / st + 1e-9) - ceil(lo / st - 1e-9) + 1;
+			if (cnt <= max_ticks)
+				step = cnt < 2 && finer ? finer : st;
+			finer = st;
+		}
+	double e = floor(log10(step) + 1e-9);
+	*decimals = e < 0 ? (int)-e : 0;
+	int n = 0;
+	for (double k = ceil(lo / step - 1e-9); k <= floor(hi / step + 1e-9) && n < cap; k++) {
+		double v = k * step;
+		ticks[n++] = fabs(v) < step * 1e-9 ? 0.0 : v;
+	}
+	return n;
+}
+
+/* One axis' tick labels at 1-2-5 numbers: along x (under the axis) or y. */
+static void ticks(struct ra_svg_buf *b, bool x_axis, double v0, double v1, int max_ticks)
+{
+	double t[RA_SVG_MAX_TICKS];
+	int dec, n = ra_svg_nice_ticks(v0, v1, max_ticks, t, RA_SVG_MAX_TICKS, &dec);
+	for (int i = 0; i < n; i++) {
+		double f = (t[i] - v0) / (v1 - v0);
+		if (x_axis) {
+			double px = ML + (W - MR - ML) * f;
+			out(b, "<line x1='%.1f' y1='%d' x2='%.1f' y2='%d' stroke='black'/>"
+			       "<text class='tick tx' x='%.1f' y='%d' font-size='10' text-anchor='middle' "
+			       "font-family='sans-serif'>%.*f</text>",
+			    px, H - MB, px, H - MB + 3, px, H - MB + 13, dec, t[i]);
+		} else {
+			double py = H - MB - (H - MB - MT) * f;
+			out(b, "<line x1='%d' y1='%.1f' x2='%d' y2='%.1f' stroke='black'/>"
+			       "<text class='tick ty' x='%d' y='%.1f' font-size='10' text-anchor='end' "
+			       "font-family='sans-serif'>%.*f</text>",
+			    ML - 3, py, ML, py, ML - 4, py + 3, dec, t[i]);
+		}
+	}
+}
+
+/* The figure's frame: the title, both axes with their ticks, the labels. */
 static void axes(struct ra_svg_buf *b, const char *title, const char *xl, const char *yl, double x0, double x1,
 		 double y0, double y1)
 {
@@ -54,14 +118,8 @@ static void axes(struct ra_svg_buf *b, const char *title, const char *xl, const 
 	       "<text x='%d' y='14' font-size='13' font-family='sans-serif'>%s</text>"
 	       "<line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/><line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/>",
 	    W, H, W, H, ML, title, ML, H - MB, W - MR, H - MB, ML, MT, ML, H - MB);
-	for (int i = 0; i <= 4; i++) {
-		double xv = x0 + (x1 - x0) * i / 4, yv = y0 + (y1 - y0) * i / 4;
-		int px = ML + (W - MR - ML) * i / 4, py = H - MB - (H - MB - MT) * i / 4;
-		out(b, "<text x='%d' y='%d' font-size='10' text-anchor='middle' font-family='sans-serif'>%.3g</text>", px,
-		    H - MB + 13, xv);
-		out(b, "<text x='%d' y='%d' font-size='10' text-anchor='end' font-family='sans-serif'>%.3g</text>", ML - 3, py + 3,
-		    yv);
-	}
+	ticks(b, true, x0, x1, 6);
+	ticks(b, false, y0, y1, 5);
 	out(b, "<text x='%d' y='%d' font-size='11' text-anchor='middle' font-family='sans-serif'>%s</text>", (ML + W) / 2,
 	    H - 6, xl);
 	out(b, "<text x='12' y='%d' font-size='11' font-family='sans-serif' transform='rotate(-90 12 %d)' "
@@ -199,7 +257,11 @@ void ra_svg_histogram(struct ra_svg_buf *b, const struct ra_svg_hist *h, const s
 	struct hist_counts c = {.top = 1};
 	int bins = h->bins > HIST_MAX_BINS ? HIST_MAX_BINS : h->bins;
 	hist_count(s, ns, bins, lo, hi, &c);
-	int top = (c.top + 3) / 4 * 4; /* four whole-number ticks */
+	/* the count axis up to a 1-2-5 step above the tallest bar, whole numbers */
+	double t[RA_SVG_MAX_TICKS];
+	int dec, nt = ra_svg_nice_ticks(0, c.top < 4 ? 4 : c.top, 5, t, RA_SVG_MAX_TICKS, &dec);
+	double stp = nt > 1 ? t[1] - t[0] : 1;
+	int top = (int)(ceil((c.top < 4 ? 4 : c.top) / stp - 1e-9) * stp + 0.5);
 	axes(b, h->title, h->xlabel, "count", lo, hi, 0, top);
 	int nk = ns < HIST_MAX_SERIES ? ns : HIST_MAX_SERIES;
 	for (int k = 0; k < nk; k++) {

@@ -20,6 +20,15 @@ struct ra_svg_buf {
 /* printf onto the end of b. */
 void ra_svg_printf(struct ra_svg_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* Axis ticks at 1-2-5 numbers: the step is 1, 2 or 5 times a power of ten,
+ * the smallest of those giving at most max_ticks ticks inside [lo, hi]
+ * (swapped when lo > hi; a zero-width or non-finite range gives the one
+ * value, or none). Writes up to cap ticks (multiples of the step, exact
+ * zero where zero is one) and *decimals, the digits after the point that
+ * print the step exactly. Returns the number written. */
+#define RA_SVG_MAX_TICKS 16
+int ra_svg_nice_ticks(double lo, double hi, int max_ticks, double *ticks, int cap, int *decimals);
+
 /* One set of values: x (and y, for a scatter) n long; non-finite values
  * are skipped. color is an SVG colour ("#1f77b4", at most 7 characters for
  * a scatter), label its line in the legend. */

@@ -143,9 +143,10 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
                    roll_sigma=v["roll_sigma_deg"], advice=v.get("advice", ""), error=c.stderr.strip())
         row["pitch_err"] = row["pitch"] - row["true_pitch"]
         row["roll_err"] = row["roll"] - row["true_roll"]
-        m = r.get("verdict_man_baseline")
+        # schema 2: baseline_man (pitch and roll, no verdict); schema 1 had verdict_man_baseline
+        m = r.get("baseline_man") or r.get("verdict_man_baseline")
         if isinstance(m, dict) and "pitch_deg" in m:
-            row.update(man_status=m["status"], man_pitch=m["pitch_deg"], man_roll=m["roll_deg"])
+            row.update(man_status=m.get("status", ""), man_pitch=m["pitch_deg"], man_roll=m["roll_deg"])
             row["man_pitch_err"] = m["pitch_deg"] - row["true_pitch"]
             row["man_roll_err"] = m["roll_deg"] - row["true_roll"]
         cal = r["calibration"]["final"]
