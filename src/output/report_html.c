@@ -60,12 +60,12 @@ static void html_text(struct ra_svg_buf *b, const char *t)
 
 static void header_item(struct ra_svg_buf *b, const char *id, const char *name, const char *value, const char *cls)
 {
-	out(b, "<div id='hdr-%s'%s><b>%s</b> ", id, cls, name);
+	out(b, "<div id='hdr-%s'%s><b>%s</b> <span class='val'>", id, cls, name);
 	if (ra_report_field(value))
 		html_text(b, value);
 	else
 		out(b, "&ndash;");
-	out(b, "</div>");
+	out(b, "</span></div>");
 }
 
 /* The header a workshop files the report by: when, which vehicle and radar,

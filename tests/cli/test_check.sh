@@ -29,15 +29,37 @@ for case in "tilted 4.8 -0.8 1 FAIL" "level 0.2 0.1 0 PASS"; do
 	name=$1 want_rc=$4 want=$5
 	scenario "$name" "$2" "$3"
 	"$R" simulate --quiet --scenario "$T/$name.json" --out "$T/$name" || bad "$name: simulate"
-	"$R" check --quiet --config systemd/radalign.json --can "$T/$name/radar.log" --lidar "$T/$name/lidar.pcap" \
-		--out "$T/$name-out" --bootstrap 100 >"$T/$name.txt" 2>"$T/$name.err"
+	# the level case with the vehicle's keys in the config and the operator given
+	cfg=systemd/radalign.json hdr=()
+	if [ "$name" = level ]; then
+		cfg=$T/vehicle.json hdr=(--operator "A. Tester")
+		python3 -c 'import json, sys; c = json.load(open("systemd/radalign.json"))
+c["vehicle"] = {"vin": "WVWZZZ1JZXW000001", "radar_part": "SRR208-21", "radar_serial": "S123"}
+json.dump(c, open(sys.argv[1], "w"))' "$cfg"
+	fi
+	"$R" check --quiet --config "$cfg" --can "$T/$name/radar.log" --lidar "$T/$name/lidar.pcap" \
+		--out "$T/$name-out" --bootstrap 100 "${hdr[@]}" >"$T/$name.txt" 2>"$T/$name.err"
 	rc=$?
 	[ "$rc" = "$want_rc" ] && ok || bad "$name: exit status $rc, want $want_rc ($(cat "$T/$name.err"))"
 	grep -q "^$want: radar pitch" "$T/$name.txt" && ok || bad "$name: terminal says $(head -1 "$T/$name.txt")"
-	python3 - "$T/$name-out/report.json" "$T/$name/truth.json" "$want" <<'PY' && ok || bad "$name: report.json"
-import json, sys
+	python3 - "$T/$name-out/report.json" "$T/$name/truth.json" "$want" "$cfg" <<'PY' && ok || bad "$name: report.json"
+import hashlib, json, re, sys
 r, t, want = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
-assert r["schema_version"] == 1 and r["program"] == "radalign check"
+assert r["schema_version"] == 2 and r["program"] == "radalign check"
+# the header: the config's SHA-256 of its bytes, the vehicle's keys, the operator, the times
+h = r["header"]
+assert h["config_sha256"] == hashlib.sha256(open(sys.argv[4], "rb").read()).hexdigest(), h
+assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", h["time_utc"]) and h["time_local"], h
+assert h["software_version"] == r["version"] and h["config"] == sys.argv[4], h
+if want == "PASS":
+    assert (h["vehicle"], h["radar_part"], h["radar_serial"], h["operator"]) == (
+        "WVWZZZ1JZXW000001", "SRR208-21", "S123", "A. Tester"), h
+else:
+    assert h["vehicle"] is None and h["operator"] is None and h["radar_part"] is None, h
+# the MAN baseline: pitch and roll for comparison, no status, not under a verdict's name
+assert "verdict_man_baseline" not in r
+m = r.get("baseline_man")
+assert m is None or ("status" not in m and "pitch_deg" in m and "roll_deg" in m), m
 v = r["verdict"]
 assert v["status"] == want, v
 tp, tr = t["radar_misalignment"]["pitch_deg"], t["radar_misalignment"]["roll_deg"]
@@ -48,7 +70,9 @@ for k in ("calibration", "identifiability", "bootstrap", "ground", "corresponden
 assert r["calibration"]["sigma_source"] == "bootstrap" and r["bootstrap"]["used"] > 50
 print("%s: pitch %.2f (truth %.2f) roll %.2f (truth %.2f)" % (want, v["pitch_deg"], tp, v["roll_deg"], tr))
 PY
-	[ "$(grep -c '<svg' "$T/$name-out/report.html")" -ge 4 ] && ok || bad "$name: report.html has no plots"
+	[ "$(grep -c '<svg' "$T/$name-out/report.html")" -ge 12 ] && ok || bad "$name: report.html has not its 12 plots"
+	grep -q "id='header'" "$T/$name-out/report.html" && grep -q '@media print{@page{size:A4' "$T/$name-out/report.html" &&
+		ok || bad "$name: report.html has no header or no print style sheet"
 	# the correspondences beside the report: radalign solve on them gives the report's calibration
 	"$R" solve --in "$T/$name-out/correspondences.csv" --init=-0.05,-0.1,0.2,-90,0,0 --weighted --json \
 		>"$T/$name-solve.json" 2>"$T/$name-solve.err" || bad "$name: solve on correspondences.csv: $(cat "$T/$name-solve.err")"
@@ -70,6 +94,22 @@ printf '{"radar": {"layout": "srr209"}}' >"$T/badcfg.json"
 [ $? = 2 ] && grep -q "srr209" "$T/e2" && ok || bad "bad layout: $(cat "$T/e2")"
 "$R" check --config systemd/radalign.json --can "$T/level/radar.log" 2>"$T/e3"
 [ $? = 2 ] && grep -q "are required" "$T/e3" && ok || bad "missing options: $(cat "$T/e3")"
+
+# the header's inputs refused with their reasons
+printf '{"vehicle": {"vin": "WVWZZZ1JZXW00000I"}}' >"$T/badvin.json"
+"$R" check --config "$T/badvin.json" --can "$T/level/radar.log" --lidar "$T/level/lidar.pcap" --out "$T/x" 2>"$T/e4"
+[ $? = 2 ] && grep -q "vehicle.vin" "$T/e4" && ok || bad "bad VIN: $(cat "$T/e4")"
+printf '{"vehicle": {"colour": "red"}}' >"$T/badkey.json"
+"$R" check --config "$T/badkey.json" --can "$T/level/radar.log" --lidar "$T/level/lidar.pcap" --out "$T/x" 2>"$T/e5"
+[ $? = 2 ] && grep -q "vehicle.colour" "$T/e5" && ok || bad "unknown vehicle key: $(cat "$T/e5")"
+"$R" check --config systemd/radalign.json --can "$T/level/radar.log" --lidar "$T/level/lidar.pcap" --out "$T/x" \
+	--operator "$(printf 'a\tb')" 2>"$T/e6"
+[ $? = 2 ] && grep -q "\-\-operator" "$T/e6" && ok || bad "operator with a control character: $(cat "$T/e6")"
+# --vehicle overrides the config's VIN (no bootstrap: quicker)
+"$R" check --quiet --config "$T/vehicle.json" --can "$T/level/radar.log" --lidar "$T/level/lidar.pcap" --out "$T/v" \
+	--bootstrap 0 --vehicle "fleet 17" >/dev/null 2>"$T/e7"
+python3 -c 'import json, sys; h = json.load(open(sys.argv[1]))["header"]; assert h["vehicle"] == "fleet 17", h' \
+	"$T/v/report.json" && ok || bad "--vehicle: $(cat "$T/e7")"
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]

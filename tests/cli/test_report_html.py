@@ -9,8 +9,12 @@ browser log error; no request other than the file itself (requests to
 http(s) are failed by the Fetch domain, so nothing leaves the machine, and
 the HTML has no external src/href/url(), no script); the DOM has the
 verdict (matching report.json, in its colour, visible), pitch and roll with
-σ, the MAN baseline, the calibration table (step 1, step 2, final with σ),
-the identifiability verdict and the five SVG figures with their marks; a
+σ, the MAN baseline (greyed, pitch and roll without σ or verdict), the header
+(time, vehicle, radar, operator, software, the config's SHA-256, as
+report.json's `header`), the calibration table (step 1, step 2, final with σ),
+the identifiability verdict and the twelve SVG figures with their marks, every
+axis at 1-2-5 ticks; printed (print media at A4's width), the verdict and the
+correction are on page 1; a
 viewport screenshot is a PNG of the requested size, decoded here (zlib), not
 blank, with the verdict's colour in it, and a full-page screenshot has every
 figure painted (not blank inside its box).
@@ -347,6 +351,8 @@ DOM_JS = r"""
             polylines: [...s.querySelectorAll('polyline')].map(p => p.points.numberOfItems),
             legends: [...s.querySelectorAll('text[fill]')].map(t => [text(t), t.getAttribute('fill')]),
             beyond: [...s.querySelectorAll('text.beyond')].map(t => [t.dataset.side, +t.dataset.count]),
+            xticks: [...s.querySelectorAll('text.tick.tx')].map(text),
+            yticks: [...s.querySelectorAll('text.tick.ty')].map(text),
             clipped_text: out};
   });
   return {title: document.title, h1: text(document.querySelector('h1')),
@@ -359,13 +365,61 @@ DOM_JS = r"""
                       rank: text(fim.querySelector('.rank')), cond: text(fim.querySelector('.cond')),
                       poor: [...fim.querySelectorAll('.poor')].map(text)} : null,
           calib_top: table ? table.getBoundingClientRect().top + scrollY : null,
+          header: Object.fromEntries([...document.querySelectorAll('#header > div[id^=hdr-]')].map(e =>
+            [e.id.slice(4), text(e.querySelector('.val'))])),
+          header_top: (e => e ? e.getBoundingClientRect().top + scrollY : null)(document.querySelector('#header')),
+          verdict_top: vb ? vb.getBoundingClientRect().top + scrollY : null,
+          man_row: (e => e ? {cls: e.className, colour: getComputedStyle(e.cells[1]).color, text: text(e)} : null)(
+            document.querySelector('#methods tr[data-method=man]')),
           svgs, scripts: document.scripts.length, body_text_len: document.body ? document.body.innerText.length : 0,
           doc_width: document.documentElement.scrollWidth, view_width: innerWidth};
 })()
 """
 
 FIGURES = ["Reprojection error", "RCS against elevation", "Target positions",
-           "Bootstrap: theta_y after step 1", "Bootstrap: theta_y after step 2"]
+           "Bootstrap: radar pitch against the ground", "Bootstrap: radar roll against the ground",
+           "Bootstrap: p_z after step 1", "Bootstrap: p_z after step 2",
+           "Bootstrap: theta_y after step 1", "Bootstrap: theta_y after step 2",
+           "Bootstrap: theta_x after step 1", "Bootstrap: theta_x after step 2",
+           "Drive: the ground normal"]
+BOOT_FIGURES = [f for f in FIGURES if f.startswith("Bootstrap")]
+
+# what print media lays out: page 1 of A4 (12 mm margins) at 96 px per inch
+MM = 96 / 25.4
+A4_W, A4_H = round((210 - 24) * MM), round((297 - 24) * MM)
+PRINT_JS = r"""
+(() => {
+  const r = s => { const e = document.querySelector(s); if (!e) return null; const b = e.getBoundingClientRect();
+    return {top: b.top + scrollY, bottom: b.bottom + scrollY}; };
+  const rules = [...document.styleSheets].flatMap(sh => [...sh.cssRules]);
+  const print = rules.filter(x => x instanceof CSSMediaRule && x.media.mediaText.includes('print'));
+  const page = print.flatMap(m => [...m.cssRules]).filter(x => x instanceof CSSPageRule).map(x => x.style.size);
+  return {print_media: matchMedia('print').matches, n_print_rules: print.length, page_size: page,
+          verdict: r('#verdict'), correction: r('#correction'), header: r('#header'),
+          doc_width: document.documentElement.scrollWidth, view_width: innerWidth};
+})()
+"""
+
+
+def nice_ticks(labels):
+    """Why a list of tick labels is not 1-2-5 (None when it is): evenly
+    spaced numbers whose step is 1, 2 or 5 times a power of ten, each a
+    multiple of it."""
+    try:
+        v = [float(x) for x in labels]
+    except ValueError:
+        return "not numbers: %s" % labels
+    if len(v) < 2:
+        return "fewer than two ticks: %s" % labels
+    step = v[1] - v[0]
+    if step <= 0 or any(abs((b - a) - step) > 1e-6 * step for a, b in zip(v, v[1:])):
+        return "not evenly spaced: %s" % labels
+    e = 10 ** __import__("math").floor(__import__("math").log10(step) + 1e-9)
+    if min(abs(step / e - m) for m in (1, 2, 5)) > 1e-6:
+        return "step %g is not 1, 2 or 5 x 10^k: %s" % (step, labels)
+    if any(abs(x / step - round(x / step)) > 1e-6 for x in v):
+        return "not multiples of the step %g: %s" % (step, labels)
+    return None
 
 EXTERNAL = re.compile(r"""(?:\b(?:src|href|xlink:href|action|poster|srcset|data)\s*=\s*["']?\s*(?:[a-z][a-z0-9+.-]*:)?//)"""
                       r"""|url\(\s*["']?\s*(?:[a-z][a-z0-9+.-]*:)?//|@import|<script|<link\b|<iframe|<object|<embed""",
@@ -422,6 +476,41 @@ def check_layout(br, html, keep):
         VIEW_W = saved
 
 
+def check_print(br, html):
+    """The page as printed: a print style sheet with an A4 page, and the
+    verdict with its correction on page 1 at the A4 page's width."""
+    global VIEW_W, VIEW_H
+    saved = VIEW_W, VIEW_H
+    try:
+        VIEW_W, VIEW_H = A4_W, A4_H
+        target = br.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+        sess = br.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        br.call("Page.enable", session=sess)
+        br.call("Emulation.setDeviceMetricsOverride",
+                {"width": A4_W, "height": A4_H, "deviceScaleFactor": 1, "mobile": False}, sess)
+        br.call("Emulation.setEmulatedMedia", {"media": "print"}, sess)
+        br.call("Page.navigate", {"url": "file://" + os.path.abspath(html)}, sess)
+        br.wait_event(sess, "Page.loadEventFired")
+        p = br.evaluate(sess, PRINT_JS)
+        pdf = br.call("Page.printToPDF", {"paperWidth": 210 / 25.4, "paperHeight": 297 / 25.4,
+                                          "preferCSSPageSize": True}, sess)
+        br.call("Target.closeTarget", {"targetId": target})
+        br.take_events(sess)
+    finally:
+        VIEW_W, VIEW_H = saved
+    check(p["print_media"] and p["n_print_rules"] >= 1 and any("a4" in x.lower() for x in p["page_size"]),
+          "no print style sheet with an A4 page: %s" % p)
+    v, c = p["verdict"], p["correction"]
+    check(v and c and v["bottom"] <= A4_H and c["bottom"] <= A4_H,
+          "printed, the verdict (%s) and the correction (%s) are not on page 1 (%d px)" % (v, c, A4_H))
+    check(p["header"] and p["header"]["bottom"] <= (v or {}).get("top", 0) + 1, "printed, the header: %s" % p["header"])
+    check(p["doc_width"] <= p["view_width"], "printed page wider than A4: %d > %d" % (p["doc_width"], p["view_width"]))
+    data = base64.b64decode(pdf.get("data", ""))
+    check(data[:5] == b"%PDF-", "Page.printToPDF gave no PDF")
+    print("print: verdict %s, correction ends at %s of %d px on page 1; PDF %d bytes"
+          % (v, c and round(c["bottom"]), A4_H, len(data)))
+
+
 def check_report(br, html, rep, keep):
     """Every assertion on one report.html (rep: its report.json or None)."""
     src = open(html, encoding="utf-8").read()
@@ -456,12 +545,39 @@ def check_report(br, html, rep, keep):
         # the MAN baseline in the verdict's own block, a row beside the RCS method's
         rows_m = {r["method"]: r["cells"] for r in d["methods"]}
         check(d["verdict_in_block"], "the verdict is not inside the #verdict block")
-        for key, name, vv in (("rcs", "RCS method", v), ("man", "MAN baseline", rep.get("verdict_man_baseline"))):
-            want_cells = vv and ["%+.2f° ± %.2f°" % (vv["pitch_deg"], vv["pitch_sigma_deg"]),
-                                 "%+.2f° ± %.2f°" % (vv["roll_deg"], vv["roll_sigma_deg"]), vv["status"]]
-            got = rows_m.get(key)
-            check(got and want_cells and got[0].startswith(name) and [c.rstrip("*") for c in got[1:]] == want_cells,
-                  "%s row in the verdict's table %s, want %s" % (name, got, want_cells))
+        want_cells = ["%+.2f° ± %.2f°" % (v["pitch_deg"], v["pitch_sigma_deg"]),
+                      "%+.2f° ± %.2f°" % (v["roll_deg"], v["roll_sigma_deg"]), v["status"]]
+        got = rows_m.get("rcs")
+        check(got and got[0].startswith("RCS method") and got[1:] == want_cells,
+              "RCS row in the verdict's table %s, want %s" % (got, want_cells))
+        # the MAN baseline: for comparison, greyed, pitch and roll without σ, no verdict word
+        check("verdict_man_baseline" not in rep and rep.get("schema_version") == 2,
+              "report.json still has verdict_man_baseline or schema_version %s" % rep.get("schema_version"))
+        bm = rep.get("baseline_man")
+        got = rows_m.get("man")
+        if bm:
+            check("status" not in bm and set(bm) >= {"pitch_deg", "roll_deg"}, "baseline_man in report.json: %s" % bm)
+            check(got and got[0].startswith("MAN baseline") and got[1] == "%+.2f°" % bm["pitch_deg"]
+                  and got[2] == "%+.2f°" % bm["roll_deg"] and "no σ" in got[3]
+                  and not any(w in got[3].split() for w in ("PASS", "FAIL", "INCONCLUSIVE")),
+                  "MAN row %s against baseline_man %s" % (got, bm))
+            mr = d["man_row"]
+            grey = rgb_of(mr["colour"]) if mr else None
+            check(mr and "baseline" in mr["cls"] and grey and max(grey) - min(grey) < 10 and 100 < grey[0] < 200,
+                  "the MAN row is not greyed: %s" % mr)
+        # the header: each field as report.json has it, above the verdict
+        h, hd = rep.get("header") or {}, d["header"]
+        for key, field in (("time-utc", "time_utc"), ("time-local", "time_local"), ("vehicle", "vehicle"),
+                           ("operator", "operator"), ("radar-part", "radar_part"), ("radar-serial", "radar_serial"),
+                           ("config-sha256", "config_sha256")):
+            want_v = h.get(field) or "–"
+            check(hd.get(key) == want_v, "header %s: page %r, report.json %r" % (key, hd.get(key), want_v))
+        check(h.get("software_version") and hd.get("software") == "radalign " + h["software_version"],
+              "header software: %r / %r" % (hd.get("software"), h.get("software_version")))
+        check(re.fullmatch(r"[0-9a-f]{64}", h.get("config_sha256") or ""), "config_sha256 %r" % h.get("config_sha256"))
+        check(re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", h.get("time_utc") or ""), "time_utc %r" % h.get("time_utc"))
+        check(d["header_top"] is not None and d["verdict_top"] is not None and d["header_top"] < d["verdict_top"],
+              "the header is not above the verdict (%s, %s)" % (d["header_top"], d["verdict_top"]))
         idn = rep["identifiability"]
         f = d["fim"]
         check(f and f["visible"], "no visible #fim box")
@@ -512,14 +628,23 @@ def check_report(br, html, rep, keep):
     if "Target positions" in by:
         s = by["Target positions"]
         check(s["circles"] > 0 and (ncorr is None or s["circles"] == ncorr), "target positions: %d points" % s["circles"])
-    for f in FIGURES[3:]:
+    for f in BOOT_FIGURES:
         if f in by:
             check(by[f]["rects"] > 3, "%s: %d bars" % (f, by[f]["rects"]))
+    if "Drive: the ground normal" in by:
+        s = by["Drive: the ground normal"]
+        check(s["circles"] > 20 and s["rects"] >= 2 and [l[0] for l in s["legends"]][:2] == ["pitch", "roll"],
+              "drive figure: %d points, %d rects (the window), legend %s" % (s["circles"], s["rects"], s["legends"]))
+    # every axis at 1-2-5 numbers
+    for s in svgs:
+        for axis in ("xticks", "yticks"):
+            why = nice_ticks(s[axis])
+            check(why is None, "%s, %s: %s" % (s["title"], axis, why))
     for s in svgs:
         check(not s["clipped_text"], "text outside its plot %r: %s" % (s["title"], s["clipped_text"]))
     if rep and rep["bootstrap"].get("rejected"):
         # a rejected run is degrees away: the histograms are drawn without it and count it at an edge
-        n_beyond = max(sum(c for _, c in by[f]["beyond"]) for f in FIGURES[3:] if f in by)
+        n_beyond = max(sum(c for _, c in by[f]["beyond"]) for f in BOOT_FIGURES if f in by)
         check(n_beyond >= 1, "%d bootstrap runs rejected, none counted beyond a histogram's range"
               % rep["bootstrap"]["rejected"])
     layout_ok(svgs, d, VIEW_W)
@@ -612,9 +737,14 @@ def make_report(build, tmp):
     r = subprocess.run([build + "/radalign", "simulate", "--quiet", "--scenario", sp, "--out", tmp + "/session"],
                        capture_output=True, text=True, timeout=300)
     check(r.returncode == 0, "simulate: exit %d %s" % (r.returncode, r.stderr))
-    r = subprocess.run([build + "/radalign", "check", "--quiet", "--config", os.path.join(top, "systemd/radalign.json"),
+    cfg = json.load(open(os.path.join(top, "systemd/radalign.json")))
+    cfg["vehicle"] = {"vin": "WVWZZZ1JZXW000001", "radar_part": "SRR208 <test> & part", "radar_serial": "SN 0042"}
+    cp = os.path.join(tmp, "radalign.json")
+    json.dump(cfg, open(cp, "w"), indent=1)
+    r = subprocess.run([build + "/radalign", "check", "--quiet", "--config", cp,
                         "--can", tmp + "/session/radar.log", "--lidar", tmp + "/session/lidar.pcap",
-                        "--out", tmp + "/out", "--bootstrap", "80"], capture_output=True, text=True, timeout=300)
+                        "--out", tmp + "/out", "--bootstrap", "80", "--operator", "J. Müller <workshop 3>"],
+                       capture_output=True, text=True, timeout=300)
     check(r.returncode in (0, 1) and os.path.exists(tmp + "/out/report.html"),
           "check: exit %d %s" % (r.returncode, r.stderr))
     # (not the terminal's verdict line: tests/run.sh greps a failed test's log for FAIL)
@@ -656,6 +786,7 @@ def main():
         try:
             print("browser: %s" % br.version.get("product"))
             check_report(br, html, rep, keep)
+            check_print(br, html)
             check_layout(br, html, keep)
             if report_made:
                 controls(br, html, tmp)

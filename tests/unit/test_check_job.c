@@ -4,7 +4,8 @@
  * multiplicity and selection buffers it once had, the two bootstraps
  * overwrote each other's resamples and the answers differed. Also: the
  * result's scratch is freed (and cleared) by ra_check_result_free, and the
- * job's calibration is ra_two_step's with the job's policy. */
+ * job's calibration is ra_two_step's with the job's policy, and the ground
+ * half gives the report's figures their per-run pitch and roll. */
 #include "harness.h"
 #include "simcorr.h"
 
@@ -14,6 +15,7 @@
 #include "radalign/two_step.h"
 #include "util/rng.h"
 
+#include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -135,9 +137,63 @@ static void test_policy(void)
 	free(j.core);
 }
 
+/* ra_check_ground gives the figures the verdict's quantities: each
+ * bootstrap run's pitch and roll against the ground (their spread the
+ * propagated σ's size, their centre the verdict's), each revolution's
+ * normal as pitch and roll, and the window's end; all freed and cleared. */
+static void test_ground_figures(void)
+{
+	struct job j;
+	data(corr_a, 29, 1.0);
+	job_init(&j, corr_a);
+	job_run(&j);
+	/* a level ground, tilted a little in the LiDAR frame, 50 revolutions */
+	enum { NG = 50 };
+	static struct ra_ground_obs g[NG];
+	for (int i = 0; i < NG; i++) {
+		double a = 0.01 * sin(i * 0.7), n[3] = {0.005 + a, -0.003, 1};
+		double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+		g[i] = (struct ra_ground_obs){.t = 100 + 0.1 * i, .n = {n[0] / l, n[1] / l, n[2] / l}, .share = 0.6f};
+	}
+	j.core->ground = g, j.core->n_ground = NG;
+	j.opt.drive_from = 101.0;
+	enum ra_check_fail why;
+	char err[200];
+	CHECK(j.rc == 0 && ra_check_ground(j.core, &j.opt, &j.r, &why, err, sizeof err) == 0, "ground: %s", err);
+	CHECK(j.r.boot_pitch_roll && j.r.drive_pitch_roll && j.r.n_drive == NG, "the figures' arrays");
+	CHECK(fabs(j.r.drive_to - (100 + 0.1 * (NG - 1))) < 1e-9, "drive_to %.3f", j.r.drive_to);
+	if (j.r.boot_pitch_roll && j.r.drive_pitch_roll) {
+		double sp = 0, spp = 0, sr = 0, srr = 0;
+		unsigned m = 0;
+		for (unsigned i = 0; i < j.r.boot.runs; i++) {
+			double p = j.r.boot_pitch_roll[2 * i], r = j.r.boot_pitch_roll[2 * i + 1];
+			if (!isfinite(p) || j.r.boot_rejected[i])
+				continue;
+			sp += p, spp += p * p, sr += r, srr += r * r, m++;
+		}
+		double mp = sp / m, sdp = sqrt(spp / m - mp * mp), mr = sr / m, sdr = sqrt(srr / m - mr * mr);
+		CHECK(m > 40 && fabs(mp - j.r.mis.pitch_rad) < 0.5 * j.r.mis.pitch_sigma + 1e-4 &&
+		      fabs(mr - j.r.mis.roll_rad) < 0.5 * j.r.mis.roll_sigma + 1e-4,
+		      "the runs centre on the verdict: pitch %.4f / %.4f, roll %.4f / %.4f deg", mp * 180 / M_PI,
+		      j.r.mis.pitch_rad * 180 / M_PI, mr * 180 / M_PI, j.r.mis.roll_rad * 180 / M_PI);
+		CHECK(sdp > 0.5 * j.r.mis.pitch_sigma && sdp < 2 * j.r.mis.pitch_sigma && sdr > 0.5 * j.r.mis.roll_sigma &&
+		      sdr < 2 * j.r.mis.roll_sigma, "their spread is the σ's: pitch %.4f / %.4f, roll %.4f / %.4f deg",
+		      sdp * 180 / M_PI, j.r.mis.pitch_sigma * 180 / M_PI, sdr * 180 / M_PI, j.r.mis.roll_sigma * 180 / M_PI);
+		/* a revolution whose normal is the mean's gives the verdict's angles */
+		struct ra_misalign m0;
+		ra_misalign_compute((double[3]){g[0].n[0], g[0].n[1], g[0].n[2]}, NULL, j.r.calib, NULL, &m0);
+		CHECK(fabs(j.r.drive_pitch_roll[0] - m0.pitch_rad) < 1e-12 && fabs(j.r.drive_pitch_roll[1] - m0.roll_rad) < 1e-12,
+		      "revolution 0 as pitch and roll");
+	}
+	ra_check_result_free(&j.r);
+	CHECK(!j.r.boot_pitch_roll && !j.r.drive_pitch_roll && !j.r.n_drive, "freed and cleared");
+	free(j.core);
+}
+
 int main(void)
 {
 	test_two_threads();
+	test_ground_figures();
 	test_policy();
 	return t_finish();
 }

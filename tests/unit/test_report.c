@@ -1,7 +1,10 @@
 /* report.html's bootstrap histograms over a robust range: one run degrees
  * away from the rest is counted at the edge ("1 run below …"), not drawn,
  * so the axis keeps the spread of the other runs; and report.json counts the
- * rejected runs. The report is written from a hand-made check result. */
+ * rejected runs. The header (escaped on the page, null where not known in
+ * report.json), the MAN baseline for comparison only (no status, no σ), the
+ * histograms of the verdict's quantities with 1-2-5 ticks. The report is
+ * written from a hand-made check result. */
 #include "harness.h"
 #include "simcorr.h"
 
@@ -99,6 +102,21 @@ int main(void)
 	      r.boot_rejected[7], "the run at -3 deg rejected: %u", r.boot.rejected);
 	memcpy(r.cov6, r.boot.cov6, sizeof r.cov6);
 
+	/* the header as the CLI fills it; text with markup in it, escaped on the page */
+	r.header = (struct ra_check_header){.vehicle = "WVWZZZ1JZXW000001", .radar_part = "SRR208 <21>",
+					    .radar_serial = NULL, .operator_name = "A & B", .time_s = 1767225600};
+	snprintf(r.header.config_sha256, sizeof r.header.config_sha256, "%064d", 7);
+	/* the MAN baseline, run, and each run's pitch and roll as the job gives them */
+	r.man_rc = 0;
+	r.verdict.pitch_deg = 0.3, r.verdict.roll_deg = -0.1, r.verdict.pitch_sigma_deg = 0.1, r.verdict.roll_sigma_deg = 0.1;
+	r.verdict_man = r.verdict;
+	r.verdict_man.pitch_deg = -3.85, r.verdict_man.pitch_sigma_deg = 0, r.verdict_man.status = RA_VERDICT_FAIL;
+	r.boot_pitch_roll = calloc(2 * RUNS, sizeof(double));
+	CHECK(r.boot_pitch_roll != NULL, "memory");
+	for (unsigned i = 0; r.boot_pitch_roll && i < RUNS; i++)
+		r.boot_pitch_roll[2 * i] = (0.3 + 0.1 * ra_rng_normal(&rng)) * DEG,
+		r.boot_pitch_roll[2 * i + 1] = (-0.1 + 0.1 * ra_rng_normal(&rng)) * DEG;
+
 	char dir[] = "/tmp/radalign-test-report-XXXXXX", err[256] = "", path[300];
 	CHECK(mkdtemp(dir) != NULL, "temporary directory");
 	CHECK(ra_report_write(&r, dir, err, sizeof err) == 0, "report written: %s", err);
@@ -119,11 +137,45 @@ int main(void)
 		const char *b1 = svg1 ? strstr(svg1, "class='beyond'") : NULL;
 		CHECK(svg1 && (!b1 || b1 > end1), "nothing beyond the step-1 histogram's range");
 		CHECK(strstr(html, "id='fim'") && strstr(html, "id='methods'"), "the FIM box and the methods table");
+		/* the header, escaped, and a print style sheet for A4 */
+		CHECK(strstr(html, "<b>Vehicle</b> <span class='val'>WVWZZZ1JZXW000001</span>") &&
+		      strstr(html, "<span class='val'>SRR208 &lt;21&gt;</span>") && strstr(html, "<span class='val'>A &amp; B</span>") &&
+		      strstr(html, "<b>Date (UTC)</b> <span class='val'>2026-01-01T00:00:00Z</span>") &&
+		      strstr(html, "<b>Radar serial</b> <span class='val'>&ndash;</span>"), "the header in report.html");
+		CHECK(strstr(html, "@media print{@page{size:A4") && strstr(html, "id='header'") < strstr(html, "id='verdict'"),
+		      "a print style sheet, the header above the verdict");
+		/* the MAN baseline: greyed, no σ, no verdict word in its row */
+		const char *man = strstr(html, "data-method='man'"), *man_end = man ? strstr(man, "</tr>") : NULL;
+		CHECK(man && man_end && strstr(man, "class='baseline'") < man_end && strstr(man, "no &sigma;") < man_end &&
+		      (!strstr(man, "FAIL") || strstr(man, "FAIL") > man_end) && !strstr(man, "&plusmn;0.00") &&
+		      strstr(man, "-3.85&deg;") < man_end, "the MAN row for comparison only");
+		/* the verdict's quantities: pitch and roll, then p_z, theta_y and theta_x after each step */
+		static const char *const figs[] = {"Bootstrap: radar pitch against the ground",
+						   "Bootstrap: radar roll against the ground", "Bootstrap: p_z after step 1",
+						   "Bootstrap: p_z after step 2", "Bootstrap: theta_x after step 1",
+						   "Bootstrap: theta_x after step 2"};
+		for (size_t k = 0; k < sizeof figs / sizeof figs[0]; k++)
+			CHECK(strstr(html, figs[k]), "figure %s", figs[k]);
+		/* the pitch histogram's x ticks at 0.1 degree steps (the runs spread 0.1 degrees) */
+		const char *ps, *pe;
+		double t0 = first_tick(html, "Bootstrap: radar pitch against the ground", &pe, &ps);
+		CHECK(isfinite(t0) && fabs(t0 * 10 - round(t0 * 10)) < 1e-9, "the pitch axis starts at a 1-2-5 tick: %g", t0);
 		free(html);
 	}
 	snprintf(path, sizeof path, "%s/report.json", dir);
 	char *js = slurp(path);
 	cJSON *root = js ? cJSON_Parse(js) : NULL;
+	cJSON *hd = root ? cJSON_GetObjectItem(root, "header") : NULL;
+	CHECK(root && cJSON_GetObjectItem(root, "schema_version")->valuedouble == 2, "schema_version 2");
+	CHECK(hd && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(hd, "vehicle")), "WVWZZZ1JZXW000001") &&
+	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(hd, "operator")), "A & B") &&
+	      cJSON_IsNull(cJSON_GetObjectItem(hd, "radar_serial")) &&
+	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(hd, "time_utc")), "2026-01-01T00:00:00Z") &&
+	      strlen(cJSON_GetStringValue(cJSON_GetObjectItem(hd, "config_sha256"))) == 64, "report.json's header");
+	cJSON *bm = root ? cJSON_GetObjectItem(root, "baseline_man") : NULL;
+	CHECK(bm && !cJSON_GetObjectItem(bm, "status") && !cJSON_GetObjectItem(bm, "pitch_sigma_deg") &&
+	      fabs(cJSON_GetObjectItem(bm, "pitch_deg")->valuedouble + 3.85) < 1e-9 &&
+	      !cJSON_GetObjectItem(root, "verdict_man_baseline"), "baseline_man: pitch and roll, no status, no sigma");
 	cJSON *bt = root ? cJSON_GetObjectItem(root, "bootstrap") : NULL;
 	cJSON *rr = bt ? cJSON_GetObjectItem(bt, "rejected_runs") : NULL;
 	CHECK(bt && cJSON_GetObjectItem(bt, "rejected")->valuedouble == 1 && cJSON_GetArraySize(rr) == 1 &&
@@ -136,5 +188,6 @@ int main(void)
 		fprintf(stderr, "could not remove %s\n", dir);
 	free(r.samples);
 	free(r.boot_rejected);
+	free(r.boot_pitch_roll);
 	return t_finish();
 }
