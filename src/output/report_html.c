@@ -41,7 +41,7 @@ static void page_head(struct ra_svg_buf *b, const struct ra_verdict *v)
 	       ".beyond{fill:#8a4b00}"
 	       ".hdr{display:grid;grid-template-columns:repeat(auto-fit,minmax(250px,1fr));gap:2px 18px;"
 	       "font-size:small;border-bottom:1px solid #ccc;padding-bottom:0.4em}.hdr b{color:#555;font-weight:normal}"
-	       ".hdr .hash{word-break:break-all}tr.baseline th,tr.baseline td{color:#888;background:#fafafa}"
+	       ".hdr .hash{word-break:break-all}td.man-note{text-align:left}tr.baseline th,tr.baseline td{color:#888;background:#fafafa}"
 	       "@media print{@page{size:A4;margin:12mm}body{max-width:none;margin:0;padding:0;font-size:10pt}"
 	       "body{-webkit-print-color-adjust:exact;print-color-adjust:exact}h1{font-size:16pt;margin:0 0 0.3em}"
 	       ".box,table,figure{break-inside:avoid}h2{break-after:avoid}.v{font-size:20pt}}"
@@ -378,7 +378,8 @@ static void drive_figure(struct ra_svg_buf *b, const struct ra_check_result *r)
 		if (isfinite(p[m]) && isfinite(ro[m]))
 			lo = fmin(lo, fmin(p[m], ro[m])), hi = fmax(hi, fmax(p[m], ro[m]));
 	}
-	double box[4] = {r->drive_from - t0, r->drive_to - t0, lo, hi};
+	/* the box's top a third of the span above the data: room for the legend */
+	double box[4] = {r->drive_from - t0, r->drive_to - t0, lo, hi + fmax(hi - lo, 0.1) / 3};
 	bool window = isfinite(box[0]) && isfinite(box[1]) && isfinite(lo);
 	struct ra_svg_series s[2] = {{t, p, m, "#6a3d9a", "pitch"}, {t, ro, m, "#b15928", "roll"}};
 	ra_svg_scatter(b, &(struct ra_svg_scatter){.title = "Drive: the ground normal as pitch and roll",
