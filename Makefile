@@ -51,20 +51,30 @@ CFLAGS_ALL := -std=c11 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CF
 CXXFLAGS_ALL := -std=c++17 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CXXFLAGS)
 LDFLAGS_ALL := $(SANFLAGS) $(LDFLAGS)
 LDLIBS_ALL := $(CXX_PKG_LIBS) $(PKG_LIBS) -lm -lpthread $(LDLIBS)
+# radalignd's own: no OpenCV, no PCL library (its headers are templates)
+DAEMON_LDLIBS := $(PKG_LIBS) -lm -lpthread $(LDLIBS)
 
 # src/ is in wings (README, Layout): one folder each, picked up by wildcard.
-# The programs' main files stay out of the library; the simulator is an
-# archive of its own, linked into radalign and the tests, never radalignd.
+# The programs' main files stay out of the library; the simulator and the
+# camera (its detection over OpenCV, the camera half of the core and the
+# feeder, the file runner) are archives of their own, linked into radalign
+# and the tests, never radalignd: the daemon has no camera, and its link
+# line has no OpenCV, so a library object that reached the camera would not
+# link.
 MAINS := src/cli/radalign_main.c src/daemon/radalignd_main.c
 SIM_SRCS := $(wildcard src/sim/*.c)
 SIM_CXX_SRCS := $(wildcard src/sim/*.cpp)
 CLI_SRCS := $(filter-out $(MAINS),$(wildcard src/cli/*.c))
-LIB_SRCS := $(filter-out $(MAINS) $(SIM_SRCS) $(CLI_SRCS),$(wildcard src/*/*.c)) $(wildcard drivers/*.c)
-LIB_CXX_SRCS := $(filter-out $(SIM_CXX_SRCS),$(wildcard src/*/*.cpp))
+CAM_SRCS := src/core/core_camera.c src/core/feed_camera.c drivers/camera_files.c
+CAM_CXX_SRCS := src/perceive/camera_target.cpp
+LIB_SRCS := $(filter-out $(MAINS) $(SIM_SRCS) $(CLI_SRCS) $(CAM_SRCS),$(wildcard src/*/*.c) $(wildcard drivers/*.c))
+LIB_CXX_SRCS := $(filter-out $(SIM_CXX_SRCS) $(CAM_CXX_SRCS),$(wildcard src/*/*.cpp))
 LIB_OBJS := $(LIB_SRCS:%.c=$(O)/%.o) $(LIB_CXX_SRCS:%.cpp=$(O)/%.o)
 SIM_OBJS := $(SIM_SRCS:%.c=$(O)/%.o) $(SIM_CXX_SRCS:%.cpp=$(O)/%.o)
 CLI_OBJS := $(CLI_SRCS:%.c=$(O)/%.o)
+CAM_OBJS := $(CAM_SRCS:%.c=$(O)/%.o) $(CAM_CXX_SRCS:%.cpp=$(O)/%.o)
 LIB := $(O)/libradalign.a
+CAM_LIB := $(O)/libradalign-camera.a
 SIM_LIB := $(O)/libradalign-sim.a
 CLI_LIB := $(O)/libradalign-cli.a
 PROGS := $(O)/radalign $(O)/radalignd
@@ -77,7 +87,7 @@ FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 
 .SECONDARY:
 .PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
-all: $(LIB) $(SIM_LIB) $(PROGS)
+all: $(LIB) $(SIM_LIB) $(CAM_LIB) $(PROGS)
 TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log
 VM_TESTS := $(patsubst tests/vm/%.c,$(O)/tests/vm/%,$(wildcard tests/vm/*.c))
 tests: all $(UNIT_TESTS) $(TOOLS) $(VM_TESTS)
@@ -104,26 +114,29 @@ $(SIM_LIB): $(SIM_OBJS)
 $(CLI_LIB): $(CLI_OBJS)
 	@rm -f $@
 	ar rcs $@ $^
+$(CAM_LIB): $(CAM_OBJS)
+	@rm -f $@
+	ar rcs $@ $^
 
-$(O)/radalign: $(O)/src/cli/radalign_main.o $(CLI_LIB) $(SIM_LIB) $(LIB)
+$(O)/radalign: $(O)/src/cli/radalign_main.o $(CLI_LIB) $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 $(O)/radalignd: $(O)/src/daemon/radalignd_main.o $(LIB)
+	$(CXX) $(LDFLAGS_ALL) $^ $(DAEMON_LDLIBS) -o $@
+
+$(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
-$(O)/tests/unit/test_%: $(O)/tests/unit/test_%.o $(TEST_SUPPORT) $(SIM_LIB) $(LIB)
+$(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.o $(CLI_LIB) $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
-
-$(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.o $(CLI_LIB) $(SIM_LIB) $(LIB)
+$(O)/tests/tools/gen_radar_log: $(O)/tests/tools/gen_radar_log.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
-$(O)/tests/tools/gen_radar_log: $(O)/tests/tools/gen_radar_log.o $(SIM_LIB) $(LIB)
-	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
-$(O)/tests/vm/%: $(O)/tests/vm/%.o $(O)/tests/unit/harness.o $(SIM_LIB) $(LIB)
+$(O)/tests/vm/%: $(O)/tests/vm/%.o $(O)/tests/unit/harness.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 
 # fuzzers: libFuzzer under clang with ASan+UBSan; the C library sources are
 # compiled by clang into an archive, so each target pulls in only what it uses
 FUZZ_BINS := $(FUZZ_SRCS:tests/fuzz/%.c=$(O)/fuzz/%)
-FUZZ_LIB_SRCS := $(LIB_SRCS) $(SIM_SRCS) $(CLI_SRCS)
+FUZZ_LIB_SRCS := $(LIB_SRCS) $(SIM_SRCS) $(CLI_SRCS) $(CAM_SRCS)
 FUZZ_OBJS := $(FUZZ_LIB_SRCS:%.c=$(O)/fuzz/obj/%.o)
 FUZZ_FLAGS := -std=c11 -g -O1 -Iinclude -Isrc -D_GNU_SOURCE -fsanitize=address,undefined
 fuzz-build: $(FUZZ_BINS)
@@ -188,23 +201,23 @@ check-vm: deps
 
 # Ceres is found by its CMake package on Debian (no .pc): link it directly.
 CERES_LIBS ?= -lceres $(shell $(PKG_CONFIG) --libs libglog gflags 2>/dev/null) -lpthread
-$(O)/bench/bench_solve: tests/bench/bench_solve.c tests/bench/bench_ceres.cpp $(O)/tests/tools/simcorr.o $(SIM_LIB) $(LIB)
+$(O)/bench/bench_solve: tests/bench/bench_solve.c tests/bench/bench_ceres.cpp $(O)/tests/tools/simcorr.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -c tests/bench/bench_solve.c -o $(O)/bench/bench_solve.o
 	$(CXX) $(CPPFLAGS_ALL) $(CXXFLAGS_ALL) -Wno-unused-parameter $(shell $(PKG_CONFIG) --cflags eigen3) \
 	  -c tests/bench/bench_ceres.cpp -o $(O)/bench/bench_ceres.o
 	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_solve.o $(O)/bench/bench_ceres.o $(O)/tests/tools/simcorr.o \
-	  $(SIM_LIB) $(LIB) $(CERES_LIBS) $(LDLIBS_ALL) -o $@
+	  $(SIM_LIB) $(CAM_LIB) $(LIB) $(CERES_LIBS) $(LDLIBS_ALL) -o $@
 
-$(O)/bench/bench_lidar_target: tests/bench/bench_lidar_target.c $(O)/tests/tools/lidar_revs.o $(SIM_LIB) $(LIB)
+$(O)/bench/bench_lidar_target: tests/bench/bench_lidar_target.c $(O)/tests/tools/lidar_revs.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -c $< -o $(O)/bench/bench_lidar_target.o
-	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_lidar_target.o $(O)/tests/tools/lidar_revs.o $(SIM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_lidar_target.o $(O)/tests/tools/lidar_revs.o $(SIM_LIB) $(CAM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
 
-$(O)/bench/bench_radar: tests/bench/bench_radar.c $(SIM_LIB) $(LIB)
+$(O)/bench/bench_radar: tests/bench/bench_radar.c $(SIM_LIB) $(CAM_LIB) $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -c $< -o $(O)/bench/bench_radar.o
-	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_radar.o $(SIM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_radar.o $(SIM_LIB) $(CAM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
 
 bench: deps-bench
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar $(O)/bench/bench_lidar_target
@@ -277,7 +290,7 @@ endif
 $(O)/bench/bench_velodyne.o: tests/bench/bench_velodyne.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) $(if $(VELO_PCL),-DHAVE_PCL) -c $< -o $@
-$(O)/bench/bench_velodyne: $(VELO_BENCH_OBJS) $(SIM_LIB) $(LIB)
+$(O)/bench/bench_velodyne: $(VELO_BENCH_OBJS) $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $(VELO_WRAP) $^ $(if $(VELO_PCL),$(VELO_PCL_LIBS)) $(LDLIBS_ALL) -o $@
 
 .PHONY: deps-bench-velodyne bench-velodyne
@@ -291,10 +304,10 @@ bench-velodyne: deps-bench-velodyne
 # bench_camera: the camera's target localisation on a simulated 48-pose
 # session: reflector error by range band, detection rate, render and detect
 # time per frame.
-$(O)/bench/bench_camera: tests/bench/bench_camera.c $(SIM_LIB) $(LIB)
+$(O)/bench/bench_camera: tests/bench/bench_camera.c $(SIM_LIB) $(CAM_LIB) $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -c $< -o $(O)/bench/bench_camera.o
-	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_camera.o $(SIM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_camera.o $(SIM_LIB) $(CAM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
 
 .PHONY: bench-camera
 bench-camera:

@@ -71,8 +71,12 @@ struct ra_core {
 	struct ra_ground_obs *ground;
 	size_t n_ground;
 	struct ra_core_stats stats;
-	/* the camera: off until ra_core_camera_init */
+	/* the camera: off until ra_core_camera_init, which also sets
+	 * camera_finish. The core calls the camera only through that pointer,
+	 * so a program without a camera (radalignd) links none of its code
+	 * (core_camera.c and OpenCV live in libradalign-camera.a). */
 	bool camera;
+	void (*camera_finish)(struct ra_core *c);
 	struct ra_camera_intrinsics K;
 	uint8_t *image;                      /* one frame, K.width × K.height, for the file runner */
 	struct ra_registrar cam_reg;
@@ -146,7 +150,8 @@ void ra_core_free(struct ra_core *c);
 int ra_core_open_config(struct ra_core *c, const char *path, struct ra_config *cfg, char *err, size_t errlen);
 
 /* Run a radar log and a LiDAR pcap through the core, merged by time, then
- * finish it. -errno and err when a file cannot be opened. */
+ * finish it. -errno and err when a file cannot be opened. (The file runner
+ * is in libradalign-camera.a, with the camera: src/core/feed_camera.c.) */
 int ra_core_run_files(struct ra_core *c, const char *can, const char *lidar, char *err, size_t errlen);
 
 /* The same with a camera: lidar may be NULL (no LiDAR), camera a session's

@@ -7,6 +7,15 @@
 #include <string.h>
 #include <time.h>
 
+static const char *const cam_status_names[RA_CAM_NSTATUS] = {"found", "not_found", "not_believable",
+							      "unreadable", "wrong_size", "error"};
+
+/* here, not in core_camera.c: report.json names them in every program */
+const char *ra_cam_frame_status_name(enum ra_cam_frame_status s)
+{
+	return (unsigned)s < RA_CAM_NSTATUS ? cam_status_names[s] : "?";
+}
+
 int ra_layout_load(const char *spec, struct ra_radar_layout *l, char *err, size_t len)
 {
 	const struct ra_radar_layout *b = ra_radar_layout_builtin(spec);
@@ -250,7 +259,8 @@ void ra_core_seal(struct ra_core *c)
 		radar_cycle(c);
 	ra_reg_finish(&c->reg);
 	after(c);
-	ra_core_camera_finish(c);
+	if (c->camera && c->camera_finish)
+		c->camera_finish(c);
 	c->sealed = true;
 	c->ground_only = true; /* the target is of no more use */
 }

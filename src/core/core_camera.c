@@ -1,5 +1,7 @@
 /* The streaming core's camera half (see core.h): each frame's target fix
- * goes to a second registrar that pairs the radar with the camera. */
+ * goes to a second registrar that pairs the radar with the camera. In
+ * libradalign-camera.a (OpenCV): the core reaches it only through
+ * c->camera_finish, set here. */
 #include "radalign/core.h"
 
 #include <errno.h>
@@ -7,15 +9,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
-static const char *const status_names[RA_CAM_NSTATUS] = {"found", "not_found", "not_believable",
-							  "unreadable", "wrong_size", "error"};
-
-const char *ra_cam_frame_status_name(enum ra_cam_frame_status s)
-{
-	return (unsigned)s < RA_CAM_NSTATUS ? status_names[s] : "?";
-}
+#include "util/clock.h"
 
 int ra_core_camera_init(struct ra_core *c, const struct ra_camera_intrinsics *K, double dt, char *err, size_t len)
 {
@@ -64,6 +59,7 @@ int ra_core_camera_init(struct ra_core *c, const struct ra_camera_intrinsics *K,
 		return rc;
 	}
 	c->camera = true;
+	c->camera_finish = ra_core_camera_finish;
 	return 0;
 }
 
@@ -73,23 +69,16 @@ static void after(struct ra_core *c)
 		c->on_camera_group(c, &c->cam_groups[c->cam_reg.n_groups ? c->cam_reg.n_groups - 1 : 0], c->ctx);
 }
 
-static double mono_ms(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
-}
-
 void ra_core_camera(struct ra_core *c, double t, const uint8_t *gray, unsigned w, unsigned h, size_t stride)
 {
 	if (!c->camera)
 		return;
 	struct ra_camera_target tg;
 	char why[96] = "";
-	double ms = mono_ms();
+	double ms = ra_mono_ms();
 	int rc = ra_camera_target_detect(gray, w, h, stride, &c->K, &c->cfg.target, &c->cfg.camera.target, &tg, why,
 					 sizeof why);
-	ms = mono_ms() - ms;
+	ms = ra_mono_ms() - ms;
 	struct ra_core_camera_stats *st = &c->cam_stats;
 	st->frames++;
 	st->detect_ms_sum += ms;

@@ -30,6 +30,8 @@ struct ra_feed_camera {
 	char dir[4096];
 	struct ra_camera_frame *f;
 	size_t n, next;
+	/* the next frame to the core (feed_camera.c, set with the frames) */
+	void (*frame)(struct ra_core *core, struct ra_feed_camera *ci);
 };
 
 struct ra_feed {
@@ -54,7 +56,7 @@ void ra_feed_init(struct ra_feed *f, struct ra_core *core, struct ra_can_source 
 		  const struct ra_feed_sink *sink);
 /* Add the camera's frames (dir: the camera directory, or a session holding
  * camera/) and turn the core's camera on with their frame period (the
- * median step). -errno and err. */
+ * median step). -errno and err. In feed_camera.c (libradalign-camera.a). */
 int ra_feed_camera_open(struct ra_feed *f, const char *dir, char *err, size_t errlen);
 /* At most max_items items, in time order. *due_ns (CLOCK_MONOTONIC ns) is
  * set with RA_FEED_WAIT. */

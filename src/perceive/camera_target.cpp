@@ -26,15 +26,6 @@
 #include <unistd.h>
 #include <vector>
 
-extern "C" void ra_camera_target_opts_default(struct ra_camera_target_opts *o)
-{
-	o->min_range_m = 0.3;
-	o->max_range_m = 30.0;
-	o->max_rms_px = 1.5;
-	o->min_contrast = 25.0;
-	o->min_sigma_px = 0.07;
-}
-
 namespace {
 
 bool finite(double x) { return std::isfinite(x); }

@@ -16,6 +16,7 @@ time per session; and writes one CSV row per session.
 usage: bench_stats.py BUILD_DIR [--sessions N] [--jobs J] [--csv FILE] [--seed S]
                       [--heights H] [--positions P] [--drive S] [--bootstrap B]
                       [--set KEY=JSON ...] [--layout NAME] [--first I] [--keep-json DIR]
+                      [--through check|daemon|both]
        bench_stats.py --summarise FILE.csv [FILE.csv ...]   (the figures again from CSVs)
 
 --set changes the scenario (dotted key, JSON value), e.g.
@@ -26,6 +27,14 @@ that names it. Runs at most 2 sessions at a time (the machine has 2 cores).
 Also printed: the reported sigma against the actual error, the calibration angles'
 bias, and the error split into the calibration's part (the estimated calibration with
 the true ground normal) and the ground's (the true calibration with the measured normal).
+
+--through daemon runs each session through the vehicle's program instead:
+`radalignd --replay-can radar.log --replay-lidar lidar.pcap --start workshop
+--exit-when-done` with a copy of the config whose daemon.bootstrap is --bootstrap, and
+reads the stored result (state/result.json: pitch, roll, sigma, verdict, calibration);
+the same statistics are printed (what the result does not hold, the MAN baseline and
+the ground normal, is left out). --through both runs both on the same simulated files
+and also prints how far the two programs' answers are apart, session by session.
 
 Measured here (2 cores, 2 at a time): 12.6 s per session, 42 min for the 200 (4 s rests).
 
@@ -104,9 +113,11 @@ def band(p, r):
     return "inside" if m <= PASS_BAND else "outside" if m > FAIL_BAND else "middle"
 
 
-def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONFIG, keep=False, keep_json=None):
+def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONFIG, keep=False, keep_json=None,
+                daemon=None, check=True):
     """Simulate and check one session in work/name*; returns a dict (no files left unless keep;
-    keep_json: a directory to copy truth.json and report.json into, as NAME-truth.json, NAME-report.json)."""
+    keep_json: a directory to copy truth.json and report.json into, as NAME-truth.json, NAME-report.json).
+    daemon: a config for radalignd: the session also goes through the daemon, its row in row["daemon"]."""
     radalign = os.path.join(build, "radalign")
     scen = os.path.join(work, name + ".json")
     sdir, odir = os.path.join(work, name), os.path.join(work, name + "-out")
@@ -127,6 +138,16 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
         tc = truth["radar_from_lidar"]
         row["true_theta_x"], row["true_theta_y"], row["true_p_z"] = tc["theta_x"], tc["theta_y"], tc["p_z"]
         row["poses_simulated"] = len(truth["target_poses"])
+        if daemon:
+            d = run_daemon(build, sdir, daemon, work, name)
+            for k in ("true_pitch", "true_roll", "true_theta_x", "true_theta_y", "true_p_z", "poses_simulated",
+                      "sim_s", "name", "scenario_seed"):
+                d[k] = row[k]
+            if "pitch" in d:
+                d["pitch_err"], d["roll_err"] = d["pitch"] - d["true_pitch"], d["roll"] - d["true_roll"]
+            row["daemon"] = d
+        if not check:
+            return row
         c = subprocess.run([radalign, "check", "--quiet", "--config", config, "--can", os.path.join(sdir, "radar.log"),
                             "--lidar", os.path.join(sdir, "lidar.pcap"), "--out", odir, "--bootstrap", str(bootstrap)],
                            capture_output=True, text=True)
@@ -190,6 +211,46 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
                 os.unlink(scen)
 
 
+VERDICTS = ["PASS", "FAIL", "INCONCLUSIVE"]  # enum ra_verdict_status, as result.json stores it
+
+
+def run_daemon(build, sdir, config, work, name):
+    """The session through radalignd's replay; a row like run_session's (from state/result.json)."""
+    state = os.path.join(work, name + "-state")
+    os.makedirs(state, exist_ok=True)
+    row = {}
+    try:
+        t0 = time.monotonic()
+        c = subprocess.run([os.path.join(build, "radalignd"), "--config", config, "--state-dir", state,
+                            "--replay-can", os.path.join(sdir, "radar.log"), "--replay-lidar",
+                            os.path.join(sdir, "lidar.pcap"), "--start", "workshop", "--exit-when-done"],
+                           capture_output=True, text=True)
+        row["check_s"] = time.monotonic() - t0
+        row["exit"] = c.returncode
+        res = os.path.join(state, "result.json")
+        if not os.path.exists(res):
+            row.update(status="ERROR", error=c.stderr.strip())
+            return row
+        r = json.load(open(res))
+        row.update(status=VERDICTS[r["verdict"]], pitch=r["pitch_deg"], roll=r["roll_deg"],
+                   pitch_sigma=r["pitch_sigma_deg"], roll_sigma=r["roll_sigma_deg"], poses=r["n_poses"],
+                   ground_used=r["n_ground"], error=c.stderr.strip())
+        cal = r["calibration"]  # p_x, p_y, p_z, theta_z, theta_y, theta_x (rad)
+        row["theta_x"], row["theta_y"], row["p_z"] = math.degrees(cal[5]), math.degrees(cal[4]), cal[2]
+        return row
+    finally:
+        shutil.rmtree(state, ignore_errors=True)
+
+
+def daemon_config(work, base, bootstrap):
+    """A copy of the config with daemon.bootstrap = bootstrap (check's --bootstrap)."""
+    cfg = json.load(open(base))
+    cfg.setdefault("daemon", {})["bootstrap"] = bootstrap
+    path = os.path.join(work, "config-daemon.json")
+    json.dump(cfg, open(path, "w"))
+    return path
+
+
 def _job(a):
     i, args, work, config = a
     pitch, roll = truth_angles(i, args.seed)
@@ -197,9 +258,12 @@ def _job(a):
     s = make_scenario(pitch, roll, seed=args.seed * 100000 + i, heights=args.heights, positions=args.positions,
                       drive_s=args.drive, sets=sets, layout=args.layout)
     row = run_session(args.build, s, work, name="s%04d" % i, bootstrap=args.bootstrap, config=config,
-                      keep_json=args.keep_json)
+                      keep_json=args.keep_json, daemon=args.daemon_config,
+                      check=args.through != "daemon")
     row["session"] = i
     row["mount_pitch"], row["mount_roll"] = pitch, roll
+    if "daemon" in row:
+        row["daemon"].update(session=i, mount_pitch=pitch, mount_roll=roll)
     return row
 
 
@@ -258,10 +322,10 @@ def summarise(rows, wall, args):
     ey = stats([r["theta_y"] - r["true_theta_y"] for r in ok])
     ez = stats([r["p_z"] - r["true_p_z"] for r in ok])
     P("calibration error: theta_x bias %+.4f (RMS %.4f) deg, theta_y bias %+.4f (RMS %.4f) deg, "
-      "p_z bias %+.4f (RMS %.4f) m; ground tilt in the LiDAR frame: mean %.4f deg" % (
-          ex["mean"], ex["rms"], ey["mean"], ey["rms"], ez["mean"], ez["rms"],
-          sum(r["ground_tilt_lidar_deg"] for r in ok) / len(ok)))
-    if all("pitch_err_calib" in r for r in ok):
+      "p_z bias %+.4f (RMS %.4f) m" % (ex["mean"], ex["rms"], ey["mean"], ey["rms"], ez["mean"], ez["rms"]) +
+      ("; ground tilt in the LiDAR frame: mean %.4f deg" % (sum(r["ground_tilt_lidar_deg"] for r in ok) / len(ok))
+       if all("ground_tilt_lidar_deg" in r for r in ok) else ""))
+    if all("pitch_err_calib" in r for r in ok) and all("theta_z_err" in r for r in ok):
         f = lambda k: stats([r[k] for r in ok])
         P("error split (bias, RMS): calibration with the true ground: pitch %+.4f, %.4f, roll %+.4f, %.4f; "
           "true calibration with the measured ground: pitch %+.4f, %.4f, roll %+.4f, %.4f deg "
@@ -294,8 +358,9 @@ def summarise(rows, wall, args):
     sims = [r["sim_s"] for r in rows if "sim_s" in r]
     checks = [r["check_s"] for r in rows if "check_s" in r]
     P("")
-    P("time per session: simulate %.1f s, check %.1f s (mean, %d at a time)" % (
-        sum(sims) / max(1, len(sims)), sum(checks) / max(1, len(checks)), args.jobs) +
+    P("time per session: simulate %.1f s, %s %.1f s (mean, %d at a time)" % (
+        sum(sims) / max(1, len(sims)), "radalignd" if getattr(args, "through_now", "") == "daemon" else "check",
+        sum(checks) / max(1, len(checks)), args.jobs) +
       ("" if math.isnan(wall) else "; wall %.1f min for %d sessions = %.1f s per session" % (
           wall / 60, len(rows), wall / max(1, len(rows)))))
 
@@ -341,6 +406,8 @@ def main():
     ap.add_argument("--drive", type=float, default=20.0)
     ap.add_argument("--bootstrap", type=int, default=100)
     ap.add_argument("--layout")
+    ap.add_argument("--through", choices=("check", "daemon", "both"), default="check",
+                    help="run the sessions through radalign check (default), radalignd's replay, or both")
     ap.add_argument("--keep-json", metavar="DIR", help="keep each session's truth.json, report.json and scenario here")
     ap.add_argument("--set", action="append", default=[], type=lambda a: (a.split("=", 1)[0], json.loads(a.split("=", 1)[1])))
     args = ap.parse_args()
@@ -363,36 +430,77 @@ def main():
         cfg["radar"]["layout"] = args.layout
         config = os.path.join(work, "config.json")
         json.dump(cfg, open(config, "w"))
+    args.daemon_config = daemon_config(work, config, args.bootstrap) if args.through != "check" else None
     csv_path = args.csv or os.path.join(tempfile.mkdtemp(prefix="radalign-stats-csv-"), "sessions.csv")
     print("bench_stats: %d sessions, %d at a time, work in %s, CSV %s" % (args.sessions, args.jobs, work, csv_path),
           flush=True)
-    rows = []
+    rows, drows = [], []
     t0 = time.monotonic()
     jobs = [(i, args, work, config) for i in range(args.first, args.first + args.sessions)]
+    dcsv = csv_path if args.through == "daemon" else csv_path[:-4] + "-daemon.csv"
     try:
-        with open(csv_path, "w", newline="") as f:
+        with open(csv_path, "w", newline="") as f, open(dcsv, "a", newline="") as fd:
             w = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
+            wd = csv.DictWriter(fd, fieldnames=FIELDS, extrasaction="ignore")
             w.writeheader()
+            if dcsv != csv_path:
+                wd.writeheader()
             with multiprocessing.Pool(args.jobs) as pool:
                 for row in pool.imap_unordered(_job, jobs):
-                    if "true_pitch" in row:
-                        row["band"] = band(row["true_pitch"], row["true_roll"])
-                    rows.append(row)
-                    w.writerow(row)
+                    for r in (row, row.get("daemon")):
+                        if r and "true_pitch" in r:
+                            r["band"] = band(r["true_pitch"], r["true_roll"])
+                    if args.through != "daemon":
+                        rows.append(row)
+                        w.writerow(row)
+                    if "daemon" in row:
+                        drows.append(row["daemon"])
+                        wd.writerow(row["daemon"])
                     f.flush()
+                    fd.flush()
                     el = time.monotonic() - t0
-                    print("  [%3d/%d %5.0f s] session %d: truth %+.2f/%+.2f -> %s %s" % (
-                        len(rows), len(jobs), el, row["session"], row["mount_pitch"], row["mount_roll"],
-                        row.get("status"), "%+.2f/%+.2f +- %.2f/%.2f (MAN %+.2f)" % (
-                            row["pitch"], row["roll"], row["pitch_sigma"], row["roll_sigma"],
-                            row.get("man_pitch", float("nan"))) if "pitch" in row else
-                        (row.get("error") or "").splitlines()[-1:]), flush=True)
+                    for lab, r in (("check", row if args.through != "daemon" else None),
+                                   ("radalignd", row.get("daemon"))):
+                        if r:
+                            print("  [%3d/%d %5.0f s] session %d: truth %+.2f/%+.2f -> %s: %s %s" % (
+                                len(rows) or len(drows), len(jobs), el, row["session"], row["mount_pitch"],
+                                row["mount_roll"], lab, r.get("status"), "%+.2f/%+.2f +- %.2f/%.2f" % (
+                                    r["pitch"], r["roll"], r["pitch_sigma"], r["roll_sigma"]) if "pitch" in r else
+                                (r.get("error") or "").splitlines()[-1:]), flush=True)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    rows.sort(key=lambda r: r["session"])
+    wall = time.monotonic() - t0
+    for lab, rs in (("radalign check", rows), ("radalignd --replay-can/--replay-lidar --exit-when-done", drows)):
+        if not rs:
+            continue
+        rs.sort(key=lambda r: r["session"])
+        print("")
+        print("=== through %s" % lab)
+        args.through_now = "daemon" if rs is drows else "check"
+        summarise(rs, wall, args)
+    if rows and drows:
+        compare(rows, drows)
+    print("per-session CSV: %s%s" % (csv_path, "" if dcsv == csv_path or not drows else ", radalignd's: " + dcsv))
+
+
+def compare(rows, drows):
+    """check against the daemon, session by session (the same recording)."""
+    d = {r["session"]: r for r in drows}
+    both = [(r, d[r["session"]]) for r in rows if r["session"] in d and "pitch" in r and "pitch" in d[r["session"]]]
     print("")
-    summarise(rows, time.monotonic() - t0, args)
-    print("per-session CSV: %s" % csv_path)
+    print("=== radalignd against radalign check, %d sessions with both answers" % len(both))
+    if not both:
+        return
+    dp = max(abs(c["pitch"] - q["pitch"]) for c, q in both)
+    dr = max(abs(c["roll"] - q["roll"]) for c, q in both)
+    ds = max(max(abs(c["pitch_sigma"] - q["pitch_sigma"]), abs(c["roll_sigma"] - q["roll_sigma"])) for c, q in both)
+    same = sum(c["status"] == q["status"] for c, q in both)
+    print("largest difference: pitch %.2e, roll %.2e, sigma %.2e deg; same verdict %d/%d; same pose count %d/%d" % (
+        dp, dr, ds, same, len(both), sum(c["poses"] == q["poses"] for c, q in both), len(both)))
+    for c, q in both:
+        if c["status"] != q["status"] or abs(c["pitch"] - q["pitch"]) > 1e-6 or abs(c["roll"] - q["roll"]) > 1e-6:
+            print("  session %d: check %s %+.4f/%+.4f, radalignd %s %+.4f/%+.4f" % (
+                c["session"], c["status"], c["pitch"], c["roll"], q["status"], q["pitch"], q["roll"]))
 
 
 if __name__ == "__main__":
