@@ -1,7 +1,9 @@
 /* The kernel's ISO-TP socket (CAN_ISOTP, in mainline since 5.10) as a UDS
  * transport: whole messages in and out of a non-blocking SOCK_DGRAM socket,
  * padding and our flow-control parameters set through socket options. No
- * allocation: the socket is all the state there is. */
+ * allocation: the socket, and the name and options to open it again when
+ * its interface went away and came back (ra_isotp_reopen), are all the
+ * state there is. */
 #include "radalign/isotp.h"
 
 #include <errno.h>
@@ -23,6 +25,18 @@ void ra_isotp_opts_default(struct ra_isotp_opts *o)
 	o->padding = CAN_ISOTP_DEFAULT_PAD_CONTENT; /* 0xCC: few stuff bits */
 }
 
+/* The interface went away: the kernel unbinds the socket for good (it
+ * reports ENODEV once; sends then fail EADDRNOTAVAIL or ENXIO). */
+static int lost(struct ra_uds_transport *t, int e)
+{
+	if (e == ENODEV || e == EADDRNOTAVAIL || e == ENXIO) {
+		close(t->fd);
+		t->fd = -1;
+		return -ENODEV;
+	}
+	return -e;
+}
+
 static int isotp_recv(struct ra_uds_transport *t, uint8_t *buf, size_t cap)
 {
 	if (t->fd < 0)
@@ -35,7 +49,7 @@ static int isotp_recv(struct ra_uds_transport *t, uint8_t *buf, size_t cap)
 		if (e == EAGAIN || e == EWOULDBLOCK || e == EINTR)
 			return -EAGAIN;
 		t->stats.rx_errors++;
-		return -e;
+		return lost(t, e);
 	}
 	if ((size_t)n > cap) {
 		t->stats.rx_errors++;
@@ -71,7 +85,7 @@ static int isotp_send(struct ra_uds_transport *t, const uint8_t *buf, size_t n)
 			e = EAGAIN;
 		if (e != EAGAIN)
 			t->stats.tx_errors++;
-		return -e;
+		return lost(t, e);
 	}
 }
 
@@ -99,17 +113,10 @@ static canid_t kernel_id(uint32_t id)
 	return id & RA_ISOTP_EFF ? (id & CAN_EFF_MASK) | CAN_EFF_FLAG : id;
 }
 
-int ra_isotp_open(struct ra_uds_transport *t, const char *ifname, const struct ra_isotp_opts *o)
+/* The socket from t's saved interface name and options. */
+static int open_fd(struct ra_uds_transport *t)
 {
-	memset(t, 0, sizeof *t);
-	t->ops = &isotp_ops;
-	t->fd = -1;
-	if (!ifname || !o || strlen(ifname) >= IFNAMSIZ || !id_ok(o->rx_id) || !id_ok(o->tx_id) ||
-	    o->rx_id == o->tx_id || o->padding < RA_ISOTP_NO_PADDING || o->padding > 0xFF ||
-	    (o->stmin > 0x7F && (o->stmin < 0xF1 || o->stmin > 0xF9)))
-		return -EINVAL;
-	t->tx_wait_ms = o->tx_wait_ms;
-
+	const struct ra_isotp_opts *o = &t->opts;
 	int fd = socket(PF_CAN, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_ISOTP);
 	if (fd < 0)
 		return errno == EPROTONOSUPPORT ? -EAFNOSUPPORT : -errno;
@@ -126,7 +133,7 @@ int ra_isotp_open(struct ra_uds_transport *t, const char *ifname, const struct r
 		rc = -errno;
 		goto fail;
 	}
-	unsigned idx = if_nametoindex(ifname);
+	unsigned idx = if_nametoindex(t->ifname);
 	if (!idx) {
 		rc = -ENODEV;
 		goto fail;
@@ -142,5 +149,32 @@ int ra_isotp_open(struct ra_uds_transport *t, const char *ifname, const struct r
 	return 0;
 fail:
 	close(fd);
+	return rc;
+}
+
+int ra_isotp_open(struct ra_uds_transport *t, const char *ifname, const struct ra_isotp_opts *o)
+{
+	memset(t, 0, sizeof *t);
+	t->ops = &isotp_ops;
+	t->fd = -1;
+	if (!ifname || !o || strlen(ifname) >= sizeof t->ifname || !id_ok(o->rx_id) || !id_ok(o->tx_id) ||
+	    o->rx_id == o->tx_id || o->padding < RA_ISOTP_NO_PADDING || o->padding > 0xFF ||
+	    (o->stmin > 0x7F && (o->stmin < 0xF1 || o->stmin > 0xF9)))
+		return -EINVAL;
+	t->tx_wait_ms = o->tx_wait_ms;
+	strcpy(t->ifname, ifname);
+	t->opts = *o;
+	return open_fd(t);
+}
+
+int ra_isotp_reopen(struct ra_uds_transport *t)
+{
+	if (t->fd >= 0)
+		return 0;
+	if (!t->ifname[0])
+		return -EBADF;
+	int rc = open_fd(t);
+	if (!rc)
+		t->stats.reopens++;
 	return rc;
 }

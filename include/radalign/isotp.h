@@ -30,18 +30,6 @@ struct ra_uds_transport_ops {
 	void (*close)(struct ra_uds_transport *t);
 };
 
-struct ra_uds_transport_stats {
-	uint64_t rx_msgs, tx_msgs, rx_errors, tx_errors;
-};
-
-struct ra_uds_transport {
-	const struct ra_uds_transport_ops *ops;
-	int fd;                /* for epoll: EPOLLIN has a message; -1 when closed */
-	int tx_wait_ms;
-	struct ra_uds_transport_stats stats;
-	void *priv;            /* a fake's state; unused by the ISO-TP driver */
-};
-
 #define RA_ISOTP_EFF 0x80000000u  /* id flag: 29-bit identifier */
 #define RA_ISOTP_NO_PADDING (-1)
 
@@ -54,6 +42,22 @@ struct ra_isotp_opts {
 	int tx_wait_ms;        /* send waits up to this long for the previous message to go out; 0: never */
 };
 
+struct ra_uds_transport_stats {
+	uint64_t rx_msgs, tx_msgs, rx_errors, tx_errors;
+	uint64_t reopens;      /* the socket came back after its interface went away */
+};
+
+struct ra_uds_transport {
+	const struct ra_uds_transport_ops *ops;
+	int fd;                /* for epoll: EPOLLIN has a message; -1 when closed */
+	int tx_wait_ms;
+	struct ra_uds_transport_stats stats;
+	void *priv;            /* a fake's state; unused by the ISO-TP driver */
+	/* the ISO-TP driver's: what it was opened with, to open it again */
+	char ifname[16];
+	struct ra_isotp_opts opts;
+};
+
 /* Defaults: no ids (set them), padding 0xCC, BS 0, STmin 0, no waiting. */
 void ra_isotp_opts_default(struct ra_isotp_opts *o);
 
@@ -62,5 +66,13 @@ void ra_isotp_opts_default(struct ra_isotp_opts *o);
  * development machines), -ENODEV for no such interface, another -errno from
  * the kernel. On failure t->fd is -1 and close is harmless. */
 int ra_isotp_open(struct ra_uds_transport *t, const char *ifname, const struct ra_isotp_opts *o);
+
+/* An interface that goes away (ENODEV: the socket is unbound for good)
+ * closes the socket: recv or send return -ENODEV and fd becomes -1 (epoll
+ * forgets a closed fd). This opens it again by name with the same options:
+ * 0 (fd changed: register it again; stats.reopens counts), -ENODEV while
+ * the interface is still missing, 0 at once when the socket is open. The
+ * caller retries on a timer, never in a loop. */
+int ra_isotp_reopen(struct ra_uds_transport *t);
 
 #endif

@@ -44,6 +44,9 @@ struct daemon {
 	struct ra_lidar_packet pkt;
 	struct ra_feed feed;       /* replay: the recordings merged by time */
 	int status_fd;
+	bool status_on;            /* the status frame is sent (status_fd -1: lost, reopening) */
+	uint64_t can_reopens;      /* the radar socket's reopens when its fd was registered */
+	double next_revive;        /* the next try at the sockets a vanished interface took */
 	struct ra_uds_transport phys, func;
 	bool uds_open;
 	struct ra_uds_server uds;
@@ -140,6 +143,7 @@ static int open_status_socket(struct daemon *d, char *err, size_t errlen)
 		return -e;
 	}
 	d->status_fd = fd;
+	d->status_on = true;
 	return 0;
 }
 
@@ -167,10 +171,19 @@ static void send_status(struct daemon *d, double now)
 		f.can_id |= CAN_EFF_FLAG;
 	f.can_dlc = RA_STATUS_FRAME_LEN;
 	ra_status_frame_encode(&s, f.data);
-	if (write(d->status_fd, &f, sizeof f) == (ssize_t)sizeof f)
+	if (write(d->status_fd, &f, sizeof f) == (ssize_t)sizeof f) {
 		d->status_sent++;
-	else if (d->status_errors++ == 0)
-		logf_(LOG_WARN, "status frame: %s (further errors counted, not logged)", strerror(errno));
+		return;
+	}
+	int e = errno;
+	if (e == ENXIO || e == ENODEV) {
+		/* the interface went away: the socket is unbound for good */
+		logf_(LOG_WARN, "status frame: %s: %s; reopening", d->cfg.daemon.can_interface, strerror(e));
+		close(d->status_fd);
+		d->status_fd = -1;
+	} else if (d->status_errors++ == 0) {
+		logf_(LOG_WARN, "status frame: %s (further errors counted, not logged)", strerror(e));
+	}
 }
 
 static void set_gpio(struct daemon *d, double now)
@@ -232,6 +245,8 @@ static void report_messages(struct daemon *d)
 	}
 }
 
+static void revive(struct daemon *d, double now);
+
 static void tick(struct daemon *d, double now)
 {
 	ra_routine_tick(&d->rt, now);
@@ -244,6 +259,7 @@ static void tick(struct daemon *d, double now)
 	}
 	if (d->uds_open)
 		ra_uds_tick(&d->uds, now);
+	revive(d, now);
 }
 
 /* SIGHUP: a new config, refused as a whole when it is bad. The interfaces
@@ -321,6 +337,49 @@ static void drain_live(struct daemon *d, int which)
 		}
 		if (rc == -EAGAIN || rc == -ENODATA)
 			break;
+	}
+}
+
+/* A UDS socket whose interface went away: open again and registered. */
+static void revive_uds(struct daemon *d, struct ra_uds_transport *t, int tag, const char *which)
+{
+	if (t->fd >= 0 || ra_isotp_reopen(t))
+		return;
+	int rc = watch(d, t->fd, tag);
+	if (rc)
+		logf_(LOG_ERR, "UDS %s: epoll: %s", which, strerror(-rc));
+	else
+		logf_(LOG_NOTICE, "UDS %s channel on %s: reopened", which, d->cfg.daemon.uds_interface);
+}
+
+/* An interface that goes away and comes back (ip link del/add) takes the
+ * sockets bound to it: the drivers close them on ENODEV, and epoll forgets
+ * a closed fd. Every 250 ms of the status timer (never a busy loop) the
+ * lost ones are opened again and the new fds registered; the radar's
+ * driver reopens on its next read and says so in stats.reopens. Until the
+ * radar's cycles arrive again the routine reports the radar missing. */
+static void revive(struct daemon *d, double now)
+{
+	if (now < d->next_revive || d->rt.replay)
+		return;
+	d->next_revive = now + 0.25;
+	if (d->can.ops->fd(&d->can) < 0)
+		drain_live(d, EV_CAN);
+	int fd = d->can.ops->fd(&d->can);
+	if (d->can.stats.reopens != d->can_reopens && fd >= 0) {
+		int rc = watch(d, fd, EV_CAN);
+		if (rc && rc != -EEXIST)
+			logf_(LOG_ERR, "radar CAN: epoll: %s", strerror(-rc));
+		else
+			logf_(LOG_NOTICE, "radar CAN on %s: reopened", d->cfg.daemon.can_interface);
+		d->can_reopens = d->can.stats.reopens;
+	}
+	char err[300];
+	if (d->status_on && d->status_fd < 0 && !open_status_socket(d, err, sizeof err))
+		logf_(LOG_NOTICE, "status frame on %s: reopened", d->cfg.daemon.can_interface);
+	if (d->uds_open) {
+		revive_uds(d, &d->phys, EV_UDS_PHYS, "physical");
+		revive_uds(d, &d->func, EV_UDS_FUNC, "functional");
 	}
 }
 
