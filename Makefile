@@ -225,6 +225,7 @@ bench: deps-bench
 	$(O)/bench/bench_radar
 	$(O)/bench/bench_lidar_target
 	tests/bench/bench_sim.sh $(O)
+	python3 tests/bench/bench_lean.py $(O)
 	python3 tests/bench/bench_daemon.py $(O) $${BENCH_DAEMON_SECONDS:-600}
 	python3 tests/bench/bench_stats.py $(O) --sessions $${BENCH_STATS_SESSIONS:-200}
 	@$(MAKE) --no-print-directory bench-velodyne
