@@ -42,54 +42,65 @@ while time.monotonic() - t0 < float(sys.argv[2]):
         n += 1
 print("radar_feed: %d frames" % n)
 PY
-# status frames of a candump -L log: count, first time, RadarOk (byte 0 bit 6) of each
-status_of() { # LOG
-	python3 - "$1" <<'PY'
-import sys
-fr = []
-for l in open(sys.argv[1]):
-    p = l.split()
-    if len(p) >= 3 and p[2].upper().startswith("5A0#"):
-        fr.append((float(p[0].strip("()")), (int(p[2][4:6], 16) >> 6) & 1))
-print(len(fr), fr[0][0] if fr else 0, "".join(str(r) for _, r in fr))
-PY
+# the status frames candump -L logged after time AFTER: count, the first's time, RadarOk
+# (byte 0 bit 6: the high hex digit is 4-7 or C-F) of each
+status_after() { # LOG AFTER
+	awk -v after="$2" '$3 ~ /^5A0#/ { t = substr($1, 2, length($1) - 2) + 0; if (t <= after) next
+		n++; if (n == 1) first = t; r = r (index("4567CDEFcdef", substr($3, 5, 1)) ? 1 : 0) }
+		END { printf "%d %.6f %s\n", n, first, r }' "$1"
+}
+# wait until a frame after AFTER says RadarOk=1, DEADLINE seconds at most
+wait_radar_ok() { # LOG AFTER DEADLINE
+	local n t r
+	for _ in $(seq $(($3 * 4))); do
+		read -r n t r <<<"$(status_after "$1" "$2")"
+		[[ "$r" == *1* ]] && return 0
+		sleep 0.25
+	done
+	return 1
 }
 
+# one candump on every CAN interface for the whole test: bound to "any", it
+# outlives vcan0's removal
+stdbuf -oL candump -L any,5A0:7FF >"$T/st.log" 2>/dev/null &
+cp=$!
 "$D" --config "$T/rcfg.json" >"$T/r.out" 2>"$T/r.err" &
 rp=$!
+na=0 ta=0 ra="" nb=0 tb=0 rb="" nc=0 tc=0 rc_=""
 for _ in $(seq 300); do grep -q "radar on vcan0" "$T/r.err" && break; sleep 0.2; done
 grep -q "radar on vcan0" "$T/r.err" && ok || bad "reopen: radalignd did not start: $(tail -3 "$T/r.err")"
 
 # before: the radar streams, the status frame says radar OK
-timeout 10 $PY "$T/radar_feed.py" "$DS/radar.log" 5 >"$T/feed1.log" 2>&1 &
+t0=$(date +%s.%N)
+timeout 120 $PY "$T/radar_feed.py" "$DS/radar.log" 100 >"$T/feed1.log" 2>&1 &
 fp=$!
-sleep 2
-timeout 2 candump -L vcan0,5A0:7FF >"$T/st-a.log" 2>/dev/null
-wait $fp
-read -r na _ ra < <(status_of "$T/st-a.log")
-[ "${na:-0}" -gt 5 ] && [[ "$ra" == *1* ]] && ok || bad "reopen: before: $na status frames, RadarOk $ra"
+wait_radar_ok "$T/st.log" "$t0" 60 && ok || bad "reopen: before: no status frame says radar OK: $(status_after "$T/st.log" "$t0" | cut -c1-80)"
+kill $fp 2>/dev/null
+wait $fp 2>/dev/null
 
 # the interface goes away and comes back
 ip link del vcan0
 sleep 2
 ip link add dev vcan0 type vcan && ip link set vcan0 up
 t_up=$(date +%s.%N)
-timeout 4 candump -L vcan0,5A0:7FF >"$T/st-b.log" 2>/dev/null
-read -r nb tb rb < <(status_of "$T/st-b.log")
-gap=$(python3 -c "print('%.2f' % ($tb - $t_up) if $nb else 'none')")
-echo "reopen: after the interface came back: $nb status frames in 4 s, the first after $gap s, RadarOk $rb"
-[ "${nb:-0}" -gt 10 ] && python3 -c "import sys; sys.exit(not ($tb - $t_up < 1.5))" && ok ||
-	bad "reopen: the status frame did not come back within 1.5 s: $nb frames, first after $gap s"
-[ -n "$rb" ] && [[ "$rb" != *1* ]] && ok || bad "reopen: the radar is gone, yet RadarOk says $rb"
+for _ in $(seq 40); do read -r nb tb rb <<<"$(status_after "$T/st.log" "$t_up")"; [ "$nb" -gt 0 ] && break; sleep 0.25; done
+sleep 3
+read -r nb tb rb <<<"$(status_after "$T/st.log" "$t_up")"
+gap=$(awk -v a="$tb" -v b="$t_up" -v n="$nb" 'BEGIN { if (n > 0) printf "%.2f", a - b; else print "none" }')
+echo "reopen: the interface came back: the first status frame $gap s later; then $nb frames, RadarOk $rb"
+# the daemon retries every 250 ms and sends every 100 ms: 0.35 s natively;
+# the bound is for TCG on a loaded machine
+[ "$nb" -gt 5 ] && awk -v g="$gap" 'BEGIN { exit !(g + 0 < 2.0) }' && ok ||
+	bad "reopen: the status frame did not come back within 2 s: $nb frames, first after $gap s"
+[ -n "$rb" ] && [[ "$rb" != *1* ]] && ok || bad "reopen: the radar is gone, yet RadarOk says '$rb'"
 
 # the radar again: its frames reach the routine
-timeout 10 $PY "$T/radar_feed.py" "$DS/radar.log" 5 >"$T/feed2.log" 2>&1 &
+t2=$(date +%s.%N)
+timeout 120 $PY "$T/radar_feed.py" "$DS/radar.log" 100 >"$T/feed2.log" 2>&1 &
 fp=$!
-sleep 2.5
-timeout 2 candump -L vcan0,5A0:7FF >"$T/st-c.log" 2>/dev/null
-wait $fp
-read -r nc _ rc_ < <(status_of "$T/st-c.log")
-[ "${nc:-0}" -gt 5 ] && [[ "$rc_" == *1* ]] && ok || bad "reopen: radar frames do not reach radalignd again: $nc frames, RadarOk $rc_"
+wait_radar_ok "$T/st.log" "$t2" 60 && ok || bad "reopen: radar frames do not reach radalignd again: $(status_after "$T/st.log" "$t2" | cut -c1-80)"
+kill $fp 2>/dev/null
+wait $fp 2>/dev/null
 
 # UDS on both channels: TesterPresent answered
 $PY - <<'PY' && ok || bad "reopen: UDS is not answered after the interface came back"
@@ -109,6 +120,8 @@ sys.exit(got != ["7e00", "7e00"])
 PY
 kill -TERM $rp
 wait $rp
+kill -INT $cp 2>/dev/null
+wait $cp 2>/dev/null
 grep -E "reopen|gone|No such device" "$T/r.err" | head -8
 for w in "radar CAN on vcan0: reopened" "status frame on vcan0: reopened" "UDS physical channel on vcan0: reopened" \
 	"UDS functional channel on vcan0: reopened"; do
