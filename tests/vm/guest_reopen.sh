@@ -49,10 +49,10 @@ status_after() { # LOG AFTER
 		n++; if (n == 1) first = t; r = r (index("4567CDEFcdef", substr($3, 5, 1)) ? 1 : 0) }
 		END { printf "%d %.6f %s\n", n, first, r }' "$1"
 }
-# wait until a frame after AFTER says RadarOk=1, DEADLINE seconds at most
+# wait until a frame after AFTER says RadarOk=1, DEADLINE seconds of wall clock at most
 wait_radar_ok() { # LOG AFTER DEADLINE
-	local n t r
-	for _ in $(seq $(($3 * 4))); do
+	local n t r end=$(($(date +%s) + $3))
+	while [ "$(date +%s)" -lt $end ]; do
 		read -r n t r <<<"$(status_after "$1" "$2")"
 		[[ "$r" == *1* ]] && return 0
 		sleep 0.25
@@ -83,7 +83,12 @@ ip link del vcan0
 sleep 2
 ip link add dev vcan0 type vcan && ip link set vcan0 up
 t_up=$(date +%s.%N)
-for _ in $(seq 40); do read -r nb tb rb <<<"$(status_after "$T/st.log" "$t_up")"; [ "$nb" -gt 0 ] && break; sleep 0.25; done
+end=$(($(date +%s) + 10))
+while [ "$(date +%s)" -lt $end ]; do
+	read -r nb tb rb <<<"$(status_after "$T/st.log" "$t_up")"
+	[ "$nb" -gt 0 ] && break
+	sleep 0.25
+done
 sleep 3
 read -r nb tb rb <<<"$(status_after "$T/st.log" "$t_up")"
 gap=$(awk -v a="$tb" -v b="$t_up" -v n="$nb" 'BEGIN { if (n > 0) printf "%.2f", a - b; else print "none" }')
@@ -98,7 +103,7 @@ echo "reopen: the interface came back: the first status frame $gap s later; then
 t2=$(date +%s.%N)
 timeout 120 $PY "$T/radar_feed.py" "$DS/radar.log" 100 >"$T/feed2.log" 2>&1 &
 fp=$!
-wait_radar_ok "$T/st.log" "$t2" 60 && ok || bad "reopen: radar frames do not reach radalignd again: $(status_after "$T/st.log" "$t2" | cut -c1-80)"
+wait_radar_ok "$T/st.log" "$t2" 30 && ok || bad "reopen: radar frames do not reach radalignd again: $(status_after "$T/st.log" "$t2" | cut -c1-80)"
 kill $fp 2>/dev/null
 wait $fp 2>/dev/null
 
