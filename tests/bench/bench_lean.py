@@ -127,7 +127,7 @@ def main():
         print("bench_lean: --check-config %.1f ms median, %.1f ms worst of 20 wall (fork+exec included); CPU %.1f ms "
               "median, %.1f ms worst (load average %.1f)" % (med, worst, cmed, cworst, os.getloadavg()[0]))
         runs = {}
-        for boot in (200, 0):
+        for boot in (200, 0, 5000):
             per, wall, maxrss, total, solver = runs[boot] = routine(T, boot)
             print("bench_lean: one workshop routine on the demo session, daemon.bootstrap %d (fast replay, "
                   "%.1f s wall):" % (boot, wall))
@@ -138,9 +138,10 @@ def main():
             print("  total      %6.2f s CPU (user+system, all threads); peak RSS %.1f MB" % (total, maxrss / 1024))
             if solver:
                 print("  of which   %6.2f s in threads other than the event loop's (the solver)" % solver)
-        print("bench_lean: the bootstrap's 200 runs: %.2f s CPU (collecting with 200 minus with 0); "
-              "the rest of collecting (decoding, the target search, the two-step solve): %.2f s" % (
-                  runs[200][0]["collecting"] - runs[0][0]["collecting"], runs[0][0]["collecting"]))
+        boot = runs[5000][0]["collecting"] - runs[0][0]["collecting"]
+        print("bench_lean: the bootstrap: %.2f s CPU for 5000 runs (collecting with 5000 minus with 0), %.2f ms a run, "
+              "%.2f s for the shipped 200; the rest of collecting (decoding, the target search, the two-step solve): "
+              "%.2f s" % (boot, boot / 5 , boot / 25, runs[0][0]["collecting"]))
 
 
 if __name__ == "__main__":
