@@ -1,5 +1,7 @@
 /* The streaming core's camera half (see core.h): each frame's target fix
- * goes to a second registrar that pairs the radar with the camera. */
+ * goes to a second registrar that pairs the radar with the camera. In
+ * libradalign-camera.a (OpenCV): the core reaches it only through
+ * c->camera_finish, set here. */
 #include "radalign/core.h"
 
 #include <errno.h>
@@ -9,14 +11,6 @@
 #include <string.h>
 
 #include "util/clock.h"
-
-static const char *const status_names[RA_CAM_NSTATUS] = {"found", "not_found", "not_believable",
-							  "unreadable", "wrong_size", "error"};
-
-const char *ra_cam_frame_status_name(enum ra_cam_frame_status s)
-{
-	return (unsigned)s < RA_CAM_NSTATUS ? status_names[s] : "?";
-}
 
 int ra_core_camera_init(struct ra_core *c, const struct ra_camera_intrinsics *K, double dt, char *err, size_t len)
 {
@@ -65,6 +59,7 @@ int ra_core_camera_init(struct ra_core *c, const struct ra_camera_intrinsics *K,
 		return rc;
 	}
 	c->camera = true;
+	c->camera_finish = ra_core_camera_finish;
 	return 0;
 }
 
