@@ -31,7 +31,8 @@ struct ra_bootstrap_result {
 
 /* Each run starts from the full-data estimates (step1, step2). mult: n
  * entries of scratch. samples: NULL or runs × RA_BOOT_SAMPLE_LEN doubles
- * (NaN rows for failed runs). step2 may be NULL to bootstrap step 1 only. */
+ * (NaN rows for failed runs). step2 may be NULL to bootstrap step 1 only.
+ * 0; -EINVAL; -ECANCELED when o->cancel was set before the last run. */
 int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,
 		 const struct ra_step_result *step1, const struct ra_step_result *step2,
 		 unsigned runs, uint64_t seed, uint32_t *mult, double *samples,

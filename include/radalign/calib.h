@@ -2,6 +2,7 @@
 #ifndef RADALIGN_CALIB_H
 #define RADALIGN_CALIB_H
 
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -17,6 +18,10 @@ struct ra_calib_options {
 	double c0_init;         /* step 2 start: target RCS at zero elevation, dBm² */
 	double c2_init;         /* step 2 start: curvature, dBm²/deg² */
 	struct ra_lm_options lm;
+	/* A cancel flag another thread may set (NULL: none): the bootstrap
+	 * reads it between its runs and stops early (no clock here: the caller
+	 * decides when). */
+	const atomic_bool *cancel;
 };
 
 /* Defaults: unweighted, no range offset, c0/c2 from the paper's target

@@ -6,6 +6,7 @@
 #ifndef RADALIGN_CHECK_H
 #define RADALIGN_CHECK_H
 
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -66,6 +67,7 @@ struct ra_check_opts {
 	double drive_from;     /* the ground from this time (NAN: 2 s after the last pose) */
 	double drive_s;        /* ... over this long at most (INFINITY: to the end of data) */
 	unsigned min_poses;    /* fewer registered poses is an error (7) */
+	const atomic_bool *cancel; /* NULL, or set by another thread to stop the solve between runs */
 };
 
 void ra_check_opts_default(struct ra_check_opts *o);
@@ -77,6 +79,7 @@ enum ra_check_fail {
 	RA_CHECK_NOT_CONVERGED,
 	RA_CHECK_NO_GROUND,
 	RA_CHECK_NO_MEMORY,
+	RA_CHECK_CANCELED, /* o->cancel was set: -ECANCELED */
 };
 
 /* The calibration from core's correspondences into r (r is cleared; the

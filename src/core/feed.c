@@ -25,6 +25,11 @@ void ra_feed_init(struct ra_feed *f, struct ra_core *core, struct ra_can_source 
 	f->lidar_ended = !lidar;
 }
 
+void ra_feed_set_live(struct ra_feed *f)
+{
+	f->live = true;
+}
+
 void ra_feed_free(struct ra_feed *f)
 {
 	free(f->cam.f);
@@ -138,14 +143,14 @@ static void refill(struct ra_feed *f)
 		int rc = f->can->ops->read(f->can, &f->frame);
 		if (rc == 0)
 			f->have_frame = true;
-		else if (rc != -EAGAIN)
+		else if (rc != -EAGAIN && !f->live)
 			f->can_ended = true;
 	}
 	if (!f->have_pkt && !f->lidar_ended) {
 		int rc = f->lidar->ops->read(f->lidar, &f->pkt);
 		if (rc == 0)
 			f->have_pkt = true;
-		else if (rc != -EAGAIN)
+		else if (rc != -EAGAIN && !f->live)
 			f->lidar_ended = true;
 	}
 }
@@ -188,6 +193,14 @@ enum ra_feed_status ra_feed_step(struct ra_feed *f, unsigned max_items, int64_t 
 {
 	for (unsigned k = 0; k < max_items; k++) {
 		refill(f);
+		if (f->live) {
+			if (!f->have_frame && !f->have_pkt) {
+				*due_ns = -1;
+				return RA_FEED_WAIT;
+			}
+			feed_one(f);
+			continue;
+		}
 		/* a source that is only paused may hold the earliest item: wait for it */
 		bool can_wait = !f->have_frame && !f->can_ended, lidar_wait = !f->have_pkt && !f->lidar_ended;
 		if (can_wait || lidar_wait) {

@@ -5,6 +5,9 @@
  * an event loop can call it between its other duties; radalign check steps
  * it to the end. A source that is only paused (a replay at the recorded
  * pace: read gives -EAGAIN) is waited for, so the merge stays in order.
+ * Live (ra_feed_set_live), a silent source is not waited for: each step
+ * delivers what the sources hold now, the earliest first, and no source
+ * ever ends (a socket's error is its driver's to recover from).
  *
  * Owned by one thread (the daemon's event loop, or the CLI). The sources
  * are borrowed: the caller opens and closes them. */
@@ -37,6 +40,7 @@ struct ra_feed {
 	struct ra_can_source *can;     /* may be NULL */
 	struct ra_lidar_source *lidar; /* may be NULL */
 	struct ra_feed_sink sink;
+	bool live;                     /* ra_feed_set_live */
 	bool have_frame, have_pkt, can_ended, lidar_ended;
 	struct ra_can_frame frame;     /* the next item of each source */
 	struct ra_lidar_packet pkt;
@@ -52,6 +56,9 @@ enum ra_feed_status {
 /* sink may be NULL (the core). */
 void ra_feed_init(struct ra_feed *f, struct ra_core *core, struct ra_can_source *can, struct ra_lidar_source *lidar,
 		  const struct ra_feed_sink *sink);
+/* Live sources (sockets): never wait for a silent one; RA_FEED_WAIT (with
+ * *due_ns -1) once neither holds an item. */
+void ra_feed_set_live(struct ra_feed *f);
 /* Add the camera's frames (dir: the camera directory, or a session holding
  * camera/) and turn the core's camera on with their frame period (the
  * median step). -errno and err. */

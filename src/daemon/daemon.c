@@ -6,6 +6,7 @@
 #include "radalign/isotp.h"
 #include "daemon/routine.h"
 #include "daemon/sd_notify.h"
+#include "daemon/worker.h"
 #include "diag/status_frame.h"
 #include "radalign/status_gpio.h"
 #include "diag/status_led.h"
@@ -30,8 +31,18 @@
 #include <time.h>
 #include <unistd.h>
 
-enum { EV_SIGNAL, EV_TIMER, EV_CAN, EV_LIDAR, EV_UDS_PHYS, EV_UDS_FUNC };
+enum { EV_SIGNAL, EV_TIMER, EV_CAN, EV_LIDAR, EV_UDS_PHYS, EV_UDS_FUNC, EV_WORKER };
 
+/* The ring's depth: over a second of a VLP-16 (754 packets/s) and the
+ * radar, so a slow revolution on the worker loses nothing live. */
+#define RING_ITEMS 2048
+/* How long a UDS request waits for the worker before it is answered 0x78
+ * (and finally once the worker has answered): well within P2 (50 ms). */
+#define UDS_WAIT_S 0.02
+
+/* Threads: this struct is the event loop's, but for rt, which the core
+ * worker owns from ra_worker_start to ra_worker_stop (daemon/worker.h:
+ * the loop reads it through v, the worker's published view). */
 struct daemon {
 	struct ra_daemon_opts o;
 	char config_path[1024], state_dir[256];
@@ -40,16 +51,17 @@ struct daemon {
 	struct ra_can_source can;
 	struct ra_lidar_source lidar;
 	bool can_open, lidar_open;
-	struct ra_can_frame frame; /* live: the item being read */
-	struct ra_lidar_packet pkt;
-	struct ra_feed feed;       /* replay: the recordings merged by time */
+	struct ra_feed feed;       /* the sources merged by time (live: what each holds now) */
+	struct ra_worker w;
+	struct ra_view v;          /* the worker's view, refreshed per wake-up */
+	unsigned long msg_seen;    /* v.msg_seq logged so far */
+	bool uds_wait;             /* a UDS request waits on the worker's answer */
+	bool end_pushed;           /* replay: the end of data is in the ring */
 	int status_fd;
 	struct ra_uds_transport phys, func;
 	bool uds_open;
 	struct ra_uds_server uds;
 	struct ra_uds_status ust;
-	bool clear_pending;
-	uint32_t clear_group;
 	struct ra_gpio_line gpio;
 	const struct ra_gpio_ops *gpio_ops;
 	struct ra_notify notify;
@@ -100,26 +112,38 @@ static int load_config(const char *path, struct ra_config *cfg, char *err, size_
 	return ra_config_read_file(path, cfg, err, errlen);
 }
 
-/* UDS hooks: the routine answers; clearing DTCs writes to storage, so it is
- * answered 0x78 first and completed once the write is done. */
+/* UDS hooks: the worker answers. What it cannot answer within UDS_WAIT_S
+ * (it is in a revolution's target search, a stop waits for the solver's
+ * next bootstrap run) is answered 0x78 and completed from EV_WORKER; a DTC
+ * clear writes to storage, so it is always 0x78 first. */
+static int ask_worker(struct daemon *d, int cmd, uint32_t arg, double wait_s)
+{
+	int rc = 0, got = ra_worker_post(&d->w, cmd, arg, NULL, NULL, wait_s, &rc);
+	if (got < 0)
+		return RA_UDS_NRC_BUSY_REPEAT_REQUEST;
+	if (got)
+		return rc;
+	d->uds_wait = true;
+	return RA_UDS_PENDING;
+}
+
 static int uds_start(void *ctx, uint8_t mode)
 {
-	struct daemon *d = ctx;
-	return ra_routine_start(&d->rt, mode, mono());
+	return ask_worker(ctx, RA_CMD_START, mode, UDS_WAIT_S);
 }
 
 static int uds_stop(void *ctx)
 {
 	struct daemon *d = ctx;
-	return ra_routine_stop(&d->rt);
+	ra_routine_cancel(&d->rt); /* at once: the solve gives up at its next run */
+	return ask_worker(d, RA_CMD_STOP, 0, UDS_WAIT_S);
 }
 
 static int uds_clear(void *ctx, uint32_t group)
 {
 	struct daemon *d = ctx; /* the engine has checked the group */
-	d->clear_pending = true;
-	d->clear_group = group;
-	return RA_UDS_PENDING;
+	int rc = ask_worker(d, RA_CMD_CLEAR, group, 0);
+	return rc == 0 ? RA_UDS_PENDING : rc; /* answered at once: still 0x78 first, then the final */
 }
 
 static int open_status_socket(struct daemon *d, char *err, size_t errlen)
@@ -147,17 +171,17 @@ static void send_status(struct daemon *d, double now)
 {
 	if (d->status_fd < 0)
 		return;
-	struct ra_routine *r = &d->rt;
+	const struct ra_view *v = &d->v;
 	struct ra_status_frame s = {
-		.state = r->state,
-		.verdict = ra_routine_verdict(r),
-		.radar_ok = ra_routine_radar_ok(r, now),
-		.lidar_ok = ra_routine_lidar_ok(r, now),
-		.progress = r->progress,
-		.have_angles = r->have_result,
-		.pitch_deg = r->result.pitch_deg,
-		.roll_deg = r->result.roll_deg,
-		.detail = r->detail,
+		.state = v->state,
+		.verdict = v->verdict,
+		.radar_ok = ra_view_radar_ok(v, now),
+		.lidar_ok = ra_view_lidar_ok(v, now),
+		.progress = v->progress,
+		.have_angles = v->have_result,
+		.pitch_deg = v->pitch_deg,
+		.roll_deg = v->roll_deg,
+		.detail = v->detail,
 		.counter = d->counter++,
 	};
 	struct can_frame f;
@@ -177,7 +201,7 @@ static void set_gpio(struct daemon *d, double now)
 {
 	if (!d->gpio.ops)
 		return;
-	int v = ra_status_led_value(d->rt.state, ra_routine_verdict(&d->rt), now, d->cfg.daemon.blink_s);
+	int v = ra_status_led_value(d->v.state, d->v.verdict, now, d->cfg.daemon.blink_s);
 	if (v >= 0 && v != d->gpio.value)
 		d->gpio_ops->set(&d->gpio, v);
 }
@@ -189,6 +213,15 @@ static void uds_send(struct daemon *d, const uint8_t *resp, size_t n)
 	int rc = d->phys.ops->send(&d->phys, resp, n);
 	if (rc)
 		logf_(LOG_WARN, "UDS: response 0x%02X not sent: %s", resp[0], strerror(-rc));
+}
+
+/* The tester's view of the routine: the worker's, with the sensors' health now. */
+static void uds_status(struct daemon *d, double now)
+{
+	ra_worker_view(&d->w, &d->v);
+	d->ust = d->v.ust;
+	d->ust.radar_ok = ra_view_radar_ok(&d->v, now);
+	d->ust.lidar_ok = ra_view_lidar_ok(&d->v, now);
 }
 
 static void uds_request(struct daemon *d, struct ra_uds_transport *t, bool functional)
@@ -204,37 +237,45 @@ static void uds_request(struct daemon *d, struct ra_uds_transport *t, bool funct
 		}
 		double now = mono();
 		d->uds_requests++;
-		ra_routine_uds_status(&d->rt, now, &d->ust);
+		uds_status(d, now);
 		size_t m = ra_uds_handle(&d->uds, req, (size_t)n, functional, now, resp, sizeof resp);
 		uds_send(d, resp, m);
-		if (d->clear_pending) {
-			/* the 0x78 went out: now the write, then the final answer */
-			d->clear_pending = false;
-			int rc = ra_routine_clear_dtcs(&d->rt, d->clear_group);
-			ra_routine_uds_status(&d->rt, mono(), &d->ust);
-			m = ra_uds_complete(&d->uds, rc, mono(), resp, sizeof resp);
-			uds_send(d, resp, m);
-		}
 	}
+}
+
+/* EV_WORKER: the worker answered the request that was given a 0x78. */
+static void uds_answered(struct daemon *d)
+{
+	static uint8_t resp[RA_UDS_MAX_MSG];
+	int rc;
+	if (!d->uds_wait || !ra_worker_answer(&d->w, &rc))
+		return;
+	d->uds_wait = false;
+	uds_status(d, mono());
+	size_t m = ra_uds_complete(&d->uds, rc, mono(), resp, sizeof resp);
+	uds_send(d, resp, m);
 }
 
 static void report_messages(struct daemon *d)
 {
-	if (d->rt.message_new) {
-		d->rt.message_new = false;
-		logf_(LOG_NOTICE, "%s", d->rt.message);
+	ra_worker_view(&d->w, &d->v);
+	const struct ra_view *v = &d->v;
+	if (v->msg_seq - d->msg_seen > RA_VIEW_MSGS) {
+		logf_(LOG_INFO, "(%lu messages not logged)", v->msg_seq - d->msg_seen - RA_VIEW_MSGS);
+		d->msg_seen = v->msg_seq - RA_VIEW_MSGS;
 	}
-	char s[300];
-	ra_routine_describe(&d->rt, s, sizeof s);
-	if (strcmp(s, d->status)) {
-		strcpy(d->status, s);
-		ra_notify_status(&d->notify, "%s", s);
+	for (; d->msg_seen < v->msg_seq; d->msg_seen++)
+		logf_(LOG_NOTICE, "%s", v->msg[d->msg_seen % RA_VIEW_MSGS]);
+	if (strcmp(v->describe, d->status)) {
+		strcpy(d->status, v->describe);
+		ra_notify_status(&d->notify, "%s", v->describe);
 	}
 }
 
+/* The status period's duties, in every state: nothing here waits on the
+ * worker (the routine itself is ticked there). */
 static void tick(struct daemon *d, double now)
 {
-	ra_routine_tick(&d->rt, now);
 	report_messages(d);
 	send_status(d, now);
 	set_gpio(d, now);
@@ -242,8 +283,21 @@ static void tick(struct daemon *d, double now)
 		ra_notify_send(&d->notify, "WATCHDOG=1");
 		d->next_watchdog = now + d->notify.watchdog_usec * 0.5e-6;
 	}
-	if (d->uds_open)
-		ra_uds_tick(&d->uds, now);
+	if (d->uds_open) {
+		uint8_t r78[8];
+		uds_send(d, r78, ra_uds_poll(&d->uds, now, r78, sizeof r78)); /* P2*: 0x78 again */
+	}
+}
+
+/* Worker: the reloaded settings into the routine and its core. */
+static void reload_apply(void *ctx)
+{
+	struct daemon *d = ctx;
+	if (ra_routine_running(&d->rt))
+		return; /* started since the loop looked: kept as it was */
+	d->rt.cfg = d->cfg;
+	d->rt.core.cfg = d->cfg;
+	ra_core_reset(&d->rt.core);
 }
 
 /* SIGHUP: a new config, refused as a whole when it is bad. The interfaces
@@ -256,7 +310,8 @@ static void reload(struct daemon *d)
 		logf_(LOG_ERR, "reload refused, the running configuration is kept: %s", err);
 		return;
 	}
-	if (ra_routine_running(&d->rt)) {
+	ra_worker_view(&d->w, &d->v);
+	if (d->v.running) {
 		logf_(LOG_WARN, "reload refused: a routine is running (stop it or wait)");
 		return;
 	}
@@ -280,9 +335,10 @@ static void reload(struct daemon *d)
 	c.daemon.uds_req = d->cfg.daemon.uds_req, c.daemon.uds_resp = d->cfg.daemon.uds_resp;
 	c.daemon.uds_func = d->cfg.daemon.uds_func;
 	d->cfg = c;
-	d->rt.cfg = c;
-	d->rt.core.cfg = c;
-	ra_core_reset(&d->rt.core);
+	/* the routine is the worker's: it takes the settings between two items */
+	int rc;
+	if (ra_worker_post(&d->w, RA_CMD_CALL, 0, reload_apply, d, 5.0, &rc) != 1)
+		logf_(LOG_WARN, "reload: the core worker is busy; the routine takes the new settings at its next start");
 	logf_(LOG_NOTICE, "configuration reloaded from %s", d->config_path);
 }
 
@@ -300,61 +356,44 @@ static void on_signal(struct daemon *d)
 	}
 }
 
-/* A bounded batch per wake-up, so the tester and the timer are served in
- * between; the clock is read per item because a revolution's target search
- * can take a while on a slow machine, and liveness is about arrival. */
-static void drain_live(struct daemon *d, int which)
-{
-	for (int k = 0; k < 256; k++) {
-		int rc;
-		if (which == EV_CAN) {
-			rc = d->can.ops->read(&d->can, &d->frame);
-			if (rc == 0)
-				ra_routine_can(&d->rt, &d->frame, mono());
-		} else {
-			unsigned long revs = d->rt.core.stats.revolutions;
-			rc = d->lidar.ops->read(&d->lidar, &d->pkt);
-			if (rc == 0)
-				ra_routine_lidar(&d->rt, &d->pkt, mono());
-			if (d->rt.core.stats.revolutions != revs)
-				break; /* one target search per wake-up */
-		}
-		if (rc == -EAGAIN || rc == -ENODATA)
-			break;
-	}
-}
-
-/* Replay: the feeder merges the recordings by time and hands each item to
- * the routine, which is ticked on the data's clock, so a fast replay
- * decides exactly as a paced one. */
-static void replayed(struct daemon *d)
-{
-	if (d->rt.t_data >= d->data_tick) {
-		d->data_tick = d->rt.t_data + d->cfg.daemon.status_period_s;
-		tick(d, mono());
-	}
-}
-
-static void replay_can(void *ctx, const struct ra_can_frame *f)
+/* The feeder's sink: each item into the ring, stamped with its arrival on
+ * the monotonic clock (the sensors' liveness). Live, a full ring drops the
+ * item (counted); replay never offers more than the ring has room for. */
+static void to_ring_can(void *ctx, const struct ra_can_frame *f)
 {
 	struct daemon *d = ctx;
-	ra_routine_can(&d->rt, f, mono());
-	replayed(d);
+	ra_worker_push_can(&d->w, f, mono());
 }
 
-static void replay_lidar(void *ctx, const struct ra_lidar_packet *p)
+static void to_ring_lidar(void *ctx, const struct ra_lidar_packet *p)
 {
 	struct daemon *d = ctx;
-	ra_routine_lidar(&d->rt, p, mono());
-	replayed(d);
+	ra_worker_push_lidar(&d->w, p, mono());
 }
 
-/* A bounded step of the replay. Returns the epoll timeout in ms (-1: the
- * recordings have ended; 0: more now). */
-static int pump_replay(struct daemon *d)
+/* Live: what the sockets hold now, a bounded batch per wake-up, so the
+ * tester and the timer are served in between. */
+static void drain_live(struct daemon *d)
 {
 	int64_t due;
-	enum ra_feed_status st = ra_feed_step(&d->feed, 4096, &due);
+	unsigned long dropped = d->w.dropped;
+	ra_feed_step(&d->feed, 256, &due);
+	ra_worker_kick(&d->w);
+	if (d->w.dropped != dropped && dropped == 0)
+		logf_(LOG_WARN, "the core worker falls behind: sensor data dropped (counted, reported at the end)");
+}
+
+/* Replay: a bounded step of the feeder, as far as the ring has room (the
+ * worker's pace holds the feeder back; nothing is lost). Returns the epoll
+ * timeout in ms (-1: the recordings have ended; 0: more now). */
+static int pump_replay(struct daemon *d)
+{
+	size_t room = ra_ring_space(&d->w.ring);
+	if (room < 1)
+		return 1;
+	int64_t due;
+	enum ra_feed_status st = ra_feed_step(&d->feed, room > 4096 ? 4096 : (unsigned)room, &due);
+	ra_worker_kick(&d->w);
 	if (st != RA_FEED_WAIT)
 		return st == RA_FEED_ENDED ? -1 : 0;
 	struct timespec t;
@@ -387,8 +426,6 @@ static int open_sources(struct daemon *d, char *err, size_t errlen)
 		struct ra_pcap_opts po = {.realtime = d->o.realtime, .dst_port = 0};
 		if ((rc = ra_pcap_open(&d->lidar, d->o.replay_lidar, &po, err, errlen)))
 			return rc;
-		struct ra_feed_sink sink = {.can = replay_can, .lidar = replay_lidar, .ctx = d};
-		ra_feed_init(&d->feed, &d->rt.core, &d->can, &d->lidar, &sink);
 	} else {
 		struct ra_velo_udp_opts uo = {.port = d->cfg.daemon.lidar_port,
 					      .source_addr = d->cfg.daemon.lidar_source[0] ? d->cfg.daemon.lidar_source : NULL};
@@ -396,6 +433,10 @@ static int open_sources(struct daemon *d, char *err, size_t errlen)
 			return rc;
 	}
 	d->lidar_open = true;
+	struct ra_feed_sink sink = {.can = to_ring_can, .lidar = to_ring_lidar, .ctx = d};
+	ra_feed_init(&d->feed, &d->rt.core, &d->can, &d->lidar, &sink);
+	if (!d->o.replay_lidar)
+		ra_feed_set_live(&d->feed);
 	return 0;
 }
 
@@ -424,6 +465,7 @@ static int open_uds(struct daemon *d, char *err, size_t errlen)
 	return 0;
 }
 
+/* After ra_worker_stop: the routine is the loop's again. */
 static int exit_code(const struct daemon *d)
 {
 	const struct ra_routine *r = &d->rt;
@@ -456,6 +498,8 @@ static void shutdown_all(struct daemon *d)
 		close(d->sfd);
 	if (d->ep >= 0)
 		close(d->ep);
+	ra_worker_stop(&d->w); /* before the routine goes: the worker owns it */
+	ra_worker_free(&d->w);
 	ra_routine_free(&d->rt);
 	ra_notify_close(&d->notify);
 }
@@ -492,6 +536,10 @@ static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
 		return rc == -ENOMEM ? RA_DAEMON_EXIT_FAILURE : RA_DAEMON_EXIT_CONFIG;
 	}
 	d->rt.replay = o->replay_can || o->replay_lidar;
+	if ((rc = ra_worker_init(&d->w, &d->rt, d->cfg.daemon.status_period_s, RING_ITEMS))) {
+		logf_(LOG_ERR, "the core worker: %s", strerror(-rc));
+		return RA_DAEMON_EXIT_FAILURE;
+	}
 	report_messages(d);
 	return 0;
 }
@@ -543,7 +591,7 @@ static int init_loop(struct daemon *d)
 	long ns = (long)(d->cfg.daemon.status_period_s * 1e9);
 	struct itimerspec its = {.it_interval = {ns / 1000000000, ns % 1000000000}, .it_value = {ns / 1000000000, ns % 1000000000}};
 	timerfd_settime(d->tfd, 0, &its, NULL);
-	if (watch(d, d->sfd, EV_SIGNAL) || watch(d, d->tfd, EV_TIMER) ||
+	if (watch(d, d->sfd, EV_SIGNAL) || watch(d, d->tfd, EV_TIMER) || watch(d, d->w.efd, EV_WORKER) ||
 	    (!d->rt.replay && (watch(d, d->can.ops->fd(&d->can), EV_CAN) || watch(d, d->lidar.ops->fd(&d->lidar), EV_LIDAR))) ||
 	    (d->uds_open && (watch(d, d->phys.fd, EV_UDS_PHYS) || watch(d, d->func.fd, EV_UDS_FUNC)))) {
 		logf_(LOG_ERR, "event loop: %s", strerror(errno));
@@ -564,6 +612,10 @@ static int init_start(struct daemon *d)
 		return RA_DAEMON_EXIT_NOT_ALIGNED;
 	}
 	report_messages(d);
+	if ((rc = ra_worker_start(&d->w))) {
+		logf_(LOG_ERR, "the core worker: %s", strerror(-rc));
+		return RA_DAEMON_EXIT_FAILURE;
+	}
 	if (d->rt.replay)
 		logf_(LOG_INFO, "replaying %s and %s%s", o->replay_can, o->replay_lidar, o->realtime ? " at the recorded pace" : "");
 	else
@@ -590,16 +642,13 @@ static void dispatch(struct daemon *d, const struct epoll_event *ev, int n)
 		case EV_SIGNAL: on_signal(d); break;
 		case EV_TIMER: {
 			uint64_t x;
-			if (read(d->tfd, &x, sizeof x) > 0 && !d->rt.replay)
+			if (read(d->tfd, &x, sizeof x) > 0)
 				tick(d, mono());
-			else if (d->rt.replay) {
-				report_messages(d);
-				set_gpio(d, mono());
-			}
 			break;
 		}
-		case EV_CAN: drain_live(d, EV_CAN); break;
-		case EV_LIDAR: drain_live(d, EV_LIDAR); break;
+		case EV_WORKER: uds_answered(d); break;
+		case EV_CAN:
+		case EV_LIDAR: drain_live(d); break;
 		}
 	}
 }
@@ -609,19 +658,23 @@ static void dispatch(struct daemon *d, const struct epoll_event *ev, int n)
 static int run_loop(struct daemon *d)
 {
 	const struct ra_daemon_opts *o = &d->o;
-	bool started = (o->self_test ? RA_ROUTINE_SELFTEST : o->start_mode) != 0, ended = false;
+	bool started = (o->self_test ? RA_ROUTINE_SELFTEST : o->start_mode) != 0;
 	while (!d->stop) {
 		int timeout = -1;
-		if (d->rt.replay && !ended) {
+		if (d->rt.replay && !d->end_pushed) {
 			timeout = pump_replay(d);
-			if (timeout < 0) {
-				ended = true;
-				ra_routine_end_of_data(&d->rt, mono());
-				report_messages(d);
+			if (timeout < 0) { /* the end of data, in order behind the last item */
+				d->end_pushed = ra_worker_push_end(&d->w);
+				ra_worker_kick(&d->w);
+				timeout = 1;
 			}
+		} else if (d->rt.replay) {
+			timeout = 5; /* the worker finishes the routine: look again soon */
 		}
-		if ((started || o->exit_when_done) && (o->self_test || o->exit_when_done) && !ra_routine_running(&d->rt) &&
-		    (!d->rt.replay || ended || d->rt.rstate != RA_ROUTINE_RUNNING))
+		ra_worker_view(&d->w, &d->v);
+		bool ended = d->v.ended;
+		if ((started || o->exit_when_done) && (o->self_test || o->exit_when_done) && !d->v.running &&
+		    (!d->rt.replay || ended || d->v.rstate != RA_ROUTINE_RUNNING))
 			break;
 		if (d->rt.replay && ended && !started)
 			break;
@@ -647,6 +700,7 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	d->status_fd = d->ep = d->tfd = d->sfd = -1;
 	d->phys.fd = d->func.fd = -1;
 	d->notify.fd = -1;
+	d->w.efd = -1;
 	journal = getenv("JOURNAL_STREAM") != NULL;
 	int code = init_state(d, o);
 	if (code)
@@ -654,10 +708,13 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	if ((code = init_io(d)) || (code = init_loop(d)) || (code = init_start(d)) || (code = run_loop(d)))
 		goto out;
 	ra_notify_send(&d->notify, "STOPPING=1");
+	ra_worker_stop(&d->w);
 	report_messages(d);
 	code = exit_code(d);
 	logf_(LOG_INFO, "stopping: %lu radar cycles, %lu LiDAR packets, %lu UDS requests, %lu status frames", d->rt.radar_cycles,
 	      d->rt.lidar_packets, d->uds_requests, d->status_sent);
+	if (d->w.dropped)
+		logf_(LOG_WARN, "%lu sensor items dropped: the core worker fell behind", d->w.dropped);
 out:
 	shutdown_all(d);
 	ra_feed_free(&d->feed);

@@ -101,6 +101,7 @@ int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const cha
 
 void ra_routine_free(struct ra_routine *r)
 {
+	ra_routine_cancel(r); /* a solve still running need not finish */
 	solve_wait(r);
 	ra_check_result_free(&r->chk);
 	if (r->core_ready)
@@ -199,6 +200,7 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 	r->rstate = RA_ROUTINE_RUNNING;
 	r->detail = RA_DETAIL_NONE;
 	r->progress = 0;
+	atomic_store(&r->cancel, false);
 	ra_check_result_free(&r->chk);
 	if (mode == RA_ROUTINE_SELFTEST) {
 		r->t_state = mono_now; /* the self-test waits on the clock, not the data */
@@ -224,10 +226,16 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 	return 0;
 }
 
+void ra_routine_cancel(struct ra_routine *r)
+{
+	atomic_store(&r->cancel, true);
+}
+
 int ra_routine_stop(struct ra_routine *r)
 {
 	if (!ra_routine_running(r))
 		return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR;
+	ra_routine_cancel(r); /* the join below waits one bootstrap run at most */
 	solve_wait(r);
 	r->rstate = RA_ROUTINE_ABORTED;
 	r->detail = RA_DETAIL_STOPPED;
@@ -285,6 +293,7 @@ static void solve_compute(struct ra_routine *r)
 	co.min_poses = r->cfg.daemon.min_poses;
 	co.tolerance_deg = r->cfg.daemon.tolerance_deg;
 	co.k_sigma = r->cfg.daemon.k_sigma;
+	co.cancel = &r->cancel;
 	r->solve_rc = ra_check_calibrate(&r->core, &r->cfg, &co, &r->chk, &r->solve_why, r->solve_err,
 					 sizeof r->solve_err);
 }
@@ -300,6 +309,8 @@ static void *solver_thread(void *arg)
 static void solve_apply(struct ra_routine *r)
 {
 	r->solve_state = RA_SOLVE_IDLE;
+	if (r->solve_why == RA_CHECK_CANCELED)
+		return; /* a stop is on its way: it decides the state */
 	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
 	if (r->solve_rc) {
 		fail(r, r->solve_why == RA_CHECK_TOO_FEW_POSES ? why_few(r) : RA_DETAIL_NOT_CONVERGED, r->solve_err);
@@ -320,6 +331,8 @@ static void solve_apply(struct ra_routine *r)
  * the data's clock decides as it does at any pace. */
 static void solve(struct ra_routine *r)
 {
+	if (atomic_load(&r->cancel) && r->solve_state == RA_SOLVE_IDLE)
+		return; /* canceled: not again, the stop follows */
 	if (r->replay) {
 		solve_compute(r);
 		solve_apply(r);
@@ -339,7 +352,8 @@ static void solve(struct ra_routine *r)
 	}
 }
 
-/* A stop or shutdown while the solver runs waits for it (bounded by one solve). */
+/* A stop or shutdown while the solver runs waits for it: one bootstrap run
+ * at most once canceled (ra_routine_cancel). */
 static void solve_wait(struct ra_routine *r)
 {
 	if (r->solve_state != RA_SOLVE_IDLE) {

@@ -22,6 +22,14 @@
 
 enum { RA_SOLVE_IDLE, RA_SOLVE_RUNNING, RA_SOLVE_DONE };
 
+/* Threads (radalignd): the core worker owns the whole routine, the core
+ * included: it feeds the items, ticks the state machine and writes the
+ * state directory; the event loop sees only what the worker publishes
+ * (daemon/worker.h). The solver thread reads the sealed registrar (corr,
+ * reg, groups: no writer after the seal) and r->cfg (not changed while a
+ * routine runs), and writes chk and solve_* only, which the worker reads
+ * after joining it. cancel is the one field any thread may write. Tests
+ * drive all of it from one thread. */
 struct ra_routine {
 	struct ra_config cfg;
 	char state_dir[256];
@@ -45,6 +53,7 @@ struct ra_routine {
 	/* the solver thread (live only) */
 	pthread_t solver;
 	atomic_int solve_state; /* RA_SOLVE_* */
+	atomic_bool cancel;     /* a stop: the solve gives up between bootstrap runs */
 	int solve_rc;
 	enum ra_check_fail solve_why;
 	char solve_err[600];
@@ -69,6 +78,9 @@ void ra_routine_end_of_data(struct ra_routine *r, double mono_now);
 /* 0, or a UDS NRC (0x22 conditions not correct, 0x31 unknown mode, 0x24 stop with nothing running). */
 int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now);
 int ra_routine_stop(struct ra_routine *r);
+/* Any thread, at once: a running solve stops at its next bootstrap run
+ * (a stop's first half; ra_routine_stop, on the owner's thread, follows). */
+void ra_routine_cancel(struct ra_routine *r);
 /* Clear DTCs (RA_DTC_GROUP_ALL or one code); persisted. 0, or 0x31 for an unknown DTC, 0x22 when the write failed. */
 int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group);
 

@@ -38,6 +38,8 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 	ra_rng_seed(&rng, seed);
 
 	for (unsigned run = 0; run < runs; run++) {
+		if (o->cancel && atomic_load_explicit(o->cancel, memory_order_relaxed))
+			return -ECANCELED; /* out holds the runs so far, not their statistics */
 		struct ra_step_result r1, r2;
 		double *row = samples ? samples + (size_t)run * RA_BOOT_SAMPLE_LEN : NULL;
 		memset(mult, 0, sizeof(uint32_t) * n);

@@ -18,6 +18,12 @@ void ra_check_opts_default(struct ra_check_opts *o)
 	o->drive_from = NAN;
 	o->drive_s = INFINITY;
 	o->min_poses = 7;
+	o->cancel = NULL;
+}
+
+static bool canceled(const struct ra_check_opts *o)
+{
+	return o->cancel && atomic_load(o->cancel);
 }
 
 static int fail(enum ra_check_fail *why, enum ra_check_fail w, int rc)
@@ -80,6 +86,10 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		return fail(why, RA_CHECK_NOT_CONVERGED, -EDOM);
 	}
 
+	if (canceled(opt)) {
+		snprintf(err, errlen, "the solve was canceled");
+		return fail(why, RA_CHECK_CANCELED, -ECANCELED);
+	}
 	/* the bootstrap's multiplicities, then the MAN baseline's selection: the
 	 * result's own, so two checks can run at once */
 	r->scratch = calloc(r->n ? r->n : 1, sizeof *r->scratch);
@@ -94,8 +104,12 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 			snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
 			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 		}
-		ra_bootstrap(r->corr, r->n, &o.calib, &r->s1, &r->s2, opt->bootstrap, opt->seed, r->scratch, r->samples,
-			     &r->boot);
+		o.calib.cancel = opt->cancel;
+		if (ra_bootstrap(r->corr, r->n, &o.calib, &r->s1, &r->s2, opt->bootstrap, opt->seed, r->scratch,
+				 r->samples, &r->boot) == -ECANCELED) {
+			snprintf(err, errlen, "the solve was canceled during the bootstrap");
+			return fail(why, RA_CHECK_CANCELED, -ECANCELED);
+		}
 		r->boot_all = r->boot;
 		/* runs degrees away from the rest (resamples that lost the poses pinning an
 		 * angle) would set the σ of the verdict: left out by a stated rule, counted */

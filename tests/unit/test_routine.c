@@ -8,6 +8,7 @@
 #include "radalign/lidar_source.h"
 #include "daemon/routine.h"
 #include "sim/sim.h"
+#include "util/clock.h"
 
 #include <errno.h>
 #include <stdlib.h>
@@ -16,6 +17,12 @@
 #include <unistd.h>
 
 #define DIR_ "build-test-routine"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define RA_TEST_SLOW 1
+#else
+#define RA_TEST_SLOW 0
+#endif
 
 static const char scen[] =
 	"{\"seed\": 5, \"session\": {\"heights\": 5, \"positions_per_height\": 2, \"height_min_m\": 0.3,"
@@ -180,6 +187,7 @@ int main(void)
 
 	/* 3. stop while the solver runs: joined, aborted */
 	ra_routine_free(&r);
+	cfg.daemon.bootstrap = 5000; /* seconds of solving: the stop must not wait for it */
 	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init 3: %s", err);
 	feed_open(&d);
 	tick = 0;
@@ -189,9 +197,18 @@ int main(void)
 	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, now) == 0, "workshop start 3");
 	while (step(&d, &r, false, &tick) && r.state != RA_STATE_SOLVING)
 		;
-	step(&d, &r, false, &tick);
-	CHECK(r.state == RA_STATE_SOLVING, "solving");
-	CHECK(ra_routine_stop(&r) == 0 && r.rstate == RA_ROUTINE_ABORTED && r.detail == RA_DETAIL_STOPPED &&
+	while (atomic_load(&r.solve_state) == RA_SOLVE_IDLE && r.state == RA_STATE_SOLVING && step(&d, &r, false, &tick))
+		;
+	CHECK(r.state == RA_STATE_SOLVING && atomic_load(&r.solve_state) == RA_SOLVE_RUNNING, "solving on the thread");
+	usleep(200000); /* well into the bootstrap */
+	double t0 = ra_mono_s();
+	int src = ra_routine_stop(&r);
+	double stop_ms = (ra_mono_s() - t0) * 1e3;
+	/* ISO 14229-2's P2 natively; the sanitizers slow a bootstrap run 5-15x */
+	double bound = RA_TEST_SLOW ? 250 : 50;
+	printf("stop during a bootstrap of 5000: %.1f ms (bound %.0f ms)\n", stop_ms, bound);
+	CHECK(stop_ms < bound, "a stop cancels the bootstrap within P2: %.1f ms", stop_ms);
+	CHECK(src == 0 && r.rstate == RA_ROUTINE_ABORTED && r.detail == RA_DETAIL_STOPPED &&
 		      r.state == RA_STATE_DONE && atomic_load(&r.solve_state) == RA_SOLVE_IDLE,
 	      "stopped while solving");
 	feed_close(&d);

@@ -1,0 +1,320 @@
+/* The core worker: see worker.h. */
+#include "daemon/worker.h"
+
+#include <errno.h>
+#include <stdint.h>
+#include <string.h>
+#include <sys/eventfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "util/clock.h"
+
+/* At most this many items between two looks at the mailbox and two
+ * publications: a command waits one batch at most. */
+#define BATCH 64
+
+int ra_worker_init(struct ra_worker *w, struct ra_routine *rt, double tick_s, size_t ring_cap)
+{
+	memset(w, 0, sizeof *w);
+	w->rt = rt;
+	w->tick_s = tick_s;
+	w->efd = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+	if (w->efd < 0)
+		return -errno;
+	int rc = ra_ring_init(&w->ring, ring_cap);
+	if (rc) {
+		close(w->efd);
+		w->efd = -1;
+		return rc;
+	}
+	pthread_mutex_init(&w->mu, NULL);
+	pthread_condattr_t ca;
+	pthread_condattr_init(&ca);
+	pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+	pthread_cond_init(&w->cv, &ca);
+	pthread_cond_init(&w->answered, &ca);
+	pthread_condattr_destroy(&ca);
+	return 0;
+}
+
+void ra_worker_free(struct ra_worker *w)
+{
+	if (!w->ring.slot)
+		return; /* never initialised (or its init failed, undoing itself) */
+	ra_ring_free(&w->ring);
+	if (w->efd >= 0)
+		close(w->efd);
+	w->efd = -1;
+	pthread_mutex_destroy(&w->mu);
+	pthread_cond_destroy(&w->cv);
+	pthread_cond_destroy(&w->answered);
+}
+
+bool ra_view_radar_ok(const struct ra_view *v, double now)
+{
+	return v->replay ? v->radar_cycles > 0 : now - v->mono_radar <= v->sensor_timeout_s;
+}
+
+bool ra_view_lidar_ok(const struct ra_view *v, double now)
+{
+	return v->replay ? v->lidar_packets > 0 : now - v->mono_lidar <= v->sensor_timeout_s;
+}
+
+/* Worker (or the loop before the start and after the join): the routine
+ * into w->view. */
+static void publish(struct ra_worker *w)
+{
+	struct ra_routine *r = w->rt;
+	double now = ra_mono_s();
+	pthread_mutex_lock(&w->mu);
+	struct ra_view *v = &w->view;
+	v->state = r->state;
+	v->rstate = r->rstate, v->mode = r->mode, v->detail = r->detail, v->progress = r->progress;
+	v->running = ra_routine_running(r);
+	v->have_result = r->have_result;
+	v->verdict = ra_routine_verdict(r);
+	v->pitch_deg = r->result.pitch_deg, v->roll_deg = r->result.roll_deg;
+	v->replay = r->replay;
+	v->sensor_timeout_s = r->cfg.daemon.sensor_timeout_s;
+	v->mono_radar = r->mono_radar, v->mono_lidar = r->mono_lidar;
+	v->radar_cycles = r->radar_cycles, v->lidar_packets = r->lidar_packets;
+	v->ended = w->ended_w;
+	ra_routine_uds_status(r, now, &v->ust);
+	ra_routine_describe(r, v->describe, sizeof v->describe);
+	if (r->message_new) {
+		r->message_new = false;
+		memcpy(v->msg[v->msg_seq++ % RA_VIEW_MSGS], r->message, sizeof v->msg[0]);
+	}
+	pthread_mutex_unlock(&w->mu);
+}
+
+void ra_worker_view(struct ra_worker *w, struct ra_view *v)
+{
+	if (!w->started)
+		publish(w); /* no worker (yet, or any more): the loop's own routine */
+	pthread_mutex_lock(&w->mu);
+	*v = w->view;
+	pthread_mutex_unlock(&w->mu);
+}
+
+/* Worker: one command, the routine's answer (0 or an NRC). */
+static int run_cmd(struct ra_worker *w, int cmd, uint32_t arg, void (*call)(void *), void *ctx)
+{
+	switch (cmd) {
+	case RA_CMD_START: return ra_routine_start(w->rt, (uint8_t)arg, ra_mono_s());
+	case RA_CMD_STOP: return ra_routine_stop(w->rt);
+	case RA_CMD_CLEAR: return ra_routine_clear_dtcs(w->rt, arg);
+	case RA_CMD_CALL: call(ctx); return 0;
+	default: return 0;
+	}
+}
+
+/* Worker: the mailbox's command, if one waits; true when one ran. */
+static bool take_cmd(struct ra_worker *w)
+{
+	pthread_mutex_lock(&w->mu);
+	int cmd = w->cmd_done ? RA_CMD_NONE : w->cmd;
+	uint32_t arg = w->cmd_arg;
+	void (*call)(void *) = w->call;
+	void *ctx = w->call_ctx;
+	pthread_mutex_unlock(&w->mu);
+	if (cmd == RA_CMD_NONE)
+		return false;
+	int rc = run_cmd(w, cmd, arg, call, ctx); /* outside the lock: a clear writes to storage */
+	publish(w);
+	pthread_mutex_lock(&w->mu);
+	w->cmd_rc = rc;
+	w->cmd_done = true;
+	pthread_cond_signal(&w->answered);
+	pthread_mutex_unlock(&w->mu);
+	uint64_t one = 1;
+	if (write(w->efd, &one, sizeof one) < 0) {
+		/* the counter is full: the loop has a wake-up pending anyway */
+	}
+	return true;
+}
+
+/* Worker: up to BATCH items in ring order. Replay ticks the routine on the
+ * data's clock after each item, as the feeder's own order has it, so a
+ * fast replay decides exactly as a paced one (and as radalign check). */
+static unsigned drain(struct ra_worker *w)
+{
+	struct ra_routine *r = w->rt;
+	unsigned n = 0;
+	for (const struct ra_item *it; n < BATCH && (it = ra_ring_peek(&w->ring)); n++) {
+		if (it->kind == RA_ITEM_CAN)
+			ra_routine_can(r, &it->u.can, it->mono);
+		else if (it->kind == RA_ITEM_LIDAR)
+			ra_routine_lidar(r, &it->u.lidar, it->mono);
+		else {
+			ra_routine_end_of_data(r, ra_mono_s());
+			w->ended_w = true;
+		}
+		ra_ring_pop(&w->ring);
+		if (r->replay && it->kind != RA_ITEM_END && r->t_data >= w->data_tick) {
+			w->data_tick = r->t_data + w->tick_s;
+			ra_routine_tick(r, ra_mono_s());
+		}
+	}
+	return n;
+}
+
+/* Worker: sleep until an item, a command, the quit or the next tick. */
+static void idle(struct ra_worker *w)
+{
+	double until = w->rt->replay ? ra_mono_s() + 0.05 : w->next_tick;
+	struct timespec ts = {.tv_sec = (time_t)until, .tv_nsec = (long)((until - (double)(time_t)until) * 1e9)};
+	pthread_mutex_lock(&w->mu);
+	while (!w->quit && !w->kick && !(w->cmd != RA_CMD_NONE && !w->cmd_done) && !ra_ring_peek(&w->ring))
+		if (pthread_cond_timedwait(&w->cv, &w->mu, &ts) == ETIMEDOUT)
+			break;
+	w->kick = false;
+	pthread_mutex_unlock(&w->mu);
+}
+
+static bool quitting(struct ra_worker *w)
+{
+	pthread_mutex_lock(&w->mu);
+	bool q = w->quit;
+	pthread_mutex_unlock(&w->mu);
+	return q;
+}
+
+static void *worker_main(void *arg)
+{
+	struct ra_worker *w = arg;
+	struct ra_routine *r = w->rt;
+	w->next_tick = ra_mono_s();
+	while (!quitting(w)) {
+		bool busy = take_cmd(w);
+		busy |= drain(w) > 0;
+		double now = ra_mono_s();
+		if (!r->replay && now >= w->next_tick) {
+			ra_routine_tick(r, now);
+			w->next_tick = now + w->tick_s;
+		}
+		publish(w);
+		if (!busy)
+			idle(w);
+	}
+	return NULL;
+}
+
+int ra_worker_start(struct ra_worker *w)
+{
+	publish(w);
+	int rc = pthread_create(&w->th, NULL, worker_main, w);
+	if (rc)
+		return -rc;
+	w->started = true;
+	return 0;
+}
+
+void ra_worker_stop(struct ra_worker *w)
+{
+	if (!w->started)
+		return;
+	ra_routine_cancel(w->rt);
+	pthread_mutex_lock(&w->mu);
+	w->quit = true;
+	pthread_cond_signal(&w->cv);
+	pthread_mutex_unlock(&w->mu);
+	pthread_join(w->th, NULL);
+	w->started = false;
+	publish(w);
+}
+
+static bool push(struct ra_worker *w, struct ra_item *it)
+{
+	if (!it) {
+		w->dropped++;
+		return false;
+	}
+	ra_ring_push(&w->ring);
+	return true;
+}
+
+bool ra_worker_push_can(struct ra_worker *w, const struct ra_can_frame *f, double mono)
+{
+	struct ra_item *it = ra_ring_reserve(&w->ring);
+	if (it) {
+		it->kind = RA_ITEM_CAN;
+		it->mono = mono;
+		it->u.can = *f;
+	}
+	return push(w, it);
+}
+
+bool ra_worker_push_lidar(struct ra_worker *w, const struct ra_lidar_packet *p, double mono)
+{
+	struct ra_item *it = ra_ring_reserve(&w->ring);
+	if (it) {
+		it->kind = RA_ITEM_LIDAR;
+		it->mono = mono;
+		/* the header and the bytes used, not the whole 1500-byte buffer */
+		memcpy(&it->u.lidar, p, offsetof(struct ra_lidar_packet, data) + p->len);
+	}
+	return push(w, it);
+}
+
+bool ra_worker_push_end(struct ra_worker *w)
+{
+	struct ra_item *it = ra_ring_reserve(&w->ring);
+	if (!it)
+		return false;
+	it->kind = RA_ITEM_END;
+	ra_ring_push(&w->ring);
+	return true;
+}
+
+void ra_worker_kick(struct ra_worker *w)
+{
+	pthread_mutex_lock(&w->mu);
+	w->kick = true;
+	pthread_cond_signal(&w->cv);
+	pthread_mutex_unlock(&w->mu);
+}
+
+int ra_worker_post(struct ra_worker *w, int cmd, uint32_t arg, void (*call)(void *), void *ctx, double wait_s,
+		   int *rc)
+{
+	if (!w->started) { /* no worker: the loop owns the routine */
+		*rc = run_cmd(w, cmd, arg, call, ctx);
+		return 1;
+	}
+	pthread_mutex_lock(&w->mu);
+	if (w->cmd != RA_CMD_NONE) {
+		pthread_mutex_unlock(&w->mu);
+		return -EBUSY;
+	}
+	w->cmd = cmd, w->cmd_arg = arg, w->call = call, w->call_ctx = ctx;
+	w->cmd_done = false;
+	pthread_cond_signal(&w->cv);
+	double until = ra_mono_s() + wait_s;
+	struct timespec ts = {.tv_sec = (time_t)until, .tv_nsec = (long)((until - (double)(time_t)until) * 1e9)};
+	while (!w->cmd_done && wait_s > 0)
+		if (pthread_cond_timedwait(&w->answered, &w->mu, &ts) == ETIMEDOUT)
+			break;
+	pthread_mutex_unlock(&w->mu);
+	return ra_worker_answer(w, rc);
+}
+
+int ra_worker_answer(struct ra_worker *w, int *rc)
+{
+	pthread_mutex_lock(&w->mu);
+	int done = w->cmd != RA_CMD_NONE && w->cmd_done;
+	if (done) {
+		*rc = w->cmd_rc;
+		w->cmd = RA_CMD_NONE;
+		w->cmd_done = false;
+	}
+	pthread_mutex_unlock(&w->mu);
+	if (done) {
+		uint64_t x;
+		if (read(w->efd, &x, sizeof x) < 0) {
+			/* nothing to drain */
+		}
+	}
+	return done;
+}

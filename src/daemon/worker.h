@@ -1,0 +1,98 @@
+/* radalignd's core worker: the thread that owns the routine (daemon/
+ * routine.h) and with it the streaming core. The event loop only reads
+ * sockets and pushes the raw items into the ring in feed order; the worker
+ * pops them in that order and runs the whole core on them (decoding, the
+ * revolutions, the target finder, the registrar, the seal) and the routine's
+ * state machine, and writes the state directory; so the registrar sees the
+ * radar cycles and LiDAR fixes exactly in the feeder's order, live and in
+ * replay, and nothing slow runs on the loop. The loop learns the routine's
+ * state from a view the worker publishes under the mutex, and asks for a
+ * start, a stop, a DTC clear or a reload through a one-slot mailbox.
+ *
+ * Who owns what:
+ *   set before ra_worker_start, read-only after: rt (its pointer), tick_s, efd
+ *   the event loop: the ring's producer side, dropped, th
+ *   the worker: *rt (all of it, ra_routine_cancel excepted), the ring's
+ *     consumer side, next_tick, data_tick, ended_w
+ *   under mu: quit, kick, the mailbox (cmd..cmd_rc) and view */
+#ifndef RADALIGN_WORKER_H
+#define RADALIGN_WORKER_H
+
+#include <pthread.h>
+#include <stdbool.h>
+
+#include "daemon/ring.h"
+#include "daemon/routine.h"
+
+#define RA_VIEW_MSGS 8
+
+/* The routine as the loop may see it: a copy, consistent at publication. */
+struct ra_view {
+	enum ra_daemon_state state;
+	uint8_t rstate, mode, detail, progress;
+	bool running, have_result, ended; /* ended: the replay's end was taken */
+	enum ra_verdict_status verdict;
+	double pitch_deg, roll_deg;
+	bool replay;
+	double sensor_timeout_s, mono_radar, mono_lidar;
+	unsigned long radar_cycles, lidar_packets;
+	struct ra_uds_status ust;        /* radar_ok/lidar_ok: see ra_view_radar_ok */
+	char describe[300];
+	char msg[RA_VIEW_MSGS][400];     /* the last messages, msg_seq % RA_VIEW_MSGS the next */
+	unsigned long msg_seq;
+};
+
+enum ra_worker_cmd { RA_CMD_NONE, RA_CMD_START, RA_CMD_STOP, RA_CMD_CLEAR, RA_CMD_CALL };
+
+struct ra_worker {
+	struct ra_routine *rt;
+	double tick_s;   /* the routine's tick (live: the clock's; replay: the data's) */
+	int efd;         /* an eventfd the worker writes when a command is answered */
+	struct ra_ring ring;
+	unsigned long dropped; /* live items refused by a full ring */
+	pthread_t th;
+	bool started;
+
+	pthread_mutex_t mu;
+	pthread_cond_t cv, answered;
+	bool quit, kick;
+	int cmd;         /* enum ra_worker_cmd; RA_CMD_NONE: the mailbox is empty */
+	uint32_t cmd_arg;
+	void (*call)(void *ctx);
+	void *call_ctx;
+	bool cmd_done;
+	int cmd_rc;
+	struct ra_view view;
+
+	double next_tick, data_tick;
+	bool ended_w;
+};
+
+/* The ring's memory and the eventfd. -errno. */
+int ra_worker_init(struct ra_worker *w, struct ra_routine *rt, double tick_s, size_t ring_cap);
+int ra_worker_start(struct ra_worker *w);
+/* Cancel a solve, quit, join; then the view is final. */
+void ra_worker_stop(struct ra_worker *w);
+void ra_worker_free(struct ra_worker *w);
+
+/* Loop: push one item (kind, received at mono). Replay waits for room
+ * (the caller checks ra_ring_space first); live drops it when full and
+ * counts it. false: dropped. */
+bool ra_worker_push_can(struct ra_worker *w, const struct ra_can_frame *f, double mono);
+bool ra_worker_push_lidar(struct ra_worker *w, const struct ra_lidar_packet *p, double mono);
+bool ra_worker_push_end(struct ra_worker *w);
+/* Loop: wake the worker after a batch of pushes. */
+void ra_worker_kick(struct ra_worker *w);
+void ra_worker_view(struct ra_worker *w, struct ra_view *v);
+
+/* Loop: post a command (the mailbox holds one; -EBUSY while it is full)
+ * and wait at most wait_s for its answer: 1 with *rc, 0 still pending. */
+int ra_worker_post(struct ra_worker *w, int cmd, uint32_t arg, void (*call)(void *), void *ctx, double wait_s,
+		   int *rc);
+/* Loop: the pending command's answer, once there (1 with *rc), else 0. */
+int ra_worker_answer(struct ra_worker *w, int *rc);
+
+bool ra_view_radar_ok(const struct ra_view *v, double mono_now);
+bool ra_view_lidar_ok(const struct ra_view *v, double mono_now);
+
+#endif
