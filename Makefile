@@ -44,6 +44,10 @@ WARN := -Wall -Wextra
 ifeq ($(SAN),1)
 SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 endif
+# ThreadSanitizer (not combinable with ASan): the daemon's threads, tier tsan
+ifeq ($(TSAN),1)
+SANFLAGS := -fsanitize=thread -fno-omit-frame-pointer
+endif
 # include/ holds the public API; a wing's private headers are included as
 # "wing/name.h" from src/
 CPPFLAGS_ALL := -Iinclude -Isrc -D_GNU_SOURCE $(CPPFLAGS)
@@ -75,8 +79,12 @@ UNIT_SRCS := $(wildcard tests/unit/test_*.c)
 UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
 FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 
+# the daemon's tests that run under ThreadSanitizer (tests/run.sh runs only
+# these, and tests/cli/test_radalignd.sh, in a build directory named *tsan*)
+TSAN_UNITS := $(patsubst %,$(O)/tests/unit/%,test_routine test_daemon_parts test_feed test_check_job test_ring)
+
 .SECONDARY:
-.PHONY: all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
+.PHONY: tsan-tests all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
 all: $(LIB) $(SIM_LIB) $(PROGS)
 TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log
 VM_TESTS := $(patsubst tests/vm/%.c,$(O)/tests/vm/%,$(wildcard tests/vm/*.c))
@@ -172,14 +180,17 @@ demo: deps
 	  --lidar $(O)/demo/session/lidar.pcap --out $(O)/demo/report; status=$$?; \
 	echo "demo: the report is $(O)/demo/report/report.html (exit status $$status: 0 PASS, 1 FAIL or INCONCLUSIVE)"
 
+tsan-tests: $(PROGS) $(TSAN_UNITS)
+
 check-build:
 	@$(MAKE) --no-print-directory O=$(O) tests
 	@$(MAKE) --no-print-directory O=$(O)/san SAN=1 tests
+	@$(MAKE) --no-print-directory O=$(O)/tsan TSAN=1 tsan-tests
 	@$(MAKE) --no-print-directory O=$(O) fuzz-build
 
 check: deps
 	@$(MAKE) --no-print-directory check-build
-	@tests/run.sh $(O) $(O)/san
+	@tests/run.sh $(O) $(O)/san $(O)/tsan
 
 # the VM tier alone (also part of make check): real vcan/ISO-TP under qemu
 check-vm: deps

@@ -31,15 +31,27 @@ record() { # NAME LOGFILE STATUS
 
 LOG=$(mktemp -d)
 trap 'rm -rf "$LOG"' EXIT
+# a ThreadSanitizer build (make's tsan-tests) holds the daemon's tests only:
+# those, and test_radalignd.sh, run there; one report fails the test
+tsan_only() { # BUILD_DIR TEST
+	case "$1" in *tsan*) ;; *) return 1 ;; esac
+	case "$(basename "$2")" in
+	test_routine | test_daemon_parts | test_feed | test_check_job | test_ring | test_radalignd.sh) return 1 ;;
+	esac
+	return 0
+}
+export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
 for B in "$@"; do
 	for t in "$B"/tests/unit/test_*; do
 		[ -x "$t" ] || continue
+		tsan_only "$B" "$t" && continue
 		n=$(basename "$t")
 		UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 timeout 600 "$t" >"$LOG/$n.log" 2>&1
 		record "$t" "$LOG/$n.log" $?
 	done
 	for t in tests/cli/test_*.sh tests/cli/test_*.py; do
 		[ -f "$t" ] || continue
+		tsan_only "$B" "$t" && continue
 		n=$(basename "$t")
 		# the statistics and the browser run many whole sessions; their C paths run
 		# under the sanitizers in test_check and test_radalignd, at a fraction of the time

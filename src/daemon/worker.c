@@ -143,16 +143,17 @@ static unsigned drain(struct ra_worker *w)
 	struct ra_routine *r = w->rt;
 	unsigned n = 0;
 	for (const struct ra_item *it; n < BATCH && (it = ra_ring_peek(&w->ring)); n++) {
-		if (it->kind == RA_ITEM_CAN)
+		uint8_t kind = it->kind; /* the slot is the loop's again once popped */
+		if (kind == RA_ITEM_CAN)
 			ra_routine_can(r, &it->u.can, it->mono);
-		else if (it->kind == RA_ITEM_LIDAR)
+		else if (kind == RA_ITEM_LIDAR)
 			ra_routine_lidar(r, &it->u.lidar, it->mono);
 		else {
 			ra_routine_end_of_data(r, ra_mono_s());
 			w->ended_w = true;
 		}
 		ra_ring_pop(&w->ring);
-		if (r->replay && it->kind != RA_ITEM_END && r->t_data >= w->data_tick) {
+		if (r->replay && kind != RA_ITEM_END && r->t_data >= w->data_tick) {
 			w->data_tick = r->t_data + w->tick_s;
 			ra_routine_tick(r, ra_mono_s());
 		}

@@ -33,11 +33,13 @@ static void *consumer(void *arg)
 int main(void)
 {
 	CHECK(ra_ring_init(&q, 100) == 0 && q.cap == 128, "a power of two: %zu", q.cap);
-	for (int k = 0; k < 128; k++) {
-		struct ra_item *it = ra_ring_reserve(&q);
-		CHECK(it != NULL || k == 128, "slot %d", k);
-		ra_ring_push(&q);
-	}
+	int slots = 0;
+	for (int k = 0; k < 128; k++)
+		if (ra_ring_reserve(&q)) {
+			slots++;
+			ra_ring_push(&q);
+		}
+	CHECK(slots == 128, "128 slots: %d", slots);
 	CHECK(ra_ring_space(&q) == 0 && ra_ring_reserve(&q) == NULL, "a full ring refuses");
 	for (int k = 0; k < 128; k++)
 		ra_ring_pop(&q);

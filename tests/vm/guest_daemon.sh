@@ -29,7 +29,7 @@ c = json.load(open("systemd/radalign.json"))
 # the session plays at 1/4 speed (the target finder under TCG takes ~0.3 s a
 # revolution): the daemon sees a world 4x slower, so its windows in time are 4x
 c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 20, "collect_idle_s": 12,
-               "bootstrap": 50, "sensor_timeout_ms": 10000}
+               "bootstrap": 1000, "sensor_timeout_ms": 10000}
 c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
 if sys.argv[3]:   # the line by name on the chip gpio-sim made (.../CHIP/sim_gpio3/value)
     c["daemon"]["gpio"] = {"name": "RADALIGND_STATUS", "chip": sys.argv[3].split("/")[-3], "blink_ms": 400}
@@ -98,6 +98,18 @@ assert {1, 3, 4} <= states, states
 last = dec[-1]
 assert last["State"] == 4 and last["Verdict"] == 1, last
 assert abs(last["Pitch"] - res["pitch_deg"]) < 0.006 and abs(last["Roll"] - res["roll_deg"]) < 0.006, (last, res["pitch_deg"])
+# the status frame keeps its period in every state: the largest gap per state
+# (natively <= 2 periods; under TCG the bound below; before the core worker,
+# #13: 1.95 s while collecting, 2.69 s during the DTC clear's write)
+import os
+bound = float(os.environ.get("RA_VM_GAP_BOUND_S", "0.35"))
+names = {0: "idle", 1: "collecting", 2: "solving", 3: "driving", 4: "done", 5: "fault"}
+per = {}
+for (a, _, _), (b, _, _), m in zip(frames, frames[1:], dec[1:]):
+    per.setdefault(names.get(m["State"], "?"), []).append(b - a)
+for k, v in sorted(per.items()):
+    print("vm: status frame %-11s %4d gaps, max %4.0f ms" % (k, len(v), max(v) * 1e3))
+assert max(gaps) <= bound, "status frames stalled %.0f ms (bound %.0f ms)" % (max(gaps) * 1e3, bound * 1e3)
 counters = [m["AliveCounter"] for m in dec]
 assert all((b - a) % 16 == 1 for a, b in zip(counters, counters[1:])), "alive counter skips"
 print("status frames: %d, median period %.0f ms, states %s, last %s" % (len(frames), med * 1e3, sorted(states), last))

@@ -45,6 +45,42 @@ class Raw(udsoncan.DidCodec):
 
 
 RID = 0xF0A1
+STATES = {0: "idle", 1: "collecting", 2: "solving", 3: "driving", 4: "done", 5: "fault"}
+# The bound on the time to the first answer (the final one or a 0x78) under
+# TCG on a loaded 2-core host; natively the daemon answers within P2 (50 ms).
+# Before the core worker (#13): 114 ms median, 329-772 ms worst while collecting.
+UDS_BOUND_S = float(__import__("os").environ.get("RA_VM_UDS_BOUND_S", "0.25"))
+lat = {}
+
+
+def probe(c, req=bytes([0x22, 0xA1, 0x02])):
+    """One raw request: the time to its first answer (final or 0x78) and the
+    final answer (after any 0x78s)."""
+    c.conn.empty_rxqueue()
+    t = time.monotonic()
+    c.conn.send(req)
+    r = c.conn.wait_frame(timeout=10)
+    dt = time.monotonic() - t
+    while r and len(r) >= 3 and r[0] == 0x7F and r[2] == 0x78:
+        r = c.conn.wait_frame(timeout=10)
+    return dt, r
+
+
+def sample(c, where=None):
+    dt, r = probe(c)
+    if where is None:
+        where = STATES.get(r[3], "?") if r and r[0] == 0x62 and len(r) > 3 else "?"
+    lat.setdefault(where, []).append(dt)
+    return r
+
+
+def latency_report():
+    worst = 0
+    for k, v in sorted(lat.items()):
+        v = sorted(v)
+        print("vm: UDS latency %-12s %3d requests, median %4.0f ms, worst %4.0f ms" % (k, len(v), v[len(v) // 2] * 1e3, v[-1] * 1e3))
+        worst = max(worst, v[-1])
+    check(worst <= UDS_BOUND_S, "every request answered (or 0x78) within %.0f ms under TCG: worst %.0f ms" % (UDS_BOUND_S * 1e3, worst * 1e3))
 
 
 def main():
@@ -111,6 +147,8 @@ def main():
             rec = r.service_data.routine_status_record
             last = rec
             states.add(c.read_data_by_identifier(0xA102).service_data.values[0xA102][0])
+            for _ in range(3):
+                sample(c)
             if a.gpio_value:
                 for _ in range(4):
                     seen.add(open(a.gpio_value).read().strip())
@@ -152,8 +190,12 @@ def main():
         check(len(codes) >= 1, "confirmed DTCs after a FAIL: %s" % {hex(k): v for k, v in codes.items()})
         stored = json.load(open(a.state_dir + "/dtc.json"))["status"]
         check(stored[0] & 0x09 == 0x09, "dtc.json: misaligned failed and confirmed %s" % stored)
-        r = c.clear_dtc(0xFFFFFF)
-        check(r.positive, "ClearDiagnosticInformation (after 0x78)")
+        dt, r = probe(c, bytes([0x14, 0xFF, 0xFF, 0xFF]))
+        lat.setdefault("clear", []).append(dt)
+        check(r == bytes([0x54]), "ClearDiagnosticInformation (after 0x78): %s" % (r.hex() if r else None))
+        for _ in range(10):
+            sample(c)
+        latency_report()
         r = c.get_dtc_by_status_mask(0x09)
         check(len(r.service_data.dtcs) == 0, "no confirmed DTC after clearing")
         stored = json.load(open(a.state_dir + "/dtc.json"))["status"]
