@@ -115,7 +115,7 @@ static int load_config(const char *path, struct ra_config *cfg, char *err, size_
 /* UDS hooks: the worker answers. What it cannot answer within UDS_WAIT_S
  * (it is in a revolution's target search, a stop waits for the solver's
  * next bootstrap run) is answered 0x78 and completed from EV_WORKER; a DTC
- * clear writes to storage, so it is always 0x78 first. */
+ * clear writes to storage, so it does not wait at all (0x78 first). */
 static int ask_worker(struct daemon *d, int cmd, uint32_t arg, double wait_s)
 {
 	int rc = 0, got = ra_worker_post(&d->w, cmd, arg, NULL, NULL, wait_s, &rc);
@@ -142,8 +142,7 @@ static int uds_stop(void *ctx)
 static int uds_clear(void *ctx, uint32_t group)
 {
 	struct daemon *d = ctx; /* the engine has checked the group */
-	int rc = ask_worker(d, RA_CMD_CLEAR, group, 0);
-	return rc == 0 ? RA_UDS_PENDING : rc; /* answered at once: still 0x78 first, then the final */
+	return ask_worker(d, RA_CMD_CLEAR, group, 0); /* the write is the worker's: 0x78, then the final */
 }
 
 static int open_status_socket(struct daemon *d, char *err, size_t errlen)
@@ -433,6 +432,8 @@ static int open_sources(struct daemon *d, char *err, size_t errlen)
 			return rc;
 	}
 	d->lidar_open = true;
+	/* the loop's feeder hands every item to the ring (the sink), never to
+	 * the core, which is the worker's */
 	struct ra_feed_sink sink = {.can = to_ring_can, .lidar = to_ring_lidar, .ctx = d};
 	ra_feed_init(&d->feed, &d->rt.core, &d->can, &d->lidar, &sink);
 	if (!d->o.replay_lidar)
