@@ -160,7 +160,7 @@ def main():
     check("3 bad log lines (1 no_timestamp, 1 bad_direction, 1 can_xl; first at line 2 (no_timestamp), "
           "4 (bad_direction), 5 (can_xl))" in p.stdout, f"text summary names the lines: {p.stdout[-300:]}")
 
-    print(f"test_candump_dialects: {passed} passed, {failed} failed")
+    print(f"{passed} passed, {failed} failed")
     return 1 if failed else 0
 
 
