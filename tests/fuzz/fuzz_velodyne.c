@@ -18,7 +18,8 @@ static struct ra_velo_point pts[RA_VELO_MAX_POINTS];
 
 static uint64_t rejected(const struct ra_velo_stats *s)
 {
-	return s->bad_length + s->unknown_product + s->bad_return_mode + s->bad_flag + s->bad_azimuth;
+	return s->bad_length + s->unknown_product + s->bad_return_mode + s->bad_flag + s->bad_azimuth +
+	       s->model_pending + s->model_conflict;
 }
 
 static void decode_stream(enum ra_velo_model model, const uint8_t *data, size_t size)
@@ -30,7 +31,10 @@ static void decode_stream(enum ra_velo_model model, const uint8_t *data, size_t 
 		struct ra_velo_packet_info info;
 		int n = ra_velo_decode(&dec, data + off, len, pts, RA_VELO_MAX_POINTS, &info);
 		if (n < 0) {
-			if (n != -EMSGSIZE && n != -EBADMSG && n != -EPROTONOSUPPORT)
+			/* auto: -EAGAIN while the model is undecided, -EPROTO when the evidence disagrees */
+			if (n != -EMSGSIZE && n != -EBADMSG && n != -EPROTONOSUPPORT && n != -EAGAIN && n != -EPROTO)
+				abort();
+			if ((n == -EAGAIN || n == -EPROTO) && model != RA_VELO_MODEL_AUTO)
 				abort();
 			bad++;
 		} else {
