@@ -61,12 +61,19 @@ mount -t 9p -o trans=virtio,version=9p2000.L,ro host /mnt/host
 mount -t tmpfs tmpfs /mnt/rw
 mkdir -p /mnt/rw/upper /mnt/rw/work
 mount -t overlay overlay -o lowerdir=/mnt/host,upperdir=/mnt/rw/upper,workdir=/mnt/rw/work /newroot
+# the guest's own /tmp first, then a checkout and a build directory that
+# live under the host's /tmp on top of it (a clone in /tmp must work too)
+mount -t tmpfs tmpfs /newroot/tmp
+case "$ROOT/" in /tmp/*)
+	mkdir -p /mnt/rw/src-upper /mnt/rw/src-work /newroot$ROOT
+	mount -t overlay overlay -o lowerdir=/mnt/host$ROOT,upperdir=/mnt/rw/src-upper,workdir=/mnt/rw/src-work /newroot$ROOT ;;
+esac
+mkdir -p /newroot$B
 mount -t 9p -o trans=virtio,version=9p2000.L build /newroot$B
 mount --move /dev /newroot/dev
 mount --move /proc /newroot/proc
 mount --move /sys /newroot/sys
 mount -t configfs none /newroot/sys/kernel/config 2>/dev/null
-mount -t tmpfs tmpfs /newroot/tmp
 chroot /newroot /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root TERM=dumb \
 	/bin/bash -c "cd $ROOT && timeout 600 tests/vm/guest.sh $B >$B/vm-guest.log 2>&1; echo \\\$? >$B/vm-guest.status"
 sync

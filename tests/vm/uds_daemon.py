@@ -198,11 +198,16 @@ def main():
             sample(c)
         latency_report()
         r = c.get_dtc_by_status_mask(0x09)
-        check(len(r.service_data.dtcs) == 0, "no confirmed DTC after clearing")
+        after = {dt.id: dt.status.get_byte_as_int() for dt in r.service_data.dtcs}
+        # a condition that still holds is set again at once (#13): the stored result
+        # is a current FAIL, so "misaligned" (the first DTC) is failed and confirmed
+        # again; nothing else is
+        check(list(after) == [0x5A1078] and after[0x5A1078] & 0x09 == 0x09,
+              "after clearing, only the misaligned DTC is confirmed again: %s" % {hex(k): v for k, v in after.items()})
         stored = json.load(open(a.state_dir + "/dtc.json"))["status"]
-        # cleared: no testFailed, confirmed or failed-since-clear bit (a sensor test that
-        # has run again since may have cleared the not-completed bits too)
-        check(all(s & 0x29 == 0 for s in stored) and stored[0] == 0x50, "dtc.json cleared: %s" % stored)
+        # the others cleared: no testFailed, confirmed or failed-since-clear bit (a
+        # sensor test that has run again since may have cleared the not-completed bits)
+        check(stored[0] == 0x2F and all(s & 0x29 == 0 for s in stored[1:]), "dtc.json after the clear: %s" % stored)
         c.conn.empty_rxqueue()
         c.conn.send(bytes([0x22, 0x12, 0x34]))
         resp = c.conn.wait_frame(timeout=5)
