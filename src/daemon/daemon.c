@@ -7,6 +7,7 @@
 #include "daemon/routine.h"
 #include "daemon/sd_notify.h"
 #include "daemon/worker.h"
+#include "util/clock.h"
 #include "diag/status_frame.h"
 #include "radalign/status_gpio.h"
 #include "diag/status_led.h"
@@ -97,12 +98,7 @@ static void logf_(int prio, const char *fmt, ...)
 #define LOG_NOTICE 5
 #define LOG_INFO 6
 
-static double mono(void)
-{
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (double)t.tv_sec + t.tv_nsec * 1e-9;
-}
+static double mono(void) { return ra_mono_s(); }
 
 static int watch(struct daemon *d, int fd, int tag)
 {
@@ -561,9 +557,7 @@ static int pump_replay(struct daemon *d)
 	ra_worker_kick(&d->w);
 	if (st != RA_FEED_WAIT)
 		return st == RA_FEED_ENDED ? -1 : 0;
-	struct timespec t;
-	clock_gettime(CLOCK_MONOTONIC, &t);
-	int64_t now = (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+	int64_t now = ra_mono_ns();
 	return due < 0 ? 1 : due <= now ? 0 : (int)((due - now) / 1000000 + 1);
 }
 
