@@ -7,6 +7,17 @@ R=$B/radalign
 pass=0 fail=0
 # this machine's python3 (tests/vm/run.sh), which has the test-side packages
 [ -s "$B/vm-python" ] && PATH=$(dirname "$(cat "$B/vm-python")"):$PATH
+# The timing bounds: natively (KVM) every UDS request is answered (or 0x78)
+# within P2 = 50 ms and the status frame (period 100 ms) never misses more
+# than one period (a gap of 2 periods); under TCG, which runs the guest
+# several times slower, 250 ms and 350 ms. RA_VM_*_BOUND_S in the guest's
+# environment override them.
+if [ "$(cat "$B/vm-accel" 2>/dev/null)" = kvm ]; then
+	export RA_VM_UDS_BOUND_S=${RA_VM_UDS_BOUND_S:-0.050} RA_VM_GAP_BOUND_S=${RA_VM_GAP_BOUND_S:-0.200}
+else
+	export RA_VM_UDS_BOUND_S=${RA_VM_UDS_BOUND_S:-0.250} RA_VM_GAP_BOUND_S=${RA_VM_GAP_BOUND_S:-0.350}
+fi
+echo "vm: bounds ($(cat "$B/vm-accel" 2>/dev/null || echo tcg)): UDS answer ${RA_VM_UDS_BOUND_S} s, status-frame gap ${RA_VM_GAP_BOUND_S} s"
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
 T=$(mktemp -d)

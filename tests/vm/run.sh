@@ -96,6 +96,8 @@ rm -rf "$B/vm-dsess"
 ACCEL="-accel tcg,thread=multi -cpu max"
 # KVM only where the CPU really offers it (NOTES: a kvm_pvm host hangs a stock kernel)
 if [ -w /dev/kvm ] && grep -qE 'vmx|svm' /proc/cpuinfo; then ACCEL="-accel kvm -cpu host"; fi
+# the guest's timing bounds follow (guest.sh): ISO 14229-2's P2 under KVM, TCG's own otherwise
+case $ACCEL in *kvm*) echo kvm ;; *) echo tcg ;; esac >"$B/vm-accel"
 rm -f "$B/vm-guest.log" "$B/vm-guest.status"
 start=$(date +%s)
 timeout 900 qemu-system-x86_64 $ACCEL -smp 2 -m 1024 -nographic -no-reboot -nodefaults -serial stdio \

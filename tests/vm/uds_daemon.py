@@ -80,7 +80,7 @@ def latency_report():
         v = sorted(v)
         print("vm: UDS latency %-12s %3d requests, median %4.0f ms, worst %4.0f ms" % (k, len(v), v[len(v) // 2] * 1e3, v[-1] * 1e3))
         worst = max(worst, v[-1])
-    check(worst <= UDS_BOUND_S, "every request answered (or 0x78) within %.0f ms under TCG: worst %.0f ms" % (UDS_BOUND_S * 1e3, worst * 1e3))
+    check(worst <= UDS_BOUND_S, "every request answered (or 0x78) within %.0f ms: worst %.0f ms" % (UDS_BOUND_S * 1e3, worst * 1e3))
 
 
 def main():
