@@ -12,6 +12,21 @@ struct ra_rot {
 
 void ra_rot_build(double tz, double ty, double tx, struct ra_rot *out);
 
+/* An angle in (−π, π]. */
+double ra_angle_wrap(double a);
+
+/* The canonical Euler angles of the same rotation: θz, θx in (−π, π] and
+ * θy in [−π/2, π/2] ((θz, θy, θx) and (θz+π, π−θy, θx+π) are one rotation).
+ * t[0..2] = θz, θy, θx, in place; non-finite angles are left as they are. */
+void ra_euler_canonical(double *t);
+
+/* a - ref wrapped into (−π, π]: an angle's deviation from a reference, so a
+ * spread across ±π stays continuous. */
+static inline double ra_angle_diff(double a, double ref)
+{
+	return ra_angle_wrap(a - ref);
+}
+
 /* y = M·x and y = Mᵀ·x for a row-major 3×3 M (inline: on every item's path). */
 static inline void ra_mat3_apply(const double *m, const double *x, double *y)
 {

@@ -2,6 +2,7 @@
  * drawn) so no data is copied; the mean and (co)variance are accumulated with
  * Welford's update so nothing but the caller's scratch is needed. */
 #include "radalign/bootstrap.h"
+#include "radalign/rotation.h"
 #include "util/rng.h"
 #include "util/sort.h"
 
@@ -19,6 +20,25 @@ void ra_final_calibration(const struct ra_step_result *s1, const struct ra_step_
 		calib[RA_TY] = s2->calib[RA_TY];
 		calib[RA_TX] = s2->calib[RA_TX];
 	}
+	ra_euler_canonical(calib + RA_TZ);
+}
+
+/* An angle of a resample as the one of the 2π-turns nearest the estimate's:
+ * every run's angles are canonical, so near ±180° two runs a hair apart
+ * would be a turn apart and the spread would be a turn. Unchanged (bit for
+ * bit) when it is within π already. */
+static double near_ref(double a, double ref)
+{
+	double d = a - ref;
+	if (d > M_PI || d < -M_PI)
+		return a - 2 * M_PI * round(d / (2 * M_PI));
+	return a;
+}
+
+static void angles_near(double *calib, const double *ref)
+{
+	for (unsigned k = RA_TZ; k <= RA_TX; k++)
+		calib[k] = near_ref(calib[k], ref[k]);
 }
 
 int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,
@@ -36,6 +56,8 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 	memset(out, 0, sizeof *out);
 	out->runs = runs;
 	ra_rng_seed(&rng, seed);
+	double ref6[RA_NCALIB];
+	ra_final_calibration(step1, step2, ref6);
 
 	for (unsigned run = 0; run < runs; run++) {
 		if (o->cancel && atomic_load_explicit(o->cancel, memory_order_relaxed))
@@ -68,6 +90,9 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 		}
 		out->used++;
 		double inv = 1.0 / out->used;
+		angles_near(r1.calib, step1->calib);
+		if (step2)
+			angles_near(r2.calib, step2->calib);
 		for (unsigned k = 0; k < RA_NCALIB; k++) {
 			double d = r1.calib[k] - m1[k];
 			m1[k] += d * inv;
@@ -88,6 +113,7 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 		}
 		double fin[RA_NCALIB];
 		ra_final_calibration(&r1, step2 ? &r2 : NULL, fin);
+		angles_near(fin, ref6);
 		double d6[6];
 		for (unsigned k = 0; k < 6; k++) {
 			d6[k] = fin[k] - m6[k];
@@ -102,6 +128,11 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 		}
 	}
 	double den = out->used > 1 ? (double)(out->used - 1) : NAN;
+	/* the means canonical again (runs near ±180° can average past it) */
+	for (unsigned k = RA_TZ; k <= RA_TX; k++)
+		m1[k] = ra_angle_wrap(m1[k]);
+	m2[RA_S2_TY] = ra_angle_wrap(m2[RA_S2_TY]);
+	m2[RA_S2_TX] = ra_angle_wrap(m2[RA_S2_TX]);
 	for (unsigned k = 0; k < RA_NCALIB; k++) {
 		out->step1[k].mean = out->used ? m1[k] : NAN;
 		out->step1[k].var = q1[k] / den;
@@ -206,6 +237,10 @@ int ra_bootstrap_reject(const double *samples, double k, unsigned char *rejected
 	out->used = used;
 	out->rejected = nrej;
 	double den = used > 1 ? (double)(used - 1) : NAN;
+	for (unsigned j = RA_TZ; j <= RA_TX; j++)
+		m1[j] = ra_angle_wrap(m1[j]);
+	m2[RA_S2_TY] = ra_angle_wrap(m2[RA_S2_TY]);
+	m2[RA_S2_TX] = ra_angle_wrap(m2[RA_S2_TX]);
 	for (unsigned j = 0; j < RA_NCALIB; j++) {
 		out->step1[j].mean = used ? m1[j] : NAN;
 		out->step1[j].var = q1[j] / den;

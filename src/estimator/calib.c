@@ -1,5 +1,6 @@
 /* The two calibration steps and the baselines, each an LM over one model. */
 #include "radalign/calib.h"
+#include "radalign/rotation.h"
 
 #include <errno.h>
 #include <math.h>
@@ -36,6 +37,26 @@ void ra_calib_options_default(struct ra_calib_options *o)
 	ra_lm_options_default(&o->lm);
 }
 
+/* The angles as a reader expects them (θz, θx in (−180°, 180°], θy in
+ * [−90°, 90°]): the same rotation, only written canonically (a fit that
+ * started far off can end at θy 537°). A model that holds θz fixed (step 2
+ * keeps step 1's) only has its free angles wrapped, since turning to the
+ * other branch would move θz; ra_final_calibration makes the combination
+ * canonical. Angles already canonical are left bit for bit. */
+static void canonical_angles(const struct ra_model *m, double *calib)
+{
+	bool is_free[RA_NFULL] = {0};
+	for (unsigned i = 0; i < m->n_free; i++)
+		is_free[m->map[i]] = true;
+	if (is_free[RA_TZ] && is_free[RA_TY] && is_free[RA_TX]) {
+		ra_euler_canonical(calib + RA_TZ);
+		return;
+	}
+	for (unsigned k = RA_TZ; k <= RA_TX; k++)
+		if (is_free[k])
+			calib[k] = ra_angle_wrap(calib[k]);
+}
+
 /* Fill the result from a finished LM run over model m. */
 static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 		   const uint32_t *mult, struct ra_step_result *out)
@@ -44,6 +65,7 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 	out->iterations = s->iterations;
 	out->n_params = m->n_free;
 	memcpy(out->calib, m->full, sizeof out->calib);
+	canonical_angles(m, out->calib);
 	out->curve[0] = m->full[RA_FULL_C0];
 	out->curve[1] = m->full[RA_FULL_C2];
 	out->cost = s->final_cost;
@@ -110,9 +132,9 @@ int ra_step1_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 {
 	static const unsigned free6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
 	double full[RA_NFULL] = {0};
-	unsigned np = o->range_offset ? 7 : 6;
 	if (!corr || !o || !init || !out)
 		return -EINVAL;
+	unsigned np = o->range_offset ? 7 : 6;
 	/* 2 residuals per distinct point: at least ceil(np/2) of them */
 	if (2 * count_used(n, mult) < np)
 		return -ENODATA;

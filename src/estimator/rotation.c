@@ -29,3 +29,31 @@ void ra_rot_build(double tz, double ty, double tx, struct ra_rot *out)
 	mul3(rz, t, out->d[2]);
 }
 
+
+double ra_angle_wrap(double a)
+{
+	if (!isfinite(a))
+		return a;
+	double r = fmod(a, 2 * M_PI);
+	if (r <= -M_PI)
+		r += 2 * M_PI;
+	else if (r > M_PI)
+		r -= 2 * M_PI;
+	return r;
+}
+
+void ra_euler_canonical(double *t)
+{
+	if (!isfinite(t[0]) || !isfinite(t[1]) || !isfinite(t[2]))
+		return;
+	double ty = ra_angle_wrap(t[1]);
+	if (ty > M_PI / 2 || ty < -M_PI / 2) {
+		/* the other branch of the same rotation */
+		ty = (ty > 0 ? M_PI : -M_PI) - ty;
+		t[0] += M_PI;
+		t[2] += M_PI;
+	}
+	t[0] = ra_angle_wrap(t[0]);
+	t[1] = ty;
+	t[2] = ra_angle_wrap(t[2]);
+}

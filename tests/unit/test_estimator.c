@@ -251,6 +251,8 @@ static void test_status(void)
 
 	/* too few points */
 	CHECK(ra_step1_solve(d, 2, NULL, &o, zero, &s1) == -ENODATA, "2 points");
+	/* the options are checked before they are read (#15: o was used first) */
+	CHECK(ra_step1_solve(d, 60, NULL, NULL, zero, &s1) == -EINVAL, "no options");
 }
 
 static void test_reflector(void)
@@ -441,6 +443,71 @@ static void test_baselines(void)
 	CHECK(ra_baseline_man(c, N, 30.0, &o, init, sel, &r) == -ENODATA, "man without strong returns");
 }
 
+/* Canonical angles (#15): a fit from far off ends at the same rotation
+ * written another way (truth θz −180°, θy 3°, θx −2° came out as θz 0°,
+ * θy 537°, θx 178°); every step, and the bootstrap, returns θz, θx in
+ * (−180°, 180°] and θy in [−90°, 90°], and a bootstrap whose θz straddles
+ * ±180° keeps its true spread. */
+static void test_canonical_angles(void)
+{
+	double t[3] = {0, 537 * DEG, 178 * DEG};
+	ra_euler_canonical(t);
+	CHECK(fabs(t[0] - M_PI) < 1e-12 && fabs(t[1] - 3 * DEG) < 1e-12 && fabs(t[2] + 2 * DEG) < 1e-12,
+	      "canonical of (0, 537, 178): %g %g %g", t[0] / DEG, t[1] / DEG, t[2] / DEG);
+	struct ra_rot a, b;
+	ra_rot_build(0, 537 * DEG, 178 * DEG, &a);
+	ra_rot_build(t[0], t[1], t[2], &b);
+	double e = 0;
+	for (int k = 0; k < 9; k++)
+		e = fmax(e, fabs(a.r[k] - b.r[k]));
+	CHECK(e < 1e-12, "the same rotation: %g", e);
+	double same[3] = {-1.5, 0.01, 0.02};
+	double copy[3] = {-1.5, 0.01, 0.02};
+	ra_euler_canonical(same);
+	CHECK(memcmp(same, copy, sizeof same) == 0, "canonical angles are left bit for bit");
+
+	enum { N = 150 };
+	struct ra_corr c[N];
+	const double tz[2] = {-180 * DEG, -150 * DEG};
+	for (int i = 0; i < 2; i++) {
+		struct sim_opts so;
+		struct ra_rng rng;
+		sim_default(&so);
+		so.truth[RA_TZ] = tz[i], so.truth[RA_TY] = 3 * DEG, so.truth[RA_TX] = -2 * DEG;
+		so.range_sigma = 0.02, so.az_sigma_deg = 0.5, so.rcs_sigma = 0.5;
+		ra_rng_seed(&rng, 7 + i);
+		sim_generate(&so, &rng, c, N);
+		struct ra_calib_options o;
+		ra_calib_options_default(&o);
+		o.c0_init = so.c0, o.c2_init = so.c2;
+		double init[RA_NCALIB] = {0};
+		struct ra_step_result s1, s2;
+		CHECK(ra_step1_solve(c, N, NULL, &o, init, &s1) == 0 && s1.status == RA_LM_CONVERGED, "step 1 from 0");
+		double *a3 = s1.calib + RA_TZ;
+		CHECK(a3[0] > -M_PI && a3[0] <= M_PI && a3[1] >= -M_PI / 2 && a3[1] <= M_PI / 2 && a3[2] > -M_PI &&
+			      a3[2] <= M_PI, "truth theta_z %g: step 1 angles %g %g %g not canonical", tz[i] / DEG, a3[0] / DEG,
+		      a3[1] / DEG, a3[2] / DEG);
+		CHECK(fabs(ra_angle_diff(a3[0], tz[i])) < 2 * DEG && fabs(a3[1] - 3 * DEG) < 2 * DEG &&
+			      fabs(a3[2] + 2 * DEG) < 2 * DEG,
+		      "truth theta_z %g: step 1 %g %g %g", tz[i] / DEG, a3[0] / DEG, a3[1] / DEG, a3[2] / DEG);
+		CHECK(ra_step2_solve(c, N, NULL, &o, &s1, &s2) == 0 && s2.status == RA_LM_CONVERGED, "step 2");
+		CHECK(fabs(s2.calib[RA_TY]) <= M_PI / 2 && fabs(s2.calib[RA_TX]) <= M_PI, "step 2 angles %g %g",
+		      s2.calib[RA_TY] / DEG, s2.calib[RA_TX] / DEG);
+		if (i)
+			continue;
+		/* θz at −180°: half the resamples land just below +180°, half above −180° */
+		uint32_t mult[N];
+		struct ra_bootstrap_result br;
+		CHECK(ra_bootstrap(c, N, &o, &s1, &s2, 60, 3, mult, NULL, &br) == 0, "bootstrap runs");
+		double sd = sqrt(br.step1[RA_TZ].var) / DEG, sd6 = sqrt(br.cov6[RA_TZ * 6 + RA_TZ]) / DEG;
+		CHECK(br.used > 50 && sd < 1 && sd6 < 1, "bootstrap theta_z sigma %g / %g deg over %u runs (a turn: not continuous)",
+		      sd, sd6, br.used);
+		CHECK(fabs(ra_angle_diff(br.step1[RA_TZ].mean, s1.calib[RA_TZ])) < 1 * DEG &&
+			      br.step1[RA_TZ].mean > -M_PI && br.step1[RA_TZ].mean <= M_PI,
+		      "bootstrap mean theta_z %g", br.step1[RA_TZ].mean / DEG);
+	}
+}
+
 int main(void)
 {
 	test_linalg();
@@ -452,5 +519,6 @@ int main(void)
 	test_misalign();
 	test_bootstrap();
 	test_baselines();
+	test_canonical_angles();
 	return t_finish();
 }
