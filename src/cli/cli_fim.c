@@ -4,6 +4,8 @@
 #include "cli/cli.h"
 #include "radalign/corr_csv.h"
 #include "radalign/fim.h"
+#include "radalign/model.h"
+#include "radalign/rotation.h"
 #include "radalign/version.h"
 
 #include <cjson/cJSON.h>
@@ -41,6 +43,21 @@ static const struct option fim_opts[] = {
 	{"json", no_argument, 0, O_JSON},
 	{"help", no_argument, 0, O_HELP},
 	{0, 0, 0, 0}};
+
+/* Each item's range and azimuth as the radar would measure its position
+ * x at the calibration full (radar-frame translation, no range offset);
+ * the RCS is left: no derivative reads it. */
+static void predict_radar(struct ra_corr *c, size_t n, const double *full)
+{
+	struct ra_rot rot;
+	ra_rot_build(full[RA_TZ], full[RA_TY], full[RA_TX], &rot);
+	for (size_t i = 0; i < n; i++) {
+		double xr[3];
+		ra_transform_point_rot(&rot, full, c[i].x, xr);
+		c[i].range_m = sqrt(xr[0] * xr[0] + xr[1] * xr[1] + xr[2] * xr[2]);
+		c[i].azimuth_rad = atan2(xr[1], xr[0]);
+	}
+}
 
 static cJSON *num(double v) { return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull(); }
 
@@ -119,13 +136,6 @@ int ra_cli_fim(int argc, char **argv)
 		full[k] = k >= RA_TZ ? at[k] * RA_DEG : at[k];
 	full[RA_FULL_C0] = curve[0];
 	full[RA_FULL_C2] = curve[1];
-	struct ra_fim f;
-	int rc = ra_fim_compute(set.items, set.n, NULL, full, &fo, &f);
-	if (rc) {
-		fprintf(stderr, "radalign fim: %s: the FIM could not be computed (%s)\n", in, strerror(-rc));
-		ra_corr_set_free(&set);
-		return RA_EXIT_FAIL;
-	}
 	/* the verdict's geometry is judged in the radar frame */
 	double radar_full[RA_NFULL];
 	memcpy(radar_full, full, sizeof full);
@@ -136,6 +146,17 @@ int ra_cli_fim(int argc, char **argv)
 		ra_mat3_apply(rot.r, full, p);
 		for (int k = 0; k < 3; k++)
 			radar_full[k] = -p[k];
+	}
+	/* only the positions count (--help): the radar's values are the ones
+	 * the positions give at --at (the range offset's derivative follows the
+	 * azimuth, which a positions-only file leaves 0) */
+	predict_radar(set.items, set.n, radar_full);
+	struct ra_fim f;
+	int rc = ra_fim_compute(set.items, set.n, NULL, full, &fo, &f);
+	if (rc) {
+		fprintf(stderr, "radalign fim: %s: the FIM could not be computed (%s)\n", in, strerror(-rc));
+		ra_corr_set_free(&set);
+		return RA_EXIT_FAIL;
 	}
 	enum ra_ident id = ra_ident_verdict(&f, set.items, set.n, radar_full, NULL, msg, sizeof msg);
 	(void)np;

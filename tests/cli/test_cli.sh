@@ -122,6 +122,29 @@ grep -q "not identifiable" "$T/fim.txt" && grep -q "raise or lower the target" "
 $R fim --in "$T/d4ncp.csv" --sigma 0.025 --json >"$T/fim.json" && ok || bad "fim D_4nCP exit status"
 python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["rank"]==6 and d["verdict"]!="not identifiable", d' "$T/fim.json" && ok || bad "fim D_4nCP JSON"
 $R fim --in "$T/good.csv" --sigma 0.025 --translation sensor --at 0,0,0,0,45,0 --json >"$T/fs.json" && ok || bad "fim sensor translation"
+# fim reads only x_m, y_m, z_m (its --help): the same positions with the radar's
+# columns constant or scrambled give the same FIM, with the range offset too (#15:
+# the azimuth column set the offset's derivative, p_x sigma 0.243 m instead of 0.0026 m)
+python3 - "$T/good.csv" "$T/zero.csv" "$T/junk.csv" <<'PY'
+import csv, random, sys
+rows = list(csv.reader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+h, body = rows[0], rows[1:]
+ix = [h.index(k) for k in ("range_m", "azimuth_deg", "rcs_dbsm")]
+rnd = random.Random(5)
+for out, f in ((sys.argv[2], lambda v: "1"), (sys.argv[3], lambda v: "%.3f" % rnd.uniform(1, 40))):
+    with open(out, "w") as o:
+        o.write(",".join(h) + "\n")
+        for r in body:
+            r = list(r)
+            for i in ix:
+                r[i] = f(r[i])
+            o.write(",".join(r) + "\n")
+PY
+for args in "--range-offset" "--range-offset --translation sensor --at 0.1,0.2,0,-90,2,1" "--step 2 --sigma 1"; do
+	for f in good zero junk; do $R fim --in "$T/$f.csv" --sigma 0.025 $args --json | grep -v '"file":' >"$T/fim-$f.json"; done
+	cmp -s "$T/fim-good.json" "$T/fim-zero.json" && cmp -s "$T/fim-good.json" "$T/fim-junk.json" && ok ||
+		bad "fim $args reads a column it says it ignores: $(diff "$T/fim-good.json" "$T/fim-zero.json" | head -c 300)"
+done
 # the help names the units of its values (the move to util/units.h once
 # rewrote "DEG" there as "RA_DEG")
 $R solve --help >"$T/help" && grep -q -- "--azimuth-sigma DEG " "$T/help" && grep -q -- "--vfov DEG " "$T/help" &&
