@@ -35,6 +35,7 @@ double ra_curve_c2_init(double vfov_deg);
 
 struct ra_step_result {
 	enum ra_lm_status status;
+	enum ra_lm_stop stop;     /* the test that stopped the solver */
 	unsigned iterations;
 	unsigned n_params;
 	double calib[RA_NCALIB];  /* full calibration after this step */

@@ -16,9 +16,26 @@ enum ra_lm_status {
 	RA_LM_MAX_ITERATIONS,
 	RA_LM_DIVERGED,       /* non-finite cost or a residual that cannot be evaluated */
 	RA_LM_RANK_DEFICIENT, /* the normal matrix is singular at the solution */
+	/* the solver stopped (no step lowers the cost, or a stopping test
+	 * fired) where a Gauss–Newton step would still lower the cost
+	 * noticeably: not a minimum (a wrong Jacobian, a residual that cannot
+	 * be evaluated around x) */
+	RA_LM_STALLED,
 };
 
 const char *ra_lm_status_name(enum ra_lm_status s);
+
+/* Which test stopped the solver. */
+enum ra_lm_stop {
+	RA_LM_STOP_GRADIENT = 0, /* the scaled gradient ≤ gradient_tol */
+	RA_LM_STOP_STEP,         /* the step ≤ step_tol·(|x| + step_tol) */
+	RA_LM_STOP_COST,         /* the relative cost decrease ≤ cost_tol */
+	RA_LM_STOP_NO_DECREASE,  /* no damped step lowered the cost */
+	RA_LM_STOP_ITERATIONS,   /* max_iterations */
+	RA_LM_STOP_EVALUATION,   /* the cost at the start is not finite */
+};
+
+const char *ra_lm_stop_name(enum ra_lm_stop s);
 
 struct ra_lm_problem {
 	unsigned n_params;  /* ≤ RA_LM_MAX_PARAMS */
@@ -39,6 +56,11 @@ struct ra_lm_options {
 	double step_tol;         /* stop when |h| ≤ step_tol·(|x| + step_tol), default 1e-12 */
 	double cost_tol;         /* stop when the relative cost decrease ≤ this, default 1e-14 */
 	double rank_tol;         /* smallest eigenvalue of the Jacobi-scaled normal matrix, default 1e-12 */
+	/* "converged" needs a small gradient, whichever test stopped it: the
+	 * cost decrease a full Gauss–Newton step predicts, ½·gᵀA⁻¹g, at most
+	 * this share of the cost (default 1e-4), or that step at most 1e-9 of
+	 * |x| (a noise-free fit, whose cost is rounding) */
+	double converged_decrease;
 };
 
 void ra_lm_options_default(struct ra_lm_options *o);
@@ -48,6 +70,8 @@ struct ra_lm_summary {
 	unsigned iterations;
 	double initial_cost; /* ½ Σ m_i |r_i|² */
 	double final_cost;
+	enum ra_lm_stop stop;
+	double gn_decrease;  /* ½·gᵀA⁻¹g / cost at the end (NaN: A not positive definite) */
 	size_t used_items;   /* Σ multiplicity */
 	double jtj[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS]; /* JᵀJ at x (n_params²) */
 };

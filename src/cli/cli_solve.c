@@ -209,6 +209,7 @@ static cJSON *step_json(const struct step_report *s)
 {
 	cJSON *o = cJSON_CreateObject(), *params = cJSON_CreateObject();
 	cJSON_AddStringToObject(o, "status", ra_lm_status_name(s->res->status));
+	cJSON_AddStringToObject(o, "stopped_by", ra_lm_stop_name(s->res->stop));
 	cJSON_AddNumberToObject(o, "iterations", s->res->iterations);
 	cJSON_AddNumberToObject(o, "correspondences", (double)s->res->n_used);
 	cJSON_AddBoolToObject(o, "weighted", s->weighted);
@@ -236,8 +237,9 @@ static cJSON *step_json(const struct step_report *s)
 
 static void step_text(FILE *f, const struct step_report *s)
 {
-	fprintf(f, "%s: %s after %u iterations, %zu correspondences, RMS %s %.4g %s\n",
-		s->title, ra_lm_status_name(s->res->status), s->res->iterations, s->res->n_used,
+	fprintf(f, "%s: %s after %u iterations (stopped by the %s test), %zu correspondences, RMS %s %.4g %s\n",
+		s->title, ra_lm_status_name(s->res->status), s->res->iterations, ra_lm_stop_name(s->res->stop),
+		s->res->n_used,
 		s->fim->n_params == RA_NSTEP2 ? "RCS error" : "reprojection error", s->res->rms,
 		s->fim->n_params == RA_NSTEP2 ? "dBsm" : "m");
 	for (unsigned k = 0; k < s->fim->n_params; k++) {

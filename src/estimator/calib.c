@@ -62,6 +62,7 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 		   const uint32_t *mult, struct ra_step_result *out)
 {
 	out->status = s->status;
+	out->stop = s->stop;
 	out->iterations = s->iterations;
 	out->n_params = m->n_free;
 	memcpy(out->calib, m->full, sizeof out->calib);

@@ -7,6 +7,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdbool.h>
 #include <string.h>
 
 _Static_assert(RA_LM_MAX_PARAMS <= RA_LA_MAX, "linalg too small for the LM");
@@ -18,6 +19,20 @@ const char *ra_lm_status_name(enum ra_lm_status s)
 	case RA_LM_MAX_ITERATIONS: return "max_iterations";
 	case RA_LM_DIVERGED: return "diverged";
 	case RA_LM_RANK_DEFICIENT: return "rank_deficient";
+	case RA_LM_STALLED: return "stalled";
+	}
+	return "unknown";
+}
+
+const char *ra_lm_stop_name(enum ra_lm_stop s)
+{
+	switch (s) {
+	case RA_LM_STOP_GRADIENT: return "gradient";
+	case RA_LM_STOP_STEP: return "step";
+	case RA_LM_STOP_COST: return "cost";
+	case RA_LM_STOP_NO_DECREASE: return "no_decrease";
+	case RA_LM_STOP_ITERATIONS: return "iterations";
+	case RA_LM_STOP_EVALUATION: return "evaluation";
 	}
 	return "unknown";
 }
@@ -29,6 +44,7 @@ void ra_lm_options_default(struct ra_lm_options *o)
 	o->step_tol = 1e-12;
 	o->cost_tol = 1e-14;
 	o->rank_tol = 1e-12;
+	o->converged_decrease = 1e-4;
 }
 
 /* One item's contribution to JᵀJ (upper triangle) and Jᵀr. Always inlined
@@ -91,7 +107,40 @@ int ra_lm_normal_equations(const struct ra_lm_problem *p, const double *x,
 	if (jtr_out)
 		memcpy(jtr_out, jtr, sizeof(double) * np);
 	*cost = 0.5 * c;
-	return isfinite(c) ? 0 : -ERANGE;
+	if (!isfinite(c))
+		return -ERANGE;
+	/* a Jacobian that is not finite where the residual is (a point on an
+	 * axis of the model) cannot be stepped from: as a cost that is not */
+	for (unsigned a = 0; want_j && a < np; a++)
+		if (!isfinite(jtr[a]) || !isfinite(jtj[a * np + a]))
+			return -ERANGE;
+	return 0;
+}
+
+/* Whether x is a minimum to the solver's resolution: the decrease a full
+ * Gauss–Newton step predicts is a negligible share of the cost, or the
+ * step itself negligible against x (noise-free data, cost at rounding).
+ * The stopping tests alone do not say it: a wrong-sign Jacobian or a
+ * residual that fails around x stops on "no decrease" where it started. */
+static bool small_gradient(const double *A, const double *g, const double *x, unsigned np, double cost,
+			   const struct ra_lm_options *o, double *decrease)
+{
+	double L[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], h[RA_LM_MAX_PARAMS];
+	*decrease = NAN;
+	memcpy(L, A, sizeof(double) * np * np);
+	if (ra_la_cholesky(L, np))
+		return true; /* singular: the rank test that follows says it */
+	for (unsigned i = 0; i < np; i++)
+		h[i] = -g[i];
+	ra_la_cholesky_solve(L, np, h);
+	double d = 0.0, hn = 0.0, xn = 0.0;
+	for (unsigned i = 0; i < np; i++) {
+		d -= g[i] * h[i];
+		hn += h[i] * h[i];
+		xn += x[i] * x[i];
+	}
+	*decrease = cost > 0 ? 0.5 * d / cost : 0.0;
+	return *decrease <= o->converged_decrease || sqrt(hn) <= 1e-9 * (sqrt(xn) + 1e-9);
 }
 
 /* Smallest eigenvalue of D^-½·A·D^-½: scale-free, so translations in metres
@@ -139,6 +188,9 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 
 	if (ra_lm_normal_equations(p, x, A, g, &cost) < 0) {
 		sum->status = RA_LM_DIVERGED;
+		sum->stop = RA_LM_STOP_EVALUATION;
+		sum->final_cost = NAN;
+		sum->gn_decrease = NAN;
 		return 0;
 	}
 	sum->initial_cost = cost;
@@ -147,6 +199,7 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 		maxdiag = fmax(maxdiag, A[i * np + i]);
 	mu = 1e-4;
 	sum->status = RA_LM_MAX_ITERATIONS;
+	sum->stop = RA_LM_STOP_ITERATIONS;
 
 	for (unsigned it = 0; it < opt->max_iterations; it++) {
 		sum->iterations = it + 1;
@@ -158,6 +211,7 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 		}
 		if (gmax <= opt->gradient_tol || cost == 0.0) {
 			sum->status = RA_LM_CONVERGED;
+			sum->stop = RA_LM_STOP_GRADIENT;
 			break;
 		}
 		/* Marquardt scaling with the diagonal clamped, so a parameter with
@@ -186,6 +240,7 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 		xnorm = sqrt(xnorm);
 		if (hn <= opt->step_tol * (xnorm + opt->step_tol)) {
 			sum->status = RA_LM_CONVERGED;
+			sum->stop = RA_LM_STOP_STEP;
 			break;
 		}
 		int rc = ra_lm_normal_equations(p, xn, An, gn, &cost_n);
@@ -206,18 +261,23 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 			nu = 2.0;
 			if (decrease <= opt->cost_tol * old) {
 				sum->status = RA_LM_CONVERGED;
+				sum->stop = RA_LM_STOP_COST;
 				break;
 			}
 		} else {
 			mu *= nu;
 			nu *= 2.0;
 			if (!isfinite(mu) || mu > 1e32) {
-				/* no step reduces the cost: we are at a minimum to rounding */
+				/* no step reduces the cost: a minimum to rounding, if
+				 * the gradient agrees (below) */
 				sum->status = RA_LM_CONVERGED;
+				sum->stop = RA_LM_STOP_NO_DECREASE;
 				break;
 			}
 		}
 	}
+	if (!small_gradient(A, g, x, np, cost, opt, &sum->gn_decrease) && sum->status == RA_LM_CONVERGED)
+		sum->status = RA_LM_STALLED;
 	for (unsigned i = 0; i < np; i++)
 		if (!isfinite(x[i]) || !isfinite(cost))
 			sum->status = RA_LM_DIVERGED;

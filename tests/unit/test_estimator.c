@@ -5,6 +5,7 @@
 #include "radalign/bootstrap.h"
 #include "radalign/calib.h"
 #include "radalign/linalg.h"
+#include "radalign/lm.h"
 #include "radalign/misalign.h"
 #include "radalign/model.h"
 #include "util/rng.h"
@@ -508,6 +509,55 @@ static void test_canonical_angles(void)
 	}
 }
 
+/* A line fit r_i = a_i·x − b_i (two parameters) whose Jacobian can be made
+ * wrong: the LM's statuses say what happened (#15). */
+struct line_fit {
+	double a[8], b[8];
+	int mode; /* 0 right, 1 wrong-sign Jacobian, 2 residual only at the start, 3 NaN Jacobian */
+	double x0[2];
+};
+
+static int line_eval(const void *ctx, size_t i, const double *x, double *r, double *J)
+{
+	const struct line_fit *f = ctx;
+	if (f->mode == 2 && (x[0] != f->x0[0] || x[1] != f->x0[1]))
+		return -EDOM;
+	r[0] = f->a[i] * x[0] + x[1] - f->b[i];
+	if (J) {
+		double sg = f->mode == 1 ? -1.0 : 1.0;
+		J[0] = f->mode == 3 ? NAN : sg * f->a[i];
+		J[1] = sg;
+	}
+	return 0;
+}
+
+static void test_lm_statuses(void)
+{
+	struct line_fit f = {.x0 = {0, 0}};
+	for (int i = 0; i < 8; i++) {
+		f.a[i] = i;
+		f.b[i] = 2.0 * i + 1.0 + 0.01 * ((i * 7) % 5 - 2); /* noisy: cost > 0 at the minimum */
+	}
+	struct ra_lm_problem p = {.n_params = 2, .resid_dim = 1, .n_items = 8, .eval = line_eval, .ctx = &f};
+	const enum ra_lm_status want[4] = {RA_LM_CONVERGED, RA_LM_STALLED, RA_LM_STALLED, RA_LM_DIVERGED};
+	const char *what[4] = {"right Jacobian", "wrong-sign Jacobian", "residual fails around the start", "NaN Jacobian"};
+	for (int mode = 0; mode < 4; mode++) {
+		f.mode = mode;
+		double x[2] = {0, 0};
+		struct ra_lm_summary s;
+		CHECK(ra_lm_solve(&p, NULL, x, &s) == 0, "solve runs");
+		CHECK(s.status == want[mode], "%s: status %s (stopped by %s, GN decrease %g), want %s", what[mode],
+		      ra_lm_status_name(s.status), ra_lm_stop_name(s.stop), s.gn_decrease, ra_lm_status_name(want[mode]));
+		if (mode == 0) {
+			CHECK(fabs(x[0] - 2) < 0.01 && fabs(x[1] - 1) < 0.02, "line fit %g %g", x[0], x[1]);
+			CHECK(s.stop != RA_LM_STOP_ITERATIONS && s.gn_decrease < 1e-6, "stopped by %s, decrease %g",
+			      ra_lm_stop_name(s.stop), s.gn_decrease);
+		}
+		if (mode == 3)
+			CHECK(s.stop == RA_LM_STOP_EVALUATION, "NaN Jacobian stopped by %s", ra_lm_stop_name(s.stop));
+	}
+}
+
 int main(void)
 {
 	test_linalg();
@@ -520,5 +570,6 @@ int main(void)
 	test_bootstrap();
 	test_baselines();
 	test_canonical_angles();
+	test_lm_statuses();
 	return t_finish();
 }
