@@ -76,6 +76,25 @@ static enum ra_frame_verdict ipv4_udp(const uint8_t *ip, size_t caplen, size_t w
 	return RA_FRAME_UDP;
 }
 
+const char *ra_frame_linktype_name(int linktype)
+{
+	switch (linktype) {
+	case DLT_EN10MB: return "Ethernet";
+	case DLT_LINUX_SLL: return "Linux cooked";
+	case DLT_LINUX_SLL2: return "Linux cooked v2";
+	case DLT_NULL: return "BSD loopback";
+	case DLT_LOOP: return "OpenBSD loopback";
+	case DLT_RAW: return "raw IP";
+	case DLT_IPV4: return "raw IPv4";
+	default: return NULL;
+	}
+}
+
+bool ra_frame_linktype_supported(int linktype)
+{
+	return ra_frame_linktype_name(linktype) != NULL;
+}
+
 enum ra_frame_verdict ra_frame_udp(int linktype, const uint8_t *f, size_t caplen, size_t wirelen,
 				   struct ra_udp_view *v)
 {
@@ -152,6 +171,7 @@ static void fetch(struct ra_lidar_source *s, struct replay *r)
 		}
 		if (rc == 0)
 			continue;
+		s->stats.records++;
 		switch (ra_frame_udp(r->linktype, d, h->caplen, h->len, &v)) {
 		case RA_FRAME_UDP:
 			break;
@@ -162,6 +182,7 @@ static void fetch(struct ra_lidar_source *s, struct replay *r)
 		}
 		if (r->o.dst_port && v.dst_port != r->o.dst_port) {
 			s->stats.filtered++;
+			ra_tally_add(&s->stats.other_ports, v.dst_port);
 			continue;
 		}
 		if (v.len > RA_LIDAR_MAX_PAYLOAD) {
@@ -311,4 +332,10 @@ const char *ra_pcap_last_error(const struct ra_lidar_source *s)
 {
 	const struct replay *r = s->priv;
 	return r && r->err[0] ? r->err : NULL;
+}
+
+int ra_pcap_linktype(const struct ra_lidar_source *s)
+{
+	const struct replay *r = s->priv;
+	return r ? r->linktype : -1;
 }

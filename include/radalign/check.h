@@ -64,6 +64,7 @@ struct ra_check_result {
 	struct ra_misalign mis, mis_man;
 	struct ra_misalign mis_all; /* mis with boot_all's covariance (what the outliers would do) */
 	struct ra_verdict verdict, verdict_man;
+	char input_reason[400];    /* the degraded input that made the verdict INCONCLUSIVE, "" none */
 	double drive_from;
 	double drive_to;           /* the last revolution the ground's window took (NAN before ra_check_ground) */
 	/* the verdict's quantities per bootstrap run: the radar's pitch and roll
@@ -101,7 +102,24 @@ enum ra_check_fail {
 	RA_CHECK_NO_GROUND,
 	RA_CHECK_NO_MEMORY,
 	RA_CHECK_CANCELED, /* o->cancel was set: -ECANCELED */
+	RA_CHECK_NO_DRIVE,
+	RA_CHECK_BAD_INPUT, /* a sensor's data is unusable (ra_inputs_diagnose): -ENODATA */
+	RA_CHECK_NOT_IDENTIFIABLE,
 };
+
+/* The exit status of radalign check, radalign register and radalignd
+ * --exit-when-done / --self-test: one table for every program. */
+enum ra_exit_status {
+	RA_EXIT_OK = 0,           /* PASS (register, dump, ...: success) */
+	RA_EXIT_FAIL = 1,         /* FAIL: outside the tolerance */
+	RA_EXIT_USAGE = 2,        /* unusable input, a bad configuration or usage */
+	RA_EXIT_INCONCLUSIVE = 3, /* a result, but neither PASS nor FAIL (or degraded input) */
+	RA_EXIT_NO_RESULT = 4,    /* the procedure fell short: too few poses, no drive, not identifiable, not converged */
+};
+
+/* The exit status of a check that stopped with why (RA_CHECK_OK: it gave
+ * verdict v; RA_VERDICT_NONE there is no result). */
+enum ra_exit_status ra_check_exit_status(enum ra_check_fail why, enum ra_verdict_status v);
 
 /* The calibration from core's correspondences into r (r is cleared; the
  * bootstrap samples and the resampling scratch are allocated in r, so

@@ -15,6 +15,8 @@
 #include "radalign/camera_target.h"
 #include "radalign/can_source.h"
 #include "radalign/config.h"
+#include "radalign/inputs.h"
+#include "radalign/tally.h"
 #include "radalign/ground.h"
 #include "radalign/lidar_source.h"
 #include "radalign/radar.h"
@@ -31,6 +33,13 @@ struct ra_core_stats {
 	unsigned long lt_status[8]; /* revolutions by ra_lidar_target_status */
 	double find_ms_max, find_ms_sum;
 	unsigned long bad_log_lines;
+	/* what the radar decoder could not use, by identifier (RA_CAN_EFF
+	 * kept): the ids a wrong layout or sensor id would show */
+	struct ra_tally can_ids;
+	unsigned long can_frames, can_eff, can_fd;
+	unsigned long lidar_datagrams;  /* UDP payloads given to the core */
+	unsigned long lidar_not_data;   /* of them not a 1206-byte data packet */
+	struct ra_time_span can_span, lidar_span;
 };
 
 /* What became of a camera frame. */
@@ -71,6 +80,9 @@ struct ra_core {
 	struct ra_ground_obs *ground;
 	size_t n_ground;
 	struct ra_core_stats stats;
+	/* the sources' counters, filled by the file runner (or the daemon) at
+	 * the end of the recordings; the diagnosis and the report read them */
+	struct ra_inputs inputs;
 	/* the camera: off until ra_core_camera_init, which also sets
 	 * camera_finish. The core calls the camera only through that pointer,
 	 * so a program without a camera (radalignd) links none of its code

@@ -9,6 +9,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "radalign/tally.h"
+
 /* Largest UDP payload delivered; Velodyne packets are 1206 and 512 bytes. */
 #define RA_LIDAR_MAX_PAYLOAD 1500
 
@@ -33,6 +35,8 @@ struct ra_lidar_stats {
 	uint64_t malformed;    /* headers that do not add up (lengths, IHL) */
 	uint64_t bad_records;  /* pcap records libpcap could not read (the replay ends there) */
 	uint64_t errors;       /* read errors other than EAGAIN */
+	uint64_t records;      /* pcap records read (replay) */
+	struct ra_tally other_ports; /* the destination ports of the filtered UDP (replay) */
 };
 
 struct ra_lidar_source;
@@ -74,6 +78,12 @@ int ra_pcap_open_mem(struct ra_lidar_source *s, const void *buf, size_t len,
 
 /* libpcap's message for the record that ended the replay with -EIO, or NULL. */
 const char *ra_pcap_last_error(const struct ra_lidar_source *s);
+/* The capture's link type (a pcap DLT_* value). */
+int ra_pcap_linktype(const struct ra_lidar_source *s);
+/* Whether ra_frame_udp takes frames of this link type. */
+bool ra_frame_linktype_supported(int linktype);
+/* Its name ("Ethernet", "Linux cooked", ...), NULL for one it does not take. */
+const char *ra_frame_linktype_name(int linktype);
 
 /* One link-layer frame's UDP payload: the parser the replay uses, pure. */
 struct ra_udp_view {

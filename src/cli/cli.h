@@ -1,11 +1,13 @@
 /* The `radalign` program's subcommands. Each returns the process exit
- * status: 0 success, 1 the solve or check failed, 2 usage or bad input. */
+ * status (enum ra_exit_status, radalign/check.h): 0 success or PASS, 1 FAIL
+ * (a solve that failed), 2 usage or unusable input, 3 INCONCLUSIVE, 4 no
+ * result (the procedure fell short). */
 #ifndef RADALIGN_CLI_H
 #define RADALIGN_CLI_H
 
 #include <stddef.h>
 
-enum { RA_EXIT_OK = 0, RA_EXIT_FAIL = 1, RA_EXIT_USAGE = 2 };
+#include "radalign/check.h"
 
 int ra_cli_solve(int argc, char **argv);
 int ra_cli_fim(int argc, char **argv);

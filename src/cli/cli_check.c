@@ -36,7 +36,10 @@ static const char check_help[] =
 	"                   end (daemon.collect_idle_s after the last one): the daemon's answer, as radalignd gives it\n"
 	"  --vehicle ID     the vehicle in the report's header (default: the config's vehicle.vin)\n"
 	"  --operator NAME  who ran the check, in the report's header\n"
-	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it)\n";
+	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it)\n"
+	"exit status: 0 PASS, 1 FAIL, 3 INCONCLUSIVE (also: input degraded beyond its limits), 4 no result\n"
+	"  (too few target poses, no drive, not identifiable, not converged), 2 unusable input or usage\n"
+	"  (a wrong radar.layout or sensor id, no radar frames or Velodyne data, a bad option or file)\n";
 
 static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 {
@@ -197,16 +200,17 @@ int ra_cli_check(int argc, char **argv)
 	if (write_correspondences(&core, out, err, sizeof err)) {
 		fprintf(stderr, "radalign check: %s\n", err);
 		ra_core_free(&core);
-		return RA_EXIT_FAIL;
+		return RA_EXIT_NO_RESULT;
 	}
 	struct ra_check_opts co;
 	ra_check_opts_default(&co);
 	co.tolerance_deg = tol, co.bootstrap = (unsigned)boot, co.seed = seed, co.drive_from = drive_from;
 	co.min_poses = cfg.daemon.min_poses; /* the collection's and the drive's rules: the daemon's */
 	co.drive_s = cfg.daemon.drive_s;
-	int rc = ra_check_calibrate(&core, &cfg, &co, &r, NULL, err, sizeof err);
+	enum ra_check_fail why = RA_CHECK_OK;
+	int rc = ra_check_calibrate(&core, &cfg, &co, &r, &why, err, sizeof err);
 	if (!rc)
-		rc = ra_check_ground(&core, &co, &r, NULL, err, sizeof err);
+		rc = ra_check_ground(&core, &co, &r, &why, err, sizeof err);
 	if (!rc && camera) {
 		/* the camera's own calibration: reported, not part of the verdict */
 		char e2[300];
@@ -217,7 +221,7 @@ int ra_cli_check(int argc, char **argv)
 		fprintf(stderr, "radalign check: %s\n", err);
 		ra_check_result_free(&r);
 		ra_core_free(&core);
-		return RA_EXIT_FAIL;
+		return (int)ra_check_exit_status(why, RA_VERDICT_NONE);
 	}
 	r.config = cfgp, r.can = can, r.lidar = lidar, r.camera = camera;
 	fill_header(&r.header, &cfg, cfgp, vehicle, operator_name, started);
@@ -226,17 +230,19 @@ int ra_cli_check(int argc, char **argv)
 	if (rc) {
 		fprintf(stderr, "radalign check: %s\n", err);
 		ra_core_free(&core);
-		return RA_EXIT_FAIL;
+		return RA_EXIT_NO_RESULT;
 	}
 	const struct ra_verdict *v = &r.verdict;
 	printf("%s: radar pitch %+.2f +- %.2f deg, roll %+.2f +- %.2f deg (tolerance +-%.1f deg)\n", ra_verdict_name(v->status),
 	       v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, tol);
 	printf("  %s\n  Correction: %s.\n", v->advice, v->correction);
+	if (r.input_reason[0])
+		printf("  Inconclusive because of the input: %s\n", r.input_reason);
 	printf("  from %zu target poses and %u drive revolutions; report: %s/report.html\n", r.n, r.ground.used, out);
 	if (camera && r.cam.rc == 0)
 		printf("  camera (%zu poses, %s): p = [%.4f, %.4f, %.4f] m, theta = [%.3f, %.3f, %.3f] deg\n", r.cam.n,
 		       ra_ident_name(r.cam.id1), r.cam.calib[RA_PX], r.cam.calib[RA_PY], r.cam.calib[RA_PZ],
 		       r.cam.calib[RA_TZ] * 180 / M_PI, r.cam.calib[RA_TY] * 180 / M_PI, r.cam.calib[RA_TX] * 180 / M_PI);
 	ra_core_free(&core);
-	return v->status == RA_VERDICT_PASS ? RA_EXIT_OK : RA_EXIT_FAIL;
+	return (int)ra_check_exit_status(RA_CHECK_OK, v->status);
 }

@@ -28,7 +28,9 @@ static const char reg_help[] =
 	"  --camera DIR   camera frames: DIR (or DIR/camera) with intrinsics.json and frames.csv;\n"
 	"                 needs calibration.initial_camera in the config\n"
 	"  --out DIR      writes DIR/correspondences.csv and DIR/registration.json\n"
-	"  --quiet        no per-pose guidance on stderr\n";
+	"  --quiet        no per-pose guidance on stderr\n"
+	"exit status: 0 correspondences written, 4 none (the target was never seen by both sensors at rest),\n"
+	"  2 unusable input or usage (a wrong radar.layout or sensor id, no radar frames or Velodyne data)\n";
 
 struct run {
 	bool quiet;
@@ -214,7 +216,7 @@ int ra_cli_register(int argc, char **argv)
 	char *csv = malloc(cap);
 	if (!csv) {
 		ra_core_free(&core);
-		return RA_EXIT_FAIL;
+		return RA_EXIT_NO_RESULT;
 	}
 	used += (size_t)snprintf(csv + used, cap - used,
 				 "# radalign register %s: %zu correspondences (%zu lidar, %zu camera) from %s, %s and %s\n"
@@ -247,6 +249,9 @@ int ra_cli_register(int argc, char **argv)
 	cJSON_AddItemToObject(st, "revolutions_by_target_status", lt);
 	cJSON_AddItemToObject(st, "rcs_floor", ra_report_rcs_floor_json(&core.reg.floor));
 	cJSON_AddItemToObject(root, "stats", st);
+	cJSON *inp = cJSON_CreateObject();
+	ra_report_inputs_add(inp, &core);
+	cJSON_AddItemToObject(root, "inputs", inp);
 	cJSON_AddItemToObject(root, "groups", groups_json(core.groups, core.reg.n_groups));
 	if (core.camera)
 		cJSON_AddItemToObject(root, "camera", camera_json(&core, camera));
@@ -286,14 +291,21 @@ int ra_cli_register(int argc, char **argv)
 		}
 	}
 	size_t n = n_all;
+	/* the inputs before the target: a wrong layout or port is said as such */
+	char diag[1024];
+	bool unusable = n == 0 && ra_inputs_diagnose(&core, diag, sizeof diag);
 	ra_core_free(&core);
 	if (rc) {
 		fprintf(stderr, "radalign register: %s\n", err);
-		return RA_EXIT_FAIL;
+		return RA_EXIT_NO_RESULT;
+	}
+	if (unusable) {
+		fprintf(stderr, "radalign register: %s\n", diag);
+		return RA_EXIT_USAGE;
 	}
 	if (n == 0 || (cam_none && !lidar)) {
 		fprintf(stderr, "radalign register: no correspondence: the target was never seen by both sensors at rest\n");
-		return RA_EXIT_FAIL;
+		return RA_EXIT_NO_RESULT;
 	}
 	return RA_EXIT_OK;
 }

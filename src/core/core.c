@@ -55,6 +55,7 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 {
 	memset(c, 0, sizeof *c);
 	c->cfg = *cfg;
+	c->inputs.linktype = -1;
 	int rc = ra_radar_decoder_init(&c->radar, lay, cfg->radar_sensor_id, err, len);
 	if (rc)
 		return rc;
@@ -83,6 +84,8 @@ void ra_core_reset(struct ra_core *c)
 	c->rev_open = false;
 	c->n_ground = 0;
 	memset(&c->stats, 0, sizeof c->stats);
+	memset(&c->inputs, 0, sizeof c->inputs);
+	c->inputs.linktype = -1;
 	ra_reg_init(&c->reg, &c->cfg.reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
 	if (c->camera) {
 		struct ra_reg_opts o = c->cam_reg.o;
@@ -150,8 +153,19 @@ static void radar_cycle(struct ra_core *c)
 void ra_core_can(struct ra_core *c, const struct ra_can_frame *f)
 {
 	int rc = ra_radar_decode(&c->radar, f, &c->cycle);
-	if (rc < 0)
-		c->stats.can_refused++;
+	struct ra_core_stats *st = &c->stats;
+	st->can_frames++;
+	st->can_eff += (f->id & RA_CAN_EFF) != 0;
+	st->can_fd += f->fd != 0;
+	ra_time_span_add(&st->can_span, f->t_ns / 1e9, RA_INPUT_GAP_RADAR_S);
+	if (rc < 0) {
+		st->can_refused++;
+		/* the ids a wrong layout or sensor id shows: not those the layout
+		 * knows but refused (short, duplicate, ...) */
+		enum ra_radar_reject w = c->radar.last_reject;
+		if (w == RA_REJ_UNKNOWN_ID || w == RA_REJ_FD || w == RA_REJ_FRAME_TYPE)
+			ra_tally_add(&st->can_ids, f->id & (RA_CAN_EFF | RA_CAN_ID_MASK));
+	}
 	if (rc == 1)
 		radar_cycle(c);
 }
@@ -210,8 +224,11 @@ static void revolution(struct ra_core *c)
 void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p)
 {
 	struct ra_velo_packet_info info;
-	if (p->len != RA_VELO_PACKET_LEN)
+	c->stats.lidar_datagrams++;
+	if (p->len != RA_VELO_PACKET_LEN) {
+		c->stats.lidar_not_data++;
 		return; /* position packets and anything else */
+	}
 	int n = ra_velo_decode(&c->velo, p->data, p->len, c->pkt, RA_VELO_MAX_POINTS, &info);
 	if (n < 0) {
 		c->stats.lidar_refused++;
@@ -219,6 +236,7 @@ void ra_core_lidar(struct ra_core *c, const struct ra_lidar_packet *p)
 	}
 	c->stats.lidar_packets++;
 	double t = p->t_ns / 1e9;
+	ra_time_span_add(&c->stats.lidar_span, t, RA_INPUT_GAP_LIDAR_S);
 	for (int b = 0; b < RA_VELO_BLOCKS; b++) {
 		if (info.new_revolution & (1u << b)) {
 			if (c->rev_open && c->n_cloud)

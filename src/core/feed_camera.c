@@ -144,6 +144,7 @@ int ra_core_run_session(struct ra_core *core, const char *can, const char *lidar
 		run_to_end(&f);
 		ra_core_finish(core);
 		core->stats.bad_log_lines = cs.stats.bad_lines;
+		ra_inputs_take(&core->inputs, can, &cs, lidar, lidar ? &ls : NULL, po.dst_port);
 	}
 	ra_feed_free(&f);
 	cs.ops->close(&cs);

@@ -74,6 +74,9 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 	r->drive_from = NAN;
 	r->drive_to = NAN;
 	if (r->n < opt->min_poses) {
+		/* the inputs first: a wrong layout or port is not the target's fault */
+		if (ra_inputs_diagnose(core, err, errlen))
+			return fail(why, RA_CHECK_BAD_INPUT, -ENODATA);
 		snprintf(err, errlen, "only %zu target poses were registered (at least %u are needed): is the target in view "
 				      "of both sensors, and the rough calibration close enough?", r->n, opt->min_poses);
 		return fail(why, RA_CHECK_TOO_FEW_POSES, -ENODATA);
@@ -195,6 +198,42 @@ static int drive_pitch_roll(const struct ra_core *core, struct ra_check_result *
 	return 0;
 }
 
+/* Input degraded beyond a limit (RA_INPUT_MAX_*) makes the verdict
+ * INCONCLUSIVE, with the first such reason kept for the report. */
+static void degraded_input(const struct ra_core *core, struct ra_check_result *r)
+{
+	struct ra_input_warning w[RA_INPUT_MAX_WARNINGS];
+	size_t n = ra_inputs_warnings(core, w, RA_INPUT_MAX_WARNINGS);
+	r->input_reason[0] = 0;
+	for (size_t i = 0; i < n; i++)
+		if (w[i].beyond_limit) {
+			snprintf(r->input_reason, sizeof r->input_reason, "%s", w[i].text);
+			break;
+		}
+	if (!r->input_reason[0])
+		return;
+	r->verdict.status = RA_VERDICT_INCONCLUSIVE;
+	snprintf(r->verdict.advice, sizeof r->verdict.advice,
+		 "The recordings are degraded beyond their limits (see the report's inputs): record the session again.");
+}
+
+enum ra_exit_status ra_check_exit_status(enum ra_check_fail why, enum ra_verdict_status v)
+{
+	switch (why) {
+	case RA_CHECK_OK:
+		return v == RA_VERDICT_PASS		  ? RA_EXIT_OK
+		       : v == RA_VERDICT_FAIL	  ? RA_EXIT_FAIL
+		       : v == RA_VERDICT_INCONCLUSIVE ? RA_EXIT_INCONCLUSIVE
+						  : RA_EXIT_NO_RESULT;
+	case RA_CHECK_BAD_INPUT:
+		return RA_EXIT_USAGE;
+	default:
+		/* too few poses, no convergence, no ground or drive, not
+		 * identifiable, no memory, canceled: no result */
+		return RA_EXIT_NO_RESULT;
+	}
+}
+
 int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_check_result *r,
 		    enum ra_check_fail *why, char *err, size_t errlen)
 {
@@ -218,6 +257,7 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 	else
 		r->mis_all = r->mis;
 	ra_verdict_decide(&r->mis, opt->tolerance_deg, opt->k_sigma, &r->verdict);
+	degraded_input(core, r);
 	if (r->man_rc == 0 && r->n) {
 		ra_misalign_compute(r->ground.n, r->ground.cov, r->man.calib, NULL, &r->mis_man);
 		ra_verdict_decide(&r->mis_man, opt->tolerance_deg, opt->k_sigma, &r->verdict_man);

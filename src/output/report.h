@@ -17,6 +17,15 @@ struct ra_rcs_floor_result;
  * out of memory. */
 struct cJSON *ra_report_rcs_floor_json(const struct ra_rcs_floor_result *f);
 
+/* report.json's `inputs`: what the readers saw of the recordings (the
+ * core's and the sources' counters), the limits and the warnings, added to
+ * in (report_inputs.c; registration.json's too). */
+struct ra_core;
+void ra_report_inputs_add(struct cJSON *in, const struct ra_core *c);
+/* report.html's warnings for degraded input (none: nothing written). */
+struct ra_svg_buf;
+void ra_report_inputs_html(struct ra_svg_buf *b, const struct ra_core *c);
+
 /* Both files into dir, each written atomically. -errno and err. */
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
 

@@ -428,6 +428,7 @@ int ra_report_write_html(const struct ra_check_result *r, const char *dir, char 
 	page_head(&b, &r->verdict);
 	header_block(&b, r);
 	verdict_box(&b, r);
+	ra_report_inputs_html(&b, r->core);
 	ident_box(&b, r);
 	calibration_table(&b, r);
 	runs_paragraphs(&b, r);

@@ -158,6 +158,7 @@ static cJSON *inputs_json(const struct ra_check_result *r)
 	cJSON_AddStringToObject(in, "lidar", r->lidar);
 	if (r->cam.present && r->camera)
 		cJSON_AddStringToObject(in, "camera", r->camera);
+	ra_report_inputs_add(in, r->core);
 	return in;
 }
 
