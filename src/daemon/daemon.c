@@ -59,6 +59,7 @@ struct daemon {
 	unsigned long msg_seen;    /* v.msg_seq logged so far */
 	bool uds_wait;             /* a UDS request waits on the worker's answer */
 	bool end_pushed;           /* replay: the end of data is in the ring */
+	bool inputs_taken;         /* replay: the sources' counters are in rt.core.inputs */
 	int status_fd;
 	bool status_on;            /* the status frame is sent (status_fd -1: lost, reopening) */
 	uint64_t can_reopens;      /* the radar socket's reopens when its fd was registered */
@@ -627,17 +628,18 @@ static int open_uds(struct daemon *d, char *err, size_t errlen)
 	return 0;
 }
 
-/* After ra_worker_stop: the routine is the loop's again. */
+/* After ra_worker_stop: the routine is the loop's again. The status is
+ * radalign check's (ra_check_exit_status): 0 PASS, 1 FAIL, 3 INCONCLUSIVE,
+ * 4 no result (not calibrated, too few poses, not converged, stopped), 2
+ * unusable input (a sensor missing, or its data unusable). */
 static int exit_code(const struct daemon *d)
 {
 	const struct ra_routine *r = &d->rt;
-	if (d->o.self_test && r->rstate == RA_ROUTINE_FAILED)
-		return RA_DAEMON_EXIT_SENSOR;
-	if (d->o.self_test || d->o.start_mode)
-		return ra_routine_current_verdict(r) == RA_VERDICT_PASS && r->rstate != RA_ROUTINE_FAILED
-			       ? RA_DAEMON_EXIT_OK
-			       : RA_DAEMON_EXIT_NOT_ALIGNED;
-	return RA_DAEMON_EXIT_OK;
+	if (!d->o.self_test && !d->o.start_mode)
+		return RA_DAEMON_EXIT_OK;
+	if (r->rstate == RA_ROUTINE_FAILED || r->rstate == RA_ROUTINE_ABORTED)
+		return (int)ra_check_exit_status(ra_routine_fail_why(r), RA_VERDICT_NONE);
+	return (int)ra_check_exit_status(RA_CHECK_OK, ra_routine_current_verdict(r));
 }
 
 static void shutdown_all(struct daemon *d)
@@ -769,7 +771,7 @@ static int init_start(struct daemon *d)
 		logf_(LOG_ERR, "cannot start the %s routine (UDS NRC 0x%02X)%s",
 		      start == RA_ROUTINE_WORKSHOP ? "workshop" : start == RA_ROUTINE_DRIVE_ONLY ? "drive-only" : "self-test", rc,
 		      start == RA_ROUTINE_DRIVE_ONLY ? ": no stored workshop calibration" : "");
-		return RA_DAEMON_EXIT_NOT_ALIGNED;
+		return RA_DAEMON_EXIT_FAILURE; /* no result */
 	}
 	report_messages(d);
 	if ((rc = ra_worker_start(&d->w))) {
@@ -824,6 +826,14 @@ static int run_loop(struct daemon *d)
 		if (d->rt.replay && !d->end_pushed) {
 			timeout = pump_replay(d);
 			if (timeout < 0) { /* the end of data, in order behind the last item */
+				/* the replay's counters for the diagnosis: written once, here,
+				 * before the end item; the worker reads them only after it pops
+				 * that item (the ring's release and acquire order the two) */
+				if (!d->inputs_taken) {
+					ra_inputs_take(&d->rt.core.inputs, o->replay_can, &d->can, o->replay_lidar, &d->lidar,
+						       RA_VELO_DATA_PORT);
+					d->inputs_taken = true;
+				}
 				d->end_pushed = ra_worker_push_end(&d->w);
 				ra_worker_kick(&d->w);
 				timeout = 1;

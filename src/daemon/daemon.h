@@ -9,6 +9,8 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "radalign/check.h"
+
 struct ra_daemon_opts {
 	const char *config_path;
 	const char *state_dir;       /* NULL: $STATE_DIRECTORY, else the config's daemon.state_dir */
@@ -21,14 +23,19 @@ struct ra_daemon_opts {
 	bool no_uds, no_status_frame;
 };
 
-/* Exit codes */
+/* Exit codes: with --self-test or --exit-when-done those of radalign check
+ * (enum ra_exit_status, ra_check_exit_status), which these name. */
 enum {
-	RA_DAEMON_EXIT_OK = 0,        /* stopped cleanly; self-test: aligned */
-	RA_DAEMON_EXIT_NOT_ALIGNED = 1, /* self-test or routine: misaligned, inconclusive or not calibrated */
-	RA_DAEMON_EXIT_CONFIG = 2,    /* bad config or options */
-	RA_DAEMON_EXIT_SENSOR = 3,    /* self-test: a sensor is missing */
-	RA_DAEMON_EXIT_FAILURE = 4,   /* could not start (sockets, state directory) */
+	RA_DAEMON_EXIT_OK = 0,          /* stopped cleanly; routine or self-test: PASS */
+	RA_DAEMON_EXIT_NOT_ALIGNED = 1, /* routine or self-test: FAIL (misaligned) */
+	RA_DAEMON_EXIT_CONFIG = 2,      /* bad config or options; routine: unusable input, a sensor missing */
+	RA_DAEMON_EXIT_INCONCLUSIVE = 3, /* routine or self-test: INCONCLUSIVE */
+	RA_DAEMON_EXIT_FAILURE = 4,     /* could not start (sockets, state directory); routine: no result */
 };
+_Static_assert(RA_DAEMON_EXIT_NOT_ALIGNED == (int)RA_EXIT_FAIL && RA_DAEMON_EXIT_CONFIG == (int)RA_EXIT_USAGE &&
+		       RA_DAEMON_EXIT_INCONCLUSIVE == (int)RA_EXIT_INCONCLUSIVE &&
+		       RA_DAEMON_EXIT_FAILURE == (int)RA_EXIT_NO_RESULT,
+	       "the daemon's exit statuses are radalign check's");
 
 int ra_daemon_run(const struct ra_daemon_opts *o);
 

@@ -488,7 +488,13 @@ static void end_collecting(struct ra_routine *r)
 		return;
 	}
 	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
-	char why[200];
+	/* the inputs before the target: a wrong layout or no LiDAR data is
+	 * said as such, as radalign check says it */
+	char why[1024];
+	if (ra_inputs_diagnose(&r->core, why, sizeof why)) {
+		fail(r, r->core.stats.radar_cycles ? RA_DETAIL_LIDAR_MISSING : RA_DETAIL_RADAR_MISSING, why);
+		return;
+	}
 	snprintf(why, sizeof why, "%zu target poses registered, %u needed", r->core.reg.n_out, r->cfg.daemon.min_poses);
 	fail(r, why_few(r), why);
 }
@@ -649,5 +655,18 @@ void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)
 	default:
 		snprintf(buf, len, "%s%s%s", ra_daemon_state_name(r->state), r->detail ? ": " : "",
 			 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
+	}
+}
+
+enum ra_check_fail ra_routine_fail_why(const struct ra_routine *r)
+{
+	switch (r->detail) {
+	case RA_DETAIL_RADAR_MISSING:
+	case RA_DETAIL_LIDAR_MISSING: return RA_CHECK_BAD_INPUT;
+	case RA_DETAIL_NOT_CONVERGED: return RA_CHECK_NOT_CONVERGED;
+	case RA_DETAIL_NOT_IDENTIFIABLE: return RA_CHECK_NOT_IDENTIFIABLE;
+	case RA_DETAIL_NO_GROUND: return RA_CHECK_NO_GROUND;
+	case RA_DETAIL_STOPPED: return RA_CHECK_CANCELED;
+	default: return RA_CHECK_TOO_FEW_POSES; /* too few poses, energy low, an interfering object */
 	}
 }

@@ -58,7 +58,7 @@ struct ra_routine {
 	enum ra_check_fail solve_why;
 	char solve_err[600];
 
-	char message[400];      /* the last thing worth logging */
+	char message[800];      /* the last thing worth logging (an input diagnosis included) */
 	bool message_new;
 };
 
@@ -88,6 +88,9 @@ void ra_routine_cancel(struct ra_routine *r);
  * 0, or 0x31 for an unknown DTC, 0x22 when the write failed. */
 int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group, double mono_now);
 
+/* Why a failed or aborted routine gave no result, as radalign check names
+ * it (for the exit status, ra_check_exit_status). */
+enum ra_check_fail ra_routine_fail_why(const struct ra_routine *r);
 bool ra_routine_running(const struct ra_routine *r);
 /* The stored result's verdict (current or previous); RA_VERDICT_NONE when there is none. */
 enum ra_verdict_status ra_routine_verdict(const struct ra_routine *r);

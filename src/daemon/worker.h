@@ -39,7 +39,7 @@ struct ra_view {
 	unsigned long radar_cycles, lidar_packets;
 	struct ra_uds_status ust;        /* radar_ok/lidar_ok: see ra_view_radar_ok */
 	char describe[300];
-	char msg[RA_VIEW_MSGS][400];     /* the last messages, msg_seq % RA_VIEW_MSGS the next */
+	char msg[RA_VIEW_MSGS][sizeof ((struct ra_routine *)0)->message]; /* the last messages, msg_seq % RA_VIEW_MSGS the next */
 	unsigned long msg_seq;
 };
 
