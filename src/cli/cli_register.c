@@ -150,6 +150,29 @@ static cJSON *camera_json(const struct ra_core *c, const char *dir)
 	return cam;
 }
 
+/* The exit status, the core freed: the inputs before the target, so a
+ * wrong layout or port is said as such (2); no correspondence is no
+ * result (4). */
+static int outcome(struct ra_core *core, size_t n, bool cam_none, int rc, const char *err)
+{
+	char diag[1024];
+	bool unusable = n == 0 && ra_inputs_diagnose(core, diag, sizeof diag);
+	ra_core_free(core);
+	if (rc) {
+		fprintf(stderr, "radalign register: %s\n", err);
+		return RA_EXIT_NO_RESULT;
+	}
+	if (unusable) {
+		fprintf(stderr, "radalign register: %s\n", diag);
+		return RA_EXIT_USAGE;
+	}
+	if (n == 0 || cam_none) {
+		fprintf(stderr, "radalign register: no correspondence: the target was never seen by both sensors at rest\n");
+		return RA_EXIT_NO_RESULT;
+	}
+	return RA_EXIT_OK;
+}
+
 int ra_cli_register(int argc, char **argv)
 {
 	static const struct option opts[] = {{"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'r'},
@@ -290,22 +313,5 @@ int ra_cli_register(int argc, char **argv)
 			cam_none = true;
 		}
 	}
-	size_t n = n_all;
-	/* the inputs before the target: a wrong layout or port is said as such */
-	char diag[1024];
-	bool unusable = n == 0 && ra_inputs_diagnose(&core, diag, sizeof diag);
-	ra_core_free(&core);
-	if (rc) {
-		fprintf(stderr, "radalign register: %s\n", err);
-		return RA_EXIT_NO_RESULT;
-	}
-	if (unusable) {
-		fprintf(stderr, "radalign register: %s\n", diag);
-		return RA_EXIT_USAGE;
-	}
-	if (n == 0 || (cam_none && !lidar)) {
-		fprintf(stderr, "radalign register: no correspondence: the target was never seen by both sensors at rest\n");
-		return RA_EXIT_NO_RESULT;
-	}
-	return RA_EXIT_OK;
+	return outcome(&core, n_all, cam_none && !lidar, rc, err);
 }

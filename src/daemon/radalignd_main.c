@@ -19,14 +19,18 @@ static const char help[] =
 	"  --state-dir DIR     results and DTCs (default $STATE_DIRECTORY, else daemon.state_dir)\n"
 	"  --check-config      validate the configuration and exit (0 valid, 2 not)\n"
 	"  --self-test         the boot self-test: both sensors stream, a stored result exists; sets the\n"
-	"                      DTCs and exits 0 aligned, 1 misaligned or not calibrated, 3 a sensor missing\n"
+	"                      DTCs and exits as below (a sensor missing: 2; not calibrated: 4)\n"
 	"  --start MODE        start a routine at once: workshop, drive (with the stored calibration), self-test\n"
 	"  --exit-when-done    exit when the started routine has ended (status as for --self-test)\n"
 	"  --replay-can LOG    read the radar from a candump -l log instead of the CAN interface\n"
 	"  --replay-lidar PCAP read the LiDAR from a pcap instead of UDP (both --replay options together)\n"
 	"  --realtime          replay at the recorded pace (default: as fast as possible)\n"
 	"  --no-uds            do not serve UDS;  --no-status-frame: do not send the status frame\n"
-	"  --foreground        accepted for init scripts: radalignd never forks\n";
+	"  --foreground        accepted for init scripts: radalignd never forks\n"
+	"exit status (--self-test, --exit-when-done: as radalign check's): 0 PASS or stopped cleanly,\n"
+	"  1 FAIL, 3 INCONCLUSIVE, 4 no result (too few poses, not converged, not identifiable, no\n"
+	"  calibration) or could not start, 2 a bad configuration or option, or unusable input (a sensor\n"
+	"  missing, a wrong radar.layout or sensor id, no Velodyne data)\n";
 
 int main(int argc, char **argv)
 {

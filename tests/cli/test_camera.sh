@@ -29,7 +29,7 @@ C=systemd/radalign.json
 "$R" check --quiet --config $C --can "$T/s/radar.log" --lidar "$T/s/lidar.pcap" --camera "$T/s" --out "$T/chk" \
 	--bootstrap 20 >"$T/chk.txt" 2>"$T/chk.err"
 rc=$?
-[ "$rc" = 0 ] || [ "$rc" = 1 ] && ok || bad "check --camera: exit status $rc ($(cat "$T/chk.err"))"
+case $rc in 0 | 1 | 3) ok ;; *) bad "check --camera: exit status $rc ($(cat "$T/chk.err"))" ;; esac
 grep -q "^  camera (" "$T/chk.txt" && ok || bad "check --camera: terminal has no camera line: $(cat "$T/chk.txt")"
 python3 - "$T/chk/report.json" "$T/s/truth.json" <<'PY' && ok || bad "check --camera: report.json"
 import json, sys
@@ -114,7 +114,7 @@ import json; c = json.load(open('$C')); c['target'] = {'pattern_rows': 6, 'patte
 json.dump(c, open('$T/wrongpattern.json', 'w'))"
 mk "$T/c4"
 CFG=$T/wrongpattern.json reg "$T/c4"; rc=$?
-[ $rc = 1 ] && grep -q "the camera never saw the target in 4 frames (4 without the pattern" "$T/err" && ok ||
+[ $rc = 4 ] && grep -q "the camera never saw the target in 4 frames (4 without the pattern" "$T/err" && ok ||
 	bad "no target seen: $rc $(cat "$T/err")"
 python3 -c "
 import json; c = json.load(open('$C')); del c['calibration']['initial_camera']; json.dump(c, open('$T/nocam.json', 'w'))"

@@ -153,7 +153,8 @@ kill -9 $kp
 wait $kp 2>/dev/null
 python3 -c "import json,sys; r=json.load(open(sys.argv[1])); assert r.get('validity')=='previous' and r['verdict']==0, r" \
 	"$T/k9/result.json" && ok || bad "kill -9 mid-routine: result.json not marked previous: $(tail -c 200 "$T/k9/result.json")"
-expect_rc 1 "self-test after kill -9 mid-routine: not aligned" "$D" --config "$T/cfg.json" --state-dir "$T/k9" \
+# no current result (the re-check was interrupted): no result, 4
+expect_rc 4 "self-test after kill -9 mid-routine: no current result" "$D" --config "$T/cfg.json" --state-dir "$T/k9" \
 	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
 grep -q "self-test: both sensors stream; previous result PASS, re-check interrupted" "$T/err" && ok ||
 	bad "self-test after kill -9: $(cat "$T/err")"
@@ -175,7 +176,8 @@ grep -q "self-test: both sensors stream; stored result FAIL" "$T/err" && ok || b
 # a broken stored result: refused with its reason, the daemon starts uncalibrated
 mkdir -p "$T/broken"
 head -c 200 "$T/fast/result.json" >"$T/broken/result.json"
-expect_rc 1 "drive-only without a usable calibration" replay "$T/broken" drive
+# the routine cannot start without a calibration: no result, 4
+expect_rc 4 "drive-only without a usable calibration" replay "$T/broken" drive
 grep -q "stored result is unusable" "$T/err" && ok || bad "broken result message: $(cat "$T/err")"
 grep -q "no stored workshop calibration" "$T/err" && ok || bad "drive-only refusal: $(cat "$T/err")"
 cmp -s "$T/broken/result.json" <(head -c 200 "$T/fast/result.json") && ok || bad "the broken file was overwritten"

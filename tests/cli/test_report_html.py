@@ -745,7 +745,7 @@ def make_report(build, tmp):
                         "--can", tmp + "/session/radar.log", "--lidar", tmp + "/session/lidar.pcap",
                         "--out", tmp + "/out", "--bootstrap", "80", "--operator", "J. Müller <workshop 3>"],
                        capture_output=True, text=True, timeout=300)
-    check(r.returncode in (0, 1) and os.path.exists(tmp + "/out/report.html"),
+    check(r.returncode in (0, 1, 3) and os.path.exists(tmp + "/out/report.html"),
           "check: exit %d %s" % (r.returncode, r.stderr))
     # (not the terminal's verdict line: tests/run.sh greps a failed test's log for FAIL)
     print("report made in %.1f s (radalign check exit status %d)" % (time.monotonic() - T0, r.returncode))

@@ -162,7 +162,7 @@ ls -a "$SD"
 # the restart after the kills reads the result back
 "$D" --config "$T/dcfg.json" --self-test >"$T/st.out" 2>"$T/st.err"
 rc=$?
-[ "$rc" = 3 ] && ok || bad "self-test with no sensor streaming: exit status $rc, want 3: $(tail -2 "$T/st.err")"
+[ "$rc" = 2 ] && ok || bad "self-test with no sensor streaming (unusable input): exit status $rc, want 2: $(tail -2 "$T/st.err")"
 grep -q "self-test: radar data missing" "$T/st.err" && ok || bad "self-test says: $(tail -2 "$T/st.err")"
 if [ -d "$GS/radalignd" ]; then
 	echo 0 >$GS/radalignd/live
