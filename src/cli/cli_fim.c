@@ -44,6 +44,20 @@ static const struct option fim_opts[] = {
 	{"help", no_argument, 0, O_HELP},
 	{0, 0, 0, 0}};
 
+/* full with its translation as the 3D sensor in the radar frame. */
+static void to_radar_frame(const double *full, enum ra_translation tr, double *radar_full)
+{
+	memcpy(radar_full, full, sizeof(double) * RA_NFULL);
+	if (tr != RA_TRANSLATION_SENSOR)
+		return;
+	struct ra_rot rot;
+	double p[3];
+	ra_rot_build(full[RA_TZ], full[RA_TY], full[RA_TX], &rot);
+	ra_mat3_apply(rot.r, full, p);
+	for (int k = 0; k < 3; k++)
+		radar_full[k] = -p[k];
+}
+
 /* Each item's range and azimuth as the radar would measure its position
  * x at the calibration full (radar-frame translation, no range offset);
  * the RCS is left: no derivative reads it. */
@@ -138,15 +152,7 @@ int ra_cli_fim(int argc, char **argv)
 	full[RA_FULL_C2] = curve[1];
 	/* the verdict's geometry is judged in the radar frame */
 	double radar_full[RA_NFULL];
-	memcpy(radar_full, full, sizeof full);
-	if (fo.translation == RA_TRANSLATION_SENSOR) {
-		struct ra_rot rot;
-		double p[3];
-		ra_rot_build(full[RA_TZ], full[RA_TY], full[RA_TX], &rot);
-		ra_mat3_apply(rot.r, full, p);
-		for (int k = 0; k < 3; k++)
-			radar_full[k] = -p[k];
-	}
+	to_radar_frame(full, fo.translation, radar_full);
 	/* only the positions count (--help): the radar's values are the ones
 	 * the positions give at --at (the range offset's derivative follows the
 	 * azimuth, which a positions-only file leaves 0) */
