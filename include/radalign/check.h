@@ -42,7 +42,12 @@ struct ra_check_header {
 	const char *operator_name;  /* --operator */
 	char config_sha256[65];     /* of the configuration file's bytes, hex */
 	int64_t time_s;             /* when the check ran, epoch s (0: not known) */
+	/* the run's id, 128 random bits in hex, in each file of the run's set
+	 * (report.json, report.html, correspondences.csv); "": none */
+	char run_id[33];
 };
+
+struct ra_check_outcome;
 
 struct ra_check_result {
 	const char *config, *can, *lidar, *camera;
@@ -78,6 +83,9 @@ struct ra_check_result {
 	const struct ra_core *core;
 	struct ra_check_header header;
 	struct ra_camera_result cam;
+	/* how the run ended, as the caller (the CLI) puts it after the job; NULL:
+	 * with the verdict above (ra_check_calibrate clears r, so set it after) */
+	const struct ra_check_outcome *outcome;
 };
 
 struct ra_check_opts {
@@ -99,6 +107,7 @@ enum ra_check_fail {
 	RA_CHECK_TOO_FEW_POSES,
 	RA_CHECK_NOT_CONVERGED,
 	RA_CHECK_NO_GROUND,
+	RA_CHECK_BAD_INPUT, /* the caller's: the configuration or a recording could not be used */
 	RA_CHECK_NO_MEMORY,
 	RA_CHECK_CANCELED, /* o->cancel was set: -ECANCELED */
 };
@@ -125,5 +134,39 @@ int ra_check_camera(const struct ra_core *core, const struct ra_config *cfg, con
 		    struct ra_check_result *r, char *err, size_t errlen);
 
 void ra_check_result_free(struct ra_check_result *r);
+
+/* The reason as report.json names it ("too_few_poses", ...; "none" for RA_CHECK_OK). */
+const char *ra_check_fail_name(enum ra_check_fail w);
+
+/* What the technician does next, one sentence per reason ("" for RA_CHECK_OK). */
+const char *ra_check_fail_next(enum ra_check_fail w);
+
+/* What a check saw, whether or not it reached a verdict: report.json's
+ * `seen`, and all a run that stopped short can show. */
+struct ra_check_seen {
+	size_t poses;                  /* target poses registered */
+	unsigned long revolutions;     /* LiDAR revolutions */
+	unsigned long targets_found;   /* revolutions in which the LiDAR found the target */
+	unsigned long radar_cycles;
+	unsigned long lidar_packets;
+	size_t drive_revolutions;      /* revolutions in the drive's window */
+	double drive_from;             /* the window's start, epoch s (NAN: no data) */
+	double range_min_m, range_max_m;         /* the poses' radar ranges (NAN: no poses) */
+	double azimuth_min_deg, azimuth_max_deg; /* ... and azimuths */
+};
+
+/* What the core saw: its counts, the poses' ranges and azimuths, and the
+ * revolutions in the drive's window as ra_check_ground takes it
+ * (o->drive_from, else ra_core_drive_start; at most o->drive_s). core
+ * NULL (the run never read its recordings): nothing seen. */
+void ra_check_seen(const struct ra_core *core, const struct ra_check_opts *o, struct ra_check_seen *s);
+
+/* How a run ended: with a verdict (stopped == RA_CHECK_OK), or short of one
+ * with the job's message. */
+struct ra_check_outcome {
+	enum ra_check_fail stopped;
+	char message[512];
+	struct ra_check_seen seen;
+};
 
 #endif

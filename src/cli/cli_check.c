@@ -1,8 +1,10 @@
 /* radalign check: the main job, from a recorded (or simulated) session to a
  * verdict: registration, both calibration steps, identifiability, bootstrap,
  * the ground over the drive, pitch and roll against the tolerance, and the
- * report. */
+ * report. Every run that has its --out directory leaves a report there, a
+ * verdict or why it stopped short, written as one set (output/run_set.h). */
 #include "output/atomic_file.h"
+#include "output/run_set.h"
 #include "radalign/check.h"
 #include "cli/cli.h"
 #include "radalign/core.h"
@@ -36,7 +38,9 @@ static const char check_help[] =
 	"                   end (daemon.collect_idle_s after the last one): the daemon's answer, as radalignd gives it\n"
 	"  --vehicle ID     the vehicle in the report's header (default: the config's vehicle.vin)\n"
 	"  --operator NAME  who ran the check, in the report's header\n"
-	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it)\n";
+	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it),\n"
+	"  each with the run's id; a run that stops short writes its reason; report.json is written last:\n"
+	"  without it the run did not finish\n";
 
 static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 {
@@ -45,29 +49,58 @@ static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 		fprintf(stderr, "\rradalign check: %zu target poses registered", c->reg.n_out);
 }
 
-/* DIR/correspondences.csv as radalign solve reads it: the LiDAR's rows, then the camera's. */
-static int write_correspondences(const struct ra_core *c, const char *dir, char *err, size_t errlen)
+/* The command line. */
+struct check_args {
+	const char *cfgp, *can, *lidar, *camera, *out, *vehicle, *operator_name;
+	double tol, drive_from;
+	unsigned long long boot, seed;
+	bool quiet;
+};
+
+/* One run: what the report is written from, whether the run ends in a
+ * verdict or stops short. Large (the core, the result): one static. */
+struct check_run {
+	const struct check_args *a;
+	struct ra_config cfg;
+	struct ra_core core;
+	bool core_open;            /* ra_core_open_config succeeded: core and cfg are valid */
+	struct ra_check_opts co;
+	struct ra_check_result r;
+	struct ra_check_outcome outcome;
+	char run_id[RA_RUN_ID_LEN + 1];
+	int64_t started;
+};
+
+/* DIR/correspondences.csv as radalign solve reads it: the LiDAR's rows, then
+ * the camera's; the run's id and start in a comment line. */
+static int write_correspondences(const struct check_run *run, char *err, size_t errlen)
 {
+	const struct ra_core *c = &run->core;
 	size_t n_cam = c->camera ? c->cam_reg.n_out : 0, n = c->reg.n_out + n_cam, used = 0;
-	size_t cap = 256 + n * RA_CORR_CSV_ROW_MAX;
+	size_t cap = 512 + n * RA_CORR_CSV_ROW_MAX;
 	char *csv = malloc(cap);
 	if (!csv) {
 		snprintf(err, errlen, "out of memory");
 		return -ENOMEM;
 	}
-	used += (size_t)snprintf(csv, cap, "# radalign check %s: %zu correspondences (%zu lidar, %zu camera)\n" RA_CORR_CSV_HEADER,
-				 RA_VERSION, n, c->reg.n_out, n_cam);
+	char utc[32] = "";
+	struct tm tm;
+	time_t t0 = (time_t)run->started;
+	if (gmtime_r(&t0, &tm))
+		strftime(utc, sizeof utc, "%Y-%m-%dT%H:%M:%SZ", &tm);
+	used += (size_t)snprintf(csv, cap, "# radalign check %s: %zu correspondences (%zu lidar, %zu camera)\n"
+				 "# run_id %s started %s\n" RA_CORR_CSV_HEADER,
+				 RA_VERSION, n, c->reg.n_out, n_cam, run->run_id, utc);
 	int rc = ra_corr_csv_rows(csv, &used, cap, c->corr, c->reg.n_out);
 	if (!rc && n_cam)
 		rc = ra_corr_csv_rows(csv, &used, cap, c->cam_corr, n_cam);
 	if (!rc)
-		rc = ra_write_atomic(dir, "correspondences.csv", csv, used, err, errlen);
+		rc = ra_write_atomic(run->a->out, "correspondences.csv", csv, used, err, errlen);
 	else
 		snprintf(err, errlen, "correspondences.csv: %s", strerror(-rc));
 	free(csv);
 	return rc;
 }
-
 /* A header field from the command line: printable, 1 to max bytes (UTF-8
  * passes: only control characters are refused). */
 static int header_text(const char *s, size_t max)
@@ -80,18 +113,19 @@ static int header_text(const char *s, size_t max)
 }
 
 /* The report's header: the vehicle (--vehicle, else the config's VIN), the
- * radar's part and serial from the config, the operator, when the check
- * started and the SHA-256 of the configuration file's bytes (as read now:
- * "" when it cannot be read again). */
+ * radar's part and serial from the config (cfg NULL: it could not be read),
+ * the operator, when the check started, its run id and the SHA-256 of the
+ * configuration file's bytes (as read now: "" when it cannot be read again). */
 static void fill_header(struct ra_check_header *h, const struct ra_config *cfg, const char *cfgp,
-			const char *vehicle, const char *operator_name, int64_t started)
+			const struct check_run *run)
 {
 	memset(h, 0, sizeof *h);
-	h->vehicle = vehicle ? vehicle : cfg->vehicle.vin;
-	h->radar_part = cfg->vehicle.radar_part;
-	h->radar_serial = cfg->vehicle.radar_serial;
-	h->operator_name = operator_name;
-	h->time_s = started;
+	h->vehicle = run->a->vehicle ? run->a->vehicle : cfg ? cfg->vehicle.vin : NULL;
+	h->radar_part = cfg ? cfg->vehicle.radar_part : NULL;
+	h->radar_serial = cfg ? cfg->vehicle.radar_serial : NULL;
+	h->operator_name = run->a->operator_name;
+	h->time_s = run->started;
+	snprintf(h->run_id, sizeof h->run_id, "%s", run->run_id);
 	size_t len;
 	char why[300];
 	char *bytes = ra_read_file_alloc(cfgp, 1 << 20, &len, why, sizeof why);
@@ -100,7 +134,8 @@ static void fill_header(struct ra_check_header *h, const struct ra_config *cfg, 
 	free(bytes);
 }
 
-int ra_cli_check(int argc, char **argv)
+/* The options into a; -1 to go on, else the exit status (--help, a usage error). */
+static int parse_args(int argc, char **argv, struct check_args *a)
 {
 	static const struct option opts[] = {{"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'r'},
 					     {"lidar", required_argument, 0, 'l'},  {"camera", required_argument, 0, 'm'},
@@ -109,134 +144,207 @@ int ra_cli_check(int argc, char **argv)
 					     {"drive-from", required_argument, 0, 'd'}, {"quiet", no_argument, 0, 'q'},
 					     {"vehicle", required_argument, 0, 'V'}, {"operator", required_argument, 0, 'P'},
 					     {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
-	const char *cfgp = NULL, *can = NULL, *lidar = NULL, *camera = NULL, *out = NULL;
-	const char *vehicle = NULL, *operator_name = NULL;
-	double tol = 1.0, drive_from = NAN;
-	unsigned long long boot = 200, seed = 1;
-	bool quiet = false;
+	*a = (struct check_args){.tol = 1.0, .drive_from = NAN, .boot = 200, .seed = 1};
 	int c;
 	optind = 1;
 	opterr = 0;
 	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
 		switch (c) {
-		case 'c': cfgp = optarg; break;
-		case 'r': can = optarg; break;
-		case 'l': lidar = optarg; break;
-		case 'm': camera = optarg; break;
-		case 'o': out = optarg; break;
+		case 'c': a->cfgp = optarg; break;
+		case 'r': a->can = optarg; break;
+		case 'l': a->lidar = optarg; break;
+		case 'm': a->camera = optarg; break;
+		case 'o': a->out = optarg; break;
 		case 't':
-			if (ra_cli_parse_double(optarg, &tol) || !(tol > 0 && tol < 45))
+			if (ra_cli_parse_double(optarg, &a->tol) || !(a->tol > 0 && a->tol < 45))
 				return ra_cli_usage_error("check", "--tolerance: expected degrees in (0, 45), got '%s'", optarg);
 			break;
 		case 'b':
-			if (ra_cli_parse_u64(optarg, &boot) || boot > 100000)
+			if (ra_cli_parse_u64(optarg, &a->boot) || a->boot > 100000)
 				return ra_cli_usage_error("check", "--bootstrap: expected 0..100000, got '%s'", optarg);
 			break;
 		case 's':
-			if (ra_cli_parse_u64(optarg, &seed))
+			if (ra_cli_parse_u64(optarg, &a->seed))
 				return ra_cli_usage_error("check", "--seed: expected a non-negative integer, got '%s'", optarg);
 			break;
 		case 'd':
-			if (ra_cli_parse_double(optarg, &drive_from))
+			if (ra_cli_parse_double(optarg, &a->drive_from))
 				return ra_cli_usage_error("check", "--drive-from: expected a time in epoch seconds, got '%s'", optarg);
 			break;
 		case 'V':
 			if (header_text(optarg, 63))
 				return ra_cli_usage_error("check", "--vehicle: expected 1 to 63 printable characters, got '%s'", optarg);
-			vehicle = optarg;
+			a->vehicle = optarg;
 			break;
 		case 'P':
 			if (header_text(optarg, 127))
 				return ra_cli_usage_error("check", "--operator: expected 1 to 127 printable characters, got '%s'", optarg);
-			operator_name = optarg;
+			a->operator_name = optarg;
 			break;
-		case 'q': quiet = true; break;
+		case 'q': a->quiet = true; break;
 		case 'h': fputs(check_help, stdout); return RA_EXIT_OK;
 		default: return ra_cli_usage_error("check", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}
 	}
 	if (optind < argc)
 		return ra_cli_usage_error("check", "unexpected argument '%s'", argv[optind]);
-	if (!cfgp || !can || !lidar || !out)
+	if (!a->cfgp || !a->can || !a->lidar || !a->out)
 		return ra_cli_usage_error("check", "--config, --can, --lidar and --out are required");
+	return -1;
+}
 
-	int64_t started = (int64_t)time(NULL);
-	static struct ra_config cfg;
-	static struct ra_core core;
-	static struct ra_check_result r;
-	char err[512];
-	if (ra_core_open_config(&core, cfgp, &cfg, err, sizeof err)) {
-		fprintf(stderr, "radalign check: %s\n", err);
-		return RA_EXIT_USAGE;
-	}
+/* Before anything is read: the run's id and start, --out made, the previous
+ * run's files removed (output/run_set.h), so nothing there looks current
+ * while this run goes on or after it stops. */
+static int begin_run(struct check_run *run, char *err, size_t errlen)
+{
+	const char *out = run->a->out;
+	run->started = (int64_t)time(NULL);
+	int rc = ra_run_id_new(run->run_id, err, errlen);
+	if (rc)
+		return rc;
 	if (mkdir(out, 0777) && errno != EEXIST) {
-		fprintf(stderr, "radalign check: %s: %s\n", out, strerror(errno));
-		ra_core_free(&core);
-		return RA_EXIT_USAGE;
+		rc = -errno;
+		snprintf(err, errlen, "%s: %s", out, strerror(-rc));
+		return rc;
 	}
-	core.on_group = progress;
-	core.ctx = &quiet;
+	return ra_run_set_begin(out, err, errlen);
+}
+
+/* The configuration and the recordings through the streaming core, and the
+ * job's options (the collection's and the drive's rules: the daemon's).
+ * RA_CHECK_BAD_INPUT with err when they cannot be used. */
+static enum ra_check_fail read_session(struct check_run *run, char *err, size_t errlen)
+{
+	const struct check_args *a = run->a;
+	struct ra_check_opts *co = &run->co;
+	ra_check_opts_default(co);
+	co->tolerance_deg = a->tol, co->bootstrap = (unsigned)a->boot, co->seed = a->seed, co->drive_from = a->drive_from;
+	if (ra_core_open_config(&run->core, a->cfgp, &run->cfg, err, errlen))
+		return RA_CHECK_BAD_INPUT;
+	run->core_open = true;
+	co->min_poses = run->cfg.daemon.min_poses;
+	co->drive_s = run->cfg.daemon.drive_s;
+	run->core.on_group = progress;
+	run->core.ctx = (void *)&a->quiet;
 	/* the registrar is sealed where the daemon's collection would end, so
 	 * both give the same answer on the same recording */
-	core.collect_rule = true;
-	if (camera && !cfg.camera.have_initial) {
-		fprintf(stderr, "radalign check: %s: --camera needs calibration.initial_camera (the rough radar <- camera "
-			"calibration)\n", cfgp);
-		ra_core_free(&core);
-		return RA_EXIT_USAGE;
+	run->core.collect_rule = true;
+	if (a->camera && !run->cfg.camera.have_initial) {
+		snprintf(err, errlen, "%s: --camera needs calibration.initial_camera (the rough radar <- camera calibration)",
+			 a->cfgp);
+		return RA_CHECK_BAD_INPUT;
 	}
-	if (ra_core_run_session(&core, can, lidar, camera, err, sizeof err)) {
-		fprintf(stderr, "radalign check: %s\n", err);
-		ra_core_free(&core);
-		return RA_EXIT_USAGE;
-	}
-	if (!quiet)
+	if (ra_core_run_session(&run->core, a->can, a->lidar, a->camera, err, errlen))
+		return RA_CHECK_BAD_INPUT;
+	if (!a->quiet)
 		fprintf(stderr, "\rradalign check: %zu target poses registered from %lu revolutions and %lu radar cycles\n",
-			core.reg.n_out, core.stats.revolutions, core.stats.radar_cycles);
-	/* the correspondences first, so they are there to look at when the solve fails */
-	if (write_correspondences(&core, out, err, sizeof err)) {
-		fprintf(stderr, "radalign check: %s\n", err);
-		ra_core_free(&core);
-		return RA_EXIT_FAIL;
-	}
-	struct ra_check_opts co;
-	ra_check_opts_default(&co);
-	co.tolerance_deg = tol, co.bootstrap = (unsigned)boot, co.seed = seed, co.drive_from = drive_from;
-	co.min_poses = cfg.daemon.min_poses; /* the collection's and the drive's rules: the daemon's */
-	co.drive_s = cfg.daemon.drive_s;
-	int rc = ra_check_calibrate(&core, &cfg, &co, &r, NULL, err, sizeof err);
+			run->core.reg.n_out, run->core.stats.revolutions, run->core.stats.radar_cycles);
+	return RA_CHECK_OK;
+}
+
+/* Both calibration steps, the ground and the verdict (and the camera's own
+ * calibration, reported, not part of the verdict). RA_CHECK_OK, or why the
+ * job stopped with its message in err. */
+static enum ra_check_fail solve(struct check_run *run, char *err, size_t errlen)
+{
+	enum ra_check_fail why = RA_CHECK_OK;
+	int rc = ra_check_calibrate(&run->core, &run->cfg, &run->co, &run->r, &why, err, errlen);
 	if (!rc)
-		rc = ra_check_ground(&core, &co, &r, NULL, err, sizeof err);
-	if (!rc && camera) {
-		/* the camera's own calibration: reported, not part of the verdict */
+		rc = ra_check_ground(&run->core, &run->co, &run->r, &why, err, errlen);
+	if (rc)
+		return why;
+	if (run->a->camera) {
 		char e2[300];
-		if (ra_check_camera(&core, &cfg, &co, &r, e2, sizeof e2))
+		if (ra_check_camera(&run->core, &run->cfg, &run->co, &run->r, e2, sizeof e2))
 			fprintf(stderr, "radalign check: %s\n", e2);
 	}
-	if (rc) {
-		fprintf(stderr, "radalign check: %s\n", err);
-		ra_check_result_free(&r);
-		ra_core_free(&core);
-		return RA_EXIT_FAIL;
-	}
-	r.config = cfgp, r.can = can, r.lidar = lidar, r.camera = camera;
-	fill_header(&r.header, &cfg, cfgp, vehicle, operator_name, started);
-	rc = ra_report_write(&r, out, err, sizeof err);
-	ra_check_result_free(&r);
-	if (rc) {
-		fprintf(stderr, "radalign check: %s\n", err);
-		ra_core_free(&core);
-		return RA_EXIT_FAIL;
-	}
-	const struct ra_verdict *v = &r.verdict;
+	return RA_CHECK_OK;
+}
+
+/* The terminal's lines for a verdict; its exit status. */
+static int print_verdict(const struct check_run *run)
+{
+	const struct ra_check_result *r = &run->r;
+	const struct ra_verdict *v = &r->verdict;
 	printf("%s: radar pitch %+.2f +- %.2f deg, roll %+.2f +- %.2f deg (tolerance +-%.1f deg)\n", ra_verdict_name(v->status),
-	       v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, tol);
+	       v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, run->a->tol);
 	printf("  %s\n  Correction: %s.\n", v->advice, v->correction);
-	printf("  from %zu target poses and %u drive revolutions; report: %s/report.html\n", r.n, r.ground.used, out);
-	if (camera && r.cam.rc == 0)
-		printf("  camera (%zu poses, %s): p = [%.4f, %.4f, %.4f] m, theta = [%.3f, %.3f, %.3f] deg\n", r.cam.n,
-		       ra_ident_name(r.cam.id1), r.cam.calib[RA_PX], r.cam.calib[RA_PY], r.cam.calib[RA_PZ],
-		       r.cam.calib[RA_TZ] * 180 / M_PI, r.cam.calib[RA_TY] * 180 / M_PI, r.cam.calib[RA_TX] * 180 / M_PI);
-	ra_core_free(&core);
+	printf("  from %zu target poses and %u drive revolutions; report: %s/report.html\n", r->n, r->ground.used,
+	       run->a->out);
+	if (run->a->camera && r->cam.rc == 0)
+		printf("  camera (%zu poses, %s): p = [%.4f, %.4f, %.4f] m, theta = [%.3f, %.3f, %.3f] deg\n", r->cam.n,
+		       ra_ident_name(r->cam.id1), r->cam.calib[RA_PX], r->cam.calib[RA_PY], r->cam.calib[RA_PZ],
+		       r->cam.calib[RA_TZ] * 180 / M_PI, r->cam.calib[RA_TY] * 180 / M_PI, r->cam.calib[RA_TX] * 180 / M_PI);
 	return v->status == RA_VERDICT_PASS ? RA_EXIT_OK : RA_EXIT_FAIL;
+}
+
+/* The exit status of a run that stopped short: unusable input is a usage
+ * error, the rest a failed check. */
+static int stopped_status(enum ra_check_fail why)
+{
+	return why == RA_CHECK_BAD_INPUT ? RA_EXIT_USAGE : RA_EXIT_FAIL;
+}
+
+/* Every run that has its --out ends here: the report, with the verdict or
+ * why the run stopped short (msg), what it saw and what to do next, as the
+ * run set's last two files (report.json the very last); then the terminal
+ * and the exit status. */
+static int finish_run(struct check_run *run, enum ra_check_fail why, const char *msg)
+{
+	const struct check_args *a = run->a;
+	struct ra_check_result *r = &run->r;
+	struct ra_check_outcome *o = &run->outcome;
+	if (why != RA_CHECK_OK)
+		fprintf(stderr, "radalign check: %s\n", msg);
+	o->stopped = why;
+	snprintf(o->message, sizeof o->message, "%s", why != RA_CHECK_OK ? msg : "");
+	ra_check_seen(run->core_open ? &run->core : NULL, &run->co, &o->seen);
+	r->outcome = o;
+	r->config = a->cfgp, r->can = a->can, r->lidar = a->lidar, r->camera = a->camera;
+	fill_header(&r->header, run->core_open ? &run->cfg : NULL, a->cfgp, run);
+	char err[512];
+	int status;
+	if (ra_report_write(r, a->out, err, sizeof err)) {
+		fprintf(stderr, "radalign check: %s\n", err);
+		status = RA_EXIT_FAIL;
+	} else if (why == RA_CHECK_OK) {
+		status = print_verdict(run);
+	} else {
+		fprintf(stderr, "radalign check: no result (%s). %s\nradalign check: report: %s/report.html\n",
+			ra_check_fail_name(why), ra_check_fail_next(why), a->out);
+		status = stopped_status(why);
+	}
+	ra_check_result_free(r);
+	if (run->core_open)
+		ra_core_free(&run->core);
+	return status;
+}
+
+int ra_cli_check(int argc, char **argv)
+{
+	struct check_args a;
+	int status = parse_args(argc, argv, &a);
+	if (status >= 0)
+		return status;
+	static struct check_run run;
+	memset(&run, 0, sizeof run);
+	run.a = &a;
+	char err[512];
+	if (begin_run(&run, err, sizeof err)) {
+		fprintf(stderr, "radalign check: %s\n", err);
+		return RA_EXIT_USAGE;
+	}
+	enum ra_check_fail why = read_session(&run, err, sizeof err);
+	if (why == RA_CHECK_OK) {
+		/* the correspondences first, so they are there to look at when the solve fails */
+		if (write_correspondences(&run, err, sizeof err)) {
+			/* no report.json: the run set is not complete, and says so */
+			fprintf(stderr, "radalign check: %s\n", err);
+			ra_core_free(&run.core);
+			return RA_EXIT_FAIL;
+		}
+		why = solve(&run, err, sizeof err);
+	}
+	return finish_run(&run, why, err);
 }

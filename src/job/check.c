@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "util/units.h"
+
 void ra_check_opts_default(struct ra_check_opts *o)
 {
 	o->tolerance_deg = 1.0;
@@ -279,4 +281,75 @@ void ra_check_result_free(struct ra_check_result *r)
 	free(r->drive_pitch_roll);
 	r->drive_pitch_roll = NULL;
 	r->n_drive = 0;
+}
+
+/* One row per reason: report.json's name, and the technician's next step.
+ * A reason without a row (added to the enum later) reads as "stopped". */
+static const struct {
+	enum ra_check_fail w;
+	const char *name, *next;
+} fail_rows[] = {
+	{RA_CHECK_OK, "none", ""},
+	{RA_CHECK_TOO_FEW_POSES, "too_few_poses",
+	 "Place the target at more positions (several heights, both sides of the radar's view), hold it still at each, "
+	 "and check that it is in view of both sensors and that calibration.initial is close enough."},
+	{RA_CHECK_NOT_CONVERGED, "not_converged",
+	 "Check calibration.initial (the rough radar <- LiDAR calibration) and the target's positions, then run the "
+	 "check again; radalign solve on correspondences.csv shows the fit."},
+	{RA_CHECK_NO_GROUND, "no_ground",
+	 "Drive the vehicle on level, open ground after the target poses (or give --drive-from), with the road in the "
+	 "LiDAR's view, then run the check again."},
+	{RA_CHECK_BAD_INPUT, "bad_input",
+	 "Fix the configuration or the recording named in the message, then run the check again."},
+	{RA_CHECK_NO_MEMORY, "no_memory", "Free memory (or use fewer --bootstrap runs), then run the check again."},
+	{RA_CHECK_CANCELED, "canceled", "The check was canceled before it finished: run it again."},
+};
+
+static int fail_row(enum ra_check_fail w)
+{
+	for (size_t i = 0; i < sizeof fail_rows / sizeof fail_rows[0]; i++)
+		if (fail_rows[i].w == w)
+			return (int)i;
+	return -1;
+}
+
+const char *ra_check_fail_name(enum ra_check_fail w)
+{
+	int i = fail_row(w);
+	return i < 0 ? "stopped" : fail_rows[i].name;
+}
+
+const char *ra_check_fail_next(enum ra_check_fail w)
+{
+	int i = fail_row(w);
+	return i < 0 ? "Read the message, correct what it names, then run the check again." : fail_rows[i].next;
+}
+
+void ra_check_seen(const struct ra_core *core, const struct ra_check_opts *o, struct ra_check_seen *s)
+{
+	memset(s, 0, sizeof *s);
+	if (!core) {
+		s->drive_from = s->range_min_m = s->range_max_m = s->azimuth_min_deg = s->azimuth_max_deg = NAN;
+		return;
+	}
+	s->poses = core->reg.n_out;
+	s->revolutions = core->stats.revolutions;
+	s->targets_found = core->stats.targets_found;
+	s->radar_cycles = core->stats.radar_cycles;
+	s->lidar_packets = core->stats.lidar_packets;
+	s->range_min_m = s->azimuth_min_deg = INFINITY;
+	s->range_max_m = s->azimuth_max_deg = -INFINITY;
+	for (size_t i = 0; i < s->poses; i++) {
+		const struct ra_corr *c = &core->corr[i];
+		s->range_min_m = fmin(s->range_min_m, c->range_m), s->range_max_m = fmax(s->range_max_m, c->range_m);
+		s->azimuth_min_deg = fmin(s->azimuth_min_deg, c->azimuth_rad * RA_RAD2DEG);
+		s->azimuth_max_deg = fmax(s->azimuth_max_deg, c->azimuth_rad * RA_RAD2DEG);
+	}
+	if (!s->poses)
+		s->range_min_m = s->range_max_m = s->azimuth_min_deg = s->azimuth_max_deg = NAN;
+	/* the window ra_check_ground takes: from drive_from, drive_s long */
+	s->drive_from = isfinite(o->drive_from) ? o->drive_from : core->n_ground ? ra_core_drive_start(core) : NAN;
+	for (size_t i = 0; i < core->n_ground; i++)
+		if (core->ground[i].t >= s->drive_from && core->ground[i].t < s->drive_from + o->drive_s)
+			s->drive_revolutions++;
 }

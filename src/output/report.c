@@ -67,8 +67,15 @@ const char *ra_report_field(const char *s)
 	return s && *s ? s : NULL;
 }
 
+/* report.json last: it is the run set's commit (output/run_set.h), so a
+ * run killed between the two leaves no report.json beside its new HTML. */
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen)
 {
-	int rc = ra_report_write_json(r, dir, err, errlen);
-	return rc ? rc : ra_report_write_html(r, dir, err, errlen);
+	int rc = ra_report_write_html(r, dir, err, errlen);
+	return rc ? rc : ra_report_write_json(r, dir, err, errlen);
+}
+
+bool ra_report_has_verdict(const struct ra_check_result *r)
+{
+	return !r->outcome || r->outcome->stopped == RA_CHECK_OK;
 }

@@ -24,10 +24,16 @@ static const char *verdict_colour(enum ra_verdict_status st)
 	return st == RA_VERDICT_PASS ? "#1a7f37" : st == RA_VERDICT_FAIL ? "#cf222e" : "#9a6700";
 }
 
-/* The page's head and style; the verdict's colour marks its box. */
-static void page_head(struct ra_svg_buf *b, const struct ra_verdict *v)
+/* a run that stopped short: no verdict's colour */
+#define NO_RESULT_COLOUR "#57606a"
+
+/* The page's head and style; colour marks the verdict's box. The run id in
+ * a meta element: the run set's (output/run_set.h), for a reader to match
+ * against report.json's. */
+static void page_head(struct ra_svg_buf *b, const char *colour, const char *run_id)
 {
-	out(b, "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>radalign report</title>"
+	out(b, "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><meta name='radalign-run-id' content='%s'>"
+	       "<title>radalign report</title>"
 	       "<style>body{font-family:sans-serif;max-width:900px;margin:2em auto;padding:0 1em;color:#222}"
 	       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
 	       "th{background:#f3f3f3}.v{font-size:2em;font-weight:bold;color:%s;margin:0.2em 0}"
@@ -46,7 +52,7 @@ static void page_head(struct ra_svg_buf *b, const struct ra_verdict *v)
 	       "body{-webkit-print-color-adjust:exact;print-color-adjust:exact}h1{font-size:16pt;margin:0 0 0.3em}"
 	       ".box,table,figure{break-inside:avoid}h2{break-after:avoid}.v{font-size:20pt}}"
 	       "</style></head><body>\n",
-	    verdict_colour(v->status), verdict_colour(v->status));
+	    run_id, colour, colour);
 	out(b, "<h1>Radar alignment check</h1>");
 }
 
@@ -85,6 +91,7 @@ static void header_block(struct ra_svg_buf *b, const struct ra_check_result *r)
 	header_item(b, "software", "Software", "radalign " RA_VERSION, "");
 	header_item(b, "config", "Configuration", r->config, "");
 	header_item(b, "config-sha256", "SHA-256", h->config_sha256, " class='hash'");
+	header_item(b, "run-id", "Run", h->run_id, " class='hash'");
 	out(b, "</div>\n");
 }
 
@@ -422,18 +429,61 @@ static void figures(struct ra_svg_buf *b, const struct ra_check_result *r)
 	free(d.e1);
 }
 
+/* A run that stopped short, where the verdict would be: why, and what to
+ * do next. */
+static void stopped_box(struct ra_svg_buf *b, const struct ra_check_outcome *o)
+{
+	out(b, "<div class='box verdict' id='verdict' data-reason='%s'><p class='v'>NO RESULT</p>"
+	       "<p id='reason'>The check stopped short of a verdict: ", ra_check_fail_name(o->stopped));
+	html_text(b, o->message);
+	out(b, "</p><p id='next'><b>What to do next:</b> ");
+	html_text(b, ra_check_fail_next(o->stopped));
+	out(b, "</p><p class='note'>No pitch or roll was measured, and there is no verdict.</p>"
+	       "</div>\n");
+}
+
+/* What the run saw (every run's report.json has it as `seen`; the page
+ * shows it when there is no verdict to show). */
+static void seen_table(struct ra_svg_buf *b, const struct ra_check_seen *s)
+{
+	out(b, "<h2>What the run saw</h2><table id='seen'>");
+	out(b, "<tr><th>target poses registered</th><td>%zu</td></tr>", s->poses);
+	out(b, "<tr><th>LiDAR revolutions</th><td>%lu (the target found in %lu)</td></tr>", s->revolutions,
+	    s->targets_found);
+	out(b, "<tr><th>radar cycles</th><td>%lu</td></tr>", s->radar_cycles);
+	out(b, "<tr><th>drive revolutions</th><td>%zu</td></tr>", s->drive_revolutions);
+	if (s->poses)
+		out(b, "<tr><th>the poses' ranges</th><td>%.2f&ndash;%.2f m</td></tr>"
+		       "<tr><th>the poses' azimuths</th><td>%+.1f&deg; to %+.1f&deg;</td></tr>",
+		    s->range_min_m, s->range_max_m, s->azimuth_min_deg, s->azimuth_max_deg);
+	out(b, "</table>\n");
+}
+
+/* The page with the verdict: the verdict, identifiability, calibration,
+ * the runs, the camera, the figures. */
+static void verdict_page(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	verdict_box(b, r);
+	ident_box(b, r);
+	calibration_table(b, r);
+	runs_paragraphs(b, r);
+	if (r->cam.present)
+		camera_html(b, r);
+	figures(b, r);
+}
+
 int ra_report_write_html(const struct ra_check_result *r, const char *dir, char *err, size_t errlen)
 {
 	struct ra_svg_buf b = {0};
-	page_head(&b, &r->verdict);
+	bool verdict = ra_report_has_verdict(r);
+	page_head(&b, verdict ? verdict_colour(r->verdict.status) : NO_RESULT_COLOUR, r->header.run_id);
 	header_block(&b, r);
-	verdict_box(&b, r);
-	ident_box(&b, r);
-	calibration_table(&b, r);
-	runs_paragraphs(&b, r);
-	if (r->cam.present)
-		camera_html(&b, r);
-	figures(&b, r);
+	if (verdict) {
+		verdict_page(&b, r);
+	} else {
+		stopped_box(&b, r->outcome);
+		seen_table(&b, &r->outcome->seen);
+	}
 	out(&b, "<p style='color:#666;font-size:small'>radalign %s &middot; %s &middot; %s</p></body></html>\n",
 	    RA_VERSION, r->can, r->lidar);
 	if (b.oom) {

@@ -1,4 +1,5 @@
-/* report.json (schema_version 2: the header, the MAN baseline without a verdict; the camera section is additive): the
+/* report.json (schema_version 3: the run id and `result`, a short run's reason and `seen`; 2: the header, the MAN
+ * baseline without a verdict; the camera section is additive): the
  * job's result as it came out of struct ra_check_result, in the units of
  * the report (degrees, metres). */
 #include "output/atomic_file.h"
@@ -273,18 +274,38 @@ static cJSON *baseline_man_json(const struct ra_check_result *r)
 	return o;
 }
 
-static cJSON *report_json(const struct ra_check_result *r)
+/* A number, or null when not known (NaN, infinite). */
+static void add_number(cJSON *o, const char *key, double v)
+{
+	if (isfinite(v))
+		cJSON_AddNumberToObject(o, key, v);
+	else
+		cJSON_AddNullToObject(o, key);
+}
+
+/* What the run saw, a short run too: the job's counts (ra_check_seen). */
+static cJSON *seen_json(const struct ra_check_seen *s)
+{
+	cJSON *o = cJSON_CreateObject();
+	cJSON_AddNumberToObject(o, "target_poses", (double)s->poses);
+	cJSON_AddNumberToObject(o, "revolutions", (double)s->revolutions);
+	cJSON_AddNumberToObject(o, "revolutions_with_target", (double)s->targets_found);
+	cJSON_AddNumberToObject(o, "radar_cycles", (double)s->radar_cycles);
+	cJSON_AddNumberToObject(o, "lidar_packets", (double)s->lidar_packets);
+	cJSON_AddNumberToObject(o, "drive_revolutions", (double)s->drive_revolutions);
+	add_number(o, "drive_from", s->drive_from);
+	add_number(o, "range_min_m", s->range_min_m);
+	add_number(o, "range_max_m", s->range_max_m);
+	add_number(o, "azimuth_min_deg", s->azimuth_min_deg);
+	add_number(o, "azimuth_max_deg", s->azimuth_max_deg);
+	return o;
+}
+
+/* The verdict and everything it came from. */
+static void verdict_parts(cJSON *root, const struct ra_check_result *r)
 {
 	double sig[6];
 	ra_report_final_sigma(r, sig);
-	cJSON *root = cJSON_CreateObject();
-	/* 2: `header` added; verdict_man_baseline (a verdict object, with a
-	 * status) replaced by baseline_man (pitch and roll only) */
-	cJSON_AddNumberToObject(root, "schema_version", 2);
-	cJSON_AddStringToObject(root, "program", "radalign check");
-	cJSON_AddStringToObject(root, "version", RA_VERSION);
-	cJSON_AddItemToObject(root, "header", header_json(r));
-	cJSON_AddItemToObject(root, "inputs", inputs_json(r));
 	cJSON_AddItemToObject(root, "verdict", verdict_json(&r->verdict));
 	if (r->man_rc == 0)
 		cJSON_AddItemToObject(root, "baseline_man", baseline_man_json(r));
@@ -293,6 +314,38 @@ static cJSON *report_json(const struct ra_check_result *r)
 	cJSON_AddItemToObject(root, "identifiability", ident_json(r));
 	cJSON_AddItemToObject(root, "bootstrap", bootstrap_json(r));
 	cJSON_AddItemToObject(root, "ground", ground_json(r));
+}
+
+/* A run that stopped short: no `verdict` at all (a reader looking for one
+ * finds none), the reason where it would be, and what to do next. */
+static void stopped_parts(cJSON *root, const struct ra_check_outcome *o)
+{
+	cJSON_AddStringToObject(root, "reason", ra_check_fail_name(o->stopped));
+	cJSON_AddStringToObject(root, "message", o->message);
+	cJSON_AddStringToObject(root, "next_step", ra_check_fail_next(o->stopped));
+}
+
+static cJSON *report_json(const struct ra_check_result *r)
+{
+	bool verdict = ra_report_has_verdict(r);
+	cJSON *root = cJSON_CreateObject();
+	/* 2: `header` added; verdict_man_baseline (a verdict object, with a
+	 * status) replaced by baseline_man (pitch and roll only). 3: `run_id`,
+	 * `result` ("verdict", or "none": a run that stopped short, with
+	 * `reason`, `message`, `next_step` and no `verdict`), `seen` */
+	cJSON_AddNumberToObject(root, "schema_version", 3);
+	cJSON_AddStringToObject(root, "program", "radalign check");
+	cJSON_AddStringToObject(root, "version", RA_VERSION);
+	add_field(root, "run_id", r->header.run_id);
+	cJSON_AddStringToObject(root, "result", verdict ? "verdict" : "none");
+	cJSON_AddItemToObject(root, "header", header_json(r));
+	cJSON_AddItemToObject(root, "inputs", inputs_json(r));
+	if (verdict)
+		verdict_parts(root, r);
+	else
+		stopped_parts(root, r->outcome);
+	if (r->outcome)
+		cJSON_AddItemToObject(root, "seen", seen_json(&r->outcome->seen));
 	cJSON_AddNumberToObject(root, "correspondences", (double)r->n);
 	if (r->core)
 		cJSON_AddItemToObject(root, "rcs_floor", ra_report_rcs_floor_json(&r->core->reg.floor));

@@ -40,6 +40,10 @@ void ra_report_times(int64_t t, char utc[32], char local[48]);
 /* A header field, or NULL when the caller gave none (NULL or ""). */
 const char *ra_report_field(const char *s);
 
+/* Whether the run reached a verdict (no outcome given, or one without a
+ * reason): else the report states why it stopped and what it saw. */
+bool ra_report_has_verdict(const struct ra_check_result *r);
+
 /* dir/report.json and dir/report.html, each written atomically. -errno and err. */
 int ra_report_write_json(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
 int ra_report_write_html(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
