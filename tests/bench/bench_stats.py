@@ -159,6 +159,10 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
             row.update(status="ERROR", error=c.stderr.strip())
             return row
         r = json.load(open(rep))
+        if r.get("result") == "none":
+            # schema 3: a run that stopped short leaves a report without a verdict, with its reason
+            row.update(status="ERROR", error=c.stderr.strip(), reason=r.get("reason"))
+            return row
         v = r["verdict"]
         row.update(status=v["status"], pitch=v["pitch_deg"], roll=v["roll_deg"], pitch_sigma=v["pitch_sigma_deg"],
                    roll_sigma=v["roll_sigma_deg"], advice=v.get("advice", ""), error=c.stderr.strip())

@@ -34,7 +34,7 @@ grep -q "^  camera (" "$T/chk.txt" && ok || bad "check --camera: terminal has no
 python3 - "$T/chk/report.json" "$T/s/truth.json" <<'PY' && ok || bad "check --camera: report.json"
 import json, sys
 r, t = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-assert r["schema_version"] == 2 and r["inputs"]["camera"].endswith("/s"), r["inputs"]
+assert r["schema_version"] == 3 and r["inputs"]["camera"].endswith("/s"), r["inputs"]
 c = r["camera"]
 assert c["status"] == "solved", c
 assert c["poses"] >= 7 and c["accepted"] == c["poses"], c

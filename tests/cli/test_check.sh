@@ -45,7 +45,7 @@ json.dump(c, open(sys.argv[1], "w"))' "$cfg"
 	python3 - "$T/$name-out/report.json" "$T/$name/truth.json" "$want" "$cfg" <<'PY' && ok || bad "$name: report.json"
 import hashlib, json, re, sys
 r, t, want = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
-assert r["schema_version"] == 2 and r["program"] == "radalign check"
+assert r["schema_version"] == 3 and r["program"] == "radalign check" and r["result"] == "verdict"
 # the header: the config's SHA-256 of its bytes, the vehicle's keys, the operator, the times
 h = r["header"]
 assert h["config_sha256"] == hashlib.sha256(open(sys.argv[4], "rb").read()).hexdigest(), h

@@ -396,6 +396,7 @@ PRINT_JS = r"""
   const page = print.flatMap(m => [...m.cssRules]).filter(x => x instanceof CSSPageRule).map(x => x.style.size);
   return {print_media: matchMedia('print').matches, n_print_rules: print.length, page_size: page,
           verdict: r('#verdict'), correction: r('#correction'), header: r('#header'),
+          reason: r('#reason'), next: r('#next'),
           doc_width: document.documentElement.scrollWidth, view_width: innerWidth};
 })()
 """
@@ -476,9 +477,10 @@ def check_layout(br, html, keep):
         VIEW_W = saved
 
 
-def check_print(br, html):
+def check_print(br, html, short=False):
     """The page as printed: a print style sheet with an A4 page, and the
-    verdict with its correction on page 1 at the A4 page's width."""
+    verdict with its correction on page 1 at the A4 page's width (short: a
+    run that stopped short, its reason and next step there instead)."""
     global VIEW_W, VIEW_H
     saved = VIEW_W, VIEW_H
     try:
@@ -500,7 +502,9 @@ def check_print(br, html):
         VIEW_W, VIEW_H = saved
     check(p["print_media"] and p["n_print_rules"] >= 1 and any("a4" in x.lower() for x in p["page_size"]),
           "no print style sheet with an A4 page: %s" % p)
-    v, c = p["verdict"], p["correction"]
+    v, c = p["verdict"], p["next" if short else "correction"]
+    if short:
+        check(p["reason"] and p["reason"]["bottom"] <= A4_H, "printed, the reason is not on page 1: %s" % p["reason"])
     check(v and c and v["bottom"] <= A4_H and c["bottom"] <= A4_H,
           "printed, the verdict (%s) and the correction (%s) are not on page 1 (%d px)" % (v, c, A4_H))
     check(p["header"] and p["header"]["bottom"] <= (v or {}).get("top", 0) + 1, "printed, the header: %s" % p["header"])
@@ -551,8 +555,9 @@ def check_report(br, html, rep, keep):
         check(got and got[0].startswith("RCS method") and got[1:] == want_cells,
               "RCS row in the verdict's table %s, want %s" % (got, want_cells))
         # the MAN baseline: for comparison, greyed, pitch and roll without σ, no verdict word
-        check("verdict_man_baseline" not in rep and rep.get("schema_version") == 2,
-              "report.json still has verdict_man_baseline or schema_version %s" % rep.get("schema_version"))
+        check("verdict_man_baseline" not in rep and rep.get("schema_version") == 3 and rep.get("result") == "verdict",
+              "report.json still has verdict_man_baseline, or schema_version %s, result %s"
+              % (rep.get("schema_version"), rep.get("result")))
         bm = rep.get("baseline_man")
         got = rows_m.get("man")
         if bm:
@@ -572,6 +577,8 @@ def check_report(br, html, rep, keep):
                            ("config-sha256", "config_sha256")):
             want_v = h.get(field) or "–"
             check(hd.get(key) == want_v, "header %s: page %r, report.json %r" % (key, hd.get(key), want_v))
+        check(run_id_ok(src, hd, rep), "run id: page %r, meta %r, report.json %r"
+              % (hd.get("run-id"), meta_run_id(src), rep.get("run_id")))
         check(h.get("software_version") and hd.get("software") == "radalign " + h["software_version"],
               "header software: %r / %r" % (hd.get("software"), h.get("software_version")))
         check(re.fullmatch(r"[0-9a-f]{64}", h.get("config_sha256") or ""), "config_sha256 %r" % h.get("config_sha256"))
@@ -687,6 +694,80 @@ def check_report(br, html, rep, keep):
     return seen
 
 
+def meta_run_id(src):
+    m = re.search(r"<meta name='radalign-run-id' content='([0-9a-f]*)'>", src)
+    return m.group(1) if m else None
+
+
+def run_id_ok(src, header, rep):
+    """The page's run id (its meta element and its header) is report.json's: one run's set."""
+    rid = rep.get("run_id") or ""
+    return bool(re.fullmatch(r"[0-9a-f]{32}", rid)) and meta_run_id(src) == rid and header.get("run-id") == rid
+
+
+SHORT_JS = r"""
+(() => {
+  const vis = e => { if (!e) return false; const r = e.getBoundingClientRect(); const s = getComputedStyle(e);
+    return r.width > 0 && r.height > 0 && s.visibility !== 'hidden' && s.display !== 'none'; };
+  const text = e => e ? e.textContent.replace(/\s+/g, ' ').trim() : null;
+  const top = e => e ? e.getBoundingClientRect().top + scrollY : null;
+  const v = document.querySelector('.v'), vb = document.querySelector('#verdict');
+  return {verdict: text(v), verdict_visible: vis(v), verdict_size: v ? parseFloat(getComputedStyle(v).fontSize) : 0,
+          in_block: !!(vb && v && vb.contains(v)), reason_attr: vb ? vb.dataset.reason : null,
+          reason: text(document.querySelector('#verdict #reason')), next: text(document.querySelector('#verdict #next')),
+          reason_visible: vis(document.querySelector('#reason')), reason_top: top(document.querySelector('#reason')),
+          header: Object.fromEntries([...document.querySelectorAll('#header > div[id^=hdr-]')].map(e =>
+            [e.id.slice(4), text(e.querySelector('.val'))])),
+          header_top: top(document.querySelector('#header')), verdict_top: top(vb),
+          seen: [...document.querySelectorAll('table#seen tr')].map(r => [...r.cells].map(text)),
+          svgs: document.querySelectorAll('svg').length, body: document.body.innerText};
+})()
+"""
+
+
+def check_short_report(br, build, tmp):
+    """A run that stops short (its CAN log cut to 40 lines: too few poses)
+    into the --out of the report above: its report.html shows the reason
+    where the verdict would be, on page 1, with what was seen, and nothing
+    of the earlier run's verdict."""
+    first = json.load(open(tmp + "/out/report.json"))
+    with open(tmp + "/session/radar.log") as f, open(tmp + "/short.log", "w") as g:
+        g.writelines(l for _, l in zip(range(40), f))
+    r = subprocess.run([build + "/radalign", "check", "--quiet", "--config", tmp + "/radalign.json",
+                        "--can", tmp + "/short.log", "--lidar", tmp + "/session/lidar.pcap",
+                        "--out", tmp + "/out", "--bootstrap", "0"], capture_output=True, text=True, timeout=300)
+    html = tmp + "/out/report.html"
+    rep = json.load(open(tmp + "/out/report.json")) if os.path.exists(tmp + "/out/report.json") else {}
+    check(r.returncode != 0 and rep.get("result") == "none" and rep.get("reason") == "too_few_poses"
+          and "verdict" not in rep and rep.get("run_id") != first.get("run_id"),
+          "short check: exit %d, report.json %s" % (r.returncode, {k: rep.get(k) for k in ("result", "reason", "run_id")}))
+    if not rep:
+        return
+    src = open(html, encoding="utf-8").read()
+    check(not EXTERNAL.findall(src), "short report.html is not self-contained")
+    seen = open_page(br, html, SHORT_JS)
+    check(not seen["errors"] and seen["nav_error"] is None, "short report: errors %s" % seen["errors"])
+    d = seen["dom"]
+    check(d["verdict"] == "NO RESULT" and d["verdict_visible"] and d["verdict_size"] >= 24 and d["in_block"]
+          and d["reason_attr"] == rep["reason"], "short report's verdict box: %r, %s px, reason %r"
+          % (d["verdict"], d["verdict_size"], d["reason_attr"]))
+    check(d["reason"] and rep["message"] in d["reason"] and d["reason_visible"] and d["reason_top"] < VIEW_H,
+          "the reason %r not shown in the first screen (%r at %s px)" % (rep["message"], d["reason"], d["reason_top"]))
+    check(d["next"] and rep["next_step"] in d["next"], "the next step %r not shown: %r" % (rep["next_step"], d["next"]))
+    check(not any(w in d["body"].split() for w in ("PASS", "FAIL", "INCONCLUSIVE")) and d["svgs"] == 0,
+          "a short report with a verdict's word or %d figures" % d["svgs"])
+    check(run_id_ok(src, d["header"], rep) and d["header_top"] < d["verdict_top"],
+          "short report's header: run id %r / %r" % (d["header"].get("run-id"), rep.get("run_id")))
+    sn = rep["seen"]
+    rows = {r[0]: r[1] for r in d["seen"] if len(r) == 2}
+    check(rows.get("target poses registered") == str(sn["target_poses"])
+          and rows.get("radar cycles") == str(sn["radar_cycles"])
+          and rows.get("drive revolutions") == str(sn["drive_revolutions"]),
+          "what the run saw: page %s, report.json %s" % (rows, sn))
+    check_print(br, html, short=True)
+    print("short report: %s: %s" % (d["verdict"], d["reason"]))
+
+
 def controls(br, html, tmp):
     """Broken copies of the report: each detector must fire."""
     src = open(html, encoding="utf-8").read()
@@ -790,6 +871,7 @@ def main():
             check_layout(br, html, keep)
             if report_made:
                 controls(br, html, tmp)
+                check_short_report(br, build, tmp)
         except (TimeoutError, EOFError, RuntimeError, OSError) as e:
             check(False, "DevTools: %s: %s" % (type(e).__name__, e))
             sys.stderr.write(open(os.path.join(tmp, "chromium.log"), errors="replace").read()[-3000:])

@@ -162,6 +162,15 @@ static void test_ground_figures(void)
 	CHECK(j.rc == 0 && ra_check_ground(j.core, &j.opt, &j.r, &why, err, sizeof err) == 0, "ground: %s", err);
 	CHECK(j.r.boot_pitch_roll && j.r.drive_pitch_roll && j.r.n_drive == NG, "the figures' arrays");
 	CHECK(fabs(j.r.drive_to - (100 + 0.1 * (NG - 1))) < 1e-9, "drive_to %.3f", j.r.drive_to);
+	/* what the report says was seen: the poses, their ranges, the drive's window (from 101.0: 40 revolutions) */
+	struct ra_check_seen sn;
+	ra_check_seen(j.core, &j.opt, &sn);
+	double rmin = INFINITY, rmax = -INFINITY;
+	for (size_t i = 0; i < j.r.n; i++)
+		rmin = fmin(rmin, j.r.corr[i].range_m), rmax = fmax(rmax, j.r.corr[i].range_m);
+	CHECK(sn.poses == j.r.n && sn.range_min_m == rmin && sn.range_max_m == rmax && sn.drive_from == 101.0 &&
+	      sn.drive_revolutions == (size_t)j.r.ground.total, "seen: %zu poses, %.2f-%.2f m, %zu drive revolutions (%u)",
+	      sn.poses, sn.range_min_m, sn.range_max_m, sn.drive_revolutions, j.r.ground.total);
 	if (j.r.boot_pitch_roll && j.r.drive_pitch_roll) {
 		double sp = 0, spp = 0, sr = 0, srr = 0;
 		unsigned m = 0;

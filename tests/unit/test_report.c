@@ -9,11 +9,13 @@
 #include "simcorr.h"
 
 #include "output/report.h"
+#include "output/run_set.h"
 #include "util/rng.h"
 
 #include <cjson/cJSON.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define DEG (M_PI / 180.0)
@@ -48,6 +50,89 @@ static double first_tick(const char *html, const char *title, const char **svg_e
 		return NAN;
 	const char *t = strstr(p, "text-anchor='middle' font-family='sans-serif'>");
 	return t ? atof(strchr(t, '>') + 1) : NAN;
+}
+
+static bool exists(const char *dir, const char *name)
+{
+	char p[400];
+	snprintf(p, sizeof p, "%s/%s", dir, name);
+	return access(p, F_OK) == 0;
+}
+
+/* A run that stopped short: report.json has no verdict but the reason, the
+ * message (escaped on the page), the next step and what was seen; the page
+ * says NO RESULT where the verdict would be, and no verdict's word. */
+static void short_run(struct ra_check_result *full, const char *dir)
+{
+	static struct ra_check_result r;
+	r = *full;
+	static struct ra_check_outcome o;
+	o.stopped = RA_CHECK_TOO_FEW_POSES;
+	snprintf(o.message, sizeof o.message, "only 3 target poses <x> were registered");
+	ra_check_seen(NULL, NULL, &o.seen);
+	o.seen.poses = 3, o.seen.revolutions = 812, o.seen.radar_cycles = 1500, o.seen.drive_revolutions = 0;
+	o.seen.range_min_m = 2.5, o.seen.range_max_m = 4.25;
+	r.outcome = &o;
+	snprintf(r.header.run_id, sizeof r.header.run_id, "%s", "00112233445566778899aabbccddeeff");
+	char err[256] = "", path[300];
+	CHECK(ra_report_write(&r, dir, err, sizeof err) == 0, "short report written: %s", err);
+	snprintf(path, sizeof path, "%s/report.json", dir);
+	char *js = slurp(path);
+	cJSON *root = js ? cJSON_Parse(js) : NULL, *seen = root ? cJSON_GetObjectItem(root, "seen") : NULL;
+	CHECK(root && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(root, "result")), "none") &&
+	      !cJSON_GetObjectItem(root, "verdict") && !cJSON_GetObjectItem(root, "calibration") &&
+	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(root, "reason")), "too_few_poses") &&
+	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(root, "message")), o.message) &&
+	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(root, "next_step")), ra_check_fail_next(o.stopped)) &&
+	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(root, "run_id")), r.header.run_id),
+	      "short report.json: result none, the reason, no verdict");
+	CHECK(seen && cJSON_GetObjectItem(seen, "target_poses")->valuedouble == 3 &&
+	      cJSON_GetObjectItem(seen, "radar_cycles")->valuedouble == 1500 &&
+	      cJSON_GetObjectItem(seen, "range_max_m")->valuedouble == 4.25 &&
+	      cJSON_IsNull(cJSON_GetObjectItem(seen, "drive_from")), "short report.json: seen");
+	cJSON_Delete(root);
+	free(js);
+	snprintf(path, sizeof path, "%s/report.html", dir);
+	char *h = slurp(path);
+	const char *v = h ? strstr(h, "id='verdict'") : NULL, *end = v ? strstr(v, "</div>") : NULL;
+	CHECK(v && end && strstr(v, "<p class='v'>NO RESULT</p>") < end &&
+	      strstr(v, "only 3 target poses &lt;x&gt; were registered") < end && strstr(v, "id='next'") < end,
+	      "short report.html: NO RESULT and the reason in the verdict's box");
+	CHECK(h && !strstr(h, "PASS") && !strstr(h, "FAIL") && !strstr(h, "INCONCLUSIVE") && !strstr(h, "<svg") &&
+	      strstr(h, "<meta name='radalign-run-id' content='00112233445566778899aabbccddeeff'>") &&
+	      strstr(h, "<td>2.50&ndash;4.25 m</td>"), "short report.html: no verdict word, no figures; the run id, the ranges");
+	free(h);
+	/* each reason has its name and next step */
+	for (int w = RA_CHECK_TOO_FEW_POSES; w <= RA_CHECK_CANCELED; w++)
+		CHECK(strcmp(ra_check_fail_name(w), "stopped") && strlen(ra_check_fail_next(w)) > 20, "reason %d named", w);
+}
+
+/* ra_run_set_begin removes the set's three files (report.json too when it is
+ * the only one) and leaves other files alone; run ids are 32 hex digits,
+ * fresh each time. */
+static void run_set(const char *dir)
+{
+	char err[256], p[400], a[RA_RUN_ID_LEN + 1], b[RA_RUN_ID_LEN + 1];
+	snprintf(p, sizeof p, "%s/notes.txt", dir);
+	FILE *f = fopen(p, "w");
+	if (f)
+		fclose(f);
+	snprintf(p, sizeof p, "%s/correspondences.csv", dir);
+	f = fopen(p, "w");
+	if (f)
+		fclose(f);
+	CHECK(exists(dir, "report.json") && exists(dir, "report.html"), "a set to remove");
+	CHECK(ra_run_set_begin(dir, err, sizeof err) == 0, "run set begun: %s", err);
+	CHECK(!exists(dir, "report.json") && !exists(dir, "report.html") && !exists(dir, "correspondences.csv") &&
+	      exists(dir, "notes.txt"), "the set removed, other files kept");
+	CHECK(ra_run_set_begin(dir, err, sizeof err) == 0, "nothing to remove: %s", err);
+	snprintf(p, sizeof p, "%s/report.json", dir);
+	CHECK(mkdir(p, 0700) == 0 && ra_run_set_begin(dir, err, sizeof err) < 0 && strstr(err, "report.json"),
+	      "a report.json that cannot be removed stops the run: %s", err);
+	rmdir(p);
+	CHECK(ra_run_id_new(a, err, sizeof err) == 0 && ra_run_id_new(b, err, sizeof err) == 0 &&
+	      strlen(a) == RA_RUN_ID_LEN && strspn(a, "0123456789abcdef") == RA_RUN_ID_LEN && strcmp(a, b),
+	      "run ids %s, %s", a, b);
 }
 
 int main(void)
@@ -166,7 +251,10 @@ int main(void)
 	char *js = slurp(path);
 	cJSON *root = js ? cJSON_Parse(js) : NULL;
 	cJSON *hd = root ? cJSON_GetObjectItem(root, "header") : NULL;
-	CHECK(root && cJSON_GetObjectItem(root, "schema_version")->valuedouble == 2, "schema_version 2");
+	CHECK(root && cJSON_GetObjectItem(root, "schema_version")->valuedouble == 3 &&
+	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(root, "result")), "verdict") &&
+	      cJSON_GetObjectItem(root, "verdict") && !cJSON_GetObjectItem(root, "reason"),
+	      "schema_version 3, result verdict");
 	CHECK(hd && !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(hd, "vehicle")), "WVWZZZ1JZXW000001") &&
 	      !strcmp(cJSON_GetStringValue(cJSON_GetObjectItem(hd, "operator")), "A & B") &&
 	      cJSON_IsNull(cJSON_GetObjectItem(hd, "radar_serial")) &&
@@ -183,6 +271,8 @@ int main(void)
 	      "report.json: bootstrap rejected 1 (run 7), used %d", RUNS - 1);
 	cJSON_Delete(root);
 	free(js);
+	short_run(&r, dir);
+	run_set(dir);
 	snprintf(path, sizeof path, "rm -rf %s", dir);
 	if (system(path))
 		fprintf(stderr, "could not remove %s\n", dir);
