@@ -1,4 +1,4 @@
-/* The workshop report: report.json (schema_version 2, with its header; the camera section
+/* The workshop report: report.json (schema_version 3: the run id, `result`, `seen`; with its header; the camera section
  * is additive) and a self-contained
  * report.html whose SVG plots radalign draws itself. */
 #ifndef RADALIGN_REPORT_H
@@ -26,7 +26,10 @@ void ra_report_inputs_add(struct cJSON *in, const struct ra_core *c);
 struct ra_svg_buf;
 void ra_report_inputs_html(struct ra_svg_buf *b, const struct ra_core *c);
 
-/* Both files into dir, each written atomically. -errno and err. */
+/* Both files into dir, each written atomically, report.html first and
+ * report.json last (the run set's commit: output/run_set.h). With
+ * r->outcome saying the run stopped short: the reason, what was seen and
+ * what to do next instead of a verdict. -errno and err. */
 int ra_report_write(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
 
 #endif
