@@ -19,6 +19,7 @@ struct ra_daemon_config {
 	uint16_t lidar_port;        /* Velodyne data UDP port */
 	char lidar_source[16];      /* only datagrams from this IPv4 address ("" any) */
 	char state_dir[256];
+	char record_dir[256];        /* each routine's input recorded under it ("": off) */
 	double sensor_timeout_s;    /* a sensor silent this long is missing */
 	double tolerance_deg, k_sigma;
 	double drive_s;             /* the drive for the ground plane */

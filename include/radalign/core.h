@@ -141,7 +141,10 @@ void ra_core_camera(struct ra_core *c, double t, const uint8_t *gray, unsigned w
 void ra_core_camera_skip(struct ra_core *c, enum ra_cam_frame_status why, const char *reason);
 /* The camera registrar's end of session (ra_core_finish calls it). */
 void ra_core_camera_finish(struct ra_core *c);
-/* Forget the session so far (a new routine), keeping the memory. */
+/* Forget the session so far (a new routine), keeping the memory: the
+ * decoders too (a radar cycle in progress, the LiDAR's last azimuth and its
+ * auto model), so the core after a reset is the one a fresh ra_core_init
+ * gives, and a recording of the routine from here replays to its answer. */
 void ra_core_reset(struct ra_core *c);
 void ra_core_free(struct ra_core *c);
 

@@ -79,6 +79,10 @@ size_t ra_radar_codec_ids(const struct ra_radar_codec *c, uint32_t *ids, size_t 
 int ra_radar_decoder_init(struct ra_radar_decoder *d, const struct ra_radar_layout *l, unsigned sensor_id,
 			  char *err, size_t errlen);
 
+/* A new stream: the cycle in progress forgotten (the layout and the
+ * counts kept), as ra_radar_decoder_init left it. */
+void ra_radar_decoder_reset(struct ra_radar_decoder *d);
+
 /* Feed one frame. 1: a cycle finished and was copied to *out; 0: frame
  * used or ignored (a non-list message of the radar); -EBADMSG: frame
  * rejected, d->last_reject says why (and it is counted). */

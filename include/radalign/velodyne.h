@@ -156,6 +156,10 @@ int ra_velo_decoder_set_calib(struct ra_velo_decoder *d, enum ra_velo_model m,
 			      const struct ra_velo_calib *c);
 /* Forget the previous azimuth (a new stream): the next packet starts no revolution. */
 void ra_velo_decoder_reset(struct ra_velo_decoder *d);
+/* A new stream from a sensor not yet seen: the reset, and the auto model
+ * decides again (as ra_velo_decoder_init left it; the calibration and the
+ * counts kept). */
+void ra_velo_decoder_restart(struct ra_velo_decoder *d);
 
 /* Decode one data packet into pts[0..cap) (cap ≥ RA_VELO_MAX_POINTS) in
  * block order, channel 0..31 within a block, returns with raw distance 0

@@ -193,7 +193,8 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 				{"collect_idle_s", &d->collect_idle_s, 1, 3600, 1},
 				{"collect_timeout_s", &d->collect_timeout_s, 10, 86400, 1},
 				{"max_correction_deg", &d->max_correction_deg, 0.1, 45, 1}};
-	static const char *const x[] = {"can_interface", "lidar_source", "state_dir", "status_frame", "uds", "gpio", NULL};
+	static const char *const x[] = {"can_interface", "lidar_source", "state_dir", "record_dir",
+					"status_frame",  "uds",          "gpio",      NULL};
 	int rc = ra_json_numbers(j, "daemon", k, sizeof k / sizeof k[0], x, err, len);
 	if (rc)
 		return rc;
@@ -220,6 +221,14 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 			return rc;
 		if (d->state_dir[0] != '/') {
 			snprintf(err, len, "daemon.state_dir: expected an absolute path");
+			return -EINVAL;
+		}
+	}
+	if ((e = cJSON_GetObjectItemCaseSensitive(j, "record_dir"))) {
+		if ((rc = string(e, "daemon.record_dir", d->record_dir, sizeof d->record_dir, err, len)))
+			return rc;
+		if (d->record_dir[0] != '/') {
+			snprintf(err, len, "daemon.record_dir: expected an absolute path");
 			return -EINVAL;
 		}
 	}

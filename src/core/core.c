@@ -83,6 +83,8 @@ void ra_core_reset(struct ra_core *c)
 	c->rev_open = false;
 	c->n_ground = 0;
 	memset(&c->stats, 0, sizeof c->stats);
+	ra_radar_decoder_reset(&c->radar);
+	ra_velo_decoder_restart(&c->velo);
 	ra_reg_init(&c->reg, &c->cfg.reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
 	if (c->camera) {
 		struct ra_reg_opts o = c->cam_reg.o;

@@ -6,6 +6,7 @@
 #include "radalign/can_drivers.h"
 
 #include <errno.h>
+#include <stdint.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +28,36 @@ void ra_feed_init(struct ra_feed *f, struct ra_core *core, struct ra_can_source 
 void ra_feed_set_live(struct ra_feed *f)
 {
 	f->live = true;
+	f->live_can_max = f->live_lidar_max = INT64_MIN;
+}
+
+/* Live: t to the microsecond, then no earlier than lo (feed.h). */
+static int64_t live_stamp(struct ra_feed *f, int64_t t, int64_t lo)
+{
+	int64_t q = t - ((t % 1000) + 1000) % 1000; /* floor, negative times too */
+	if (q >= lo)
+		return q;
+	f->live_restamped++;
+	if (lo - q > f->live_shift_max_ns)
+		f->live_shift_max_ns = lo - q;
+	return lo;
+}
+
+/* Live: the held item's stamp as the order it is delivered in needs. */
+static void live_restamp_can(struct ra_feed *f)
+{
+	/* strictly after every LiDAR packet delivered: the next microsecond */
+	int64_t lo = f->live_lidar_max == INT64_MIN ? INT64_MIN : f->live_lidar_max + 1000;
+	f->frame.t_ns = live_stamp(f, f->frame.t_ns, lo);
+	if (f->frame.t_ns > f->live_can_max)
+		f->live_can_max = f->frame.t_ns;
+}
+
+static void live_restamp_lidar(struct ra_feed *f)
+{
+	f->pkt.t_ns = live_stamp(f, f->pkt.t_ns, f->live_can_max);
+	if (f->pkt.t_ns > f->live_lidar_max)
+		f->live_lidar_max = f->pkt.t_ns;
 }
 
 void ra_feed_free(struct ra_feed *f)
@@ -75,12 +106,16 @@ static void feed_one(struct ra_feed *f)
 	double tc = f->cam.next < f->cam.n ? f->cam.f[f->cam.next].t : INFINITY;
 	if (f->have_frame && (!f->have_pkt || f->frame.t_ns <= f->pkt.t_ns) && tf <= tc) {
 		f->have_frame = false;
+		if (f->live)
+			live_restamp_can(f);
 		if (f->sink.can)
 			f->sink.can(f->sink.ctx, &f->frame);
 		else
 			ra_core_can(f->core, &f->frame);
 	} else if (f->have_pkt && tp <= tc) {
 		f->have_pkt = false;
+		if (f->live)
+			live_restamp_lidar(f);
 		if (f->sink.lidar)
 			f->sink.lidar(f->sink.ctx, &f->pkt);
 		else

@@ -7,7 +7,15 @@
  * pace: read gives -EAGAIN) is waited for, so the merge stays in order.
  * Live (ra_feed_set_live), a silent source is not waited for: each step
  * delivers what the sources hold now, the earliest first, and no source
- * ever ends (a socket's error is its driver's to recover from).
+ * ever ends (a socket's error is its driver's to recover from). So that a
+ * recording of what live delivered merges back to the very same order (the
+ * daemon's routine and radalign check on its recording, the same answer),
+ * live stamps are kept to the microsecond (candump -l's and pcap's
+ * resolution), a LiDAR packet is stamped no earlier than any radar frame
+ * delivered before it, and a radar frame later than every LiDAR packet
+ * before it (the merge's ties go to the radar): an item that came in late
+ * (its socket was read after the other's newer item) takes the stamp that
+ * keeps the order, counted in live_restamped.
  *
  * Owned by one thread (the daemon's event loop, or the CLI). The sources
  * are borrowed: the caller opens and closes them. */
@@ -47,6 +55,10 @@ struct ra_feed {
 	struct ra_can_frame frame;     /* the next item of each source */
 	struct ra_lidar_packet pkt;
 	struct ra_feed_camera cam;     /* n == 0: no camera */
+	/* live: the latest stamps delivered per source, and what was moved */
+	int64_t live_can_max, live_lidar_max;
+	uint64_t live_restamped;
+	int64_t live_shift_max_ns;
 };
 
 enum ra_feed_status {

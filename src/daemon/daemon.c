@@ -356,6 +356,7 @@ static const struct reload_key {
 	K("daemon.lidar_port", daemon.lidar_port, KEY_BYTES, false),
 	K("daemon.lidar_source", daemon.lidar_source, KEY_STR, false),
 	K("daemon.state_dir", daemon.state_dir, KEY_STR, false),
+	K("daemon.record_dir", daemon.record_dir, KEY_STR, false),
 	K("daemon.uds.interface", daemon.uds_interface, KEY_STR, false),
 	K("daemon.uds.physical_request_id", daemon.uds_req, KEY_BYTES, false),
 	K("daemon.uds.physical_response_id", daemon.uds_resp, KEY_BYTES, false),
@@ -666,6 +667,28 @@ static void shutdown_all(struct daemon *d)
 	ra_notify_close(&d->notify);
 }
 
+/* --record DIR or daemon.record_dir: the worker records each routine
+ * there (its buffers taken now). 0, or the exit status. */
+static int init_record(struct daemon *d, const struct ra_daemon_opts *o)
+{
+	const char *dir = o->record_dir ? o->record_dir : d->cfg.daemon.record_dir;
+	if (!dir[0])
+		return 0;
+	struct stat st;
+	int e = stat(dir, &st) ? errno : S_ISDIR(st.st_mode) ? 0 : ENOTDIR;
+	if (e) {
+		logf_(LOG_ERR, "recording directory %s: %s", dir, strerror(e));
+		return RA_DAEMON_EXIT_FAILURE;
+	}
+	int rc = ra_worker_record(&d->w, dir, d->cfg.daemon.can_interface);
+	if (rc) {
+		logf_(LOG_ERR, "recording directory %s: %s", dir, strerror(-rc));
+		return RA_DAEMON_EXIT_FAILURE;
+	}
+	logf_(LOG_INFO, "each routine's input is recorded under %s", dir);
+	return 0;
+}
+
 /* Init, first half: the configuration, the state directory, the routine
  * (its stored result and DTCs). 0, or the exit status. */
 static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
@@ -702,6 +725,8 @@ static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
 		logf_(LOG_ERR, "the core worker: %s", strerror(-rc));
 		return RA_DAEMON_EXIT_FAILURE;
 	}
+	if ((rc = init_record(d, o)))
+		return rc;
 	report_messages(d);
 	return 0;
 }
@@ -875,6 +900,9 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	      d->rt.lidar_packets, d->uds_requests, d->status_sent);
 	if (d->w.dropped)
 		logf_(LOG_WARN, "%lu sensor items dropped: the core worker fell behind", d->w.dropped);
+	if (d->feed.live_restamped)
+		logf_(LOG_INFO, "%lu live items came in behind the other sensor's newer one: stamped up to %.3f ms later to "
+		      "keep the order they were fed in", (unsigned long)d->feed.live_restamped, d->feed.live_shift_max_ns / 1e6);
 out:
 	shutdown_all(d);
 	ra_feed_free(&d->feed);

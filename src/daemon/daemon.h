@@ -14,6 +14,7 @@ struct ra_daemon_opts {
 	const char *state_dir;       /* NULL: $STATE_DIRECTORY, else the config's daemon.state_dir */
 	const char *replay_can;      /* a candump log instead of the CAN interface */
 	const char *replay_lidar;    /* a pcap instead of the UDP socket */
+	const char *record_dir;      /* record each routine's input here (NULL: daemon.record_dir, "" there: off) */
 	bool realtime;               /* replay at the recorded pace */
 	int start_mode;              /* start this routine at once (0: wait for a tester) */
 	bool exit_when_done;         /* stop once the started routine has ended */

@@ -11,7 +11,7 @@
 static const char help[] =
 	"usage: radalignd [--config FILE] [--state-dir DIR] [--check-config] [--self-test]\n"
 	"                 [--start MODE] [--exit-when-done] [--replay-can LOG --replay-lidar PCAP [--realtime]]\n"
-	"                 [--no-uds] [--no-status-frame] [--foreground] [--version] [--help]\n"
+	"                 [--record DIR] [--no-uds] [--no-status-frame] [--foreground] [--version] [--help]\n"
 	"Radar-to-LiDAR alignment service: reads the radar on CAN and the Velodyne LiDAR on UDP, runs the\n"
 	"alignment routine when a tester starts it over UDS (or --start), sends a CAN status frame and\n"
 	"drives the status GPIO.\n"
@@ -25,6 +25,8 @@ static const char help[] =
 	"  --replay-can LOG    read the radar from a candump -l log instead of the CAN interface\n"
 	"  --replay-lidar PCAP read the LiDAR from a pcap instead of UDP (both --replay options together)\n"
 	"  --realtime          replay at the recorded pace (default: as fast as possible)\n"
+	"  --record DIR        record each routine's input under DIR/routine-<start>/ (radar.log, lidar.pcap,\n"
+	"                      result.json) for radalign check (default daemon.record_dir; none: off)\n"
 	"  --no-uds            do not serve UDS;  --no-status-frame: do not send the status frame\n"
 	"  --foreground        accepted for init scripts: radalignd never forks\n";
 
@@ -37,6 +39,7 @@ int main(int argc, char **argv)
 		{"replay-can", required_argument, 0, 'r'}, {"replay-lidar", required_argument, 0, 'l'},
 		{"realtime", no_argument, 0, 'R'},         {"no-uds", no_argument, 0, 'U'},
 		{"no-status-frame", no_argument, 0, 'F'},  {"foreground", no_argument, 0, 'f'},
+		{"record", required_argument, 0, 'D'},
 		{"version", no_argument, 0, 'V'},          {"help", no_argument, 0, 'h'},
 		{0, 0, 0, 0}};
 	struct ra_daemon_opts o = {.config_path = "/etc/radalign/radalign.json"};
@@ -65,6 +68,7 @@ int main(int argc, char **argv)
 		case 'r': o.replay_can = optarg; break;
 		case 'l': o.replay_lidar = optarg; break;
 		case 'R': o.realtime = true; break;
+		case 'D': o.record_dir = optarg; break;
 		case 'U': o.no_uds = true; break;
 		case 'F': o.no_status_frame = true; break;
 		case 'f': break;

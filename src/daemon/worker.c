@@ -2,13 +2,17 @@
 #include "daemon/worker.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/eventfd.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "util/clock.h"
+#include "util/file.h"
 
 /* At most this many items between two looks at the mailbox and two
  * publications: a command waits one batch at most. */
@@ -40,6 +44,11 @@ int ra_worker_init(struct ra_worker *w, struct ra_routine *rt, double tick_s, si
 
 void ra_worker_free(struct ra_worker *w)
 {
+	if (w->rec) {
+		ra_recording_free(w->rec);
+		free(w->rec);
+		w->rec = NULL;
+	}
 	if (!w->ring.slot)
 		return; /* never initialised (or its init failed, undoing itself) */
 	ra_ring_free(&w->ring);
@@ -99,6 +108,96 @@ void ra_worker_view(struct ra_worker *w, struct ra_view *v)
 	pthread_mutex_unlock(&w->mu);
 }
 
+int ra_worker_record(struct ra_worker *w, const char *dir, const char *iface)
+{
+	if (strlen(dir) >= sizeof w->rec_dir)
+		return -ENAMETOOLONG;
+	w->rec = malloc(sizeof *w->rec);
+	if (!w->rec || ra_recording_init(w->rec)) {
+		free(w->rec);
+		w->rec = NULL;
+		return -ENOMEM;
+	}
+	strcpy(w->rec_dir, dir);
+	snprintf(w->rec_iface, sizeof w->rec_iface, "%s", iface);
+	return 0;
+}
+
+/* Worker: a line for the log, through the routine's messages (a message the
+ * routine left is published first, so neither is lost). */
+static void note(struct ra_worker *w, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void note(struct ra_worker *w, const char *fmt, ...)
+{
+	struct ra_routine *r = w->rt;
+	if (r->message_new)
+		publish(w);
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(r->message, sizeof r->message, fmt, ap);
+	va_end(ap);
+	r->message_new = true;
+	publish(w);
+}
+
+/* Worker: the routine has ended (or the daemon stops): the files closed,
+ * the result beside them when the routine stored one. */
+static void rec_end(struct ra_worker *w)
+{
+	struct ra_recording *rec = w->rec;
+	struct ra_routine *r = w->rt;
+	char err[700], path[300], why[300];
+	if (!rec->open)
+		return; /* stopped by an error, already said */
+	size_t len = 0;
+	char *res = NULL;
+	if (r->rstate == RA_ROUTINE_COMPLETED && r->have_result) {
+		snprintf(path, sizeof path, "%s/result.json", r->state_dir);
+		res = ra_read_file_alloc(path, 1 << 20, &len, why, sizeof why);
+	}
+	unsigned long frames = (unsigned long)rec->frames, packets = (unsigned long)rec->packets;
+	if (ra_recording_end(rec, res, len, err, sizeof err))
+		note(w, "the routine's recording is incomplete: %s", err);
+	else
+		note(w, "recorded the routine: %lu radar frames, %lu LiDAR packets%s in %s", frames, packets,
+		     res ? " and its result" : "", rec->path);
+	free(res);
+}
+
+/* Worker: a routine that computes (workshop, drive-only) is recorded from
+ * its start (the core was just reset) to its end. */
+static void rec_sync(struct ra_worker *w)
+{
+	if (!w->rec)
+		return;
+	const struct ra_routine *r = w->rt;
+	bool on = ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST;
+	if (on == w->rec_on)
+		return;
+	w->rec_on = on;
+	if (!on) {
+		rec_end(w);
+		return;
+	}
+	char err[700];
+	if (ra_recording_begin(w->rec, w->rec_dir, time(NULL), w->rec_iface, err, sizeof err))
+		note(w, "the routine is not recorded: %s", err);
+	else
+		note(w, "recording the routine to %s", w->rec->path);
+}
+
+/* Worker: one item into the recording; a write error ends the recording,
+ * not the routine. */
+static void rec_item(struct ra_worker *w, const struct ra_item *it)
+{
+	if (!w->rec || !w->rec->open)
+		return;
+	char err[700];
+	int rc = it->kind == RA_ITEM_CAN ? ra_recording_can(w->rec, &it->u.can, err, sizeof err)
+					 : ra_recording_lidar(w->rec, &it->u.lidar, err, sizeof err);
+	if (rc && !w->rec->open)
+		note(w, "the routine's recording stopped (the routine goes on): %s", err);
+}
+
 /* Worker: one command, the routine's answer (0 or an NRC). */
 static int run_cmd(struct ra_worker *w, int cmd, uint32_t arg, void (*call)(void *), void *ctx)
 {
@@ -123,6 +222,7 @@ static bool take_cmd(struct ra_worker *w)
 	if (cmd == RA_CMD_NONE)
 		return false;
 	int rc = run_cmd(w, cmd, arg, call, ctx); /* outside the lock: a clear writes to storage */
+	rec_sync(w);
 	publish(w);
 	pthread_mutex_lock(&w->mu);
 	w->cmd_rc = rc;
@@ -145,6 +245,9 @@ static unsigned drain(struct ra_worker *w)
 	unsigned n = 0;
 	for (const struct ra_item *it; n < BATCH && (it = ra_ring_peek(&w->ring)); n++) {
 		uint8_t kind = it->kind; /* the slot is the loop's again once popped */
+		rec_sync(w);
+		if (kind != RA_ITEM_END)
+			rec_item(w, it);
 		if (kind == RA_ITEM_CAN)
 			ra_routine_can(r, &it->u.can, it->mono);
 		else if (kind == RA_ITEM_LIDAR)
@@ -159,6 +262,7 @@ static unsigned drain(struct ra_worker *w)
 			ra_routine_tick(r, ra_mono_s());
 		}
 	}
+	rec_sync(w);
 	return n;
 }
 
@@ -188,6 +292,7 @@ static void *worker_main(void *arg)
 	struct ra_worker *w = arg;
 	struct ra_routine *r = w->rt;
 	w->next_tick = ra_mono_s();
+	rec_sync(w); /* a routine started before the worker (--start) */
 	while (!quitting(w)) {
 		bool busy = take_cmd(w);
 		busy |= drain(w) > 0;
@@ -195,10 +300,15 @@ static void *worker_main(void *arg)
 		if (!r->replay && now >= w->next_tick) {
 			ra_routine_tick(r, now);
 			w->next_tick = now + w->tick_s;
+			rec_sync(w);
 		}
 		publish(w);
 		if (!busy)
 			idle(w);
+	}
+	if (w->rec && w->rec_on) { /* stopped with a routine running: what it had */
+		w->rec_on = false;
+		rec_end(w);
 	}
 	return NULL;
 }

@@ -14,7 +14,13 @@
  *   the event loop: the ring's producer side, dropped, th
  *   the worker: *rt (all of it, ra_routine_cancel excepted), the ring's
  *     consumer side, next_tick, data_tick, ended_w
- *   under mu: quit, kick, the mailbox (cmd..cmd_rc) and view */
+ *   under mu: quit, kick, the mailbox (cmd..cmd_rc) and view
+ *   the worker (set up before the start): rec, rec_dir, rec_iface, rec_on
+ *
+ * Recording (ra_worker_record): each workshop or drive-only routine's input
+ * is recorded from its start to its end, item by item just before the core
+ * is fed it, in the order and with the stamps the core saw (output/
+ * recording.h), so radalign check on the recording gives its answer. */
 #ifndef RADALIGN_WORKER_H
 #define RADALIGN_WORKER_H
 
@@ -23,6 +29,7 @@
 
 #include "daemon/ring.h"
 #include "daemon/routine.h"
+#include "output/recording.h"
 
 #define RA_VIEW_MSGS 8
 
@@ -67,10 +74,17 @@ struct ra_worker {
 
 	double next_tick, data_tick;
 	bool ended_w;
+
+	struct ra_recording *rec; /* NULL: no recording */
+	char rec_dir[256], rec_iface[16];
+	bool rec_on;              /* a routine is being recorded */
 };
 
 /* The ring's memory and the eventfd. -errno. */
 int ra_worker_init(struct ra_worker *w, struct ra_routine *rt, double tick_s, size_t ring_cap);
+/* Record every routine under dir (before ra_worker_start); iface names
+ * the radar's interface in the log. -ENOMEM, -ENAMETOOLONG. */
+int ra_worker_record(struct ra_worker *w, const char *dir, const char *iface);
 int ra_worker_start(struct ra_worker *w);
 /* Cancel a solve, quit, join; then the view is final. */
 void ra_worker_stop(struct ra_worker *w);

@@ -17,6 +17,15 @@ int ra_radar_decoder_init(struct ra_radar_decoder *d, const struct ra_radar_layo
 	return ra_radar_codec_init(&d->codec, l, sensor_id, err, errlen);
 }
 
+void ra_radar_decoder_reset(struct ra_radar_decoder *d)
+{
+	d->in_cycle = false;
+	d->local_counter = 0;
+	memset(d->slot_of_key, 0, sizeof d->slot_of_key);
+	memset(&d->cur, 0, sizeof d->cur);
+	d->last_reject = 0;
+}
+
 static int reject(struct ra_radar_decoder *d, enum ra_radar_reject r)
 {
 	d->stats.rejected[r]++;

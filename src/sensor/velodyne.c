@@ -179,6 +179,13 @@ void ra_velo_decoder_reset(struct ra_velo_decoder *d)
 	d->autodet.have_prev = false; /* a decided model stays: one sensor per stream */
 }
 
+void ra_velo_decoder_restart(struct ra_velo_decoder *d)
+{
+	ra_velo_decoder_reset(d);
+	memset(&d->autodet, 0, sizeof d->autodet);
+	d->autodet.fixed = RA_VELO_MODEL_AUTO;
+}
+
 /* Auto model evidence (struct ra_velo_autodet). Thresholds: 5–20 Hz with a
  * 5% margin; a period within 3% of a model's. */
 #define STEP_ONLY_HDL_DEG 0.19

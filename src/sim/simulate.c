@@ -2,7 +2,7 @@
  * truth.json. Each file is written under a temporary name and renamed
  * when complete, so a directory never holds half a session. */
 #include "radalign/candump.h"
-#include "sim/pcap_writer.h"
+#include "output/pcap_writer.h"
 #include "sim/sim_camera.h"
 #include "sim/sim_sensors.h"
 
