@@ -46,7 +46,10 @@ wait_ready() { for _ in $(seq 300); do grep -q "radalignd [0-9.]*: radar on vcan
 
 candump -L vcan0,5A0:7FF >"$T/status.log" 2>/dev/null &
 cdp=$!
-"$D" --config "$T/dcfg.json" >"$T/d1.out" 2>"$T/d1.err" &
+# the live routine is recorded (--record): run.sh checks the recording on the
+# host with radalign check, which must give the live answer (#13)
+mkdir -p "$T/rec"
+"$D" --config "$T/dcfg.json" --record "$T/rec" >"$T/d1.out" 2>"$T/d1.err" &
 dp=$!
 wait_ready "$T/d1.err" && ok || bad "radalignd did not start: $(tail -3 "$T/d1.err")"
 if [ -n "$GV" ]; then
@@ -83,6 +86,24 @@ rc=$?
 kill -INT $cdp 2>/dev/null
 wait $cdp 2>/dev/null
 grep -E "routine|FAIL|PASS|calibrated" "$T/d1.err" | head -5
+
+# the live routine's recording: one routine, its three files, its result the
+# stored one; handed to the host (run.sh runs radalign check on it there,
+# natively: under TCG the target search alone would take minutes)
+grep -E "recorded the routine|record|stamped" "$T/d1.err"
+recs=("$T"/rec/routine-*)
+if [ "${#recs[@]}" = 1 ] && [ -f "${recs[0]}/radar.log" ] && [ -f "${recs[0]}/lidar.pcap" ] &&
+	cmp -s "${recs[0]}/result.json" "$SD/result.json"; then
+	ok
+	rm -rf "$B/vm-rec" && mkdir -p "$B/vm-rec" &&
+		cp "${recs[0]}"/radar.log "${recs[0]}"/lidar.pcap "${recs[0]}"/result.json "$B/vm-rec/" &&
+		cp "$T/dcfg.json" "$B/vm-rec/config.json" && cp "$SD/result.json" "$B/vm-rec/live-result.json" &&
+		grep -E "recorded the routine|stamped" "$T/d1.err" >"$B/vm-rec/daemon.log"
+	[ -f "$B/vm-rec/live-result.json" ] && ok || bad "the recording could not be handed to the host"
+	rm -rf "$T/rec"
+else
+	bad "the live routine's recording: $(ls -R "$T/rec" 2>&1 | tr '\n' ' ')"
+fi
 
 # the status frames, decoded with cantools from the shipped DBC
 python3 - "$T/status.log" "$SD/result.json" <<'PY' && ok || bad "status frames"

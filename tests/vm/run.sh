@@ -87,7 +87,7 @@ python3 -c 'import sys; print(sys.executable)' >"$B/vm-python"
 printf '%s' "${RADALIGN_VM_ONLY:-}" >"$B/vm-only"
 
 # the session guest_daemon.sh plays live to radalignd: simulated here, in seconds
-rm -rf "$B/vm-dsess"
+rm -rf "$B/vm-dsess" "$B/vm-rec"
 "$B/radalign" simulate --quiet --scenario "$ROOT/tests/vm/daemon_session.json" --out "$B/vm-dsess"
 
 # the radar log the guest replays onto vcan0 with canplayer
@@ -111,5 +111,32 @@ if [ ! -f "$B/vm-guest.status" ]; then
 	echo "0 passed, 1 failed"
 	exit 1
 fi
-cat "$B/vm-guest.log"
-exit "$(cat "$B/vm-guest.status")"
+st=$(cat "$B/vm-guest.status")
+last=$(tail -n 1 "$B/vm-guest.log")
+if ! [[ $last =~ ^([0-9]+)\ passed,\ ([0-9]+)\ failed$ ]] || [ ! -d "$B/vm-rec" ]; then
+	cat "$B/vm-guest.log"
+	exit "$st"
+fi
+gp=${BASH_REMATCH[1]} gf=${BASH_REMATCH[2]}
+head -n -1 "$B/vm-guest.log"
+# The live routine's recording (guest_daemon.sh): radalign check on it, here
+# on the host, with the daemon's configuration and bootstrap, gives the live
+# result to 1e-9 (#13: live stamps are arrival times, so only the recording
+# of what the daemon fed its core can be compared)
+V=$B/vm-rec
+boot=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["daemon"].get("bootstrap", 200))' "$V/config.json")
+cat "$V/daemon.log" 2>/dev/null | sed 's/^/vm: daemon: /'
+echo "vm: recording: radar.log $(grep -c . "$V/radar.log") lines, lidar.pcap $(stat -c %s "$V/lidar.pcap") bytes"
+rm -rf "$V/check"
+if "$B/radalign" check --quiet --config "$V/config.json" --bootstrap "$boot" --can "$V/radar.log" --lidar "$V/lidar.pcap" \
+	--out "$V/check" >"$V/check.out" 2>"$V/check.err" || [ -f "$V/check/report.json" ]; then
+	python3 "$ROOT/tests/cli/same_answer.py" "$V/check/report.json" "$V/live-result.json" "vm: live routine vs radalign check on its recording" &&
+		gp=$((gp + 1)) || { gf=$((gf + 1)); echo "FAIL: the live routine and radalign check on its recording differ"; }
+	cmp -s "$V/result.json" "$V/live-result.json" && gp=$((gp + 1)) ||
+		{ gf=$((gf + 1)); echo "FAIL: the recording's result.json is not the stored one"; }
+else
+	gf=$((gf + 1))
+	echo "FAIL: radalign check on the live recording: $(tail -n 3 "$V/check.err")"
+fi
+echo "$gp passed, $gf failed"
+[ "$st" = 0 ] && [ "$gf" = 0 ]
