@@ -132,14 +132,116 @@ static void test_seal(void)
 	core.t_now = 1500 + cfg.daemon.collect_idle_s;
 	CHECK(ra_core_collect_over(&core), "enough poses and idle");
 	CHECK(ra_core_drive_start(&core) == 2.0, "no accepted group: every revolution (%g)", ra_core_drive_start(&core));
+	/* a routine started mid-stream: a radar cycle half received, the LiDAR's
+	 * last azimuth and its decided model are the old stream's */
+	core.radar.in_cycle = true;
+	core.radar.cur.n = 3;
+	core.velo.have_prev = true;
+	core.velo.autodet.fixed = RA_VELO_HDL32E;
 	ra_core_reset(&core);
 	CHECK(!core.sealed && !core.ground_only && !core.clock_started && core.reg.n_out == 0, "a reset opens it again");
+	CHECK(!core.radar.in_cycle && core.radar.cur.n == 0, "a reset forgets the radar cycle in progress");
+	CHECK(!core.velo.have_prev && core.velo.autodet.fixed == RA_VELO_MODEL_AUTO && core.velo.model == RA_VELO_MODEL_AUTO,
+	      "a reset: the LiDAR decoder as a fresh core's (its model decided again)");
 	ra_core_free(&core);
+}
+
+/* Scripts in ns for the live order: -1 is -EAGAIN once (the socket empty). */
+struct nscript {
+	const int64_t *t;
+	size_t n, i;
+};
+
+static int ns_next(struct nscript *s, int64_t *t_ns)
+{
+	if (s->i >= s->n)
+		return -ENODATA;
+	int64_t v = s->t[s->i++];
+	if (v < 0)
+		return -EAGAIN;
+	*t_ns = v;
+	return 0;
+}
+
+static int ns_can_read(struct ra_can_source *s, struct ra_can_frame *f) { return ns_next(s->priv, &f->t_ns); }
+static int ns_lidar_read(struct ra_lidar_source *s, struct ra_lidar_packet *p)
+{
+	p->len = 0;
+	return ns_next(s->priv, &p->t_ns);
+}
+static int64_t no_due_can(const struct ra_can_source *s) { (void)s; return -1; }
+static int64_t no_due_lidar(const struct ra_lidar_source *s) { (void)s; return -1; }
+static const struct ra_can_source_ops ns_can_ops = {"ns", ns_can_read, no_fd_can, no_due_can, close_can};
+static const struct ra_lidar_source_ops ns_lidar_ops = {"ns", ns_lidar_read, no_fd_lidar, no_due_lidar, close_lidar};
+
+static char got[16];
+static int64_t got_t[16];
+static size_t n_got;
+static void got_can(void *ctx, const struct ra_can_frame *f)
+{
+	(void)ctx;
+	got[n_got] = 'c', got_t[n_got++] = f->t_ns;
+}
+static void got_lidar(void *ctx, const struct ra_lidar_packet *p)
+{
+	(void)ctx;
+	got[n_got] = 'l', got_t[n_got++] = p->t_ns;
+}
+
+/* Live, a frame read after the LiDAR's newer packet (its socket was empty a
+ * moment before) and a tie the LiDAR won: stamped so that the merge of what
+ * live delivered (radalign check on the daemon's recording) gives back the
+ * very order live delivered it in. Before, the recording merged to another. */
+static void test_live_order(void)
+{
+	const int64_t ms = 1000000;
+	const int64_t tc[] = {-1, 10 * ms, -1, 30 * ms, 40 * ms + 400}, tl[] = {20 * ms, 30 * ms, 35 * ms};
+	struct nscript sc = {tc, 5, 0}, sl = {tl, 3, 0};
+	struct ra_can_source can = {.ops = &ns_can_ops, .priv = &sc};
+	struct ra_lidar_source lidar = {.ops = &ns_lidar_ops, .priv = &sl};
+	struct ra_feed_sink sink = {got_can, got_lidar, NULL};
+	struct ra_feed f;
+	ra_feed_init(&f, NULL, &can, &lidar, &sink);
+	ra_feed_set_live(&f);
+	n_got = 0;
+	int64_t due;
+	for (int k = 0; k < 10 && ra_feed_step(&f, 1, &due) == RA_FEED_MORE; k++)
+		;
+	CHECK(n_got == 6 && !memcmp(got, "lclclc", 6), "live order %.*s", (int)n_got, got);
+	CHECK(got_t[1] == 20 * ms + 1000 && got_t[3] == 30 * ms + 1000, "late and tied frames: the next microsecond (%lld, %lld)",
+	      (long long)got_t[1], (long long)got_t[3]);
+	CHECK(got_t[5] == 40 * ms, "stamps to the microsecond (%lld)", (long long)got_t[5]);
+	CHECK(f.live_restamped == 2 && f.live_shift_max_ns == 10 * ms + 1000, "restamped %llu, at most %lld ns",
+	      (unsigned long long)f.live_restamped, (long long)f.live_shift_max_ns);
+	ra_feed_free(&f);
+
+	/* what was delivered, per source, merged as radalign check merges a recording */
+	int64_t rc_[6], rl[6];
+	size_t nc = 0, nl = 0;
+	char live[8];
+	memcpy(live, got, 6);
+	for (size_t i = 0; i < 6; i++) {
+		if (got[i] == 'c')
+			rc_[nc++] = got_t[i];
+		else
+			rl[nl++] = got_t[i];
+	}
+	int64_t want[6];
+	memcpy(want, got_t, sizeof want);
+	struct nscript rc2 = {rc_, nc, 0}, rl2 = {rl, nl, 0};
+	can.priv = &rc2, lidar.priv = &rl2;
+	ra_feed_init(&f, NULL, &can, &lidar, &sink);
+	n_got = 0;
+	CHECK(ra_feed_step(&f, 100, &due) == RA_FEED_ENDED, "the recording replays to its end");
+	CHECK(n_got == 6 && !memcmp(got, live, 6) && !memcmp(got_t, want, sizeof want), "the recording merges back to %.6s (%.*s)",
+	      live, (int)n_got, got);
+	ra_feed_free(&f);
 }
 
 int main(void)
 {
 	test_merge();
+	test_live_order();
 	test_seal();
 	return t_finish();
 }
