@@ -15,6 +15,7 @@
 #include "radalign/core.h"
 #include "radalign/bootstrap.h"
 #include "radalign/calib.h"
+#include "radalign/drive.h"
 #include "radalign/fim.h"
 #include "radalign/verdict.h"
 
@@ -44,6 +45,19 @@ struct ra_check_header {
 	int64_t time_s;             /* when the check ran, epoch s (0: not known) */
 };
 
+/* The drive as the job found it (or was told it: --drive-from), with the
+ * evidence: what report.json's ground.drive shows and "no drive found" says. */
+struct ra_check_drive {
+	bool from_data;            /* found from the data; false: the window was given */
+	double after;              /* the collection's end: the search began here */
+	unsigned revolutions;      /* after it (until the window's end, or the wait's) */
+	unsigned moving;           /* of them, those whose scene changed (the finder's min_change) */
+	double spread_deg;         /* the normals' spread over the window (over all of them when none) */
+	double change_moving;      /* median scene change of the window's moving revolutions (NAN: none) */
+	double change_standing;    /* ... and of the standing ones after the poses (NAN: none) */
+	struct ra_drive_opts opts; /* the thresholds it was held to */
+};
+
 struct ra_check_result {
 	const char *config, *can, *lidar, *camera;
 	const struct ra_corr *corr;
@@ -64,8 +78,9 @@ struct ra_check_result {
 	struct ra_misalign mis, mis_man;
 	struct ra_misalign mis_all; /* mis with boot_all's covariance (what the outliers would do) */
 	struct ra_verdict verdict, verdict_man;
-	double drive_from;
+	double drive_from;         /* the window's first revolution (NAN: no drive found) */
 	double drive_to;           /* the last revolution the ground's window took (NAN before ra_check_ground) */
+	struct ra_check_drive drive;
 	/* the verdict's quantities per bootstrap run: the radar's pitch and roll
 	 * against the ground (rad) from each run's final calibration and the
 	 * ground normal, 2 × boot.runs [pitch, roll] pairs (NaN where a run
@@ -85,8 +100,10 @@ struct ra_check_opts {
 	double k_sigma;        /* margin for the verdict in σ (2) */
 	unsigned bootstrap;    /* runs; 0: CRLB (200) */
 	uint64_t seed;
-	double drive_from;     /* the ground from this time (NAN: 2 s after the last pose) */
+	double drive_from;     /* the ground from this time, an override (NAN: the drive found from the data) */
 	double drive_s;        /* ... over this long at most (INFINITY: to the end of data) */
+	double drive_after;    /* the drive is looked for after this (NAN: the last pose's end, ra_core_collect_end) */
+	struct ra_drive_opts drive; /* the finder's thresholds (min_drive_s from daemon.min_drive_s) */
 	unsigned min_poses;    /* fewer registered poses is an error (7) */
 	const atomic_bool *cancel; /* NULL, or set by another thread to stop the solve between runs */
 };
@@ -101,6 +118,7 @@ enum ra_check_fail {
 	RA_CHECK_NO_GROUND,
 	RA_CHECK_NO_MEMORY,
 	RA_CHECK_CANCELED, /* o->cancel was set: -ECANCELED */
+	RA_CHECK_NO_DRIVE, /* no drive after the poses (too short, too little spread, no motion): -ENODATA */
 };
 
 /* The calibration from core's correspondences into r (r is cleared; the
@@ -111,10 +129,20 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		       struct ra_check_result *r, enum ra_check_fail *why, char *err, size_t errlen);
 
 /* The ground over the drive and the verdict with r->calib and r->cov6
- * (from ra_check_calibrate, or a stored calibration). 0, or -ENODATA with
- * why = RA_CHECK_NO_GROUND. */
+ * (from ra_check_calibrate, or a stored calibration). The drive is found in
+ * core->ground after o->drive_after (drive.h), or taken from o->drive_from
+ * for o->drive_s. 0, or -ENODATA with why = RA_CHECK_NO_DRIVE (err begins
+ * "no drive found: " and gives the numbers) or RA_CHECK_NO_GROUND. */
 int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *o, struct ra_check_result *r,
 		    enum ra_check_fail *why, char *err, size_t errlen);
+
+/* The daemon's end of the drive, on the data so far: d made by
+ * ra_drive_init with the same after, drive_s and thresholds the job's
+ * ra_check_ground will use, *next 0 at the start. Feeds d the revolutions
+ * from *next on; true when the window is settled (ra_drive_over at the
+ * latest revolution), so ra_check_ground finds on these revolutions the
+ * window radalign check finds on the whole recording. */
+bool ra_check_drive_over(const struct ra_core *core, struct ra_drive *d, size_t *next);
 
 /* The radar ← camera calibration from core's camera correspondences into
  * r->cam (after ra_check_calibrate, which clears r): both steps weighted,

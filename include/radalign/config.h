@@ -21,7 +21,9 @@ struct ra_daemon_config {
 	char state_dir[256];
 	double sensor_timeout_s;    /* a sensor silent this long is missing */
 	double tolerance_deg, k_sigma;
-	double drive_s;             /* the drive for the ground plane */
+	double drive_s;             /* the drive for the ground plane (its window at most, and the wait for it) */
+	double min_drive_s;         /* a shorter drive is no drive (the job's drive finder, drive.h) */
+	double drive_wait_s;        /* the drive must begin this long after the last target pose at the latest */
 	unsigned bootstrap;
 	unsigned min_poses;         /* fewer: the routine fails "target not seen" */
 	double collect_idle_s;      /* collection ends when no new pose came for this long (with min_poses) */

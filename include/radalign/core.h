@@ -19,6 +19,7 @@
 #include "radalign/lidar_source.h"
 #include "radalign/radar.h"
 #include "radalign/register.h"
+#include "radalign/scene_change.h"
 #include "radalign/velodyne.h"
 
 #define RA_CORE_MAX_CORR 4096
@@ -30,6 +31,7 @@ struct ra_core_stats {
 	unsigned long revolutions, targets_found, radar_cycles, lidar_packets, lidar_refused, can_refused;
 	unsigned long lt_status[8]; /* revolutions by ra_lidar_target_status */
 	double find_ms_max, find_ms_sum;
+	double scene_us_max, scene_us_sum; /* the scene-change evidence's cost per revolution */
 	unsigned long bad_log_lines;
 };
 
@@ -70,6 +72,11 @@ struct ra_core {
 	struct ra_reg_group *groups;
 	struct ra_ground_obs *ground;
 	size_t n_ground;
+	/* the last RA_SCENE_LAG + 1 revolutions' range images, a ring (the
+	 * drive's motion evidence): scene[scene_cur] is the latest, scene_n how
+	 * many were made since the reset */
+	struct ra_scene_image *scene;
+	unsigned scene_cur, scene_n;
 	struct ra_core_stats stats;
 	/* the camera: off until ra_core_camera_init, which also sets
 	 * camera_finish. The core calls the camera only through that pointer,
@@ -123,6 +130,9 @@ bool ra_core_collect_over(const struct ra_core *c);
  * (its rest group's end), or 2 s after the epoch when there is none, that is
  * every revolution kept. */
 double ra_core_drive_start(const struct ra_core *c);
+/* The collection's end as the data shows it: the last accepted pose's end
+ * (0 when there is none). The job looks for the drive after it (drive.h). */
+double ra_core_collect_end(const struct ra_core *c);
 
 /* Turn the camera on: its intrinsics and frame period (s) set the second
  * registrar (radar ← camera with cfg.camera.initial; window_s, lost_s and

@@ -13,6 +13,8 @@ struct ra_ground_obs {
 	float n[3];     /* unit normal, up */
 	float share;    /* of the points within range on the plane */
 	float height;   /* the sensor above the plane, m */
+	float change;   /* the motion evidence: the share of the static scene changed
+			 * since the previous revolution (scene_change.h); NAN unknown */
 	uint8_t target; /* the target was found in this revolution */
 };
 

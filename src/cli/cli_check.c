@@ -31,9 +31,10 @@ static const char check_help[] =
 	"                   with intrinsics.json and frames.csv); the verdict stays the LiDAR's\n"
 	"  --tolerance DEG  mounting tolerance for pitch and roll (default 1)\n"
 	"  --bootstrap N    bootstrap runs for the calibration's uncertainty (default 200; 0: CRLB)\n"
-	"  --drive-from T   ground plane from this time on (epoch s; default: 2 s after the last target pose)\n"
-	"                   for daemon.drive_s at most; the target poses until the daemon's collection would\n"
-	"                   end (daemon.collect_idle_s after the last one): the daemon's answer, as radalignd gives it\n"
+	"  --drive-from T   ground plane from this time on (epoch s) for daemon.drive_s at most; default: the\n"
+	"                   drive found in the data (the vehicle moving after the last target pose); the\n"
+	"                   target poses until the daemon's collection would end (daemon.collect_idle_s\n"
+	"                   after the last one): the daemon's answer, as radalignd gives it\n"
 	"  --vehicle ID     the vehicle in the report's header (default: the config's vehicle.vin)\n"
 	"  --operator NAME  who ran the check, in the report's header\n"
 	"  writes DIR/report.json, DIR/report.html and DIR/correspondences.csv (as radalign solve reads it)\n";
@@ -204,6 +205,7 @@ int ra_cli_check(int argc, char **argv)
 	co.tolerance_deg = tol, co.bootstrap = (unsigned)boot, co.seed = seed, co.drive_from = drive_from;
 	co.min_poses = cfg.daemon.min_poses; /* the collection's and the drive's rules: the daemon's */
 	co.drive_s = cfg.daemon.drive_s;
+	co.drive.min_drive_s = cfg.daemon.min_drive_s, co.drive.wait_s = cfg.daemon.drive_wait_s;
 	int rc = ra_check_calibrate(&core, &cfg, &co, &r, NULL, err, sizeof err);
 	if (!rc)
 		rc = ra_check_ground(&core, &co, &r, NULL, err, sizeof err);

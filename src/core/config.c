@@ -37,6 +37,8 @@ void ra_config_default(struct ra_config *c)
 	d->tolerance_deg = 1.0;
 	d->k_sigma = 2.0;
 	d->drive_s = 120;
+	d->min_drive_s = 10;
+	d->drive_wait_s = 120;
 	d->bootstrap = 200;
 	d->min_poses = 7;
 	d->collect_idle_s = 20;
@@ -188,6 +190,8 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 				{"tolerance_deg", &d->tolerance_deg, 0.01, 45, 1},
 				{"k_sigma", &d->k_sigma, 0, 10, 1},
 				{"drive_s", &d->drive_s, 1, 7200, 1},
+				{"min_drive_s", &d->min_drive_s, 1, 7200, 1},
+				{"drive_wait_s", &d->drive_wait_s, 1, 86400, 1},
 				{"bootstrap", &boot, 0, 100000, 1},
 				{"min_poses", &mp, 7, RA_CORE_MAX_CORR, 1},
 				{"collect_idle_s", &d->collect_idle_s, 1, 3600, 1},

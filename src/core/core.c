@@ -2,6 +2,7 @@
 #include "radalign/core.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -66,8 +67,9 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 	c->corr = calloc(RA_CORE_MAX_CORR, sizeof *c->corr);
 	c->groups = calloc(RA_CORE_MAX_GROUPS, sizeof *c->groups);
 	c->ground = calloc(RA_CORE_MAX_GROUND, sizeof *c->ground);
+	c->scene = calloc(RA_SCENE_LAG + 1, sizeof *c->scene);
 	int frc = ra_lidar_target_ctx_new(RA_CORE_REV_POINTS, &c->finder);
-	if (!c->cloud || !c->corr || !c->groups || !c->ground || frc) {
+	if (!c->cloud || !c->corr || !c->groups || !c->ground || !c->scene || frc) {
 		ra_core_free(c);
 		snprintf(err, len, "out of memory");
 		return -ENOMEM;
@@ -82,6 +84,7 @@ void ra_core_reset(struct ra_core *c)
 	c->n_cloud = 0;
 	c->rev_open = false;
 	c->n_ground = 0;
+	c->scene_n = 0;
 	memset(&c->stats, 0, sizeof c->stats);
 	ra_reg_init(&c->reg, &c->cfg.reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
 	if (c->camera) {
@@ -111,6 +114,8 @@ void ra_core_free(struct ra_core *c)
 	free(c->corr);
 	free(c->groups);
 	free(c->ground);
+	free(c->scene);
+	c->scene = NULL;
 	free(c->image);
 	free(c->cam_corr);
 	free(c->cam_groups);
@@ -166,13 +171,36 @@ bool ra_core_collect_over(const struct ra_core *c)
 	return c->t_now - c->t_begin >= d->collect_timeout_s;
 }
 
-double ra_core_drive_start(const struct ra_core *c)
+double ra_core_collect_end(const struct ra_core *c)
 {
 	double last = 0;
 	for (size_t i = 0; i < c->reg.n_groups; i++)
 		if (c->groups[i].status == RA_GROUP_ACCEPTED && c->groups[i].t_end > last)
 			last = c->groups[i].t_end;
-	return last + 2.0;
+	return last;
+}
+
+double ra_core_drive_start(const struct ra_core *c)
+{
+	return ra_core_collect_end(c) + 2.0;
+}
+
+/* The revolution's range image against the one RA_SCENE_LAG before: the
+ * share of the scene that changed (NAN for the first RA_SCENE_LAG
+ * revolutions after a reset). The ring's oldest slot is the new one's. */
+static double scene_change(struct ra_core *c)
+{
+	int64_t t0 = ra_mono_ns();
+	unsigned cur = (c->scene_cur + 1) % (RA_SCENE_LAG + 1), old = (cur + 1) % (RA_SCENE_LAG + 1);
+	ra_scene_image_build(c->cloud, c->n_cloud, &c->scene[cur]);
+	double ch = c->scene_n >= RA_SCENE_LAG ? ra_scene_change(&c->scene[old], &c->scene[cur]) : NAN;
+	c->scene_cur = cur;
+	c->scene_n++;
+	double us = (double)(ra_mono_ns() - t0) / 1e3;
+	c->stats.scene_us_sum += us;
+	if (us > c->stats.scene_us_max)
+		c->stats.scene_us_max = us;
+	return ch;
 }
 
 /* A revolution is complete: find the target and hand the fix on. */
@@ -192,6 +220,7 @@ static void revolution(struct ra_core *c)
 	c->stats.targets_found += fix.status == RA_LT_FOUND;
 	double tm = 0.5 * (c->rev_t0 + c->rev_t1);
 	c->t_rev = tm;
+	double change = scene_change(c);
 	if (fix.ground_valid && c->n_ground < RA_CORE_MAX_GROUND) {
 		struct ra_ground_obs *g = &c->ground[c->n_ground++];
 		g->t = tm;
@@ -199,6 +228,7 @@ static void revolution(struct ra_core *c)
 			g->n[k] = (float)fix.ground_normal[k];
 		g->share = (float)fix.ground_share;
 		g->height = (float)fix.ground_d;
+		g->change = (float)change;
 		g->target = fix.status == RA_LT_FOUND;
 	}
 	if (c->sealed)

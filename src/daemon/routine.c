@@ -214,6 +214,30 @@ static void fail(struct ra_routine *r, enum ra_detail d, const char *why)
 	persist_dtc(r);
 }
 
+/* The job's options for the drive and the ground: the daemon's rules, the
+ * drive looked for after r->drive_from (radalign check's, from its config). */
+static void drive_opts(const struct ra_routine *r, struct ra_check_opts *co)
+{
+	ra_check_opts_default(co);
+	co->tolerance_deg = r->cfg.daemon.tolerance_deg;
+	co->k_sigma = r->cfg.daemon.k_sigma;
+	co->drive_after = r->drive_from;
+	co->drive_s = r->cfg.daemon.drive_s;
+	co->drive.min_drive_s = r->cfg.daemon.min_drive_s;
+	co->drive.wait_s = r->cfg.daemon.drive_wait_s;
+}
+
+/* The drive begins at `after`: the finder starts afresh on the ground kept
+ * from there on (the routine's driving state feeds it). */
+static void drive_begin(struct ra_routine *r, double after)
+{
+	struct ra_check_opts co;
+	r->drive_from = after;
+	drive_opts(r, &co);
+	ra_drive_init(&r->drive, &co.drive, co.drive_after, co.drive_s);
+	r->drive_next = 0;
+}
+
 int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 {
 	if (mode != RA_ROUTINE_WORKSHOP && mode != RA_ROUTINE_DRIVE_ONLY && mode != RA_ROUTINE_SELFTEST)
@@ -251,7 +275,7 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 		r->chk.n = r->result.n_poses;
 		ra_core_seal(&r->core); /* no registration: the ground only */
 		enter(r, RA_STATE_DRIVING);
-		r->drive_from = r->t_data;
+		drive_begin(r, r->t_data);
 		say(r, "drive-only routine started with the stored calibration: drive straight on level road for %.0f s",
 		    r->cfg.daemon.drive_s);
 	}
@@ -380,7 +404,7 @@ static void solve_apply(struct ra_routine *r)
 		return;
 	}
 	enter(r, RA_STATE_DRIVING);
-	r->drive_from = ra_core_drive_start(&r->core); /* radalign check's drive */
+	drive_begin(r, ra_core_collect_end(&r->core)); /* radalign check's drive */
 	r->progress = 50;
 	say(r, "calibrated from %zu target poses; now drive straight on level road for %.0f s", r->chk.n,
 	    r->cfg.daemon.drive_s);
@@ -424,11 +448,7 @@ static void solve_wait(struct ra_routine *r)
 static void finish(struct ra_routine *r)
 {
 	struct ra_check_opts co;
-	ra_check_opts_default(&co);
-	co.tolerance_deg = r->cfg.daemon.tolerance_deg;
-	co.k_sigma = r->cfg.daemon.k_sigma;
-	co.drive_from = r->drive_from;
-	co.drive_s = r->cfg.daemon.drive_s;
+	drive_opts(r, &co);
 	enum ra_check_fail why;
 	char err[600];
 	if (ra_check_ground(&r->core, &co, &r->chk, &why, err, sizeof err)) {
@@ -568,11 +588,12 @@ void ra_routine_tick(struct ra_routine *r, double now)
 		solve(r);
 		break;
 	case RA_STATE_DRIVING: {
-		double f = (r->t_data - r->drive_from) / d->drive_s;
+		double f = r->drive.found ? (r->t_data - r->drive.from) / d->drive_s : 0;
 		unsigned base = r->mode == RA_ROUTINE_WORKSHOP ? 50 : 0, span = 100 - base;
 		r->progress = (uint8_t)(base + span * fmin(f, 0.99));
-		/* every revolution of the drive's span is in (radalign check's span) */
-		if (r->core.t_rev >= r->drive_from + d->drive_s)
+		/* the drive found and its span in, or none in the wait: the job
+		 * finds on these revolutions radalign check's window */
+		if (ra_check_drive_over(&r->core, &r->drive, &r->drive_next))
 			finish(r);
 		break;
 	}
@@ -631,8 +652,12 @@ void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)
 			 r->cfg.daemon.min_poses, r->progress);
 		break;
 	case RA_STATE_DRIVING:
-		snprintf(buf, len, "driving: %.0f of %.0f s (%u%%)", fmax(0, r->t_data - r->drive_from), r->cfg.daemon.drive_s,
-			 r->progress);
+		if (r->drive.found)
+			snprintf(buf, len, "driving: %.0f of %.0f s (%u%%)", fmax(0, r->t_data - r->drive.from),
+				 r->cfg.daemon.drive_s, r->progress);
+		else
+			snprintf(buf, len, "waiting for the drive: %.0f of %.0f s (%u%%)", fmax(0, r->t_data - r->drive_from),
+				 r->cfg.daemon.drive_wait_s, r->progress);
 		break;
 	case RA_STATE_DONE:
 	case RA_STATE_IDLE:

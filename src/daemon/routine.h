@@ -41,7 +41,9 @@ struct ra_routine {
 	uint8_t mode, rstate, detail, progress;
 	double t_state;         /* data time the state was entered */
 	double t_data;          /* the latest sensor timestamp (s since the epoch) */
-	double drive_from;      /* data time the drive began (ra_core_drive_start, as radalign check's) */
+	double drive_from;      /* data time the search for the drive began (the poses' end, as radalign check's) */
+	struct ra_drive drive;  /* the drive found so far (the job's finder, fed as revolutions come) */
+	size_t drive_next;      /* the next of core.ground[] to feed it */
 	double mono_radar, mono_lidar, mono_start; /* receive times (monotonic s) */
 	bool replay;            /* no sensor timeouts: the data's pace is not the clock's */
 	unsigned long radar_frames, radar_cycles, lidar_packets;

@@ -1,6 +1,7 @@
 /* The main job's estimation half: see check.h. */
 #include "radalign/check.h"
 #include "radalign/bootstrap.h"
+#include "radalign/drive.h"
 #include "radalign/two_step.h"
 
 #include <errno.h>
@@ -8,6 +9,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "util/sort.h"
 
 void ra_check_opts_default(struct ra_check_opts *o)
 {
@@ -17,6 +20,8 @@ void ra_check_opts_default(struct ra_check_opts *o)
 	o->seed = 1;
 	o->drive_from = NAN;
 	o->drive_s = INFINITY;
+	o->drive_after = NAN;
+	ra_drive_opts_default(&o->drive);
 	o->min_poses = 7;
 	o->cancel = NULL;
 }
@@ -195,21 +200,102 @@ static int drive_pitch_roll(const struct ra_core *core, struct ra_check_result *
 	return 0;
 }
 
+/* The median scene change of the revolutions in [from, to) that moved
+ * (moving) or stood; NAN when there are none. buf: n doubles. */
+static double change_median(const struct ra_ground_obs *g, size_t n, double from, double to, double min_change,
+			    bool moving, double *buf)
+{
+	size_t m = 0;
+	for (size_t i = 0; i < n; i++)
+		if (g[i].t >= from && g[i].t < to && !isnan(g[i].change) && (g[i].change >= min_change) == moving)
+			buf[m++] = g[i].change;
+	if (!m)
+		return NAN;
+	qsort(buf, m, sizeof *buf, ra_cmp_double);
+	return buf[m / 2];
+}
+
+/* The evidence's numbers for the report: the window's (or, without one,
+ * every revolution's after the poses) spread and the median changes. */
+static void drive_evidence(const struct ra_core *core, const struct ra_drive *d, struct ra_check_drive *e)
+{
+	const struct ra_ground_obs *g = core->ground;
+	size_t n = core->n_ground;
+	double end = d->found ? d->from + d->drive_s : d->after + d->o.wait_s;
+	e->revolutions = d->revs;
+	e->moving = d->moving;
+	e->spread_deg = d->found ? ra_drive_spread_deg(g, n, d->from, d->to) : ra_drive_spread_deg(g, n, d->after, end);
+	double *buf = malloc(sizeof(double) * (n ? n : 1));
+	e->change_moving = e->change_standing = NAN;
+	if (!buf)
+		return; /* the numbers only: the window stands */
+	if (d->found)
+		e->change_moving = change_median(g, n, d->from, nextafter(d->to, INFINITY), d->o.min_change, true, buf);
+	e->change_standing = change_median(g, n, d->after, end, d->o.min_change, false, buf);
+	free(buf);
+}
+
+/* The drive from the data (drive.h) into r->drive_from, r->drive_to and
+ * r->drive; -ENODATA with the numbers in err when there is none. */
+static int find_drive(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_check_result *r,
+		      char *err, size_t errlen)
+{
+	struct ra_drive d;
+	double after = isfinite(opt->drive_after) ? opt->drive_after : ra_core_collect_end(core);
+	ra_drive_init(&d, &opt->drive, after, opt->drive_s);
+	for (size_t i = 0; i < core->n_ground; i++)
+		ra_drive_feed(&d, &core->ground[i]);
+	struct ra_check_drive *e = &r->drive;
+	e->from_data = true;
+	e->after = after;
+	e->opts = d.o; /* as the finder held it (min_drive_s at most half the window) */
+	drive_evidence(core, &d, e);
+	r->drive_from = d.found ? d.from : NAN;
+	r->drive_to = d.found ? d.to : NAN;
+	if (!d.found) {
+		snprintf(err, errlen, "no drive found: %u revolutions after the target poses, %u moving (scene change at least "
+			 "%.0f %%), normal spread %.3f deg; a drive is %.0f s of motion within %.0f s of the last pose",
+			 e->revolutions, e->moving, 100 * d.o.min_change, e->spread_deg, d.o.min_drive_s, d.o.wait_s);
+		return -ENODATA;
+	}
+	if (!(e->spread_deg >= opt->drive.min_spread_deg)) {
+		snprintf(err, errlen, "no drive found: %u revolutions after the target poses, %u moving (%.1f s from %.1f s after the last pose), "
+			 "normal spread %.3f deg over them (a drive's normals spread at least %.2f deg)", e->revolutions,
+			 e->moving, d.to - d.from, d.from - after, e->spread_deg, d.o.min_spread_deg);
+		return -ENODATA;
+	}
+	return 0;
+}
+
 int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_check_result *r,
 		    enum ra_check_fail *why, char *err, size_t errlen)
 {
-	/* the drive: after the last target pose (the daemon's rule too) */
-	r->drive_from = isfinite(opt->drive_from) ? opt->drive_from : ra_core_drive_start(core);
-	/* ... and its end: the revolutions are kept in time order */
+	memset(&r->drive, 0, sizeof r->drive);
+	/* no verdict until one is decided below (a stop leaves none behind) */
+	memset(&r->verdict, 0, sizeof r->verdict);
+	r->verdict.status = RA_VERDICT_NONE;
 	size_t n = 0;
-	while (n < core->n_ground && core->ground[n].t < r->drive_from + opt->drive_s)
-		n++;
-	r->drive_to = n ? core->ground[n - 1].t : NAN;
+	if (isfinite(opt->drive_from)) {
+		/* the window given: from there for drive_s, the revolutions in time order */
+		r->drive_from = opt->drive_from;
+		while (n < core->n_ground && core->ground[n].t < r->drive_from + opt->drive_s)
+			n++;
+		r->drive_to = n ? core->ground[n - 1].t : NAN;
+		r->drive.after = r->drive_from;
+		r->drive.opts = opt->drive;
+		r->drive.spread_deg = ra_drive_spread_deg(core->ground, n, r->drive_from, INFINITY);
+		r->drive.change_moving = r->drive.change_standing = NAN;
+	} else {
+		if (find_drive(core, opt, r, err, errlen))
+			return fail(why, RA_CHECK_NO_DRIVE, -ENODATA);
+		while (n < core->n_ground && core->ground[n].t <= r->drive_to)
+			n++;
+	}
 	struct ra_ground_opts go;
 	ra_ground_opts_default(&go);
 	r->ground_rc = ra_ground_average(core->ground, n, r->drive_from, &go, &r->ground);
 	if (r->ground_rc) {
-		snprintf(err, errlen, "no usable ground plane after %.1f (drive after the target poses)", r->drive_from);
+		snprintf(err, errlen, "no usable ground plane in the drive from %.1f to %.1f", r->drive_from, r->drive_to);
 		return fail(why, RA_CHECK_NO_GROUND, -ENODATA);
 	}
 	ra_misalign_compute(r->ground.n, r->ground.cov, r->calib, r->cov6, &r->mis);
@@ -227,6 +313,13 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 	(void)boot_pitch_roll(r);
 	(void)drive_pitch_roll(core, r);
 	return fail(why, RA_CHECK_OK, 0);
+}
+
+bool ra_check_drive_over(const struct ra_core *core, struct ra_drive *d, size_t *next)
+{
+	for (; *next < core->n_ground; (*next)++)
+		ra_drive_feed(d, &core->ground[*next]);
+	return ra_drive_over(d, core->t_rev);
 }
 
 int ra_check_camera(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *opt,

@@ -218,6 +218,33 @@ static cJSON *bootstrap_json(const struct ra_check_result *r)
 	return bt;
 }
 
+/* A number, or null when not known. */
+static void add_num(cJSON *o, const char *key, double v)
+{
+	if (isfinite(v))
+		cJSON_AddNumberToObject(o, key, v);
+	else
+		cJSON_AddNullToObject(o, key);
+}
+
+/* How the drive was found, with the evidence (the job's numbers). */
+static cJSON *drive_json(const struct ra_check_drive *d)
+{
+	cJSON *o = cJSON_CreateObject();
+	cJSON_AddBoolToObject(o, "found_from_data", d->from_data);
+	add_num(o, "search_from", d->after);
+	cJSON_AddNumberToObject(o, "revolutions_after_poses", d->revolutions);
+	cJSON_AddNumberToObject(o, "moving_revolutions", d->moving);
+	add_num(o, "normal_spread_deg", d->spread_deg);
+	add_num(o, "scene_change_moving", d->change_moving);
+	add_num(o, "scene_change_standing", d->change_standing);
+	add_num(o, "min_drive_s", d->opts.min_drive_s);
+	add_num(o, "min_scene_change", d->opts.min_change);
+	add_num(o, "min_spread_deg", d->opts.min_spread_deg);
+	add_num(o, "wait_s", d->opts.wait_s);
+	return o;
+}
+
 static cJSON *ground_json(const struct ra_check_result *r)
 {
 	cJSON *gd = cJSON_CreateObject();
@@ -231,6 +258,7 @@ static cJSON *ground_json(const struct ra_check_result *r)
 	cJSON_AddItemToObject(gd, "normal_lidar", cJSON_CreateDoubleArray(r->ground.n, 3));
 	cJSON_AddItemToObject(gd, "normal_radar", cJSON_CreateDoubleArray(r->mis.n_radar, 3));
 	cJSON_AddNumberToObject(gd, "spread_deg", r->ground.spread_deg);
+	cJSON_AddItemToObject(gd, "drive", drive_json(&r->drive));
 	return gd;
 }
 

@@ -134,6 +134,7 @@ int ra_ground_plane_obs(const struct ra_ground_plane *g, double t, int target, s
 		obs->n[k] = (float)g->n[k];
 	obs->share = (float)g->share;
 	obs->height = (float)g->d;
+	obs->change = NAN; // one revolution alone: no motion evidence
 	obs->target = target != 0;
 	return 0;
 }
