@@ -360,7 +360,9 @@ static void bootstrap_figures(struct ra_svg_buf *b, const struct ra_check_result
 
 /* The drive: each revolution's ground normal as the radar's pitch and roll
  * (the job's, through the final calibration) over time, the window the
- * ground was averaged over dashed. Times from the first revolution. */
+ * ground was averaged over dashed: the drive the job found in the data (from
+ * its first moving revolution to its last), or the one --drive-from gave.
+ * Times from the first revolution. */
 static void drive_figure(struct ra_svg_buf *b, const struct ra_check_result *r)
 {
 	const struct ra_core *k = r->core;
@@ -383,7 +385,9 @@ static void drive_figure(struct ra_svg_buf *b, const struct ra_check_result *r)
 	bool window = isfinite(box[0]) && isfinite(box[1]) && isfinite(lo);
 	struct ra_svg_series s[2] = {{t, p, m, "#6a3d9a", "pitch"}, {t, ro, m, "#b15928", "roll"}};
 	ra_svg_scatter(b, &(struct ra_svg_scatter){.title = "Drive: the ground normal as pitch and roll",
-						   .xlabel = "time from the first revolution [s]; dashed: the window used",
+						   .xlabel = r->drive.from_data
+								     ? "time from the first revolution [s]; dashed: the drive found"
+								     : "time from the first revolution [s]; dashed: the window given",
 						   .ylabel = "angle [deg]", .box = window ? box : NULL},
 		       s, 2);
 	free(t);

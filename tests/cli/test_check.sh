@@ -68,6 +68,11 @@ assert v["pitch_sigma_deg"] > 0 and v["roll_sigma_deg"] > 0
 for k in ("calibration", "identifiability", "bootstrap", "ground", "correspondences"):
     assert k in r, k
 assert r["calibration"]["sigma_source"] == "bootstrap" and r["bootstrap"]["used"] > 50
+# the drive found from the data: its window starts with the simulated drive (the poses' end)
+g, d0 = r["ground"], t["start_time"] + t["duration_s"] - 20
+assert abs(g["drive_from"] - d0) < 1.0 and g["drive_to"] > d0 + 19, (g["drive_from"] - d0, g["drive_to"] - d0)
+dr = g["drive"]
+assert dr["found_from_data"] and dr["moving_revolutions"] >= 190 and dr["normal_spread_deg"] > 0.1, dr
 print("%s: pitch %.2f (truth %.2f) roll %.2f (truth %.2f)" % (want, v["pitch_deg"], tp, v["roll_deg"], tr))
 PY
 	[ "$(grep -c '<svg' "$T/$name-out/report.html")" -ge 12 ] && ok || bad "$name: report.html has not its 12 plots"
@@ -110,6 +115,49 @@ printf '{"vehicle": {"colour": "red"}}' >"$T/badkey.json"
 	--bootstrap 0 --vehicle "fleet 17" >/dev/null 2>"$T/e7"
 python3 -c 'import json, sys; h = json.load(open(sys.argv[1]))["header"]; assert h["vehicle"] == "fleet 17", h' \
 	"$T/v/report.json" && ok || bad "--vehicle: $(cat "$T/e7")"
+
+# The drive must be a drive (#14). A vehicle that never moved after the
+# poses: no verdict, "no drive found" with the numbers (it passed before).
+# Top poses the radar does not see (heights to 2 m): the parked time after
+# the last registered pose is not the drive (it started 10 s early before).
+still_and_parked() { # NAME SPEED ROCK HEIGHT_MAX
+	python3 - "$T/$1.json" "$2" "$3" "$4" <<'PY'
+import json, sys
+s = json.load(open("tests/data/scenarios/workshop.json"))
+s["seed"] = 3
+s["session"].update({"heights": 9, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": float(sys.argv[4]),
+                     "rest_s": 2})
+s["drive"].update({"duration_s": 20, "speed_mps": float(sys.argv[2]), "pitch_deg": float(sys.argv[3]),
+                   "roll_deg": float(sys.argv[3])})
+s["radar"]["mount"].update({"pitch_deg": 0.3, "roll_deg": -0.2})
+json.dump(s, open(sys.argv[1], "w"))
+PY
+}
+still_and_parked still 0 0 1.4
+"$R" simulate --quiet --scenario "$T/still.json" --out "$T/still" || bad "still: simulate"
+"$R" check --quiet --config systemd/radalign.json --can "$T/still/radar.log" --lidar "$T/still/lidar.pcap" \
+	--out "$T/still-out" --bootstrap 0 >"$T/still.txt" 2>"$T/still.err"
+rc=$?
+[ "$rc" != 0 ] && ! grep -q "PASS" "$T/still.txt" && ok || bad "still: exit $rc, $(cat "$T/still.txt")"
+grep -q "no drive found: [0-9]* revolutions after the target poses, [0-9]* moving" "$T/still.err" && ok ||
+	bad "still: $(cat "$T/still.err")"
+rm -f "$T/still/lidar.pcap"
+still_and_parked parked 1.5 0.4 2.0
+"$R" simulate --quiet --scenario "$T/parked.json" --out "$T/parked" || bad "parked: simulate"
+"$R" check --quiet --config systemd/radalign.json --can "$T/parked/radar.log" --lidar "$T/parked/lidar.pcap" \
+	--out "$T/parked-out" --bootstrap 0 >"$T/parked.txt" 2>"$T/parked.err" || bad "parked: $(cat "$T/parked.err")"
+python3 - "$T/parked-out/report.json" "$T/parked/truth.json" <<'PY' && ok || bad "parked: the parked time in the drive"
+import json, sys
+r, t = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+g, d0 = r["ground"], t["start_time"] + t["duration_s"] - 20
+# the last registered pose ends well before the drive: the top poses were not seen
+assert g["drive"]["search_from"] < d0 - 5, g["drive"]["search_from"] - d0
+assert abs(g["drive_from"] - d0) < 1.0 and g["used"] <= 201, (g["drive_from"] - d0, g["used"])
+assert g["drive"]["scene_change_standing"] < 0.05 < 0.1 < g["drive"]["scene_change_moving"], g["drive"]
+print("parked: search from %+.1f s, drive from %+.2f s, %d revolutions" % (g["drive"]["search_from"] - d0,
+      g["drive_from"] - d0, g["used"]))
+PY
+rm -f "$T/parked/lidar.pcap"
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
