@@ -150,6 +150,8 @@ static int supersede(struct ra_routine *r)
 
 /* The solve reads the sealed registrar only, so the drive's ground goes on
  * being gathered while it runs. */
+static void drive_begin(struct ra_routine *r, double after);
+
 static bool collecting_data(const struct ra_routine *r)
 {
 	return r->state == RA_STATE_COLLECTING || r->state == RA_STATE_SOLVING || r->state == RA_STATE_DRIVING;
@@ -174,8 +176,10 @@ void ra_routine_lidar(struct ra_routine *r, const struct ra_lidar_packet *p, dou
 	r->lidar_packets++;
 	r->mono_lidar = mono_now;
 	if (p->t_ns / 1e9 > r->t_data) {
-		if (r->t_data == 0) /* the first data: the routine's clock starts here */
-			r->t_state = r->drive_from = p->t_ns / 1e9;
+		if (r->t_data == 0) { /* the first data: the routine's clock starts here */
+			r->t_state = p->t_ns / 1e9;
+			drive_begin(r, p->t_ns / 1e9); /* a drive-only routine started before any data */
+		}
 		r->t_data = p->t_ns / 1e9;
 	}
 	/* the target finder runs only while a routine needs it */
