@@ -259,9 +259,9 @@ static int find_drive(const struct ra_core *core, const struct ra_check_opts *op
 		return -ENODATA;
 	}
 	if (!(e->spread_deg >= opt->drive.min_spread_deg)) {
-		snprintf(err, errlen, "no drive found: %u revolutions after the target poses, %u moving (%.1f s from %.1f s after the last pose), "
-			 "normal spread %.3f deg over them (a drive's normals spread at least %.2f deg)", e->revolutions,
-			 e->moving, d.to - d.from, d.from - after, e->spread_deg, d.o.min_spread_deg);
+		snprintf(err, errlen, "no drive found: %u revolutions after the target poses, %u moving (%.1f s from %.1f s "
+			 "after the last pose), normal spread %.3f deg over them (a drive's normals spread at least %.2f deg)",
+			 e->revolutions, e->moving, d.to - d.from, d.from - after, e->spread_deg, d.o.min_spread_deg);
 		return -ENODATA;
 	}
 	return 0;
@@ -286,8 +286,10 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 		r->drive.spread_deg = ra_drive_spread_deg(core->ground, n, r->drive_from, INFINITY);
 		r->drive.change_moving = r->drive.change_standing = NAN;
 	} else {
-		if (find_drive(core, opt, r, err, errlen))
+		if (find_drive(core, opt, r, err, errlen)) {
+			(void)drive_pitch_roll(core, r); /* what was seen, for the report of the stop */
 			return fail(why, RA_CHECK_NO_DRIVE, -ENODATA);
+		}
 		while (n < core->n_ground && core->ground[n].t <= r->drive_to)
 			n++;
 	}

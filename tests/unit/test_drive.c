@@ -229,6 +229,8 @@ static void test_job(void)
 	      rc, why, err);
 	CHECK(strstr(err, "550 revolutions after the target poses, 0 moving") != NULL, "the numbers: %s", err);
 	CHECK(r->verdict.status == RA_VERDICT_NONE && isnan(r->drive_from), "no verdict (%d)", r->verdict.status);
+	CHECK(r->drive_pitch_roll && r->n_drive == core->n_ground, "what was seen, for the report: %zu revolutions",
+	      r->n_drive);
 	ra_check_result_free(r);
 	memset(r, 0, sizeof *r);
 	/* moving but flat: too little spread */
