@@ -729,7 +729,7 @@ def make_report(build, tmp):
     top = os.path.dirname(os.path.dirname(here))
     scen = json.load(open(os.path.join(top, "tests/data/scenarios/workshop.json")))
     scen["session"].update({"heights": 8, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.4})
-    scen["drive"]["duration_s"] = 8
+    scen["drive"]["duration_s"] = 12  # a drive: daemon.min_drive_s (10 s) of motion
     scen["radar"]["mount"]["pitch_deg"] = 4.8
     scen["radar"]["mount"]["roll_deg"] = -0.8
     sp = os.path.join(tmp, "scenario.json")
