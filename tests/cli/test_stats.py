@@ -37,8 +37,9 @@ GOOD = [
 
 # name, pitch, roll, seed, scenario changes, what the reason must say (stderr or advice)
 BAD = [
-    # the session ends 0.5 s after the last pose: no revolution left for the ground
-    ("no-drive", 1.5, 0.3, 611, dict(drive_s=0.0), [], "ground"),
+    # the session ends 0.5 s after the last pose: no drive (it was "no usable ground plane" before
+    # the drive was found from the data)
+    ("no-drive", 1.5, 0.3, 611, dict(drive_s=0.0), [], "no drive found"),
     # the whole yard (and so the drive) on an 8 deg slope, the radar pitched 1.6 deg. The vehicle
     # lies on the plane at every heading (src/sim/sim_world.c), so the ground is level in the vehicle
     # frame: the check must measure the truth as on level ground (checked below: a verdict, never
