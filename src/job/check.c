@@ -253,9 +253,14 @@ static int find_drive(const struct ra_core *core, const struct ra_check_opts *op
 	r->drive_from = d.found ? d.from : NAN;
 	r->drive_to = d.found ? d.to : NAN;
 	if (!d.found) {
+		char spread[48];
+		if (isnan(e->spread_deg))
+			snprintf(spread, sizeof spread, "no ground normals");
+		else
+			snprintf(spread, sizeof spread, "normal spread %.3f deg", e->spread_deg);
 		snprintf(err, errlen, "no drive found: %u revolutions after the target poses, %u moving (scene change at least "
-			 "%.0f %%), normal spread %.3f deg; a drive is %.0f s of motion within %.0f s of the last pose",
-			 e->revolutions, e->moving, 100 * d.o.min_change, e->spread_deg, d.o.min_drive_s, d.o.wait_s);
+			 "%.0f %%), %s; a drive is %.0f s of motion within %.0f s of the last pose", e->revolutions, e->moving,
+			 100 * d.o.min_change, spread, d.o.min_drive_s, d.o.wait_s);
 		return -ENODATA;
 	}
 	if (!(e->spread_deg >= opt->drive.min_spread_deg)) {
