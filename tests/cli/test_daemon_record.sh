@@ -20,7 +20,11 @@ bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
 CFG=systemd/radalign.json
 
 S=$T/sess
-"$R" simulate --quiet --scenario tests/vm/daemon_session.json --out "$S" || bad "simulate"
+# the VM tier's session, with a drive the job finds (at least daemon.min_drive_s = 10 s
+# of motion; the VM plays its 10 s at a quarter of the pace, so the daemon sees 40 s)
+python3 -c 'import json, sys; s = json.load(open("tests/vm/daemon_session.json")); s["drive"]["duration_s"] = 14
+json.dump(s, open(sys.argv[1], "w"))' "$T/sess.json"
+"$R" simulate --quiet --scenario "$T/sess.json" --out "$S" || bad "simulate"
 replay() { # STATE_DIR EXTRA...
 	local sd=$1
 	shift

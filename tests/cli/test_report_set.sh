@@ -25,7 +25,7 @@ python3 - "$T/level.json" <<'PY'
 import json, sys
 s = json.load(open("tests/data/scenarios/workshop.json"))
 s["session"].update({"heights": 8, "positions_per_height": 2, "height_min_m": 0.3, "height_max_m": 1.4})
-s["drive"]["duration_s"] = 8
+s["drive"]["duration_s"] = 12  # the job needs 10 s of motion (daemon.min_drive_s)
 s["radar"]["mount"]["pitch_deg"] = 0.2
 s["radar"]["mount"]["roll_deg"] = 0.1
 json.dump(s, open(sys.argv[1], "w"))

@@ -37,8 +37,9 @@ GOOD = [
 
 # name, pitch, roll, seed, scenario changes, what the reason must say (stderr or advice)
 BAD = [
-    # the session ends 0.5 s after the last pose: no revolution left for the ground
-    ("no-drive", 1.5, 0.3, 611, dict(drive_s=0.0), [], "ground"),
+    # the session ends 0.5 s after the last pose: no drive (it was "no usable ground plane" before
+    # the drive was found from the data)
+    ("no-drive", 1.5, 0.3, 611, dict(drive_s=0.0), [], "no drive found"),
     # the whole yard (and so the drive) on an 8 deg slope, the radar pitched 1.6 deg. The vehicle
     # lies on the plane at every heading (src/sim/sim_world.c), so the ground is level in the vehicle
     # frame: the check must measure the truth as on level ground (checked below: a verdict, never
@@ -81,7 +82,9 @@ def bad_session(build, work, case):
 
 def fmt(row):
     if "pitch" not in row:
-        return "%s (exit %s): %s" % (row.get("status"), row.get("exit"), (row.get("error") or "").splitlines()[-1:])
+        # the job's own message (the first line), not the report's path after it
+        return "%s (exit %s, %s): %s" % (row.get("status"), row.get("exit"), row.get("reason"),
+                                         (row.get("error") or "").splitlines()[:1])
     return "%s: pitch %+.2f +- %.2f (truth %+.2f, error %+.3f), roll %+.2f +- %.2f (truth %+.2f, error %+.3f)" % (
         row["status"], row["pitch"], row["pitch_sigma"], row["true_pitch"], row["pitch_err"], row["roll"],
         row["roll_sigma"], row["true_roll"], row["roll_err"])
@@ -120,7 +123,9 @@ def main():
         name, reason = case[0], case[6]
         print("%-10s %s" % (name, fmt(row)))
         check(row.get("status") not in ("PASS", "SIM_ERROR", None), "%s: %s" % (name, fmt(row)))
-        check(row.get("exit") == 1, "%s: exit status %s, want 1 (no PASS)" % (name, row.get("exit")))
+        # a verdict that is not PASS exits 1 (FAIL) or 3 (INCONCLUSIVE); a run that stops short 4 (no result)
+        want = (1, 3) if "pitch" in row else (4,)
+        check(row.get("exit") in want, "%s: exit status %s, want %s (no PASS)" % (name, row.get("exit"), want))
         if name == "slope":
             # a plane slope is level ground to the vehicle: a verdict measured as on the flat
             check("pitch" in row, "slope: no verdict: %s" % fmt(row))
