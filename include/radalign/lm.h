@@ -56,11 +56,12 @@ struct ra_lm_options {
 	double step_tol;         /* stop when |h| ≤ step_tol·(|x| + step_tol), default 1e-12 */
 	double cost_tol;         /* stop when the relative cost decrease ≤ this, default 1e-14 */
 	double rank_tol;         /* smallest eigenvalue of the Jacobi-scaled normal matrix, default 1e-12 */
-	/* "converged" needs a small gradient, whichever test stopped it: the
-	 * cost decrease a full Gauss–Newton step predicts, ½·gᵀA⁻¹g, at most
-	 * this share of the cost (default 1e-4), or that step at most 1e-9 of
-	 * |x| (a noise-free fit, whose cost is rounding) */
-	double converged_decrease;
+	/* "converged" needs a small gradient, whichever test stopped it: a full
+	 * Gauss–Newton step would move the estimate by at most this many of its
+	 * standard deviations (default 0.2: its predicted cost decrease
+	 * ½·gᵀA⁻¹g at most 0.04 of the residual variance cost/dof), or that
+	 * step is at most 1e-9 of |x| (a noise-free fit, whose cost is rounding) */
+	double converged_shift;
 };
 
 void ra_lm_options_default(struct ra_lm_options *o);
@@ -71,7 +72,8 @@ struct ra_lm_summary {
 	double initial_cost; /* ½ Σ m_i |r_i|² */
 	double final_cost;
 	enum ra_lm_stop stop;
-	double gn_decrease;  /* ½·gᵀA⁻¹g / cost at the end (NaN: A not positive definite) */
+	double gn_shift;     /* at the end: ½·gᵀA⁻¹g·dof/cost, the squared shift in σ a full Gauss–Newton
+			      * step would make (NaN: A not positive definite) */
 	size_t used_items;   /* Σ multiplicity */
 	double jtj[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS]; /* JᵀJ at x (n_params²) */
 };

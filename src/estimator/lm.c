@@ -44,7 +44,7 @@ void ra_lm_options_default(struct ra_lm_options *o)
 	o->step_tol = 1e-12;
 	o->cost_tol = 1e-14;
 	o->rank_tol = 1e-12;
-	o->converged_decrease = 1e-4;
+	o->converged_shift = 0.2;
 }
 
 /* One item's contribution to JᵀJ (upper triangle) and Jᵀr. Always inlined
@@ -117,12 +117,14 @@ int ra_lm_normal_equations(const struct ra_lm_problem *p, const double *x,
 	return 0;
 }
 
-/* Whether x is a minimum to the solver's resolution: the decrease a full
- * Gauss–Newton step predicts is a negligible share of the cost, or the
- * step itself negligible against x (noise-free data, cost at rounding).
- * The stopping tests alone do not say it: a wrong-sign Jacobian or a
- * residual that fails around x stops on "no decrease" where it started. */
-static bool small_gradient(const double *A, const double *g, const double *x, unsigned np, double cost,
+/* Whether x is a minimum to the solver's resolution: a full Gauss–Newton
+ * step would move the estimate by a negligible part of its own standard
+ * deviation (its predicted decrease ½·gᵀA⁻¹g over the residual variance
+ * cost/dof is that shift squared, in σ), or the step itself is negligible
+ * against x (noise-free data, cost at rounding). The stopping tests alone
+ * do not say it: a wrong-sign Jacobian or a residual that fails around x
+ * stops on "no decrease" where it started. m: the residual components. */
+static bool small_gradient(const double *A, const double *g, const double *x, unsigned np, double cost, double m,
 			   const struct ra_lm_options *o, double *decrease)
 {
 	double L[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], h[RA_LM_MAX_PARAMS];
@@ -139,8 +141,9 @@ static bool small_gradient(const double *A, const double *g, const double *x, un
 		hn += h[i] * h[i];
 		xn += x[i] * x[i];
 	}
-	*decrease = cost > 0 ? 0.5 * d / cost : 0.0;
-	return *decrease <= o->converged_decrease || sqrt(hn) <= 1e-9 * (sqrt(xn) + 1e-9);
+	double dof = fmax(m - np, 1.0);
+	*decrease = cost > 0 ? 0.5 * d * dof / cost : 0.0;
+	return *decrease <= o->converged_shift * o->converged_shift || sqrt(hn) <= 1e-9 * (sqrt(xn) + 1e-9);
 }
 
 /* Smallest eigenvalue of D^-½·A·D^-½: scale-free, so translations in metres
@@ -190,7 +193,7 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 		sum->status = RA_LM_DIVERGED;
 		sum->stop = RA_LM_STOP_EVALUATION;
 		sum->final_cost = NAN;
-		sum->gn_decrease = NAN;
+		sum->gn_shift = NAN;
 		return 0;
 	}
 	sum->initial_cost = cost;
@@ -276,7 +279,8 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 			}
 		}
 	}
-	if (!small_gradient(A, g, x, np, cost, opt, &sum->gn_decrease) && sum->status == RA_LM_CONVERGED)
+	double m = (double)sum->used_items * p->resid_dim;
+	if (!small_gradient(A, g, x, np, cost, m, opt, &sum->gn_shift) && sum->status == RA_LM_CONVERGED)
 		sum->status = RA_LM_STALLED;
 	for (unsigned i = 0; i < np; i++)
 		if (!isfinite(x[i]) || !isfinite(cost))

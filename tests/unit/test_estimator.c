@@ -546,12 +546,12 @@ static void test_lm_statuses(void)
 		double x[2] = {0, 0};
 		struct ra_lm_summary s;
 		CHECK(ra_lm_solve(&p, NULL, x, &s) == 0, "solve runs");
-		CHECK(s.status == want[mode], "%s: status %s (stopped by %s, GN decrease %g), want %s", what[mode],
-		      ra_lm_status_name(s.status), ra_lm_stop_name(s.stop), s.gn_decrease, ra_lm_status_name(want[mode]));
+		CHECK(s.status == want[mode], "%s: status %s (stopped by %s, GN shift^2 %g), want %s", what[mode],
+		      ra_lm_status_name(s.status), ra_lm_stop_name(s.stop), s.gn_shift, ra_lm_status_name(want[mode]));
 		if (mode == 0) {
 			CHECK(fabs(x[0] - 2) < 0.01 && fabs(x[1] - 1) < 0.02, "line fit %g %g", x[0], x[1]);
-			CHECK(s.stop != RA_LM_STOP_ITERATIONS && s.gn_decrease < 1e-6, "stopped by %s, decrease %g",
-			      ra_lm_stop_name(s.stop), s.gn_decrease);
+			CHECK(s.stop != RA_LM_STOP_ITERATIONS && s.gn_shift < 1e-6, "stopped by %s, shift^2 %g",
+			      ra_lm_stop_name(s.stop), s.gn_shift);
 		}
 		if (mode == 3)
 			CHECK(s.stop == RA_LM_STOP_EVALUATION, "NaN Jacobian stopped by %s", ra_lm_stop_name(s.stop));
