@@ -43,7 +43,37 @@ struct ra_step_result {
 	double cost;              /* ½ Σ residual² (whitened when weighted) */
 	double rms;               /* RMS of the unwhitened residual norm: m, or dB for step 2 */
 	size_t n_used;
+	/* Goodness of fit: chi2 = Σ whitened residual² (2·cost when weighted;
+	 * an unweighted fit's residual whitened by the stated noise, the items'
+	 * variances or o->noise), against dof = residuals − parameters, and its
+	 * p-value P(χ²_dof ≥ chi2). NaN when no noise is stated (nothing to test
+	 * against) or dof ≤ 0. poor_fit: p_value < RA_POOR_FIT_P and chi2/dof >
+	 * RA_POOR_FIT_RATIO (a wrong minimum, a wrong model or noise much larger
+	 * than stated); the LM's status still says how the solver stopped. */
+	double chi2, dof, p_value;
+	bool poor_fit;
 };
+
+#define RA_POOR_FIT_P 1e-3
+#define RA_POOR_FIT_RATIO 10.0
+
+/* P(χ²_dof ≥ x), the upper tail of the chi-square distribution; NaN for
+ * dof ≤ 0 or x not a number. */
+double ra_chi2_sf(double x, double dof);
+
+/* Step 1's outlier test at res (the fit over the items mult leaves in):
+ * the item with the largest residual, *idx, and its statistic *t, its
+ * whitened |r|² over the other items' variance factor (the fit's own
+ * χ²/dof without it, at least 1 when whitened by a stated noise; the plain
+ * residual's per-component variance otherwise), to compare with
+ * ra_outlier_threshold. -ENODATA with fewer than 2 degrees of freedom left. */
+int ra_step1_worst_item(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+			const struct ra_calib_options *o, const struct ra_step_result *res, size_t *idx, double *t);
+
+/* The threshold of that statistic for m items: the χ²₂ quantile at
+ * probability RA_OUTLIER_ALPHA/m (Bonferroni), 2·ln(m/α). */
+#define RA_OUTLIER_ALPHA 1e-3
+double ra_outlier_threshold(size_t m);
 
 /* Step 1: point–circle LM over [p, θ] (+Δr). init: RA_NCALIB values. */
 int ra_step1_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,

@@ -16,6 +16,7 @@
 #include "radalign/bootstrap.h"
 #include "radalign/calib.h"
 #include "radalign/fim.h"
+#include "radalign/two_step.h"
 #include "radalign/verdict.h"
 
 /* The radar ← camera calibration (radalign check --camera): both steps on
@@ -65,6 +66,18 @@ struct ra_check_result {
 	struct ra_misalign mis_all; /* mis with boot_all's covariance (what the outliers would do) */
 	struct ra_verdict verdict, verdict_man;
 	char input_reason[400];    /* the degraded input that made the verdict INCONCLUSIVE, "" none */
+	/* a step's χ² test failed (ra_step_result.poor_fit): why the verdict is
+	 * INCONCLUSIVE, "" none */
+	char fit_reason[300];
+	/* step 1's outlier test (a mispaired pose): the rows of corr left out,
+	 * and corr without them (n − n_rejected rows, for the bootstrap and the
+	 * baselines; NULL when none was) */
+	size_t rejected[RA_TWO_STEP_MAX_REJECTED];
+	size_t n_rejected;
+	struct ra_corr *kept;
+	/* step 1's start that won (ra_two_step_result.start, .starts, .start_tz) */
+	unsigned start, starts;
+	double start_tz;
 	double drive_from;
 	double drive_to;           /* the last revolution the ground's window took (NAN before ra_check_ground) */
 	/* the verdict's quantities per bootstrap run: the radar's pitch and roll

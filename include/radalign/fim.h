@@ -58,6 +58,32 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 /* Name of the FIM's parameter k ("p_x", …, "c2"). */
 const char *ra_fim_param_name(const struct ra_fim *f, unsigned k);
 
+/* The covariance of an unweighted (least-squares) estimate under the
+ * radar's real noise, the sandwich A⁻¹·B·A⁻¹ with A = Σ JᵢᵀJᵢ and B = Σ
+ * Jᵢᵀ·Σᵢ·Jᵢ (Jᵢ the plain residual's Jacobian, Σᵢ its covariance: diag(σ_r²,
+ * r²·σ_φ²) in the measured point's radial/tangential axes for step 1, σ_RCS²
+ * for step 2). Each item's variances are its own, else o->noise's, else
+ * estimated from the residuals per component (the radial residual for σ_r,
+ * the tangential one over the range for σ_φ, the RCS residual), each over
+ * its share of the degrees of freedom. The CRLB of an unweighted fit assumes
+ * an isotropic σ and is too small when range and azimuth noise differ. The
+ * 3D point's covariance (x_cov) is not included. */
+struct ra_sandwich {
+	unsigned n_params;
+	double cov[RA_FIM_MAX * RA_FIM_MAX]; /* NaN when A is singular */
+	double sigma[RA_FIM_MAX];            /* √diag: m, rad, dBm², dBm²/deg² */
+	/* the noise used for items without variances of their own; estimated[k]
+	 * when it came from the residuals (range, azimuth, RCS) */
+	struct ra_noise noise;
+	bool estimated[3];
+};
+
+/* The sandwich at full (as ra_fim_compute; radar translation only), with
+ * o->step, o->range_offset, o->noise. -EDOM when A is singular, -errno
+ * when an item cannot be evaluated. */
+int ra_sandwich_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult, const double *full,
+			const struct ra_fim_options *o, struct ra_sandwich *out);
+
 enum ra_ident {
 	RA_IDENT_OK = 0,
 	RA_IDENT_WEAK,  /* full rank, but a CRLB σ beyond the limits below */

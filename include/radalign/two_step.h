@@ -46,7 +46,31 @@ struct ra_two_step_opts {
 	/* The verdict's limits on the CRLB σ; default NULL: ra_ident_verdict's
 	 * (0.25 m, 5°). */
 	const struct ra_ident_limits *ident_limits;
+	/* Step 1's outlier test (ra_step1_worst_item against
+	 * ra_outlier_threshold): the worst row beyond it is left out and step 1
+	 * refitted from there, up to RA_TWO_STEP_MAX_REJECTED rows and a tenth
+	 * of them; step 2 and both FIMs then run without them. Needs mult, n
+	 * entries of the caller's scratch (left 1 for a row kept, 0 for a row
+	 * rejected). Default false. */
+	bool reject_outliers;
+	uint32_t *mult;
+	/* Step 1 from the other three θz quadrants (start + 90°, 180°, 270°)
+	 * when the given start does not converge or is a poor fit, keeping the
+	 * converged fit of lowest cost (a good fit before a poor one). Default
+	 * true. */
+	bool multi_start;
 };
+
+#define RA_TWO_STEP_MAX_REJECTED 16
+#define RA_TWO_STEP_STARTS 4
+
+/* Which covariance a step's printed σ come from. */
+enum ra_cov_kind {
+	RA_COV_CRLB = 0,  /* weighted: F⁻¹ is the estimate's covariance */
+	RA_COV_SANDWICH,  /* unweighted: A⁻¹·B·A⁻¹ with the per-item noise */
+};
+
+const char *ra_cov_kind_name(enum ra_cov_kind k); /* "crlb", "sandwich" */
 
 void ra_two_step_opts_default(struct ra_two_step_opts *o);
 
@@ -67,6 +91,19 @@ struct ra_two_step_result {
 	double sigma1, sigma2;
 	enum ra_ident id1, id2;
 	char msg1[RA_TWO_STEP_MSG_LEN], msg2[RA_TWO_STEP_MSG_LEN];
+	/* the covariance behind each step's σ: the CRLB for a weighted step,
+	 * the sandwich (sw1, sw2; sw_rc its -errno) for an unweighted one */
+	enum ra_cov_kind cov1, cov2;
+	struct ra_sandwich sw1, sw2;
+	int sw_rc[2];
+	double sigma_1[RA_FIM_MAX], sigma_2[RA_FIM_MAX]; /* the σ of that covariance, the FIMs' order */
+	/* step 1's start that won: 0 the given one, k the given θz + k·90°;
+	 * starts: how many were tried */
+	unsigned start, starts;
+	double start_tz;                  /* that start's θz, rad */
+	size_t rejected[RA_TWO_STEP_MAX_REJECTED]; /* rows the outlier test left out, in order */
+	double rejected_t[RA_TWO_STEP_MAX_REJECTED]; /* their statistic */
+	size_t n_rejected;
 };
 
 /* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared

@@ -103,6 +103,19 @@ static void fill_header(struct ra_check_header *h, const struct ra_config *cfg, 
 	free(bytes);
 }
 
+/* What the fit itself said: a poor fit, poses the outlier test left out,
+ * a start other than the configured one. */
+static void print_fit_notes(const struct ra_check_result *r)
+{
+	if (r->fit_reason[0])
+		printf("  Inconclusive because of the fit: %s\n", r->fit_reason);
+	if (r->n_rejected)
+		printf("  %zu target pose%s left out by the outlier test (see the report)\n", r->n_rejected,
+		       r->n_rejected == 1 ? "" : "s");
+	if (r->start)
+		printf("  step 1 converged from theta_z %.0f deg, not from calibration.initial\n", r->start_tz * 180 / M_PI);
+}
+
 int ra_cli_check(int argc, char **argv)
 {
 	static const struct option opts[] = {{"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'r'},
@@ -238,6 +251,7 @@ int ra_cli_check(int argc, char **argv)
 	printf("  %s\n  Correction: %s.\n", v->advice, v->correction);
 	if (r.input_reason[0])
 		printf("  Inconclusive because of the input: %s\n", r.input_reason);
+	print_fit_notes(&r);
 	printf("  from %zu target poses and %u drive revolutions; report: %s/report.html\n", r.n, r.ground.used, out);
 	if (camera && r.cam.rc == 0)
 		printf("  camera (%zu poses, %s): p = [%.4f, %.4f, %.4f] m, theta = [%.3f, %.3f, %.3f] deg\n", r.cam.n,

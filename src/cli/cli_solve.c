@@ -11,6 +11,7 @@
 #include <cjson/cJSON.h>
 #include <getopt.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,12 +37,17 @@ static const char solve_help[] =
 	"  --vfov DEG           radar vertical field of view for the c2 start (default 12)\n"
 	"  --man-threshold DBSM RCS threshold of the MAN baseline (default 16)\n"
 	"  --sensor lidar|camera  use that sensor's rows only (needed when the file holds both)\n"
-	"  --json               one JSON object on stdout\n";
+	"  --reject-outliers    leave out step-1 rows whose residual fails the outlier test\n"
+	"                       (whitened |r|^2 beyond the chi2(2) quantile at 1e-3/N) and name them\n"
+	"  --json               one JSON object on stdout (an error too: {\"error\": ...})\n"
+	"A fit whose chi2 (weighted, or against the stated noise) has p < 1e-3 and chi2/dof > 10\n"
+	"is a poor fit: exit status 3. Step 1 is tried from the four theta_z quadrants of --init\n"
+	"when the given start does not converge or fits poorly.\n";
 
 struct solve_args {
 	const char *in;
 	double init[RA_NCALIB];
-	bool range_offset, weighted, json;
+	bool range_offset, weighted, json, reject;
 	double range_sigma, azimuth_sigma_deg, rcs_sigma;
 	unsigned long long boot, seed;
 	double edge, freq_ghz, target_rcs, vfov, man_threshold;
@@ -50,7 +56,7 @@ struct solve_args {
 };
 
 enum { O_IN = 256, O_INIT, O_RANGE_OFFSET, O_WEIGHTED, O_RSIG, O_ASIG, O_CSIG, O_BOOT, O_SEED,
-       O_EDGE, O_FREQ, O_TRCS, O_VFOV, O_MAN, O_SENSOR, O_JSON, O_HELP };
+       O_EDGE, O_FREQ, O_TRCS, O_VFOV, O_MAN, O_SENSOR, O_REJECT, O_JSON, O_HELP };
 
 static const struct option solve_opts[] = {
 	{"in", required_argument, 0, O_IN},
@@ -68,6 +74,7 @@ static const struct option solve_opts[] = {
 	{"vfov", required_argument, 0, O_VFOV},
 	{"man-threshold", required_argument, 0, O_MAN},
 	{"sensor", required_argument, 0, O_SENSOR},
+	{"reject-outliers", no_argument, 0, O_REJECT},
 	{"json", no_argument, 0, O_JSON},
 	{"help", no_argument, 0, O_HELP},
 	{0, 0, 0, 0}};
@@ -138,6 +145,7 @@ static int parse_args(int argc, char **argv, struct solve_args *a)
 			else
 				return ra_cli_usage_error(CMD, "--sensor: expected 'lidar' or 'camera', got '%s'", optarg);
 			break;
+		case O_REJECT: a->reject = true; break;
 		case O_JSON: a->json = true; break;
 		case O_HELP: fputs(solve_help, stdout); return -1;
 		default:
@@ -149,6 +157,36 @@ static int parse_args(int argc, char **argv, struct solve_args *a)
 	if (!a->in)
 		return ra_cli_usage_error(CMD, "--in FILE.csv is required");
 	return 0;
+}
+
+/* An error of the run, after the command line: on stderr and, with
+ * --json, as the one JSON object on stdout ({"error": ...}) so a program
+ * reading stdout sees why there is no result. Returns status. */
+static int solve_error(const struct solve_args *a, int status, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
+static int solve_error(const struct solve_args *a, int status, const char *fmt, ...)
+{
+	char msg[1024];
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(msg, sizeof msg, fmt, ap);
+	va_end(ap);
+	fprintf(stderr, "radalign solve: %s\n", msg);
+	if (!a->json)
+		return status;
+	cJSON *root = cJSON_CreateObject();
+	cJSON_AddStringToObject(root, "program", "radalign solve");
+	cJSON_AddStringToObject(root, "version", RA_VERSION);
+	cJSON_AddStringToObject(root, "error", msg);
+	cJSON_AddNumberToObject(root, "exit_status", status);
+	if (a->in)
+		cJSON_AddStringToObject(root, "file", a->in);
+	char *text = cJSON_Print(root);
+	if (text)
+		printf("%s\n", text);
+	free(text);
+	cJSON_Delete(root);
+	return status;
 }
 
 /* The quantities of step 2, in the order of ra_bootstrap_result.step2. */
@@ -186,7 +224,51 @@ struct step_report {
 	const char *ident_msg;
 	bool weighted;
 	double sigma; /* residual σ used for the CRLB (unweighted), NaN if weighted */
+	enum ra_cov_kind cov;   /* what sig holds */
+	const double *sig;      /* the σ printed, the FIM's order */
+	const struct ra_sandwich *sw; /* its noise (unweighted) */
 };
+
+/* The χ² test of a step, for the printers. */
+static cJSON *fit_json(const struct ra_step_result *r)
+{
+	cJSON *o = cJSON_CreateObject();
+	bool tested = isfinite(r->chi2);
+	cJSON_AddStringToObject(o, "verdict", !tested ? "not_tested" : r->poor_fit ? "poor_fit" : "ok");
+	cJSON_AddItemToObject(o, "chi2", num(r->chi2));
+	cJSON_AddItemToObject(o, "dof", num(r->dof));
+	cJSON_AddItemToObject(o, "chi2_per_dof", num(tested ? r->chi2 / r->dof : NAN));
+	cJSON_AddItemToObject(o, "p_value", num(r->p_value));
+	cJSON_AddItemToObject(o, "poor_fit_p", num(RA_POOR_FIT_P));
+	cJSON_AddItemToObject(o, "poor_fit_chi2_per_dof", num(RA_POOR_FIT_RATIO));
+	return o;
+}
+
+static void fit_text(FILE *f, const struct ra_step_result *r)
+{
+	if (!isfinite(r->chi2)) {
+		fprintf(f, "  fit: not tested (no stated noise: give the variance columns or the --*-sigma options)\n");
+		return;
+	}
+	fprintf(f, "  fit: chi2 %.4g for %.0f degrees of freedom (chi2/dof %.3g, p %.3g): %s\n", r->chi2, r->dof,
+		r->chi2 / r->dof, r->p_value, r->poor_fit ? "POOR FIT" : "ok");
+}
+
+/* The noise behind a sandwich, each stated or estimated. */
+static cJSON *noise_json(const struct ra_sandwich *sw, bool step2)
+{
+	cJSON *o = cJSON_CreateObject();
+	if (step2) {
+		cJSON_AddItemToObject(o, "rcs_sigma_dbsm", num(sw->noise.rcs_sigma));
+		cJSON_AddBoolToObject(o, "rcs_estimated", sw->estimated[2]);
+		return o;
+	}
+	cJSON_AddItemToObject(o, "range_sigma_m", num(sw->noise.range_sigma));
+	cJSON_AddBoolToObject(o, "range_estimated", sw->estimated[0]);
+	cJSON_AddItemToObject(o, "azimuth_sigma_deg", num(sw->noise.azimuth_sigma / RA_DEG));
+	cJSON_AddBoolToObject(o, "azimuth_estimated", sw->estimated[1]);
+	return o;
+}
 
 static cJSON *fim_json(const struct ra_fim *f)
 {
@@ -219,10 +301,15 @@ static cJSON *step_json(const struct step_report *s)
 			      num(s->res->rms));
 	if (!s->weighted)
 		cJSON_AddItemToObject(o, "residual_sigma", num(s->sigma));
+	cJSON_AddItemToObject(o, "fit", fit_json(s->res));
+	cJSON_AddStringToObject(o, "covariance", ra_cov_kind_name(s->cov));
+	if (s->cov == RA_COV_SANDWICH)
+		cJSON_AddItemToObject(o, "noise", noise_json(s->sw, s->fim->n_params == RA_NSTEP2));
 	for (unsigned k = 0; k < s->fim->n_params; k++) {
 		unsigned q = s->fim->index[k];
 		cJSON *p = cJSON_CreateObject();
 		cJSON_AddItemToObject(p, "value", num(shown(q, step_value(s->res, q))));
+		cJSON_AddItemToObject(p, "sigma", num(shown(q, s->sig[k])));
 		cJSON_AddItemToObject(p, "crlb_sigma", num(shown(q, s->fim->crlb_sigma[k])));
 		cJSON_AddStringToObject(p, "unit", unit_of(q));
 		cJSON_AddItemToObject(params, qname(q), p);
@@ -244,9 +331,22 @@ static void step_text(FILE *f, const struct step_report *s)
 		s->fim->n_params == RA_NSTEP2 ? "dBsm" : "m");
 	for (unsigned k = 0; k < s->fim->n_params; k++) {
 		unsigned q = s->fim->index[k];
-		fprintf(f, "  %-13s %12.6f %-11s CRLB sigma %.3g\n", qname(q),
-			shown(q, step_value(s->res, q)), unit_of(q), shown(q, s->fim->crlb_sigma[k]));
+		fprintf(f, "  %-13s %12.6f %-11s CRLB sigma %.3g", qname(q), shown(q, step_value(s->res, q)), unit_of(q),
+			shown(q, s->fim->crlb_sigma[k]));
+		if (s->cov == RA_COV_SANDWICH)
+			fprintf(f, "  sandwich sigma %.3g", shown(q, s->sig[k]));
+		fputc('\n', f);
 	}
+	if (s->cov == RA_COV_SANDWICH && s->fim->n_params == RA_NSTEP2)
+		fprintf(f, "  sigma: sandwich (unweighted; RCS noise %.3g dBsm %s)\n", s->sw->noise.rcs_sigma,
+			s->sw->estimated[2] ? "estimated" : "stated");
+	else if (s->cov == RA_COV_SANDWICH)
+		fprintf(f, "  sigma: sandwich (unweighted; range noise %.3g m %s, azimuth %.3g deg %s)\n",
+			s->sw->noise.range_sigma, s->sw->estimated[0] ? "estimated" : "stated",
+			s->sw->noise.azimuth_sigma / RA_DEG, s->sw->estimated[1] ? "estimated" : "stated");
+	else
+		fprintf(f, "  sigma: CRLB (weighted)\n");
+	fit_text(f, s->res);
 	fprintf(f, "  FIM: rank %u of %u (tolerance %.3g), condition number %.3g\n", s->fim->rank,
 		s->fim->n_params, s->fim->rank_tol, s->fim->condition);
 	fprintf(f, "  %s\n", s->ident_msg);
@@ -311,6 +411,7 @@ struct solve_run {
 	int rc2d, rcman, rcboot; /* 0: that part ran */
 	struct ra_bootstrap_result boot;
 	char man_why[128];
+	size_t n_in; /* the rows read (the outlier test's left out after the steps) */
 };
 
 static const unsigned idx2d[] = {RA_PX, RA_PY, RA_TZ};
@@ -321,18 +422,37 @@ static const unsigned idx6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX};
 static int check_weights(const struct solve_args *a, const struct ra_corr_set *set)
 {
 	if (!((set->has_range_var || a->range_sigma > 0) && (set->has_azimuth_var || a->azimuth_sigma_deg > 0))) {
-		fprintf(stderr, "radalign solve: %s: --weighted needs the radar's variances: add columns "
-				"range_var_m2 and azimuth_var_deg2 or give --range-sigma and --azimuth-sigma\n",
-			a->in);
-		return RA_EXIT_USAGE;
+		return solve_error(a, RA_EXIT_USAGE, "%s: --weighted needs the radar's variances: add columns "
+				   "range_var_m2 and azimuth_var_deg2 or give --range-sigma and --azimuth-sigma", a->in);
 	}
 	for (size_t i = 0; i < set->n; i++) {
 		const struct ra_corr *c = &set->items[i];
 		if ((c->range_var == 0 && !(a->range_sigma > 0)) || (c->azimuth_var == 0 && !(a->azimuth_sigma_deg > 0))) {
-			fprintf(stderr, "radalign solve: %s: correspondence %zu has a zero range or azimuth variance "
-					"and no --range-sigma/--azimuth-sigma to fall back on\n", a->in, i + 1);
-			return RA_EXIT_USAGE;
+			return solve_error(a, RA_EXIT_USAGE, "%s: correspondence %zu has a zero range or azimuth variance "
+					   "and no --range-sigma/--azimuth-sigma to fall back on", a->in, i + 1);
 		}
+	}
+	return 0;
+}
+
+/* Beyond this (m) a value is no workshop's: the squares of the residuals
+ * would overflow or swamp every other row. */
+#define SOLVE_MAX_COORD_M 1e6
+
+/* Every range and position within SOLVE_MAX_COORD_M, the row named. */
+static int check_range(const struct solve_args *a, const struct ra_corr_set *set)
+{
+	static const char *const xname[3] = {"x_m", "y_m", "z_m"};
+	for (size_t i = 0; i < set->n; i++) {
+		const struct ra_corr *c = &set->items[i];
+		if (!(c->range_m <= SOLVE_MAX_COORD_M))
+			return solve_error(a, RA_EXIT_USAGE, "%s: correspondence %zu: range_m %g is out of range (more "
+					   "than %g m): the cost would overflow", a->in, i + 1, c->range_m, SOLVE_MAX_COORD_M);
+		for (int k = 0; k < 3; k++)
+			if (!(fabs(c->x[k]) <= SOLVE_MAX_COORD_M))
+				return solve_error(a, RA_EXIT_USAGE, "%s: correspondence %zu: %s %g is out of range (more "
+						   "than %g m from the sensor): the cost would overflow", a->in, i + 1,
+						   xname[k], c->x[k], SOLVE_MAX_COORD_M);
 	}
 	return 0;
 }
@@ -343,8 +463,7 @@ static int read_input(const struct solve_args *a, struct ra_corr_set *set)
 {
 	char err[512];
 	if (ra_corr_read_file(a->in, set, err, sizeof err)) {
-		fprintf(stderr, "radalign solve: %s\n", err);
-		return RA_EXIT_USAGE;
+		return solve_error(a, RA_EXIT_USAGE, "%s", err);
 	}
 	/* one 3D sensor per calibration: a LiDAR and a camera row describe
 	 * different frames */
@@ -353,9 +472,8 @@ static int read_input(const struct solve_args *a, struct ra_corr_set *set)
 		per[set->items[i].sensor == RA_SENSOR_CAMERA]++;
 	int rc = 0;
 	if (a->sensor < 0 && per[0] && per[1]) {
-		fprintf(stderr, "radalign solve: %s: %zu LiDAR and %zu camera rows: choose one with --sensor lidar or "
-				"--sensor camera\n", a->in, per[0], per[1]);
-		rc = RA_EXIT_USAGE;
+		rc = solve_error(a, RA_EXIT_USAGE, "%s: %zu LiDAR and %zu camera rows: choose one with --sensor lidar or "
+				 "--sensor camera", a->in, per[0], per[1]);
 	}
 	if (!rc && a->sensor >= 0) {
 		size_t keep = 0;
@@ -366,10 +484,11 @@ static int read_input(const struct solve_args *a, struct ra_corr_set *set)
 	}
 	unsigned np1 = a->range_offset ? 7 : 6;
 	if (!rc && set->n < np1) {
-		fprintf(stderr, "radalign solve: %s: %zu correspondences, fewer than the %u parameters of step 1%s\n",
-			a->in, set->n, np1, a->range_offset ? " with the range offset" : "");
-		rc = RA_EXIT_USAGE;
+		rc = solve_error(a, RA_EXIT_USAGE, "%s: %zu correspondences, fewer than the %u parameters of step 1%s",
+				 a->in, set->n, np1, a->range_offset ? " with the range offset" : "");
 	}
+	if (!rc)
+		rc = check_range(a, set);
 	if (!rc && a->weighted)
 		rc = check_weights(a, set);
 	if (rc)
@@ -392,31 +511,35 @@ static void two_step_policy(const struct solve_args *a, const struct ra_corr_set
 	o->calib.c2_init = ra_curve_c2_init(a->vfov);
 	memcpy(o->init, a->init, sizeof o->init);
 	o->step2_unweighted = a->weighted && !(set->has_rcs_var || a->rcs_sigma > 0);
+	o->reject_outliers = a->reject;
 }
 
 /* Both steps (ra_two_step); a step or a FIM that could not run is an error,
  * said in the order they depend on each other. */
-static int solve_steps(const struct solve_args *a, const struct ra_corr_set *set, struct solve_run *s)
+static int solve_steps(const struct solve_args *a, const struct ra_corr_set *set, uint32_t *mult, struct solve_run *s)
 {
 	two_step_policy(a, set, &s->opts);
+	s->opts.mult = mult;
 	ra_two_step(set->items, set->n, &s->opts, &s->ts);
 	const struct ra_two_step_result *t = &s->ts;
-	if (t->step_rc[0]) {
-		fprintf(stderr, "radalign solve: %s: step 1 could not run (%s)\n", a->in, strerror(-t->step_rc[0]));
-		return RA_EXIT_FAIL;
-	}
-	if (t->fim_rc[0]) {
-		fprintf(stderr, "radalign solve: %s: the step-1 FIM could not be computed\n", a->in);
-		return RA_EXIT_FAIL;
-	}
-	if (t->step_rc[1]) {
-		fprintf(stderr, "radalign solve: %s: step 2 could not run (%s)\n", a->in, strerror(-t->step_rc[1]));
-		return RA_EXIT_FAIL;
-	}
-	if (t->fim_rc[1]) {
-		fprintf(stderr, "radalign solve: %s: the step-2 FIM could not be computed\n", a->in);
-		return RA_EXIT_FAIL;
-	}
+	if (t->step_rc[0])
+		return solve_error(a, RA_EXIT_FAIL, "%s: step 1 could not run (%s)", a->in, strerror(-t->step_rc[0]));
+	/* a cost that is not finite at the start is the input's or the start's
+	 * fault, not the FIM's that follows it */
+	if (t->s1.stop == RA_LM_STOP_EVALUATION)
+		return solve_error(a, RA_EXIT_FAIL, "%s: step 1: the cost at --init is not finite (it overflowed, or a "
+				   "point lies on the radar's vertical axis): an input or the start is out of range", a->in);
+	if (t->fim_rc[0])
+		return solve_error(a, RA_EXIT_FAIL, "%s: the step-1 FIM could not be computed (%s)", a->in,
+				   strerror(-t->fim_rc[0]));
+	if (t->step_rc[1])
+		return solve_error(a, RA_EXIT_FAIL, "%s: step 2 could not run (%s)", a->in, strerror(-t->step_rc[1]));
+	if (t->s2.stop == RA_LM_STOP_EVALUATION)
+		return solve_error(a, RA_EXIT_FAIL, "%s: step 2: the cost at step 1's estimate is not finite (it "
+				   "overflowed): an input is out of range", a->in);
+	if (t->fim_rc[1])
+		return solve_error(a, RA_EXIT_FAIL, "%s: the step-2 FIM could not be computed (%s)", a->in,
+				   strerror(-t->fim_rc[1]));
 	return 0;
 }
 
@@ -441,17 +564,28 @@ static void solve_bootstrap(const struct solve_args *a, const struct ra_corr_set
 					 a->seed, mult, NULL, &s->boot);
 }
 
-static void print_json(const struct solve_args *a, const struct ra_corr_set *set, const struct solve_run *s)
+/* Which of step 1's starts won (solve_run's multi-start). */
+static cJSON *start_json(const struct ra_two_step_result *t)
+{
+	cJSON *o = cJSON_CreateObject();
+	cJSON_AddNumberToObject(o, "tried", t->starts);
+	cJSON_AddNumberToObject(o, "won", t->start);
+	cJSON_AddItemToObject(o, "theta_z_deg", num(t->start_tz / RA_DEG));
+	return o;
+}
+
+static void print_json(const struct solve_args *a, const struct solve_run *s)
 {
 	const struct ra_two_step_result *t = &s->ts;
-	struct step_report r1 = {"", &t->s1, &t->f1, t->id1, t->msg1, a->weighted, t->sigma1};
-	struct step_report r2 = {"", &t->s2, &t->f2, t->id2, t->msg2, t->step2_weighted, t->sigma2};
+	struct step_report r1 = {"", &t->s1, &t->f1, t->id1, t->msg1, a->weighted, t->sigma1, t->cov1, t->sigma_1, &t->sw1};
+	struct step_report r2 = {"", &t->s2, &t->f2, t->id2, t->msg2, t->step2_weighted, t->sigma2, t->cov2, t->sigma_2,
+				 &t->sw2};
 	cJSON *root = cJSON_CreateObject();
 	cJSON_AddStringToObject(root, "program", "radalign solve");
 	cJSON_AddStringToObject(root, "version", RA_VERSION);
 	cJSON *in = cJSON_CreateObject();
 	cJSON_AddStringToObject(in, "file", a->in);
-	cJSON_AddNumberToObject(in, "correspondences", (double)set->n);
+	cJSON_AddNumberToObject(in, "correspondences", (double)s->n_in);
 	cJSON_AddItemToObject(root, "input", in);
 	cJSON *op = cJSON_CreateObject();
 	cJSON_AddBoolToObject(op, "range_offset", a->range_offset);
@@ -463,6 +597,13 @@ static void print_json(const struct solve_args *a, const struct ra_corr_set *set
 	cJSON_AddItemToObject(root, "step1", step_json(&r1));
 	cJSON_AddItemToObject(root, "step2", step_json(&r2));
 	cJSON_AddItemToObject(root, "calibration", calib_json(t->calib, a->range_offset));
+	cJSON_AddItemToObject(root, "start", start_json(t));
+	if (a->reject) {
+		cJSON *rj = cJSON_CreateArray();
+		for (size_t k = 0; k < t->n_rejected; k++)
+			cJSON_AddItemToArray(rj, cJSON_CreateNumber((double)(t->rejected[k] + 1)));
+		cJSON_AddItemToObject(root, "rejected_rows", rj);
+	}
 	if (s->rcboot == 0)
 		cJSON_AddItemToObject(root, "bootstrap", boot_json(&s->boot, a->seed, a->range_offset));
 	cJSON *bl = cJSON_CreateObject();
@@ -491,15 +632,26 @@ static void print_boot_text(const struct solve_args *a, const struct ra_bootstra
 		       shown(s2q[k], b->step2[k].mean), shown_var(s2q[k], b->step2[k].var), unit_of(s2q[k]));
 }
 
-static void print_text(const struct solve_args *a, const struct ra_corr_set *set, const struct solve_run *s)
+static void print_text(const struct solve_args *a, const struct solve_run *s)
 {
 	const struct ra_two_step_result *t = &s->ts;
 	const double *calib = t->calib;
 	struct step_report r1 = {"step 1 (point-circle reprojection)", &t->s1, &t->f1, t->id1, t->msg1, a->weighted,
-				 t->sigma1};
-	struct step_report r2 = {"step 2 (RCS)", &t->s2, &t->f2, t->id2, t->msg2, t->step2_weighted, t->sigma2};
-	printf("radalign solve: %zu correspondences from %s (%s%s)\n", set->n, a->in,
+				 t->sigma1, t->cov1, t->sigma_1, &t->sw1};
+	struct step_report r2 = {"step 2 (RCS)", &t->s2, &t->f2, t->id2, t->msg2, t->step2_weighted, t->sigma2, t->cov2,
+				 t->sigma_2, &t->sw2};
+	printf("radalign solve: %zu correspondences from %s (%s%s)\n", s->n_in, a->in,
 	       a->weighted ? "weighted" : "unweighted", a->range_offset ? ", range offset" : "");
+	if (t->starts > 1)
+		printf("step 1 started from %u theta_z quadrants (the given start did not converge or fit poorly): "
+		       "the start at theta_z %.1f deg won%s\n", t->starts, t->start_tz / RA_DEG,
+		       t->start ? "" : " (the given one)");
+	if (a->reject) {
+		printf("outlier test: %zu row%s left out", t->n_rejected, t->n_rejected == 1 ? "" : "s");
+		for (size_t k = 0; k < t->n_rejected; k++)
+			printf("%s correspondence %zu (statistic %.3g)", k ? "," : ":", t->rejected[k] + 1, t->rejected_t[k]);
+		printf("\n");
+	}
 	step_text(stdout, &r1);
 	step_text(stdout, &r2);
 	printf("calibration (3D sensor in the radar frame): p = [%.4f, %.4f, %.4f] m, "
@@ -523,6 +675,27 @@ static void print_text(const struct solve_args *a, const struct ra_corr_set *set
 		printf("baseline MAN: not run (%s)\n", s->man_why);
 }
 
+/* Leave out the rows mult marks 0 (the outlier test's). */
+static void keep_rows(struct ra_corr_set *set, const uint32_t *mult)
+{
+	size_t k = 0;
+	for (size_t i = 0; i < set->n; i++)
+		if (mult[i])
+			set->items[k++] = set->items[i];
+	set->n = k;
+}
+
+/* A poor fit is a result no one should use unchecked: exit status 3, the
+ * reason on stderr. */
+static int poor_fit_status(const struct solve_args *a, const struct ra_two_step_result *t)
+{
+	const struct ra_step_result *r = t->s1.poor_fit ? &t->s1 : &t->s2;
+	fprintf(stderr, "radalign solve: %s: step %d is a poor fit: chi2 %.4g for %.0f degrees of freedom (p %.3g): a "
+			"start far off (a wrong minimum), an outlier (--reject-outliers) or noise larger than stated\n",
+		a->in, t->s1.poor_fit ? 1 : 2, r->chi2, r->dof, r->p_value);
+	return RA_EXIT_INCONCLUSIVE;
+}
+
 int ra_cli_solve(int argc, char **argv)
 {
 	struct solve_args a;
@@ -535,25 +708,31 @@ int ra_cli_solve(int argc, char **argv)
 	/* the run is a few kilobytes of FIMs and messages: off the stack */
 	struct solve_run *s = calloc(1, sizeof *s);
 	if (!s) {
-		fprintf(stderr, "radalign solve: out of memory\n");
 		ra_corr_set_free(&set);
-		return RA_EXIT_FAIL;
+		return solve_error(&a, RA_EXIT_FAIL, "out of memory");
 	}
-	rc = solve_steps(&a, &set, s);
+	/* the outlier test's rows, then the MAN selection, then the bootstrap's
+	 * multiplicities */
+	uint32_t *scratch = calloc(set.n, sizeof *scratch);
+	s->n_in = set.n;
+	rc = scratch ? solve_steps(&a, &set, scratch, s) : solve_error(&a, RA_EXIT_FAIL, "out of memory");
 	if (!rc) {
-		/* the MAN selection, then the bootstrap's multiplicities */
-		uint32_t *scratch = calloc(set.n, sizeof *scratch);
+		/* the baselines and the bootstrap without the rows left out */
+		if (s->ts.n_rejected)
+			keep_rows(&set, scratch);
 		solve_baselines(&a, &set, scratch, s);
 		solve_bootstrap(&a, &set, scratch, s);
-		free(scratch);
 		const struct ra_two_step_result *t = &s->ts;
 		if (t->s1.status != RA_LM_CONVERGED || t->s2.status != RA_LM_CONVERGED || t->id1 == RA_IDENT_NONE)
 			rc = RA_EXIT_FAIL;
 		if (a.json)
-			print_json(&a, &set, s);
+			print_json(&a, s);
 		else
-			print_text(&a, &set, s);
+			print_text(&a, s);
+		if (!rc && (t->s1.poor_fit || t->s2.poor_fit))
+			rc = poor_fit_status(&a, t);
 	}
+	free(scratch);
 	free(s);
 	ra_corr_set_free(&set);
 	return rc;

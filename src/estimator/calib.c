@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdbool.h>
 #include <string.h>
 
 static const char *const calib_names[RA_NCALIB] = {
@@ -57,6 +58,85 @@ static void canonical_angles(const struct ra_model *m, double *calib)
 			calib[k] = ra_angle_wrap(calib[k]);
 }
 
+/* The regularized incomplete gamma for the χ² tail: the series of
+ * P(a, x) for x < a + 1, the continued fraction of Q(a, x) (modified
+ * Lentz) beyond, each to 1e-15 relative. */
+static double gamma_p_series(double a, double x)
+{
+	double term = 1.0 / a, sum = term;
+	for (int k = 1; k < 10000 && fabs(term) > 1e-16 * fabs(sum); k++) {
+		term *= x / (a + k);
+		sum += term;
+	}
+	return sum * exp(-x + a * log(x) - lgamma(a));
+}
+
+static double gamma_q_fraction(double a, double x)
+{
+	const double tiny = 1e-300;
+	double b = x + 1.0 - a, c = 1.0 / tiny, d = 1.0 / b, h = d;
+	for (int i = 1; i < 10000; i++) {
+		double an = -i * (i - a);
+		b += 2.0;
+		d = an * d + b;
+		d = fabs(d) < tiny ? tiny : d;
+		c = b + an / c;
+		c = fabs(c) < tiny ? tiny : c;
+		d = 1.0 / d;
+		double del = d * c;
+		h *= del;
+		if (fabs(del - 1.0) < 1e-15)
+			break;
+	}
+	return exp(-x + a * log(x) - lgamma(a)) * h;
+}
+
+double ra_chi2_sf(double x, double dof)
+{
+	if (!(dof > 0) || isnan(x))
+		return NAN;
+	if (x <= 0)
+		return 1.0;
+	if (isinf(x))
+		return 0.0;
+	double a = 0.5 * dof, h = 0.5 * x;
+	return h < a + 1.0 ? 1.0 - gamma_p_series(a, h) : gamma_q_fraction(a, h);
+}
+
+/* Σ whitened residual² at m's estimate over the items mult leaves in: the
+ * weighted cost, or for an unweighted fit its residual against the stated
+ * noise (NaN when an item has none). */
+static double stated_chi2(const struct ra_model *m, const struct ra_lm_summary *s, const uint32_t *mult)
+{
+	if (m->weighted)
+		return 2.0 * s->final_cost;
+	struct ra_model w = *m;
+	struct ra_lm_problem p;
+	double x[RA_LM_MAX_PARAMS], cost;
+	w.weighted = true;
+	ra_model_problem(&w, mult, &p);
+	ra_model_get_x(&w, x);
+	return ra_lm_normal_equations(&p, x, NULL, NULL, &cost) ? NAN : 2.0 * cost;
+}
+
+/* The goodness-of-fit fields of a step's result (the two steps' models). */
+static void fit_test(const struct ra_model *m, const struct ra_lm_summary *s, const uint32_t *mult,
+		     struct ra_step_result *out)
+{
+	out->chi2 = out->dof = out->p_value = NAN;
+	out->poor_fit = false;
+	if (m->kind != RA_MODEL_POINT_CIRCLE && m->kind != RA_MODEL_RCS)
+		return;
+	double dof = (double)ra_model_resid_dim(m->kind) * (double)s->used_items - (double)m->n_free;
+	double chi2 = stated_chi2(m, s, mult);
+	if (!(dof > 0) || !isfinite(chi2))
+		return;
+	out->chi2 = chi2;
+	out->dof = dof;
+	out->p_value = ra_chi2_sf(chi2, dof);
+	out->poor_fit = out->p_value < RA_POOR_FIT_P && chi2 / dof > RA_POOR_FIT_RATIO;
+}
+
 /* Fill the result from a finished LM run over model m. */
 static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 		   const uint32_t *mult, struct ra_step_result *out)
@@ -93,6 +173,7 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 		cnt += w;
 	}
 	out->rms = cnt ? sqrt(sum / (double)cnt) : NAN;
+	fit_test(m, s, mult, out);
 }
 
 static int run(enum ra_model_kind kind, const struct ra_corr *corr, size_t n,
@@ -195,4 +276,75 @@ int ra_baseline_man(const struct ra_corr *corr, size_t n, double rcs_threshold,
 	memcpy(full, init, sizeof(double) * RA_NCALIB);
 	full[RA_DR] = 0.0;
 	return run(RA_MODEL_POINT_POINT, corr, n, sel, o, false, full, free6, 6, out);
+}
+
+double ra_outlier_threshold(size_t m)
+{
+	return 2.0 * log((double)(m ? m : 1) / RA_OUTLIER_ALPHA);
+}
+
+/* |r|² of every item left in at the model's estimate: the largest, where,
+ * and the sum. -errno when an item cannot be evaluated. */
+static int largest_residual(const struct ra_model *m, const uint32_t *mult, size_t *idx, double *smax, double *sum,
+			    size_t *used)
+{
+	struct ra_lm_problem p;
+	double x[RA_LM_MAX_PARAMS], r[RA_LM_MAX_RESID];
+	ra_model_problem((struct ra_model *)m, mult, &p);
+	ra_model_get_x(m, x);
+	*smax = -1.0;
+	*sum = 0.0;
+	*used = 0;
+	for (size_t i = 0; i < m->n; i++) {
+		if (mult && !mult[i])
+			continue;
+		int rc = p.eval(m, i, x, r, NULL);
+		if (rc)
+			return rc;
+		double w = mult ? mult[i] : 1.0, e = r[0] * r[0] + r[1] * r[1];
+		*sum += w * e;
+		*used += mult ? mult[i] : 1;
+		if (e > *smax) {
+			*smax = e;
+			*idx = i;
+		}
+	}
+	return 0;
+}
+
+int ra_step1_worst_item(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+			const struct ra_calib_options *o, const struct ra_step_result *res, size_t *idx, double *t)
+{
+	static const unsigned free6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
+	double full[RA_NFULL], smax, sum;
+	size_t used;
+	struct ra_model m;
+	if (!corr || !o || !res || !idx || !t)
+		return -EINVAL;
+	memcpy(full, res->calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = res->curve[0];
+	full[RA_FULL_C2] = res->curve[1];
+	unsigned np = o->range_offset ? 7 : 6;
+	int rc = ra_model_init(&m, RA_MODEL_POINT_CIRCLE, corr, n, full, free6, np);
+	if (rc)
+		return rc;
+	m.noise = o->noise;
+	/* whitened by the stated noise where there is one: the fit's own
+	 * variance factor can only widen it (variances stated too small must
+	 * not make ordinary rows outliers) */
+	m.weighted = true;
+	bool whitened = largest_residual(&m, mult, idx, &smax, &sum, &used) == 0;
+	if (!whitened) {
+		m.weighted = false;
+		if ((rc = largest_residual(&m, mult, idx, &smax, &sum, &used)))
+			return rc;
+	}
+	double dof = 2.0 * (double)used - np - 2.0; /* without the item */
+	if (!(dof >= 2.0) || smax < 0)
+		return -ENODATA;
+	double v = (sum - smax) / dof;
+	if (whitened)
+		v = fmax(v, 1.0);
+	*t = v > 0 ? smax / v : INFINITY;
+	return 0;
 }

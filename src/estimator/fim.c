@@ -142,6 +142,138 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 	return 0;
 }
 
+/* The plain residual of item i at the model's estimate and its Jacobian. */
+static int plain_item(const struct ra_lm_problem *p, const double *x, size_t i, double *r, double *J)
+{
+	return p->eval(p->ctx, i, x, r, J);
+}
+
+/* Per-component noise from the residuals where the items and the options
+ * give none: Σ e² over the component's share of the degrees of freedom. */
+static int estimate_noise(const struct ra_lm_problem *p, const double *x, const struct ra_corr *corr,
+			  const uint32_t *mult, int step, struct ra_sandwich *out)
+{
+	double r[RA_LM_MAX_RESID], s[3] = {0}, used = 0.0;
+	for (size_t i = 0; i < p->n_items; i++) {
+		double w = mult ? mult[i] : 1.0;
+		if (w == 0.0)
+			continue;
+		int rc = plain_item(p, x, i, r, NULL);
+		if (rc)
+			return rc;
+		used += w;
+		if (step == 2) {
+			s[2] += w * r[0] * r[0];
+			continue;
+		}
+		double cs = cos(corr[i].azimuth_rad), sn = sin(corr[i].azimuth_rad);
+		double er = cs * r[0] + sn * r[1], et = (-sn * r[0] + cs * r[1]) / corr[i].range_m;
+		s[0] += w * er * er;
+		s[1] += w * et * et;
+	}
+	double dof = step == 2 ? used - p->n_params : used - 0.5 * p->n_params;
+	if (!(dof > 0))
+		return -ENODATA;
+	double *sig[3] = {&out->noise.range_sigma, &out->noise.azimuth_sigma, &out->noise.rcs_sigma};
+	for (int k = step == 2 ? 2 : 0; k < (step == 2 ? 3 : 2); k++)
+		if (!(*sig[k] > 0)) {
+			*sig[k] = sqrt(s[k] / dof);
+			out->estimated[k] = true;
+		}
+	return 0;
+}
+
+/* Σᵢ of one item's plain residual (resid_dim²) from its variances or the noise. */
+static void item_cov(const struct ra_corr *c, const struct ra_noise *nz, int step, double *S)
+{
+	if (step == 2) {
+		S[0] = c->rcs_var > 0 ? c->rcs_var : nz->rcs_sigma * nz->rcs_sigma;
+		return;
+	}
+	double vr = c->range_var > 0 ? c->range_var : nz->range_sigma * nz->range_sigma;
+	double va = c->azimuth_var > 0 ? c->azimuth_var : nz->azimuth_sigma * nz->azimuth_sigma;
+	double vt = c->range_m * c->range_m * va;
+	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
+	S[0] = vr * cs * cs + vt * sn * sn;
+	S[1] = S[2] = (vr - vt) * cs * sn;
+	S[3] = vr * sn * sn + vt * cs * cs;
+}
+
+/* A = Σ JᵢᵀJᵢ and B = Σ Jᵢᵀ·Σᵢ·Jᵢ over the items. */
+static int sandwich_terms(const struct ra_lm_problem *p, const double *x, const struct ra_corr *corr,
+			  const uint32_t *mult, int step, const struct ra_noise *nz, double *A, double *B)
+{
+	const unsigned np = p->n_params, m = p->resid_dim;
+	double r[RA_LM_MAX_RESID], J[RA_LM_MAX_RESID * RA_LM_MAX_PARAMS], S[4], SJ[RA_LM_MAX_RESID * RA_LM_MAX_PARAMS];
+	memset(A, 0, sizeof(double) * np * np);
+	memset(B, 0, sizeof(double) * np * np);
+	for (size_t i = 0; i < p->n_items; i++) {
+		double w = mult ? mult[i] : 1.0;
+		if (w == 0.0)
+			continue;
+		int rc = plain_item(p, x, i, r, J);
+		if (rc)
+			return rc;
+		item_cov(&corr[i], nz, step, S);
+		for (unsigned k = 0; k < m; k++)
+			for (unsigned a = 0; a < np; a++) {
+				SJ[k * np + a] = 0.0;
+				for (unsigned l = 0; l < m; l++)
+					SJ[k * np + a] += S[k * m + l] * J[l * np + a];
+			}
+		for (unsigned a = 0; a < np; a++)
+			for (unsigned b = 0; b < np; b++)
+				for (unsigned k = 0; k < m; k++) {
+					A[a * np + b] += w * J[k * np + a] * J[k * np + b];
+					B[a * np + b] += w * J[k * np + a] * SJ[k * np + b];
+				}
+	}
+	for (unsigned i = 0; i < np * np; i++)
+		if (!isfinite(A[i]) || !isfinite(B[i]))
+			return -ERANGE;
+	return 0;
+}
+
+int ra_sandwich_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult, const double *full,
+			const struct ra_fim_options *o, struct ra_sandwich *out)
+{
+	static const unsigned step1_idx[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
+	static const unsigned step2_idx[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
+	struct ra_model m;
+	struct ra_lm_problem p;
+	double x[RA_FIM_MAX], A[RA_FIM_MAX * RA_FIM_MAX], B[RA_FIM_MAX * RA_FIM_MAX], Ai[RA_FIM_MAX * RA_FIM_MAX];
+	double T[RA_FIM_MAX * RA_FIM_MAX];
+	if (!corr || !full || !o || !out || (o->step != 1 && o->step != 2) || o->translation != RA_TRANSLATION_RADAR)
+		return -EINVAL;
+	memset(out, 0, sizeof *out);
+	unsigned np = o->step == 2 ? RA_NSTEP2 : o->range_offset ? 7 : 6;
+	int rc = ra_model_init(&m, o->step == 1 ? RA_MODEL_POINT_CIRCLE : RA_MODEL_RCS, corr, n, full,
+			       o->step == 1 ? step1_idx : step2_idx, np);
+	if (rc)
+		return rc;
+	out->n_params = np;
+	for (unsigned i = 0; i < np * np; i++)
+		out->cov[i] = NAN;
+	for (unsigned i = 0; i < np; i++)
+		out->sigma[i] = INFINITY;
+	ra_model_problem(&m, mult, &p);
+	ra_model_get_x(&m, x);
+	if (p.prepare)
+		p.prepare(p.ctx, x);
+	out->noise = o->noise;
+	if ((rc = estimate_noise(&p, x, corr, mult, o->step, out)) ||
+	    (rc = sandwich_terms(&p, x, corr, mult, o->step, &out->noise, A, B)))
+		return rc;
+	if (ra_la_spd_inverse(A, np, Ai))
+		return -EDOM;
+	/* A⁻¹·B·A⁻¹ = (A⁻¹)ᵀ·B·A⁻¹, A⁻¹ symmetric */
+	ra_la_congruence(Ai, B, np, T);
+	memcpy(out->cov, T, sizeof(double) * np * np);
+	for (unsigned i = 0; i < np; i++)
+		out->sigma[i] = sqrt(fmax(out->cov[i * np + i], 0.0));
+	return 0;
+}
+
 /* Scatter of the radar-frame points: eigenvalues of their covariance tell
  * whether they span a volume, a plane or a line. */
 static void geometry(const struct ra_corr *corr, size_t n, const double *full,

@@ -1,6 +1,7 @@
 /* The one two-step pipeline: see two_step.h. */
 #include "radalign/two_step.h"
 #include "radalign/bootstrap.h"
+#include "radalign/rotation.h"
 
 #include <errno.h>
 #include <math.h>
@@ -11,6 +12,83 @@ void ra_two_step_opts_default(struct ra_two_step_opts *o)
 	memset(o, 0, sizeof *o);
 	ra_calib_options_default(&o->calib);
 	o->fim = true;
+	o->multi_start = true;
+}
+
+const char *ra_cov_kind_name(enum ra_cov_kind k)
+{
+	return k == RA_COV_SANDWICH ? "sandwich" : "crlb";
+}
+
+/* Whether candidate a is a better step-1 fit than b: converged first, then
+ * a fit the χ² test does not reject, then the lower cost. */
+static bool better_fit(const struct ra_step_result *a, const struct ra_step_result *b)
+{
+	bool ca = a->status == RA_LM_CONVERGED, cb = b->status == RA_LM_CONVERGED;
+	if (ca != cb)
+		return ca;
+	if (a->poor_fit != b->poor_fit)
+		return !a->poor_fit;
+	return a->cost < b->cost;
+}
+
+/* Step 1 from the caller's start and, when that one did not converge or
+ * fits poorly, from the other three θz quadrants: a rough calibration far
+ * off in yaw ends in a wrong minimum (the point–circle residual has one
+ * per half-turn), never in the right one. */
+static int step1_starts(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o,
+			struct ra_two_step_result *r)
+{
+	int rc = ra_step1_solve(corr, n, NULL, &o->calib, o->init, &r->s1);
+	r->starts = 1;
+	r->start = 0;
+	r->start_tz = o->init[RA_TZ];
+	if (rc || !o->multi_start || (r->s1.status == RA_LM_CONVERGED && !r->s1.poor_fit))
+		return rc;
+	for (unsigned k = 1; k < RA_TWO_STEP_STARTS; k++) {
+		double init[RA_NCALIB];
+		struct ra_step_result c;
+		memcpy(init, o->init, sizeof init);
+		init[RA_TZ] = ra_angle_wrap(o->init[RA_TZ] + k * (M_PI / 2));
+		if (ra_step1_solve(corr, n, NULL, &o->calib, init, &c))
+			continue;
+		r->starts++;
+		if (better_fit(&c, &r->s1)) {
+			r->s1 = c;
+			r->start = k;
+			r->start_tz = init[RA_TZ];
+		}
+	}
+	return 0;
+}
+
+/* The outlier test of step 1 (see two_step.h): the worst row beyond the
+ * threshold out, step 1 again from where it was, until none is beyond it.
+ * o->mult ends 0 at the rows left out. */
+static void reject_rows(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o,
+			struct ra_two_step_result *r)
+{
+	if (!o->reject_outliers || !o->mult)
+		return;
+	for (size_t i = 0; i < n; i++)
+		o->mult[i] = 1;
+	size_t cap = n / 10 < RA_TWO_STEP_MAX_REJECTED ? n / 10 : RA_TWO_STEP_MAX_REJECTED;
+	while (r->n_rejected < cap) {
+		size_t idx;
+		double t;
+		struct ra_step_result c;
+		if (ra_step1_worst_item(corr, n, o->mult, &o->calib, &r->s1, &idx, &t) ||
+		    !(t > ra_outlier_threshold(n - r->n_rejected)))
+			return;
+		o->mult[idx] = 0;
+		if (ra_step1_solve(corr, n, o->mult, &o->calib, r->s1.calib, &c)) {
+			o->mult[idx] = 1;
+			return;
+		}
+		r->rejected[r->n_rejected] = idx;
+		r->rejected_t[r->n_rejected++] = t;
+		r->s1 = c;
+	}
 }
 
 /* Residual σ of an unweighted fit with m residuals and np parameters, and
@@ -24,8 +102,8 @@ static double residual_sigma(double cost, double m, unsigned np, double *fim_sig
 }
 
 /* The FIM and the verdict of one step at full (calibration, c0, c2). */
-static int step_fim(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o, int step,
-		    bool weighted, const struct ra_step_result *s, const double *full, struct ra_fim *f,
+static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_two_step_opts *o,
+		    int step, bool weighted, const struct ra_step_result *s, const double *full, struct ra_fim *f,
 		    double *sigma, enum ra_ident *id, char *msg)
 {
 	struct ra_fim_options fo;
@@ -36,11 +114,32 @@ static int step_fim(const struct ra_corr *corr, size_t n, const struct ra_two_st
 	fo.noise = o->calib.noise;
 	*sigma = NAN;
 	if (!weighted)
-		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)n, o->calib.range_offset ? 7 : 6, &fo.sigma)
-				   : residual_sigma(s->cost, (double)n, RA_NSTEP2, &fo.sigma);
-	int rc = ra_fim_compute(corr, n, NULL, full, &fo, f);
+		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)s->n_used, o->calib.range_offset ? 7 : 6,
+						    &fo.sigma)
+				   : residual_sigma(s->cost, (double)s->n_used, RA_NSTEP2, &fo.sigma);
+	int rc = ra_fim_compute(corr, n, mult, full, &fo, f);
 	*id = ra_ident_verdict(f, corr, n, full, o->ident_limits, msg, RA_TWO_STEP_MSG_LEN);
 	return rc;
+}
+
+/* The covariance a step's σ come from: the CRLB of a weighted step, the
+ * sandwich of an unweighted one (its σ infinite when it failed). */
+static void step_cov(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_two_step_opts *o,
+		     int step, bool weighted, const double *full, const struct ra_fim *f, enum ra_cov_kind *kind,
+		     struct ra_sandwich *sw, int *rc, double *sigma)
+{
+	*kind = weighted ? RA_COV_CRLB : RA_COV_SANDWICH;
+	if (weighted) {
+		memcpy(sigma, f->crlb_sigma, sizeof f->crlb_sigma);
+		return;
+	}
+	struct ra_fim_options fo;
+	ra_fim_options_default(&fo);
+	fo.step = step;
+	fo.range_offset = o->calib.range_offset;
+	fo.noise = o->calib.noise;
+	*rc = ra_sandwich_compute(corr, n, mult, full, &fo, sw);
+	memcpy(sigma, sw->sigma, sizeof sw->sigma);
 }
 
 /* Both FIMs: step 1's whenever step 1 ran, step 2's when step 2 did. */
@@ -53,13 +152,16 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	memcpy(full, r->s1.calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = r->step_rc[1] ? o->calib.c0_init : r->s2.curve[0];
 	full[RA_FULL_C2] = r->step_rc[1] ? o->calib.c2_init : r->s2.curve[1];
-	r->fim_rc[0] = step_fim(corr, n, o, 1, o->calib.weighted, &r->s1, full, &r->f1, &r->sigma1, &r->id1,
+	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
+	r->fim_rc[0] = step_fim(corr, n, mult, o, 1, o->calib.weighted, &r->s1, full, &r->f1, &r->sigma1, &r->id1,
 				r->msg1);
+	step_cov(corr, n, mult, o, 1, o->calib.weighted, full, &r->f1, &r->cov1, &r->sw1, &r->sw_rc[0], r->sigma_1);
 	if (r->step_rc[1])
 		return;
 	memcpy(full, r->s2.calib, sizeof(double) * RA_NCALIB);
-	r->fim_rc[1] = step_fim(corr, n, o, 2, r->step2_weighted, &r->s2, full, &r->f2, &r->sigma2, &r->id2,
+	r->fim_rc[1] = step_fim(corr, n, mult, o, 2, r->step2_weighted, &r->s2, full, &r->f2, &r->sigma2, &r->id2,
 				r->msg2);
+	step_cov(corr, n, mult, o, 2, r->step2_weighted, full, &r->f2, &r->cov2, &r->sw2, &r->sw_rc[1], r->sigma_2);
 }
 
 int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o_in,
@@ -76,14 +178,16 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 		ra_two_step_opts_default(&def);
 	const struct ra_two_step_opts *o = o_in ? o_in : &def;
 
-	/* 1. step 1 from the caller's start */
-	r->step_rc[0] = ra_step1_solve(corr, n, NULL, &o->calib, o->init, &r->s1);
+	/* 1. step 1 from the caller's start (or the best of four), without
+	 * the rows the outlier test rejects */
+	r->step_rc[0] = step1_starts(corr, n, o, r);
 	if (r->step_rc[0])
 		return r->step_rc[0];
+	reject_rows(corr, n, o, r);
 	/* 2. step 2 from step 1, weighted unless the caller knows no RCS variance */
 	struct ra_calib_options o2 = o->calib;
 	r->step2_weighted = o2.weighted = o->calib.weighted && !o->step2_unweighted;
-	r->step_rc[1] = ra_step2_solve(corr, n, NULL, &o2, &r->s1, &r->s2);
+	r->step_rc[1] = ra_step2_solve(corr, n, r->n_rejected ? o->mult : NULL, &o2, &r->s1, &r->s2);
 	bool converged = r->s1.status == RA_LM_CONVERGED && !r->step_rc[1] && r->s2.status == RA_LM_CONVERGED;
 	if (o->require_convergence && !converged)
 		return r->step_rc[1] ? r->step_rc[1] : -EDOM;

@@ -40,27 +40,59 @@ static int fail(enum ra_check_fail *why, enum ra_check_fail w, int rc)
  * step-1 verdict only on success. o is left as the bootstrap and the
  * baselines need it (o->calib). 0, or -EDOM when a step failed. */
 static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_config *cfg, const double *init,
-		      struct ra_two_step_opts *o, struct ra_step_result *s1, struct ra_step_result *s2, double *calib,
-		      struct ra_fim *f1, struct ra_fim *f2, enum ra_ident *id1, char *msg, size_t msglen)
+		      struct ra_two_step_opts *o, struct ra_two_step_result *t, struct ra_step_result *s1,
+		      struct ra_step_result *s2, double *calib, struct ra_fim *f1, struct ra_fim *f2, enum ra_ident *id1,
+		      char *msg, size_t msglen)
 {
-	struct ra_two_step_result t;
+	uint32_t *mult = o->mult;
 	ra_two_step_opts_default(o);
 	o->calib.weighted = true;
 	o->calib.c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
 	memcpy(o->init, init, sizeof o->init);
 	o->require_convergence = true;
-	int rc = ra_two_step(corr, n, o, &t);
-	*s1 = t.s1;
-	*s2 = t.s2;
-	if (rc == -EDOM || t.step_rc[0] || t.step_rc[1])
+	/* a pose paired with the wrong radar cluster is possible: the outlier
+	 * test, where the caller gave its scratch (n entries) */
+	o->mult = mult;
+	o->reject_outliers = mult != NULL;
+	int rc = ra_two_step(corr, n, o, t);
+	*s1 = t->s1;
+	*s2 = t->s2;
+	if (rc == -EDOM || t->step_rc[0] || t->step_rc[1])
 		return -EDOM;
 	/* a FIM that could not be computed leaves what it did and its verdict,
 	 * as the job always had it */
-	memcpy(calib, t.calib, sizeof t.calib);
-	*f1 = t.f1;
-	*f2 = t.f2;
-	*id1 = t.id1;
-	snprintf(msg, msglen, "%s", t.msg1);
+	memcpy(calib, t->calib, sizeof t->calib);
+	*f1 = t->f1;
+	*f2 = t->f2;
+	*id1 = t->id1;
+	snprintf(msg, msglen, "%s", t->msg1);
+	return 0;
+}
+
+/* What the two steps said beyond the calibration: the rows the outlier
+ * test left out (and corr without them, for the bootstrap and the
+ * baselines), the start that won, a poor fit as the verdict's reason. */
+static int fit_findings(const struct ra_two_step_result *t, const uint32_t *mult, struct ra_check_result *r)
+{
+	r->start = t->start;
+	r->starts = t->starts;
+	r->start_tz = t->start_tz;
+	r->n_rejected = t->n_rejected;
+	memcpy(r->rejected, t->rejected, sizeof r->rejected);
+	const struct ra_step_result *p = t->s1.poor_fit ? &t->s1 : t->s2.poor_fit ? &t->s2 : NULL;
+	if (p)
+		snprintf(r->fit_reason, sizeof r->fit_reason,
+			 "step %d of the calibration fits poorly: chi2 %.4g for %.0f degrees of freedom (p %.2g)",
+			 p == &t->s1 ? 1 : 2, p->chi2, p->dof, p->p_value);
+	if (!t->n_rejected)
+		return 0;
+	r->kept = malloc(sizeof *r->kept * (r->n - t->n_rejected));
+	if (!r->kept)
+		return -ENOMEM;
+	size_t k = 0;
+	for (size_t i = 0; i < r->n; i++)
+		if (mult[i])
+			r->kept[k++] = r->corr[i];
 	return 0;
 }
 
@@ -82,24 +114,36 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		return fail(why, RA_CHECK_TOO_FEW_POSES, -ENODATA);
 	}
 
-	struct ra_two_step_opts o;
-	if (both_steps(r->corr, r->n, cfg, cfg->reg.init, &o, &r->s1, &r->s2, r->calib, &r->f1, &r->f2, &r->id1,
-		       r->ident_msg, sizeof r->ident_msg)) {
+	/* the outlier test's rows, the bootstrap's multiplicities, then the
+	 * MAN baseline's selection: the result's own, so two checks can run at once */
+	r->scratch = calloc(r->n ? r->n : 1, sizeof *r->scratch);
+	struct ra_two_step_result *t = malloc(sizeof *t);
+	if (!r->scratch || !t) {
+		free(t);
+		snprintf(err, errlen, "no memory for the scratch of %zu target poses", r->n);
+		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+	}
+	struct ra_two_step_opts o = {.mult = r->scratch};
+	int rc = both_steps(r->corr, r->n, cfg, cfg->reg.init, &o, t, &r->s1, &r->s2, r->calib, &r->f1, &r->f2, &r->id1,
+			    r->ident_msg, sizeof r->ident_msg);
+	int frc = rc ? 0 : fit_findings(t, r->scratch, r);
+	free(t);
+	if (rc) {
 		snprintf(err, errlen, "the calibration did not converge (step 1 %s, step 2 %s)",
 			 ra_lm_status_name(r->s1.status), ra_lm_status_name(r->s2.status));
 		return fail(why, RA_CHECK_NOT_CONVERGED, -EDOM);
 	}
+	if (frc) {
+		snprintf(err, errlen, "no memory for the %zu target poses kept", r->n - r->n_rejected);
+		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+	}
+	/* the bootstrap and the baselines without the rows left out */
+	const struct ra_corr *kc = r->kept ? r->kept : r->corr;
+	size_t kn = r->n - r->n_rejected;
 
 	if (canceled(opt)) {
 		snprintf(err, errlen, "the solve was canceled");
 		return fail(why, RA_CHECK_CANCELED, -ECANCELED);
-	}
-	/* the bootstrap's multiplicities, then the MAN baseline's selection: the
-	 * result's own, so two checks can run at once */
-	r->scratch = calloc(r->n ? r->n : 1, sizeof *r->scratch);
-	if (!r->scratch) {
-		snprintf(err, errlen, "no memory for the scratch of %zu target poses", r->n);
-		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 	}
 	/* the calibration's covariance: bootstrap, or the CRLB of each step */
 	if (opt->bootstrap) {
@@ -109,7 +153,7 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 		}
 		o.calib.cancel = opt->cancel;
-		if (ra_bootstrap(r->corr, r->n, &o.calib, &r->s1, &r->s2, opt->bootstrap, opt->seed, r->scratch,
+		if (ra_bootstrap(kc, kn, &o.calib, &r->s1, &r->s2, opt->bootstrap, opt->seed, r->scratch,
 				 r->samples, &r->boot) == -ECANCELED) {
 			snprintf(err, errlen, "the solve was canceled during the bootstrap");
 			return fail(why, RA_CHECK_CANCELED, -ECANCELED);
@@ -138,9 +182,8 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 			}
 	}
 	/* the baselines */
-	ra_baseline_2d(r->corr, r->n, &o.calib, cfg->reg.init, &r->b2d);
-	r->man_rc = ra_baseline_man(r->corr, r->n, o.calib.c0_init - 2.5, &o.calib, cfg->reg.init, r->scratch,
-				    &r->man);
+	ra_baseline_2d(kc, kn, &o.calib, cfg->reg.init, &r->b2d);
+	r->man_rc = ra_baseline_man(kc, kn, o.calib.c0_init - 2.5, &o.calib, cfg->reg.init, r->scratch, &r->man);
 	return fail(why, RA_CHECK_OK, 0);
 }
 
@@ -217,6 +260,19 @@ static void degraded_input(const struct ra_core *core, struct ra_check_result *r
 		 "The recordings are degraded beyond their limits (see the report's inputs): record the session again.");
 }
 
+/* A calibration the χ² test rejects (a wrong minimum, a mispaired pose
+ * the outlier test could not take out, noise far beyond the stated) makes
+ * the verdict INCONCLUSIVE, as degraded input does. */
+static void poor_fit(struct ra_check_result *r)
+{
+	if (!r->fit_reason[0])
+		return;
+	r->verdict.status = RA_VERDICT_INCONCLUSIVE;
+	snprintf(r->verdict.advice, sizeof r->verdict.advice,
+		 "The calibration fits its poses poorly (its chi2 test): check the rough calibration and the target, "
+		 "and record the session again.");
+}
+
 enum ra_exit_status ra_check_exit_status(enum ra_check_fail why, enum ra_verdict_status v)
 {
 	switch (why) {
@@ -257,6 +313,7 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 	else
 		r->mis_all = r->mis;
 	ra_verdict_decide(&r->mis, opt->tolerance_deg, opt->k_sigma, &r->verdict);
+	poor_fit(r);
 	degraded_input(core, r);
 	if (r->man_rc == 0 && r->n) {
 		ra_misalign_compute(r->ground.n, r->ground.cov, r->man.calib, NULL, &r->mis_man);
@@ -288,9 +345,17 @@ int ra_check_camera(const struct ra_core *core, const struct ra_config *cfg, con
 		c->rc = -ENODATA;
 		goto out;
 	}
-	struct ra_two_step_opts o;
-	if (both_steps(c->corr, c->n, cfg, cfg->camera.initial, &o, &c->s1, &c->s2, c->calib, &c->f1, &c->f2, &c->id1,
-		       c->ident_msg, sizeof c->ident_msg)) {
+	struct ra_two_step_opts o = {.mult = NULL};
+	struct ra_two_step_result *t = malloc(sizeof *t);
+	if (!t) {
+		snprintf(c->message, sizeof c->message, "no memory for the camera calibration");
+		c->rc = -ENOMEM;
+		goto out;
+	}
+	int rc = both_steps(c->corr, c->n, cfg, cfg->camera.initial, &o, t, &c->s1, &c->s2, c->calib, &c->f1, &c->f2,
+			    &c->id1, c->ident_msg, sizeof c->ident_msg);
+	free(t);
+	if (rc) {
 		snprintf(c->message, sizeof c->message, "the camera calibration did not converge (step 1 %s, step 2 %s)",
 			 ra_lm_status_name(c->s1.status), ra_lm_status_name(c->s2.status));
 		c->rc = -EDOM;
@@ -314,6 +379,8 @@ void ra_check_result_free(struct ra_check_result *r)
 	r->boot_rejected = NULL;
 	free(r->scratch);
 	r->scratch = NULL;
+	free(r->kept);
+	r->kept = NULL;
 	free(r->boot_pitch_roll);
 	r->boot_pitch_roll = NULL;
 	free(r->drive_pitch_roll);

@@ -291,6 +291,7 @@ static cJSON *report_json(const struct ra_check_result *r)
 		cJSON_AddItemToObject(root, "baseline_man", baseline_man_json(r));
 	cJSON_AddItemToObject(root, "calibration", steps_json(&r->s1, &r->s2, &r->f1, &r->f2, r->calib, sig,
 							      r->boot.used ? "bootstrap" : "crlb"));
+	cJSON_AddItemToObject(cJSON_GetObjectItem(root, "calibration"), "fit", ra_report_fit_json(r));
 	cJSON_AddItemToObject(root, "identifiability", ident_json(r));
 	cJSON_AddItemToObject(root, "bootstrap", bootstrap_json(r));
 	cJSON_AddItemToObject(root, "ground", ground_json(r));

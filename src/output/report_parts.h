@@ -40,6 +40,12 @@ void ra_report_times(int64_t t, char utc[32], char local[48]);
 /* A header field, or NULL when the caller gave none (NULL or ""). */
 const char *ra_report_field(const char *s);
 
+/* report.json's calibration.fit: each step's χ² test, the poor fit that
+ * made the verdict INCONCLUSIVE (or null), the rows step 1's outlier test
+ * left out (numbered from 1 as correspondences.csv's data rows) and the
+ * start that won (report_fit.c). */
+struct cJSON *ra_report_fit_json(const struct ra_check_result *r);
+
 /* dir/report.json and dir/report.html, each written atomically. -errno and err. */
 int ra_report_write_json(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
 int ra_report_write_html(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);

@@ -21,7 +21,13 @@ expect_error() {
 	local rc=$?
 	[ "$rc" = "$want" ] && ok || bad "$name: exit status $rc, want $want"
 	grep -qF -- "$frag" "$T/err" && ok || bad "$name: stderr lacks '$frag': $(cat "$T/err")"
-	[ ! -s "$T/out" ] && ok || bad "$name: something was written on stdout"
+	# with --json the error is the one JSON object on stdout (#15: it was nothing)
+	case " $* " in
+	*" --json "*)
+		python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); assert sys.argv[2] in d["error"] and d["exit_status"] == int(sys.argv[3]), d' \
+			"$T/out" "$frag" "$want" && ok || bad "$name: stdout is not the error as JSON: $(head -c 300 "$T/out")" ;;
+	*) [ ! -s "$T/out" ] && ok || bad "$name: something was written on stdout" ;;
+	esac
 	[ "$(wc -l <"$T/err")" -le 2 ] && ok || bad "$name: more than one message"
 }
 
