@@ -151,6 +151,35 @@ for args in "--range-offset" "--range-offset --translation sensor --at 0.1,0.2,0
 	cmp -s "$T/fim-good.json" "$T/fim-zero.json" && cmp -s "$T/fim-good.json" "$T/fim-junk.json" && ok ||
 		bad "fim $args reads a column it says it ignores: $(diff "$T/fim-good.json" "$T/fim-zero.json" | head -c 300)"
 done
+# #15: a coordinate of 1e300 is named with its row (it was "the step-1 FIM could
+# not be computed"), and --json gives the error as JSON
+awk -F, -v OFS=, '!/^#/ && !/^range_m/ {n++; if (n == 2) $4 = "1e300"} {print}' "$T/good.csv" >"$T/huge.csv"
+expect_error "coordinate 1e300" 2 "is out of range" $R solve --in "$T/huge.csv"
+expect_error "coordinate 1e300, JSON" 2 "x_m 1e+300 is out of range" $R solve --in "$T/huge.csv" --json
+# #15: unweighted σ are the sandwich's, said so; weighted ones the CRLB
+python3 - "$T/solve.json" "$T/w.json" <<'PY' && ok || bad "covariance named"
+import json, sys
+u, w = (json.load(open(f)) for f in sys.argv[1:])
+assert u["step1"]["covariance"] == "sandwich" and w["step1"]["covariance"] == "crlb", (u["step1"]["covariance"], w["step1"]["covariance"])
+assert u["step1"]["noise"]["range_estimated"] and u["step1"]["fit"]["verdict"] == "not_tested"
+p = w["step1"]["parameters"]["theta_z"]
+assert p["sigma"] == p["crlb_sigma"] and w["step1"]["fit"]["verdict"] == "ok", w["step1"]["fit"]
+PY
+# #15: a fit whose chi2 rejects the stated noise (10x too small) is a poor fit: exit 3, the reason
+$R solve --in "$T/good.csv" --weighted --range-sigma 0.002 --azimuth-sigma 0.03 --json >"$T/poor.json" 2>"$T/err"
+[ $? = 3 ] && grep -q "step 1 is a poor fit: chi2" "$T/err" && ok || bad "poor fit: exit status, $(cat "$T/err")"
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); f=d["step1"]["fit"]; assert f["verdict"]=="poor_fit" and f["p_value"]<1e-3, f' "$T/poor.json" && ok || bad "poor fit JSON"
+# #15: the reproducer, truth theta_z -90 from +90: the four starts find it and say which won
+$GEN --n 170 --seed 5 --range-sigma 0.02 --azimuth-sigma 0.3 --rcs-sigma 0.5 --variances --truth -0.05,-0.13,0.2,-90,4.8,-0.8,0.1 >"$T/yaw.csv"
+$R solve --in "$T/yaw.csv" --weighted --range-offset --init 0,0,0,90,0,0 --json >"$T/yaw.json" 2>"$T/err" && ok || bad "yaw -90: exit status ($(cat "$T/err"))"
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["start"]["tried"]==4 and d["start"]["won"]!=0 and abs(d["calibration"]["theta_z"]+90)<0.5 and abs(d["calibration"]["range_offset"]-0.1)<0.03, (d["start"], d["calibration"])' "$T/yaw.json" && ok || bad "yaw -90 start"
+# #15: one 3 m outlier: --reject-outliers names its row; without outliers nothing changes
+awk -F, -v OFS=, '!/^#/ && !/^range_m/ {n++; if (n == 17) $1 += 3} {print}' "$T/good.csv" >"$T/out1.csv"
+$R solve --in "$T/out1.csv" --reject-outliers --json >"$T/o1.json" && ok || bad "reject-outliers exit status"
+python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert d["rejected_rows"]==[17], d["rejected_rows"]' "$T/o1.json" && ok || bad "rejected row 17"
+$R solve --in "$T/good.csv" --reject-outliers >"$T/r.txt" && $R solve --in "$T/good.csv" >"$T/p.txt" &&
+	grep -q "outlier test: 0 rows left out" "$T/r.txt" && diff <(grep -v "outlier test" "$T/r.txt") "$T/p.txt" >/dev/null && ok || bad "clean data with --reject-outliers differs"
+
 # the help names the units of its values (the move to util/units.h once
 # rewrote "DEG" there as "RA_DEG")
 $R solve --help >"$T/help" && grep -q -- "--azimuth-sigma DEG " "$T/help" && grep -q -- "--vfov DEG " "$T/help" &&

@@ -238,11 +238,197 @@ static void test_errors(void)
 	CHECK(r.s1.status == RA_LM_DIVERGED, "step 1 diverged (%s)", ra_lm_status_name(r.s1.status));
 }
 
+/* Noise-free positions, then noise of its own per draw: the geometry fixed
+ * as a Monte Carlo over one design needs. */
+static void noisy_copy(const struct ra_corr *clean, struct ra_corr *c, size_t n, double rs, double az_deg,
+		       double rcs, struct ra_rng *rng)
+{
+	for (size_t i = 0; i < n; i++) {
+		c[i] = clean[i];
+		c[i].range_m += rs * ra_rng_normal(rng);
+		c[i].azimuth_rad += az_deg * RA_DEG * ra_rng_normal(rng);
+		c[i].rcs_dbsm += rcs * ra_rng_normal(rng);
+	}
+}
+
+/* #15: an unweighted step's σ under unequal range and azimuth noise. The
+ * CRLB assumes an isotropic σ (its angle σ were 1.5× too small); the
+ * sandwich with the noise estimated per component matches the spread of
+ * 300 draws within ±15% (Monte Carlo's own error on a σ: ~4%). */
+static void test_sandwich_montecarlo(void)
+{
+	enum { D = 300, M = 100 };
+	struct ra_corr clean[M], c[M];
+	struct sim_opts so;
+	struct ra_rng rng;
+	sim_default(&so);
+	ra_rng_seed(&rng, 11);
+	sim_generate(&so, &rng, clean, M);
+	struct ra_two_step_opts o;
+	ra_two_step_opts_default(&o);
+	double sum[6] = {0}, sum2[6] = {0}, sw[6] = {0}, crlb[6] = {0};
+	unsigned used = 0;
+	for (unsigned d = 0; d < D; d++) {
+		struct ra_two_step_result r;
+		noisy_copy(clean, c, M, 0.01, 0.5, 0.5, &rng);
+		if (ra_two_step(c, M, &o, &r) || r.s1.status != RA_LM_CONVERGED)
+			continue;
+		used++;
+		for (int k = 0; k < 6; k++) {
+			double v = r.s1.calib[k] - so.truth[k];
+			sum[k] += v;
+			sum2[k] += v * v;
+			sw[k] += r.sigma_1[k] * r.sigma_1[k];
+			crlb[k] += r.f1.crlb_sigma[k] * r.f1.crlb_sigma[k];
+		}
+		CHECK(r.cov1 == RA_COV_SANDWICH && r.sw_rc[0] == 0 && r.sw1.estimated[0] && r.sw1.estimated[1],
+		      "draw %u: the sandwich from estimated noise", d);
+	}
+	CHECK(used >= 290, "%u of %d draws converged", used, D);
+	for (int k = 0; k < 6; k++) {
+		double mean = sum[k] / used, var = sum2[k] / used - mean * mean;
+		double ratio_sw = sqrt(var / (sw[k] / used)), ratio_crlb = sqrt(var / (crlb[k] / used));
+		printf("sandwich MC %-8s spread/sandwich sigma %.3f, spread/CRLB sigma %.3f\n", ra_calib_name(k), ratio_sw,
+		       ratio_crlb);
+		CHECK(ratio_sw > 0.85 && ratio_sw < 1.15, "%s: MC spread over the sandwich sigma %.3f", ra_calib_name(k),
+		      ratio_sw);
+	}
+}
+
+/* A weighted fit's χ² with the stated noise right, and far off; the
+ * chi-square tail itself against table values. */
+static void test_goodness_of_fit(void)
+{
+	CHECK_NEAR(ra_chi2_sf(3.841458820694124, 1), 0.05, 1e-12, "chi2(1) 95%");
+	CHECK_NEAR(ra_chi2_sf(18.307038053275146, 10), 0.05, 1e-12, "chi2(10) 95%");
+	CHECK_NEAR(ra_chi2_sf(2.0, 2), exp(-1.0), 1e-14, "chi2(2) = exp(-x/2)");
+	CHECK_NEAR(ra_chi2_sf(400.0, 333), 0.00689, 1e-4, "chi2(333) tail");
+	CHECK(ra_chi2_sf(0, 5) == 1.0 && ra_chi2_sf(1e6, 5) == 0.0 && isnan(ra_chi2_sf(1, 0)), "chi2 tail's ends");
+
+	struct ra_corr c[N];
+	struct ra_two_step_opts o;
+	struct ra_two_step_result r;
+	data(c, N, true, false, 21);
+	ra_two_step_opts_default(&o);
+	o.calib.weighted = true;
+	CHECK(ra_two_step(c, N, &o, &r) == 0, "weighted runs");
+	CHECK(r.s1.dof == 2 * N - 6 && r.s2.dof == N - 5, "dof %g %g", r.s1.dof, r.s2.dof);
+	CHECK(r.s1.chi2 == 2 * r.s1.cost && r.s1.p_value > 1e-3 && !r.s1.poor_fit && !r.s2.poor_fit,
+	      "stated noise right: chi2 %g p %g, %g p %g", r.s1.chi2, r.s1.p_value, r.s2.chi2, r.s2.p_value);
+	CHECK(r.cov1 == RA_COV_CRLB && !memcmp(r.sigma_1, r.f1.crlb_sigma, sizeof r.sigma_1), "weighted: the CRLB");
+	/* unweighted: tested against the stated noise, not at all without one */
+	o.calib.weighted = false;
+	CHECK(ra_two_step(c, N, &o, &r) == 0 && isfinite(r.s1.chi2) && !r.s1.poor_fit, "unweighted, variances stated");
+	struct ra_corr bare[N];
+	data(bare, N, false, false, 21);
+	CHECK(ra_two_step(bare, N, &o, &r) == 0 && isnan(r.s1.chi2) && !r.s1.poor_fit, "no stated noise: not tested");
+	/* noise 10× the stated: poor */
+	for (int i = 0; i < N; i++) {
+		c[i].range_var /= 100;
+		c[i].azimuth_var /= 100;
+	}
+	o.calib.weighted = true;
+	CHECK(ra_two_step(c, N, &o, &r) == 0 && r.s1.poor_fit && r.s1.status == RA_LM_CONVERGED,
+	      "noise beyond the stated: poor fit (chi2 %g, p %g), the LM still converged", r.s1.chi2, r.s1.p_value);
+}
+
+/* #15's reproducer: truth θz −90°, start θz +90°, weighted with the range
+ * offset. One start ends in a wrong minimum that is now a poor fit; four
+ * starts find the truth, and say which one won. */
+static void test_poor_fit_and_starts(void)
+{
+	enum { M = 170 };
+	static struct ra_corr c[M];
+	struct sim_opts so;
+	struct ra_rng rng;
+	sim_default(&so);
+	so.truth[RA_TZ] = -90 * RA_DEG;
+	so.truth[RA_DR] = 0.1;
+	so.range_sigma = 0.02;
+	so.az_sigma_deg = 0.3;
+	so.rcs_sigma = 0.5;
+	so.set_variances = true;
+	ra_rng_seed(&rng, 5);
+	sim_generate(&so, &rng, c, M);
+	struct ra_two_step_opts o;
+	struct ra_two_step_result r;
+	ra_two_step_opts_default(&o);
+	o.calib.weighted = true;
+	o.calib.range_offset = true;
+	o.init[RA_TZ] = 90 * RA_DEG;
+	o.multi_start = false;
+	ra_two_step(c, M, &o, &r);
+	CHECK(r.s1.poor_fit && r.starts == 1, "one start: poor fit (%s, chi2 %g for %g)", ra_lm_status_name(r.s1.status),
+	      r.s1.chi2, r.s1.dof);
+	o.multi_start = true;
+	CHECK(ra_two_step(c, M, &o, &r) == 0, "four starts run");
+	CHECK(r.starts == 4 && r.start != 0 && !r.s1.poor_fit && r.s1.status == RA_LM_CONVERGED,
+	      "four starts: %u tried, %u won, %s", r.starts, r.start, ra_lm_status_name(r.s1.status));
+	CHECK_NEAR(r.s1.calib[RA_TZ], so.truth[RA_TZ], 0.5 * RA_DEG, "theta_z found");
+	CHECK_NEAR(r.s1.calib[RA_DR], 0.1, 0.02, "range offset found");
+	/* a start that converges and fits: the only one tried */
+	o.init[RA_TZ] = -88 * RA_DEG;
+	CHECK(ra_two_step(c, M, &o, &r) == 0 && r.starts == 1 && r.start == 0, "good start: %u tried", r.starts);
+}
+
+/* #15: one 3 m outlier among 100 points; the outlier test names it and
+ * the fit is as without it, and clean data is left bit for bit. */
+static void test_outlier(void)
+{
+	enum { M = 100 };
+	struct ra_corr c[M], bad[M];
+	uint32_t mult[M];
+	data(c, M, false, false, 31);
+	memcpy(bad, c, sizeof c);
+	bad[37].range_m += 3.0;
+	for (int weighted = 0; weighted < 2; weighted++) {
+		struct ra_two_step_opts o;
+		struct ra_two_step_result ref, plain, rob, clean_rob;
+		ra_two_step_opts_default(&o);
+		o.calib.weighted = weighted;
+		o.calib.noise.range_sigma = weighted ? 0.03 : 0.0;
+		o.calib.noise.azimuth_sigma = weighted ? 0.4 * RA_DEG : 0.0;
+		o.calib.noise.rcs_sigma = 0.6;
+		/* the fit without the outlier's row: as the reference */
+		struct ra_corr drop[M - 1];
+		memcpy(drop, c, 37 * sizeof *c);
+		memcpy(drop + 37, c + 38, (M - 38) * sizeof *c);
+		ra_two_step(drop, M - 1, &o, &ref);
+		ra_two_step(bad, M, &o, &plain);
+		o.reject_outliers = true;
+		o.mult = mult;
+		CHECK(ra_two_step(bad, M, &o, &rob) == 0, "robust runs");
+		printf("outlier (%s): p_y shift %.4f m (%.1f sigma), theta_z %.3f deg without the test; %zu rejected, "
+		       "shift %.2g m, %.2g deg with it\n", weighted ? "weighted" : "unweighted",
+		       plain.s1.calib[RA_PY] - ref.s1.calib[RA_PY],
+		       (plain.s1.calib[RA_PY] - ref.s1.calib[RA_PY]) / ref.sigma_1[RA_PY],
+		       (plain.s1.calib[RA_TZ] - ref.s1.calib[RA_TZ]) / RA_DEG, rob.n_rejected,
+		       rob.s1.calib[RA_PY] - ref.s1.calib[RA_PY], (rob.s1.calib[RA_TZ] - ref.s1.calib[RA_TZ]) / RA_DEG);
+		CHECK(fabs(plain.s1.calib[RA_PY] - ref.s1.calib[RA_PY]) > 3 * ref.sigma_1[RA_PY],
+		      "the outlier moves p_y without the test");
+		CHECK(rob.n_rejected == 1 && rob.rejected[0] == 37 && mult[37] == 0, "row 37 named (%zu rejected, first %zu)",
+		      rob.n_rejected, rob.n_rejected ? rob.rejected[0] : 0);
+		for (int k = 0; k < RA_NCALIB; k++)
+			CHECK_NEAR(rob.calib[k], ref.calib[k], 1e-6, "as without the row");
+		CHECK(rob.s1.n_used == M - 1 && rob.s2.n_used == M - 1, "both steps without it");
+		/* clean data: nothing rejected, the same answer bit for bit */
+		ra_two_step(c, M, &o, &clean_rob);
+		o.reject_outliers = false;
+		ra_two_step(c, M, &o, &plain);
+		CHECK(clean_rob.n_rejected == 0 && !memcmp(clean_rob.calib, plain.calib, sizeof plain.calib) &&
+		      same_fim(&clean_rob.f1, &plain.f1), "clean data: nothing rejected, the same fit");
+	}
+}
+
 int main(void)
 {
 	test_solve_policies();
 	test_check_policy();
 	test_options();
 	test_errors();
+	test_sandwich_montecarlo();
+	test_goodness_of_fit();
+	test_poor_fit_and_starts();
+	test_outlier();
 	return t_finish();
 }
