@@ -190,10 +190,49 @@ static void test_ground_figures(void)
 	free(j.core);
 }
 
+/* #15: a calibration the χ² test rejects makes the verdict INCONCLUSIVE
+ * with the reason (noise 30× the poses' stated variances), and a mispaired
+ * pose is left out by the outlier test and named. */
+static void test_fit_findings(void)
+{
+	enum { NG = 30 };
+	static struct ra_ground_obs g[NG];
+	for (int i = 0; i < NG; i++)
+		g[i] = (struct ra_ground_obs){.t = 100 + 0.1 * i, .n = {0.001, 0, 1}, .share = 0.6f};
+	for (int poor = 0; poor < 2; poor++) {
+		struct job j;
+		enum ra_check_fail why;
+		char err[200];
+		data(corr_a, 41, 0.5);
+		if (poor)
+			for (int i = 0; i < N; i++)
+				corr_a[i].range_var /= 900, corr_a[i].azimuth_var /= 900;
+		else
+			corr_a[11].range_m += 3.0; /* paired with the wrong cluster */
+		job_init(&j, corr_a);
+		j.opt.bootstrap = 0;
+		job_run(&j);
+		j.core->ground = g, j.core->n_ground = NG;
+		j.opt.drive_from = 100.0;
+		CHECK(j.rc == 0 && ra_check_ground(j.core, &j.opt, &j.r, &why, err, sizeof err) == 0, "fit %d: %s", poor, err);
+		if (poor) {
+			CHECK(j.r.s1.poor_fit && strstr(j.r.fit_reason, "fits poorly: chi2") &&
+			      j.r.verdict.status == RA_VERDICT_INCONCLUSIVE, "poor fit: '%s', verdict %s", j.r.fit_reason,
+			      ra_verdict_name(j.r.verdict.status));
+		} else {
+			CHECK(j.r.n_rejected == 1 && j.r.rejected[0] == 11 && j.r.kept && !j.r.fit_reason[0],
+			      "outlier: %zu rejected, fit '%s'", j.r.n_rejected, j.r.fit_reason);
+		}
+		ra_check_result_free(&j.r);
+		free(j.core);
+	}
+}
+
 int main(void)
 {
 	test_two_threads();
 	test_ground_figures();
 	test_policy();
+	test_fit_findings();
 	return t_finish();
 }
