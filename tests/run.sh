@@ -2,14 +2,38 @@
 # Run every test in each build directory given (plain, sanitized, ...), then the
 # fuzzers briefly, and print the grand total "N passed, N failed".
 # usage: tests/run.sh BUILD_DIR [BUILD_DIR...]
+# The tests run RADALIGN_TEST_JOBS at a time (default 2, the machines' cores;
+# the VM tier first, as it is the longest); their results are then counted
+# and printed in a fixed order, each with its own duration.
 set -u
 cd "$(dirname "$0")/.."
 total_pass=0 total_fail=0
 FUZZ_SECONDS=${FUZZ_SECONDS:-20}
+JOBS=${RADALIGN_TEST_JOBS:-2}
 
-t_start=$SECONDS
-record() { # NAME LOGFILE STATUS
-	local name=$1 log=$2 status=$3 line p f
+LOG=$(mktemp -d)
+trap 'rm -rf "$LOG"' EXIT
+ORDER=() # job ids in the order their results are printed
+NAMES=()
+
+# A job: its output to LOG/ID.log, its exit status to LOG/ID.status and its
+# wall time to LOG/ID.time. At most JOBS run at once.
+start() { # ID NAME COMMAND...
+	local id=$1 name=$2
+	shift 2
+	ORDER+=("$id")
+	NAMES+=("$name")
+	while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n; done
+	(
+		t0=$SECONDS
+		"$@" >"$LOG/$id.log" 2>&1
+		echo $? >"$LOG/$id.status"
+		echo $((SECONDS - t0)) >"$LOG/$id.time"
+	) &
+}
+
+record() { # NAME LOGFILE STATUS SECONDS
+	local name=$1 log=$2 status=$3 secs=$4 line p f
 	line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$log" | tail -n 1)
 	if [ -z "$line" ]; then
 		p=0 f=1
@@ -21,16 +45,13 @@ record() { # NAME LOGFILE STATUS
 		f=${f%% failed}
 		# a crash after the summary still counts as a failure
 		[ "$status" != 0 ] && [ "$f" = 0 ] && f=1
-		echo "== $name: $p passed, $f failed ($((SECONDS - t_start)) s)"
+		echo "== $name: $p passed, $f failed ($secs s)"
 		[ "$f" != 0 ] && grep -E 'FAIL|ERROR|runtime error' "$log" | head -n 20
 	fi
 	total_pass=$((total_pass + p))
 	total_fail=$((total_fail + f))
-	t_start=$SECONDS
 }
 
-LOG=$(mktemp -d)
-trap 'rm -rf "$LOG"' EXIT
 # a ThreadSanitizer build (make's tsan-tests) holds the daemon's tests only:
 # those, and test_radalignd.sh, run there; one report fails the test
 tsan_only() { # BUILD_DIR TEST
@@ -41,13 +62,20 @@ tsan_only() { # BUILD_DIR TEST
 	return 0
 }
 export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
+export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+
+# the VM tier: real SocketCAN (vcan) and can-utils under qemu, with the plain
+# build; its bounds are TCG's, far above what it measures beside other tests
+if [ "${RADALIGN_SKIP_VM:-0}" != 1 ]; then
+	start vm "tests/vm/run.sh ($1)" timeout 1800 tests/vm/run.sh "$1"
+fi
+
+i=0
 for B in "$@"; do
 	for t in "$B"/tests/unit/test_*; do
 		[ -x "$t" ] || continue
 		tsan_only "$B" "$t" && continue
-		n=$(basename "$t")
-		UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 timeout 600 "$t" >"$LOG/$n.log" 2>&1
-		record "$t" "$LOG/$n.log" $?
+		start "u$((i++))" "$t" timeout 600 "$t"
 	done
 	for t in tests/cli/test_*.sh tests/cli/test_*.py; do
 		[ -f "$t" ] || continue
@@ -60,44 +88,50 @@ for B in "$@"; do
 		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh) continue ;;
 		esac
 		case "$t" in
-		*.py) timeout 600 python3 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;
-		*) timeout 600 "$t" "$B" >"$LOG/$n.log" 2>&1 ;;
+		*.py) start "c$((i++))" "$t ($B)" timeout 600 python3 "$t" "$B" ;;
+		*) start "c$((i++))" "$t ($B)" timeout 600 "$t" "$B" ;;
 		esac
-		record "$t ($B)" "$LOG/$n.log" $?
-		# figures a test prints for the record (the units' exposure)
-		grep -h '^systemd-analyze security' "$LOG/$n.log" | sed 's/^/   /'
 	done
 done
 
-# the VM tier: real SocketCAN (vcan) and can-utils under qemu, with the plain build
-B=$1
-if [ "${RADALIGN_SKIP_VM:-0}" != 1 ]; then
-	timeout 900 tests/vm/run.sh "$B" >"$LOG/vm.log" 2>&1
-	record "tests/vm/run.sh ($B)" "$LOG/vm.log" $?
-	grep -E '^vm: ' "$LOG/vm.log" | sed 's/^/   /'
-fi
-
 # fuzzers: a fresh copy of the seed corpus, so the tree is not written to
-for fz in "$B"/fuzz/fuzz_*; do
-	[ -x "$fz" ] || continue
+fuzz_one() { # FUZZER
+	local fz=$1 n corpus work st
 	n=$(basename "$fz")
 	corpus=tests/fuzz/corpus/${n#fuzz_}
 	work=$LOG/corpus-$n
-	mkdir -p "$work"
+	mkdir -p "$work" "$LOG/art-$n"
 	[ -d "$corpus" ] && cp "$corpus"/* "$work"/ 2>/dev/null
-	timeout $((FUZZ_SECONDS + 60)) "$fz" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 -artifact_prefix="$LOG/" "$work" >"$LOG/$n.log" 2>&1
+	timeout $((FUZZ_SECONDS + 60)) "$fz" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
+		-artifact_prefix="$LOG/art-$n/" "$work" 2>&1
 	st=$?
-	runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$LOG/$n.log" | grep -oE '[0-9]+$')
 	if [ "$st" = 0 ]; then
-		echo "1 passed, 0 failed" >>"$LOG/$n.log"
-		echo "   ($n: ${runs:-?} inputs in ${FUZZ_SECONDS} s)"
+		echo "1 passed, 0 failed"
 	else
-		echo "0 passed, 1 failed" >>"$LOG/$n.log"
-		grep -E 'ERROR|SUMMARY|Test unit written' "$LOG/$n.log" | head
+		echo "0 passed, 1 failed"
 		# keep the input that failed where the developer can find it
-		mkdir -p "$B/fuzz-failures" && cp "$LOG"/crash-* "$LOG"/leak-* "$LOG"/timeout-* "$B/fuzz-failures/" 2>/dev/null
+		mkdir -p "$B/fuzz-failures" && cp "$LOG/art-$n"/* "$B/fuzz-failures/" 2>/dev/null
 	fi
-	record "$fz" "$LOG/$n.log" 0
+}
+B=$1
+for fz in "$B"/fuzz/fuzz_*; do
+	[ -x "$fz" ] || continue
+	start "fz-$(basename "$fz")" "$fz" fuzz_one "$fz"
+done
+wait
+
+for k in "${!ORDER[@]}"; do
+	id=${ORDER[$k]} name=${NAMES[$k]}
+	record "$name" "$LOG/$id.log" "$(cat "$LOG/$id.status" 2>/dev/null || echo 99)" "$(cat "$LOG/$id.time" 2>/dev/null || echo '?')"
+	case "$id" in
+	vm) grep -E '^vm: ' "$LOG/$id.log" | sed 's/^/   /' ;;
+	c*) grep -h '^systemd-analyze security' "$LOG/$id.log" | sed 's/^/   /' ;; # the units' exposure
+	fz-*)
+		runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$LOG/$id.log" | grep -oE '[0-9]+$')
+		echo "   (${id#fz-}: ${runs:-?} inputs in ${FUZZ_SECONDS} s)"
+		grep -E 'ERROR|SUMMARY|Test unit written' "$LOG/$id.log" | head
+		;;
+	esac
 done
 
 echo "$total_pass passed, $total_fail failed"

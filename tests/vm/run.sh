@@ -75,7 +75,7 @@ mount --move /proc /newroot/proc
 mount --move /sys /newroot/sys
 mount -t configfs none /newroot/sys/kernel/config 2>/dev/null
 chroot /newroot /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root TERM=dumb \
-	/bin/bash -c "cd $ROOT && timeout 600 tests/vm/guest.sh $B >$B/vm-guest.log 2>&1; echo \\\$? >$B/vm-guest.status"
+	/bin/bash -c "cd $ROOT && timeout 1000 tests/vm/guest.sh $B >$B/vm-guest.log 2>&1; echo \\\$? >$B/vm-guest.status"
 sync
 poweroff -f
 INIT
@@ -100,7 +100,7 @@ if [ -w /dev/kvm ] && grep -qE 'vmx|svm' /proc/cpuinfo; then ACCEL="-accel kvm -
 case $ACCEL in *kvm*) echo kvm ;; *) echo tcg ;; esac >"$B/vm-accel"
 rm -f "$B/vm-guest.log" "$B/vm-guest.status"
 start=$(date +%s)
-timeout 900 qemu-system-x86_64 $ACCEL -smp 2 -m 1024 -nographic -no-reboot -nodefaults -serial stdio \
+timeout 1200 qemu-system-x86_64 $ACCEL -smp 2 -m 1024 -nographic -no-reboot -nodefaults -serial stdio \
 	-kernel "$K/vmlinux" -initrd "$CACHE/initramfs.cpio.gz" \
 	-append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3" \
 	-virtfs local,path=/,mount_tag=host,security_model=none,readonly=on,multidevs=remap \
