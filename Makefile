@@ -191,7 +191,7 @@ demo: deps
 	@echo "demo: the truth: radar pitch $$(python3 -c 'import json;t=json.load(open("$(O)/demo/session/truth.json"))["radar_misalignment"];print("%+.2f deg, roll %+.2f deg" % (t["pitch_deg"], t["roll_deg"]))')"
 	$(O)/radalign check --config systemd/radalign.json --can $(O)/demo/session/radar.log \
 	  --lidar $(O)/demo/session/lidar.pcap --out $(O)/demo/report; status=$$?; \
-	echo "demo: the report is $(O)/demo/report/report.html (exit status $$status: 0 PASS, 1 FAIL or INCONCLUSIVE)"
+	echo "demo: the report is $(O)/demo/report/report.html (exit status $$status: 0 PASS, 1 FAIL, 3 INCONCLUSIVE, 4 no result, 2 unusable input)"
 
 tsan-tests: $(PROGS) $(TSAN_UNITS)
 
