@@ -220,7 +220,7 @@ static cJSON *bootstrap_json(const struct ra_check_result *r)
 	return bt;
 }
 
-/* A number, or null when not known. */
+/* A number, or null when not known (NaN, infinite). */
 static void add_num(cJSON *o, const char *key, double v)
 {
 	if (isfinite(v))
@@ -303,15 +303,6 @@ static cJSON *baseline_man_json(const struct ra_check_result *r)
 	return o;
 }
 
-/* A number, or null when not known (NaN, infinite). */
-static void add_number(cJSON *o, const char *key, double v)
-{
-	if (isfinite(v))
-		cJSON_AddNumberToObject(o, key, v);
-	else
-		cJSON_AddNullToObject(o, key);
-}
-
 /* What the run saw, a short run too: the job's counts (ra_check_seen). */
 static cJSON *seen_json(const struct ra_check_seen *s)
 {
@@ -322,11 +313,11 @@ static cJSON *seen_json(const struct ra_check_seen *s)
 	cJSON_AddNumberToObject(o, "radar_cycles", (double)s->radar_cycles);
 	cJSON_AddNumberToObject(o, "lidar_packets", (double)s->lidar_packets);
 	cJSON_AddNumberToObject(o, "drive_revolutions", (double)s->drive_revolutions);
-	add_number(o, "drive_from", s->drive_from);
-	add_number(o, "range_min_m", s->range_min_m);
-	add_number(o, "range_max_m", s->range_max_m);
-	add_number(o, "azimuth_min_deg", s->azimuth_min_deg);
-	add_number(o, "azimuth_max_deg", s->azimuth_max_deg);
+	add_num(o, "drive_from", s->drive_from);
+	add_num(o, "range_min_m", s->range_min_m);
+	add_num(o, "range_max_m", s->range_max_m);
+	add_num(o, "azimuth_min_deg", s->azimuth_min_deg);
+	add_num(o, "azimuth_max_deg", s->azimuth_max_deg);
 	return o;
 }
 
