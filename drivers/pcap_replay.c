@@ -185,10 +185,16 @@ static void fetch(struct ra_lidar_source *s, struct replay *r)
 			ra_tally_add(&s->stats.other_ports, v.dst_port);
 			continue;
 		}
+		if (r->o.src_addr && v.src_addr != r->o.src_addr) {
+			s->stats.filtered++;
+			ra_tally_add(&s->stats.other_sources, v.src_addr);
+			continue;
+		}
 		if (v.len > RA_LIDAR_MAX_PAYLOAD) {
 			s->stats.truncated++;
 			continue;
 		}
+		ra_tally_add(&s->stats.sources, v.src_addr);
 		struct ra_lidar_packet *p = &r->pending;
 		/* opened with nanosecond precision: tv_usec holds ns */
 		p->t_ns = (int64_t)h->ts.tv_sec * 1000000000 + h->ts.tv_usec;

@@ -37,6 +37,9 @@ struct ra_lidar_stats {
 	uint64_t errors;       /* read errors other than EAGAIN */
 	uint64_t records;      /* pcap records read (replay) */
 	struct ra_tally other_ports; /* the destination ports of the filtered UDP (replay) */
+	struct ra_tally sources;     /* the IPv4 sources of the delivered datagrams (replay): two
+				      * LiDARs in one capture are two keys */
+	struct ra_tally other_sources; /* ... of those left out for their source (replay) */
 };
 
 struct ra_lidar_source;
@@ -67,6 +70,7 @@ struct ra_pcap_opts {
 	bool realtime;     /* pace to the recorded timestamps (from the first record) */
 	double speed;      /* with realtime: recorded seconds per second (0: 1) */
 	uint16_t dst_port; /* deliver only UDP to this port; 0: every UDP packet */
+	uint32_t src_addr; /* deliver only UDP from this IPv4 source (host order); 0: any */
 };
 /* 0, or a negative errno with libpcap's reason in err. The source owns
  * what it opens until close. */

@@ -4,6 +4,7 @@
 #include "core/feed.h"
 #include "radalign/can_drivers.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -120,13 +121,44 @@ static void run_to_end(struct ra_feed *f)
 		;
 }
 
+/* daemon.lidar_source as the replay's filter (host order; 0: any). */
+static uint32_t lidar_source_addr(const struct ra_config *cfg)
+{
+	struct in_addr a;
+	if (!cfg->daemon.lidar_source[0] || inet_pton(AF_INET, cfg->daemon.lidar_source, &a) != 1)
+		return 0;
+	return ntohl(a.s_addr);
+}
+
+/* Two LiDARs in one capture are not one stream: with no source chosen,
+ * datagrams from more than one are refused, each source with its count.
+ * -EINVAL with the message in err, or 0. */
+static int one_lidar(const char *path, const struct ra_lidar_source *ls, uint16_t port, char *err, size_t len)
+{
+	const struct ra_tally *t = &ls->stats.sources;
+	if (t->used < 2)
+		return 0;
+	unsigned order[4];
+	size_t n = ra_tally_top(t, order, 4), used = 0;
+	used += (size_t)snprintf(err, len, "%s: UDP datagrams to port %u from %u sources (", path, port, (unsigned)t->used);
+	for (size_t i = 0; i < n && used < len; i++) {
+		uint32_t a = t->key[order[i]];
+		used += (size_t)snprintf(err + used, len - used, "%s%u.%u.%u.%u x%llu", i ? ", " : "", a >> 24, (a >> 16) & 255,
+					 (a >> 8) & 255, a & 255, (unsigned long long)t->n[order[i]]);
+	}
+	if (used < len)
+		snprintf(err + used, len - used, "%s): two LiDARs in one capture; set daemon.lidar_source to the one to use",
+			 t->used > n ? ", ..." : "");
+	return -EINVAL;
+}
+
 int ra_core_run_session(struct ra_core *core, const char *can, const char *lidar, const char *camera, char *err,
 			size_t len)
 {
 	struct ra_can_source cs;
 	struct ra_lidar_source ls;
 	struct ra_candump_opts co = {0};
-	struct ra_pcap_opts po = {.dst_port = RA_VELO_DATA_PORT};
+	struct ra_pcap_opts po = {.dst_port = RA_VELO_DATA_PORT, .src_addr = lidar_source_addr(&core->cfg)};
 	int rc = ra_candump_open(&cs, can, &co);
 	if (rc) {
 		snprintf(err, len, "%s: %s", can, strerror(-rc));
@@ -145,6 +177,8 @@ int ra_core_run_session(struct ra_core *core, const char *can, const char *lidar
 		ra_core_finish(core);
 		core->stats.bad_log_lines = cs.stats.bad_lines;
 		ra_inputs_take(&core->inputs, can, &cs, lidar, lidar ? &ls : NULL, po.dst_port);
+		if (lidar && !po.src_addr)
+			rc = one_lidar(lidar, &ls, po.dst_port, err, len);
 	}
 	ra_feed_free(&f);
 	cs.ops->close(&cs);

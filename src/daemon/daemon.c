@@ -13,6 +13,7 @@
 #include "diag/status_led.h"
 #include "radalign/version.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
 #include <linux/can.h>
 #include <linux/can/raw.h>
@@ -584,7 +585,11 @@ static int open_sources(struct daemon *d, char *err, size_t errlen)
 	}
 	d->can_open = true;
 	if (d->o.replay_lidar) {
+		/* the replay takes what the socket would: from daemon.lidar_source only, when set */
+		struct in_addr a;
 		struct ra_pcap_opts po = {.realtime = d->o.realtime, .dst_port = 0};
+		if (d->cfg.daemon.lidar_source[0] && inet_pton(AF_INET, d->cfg.daemon.lidar_source, &a) == 1)
+			po.src_addr = ntohl(a.s_addr);
 		if ((rc = ra_pcap_open(&d->lidar, d->o.replay_lidar, &po, err, errlen)))
 			return rc;
 	} else {

@@ -187,5 +187,44 @@ assert any(w["beyond_limit"] and "cut short" in w["text"] for w in j["inputs"]["
 PY
 grep -q "class='beyond-limit'" "$T/cut-out/report.html" && ok || bad "cut capture: report.html shows no warning"
 
+# two LiDARs in one capture (#14): each datagram again from a second source 50 us
+# later. Without daemon.lidar_source: refused with both sources and their counts
+# (before: merged into one stream at twice the rate); with it: the answer of the
+# capture with the one LiDAR, and the other source counted as left out
+python3 - "$S/lidar.pcap" "$T/two.pcap" <<'PY'
+import struct, sys
+src = open(sys.argv[1], "rb").read()
+out = bytearray(src[:24])
+le = src[:4] == b"\xd4\xc3\xb2\xa1" or src[:4] == b"\x4d\x3c\xb2\xa1"
+E = "<" if le else ">"
+link = struct.unpack(E + "I", src[20:24])[0]
+ip = {1: 14, 113: 16, 101: 0, 12: 0, 276: 20}[link]
+o = 24
+while o + 16 <= len(src):
+    ts, tf, cap, ln = struct.unpack(E + "IIII", src[o:o + 16])
+    rec = src[o + 16:o + 16 + cap]
+    out += src[o:o + 16 + cap]
+    two = bytearray(rec)
+    if len(two) > ip + 20:
+        two[ip + 15] ^= 1          # the source's last byte: another host
+        two[ip + 10:ip + 12] = b"\0\0"  # no IP checksum to keep right
+    out += struct.pack(E + "IIII", ts, tf + 50, cap, ln) + two
+    o += 16 + cap
+open(sys.argv[2], "wb").write(out)
+PY
+check two 2 "$S/radar.log" "$T/two.pcap"
+has two "UDP datagrams to port 2368 from 2 sources ("
+has two "two LiDARs in one capture; set daemon.lidar_source"
+src=$(grep -o "from 2 sources ([0-9.]*" "$T/two.err" | grep -o "[0-9.]*$")
+[ -n "$src" ] && ok || bad "two: no source address in: $(cat "$T/two.err")"
+cfg_with "$T/src.json" "c.setdefault('daemon', {})['lidar_source'] = '$src'"
+check one 4 "$S/radar.log" "$T/two.pcap" "$T/src.json"
+check orig 4 "$S/radar.log" "$S/lidar.pcap" "$T/src.json"
+python3 - "$T/one-out/report.json" "$T/orig-out/report.json" <<'PY' && ok || bad "lidar_source: not the one LiDAR's answer"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:])
+assert a["seen"] == b["seen"], (a["seen"], b["seen"])
+PY
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
