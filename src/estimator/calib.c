@@ -58,6 +58,15 @@ static void canonical_angles(const struct ra_model *m, double *calib)
 			calib[k] = ra_angle_wrap(calib[k]);
 }
 
+/* ln Γ(a) without lgamma's global signgam, which two checks on two threads
+ * (the daemon's solver and a test's) would both write: a data race under
+ * ThreadSanitizer. a > 0 here, so the sign is not needed. */
+static double log_gamma(double a)
+{
+	int sign;
+	return lgamma_r(a, &sign);
+}
+
 /* The regularized incomplete gamma for the χ² tail: the series of
  * P(a, x) for x < a + 1, the continued fraction of Q(a, x) (modified
  * Lentz) beyond, each to 1e-15 relative. */
@@ -68,7 +77,7 @@ static double gamma_p_series(double a, double x)
 		term *= x / (a + k);
 		sum += term;
 	}
-	return sum * exp(-x + a * log(x) - lgamma(a));
+	return sum * exp(-x + a * log(x) - log_gamma(a));
 }
 
 static double gamma_q_fraction(double a, double x)
@@ -88,7 +97,7 @@ static double gamma_q_fraction(double a, double x)
 		if (fabs(del - 1.0) < 1e-15)
 			break;
 	}
-	return exp(-x + a * log(x) - lgamma(a)) * h;
+	return exp(-x + a * log(x) - log_gamma(a)) * h;
 }
 
 double ra_chi2_sf(double x, double dof)
