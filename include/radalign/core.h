@@ -138,10 +138,6 @@ void ra_core_seal(struct ra_core *c);
  * or collect_timeout_s after the first packet. (The end of data ends it too:
  * ra_core_finish.) */
 bool ra_core_collect_over(const struct ra_core *c);
-/* Where the drive for the ground begins: 2 s after the last accepted pose
- * (its rest group's end), or 2 s after the epoch when there is none, that is
- * every revolution kept. */
-double ra_core_drive_start(const struct ra_core *c);
 /* The collection's end as the data shows it: the last accepted pose's end
  * (0 when there is none). The job looks for the drive after it (drive.h). */
 double ra_core_collect_end(const struct ra_core *c);

@@ -196,11 +196,6 @@ double ra_core_collect_end(const struct ra_core *c)
 	return last;
 }
 
-double ra_core_drive_start(const struct ra_core *c)
-{
-	return ra_core_collect_end(c) + 2.0;
-}
-
 /* The revolution's range image against the one RA_SCENE_LAG before: the
  * share of the scene that changed (NAN for the first RA_SCENE_LAG
  * revolutions after a reset). The ring's oldest slot is the new one's. */

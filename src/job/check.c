@@ -331,16 +331,24 @@ static void drive_evidence(const struct ra_core *core, const struct ra_drive *d,
 	free(buf);
 }
 
+/* The drive finder over every revolution after the collection's end (or
+ * opt->drive_after): the one search ra_check_ground and ra_check_seen share. */
+static double search_drive(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_drive *d)
+{
+	double after = isfinite(opt->drive_after) ? opt->drive_after : ra_core_collect_end(core);
+	ra_drive_init(d, &opt->drive, after, opt->drive_s);
+	for (size_t i = 0; i < core->n_ground; i++)
+		ra_drive_feed(d, &core->ground[i]);
+	return after;
+}
+
 /* The drive from the data (drive.h) into r->drive_from, r->drive_to and
  * r->drive; -ENODATA with the numbers in err when there is none. */
 static int find_drive(const struct ra_core *core, const struct ra_check_opts *opt, struct ra_check_result *r,
 		      char *err, size_t errlen)
 {
 	struct ra_drive d;
-	double after = isfinite(opt->drive_after) ? opt->drive_after : ra_core_collect_end(core);
-	ra_drive_init(&d, &opt->drive, after, opt->drive_s);
-	for (size_t i = 0; i < core->n_ground; i++)
-		ra_drive_feed(&d, &core->ground[i]);
+	double after = search_drive(core, opt, &d);
 	struct ra_check_drive *e = &r->drive;
 	e->from_data = true;
 	e->after = after;
@@ -567,10 +575,7 @@ void ra_check_seen(const struct ra_core *core, const struct ra_check_opts *o, st
 		to = nextafter(o->drive_from + o->drive_s, -INFINITY);
 	} else {
 		struct ra_drive d;
-		ra_drive_init(&d, &o->drive, isfinite(o->drive_after) ? o->drive_after : ra_core_collect_end(core),
-			      o->drive_s);
-		for (size_t i = 0; i < core->n_ground; i++)
-			ra_drive_feed(&d, &core->ground[i]);
+		search_drive(core, o, &d);
 		s->drive_from = d.found ? d.from : NAN;
 		to = d.found ? d.to : NAN;
 	}

@@ -124,7 +124,7 @@ s2 = c["calibration"]["step2"]
 want = [s2[k]["value"] * (math.pi / 180 if k.startswith("theta") else 1) for k in ("p_x", "p_y", "p_z", "theta_z", "theta_y", "theta_x")]
 d = max(abs(a - b) for a, b in zip(r["calibration"], want))
 assert d < 1e-9, (r["calibration"], want)
-v = c["verdict"]   # the same collection and the same drive (ra_core_collect_over, ra_core_drive_start)
+v = c["verdict"]   # the same collection and the same drive (ra_core_collect_over, the drive finder)
 assert abs(r["pitch_deg"] - v["pitch_deg"]) < 1e-9 and abs(r["roll_deg"] - v["roll_deg"]) < 1e-9, (r["pitch_deg"], v)
 print("check: the same calibration (largest difference %.1e); pitch %.3f vs the daemon's %.3f" % (d, v["pitch_deg"], r["pitch_deg"]))
 PY

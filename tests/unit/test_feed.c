@@ -131,7 +131,7 @@ static void test_seal(void)
 	CHECK(!ra_core_collect_over(&core), "enough poses, not idle long enough");
 	core.t_now = 1500 + cfg.daemon.collect_idle_s;
 	CHECK(ra_core_collect_over(&core), "enough poses and idle");
-	CHECK(ra_core_drive_start(&core) == 2.0, "no accepted group: every revolution (%g)", ra_core_drive_start(&core));
+	CHECK(ra_core_collect_end(&core) == 0.0, "no accepted group: the collection ends at the epoch, every revolution after it (%g)", ra_core_collect_end(&core));
 	/* a routine started mid-stream: a radar cycle half received, the LiDAR's
 	 * last azimuth and its decided model are the old stream's */
 	core.radar.in_cycle = true;
