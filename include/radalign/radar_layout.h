@@ -86,6 +86,12 @@ const char *ra_radar_layout_builtin_name(unsigned i); /* NULL past the end */
  * snprintf: the text is cut short when that is >= cap). */
 size_t ra_radar_layout_builtin_list(char *buf, size_t cap);
 
+/* The step of each measured quantity as the layout encodes it (signal
+ * factor; azimuth in rad), 0 where the layout does not carry it: range,
+ * azimuth and RCS, and x/y for a Cartesian layout (the coarser of the two). */
+void ra_radar_layout_steps(const struct ra_radar_layout *l, double *range_m, double *azimuth_rad, double *rcs_db,
+			   double *xy_m);
+
 /* Check a layout and fill in its derived values (min_len). -EINVAL with a
  * reason in err. */
 int ra_radar_layout_finish(struct ra_radar_layout *l, char *err, size_t errlen);

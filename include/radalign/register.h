@@ -44,6 +44,12 @@ struct ra_reg_opts {
 	enum { RA_RCS_FLOOR_AUTO, RA_RCS_FLOOR_FIXED, RA_RCS_FLOOR_OFF } rcs_floor_mode;
 	double rcs_floor_dbsm;
 	enum ra_sensor sensor;      /* whose fixes: the correspondences carry it (RA_SENSOR_LIDAR) */
+	/* The radar's resolution as its layout encodes it (0: continuous;
+	 * ra_radar_layout_steps fills them): the quantisation error of a
+	 * rest's mean is common to its cycles, so it does not shrink with
+	 * their count. xy_step_m is a Cartesian layout's (range and azimuth
+	 * then get theirs from it at the rest's range). */
+	double range_step_m, azimuth_step_rad, rcs_step_db, xy_step_m;
 };
 
 void ra_reg_opts_default(struct ra_reg_opts *o);
@@ -126,6 +132,12 @@ struct ra_registrar {
 };
 
 /* out/groups: caller arrays; when full, further groups are counted but not kept. */
+/* The variance of a rest's mean of n readings whose sample sd is sd, read
+ * through a quantiser of step q (0: none): the readings' noise averages as
+ * 1/n (floor_var is the least variance of one reading), the quantiser's
+ * error of the mean does not, as it is the same for every reading of the rest. */
+double ra_reg_mean_var(double sd, double n, double q, double floor_var);
+
 int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_corr *out, size_t cap,
 		struct ra_reg_group *groups, size_t gcap);
 /* Feed in time order. A fix for every revolution, found or not. */

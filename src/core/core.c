@@ -75,7 +75,9 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 		snprintf(err, len, "out of memory");
 		return -ENOMEM;
 	}
-	return ra_reg_init(&c->reg, &cfg->reg, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
+	struct ra_reg_opts *o = &c->cfg.reg; /* the camera's registrar starts from these too */
+	ra_radar_layout_steps(lay, &o->range_step_m, &o->azimuth_step_rad, &o->rcs_step_db, &o->xy_step_m);
+	return ra_reg_init(&c->reg, o, c->corr, RA_CORE_MAX_CORR, c->groups, RA_CORE_MAX_GROUPS);
 }
 
 void ra_core_reset(struct ra_core *c)

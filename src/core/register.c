@@ -108,6 +108,49 @@ static void mean_cov(const struct ra_registrar *r, struct ra_reg_group *g)
 			out[a * 3 + b] = out[b * 3 + a] = 0.5 * (out[a * 3 + b] + out[b * 3 + a]);
 }
 
+/* Mean square of what a quantiser of step q adds to the mean of many
+ * readings with Gaussian noise σ: that error is a periodic function of where
+ * the true value falls between two steps, the same for every reading of a
+ * rest, so it does not average out. Over a uniform position its mean square
+ * is (q²/2π²) Σ_k exp(−4π²k²σ²/q²)/k²: q²/12 at σ = 0, 2 % of that at
+ * σ = q/2 (the Fourier series of the quantiser, as in Widrow and Kollár's
+ * "Quantization Noise", ch. 5). */
+static double quantised_mean_ms(double q, double sigma)
+{
+	if (!(q > 0))
+		return 0.0;
+	double a = 4.0 * M_PI * M_PI * sigma * sigma / (q * q), sum = 0.0;
+	for (int k = 1; k <= 200; k++) {
+		double t = exp(-a * k * k) / ((double)k * k);
+		sum += t;
+		if (t < 1e-9 * sum)
+			break;
+	}
+	return q * q / (2.0 * M_PI * M_PI) * sum;
+}
+
+/* (register.h) σ comes from the sd by Sheppard's correction (s² − q²/12),
+ * which under-states it when the noise is small against the step and so
+ * over-states the common part, the safe side. */
+double ra_reg_mean_var(double sd, double n, double q, double floor_var)
+{
+	double sigma2 = fmax(sd * sd - q * q / 12.0, 0.0);
+	return fmax(sd * sd, floor_var) / n + quantised_mean_ms(q, sqrt(sigma2));
+}
+
+/* The variances of an accepted rest's radar means (rad² for the azimuth). */
+static void mean_vars(const struct ra_reg_opts *o, const struct ra_reg_group *g, struct ra_corr *c)
+{
+	double n = g->pairs, qr = o->range_step_m, qa = o->azimuth_step_rad;
+	if (o->xy_step_m > 0 && g->range_mean > 0) { /* Cartesian: steps in x and y, seen at this range */
+		qr = o->xy_step_m;
+		qa = o->xy_step_m / g->range_mean;
+	}
+	c->range_var = ra_reg_mean_var(g->range_sd, n, qr, 1e-4);
+	c->azimuth_var = ra_reg_mean_var(g->azimuth_sd, n, qa, 1e-5);
+	c->rcs_var = ra_reg_mean_var(g->rcs_sd, n, o->rcs_step_db, 1e-2);
+}
+
 static void close_group(struct ra_registrar *r)
 {
 	if (!r->open)
@@ -154,10 +197,7 @@ static void close_group(struct ra_registrar *r)
 			c->range_m = g->range_mean;
 			c->azimuth_rad = g->azimuth_mean;
 			c->rcs_dbsm = g->rcs_mean;
-			/* variances of the means, floored at the radar's quantisation */
-			c->range_var = fmax(g->range_sd * g->range_sd, 1e-4) / n;
-			c->azimuth_var = fmax(g->azimuth_sd * g->azimuth_sd, 1e-5) / n;
-			c->rcs_var = fmax(g->rcs_sd * g->rcs_sd, 1e-2) / n;
+			mean_vars(&r->o, g, c);
 			memcpy(c->x, g->position, sizeof c->x);
 			memcpy(c->x_cov, g->position_cov, sizeof c->x_cov);
 			c->sensor = r->o.sensor;

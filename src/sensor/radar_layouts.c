@@ -193,3 +193,21 @@ size_t ra_radar_layout_builtin_list(char *buf, size_t cap)
 	}
 	return n;
 }
+
+/* A field's signal: in the detection message or else an auxiliary one. */
+static double field_step(const struct ra_radar_layout *l, int f)
+{
+	const struct ra_can_signal *sg = &l->det.field[f];
+	for (unsigned a = 0; !sg->len && a < l->n_aux; a++)
+		sg = &l->aux[a].field[f];
+	return sg->len ? fabs(sg->factor) : 0.0;
+}
+
+void ra_radar_layout_steps(const struct ra_radar_layout *l, double *range_m, double *azimuth_rad, double *rcs_db,
+			   double *xy_m)
+{
+	*range_m = field_step(l, RA_F_RANGE);
+	*azimuth_rad = field_step(l, RA_F_AZIMUTH) * fabs(l->azimuth_scale);
+	*rcs_db = field_step(l, RA_F_RCS);
+	*xy_m = l->cartesian ? fmax(field_step(l, RA_F_X), field_step(l, RA_F_Y)) : 0.0;
+}

@@ -38,6 +38,43 @@ static char *slurp(const char *path)
 	return buf;
 }
 
+/* ra_reg_mean_var against many synthetic rests: n readings of a true value
+ * placed anywhere between two steps, Gaussian noise σ, read through a
+ * quantiser of step q. The RMS of (mean − truth)/√var must be ~1 at every
+ * σ/q; dividing the readings' variance by n alone gives 2.3 at σ = q/4
+ * (the SRR208's range: 0.05 m noise, 0.2 m steps) and ∞ at σ = 0. */
+static void test_mean_var(void)
+{
+	const double ratios[] = {0.0, 0.15, 0.25, 0.4, 0.7, 1.5}, q = 0.2;
+	unsigned long long st = 88172645463325252ull;
+	for (size_t k = 0; k < sizeof ratios / sizeof ratios[0]; k++) {
+		double sigma = ratios[k] * q, z2 = 0, z2_old = 0;
+		const int rests = 3000, n = 60;
+		for (int i = 0; i < rests; i++) {
+			st ^= st << 13, st ^= st >> 7, st ^= st << 17;
+			double x = 10.0 * (double)(st >> 11) / 9007199254740992.0, s1 = 0, s2 = 0;
+			for (int j = 0; j < n; j++) {
+				double g = 0; /* Irwin–Hall(12) − 6: close enough to normal here */
+				for (int u = 0; u < 12; u++) {
+					st ^= st << 13, st ^= st >> 7, st ^= st << 17;
+					g += (double)(st >> 11) / 9007199254740992.0;
+				}
+				double r = q * floor((x + sigma * (g - 6.0)) / q + 0.5);
+				s1 += r, s2 += r * r;
+			}
+			double m = s1 / n, sd = sqrt(fmax(0, (s2 - n * m * m) / (n - 1)));
+			double v = ra_reg_mean_var(sd, n, q, 1e-12), v_old = fmax(sd * sd, 1e-12) / n;
+			z2 += (m - x) * (m - x) / v;
+			z2_old += (m - x) * (m - x) / v_old;
+		}
+		double zr = sqrt(z2 / rests), zo = sqrt(z2_old / rests);
+		printf("rest means, sigma/step %.2f: RMS error/sigma %.2f (readings' variance / n alone: %.2f)\n", ratios[k], zr,
+		       zo);
+		CHECK(zr > 0.8 && zr < 1.25, "sigma/step %.2f: RMS error/sigma %.2f", ratios[k], zr);
+	}
+	CHECK(ra_reg_mean_var(0.1, 50, 0, 0) == 0.1 * 0.1 / 50, "no step: the variance of a mean of independent readings");
+}
+
 static void run_core(struct ra_core *core, const struct ra_config *cfg, const char *dir)
 {
 	static struct ra_radar_layout lay;
@@ -55,6 +92,7 @@ int main(void)
 	static struct ra_config cfg;
 	static struct ra_core core;
 	char err[512];
+	test_mean_var();
 	ra_scenario_default(&s);
 	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
 	mkdir("build-test-reg", 0777);
@@ -63,6 +101,11 @@ int main(void)
 	CHECK(ra_config_read_file("systemd/radalign.json", &cfg, err, sizeof err) == 0, "default config: %s", err);
 	cfg.target = s.target;
 	run_core(&core, &cfg, "build-test-reg");
+	/* the steps of the layout reach the registrar: SRR208 0.2 m, 2 deg, 0.5 dB */
+	CHECK(fabs(core.reg.o.range_step_m - 0.2) < 1e-12 && fabs(core.reg.o.azimuth_step_rad - 2 * DEG) < 1e-12 &&
+		      fabs(core.reg.o.rcs_step_db - 0.5) < 1e-12 && core.reg.o.xy_step_m == 0,
+	      "steps %g m, %g deg, %g dB", core.reg.o.range_step_m, core.reg.o.azimuth_step_rad / DEG,
+	      core.reg.o.rcs_step_db);
 
 	cJSON *truth = cJSON_Parse(slurp("build-test-reg/truth.json"));
 	CHECK(truth != NULL, "truth");
@@ -70,7 +113,8 @@ int main(void)
 		return t_finish();
 	const cJSON *poses = cJSON_GetObjectItem(truth, "target_poses"), *dets = cJSON_GetObjectItem(truth, "target_detections");
 	int np = cJSON_GetArraySize(poses);
-	unsigned visible = 0, yielded = 0, wrong = 0, accepted = 0;
+	unsigned visible = 0, yielded = 0, wrong = 0, accepted = 0, nz = 0;
+	double z2 = 0;
 	for (int k = 0; k < np; k++) {
 		const cJSON *p = cJSON_GetArrayItem(poses, k);
 		double t0 = cJSON_GetObjectItem(p, "rest_start")->valuedouble, t1 = cJSON_GetObjectItem(p, "rest_end")->valuedouble;
@@ -103,6 +147,11 @@ int main(void)
 			double da = gr->azimuth_mean / DEG - cJSON_GetObjectItem(p, "azimuth_deg")->valuedouble;
 			if (fabs(dr) > 0.3 || fabs(da) > 3.0)
 				wrong++;
+			else if (gr->corr_index >= 0) { /* the stated variances of the means against their errors */
+				const struct ra_corr *c = &core.corr[gr->corr_index];
+				z2 += dr * dr / c->range_var + da * da * DEG * DEG / c->azimuth_var;
+				nz += 2;
+			}
 			break;
 		}
 	}
@@ -120,6 +169,10 @@ int main(void)
 	      "floor %.2f", core.reg.floor.floor_dbsm);
 	CHECK(fabs(core.reg.floor.sigma_db - s.rcs_sigma_db) < 0.15, "pooled RCS sigma %.3f", core.reg.floor.sigma_db);
 	CHECK(visible >= 8, "poses seen by both: %u", visible);
+	/* ~1 with the quantiser's common error in the variance, 2.1 without (seen) */
+	printf("range and azimuth means: RMS error/sigma %.2f over %u\n", nz ? sqrt(z2 / nz) : NAN, nz);
+	CHECK(nz >= 16 && sqrt(z2 / nz) < 1.5 && sqrt(z2 / nz) > 0.5, "range and azimuth RMS error/sigma %.2f over %u",
+	      nz ? sqrt(z2 / nz) : NAN, nz);
 	CHECK(yielded >= 0.95 * visible, "%u of %u visible rest poses accepted", yielded, visible);
 	CHECK(wrong <= 0.01 * accepted, "%u of %u groups paired the wrong detection", wrong, accepted);
 
