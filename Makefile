@@ -96,7 +96,7 @@ TSAN_UNITS := $(patsubst %,$(O)/tests/unit/%,test_routine test_daemon_parts test
 .SECONDARY:
 .PHONY: tsan-tests all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
 all: $(LIB) $(SIM_LIB) $(CAM_LIB) $(PROGS)
-TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log
+TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log $(O)/tests/tools/fail_rename.so
 VM_TESTS := $(patsubst tests/vm/%.c,$(O)/tests/vm/%,$(wildcard tests/vm/*.c))
 tests: all $(UNIT_TESTS) $(TOOLS) $(VM_TESTS)
 
@@ -138,6 +138,11 @@ $(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 $(O)/tests/tools/gen_radar_log: $(O)/tests/tools/gen_radar_log.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+# an LD_PRELOAD shim (tests/cli/test_report_set.sh): no sanitizer of its
+# own, the program's runtime is the one loaded
+$(O)/tests/tools/fail_rename.so: tests/tools/fail_rename.c
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 $(WARN) -O2 -fPIC -shared $< -ldl -o $@
 $(O)/tests/vm/%: $(O)/tests/vm/%.o $(O)/tests/unit/harness.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 

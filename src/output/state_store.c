@@ -184,7 +184,7 @@ static int read_in(const char *dir, const char *name, char *buf, size_t cap, cha
 {
 	char path[4096];
 	snprintf(path, sizeof path, "%s/%s", dir, name);
-	long n = ra_read_file(path, buf, cap, err, errlen);
+	long n = ra_read_file_flags(path, buf, cap, RA_READ_REGULAR, err, errlen);
 	return n < 0 ? (int)n : 0;
 }
 

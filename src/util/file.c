@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static int failed(const char *what, const char *path, char *err, size_t errlen)
@@ -17,11 +18,47 @@ static int failed(const char *what, const char *path, char *err, size_t errlen)
 	return -e;
 }
 
+/* The open file must be one to read whole: a directory never is; with
+ * RA_READ_REGULAR only a regular file is (a FIFO would block, a device
+ * never end). 0, or -errno with err. */
+static int check_kind(int fd, const char *path, unsigned flags, char *err, size_t errlen)
+{
+	struct stat st;
+	if (fstat(fd, &st))
+		return failed("stat", path, err, errlen);
+	if (S_ISDIR(st.st_mode)) {
+		snprintf(err, errlen, "%.300s: is a directory, not a file", path);
+		return -EISDIR;
+	}
+	if ((flags & RA_READ_REGULAR) && !S_ISREG(st.st_mode)) {
+		snprintf(err, errlen, "%.300s: not a regular file (a %s): refused", path,
+			 S_ISFIFO(st.st_mode) ? "FIFO" : S_ISSOCK(st.st_mode) ? "socket" : "device");
+		return -EINVAL;
+	}
+	return 0;
+}
+
 long ra_read_file(const char *path, char *buf, size_t cap, char *err, size_t errlen)
 {
-	int fd = open(path, O_RDONLY | O_CLOEXEC);
+	return ra_read_file_flags(path, buf, cap, 0, err, errlen);
+}
+
+long ra_read_file_flags(const char *path, char *buf, size_t cap, unsigned flags, char *err, size_t errlen)
+{
+	/* O_NONBLOCK: a FIFO's open does not wait for a writer (it is refused
+	 * next); reading a regular file is the same either way */
+	int fd = open(path, O_RDONLY | O_CLOEXEC | (flags & RA_READ_REGULAR ? O_NONBLOCK | O_NOFOLLOW : 0));
+	if (fd < 0 && errno == ELOOP && (flags & RA_READ_REGULAR)) {
+		snprintf(err, errlen, "%.300s: is a symbolic link: refused (not followed)", path);
+		return -ELOOP;
+	}
 	if (fd < 0)
 		return failed("open", path, err, errlen);
+	int rc = check_kind(fd, path, flags, err, errlen);
+	if (rc) {
+		close(fd);
+		return rc;
+	}
 	size_t n = 0;
 	for (;;) {
 		ssize_t r = read(fd, buf + n, cap - 1 - n);

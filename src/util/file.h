@@ -4,9 +4,16 @@
 
 #include <stddef.h>
 
-/* The whole file into buf (NUL-terminated, at most cap - 1 bytes). Its
+/* The whole file into buf (a directory refused: -EISDIR, "PATH: is a
+ * directory"; NUL-terminated, at most cap - 1 bytes). Its
  * length, or -errno (-EFBIG when larger) with err ("PATH: step: why"). */
 long ra_read_file(const char *path, char *buf, size_t cap, char *err, size_t errlen);
+
+/* ra_read_file_flags: only a regular file, not through a symbolic link,
+ * and never waiting on a FIFO (-EINVAL, -ELOOP): for files in a directory
+ * others may write, such as the daemon's state. */
+#define RA_READ_REGULAR 1u
+long ra_read_file_flags(const char *path, char *buf, size_t cap, unsigned flags, char *err, size_t errlen);
 
 /* The same into a buffer of max + 1 bytes taken here (the caller frees
  * it); *len (may be NULL) its length. NULL with errno and err on failure

@@ -5,21 +5,25 @@
 #  (a) a passing check, then a failing one (its CAN log cut to a few frames)
 #      into the same --out: no file says PASS afterwards, report.json has
 #      the reason (result "none", no verdict) and every file the second id;
-#  (b) a run that dies between its files (a write made to fail by a
-#      directory where the file's temporary goes, after report.json's
-#      removal): a reader can always tell: report.json absent, or every
-#      file with its run id;
+#  (b) a run that dies between its files (a file's rename made to fail
+#      with EIO by an LD_PRELOAD shim, tests/tools/fail_rename.c, after
+#      report.json's removal; the temporaries' names are random, so
+#      nothing can be planted where one goes): a reader can always tell:
+#      report.json absent, or every file with its run id;
 #  (c) a short run's report.html shows the reason where the verdict would be;
 #  and a run whose configuration cannot be used leaves its own report too.
 # usage: test_report_set.sh BUILD_DIR
 set -u
 B=${1:?build dir}
 R=$B/radalign
+PRE= # a prefix to the check's command line (env VAR=... to inject a failure)
+SHIM=$B/tests/tools/fail_rename.so # built by make's tests target
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+[ -f "$SHIM" ] || bad "$SHIM is missing (make tests)"
 
 python3 - "$T/level.json" <<'PY'
 import json, sys
@@ -34,7 +38,7 @@ PY
 head -n 40 "$T/s/radar.log" >"$T/short.log"
 
 check() { # OUT [CAN] : radalign check into OUT; its exit status in $rc
-	"$R" check --quiet --config systemd/radalign.json --can "${2:-$T/s/radar.log}" --lidar "$T/s/lidar.pcap" \
+	$PRE "$R" check --quiet --config systemd/radalign.json --can "${2:-$T/s/radar.log}" --lidar "$T/s/lidar.pcap" \
 		--out "$1" --bootstrap 0 >"$T/stdout" 2>"$T/stderr"
 	rc=$?
 }
@@ -113,8 +117,12 @@ PY
 # (b) killed between the files, each step in turn: a write that fails after
 # the old set was removed, from the first run's PASS set each time
 for step in correspondences.csv report.html report.json; do
-	rm -rf "$T/k" && cp -a "$T/pass1" "$T/k" && mkdir "$T/k/.$step.tmp"
+	rm -rf "$T/k" && cp -a "$T/pass1" "$T/k"
+	# ASan wants its runtime first among the preloaded; the shim comes
+	# first here, and interposes nothing ASan does
+	PRE="env LD_PRELOAD=$SHIM RADALIGN_FAIL_RENAME=$step ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}verify_asan_link_order=0"
 	check "$T/k"
+	PRE=
 	s=$(reader "$T/k")
 	python3 -c 'import json, sys; s = json.loads(sys.argv[1]); id1 = sys.argv[2]
 assert not s["present"]["json"] and not s["whole"], "report.json there though the run did not finish: %s" % s

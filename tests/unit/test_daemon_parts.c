@@ -9,6 +9,7 @@
 #include "output/state_store.h"
 #include "diag/status_frame.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
@@ -73,6 +74,167 @@ static void test_config(void)
 	}
 }
 
+/* The temporaries ra_write_atomic left in dir (names ".*.tmp"). */
+static int count_temps(const char *dir)
+{
+	DIR *d = opendir(dir);
+	int n = 0;
+	for (struct dirent *e; d && (e = readdir(d));) {
+		size_t l = strlen(e->d_name);
+		n += e->d_name[0] == '.' && l > 4 && !strcmp(e->d_name + l - 4, ".tmp");
+	}
+	if (d)
+		closedir(d);
+	return n;
+}
+
+static void put(const char *dir, const char *name, const char *text)
+{
+	char p[600];
+	snprintf(p, sizeof p, "%s/%s", dir, name);
+	FILE *f = fopen(p, "w");
+	if (f) {
+		fputs(text, f);
+		fclose(f);
+	}
+}
+
+static int is(const char *dir, const char *name, const char *text)
+{
+	char p[600], b[256], e[300];
+	snprintf(p, sizeof p, "%s/%s", dir, name);
+	return ra_read_file(p, b, sizeof b, e, sizeof e) >= 0 && !strcmp(b, text);
+}
+
+/* Files in a directory another user may write (issue 18): nothing planted
+ * there is followed, opened or replaced, each refusal names the path. */
+static void test_atomic_planted(const char *dir, const char *victim)
+{
+	char err[600] = "", p[600], q[600];
+	put(victim, "v", "victim's");
+	/* the old fixed temporary, a link to the victim's file: not followed */
+	snprintf(p, sizeof p, "%s/.x.tmp", dir);
+	snprintf(q, sizeof q, "%s/v", victim);
+	CHECK(symlink(q, p) == 0, "plant .x.tmp");
+	CHECK(ra_write_atomic(dir, "x", "new", 3, err, sizeof err) == 0 && is(dir, "x", "new"), "write x: %s", err);
+	CHECK(is(victim, "v", "victim's"), "the link at .x.tmp was not written through");
+	struct stat st;
+	CHECK(lstat(p, &st) == 0 && S_ISLNK(st.st_mode), "the planted link itself is left alone");
+	unlink(p);
+	/* a link at the final name: refused, neither followed nor replaced */
+	snprintf(p, sizeof p, "%s/link", dir);
+	CHECK(symlink(q, p) == 0, "plant link");
+	int rc = ra_write_atomic(dir, "link", "new", 3, err, sizeof err);
+	CHECK(rc == -ELOOP && strstr(err, p) && strstr(err, "symbolic link"), "link at the final name: %d %s", rc, err);
+	CHECK(is(victim, "v", "victim's") && lstat(p, &st) == 0 && S_ISLNK(st.st_mode), "link and its target untouched");
+	unlink(p);
+	/* a FIFO (no reader: an open for writing would block) and a directory */
+	snprintf(p, sizeof p, "%s/fifo", dir);
+	CHECK(mkfifo(p, 0600) == 0, "mkfifo");
+	rc = ra_write_atomic(dir, "fifo", "new", 3, err, sizeof err);
+	CHECK(rc == -EINVAL && strstr(err, p) && strstr(err, "FIFO"), "FIFO at the final name: %d %s", rc, err);
+	CHECK(lstat(p, &st) == 0 && S_ISFIFO(st.st_mode), "the FIFO is left");
+	unlink(p);
+	snprintf(p, sizeof p, "%s/sub", dir);
+	CHECK(mkdir(p, 0700) == 0, "mkdir");
+	rc = ra_write_atomic(dir, "sub", "new", 3, err, sizeof err);
+	CHECK(rc == -EISDIR && strstr(err, p) && strstr(err, "directory"), "directory at the final name: %d %s", rc, err);
+	rmdir(p);
+	CHECK(ra_write_atomic(dir, "a/b", "x", 1, err, sizeof err) == -EINVAL, "a name with a slash");
+	CHECK(count_temps(dir) == 0, "no temporary left by the refusals");
+	unlink(q);
+}
+
+/* The final mode is 0644 less the umask, set once the file is whole; two
+ * writers of one name at once never collide; the sweep takes only
+ * temporaries. */
+static void test_atomic_modes_and_writers(const char *dir)
+{
+	char err[600] = "", p[600];
+	mode_t old = umask(027);
+	CHECK(ra_write_atomic(dir, "m", "m", 1, err, sizeof err) == 0, "write m: %s", err);
+	umask(old);
+	struct stat st;
+	snprintf(p, sizeof p, "%s/m", dir);
+	CHECK(stat(p, &st) == 0 && (st.st_mode & 07777) == 0640, "mode %o, want 0640", (unsigned)(st.st_mode & 07777));
+	unlink(p);
+	enum { WRITES = 300 };
+	static const char *const text[2] = {"first writer's whole content", "second writer's whole content"};
+	pid_t pid[2];
+	for (int w = 0; w < 2; w++)
+		if ((pid[w] = fork()) == 0) {
+			int bad = 0;
+			for (int k = 0; k < WRITES; k++)
+				bad += ra_write_atomic(dir, "both", text[w], strlen(text[w]), err, sizeof err) != 0;
+			if (bad)
+				fprintf(stderr, "writer %d: %d failed: %s\n", w, bad, err);
+			_exit(bad ? 1 : 0);
+		}
+	int ok = 0;
+	for (int w = 0; w < 2; w++) {
+		int status = -1;
+		waitpid(pid[w], &status, 0);
+		ok += WIFEXITED(status) && WEXITSTATUS(status) == 0;
+	}
+	CHECK(ok == 2, "two concurrent writers of one name: both succeed every time (%d of 2)", ok);
+	CHECK(is(dir, "both", text[0]) || is(dir, "both", text[1]), "the file is one writer's, whole");
+	CHECK(count_temps(dir) == 0, "no temporary left by the writers");
+	snprintf(p, sizeof p, "%s/both", dir);
+	unlink(p);
+	put(dir, ".both.0123456789ab.tmp", "left by a crash");
+	put(dir, ".both.tmp", "not a temporary of ours");
+	put(dir, ".both.0123456789AB.tmp", "not ours either");
+	snprintf(p, sizeof p, "%s/.both.ba9876543210.tmp", dir);
+	CHECK(symlink("/nonexistent", p) == 0, "a link named like a temporary");
+	CHECK(ra_atomic_sweep(dir, "both") == 1 && count_temps(dir) == 3, "the sweep took the crash's temporary alone");
+	unlink(p);
+	snprintf(p, sizeof p, "%s/.both.tmp", dir);
+	unlink(p);
+	snprintf(p, sizeof p, "%s/.both.0123456789AB.tmp", dir);
+	unlink(p);
+}
+
+/* The state's reader: a FIFO (no writer: a plain open would hang), a link
+ * or a directory at result.json is refused at once, naming the path. */
+static void test_state_reader(const char *dir)
+{
+	char err[600], p[600], buf[64];
+	struct ra_stored_result r;
+	snprintf(p, sizeof p, "%s/result.json", dir);
+	CHECK(mkfifo(p, 0600) == 0, "mkfifo result.json");
+	alarm(20); /* a hang is a failure, not a stuck test */
+	int rc = ra_store_read_result(dir, &r, err, sizeof err);
+	CHECK(rc == -EINVAL && strstr(err, p) && strstr(err, "FIFO"), "FIFO result.json: %d %s", rc, err);
+	unlink(p);
+	put(dir, "real.json", "{}");
+	CHECK(symlink("real.json", p) == 0, "link result.json");
+	rc = ra_store_read_result(dir, &r, err, sizeof err);
+	CHECK(rc == -ELOOP && strstr(err, p) && strstr(err, "symbolic link"), "linked result.json: %d %s", rc, err);
+	unlink(p);
+	CHECK(mkdir(p, 0700) == 0, "mkdir result.json");
+	rc = ra_store_read_result(dir, &r, err, sizeof err);
+	CHECK(rc == -EISDIR && strstr(err, p) && strstr(err, "directory"), "directory result.json: %d %s", rc, err);
+	CHECK(ra_read_file(p, buf, sizeof buf, err, sizeof err) == -EISDIR && strstr(err, "is a directory"),
+	      "plain reader, a directory: %s", err);
+	rmdir(p);
+	alarm(0);
+	snprintf(p, sizeof p, "%s/real.json", dir);
+	unlink(p);
+}
+
+static void test_atomic(void)
+{
+	char dir[] = "/tmp/radalign-atomic-XXXXXX", victim[] = "/tmp/radalign-victim-XXXXXX";
+	CHECK(mkdtemp(dir) && mkdtemp(victim), "mkdtemp");
+	test_atomic_planted(dir, victim);
+	test_atomic_modes_and_writers(dir);
+	test_state_reader(dir);
+	char p[600];
+	snprintf(p, sizeof p, "%s/x", dir);
+	unlink(p);
+	CHECK(rmdir(dir) == 0 && rmdir(victim) == 0, "only our files were left");
+}
+
 static void sample(struct ra_stored_result *r)
 {
 	memset(r, 0, sizeof *r);
@@ -97,9 +259,7 @@ static void test_store(void)
 	CHECK(ra_store_write_result(dir, &a, err, sizeof err) == 0, "write: %s", err);
 	CHECK(ra_store_read_result(dir, &b, err, sizeof err) == 0, "read back: %s", err);
 	CHECK(!memcmp(&a, &b, sizeof a), "round trip is exact");
-	char tmp[600];
-	snprintf(tmp, sizeof tmp, "%s/.result.json.tmp", dir);
-	CHECK(access(tmp, F_OK) != 0, "no temporary left");
+	CHECK(count_temps(dir) == 0, "no temporary left");
 
 	/* every truncation of the file is refused with a reason, never half-read */
 	char text[8192], path[600];
@@ -132,7 +292,8 @@ static void test_store(void)
 	      "fractional status");
 
 	/* the atomic writer's errors */
-	CHECK(ra_write_atomic("/nonexistent-dir", "x", "a", 1, err, sizeof err) == -ENOENT && strstr(err, "create"),
+	CHECK(ra_write_atomic("/nonexistent-dir", "x", "a", 1, err, sizeof err) == -ENOENT &&
+		      strstr(err, "/nonexistent-dir"),
 	      "missing dir: %s", err);
 	char big[64];
 	snprintf(path, sizeof path, "%s/big", dir);
@@ -176,10 +337,13 @@ static void test_kill_mid_write(void)
 			fprintf(stderr, "after kill %d: %s\n", i, err);
 	}
 	CHECK(whole == kills, "%d of %d kills left a whole result", whole, kills);
+	/* a kill between create and rename leaves at most its own temporary
+	 * (one per kill), which the sweep (the daemon's, at start) removes */
+	int left = count_temps(dir);
+	CHECK(left <= kills && ra_atomic_sweep(dir, "result.json") == left && count_temps(dir) == 0,
+	      "%d temporaries left, swept", left);
 	char path[600];
 	snprintf(path, sizeof path, "%s/result.json", dir);
-	unlink(path);
-	snprintf(path, sizeof path, "%s/.result.json.tmp", dir);
 	unlink(path);
 	CHECK(rmdir(dir) == 0, "only our files were left");
 }
@@ -253,6 +417,7 @@ int main(void)
 	test_config();
 	test_store();
 	test_kill_mid_write();
+	test_atomic();
 	test_status_frame();
 	test_notify();
 	return t_finish();
