@@ -11,6 +11,7 @@
 #include "diag/status_frame.h"
 #include "radalign/status_gpio.h"
 #include "diag/status_led.h"
+#include "output/atomic_file.h"
 #include "radalign/version.h"
 
 #include <arpa/inet.h>
@@ -24,7 +25,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/epoll.h>
+#include <sys/file.h>
 #include <stddef.h>
 #include <sys/ioctl.h>
 #include <sys/signalfd.h>
@@ -58,6 +61,7 @@ struct daemon {
 	struct ra_worker w;
 	struct ra_view v;          /* the worker's view, refreshed per wake-up */
 	unsigned long msg_seen;    /* v.msg_seq logged so far */
+	unsigned long msg_dropped; /* v.msg_dropped logged so far */
 	bool uds_wait;             /* a UDS request waits on the worker's answer */
 	bool end_pushed;           /* replay: the end of data is in the ring */
 	bool inputs_taken;         /* replay: the sources' counters are in rt.core.inputs */
@@ -73,6 +77,7 @@ struct daemon {
 	const struct ra_gpio_ops *gpio_ops;
 	struct ra_notify notify;
 	int ep, tfd, sfd;
+	int lock_fd;               /* STATE_DIR/radalignd.lock, flock'ed for the process's life */
 	uint8_t counter;
 	double next_watchdog, data_tick;
 	char status[300];
@@ -297,11 +302,15 @@ static void report_messages(struct daemon *d)
 	ra_worker_view(&d->w, &d->v);
 	const struct ra_view *v = &d->v;
 	if (v->msg_seq - d->msg_seen > RA_VIEW_MSGS) {
-		logf_(LOG_INFO, "(%lu messages not logged)", v->msg_seq - d->msg_seen - RA_VIEW_MSGS);
+		logf_(LOG_WARN, "(%lu messages not logged)", v->msg_seq - d->msg_seen - RA_VIEW_MSGS);
 		d->msg_seen = v->msg_seq - RA_VIEW_MSGS;
 	}
+	if (v->msg_dropped != d->msg_dropped) {
+		logf_(LOG_WARN, "(%lu messages dropped before they could be logged)", v->msg_dropped - d->msg_dropped);
+		d->msg_dropped = v->msg_dropped;
+	}
 	for (; d->msg_seen < v->msg_seq; d->msg_seen++)
-		logf_(LOG_NOTICE, "%s", v->msg[d->msg_seen % RA_VIEW_MSGS]);
+		logf_(v->msg_prio[d->msg_seen % RA_VIEW_MSGS], "%s", v->msg[d->msg_seen % RA_VIEW_MSGS]);
 	if (strcmp(v->describe, d->status)) {
 		strcpy(d->status, v->describe);
 		ra_notify_status(&d->notify, "%s", v->describe);
@@ -664,6 +673,8 @@ static void shutdown_all(struct daemon *d)
 		d->lidar.ops->close(&d->lidar);
 	if (d->tfd >= 0)
 		close(d->tfd);
+	if (d->lock_fd >= 0)
+		close(d->lock_fd); /* the lock goes with it; the file stays, for the next start */
 	if (d->sfd >= 0)
 		close(d->sfd);
 	if (d->ep >= 0)
@@ -696,11 +707,56 @@ static int init_record(struct daemon *d, const struct ra_daemon_opts *o)
 	return 0;
 }
 
+/* One daemon per state directory: an exclusive flock(2) on
+ * STATE_DIR/radalignd.lock (holding the pid, for the message), as chrony
+ * and systemd do with their pid and lock files. The kernel drops the lock
+ * with the process, however it ends, so a stale file never blocks a start.
+ * Held, it makes sweeping the temporaries a crash left safe: no other
+ * process writes here. 0, or the exit status. */
+static int lock_state(struct daemon *d)
+{
+	char path[300], pid[32] = "";
+	snprintf(path, sizeof path, "%s/radalignd.lock", d->state_dir);
+	int fd = open(path, O_RDWR | O_CREAT | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC, 0644);
+	struct stat st;
+	if (fd < 0 || fstat(fd, &st) || !S_ISREG(st.st_mode)) {
+		logf_(LOG_ERR, "state directory lock %s: %s", path, fd < 0 || errno ? strerror(errno) : "not a regular file");
+		if (fd >= 0)
+			close(fd);
+		return RA_DAEMON_EXIT_FAILURE;
+	}
+	if (flock(fd, LOCK_EX | LOCK_NB)) {
+		int e = errno;
+		ssize_t n = e == EWOULDBLOCK ? pread(fd, pid, sizeof pid - 1, 0) : -1;
+		pid[n > 0 ? n : 0] = 0;
+		pid[strcspn(pid, "\n")] = 0;
+		if (e == EWOULDBLOCK)
+			logf_(LOG_ERR, "state directory %s is in use by another radalignd (pid %s, lock %s): not started",
+			      d->state_dir, pid[0] ? pid : "unknown", path);
+		else
+			logf_(LOG_ERR, "state directory lock %s: %s", path, strerror(e));
+		close(fd);
+		return RA_DAEMON_EXIT_FAILURE;
+	}
+	int n = snprintf(pid, sizeof pid, "%ld\n", (long)getpid());
+	if (ftruncate(fd, 0) || pwrite(fd, pid, (size_t)n, 0) != n)
+		logf_(LOG_WARN, "state directory lock %s: cannot write the pid: %s", path, strerror(errno));
+	d->lock_fd = fd;
+	static const char *const ours[] = {"result.json", "dtc.json"};
+	for (size_t i = 0; i < sizeof ours / sizeof ours[0]; i++) {
+		int k = ra_atomic_sweep(d->state_dir, ours[i]);
+		if (k > 0)
+			logf_(LOG_INFO, "removed %d temporar%s of %s left by a crash", k, k == 1 ? "y" : "ies", ours[i]);
+	}
+	return 0;
+}
+
 /* Init, first half: the configuration, the state directory, the routine
  * (its stored result and DTCs). 0, or the exit status. */
 static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
 {
 	char err[800];
+	int rc;
 	snprintf(d->config_path, sizeof d->config_path, "%s", o->config_path);
 	if (load_config(d->config_path, &d->cfg, err, sizeof err)) {
 		logf_(LOG_ERR, "%s", err);
@@ -717,12 +773,15 @@ static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
 	memcpy(d->state_dir, dir, dl);
 	d->state_dir[dl] = 0;
 	struct stat st;
-	if (stat(d->state_dir, &st) || !S_ISDIR(st.st_mode)) {
-		logf_(LOG_ERR, "state directory %s: %s", d->state_dir, errno ? strerror(errno) : "not a directory");
+	/* errno only when stat failed: after a success it is stale */
+	if ((rc = stat(d->state_dir, &st) ? -errno : 0) || !S_ISDIR(st.st_mode)) {
+		logf_(LOG_ERR, "state directory %s: %s", d->state_dir, rc ? strerror(-rc) : "not a directory");
 		return RA_DAEMON_EXIT_FAILURE;
 	}
+	if ((rc = lock_state(d)))
+		return rc;
 	ra_notify_open(&d->notify);
-	int rc = ra_routine_init(&d->rt, &d->cfg, d->state_dir, mono(), err, sizeof err);
+	rc = ra_routine_init(&d->rt, &d->cfg, d->state_dir, mono(), err, sizeof err);
 	if (rc) {
 		logf_(LOG_ERR, "%s", err);
 		return rc == -ENOMEM ? RA_DAEMON_EXIT_FAILURE : RA_DAEMON_EXIT_CONFIG;
@@ -901,6 +960,7 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	d->phys.fd = d->func.fd = -1;
 	d->notify.fd = -1;
 	d->w.efd = -1;
+	d->lock_fd = -1;
 	journal = getenv("JOURNAL_STREAM") != NULL;
 	int code = init_state(d, o);
 	if (code)
@@ -911,6 +971,7 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	ra_worker_stop(&d->w);
 	report_messages(d);
 	code = exit_code(d);
+	logf_(LOG_INFO, "the status at the stop: %s", d->status);
 	logf_(LOG_INFO, "stopping: %lu radar cycles, %lu LiDAR packets, %lu UDS requests, %lu status frames", d->rt.radar_cycles,
 	      d->rt.lidar_packets, d->uds_requests, d->status_sent);
 	if (d->w.dropped)

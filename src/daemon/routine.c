@@ -20,14 +20,48 @@ const char *ra_daemon_state_name(enum ra_daemon_state s)
 	return (unsigned)s < RA_STATE_COUNT ? state_names[s] : "?";
 }
 
+static void vsay(struct ra_routine *r, int prio, const char *fmt, va_list ap)
+{
+	if (r->msg_said - r->msg_taken >= RA_ROUTINE_MSGS) {
+		r->msg_taken++; /* full: the oldest goes, counted */
+		r->msg_dropped++;
+	}
+	size_t k = r->msg_said % RA_ROUTINE_MSGS;
+	vsnprintf(r->msg[k], sizeof r->msg[k], fmt, ap);
+	r->msg_prio[k] = (uint8_t)prio;
+	r->msg_said++;
+}
+
+void ra_routine_say(struct ra_routine *r, int prio, const char *fmt, ...)
+{
+	va_list ap;
+	va_start(ap, fmt);
+	vsay(r, prio, fmt, ap);
+	va_end(ap);
+}
+
+const char *ra_routine_last_message(const struct ra_routine *r)
+{
+	return r->msg_said ? r->msg[(r->msg_said - 1) % RA_ROUTINE_MSGS] : "";
+}
+
 static void say(struct ra_routine *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void say(struct ra_routine *r, const char *fmt, ...)
 {
 	va_list ap;
 	va_start(ap, fmt);
-	vsnprintf(r->message, sizeof r->message, fmt, ap);
+	vsay(r, RA_MSG_NOTICE, fmt, ap);
 	va_end(ap);
-	r->message_new = true;
+}
+
+/* An error: the state cannot be kept, a stored file is unusable. */
+static void say_err(struct ra_routine *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void say_err(struct ra_routine *r, const char *fmt, ...)
+{
+	va_list ap;
+	va_start(ap, fmt);
+	vsay(r, RA_MSG_ERR, fmt, ap);
+	va_end(ap);
 }
 
 static void dtc(struct ra_routine *r, enum ra_dtc d, bool failed)
@@ -43,7 +77,7 @@ static void persist_dtc(struct ra_routine *r)
 	if (!r->dtc_dirty)
 		return;
 	if (ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err))
-		say(r, "cannot store the DTCs: %s", err);
+		say_err(r, "cannot store the DTCs: %s", err);
 	else
 		r->dtc_dirty = false;
 }
@@ -78,11 +112,11 @@ int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const cha
 	rc = ra_store_read_result(r->state_dir, &r->result, e, sizeof e);
 	r->have_result = rc == 0;
 	if (rc && rc != -ENOENT)
-		say(r, "the stored result is unusable, starting uncalibrated: %s", e);
+		say_err(r, "the stored result is unusable, starting uncalibrated: %s", e);
 	rc = ra_store_read_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, e, sizeof e);
 	if (rc) {
-		if (rc != -ENOENT && !r->message_new)
-			say(r, "the stored DTCs are unusable, starting with none: %s", e);
+		if (rc != -ENOENT)
+			say_err(r, "the stored DTCs are unusable, starting with none: %s", e);
 		for (int k = 0; k < RA_DTC_COUNT; k++)
 			ra_dtc_clear(&r->dtc[k]);
 	}
@@ -142,7 +176,7 @@ static int supersede(struct ra_routine *r)
 	r->result.validity = RA_RESULT_PREVIOUS;
 	if (ra_store_write_result(r->state_dir, &r->result, err, sizeof err)) {
 		r->result.validity = RA_RESULT_CURRENT;
-		say(r, "routine not started: the stored result cannot be marked superseded: %s", err);
+		say_err(r, "routine not started: the stored result cannot be marked superseded: %s", err);
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
 	}
 	return 0;
@@ -342,7 +376,7 @@ int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group, double mono_now)
 	r->dtc_dirty = true;
 	char err[400];
 	if (ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err)) {
-		say(r, "cannot store the cleared DTCs: %s", err);
+		say_err(r, "cannot store the cleared DTCs: %s", err);
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
 	}
 	r->dtc_dirty = false;
@@ -487,7 +521,7 @@ static void finish(struct ra_routine *r)
 		r->rstate = RA_ROUTINE_FAILED;
 		r->detail = RA_DETAIL_STORAGE;
 		enter(r, RA_STATE_DONE);
-		say(r, "the result could not be stored: %s", err2);
+		say_err(r, "the result could not be stored: %s", err2);
 		return;
 	}
 	r->have_result = true;

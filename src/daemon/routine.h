@@ -22,6 +22,10 @@
 
 enum { RA_SOLVE_IDLE, RA_SOLVE_RUNNING, RA_SOLVE_DONE };
 
+#define RA_ROUTINE_MSGS 8
+#define RA_MSG_LEN 800
+enum { RA_MSG_ERR = 3, RA_MSG_WARN = 4, RA_MSG_NOTICE = 5 }; /* syslog's priorities */
+
 /* Threads (radalignd): the core worker owns the whole routine, the core
  * included: it feeds the items, ticks the state machine and writes the
  * state directory; the event loop sees only what the worker publishes
@@ -60,12 +64,22 @@ struct ra_routine {
 	enum ra_check_fail solve_why;
 	char solve_err[600];
 
-	char message[800];      /* the last thing worth logging (an input diagnosis included) */
-	bool message_new;
+	/* What is worth logging (an input diagnosis included), oldest first:
+	 * a queue, so a message never overwrites one not yet published (the
+	 * worker takes them, daemon/worker.h). msg_said - msg_taken wait; when
+	 * more than RA_ROUTINE_MSGS would, the oldest is dropped and counted. */
+	char msg[RA_ROUTINE_MSGS][RA_MSG_LEN];
+	uint8_t msg_prio[RA_ROUTINE_MSGS]; /* RA_MSG_* */
+	unsigned long msg_said, msg_taken, msg_dropped;
 };
 
+/* A line for the log at priority prio (RA_MSG_*, syslog's numbers). */
+void ra_routine_say(struct ra_routine *r, int prio, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+/* The latest message said ("" when none), for tests and diagnostics. */
+const char *ra_routine_last_message(const struct ra_routine *r);
+
 /* Config and state dir; loads the stored result and DTCs (a broken file is
- * reported in r->message and treated as none). -errno with err. */
+ * reported as a message and treated as none). -errno with err. */
 int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const char *state_dir, double mono_now, char *err,
 		    size_t errlen);
 void ra_routine_free(struct ra_routine *r);

@@ -92,10 +92,12 @@ static void publish(struct ra_worker *w)
 	v->ended = w->ended_w;
 	ra_routine_uds_status(r, now, &v->ust);
 	ra_routine_describe(r, v->describe, sizeof v->describe);
-	if (r->message_new) {
-		r->message_new = false;
-		memcpy(v->msg[v->msg_seq++ % RA_VIEW_MSGS], r->message, sizeof v->msg[0]);
+	for (; r->msg_taken < r->msg_said; r->msg_taken++) {
+		size_t k = r->msg_taken % RA_ROUTINE_MSGS, j = v->msg_seq++ % RA_VIEW_MSGS;
+		memcpy(v->msg[j], r->msg[k], sizeof v->msg[j]);
+		v->msg_prio[j] = r->msg_prio[k];
 	}
+	v->msg_dropped = r->msg_dropped;
 	pthread_mutex_unlock(&w->mu);
 }
 
@@ -123,19 +125,17 @@ int ra_worker_record(struct ra_worker *w, const char *dir, const char *iface)
 	return 0;
 }
 
-/* Worker: a line for the log, through the routine's messages (a message the
- * routine left is published first, so neither is lost). */
-static void note(struct ra_worker *w, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void note(struct ra_worker *w, const char *fmt, ...)
+/* Worker: a line for the log, through the routine's message queue, and
+ * published at once. */
+static void note(struct ra_worker *w, int prio, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void note(struct ra_worker *w, int prio, const char *fmt, ...)
 {
-	struct ra_routine *r = w->rt;
-	if (r->message_new)
-		publish(w);
+	char line[RA_MSG_LEN];
 	va_list ap;
 	va_start(ap, fmt);
-	vsnprintf(r->message, sizeof r->message, fmt, ap);
+	vsnprintf(line, sizeof line, fmt, ap);
 	va_end(ap);
-	r->message_new = true;
+	ra_routine_say(w->rt, prio, "%s", line);
 	publish(w);
 }
 
@@ -156,9 +156,9 @@ static void rec_end(struct ra_worker *w)
 	}
 	unsigned long frames = (unsigned long)rec->frames, packets = (unsigned long)rec->packets;
 	if (ra_recording_end(rec, res, len, err, sizeof err))
-		note(w, "the routine's recording is incomplete: %s", err);
+		note(w, RA_MSG_WARN, "the routine's recording is incomplete: %s", err);
 	else
-		note(w, "recorded the routine: %lu radar frames, %lu LiDAR packets%s in %s", frames, packets,
+		note(w, RA_MSG_NOTICE, "recorded the routine: %lu radar frames, %lu LiDAR packets%s in %s", frames, packets,
 		     res ? " and its result" : "", rec->path);
 	free(res);
 }
@@ -180,9 +180,9 @@ static void rec_sync(struct ra_worker *w)
 	}
 	char err[700];
 	if (ra_recording_begin(w->rec, w->rec_dir, time(NULL), w->rec_iface, err, sizeof err))
-		note(w, "the routine is not recorded: %s", err);
+		note(w, RA_MSG_WARN, "the routine is not recorded: %s", err);
 	else
-		note(w, "recording the routine to %s", w->rec->path);
+		note(w, RA_MSG_NOTICE, "recording the routine to %s", w->rec->path);
 }
 
 /* Worker: one item into the recording; a write error ends the recording,
@@ -195,7 +195,7 @@ static void rec_item(struct ra_worker *w, const struct ra_item *it)
 	int rc = it->kind == RA_ITEM_CAN ? ra_recording_can(w->rec, &it->u.can, err, sizeof err)
 					 : ra_recording_lidar(w->rec, &it->u.lidar, err, sizeof err);
 	if (rc && !w->rec->open)
-		note(w, "the routine's recording stopped (the routine goes on): %s", err);
+		note(w, RA_MSG_WARN, "the routine's recording stopped (the routine goes on): %s", err);
 }
 
 /* Worker: one command, the routine's answer (0 or an NRC). */

@@ -46,8 +46,10 @@ struct ra_view {
 	unsigned long radar_cycles, lidar_packets;
 	struct ra_uds_status ust;        /* radar_ok/lidar_ok: see ra_view_radar_ok */
 	char describe[300];
-	char msg[RA_VIEW_MSGS][sizeof ((struct ra_routine *)0)->message]; /* the last messages, msg_seq % RA_VIEW_MSGS the next */
+	char msg[RA_VIEW_MSGS][RA_MSG_LEN]; /* the last messages, msg_seq % RA_VIEW_MSGS the next */
+	uint8_t msg_prio[RA_VIEW_MSGS];     /* each one's RA_MSG_* */
 	unsigned long msg_seq;
+	unsigned long msg_dropped;          /* the routine's, dropped before publication (its queue full) */
 };
 
 enum ra_worker_cmd { RA_CMD_NONE, RA_CMD_START, RA_CMD_STOP, RA_CMD_CLEAR, RA_CMD_CALL };

@@ -21,7 +21,7 @@ static const char *const detail_texts[RA_DETAIL_COUNT] = {
 	[RA_DETAIL_RADAR_MISSING] = "radar data missing",
 	[RA_DETAIL_LIDAR_MISSING] = "LiDAR data missing",
 	[RA_DETAIL_STOPPED] = "stopped by the tester",
-	[RA_DETAIL_STORAGE] = "storage error",
+	[RA_DETAIL_STORAGE] = "the result could not be stored (storage error)",
 };
 
 const char *ra_detail_text(enum ra_detail d)

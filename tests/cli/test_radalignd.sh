@@ -4,6 +4,8 @@
 # event loop and state machine as on the vehicle (fast and at the recorded
 # pace give the same stored result byte for byte), the drive-only routine
 # with the stored calibration, the self-test, a broken stored result,
+# errors in the state directory (each logged; a FIFO, a file for the
+# directory, a second daemon on it),
 # sd_notify (READY, STATUS, WATCHDOG, RELOADING, STOPPING), SIGHUP with a bad
 # and a good config, SIGTERM. The live interfaces are tested in tests/vm.
 # usage: test_radalignd.sh BUILD_DIR
@@ -181,6 +183,54 @@ expect_rc 4 "drive-only without a usable calibration" replay "$T/broken" drive
 grep -q "stored result is unusable" "$T/err" && ok || bad "broken result message: $(cat "$T/err")"
 grep -q "no stored workshop calibration" "$T/err" && ok || bad "drive-only refusal: $(cat "$T/err")"
 cmp -s "$T/broken/result.json" <(head -c 200 "$T/fast/result.json") && ok || bad "the broken file was overwritten"
+
+# every error reaches the log, each at error priority (issue 18): a corrupt
+# result.json and a dtc.json that can be neither read nor written (a
+# directory: as root, a read-only directory is writable) are three errors
+mkdir -p "$T/errs/dtc.json"
+head -c 100 "$T/fast/result.json" >"$T/errs/result.json"
+JOURNAL_STREAM=1 expect_rc 4 "self-test, corrupt result.json and dtc.json" "$D" --config "$T/cfg.json" \
+	--state-dir "$T/errs" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
+for m in "the stored result is unusable" "the stored DTCs are unusable" "cannot store the DTCs: $T/errs/dtc.json"; do
+	grep -q "^<3>$m" "$T/err" && ok || bad "not logged as an error: '$m': $(cat "$T/err")"
+done
+# a verdict that cannot be stored: logged, and in the status
+mkdir -p "$T/nostore/result.json"
+JOURNAL_STREAM=1 expect_rc 4 "workshop replay, result.json a directory" replay "$T/nostore" workshop
+grep -q "^<3>the result could not be stored: $T/nostore/result.json: is a directory" "$T/err" && ok ||
+	bad "the unstored verdict is not logged: $(cat "$T/err")"
+grep -q "status at the stop: done: FAIL, pitch .*the result could not be stored" "$T/err" && ok ||
+	bad "the unstored verdict is not in the status: $(cat "$T/err")"
+# a FIFO at result.json (nobody writes it): refused at once, logged, no hang
+mkdir -p "$T/fifo" && mkfifo "$T/fifo/result.json"
+expect_rc 4 "self-test, result.json a FIFO" timeout 20 "$D" --config "$T/cfg.json" --state-dir "$T/fifo" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
+grep -q "stored result is unusable.*$T/fifo/result.json: not a regular file (a FIFO)" "$T/err" && ok ||
+	bad "FIFO result.json: $(cat "$T/err")"
+# a state directory that is a file
+touch "$T/afile"
+expect_rc 4 "state directory a file" "$D" --config "$T/cfg.json" --state-dir "$T/afile" --self-test \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap"
+grep -q "state directory $T/afile: not a directory" "$T/err" && ok || bad "state dir a file: $(cat "$T/err")"
+# one daemon per state directory: a second exits 4 naming the first's pid;
+# once the first has gone, the next starts (and sweeps a crash's temporary)
+mkdir -p "$T/lock"
+"$D" --config "$T/cfg.json" --state-dir "$T/lock" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
+	--realtime >/dev/null 2>"$T/lock1.err" &
+lk=$!
+for _ in $(seq 50); do [ -s "$T/lock/radalignd.lock" ] && break; sleep 0.1; done
+expect_rc 4 "a second daemon on one state directory" "$D" --config "$T/cfg.json" --state-dir "$T/lock" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
+grep -q "state directory $T/lock is in use by another radalignd (pid $lk," "$T/err" && ok ||
+	bad "second daemon: $(cat "$T/err") (first: pid $lk)"
+grep -q "self-test started" "$T/err" && bad "the second daemon ran its self-test" || ok
+kill -TERM $lk
+wait $lk
+echo x >"$T/lock/.result.json.0123456789ab.tmp"
+expect_rc 4 "the next daemon once the first stopped" "$D" --config "$T/cfg.json" --state-dir "$T/lock" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test
+grep -q "removed 1 temporary of result.json left by a crash" "$T/err" && [ ! -e "$T/lock/.result.json.0123456789ab.tmp" ] &&
+	ok || bad "the crash's temporary: $(cat "$T/err")"
 
 # sd_notify, SIGHUP and SIGTERM on a paced replay
 python3 - "$T/notify.sock" "$T/notify.log" <<'PY' &

@@ -148,7 +148,7 @@ static void previous_pass(const struct ra_config *cfg)
 	CHECK(rmdir(dir) == 0, "state directory removed");
 	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, 1000) == RA_UDS_NRC_CONDITIONS_NOT_CORRECT &&
 		      !ra_routine_running(&r) && ra_routine_current_verdict(&r) == RA_VERDICT_PASS,
-	      "unwritable state: the start is refused, the PASS stays current (%s)", r.message);
+	      "unwritable state: the start is refused, the PASS stays current (%s)", ra_routine_last_message(&r));
 	ra_routine_free(&r);
 }
 
@@ -227,7 +227,7 @@ int main(void)
 	CHECK((seen & 0x0e) == 0x0e, "collecting, solving and driving seen: %#x", seen);
 	CHECK(threaded, "the solve ran on the solver thread");
 	CHECK(r.rstate == RA_ROUTINE_COMPLETED && r.state == RA_STATE_DONE, "completed: rstate %u state %u detail %u (%s)",
-	      r.rstate, r.state, r.detail, r.message);
+	      r.rstate, r.state, r.detail, ra_routine_last_message(&r));
 	CHECK(r.have_result && r.result.verdict == RA_VERDICT_FAIL, "FAIL (the radar is pitched 4.8 deg)");
 	CHECK(fabs(r.result.pitch_deg - 4.8) < 3 * r.result.pitch_sigma_deg + 0.3, "pitch %.2f +- %.2f",
 	      r.result.pitch_deg, r.result.pitch_sigma_deg);
