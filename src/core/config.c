@@ -11,6 +11,7 @@
 #include <arpa/inet.h>
 #include <errno.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -153,12 +154,11 @@ static int daemon_gpio(const cJSON *j, struct ra_daemon_config *d, char *err, si
 	static const char *const xg[] = {"chip", "name", "active_low", NULL};
 	if ((rc = ra_json_numbers(j, "daemon.gpio", kg, 2, xg, err, len)))
 		return rc;
+	static const char *const whole[] = {"line", NULL};
+	if ((rc = ra_json_integers(j, "daemon.gpio", whole, err, len)))
+		return rc;
 	d->blink_s = blink / 1e3;
 	d->gpio_line = (int)line;
-	if (line != floor(line)) {
-		snprintf(err, len, "daemon.gpio.line: expected a line offset (an integer)");
-		return -EINVAL;
-	}
 	const cJSON *i;
 	strcpy(d->gpio_chip, "gpiochip0");
 	if ((i = cJSON_GetObjectItemCaseSensitive(j, "chip")) &&
@@ -199,7 +199,10 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 				{"max_correction_deg", &d->max_correction_deg, 0.1, 45, 1}};
 	static const char *const x[] = {"can_interface", "lidar_source", "state_dir", "record_dir",
 					"status_frame",  "uds",          "gpio",      NULL};
+	static const char *const whole[] = {"lidar_port", "bootstrap", "min_poses", NULL};
 	int rc = ra_json_numbers(j, "daemon", k, sizeof k / sizeof k[0], x, err, len);
+	if (!rc)
+		rc = ra_json_integers(j, "daemon", whole, err, len);
 	if (rc)
 		return rc;
 	d->lidar_port = (uint16_t)port;
@@ -288,7 +291,10 @@ static int radar_section(const cJSON *j, struct ra_config *c, char *err, size_t 
 	const struct ra_json_num k[] = {{"sensor_id", &sid, 0, 7, 1}, {"azimuth_window_deg", &az, 1, 90, 1},
 					{"rcs_min_dbsm", &rcs, -100, 50, 1}};
 	static const char *const x[] = {"layout", "detection_floor_dbsm", NULL};
+	static const char *const whole[] = {"sensor_id", NULL};
 	int rc = ra_json_numbers(j, "radar", k, 3, x, err, len);
+	if (!rc)
+		rc = ra_json_integers(j, "radar", whole, err, len);
 	if (rc)
 		return rc;
 	const cJSON *fl = cJSON_GetObjectItemCaseSensitive(j, "detection_floor_dbsm");
@@ -345,13 +351,12 @@ static int registration_camera(const cJSON *cam, struct ra_camera_config *cc, ch
 	const struct ra_json_num kc[] = {{"window_s", &cc->window_s, 0.001, 1, 1},
 					 {"lost_s", &cc->lost_s, 0.05, 10, 1},
 					 {"min_fixes", &cmf, 1, 1000, 1}};
+	static const char *const whole[] = {"min_fixes", NULL};
 	int rc = ra_json_numbers(cam, "registration.camera", kc, 3, NULL, err, len);
+	if (!rc)
+		rc = ra_json_integers(cam, "registration.camera", whole, err, len);
 	if (rc)
 		return rc;
-	if (cmf != floor(cmf)) {
-		snprintf(err, len, "registration.camera.min_fixes: expected a whole number");
-		return -EINVAL;
-	}
 	cc->min_fixes = (unsigned)cmf;
 	return 0;
 }
@@ -370,7 +375,10 @@ static int registration_section(const cJSON *j, struct ra_config *c, char *err, 
 					{"max_azimuth_sd_deg", &o->max_azimuth_sd_rad, 0.01, 30, RA_DEG},
 					{"max_rcs_sd_db", &o->max_rcs_sd_db, 0.01, 30, 1}};
 	static const char *const x[] = {"camera", NULL};
+	static const char *const whole[] = {"min_fixes", "min_pairs", NULL};
 	int rc = ra_json_numbers(j, "registration", k, 9, x, err, len);
+	if (!rc)
+		rc = ra_json_integers(j, "registration", whole, err, len);
 	if (rc)
 		return rc;
 	o->min_fixes = (unsigned)mf;
@@ -490,11 +498,37 @@ static int config_root(const cJSON *root, struct ra_config *c, char *err, size_t
 	return rc;
 }
 
+/* Where parsing stopped, as an editor shows it: line and column (both
+ * from 1, the column in bytes), and the text there. */
+static void json_error(const char *json, const char *at, char *err, size_t len)
+{
+	unsigned line = 1;
+	const char *bol = json;
+	for (const char *p = json; p < at; p++)
+		if (*p == '\n')
+			line++, bol = p + 1;
+	/* the text went on after a whole value: say so, not "not valid" */
+	const char *end = NULL;
+	cJSON *first = cJSON_ParseWithOpts(json, &end, 0);
+	bool trailing = first != NULL;
+	cJSON_Delete(first);
+	char near[24];
+	size_t n = 0;
+	for (const char *p = at; *p && *p != '\n' && n < sizeof near - 1; p++)
+		near[n++] = (unsigned char)*p < 0x20 ? ' ' : *p;
+	near[n] = 0;
+	const char *what = !*at ? "the file ends there" : *at == '\n' ? "the line ends there" : "near '";
+	snprintf(err, len, "config: %s at line %u, column %u: %s%s%s", trailing ? "text after the JSON value" : "not valid JSON",
+		 line, (unsigned)(at - bol) + 1, what, n ? near : "", n ? "'" : "");
+}
+
 int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len)
 {
-	cJSON *root = cJSON_Parse(json);
+	const char *end = NULL;
+	/* require_null_terminated: nothing but white space after the value */
+	cJSON *root = cJSON_ParseWithOpts(json, &end, 1);
 	if (!root) {
-		snprintf(err, len, "config: not valid JSON");
+		json_error(json, end && end >= json ? end : json, err, len);
 		return -EINVAL;
 	}
 	int rc = config_root(root, c, err, len);
@@ -508,14 +542,23 @@ int ra_config_parse(const char *json, struct ra_config *c, char *err, size_t len
 int ra_config_read_file(const char *path, struct ra_config *c, char *err, size_t len)
 {
 	char why[400];
-	char *json = ra_read_file_alloc(path, CONFIG_FILE_MAX, NULL, why, sizeof why);
+	size_t n;
+	char *json = ra_read_file_alloc(path, CONFIG_FILE_MAX, &n, why, sizeof why);
 	if (!json) {
 		int e = errno;
 		if (e == EFBIG)
 			snprintf(err, len, "%s: larger than 1 MiB", path);
+		else if (e == EISDIR)
+			snprintf(err, len, "%s: is a directory, not a configuration file", path);
 		else
 			snprintf(err, len, "%s: %s", path, strerror(e));
 		return -e;
+	}
+	size_t text = strlen(json);
+	if (text != n) { /* the parser would stop at the NUL, the rest unread */
+		free(json);
+		snprintf(err, len, "%s: config: a NUL byte at offset %zu: not a text file", path, text);
+		return -EINVAL;
 	}
 	int rc = ra_config_parse(json, c, why, sizeof why);
 	free(json);

@@ -51,13 +51,12 @@ int ra_target_from_json(const cJSON *j, const char *where, struct ra_target *t, 
 					{"square_m", &t->square_m, 0.01, 1, 1},
 					{"stand_radius_m", &t->stand_radius_m, 0.001, 0.5, 1},
 					{"stand_rcs_dbsm", &t->stand_rcs_dbsm, -60, 40, 1}};
+	static const char *const whole[] = {"pattern_rows", "pattern_cols", NULL};
 	int rc = ra_json_numbers(j, where, k, sizeof k / sizeof k[0], NULL, err, len);
+	if (!rc)
+		rc = ra_json_integers(j, where, whole, err, len);
 	if (rc)
 		return rc;
-	if (rows != floor(rows) || cols != floor(cols)) {
-		snprintf(err, len, "%s.pattern_rows/pattern_cols: expected whole numbers", where);
-		return -EINVAL;
-	}
 	t->pattern_rows = (unsigned)rows;
 	t->pattern_cols = (unsigned)cols;
 	/* the pattern must fit inside the triangle: its top corners lie on the sides */

@@ -50,6 +50,18 @@ int ra_json_numbers(const cJSON *j, const char *path, const struct ra_json_num *
 	return 0;
 }
 
+int ra_json_integers(const cJSON *j, const char *path, const char *const *keys, char *err, size_t errlen)
+{
+	for (const char *const *k = keys; *k; k++) {
+		const cJSON *v = cJSON_GetObjectItemCaseSensitive(j, *k);
+		if (cJSON_IsNumber(v) && v->valuedouble != floor(v->valuedouble)) {
+			snprintf(err, errlen, "%s.%s: expected an integer, not %g", path, *k, v->valuedouble);
+			return -EINVAL;
+		}
+	}
+	return 0;
+}
+
 int ra_json_vec(const cJSON *j, const char *path, double *v, int n, double lim, char *err, size_t errlen)
 {
 	if (!cJSON_IsArray(j) || cJSON_GetArraySize(j) != n) {

@@ -30,6 +30,12 @@ int ra_json_numbers(const struct cJSON *j, const char *path, const struct ra_jso
  * within ±LIM". */
 int ra_json_vec(const struct cJSON *j, const char *path, double *v, int n, double lim, char *err, size_t errlen);
 
+/* The keys listed (a NULL-terminated list) that j holds as numbers must
+ * be integers: -EINVAL with "PATH.KEY: expected an integer, not V" for
+ * the first that is not. For counts, ports and ids, which a fraction
+ * would otherwise truncate without a word. */
+int ra_json_integers(const struct cJSON *j, const char *path, const char *const *keys, char *err, size_t errlen);
+
 /* "PATH: what" into err; returns -EINVAL, for a caller's own refusals. */
 int ra_json_bad(char *err, size_t errlen, const char *path, const char *what);
 
