@@ -72,14 +72,15 @@ static int create_temp(int dfd, const char *name, char *tmp, size_t cap)
 static mode_t final_mode(void)
 {
 	unsigned mask = 022;
-	FILE *f = fopen("/proc/self/status", "re");
-	if (f) {
-		char line[256];
-		while (fgets(line, sizeof line, f))
-			if (sscanf(line, "Umask: %o", &mask) == 1)
-				break;
-		fclose(f);
-	}
+	char st[2048];
+	int fd = open("/proc/self/status", O_RDONLY | O_CLOEXEC);
+	ssize_t n = fd >= 0 ? read(fd, st, sizeof st - 1) : -1;
+	if (fd >= 0)
+		close(fd);
+	st[n > 0 ? n : 0] = 0;
+	const char *u = strstr(st, "\nUmask:");
+	if (u)
+		sscanf(u + 7, "%o", &mask);
 	return 0644 & ~(mode_t)mask;
 }
 

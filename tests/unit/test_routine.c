@@ -178,6 +178,41 @@ static void clear_reevaluates(const struct ra_config *cfg)
 	ra_routine_free(&r);
 }
 
+/* Every message reaches the log (issue 18): a corrupt result.json beside a
+ * dtc.json that can be neither read nor stored is three errors, all
+ * queued in order at error priority (one slot kept only the last); a
+ * queue over full drops its oldest, counted. */
+static void messages_queued(const struct ra_config *cfg)
+{
+	static struct ra_routine r;
+	char err[512], dir[] = DIR_ "/msgs";
+	mkdir(dir, 0777);
+	mkdir(DIR_ "/msgs/dtc.json", 0777);
+	FILE *f = fopen(DIR_ "/msgs/result.json", "w");
+	if (f) {
+		fputs("{\"schema_version\": 1, \"mode\"", f);
+		fclose(f);
+	}
+	CHECK(ra_routine_init(&r, cfg, dir, 1000, err, sizeof err) == 0, "init: %s", err);
+	static const char *const want[] = {"the stored result is unusable", "the stored DTCs are unusable",
+					   "cannot store the DTCs: " DIR_ "/msgs/dtc.json"};
+	CHECK(r.msg_said == 3 && r.msg_taken == 0, "%lu messages queued, want 3 (last: %s)", r.msg_said,
+	      ra_routine_last_message(&r));
+	for (unsigned k = 0; k < 3 && k < r.msg_said; k++)
+		CHECK(!strncmp(r.msg[k], want[k], strlen(want[k])) && r.msg_prio[k] == RA_MSG_ERR, "message %u: '%s' (%u)", k,
+		      r.msg[k], r.msg_prio[k]);
+	for (int k = 0; k < RA_ROUTINE_MSGS + 2; k++)
+		ra_routine_say(&r, RA_MSG_NOTICE, "line %d", k);
+	CHECK(r.msg_said - r.msg_taken == RA_ROUTINE_MSGS && r.msg_dropped == 5, "full: %lu waiting, %lu dropped",
+	      r.msg_said - r.msg_taken, r.msg_dropped);
+	CHECK(!strcmp(r.msg[r.msg_taken % RA_ROUTINE_MSGS], "line 2") && !strcmp(ra_routine_last_message(&r), "line 9"),
+	      "the oldest dropped: first waiting '%s'", r.msg[r.msg_taken % RA_ROUTINE_MSGS]);
+	ra_routine_free(&r);
+	unlink(DIR_ "/msgs/result.json");
+	rmdir(DIR_ "/msgs/dtc.json");
+	CHECK(rmdir(dir) == 0, "only our files were left");
+}
+
 int main(void)
 {
 	static struct ra_scenario s;
@@ -194,6 +229,7 @@ int main(void)
 	unlink(DIR_ "/state/result.json");
 	unlink(DIR_ "/state/dtc.json");
 	config(&cfg, state);
+	messages_queued(&cfg);
 
 	/* 1. the workshop routine, live */
 	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init: %s", err);
