@@ -1,7 +1,8 @@
 # radalign — build, test, benchmark, install.
 #   make [O=build]      library and programs, out of tree in $(O)
-#   make deps           install the Debian build and test dependencies
-#   make demo           the main job on the bundled default data
+#   make build-deps     install the Debian packages that build and run radalign
+#   make deps           those, the test ones, and the Python test tools in $(VENV)
+#   make demo           the main job on the bundled default data (build-deps only)
 #   make check          every test, plain and with ASan+UBSan, ends "N passed, N failed"
 #   make bench          benchmarks (never part of pass/fail)
 #   make install        PREFIX=/usr/local DESTDIR=
@@ -9,6 +10,8 @@
 O ?= build
 PREFIX ?= /usr/local
 BINDIR ?= $(PREFIX)/bin
+# radalignd is a system service: section 8, sbin (FHS, Debian policy 9.1.1)
+SBINDIR ?= $(PREFIX)/sbin
 DOCDIR ?= $(PREFIX)/share/doc/radalign
 DESTDIR ?=
 PKG_CONFIG ?= pkg-config
@@ -16,14 +19,23 @@ CC = gcc
 CXX = g++
 CLANG ?= clang
 
-# Debian packages: building and testing; benchmarks add Ceres.
-DEB_PKGS := gcc g++ make pkg-config libcjson-dev libpcap-dev libsocketcan-dev can-utils \
-	libeigen3-dev libpcl-dev libopencv-dev \
-	clang libclang-rt-14-dev python3 python3-pip \
-	libgpiod-dev gpiod systemd groff-base man-db chromium fonts-dejavu-core \
+# Debian packages, in two sets. Building and running (make, make demo):
+# the compilers, the libraries' headers (libpcl-dev brings most of the
+# count: PCL's headers depend on Boost, VTK and FLANN), nothing else.
+DEB_BUILD_PKGS := gcc g++ make pkg-config libcjson-dev libpcap-dev libsocketcan-dev libgpiod-dev \
+	libeigen3-dev libpcl-dev libopencv-dev
+# Testing (make check): the fuzzers' clang, the test scripts' Python (its
+# packages go into a virtual environment, $(VENV)), can-utils, systemd's and
+# man's checkers, the report's browser, the VM tier's qemu and initramfs tools.
+DEB_TEST_PKGS := clang libclang-rt-14-dev python3 python3-venv can-utils gpiod \
+	systemd groff-base man-db chromium fonts-dejavu-core \
 	qemu-system-x86 busybox-static kmod cpio xz-utils iproute2
-# test-side Python tools (PyPI), pinned
+DEB_PKGS := $(DEB_BUILD_PKGS) $(DEB_TEST_PKGS)
+# test-side Python tools (PyPI), pinned, in a virtual environment of their
+# own (never the system's Python); the tests run $(VENV_PY) (RA_PYTHON)
 PIP_PKGS := cantools==45.1.0 dpkt==1.9.8 python-can==4.6.1 udsoncan==1.26.1 can-isotp==2.0.7
+VENV ?= build/venv
+VENV_PY = $(abspath $(VENV))/bin/python3
 DEB_BENCH_PKGS := libceres-dev libeigen3-dev
 
 PKGS := libcjson libpcap libsocketcan libgpiod
@@ -94,7 +106,7 @@ FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 TSAN_UNITS := $(patsubst %,$(O)/tests/unit/%,test_routine test_daemon_parts test_feed test_check_job test_ring)
 
 .SECONDARY:
-.PHONY: tsan-tests all tests deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
+.PHONY: tsan-tests all tests deps build-deps test-deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
 all: $(LIB) $(SIM_LIB) $(CAM_LIB) $(PROGS)
 TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log
 VM_TESTS := $(patsubst tests/vm/%.c,$(O)/tests/vm/%,$(wildcard tests/vm/*.c))
@@ -163,32 +175,49 @@ fuzz: fuzz-build
 	@for f in $(FUZZ_BINS); do n=$${f##*/fuzz_}; w=$$(mktemp -d); cp tests/fuzz/corpus/$$n/* $$w/ 2>/dev/null; \
 	  echo "== $$f"; $$f -max_total_time=$${FUZZ_SECONDS:-300} -artifact_prefix=$(O)/ $$w || exit 1; rm -rf $$w; done
 
-deps:
-	@missing=""; for p in $(DEB_PKGS) $(EXTRA_PKGS); do \
+# apt-install SET: install the packages of SET that are missing (as root;
+# otherwise print the one apt-get line needed); a no-op when all are there
+define apt_install
+	@missing=""; for p in $(1); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ]; then \
-	  if [ "$$(id -u)" != 0 ]; then echo "make deps: as root, run: apt-get install -y$$missing"; exit 1; fi; \
-	  echo "make deps: installing$$missing"; \
+	  if [ "$$(id -u)" != 0 ]; then echo "make $@: as root, run: apt-get install -y --no-install-recommends$$missing"; exit 1; fi; \
+	  echo "make $@: installing$$missing"; \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing || \
 	  { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; } || exit 1; \
-	fi; \
+	fi
+endef
+
+build-deps:
+	$(call apt_install,$(DEB_BUILD_PKGS) $(EXTRA_PKGS))
+
+# the test packages, then the Python tools at their pinned versions in
+# $(VENV) (made with the system's python3 -m venv; a version that differs
+# is reinstalled)
+test-deps: build-deps
+	$(call apt_install,$(DEB_TEST_PKGS))
+	@[ -x $(VENV)/bin/python3 ] || { echo "make $@: python3 -m venv $(VENV)"; python3 -m venv $(VENV); } || exit 1; \
 	pipmissing=""; for p in $(PIP_PKGS); do \
-	  python3 -c "import importlib.metadata as m,sys; sys.exit(m.version('$${p%%==*}') != '$${p##*==}')" 2>/dev/null || pipmissing="$$pipmissing $$p"; \
+	  $(VENV)/bin/python3 -c "import importlib.metadata as m,sys; sys.exit(m.version('$${p%%==*}') != '$${p##*==}')" 2>/dev/null || pipmissing="$$pipmissing $$p"; \
 	done; \
 	if [ -n "$$pipmissing" ]; then \
-	  echo "make deps: pip installing$$pipmissing"; \
-	  python3 -m pip install --quiet $$pipmissing 2>/dev/null || python3 -m pip install --quiet --break-system-packages $$pipmissing; \
+	  echo "make $@: pip installing$$pipmissing into $(VENV)"; \
+	  $(VENV)/bin/python3 -m pip install --quiet $$pipmissing || exit 1; \
 	fi
+
+deps: build-deps test-deps
 
 deps-bench:
 	@$(MAKE) --no-print-directory deps EXTRA_PKGS="$(DEB_BENCH_PKGS)"
 
-demo: deps
+demo: build-deps
 	@$(MAKE) --no-print-directory -s all
 	@rm -rf $(O)/demo && mkdir -p $(O)/demo
 	$(O)/radalign simulate --scenario tests/data/scenarios/demo.json --out $(O)/demo/session
-	@echo "demo: the truth: radar pitch $$(python3 -c 'import json;t=json.load(open("$(O)/demo/session/truth.json"))["radar_misalignment"];print("%+.2f deg, roll %+.2f deg" % (t["pitch_deg"], t["roll_deg"]))')"
+# the truth without Python (not a build or runtime dependency): cJSON's layout, one key a line
+	@echo "demo: the truth: radar pitch $$(awk '/"radar_misalignment"/ {m = 1} m && /"pitch_deg"/ {sub(/,$$/, "", $$2); p = $$2} \
+	  m && /"roll_deg"/ {sub(/,$$/, "", $$2); printf "%+.2f deg, roll %+.2f deg", p, $$2; exit}' $(O)/demo/session/truth.json)"
 	$(O)/radalign check --config systemd/radalign.json --can $(O)/demo/session/radar.log \
 	  --lidar $(O)/demo/session/lidar.pcap --out $(O)/demo/report; status=$$?; \
 	echo "demo: the report is $(O)/demo/report/report.html (exit status $$status: 0 PASS, 1 FAIL, 3 INCONCLUSIVE, 4 no result, 2 unusable input)"
@@ -203,12 +232,12 @@ check-build:
 
 check: deps
 	@$(MAKE) --no-print-directory check-build
-	@tests/run.sh $(O) $(O)/san $(O)/tsan
+	@RA_PYTHON=$(VENV_PY) tests/run.sh $(O) $(O)/san $(O)/tsan
 
 # the VM tier alone (also part of make check): real vcan/ISO-TP under qemu
 check-vm: deps
 	@$(MAKE) --no-print-directory O=$(O) tests
-	tests/vm/run.sh $(O)
+	RA_PYTHON=$(VENV_PY) tests/vm/run.sh $(O)
 
 # Ceres is found by its CMake package on Debian (no .pc): link it directly.
 CERES_LIBS ?= -lceres $(shell $(PKG_CONFIG) --libs libglog gflags 2>/dev/null) -lpthread
@@ -242,11 +271,13 @@ bench: deps-bench
 	@$(MAKE) --no-print-directory bench-velodyne
 	@$(MAKE) --no-print-directory bench-camera
 
-# install: the programs, the systemd units (@BINDIR@, @SYSCONFDIR@ substituted),
-# the sysusers.d snippet (user and group radalign), the udev rule that gives the
-# GPIO chips to that group, the man pages, the default configuration (never over
-# an existing one) and the status frame's DBC. It installs what $(O) holds:
-# `make -o all install O=DIR` installs without building anything.
+# install: the programs (radalign in BINDIR, the daemon radalignd in
+# SBINDIR), the systemd units and the man pages with the paths this install
+# uses substituted (SUBST), the sysusers.d snippet (user and group
+# radalign), the udev rule that gives the GPIO chips to that group, the
+# default configuration (never over an existing one) and the status frame's
+# DBC. It installs what $(O) holds: `make -o all install O=DIR` installs
+# without building anything.
 SYSCONFDIR ?= /etc
 MANDIR ?= $(PREFIX)/share/man
 DATADIR ?= $(PREFIX)/share/radalign
@@ -254,14 +285,23 @@ SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
 SYSUSERSDIR ?= $(PREFIX)/lib/sysusers.d
 UDEVRULESDIR ?= $(PREFIX)/lib/udev/rules.d
 INSTALL_UNITS := radalignd.service radalign-selftest.service
+INSTALL_MANS := radalign.1 radalign.json.5 radalignd.8
+SUBST = sed -e 's|@BINDIR@|$(BINDIR)|g' -e 's|@SBINDIR@|$(SBINDIR)|g' -e 's|@SYSCONFDIR@|$(SYSCONFDIR)|g' \
+	-e 's|@SYSTEMDUNITDIR@|$(SYSTEMDUNITDIR)|g' -e 's|@SYSUSERSDIR@|$(SYSUSERSDIR)|g' \
+	-e 's|@UDEVRULESDIR@|$(UDEVRULESDIR)|g' -e 's|@DATADIR@|$(DATADIR)|g' -e 's|@DOCDIR@|$(DOCDIR)|g'
 install: all
-	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(DOCDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(SYSUSERSDIR) \
-	  $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(SYSCONFDIR)/radalign $(DESTDIR)$(DATADIR) \
+	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SBINDIR) $(DESTDIR)$(DOCDIR) $(DESTDIR)$(SYSTEMDUNITDIR) \
+	  $(DESTDIR)$(SYSUSERSDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(SYSCONFDIR)/radalign $(DESTDIR)$(DATADIR) \
 	  $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man5 $(DESTDIR)$(MANDIR)/man8
-	install -m 0755 $(PROGS) $(DESTDIR)$(BINDIR)/
+	install -m 0755 $(O)/radalign $(DESTDIR)$(BINDIR)/
+	install -m 0755 $(O)/radalignd $(DESTDIR)$(SBINDIR)/
 	for u in $(INSTALL_UNITS); do \
-	  sed -e 's|@BINDIR@|$(BINDIR)|g' -e 's|@SYSCONFDIR@|$(SYSCONFDIR)|g' systemd/$$u.in >$(DESTDIR)$(SYSTEMDUNITDIR)/$$u && \
+	  $(SUBST) systemd/$$u.in >$(DESTDIR)$(SYSTEMDUNITDIR)/$$u && \
 	  chmod 0644 $(DESTDIR)$(SYSTEMDUNITDIR)/$$u || exit 1; \
+	done
+	for m in $(INSTALL_MANS); do \
+	  $(SUBST) systemd/man/$$m.in >$(DESTDIR)$(MANDIR)/man$${m##*.}/$$m && \
+	  chmod 0644 $(DESTDIR)$(MANDIR)/man$${m##*.}/$$m || exit 1; \
 	done
 	install -m 0644 systemd/radalign.sysusers $(DESTDIR)$(SYSUSERSDIR)/radalign.conf
 	install -m 0644 systemd/60-radalign-gpio.rules $(DESTDIR)$(UDEVRULESDIR)/
@@ -269,11 +309,8 @@ install: all
 	  echo "install: keeping the existing $(DESTDIR)$(SYSCONFDIR)/radalign/radalign.json"; \
 	else echo "install -m 0644 systemd/radalign.json $(DESTDIR)$(SYSCONFDIR)/radalign/"; \
 	  install -m 0644 systemd/radalign.json $(DESTDIR)$(SYSCONFDIR)/radalign/ || exit 1; fi
-	if [ -f systemd/radalign-status.dbc ]; then install -m 0644 systemd/radalign-status.dbc $(DESTDIR)$(DATADIR)/; fi
-	install -m 0644 systemd/man/radalign.1 $(DESTDIR)$(MANDIR)/man1/
-	install -m 0644 systemd/man/radalign.json.5 $(DESTDIR)$(MANDIR)/man5/
-	install -m 0644 systemd/man/radalignd.8 $(DESTDIR)$(MANDIR)/man8/
-	install -m 0644 README.md $(DESTDIR)$(DOCDIR)/
+	install -m 0644 systemd/radalign-status.dbc $(DESTDIR)$(DATADIR)/
+	install -m 0644 README.md LICENSE $(DESTDIR)$(DOCDIR)/
 	@[ -n "$(DESTDIR)" ] || echo "install: now run systemd-sysusers, udevadm control --reload," \
 	  "udevadm trigger --subsystem-match=gpio, systemctl daemon-reload and" \
 	  "systemctl enable --now radalign-selftest.service radalignd.service"

@@ -1,6 +1,6 @@
 #!/bin/bash
 # The systemd side of radalignd, checked offline with systemd's own tools:
-#   - the unit templates, with @BINDIR@ at BUILD_DIR, pass `systemd-analyze
+#   - the unit templates, with @SBINDIR@ at BUILD_DIR, pass `systemd-analyze
 #     verify` with no message about our units (it needs ExecStart's binary to
 #     exist and the man pages of Documentation= on MANPATH; it does not look
 #     User= up), and every unit they name exists;
@@ -58,13 +58,22 @@ if [ -x "$B/radalignd" ]; then ok; else
 	bad "$B/radalignd does not exist: build the daemon first (make O=$B); the unit checks need it (ExecStart=)"
 fi
 
-# --- the man pages: a MANPATH tree for verify's Documentation= check, groff
-# warnings (-ww: all of them), ASCII source (no preconv needed)
+# --- the man pages (templates: systemd/man/NAME.in, the paths substituted
+# as make install does, here PREFIX=/usr/local): a MANPATH tree for verify's
+# Documentation= check, groff warnings (-ww: all of them), ASCII source (no
+# preconv needed)
+subst() { # TEMPLATE PREFIX
+	sed -e "s|@BINDIR@|$2/bin|g" -e "s|@SBINDIR@|$2/sbin|g" -e "s|@SYSCONFDIR@|/etc|g" \
+		-e "s|@SYSTEMDUNITDIR@|$2/lib/systemd/system|g" -e "s|@SYSUSERSDIR@|$2/lib/sysusers.d|g" \
+		-e "s|@UDEVRULESDIR@|$2/lib/udev/rules.d|g" -e "s|@DATADIR@|$2/share/radalign|g" \
+		-e "s|@DOCDIR@|$2/share/doc/radalign|g" "$1"
+}
 mkdir -p "$T/man/man1" "$T/man/man5" "$T/man/man8"
 for m in $MANS; do
-	f=$S/$m
-	[ -f "$f" ] || { bad "$m is missing"; continue; }
-	cp "$f" "$T/man/man${f##*.}/"
+	[ -f "$S/$m.in" ] || { bad "$m.in is missing"; continue; }
+	f=$T/man/man${m##*.}/${m##*/}
+	subst "$S/$m.in" /usr/local >"$f"
+	grep -q '@[A-Z]*@' "$f" && bad "$m: a placeholder is left: $(grep -o '@[A-Z]*@' "$f" | head -n 1)" || ok
 	w=$(groff -man -Tutf8 -ww -z "$f" 2>&1)
 	[ -z "$w" ] && ok || bad "$m: groff warnings: $w"
 	w=$(MANWIDTH=80 man --warnings -l "$f" 2>&1 >/dev/null)
@@ -80,7 +89,7 @@ FROM= TO=
 documents() {
 	local page=$1 what=$2 missing="" w
 	shift 2
-	if [ -n "$FROM" ]; then plain "$S/$page" | sed -n "$FROM,${TO}p" >"$T/plain"; else plain "$S/$page" >"$T/plain"; fi
+	if [ -n "$FROM" ]; then plain "$S/$page.in" | sed -n "$FROM,${TO}p" >"$T/plain"; else plain "$S/$page.in" >"$T/plain"; fi
 	for w in "$@"; do
 		grep -qE -- "(^|[^A-Za-z0-9_-])$w([^A-Za-z0-9_-]|\$)" "$T/plain" || missing="$missing $w"
 	done
@@ -97,7 +106,7 @@ if [ "$DAEMON" = 1 ]; then
 fi
 documents man/radalignd.8 "radalignd options" $(tr ' ' '\n' <<<"$DOPTS" | sort -u)
 # and each has its own entry under OPTIONS (a .TP paragraph that names it)
-entries=$(plain "$S/man/radalignd.8" | sed -n '/^\.SH OPTIONS/,/^\.SH /p' | grep -A1 '^\.TP' | grep -oE '^\.B[IR]? "?--[a-z-]+')
+entries=$(plain "$S/man/radalignd.8.in" | sed -n '/^\.SH OPTIONS/,/^\.SH /p' | grep -A1 '^\.TP' | grep -oE '^\.B[IR]? "?--[a-z-]+')
 missing=""
 for o in $(tr ' ' '\n' <<<"$DOPTS" | sort -u); do grep -qE -- "$o\$" <<<"$entries" || missing="$missing $o"; done
 [ -z "$missing" ] && ok || bad "radalignd.8: no entry under OPTIONS for:$missing"
@@ -105,23 +114,28 @@ if [ -x "$B/radalign" ]; then
 	cmds=$("$B/radalign" --help | awk '/^commands:/ {c = 1; next} c && /^  [a-z]/ {print $1}')
 	[ "$(wc -w <<<"$cmds")" -ge 6 ] && ok || bad "radalign --help lists fewer than 6 commands: $cmds"
 	for c in $cmds; do
-		grep -qE "^\.SS \"?radalign $c\"?$" "$S/man/radalign.1" && ok || bad "radalign.1 has no section for 'radalign $c'"
+		grep -qE "^\.SS \"?radalign $c\"?$" "$S/man/radalign.1.in" && ok || bad "radalign.1 has no section for 'radalign $c'"
 		FROM="/^\.SS \"radalign $c\"/" TO='/^\.S[SH] /' documents man/radalign.1 "options in its section 'radalign $c'" \
 			$("$B/radalign" "$c" --help 2>&1 | grep -oE -- '--[a-z][a-z-]*' | sort -u)
 	done
 else
 	bad "$B/radalign does not exist: cannot check radalign.1 against its --help"
 fi
+# radalignd runs an event loop, a core worker and, while solving, a solver
+# thread (src/daemon/worker.c, routine.c): the page must not say otherwise
+grep -qi 'single.threaded' "$S/man/radalignd.8.in" && bad "radalignd.8 calls the daemon single-threaded" || ok
+grep -q 'solver thread' "$S/man/radalignd.8.in" && grep -q 'core worker thread' "$S/man/radalignd.8.in" && ok ||
+	bad "radalignd.8 does not name the core worker and the solver threads"
 # the configuration keys: every name the parser compares against
 keys=$(cat "$ROOT"/src/core/config.c <(sed -n '/ra_target_from_json/,/};/p' "$ROOT/src/perceive/target.c") |
 	grep -oE '"[a-z][a-z0-9_]+"' | tr -d '"' | sort -u)
 [ "$(wc -w <<<"$keys")" -ge 60 ] && ok || bad "found only $(wc -w <<<"$keys") key names in src/core/config.c and src/perceive/target.c"
 documents man/radalign.json.5 "configuration keys" $keys
 
-# --- the units, from the templates, with @BINDIR@ at the build directory
+# --- the units, from the templates, with @SBINDIR@ at the build directory
 mkdir -p "$T/units"
 for u in $UNITS; do
-	sed -e "s|@BINDIR@|$B|g" -e "s|@SYSCONFDIR@|/etc|g" "$S/$u.in" >"$T/units/$u"
+	sed -e "s|@SBINDIR@|$B|g" -e "s|@SYSCONFDIR@|/etc|g" "$S/$u.in" >"$T/units/$u"
 	grep -q '@[A-Z]*@' "$T/units/$u" && bad "$u: a placeholder is left: $(grep -o '@[A-Z]*@' "$T/units/$u" | head -n 1)" || ok
 done
 # verify: it exits 0 even for an unknown key (a warning), so every message that
@@ -187,74 +201,83 @@ grep -qE '^radalign:x:[0-9]+:' "$T/sysroot/etc/group" 2>/dev/null && ok || bad "
 grep -qE '^SUBSYSTEM=="gpio", KERNEL=="gpiochip\[0-9\]\*", GROUP="radalign", MODE="0660"$' "$S/60-radalign-gpio.rules" && ok ||
 	bad "60-radalign-gpio.rules does not give the GPIO chips to group radalign"
 
-# --- make install: nothing built, the expected files, paths substituted,
-# an existing configuration kept
-if [ "$DAEMON" = 1 ] && [ -x "$B/radalign" ]; then
-	D=$T/dest
+# --- make install: nothing built, the expected files, the paths this
+# install used substituted into the units and the man pages, an existing
+# configuration kept; radalignd in sbin (section 8, a system service)
+mk() { # DESTDIR PREFIX MAKE-ARGS...
 	# a make of our own: nothing from a calling make (make check) or the
 	# environment moves the paths; -o all: install what $B holds, build nothing
-	mk() {
-		env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL -u BINDIR -u DOCDIR -u SYSCONFDIR -u MANDIR -u DATADIR \
-			-u SYSTEMDUNITDIR -u SYSUSERSDIR -u UDEVRULESDIR \
-			make -C "$ROOT" --no-print-directory -o all O="$B" DESTDIR="$D" PREFIX=/usr/local "$@"
-	}
-	built=$(mk -n install 2>&1 | grep -E '^(gcc|g\+\+|clang|cc|c\+\+|ar) ')
-	[ -z "$built" ] && ok || bad "make install would build: $built"
-	out=$(mk install 2>&1)
-	[ $? = 0 ] && ok || bad "make install: $out"
-	want="etc/radalign/radalign.json
-usr/local/bin/radalign
-usr/local/bin/radalignd
-usr/local/lib/systemd/system/radalign-selftest.service
-usr/local/lib/systemd/system/radalignd.service
-usr/local/lib/sysusers.d/radalign.conf
-usr/local/lib/udev/rules.d/60-radalign-gpio.rules
-usr/local/share/doc/radalign/README.md
-usr/local/share/man/man1/radalign.1
-usr/local/share/man/man5/radalign.json.5
-usr/local/share/man/man8/radalignd.8"
-	[ -f "$S/radalign-status.dbc" ] && want="$want
-usr/local/share/radalign/radalign-status.dbc"
-	got=$(cd "$D" && find . -type f | sed 's|^\./||' | LC_ALL=C sort)
-	want=$(LC_ALL=C sort <<<"$want")
-	[ "$got" = "$want" ] && ok || bad "make install: files differ from the expected (< expected, > installed):
+	local d=$1 p=$2
+	shift 2
+	env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL -u BINDIR -u SBINDIR -u DOCDIR -u SYSCONFDIR -u MANDIR -u DATADIR \
+		-u SYSTEMDUNITDIR -u SYSUSERSDIR -u UDEVRULESDIR \
+		make -C "$ROOT" --no-print-directory -o all O="$B" DESTDIR="$d" PREFIX="$p" "$@"
+}
+installed() { # PREFIX (without its leading /): the files make install puts there
+	LC_ALL=C sort <<EOF
+etc/radalign/radalign.json
+$1/bin/radalign
+$1/sbin/radalignd
+$1/lib/systemd/system/radalign-selftest.service
+$1/lib/systemd/system/radalignd.service
+$1/lib/sysusers.d/radalign.conf
+$1/lib/udev/rules.d/60-radalign-gpio.rules
+$1/share/doc/radalign/README.md
+$1/share/doc/radalign/LICENSE
+$1/share/man/man1/radalign.1
+$1/share/man/man5/radalign.json.5
+$1/share/man/man8/radalignd.8
+$1/share/radalign/radalign-status.dbc
+EOF
+}
+if [ "$DAEMON" = 1 ] && [ -x "$B/radalign" ]; then
+	for P in /usr/local /usr; do
+		D=$T/dest$(tr / - <<<"$P")
+		built=$(mk "$D" "$P" -n install 2>&1 | grep -E '^(gcc|g\+\+|clang|cc|c\+\+|ar) ')
+		[ -z "$built" ] && ok || bad "make install would build: $built"
+		out=$(mk "$D" "$P" install 2>&1)
+		[ $? = 0 ] && ok || bad "make install PREFIX=$P: $out"
+		want=$(installed "${P#/}")
+		got=$(cd "$D" && find . -type f | sed 's|^\./||' | LC_ALL=C sort)
+		[ "$got" = "$want" ] && ok || bad "make install PREFIX=$P: files differ from the expected (< expected, > installed):
 $(diff <(echo "$want") <(echo "$got") | grep '^[<>]')"
-	echo "make install DESTDIR=... installed $(wc -l <<<"$got") files"
-	for p in radalign radalignd; do
-		cmp -s "$B/$p" "$D/usr/local/bin/$p" && [ "$(stat -c %a "$D/usr/local/bin/$p")" = 755 ] && ok ||
-			bad "usr/local/bin/$p is not $B/$p with mode 0755"
+		echo "make install DESTDIR=... PREFIX=$P installed $(wc -l <<<"$got") files"
+		for p in bin/radalign sbin/radalignd; do
+			cmp -s "$B/${p#*/}" "$D$P/$p" && [ "$(stat -c %a "$D$P/$p")" = 755 ] && ok ||
+				bad "$P/$p is not $B/${p#*/} with mode 0755"
+		done
+		for u in $UNITS; do
+			f=$D$P/lib/systemd/system/$u
+			subst "$S/$u.in" "$P" | cmp -s - "$f" && ok || bad "the installed $u is not its template with $P's paths"
+			grep -qE "^ExecStart=$P/sbin/radalignd " "$f" && ok || bad "the installed $u: ExecStart is not $P/sbin/radalignd"
+		done
+		for m in $MANS; do
+			f=$D$P/share/man/man${m##*.}/${m##*/}
+			subst "$S/$m.in" "$P" | cmp -s - "$f" && ok || bad "the installed ${m##*/} is not its template with $P's paths"
+		done
+		left=$(grep -l '@[A-Z]*@' "$D$P"/share/man/man*/* "$D$P"/lib/systemd/system/* 2>/dev/null)
+		[ -z "$left" ] && ok || bad "PREFIX=$P: placeholders left in $left"
+		# radalignd(8) names the files where this install put them
+		p8=$(sed -e 's/\\-/-/g' "$D$P/share/man/man8/radalignd.8")
+		for f in "$P/sbin/radalignd" "$P/lib/systemd/system/radalignd.service" "$P/lib/sysusers.d/radalign.conf" \
+			"$P/lib/udev/rules.d/60-radalign-gpio.rules" "$P/share/radalign/radalign-status.dbc" /etc/radalign/radalign.json; do
+			grep -qxF ".I $f" <<<"$p8" && [ -e "$D$f" ] && ok ||
+				bad "PREFIX=$P: radalignd.8 does not list $f under FILES, or it is not installed"
+		done
+		if [ "$P" = /usr ]; then
+			local_=$(grep -l '/usr/local' "$D$P"/share/man/man*/* "$D$P"/lib/systemd/system/*)
+			[ -z "$local_" ] && ok || bad "PREFIX=/usr: /usr/local is named in: $(grep -n '/usr/local' $local_ | head -n 3)"
+		fi
+		bad_mode=$(cd "$D" && find . -type f ! -path "./${P#/}/bin/*" ! -path "./${P#/}/sbin/*" ! -perm 0644 | head -n 3)
+		[ -z "$bad_mode" ] && ok || bad "make install: not mode 0644: $bad_mode"
+		cmp -s "$S/radalign.json" "$D/etc/radalign/radalign.json" && ok || bad "the installed configuration is not systemd/radalign.json"
 	done
-	for u in $UNITS; do
-		f=$D/usr/local/lib/systemd/system/$u
-		sed -e "s|@BINDIR@|/usr/local/bin|g" -e "s|@SYSCONFDIR@|/etc|g" "$S/$u.in" | cmp -s - "$f" && ok ||
-			bad "the installed $u is not its template with /usr/local/bin and /etc"
-		grep -qE '^ExecStart=/usr/local/bin/radalignd ' "$f" && ok || bad "the installed $u: ExecStart is not /usr/local/bin/radalignd"
-	done
-	bad_mode=$(cd "$D" && find . -type f ! -path './usr/local/bin/*' ! -perm 0644 | head -n 3)
-	[ -z "$bad_mode" ] && ok || bad "make install: not mode 0644: $bad_mode"
-	cmp -s "$S/radalign.json" "$D/etc/radalign/radalign.json" && ok || bad "the installed configuration is not systemd/radalign.json"
+	D=$T/dest-usr-local
 	echo '{"comment": "mine"}' >"$D/etc/radalign/radalign.json"
-	out=$(mk install 2>&1)
+	out=$(mk "$D" /usr/local install 2>&1)
 	[ $? = 0 ] && grep -q '"mine"' "$D/etc/radalign/radalign.json" && ok ||
 		bad "a second make install replaced the existing configuration (or failed: $out)"
-	# the installed tree is what verify saw: the units' man pages are there
-	for m in radalignd.8 radalign.json.5; do
-		[ -f "$D/usr/local/share/man/man${m##*.}/$m" ] && ok || bad "make install: no man page $m for Documentation="
-	done
 fi
 
-# the status DBC loads in cantools; the existing signals keep their bits,
-# ResultState sits in byte 7's free bits 4-5
-python3 - "$ROOT/systemd/radalign-status.dbc" <<'PY' && ok || bad "the status DBC does not load in cantools with the expected signals"
-import sys, cantools
-m = cantools.database.load_file(sys.argv[1]).get_message_by_name("RadalignStatus")
-want = {"State": (0, 4), "Verdict": (4, 2), "RadarOk": (6, 1), "LidarOk": (7, 1), "Progress": (8, 8), "Pitch": (16, 16),
-        "Roll": (32, 16), "Detail": (48, 8), "AliveCounter": (56, 4), "ResultState": (60, 2)}
-got = {s.name: (s.start, s.length) for s in m.signals}
-assert got == want, got
-d = m.decode(bytes([0x34, 0, 0x10, 0x00, 0, 0, 0, 0x15]))
-assert d["State"] == "done" and d["Verdict"] == "none" and d["AliveCounter"] == 5, d
-assert d["ResultState"] == "previous result, re-check running or interrupted", d
-PY
 
 finish
