@@ -21,6 +21,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "util/file.h"
 #include "util/sha256.h"
@@ -46,10 +47,12 @@ static const char check_help[] =
 	"  (too few target poses, no drive, not identifiable, not converged), 2 unusable input or usage\n"
 	"  (a wrong radar.layout or sensor id, no radar frames or Velodyne data, a bad option or file)\n";
 
+/* The poses so far, rewritten in place: on a terminal only (a count has no
+ * tenths; off a terminal the summary line after the session says it). */
 static void progress(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 {
 	(void)g;
-	if (!*(bool *)ctx)
+	if (*(bool *)ctx)
 		fprintf(stderr, "\rradalign check: %zu target poses registered", c->reg.n_out);
 }
 
@@ -59,6 +62,7 @@ struct check_args {
 	double tol, drive_from;
 	unsigned long long boot, seed;
 	bool quiet;
+	bool tty_progress; /* not quiet, and stderr is a terminal */
 };
 
 /* One run: what the report is written from, whether the run ends in a
@@ -160,12 +164,12 @@ static int parse_args(int argc, char **argv, struct check_args *a)
 					     {"bootstrap", required_argument, 0, 'b'}, {"seed", required_argument, 0, 's'},
 					     {"drive-from", required_argument, 0, 'd'}, {"quiet", no_argument, 0, 'q'},
 					     {"vehicle", required_argument, 0, 'V'}, {"operator", required_argument, 0, 'P'},
-					     {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
+					     {"help", no_argument, 0, 'h'}, {"version", no_argument, 0, RA_CLI_OPT_VERSION},         {0, 0, 0, 0}};
 	*a = (struct check_args){.tol = 1.0, .drive_from = NAN, .boot = 200, .seed = 1};
 	int c;
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (c) {
 		case 'c': a->cfgp = optarg; break;
 		case 'r': a->can = optarg; break;
@@ -200,6 +204,7 @@ static int parse_args(int argc, char **argv, struct check_args *a)
 			break;
 		case 'q': a->quiet = true; break;
 		case 'h': fputs(check_help, stdout); return RA_EXIT_OK;
+		case RA_CLI_OPT_VERSION: return ra_cli_version();
 		default: return ra_cli_usage_error("check", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}
 	}
@@ -207,6 +212,7 @@ static int parse_args(int argc, char **argv, struct check_args *a)
 		return ra_cli_usage_error("check", "unexpected argument '%s'", argv[optind]);
 	if (!a->cfgp || !a->can || !a->lidar || !a->out)
 		return ra_cli_usage_error("check", "--config, --can, --lidar and --out are required");
+	a->tty_progress = !a->quiet && isatty(STDERR_FILENO) == 1;
 	return -1;
 }
 
@@ -244,7 +250,7 @@ static enum ra_check_fail read_session(struct check_run *run, char *err, size_t 
 	co->drive_s = run->cfg.daemon.drive_s;
 	co->drive.min_drive_s = run->cfg.daemon.min_drive_s, co->drive.wait_s = run->cfg.daemon.drive_wait_s;
 	run->core.on_group = progress;
-	run->core.ctx = (void *)&a->quiet;
+	run->core.ctx = (void *)&a->tty_progress;
 	/* the registrar is sealed where the daemon's collection would end, so
 	 * both give the same answer on the same recording */
 	run->core.collect_rule = true;
@@ -256,8 +262,8 @@ static enum ra_check_fail read_session(struct check_run *run, char *err, size_t 
 	if (ra_core_run_session(&run->core, a->can, a->lidar, a->camera, err, errlen))
 		return RA_CHECK_BAD_INPUT;
 	if (!a->quiet)
-		fprintf(stderr, "\rradalign check: %zu target poses registered from %lu revolutions and %lu radar cycles\n",
-			run->core.reg.n_out, run->core.stats.revolutions, run->core.stats.radar_cycles);
+		fprintf(stderr, "%sradalign check: %zu target poses registered from %lu revolutions and %lu radar cycles\n",
+			a->tty_progress ? "\r" : "", run->core.reg.n_out, run->core.stats.revolutions, run->core.stats.radar_cycles);
 	return RA_CHECK_OK;
 }
 

@@ -29,6 +29,7 @@ static const struct option opts[] = {
 	{"model", required_argument, 0, O_MODEL},   {"calibration", required_argument, 0, O_CAL},
 	{"json", no_argument, 0, O_JSON},           {"realtime", no_argument, 0, O_RT},
 	{"seconds", required_argument, 0, O_SEC},   {"help", no_argument, 0, O_HELP},
+	{"version", no_argument, 0, RA_CLI_OPT_VERSION},
 	{0, 0, 0, 0}};
 
 int ra_cli_dump(int argc, char **argv)
@@ -40,7 +41,7 @@ int ra_cli_dump(int argc, char **argv)
 	memset(&o, 0, sizeof o);
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (c) {
 		case O_CAN: can = optarg; break;
 		case O_RADAR: o.radar = optarg; break;
@@ -63,6 +64,8 @@ int ra_cli_dump(int argc, char **argv)
 				return ra_cli_usage_error("dump", "--seconds: expected a number of seconds, got '%s'", optarg);
 			o.max_seconds = (long)v;
 			break;
+		case RA_CLI_OPT_VERSION: return ra_cli_version();
+		case 'h':
 		case O_HELP: {
 			char names[200];
 			ra_radar_layout_builtin_list(names, sizeof names);

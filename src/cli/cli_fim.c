@@ -42,6 +42,7 @@ static const struct option fim_opts[] = {
 	{"curve", required_argument, 0, O_CURVE},
 	{"json", no_argument, 0, O_JSON},
 	{"help", no_argument, 0, O_HELP},
+	{"version", no_argument, 0, RA_CLI_OPT_VERSION},
 	{0, 0, 0, 0}};
 
 /* full with its translation as the 3D sensor in the radar frame. */
@@ -88,7 +89,7 @@ int ra_cli_fim(int argc, char **argv)
 	curve[1] = ra_curve_c2_init(12.0);
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "", fim_opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", fim_opts, NULL)) != -1) {
 		switch (c) {
 		case O_IN: in = optarg; break;
 		case O_SIGMA:
@@ -118,7 +119,9 @@ int ra_cli_fim(int argc, char **argv)
 				return ra_cli_usage_error(CMD, "--curve: expected C0,C2, got '%s'", optarg);
 			break;
 		case O_JSON: json = true; break;
+		case 'h':
 		case O_HELP: fputs(fim_help, stdout); return RA_EXIT_OK;
+		case RA_CLI_OPT_VERSION: return ra_cli_version();
 		default:
 			return ra_cli_usage_error(CMD, "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}

@@ -178,13 +178,13 @@ int ra_cli_register(int argc, char **argv)
 	static const struct option opts[] = {{"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'r'},
 					     {"lidar", required_argument, 0, 'l'},  {"camera", required_argument, 0, 'm'},
 					     {"out", required_argument, 0, 'o'},    {"quiet", no_argument, 0, 'q'},
-					     {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
+					     {"help", no_argument, 0, 'h'}, {"version", no_argument, 0, RA_CLI_OPT_VERSION},         {0, 0, 0, 0}};
 	const char *cfgp = NULL, *can = NULL, *lidar = NULL, *camera = NULL, *out = NULL;
 	struct run run = {0};
 	int c;
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (c) {
 		case 'c': cfgp = optarg; break;
 		case 'r': can = optarg; break;
@@ -193,6 +193,7 @@ int ra_cli_register(int argc, char **argv)
 		case 'o': out = optarg; break;
 		case 'q': run.quiet = true; break;
 		case 'h': fputs(reg_help, stdout); return RA_EXIT_OK;
+		case RA_CLI_OPT_VERSION: return ra_cli_version();
 		default: return ra_cli_usage_error("register", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}
 	}

@@ -36,14 +36,7 @@ static void on_signal(int sig)
 
 static void progress(double done, void *ctx)
 {
-	time_t *last = ctx;
-	time_t now = time(NULL);
-	if (now == *last && done < 1.0)
-		return;
-	*last = now;
-	fprintf(stderr, "\rradalign simulate: %3.0f%%", done * 100.0);
-	if (done >= 1.0)
-		fputc('\n', stderr);
+	ra_cli_progress_fraction(ctx, done);
 }
 
 /* The scenario file over the defaults in s: 0, or -1 with a message printed. */
@@ -69,7 +62,7 @@ int ra_cli_simulate(int argc, char **argv)
 {
 	static const struct option opts[] = {{"scenario", required_argument, 0, 's'}, {"out", required_argument, 0, 'o'},
 					     {"seed", required_argument, 0, 'e'},     {"quiet", no_argument, 0, 'q'},
-					     {"help", no_argument, 0, 'h'},          {"live", no_argument, 0, 'l'},
+					     {"help", no_argument, 0, 'h'}, {"version", no_argument, 0, RA_CLI_OPT_VERSION},          {"live", no_argument, 0, 'l'},
 					     {"can", required_argument, 0, 'c'},     {"udp", required_argument, 0, 'u'},
 					     {"from", required_argument, 0, 'f'},     {"speed", required_argument, 0, 'p'},
 					     {0, 0, 0, 0}};
@@ -81,7 +74,7 @@ int ra_cli_simulate(int argc, char **argv)
 	int c;
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (c) {
 		case 's': scen = optarg; break;
 		case 'o': out = optarg; break;
@@ -100,6 +93,7 @@ int ra_cli_simulate(int argc, char **argv)
 				return ra_cli_usage_error("simulate", "--speed: expected 0.01 to 100, got '%s'", optarg);
 			break;
 		case 'h': fputs(sim_help, stdout); return RA_EXIT_OK;
+		case RA_CLI_OPT_VERSION: return ra_cli_version();
 		default: return ra_cli_usage_error("simulate", "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}
 	}
@@ -149,8 +143,9 @@ int ra_cli_simulate(int argc, char **argv)
 		fprintf(stderr, "radalign simulate: %s: %s\n", out, strerror(errno));
 		return RA_EXIT_USAGE;
 	}
-	time_t last = 0;
-	int rc = ra_simulate(&s, out, quiet ? NULL : progress, &last, err, sizeof err);
+	struct ra_cli_progress pr;
+	ra_cli_progress_init(&pr, "radalign simulate");
+	int rc = ra_simulate(&s, out, quiet ? NULL : progress, &pr, err, sizeof err);
 	if (rc) {
 		fprintf(stderr, "radalign simulate: %s\n", err);
 		return RA_EXIT_FAIL;

@@ -77,6 +77,7 @@ static const struct option solve_opts[] = {
 	{"reject-outliers", no_argument, 0, O_REJECT},
 	{"json", no_argument, 0, O_JSON},
 	{"help", no_argument, 0, O_HELP},
+	{"version", no_argument, 0, RA_CLI_OPT_VERSION},
 	{0, 0, 0, 0}};
 
 static int positive(const char *opt, const char *s, double *v)
@@ -98,7 +99,7 @@ static int parse_args(int argc, char **argv, struct solve_args *a)
 	a->sensor = -1;
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "", solve_opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", solve_opts, NULL)) != -1) {
 		double v;
 		switch (c) {
 		case O_IN: a->in = optarg; break;
@@ -147,7 +148,9 @@ static int parse_args(int argc, char **argv, struct solve_args *a)
 			break;
 		case O_REJECT: a->reject = true; break;
 		case O_JSON: a->json = true; break;
+		case 'h':
 		case O_HELP: fputs(solve_help, stdout); return -1;
+		case RA_CLI_OPT_VERSION: ra_cli_version(); return -1;
 		default:
 			return ra_cli_usage_error(CMD, "unknown or incomplete option '%s' (see --help)", argv[optind - 1]);
 		}

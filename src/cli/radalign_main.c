@@ -15,7 +15,7 @@ static void usage(FILE *f)
 	      "  simulate  a workshop session: radar.log, lidar.pcap and truth.json\n"
 	      "  register  correspondences from a recorded session (LiDAR target, radar pairs, rest groups)\n"
 	      "  check     the main job: calibration, ground plane, pitch/roll verdict and the report\n"
-	      "run 'radalign COMMAND --help' for its options\n", f);
+	      "run 'radalign COMMAND --help' for its options; --version (on any command) prints the version\n", f);
 }
 
 int main(int argc, char **argv)

@@ -50,7 +50,7 @@ int main(int argc, char **argv)
 	bool check = false;
 	int c;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (c) {
 		case 'c': o.config_path = optarg; break;
 		case 's': o.state_dir = optarg; break;
