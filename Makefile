@@ -108,7 +108,7 @@ TSAN_UNITS := $(patsubst %,$(O)/tests/unit/%,test_routine test_daemon_parts test
 .SECONDARY:
 .PHONY: tsan-tests all tests deps build-deps test-deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm
 all: $(LIB) $(SIM_LIB) $(CAM_LIB) $(PROGS)
-TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log
+TOOLS := $(O)/tests/tools/gen_corr $(O)/tests/tools/gen_radar_log $(O)/tests/tools/gen_status_frames
 VM_TESTS := $(patsubst tests/vm/%.c,$(O)/tests/vm/%,$(wildcard tests/vm/*.c))
 tests: all $(UNIT_TESTS) $(TOOLS) $(VM_TESTS)
 
@@ -150,6 +150,8 @@ $(O)/tests/tools/gen_corr: $(O)/tests/tools/gen_corr.o $(O)/tests/tools/simcorr.
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 $(O)/tests/tools/gen_radar_log: $(O)/tests/tools/gen_radar_log.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
+$(O)/tests/tools/gen_status_frames: $(O)/tests/tools/gen_status_frames.o $(LIB)
+	$(CXX) $(LDFLAGS_ALL) $^ $(DAEMON_LDLIBS) -o $@
 $(O)/tests/vm/%: $(O)/tests/vm/%.o $(O)/tests/unit/harness.o $(SIM_LIB) $(CAM_LIB) $(LIB)
 	$(CXX) $(LDFLAGS_ALL) $^ $(LDLIBS_ALL) -o $@
 

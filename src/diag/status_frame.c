@@ -6,10 +6,14 @@
 #include <math.h>
 #include <string.h>
 
-static int16_t centi(double deg)
+/* 0.01 deg, saturated to +-327.67; no angle, or a NaN, is the one
+ * not-available code (-32768, as in UDS): never a real-looking value */
+static int16_t centi(double deg, bool have)
 {
+	if (!have || isnan(deg))
+		return RA_STATUS_NO_ANGLE;
 	double v = round(deg * 100.0);
-	if (!(v > -32767.0)) /* NaN too: -32768 is reserved for "no result" */
+	if (v < -32767.0)
 		v = -32767.0;
 	if (v > 32767.0)
 		v = 32767.0;
@@ -53,8 +57,8 @@ void ra_status_frame_encode(const struct ra_status_frame *s, uint8_t out[RA_STAT
 	out[0] = (uint8_t)(((unsigned)s->state & 0x0f) | ra_verdict_frame_value(s->verdict) << 4 |
 			   (s->radar_ok ? 0x40 : 0) | (s->lidar_ok ? 0x80 : 0));
 	out[1] = s->progress > 100 ? 100 : s->progress;
-	put16(out + 2, s->have_angles ? centi(s->pitch_deg) : RA_STATUS_NO_ANGLE);
-	put16(out + 4, s->have_angles ? centi(s->roll_deg) : RA_STATUS_NO_ANGLE);
+	put16(out + 2, centi(s->pitch_deg, s->have_angles));
+	put16(out + 4, centi(s->roll_deg, s->have_angles));
 	out[6] = s->detail;
 	unsigned rs = s->result_state <= RA_RESULT_NONE ? (unsigned)s->result_state : RA_RESULT_NONE;
 	out[7] = (uint8_t)((s->counter & 0x0f) | rs << 4);
@@ -73,9 +77,10 @@ int ra_status_frame_decode(const uint8_t *d, size_t len, struct ra_status_frame 
 	s->lidar_ok = d[0] & 0x80;
 	s->progress = d[1];
 	int16_t p = get16(d + 2), r = get16(d + 4);
-	s->have_angles = p != RA_STATUS_NO_ANGLE && r != RA_STATUS_NO_ANGLE;
-	s->pitch_deg = s->have_angles ? p / 100.0 : NAN;
-	s->roll_deg = s->have_angles ? r / 100.0 : NAN;
+	/* each angle on its own: a NaN pitch beside a real roll stays so */
+	s->have_angles = p != RA_STATUS_NO_ANGLE || r != RA_STATUS_NO_ANGLE;
+	s->pitch_deg = p != RA_STATUS_NO_ANGLE ? p / 100.0 : NAN;
+	s->roll_deg = r != RA_STATUS_NO_ANGLE ? r / 100.0 : NAN;
 	s->detail = d[6];
 	s->counter = d[7] & 0x0f;
 	s->result_state = (enum ra_result_validity)((d[7] >> 4) & 3u);

@@ -3,8 +3,9 @@
  *   byte 0  bits 0-3 state (ra_daemon_state), bits 4-5 verdict (ra_verdict_frame_value:
  *           0 PASS, 1 FAIL, 2 INCONCLUSIVE, 3 none), bit 6 radar ok, bit 7 LiDAR ok
  *   byte 1  progress, %
- *   byte 2-3 pitch, int16, 0.01°   (-32768: no result)
- *   byte 4-5 roll, int16, 0.01°    (-32768: no result)
+ *   byte 2-3 pitch, int16, 0.01°, saturated to ±327.67 (-32768, 0x8000: not
+ *            available: no result, or NaN; the same code as in UDS, RA_UDS_NA_I16)
+ *   byte 4-5 roll, the same
  *   byte 6  detail code (ra_detail)
  *   byte 7  bits 0-3 alive counter, bits 4-5 result state (ra_result_validity:
  *           0 current, 1 previous result with a re-check running or interrupted,
@@ -23,15 +24,15 @@
 #include "radalign/verdict.h"
 
 #define RA_STATUS_FRAME_LEN 8
-#define RA_STATUS_NO_ANGLE (-32768)
+#define RA_STATUS_NO_ANGLE (-32768) /* the DBC's VAL_ "not available" */
 
 struct ra_status_frame {
 	enum ra_daemon_state state;
 	enum ra_verdict_status verdict; /* RA_VERDICT_NONE without a result */
 	bool radar_ok, lidar_ok;
 	uint8_t progress;   /* % */
-	bool have_angles;
-	double pitch_deg, roll_deg;
+	bool have_angles;   /* decoded: at least one angle is available */
+	double pitch_deg, roll_deg; /* NaN: not available */
 	uint8_t detail;
 	uint8_t counter;    /* 0..15 */
 	enum ra_result_validity result_state; /* RA_RESULT_NONE without a result */

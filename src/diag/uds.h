@@ -92,8 +92,10 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_STATE_DID_LEN 6
 #define RA_UDS_ROUTINE_RECORD_LEN 12 /* routineStatusRecord of requestRoutineResults */
 
-/* Fixed-point "not available" values (a NaN, or no result yet) */
-#define RA_UDS_NA_I16 0x7FFF
+/* Fixed-point "not available" values (a NaN, or no result yet). The int16
+ * angles' is the status frame's too (RA_STATUS_NO_ANGLE, -32768), so one
+ * code means "not available" on either path. */
+#define RA_UDS_NA_I16 0x8000
 #define RA_UDS_NA_U16 0xFFFF
 #define RA_UDS_NA_I32 0x7FFFFFFF
 

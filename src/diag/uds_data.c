@@ -3,6 +3,7 @@
  * that is not a number, or a result that does not exist yet, reads as the
  * type's "not available" pattern rather than as a plausible 0. */
 #include "diag/uds.h"
+#include "diag/status_frame.h"
 #include "util/bytes.h"
 
 #include <errno.h>
@@ -40,12 +41,14 @@ static long long clamp_round(double x, double lo, double hi)
 	return llround(x);
 }
 
-/* 0.01° as int16; 0x7FFF is reserved for "not available" */
+_Static_assert((int16_t)RA_UDS_NA_I16 == RA_STATUS_NO_ANGLE, "one not-available code for the angles");
+
+/* 0.01° as int16, saturated to ±327.67; 0x8000 is reserved for "not available" */
 static uint16_t centideg_i16(double deg, bool valid)
 {
 	if (!valid || !isfinite(deg))
 		return RA_UDS_NA_I16;
-	return (uint16_t)(int16_t)clamp_round(deg * 100.0, -32768.0, 32766.0);
+	return (uint16_t)(int16_t)clamp_round(deg * 100.0, -32767.0, 32767.0);
 }
 
 /* 0.01° as uint16 (a σ); 0xFFFF is "not available" */

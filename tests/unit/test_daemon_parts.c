@@ -206,7 +206,14 @@ static void test_status_frame(void)
 	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && !b.have_angles && b.verdict == RA_VERDICT_NONE, "decode none");
 	s.have_angles = true, s.pitch_deg = 1e6, s.roll_deg = NAN;
 	ra_status_frame_encode(&s, d);
-	CHECK(d[2] == 0xFF && d[3] == 0x7F && d[4] == 0x01 && d[5] == 0x80, "saturates, NaN is not 'no result'");
+	/* a NaN is "not available" (0x8000), never a real-looking -327.67 */
+	CHECK(d[2] == 0xFF && d[3] == 0x7F && d[4] == 0x00 && d[5] == 0x80, "saturates, NaN is 'not available'");
+	CHECK(ra_status_frame_decode(d, 8, &b) == 0 && b.have_angles && fabs(b.pitch_deg - 327.67) < 1e-9 &&
+		      isnan(b.roll_deg),
+	      "decode: pitch saturated, roll not available");
+	s.pitch_deg = -1e6, s.roll_deg = -327.675;
+	ra_status_frame_encode(&s, d);
+	CHECK(d[2] == 0x01 && d[3] == 0x80 && d[4] == 0x01 && d[5] == 0x80, "saturates at -327.67, not at the code");
 	CHECK(ra_status_frame_decode(d, 7, &b) == -EINVAL, "short");
 	d[0] = 0x0f;
 	CHECK(ra_status_frame_decode(d, 8, &b) == -EINVAL, "bad state");

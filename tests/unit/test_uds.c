@@ -268,7 +268,7 @@ static void test_routine(void)
 	st.routine_mode = RA_ROUTINE_WORKSHOP;
 	st.progress_pct = 40;
 	EXPECT(PHYS, 0, "31 01 F0 A1 01", "7F 31 24"); /* already running */
-	EXPECT(PHYS, 0, "31 03 F0 A1", "71 03 F0 A1 01 28 00 FF 7F FF 7F FF FF FF FF FF");
+	EXPECT(PHYS, 0, "31 03 F0 A1", "71 03 F0 A1 01 28 00 FF 80 00 80 00 FF FF FF FF");
 	EXPECT(PHYS, 0, "31 83 F0 A1", "");           /* suppress bit on results */
 	/* stop */
 	fk.stop_rc = RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
@@ -279,7 +279,7 @@ static void test_routine(void)
 	st.routine_state = RA_ROUTINE_ABORTED;
 	st.detail = RA_DETAIL_STOPPED;
 	EXPECT(PHYS, 0, "31 02 F0 A1", "7F 31 24");   /* not running */
-	EXPECT(PHYS, 0, "31 03 F0 A1", "71 03 F0 A1 03 28 0A FF 7F FF 7F FF FF FF FF FF");
+	EXPECT(PHYS, 0, "31 03 F0 A1", "71 03 F0 A1 03 28 0A FF 80 00 80 00 FF FF FF FF");
 	/* the suppress bit: the start happens, the answer does not */
 	fk.starts = 0;
 	EXPECT(PHYS, 0, "31 81 F0 A1 02", "");
@@ -324,20 +324,20 @@ static void test_fixed_point(void)
 	st.roll_sigma_deg = -1;    /* n/a */
 	ra_uds_routine_record(&st, rec);
 	CHECK(!memcmp(rec + 4, "\x01\xE8\xFF\xF3\xFF\xFE\xFF\xFF", 8), "record %s", tohex(rec, sizeof rec));
-	st.pitch_deg = 400;        /* 40000 -> 32766 (0x7FFF is n/a) */
-	st.roll_deg = -400;        /* -40000 -> -32768 */
+	st.pitch_deg = 400;        /* 40000 -> 32767 */
+	st.roll_deg = -400;        /* -40000 -> -32767 (0x8000 is n/a) */
 	st.pitch_sigma_deg = NAN;
 	st.roll_sigma_deg = 0.004; /* 0.4 -> 0 */
 	ra_uds_routine_record(&st, rec);
-	CHECK(!memcmp(rec + 4, "\x7F\xFE\x80\x00\xFF\xFF\x00\x00", 8), "clamped %s", tohex(rec, sizeof rec));
+	CHECK(!memcmp(rec + 4, "\x7F\xFF\x80\x01\xFF\xFF\x00\x00", 8), "clamped %s", tohex(rec, sizeof rec));
 	st.pitch_deg = NAN;
 	st.roll_deg = INFINITY;
 	ra_uds_routine_record(&st, rec);
-	CHECK(!memcmp(rec + 4, "\x7F\xFF\x7F\xFF", 4), "NaN, inf: n/a %s", tohex(rec, sizeof rec));
+	CHECK(!memcmp(rec + 4, "\x80\x00\x80\x00", 4), "NaN, inf: n/a %s", tohex(rec, sizeof rec));
 	st.pitch_deg = 1e300;
 	st.roll_deg = -1e300;
 	ra_uds_routine_record(&st, rec);
-	CHECK(!memcmp(rec + 4, "\x7F\xFE\x80\x00", 4), "huge clamped %s", tohex(rec, sizeof rec));
+	CHECK(!memcmp(rec + 4, "\x7F\xFF\x80\x01", 4), "huge clamped %s", tohex(rec, sizeof rec));
 
 	/* the calibration DID: p in 0.1 mm, θ in 0.001° as int32 */
 	st.calib[0] = 1.2345;      /* 12345 = 0x00003039 */
@@ -394,7 +394,7 @@ static void test_read_data(void)
 	/* no result yet: verdict and angles not available, counts as they are */
 	st.n_poses = 34;
 	st.n_ground = 120;
-	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 FF 7F FF 7F FF FF FF FF FF 00 22 00 78 00 00 00 00 FF");
+	EXPECT(PHYS, 0, "22 A1 00", "62 A1 00 FF 80 00 80 00 FF FF FF FF 00 22 00 78 00 00 00 00 FF");
 	st.have_result = true;
 	st.verdict = RA_VERDICT_INCONCLUSIVE;
 	st.pitch_deg = -1.23;      /* -123 = 0xFF85 */

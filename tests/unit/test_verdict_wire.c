@@ -165,7 +165,7 @@ static void test_uds(void)
 		int n = ra_uds_did_read(&srv, RA_UDS_DID_RESULT, did, sizeof did);
 		ra_uds_routine_record(&st, rec);
 		CHECK(n == 18 && did[17] == vs[k].did_last && did[0] == vs[k].did_verdict && rec[3] == vs[k].rec_verdict &&
-			      (rec[4] == 0x7F) == (vs[k].rec_verdict == 0xFF),
+			      (rec[4] == 0x80 && rec[5] == 0x00) == (vs[k].rec_verdict == 0xFF),
 		      "validity %zu: DID byte 17 0x%02X, verdict 0x%02X, record verdict 0x%02X pitch %02X%02X", k, did[17],
 		      did[0], rec[3], rec[4], rec[5]);
 	}

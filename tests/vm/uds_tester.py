@@ -44,7 +44,8 @@ VERDICTS = {"PASS": 0, "FAIL": 1, "INCONCLUSIVE": 2, "NONE": 0xFF}
 DETAIL_STOPPED = 10
 DTCS = {0x5A1078: "C1A10-78 misaligned", 0x5A1054: "C1A10-54 not calibrated", 0x5A1097: "C1A10-97 target not seen",
         0xDA1287: "U1A12-87 LiDAR missing", 0xDA1187: "U1A11-87 radar missing"}
-NA16, NAU16, NA32 = 0x7FFF, 0xFFFF, 0x7FFFFFFF
+# not available: int16 0x8000 (read signed: -32768, the status frame's too), uint16 0xFFFF, int32 0x7FFFFFFF
+NA16, NAU16, NA32 = -0x8000, 0xFFFF, 0x7FFFFFFF
 
 
 class Struct(udsoncan.DidCodec):
