@@ -29,10 +29,12 @@ int ra_camera_intrinsics_read(const char *path, struct ra_camera_intrinsics *K, 
 		snprintf(err, len, "%s: not a JSON object", path);
 		return -EINVAL;
 	}
-	static const char *const keys[] = {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2"};
-	double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+	/* OpenCV's names for its five distortion coefficients */
+	static const char *const keys[] = {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+	enum { NKEYS = sizeof keys / sizeof keys[0] };
+	double v[NKEYS] = {0};
 	int rc = 0;
-	for (int i = 0; i < 8 && !rc; i++) {
+	for (int i = 0; i < NKEYS && !rc; i++) {
 		const cJSON *x = cJSON_GetObjectItemCaseSensitive(j, keys[i]);
 		if (!x && i >= 6)
 			continue; /* no distortion given: none */
@@ -54,7 +56,8 @@ int ra_camera_intrinsics_read(const char *path, struct ra_camera_intrinsics *K, 
 		snprintf(err, len, "%s: fx, fy: expected positive focal lengths", path);
 		return -EINVAL;
 	}
-	*K = (struct ra_camera_intrinsics){(unsigned)v[0], (unsigned)v[1], v[2], v[3], v[4], v[5], v[6], v[7]};
+	*K = (struct ra_camera_intrinsics){.width = (unsigned)v[0], .height = (unsigned)v[1], .fx = v[2], .fy = v[3],
+					   .cx = v[4], .cy = v[5], .k1 = v[6], .k2 = v[7], .p1 = v[8], .p2 = v[9], .k3 = v[10]};
 	return 0;
 }
 

@@ -11,8 +11,9 @@
 extern "C" {
 #endif
 
-/* intrinsics.json: {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2"}
- * (k1, k2 default to 0; other keys are ignored). -ENOENT, or -EINVAL with
+/* intrinsics.json: {"width", "height", "fx", "fy", "cx", "cy", "k1", "k2",
+ * "p1", "p2", "k3"} (OpenCV's pinhole and five distortion coefficients; the
+ * distortion defaults to 0; other keys are ignored). -ENOENT, or -EINVAL with
  * "FILE: KEY: reason" in err. */
 int ra_camera_intrinsics_read(const char *path, struct ra_camera_intrinsics *K, char *err, size_t errlen);
 

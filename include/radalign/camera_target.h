@@ -20,12 +20,17 @@
 extern "C" {
 #endif
 
-/* Pinhole with radial distortion on normalised coordinates:
- * x_d = x·(1 + k1·r² + k2·r⁴) (OpenCV's k1, k2 with p1 = p2 = k3 = 0). */
+/* Pinhole with OpenCV's five-coefficient distortion on normalised
+ * coordinates (r² = x² + y²):
+ *   x_d = x·(1 + k1·r² + k2·r⁴ + k3·r⁶) + 2·p1·x·y + p2·(r² + 2x²)
+ *   y_d = y·(1 + k1·r² + k2·r⁴ + k3·r⁶) + p1·(r² + 2y²) + 2·p2·x·y
+ * (the simulator renders k1, k2 only). */
 struct ra_camera_intrinsics {
 	unsigned width, height; /* pixels */
 	double fx, fy, cx, cy;  /* pixels, pixel centres at whole numbers */
-	double k1, k2;
+	double k1, k2;          /* radial */
+	double p1, p2;          /* tangential */
+	double k3;              /* radial, r⁶ */
 };
 
 /* Limits of a believable detection (ra_camera_target_opts_default). */

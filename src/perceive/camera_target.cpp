@@ -71,8 +71,9 @@ int check_camera(unsigned w, unsigned h, size_t stride, const ra_camera_intrinsi
 		return -EINVAL;
 	}
 	if (!finite(K->fx) || !finite(K->fy) || !(K->fx > 0) || !(K->fy > 0) || !finite(K->cx) || !finite(K->cy) ||
-	    K->cx < 0 || K->cy < 0 || K->cx > w || K->cy > h || !finite(K->k1) || !finite(K->k2)) {
-		snprintf(why, len, "intrinsics: fx, fy must be positive, cx, cy inside the image, k1, k2 finite");
+	    K->cx < 0 || K->cy < 0 || K->cx > w || K->cy > h || !finite(K->k1) || !finite(K->k2) ||
+	    !finite(K->p1) || !finite(K->p2) || !finite(K->k3)) {
+		snprintf(why, len, "intrinsics: fx, fy must be positive, cx, cy inside the image, k1, k2, p1, p2, k3 finite");
 		return -EINVAL;
 	}
 	return 0;
@@ -336,7 +337,7 @@ extern "C" int ra_camera_target_detect(const uint8_t *gray, unsigned width, unsi
 		Board bd;
 		bd.img = cv::Mat((int)height, (int)width, CV_8U, const_cast<uint8_t *>(gray), stride);
 		bd.Km = cv::Matx33d(K->fx, 0, K->cx, 0, K->fy, K->cy, 0, 0, 1);
-		bd.D = (cv::Mat_<double>(1, 4) << K->k1, K->k2, 0, 0);
+		bd.D = (cv::Mat_<double>(1, 5) << K->k1, K->k2, K->p1, K->p2, K->k3); /* OpenCV's order */
 		bd.W = (int)tg->pattern_cols - 1, bd.H = (int)tg->pattern_rows - 1;
 		bd.s = tg->square_m, bd.hw = tg->pattern_cols * bd.s / 2, bd.hh = tg->pattern_rows * bd.s / 2;
 		bd.x0 = tg->triangle_offset_x, bd.zc = tg->triangle_center_z;

@@ -245,8 +245,9 @@ static void test_bad_inputs(void)
 	char err[512] = "";
 	ra_scenario_default(&s);
 	CHECK(ra_scenario_from_json(scenario, &s, err, sizeof err) == 0, "scenario: %s", err);
-	struct ra_camera_intrinsics K = {s.camera.width,  s.camera.height, s.camera.fx, s.camera.fy,
-					 s.camera.cx,     s.camera.cy,     s.camera.k1, s.camera.k2};
+	struct ra_camera_intrinsics K = {.width = s.camera.width, .height = s.camera.height, .fx = s.camera.fx,
+					 .fy = s.camera.fy,       .cx = s.camera.cx,         .cy = s.camera.cy,
+					 .k1 = s.camera.k1,       .k2 = s.camera.k2};
 	static uint8_t img[1280 * 720], frame[1280 * 720];
 	struct ra_camera_target res;
 	int rc;
@@ -272,6 +273,21 @@ static void test_bad_inputs(void)
 	ra_sim_camera_close(r);
 	rc = ra_camera_target_detect(frame, 1280, 720, 1280, &K, &s.target, NULL, &res, err, sizeof err);
 	CHECK(rc == 0, "the good frame is found: %s", err);
+	/* OpenCV's full model: each of p1, p2, k3 moves the pose found in the
+	 * same frame (#19: they were read nowhere and the model stopped at k2) */
+	for (int k = 0; k < 3; k++) {
+		struct ra_camera_intrinsics Kd = K;
+		double *c = k == 0 ? &Kd.p1 : k == 1 ? &Kd.p2 : &Kd.k3;
+		/* the target is near the image centre (r about 0.1): k3·r⁶ needs a large k3 */
+		*c = k == 2 ? 20.0 : 0.004;
+		struct ra_camera_target rd;
+		rc = ra_camera_target_detect(frame, 1280, 720, 1280, &Kd, &s.target, NULL, &rd, err, sizeof err);
+		double moved = 0;
+		for (int i = 0; i < 3; i++)
+			moved = fmax(moved, fabs(rd.reflector_m[i] - res.reflector_m[i]));
+		CHECK(rc == 0 && moved > 1e-4, "%s = %g: the reflector moved %.3g m (rc %d %s)", k == 0 ? "p1" : k == 1 ? "p2" : "k3",
+		      *c, moved, rc, rc ? err : "");
+	}
 
 	/* sizes */
 	rc = ra_camera_target_detect(frame, 640, 360, 1280, &K, &s.target, NULL, &res, err, sizeof err);
@@ -286,6 +302,10 @@ static void test_bad_inputs(void)
 	Kb.fx = -1;
 	rc = ra_camera_target_detect(frame, 1280, 720, 1280, &Kb, &s.target, NULL, &res, err, sizeof err);
 	CHECK(rc == -EINVAL && strstr(err, "intrinsics"), "negative focal length: %s", err);
+	Kb = K;
+	Kb.p2 = NAN;
+	rc = ra_camera_target_detect(frame, 1280, 720, 1280, &Kb, &s.target, NULL, &res, err, sizeof err);
+	CHECK(rc == -EINVAL && strstr(err, "p2"), "a NaN p2: %s", err);
 
 	/* inconsistent target descriptions */
 	struct ra_target t = s.target;
@@ -341,6 +361,24 @@ static void test_bad_inputs(void)
 	}
 	rc = ra_camera_intrinsics_read(DIR "/bad-intrinsics.json", &K, err, sizeof err);
 	CHECK(rc == -EINVAL && strstr(err, "fx: expected a number"), "intrinsics with a bad fx: %s", err);
+	/* p1, p2, k3 (OpenCV's names) are read, not ignored; absent they are 0 */
+	f = fopen(DIR "/full-intrinsics.json", "w");
+	if (f) {
+		fputs("{\"width\": 1280, \"height\": 720, \"fx\": 1000, \"fy\": 1000, \"cx\": 640, \"cy\": 360, "
+		      "\"k1\": -0.1, \"k2\": 0.02, \"p1\": 0.001, \"p2\": -0.002, \"k3\": 0.005}",
+		      f);
+		fclose(f);
+	}
+	rc = ra_camera_intrinsics_read(DIR "/full-intrinsics.json", &K, err, sizeof err);
+	CHECK(rc == 0 && K.k1 == -0.1 && K.k2 == 0.02 && K.p1 == 0.001 && K.p2 == -0.002 && K.k3 == 0.005,
+	      "p1, p2, k3 read: %d %s", rc, err);
+	f = fopen(DIR "/bad-intrinsics.json", "w");
+	if (f) {
+		fputs("{\"width\": 1280, \"height\": 720, \"fx\": 1000, \"fy\": 1000, \"cx\": 640, \"cy\": 360, \"k3\": \"x\"}", f);
+		fclose(f);
+	}
+	rc = ra_camera_intrinsics_read(DIR "/bad-intrinsics.json", &K, err, sizeof err);
+	CHECK(rc == -EINVAL && strstr(err, "k3: expected a number"), "intrinsics with a bad k3: %s", err);
 }
 
 int main(void)
