@@ -10,6 +10,15 @@ cd "$(dirname "$0")/.."
 total_pass=0 total_fail=0
 FUZZ_SECONDS=${FUZZ_SECONDS:-20}
 JOBS=${RADALIGN_TEST_JOBS:-2}
+# The one Python the tests run for the test-side tools (cantools, python-can,
+# udsoncan, can-isotp, dpkt): make deps's virtual environment, build/venv
+# (make check passes it); the system's python3 only when there is none
+if [ -z "${RA_PYTHON:-}" ]; then
+	RA_PYTHON=python3
+	[ -x build/venv/bin/python3 ] && RA_PYTHON=$PWD/build/venv/bin/python3
+fi
+export RA_PYTHON
+echo "tests/run.sh: Python $RA_PYTHON"
 
 LOG=$(mktemp -d)
 trap 'rm -rf "$LOG"' EXIT
@@ -88,7 +97,7 @@ for B in "$@"; do
 		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh) continue ;;
 		esac
 		case "$t" in
-		*.py) start "c$((i++))" "$t ($B)" timeout 600 python3 "$t" "$B" ;;
+		*.py) start "c$((i++))" "$t ($B)" timeout 600 "$RA_PYTHON" "$t" "$B" ;;
 		*) start "c$((i++))" "$t ($B)" timeout 600 "$t" "$B" ;;
 		esac
 	done

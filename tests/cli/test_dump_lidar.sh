@@ -6,6 +6,9 @@
 # one message and exit status 2.
 # usage: test_dump_lidar.sh BUILD_DIR
 set -u
+# the Python with the test tools (cantools, dpkt: make deps puts them in a
+# virtual environment, tests/run.sh passes it as RA_PYTHON), else the system's
+PY=${RA_PYTHON:-python3}
 B=${1:?build dir}
 R=$B/radalign
 D=tests/data/velodyne
@@ -112,7 +115,7 @@ while n < 400:
 open(sys.argv[2], "wb").write(d[:off])
 open(sys.argv[3], "wb").write(d[:off - 500])  # the last record cut short
 PY
-span=$(python3 -c "
+span=$("$PY" -c "
 import dpkt, sys
 ts = [t for t, _ in dpkt.pcap.Reader(open(sys.argv[1], 'rb'))]
 print(ts[-1] - ts[0])" "$T/short.pcap")
@@ -144,7 +147,7 @@ grep -q ', 1 unreadable records' "$T/out" && ok || bad "cut file: summary: $(tai
 port=$(python3 -c "import socket; s=socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(('127.0.0.1', 0)); print(s.getsockname()[1])")
 $R dump --lidar "udp:$port" --seconds 3 --json >"$T/live.json" 2>"$T/err" &
 pid=$!
-python3 - "$HDL" "$port" <<'PY'
+"$PY" - "$HDL" "$port" <<'PY'
 import dpkt, socket, sys, time
 time.sleep(0.5)
 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

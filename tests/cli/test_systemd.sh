@@ -17,6 +17,9 @@
 #     an existing configuration.
 # usage: test_systemd.sh BUILD_DIR
 set -u
+# the Python with the test tools (cantools, dpkt: make deps puts them in a
+# virtual environment, tests/run.sh passes it as RA_PYTHON), else the system's
+PY=${RA_PYTHON:-python3}
 B=${1:?build dir}
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 T=$(mktemp -d)
@@ -26,7 +29,7 @@ ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
 # the status DBC loads in cantools; the existing signals keep their bits,
 # ResultState sits in byte 7's free bits 4-5
-python3 - "$ROOT/systemd/radalign-status.dbc" <<'PY' && ok || bad "the status DBC does not load in cantools with the expected signals"
+"$PY" - "$ROOT/systemd/radalign-status.dbc" <<'PY' && ok || bad "the status DBC does not load in cantools with the expected signals"
 import sys, cantools
 m = cantools.database.load_file(sys.argv[1]).get_message_by_name("RadalignStatus")
 want = {"State": (0, 4), "Verdict": (4, 2), "RadarOk": (6, 1), "LidarOk": (7, 1), "Progress": (8, 8), "Pitch": (16, 16),

@@ -5,7 +5,8 @@ set -u
 B=$1
 R=$B/radalign
 pass=0 fail=0
-# this machine's python3 (tests/vm/run.sh), which has the test-side packages
+# this machine's test Python (tests/vm/run.sh: RA_PYTHON, make deps's virtual
+# environment), which has the test-side packages, first on the PATH
 [ -s "$B/vm-python" ] && PATH=$(dirname "$(cat "$B/vm-python")"):$PATH
 # The timing bounds: natively (KVM) every UDS request is answered (or 0x78)
 # within P2 = 50 ms and the status frame (period 100 ms) never misses more

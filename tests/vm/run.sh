@@ -82,8 +82,10 @@ INIT
 chmod +x "$I/init"
 (cd "$I" && find . | cpio -o -H newc --quiet | gzip -1) >"$CACHE/initramfs.cpio.gz"
 
-# the guest runs this machine's python3 (with its pip packages: udsoncan, cantools)
-python3 -c 'import sys; print(sys.executable)' >"$B/vm-python"
+# the guest runs this machine's test Python (RA_PYTHON: make deps's virtual
+# environment, with udsoncan, can-isotp and cantools; its bin/ goes first on
+# the guest's PATH, tests/vm/guest.sh)
+"${RA_PYTHON:-python3}" -c 'import sys; print(sys.executable)' >"$B/vm-python"
 printf '%s' "${RADALIGN_VM_ONLY:-}" >"$B/vm-only"
 
 # the session guest_daemon.sh plays live to radalignd: simulated here, in seconds
