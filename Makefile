@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # radalign — build, test, benchmark, install.
 #   make [O=build]      library and programs, out of tree in $(O)
 #   make build-deps     install the Debian packages that build and run radalign

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Readers for the camera's session files. */
 #include "radalign/camera_files.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* candump-log replay. Real-time pacing maps the log's first timestamp to
  * the monotonic clock at the first read, so a replay keeps the recorded
  * spacing without sleeping: the event loop waits until next_due_ns. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The status line through libgpiod. Debian 12 ships libgpiod 1.6 (the
  * kernel's v1 character-device uAPI, GPIO_CDEV_V1); libgpiod 2.x (the v2
  * uAPI) is built when the Makefile defines RA_GPIOD_V2 from pkg-config's

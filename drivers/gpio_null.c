@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The null status line, for configurations without a GPIO and for replay:
  * every call succeeds and only the last value is kept, so the daemon runs
  * the same code whether or not a line is wired. */

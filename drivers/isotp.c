@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The kernel's ISO-TP socket (CAN_ISOTP, in mainline since 5.10) as a UDS
  * transport: whole messages in and out of a non-blocking SOCK_DGRAM socket,
  * padding and our flow-control parameters set through socket options. No

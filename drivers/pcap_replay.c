@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* pcap replay: libpcap reads the records (pcap or pcapng), our own parser
  * takes each frame down to its UDP payload. No BPF filter: a filter would
  * hide the records we count as skipped, and it could not see through

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* SocketCAN (CAN_RAW) source, after can-utils' candump: kernel filters for
  * the layout's IDs, SO_TIMESTAMPNS receive times, the SO_RXQ_OVFL drop
  * counter (the kernel reports it with the next frame it delivers after the

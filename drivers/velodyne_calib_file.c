@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A VeloView calibration XML file read whole, then parsed by the sensor
  * wing's ra_velo_calib_parse_xml (which does no I/O). Not on a packet
  * path: read once, when the decoder is set up. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Live Velodyne UDP: one non-blocking socket, read in recvmmsg batches so a
  * 1808 packet/s sensor costs a system call per batch rather than per
  * packet; each datagram carries its kernel receive time (SO_TIMESTAMPNS)

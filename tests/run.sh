@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # Run every test in each build directory given (plain, sanitized, ...), then the
 # fuzzers briefly, and print the grand total "N passed, N failed".
 # usage: tests/run.sh BUILD_DIR [BUILD_DIR...]

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Bootstrap Monte Carlo of the two-step calibration (paper section 5.3):
  * resample the correspondences with replacement, re-solve, and report the
  * mean and variance of every parameter after each step (Tables 5–7). */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The two-step calibration (paper section 3) and the paper's baselines. */
 #ifndef RADALIGN_CALIB_H
 #define RADALIGN_CALIB_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The camera files of a session (as radalign simulate writes them, and as a
  * capture should): DIR/camera/intrinsics.json and DIR/camera/frames.csv. */
 #ifndef RADALIGN_CAMERA_FILES_H

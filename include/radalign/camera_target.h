@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The target in a camera image (paper section 2.2): the checkerboard on the
  * triangle found, its pose from the known pattern, and the reflector's
  * origin in the camera frame with its uncertainty. Implemented in C++ over

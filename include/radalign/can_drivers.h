@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The CAN sources: SocketCAN (live) and candump-log replay. */
 #ifndef RADALIGN_CAN_DRIVERS_H
 #define RADALIGN_CAN_DRIVERS_H

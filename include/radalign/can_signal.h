@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* CAN signals as a DBC describes them: start bit, length, byte order, sign,
  * factor and offset. Pure bit arithmetic; nothing allocates. */
 #ifndef RADALIGN_CAN_SIGNAL_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* CAN frame sources behind one ops struct: a live SocketCAN interface or a
  * `candump -l` log replayed at real-time pace or as fast as possible. The
  * streaming core reads frames the same way from either. */

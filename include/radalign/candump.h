@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The `candump -l` log format (can-utils): one frame per line,
  * "(SEC.USEC) IFACE ID#DATA", ID with 3 hex digits (standard) or 8 (extended,
  * error frames carry 0x20000000), "ID#R[LEN]" for remote frames and

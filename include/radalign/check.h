@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The main job after the streaming core has run: both calibration steps,
  * identifiability, the bootstrap and the baselines (ra_check_calibrate),
  * then the ground over the drive and the verdict (ra_check_ground). The

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The radalign configuration file (JSON): the radar and its layout, the
  * LiDAR, the target description, the rough calibration and the registration,
  * guidance and detection settings. Every error names the JSON path. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The streaming core: radar CAN frames, LiDAR packets and (optionally)
  * camera frames in, in time order; decoded cycles and revolutions, the
  * target found in each revolution and each frame, pairs, rest groups and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A radar–3D-sensor correspondence: one averaged target observation. */
 #ifndef RADALIGN_CORR_H
 #define RADALIGN_CORR_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The correspondence CSV that `radalign solve` and `radalign fim` read:
  * a header line naming the columns, then one correspondence per line.
  * Required: range_m, azimuth_deg, rcs_dbsm, x_m, y_m, z_m. Optional:

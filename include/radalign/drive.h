@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Finding the drive in the data (the job's, for radalign check and the
  * daemon alike). After the target poses the vehicle stands, then drives; the
  * ground is averaged over the drive only. A revolution moved when the static

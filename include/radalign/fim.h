@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Identifiability (paper section 4): the Fisher information of either
  * calibration step, its singular values, numerical rank, condition number,
  * the Cramér–Rao bound, and a verdict a user can act on. */

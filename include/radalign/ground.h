@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The ground plane: what one revolution shows of it (the LiDAR finder
  * fills it), and its average over the drive (the job's ground, paper
  * section 5.4). */

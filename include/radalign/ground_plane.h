@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The ground plane in one LiDAR revolution (C++ behind a C API): the
  * dominant plane within 20° of the sensor's z among the points within range,
  * found by RANSAC. The drive calls it alone, once a revolution; the target

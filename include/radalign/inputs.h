@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* What the readers saw of a session's recordings, and the diagnosis of
  * them: the causes a technician can fix (a wrong radar.layout or sensor id,
  * a log without radar frames, CAN FD or 29-bit frames only, a capture

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The UDS transport: one ISO-TP (ISO 15765-2) channel behind a tiny ops
  * struct, so the daemon's tests can put a fake in its place. The real one
  * is the Linux kernel's CAN_ISOTP socket (drivers/isotp.c): the kernel does

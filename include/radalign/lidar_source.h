@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* LiDAR packet sources behind one ops struct: a live UDP socket or a pcap
  * file replayed at real-time pace or as fast as possible. The streaming core
  * reads UDP payloads the same way from either and hands data packets to the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Finding the calibration target in one LiDAR revolution (C++ behind a C
  * API): the ground found and removed (the ground plane module,
  * ground_plane.h, on the finder's own buffers), the rest clustered, each

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Small dense linear algebra for the estimator: row-major n×n matrices with
  * n ≤ RA_LA_MAX. Everything works in caller memory; nothing allocates. */
 #ifndef RADALIGN_LINALG_H

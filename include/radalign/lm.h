@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A small fixed-size Levenberg–Marquardt solver (after the design of Ceres'
  * tiny_solver: all memory on the stack, explicit stop status). Residuals are
  * streamed item by item and folded into the normal equations, so the memory

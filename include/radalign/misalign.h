@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Radar vertical misalignment against the ground (paper section 5.4). */
 #ifndef RADALIGN_MISALIGN_H
 #define RADALIGN_MISALIGN_H

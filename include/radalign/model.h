@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The measurement models of the two calibration steps and the baselines:
  * residuals and their analytic Jacobians, shared by the solvers and the FIM. */
 #ifndef RADALIGN_MODEL_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Radar CAN decoding and encoding, driven by a layout (radar_layout.h):
  * frames in, one detection list per radar cycle out, and the mirror image.
  * Pure: no I/O, no allocation; all state in caller-owned structs. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Radar CAN layouts: which messages carry a cycle's header, its detections
  * and their auxiliary data, and where each value sits. The decoder and the
  * encoder are driven by these tables only, so a radar is added by describing

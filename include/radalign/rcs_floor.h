@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The radar's detection floor and the RCS of a rest group.
  *
  * A radar reports a return only when it is stronger than its detection

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Correspondence registration (paper section 2.2), streaming: target fixes
  * of one 3D sensor (a LiDAR revolution or a camera frame each) and radar
  * cycles, fed in time order, become rest groups and then averaged

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The calibration's rotation R = Rz(θz)·Ry(θy)·Rx(θx) (DESIGN.md conventions):
  * a 3D-sensor point maps to the radar frame as x_r = R·x_s + p. */
 #ifndef RADALIGN_ROTATION_H

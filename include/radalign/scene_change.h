@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* How much of the static scene changed between two LiDAR revolutions: the
  * motion evidence of the drive (the job's drive finder, drive.h). Each
  * revolution is reduced to a coarse range image, one cell per laser ring and

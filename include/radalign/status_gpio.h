@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The status GPIO: one output line driven by the daemon (the LED or the
  * line to the vehicle that says "radar aligned"), behind an ops struct so
  * the daemon's tests swap the real driver (libgpiod) for the null one. */

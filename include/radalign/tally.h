@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A fixed-size count of keys (CAN ids, UDP ports, source addresses) for
  * the packet paths: no allocation, bounded work. The first RA_TALLY_SLOTS
  * distinct keys are counted exactly; the items of any later new key are

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The calibration target (paper section 2.1): a styrofoam triangle carrying
  * a checkerboard-like pattern, a trihedral corner reflector at a known offset
  * from it, on a thin stand. One description is shared by the simulator and

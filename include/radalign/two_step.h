@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The two-step calibration as one call (paper section 3): step 1 (point–
  * circle over p, θ and optionally Δr), step 2 (RCS over p_z, θy, θx, c0,
  * c2 with the rest fixed), the final calibration, the Fisher information of

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Velodyne HDL-32E and VLP-16: the 1206-byte data packet, the 512-byte
  * position packet, and a streaming decoder that turns data packets into
  * points and marks where each revolution begins.

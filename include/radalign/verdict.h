@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The misalignment verdict (paper section 5.4): PASS, FAIL or
  * INCONCLUSIVE from the radar's pitch and roll against the ground, and
  * NONE where a verdict is reported but no result exists yet (the daemon's

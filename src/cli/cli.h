@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The `radalign` program's subcommands. Each returns the process exit
  * status (enum ra_exit_status, radalign/check.h): 0 success or PASS, 1 FAIL
  * (a solve that failed), 2 usage or unusable input, 3 INCONCLUSIVE, 4 no

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign check: the main job, from a recorded (or simulated) session to a
  * verdict: registration, both calibration steps, identifiability, bootstrap,
  * the ground over the drive, pitch and roll against the tolerance, and the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign dump: argument parsing; the work is in dump_can.c and dump_lidar.c. */
 #include "cli/cli.h"
 #include "cli/dump.h"

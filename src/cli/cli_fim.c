@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign fim: identifiability of a set of target positions, before or
  * after a session: singular values, condition number, rank, diagonal, CRLB. */
 #include "radalign/calib.h"

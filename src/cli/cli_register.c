@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign register: correspondences from a recorded session, through the
  * same streaming core the daemon uses, with live guidance after each pose. */
 #include "output/atomic_file.h"

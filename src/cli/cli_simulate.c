@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign simulate: a workshop session from a scenario file. */
 #include "cli/cli.h"
 #include "sim/sim.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign solve: both calibration steps, their identifiability and CRLB,
  * the bootstrap, and the paper's 2D and MAN baselines, from a CSV. */
 #include "radalign/bootstrap.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* `radalign dump`: decoded sensor data on the terminal (text or JSON lines). */
 #ifndef RADALIGN_DUMP_H
 #define RADALIGN_DUMP_H

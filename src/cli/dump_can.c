@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign dump --can: decoded radar cycles from a live interface or a log. */
 #include "radalign/can_drivers.h"
 #include "radalign/candump.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign dump --lidar: per-revolution statistics of a Velodyne stream,
  * live (udp:PORT) or from a pcap file. A revolution is reported when the
  * next one begins, so its rate comes from the device clock of both starts. */

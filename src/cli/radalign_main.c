@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign: the command-line front end. */
 #include "cli/cli.h"
 #include "radalign/version.h"

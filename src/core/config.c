@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The configuration file. Like the scenario loader: a table per object of
  * the numeric keys with their ranges (util/json_keys.h), so every refusal
  * names its path. One function per section of the file. */

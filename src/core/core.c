@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The streaming core (see core.h). */
 #include "radalign/core.h"
 

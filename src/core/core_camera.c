@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The streaming core's camera half (see core.h): each frame's target fix
  * goes to a second registrar that pairs the radar with the camera. In
  * libradalign-camera.a (OpenCV): the core reaches it only through

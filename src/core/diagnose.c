@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The diagnosis of a session's inputs (radalign/inputs.h): what the
  * readers saw, said with numbers, before the job blames the target. One
  * place for radalign check, radalign register and the daemon's replay. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The feeder (see feed.h): the radar, the LiDAR and the camera's frames
  * merged by their timestamps. The camera's frames come through
  * f->cam.frame, set by ra_feed_camera_open (feed_camera.c, with the file

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The feeder: the one place that merges the sources by time. A radar CAN
  * source, a LiDAR source and (for radalign check) a camera's recorded frames
  * go into the streaming core, or into a sink that forwards them (the

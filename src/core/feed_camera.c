@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The feeder's camera half and the file runner over the feeder (radalign
  * check, register, the tests): in libradalign-camera.a with the camera's
  * detection (OpenCV), never in radalignd. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Live guidance: after each accepted group, how identifiable the
  * calibration is with what has been collected, and where the target should
  * go next. The FIM is taken at the rough calibration; the step-2 bound uses

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The RCS of a rest group seen above the radar's detection floor (see
  * rcs_floor.h). */
 #include "radalign/rcs_floor.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Registration: pairing, gating and rest groups (see register.h). */
 #include "radalign/register.h"
 #include "radalign/model.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalignd's event loop: see daemon.h. Everything is opened at start;
  * the loop itself allocates nothing. Only this layer logs. */
 #include "daemon/daemon.h"

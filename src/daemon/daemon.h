@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalignd: the event loop (epoll over the radar's CAN socket, the
  * LiDAR's UDP socket, the UDS ISO-TP sockets, a timerfd and a signalfd)
  * around the alignment routine (routine.h). It sends the CAN status frame,

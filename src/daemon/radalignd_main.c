@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalignd: the on-vehicle daemon's command line. */
 #include "radalign/config.h"
 #include "daemon/daemon.h"

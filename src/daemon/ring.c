@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The loop → worker ring: see ring.h. */
 #include "daemon/ring.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The hand-off from radalignd's event loop to its core worker: a bounded
  * single-producer, single-consumer ring of fixed-size items (a CAN frame, a
  * LiDAR packet, or the end of a replay), taken in one allocation at start.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The alignment routine's state machine: see routine.h. */
 #include "daemon/routine.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The daemon's alignment routine: a state machine over the streaming core
  * (idle, collecting target poses, solving, driving, done, fault), fed the
  * live or replayed radar frames and LiDAR packets, and ticked by the event

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The systemd notification protocol without libsystemd: one datagram of
  * "KEY=VALUE\n" lines to the AF_UNIX socket named by $NOTIFY_SOCKET (a path,
  * or '@' for the abstract namespace). Without the variable every call is a

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The core worker: see worker.h. */
 #include "daemon/worker.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalignd's core worker: the thread that owns the routine (daemon/
  * routine.h) and with it the streaming core. The event loop only reads
  * sockets and pushes the raw items into the ring in feed order; the worker

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The daemon's states, as diag reports them: byte 0 of the UDS state DID
  * (0xA102), the status frame's State signal (systemd/radalign-status.dbc's
  * VAL_ table) and what the status line shows. The routine (daemon/routine.h)

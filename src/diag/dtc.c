@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* DTC numbers and the ISO 14229-1 Annex D status byte. The numbers are
  * 3-byte ISO 14229-1 DTCs: an SAE J2012 code in the high two bytes (C = 01,
  * U = 11 in the top bits) and a J2012 failure type byte. The codes are in the

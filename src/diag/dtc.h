@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The service's diagnostic trouble codes and their ISO 14229-1 status byte
  * (Annex D). Pure: the caller owns the status bytes and persists them. */
 #ifndef RADALIGN_DTC_H

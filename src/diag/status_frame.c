@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* See status_frame.h. */
 #include "diag/status_frame.h"
 #include "util/bytes.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The periodic CAN status frame (8 bytes, little-endian signals; described
  * for other tools by systemd/radalign-status.dbc):
  *   byte 0  bits 0-3 state (ra_daemon_state), bits 4-5 verdict (ra_verdict_frame_value:

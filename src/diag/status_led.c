@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The status line's blink logic (status_led.h). Pure: no clock, no I/O.
  * Time is quantised to integer microseconds so that the change time this
  * returns, fed back in, lands exactly on the new half-period; with plain

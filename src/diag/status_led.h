@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* What the status line shows, as a pure function of the daemon's state and
  * the stored verdict: steady on when the radar is aligned, off when it is
  * misaligned, inconclusive, faulty or unchecked, blinking while a check is

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The UDS server engine: request dispatch in the order of ISO 14229-1's
  * general server response behaviour (service supported, supported in the
  * session, minimum length, sub-function supported, supported in the session,

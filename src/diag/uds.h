@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The UDS (ISO 14229-1) diagnostic server engine: sessions, S3,
  * TesterPresent, ReadDataByIdentifier, the alignment routine, DTCs.
  * Pure: bytes in, bytes out, no I/O and no clock of its own (`now` is passed

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* What the UDS server reads out: the data identifiers, the routine's result
  * record and their fixed-point encodings (big-endian, as UDS is). A value
  * that is not a number, or a result that does not exist yet, reads as the

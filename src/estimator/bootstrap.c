@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Resampling is done with multiplicities (how often each correspondence is
  * drawn) so no data is copied; the mean and (co)variance are accumulated with
  * Welford's update so nothing but the caller's scratch is needed. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The two calibration steps and the baselines, each an LM over one model. */
 #include "radalign/calib.h"
 #include "radalign/rotation.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Fisher information from the models' analytic Jacobians: F = Σ Jᵢᵀ Q⁻¹ Jᵢ.
  * The weighted models are already whitened, so F is their JᵀJ; unweighted
  * ones scale JᵀJ by 1/σ². */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Small dense linear algebra, sized for 5–7 parameter problems. Jacobi is
  * chosen for the eigenvalues because it is short, needs no workspace and is
  * accurate for the tiny eigenvalues that decide identifiability. */

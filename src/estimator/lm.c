@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Levenberg–Marquardt with Marquardt's diagonal scaling and Nielsen's damping
  * update. Written in C rather than on Eigen: the problems have at most eight
  * parameters, so a few loops over stack arrays are all that is needed and the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* First-order propagation: the angles depend on the rotation part of the
  * calibration and on the normal; translations do not enter. */
 #include "radalign/misalign.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Residuals and analytic Jacobians. Each evaluation computes the derivative
  * with respect to every quantity (calibration and curve) and then picks the
  * free ones: one code path serves step 1, step 2, the baselines and the FIM. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "radalign/rotation.h"
 
 #include <math.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The one two-step pipeline: see two_step.h. */
 #include "radalign/two_step.h"
 #include "radalign/bootstrap.h"

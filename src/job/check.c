@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The main job's estimation half: see check.h. */
 #include "radalign/check.h"
 #include "radalign/bootstrap.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Finding the drive in the data (radalign/drive.h). */
 #include "radalign/drive.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Ground averaging. The median normal is a robust centre:
  * revolutions where the vehicle pitched or rolled away from it (or the
  * ground was not flat there) are left out before the mean is taken. */

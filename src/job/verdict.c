@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The verdict: PASS or FAIL only when the angles are clear of the
  * tolerance by k sigma, INCONCLUSIVE otherwise. */
 #include "radalign/verdict.h"

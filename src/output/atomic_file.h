@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Files that are either the old or the new content after a power cut:
  * write a temporary beside the target, fsync it, rename it over the target,
  * fsync the directory (the rename itself is durable only then). */

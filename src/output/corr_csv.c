@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* CSV is read whole, then parsed field by field with strict number checks:
  * a correspondence file is small, and a precise message beats a partial read. */
 #include "radalign/corr_csv.h"

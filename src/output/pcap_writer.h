@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Writing pcap files of UDP datagrams (Ethernet, IPv4, UDP), as a sensor's
  * traffic looks on the wire: the classic format, microsecond timestamps,
  * little-endian. The simulator writes its LiDAR sessions with it (through a

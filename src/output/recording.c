@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A routine's recording: see recording.h. */
 #include "output/recording.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A routine's recording: the radar frames and the LiDAR datagrams exactly
  * as the daemon's core was fed them (its order, its timestamps), as a
  * `candump -l` log (radar.log) and a classic pcap (lidar.pcap), so that

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The workshop report's entry point, and what report.json and report.html
  * both read off the job's result. The output wing presents: it writes
  * files atomically and recomputes nothing the job computed. */

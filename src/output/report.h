@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The workshop report: report.json (schema_version 3: the run id, `result`, `seen`; with its header; the camera section
  * is additive) and a self-contained
  * report.html whose SVG plots radalign draws itself. */

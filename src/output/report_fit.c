@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* report.json's calibration.fit: see report_parts.h. Presentation of what
  * the job found (ra_check_calibrate's fit_findings); nothing is computed. */
 #include "output/report_parts.h"

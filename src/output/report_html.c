@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* report.html: one self-contained page (inline style, SVG plots from
  * svg.h), the verdict first. Every number on it is the job's result from
  * struct ra_check_result; what is computed here is presentation only (the

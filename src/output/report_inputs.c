@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The inputs section of report.json (and registration.json) and the
  * warnings report.html shows for degraded input: what the readers saw of
  * the recordings, as the core and the sources counted it. Nothing is

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* report.json (schema_version 3: the run id and `result`, a short run's reason and `seen`; 2: the header, the MAN
  * baseline without a verdict; the camera section is additive): the
  * job's result as it came out of struct ra_check_result, in the units of

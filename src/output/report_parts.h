@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The parts of the workshop report (private to the output wing): report.c
  * (the entry points, and what both files read off the job's result),
  * report_json.c (report.json) and report_html.c (report.html, its plots

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* See run_set.h. */
 #include "output/run_set.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign check's files as one set: DIR/correspondences.csv, report.html
  * and report.json, each carrying the run's id, so a reader can never take
  * two runs' files for one.

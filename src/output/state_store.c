@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* See state_store.h. The files are small JSON documents, formatted by hand
  * (no allocation when writing) and read back with cJSON. */
 #include "output/state_store.h"

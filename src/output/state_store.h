@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The daemon's state directory: the last result (with the calibration it
  * came from) in result.json, and the DTC status bytes in dtc.json. Both are
  * written atomically (atomic_file.h), so a power cut leaves the previous

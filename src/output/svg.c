@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The SVG plots of report.html: every figure W × H pixels, the plot area
  * inside margins that leave room for the tick labels, the title and a line
  * for the values a histogram leaves beyond its range. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Plain SVG plots for report.html (private to the output wing): a
  * histogram and a scatter, each a <figure> with its axes, legend and
  * labels, appended to a caller's growing text buffer. No script and no

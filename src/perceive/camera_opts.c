@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The camera detector's defaults, apart from the detector (camera_target.cpp,
  * OpenCV): the configuration needs them in every program, the detector only
  * in those with a camera. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The target in a camera image: OpenCV's sector-based chessboard detector on
  * the pattern's inner corners, the board's pose by IPPE refined by LM, and
  * the reflector's origin — the origin of the target frame — with the

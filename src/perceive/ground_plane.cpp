@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The ground plane of one revolution (radalign/ground_plane.h): the fit on
 // a region of interest, shared with the target finder, and the plane's own
 // C API for the drive.

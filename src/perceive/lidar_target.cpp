@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // LiDAR target localisation. The ground plane (perceive/ground_plane.cpp),
 // the clustering and each cluster's plane (RANSAC, perceive/plane.cpp), then
 // the triangle fit on the scan-line edges, a small linear least squares.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The region of interest and the RANSAC plane fit shared by the ground plane
 // and the LiDAR target finder (perceive/plane.h).
 //

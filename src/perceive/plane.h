@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The perceive wing's shared C++ parts (private, C++ only): the region of
  * interest, the RANSAC plane fit the ground and the target's plane both use,
  * and the ground plane's fit on a region already selected, which the target

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The static scene's change between revolutions (radalign/scene_change.h). */
 #include "radalign/scene_change.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* DBC bit numbering: Intel signals run upwards from their LSB; Motorola
  * signals start at their MSB and run down each byte, then on to bit 7 of the
  * next byte (the "sawtooth"). Walking the bits one by one keeps both orders

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Binding a layout to a sensor, and the checks every layout must pass. */
 #include "radalign/radar.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The cycle state machine: a header opens a cycle (closing the one before),
  * detection messages fill it, auxiliary messages complete detections by
  * key. A cycle is delivered at the next header, or at once when its last

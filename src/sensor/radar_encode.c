@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The mirror of the decoder: a cycle's frames as the radar would send them.
  * The simulator and the tests produce their CAN traffic with it, so every
  * frame on a simulated bus went through the same tables that decode it. */

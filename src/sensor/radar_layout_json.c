@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A radar layout from JSON (cJSON). Runs at configuration time, so it may
  * allocate; the decoder it feeds does not. Every error names the JSON path. */
 #include "radalign/radar_layout.h"

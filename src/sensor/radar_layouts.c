@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The shipped radar layouts, from ../shared/research/PROTOCOLS.md (section 1).
  * Signals are written as in a DBC: start|len@order±, factor, offset. */
 #include "radalign/radar_layout.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Velodyne data and position packets. The layout and the timing constants
  * are the HDL-32E and VLP-16 manuals' (see PROTOCOLS.md §2); the per-laser
  * azimuth interpolation is the one VeloView's golden outputs require. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* VeloView's calibration XML (a boost_serialization archive). Only the
  * elements the decoder needs are looked up, by name, inside each <px>
  * element of <points_>: a full XML parser would add a dependency for a file

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The workshop-session simulator: a world (ground, walls, clutter, people),
  * the calibration target moved through the paper's session protocol, a drive
  * for the ground-plane step, and the sensors mounted on the vehicle. It

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The simulator's camera: the workshop drawn in flat grey tones, the target's
  * white triangle and its checkerboard exactly in perspective, then the lens's
  * radial distortion, blur and noise.

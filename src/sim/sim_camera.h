@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The simulator's camera (internal to the simulator and its tests): frames
  * of the workshop as the scenario's camera sees them, and the session's
  * camera files. Implemented in C++ (OpenCV draws); every entry point returns

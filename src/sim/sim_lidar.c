@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The HDL-32E model: every laser of every block is a ray cast into the world
  * at its own firing time and azimuth, with Gaussian range noise, missing
  * returns and an intensity by material, and the packet is exactly what the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign simulate --live: a generated session streamed in real time, the
  * radar's frames to a CAN interface and the LiDAR's datagrams to a UDP
  * destination, paced by the same replay sources the core reads files with. */

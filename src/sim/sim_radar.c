@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The radar model: the reflector with range/azimuth noise and the RCS
  * pattern c2·ψ² + c0 (so it fades out beyond the vertical field of view),
  * the stand at close range when configured, multipath ghosts, clutter from

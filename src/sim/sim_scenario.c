@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Scenario defaults and the JSON loader. Every key is looked up from one
  * table (JSON path, destination, allowed range; util/json_keys.h) so an
  * unknown key, a wrong type or an out-of-range value gets the same precise

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The simulator's sensor models (internal to sim_*.c and simulate.c). */
 #ifndef RADALIGN_SIM_SENSORS_H
 #define RADALIGN_SIM_SENSORS_H

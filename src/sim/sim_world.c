@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Poses, the session timeline and LiDAR ray casting against the world. */
 #include "sim/sim_world.h"
 #include "util/rng.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The simulator's world at one instant: what a LiDAR ray hits, and where the
  * target and the people are. Internal to the simulator (sim_*.c). */
 #ifndef RADALIGN_SIM_WORLD_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* radalign simulate: the whole session into radar.log, lidar.pcap and
  * truth.json. Each file is written under a temporary name and renamed
  * when complete, so a directory never holds half a session. */

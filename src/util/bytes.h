@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Byte packing for the wire formats: UDS is big-endian (ISO 14229); the
  * status frame (its DBC's Intel signals, @1), pcap files and Velodyne
  * packets are little-endian. */

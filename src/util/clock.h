@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The monotonic clock: timeouts, the event loop's schedule, how long a
  * step took. Data time (the sensors' timestamps) never comes from here. */
 #ifndef RADALIGN_UTIL_CLOCK_H

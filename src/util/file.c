@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Reading whole files: the configuration, layouts, calibration XML, the
  * camera's session files, the state store. One reader, so every caller gets
  * the same size limit and the same message shape ("PATH: why"). */

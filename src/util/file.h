@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Whole-file reads. */
 #ifndef RADALIGN_UTIL_FILE_H
 #define RADALIGN_UTIL_FILE_H

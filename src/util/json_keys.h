@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A JSON object's keys from a table: the numbers with their ranges (and a
  * unit scale), the other keys the caller reads itself. One validator, so the
  * configuration, the scenario and the target refuse alike, each message

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A small seedable PRNG (xoshiro256**, seeded by splitmix64) so bootstrap
  * runs and simulations are reproducible across machines and libcs. */
 #ifndef RADALIGN_RNG_H

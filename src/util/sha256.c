@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* SHA-256 from FIPS 180-4 sections 4.1.2 (the functions), 4.2.2 (the
  * constants), 5.1.1 (the padding), 5.3.3 (the initial hash) and 6.2.2 (the
  * computation). Big-endian words throughout, as the standard defines them. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* SHA-256 (FIPS 180-4), for the report's hash of the configuration file:
  * the workshop's record names the exact bytes the check ran with. */
 #ifndef RADALIGN_UTIL_SHA256_H

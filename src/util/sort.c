@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "util/sort.h"
 
 int ra_cmp_double(const void *a, const void *b)

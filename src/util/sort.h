@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* qsort comparators. */
 #ifndef RADALIGN_UTIL_SORT_H
 #define RADALIGN_UTIL_SORT_H

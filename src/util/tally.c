@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The fixed-size key count (radalign/tally.h). */
 #include "radalign/tally.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Units: angles are radians inside the library, degrees at its edges
  * (configuration, reports, the command line). */
 #ifndef RADALIGN_UTIL_UNITS_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Camera target localisation (make bench): a simulated session of 48 poses
  * at 2–7 m, every frame at rest through the detector; the reflector's error
  * against the truth by range band (per frame, and per pose averaged over

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // The reference for the solver benchmark: the same two-step problem solved
 // with Ceres Solver (autodiff cost functions, dense LM), as a user of Ceres
 // would write it. Benchmark-only; behind a C API that catches everything.

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """radalignd's CPU and memory at real rates (make bench): a simulated
 10-minute session (HDL-32E at 1808 packets/s, SRR208 at 20 Hz) replayed at
 the recorded pace by the daemon's own event loop, once idle (sensors

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """radalignd's footprint (make bench; issue 13, "Lean enough for an ECU"):
 the shared objects it needs (ldd), its RSS when idle (a paced replay waiting
 for its next frame: no routine, nothing to decode), the wall time of

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* LiDAR target localisation on a simulated session across 2–7 m (make
  * bench): reflector position error by range band (target ≤ 1.5 cm RMS) and
  * the finder's time per revolution (target ≤ 10 ms); then the time on the

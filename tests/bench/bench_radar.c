@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Radar decode throughput (make bench): frames/s through the decoder for the
  * real ARS408 log (object list) and for encoded SRR208 and ESR cycles, on one
  * core, and proof that the decoder allocates nothing per frame. */

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # Simulator speed (make bench): a 10-minute session (the bundled workshop with
 # a longer drive), timed; the factor against real time. Target: >= 20x.
 set -eu

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Benchmarks of the estimator (make bench; never pass/fail):
  *  - one two-step solve with N = 334 correspondences,
  *  - a 1000-run bootstrap,

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The statistics over simulated sessions (issue #6, "What must be shown").
 
 Each session: the bundled workshop (tests/data/scenarios/workshop.json) with the

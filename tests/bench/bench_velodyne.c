@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Velodyne decode throughput on one core: the monterey capture's 2702
  * HDL-32E data packets decoded from memory (packets/s, points/s, and the
  * allocations our code makes while doing it, counted through the linker's

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 // PCL's HDLGrabber on a pcap file, for bench_velodyne: how long it takes to
 // turn every data packet into clouds, and the size of each sweep it fires.
 // The grabber paces its replay to the records' timestamps, so the bench

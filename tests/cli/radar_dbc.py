@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """DBC text for the radars without a public DBC, written from the documented
 layouts (../shared/research/PROTOCOLS.md); shared by the Python tests."""
 

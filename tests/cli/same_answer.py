@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """radalign check's report.json against a radalignd result.json (the state
 directory's, or a recording's copy): the six calibration parameters, pitch,
 roll, their sigmas and the verdict must agree to 1e-9 (#13, the same answer).

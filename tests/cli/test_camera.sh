@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # The camera through radalign register and radalign check on a short
 # simulated session (a 5 Hz, 640 x 360 camera to keep it quick): the camera
 # rows and stats, the report's camera section near the truth; bad camera

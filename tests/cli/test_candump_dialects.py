@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """candump-log dialects written by the tools people use, read by `radalign dump`.
 
 The logs are written by python-can (CanutilsLogWriter and can.Logger, which

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # radalign check end to end on simulated sessions: a radar pitched 4.8° fails,
 # a level one passes, both with pitch and roll near the truth; the report's
 # JSON has its schema and the HTML its plots; bad invocations are refused.

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # Command-line tests of `radalign solve` and `radalign fim`: bad input gets one
 # clear message naming file, line and field, exit status 2 and no stdout; good
 # input gives JSON that a third-party parser (python3's json) reads.

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # The daemon's routine in replay and radalign check give the same answer on
 # the same recording: pitch, roll and the six calibration parameters to 1e-9
 # (issue 12). The sessions are chosen so that the registrar's RCS detection

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # radalignd --record (#13, the same answer live): the routine's input is
 # recorded as the core was fed it (radar.log, lidar.pcap, result.json in
 # DIR/routine-<start>/), and radalign check on the recording gives the

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # Command-line tests of `radalign dump --lidar`: the real captures give
 # VeloView's revolution counts (read from its .test files by python3, not by
 # our code), real-time replay takes the recording's time, a live UDP stream

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # The habits users expect of a command-line tool:
 #   - -h and --help on radalign, radalignd and every subcommand: the usage on
 #     stdout (its first line names the command), nothing on stderr, status 0;
@@ -7,7 +8,9 @@
 #   - progress: with stderr redirected to a file, no carriage return; the
 #     simulator's progress is one whole line per tenth (0%, 10%, ... 100%);
 #     with --quiet no progress at all; on a terminal (script(1)'s pty) the
-#     line is rewritten in place with carriage returns.
+#     line is rewritten in place with carriage returns;
+#   - the licence: LICENSE, an SPDX line in every source file, the fixtures'
+#     own licences beside them.
 # usage: test_habits.sh BUILD_DIR
 set -u
 B=${1:?build dir}
@@ -100,6 +103,20 @@ if command -v script >/dev/null; then
 else
 	echo "note: script(1) is missing (bsdutils): the terminal case is not checked"
 fi
+
+# --- the licence: LICENSE is the Apache License 2.0, every source file
+# (C, C++, shell, Python, the Makefile) says so in its first lines, and each
+# test fixture directory that holds third-party data keeps its own licence
+grep -q '^ *Apache License$' "$ROOT/LICENSE" 2>/dev/null && grep -q 'Version 2.0, January 2004' "$ROOT/LICENSE" && ok ||
+	bad "LICENSE is missing or not the Apache License 2.0"
+missing=$(cd "$ROOT" && git ls-files src include drivers tests Makefile 2>/dev/null |
+	grep -E '\.(c|h|cpp|hpp|sh|py)$|^Makefile$' | grep -v '^tests/data/' |
+	while read -r f; do head -n 3 "$f" | grep -q 'SPDX-License-Identifier: Apache-2.0' || echo "$f"; done)
+n=$(cd "$ROOT" && git ls-files src include drivers tests Makefile 2>/dev/null | grep -cE '\.(c|h|cpp|hpp|sh|py)$|^Makefile$')
+[ "$n" -gt 100 ] && [ -z "$missing" ] && ok || bad "no SPDX-License-Identifier line in $(wc -w <<<"$missing") of $n files: $(head -c 300 <<<"$missing")"
+for d in can dbc velodyne; do
+	ls "$ROOT/tests/data/$d"/LICENSE-* >/dev/null 2>&1 && ok || bad "tests/data/$d: no LICENSE-* beside the third-party data"
+done
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]

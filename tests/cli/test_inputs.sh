@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # The right cause and the right exit status (#14): a simulated session with
 # one thing wrong at a time (the radar layout, the sensor id, no radar
 # frames, CAN FD or 29-bit frames only, no Velodyne data on the port, an

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # radalignd links only what it uses (issue 13, "Lean enough for an ECU"): at
 # most 20 shared objects (ldd), no OpenCV, GDAL, poppler, PCL or VTK among
 # them nor in the maps of a running radalignd, and none of the camera's code

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # radalignd on this machine's kernel (no CAN): its options, --check-config,
 # the workshop routine replayed from a simulated session through the same
 # event loop and state machine as on the vehicle (fast and at the recorded

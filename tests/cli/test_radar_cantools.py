@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Cross-check of the radar decoder with a decoder nobody here wrote.
 
 python-cantools encodes radar frames from DBC files -- opendbc's ESR.dbc and

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """report.html in a real browser: headless Chromium (Debian's `chromium`).
 
 A small simulated session goes through `radalign check`; its report.html is

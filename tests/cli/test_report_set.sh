@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # radalign check's files in --out are one run's set (output/run_set.h): each
 # carries the run's id, the previous run's are removed first (report.json,
 # the marker, before the others) and report.json is written last. Shown:

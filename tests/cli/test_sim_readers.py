@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """What `radalign simulate` writes, read by readers nobody here wrote.
 
 dpkt reads lidar.pcap (Ethernet/IPv4/UDP records, their timestamps and the

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The handful of the session statistics for make check (the full run is
 tests/bench/bench_stats.py, make bench).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The status frame's DBC (systemd/radalign-status.dbc) as a CAN tool sees it.
 
 cantools loads it strictly; every signal's "not available" or "none" code and

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # The systemd side of radalignd, checked offline with systemd's own tools:
 #   - the unit templates, with @SBINDIR@ at BUILD_DIR, pass `systemd-analyze
 #     verify` with no message about our units (it needs ExecStart's binary to

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The wings' rules (README, Layout), held against the code on every `make check`.
 
 Each rule is a text search over src/ with comments and string literals blanked

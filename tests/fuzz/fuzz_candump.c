@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* libFuzzer target: candump -l lines; what parses must format and parse back
  * to the same frame. */
 #include "radalign/candump.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* libFuzzer target: the correspondence CSV parser must reject or accept any
  * input cleanly, and what it accepts must be finite and well-formed. */
 #include "radalign/corr_csv.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* libFuzzer target: a capture in memory through the pcap replay (libpcap
  * reads the records, our parser the frames), each data packet into the
  * decoder; and the input itself as one frame of every supported link type.

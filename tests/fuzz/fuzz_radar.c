@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* libFuzzer target: arbitrary CAN frames into the radar decoder of every
  * shipped layout. Input: records of [id_hi, id_lo, flags, len, data...]. */
 #include "radalign/radar.h"

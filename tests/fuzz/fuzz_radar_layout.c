@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* libFuzzer target: radar layout descriptions (JSON). A layout that loads
  * must drive the decoder and the encoder without faults. */
 #include "radalign/radar.h"

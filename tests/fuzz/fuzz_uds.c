@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* libFuzzer target: the UDS server engine fed a sequence of requests,
  * physical and functional, with the daemon's answers, the clock, the
  * response buffer's size and the status all taken from the input. Every

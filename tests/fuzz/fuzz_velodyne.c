@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* libFuzzer target: the Velodyne decoder, fed a stream of packets cut from
  * the input, must reject or decode each cleanly (finite points, rings and
  * azimuths in range, blocks in order, every rejection counted); a packet it

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* gen_corr: write a synthetic correspondence CSV (tests and the bundled demo
  * set). The truth goes into '#' comment lines at the top.
  * usage: gen_corr [--n N] [--seed S] [--range-sigma M] [--azimuth-sigma DEG]

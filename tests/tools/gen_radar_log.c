@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* gen_radar_log: a candump -l log of radar cycles with random detections,
  * encoded through a layout's tables (tests and the VM tier).
  * usage: gen_radar_log LAYOUT CYCLES SEED [PERIOD_MS] > FILE.log */

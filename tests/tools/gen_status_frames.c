@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* gen_status_frames: every state of the CAN status frame, encoded by the
  * daemon's own encoder (diag/status_frame.c), one line each:
  *   HEX state verdict radar_ok lidar_ok progress have pitch roll detail counter result_state

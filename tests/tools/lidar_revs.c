@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 #include "lidar_revs.h"
 
 #include "radalign/lidar_source.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Test helper: a pcap file's revolutions as ra_lidar_pt clouds. */
 #ifndef RADALIGN_TEST_LIDAR_REVS_H
 #define RADALIGN_TEST_LIDAR_REVS_H

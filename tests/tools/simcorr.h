@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Synthetic correspondences for the estimator tests: target positions drawn
  * in the radar frame, mapped to the 3D-sensor frame with a true calibration,
  * radar values with Gaussian noise and the RCS curve c2·ψ² + c0. */

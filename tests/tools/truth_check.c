@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* See truth_check.h. */
 #include "truth_check.h"
 #include "harness.h"

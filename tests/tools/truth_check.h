@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The two-step estimator on registered correspondences, judged against a
  * simulated session's truth: every parameter within k σ of its own CRLB
  * (step 1's for p_x, p_y, θz; step 2's for p_z, θy, θx). For the unit tests

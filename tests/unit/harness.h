@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A minimal test harness: CHECK counts, and the program ends with
  * "N passed, N failed" for tests/run.sh to add up. */
 #ifndef RADALIGN_TEST_HARNESS_H

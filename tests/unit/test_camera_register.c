@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The camera through the streaming core on a short simulated session: the
  * rest poses the camera and the radar both see give accepted camera groups,
  * none pairs the wrong radar detection, the camera's reflector is within

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The camera's target localisation on simulated sessions: the reflector
  * found in the frames where the truth puts it (RMS error by range), its
  * covariance in proportion to the error, the truth's radar_from_camera

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The job's calibration half (ra_check_calibrate) is reentrant: two checks
  * on two threads at once give, bit for bit, what each gives alone. The
  * daemon runs it on its solver thread; with the function-local static

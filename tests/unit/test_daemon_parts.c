@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The daemon's small parts: its config section, the state store and the
  * atomic file, the status frame, sd_notify. */
 #include "harness.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The drive found from the data (drive.h) and its motion evidence
  * (scene_change.h): a standing vehicle gives no drive, a drive's window is
  * its moving stretch, the finder fed as the data comes (the daemon) settles

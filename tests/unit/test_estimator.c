@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The estimator's building blocks and both steps on noise-free data. */
 #include "harness.h"
 #include "simcorr.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The feeder (core/feed.h) over scripted sources: items in time order (ties:
  * the radar first), a bounded step, a paced source that is only paused
  * (waited for with its due time), the end. And the seal (ra_core_seal): the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Identifiability against the paper's section 5.1 (Tables 1 and 2). */
 #include "harness.h"
 #include "simcorr.h"

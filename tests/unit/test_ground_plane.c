@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The ground plane module alone (radalign/ground_plane.h): a synthetic
  * revolution over a tilted ground with clutter on it gives the tilt's normal
  * and the sensor's height; clouds without a level plane give none; on a

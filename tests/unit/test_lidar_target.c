@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* LiDAR target localisation on a simulated session with clutter and a
  * person walking: during every rest the reflector is found where the truth
  * puts it (RMS error bound, looser than the bench's 1.5 cm target), and bad

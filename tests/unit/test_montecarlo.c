@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Monte Carlo on simulated noisy data: for both steps, unweighted and
  * weighted, the estimates are unbiased (within 3 standard errors) and their
  * variance is close to the Cramér–Rao bound (1.5× unweighted, 1.1× weighted).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Nothing allocates in steady state: the solvers, the radar codec, the LiDAR
  * target finder (both modes), the ground plane module alone and the
  * streaming core's LiDAR path. The allocator is replaced in this program, so

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* pcap replay: captures written by libpcap's own dump writer with crafted
  * frames (802.1Q and QinQ tags, IP options, fragments, other protocols,
  * snap-length truncation, bad lengths), read back from a file and from

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Radar CAN: signals, every shipped layout encode→decode, the JSON layout
  * path, malformed frames, and the real ARS408 log decoding completely. */
 #include "harness.h"

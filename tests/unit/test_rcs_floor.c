@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The RCS of rests near the radar's detection floor (rcs_floor.h): the
  * inverse Mills ratio, the truncated-normal mean, and the correction of
  * synthetic rests whose weak readings the radar never reported. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Registration end to end on a simulated session with clutter and a person
  * walking: the rest poses both sensors can see give accepted groups, none
  * pairs the wrong radar detection, and the estimator on the result recovers

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* report.html's bootstrap histograms over a robust range: one run degrees
  * away from the rest is counted at the edge ("1 run below …"), not drawn,
  * so the axis keeps the spread of the other runs; and report.json counts the

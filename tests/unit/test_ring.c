@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The event loop → core worker ring (src/daemon/ring.h) across two
  * threads: every item arrives, whole and in order, and a full ring refuses
  * (the back-pressure the replay relies on). Run under ThreadSanitizer too

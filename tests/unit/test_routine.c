@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The alignment routine as the live daemon runs it (not replay): the
  * recorded session fed item by item with the monotonic clock following the
  * data, so the sensor timeouts, the solver thread and the states are the

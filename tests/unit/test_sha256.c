@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* util/sha256 against the FIPS 180-2 appendix B examples ("abc", the
  * 448-bit message, a million 'a's) and the empty string, whole and fed in
  * pieces across block boundaries. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The simulator: scenario errors, determinism, and that what it writes
  * decodes through radalign's own decoders into what the truth says: the
  * target detections listed in the truth are in the radar stream where the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The status line's blink logic (steady, off, 50% blink, the next change a
  * timer is armed for) and the GPIO drivers' behaviour that needs no chip:
  * the null driver, and the libgpiod driver's argument and "no chip" errors.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The report's axis ticks at 1-2-5 numbers (ra_svg_nice_ticks): ranges
  * across decades, negative ranges, a reversed and a zero-width range; each
  * tick a whole multiple of a step of 1, 2 or 5 times a power of ten, inside

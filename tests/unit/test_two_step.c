@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* ra_two_step against the individual steps it stands for: step 1, step 2,
  * the final calibration, each step's FIM and verdict, bit for bit, under
  * radalign solve's policies (unweighted with the residual σ, weighted with

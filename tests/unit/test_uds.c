@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The UDS server engine byte for byte: every service and sub-function, every
  * negative response path, sessions and S3 on a fake clock, functional
  * addressing, the suppress-positive-response bit, pending requests (0x78),

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The Velodyne decoder against VeloView's own expected outputs for the two
  * real captures (the .test files in tests/data/velodyne/veloview-golden/,
  * read at run time), then crafted bad packets (each counted under its reason), position

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The packet encoder against the decoder: random blocks written as packets
  * decode back to their distances, intensities, rings and times; each point's
  * direction is recomputed here from the model's geometry (atan2/asin of the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The live UDP driver for real, over loopback: the monterey capture's
  * payloads sent with sendto to an ephemeral port arrive byte for byte,
  * with kernel timestamps, and decode exactly as the pcap replay does; the

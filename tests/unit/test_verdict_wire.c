@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The verdict and the daemon state in every encoding they leave the program
  * in, against what is documented for each: the UDS byte (README's routine
  * record and DID 0xA100: 0 PASS, 1 FAIL, 2 INCONCLUSIVE, 0xFF none), the

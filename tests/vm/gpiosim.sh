@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # gpio-sim for the VM tier's guest. Debian's kernel is built without GPIO_SIM
 # and IRQ_SIM, so both are compiled out of tree against linux-headers-KVER
 # from Debian's own linux-source at the image's version, with the edits that

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # Runs inside the VM (tests/vm/run.sh): real vcan, real can-utils.
 # usage: guest.sh BUILD_DIR
 set -u

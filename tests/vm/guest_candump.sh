@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Sourced by guest.sh inside the VM (ok/bad, $B, $R, $T): logs written by the
 # real candump (can-utils) while canplayer plays an SRR208 log on vcan0, in
 # the dialects a workshop brings: `candump -l` (a log file), `candump -l -x`

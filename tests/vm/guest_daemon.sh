@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Sourced by guest.sh inside the VM: radalignd on real vcan0 (radar in,
 # status frames out, UDS over the kernel's ISO-TP), loopback UDP (LiDAR)
 # and a gpio-sim line, with python udsoncan as the tester, candump +

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The status GPIO on a gpio-sim chip (sourced by guest.sh inside the VM: it
 # shares ok/bad, $B and $T). The chip is made here through configfs; our
 # driver is tests/vm/test_gpio, the peers are the gpiod tools and gpio-sim's

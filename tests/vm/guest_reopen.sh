@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Sourced by guest.sh inside the VM (ok/bad, $B, $R, $T): the CAN interface
 # goes away and comes back while radalignd runs (ip link del vcan0; ip link
 # add vcan0 type vcan; ip link set vcan0 up). The radar socket, the status

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # UDS over real ISO-TP (sourced by guest.sh: ok/bad, $B, $T): the ISO-TP
 # driver against itself and a CAN_RAW observer, then the UDS engine over the
 # driver (tests/vm/uds_serve, a scripted daemon) against a udsoncan tester

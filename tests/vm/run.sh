@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
 # The VM tier: boots Debian's own kernel under qemu (TCG) with vcan, CAN_RAW,
 # ISO-TP, 9p and overlayfs, shares this machine's root read-only (overlaid
 # with a tmpfs) and the build directory read-write, and runs tests/vm/guest.sh

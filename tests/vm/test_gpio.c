@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The libgpiod status-line driver on a real kernel's gpio-sim chip (run in
  * the VM by guest_gpio.sh, which creates the chip; this program creates
  * nothing). After every set the simulated line is read back from sysfs

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The SocketCAN source on a real kernel (run inside the VM by guest.sh):
  * kernel filters, kernel timestamps, the drop counter, bring-up through
  * libsocketcan, the interface going down and up, and disappearing. Peers are

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The workshop routine driven the way a diagnostic tester does it, against
 the real radalignd over the kernel's ISO-TP, with python udsoncan as the
 tester: extended session, start the routine (mode workshop), then the

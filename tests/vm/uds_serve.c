@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The UDS engine over the real ISO-TP driver, inside the VM (guest_uds.sh):
  * not the daemon, a scripted one. Two modes:
  *

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """A UDS tester for radalign's diagnostic server, written against python
 udsoncan 1.26.1 over the kernel's ISO-TP socket (can-isotp 2.0.7), plus one
 request through can-utils' isotpsend/isotprecv as a second, independent
