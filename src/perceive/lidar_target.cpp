@@ -47,6 +47,10 @@ void set_reason(ra_lidar_target_fix *f, ra_lidar_target_status s, const char *ms
 struct Line {
 	double umin, umax, v, range;
 	unsigned n;
+	double su, suu, suv; // sums of u, u², u·v: the line's slope in the plane
+	double slope;        // dv/du: a ring is a cone about the sensor's axis, so it
+	                     // crosses an upright plane on a slant unless the sensor
+	                     // is level and faces the plane
 };
 
 // A fixed array whose pages the kernel maps only when first written (new[]
@@ -302,13 +306,16 @@ size_t gather_lines(ra_lidar_target_ctx &x, const ra_lidar_pt *pts, const Frame 
 		Line &l = x.lines[q.ring];
 		if (!seen[q.ring]) {
 			seen[q.ring] = true;
-			l = Line{u, u, v, p.norm(), 1};
+			l = Line{u, u, v, p.norm(), 1, u, u * u, u * v, 0.0};
 		} else {
 			l.umin = std::min(l.umin, u);
 			l.umax = std::max(l.umax, u);
 			l.v += v;
 			l.range += p.norm();
 			l.n++;
+			l.su += u;
+			l.suu += u * u;
+			l.suv += u * v;
 		}
 	}
 	size_t nall = 0;
@@ -316,6 +323,8 @@ size_t gather_lines(ra_lidar_target_ctx &x, const ra_lidar_pt *pts, const Frame 
 		if (!seen[r])
 			continue;
 		Line l = x.lines[r];
+		double den = l.n * l.suu - l.su * l.su;
+		l.slope = den > 0 ? (l.n * l.suv - l.su * l.v) / den : 0.0;
 		l.v /= l.n;
 		l.range /= l.n;
 		if (l.n >= 3)
@@ -350,6 +359,16 @@ size_t pick_lines(ra_lidar_target_ctx &x, size_t nall, const ra_lidar_target_opt
 	return nuse;
 }
 
+// The triangle's axis where a line of width w crosses it. A slanted line
+// meets the two edges at different heights, v ∓ slope·w/2, so its middle is
+// off the axis by half the edges' run over that height difference: the
+// axis is at the middle + (b/2h)·slope·w/2. (Unslanted, that is 2-4 mm at
+// a 2 deg sensor tilt, the same in every revolution of a rest.)
+static double line_middle(const Line &l, double w, double b, double h)
+{
+	return 0.5 * (l.umin + l.umax) + 0.25 * (b / h) * l.slope * w;
+}
+
 // 7. The triangle: cu from the middles, cv from the widths, then the
 // residuals of both against it.
 Tri fit_triangle(const Line *use, size_t nuse, const ra_target *t, const ra_lidar_target_opts *opt)
@@ -359,7 +378,7 @@ Tri fit_triangle(const Line *use, size_t nuse, const ra_target *t, const ra_lida
 	for (const Line *l_ = use; l_ < use + nuse; l_++) {
 		const Line &l = *l_;
 		double w = (l.umax - l.umin) + opt->azimuth_step_deg * RA_DEG * l.range;
-		su += 0.5 * (l.umin + l.umax);
+		su += line_middle(l, w, b, h);
 		sv += w * h / b + l.v;
 	}
 	Tri tr;
@@ -370,7 +389,7 @@ Tri fit_triangle(const Line *use, size_t nuse, const ra_target *t, const ra_lida
 		const Line &l = *l_;
 		double w = (l.umax - l.umin) + opt->azimuth_step_deg * RA_DEG * l.range;
 		double wpred = (b / h) * (tr.cv + 2.0 * h / 3.0 - l.v);
-		tr.ru += std::pow(0.5 * (l.umin + l.umax) - tr.cu, 2);
+		tr.ru += std::pow(line_middle(l, w, b, h) - tr.cu, 2);
 		tr.rw += std::pow(w - wpred, 2);
 		if (w > b * 1.15)
 			tr.bad_width = true;

@@ -30,6 +30,8 @@ struct ctx {
 	double se, worst, time_max, time_sum;
 	unsigned per_pose_found[64], rest_per_pose[64], rest_visible, found_visible;
 	unsigned reasons[8];
+	double esum[64][3]; /* each pose's summed error vector (LiDAR frame) */
+	double tpos[64][3];
 };
 
 static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
@@ -71,9 +73,71 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 		return;
 	}
 	c->found++;
+	for (int k = 0; k < 3; k++) {
+		double tk = cJSON_GetArrayItem(cJSON_GetObjectItem(p, "reflector_lidar_m"), k)->valuedouble;
+		c->esum[pose][k] += fix.reflector[k] - tk;
+		c->tpos[pose][k] = tk;
+	}
 	c->per_pose_found[pose]++;
 	c->se += e2;
 	c->worst = sqrt(e2) > c->worst ? sqrt(e2) : c->worst;
+}
+
+/* RMS over the poses of each rest's mean error across the line of sight
+ * (horizontal): what no number of revolutions averages away. */
+static double lateral_bias(const struct ctx *c, int np)
+{
+	double s2 = 0;
+	int n = 0;
+	for (int k = 0; k < np && k < 64; k++) {
+		if (!c->per_pose_found[k])
+			continue;
+		double x = c->tpos[k][0], y = c->tpos[k][1], d = hypot(x, y);
+		double lat = (-y * c->esum[k][0] + x * c->esum[k][1]) / (d * c->per_pose_found[k]);
+		s2 += lat * lat;
+		n++;
+	}
+	return n ? sqrt(s2 / n) : NAN;
+}
+
+/* The LiDAR tilted on its mount: its rings cross the upright target on a
+ * slant, and the middle of a slanted line is off the triangle's axis. The
+ * rests' mean lateral error, which was 5.1 mm at 2 deg of pitch and roll
+ * (0.8 mm level) before the slant was taken into account, must stay near the
+ * level sensor's. */
+static void test_tilted(double level_bias)
+{
+	static const char tilt[] = "{\"seed\": 5, \"lidar\": {\"mount\": {\"pitch_deg\": 2, \"roll_deg\": 2}},"
+				   " \"session\": {\"heights\": 4, \"positions_per_height\": 3, \"height_min_m\": 0.4,"
+				   " \"height_max_m\": 1.6, \"rest_s\": 1.0, \"move_s\": 0.5}, \"drive\": {\"duration_s\": 0}}";
+	struct ra_scenario s;
+	char err[256];
+	ra_scenario_default(&s);
+	CHECK(ra_scenario_from_json(tilt, &s, err, sizeof err) == 0, "%s", err);
+	mkdir("build-test-lt-tilt", 0777);
+	CHECK(ra_simulate(&s, "build-test-lt-tilt", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	FILE *f = fopen("build-test-lt-tilt/truth.json", "rb");
+	static char buf[1 << 22];
+	size_t len = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+	if (f)
+		fclose(f);
+	buf[len] = 0;
+	cJSON *truth = cJSON_Parse(buf);
+	CHECK(truth != NULL, "truth");
+	static struct ctx c;
+	CHECK(ra_lidar_target_ctx_new(LIDAR_REV_MAX, &c.finder) == 0, "the finder's context");
+	c.target = s.target;
+	c.poses = cJSON_GetObjectItem(truth, "target_poses");
+	lidar_revs_from_pcap("build-test-lt-tilt/lidar.pcap", on_rev, &c);
+	double b = lateral_bias(&c, cJSON_GetArraySize(c.poses));
+	printf("LiDAR tilted 2 deg: %u fixes, the rests' mean lateral error %.2f mm RMS (level: %.2f mm)\n", c.found,
+	       1e3 * b, 1e3 * level_bias);
+	CHECK(c.found > 40, "fixes with the LiDAR tilted: %u", c.found);
+	CHECK(b < 1.2e-3 && b < level_bias + 0.6e-3, "the rests' mean lateral error %.2f mm", 1e3 * b);
+	ra_lidar_target_ctx_free(c.finder);
+	cJSON_Delete(truth);
+	if (system("rm -rf build-test-lt-tilt"))
+		fprintf(stderr, "could not clean up\n");
 }
 
 int main(void)
@@ -134,6 +198,8 @@ int main(void)
 	CHECK(c.wrong == 0, "%u fixes far from the reflector", c.wrong);
 	CHECK(poses_seen == npose, "every pose found: %u of %u", poses_seen, npose);
 	CHECK(rms < 0.025, "RMS error %.4f m", rms);
+
+	test_tilted(lateral_bias(&c, cJSON_GetArraySize(c.poses)));
 
 	/* bad input: nothing there, and an empty cloud */
 	struct ra_lidar_target_fix fix;
