@@ -195,6 +195,8 @@ static void fetch(struct ra_lidar_source *s, struct replay *r)
 			continue;
 		}
 		ra_tally_add(&s->stats.sources, v.src_addr);
+		if (v.len != RA_VELO_PACKET_LEN && v.len != RA_VELO_POSITION_LEN)
+			s->stats.wrong_size++; /* delivered: the capture's other traffic is the core's to count */
 		struct ra_lidar_packet *p = &r->pending;
 		/* opened with nanosecond precision: tv_usec holds ns */
 		p->t_ns = (int64_t)h->ts.tv_sec * 1000000000 + h->ts.tv_usec;

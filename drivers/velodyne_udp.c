@@ -97,6 +97,12 @@ static int udp_read(struct ra_lidar_source *s, struct ra_lidar_packet *p)
 		}
 		if (u->filter && u->from[i].sin_addr.s_addr != u->src.s_addr) {
 			s->stats.filtered++;
+			ra_tally_add(&s->stats.other_sources, ntohl(u->from[i].sin_addr.s_addr));
+			continue;
+		}
+		/* nothing a Velodyne sends: not worth a slot in the worker's ring */
+		if (u->msg[i].msg_len != RA_VELO_PACKET_LEN && u->msg[i].msg_len != RA_VELO_POSITION_LEN) {
+			s->stats.wrong_size++;
 			continue;
 		}
 		if (t_ns < 0) { /* no timestamp came with it: the best we have */
@@ -180,9 +186,11 @@ int ra_velo_udp_open(struct ra_lidar_source *s, const struct ra_velo_udp_opts *o
 	u->fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
 	if (u->fd < 0)
 		return fail(u, errno, err, errlen, "socket");
-	/* the sensor broadcasts: let a second reader (a dump beside the daemon) bind too */
-	if (setsockopt(u->fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) ||
-	    setsockopt(u->fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) ||
+	/* No SO_REUSEADDR or SO_REUSEPORT: with either, another local user could
+	 * bind the same port after us and take the sensor's datagrams (the
+	 * kernel gives a unicast datagram to one of the sockets only). Without
+	 * them the port is ours alone: a second bind fails with EADDRINUSE. */
+	if (setsockopt(u->fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) ||
 	    setsockopt(u->fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one))
 		return fail(u, errno, err, errlen, "setsockopt");
 	if (o->rcvbuf > 0) {
@@ -194,8 +202,13 @@ int ra_velo_udp_open(struct ra_lidar_source *s, const struct ra_velo_udp_opts *o
 	socklen_t len = sizeof u->rcvbuf;
 	if (getsockopt(u->fd, SOL_SOCKET, SO_RCVBUF, &u->rcvbuf, &len))
 		return fail(u, errno, err, errlen, "SO_RCVBUF");
-	if (bind(u->fd, (struct sockaddr *)&a, sizeof a))
-		return fail(u, errno, err, errlen, "bind");
+	if (bind(u->fd, (struct sockaddr *)&a, sizeof a)) {
+		char what[160];
+		int e = errno;
+		snprintf(what, sizeof what, "bind UDP port %u%s", (unsigned)o->port,
+			 e == EADDRINUSE ? " (another socket holds it: is a second radalignd or a dump running?)" : "");
+		return fail(u, e, err, errlen, what);
+	}
 	len = sizeof a;
 	if (getsockname(u->fd, (struct sockaddr *)&a, &len))
 		return fail(u, errno, err, errlen, "getsockname");

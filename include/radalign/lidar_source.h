@@ -29,6 +29,8 @@ struct ra_lidar_stats {
 	uint64_t reordered;    /* data packets with a repeated or backwards timestamp */
 	uint64_t kernel_drops; /* SO_RXQ_OVFL: datagrams the kernel dropped */
 	uint64_t filtered;     /* UDP from another source address or to another port */
+	uint64_t wrong_size;   /* UDP neither a data (1206) nor a position (512) packet: live,
+				* refused; replay, counted and delivered (the decoder refuses them) */
 	uint64_t not_udp;      /* records that are not IPv4/UDP (ARP, IPv6, TCP, ...) */
 	uint64_t fragments;    /* IPv4 fragments: skipped, not reassembled */
 	uint64_t truncated;    /* payload cut short (snap length) or over RA_LIDAR_MAX_PAYLOAD */
@@ -39,7 +41,7 @@ struct ra_lidar_stats {
 	struct ra_tally other_ports; /* the destination ports of the filtered UDP (replay) */
 	struct ra_tally sources;     /* the IPv4 sources of the delivered datagrams (replay): two
 				      * LiDARs in one capture are two keys */
-	struct ra_tally other_sources; /* ... of those left out for their source (replay) */
+	struct ra_tally other_sources; /* ... of those left out for their source (replay and live) */
 };
 
 struct ra_lidar_source;

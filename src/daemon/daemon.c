@@ -4,6 +4,7 @@
 #include "core/feed.h"
 #include "radalign/can_drivers.h"
 #include "radalign/isotp.h"
+#include "daemon/lidar_watch.h"
 #include "daemon/routine.h"
 #include "daemon/sd_notify.h"
 #include "daemon/worker.h"
@@ -75,7 +76,8 @@ struct daemon {
 	int ep, tfd, sfd;
 	uint8_t counter;
 	double next_watchdog, data_tick;
-	char status[300];
+	char status[600];          /* the last STATUS= sent: the routine's line, the LiDAR's refusals */
+	struct ra_lidar_watch lw;
 	bool stop;
 	unsigned long status_sent, status_errors, uds_requests;
 };
@@ -302,10 +304,18 @@ static void report_messages(struct daemon *d)
 	}
 	for (; d->msg_seen < v->msg_seq; d->msg_seen++)
 		logf_(LOG_NOTICE, "%s", v->msg[d->msg_seen % RA_VIEW_MSGS]);
-	if (strcmp(v->describe, d->status)) {
-		strcpy(d->status, v->describe);
-		ra_notify_status(&d->notify, "%s", v->describe);
+	/* the LiDAR's refused datagrams beside the routine's line: the loop owns
+	 * the source and its counters */
+	char refused[200], line[sizeof d->status];
+	ra_lidar_refused_text(&d->lidar.stats, refused, sizeof refused);
+	snprintf(line, sizeof line, "%s%s%s", v->describe, refused[0] ? "; " : "", refused);
+	if (strcmp(line, d->status)) {
+		strcpy(d->status, line);
+		ra_notify_status(&d->notify, "%s", line);
 	}
+	char msg[300];
+	if (d->lidar_open && ra_lidar_watch_step(&d->lw, &d->lidar.stats, d->cfg.daemon.lidar_source, msg, sizeof msg))
+		logf_(LOG_WARN, "%s", msg);
 }
 
 /* The status period's duties, in every state: nothing here waits on the
@@ -463,7 +473,7 @@ static void on_signal(struct daemon *d)
 			const char *refused = reload(d, why, sizeof why);
 			if (refused)
 				logf_(LOG_ERR, "%s", refused);
-			snprintf(msg, sizeof msg, "READY=1\nSTATUS=%.300s%s%.600s", d->status, d->status[0] ? "; " : "",
+			snprintf(msg, sizeof msg, "READY=1\nSTATUS=%.450s%s%.500s", d->status, d->status[0] ? "; " : "",
 				 refused ? refused : "configuration reloaded");
 			for (char *p = strchr(msg, '='); p && *p; p++)
 				if (*p == '\n' && strncmp(p + 1, "STATUS=", 7))
@@ -811,10 +821,15 @@ static int init_start(struct daemon *d)
 	if (d->rt.replay)
 		logf_(LOG_INFO, "replaying %s and %s%s", o->replay_can, o->replay_lidar, o->realtime ? " at the recorded pace" : "");
 	else
-		logf_(LOG_INFO, "radalignd %s: radar on %s, LiDAR on UDP %u, UDS 0x%X/0x%X (functional 0x%X), status 0x%X every %.0f ms",
-		      RA_VERSION, d->cfg.daemon.can_interface, d->cfg.daemon.lidar_port, (unsigned)(d->cfg.daemon.uds_req & RA_CAN_ID_MASK),
+		logf_(LOG_INFO, "radalignd %s: radar on %s, LiDAR on UDP %u from %s, UDS 0x%X/0x%X (functional 0x%X), status 0x%X every %.0f ms",
+		      RA_VERSION, d->cfg.daemon.can_interface, d->cfg.daemon.lidar_port,
+		      d->cfg.daemon.lidar_source[0] ? d->cfg.daemon.lidar_source : "any source", (unsigned)(d->cfg.daemon.uds_req & RA_CAN_ID_MASK),
 		      (unsigned)(d->cfg.daemon.uds_resp & RA_CAN_ID_MASK), (unsigned)(d->cfg.daemon.uds_func & RA_CAN_ID_MASK),
 		      (unsigned)(d->cfg.daemon.status_id & RA_CAN_ID_MASK), d->cfg.daemon.status_period_s * 1e3);
+	if (!d->rt.replay && !d->cfg.daemon.lidar_source[0])
+		logf_(LOG_WARN, "daemon.lidar_source is not set: LiDAR datagrams from any source are accepted on UDP port %u; "
+		      "set it to the LiDAR's address (and radalignd.service's IPAddressAllow= to the same)",
+		      d->cfg.daemon.lidar_port);
 	ra_notify_send(&d->notify, "READY=1");
 	return 0;
 }
@@ -911,8 +926,10 @@ int ra_daemon_run(const struct ra_daemon_opts *o)
 	ra_worker_stop(&d->w);
 	report_messages(d);
 	code = exit_code(d);
-	logf_(LOG_INFO, "stopping: %lu radar cycles, %lu LiDAR packets, %lu UDS requests, %lu status frames", d->rt.radar_cycles,
-	      d->rt.lidar_packets, d->uds_requests, d->status_sent);
+	char refused[200];
+	ra_lidar_refused_text(&d->lidar.stats, refused, sizeof refused);
+	logf_(LOG_INFO, "stopping: %lu radar cycles, %lu LiDAR packets, %lu UDS requests, %lu status frames%s%s", d->rt.radar_cycles,
+	      d->rt.lidar_packets, d->uds_requests, d->status_sent, refused[0] ? "; " : "", refused);
 	if (d->w.dropped)
 		logf_(LOG_WARN, "%lu sensor items dropped: the core worker fell behind", d->w.dropped);
 	if (d->feed.live_restamped)

@@ -8,7 +8,9 @@
 #include "radalign/core.h"
 #include "radalign/inputs.h"
 
+#include <arpa/inet.h>
 #include <cjson/cJSON.h>
+#include <netinet/in.h>
 #include <stdio.h>
 
 static void num(cJSON *o, const char *k, double v)
@@ -85,6 +87,23 @@ static cJSON *radar_json(const struct ra_core *c)
 	return o;
 }
 
+/* The IPv4 sources whose datagrams daemon.lidar_source left out, most first. */
+static cJSON *sources_json(const struct ra_tally *t)
+{
+	cJSON *a = cJSON_CreateArray();
+	unsigned order[RA_TALLY_SLOTS];
+	size_t k = ra_tally_top(t, order, RA_TALLY_SLOTS);
+	for (size_t i = 0; i < k; i++) {
+		char b[INET_ADDRSTRLEN];
+		struct in_addr ad = {.s_addr = htonl(t->key[order[i]])};
+		cJSON *e = cJSON_CreateObject();
+		cJSON_AddStringToObject(e, "address", inet_ntop(AF_INET, &ad, b, sizeof b) ? b : "?");
+		num(e, "datagrams", (double)t->n[order[i]]);
+		cJSON_AddItemToArray(a, e);
+	}
+	return a;
+}
+
 static cJSON *ports_json(const struct ra_tally *t)
 {
 	cJSON *a = cJSON_CreateArray();
@@ -130,8 +149,12 @@ static void lidar_counts(cJSON *o, const struct ra_inputs *in)
 		cJSON_AddNullToObject(o, "link_type_name");
 	num(o, "records", (double)ls->records);
 	num(o, "data_port", in->lidar_port);
-	num(o, "datagrams_other_ports", (double)ls->filtered);
+	/* the tallies' totals: `filtered` holds both kinds */
+	num(o, "datagrams_other_ports", (double)ra_tally_total(&ls->other_ports));
 	cJSON_AddItemToObject(o, "other_ports", ports_json(&ls->other_ports));
+	num(o, "datagrams_other_sources", (double)ra_tally_total(&ls->other_sources));
+	cJSON_AddItemToObject(o, "other_sources", sources_json(&ls->other_sources));
+	num(o, "datagrams_wrong_size", (double)ls->wrong_size);
 	num(o, "records_not_udp", (double)ls->not_udp);
 	num(o, "records_fragments", (double)ls->fragments);
 	num(o, "records_cut_short", (double)ls->truncated);
@@ -150,6 +173,11 @@ static cJSON *lidar_json(const struct ra_core *c)
 	const struct ra_inputs *in = &c->inputs;
 	const struct ra_core_stats *st = &c->stats;
 	cJSON *o = cJSON_CreateObject();
+	/* daemon.lidar_source: the one address taken (null: any) */
+	if (c->cfg.daemon.lidar_source[0])
+		cJSON_AddStringToObject(o, "source_filter", c->cfg.daemon.lidar_source);
+	else
+		cJSON_AddNullToObject(o, "source_filter");
 	if (in->have_lidar) {
 		cJSON_AddStringToObject(o, "file", in->lidar_path);
 		lidar_counts(o, in);

@@ -212,12 +212,13 @@ while o + 16 <= len(src):
     o += 16 + cap
 open(sys.argv[2], "wb").write(out)
 PY
-check two 2 "$S/radar.log" "$T/two.pcap"
+cfg_with "$T/any.json" "c['daemon'].pop('lidar_source')"
+check two 2 "$S/radar.log" "$T/two.pcap" "$T/any.json"
 has two "UDP datagrams to port 2368 from 2 sources ("
 has two "two LiDARs in one capture; set daemon.lidar_source"
 src=$(grep -o "from 2 sources ([0-9.]*" "$T/two.err" | grep -o "[0-9.]*$")
 [ -n "$src" ] && ok || bad "two: no source address in: $(cat "$T/two.err")"
-cfg_with "$T/src.json" "c.setdefault('daemon', {})['lidar_source'] = '$src'"
+cfg_with "$T/src.json" "c['daemon']['lidar_source'] = '$src'"
 check one 4 "$S/radar.log" "$T/two.pcap" "$T/src.json"
 check orig 4 "$S/radar.log" "$S/lidar.pcap" "$T/src.json"
 python3 - "$T/one-out/report.json" "$T/orig-out/report.json" <<'PY' && ok || bad "lidar_source: not the one LiDAR's answer"
@@ -225,6 +226,27 @@ import json, sys
 a, b = (json.load(open(f)) for f in sys.argv[1:])
 assert a["seen"] == b["seen"], (a["seen"], b["seen"])
 PY
+# the shipped configuration names the LiDAR (daemon.lidar_source 192.168.1.201):
+# the copy from .200 is refused, and counted by source in the report's inputs
+n=$(python3 -c 'import dpkt, sys; print(sum(1 for _ in dpkt.pcap.Reader(open(sys.argv[1], "rb"))))' "$S/lidar.pcap")
+check shipped 4 "$S/radar.log" "$T/two.pcap"
+python3 - "$T/shipped-out/report.json" "$T/orig-out/report.json" "$n" <<'PY' && ok || bad "shipped config: the other source not counted in inputs"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+n = int(sys.argv[3])
+l = a["inputs"]["lidar_data"]
+assert l["source_filter"] == "192.168.1.201", l
+assert l["datagrams_other_sources"] == n and l["other_sources"] == [{"address": "192.168.1.200", "datagrams": n}], l
+assert l["datagrams_other_ports"] == 0 and l["datagrams_wrong_size"] == 0, l
+assert a["seen"] == b["seen"], (a["seen"], b["seen"])
+PY
+# radalignd's replay: the refusal logged once and counted in the stop line
+mkdir -p "$T/st3"
+"$D" --config "$CFG" --state-dir "$T/st3" --replay-can "$S/radar.log" --replay-lidar "$T/two.pcap" \
+	--start workshop --exit-when-done >/dev/null 2>"$T/d3.err"
+has d3 "LiDAR: a datagram from 192.168.1.200 refused: daemon.lidar_source is 192.168.1.201"
+has d3 "LiDAR datagrams refused: $n from other sources (most from 192.168.1.200)"
+[ "$(grep -c "LiDAR: a datagram from" "$T/d3.err")" = 1 ] && ok || bad "d3: the refusal logged more than once"
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]

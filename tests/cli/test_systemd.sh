@@ -165,6 +165,14 @@ for u in $UNITS; do
 	done
 done
 
+# the LiDAR's address in one place: each unit lets in exactly daemon.lidar_source
+# of the shipped configuration (and localhost)
+src=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["daemon"]["lidar_source"])' "$S/radalign.json")
+for u in $UNITS; do
+	allow=$(grep -E '^IPAddressAllow=' "$T/units/$u" | sed 's/^IPAddressAllow=//' | tr ' ' '\n' | grep -vx localhost | sort -u)
+	[ -n "$src" ] && [ "$allow" = "$src" ] && ok || bad "$u: IPAddressAllow= '$allow' is not daemon.lidar_source '$src'"
+done
+
 # --- systemd-analyze security: the exposure figure, at most 2.5
 for u in $UNITS; do
 	out=$(cd "$T/units" && systemd-analyze security --offline=yes --threshold=25 "$u" 2>&1)

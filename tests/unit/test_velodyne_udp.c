@@ -1,9 +1,13 @@
 /* The live UDP driver for real, over loopback: the monterey capture's
  * payloads sent with sendto to an ephemeral port arrive byte for byte,
  * with kernel timestamps, and decode exactly as the pcap replay does; the
- * source filter, losses from timestamp gaps and oversize datagrams. */
+ * source filter, losses from timestamp gaps and oversize datagrams; the
+ * port held exclusively (no second binder, even with SO_REUSEADDR or
+ * SO_REUSEPORT); datagrams from other sources or of the wrong size refused,
+ * counted and said in the daemon's status text. */
 #include "harness.h"
 
+#include "daemon/lidar_watch.h"
 #include "radalign/lidar_source.h"
 #include "radalign/velodyne.h"
 
@@ -244,12 +248,98 @@ static void test_loss_and_filter(void)
 	      "an address not ours: %s", err);
 }
 
+/* A second socket's bind to the driver's port at addr, plain or asking to share it. */
+static int bind_one(uint16_t port, uint32_t addr, int opt)
+{
+	static const int one = 1;
+	int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	if (opt)
+		setsockopt(fd, SOL_SOCKET, opt, &one, sizeof one);
+	struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons(port)};
+	a.sin_addr.s_addr = htonl(addr);
+	int rc = bind(fd, (struct sockaddr *)&a, sizeof a) ? errno : 0;
+	close(fd);
+	return rc;
+}
+
+/* EADDRINUSE when neither loopback nor the wildcard can be bound, else the other's error (0: bound) */
+static int second_bind(uint16_t port, int opt)
+{
+	int lo = bind_one(port, INADDR_LOOPBACK, opt);
+	return lo != EADDRINUSE ? lo : bind_one(port, INADDR_ANY, opt);
+}
+
+static void test_exclusive(void)
+{
+	struct ra_lidar_source s;
+	struct ra_velo_udp_opts o = {.port = 0};
+	char err[256];
+	CHECK(ra_velo_udp_open(&s, &o, err, sizeof err) == 0, "open: %s", err);
+	uint16_t port = ra_velo_udp_port(&s);
+	int plain = second_bind(port, 0), reuse = second_bind(port, SO_REUSEADDR), rport = second_bind(port, SO_REUSEPORT);
+	CHECK(plain == EADDRINUSE, "a second plain bind of port %u: %s", port, strerror(plain));
+	CHECK(reuse == EADDRINUSE, "a second bind with SO_REUSEADDR: %s", strerror(reuse));
+	CHECK(rport == EADDRINUSE, "a second bind with SO_REUSEPORT: %s", strerror(rport));
+	s.ops->close(&s);
+
+	/* the other way round: a socket holds the port first, the driver says so */
+	int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	struct sockaddr_in a = {.sin_family = AF_INET};
+	socklen_t al = sizeof a;
+	CHECK(bind(fd, (struct sockaddr *)&a, sizeof a) == 0 && getsockname(fd, (struct sockaddr *)&a, &al) == 0, "holder");
+	char want[64];
+	snprintf(want, sizeof want, "port %u", ntohs(a.sin_port));
+	struct ra_velo_udp_opts taken = {.port = ntohs(a.sin_port)};
+	int rc = ra_velo_udp_open(&s, &taken, err, sizeof err);
+	CHECK(rc == -EADDRINUSE && strstr(err, want) && strstr(err, "Address already in use"),
+	      "a port held first: %d, '%s'", rc, err);
+	close(fd);
+}
+
+static void test_refused(void)
+{
+	struct ra_lidar_source s;
+	struct ra_velo_udp_opts o = {.bind_addr = "127.0.0.1", .source_addr = "127.0.0.1"};
+	char err[256], text[200], msg[300] = "";
+	CHECK(ra_velo_udp_open(&s, &o, err, sizeof err) == 0, "open: %s", err);
+	uint16_t port = ra_velo_udp_port(&s);
+	int me = sender("127.0.0.1"), other = sender("127.0.0.3");
+	struct ra_lidar_watch w = {0};
+	ra_lidar_refused_text(&s.stats, text, sizeof text);
+	CHECK(text[0] == 0 && !ra_lidar_watch_step(&w, &s.stats, "127.0.0.1", msg, sizeof msg), "nothing refused yet");
+	static uint8_t odd[700];
+	for (int i = 0; i < 5; i++)
+		send_to(other, port, payload[0], RA_VELO_PACKET_LEN);
+	for (int i = 0; i < 3; i++)
+		send_to(me, port, odd, sizeof odd);
+	send_to(me, port, odd, RA_VELO_POSITION_LEN); /* a position packet's size: taken */
+	send_to(me, port, payload[0], RA_VELO_PACKET_LEN);
+	CHECK(drain(&s, 2, noop, NULL) == 2 && pkt.len == RA_VELO_PACKET_LEN, "the position and the data packet delivered");
+	CHECK(s.stats.filtered == 5 && ra_tally_count(&s.stats.other_sources, 0x7F000003u) == 5,
+	      "5 from 127.0.0.3 counted, by source (%llu)", (unsigned long long)s.stats.filtered);
+	CHECK(s.stats.wrong_size == 3 && s.stats.packets == 2, "3 of the wrong size refused (%llu), 2 delivered",
+	      (unsigned long long)s.stats.wrong_size);
+	ra_lidar_refused_text(&s.stats, text, sizeof text);
+	CHECK(!strcmp(text, "LiDAR datagrams refused: 5 from other sources (most from 127.0.0.3), 3 of the wrong size"),
+	      "status: '%s'", text);
+	CHECK(ra_lidar_watch_step(&w, &s.stats, "127.0.0.1", msg, sizeof msg) && strstr(msg, "from 127.0.0.3 refused") &&
+	      strstr(msg, "daemon.lidar_source is 127.0.0.1"), "logged once: '%s'", msg);
+	CHECK(ra_lidar_watch_step(&w, &s.stats, "127.0.0.1", msg, sizeof msg) && strstr(msg, "wrong size"),
+	      "the size logged once: '%s'", msg);
+	CHECK(!ra_lidar_watch_step(&w, &s.stats, "127.0.0.1", msg, sizeof msg), "then not again");
+	close(me);
+	close(other);
+	s.ops->close(&s);
+}
+
 int main(void)
 {
 	static struct digest ref;
 	load_capture(&ref);
 	test_loopback(&ref);
 	test_loss_and_filter();
+	test_exclusive();
+	test_refused();
 	CHECK(send_failures == 0, "every sendto succeeded (%d failed)", send_failures);
 	return t_finish();
 }

@@ -65,6 +65,27 @@ wait $ffp
 [ ! -s "$T/ff.log" ] && ok || bad "radalignd answered a functional First Frame: $(head -2 "$T/ff.log")"
 echo "daemon: functional First Frame: $(wc -l <"$T/ff.log") frames on 0x7B8 within 400 ms"
 
+# the LiDAR's port is the daemon's alone: a second binder fails even asking to
+# share it (before: SO_REUSEADDR let another user take every datagram); three
+# datagrams of no Velodyne size are refused and counted (the stop line below)
+python3 - <<'PY' && ok || bad "a second socket could bind the daemon's LiDAR port 2368"
+import errno, socket
+for opt in (None, socket.SO_REUSEADDR, socket.SO_REUSEPORT):
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    if opt:
+        s.setsockopt(socket.SOL_SOCKET, opt, 1)
+    try:
+        s.bind(("0.0.0.0", 2368))
+        raise SystemExit("bound beside the daemon (option %s)" % opt)
+    except OSError as e:
+        assert e.errno == errno.EADDRINUSE, e
+    s.close()
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+for _ in range(3):
+    s.sendto(b"x" * 100, ("127.0.0.1", 2368))
+PY
+grep -q "daemon.lidar_source is not set: LiDAR datagrams from any source are accepted on UDP port 2368" "$T/d1.err" && ok ||
+	bad "no warning for an unset daemon.lidar_source: $(head -3 "$T/d1.err")"
 echo "daemon: radalignd ready; the tester starts"
 # the tester drives the workshop routine while the session plays live
 timeout 400 $PY tests/vm/uds_daemon.py --iface vcan0 --state-dir "$SD" ${GV:+--gpio-value "$GV"} \
@@ -83,6 +104,10 @@ kill -TERM $dp
 wait $dp
 rc=$?
 [ "$rc" = 0 ] && ok || bad "radalignd SIGTERM: exit status $rc: $(tail -3 "$T/d1.err")"
+wrong=$(grep -oE "stopping: .*LiDAR datagrams refused: [0-9]+ of the wrong size" "$T/d1.err" | grep -oE "[0-9]+ of the wrong" | grep -oE "^[0-9]+")
+[ "${wrong:-0}" -ge 3 ] && grep -q "LiDAR: a datagram of the wrong size refused" "$T/d1.err" && ok ||
+	bad "the wrong-size datagrams not counted: $(grep -E "stopping|wrong size" "$T/d1.err")"
+echo "daemon: LiDAR datagrams of the wrong size refused: ${wrong:-none}"
 kill -INT $cdp 2>/dev/null
 wait $cdp 2>/dev/null
 grep -E "routine|FAIL|PASS|calibrated" "$T/d1.err" | head -5
