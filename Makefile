@@ -48,12 +48,32 @@ endif
 ifeq ($(TSAN),1)
 SANFLAGS := -fsanitize=thread -fno-omit-frame-pointer
 endif
+# Hardening by default, what Debian's dpkg-buildflags gives with
+# hardening=+all: _FORTIFY_SOURCE=2, the strong stack protector, stack clash
+# protection, CET (x86 only: -fcf-protection where the compiler takes it),
+# PIE, full RELRO. The packager's CPPFLAGS/CFLAGS/CXXFLAGS/LDFLAGS come after
+# these and so win (e.g. -fno-stack-protector); one that defines
+# _FORTIFY_SOURCE itself replaces ours; HARDEN=0 leaves them all out.
+# The sanitizer builds (never shipped) keep their flags without FORTIFY:
+# glibc's checked copies (__memcpy_chk ...) can hide accesses from a
+# sanitizer's interceptors in some toolchains (with gcc 12 and glibc 2.36
+# ASan reports the same overflows with and without it).
+# tests/build/test_hardening.sh checks the result with readelf.
+HARDEN ?= 1
+cc_option = $(shell $(CC) $(1) -Werror -E -x c /dev/null >/dev/null 2>&1 && echo $(1))
+ifeq ($(HARDEN),1)
+ifeq ($(SANFLAGS)$(findstring _FORTIFY_SOURCE,$(CPPFLAGS) $(CFLAGS))$(findstring -O0,$(OPT)),)
+HARDEN_CPPFLAGS := -D_FORTIFY_SOURCE=2
+endif
+HARDEN_CFLAGS := -fstack-protector-strong $(call cc_option,-fstack-clash-protection) $(call cc_option,-fcf-protection) -fPIE
+HARDEN_LDFLAGS := -pie -Wl,-z,relro -Wl,-z,now
+endif
 # include/ holds the public API; a wing's private headers are included as
 # "wing/name.h" from src/
-CPPFLAGS_ALL := -Iinclude -Isrc -D_GNU_SOURCE $(CPPFLAGS)
-CFLAGS_ALL := -std=c11 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CFLAGS)
-CXXFLAGS_ALL := -std=c++17 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(PKG_CFLAGS) $(CXXFLAGS)
-LDFLAGS_ALL := $(SANFLAGS) $(LDFLAGS)
+CPPFLAGS_ALL := -Iinclude -Isrc -D_GNU_SOURCE $(HARDEN_CPPFLAGS) $(CPPFLAGS)
+CFLAGS_ALL := -std=c11 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(HARDEN_CFLAGS) $(PKG_CFLAGS) $(CFLAGS)
+CXXFLAGS_ALL := -std=c++17 $(WARN) $(OPT) -g -MMD -MP $(SANFLAGS) $(HARDEN_CFLAGS) $(PKG_CFLAGS) $(CXXFLAGS)
+LDFLAGS_ALL := $(SANFLAGS) $(HARDEN_LDFLAGS) $(LDFLAGS)
 LDLIBS_ALL := $(CXX_PKG_LIBS) $(PKG_LIBS) -lm -lpthread $(LDLIBS)
 # radalignd's own: no OpenCV, no PCL library (its headers are templates)
 DAEMON_LDLIBS := $(PKG_LIBS) -lm -lpthread $(LDLIBS)

@@ -138,7 +138,8 @@ int find_corners(const Board &bd, const ra_target *tg, std::vector<cv::Point2f> 
 			if (j + 1 < H)
 				spacing = std::min(spacing, (double)cv::norm(a - corners[(size_t)((j + 1) * W + i)]));
 		}
-	int half = std::max(2, std::min(6, (int)(0.35 * spacing)));
+	/* clamped before the conversion: a board without neighbours keeps 1e300 */
+	int half = (int)std::max(2.0, std::min(6.0, 0.35 * spacing));
 	cv::cornerSubPix(bd.img, corners, cv::Size(half, half), cv::Size(-1, -1),
 			 cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-4));
 	return 0;

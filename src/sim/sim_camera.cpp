@@ -204,6 +204,14 @@ static double pixel_area(const cv::Point2d *P, int n, int i, int j)
 	return std::fabs(area) / 2;
 }
 
+/* v as a pixel index in [lo, hi], clamped while still a double: a vertex far
+ * off the image (or none: the bounds' 1e300) does not fit an int, and that
+ * conversion is undefined (cppcheck's floatConversionOverflow). */
+static int clamp_px(double v, int lo, int hi)
+{
+	return !(v >= lo) ? lo : v > hi ? hi : (int)v;
+}
+
 /* Add the convex polygon P's coverage of each pixel to cov: whole pixels
  * by the edge equations, the rest by clipping. */
 static void add_coverage(cv::Mat &cov, const std::vector<cv::Point2d> &P, cv::Rect &touched)
@@ -222,8 +230,8 @@ static void add_coverage(cv::Mat &cov, const std::vector<cv::Point2d> &P, cv::Re
 		double a = -(q.y - p.y), b = q.x - p.x, sg = area > 0 ? 1 : -1;
 		e[k][0] = sg * a, e[k][1] = sg * b, e[k][2] = -sg * (a * p.x + b * p.y);
 	}
-	int i0 = std::max(0, (int)std::floor(lo_x + 0.5)), i1 = std::min(cov.cols - 1, (int)std::ceil(hi_x - 0.5));
-	int j0 = std::max(0, (int)std::floor(lo_y + 0.5)), j1 = std::min(cov.rows - 1, (int)std::ceil(hi_y - 0.5));
+	int i0 = clamp_px(std::floor(lo_x + 0.5), 0, cov.cols), i1 = clamp_px(std::ceil(hi_x - 0.5), -1, cov.cols - 1);
+	int j0 = clamp_px(std::floor(lo_y + 0.5), 0, cov.rows), j1 = clamp_px(std::ceil(hi_y - 0.5), -1, cov.rows - 1);
 	if (i1 < i0 || j1 < j0)
 		return;
 	touched |= cv::Rect(i0, j0, i1 - i0 + 1, j1 - j0 + 1);
