@@ -21,7 +21,7 @@ DEB_PKGS := gcc g++ make pkg-config libcjson-dev libpcap-dev libsocketcan-dev ca
 	libeigen3-dev libpcl-dev libopencv-dev \
 	clang libclang-rt-14-dev python3 python3-pip \
 	libgpiod-dev gpiod systemd groff-base man-db chromium fonts-dejavu-core \
-	qemu-system-x86 busybox-static kmod cpio xz-utils iproute2
+	qemu-system-x86 busybox-static kmod cpio xz-utils iproute2 cppcheck binutils
 # test-side Python tools (PyPI), pinned
 PIP_PKGS := cantools==45.1.0 dpkt==1.9.8 python-can==4.6.1 udsoncan==1.26.1 can-isotp==2.0.7
 DEB_BENCH_PKGS := libceres-dev libeigen3-dev

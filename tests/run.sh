@@ -70,7 +70,13 @@ if [ "${RADALIGN_SKIP_VM:-0}" != 1 ]; then
 	start vm "tests/vm/run.sh ($1)" timeout 1800 tests/vm/run.sh "$1"
 fi
 
+# the build's own checks, once, on the first (plain) build: its hardening
+# (readelf) and the static analysers (cppcheck, gcc -fanalyzer)
 i=0
+for t in tests/build/test_*.sh; do
+	[ -f "$t" ] || continue
+	start "b$((i++))" "$t ($1)" timeout 900 "$t" "$1"
+done
 for B in "$@"; do
 	for t in "$B"/tests/unit/test_*; do
 		[ -x "$t" ] || continue
@@ -126,6 +132,7 @@ for k in "${!ORDER[@]}"; do
 	case "$id" in
 	vm) grep -E '^vm: ' "$LOG/$id.log" | sed 's/^/   /' ;;
 	c*) grep -h '^systemd-analyze security' "$LOG/$id.log" | sed 's/^/   /' ;; # the units' exposure
+	b*) grep -h '^static: ' "$LOG/$id.log" | sed 's/^/   /' ;;              # the analysers' findings and time
 	fz-*)
 		runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$LOG/$id.log" | grep -oE '[0-9]+$')
 		echo "   (${id#fz-}: ${runs:-?} inputs in ${FUZZ_SECONDS} s)"

@@ -209,7 +209,7 @@ static double pixel_area(const cv::Point2d *P, int n, int i, int j)
  * conversion is undefined (cppcheck's floatConversionOverflow). */
 static int clamp_px(double v, int lo, int hi)
 {
-	return !(v >= lo) ? lo : v > hi ? hi : (int)v;
+	return (int)std::fmin(std::fmax(v, (double)lo), (double)hi); /* fmax takes lo for a NaN */
 }
 
 /* Add the convex polygon P's coverage of each pixel to cov: whole pixels
