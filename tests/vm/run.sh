@@ -10,6 +10,17 @@ set -euo pipefail
 B=$(realpath "${1:?build dir}")
 ROOT=$(realpath "$(dirname "$0")/../..")
 CACHE=${RADALIGN_VM_CACHE:-$B/vm}
+# the guest's init names both paths in mount options (overlayfs takes ',' and
+# ':' as separators) and in an unquoted shell line: any other path works (one
+# under /tmp too: the guest's /tmp tmpfs is mounted first, the checkout and the
+# build on top of it), these characters are refused with a message, not a hang
+for p in "$ROOT" "$B"; do
+	case "$p" in *[[:space:],:\\\'\"\$\`]*)
+		echo "vm: the path '$p' has a character the guest's mount options cannot carry (space , : quote \\ \$ \`)"
+		echo "0 passed, 1 failed"
+		exit 1 ;;
+	esac
+done
 mkdir -p "$CACHE"
 
 KPKG=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
