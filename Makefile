@@ -71,7 +71,7 @@ endif
 # glibc's checked copies (__memcpy_chk ...) can hide accesses from a
 # sanitizer's interceptors in some toolchains (with gcc 12 and glibc 2.36
 # ASan reports the same overflows with and without it).
-# tests/build/test_hardening.sh checks the result with readelf.
+# tests/static/test_hardening.sh checks the result with readelf.
 HARDEN ?= 1
 cc_option = $(shell $(CC) $(1) -Werror -E -x c /dev/null >/dev/null 2>&1 && echo $(1))
 ifeq ($(HARDEN),1)

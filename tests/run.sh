@@ -83,7 +83,7 @@ fi
 # the build's own checks, once, on the first (plain) build: its hardening
 # (readelf) and the static analysers (cppcheck, gcc -fanalyzer)
 i=0
-for t in tests/build/test_*.sh; do
+for t in tests/static/test_*.sh; do
 	[ -f "$t" ] || continue
 	start "b$((i++))" "$t ($1)" timeout 900 "$t" "$1"
 done

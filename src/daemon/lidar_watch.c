@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* See lidar_watch.h. Runs on the event loop, which owns the LiDAR source:
  * it formats into the caller's buffers and allocates nothing. */
 #include "daemon/lidar_watch.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The LiDAR datagrams the drivers refused (another source than
  * daemon.lidar_source, or not a Velodyne packet's size), said where an
  * operator looks: once in the log when the first one comes, and as counts

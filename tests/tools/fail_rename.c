@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* An LD_PRELOAD shim for the tests: renameat(2) onto the name in
  * $RADALIGN_FAIL_RENAME fails with EIO, as a disk that fails under the
  * writer would; every other call is the C library's. It lets a test stop

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The configuration's refusals (issue 18, Config): broken configurations,
  * each with the message a user must see: where the JSON stops being JSON
  * (line and column), text after the value, a fraction for an integer
