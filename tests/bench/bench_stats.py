@@ -180,6 +180,10 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
                                                       cal["p_z"]["value"])
         row["c0"], row["c2"] = r["calibration"]["rcs_c0_dbsm"], r["calibration"]["rcs_c2_dbsm_per_deg2"]
         row["poses"] = r["correspondences"]
+        fit = r["calibration"].get("fit") or {}
+        for st in ("step1", "step2"):  # the chi-square of each step over its dof (1 with honest variances)
+            f = fit.get(st) or {}
+            row[st + "_chi2_dof"] = f["chi2"] / f["dof"] if f.get("chi2") is not None and f.get("dof") else ""
         row["identifiability"] = r["identifiability"]["verdict"]
         row["boot_used"] = r["bootstrap"]["used"]
         g = r["ground"]
@@ -377,7 +381,7 @@ FIELDS = ["session", "scenario_seed", "mount_pitch", "mount_roll", "true_pitch",
           "c0", "c2", "poses", "poses_simulated", "identifiability", "boot_used", "ground_used", "ground_outliers",
           "ground_tilt_lidar_deg", "ground_nx_lidar_deg", "ground_ny_lidar_deg", "pitch_err_calib",
           "roll_err_calib", "pitch_err_ground", "roll_err_ground", "recompute_dev", "theta_z_err", "p_x_err", "p_y_err",
-          "sim_s", "check_s", "error"]
+          "step1_chi2_dof", "step2_chi2_dof", "sim_s", "check_s", "error"]
 
 
 def read_csv(paths):
