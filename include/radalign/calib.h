@@ -56,7 +56,7 @@ struct ra_step_result {
 };
 
 #define RA_POOR_FIT_P 1e-3
-#define RA_POOR_FIT_RATIO 10.0
+#define RA_POOR_FIT_RATIO 3.0
 
 /* P(χ²_dof ≥ x), the upper tail of the chi-square distribution; NaN for
  * dof ≤ 0 or x not a number. */

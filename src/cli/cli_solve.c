@@ -41,7 +41,7 @@ static const char solve_help[] =
 	"  --reject-outliers    leave out step-1 rows whose residual fails the outlier test\n"
 	"                       (whitened |r|^2 beyond the chi2(2) quantile at 1e-3/N) and name them\n"
 	"  --json               one JSON object on stdout (an error too: {\"error\": ...})\n"
-	"A fit whose chi2 (weighted, or against the stated noise) has p < 1e-3 and chi2/dof > 10\n"
+	"A fit whose chi2 (weighted, or against the stated noise) has p < 1e-3 and chi2/dof > 3\n"
 	"is a poor fit: exit status 3. Step 1 is tried from the four theta_z quadrants of --init\n"
 	"when the given start does not converge or fits poorly.\n";
 

@@ -331,6 +331,20 @@ static void test_goodness_of_fit(void)
 	o.calib.weighted = true;
 	CHECK(ra_two_step(c, N, &o, &r) == 0 && r.s1.poor_fit && r.s1.status == RA_LM_CONVERGED,
 	      "noise beyond the stated: poor fit (chi2 %g, p %g), the LM still converged", r.s1.chi2, r.s1.p_value);
+	/* twice the stated (chi2/dof ~4): poor since the rests' variances are
+	 * honest (the limit was 10 while they were 2-5x too small); 1.3x is not */
+	struct ra_corr c2[N];
+	const double scale[2] = {4.0, 1.7};
+	for (int k = 0; k < 2; k++) {
+		data(c2, N, true, false, 21);
+		for (int i = 0; i < N; i++) {
+			c2[i].range_var /= scale[k];
+			c2[i].azimuth_var /= scale[k];
+		}
+		CHECK(ra_two_step(c2, N, &o, &r) == 0 && r.s1.poor_fit == (k == 0),
+		      "noise %.1fx the stated: chi2/dof %.2f, p %g, poor fit %d", sqrt(scale[k]), r.s1.chi2 / r.s1.dof,
+		      r.s1.p_value, r.s1.poor_fit);
+	}
 }
 
 /* #15's reproducer: truth θz −90°, start θz +90°, weighted with the range
