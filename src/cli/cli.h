@@ -18,6 +18,7 @@ int ra_cli_dump(int argc, char **argv);
 int ra_cli_simulate(int argc, char **argv);
 int ra_cli_register(int argc, char **argv);
 int ra_cli_check(int argc, char **argv);
+int ra_cli_tester(int argc, char **argv);
 
 /* Helpers shared by the subcommands. */
 int ra_cli_parse_double(const char *s, double *v);

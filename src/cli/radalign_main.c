@@ -16,6 +16,8 @@ static void usage(FILE *f)
 	      "  simulate  a workshop session: radar.log, lidar.pcap and truth.json\n"
 	      "  register  correspondences from a recorded session (LiDAR target, radar pairs, rest groups)\n"
 	      "  check     the main job: calibration, ground plane, pitch/roll verdict and the report\n"
+	      "  tester    the workshop's diagnostic tester for radalignd (UDS over ISO-TP): run, status, result,\n"
+	      "            dtc, clear, report\n"
 	      "run 'radalign COMMAND --help' for its options; --version (on any command) prints the version\n", f);
 }
 
@@ -45,6 +47,8 @@ int main(int argc, char **argv)
 		return ra_cli_register(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "check"))
 		return ra_cli_check(argc - 1, argv + 1);
-	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim, dump, simulate, register, check; see radalign --help)\n", argv[1]);
+	if (!strcmp(argv[1], "tester"))
+		return ra_cli_tester(argc - 1, argv + 1);
+	fprintf(stderr, "radalign: unknown command '%s' (commands: solve, fim, dump, simulate, register, check, tester; see radalign --help)\n", argv[1]);
 	return RA_EXIT_USAGE;
 }
