@@ -278,6 +278,8 @@ static int fail(struct tctx *x, const char *what, int rc)
 	else if (rc == -EREMOTEIO && (t->nrc == 0x11 || t->nrc == 0x31) && (t->nrc_sid == 0x38 || t->nrc_sid == 0x27))
 		snprintf(msg, sizeof msg, "%s: this radalignd does not support %s yet (NRC 0x%02X %s)", what,
 			 service_name(t->nrc_sid), t->nrc, ra_tester_nrc_name(t->nrc));
+	else if (rc == -EREMOTEIO && t->nrc == 0x22 && t->nrc_sid == 0x38)
+		snprintf(msg, sizeof msg, "%s: the vehicle has no such report yet (NRC 0x22 conditionsNotCorrect)", what);
 	else if (rc == -EREMOTEIO)
 		snprintf(msg, sizeof msg, "%s: %s refused: NRC 0x%02X %s: %s", what, service_name(t->nrc_sid), t->nrc,
 			 ra_tester_nrc_name(t->nrc), ra_tester_nrc_sentence(t->nrc));

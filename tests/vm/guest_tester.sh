@@ -1,0 +1,88 @@
+# SPDX-License-Identifier: Apache-2.0
+# Sourced by guest.sh inside the VM: `radalign tester`, our own tester over
+# the kernel's ISO-TP, drives a whole workshop routine against radalignd on
+# vcan0 while the simulated session (tests/vm/daemon_session.json) plays
+# live; its exit status is the stored verdict's (radalign check's mapping),
+# its output names the verdict, the angles with sigma and the DTCs; result,
+# status and dtc agree with the daemon's stored result; a tester on ids no
+# one serves says so and exits 2; report says what the daemon serves.
+TS=$T/tester-state
+mkdir -p "$TS"
+python3 - "$T/tcfg.json" "$TS" <<'PY'
+import json, sys
+c = json.load(open("systemd/radalign.json"))
+# as guest_daemon.sh: the session plays at 1/4 speed, the daemon's windows 4x
+c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 20, "collect_idle_s": 12,
+               "bootstrap": 1000, "sensor_timeout_ms": 10000}
+c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
+json.dump(c, open(sys.argv[1], "w"))
+PY
+DS=$B/vm-dsess
+ip link set lo up
+"$B/radalignd" --config "$T/tcfg.json" >"$T/td.out" 2>"$T/td.err" &
+tdp=$!
+for _ in $(seq 300); do grep -q "radalignd [0-9.]*: radar on vcan0" "$T/td.err" 2>/dev/null && break; sleep 0.2; done
+grep -q "radalignd [0-9.]*: radar on vcan0" "$T/td.err" && ok || bad "tester: radalignd did not start: $(tail -3 "$T/td.err")"
+
+# nothing streams yet: status answers and says so
+"$R" tester --can vcan0 --timeout 2000 status >"$T/ts.out" 2>"$T/ts.err"
+rc=$?
+[ "$rc" = 0 ] && grep -q "sensors streaming: radar no, LiDAR no" "$T/ts.out" && ok ||
+	bad "tester status before the session: exit $rc: $(cat "$T/ts.out" "$T/ts.err")"
+
+# a tester on ids nobody serves: the sentence, exit status 2
+"$R" tester --can vcan0 --request-id 0x7A0 --response-id 0x7A8 --timeout 300 status >"$T/tn.out" 2>"$T/tn.err"
+rc=$?
+[ "$rc" = 2 ] && grep -q "no answer from 0x7A8 on vcan0 within 300 ms: is radalignd running?" "$T/tn.err" && ok ||
+	bad "tester on unserved ids: exit $rc: $(cat "$T/tn.err")"
+
+# the workshop routine: the tester waits for the sensors, starts, polls, shows the verdict
+"$R" simulate --live --from "$DS" --can vcan0 --udp 127.0.0.1:2368 --speed 0.25 --quiet >"$T/tsim.out" 2>&1 &
+simp=$!
+t0=$SECONDS
+timeout 420 "$R" tester --can vcan0 --timeout 2000 run --mode workshop --out "$T/trep" >"$T/tr.out" 2>"$T/tr.err"
+rc=$?
+wait $simp
+echo "tester: run took $((SECONDS - t0)) s, exit status $rc"
+cat "$T/tr.out"
+grep -v '^radalign tester: *[0-9]*% ' "$T/tr.err" | head -5
+echo "tester: $(grep -c '%' "$T/tr.err") progress lines, e.g.:"
+grep '%' "$T/tr.err" | awk 'NR == 1 || /driving/ && !d++ || /100%/' | head -4
+want=$(python3 -c 'import json, sys
+r = json.load(open(sys.argv[1]))
+print({0: 0, 1: 1, 2: 3}.get(r.get("verdict"), 4))' "$TS/result.json" 2>/dev/null || echo none)
+[ "$rc" = "$want" ] && ok || bad "tester run: exit status $rc, the stored verdict's is $want"
+grep -qE "^verdict: (PASS|FAIL|INCONCLUSIVE)$" "$T/tr.out" && grep -qE "^pitch [-+][0-9.]+ \+- [0-9.]+ deg, roll [-+][0-9.]+ \+- [0-9.]+ deg" "$T/tr.out" &&
+	ok || bad "tester run: no verdict and angles with sigma in its output"
+[ "$want" != 1 ] || grep -q "C1A10-78 radar misaligned" "$T/tr.out" && ok || bad "tester run: a FAIL without the misaligned DTC"
+grep -q $'\r' "$T/tr.err" && bad "tester run, stderr to a file: a carriage return" || ok
+grep -q "collecting target poses" "$T/tr.err" && grep -q "driving" "$T/tr.err" && ok ||
+	bad "tester run: the progress never showed collecting and driving"
+n=$(grep -c '%' "$T/tr.err")
+[ "$(grep '%' "$T/tr.err" | sort | uniq -d | wc -l)" = 0 ] && [ "$n" -lt 400 ] && ok ||
+	bad "tester run: off a terminal a line per change only ($n lines, repeats: $(grep '%' "$T/tr.err" | sort | uniq -d | head -2))"
+
+# the result as scripts read it, against the stored result
+"$R" tester --can vcan0 --json result >"$T/tj.out" 2>"$T/tj.err"
+rc=$?
+python3 - "$T/tj.out" "$TS/result.json" "$rc" <<'PY' && ok || bad "tester --json result: $(cat "$T/tj.out" "$T/tj.err")"
+import json, sys
+j, r, rc = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), int(sys.argv[3])
+names = {0: "PASS", 1: "FAIL", 2: "INCONCLUSIVE"}
+assert j["verdict"] == names[r["verdict"]], (j, r["verdict"])
+assert abs(j["pitch_deg"] - r["pitch_deg"]) <= 0.006 and abs(j["roll_deg"] - r["roll_deg"]) <= 0.006, j
+assert j["poses"] == r["n_poses"] and j["exit_status"] == rc == {0: 0, 1: 1, 2: 3}[r["verdict"]], j
+print("tester --json result:", json.dumps(j))
+PY
+"$R" tester --can vcan0 dtc >"$T/td2.out" 2>&1 && ok || bad "tester dtc: $(cat "$T/td2.out")"
+# the report: fetched, or the daemon does not serve files (yet) and says so
+if [ -f "$T/trep/report.json" ]; then
+	python3 -c 'import json, sys; json.load(open(sys.argv[1]))' "$T/trep/report.json" && ok || bad "tester: the fetched report.json does not parse"
+	echo "tester: report fetched: $(ls -l "$T/trep" | tail -n +2 | awk '{print $5, $9}' | tr '\n' ' ')"
+else
+	grep -qE "does not support RequestFileTransfer yet|has no such report yet" "$T/tr.err" && ok ||
+		bad "tester: no report and no reason: $(tail -2 "$T/tr.err")"
+	echo "tester: report: $(grep -E "RequestFileTransfer|no such report" "$T/tr.err")"
+fi
+kill -TERM $tdp
+wait $tdp
