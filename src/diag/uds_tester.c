@@ -448,7 +448,8 @@ static const struct {
 	{0x14, "responseTooLong", "the answer would be too long for the transport"},
 	{0x21, "busyRepeatRequest", "the ECU stayed busy with another request; try again"},
 	{0x22, "conditionsNotCorrect",
-	 "the ECU cannot do this now (a sensor is not streaming, or a routine is already running)"},
+	 "the ECU cannot do this now (a sensor is not streaming, a routine is already running, or a drive "
+	 "has no stored calibration to start from)"},
 	{0x24, "requestSequenceError", "out of order: e.g. results before any start, or a stop when nothing runs"},
 	{0x25, "noResponseFromSubnetComponent", "a component behind the ECU did not answer"},
 	{0x26, "failurePreventsExecutionOfRequestedAction", "a fault in the ECU prevents this"},
