@@ -376,7 +376,7 @@ static int show_dtcs(struct tctx *x)
 	for (int i = 0; i < n; i++)
 		quiet_ones += !(d[i].status & FAILED_BITS);
 	if (!x->a->json)
-		printf("DTCs: %s\n", n > quiet_ones ? "" : "none failed");
+		printf("DTCs:%s\n", n > quiet_ones ? "" : " none failed");
 	for (int i = 0; i < n; i++) {
 		char code[9], words[200];
 		ra_dtc_format(d[i].code, code);

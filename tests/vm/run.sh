@@ -86,8 +86,10 @@ mount --move /dev /newroot/dev
 mount --move /proc /newroot/proc
 mount --move /sys /newroot/sys
 mount -t configfs none /newroot/sys/kernel/config 2>/dev/null
+# the guest's bound: guest_tester.sh plays the session a second time (~180 s
+# under TCG), so 1300 s (1000 before it; qemu's own bound 1500, under run.sh's 1800)
 chroot /newroot /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root TERM=dumb \
-	/bin/bash -c "cd $ROOT && timeout 1000 tests/vm/guest.sh $B >$B/vm-guest.log 2>&1; echo \\\$? >$B/vm-guest.status"
+	/bin/bash -c "cd $ROOT && timeout 1300 tests/vm/guest.sh $B >$B/vm-guest.log 2>&1; echo \\\$? >$B/vm-guest.status"
 sync
 poweroff -f
 INIT
@@ -114,7 +116,7 @@ if [ -w /dev/kvm ] && grep -qE 'vmx|svm' /proc/cpuinfo; then ACCEL="-accel kvm -
 case $ACCEL in *kvm*) echo kvm ;; *) echo tcg ;; esac >"$B/vm-accel"
 rm -f "$B/vm-guest.log" "$B/vm-guest.status"
 start=$(date +%s)
-timeout 1200 qemu-system-x86_64 $ACCEL -smp 2 -m 1024 -nographic -no-reboot -nodefaults -serial stdio \
+timeout 1500 qemu-system-x86_64 $ACCEL -smp 2 -m 1024 -nographic -no-reboot -nodefaults -serial stdio \
 	-kernel "$K/vmlinux" -initrd "$CACHE/initramfs.cpio.gz" \
 	-append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3" \
 	-virtfs local,path=/,mount_tag=host,security_model=none,readonly=on,multidevs=remap \
