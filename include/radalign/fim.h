@@ -96,7 +96,14 @@ const char *ra_ident_name(enum ra_ident v);
 struct ra_ident_limits {
 	double translation_m;  /* default 0.25 m */
 	double angle_rad;      /* default 5° */
+	/* calibration indices (1u << RA_PX …) not held to the limits: those a
+	 * later step estimates (step 1's p_z, θy, θx, which step 2 refines and
+	 * whose σ are step 2's); the rank test still covers them */
+	unsigned not_judged;
 };
+
+/* 0.25 m, 5°, every parameter judged: what a NULL lim means below. */
+void ra_ident_limits_default(struct ra_ident_limits *lim);
 
 /* The verdict, with a message saying what is wrong with the data and what to
  * do about it. full: as for ra_fim_compute (radar translation). */

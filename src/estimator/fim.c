@@ -321,13 +321,21 @@ static void geometry(const struct ra_corr *corr, size_t n, const double *full,
 		ev[0] = ev[1] = ev[2] = 0.0;
 }
 
+void ra_ident_limits_default(struct ra_ident_limits *lim)
+{
+	lim->translation_m = 0.25;
+	lim->angle_rad = 5.0 / RA_RAD2DEG;
+	lim->not_judged = 0;
+}
+
 enum ra_ident ra_ident_verdict(const struct ra_fim *f, const struct ra_corr *corr, size_t n,
 			       const double *full, const struct ra_ident_limits *lim_in,
 			       char *msg, size_t len)
 {
-	struct ra_ident_limits lim = {0.25, 5.0 / RA_RAD2DEG};
+	struct ra_ident_limits lim;
 	size_t distinct;
 	double ev[3], max_elev;
+	ra_ident_limits_default(&lim);
 	if (lim_in)
 		lim = *lim_in;
 	geometry(corr, n, full, &distinct, ev, &max_elev);
@@ -358,8 +366,9 @@ enum ra_ident ra_ident_verdict(const struct ra_fim *f, const struct ra_corr *cor
 	for (unsigned k = 0; k < f->n_params; k++) {
 		unsigned q = f->index[k];
 		double s = f->crlb_sigma[k];
-		bool trans = q <= RA_PZ || q == RA_DR;
-		bool angle = q >= RA_TZ && q <= RA_TX;
+		bool judged = q >= 32 || !(lim.not_judged & (1u << q));
+		bool trans = judged && (q <= RA_PZ || q == RA_DR);
+		bool angle = judged && q >= RA_TZ && q <= RA_TX;
 		if ((trans && s > lim.translation_m) || (angle && s > lim.angle_rad)) {
 			snprintf(msg, len, "weakly identifiable: CRLB sigma of %s is %.3g %s (limit %.3g) — %s",
 				 ra_fim_param_name(f, k), angle ? s * RA_RAD2DEG : s, angle ? "deg" : "m",

@@ -105,7 +105,7 @@ static double residual_sigma(double cost, double m, unsigned np, double *fim_sig
 /* The FIM and the verdict of one step at full (calibration, c0, c2). */
 static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_two_step_opts *o,
 		    int step, bool weighted, const struct ra_step_result *s, const double *full, struct ra_fim *f,
-		    double *sigma, enum ra_ident *id, char *msg)
+		    double *sigma, unsigned not_judged, enum ra_ident *id, char *msg)
 {
 	struct ra_fim_options fo;
 	ra_fim_options_default(&fo);
@@ -119,7 +119,12 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 						    &fo.sigma)
 				   : residual_sigma(s->cost, (double)s->n_used, RA_NSTEP2, &fo.sigma);
 	int rc = ra_fim_compute(corr, n, mult, full, &fo, f);
-	*id = ra_ident_verdict(f, corr, n, full, o->ident_limits, msg, RA_TWO_STEP_MSG_LEN);
+	struct ra_ident_limits lim;
+	ra_ident_limits_default(&lim);
+	if (o->ident_limits)
+		lim = *o->ident_limits;
+	lim.not_judged |= not_judged;
+	*id = ra_ident_verdict(f, corr, n, full, &lim, msg, RA_TWO_STEP_MSG_LEN);
 	return rc;
 }
 
@@ -154,13 +159,16 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	full[RA_FULL_C0] = r->step_rc[1] ? o->calib.c0_init : r->s2.curve[0];
 	full[RA_FULL_C2] = r->step_rc[1] ? o->calib.c2_init : r->s2.curve[1];
 	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
-	r->fim_rc[0] = step_fim(corr, n, mult, o, 1, o->calib.weighted, &r->s1, full, &r->f1, &r->sigma1, &r->id1,
-				r->msg1);
+	/* step 1's p_z, θy, θx are held to the limits only when step 2 did not
+	 * refine them: otherwise their σ are step 2's, judged there */
+	unsigned refined = r->step_rc[1] ? 0 : (1u << RA_PZ) | (1u << RA_TY) | (1u << RA_TX);
+	r->fim_rc[0] = step_fim(corr, n, mult, o, 1, o->calib.weighted, &r->s1, full, &r->f1, &r->sigma1, refined,
+				&r->id1, r->msg1);
 	step_cov(corr, n, mult, o, 1, o->calib.weighted, full, &r->f1, &r->cov1, &r->sw1, &r->sw_rc[0], r->sigma_1);
 	if (r->step_rc[1])
 		return;
 	memcpy(full, r->s2.calib, sizeof(double) * RA_NCALIB);
-	r->fim_rc[1] = step_fim(corr, n, mult, o, 2, r->step2_weighted, &r->s2, full, &r->f2, &r->sigma2, &r->id2,
+	r->fim_rc[1] = step_fim(corr, n, mult, o, 2, r->step2_weighted, &r->s2, full, &r->f2, &r->sigma2, 0, &r->id2,
 				r->msg2);
 	step_cov(corr, n, mult, o, 2, r->step2_weighted, full, &r->f2, &r->cov2, &r->sw2, &r->sw_rc[1], r->sigma_2);
 }

@@ -71,8 +71,11 @@ static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_conf
 	memcpy(calib, t->calib, sizeof t->calib);
 	*f1 = t->f1;
 	*f2 = t->f2;
-	*id1 = t->id1;
-	snprintf(msg, msglen, "%s", t->msg1);
+	/* the calibration's verdict: step 1's (rank; p_x, p_y, θz) and, for the
+	 * parameters step 2 refines, step 2's */
+	bool s2_worse = t->id1 == RA_IDENT_OK && t->id2 != RA_IDENT_OK;
+	*id1 = s2_worse ? t->id2 : t->id1;
+	snprintf(msg, msglen, "%s", s2_worse ? t->msg2 : t->msg1);
 	return 0;
 }
 

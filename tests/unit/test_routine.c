@@ -306,8 +306,8 @@ int main(void)
 	ra_routine_uds_status(&r, last_mono, &st);
 	uint8_t rec[RA_UDS_ROUTINE_RECORD_LEN];
 	ra_uds_routine_record(&st, rec);
-	CHECK(rec[0] == RA_ROUTINE_FAILED && rec[2] == RA_DETAIL_RADAR_MISSING && rec[3] == 0xFF && rec[4] == 0x7F &&
-		      rec[5] == 0xFF,
+	CHECK(rec[0] == RA_ROUTINE_FAILED && rec[2] == RA_DETAIL_RADAR_MISSING && rec[3] == 0xFF && rec[4] == 0x80 &&
+		      rec[5] == 0x00, /* angles "not available": 0x8000, the status frame's code too */
 	      "failed run's record: %02X %02X %02X %02X %02X%02X", rec[0], rec[1], rec[2], rec[3], rec[4], rec[5]);
 	CHECK(st.have_result && st.validity == RA_RESULT_PREVIOUS && st.verdict == RA_VERDICT_FAIL,
 	      "the result DID: the previous FAIL, flagged previous");

@@ -207,7 +207,7 @@ static void test_options(void)
 	CHECK(r.f1.n_params == 0 && r.f2.n_params == 0 && r.msg1[0] == 0, "no FIM: none computed");
 
 	/* limits no data can meet: a weak verdict, from the same FIM */
-	struct ra_ident_limits tight = {1e-9, 1e-9};
+	struct ra_ident_limits tight = {1e-9, 1e-9, 0};
 	o = d;
 	o.ident_limits = &tight;
 	CHECK(ra_two_step(c, N, &o, &r) == 0 && r.id1 == RA_IDENT_WEAK && rd.id1 == RA_IDENT_OK,
