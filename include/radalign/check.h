@@ -18,6 +18,7 @@
 #include "radalign/calib.h"
 #include "radalign/drive.h"
 #include "radalign/fim.h"
+#include "radalign/reg_starts.h"
 #include "radalign/two_step.h"
 #include "radalign/verdict.h"
 
@@ -115,6 +116,9 @@ struct ra_check_result {
 	/* how the run ended, as the caller (the CLI) puts it after the job; NULL:
 	 * with the verdict above (ra_check_calibrate clears r, so set it after) */
 	const struct ra_check_outcome *outcome;
+	/* the registration's start (reg_starts.h), as the caller put it after
+	 * the job; NULL: registered once from the configured start */
+	const struct ra_reg_start *reg_start;
 };
 
 struct ra_check_opts {

@@ -10,6 +10,8 @@
 #include "cli/cli.h"
 #include "radalign/core.h"
 #include "radalign/corr_csv.h"
+#include "radalign/reg_starts.h"
+#include "radalign/rotation.h"
 #include "output/report.h"
 #include "radalign/verdict.h"
 #include "radalign/version.h"
@@ -76,6 +78,7 @@ struct check_run {
 	struct ra_check_opts co;
 	struct ra_check_result r;
 	struct ra_check_outcome outcome;
+	struct ra_reg_start start;  /* the registration's start (tried 0: the recordings were not read) */
 	char run_id[RA_RUN_ID_LEN + 1];
 	int64_t started;
 };
@@ -235,6 +238,35 @@ static int begin_run(struct check_run *run, char *err, size_t errlen)
 	return ra_run_set_begin(out, err, errlen);
 }
 
+/* The session through the core again from another start (reg_starts.h):
+ * a trial counts its poses only (no progress, no camera frames). */
+static int rerun(struct ra_core *c, bool trial, void *ctx, char *err, size_t errlen)
+{
+	const struct check_run *run = ctx;
+	c->on_group = trial ? NULL : progress;
+	return ra_core_run_session(c, run->a->can, run->a->lidar, trial ? NULL : run->a->camera, err, errlen);
+}
+
+/* Too few poses from calibration.initial: the session again from θz
+ * turned by each further 45°, the start with the most poses (if enough)
+ * adopted for the registration and the estimator alike. */
+static int other_starts(struct check_run *run, char *err, size_t errlen)
+{
+	struct ra_reg_start *s = &run->start;
+	int rc = ra_reg_starts(&run->core, run->co.min_poses, rerun, run, s, err, errlen);
+	if (rc)
+		return rc;
+	run->cfg.reg.init[RA_TZ] = s->theta_z;
+	if (run->a->quiet || s->tried < 2)
+		return 0;
+	fprintf(stderr, "radalign check: target poses by the rough calibration's theta_z:");
+	for (unsigned k = 0; k < s->tried; k++)
+		fprintf(stderr, "%s %.6g deg: %zu", k ? "," : "",
+			ra_angle_wrap(s->configured_theta_z + k * M_PI / 4) * 180 / M_PI, s->poses[k]);
+	fprintf(stderr, "; %s\n", s->won ? "registered from the most" : "none has enough: calibration.initial's kept");
+	return 0;
+}
+
 /* The configuration and the recordings through the streaming core, and the
  * job's options (the collection's and the drive's rules: the daemon's).
  * RA_CHECK_BAD_INPUT with err when they cannot be used. */
@@ -265,6 +297,8 @@ static enum ra_check_fail read_session(struct check_run *run, char *err, size_t 
 	if (!a->quiet)
 		fprintf(stderr, "%sradalign check: %zu target poses registered from %lu revolutions and %lu radar cycles\n",
 			a->tty_progress ? "\r" : "", run->core.reg.n_out, run->core.stats.revolutions, run->core.stats.radar_cycles);
+	if (other_starts(run, err, errlen))
+		return RA_CHECK_BAD_INPUT;
 	return RA_CHECK_OK;
 }
 
@@ -297,6 +331,8 @@ static int print_verdict(const struct check_run *run)
 	printf("  %s\n  Correction: %s.\n", v->advice, v->correction);
 	if (r->input_reason[0])
 		printf("  Inconclusive because of the input: %s\n", r->input_reason);
+	if (run->start.won)
+		printf("  Warning: %s\n", run->start.note);
 	print_fit_notes(r);
 	printf("  from %zu target poses and %u drive revolutions; report: %s/report.html\n", r->n, r->ground.used,
 	       run->a->out);
@@ -318,10 +354,13 @@ static int finish_run(struct check_run *run, enum ra_check_fail why, const char 
 	struct ra_check_outcome *o = &run->outcome;
 	if (why != RA_CHECK_OK)
 		fprintf(stderr, "radalign check: %s\n", msg);
+	if (why != RA_CHECK_OK && run->start.won)
+		fprintf(stderr, "radalign check: warning: %s\n", run->start.note);
 	o->stopped = why;
 	snprintf(o->message, sizeof o->message, "%s", why != RA_CHECK_OK ? msg : "");
 	ra_check_seen(run->core_open ? &run->core : NULL, &run->co, &o->seen);
 	r->outcome = o;
+	r->reg_start = run->start.tried ? &run->start : NULL;
 	r->config = a->cfgp, r->can = a->can, r->lidar = a->lidar, r->camera = a->camera;
 	fill_header(&r->header, run->core_open ? &run->cfg : NULL, a->cfgp, run);
 	char err[512];

@@ -6,6 +6,7 @@
 #include "cli/cli.h"
 #include "radalign/core.h"
 #include "radalign/corr_csv.h"
+#include "radalign/reg_starts.h"
 #include "output/report.h"
 #include "radalign/version.h"
 
@@ -36,6 +37,7 @@ static const char reg_help[] =
 struct run {
 	bool quiet;
 	cJSON *guidance;
+	const char *can, *lidar, *camera;
 };
 
 static void guide(struct ra_core *c, const struct ra_reg_group *g, struct run *r, enum ra_sensor sensor)
@@ -74,6 +76,39 @@ static void on_group(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 static void on_camera_group(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
 {
 	guide(c, g, ctx, RA_SENSOR_CAMERA);
+}
+
+/* The session through the core again from another start (reg_starts.h):
+ * a trial counts its poses only (no guidance, no camera frames); the run
+ * that stands guides afresh. */
+static int rerun(struct ra_core *c, bool trial, void *ctx, char *err, size_t errlen)
+{
+	struct run *r = ctx;
+	c->on_group = trial ? NULL : on_group;
+	c->on_camera_group = trial ? NULL : on_camera_group;
+	if (!trial) {
+		cJSON_Delete(r->guidance);
+		r->guidance = cJSON_CreateArray();
+	}
+	return ra_core_run_session(c, r->can, r->lidar, trial ? NULL : r->camera, err, errlen);
+}
+
+/* Too few poses from calibration.initial (the LiDAR's): the session again
+ * from θz turned by each further 45°, the start with the most poses (if
+ * enough) kept, and said: the configuration must be corrected. */
+static int other_starts(struct ra_core *core, struct run *run, struct ra_reg_start *s, char *err, size_t errlen)
+{
+	if (!run->lidar) {
+		ra_reg_start_once(core, s);
+		return 0;
+	}
+	int rc = ra_reg_starts(core, core->cfg.daemon.min_poses, rerun, run, s, err, errlen);
+	if (!rc && s->won)
+		fprintf(stderr, "radalign register: warning: %s\n", s->note);
+	else if (!rc && s->tried > 1)
+		fprintf(stderr, "radalign register: calibration.initial's theta_z turned by every 45 deg registered fewer "
+			"than %u target poses too: its yaw is not what stops them\n", core->cfg.daemon.min_poses);
+	return rc;
 }
 
 /* The rest groups (the moves between poses only counted). */
@@ -227,7 +262,10 @@ int ra_cli_register(int argc, char **argv)
 	core.ctx = &run;
 	core.collect_rule = true; /* the registration radalign check makes */
 
-	if ((rc = ra_core_run_session(&core, can, lidar, camera, err, sizeof err))) {
+	run.can = can, run.lidar = lidar, run.camera = camera;
+	struct ra_reg_start start;
+	if ((rc = ra_core_run_session(&core, can, lidar, camera, err, sizeof err)) ||
+	    (rc = other_starts(&core, &run, &start, err, sizeof err))) {
 		fprintf(stderr, "radalign register: %s\n", err);
 		cJSON_Delete(run.guidance);
 		ra_core_free(&core);
@@ -274,6 +312,7 @@ int ra_cli_register(int argc, char **argv)
 	cJSON_AddItemToObject(st, "revolutions_by_target_status", lt);
 	cJSON_AddItemToObject(st, "rcs_floor", ra_report_rcs_floor_json(&core.reg.floor));
 	cJSON_AddItemToObject(root, "stats", st);
+	cJSON_AddItemToObject(root, "start", ra_report_start_json(&start));
 	cJSON *inp = cJSON_CreateObject();
 	ra_report_inputs_add(inp, &core);
 	cJSON_AddItemToObject(root, "inputs", inp);

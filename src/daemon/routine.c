@@ -402,6 +402,25 @@ static enum ra_detail why_few(const struct ra_routine *r)
 	return RA_DETAIL_TOO_FEW_POSES;
 }
 
+/* Too few poses while the LiDAR found the target and the radar reported
+ * detections, none of them where calibration.initial puts the target: the
+ * rough calibration may be far off (a corner radar's θz). Live, the
+ * session cannot be registered again from other starts (radalign check on
+ * a recording of it can: reg_starts.h), so the reason says it. */
+static void far_off_hint(const struct ra_routine *r, char *msg, size_t len)
+{
+	const struct ra_reg_stats *s = &r->core.reg.stats;
+	uint64_t none = s->rejects[RA_PAIR_NONE_IN_GATE];
+	size_t used = strlen(msg);
+	if (!s->fixes_found || !r->core.radar.stats.detections || none <= s->pairs || used + 1 >= len)
+		return;
+	snprintf(msg + used, len - used, " The radar reported detections, but in %llu cycles paired with a LiDAR fix "
+		 "none within registration.gate_m of where calibration.initial puts the target (%llu paired): the target "
+		 "may be too weak for the radar, or the rough calibration far off (a corner radar's theta_z?); radalign "
+		 "check on a recording of the session tries theta_z every 45 deg.", (unsigned long long)none,
+		 (unsigned long long)s->pairs);
+}
+
 /* Both calibration steps and the bootstrap: reads the sealed registrar's
  * correspondences and writes r->chk and r->solve_*, nothing else, so it can
  * run on the solver thread while the event loop goes on serving the tester
@@ -435,7 +454,10 @@ static void solve_apply(struct ra_routine *r)
 		return; /* a stop is on its way: it decides the state */
 	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
 	if (r->solve_rc) {
-		fail(r, r->solve_why == RA_CHECK_TOO_FEW_POSES ? why_few(r) : RA_DETAIL_NOT_CONVERGED, r->solve_err);
+		bool few = r->solve_why == RA_CHECK_TOO_FEW_POSES;
+		if (few)
+			far_off_hint(r, r->solve_err, sizeof r->solve_err);
+		fail(r, few ? why_few(r) : RA_DETAIL_NOT_CONVERGED, r->solve_err);
 		return;
 	}
 	if (r->chk.id1 != RA_IDENT_OK) {
@@ -554,7 +576,8 @@ static void end_collecting(struct ra_routine *r)
 		fail(r, r->core.stats.radar_cycles ? RA_DETAIL_LIDAR_MISSING : RA_DETAIL_RADAR_MISSING, why);
 		return;
 	}
-	snprintf(why, sizeof why, "%zu target poses registered, %u needed", r->core.reg.n_out, r->cfg.daemon.min_poses);
+	snprintf(why, sizeof why, "%zu target poses registered, %u needed.", r->core.reg.n_out, r->cfg.daemon.min_poses);
+	far_off_hint(r, why, sizeof why);
 	fail(r, why_few(r), why);
 }
 

@@ -18,6 +18,12 @@ struct ra_rcs_floor_result;
  * out of memory. */
 struct cJSON *ra_report_rcs_floor_json(const struct ra_rcs_floor_result *f);
 
+struct ra_reg_start;
+/* The registration's start (reg_starts.h) as a JSON object: tried, won,
+ * theta_z_deg, configured_theta_z_deg, the poses of each start tried and
+ * the warning (or null): report.json's and registration.json's `start`. */
+struct cJSON *ra_report_start_json(const struct ra_reg_start *s);
+
 /* report.json's `inputs`: what the readers saw of the recordings (the
  * core's and the sources' counters), the limits and the warnings, added to
  * in (report_inputs.c; registration.json's too). */

@@ -434,6 +434,21 @@ static void figures(struct ra_svg_buf *b, const struct ra_check_result *r)
 	free(d.e1);
 }
 
+/* The warning when the registration adopted another start (reg_starts.h):
+ * the technician must correct calibration.initial. */
+static void reg_start_box(struct ra_svg_buf *b, const struct ra_check_result *r)
+{
+	const struct ra_reg_start *s = r->reg_start;
+	if (!s || !s->won)
+		return;
+	out(b, "<div class='box' id='registration-start' style='border-left-color:#9a6700'><p><b>Warning:</b> ");
+	html_text(b, s->note);
+	out(b, ".</p><p class='note'>calibration.initial registered %zu target poses; the session was registered again "
+	       "from its theta_z turned by each 45&deg; (%u starts), and the estimator ran from the one with the most "
+	       "poses. Correct the configuration: the next check should not need this.</p></div>\n",
+	    s->poses[0], s->tried);
+}
+
 /* A run that stopped short, where the verdict would be: why, and what to
  * do next. */
 static void stopped_box(struct ra_svg_buf *b, const struct ra_check_outcome *o)
@@ -484,6 +499,7 @@ int ra_report_write_html(const struct ra_check_result *r, const char *dir, char 
 	page_head(&b, verdict ? verdict_colour(r->verdict.status) : NO_RESULT_COLOUR, r->header.run_id);
 	header_block(&b, r);
 	ra_report_inputs_html(&b, r->core);
+	reg_start_box(&b, r);
 	if (verdict) {
 		verdict_page(&b, r);
 	} else {

@@ -368,6 +368,9 @@ static cJSON *report_json(const struct ra_check_result *r)
 		stopped_parts(root, r->outcome);
 	if (r->outcome)
 		cJSON_AddItemToObject(root, "seen", seen_json(&r->outcome->seen));
+	cJSON *start = ra_report_reg_start_json(r);
+	if (start)
+		cJSON_AddItemToObject(cJSON_AddObjectToObject(root, "registration"), "start", start);
 	cJSON_AddNumberToObject(root, "correspondences", (double)r->n);
 	if (r->core)
 		cJSON_AddItemToObject(root, "rcs_floor", ra_report_rcs_floor_json(&r->core->reg.floor));

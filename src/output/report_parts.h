@@ -51,6 +51,11 @@ bool ra_report_has_verdict(const struct ra_check_result *r);
  * start that won (report_fit.c). */
 struct cJSON *ra_report_fit_json(const struct ra_check_result *r);
 
+/* report.json's registration.start: the starts tried (reg_starts.h), the
+ * one won, its θz and the configured one (deg), the poses of each, the
+ * warning (or null); NULL when the run never read its recordings. */
+struct cJSON *ra_report_reg_start_json(const struct ra_check_result *r);
+
 /* dir/report.json and dir/report.html, each written atomically. -errno and err. */
 int ra_report_write_json(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
 int ra_report_write_html(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);

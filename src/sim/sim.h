@@ -72,6 +72,7 @@ struct ra_scenario {
 	unsigned heights, positions_per_height;
 	double height_min_m, height_max_m;    /* reflector above the ground */
 	double range_min_m, range_max_m, azimuth_max_deg;
+	double azimuth_center_deg;  /* the poses spread around it (vehicle frame): a corner radar's boresight (0) */
 	double rest_s, move_s;
 	/* the drive */
 	double drive_s, drive_speed_mps, drive_pitch_deg, drive_roll_deg, drive_period_s;

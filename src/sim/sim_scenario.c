@@ -245,9 +245,10 @@ static int session_section(const cJSON *j, struct ra_scenario *s, char *err, siz
 					 {"range_min_m", &s->range_min_m, 1, 30, 1},
 					 {"range_max_m", &s->range_max_m, 1, 30, 1},
 					 {"azimuth_max_deg", &s->azimuth_max_deg, 0, 75, 1},
+					 {"azimuth_center_deg", &s->azimuth_center_deg, -180, 180, 1},
 					 {"rest_s", &s->rest_s, 0.2, 60, 1},
 					 {"move_s", &s->move_s, 0.1, 60, 1}};
-	int rc = ra_json_numbers(j, "session", sk, 9, NULL, err, len);
+	int rc = ra_json_numbers(j, "session", sk, 10, NULL, err, len);
 	if (rc)
 		return rc;
 	if (heights != floor(heights) || per != floor(per))

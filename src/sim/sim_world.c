@@ -68,7 +68,7 @@ double ra_sim_ground_z(const struct ra_scenario *s, double x, double y)
 }
 
 /* Target pose k, in the vehicle frame: horizontal range and azimuth from the
- * radar, reflector height above the ground. Heights go up one by one; the
+ * radar (around session.azimuth_center_deg), reflector height above the ground. Heights go up one by one; the
  * positions at each height spread over range and azimuth (golden-ratio
  * steps, jittered by the seed). */
 static void pose_design(const struct ra_scenario *s, unsigned k, double *v)
@@ -79,7 +79,7 @@ static void pose_design(const struct ra_scenario *s, unsigned k, double *v)
 	double f1 = fmod(0.618034 * j + 0.3719 * i + 0.15 * ra_rng_uniform(&rng), 1.0);
 	double f2 = fmod(0.381966 * j + 0.7071 * i + 0.15 * ra_rng_uniform(&rng), 1.0);
 	double r = s->range_min_m + (s->range_max_m - s->range_min_m) * f1;
-	double az = s->azimuth_max_deg * (2.0 * f2 - 1.0) * RA_DEG;
+	double az = (s->azimuth_center_deg + s->azimuth_max_deg * (2.0 * f2 - 1.0)) * RA_DEG;
 	double h = s->heights > 1 ? s->height_min_m + (s->height_max_m - s->height_min_m) * i / (s->heights - 1)
 				 : s->height_min_m;
 	v[0] = s->radar_mount.pos[0] + r * cos(az);
