@@ -63,6 +63,10 @@ m = r.get("baseline_man")
 assert m is None or ("status" not in m and "pitch_deg" in m and "roll_deg" in m), m
 v = r["verdict"]
 assert v["status"] == want, v
+# an ordinary session registers once, from calibration.initial (no other start tried)
+st = r["registration"]["start"]
+assert st == {"tried": 1, "won": 0, "theta_z_deg": -90, "configured_theta_z_deg": -90,
+              "poses": [r["correspondences"]], "warning": None}, st
 tp, tr = t["radar_misalignment"]["pitch_deg"], t["radar_misalignment"]["roll_deg"]
 assert abs(v["pitch_deg"] - tp) < 0.5 and abs(v["roll_deg"] - tr) < 0.5, (v, tp, tr)
 assert v["pitch_sigma_deg"] > 0 and v["roll_sigma_deg"] > 0
