@@ -83,6 +83,34 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 	c->worst = sqrt(e2) > c->worst ? sqrt(e2) : c->worst;
 }
 
+/* Simulate the scenario json into dir, run the finder over its revolutions
+ * into c (a context of its own); the truth, or NULL. */
+static cJSON *run_session(const char *json, const char *dir, struct ra_scenario *s, struct ctx *c, int *revs)
+{
+	char err[256], path[256];
+	ra_scenario_default(s);
+	CHECK(ra_scenario_from_json(json, s, err, sizeof err) == 0, "%s", err);
+	mkdir(dir, 0777);
+	CHECK(ra_simulate(s, dir, NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	snprintf(path, sizeof path, "%s/truth.json", dir);
+	FILE *f = fopen(path, "rb");
+	static char buf[1 << 22];
+	size_t len = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+	if (f)
+		fclose(f);
+	buf[len] = 0;
+	cJSON *truth = cJSON_Parse(buf);
+	CHECK(truth != NULL, "truth");
+	CHECK(ra_lidar_target_ctx_new(LIDAR_REV_MAX, &c->finder) == 0, "the finder's context");
+	if (!truth)
+		return NULL;
+	c->target = s->target;
+	c->poses = cJSON_GetObjectItem(truth, "target_poses");
+	snprintf(path, sizeof path, "%s/lidar.pcap", dir);
+	*revs = lidar_revs_from_pcap(path, on_rev, c);
+	return truth;
+}
+
 /* RMS over the poses of each rest's mean error across the line of sight
  * (horizontal): what no number of revolutions averages away. */
 static double lateral_bias(const struct ctx *c, int np)
@@ -111,24 +139,11 @@ static void test_tilted(double level_bias)
 				   " \"session\": {\"heights\": 4, \"positions_per_height\": 3, \"height_min_m\": 0.4,"
 				   " \"height_max_m\": 1.6, \"rest_s\": 1.0, \"move_s\": 0.5}, \"drive\": {\"duration_s\": 0}}";
 	struct ra_scenario s;
-	char err[256];
-	ra_scenario_default(&s);
-	CHECK(ra_scenario_from_json(tilt, &s, err, sizeof err) == 0, "%s", err);
-	mkdir("build-test-lt-tilt", 0777);
-	CHECK(ra_simulate(&s, "build-test-lt-tilt", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
-	FILE *f = fopen("build-test-lt-tilt/truth.json", "rb");
-	static char buf[1 << 22];
-	size_t len = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
-	if (f)
-		fclose(f);
-	buf[len] = 0;
-	cJSON *truth = cJSON_Parse(buf);
-	CHECK(truth != NULL, "truth");
 	static struct ctx c;
-	CHECK(ra_lidar_target_ctx_new(LIDAR_REV_MAX, &c.finder) == 0, "the finder's context");
-	c.target = s.target;
-	c.poses = cJSON_GetObjectItem(truth, "target_poses");
-	lidar_revs_from_pcap("build-test-lt-tilt/lidar.pcap", on_rev, &c);
+	int revs;
+	cJSON *truth = run_session(tilt, "build-test-lt-tilt", &s, &c, &revs);
+	if (!truth)
+		return;
 	double b = lateral_bias(&c, cJSON_GetArraySize(c.poses));
 	printf("LiDAR tilted 2 deg: %u fixes, the rests' mean lateral error %.2f mm RMS (level: %.2f mm)\n", c.found,
 	       1e3 * b, 1e3 * level_bias);
@@ -143,24 +158,11 @@ static void test_tilted(double level_bias)
 int main(void)
 {
 	struct ra_scenario s;
-	char err[256];
-	ra_scenario_default(&s);
-	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
-	mkdir("build-test-lt", 0777);
-	CHECK(ra_simulate(&s, "build-test-lt", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
-	FILE *f = fopen("build-test-lt/truth.json", "rb");
-	static char buf[1 << 22];
-	size_t len = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
-	if (f)
-		fclose(f);
-	buf[len] = 0;
-	cJSON *truth = cJSON_Parse(buf);
-	CHECK(truth != NULL, "truth");
 	static struct ctx c;
-	CHECK(ra_lidar_target_ctx_new(LIDAR_REV_MAX, &c.finder) == 0, "the finder's context");
-	c.target = s.target;
-	c.poses = cJSON_GetObjectItem(truth, "target_poses");
-	int revs = lidar_revs_from_pcap("build-test-lt/lidar.pcap", on_rev, &c);
+	int revs;
+	cJSON *truth = run_session(scen, "build-test-lt", &s, &c, &revs);
+	if (!truth)
+		return t_finish();
 	/* the poses the LiDAR can see: at least two of its lasers cross the
 	 * triangle */
 	unsigned npose = 0, poses_seen = 0;
