@@ -7,7 +7,9 @@
  * answered later (0x78). The data records are in uds_data.c. */
 #include "diag/uds.h"
 #include "util/bytes.h"
+#include "util/hmac_sha256.h"
 
+#include <errno.h>
 #include <string.h>
 
 #define SPR_BIT 0x80
@@ -75,10 +77,30 @@ static void apply_clear(struct ra_uds_server *s, uint32_t group)
 /* ---- the services: 0 with r filled, an NRC, or RA_UDS_PENDING with r
  * holding the positive response to send once it completes ---- */
 
+/* The upload's snapshot back to its owner. */
+static void xfer_end(struct ra_uds_server *s)
+{
+	if (s->xfer.active && s->ops.file_close)
+		s->ops.file_close(s->ops.ctx, s->xfer.data);
+	memset(&s->xfer, 0, sizeof s->xfer);
+}
+
+/* A session ends (a transition, S3): what it granted goes with it (ISO
+ * 14229-1: security is locked again on every session transition); the
+ * failed-attempt count and its delay stay, so a new session is no way
+ * around them. */
+static void session_end(struct ra_uds_server *s)
+{
+	s->sec.unlocked = false;
+	s->sec.seed_out = false;
+	xfer_end(s);
+}
+
 static int session_control(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r)
 {
 	if (n != 2)
 		return RA_UDS_NRC_INCORRECT_LENGTH;
+	session_end(s);
 	s->session = req[1] & 0x7F;
 	put8(r, POSITIVE(req[0]));
 	put8(r, s->session);
@@ -204,28 +226,206 @@ static int clear_dtcs(struct ra_uds_server *s, const uint8_t *req, size_t n, str
 	return rc;
 }
 
+
+/* ---- SecurityAccess 0x27 ---- */
+
+static bool delay_running(const struct ra_uds_server *s)
+{
+	return s->sec.failed >= RA_UDS_MAX_ATTEMPTS && s->now < s->sec.delay_until;
+}
+
+/* requestSeed: 16 fresh random bytes; zeros when already unlocked (or when
+ * security is off: nothing to unlock), as ISO 14229-1 has it. */
+static int request_seed(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r)
+{
+	struct ra_uds_security *c = &s->sec;
+	if (n != 2)
+		return RA_UDS_NRC_INCORRECT_LENGTH;
+	if (delay_running(s))
+		return RA_UDS_NRC_DELAY_NOT_EXPIRED;
+	uint8_t seed[RA_UDS_SEED_LEN] = {0};
+	if (c->enabled && !c->unlocked) {
+		if (!s->ops.random || s->ops.random(s->ops.ctx, seed, sizeof seed))
+			return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+		memcpy(c->seed, seed, sizeof seed);
+		c->seed_out = true;
+	}
+	put8(r, POSITIVE(req[0]));
+	put8(r, req[1] & 0x7F);
+	put(r, seed, sizeof seed);
+	return 0;
+}
+
+/* sendKey: HMAC-SHA-256(secret, seed), compared in constant time. The seed
+ * answers one key only, right or wrong. */
+static int send_key(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r)
+{
+	struct ra_uds_security *c = &s->sec;
+	if (n != 2 + RA_UDS_KEY_LEN)
+		return RA_UDS_NRC_INCORRECT_LENGTH;
+	if (delay_running(s))
+		return RA_UDS_NRC_DELAY_NOT_EXPIRED;
+	if (!c->seed_out)
+		return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR;
+	c->seed_out = false;
+	uint8_t want[32];
+	ra_hmac_sha256(c->secret, c->secret_len, c->seed, sizeof c->seed, want);
+	bool ok = ra_hmac_equal(want, req + 2, RA_UDS_KEY_LEN);
+	memset(want, 0, sizeof want);
+	if (!ok) {
+		if (c->failed >= RA_UDS_MAX_ATTEMPTS)
+			c->failed = 0; /* the delay has run out: a fresh count */
+		if (++c->failed < RA_UDS_MAX_ATTEMPTS)
+			return RA_UDS_NRC_INVALID_KEY;
+		c->delay_until = s->now + RA_UDS_DELAY_S;
+		return RA_UDS_NRC_EXCEEDED_ATTEMPTS;
+	}
+	c->failed = 0;
+	c->unlocked = true;
+	put8(r, POSITIVE(req[0]));
+	put8(r, req[1] & 0x7F);
+	return 0;
+}
+
+static int security_access(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r)
+{
+	return (req[1] & 0x7F) == 0x01 ? request_seed(s, req, n, r) : send_key(s, req, n, r);
+}
+
+/* ---- RequestFileTransfer 0x38, TransferData 0x36, RequestTransferExit 0x37 ---- */
+
+/* The names served: the latest routine's report, nothing else (no path). */
+static const char *const served_files[] = {"report.json", "report.html"};
+
+static const char *served_name(const uint8_t *p, size_t n)
+{
+	for (size_t i = 0; i < sizeof served_files / sizeof served_files[0]; i++)
+		if (strlen(served_files[i]) == n && !memcmp(served_files[i], p, n))
+			return served_files[i];
+	return NULL;
+}
+
+/* readFile: 38 04 LL LL name dataFormatIdentifier. The file is snapshotted
+ * here, whole, so a routine that ends during the upload cannot tear it. */
+static int file_transfer(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r)
+{
+	if (n < 5)
+		return RA_UDS_NRC_INCORRECT_LENGTH;
+	size_t plen = (size_t)req[2] << 8 | req[3];
+	if (req[1] != RA_UDS_MOOP_READ_FILE)
+		return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
+	if (n != 5 + plen)
+		return RA_UDS_NRC_INCORRECT_LENGTH;
+	const char *name = served_name(req + 4, plen);
+	if (!name || req[4 + plen] != 0x00) /* neither compressed nor encrypted */
+		return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
+	if (s->xfer.active)
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	const uint8_t *data = NULL;
+	size_t len = 0;
+	int rc = s->ops.file_open ? ops_answer(s->ops.file_open(s->ops.ctx, name, &data, &len))
+				  : RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	if (rc == RA_UDS_PENDING)
+		rc = RA_UDS_NRC_GENERAL_REJECT; /* the snapshot is taken at once or not at all */
+	if (rc)
+		return rc;
+	s->xfer = (struct ra_uds_xfer){.active = true, .data = data, .len = len};
+	if (len > RA_UDS_FILE_MAX) {
+		xfer_end(s);
+		return RA_UDS_NRC_UPLOAD_NOT_ACCEPTED;
+	}
+	uint8_t size[4];
+	ra_put_be32(size, (uint32_t)len);
+	put8(r, POSITIVE(req[0]));
+	put8(r, RA_UDS_MOOP_READ_FILE);
+	put8(r, 0x02); /* lengthFormatIdentifier: maxNumberOfBlockLength in 2 bytes */
+	put16(r, RA_UDS_XFER_MAX_BLOCK_LEN);
+	put8(r, 0x00); /* dataFormatIdentifier */
+	put16(r, sizeof size); /* fileSizeParameterLength */
+	put(r, size, sizeof size); /* fileSizeUncompressed */
+	put(r, size, sizeof size); /* fileSizeCompressed: the same, uncompressed */
+	if (r->full)
+		xfer_end(s);
+	return 0;
+}
+
+/* Upload: 36 counter -> 76 counter data. The next counter (0xFF wraps to
+ * 0x00) gets the next block; a repeat of the last one gets that block again
+ * (its response was lost); any other is 0x73. */
+static int transfer_data(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r)
+{
+	struct ra_uds_xfer *x = &s->xfer;
+	if (n != 2)
+		return RA_UDS_NRC_INCORRECT_LENGTH;
+	if (!x->active)
+		return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR;
+	uint8_t next = (uint8_t)(x->counter + 1);
+	if (x->sent && req[1] == x->counter) {
+		/* the block again, as it went */
+	} else if (req[1] != next) {
+		return RA_UDS_NRC_WRONG_BLOCK_COUNTER;
+	} else if (x->pos >= x->len) {
+		return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR; /* all sent: RequestTransferExit next */
+	} else {
+		size_t k = x->len - x->pos < RA_UDS_XFER_BLOCK ? x->len - x->pos : RA_UDS_XFER_BLOCK;
+		if (2 + k > r->cap)
+			return RA_UDS_NRC_RESPONSE_TOO_LONG; /* nothing consumed: the same counter can ask again */
+		x->last_off = x->pos, x->last_len = k;
+		x->pos += k;
+		x->counter = next;
+		x->sent = true;
+	}
+	put8(r, POSITIVE(req[0]));
+	put8(r, x->counter);
+	put(r, x->data + x->last_off, x->last_len);
+	return r->full ? RA_UDS_NRC_RESPONSE_TOO_LONG : 0;
+}
+
+/* The upload ends, complete or not (a tester that gives up says so here). */
+static int transfer_exit(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r)
+{
+	(void)n;
+	if (!s->xfer.active)
+		return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR;
+	xfer_end(s);
+	put8(r, POSITIVE(req[0]));
+	return 0;
+}
+
+/* sec: what SecurityAccess guards it (RA_UDS_SEC_*, 0 nothing) */
 struct subfn {
 	uint8_t id, sessions;
+	unsigned sec;
 };
 
-static const struct subfn session_subfns[] = {{0x01, IN_ALL}, {0x03, IN_ALL}};
-static const struct subfn tester_subfns[] = {{0x00, IN_ALL}};
-static const struct subfn routine_subfns[] = {{0x01, IN_EXTENDED}, {0x02, IN_EXTENDED}, {0x03, IN_EXTENDED}};
-static const struct subfn dtc_subfns[] = {{0x01, IN_ALL}, {0x02, IN_ALL}, {0x0A, IN_ALL}};
+static const struct subfn session_subfns[] = {{0x01, IN_ALL, 0}, {0x03, IN_ALL, 0}};
+static const struct subfn tester_subfns[] = {{0x00, IN_ALL, 0}};
+static const struct subfn routine_subfns[] = {
+	{0x01, IN_EXTENDED, RA_UDS_SEC_ROUTINE}, {0x02, IN_EXTENDED, RA_UDS_SEC_ROUTINE}, {0x03, IN_EXTENDED, 0}};
+static const struct subfn dtc_subfns[] = {{0x01, IN_ALL, 0}, {0x02, IN_ALL, 0}, {0x0A, IN_ALL, 0}};
+static const struct subfn security_subfns[] = {{0x01, IN_EXTENDED, 0}, {0x02, IN_EXTENDED, 0}};
 
+/* physical: refused on the functional id as not supported (so quietly):
+ * a broadcast never unlocks and never opens a transfer */
 static const struct service {
 	uint8_t sid, sessions;
 	const struct subfn *subfns; /* NULL: the service has no sub-function */
 	size_t n_subfns;
 	int (*handle)(struct ra_uds_server *s, const uint8_t *req, size_t n, struct reply *r);
+	unsigned sec;
+	bool physical;
 } services[] = {
-	{0x10, IN_ALL, session_subfns, 2, session_control},
-	{0x14, IN_ALL, NULL, 0, clear_dtcs},
-	{0x19, IN_ALL, dtc_subfns, 3, read_dtc_info},
-	{0x22, IN_ALL, NULL, 0, read_data},
+	{0x10, IN_ALL, session_subfns, 2, session_control, 0, false},
+	{0x14, IN_ALL, NULL, 0, clear_dtcs, RA_UDS_SEC_CLEAR, false},
+	{0x19, IN_ALL, dtc_subfns, 3, read_dtc_info, 0, false},
+	{0x22, IN_ALL, NULL, 0, read_data, 0, false},
+	{0x27, IN_EXTENDED, security_subfns, 2, security_access, 0, true},
 	/* the routine moves the vehicle's sensors into a test: extended only */
-	{0x31, IN_EXTENDED, routine_subfns, 3, routine_control},
-	{0x3E, IN_ALL, tester_subfns, 1, tester_present},
+	{0x31, IN_EXTENDED, routine_subfns, 3, routine_control, 0, false},
+	{0x36, IN_EXTENDED, NULL, 0, transfer_data, 0, true},
+	{0x37, IN_EXTENDED, NULL, 0, transfer_exit, 0, true},
+	{0x38, IN_EXTENDED, NULL, 0, file_transfer, 0, true},
+	{0x3E, IN_ALL, tester_subfns, 1, tester_present, 0, false},
 };
 
 /* The NRCs a server does not send to a functional request (ISO 14229-1
@@ -247,19 +447,40 @@ static size_t negative(uint8_t sid, int nrc, uint8_t *resp, size_t cap)
 	return 3;
 }
 
-/* the service's own checks before its handler: 0 or an NRC */
-static int check(const struct ra_uds_server *s, const struct service *svc, const uint8_t *req, size_t n)
+/* 0x33 where SecurityAccess guards `need` and the server is locked; a
+ * functional request is never unlocked (the unlock is the physical
+ * tester's). */
+static bool denied(const struct ra_uds_server *s, unsigned need, bool functional)
+{
+	if (!need || !s->sec.enabled || !(s->sec.required & need))
+		return false;
+	return functional || !s->sec.unlocked;
+}
+
+/* the checks of ISO 14229-1's general server response behaviour before the
+ * handler: 0 or an NRC */
+static int check(const struct ra_uds_server *s, const struct service *svc, const uint8_t *req, size_t n,
+		 bool functional)
 {
 	unsigned in = session_bit(s->session);
+	if (functional && svc->physical)
+		return RA_UDS_NRC_SERVICE_NOT_SUPPORTED;
 	if (!(svc->sessions & in))
 		return RA_UDS_NRC_SERVICE_NOT_IN_SESSION;
+	if (denied(s, svc->sec, functional))
+		return RA_UDS_NRC_SECURITY_ACCESS_DENIED;
 	if (!svc->subfns)
 		return 0;
 	if (n < 2)
 		return RA_UDS_NRC_INCORRECT_LENGTH;
-	for (size_t i = 0; i < svc->n_subfns; i++)
-		if (svc->subfns[i].id == (req[1] & 0x7F))
-			return svc->subfns[i].sessions & in ? 0 : RA_UDS_NRC_SUBFUNCTION_NOT_IN_SESSION;
+	for (size_t i = 0; i < svc->n_subfns; i++) {
+		const struct subfn *f = &svc->subfns[i];
+		if (f->id != (req[1] & 0x7F))
+			continue;
+		if (!(f->sessions & in))
+			return RA_UDS_NRC_SUBFUNCTION_NOT_IN_SESSION;
+		return denied(s, f->sec, functional) ? RA_UDS_NRC_SECURITY_ACCESS_DENIED : 0;
+	}
 	return RA_UDS_NRC_SUBFUNCTION_NOT_SUPPORTED;
 }
 
@@ -281,11 +502,50 @@ void ra_uds_init(struct ra_uds_server *s, const struct ra_uds_ops *ops, struct r
 	s->session = RA_UDS_SESSION_DEFAULT;
 }
 
+static void copy_ident(char *dst, size_t cap, const char *src)
+{
+	size_t n = src ? strlen(src) : 0;
+	if (n >= cap)
+		n = cap - 1;
+	if (n)
+		memcpy(dst, src, n);
+	dst[n] = 0;
+}
+
+void ra_uds_set_ident(struct ra_uds_server *s, const char *vin, const char *part, const char *serial,
+		      const char *sw_number)
+{
+	/* a VIN is 17 characters exactly (ISO 3779); any other is none */
+	copy_ident(s->vin, sizeof s->vin, vin && strlen(vin) == 17 ? vin : NULL);
+	copy_ident(s->part, sizeof s->part, part);
+	copy_ident(s->serial, sizeof s->serial, serial);
+	copy_ident(s->sw_number, sizeof s->sw_number, sw_number);
+}
+
+int ra_uds_set_security(struct ra_uds_server *s, const uint8_t *secret, size_t len, unsigned required)
+{
+	if (!secret || !len || len > sizeof s->sec.secret)
+		return -EINVAL;
+	memset(&s->sec, 0, sizeof s->sec);
+	memcpy(s->sec.secret, secret, len);
+	s->sec.secret_len = len;
+	s->sec.required = required & (RA_UDS_SEC_ROUTINE | RA_UDS_SEC_CLEAR);
+	s->sec.enabled = true;
+	return 0;
+}
+
+void ra_uds_fini(struct ra_uds_server *s)
+{
+	xfer_end(s);
+}
+
 void ra_uds_tick(struct ra_uds_server *s, double now)
 {
 	/* a request in progress counts as activity: S3 waits for its answer */
-	if (!s->pending && s->session != RA_UDS_SESSION_DEFAULT && now - s->last_activity >= s->s3_timeout_s)
+	if (!s->pending && s->session != RA_UDS_SESSION_DEFAULT && now - s->last_activity >= s->s3_timeout_s) {
 		s->session = RA_UDS_SESSION_DEFAULT;
+		session_end(s);
+	}
 }
 
 size_t ra_uds_handle(struct ra_uds_server *s, const uint8_t *req, size_t n, bool functional, double now, uint8_t *resp,
@@ -298,6 +558,7 @@ size_t ra_uds_handle(struct ra_uds_server *s, const uint8_t *req, size_t n, bool
 		cap = RA_UDS_MAX_MSG;
 	uint8_t sid = req[0];
 	s->last_activity = now;
+	s->now = now;
 	/* TesterPresent only keeps the session: harmless while one waits */
 	if (s->pending && sid != 0x3E)
 		return negative(sid, RA_UDS_NRC_BUSY_REPEAT_REQUEST, resp, cap);
@@ -307,7 +568,7 @@ size_t ra_uds_handle(struct ra_uds_server *s, const uint8_t *req, size_t n, bool
 		if (services[i].sid == sid)
 			svc = &services[i];
 	struct reply r = {.buf = resp, .cap = cap};
-	int rc = svc ? check(s, svc, req, n) : RA_UDS_NRC_SERVICE_NOT_SUPPORTED;
+	int rc = svc ? check(s, svc, req, n, functional) : RA_UDS_NRC_SERVICE_NOT_SUPPORTED;
 	if (!rc)
 		rc = svc->handle(s, req, n, &r);
 	if (rc == 0 && r.full)

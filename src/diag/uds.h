@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 /* The UDS (ISO 14229-1) diagnostic server engine: sessions, S3,
- * TesterPresent, ReadDataByIdentifier, the alignment routine, DTCs.
+ * TesterPresent, ReadDataByIdentifier, the alignment routine, DTCs,
+ * SecurityAccess (seed and key) and the report's upload by
+ * RequestFileTransfer, TransferData and RequestTransferExit.
  * Pure: bytes in, bytes out, no I/O and no clock of its own (`now` is passed
  * in, seconds on any monotonic scale), no allocation. The transport
  * (ISO-TP, isotp.h) and the daemon's state (diag/daemon_state.h) live
@@ -62,6 +64,10 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_DID_STATE 0xA102          /* state and progress, 6 bytes */
 #define RA_UDS_DID_ACTIVE_SESSION 0xF186 /* ActiveDiagnosticSessionDataIdentifier, 1 byte */
 #define RA_UDS_DID_SW_VERSION 0xF195     /* systemSupplierECUSoftwareVersionNumber, ASCII */
+#define RA_UDS_DID_PART 0xF187           /* vehicleManufacturerSparePartNumber: vehicle.radar_part */
+#define RA_UDS_DID_SW_NUMBER 0xF189      /* vehicleManufacturerECUSoftwareVersionNumber: the version */
+#define RA_UDS_DID_SERIAL 0xF18C         /* ECUSerialNumber: vehicle.radar_serial */
+#define RA_UDS_DID_VIN 0xF190            /* VINDataIdentifier: vehicle.vin, 17 bytes */
 
 #define RA_UDS_SESSION_DEFAULT 0x01
 #define RA_UDS_SESSION_EXTENDED 0x03
@@ -76,6 +82,12 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_NRC_CONDITIONS_NOT_CORRECT 0x22
 #define RA_UDS_NRC_REQUEST_SEQUENCE_ERROR 0x24
 #define RA_UDS_NRC_REQUEST_OUT_OF_RANGE 0x31
+#define RA_UDS_NRC_SECURITY_ACCESS_DENIED 0x33
+#define RA_UDS_NRC_INVALID_KEY 0x35
+#define RA_UDS_NRC_EXCEEDED_ATTEMPTS 0x36
+#define RA_UDS_NRC_DELAY_NOT_EXPIRED 0x37
+#define RA_UDS_NRC_UPLOAD_NOT_ACCEPTED 0x70 /* uploadDownloadNotAccepted */
+#define RA_UDS_NRC_WRONG_BLOCK_COUNTER 0x73 /* wrongBlockSequenceCounter */
 #define RA_UDS_PENDING 0x78 /* requestCorrectlyReceived-ResponsePending */
 #define RA_UDS_NRC_SUBFUNCTION_NOT_IN_SESSION 0x7E
 #define RA_UDS_NRC_SERVICE_NOT_IN_SESSION 0x7F
@@ -92,6 +104,26 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_CALIBRATION_DID_LEN 24
 #define RA_UDS_STATE_DID_LEN 6
 #define RA_UDS_ROUTINE_RECORD_LEN 12 /* routineStatusRecord of requestRoutineResults */
+#define RA_UDS_IDENT_MAX 63        /* bytes of 0xF187, 0xF189, 0xF18C */
+
+/* SecurityAccess 0x27, level 1 (requestSeed 0x01, sendKey 0x02): the key is
+ * HMAC-SHA-256(the key file's bytes, the seed). */
+#define RA_UDS_SEED_LEN 16
+#define RA_UDS_KEY_LEN 32
+#define RA_UDS_SECRET_MAX 256       /* bytes of the key file at most */
+#define RA_UDS_MAX_ATTEMPTS 3       /* failed keys before the delay (the last is 0x36) */
+#define RA_UDS_DELAY_S 10.0         /* requiredTimeDelay after them */
+/* what SecurityAccess guards (struct ra_uds_security.required) */
+#define RA_UDS_SEC_ROUTINE 0x01     /* 0x31 startRoutine and stopRoutine */
+#define RA_UDS_SEC_CLEAR 0x02       /* 0x14 ClearDiagnosticInformation */
+
+/* RequestFileTransfer 0x38: readFile only, of these names. A block of
+ * TransferData carries RA_UDS_XFER_BLOCK bytes: the response, SID and
+ * counter included, is maxNumberOfBlockLength (0x0FFF, the ISO-TP limit). */
+#define RA_UDS_MOOP_READ_FILE 0x04
+#define RA_UDS_XFER_MAX_BLOCK_LEN 0x0FFF
+#define RA_UDS_XFER_BLOCK (RA_UDS_XFER_MAX_BLOCK_LEN - 2)
+#define RA_UDS_FILE_MAX (4u << 20)  /* a larger file is 0x70 */
 
 /* Fixed-point "not available" values (a NaN, or no result yet). The int16
  * angles' is the status frame's too (RA_STATUS_NO_ANGLE, -32768), so one
@@ -124,7 +156,41 @@ struct ra_uds_ops {
 	/* group: RA_DTC_GROUP_ALL or one DTC's number. The daemon persists the
 	 * cleared status; may return RA_UDS_PENDING. */
 	int (*clear_dtcs)(void *ctx, uint32_t group);
+	/* 0x27 requestSeed: n random bytes into buf; 0 or -errno (NULL or an
+	 * error: 0x22). */
+	int (*random)(void *ctx, uint8_t *buf, size_t n);
+	/* 0x38 readFile of name (the engine has checked it is one it serves):
+	 * a snapshot of the file's bytes in *data (the hook's memory, at most
+	 * RA_UDS_FILE_MAX bytes, kept until file_close), its length in *len; 0,
+	 * or an NRC (0x22 no such file yet, 0x70 too large or unreadable).
+	 * NULL: 0x22. */
+	int (*file_open)(void *ctx, const char *name, const uint8_t **data, size_t *len);
+	void (*file_close)(void *ctx, const uint8_t *data);
 	void *ctx;
+};
+
+/* SecurityAccess: off (every service open, a seed of zeros) until
+ * ra_uds_set_security gives it a key. */
+struct ra_uds_security {
+	bool enabled;
+	unsigned required;          /* RA_UDS_SEC_* */
+	uint8_t secret[RA_UDS_SECRET_MAX];
+	size_t secret_len;
+	bool unlocked;              /* until the session ends (0x10, S3) */
+	bool seed_out;              /* a seed was sent: the next sendKey answers it */
+	uint8_t seed[RA_UDS_SEED_LEN];
+	unsigned failed;            /* invalid keys in a row */
+	double delay_until;         /* after RA_UDS_MAX_ATTEMPTS of them (the `now` scale) */
+};
+
+/* The upload under way (0x38 to 0x37). */
+struct ra_uds_xfer {
+	bool active;
+	const uint8_t *data;        /* the hook's snapshot */
+	size_t len, pos;            /* pos: bytes sent so far */
+	uint8_t counter;            /* blockSequenceCounter of the last block sent */
+	bool sent;                  /* a block has gone out */
+	size_t last_off, last_len;  /* that block, for a repeat of its counter */
 };
 
 struct ra_uds_server {
@@ -132,6 +198,11 @@ struct ra_uds_server {
 	struct ra_uds_status *st;
 	double s3_timeout_s;
 	char sw_version[RA_UDS_SW_VERSION_MAX + 1];
+	/* identification (ra_uds_set_ident): "" leaves the DID unsupported */
+	char vin[18], part[RA_UDS_IDENT_MAX + 1], serial[RA_UDS_IDENT_MAX + 1], sw_number[RA_UDS_IDENT_MAX + 1];
+	struct ra_uds_security sec;
+	struct ra_uds_xfer xfer;
+	double now;                 /* the request's time, for its handler */
 	uint8_t session;
 	double last_activity;       /* S3 runs from here */
 	/* the request waiting for ra_uds_complete */
@@ -145,6 +216,17 @@ struct ra_uds_server {
 
 void ra_uds_init(struct ra_uds_server *s, const struct ra_uds_ops *ops, struct ra_uds_status *st, double s3_timeout_s,
 		 const char *sw_version);
+
+/* The identification DIDs' values (NULL or "": that DID is not supported):
+ * 0xF190 the VIN (17 characters, else left unsupported), 0xF187 the part
+ * number, 0xF18C the serial number, 0xF189 the software version number. */
+void ra_uds_set_ident(struct ra_uds_server *s, const char *vin, const char *part, const char *serial,
+		      const char *sw_number);
+/* SecurityAccess on with this secret (1..RA_UDS_SECRET_MAX bytes; copied),
+ * guarding the services in `required` (RA_UDS_SEC_*). -EINVAL otherwise. */
+int ra_uds_set_security(struct ra_uds_server *s, const uint8_t *secret, size_t len, unsigned required);
+/* The upload's snapshot back to the hook, if one is held (at shutdown). */
+void ra_uds_fini(struct ra_uds_server *s);
 
 /* One request (physical, or functional when `functional`); writes the
  * response into resp (at most min(cap, RA_UDS_MAX_MSG) bytes) and returns
@@ -163,8 +245,8 @@ size_t ra_uds_complete(struct ra_uds_server *s, int rc, double now, uint8_t *res
 bool ra_uds_pending(const struct ra_uds_server *s);
 
 /* S3: back to the default session after s3_timeout_s without a request in a
- * non-default session (only the session changes; a running routine keeps
- * running). ra_uds_handle ticks first by itself. */
+ * non-default session (the session, its security unlock and an upload end;
+ * a running routine keeps running). ra_uds_handle ticks first by itself. */
 void ra_uds_tick(struct ra_uds_server *s, double now);
 
 /* ra_uds_tick, and while a request is pending a repeated 0x78 into resp

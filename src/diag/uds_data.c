@@ -145,8 +145,10 @@ void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_RO
 int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, size_t cap)
 {
 	const struct ra_uds_status *st = s->st;
-	uint8_t buf[RA_UDS_SW_VERSION_MAX > RA_UDS_CALIBRATION_DID_LEN ? RA_UDS_SW_VERSION_MAX : RA_UDS_CALIBRATION_DID_LEN];
+	uint8_t buf[RA_UDS_IDENT_MAX > RA_UDS_SW_VERSION_MAX ? RA_UDS_IDENT_MAX : RA_UDS_SW_VERSION_MAX];
+	_Static_assert(sizeof buf >= RA_UDS_CALIBRATION_DID_LEN, "the largest record fits");
 	uint8_t *p = buf;
+	const char *text = NULL; /* an ASCII DID */
 	switch (did) {
 	case RA_UDS_DID_RESULT:
 		p = put_verdict(p, st, st->have_result, true);
@@ -172,14 +174,20 @@ int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, s
 	case RA_UDS_DID_ACTIVE_SESSION:
 		*p++ = s->session;
 		break;
-	case RA_UDS_DID_SW_VERSION: {
-		size_t n = strlen(s->sw_version);
-		memcpy(p, s->sw_version, n);
-		p += n;
-		break;
-	}
+	case RA_UDS_DID_SW_VERSION: text = s->sw_version; break;
+	case RA_UDS_DID_VIN: text = s->vin; break;
+	case RA_UDS_DID_PART: text = s->part; break;
+	case RA_UDS_DID_SERIAL: text = s->serial; break;
+	case RA_UDS_DID_SW_NUMBER: text = s->sw_number; break;
 	default:
 		return -ENOENT;
+	}
+	if (text) {
+		size_t n = strlen(text);
+		if (!n && did != RA_UDS_DID_SW_VERSION)
+			return -ENOENT; /* not configured: not supported */
+		memcpy(p, text, n);
+		p += n;
 	}
 	size_t n = (size_t)(p - buf);
 	if (n > cap)

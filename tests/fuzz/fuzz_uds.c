@@ -8,7 +8,11 @@
  * Input: 40 bytes of status, then records [flags][cap][len][len bytes]:
  *   flags bit 0 functional, bits 1-2 what the ops answer (0, 0x22, pending,
  *   a bogus value), bit 3 complete the pending request instead of sending,
- *   bit 4 poll, bits 5-7 seconds that pass before the record. */
+ *   bit 4 poll, bits 5-7 seconds that pass before the record.
+ * SecurityAccess is on when status byte 39 is odd (its secret the status
+ * bytes, what it guards from byte 38); 0x38's file is a static buffer of
+ * status byte 37 x 97 bytes. Every snapshot handed out must come back once,
+ * at the latest by ra_uds_fini. */
 #include "diag/uds.h"
 
 #include <math.h>
@@ -35,6 +39,40 @@ static int op_clear(void *ctx, uint32_t group)
 	(void)ctx;
 	(void)group;
 	return answer;
+}
+
+static uint8_t file[255 * 97];
+static size_t file_len;
+static int held; /* snapshots out */
+
+static int op_random(void *ctx, uint8_t *buf, size_t n)
+{
+	(void)ctx;
+	memset(buf, 0x5A, n);
+	return answer == RA_UDS_NRC_CONDITIONS_NOT_CORRECT ? -5 : 0;
+}
+
+static int op_open(void *ctx, const char *name, const uint8_t **data, size_t *len)
+{
+	(void)ctx;
+	if (strcmp(name, "report.json") && strcmp(name, "report.html"))
+		abort(); /* the engine passes only the names it serves */
+	if (answer)
+		return answer;
+	if (held)
+		abort(); /* one transfer at a time */
+	held++;
+	*data = file;
+	*len = file_len;
+	return 0;
+}
+
+static void op_close(void *ctx, const uint8_t *data)
+{
+	(void)ctx;
+	if (data != file || held != 1)
+		abort();
+	held--;
 }
 
 static double pick_double(const uint8_t *p)
@@ -91,9 +129,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	for (int i = 0; i < RA_DTC_COUNT; i++)
 		st.dtc_status[i] = data[35 + i];
 
-	struct ra_uds_ops ops = {.routine_start = op_start, .routine_stop = op_stop, .clear_dtcs = op_clear};
+	struct ra_uds_ops ops = {.routine_start = op_start, .routine_stop = op_stop, .clear_dtcs = op_clear,
+				 .random = op_random, .file_open = op_open, .file_close = op_close};
 	struct ra_uds_server s;
 	ra_uds_init(&s, &ops, &st, 5.0, "fuzz 1.0");
+	ra_uds_set_ident(&s, "WVWZZZ1KZAW000001", "part", "serial", "1.0");
+	if (data[39] & 1)
+		ra_uds_set_security(&s, data, 16, data[38]);
+	file_len = (size_t)data[37] * 97;
+	held = 0;
 	double now = 0;
 	size_t off = 40;
 	while (off + 3 <= size) {
@@ -132,5 +176,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		if (ra_uds_session(&s) != RA_UDS_SESSION_DEFAULT && ra_uds_session(&s) != RA_UDS_SESSION_EXTENDED)
 			abort();
 	}
+	ra_uds_fini(&s);
+	if (held)
+		abort(); /* a snapshot never given back */
 	return 0;
 }

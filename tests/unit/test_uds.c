@@ -11,6 +11,7 @@
 #include "radalign/isotp.h"
 #include "diag/daemon_state.h"
 #include "diag/uds.h"
+#include "util/hmac_sha256.h"
 
 #include <errno.h>
 #include <math.h>
@@ -50,7 +51,46 @@ static int fk_clear(void *ctx, uint32_t group)
 	return f->clear_rc;
 }
 
-static const struct ra_uds_ops fk_ops = {.routine_start = fk_start, .routine_stop = fk_stop, .clear_dtcs = fk_clear, .ctx = &fk};
+/* the random source and the files of 0x38 */
+static struct fake_io {
+	int random_rc, open_rc;
+	uint8_t next_random;       /* seeds count up from here */
+	const uint8_t *file;       /* served for either name */
+	size_t file_len;
+	char opened[32];
+	int opens, closes;
+	const uint8_t *closed;
+} fio;
+
+static int fk_random(void *ctx, uint8_t *buf, size_t n)
+{
+	(void)ctx;
+	for (size_t i = 0; i < n; i++)
+		buf[i] = fio.next_random++;
+	return fio.random_rc;
+}
+
+static int fk_open(void *ctx, const char *name, const uint8_t **data, size_t *len)
+{
+	(void)ctx;
+	fio.opens++;
+	snprintf(fio.opened, sizeof fio.opened, "%s", name);
+	if (fio.open_rc)
+		return fio.open_rc;
+	*data = fio.file;
+	*len = fio.file_len;
+	return 0;
+}
+
+static void fk_close(void *ctx, const uint8_t *data)
+{
+	(void)ctx;
+	fio.closes++;
+	fio.closed = data;
+}
+
+static const struct ra_uds_ops fk_ops = {.routine_start = fk_start, .routine_stop = fk_stop, .clear_dtcs = fk_clear,
+					 .random = fk_random, .file_open = fk_open, .file_close = fk_close, .ctx = &fk};
 
 static struct ra_uds_server srv;
 static struct ra_uds_status st;
@@ -104,6 +144,7 @@ static size_t send_req(bool functional, double now, const char *hex, size_t cap)
 static void reset(void)
 {
 	memset(&fk, 0, sizeof fk);
+	memset(&fio, 0, sizeof fio);
 	memset(&st, 0, sizeof st);
 	for (int i = 0; i < RA_DTC_COUNT; i++)
 		ra_dtc_clear(&st.dtc_status[i]);
@@ -160,7 +201,8 @@ static void test_unknown_services(void)
 {
 	reset();
 	EXPECT(PHYS, 0, "11 01", "7F 11 11");   /* ECUReset: not supported */
-	EXPECT(PHYS, 0, "27 01", "7F 27 11");
+	EXPECT(PHYS, 0, "27 01", "7F 27 7F");   /* SecurityAccess: the extended session only */
+	EXPECT(PHYS, 0, "38 04 00 01 61 00", "7F 38 7F");
 	EXPECT(PHYS, 0, "2E A1 00 00", "7F 2E 11");
 	EXPECT(PHYS, 0, "85", "7F 85 11");
 	EXPECT(PHYS, 0, "00", "7F 00 11");
@@ -700,6 +742,322 @@ static void test_isotp_args(void)
 	CHECK(ra_isotp_open(&t, "vcan0", NULL) == -EINVAL, "no options");
 }
 
+
+/* ---- identification DIDs ---- */
+static void test_ident(void)
+{
+	reset();
+	EXPECT(PHYS, 0, "22 F1 90", "7F 22 31"); /* not configured: not supported */
+	EXPECT(PHYS, 0, "22 F1 87", "7F 22 31");
+	ra_uds_set_ident(&srv, "WVWZZZ1KZAW000001", "4G0907561", "SN-42", "0.1.0");
+	/* W V W Z Z Z 1 K Z A W 0 0 0 0 0 1 */
+	EXPECT(PHYS, 0, "22 F1 90", "62 F1 90 57 56 57 5A 5A 5A 31 4B 5A 41 57 30 30 30 30 30 31");
+	EXPECT(PHYS, 0, "22 F1 87", "62 F1 87 34 47 30 39 30 37 35 36 31");
+	EXPECT(PHYS, 0, "22 F1 8C", "62 F1 8C 53 4E 2D 34 32");
+	EXPECT(PHYS, 0, "22 F1 89", "62 F1 89 30 2E 31 2E 30");
+	/* 0xF195 is the README's "radalign 0.1.0" */
+	EXPECT(PHYS, 0, "22 F1 95", "62 F1 95 72 61 64 61 6C 69 67 6E 20 30 2E 31 2E 30");
+	EXPECT(PHYS, 0, "22 F1 8C F1 89", "62 F1 8C 53 4E 2D 34 32 F1 89 30 2E 31 2E 30");
+	/* a VIN that is not 17 characters is none; an empty part number too */
+	ra_uds_set_ident(&srv, "WVWZZZ1KZAW00000", "", NULL, "0.1.0");
+	EXPECT(PHYS, 0, "22 F1 90", "7F 22 31");
+	EXPECT(PHYS, 0, "22 F1 87", "7F 22 31");
+	EXPECT(PHYS, 0, "22 F1 8C", "7F 22 31");
+	EXPECT(PHYS, 0, "22 F1 90 F1 89", "62 F1 89 30 2E 31 2E 30"); /* the unsupported one left out */
+	/* a part number as long as the config allows (63) is sent whole */
+	char part[100];
+	memset(part, 'P', 63);
+	part[63] = 0;
+	ra_uds_set_ident(&srv, NULL, part, NULL, NULL);
+	uint8_t out[100];
+	CHECK(ra_uds_did_read(&srv, RA_UDS_DID_PART, out, sizeof out) == 63, "63-byte part number");
+}
+
+/* ---- SecurityAccess ---- */
+static const uint8_t secret[] = "a key file's bytes\n";
+
+/* the key for the seed in the last response (67 01 seed) */
+static void key_for_seed(char hex[3 * 34 + 1])
+{
+	uint8_t k[32];
+	ra_hmac_sha256(secret, sizeof secret - 1, resp + 2, RA_UDS_SEED_LEN, k);
+	int n = sprintf(hex, "27 02");
+	for (int i = 0; i < 32; i++)
+		n += sprintf(hex + n, " %02X", k[i]);
+}
+
+static bool unlock(double now)
+{
+	char key[3 * 34 + 1];
+	send_req(PHYS, now, "27 01", sizeof resp);
+	if (rlen != 2 + RA_UDS_SEED_LEN || resp[0] != 0x67)
+		return false;
+	key_for_seed(key);
+	send_req(PHYS, now, key, sizeof resp);
+	return rlen == 2 && resp[0] == 0x67 && resp[1] == 0x02;
+}
+
+static const char zero_seed[] = "67 01 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00";
+static const char bad_key[] = "27 02 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00 "
+			      "00 00 00 00 00";
+
+static void test_security_off(void)
+{
+	reset();
+	extended(0);
+	/* no key: nothing is locked, the seed says so with zeros */
+	EXPECT(PHYS, 0, "27 01", zero_seed);
+	EXPECT(PHYS, 0, bad_key, "7F 27 24");
+	EXPECT(PHYS, 0, "31 01 F0 A1 01", "71 01 F0 A1");
+	EXPECT(PHYS, 0, "14 FF FF FF", "54");
+	CHECK(ra_uds_set_security(&srv, secret, 0, RA_UDS_SEC_ROUTINE) == -EINVAL, "an empty secret is refused");
+	uint8_t big[RA_UDS_SECRET_MAX + 1] = {0};
+	CHECK(ra_uds_set_security(&srv, big, sizeof big, RA_UDS_SEC_ROUTINE) == -EINVAL, "a secret too long is refused");
+	CHECK(!srv.sec.enabled, "still off");
+}
+
+static void test_security_unlock(void)
+{
+	reset();
+	CHECK(ra_uds_set_security(&srv, secret, sizeof secret - 1, RA_UDS_SEC_ROUTINE | RA_UDS_SEC_CLEAR) == 0, "on");
+	EXPECT(PHYS, 0, "27 01", "7F 27 7F"); /* default session */
+	extended(0);
+	/* locked: the guarded services 0x33, the rest as before */
+	EXPECT(PHYS, 0, "31 01 F0 A1 01", "7F 31 33");
+	EXPECT(PHYS, 0, "31 02 F0 A1", "7F 31 33");
+	EXPECT(PHYS, 0, "31 03 F0 A1", "7F 31 24");
+	EXPECT(PHYS, 0, "14 FF FF FF", "7F 14 33");
+	EXPECT(PHYS, 0, "14 FF FF", "7F 14 33"); /* the service's security before its length */
+	EXPECT(PHYS, 0, "19 01 FF", "59 01 7F 01 00 05");
+	CHECK(fk.starts == 0 && fk.clears == 0, "nothing reached the daemon");
+	/* formats */
+	EXPECT(PHYS, 0, "27", "7F 27 13");
+	EXPECT(PHYS, 0, "27 01 00", "7F 27 13");
+	EXPECT(PHYS, 0, "27 03", "7F 27 12");
+	EXPECT(PHYS, 0, "27 02 00", "7F 27 13");
+	EXPECT(PHYS, 0, bad_key, "7F 27 24"); /* no seed asked for */
+	/* the seed from the random source, the key HMAC-SHA-256 over it */
+	EXPECT(PHYS, 0, "27 01", "67 01 00 01 02 03 04 05 06 07 08 09 0A 0B 0C 0D 0E 0F");
+	EXPECT(PHYS, 0, "27 01", "67 01 10 11 12 13 14 15 16 17 18 19 1A 1B 1C 1D 1E 1F"); /* a fresh one */
+	char key[3 * 34 + 1];
+	key_for_seed(key);
+	EXPECT(PHYS, 0, key, "67 02");
+	EXPECT(PHYS, 0, key, "7F 27 24"); /* a seed answers once */
+	EXPECT(PHYS, 0, "27 01", zero_seed); /* unlocked */
+	EXPECT(PHYS, 0, "31 01 F0 A1 01", "71 01 F0 A1");
+	EXPECT(PHYS, 0, "14 FF FF FF", "54");
+	CHECK(fk.starts == 1 && fk.clears == 1, "the daemon did both");
+	/* a functional request is never unlocked, and never unlocks */
+	EXPECT(FUNC, 0, "14 FF FF FF", "7F 14 33");
+	EXPECT(FUNC, 0, "27 01", "");
+	EXPECT(FUNC, 0, "27 02", "");
+	CHECK(fk.clears == 1, "the functional clear did nothing");
+	/* the unlock ends with the session: a session transition */
+	EXPECT(PHYS, 1, "10 03", "50 03 00 32 01 F4");
+	EXPECT(PHYS, 1, "14 FF FF FF", "7F 14 33");
+	/* ... and S3 */
+	CHECK(unlock(2), "unlocked again");
+	EXPECT(PHYS, 2, "14 FF FF FF", "54");
+	EXPECT(PHYS, 7.5, "10 03", "50 03 00 32 01 F4");
+	EXPECT(PHYS, 7.5, "14 FF FF FF", "7F 14 33");
+	/* the random source failing: no seed */
+	fio.random_rc = -EIO;
+	EXPECT(PHYS, 8, "27 01", "7F 27 22");
+	EXPECT(PHYS, 8, bad_key, "7F 27 24");
+	fio.random_rc = 0;
+	/* only the routine guarded: a clear is open */
+	ra_uds_set_security(&srv, secret, sizeof secret - 1, RA_UDS_SEC_ROUTINE);
+	EXPECT(PHYS, 8, "14 FF FF FF", "54");
+	EXPECT(PHYS, 8, "31 01 F0 A1 01", "7F 31 33");
+}
+
+static void test_security_attempts(void)
+{
+	reset();
+	ra_uds_set_security(&srv, secret, sizeof secret - 1, RA_UDS_SEC_ROUTINE);
+	extended(0);
+	EXPECT(PHYS, 0, "27 01", "67 01 00 01 02 03 04 05 06 07 08 09 0A 0B 0C 0D 0E 0F");
+	EXPECT(PHYS, 0, bad_key, "7F 27 35");
+	EXPECT(PHYS, 0, bad_key, "7F 27 24");
+	send_req(PHYS, 1, "27 01", sizeof resp);
+	EXPECT(PHYS, 1, bad_key, "7F 27 35");
+	send_req(PHYS, 2, "27 01", sizeof resp);
+	EXPECT(PHYS, 2, bad_key, "7F 27 36"); /* the third */
+	EXPECT(PHYS, 2, "27 01", "7F 27 37");
+	EXPECT(PHYS, 3, bad_key, "7F 27 37");
+	/* a new session does not end the delay */
+	EXPECT(PHYS, 4, "10 03", "50 03 00 32 01 F4");
+	EXPECT(PHYS, 8, "3E 00", "7E 00");
+	EXPECT(PHYS, 11.9, "27 01", "7F 27 37");
+	/* 10 s after the third: a seed again, and a fresh count */
+	send_req(PHYS, 12.0, "27 01", sizeof resp);
+	CHECK(rlen == 18 && resp[0] == 0x67, "a seed after the delay: %s", tohex(resp, rlen));
+	EXPECT(PHYS, 12.0, bad_key, "7F 27 35");
+	CHECK(unlock(12.5), "the right key after the delay");
+	EXPECT(PHYS, 12.5, "31 01 F0 A1 01", "71 01 F0 A1");
+	/* a success resets the count */
+	EXPECT(PHYS, 13, "10 03", "50 03 00 32 01 F4");
+	for (int i = 0; i < 2; i++) {
+		send_req(PHYS, 13, "27 01", sizeof resp);
+		EXPECT(PHYS, 13, bad_key, "7F 27 35");
+	}
+	/* a wrong key one bit off the right one */
+	send_req(PHYS, 13, "27 01", sizeof resp);
+	char key[3 * 34 + 1];
+	key_for_seed(key);
+	key[strlen(key) - 1] ^= 1;
+	EXPECT(PHYS, 13, key, "7F 27 36");
+}
+
+/* ---- RequestFileTransfer, TransferData, RequestTransferExit ---- */
+static uint8_t file[RA_UDS_XFER_BLOCK * 258 + 100];
+
+/* "38 04 00 LL <name> 00" */
+static const char *rft(const char *name, unsigned dfi)
+{
+	static char buf[600];
+	size_t n = strlen(name);
+	int k = sprintf(buf, "38 04 %02zX %02zX", n >> 8, n & 0xFF);
+	for (size_t i = 0; i < n; i++)
+		k += sprintf(buf + k, " %02X", (unsigned char)name[i]);
+	sprintf(buf + k, " %02X", dfi);
+	return buf;
+}
+
+/* TransferData with this counter: the block's bytes are file[off..off+len) */
+static bool block(double now, unsigned counter, size_t off, size_t len)
+{
+	char req[16];
+	sprintf(req, "36 %02X", counter);
+	send_req(PHYS, now, req, sizeof resp);
+	return rlen == 2 + len && resp[0] == 0x76 && resp[1] == counter && !memcmp(resp + 2, file + off, len);
+}
+
+static void test_file_transfer_basics(void)
+{
+	reset();
+	for (size_t i = 0; i < sizeof file; i++)
+		file[i] = (uint8_t)(i * 7 + (i >> 9));
+	fio.file = file;
+	fio.file_len = 10000;
+	EXPECT(PHYS, 0, rft("report.json", 0), "7F 38 7F");
+	extended(0);
+	EXPECT(FUNC, 0, "38 04 00 01 61 00", ""); /* never on the functional id */
+	EXPECT(FUNC, 0, "36 01", "");
+	EXPECT(FUNC, 0, "37", "");
+	/* formats, names, modes */
+	EXPECT(PHYS, 0, "38", "7F 38 13");
+	EXPECT(PHYS, 0, "38 04 00 0B", "7F 38 13");
+	EXPECT(PHYS, 0, "38 04 00 0B 72 65 70 6F 72 74 2E 6A 73 6F 6E", "7F 38 13"); /* no dataFormatIdentifier */
+	EXPECT(PHYS, 0, "38 04 00 0C 72 65 70 6F 72 74 2E 6A 73 6F 6E 00", "7F 38 13");
+	EXPECT(PHYS, 0, "38 01 00 01 61 00", "7F 38 31"); /* addFile */
+	EXPECT(PHYS, 0, "38 05 00 01 61 00", "7F 38 31"); /* readDir */
+	EXPECT(PHYS, 0, rft("report.txt", 0), "7F 38 31");
+	EXPECT(PHYS, 0, rft("../report.json", 0), "7F 38 31");
+	EXPECT(PHYS, 0, rft("/report.json", 0), "7F 38 31");
+	EXPECT(PHYS, 0, rft("reports/report.json", 0), "7F 38 31");
+	EXPECT(PHYS, 0, rft("report.json ", 0), "7F 38 31");
+	EXPECT(PHYS, 0, rft("report.json", 0x11), "7F 38 31"); /* compressed, encrypted */
+	CHECK(fio.opens == 0, "nothing opened for a name not served");
+	EXPECT(PHYS, 0, "36 01", "7F 36 24");
+	EXPECT(PHYS, 0, "37", "7F 37 24");
+	/* the hook refuses */
+	fio.open_rc = RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	EXPECT(PHYS, 0, rft("report.html", 0), "7F 38 22");
+	CHECK(fio.opens == 1 && !strcmp(fio.opened, "report.html"), "asked for report.html");
+	fio.open_rc = 0;
+	/* too large: refused, the snapshot given back */
+	fio.file_len = RA_UDS_FILE_MAX + 1;
+	EXPECT(PHYS, 0, rft("report.json", 0), "7F 38 70");
+	CHECK(fio.closes == 1 && fio.closed == file, "the oversized snapshot released");
+	fio.file_len = 10000; /* 0x2710 */
+	EXPECT(PHYS, 0, rft("report.json", 0), "78 04 02 0F FF 00 00 04 00 00 27 10 00 00 27 10");
+	CHECK(!strcmp(fio.opened, "report.json"), "asked for report.json");
+	EXPECT(PHYS, 0, rft("report.json", 0), "7F 38 22"); /* one at a time */
+	EXPECT(PHYS, 0, "36", "7F 36 13");
+	EXPECT(PHYS, 0, "36 01 00", "7F 36 13");
+	EXPECT(PHYS, 0, "36 00", "7F 36 73");
+	EXPECT(PHYS, 0, "36 02", "7F 36 73");
+	CHECK(block(0, 0x01, 0, RA_UDS_XFER_BLOCK), "block 1: %s", tohex(resp, rlen < 8 ? rlen : 8));
+	CHECK(rlen == RA_UDS_XFER_MAX_BLOCK_LEN, "a whole block is maxNumberOfBlockLength, %zu", rlen);
+	CHECK(block(0, 0x01, 0, RA_UDS_XFER_BLOCK), "block 1 repeated");
+	EXPECT(PHYS, 0, "36 03", "7F 36 73");
+	EXPECT(PHYS, 0, "36 00", "7F 36 73");
+	/* a buffer too small: 0x14 and the block not consumed */
+	EXPECT_CAP(PHYS, 0, "36 02", "7F 36 14", 100);
+	CHECK(block(0, 0x02, RA_UDS_XFER_BLOCK, RA_UDS_XFER_BLOCK), "block 2");
+	CHECK(block(0, 0x03, 2 * RA_UDS_XFER_BLOCK, 10000 - 2 * RA_UDS_XFER_BLOCK), "block 3, the rest");
+	CHECK(block(0, 0x03, 2 * RA_UDS_XFER_BLOCK, 10000 - 2 * RA_UDS_XFER_BLOCK), "block 3 repeated");
+	EXPECT(PHYS, 0, "36 04", "7F 36 24"); /* all sent */
+	CHECK(fio.closes == 1, "held until the exit");
+	EXPECT(PHYS, 0, "37 00", "77"); /* a transferRequestParameterRecord is ignored */
+	CHECK(fio.closes == 2 && fio.closed == file, "released at the exit");
+	EXPECT(PHYS, 0, "37", "7F 37 24");
+	EXPECT(PHYS, 0, "36 01", "7F 36 24");
+	/* an empty file: nothing to transfer, the exit at once */
+	fio.file_len = 0;
+	EXPECT(PHYS, 0, rft("report.html", 0), "78 04 02 0F FF 00 00 04 00 00 00 00 00 00 00 00");
+	EXPECT(PHYS, 0, "36 01", "7F 36 24");
+	EXPECT(PHYS, 0, "37", "77");
+}
+
+static void test_file_transfer_ends(void)
+{
+	reset();
+	fio.file = file;
+	fio.file_len = 5000;
+	extended(0);
+	/* a tester that gives up early exits early */
+	send_req(PHYS, 0, rft("report.json", 0), sizeof resp);
+	CHECK(block(0, 0x01, 0, RA_UDS_XFER_BLOCK), "block 1");
+	EXPECT(PHYS, 0, "37", "77");
+	CHECK(fio.closes == 1, "released");
+	/* a session transition ends the transfer */
+	send_req(PHYS, 0, rft("report.json", 0), sizeof resp);
+	extended(0);
+	CHECK(fio.closes == 2, "released by 10 03");
+	EXPECT(PHYS, 0, "36 01", "7F 36 24");
+	/* ... and S3 */
+	send_req(PHYS, 1, rft("report.json", 0), sizeof resp);
+	ra_uds_tick(&srv, 6.5);
+	CHECK(fio.closes == 3 && ra_uds_session(&srv) == RA_UDS_SESSION_DEFAULT, "released by S3");
+	/* ... and the shutdown */
+	extended(7);
+	send_req(PHYS, 7, rft("report.json", 0), sizeof resp);
+	ra_uds_fini(&srv);
+	CHECK(fio.closes == 4, "released by ra_uds_fini");
+	ra_uds_fini(&srv);
+	CHECK(fio.closes == 4, "once");
+}
+
+/* the counter wraps 0xFF -> 0x00 and the file arrives whole, byte for byte */
+static void test_file_transfer_wrap(void)
+{
+	reset();
+	fio.file = file;
+	fio.file_len = sizeof file; /* 259 blocks */
+	extended(0);
+	send_req(PHYS, 0, rft("report.html", 0), sizeof resp);
+	CHECK(rlen == 16 && resp[0] == 0x78, "started: %s", tohex(resp, rlen));
+	size_t off = 0, blocks = 0;
+	bool ok = true;
+	unsigned counter = 1;
+	while (off < sizeof file) {
+		size_t k = sizeof file - off < RA_UDS_XFER_BLOCK ? sizeof file - off : RA_UDS_XFER_BLOCK;
+		if (counter == 0x00 && blocks == 255) {
+			EXPECT(PHYS, 0, "36 01", "7F 36 73"); /* after 0xFF comes 0x00, not 0x01 */
+		}
+		ok &= block(0, counter, off, k);
+		off += k;
+		blocks++;
+		counter = (counter + 1) & 0xFF;
+	}
+	CHECK(ok && blocks == 259, "%zu blocks, each the file's bytes in order", blocks);
+	CHECK(counter == 0x04, "the counter wrapped: next %02X", counter);
+	EXPECT(PHYS, 0, "36 04", "7F 36 24");
+	EXPECT(PHYS, 0, "37", "77");
+}
+
 int main(void)
 {
 	test_session_control();
@@ -714,5 +1072,12 @@ int main(void)
 	test_pending();
 	test_dtc_status();
 	test_isotp_args();
+	test_ident();
+	test_security_off();
+	test_security_unlock();
+	test_security_attempts();
+	test_file_transfer_basics();
+	test_file_transfer_ends();
+	test_file_transfer_wrap();
 	return t_finish();
 }
