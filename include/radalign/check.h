@@ -48,6 +48,7 @@ struct ra_check_header {
 	/* the run's id, 128 random bits in hex, in each file of the run's set
 	 * (report.json, report.html, correspondences.csv); "": none */
 	char run_id[33];
+	const char *program;        /* report.json's "program"; NULL: "radalign check" */
 };
 
 struct ra_check_outcome;

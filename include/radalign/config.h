@@ -36,6 +36,11 @@ struct ra_daemon_config {
 	char uds_interface[16];
 	uint32_t uds_req, uds_resp, uds_func;
 	double s3_timeout_s;
+	/* SecurityAccess: the key file ("": off) and what it guards (both by
+	 * default when there is a key file) */
+	char security_key_file[256];
+	bool security_routine, security_clear_dtc;
+	unsigned reports_keep;      /* the last routines' reports kept in STATE_DIR/reports (0: none written) */
 	bool gpio;                  /* a status line is configured */
 	char gpio_chip[64], gpio_name[64];
 	int gpio_line;              /* -1: by name */

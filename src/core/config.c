@@ -50,6 +50,8 @@ void ra_config_default(struct ra_config *c)
 	d->status_period_s = 0.1;
 	d->uds_req = 0x7B0, d->uds_resp = 0x7B8, d->uds_func = 0x7DF;
 	d->s3_timeout_s = 5.0;
+	d->security_routine = d->security_clear_dtc = true;
+	d->reports_keep = 5;
 	d->gpio_line = -1;
 	d->blink_s = 0.5;
 }
@@ -115,6 +117,27 @@ static int daemon_status_frame(const cJSON *j, struct ra_daemon_config *d, char 
 	return 0;
 }
 
+/* daemon.uds.security: which services SecurityAccess guards, true or false each. */
+static int daemon_uds_security(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
+{
+	static const char *const keys[] = {"routine_control", "clear_dtc", NULL};
+	bool *dst[] = {&d->security_routine, &d->security_clear_dtc};
+	int rc = ra_json_numbers(j, "daemon.uds.security", NULL, 0, keys, err, len);
+	if (rc)
+		return rc;
+	for (int k = 0; keys[k]; k++) {
+		const cJSON *b = cJSON_GetObjectItemCaseSensitive(j, keys[k]);
+		if (!b)
+			continue;
+		if (!cJSON_IsBool(b)) {
+			snprintf(err, len, "daemon.uds.security.%s: expected true or false", keys[k]);
+			return -EINVAL;
+		}
+		*dst[k] = cJSON_IsTrue(b);
+	}
+	return 0;
+}
+
 /* daemon.uds; *uds_if is set when it names its own interface. */
 static int daemon_uds(const cJSON *j, struct ra_daemon_config *d, bool *uds_if, char *err, size_t len)
 {
@@ -122,11 +145,22 @@ static int daemon_uds(const cJSON *j, struct ra_daemon_config *d, bool *uds_if, 
 	double s3 = d->s3_timeout_s * 1e3;
 	const struct ra_json_num ku[] = {{"s3_timeout_ms", &s3, 500, 60000, 1}};
 	static const char *const xu[] = {"interface", "physical_request_id", "physical_response_id",
-					 "functional_request_id", NULL};
+					 "functional_request_id", "security_key_file", "security", NULL};
 	if ((rc = ra_json_numbers(j, "daemon.uds", ku, 1, xu, err, len)))
 		return rc;
 	d->s3_timeout_s = s3 / 1e3;
 	const cJSON *i;
+	if ((i = cJSON_GetObjectItemCaseSensitive(j, "security_key_file"))) {
+		if ((rc = string(i, "daemon.uds.security_key_file", d->security_key_file, sizeof d->security_key_file, err,
+				 len)))
+			return rc;
+		if (d->security_key_file[0] != '/') {
+			snprintf(err, len, "daemon.uds.security_key_file: expected an absolute path");
+			return -EINVAL;
+		}
+	}
+	if ((i = cJSON_GetObjectItemCaseSensitive(j, "security")) && (rc = daemon_uds_security(i, d, err, len)))
+		return rc;
 	if ((i = cJSON_GetObjectItemCaseSensitive(j, "interface"))) {
 		if ((rc = iface(i, "daemon.uds.interface", d->uds_interface, err, len)))
 			return rc;
@@ -185,7 +219,8 @@ static int daemon_gpio(const cJSON *j, struct ra_daemon_config *d, char *err, si
 
 static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err, size_t len)
 {
-	double port = d->lidar_port, timeout = d->sensor_timeout_s * 1e3, boot = d->bootstrap, mp = d->min_poses;
+	double port = d->lidar_port, timeout = d->sensor_timeout_s * 1e3, boot = d->bootstrap, mp = d->min_poses,
+	       keep = d->reports_keep;
 	const struct ra_json_num k[] = {{"lidar_port", &port, 1, 65535, 1},
 				{"sensor_timeout_ms", &timeout, 50, 600000, 1},
 				{"tolerance_deg", &d->tolerance_deg, 0.01, 45, 1},
@@ -197,10 +232,11 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 				{"min_poses", &mp, 7, RA_CORE_MAX_CORR, 1},
 				{"collect_idle_s", &d->collect_idle_s, 1, 3600, 1},
 				{"collect_timeout_s", &d->collect_timeout_s, 10, 86400, 1},
-				{"max_correction_deg", &d->max_correction_deg, 0.1, 45, 1}};
+				{"max_correction_deg", &d->max_correction_deg, 0.1, 45, 1},
+				{"reports_keep", &keep, 0, 1000, 1}};
 	static const char *const x[] = {"can_interface", "lidar_source", "state_dir", "record_dir",
 					"status_frame",  "uds",          "gpio",      NULL};
-	static const char *const whole[] = {"lidar_port", "bootstrap", "min_poses", NULL};
+	static const char *const whole[] = {"lidar_port", "bootstrap", "min_poses", "reports_keep", NULL};
 	int rc = ra_json_numbers(j, "daemon", k, sizeof k / sizeof k[0], x, err, len);
 	if (!rc)
 		rc = ra_json_integers(j, "daemon", whole, err, len);
@@ -210,6 +246,7 @@ static int daemon_section(const cJSON *j, struct ra_daemon_config *d, char *err,
 	d->sensor_timeout_s = timeout / 1e3;
 	d->bootstrap = (unsigned)boot;
 	d->min_poses = (unsigned)mp;
+	d->reports_keep = (unsigned)keep;
 	const cJSON *e;
 	bool uds_if = false;
 	if ((e = cJSON_GetObjectItemCaseSensitive(j, "can_interface")) &&

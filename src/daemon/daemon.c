@@ -15,6 +15,8 @@
 #include "diag/status_led.h"
 #include "output/atomic_file.h"
 #include "radalign/version.h"
+#include "daemon/reports.h"
+#include "util/file.h"
 
 #include <arpa/inet.h>
 #include <errno.h>
@@ -32,6 +34,7 @@
 #include <sys/file.h>
 #include <stddef.h>
 #include <sys/ioctl.h>
+#include <sys/random.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -75,6 +78,9 @@ struct daemon {
 	bool uds_open;
 	struct ra_uds_server uds;
 	struct ra_uds_status ust;
+	/* SecurityAccess's secret (daemon.uds.security_key_file, read at start) */
+	uint8_t key[RA_UDS_SECRET_MAX];
+	size_t key_len;
 	struct ra_gpio_line gpio;
 	const struct ra_gpio_ops *gpio_ops;
 	struct ra_notify notify;
@@ -177,6 +183,61 @@ static int uds_clear(void *ctx, uint32_t group)
 {
 	struct daemon *d = ctx; /* the engine has checked the group */
 	return ask_worker(d, RA_CMD_CLEAR, group, 0); /* the write is the worker's: 0x78, then the final */
+}
+
+/* 0x27's seeds: the kernel's CSPRNG (getrandom(2), blocking only before
+ * the pool is first initialised, long before a tester connects). */
+static int uds_random(void *ctx, uint8_t *buf, size_t n)
+{
+	(void)ctx;
+	size_t got = 0;
+	while (got < n) {
+		ssize_t k = getrandom(buf + got, n - got, GRND_NONBLOCK);
+		if (k < 0 && errno == EINTR)
+			continue;
+		if (k < 0)
+			return -errno;
+		got += (size_t)k;
+	}
+	return 0;
+}
+
+/* 0x38 readFile: the newest routine's report file read whole into memory
+ * now (at most RA_UDS_FILE_MAX bytes, one local file: bounded work), so
+ * the upload is of one version however the worker goes on writing. */
+static int uds_file_open(void *ctx, const char *name, const uint8_t **data, size_t *len)
+{
+	struct daemon *d = ctx;
+	char path[600];
+	if (!d->v.report[0] || !d->cfg.daemon.reports_keep)
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT; /* no routine has left a report */
+	snprintf(path, sizeof path, "%s/" RA_REPORTS_DIR "/%s/%s", d->state_dir, d->v.report, name);
+	int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+	struct stat st;
+	if (fd < 0 || fstat(fd, &st) || !S_ISREG(st.st_mode) || st.st_size > (off_t)RA_UDS_FILE_MAX) {
+		int e = fd < 0 ? errno : 0;
+		logf_(LOG_WARN, "UDS 0x38: %s: %s", path, e ? strerror(e) : "not a regular file, or too large");
+		if (fd >= 0)
+			close(fd);
+		return e == ENOENT ? RA_UDS_NRC_CONDITIONS_NOT_CORRECT : RA_UDS_NRC_UPLOAD_NOT_ACCEPTED;
+	}
+	uint8_t *buf = malloc(st.st_size ? (size_t)st.st_size : 1);
+	ssize_t got = buf ? ra_read_full(fd, buf, (size_t)st.st_size) : -ENOMEM;
+	close(fd);
+	if (got != (ssize_t)st.st_size) {
+		logf_(LOG_WARN, "UDS 0x38: %s: %s", path, got < 0 ? strerror((int)-got) : "changed while read");
+		free(buf);
+		return RA_UDS_NRC_UPLOAD_NOT_ACCEPTED;
+	}
+	*data = buf;
+	*len = (size_t)st.st_size;
+	return 0;
+}
+
+static void uds_file_close(void *ctx, const uint8_t *data)
+{
+	(void)ctx;
+	free((void *)data);
 }
 
 static int open_status_socket(struct daemon *d, char *err, size_t errlen)
@@ -383,6 +444,10 @@ static const struct reload_key {
 	K("daemon.uds.physical_request_id", daemon.uds_req, KEY_BYTES, false),
 	K("daemon.uds.physical_response_id", daemon.uds_resp, KEY_BYTES, false),
 	K("daemon.uds.functional_request_id", daemon.uds_func, KEY_BYTES, false),
+	/* the key is read once, at start (the service may drop the right to read it) */
+	K("daemon.uds.security_key_file", daemon.security_key_file, KEY_STR, false),
+	K("daemon.uds.security.routine_control", daemon.security_routine, KEY_BYTES, false),
+	K("daemon.uds.security.clear_dtc", daemon.security_clear_dtc, KEY_BYTES, false),
 	K("daemon.gpio", daemon.gpio, KEY_BYTES, false),
 	K("daemon.gpio.chip", daemon.gpio_chip, KEY_STR, false),
 	K("daemon.gpio.name", daemon.gpio_name, KEY_STR, false),
@@ -401,6 +466,7 @@ static const struct reload_key {
 	K("daemon.collect_idle_s", daemon.collect_idle_s, KEY_BYTES, true),
 	K("daemon.collect_timeout_s", daemon.collect_timeout_s, KEY_BYTES, true),
 	K("daemon.max_correction_deg", daemon.max_correction_deg, KEY_BYTES, true),
+	K("daemon.reports_keep", daemon.reports_keep, KEY_BYTES, true),
 	K("target", target, KEY_BYTES, true),
 	/* also radar.azimuth_window_deg, rcs_min_dbsm, detection_floor_dbsm and calibration.initial */
 	K("registration", reg, KEY_BYTES, true),
@@ -648,8 +714,24 @@ static int open_uds(struct daemon *d, char *err, size_t errlen)
 			 rc == -EAFNOSUPPORT ? "this kernel has no CAN ISO-TP support" : strerror(-rc));
 		return rc;
 	}
-	struct ra_uds_ops ops = {.routine_start = uds_start, .routine_stop = uds_stop, .clear_dtcs = uds_clear, .ctx = d};
-	ra_uds_init(&d->uds, &ops, &d->ust, d->cfg.daemon.s3_timeout_s, RA_VERSION);
+	struct ra_uds_ops ops = {.routine_start = uds_start, .routine_stop = uds_stop, .clear_dtcs = uds_clear,
+				 .random = uds_random, .file_open = uds_file_open, .file_close = uds_file_close, .ctx = d};
+	/* 0xF195 as the README has it; 0xF189 the bare version */
+	ra_uds_init(&d->uds, &ops, &d->ust, d->cfg.daemon.s3_timeout_s, "radalign " RA_VERSION);
+	const struct ra_vehicle_config *v = &d->cfg.vehicle;
+	ra_uds_set_ident(&d->uds, v->vin, v->radar_part, v->radar_serial, RA_VERSION);
+	if (d->key_len) {
+		unsigned req = (d->cfg.daemon.security_routine ? RA_UDS_SEC_ROUTINE : 0) |
+			       (d->cfg.daemon.security_clear_dtc ? RA_UDS_SEC_CLEAR : 0);
+		ra_uds_set_security(&d->uds, d->key, d->key_len, req);
+		logf_(LOG_INFO, "UDS SecurityAccess (0x27, level 1) guards %s", !req ? "nothing (daemon.uds.security: all false)"
+		      : req == (RA_UDS_SEC_ROUTINE | RA_UDS_SEC_CLEAR) ? "the routine's start and stop (0x31) and clearing DTCs (0x14)"
+		      : req & RA_UDS_SEC_ROUTINE ? "the routine's start and stop (0x31)" : "clearing DTCs (0x14)");
+	} else {
+		logf_(LOG_NOTICE, "UDS SecurityAccess is off (no daemon.uds.security_key_file): the routine and clearing "
+		      "DTCs need only the extended session");
+	}
+	memset(d->key, 0, sizeof d->key);
 	d->uds_open = true;
 	return 0;
 }
@@ -671,6 +753,7 @@ static int exit_code(const struct daemon *d)
 static void shutdown_all(struct daemon *d)
 {
 	if (d->uds_open) {
+		ra_uds_fini(&d->uds);
 		d->phys.ops->close(&d->phys);
 		d->func.ops->close(&d->func);
 	}
@@ -718,6 +801,25 @@ static int init_record(struct daemon *d, const struct ra_daemon_opts *o)
 	return 0;
 }
 
+/* Each routine's report under STATE_DIR/reports (daemon/reports.h),
+ * named as radalign check names its inputs: the replayed files, or the
+ * live interfaces. 0, or the exit status. */
+static int init_reports(struct daemon *d, const struct ra_daemon_opts *o)
+{
+	char can[64], lidar[64];
+	snprintf(can, sizeof can, "%s", d->cfg.daemon.can_interface);
+	snprintf(lidar, sizeof lidar, "udp:%u", d->cfg.daemon.lidar_port);
+	int rc = ra_worker_reports(&d->w, d->config_path, o->replay_can ? o->replay_can : can,
+				   o->replay_lidar ? o->replay_lidar : lidar);
+	if (rc) {
+		logf_(LOG_ERR, "the routines' reports: %s", strerror(-rc));
+		return RA_DAEMON_EXIT_FAILURE;
+	}
+	if (!d->cfg.daemon.reports_keep)
+		logf_(LOG_INFO, "daemon.reports_keep is 0: no routine reports are written");
+	return 0;
+}
+
 /* One daemon per state directory: an exclusive flock(2) on
  * STATE_DIR/radalignd.lock (holding the pid, for the message), as chrony
  * and systemd do with their pid and lock files. The kernel drops the lock
@@ -762,6 +864,43 @@ static int lock_state(struct daemon *d)
 	return 0;
 }
 
+/* daemon.uds.security_key_file, read once at start (the service may lose
+ * the right to read it later): a regular file only the daemon's user can
+ * read or write (0600 or 0400), of 1 to RA_UDS_SECRET_MAX bytes. Anything
+ * else is refused, and the daemon does not start: a key others can read
+ * guards nothing. 0, or the exit status. */
+static int load_key(struct daemon *d)
+{
+	const char *path = d->cfg.daemon.security_key_file;
+	if (!path[0])
+		return 0;
+	int fd = open(path, O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+	struct stat st;
+	const char *why = NULL;
+	char mode[80];
+	if (fd < 0 || fstat(fd, &st))
+		why = strerror(errno);
+	else if (!S_ISREG(st.st_mode))
+		why = "not a regular file";
+	else if (st.st_mode & (S_IRWXG | S_IRWXO))
+		snprintf(mode, sizeof mode, "mode 0%03o: group or others may use it (chmod 600)", (unsigned)(st.st_mode & 0777)),
+			why = mode;
+	else if (st.st_size < 1 || st.st_size > RA_UDS_SECRET_MAX)
+		snprintf(mode, sizeof mode, "%lld bytes; a key of 1 to %d bytes is needed", (long long)st.st_size,
+			 RA_UDS_SECRET_MAX), why = mode;
+	else if (ra_read_full(fd, d->key, (size_t)st.st_size) != (ssize_t)st.st_size)
+		why = "cannot be read whole";
+	if (fd >= 0)
+		close(fd);
+	if (why) {
+		memset(d->key, 0, sizeof d->key);
+		logf_(LOG_ERR, "daemon.uds.security_key_file %s: %s; not started", path, why);
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	d->key_len = (size_t)st.st_size;
+	return 0;
+}
+
 /* Init, first half: the configuration, the state directory, the routine
  * (its stored result and DTCs). 0, or the exit status. */
 static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
@@ -803,6 +942,10 @@ static int init_state(struct daemon *d, const struct ra_daemon_opts *o)
 		return RA_DAEMON_EXIT_FAILURE;
 	}
 	if ((rc = init_record(d, o)))
+		return rc;
+	if ((rc = init_reports(d, o)))
+		return rc;
+	if ((rc = load_key(d)))
 		return rc;
 	report_messages(d);
 	return 0;

@@ -249,6 +249,8 @@ static void fail(struct ra_routine *r, enum ra_detail d, const char *why)
 		 : r->have_result			  ? RA_STATE_DONE
 							  : RA_STATE_IDLE);
 	r->progress = 0;
+	r->stop_why = ra_routine_fail_why(r);
+	snprintf(r->stop_msg, sizeof r->stop_msg, "%s", why);
 	say(r, "the alignment routine failed: %s: %s", ra_detail_text(d), why);
 	persist_dtc(r);
 }
@@ -293,6 +295,9 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 		return rc;
 	r->mode = mode;
 	r->rstate = RA_ROUTINE_RUNNING;
+	r->started_utc = (int64_t)time(NULL);
+	r->stop_why = RA_CHECK_OK;
+	r->stop_msg[0] = 0;
 	r->detail = RA_DETAIL_NONE;
 	r->progress = 0;
 	atomic_store(&r->cancel, false);
@@ -334,6 +339,8 @@ int ra_routine_stop(struct ra_routine *r)
 	solve_wait(r);
 	r->rstate = RA_ROUTINE_ABORTED;
 	r->detail = RA_DETAIL_STOPPED;
+	r->stop_why = RA_CHECK_CANCELED;
+	snprintf(r->stop_msg, sizeof r->stop_msg, "%s", ra_detail_text(RA_DETAIL_STOPPED));
 	r->progress = 0;
 	if (r->state != RA_STATE_FAULT)
 		enter(r, r->have_result ? RA_STATE_DONE : RA_STATE_IDLE);
@@ -436,6 +443,7 @@ static void solve_apply(struct ra_routine *r)
 	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
 	if (r->solve_rc) {
 		fail(r, r->solve_why == RA_CHECK_TOO_FEW_POSES ? why_few(r) : RA_DETAIL_NOT_CONVERGED, r->solve_err);
+		r->stop_why = r->solve_why; /* the job's own reason, as radalign check reports it */
 		return;
 	}
 	if (r->chk.id1 != RA_IDENT_OK) {
@@ -492,8 +500,10 @@ static void finish(struct ra_routine *r)
 	char err[600];
 	if (ra_check_ground(&r->core, &co, &r->chk, &why, err, sizeof err)) {
 		fail(r, RA_DETAIL_NO_GROUND, err);
+		r->stop_why = why;
 		return;
 	}
+	r->stop_why = RA_CHECK_OK;
 	const struct ra_verdict *v = &r->chk.verdict;
 	struct ra_stored_result *s = &r->result;
 	bool kept = r->mode == RA_ROUTINE_DRIVE_ONLY;
@@ -720,6 +730,25 @@ void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)
 		snprintf(buf, len, "%s%s%s", ra_daemon_state_name(r->state), r->detail ? ": " : "",
 			 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
 	}
+}
+
+void ra_routine_report(const struct ra_routine *r, struct ra_check_result *out, struct ra_check_outcome *o)
+{
+	*out = r->chk;
+	if (!out->core) { /* stopped before the calibration: what the core registered */
+		out->core = &r->core;
+		out->corr = r->core.corr;
+		out->n = r->core.reg.n_out;
+	}
+	memset(o, 0, sizeof *o);
+	o->stopped = r->stop_why;
+	snprintf(o->message, sizeof o->message, "%.500s", r->stop_why != RA_CHECK_OK ? r->stop_msg : "");
+	struct ra_check_opts co;
+	drive_opts(r, &co);
+	if (r->mode == RA_ROUTINE_WORKSHOP)
+		co.drive_after = NAN; /* after the poses (ra_core_collect_end), as radalign check looks */
+	ra_check_seen(&r->core, &co, &o->seen);
+	out->outcome = o;
 }
 
 enum ra_check_fail ra_routine_fail_why(const struct ra_routine *r)

@@ -53,6 +53,12 @@ struct ra_routine {
 	bool replay;            /* no sensor timeouts: the data's pace is not the clock's */
 	unsigned long radar_frames, radar_cycles, lidar_packets;
 
+	int64_t started_utc;    /* wall clock at the start (epoch s): the report's time and directory */
+	/* how the last routine ended, for its report: RA_CHECK_OK with a
+	 * verdict, else the job's reason and message */
+	enum ra_check_fail stop_why;
+	char stop_msg[600];
+
 	bool have_result;
 	struct ra_stored_result result;
 	uint8_t dtc[RA_DTC_COUNT];
@@ -104,6 +110,13 @@ void ra_routine_cancel(struct ra_routine *r);
  * whose outcome is known (a condition that still holds is set again); persisted.
  * 0, or 0x31 for an unknown DTC, 0x22 when the write failed. */
 int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group, double mono_now);
+
+/* The ended routine's report as radalign check writes it (output/
+ * report.h): *out a shallow copy of the routine's result (its pointers the
+ * routine's: valid until the next start), with o as its outcome (the
+ * verdict, or the reason the routine stopped short, and what it saw). The
+ * caller fills in out->header and the inputs' names. */
+void ra_routine_report(const struct ra_routine *r, struct ra_check_result *out, struct ra_check_outcome *o);
 
 /* Why a failed or aborted routine gave no result, as radalign check names
  * it (for the exit status, ra_check_exit_status). */

@@ -12,8 +12,11 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "radalign/version.h"
 #include "util/clock.h"
 #include "util/file.h"
+#include "util/sha256.h"
+#include "output/run_set.h"
 
 /* At most this many items between two looks at the mailbox and two
  * publications: a command waits one batch at most. */
@@ -99,6 +102,7 @@ static void publish(struct ra_worker *w)
 		v->msg_prio[j] = r->msg_prio[k];
 	}
 	v->msg_dropped = r->msg_dropped;
+	memcpy(v->report, w->rep_latest, sizeof v->report);
 	pthread_mutex_unlock(&w->mu);
 }
 
@@ -164,10 +168,83 @@ static void rec_end(struct ra_worker *w)
 	free(res);
 }
 
+int ra_worker_reports(struct ra_worker *w, const char *config, const char *can, const char *lidar)
+{
+	if (strlen(config) >= sizeof w->rep_config || strlen(can) >= sizeof w->rep_can ||
+	    strlen(lidar) >= sizeof w->rep_lidar)
+		return -ENAMETOOLONG;
+	strcpy(w->rep_config, config);
+	strcpy(w->rep_can, can);
+	strcpy(w->rep_lidar, lidar);
+	w->rep = true;
+	int k = ra_reports_sweep(w->rt->state_dir);
+	if (k > 0)
+		ra_routine_say(w->rt, RA_MSG_NOTICE, "removed %d unfinished report director%s left by a crash", k,
+			       k == 1 ? "y" : "ies");
+	if (ra_reports_latest(w->rt->state_dir, w->rep_latest))
+		w->rep_latest[0] = 0;
+	return 0;
+}
+
+/* Worker: the ended routine's report, radalign check's files, in its own
+ * directory; the oldest beyond daemon.reports_keep removed. */
+static void rep_write(struct ra_worker *w)
+{
+	struct ra_routine *r = w->rt;
+	struct ra_check_result *c = malloc(sizeof *c);
+	struct ra_check_outcome *o = malloc(sizeof *o);
+	char err[700], name[RA_REPORT_NAME_MAX], why[300];
+	if (!c || !o) {
+		note(w, RA_MSG_WARN, "the routine's report is not written: out of memory");
+		goto out;
+	}
+	ra_routine_report(r, c, o);
+	c->config = w->rep_config, c->can = w->rep_can, c->lidar = w->rep_lidar;
+	struct ra_check_header *h = &c->header;
+	memset(h, 0, sizeof *h);
+	h->vehicle = r->cfg.vehicle.vin, h->radar_part = r->cfg.vehicle.radar_part;
+	h->radar_serial = r->cfg.vehicle.radar_serial;
+	h->time_s = r->started_utc;
+	h->program = "radalignd";
+	size_t len;
+	char *bytes = ra_read_file_alloc(w->rep_config, 1 << 20, &len, why, sizeof why);
+	if (bytes)
+		ra_sha256_hex(bytes, len, h->config_sha256);
+	free(bytes);
+	if (ra_run_id_new(h->run_id, err, sizeof err) ||
+	    ra_reports_write(r->state_dir, r->started_utc, c, name, err, sizeof err)) {
+		note(w, RA_MSG_WARN, "the routine's report is not written: %s", err);
+		goto out;
+	}
+	pthread_mutex_lock(&w->mu);
+	memcpy(w->rep_latest, name, sizeof name);
+	pthread_mutex_unlock(&w->mu);
+	note(w, RA_MSG_NOTICE, "the routine's report: %s/" RA_REPORTS_DIR "/%s/report.html", r->state_dir, name);
+	if (ra_reports_prune(r->state_dir, r->cfg.daemon.reports_keep, err, sizeof err) < 0)
+		note(w, RA_MSG_WARN, "old reports: %s", err);
+out:
+	free(c);
+	free(o);
+}
+
+/* Worker: a routine that computes (workshop, drive-only) has a report
+ * once it ends, with a verdict or the reason it stopped short. */
+static void rep_sync(struct ra_worker *w)
+{
+	const struct ra_routine *r = w->rt;
+	bool on = ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST;
+	if (!w->rep || on == w->rep_on)
+		return;
+	w->rep_on = on;
+	if (!on && r->cfg.daemon.reports_keep > 0)
+		rep_write(w);
+}
+
 /* Worker: a routine that computes (workshop, drive-only) is recorded from
- * its start (the core was just reset) to its end. */
+ * its start (the core was just reset) to its end; its report at the end. */
 static void rec_sync(struct ra_worker *w)
 {
+	rep_sync(w);
 	if (!w->rec)
 		return;
 	const struct ra_routine *r = w->rt;

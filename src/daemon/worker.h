@@ -16,7 +16,9 @@
  *   the worker: *rt (all of it, ra_routine_cancel excepted), the ring's
  *     consumer side, next_tick, data_tick, ended_w
  *   under mu: quit, kick, the mailbox (cmd..cmd_rc) and view
- *   the worker (set up before the start): rec, rec_dir, rec_iface, rec_on
+ *   the worker (set up before the start): rec, rec_dir, rec_iface, rec_on,
+ *     rep, rep_on, rep_config, rep_can, rep_lidar, rep_latest (published
+ *     under mu as view.report)
  *
  * Recording (ra_worker_record): each workshop or drive-only routine's input
  * is recorded from its start to its end, item by item just before the core
@@ -28,6 +30,7 @@
 #include <pthread.h>
 #include <stdbool.h>
 
+#include "daemon/reports.h"
 #include "daemon/ring.h"
 #include "daemon/routine.h"
 #include "output/recording.h"
@@ -51,6 +54,7 @@ struct ra_view {
 	uint8_t msg_prio[RA_VIEW_MSGS];     /* each one's RA_MSG_* */
 	unsigned long msg_seq;
 	unsigned long msg_dropped;          /* the routine's, dropped before publication (its queue full) */
+	char report[RA_REPORT_NAME_MAX];    /* the newest routine's report directory under STATE_DIR/reports ("" none) */
 };
 
 enum ra_worker_cmd { RA_CMD_NONE, RA_CMD_START, RA_CMD_STOP, RA_CMD_CLEAR, RA_CMD_CALL };
@@ -81,6 +85,12 @@ struct ra_worker {
 	struct ra_recording *rec; /* NULL: no recording */
 	char rec_dir[256], rec_iface[16];
 	bool rec_on;              /* a routine is being recorded */
+
+	/* the routines' reports (ra_worker_reports; daemon/reports.h) */
+	bool rep;                 /* on */
+	bool rep_on;              /* a routine runs that will have one */
+	char rep_config[1024], rep_can[256], rep_lidar[256];
+	char rep_latest[RA_REPORT_NAME_MAX]; /* published as view.report */
 };
 
 /* The ring's memory and the eventfd. -errno. */
@@ -88,6 +98,12 @@ int ra_worker_init(struct ra_worker *w, struct ra_routine *rt, double tick_s, si
 /* Record every routine under dir (before ra_worker_start); iface names
  * the radar's interface in the log. -ENOMEM, -ENAMETOOLONG. */
 int ra_worker_record(struct ra_worker *w, const char *dir, const char *iface);
+/* Write each ended routine's report under the routine's state directory
+ * (before ra_worker_start): config names the configuration file (its
+ * SHA-256 in the header), can and lidar the inputs as the report names
+ * them. Sweeps a crash's temporaries and finds the newest report there.
+ * -ENAMETOOLONG. */
+int ra_worker_reports(struct ra_worker *w, const char *config, const char *can, const char *lidar);
 int ra_worker_start(struct ra_worker *w);
 /* Cancel a solve, quit, join; then the view is final. */
 void ra_worker_stop(struct ra_worker *w);

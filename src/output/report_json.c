@@ -356,7 +356,7 @@ static cJSON *report_json(const struct ra_check_result *r)
 	 * `result` ("verdict", or "none": a run that stopped short, with
 	 * `reason`, `message`, `next_step` and no `verdict`), `seen` */
 	cJSON_AddNumberToObject(root, "schema_version", 3);
-	cJSON_AddStringToObject(root, "program", "radalign check");
+	cJSON_AddStringToObject(root, "program", r->header.program ? r->header.program : "radalign check");
 	cJSON_AddStringToObject(root, "version", RA_VERSION);
 	add_field(root, "run_id", r->header.run_id);
 	cJSON_AddStringToObject(root, "result", verdict ? "verdict" : "none");

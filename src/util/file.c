@@ -106,3 +106,19 @@ char *ra_read_file_alloc(const char *path, size_t max, size_t *len, char *err, s
 		*len = (size_t)n;
 	return buf;
 }
+
+ssize_t ra_read_full(int fd, void *buf, size_t n)
+{
+	size_t got = 0;
+	while (got < n) {
+		ssize_t k = read(fd, (char *)buf + got, n - got);
+		if (k < 0 && errno == EINTR)
+			continue;
+		if (k < 0)
+			return -errno;
+		if (k == 0)
+			break;
+		got += (size_t)k;
+	}
+	return (ssize_t)got;
+}

@@ -4,6 +4,7 @@
 #define RADALIGN_UTIL_FILE_H
 
 #include <stddef.h>
+#include <sys/types.h>
 
 /* The whole file into buf (a directory refused: -EISDIR, "PATH: is a
  * directory"; NUL-terminated, at most cap - 1 bytes). Its
@@ -20,5 +21,9 @@ long ra_read_file_flags(const char *path, char *buf, size_t cap, unsigned flags,
  * it); *len (may be NULL) its length. NULL with errno and err on failure
  * (EFBIG when the file is larger than max). */
 char *ra_read_file_alloc(const char *path, size_t max, size_t *len, char *err, size_t errlen);
+
+/* Up to n bytes from fd into buf, across short reads and EINTR: the count
+ * (less than n only at the end of the file), or -errno. */
+ssize_t ra_read_full(int fd, void *buf, size_t n);
 
 #endif
