@@ -176,6 +176,7 @@ static int pick_name(int fd, int64_t started, char name[RA_REPORT_NAME_MAX])
 int ra_reports_write(const char *state_dir, int64_t started, const struct ra_check_result *r,
 		     char name[RA_REPORT_NAME_MAX], char *err, size_t errlen)
 {
+	name[0] = 0;
 	int fd = -1, rc = open_reports(state_dir, &fd, err, errlen);
 	if (rc)
 		return rc;
