@@ -557,15 +557,20 @@ static void end_collecting(struct ra_routine *r)
 		return;
 	}
 	dtc(r, RA_DTC_TARGET_NOT_SEEN, r->core.reg.n_out == 0);
-	/* the inputs before the target: a wrong layout or no LiDAR data is
-	 * said as such, as radalign check says it */
+	/* the job's own refusal, at once (too few poses): the inputs before the
+	 * target, a wrong layout or no LiDAR data said as such, in radalign
+	 * check's words, and the report's fields as its */
+	struct ra_check_opts co;
+	ra_check_opts_default(&co);
+	co.min_poses = r->cfg.daemon.min_poses;
+	enum ra_check_fail job = RA_CHECK_TOO_FEW_POSES;
 	char why[1024];
-	if (ra_inputs_diagnose(&r->core, why, sizeof why)) {
+	ra_check_calibrate(&r->core, &r->cfg, &co, &r->chk, &job, why, sizeof why);
+	if (job == RA_CHECK_BAD_INPUT)
 		fail(r, r->core.stats.radar_cycles ? RA_DETAIL_LIDAR_MISSING : RA_DETAIL_RADAR_MISSING, why);
-		return;
-	}
-	snprintf(why, sizeof why, "%zu target poses registered, %u needed", r->core.reg.n_out, r->cfg.daemon.min_poses);
-	fail(r, why_few(r), why);
+	else
+		fail(r, why_few(r), why);
+	r->stop_why = job;
 }
 
 static void sensors(struct ra_routine *r, double now)

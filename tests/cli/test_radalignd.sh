@@ -292,5 +292,83 @@ grep -q "^READY=1|STATUS=.*configuration reloaded$" "$T/notify.log" && ok || bad
 tail -n 1 "$T/notify.log" | grep -q "^STOPPING=1$" && ok || bad "STOPPING=1 not last: $(tail -2 "$T/notify.log")"
 echo "sd_notify: $(wc -l <"$T/notify.log") messages, $w watchdog"
 
+# each routine's report in STATE_DIR/reports/routine-<UTC start>/ (issue 16):
+# the workshop run left one, the drive-only run (a copy of its state) a second
+n=$(ls -d "$T/fast"/reports/routine-* 2>/dev/null | wc -l)
+[ "$n" = 1 ] && ok || bad "the workshop run left $n report directories"
+ls "$T/fast"/reports/routine-*/report.json "$T/fast"/reports/routine-*/report.html >/dev/null 2>&1 && ok ||
+	bad "the workshop run's report.json and report.html"
+ls -d "$T/fast"/reports/routine-* | grep -Eq '/routine-[0-9]{8}T[0-9]{6}Z$' && ok || bad "the report directory's name"
+n=$(ls -d "$T/drive"/reports/routine-* 2>/dev/null | wc -l)
+[ "$n" = 2 ] && ok || bad "the drive-only run did not add its report ($n)"
+ls -a "$T/fast/reports" | grep -q '^\.tmp-' && bad "a temporary report directory was left" || ok
+# daemon.reports_keep: the last 2 of 3 routines; 0: none written
+python3 - "$T" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1] + "/cfg.json"))
+c["daemon"]["reports_keep"] = 2
+json.dump(c, open(sys.argv[1] + "/keep2.json", "w"))
+c["daemon"]["reports_keep"] = 0
+json.dump(c, open(sys.argv[1] + "/keep0.json", "w"))
+c["daemon"]["reports_keep"] = 5
+c["daemon"]["min_poses"] = 500
+json.dump(c, open(sys.argv[1] + "/short.json", "w"))
+PY
+mkdir -p "$T/keep" "$T/keep0" "$T/short"
+for i in 1 2 3; do
+	"$D" --config "$T/keep2.json" --state-dir "$T/keep" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
+		--start workshop --exit-when-done >/dev/null 2>"$T/err"
+	[ "$i" = 1 ] && first=$(ls "$T/keep/reports")
+done
+n=$(ls -d "$T/keep"/reports/routine-* 2>/dev/null | wc -l)
+[ "$n" = 2 ] && ok || bad "reports_keep 2 after 3 routines: $n kept"
+[ -n "$first" ] && [ ! -e "$T/keep/reports/$first" ] && ok || bad "the oldest report ($first) was not the one removed"
+"$D" --config "$T/keep0.json" --state-dir "$T/keep0" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
+	--start workshop --exit-when-done >/dev/null 2>"$T/err"
+[ ! -e "$T/keep0/reports" ] && ok || bad "reports_keep 0 wrote a report"
+# a routine that stops short leaves the reason, as radalign check's report does
+expect_rc 4 "workshop replay with too few poses" "$D" --config "$T/short.json" --state-dir "$T/short" \
+	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --start workshop --exit-when-done
+"$R" check --quiet --config "$T/short.json" --can "$S/radar.log" --lidar "$S/lidar.pcap" --out "$T/shortcheck" >/dev/null 2>&1
+python3 - "$T/shortcheck/report.json" "$T/short"/reports/routine-*/report.json <<'PY' && ok || bad "the short routine's report"
+import json, sys
+c, d = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert d["result"] == "none" and d["reason"] == "too_few_poses" and "verdict" not in d, d.get("reason")
+for k in ("result", "reason", "message", "next_step", "seen", "inputs", "correspondences", "rcs_floor"):
+    assert c.get(k) == d.get(k), (k, c.get(k), d.get(k))
+print("a short routine's report: %s: %s" % (d["reason"], d["message"]))
+PY
+
+# daemon.uds.security_key_file: read at start, a regular file only its owner may use
+printf 'the workshop secret' >"$T/key"
+chmod 644 "$T/key"
+python3 - "$T" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1] + "/cfg.json"))
+c["daemon"]["uds"] = {"security_key_file": sys.argv[1] + "/key", "security": {"routine_control": True, "clear_dtc": False}}
+json.dump(c, open(sys.argv[1] + "/sec.json", "w"))
+c["daemon"]["uds"] = {"security_key_file": sys.argv[1]}
+json.dump(c, open(sys.argv[1] + "/secdir.json", "w"))
+c["daemon"]["uds"] = {"security_key_file": "key"}
+json.dump(c, open(sys.argv[1] + "/secrel.json", "w"))
+c["daemon"]["uds"] = {"security": {"routine_control": 1}}
+json.dump(c, open(sys.argv[1] + "/secbool.json", "w"))
+PY
+mkdir -p "$T/sec"
+sec_run() { "$D" --config "$1" --state-dir "$T/sec" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --self-test; }
+expect_rc 2 "a key file others can read" sec_run "$T/sec.json"
+grep -q "daemon.uds.security_key_file $T/key: mode 0644: group or others may use it (chmod 600); not started" "$T/err" && ok ||
+	bad "the refusal's reason: $(cat "$T/err")"
+chmod 600 "$T/key"
+expect_rc 4 "a key file of mode 0600 (the self-test: not calibrated)" sec_run "$T/sec.json"
+grep -q "security_key_file" "$T/err" && bad "a 0600 key file refused: $(cat "$T/err")" || ok
+expect_rc 2 "a key file that is a directory" sec_run "$T/secdir.json"
+grep -q "not a regular file; not started" "$T/err" && ok || bad "directory key file: $(cat "$T/err")"
+: >"$T/key"
+expect_rc 2 "an empty key file" sec_run "$T/sec.json"
+expect_rc 2 "a relative key file path" "$D" --check-config --config "$T/secrel.json"
+expect_rc 2 "daemon.uds.security.routine_control not a boolean" "$D" --check-config --config "$T/secbool.json"
+grep -q "daemon.uds.security.routine_control: expected true or false" "$T/err" "$T/out" && ok || bad "the boolean's message"
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]

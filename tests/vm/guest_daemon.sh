@@ -24,17 +24,25 @@ else
 	bad "gpio-sim is not loaded: the status GPIO is not tested"
 fi
 
-python3 - "$T/dcfg.json" "$SD" "$GV" <<'PY'
+# SecurityAccess's key, only the daemon's user may read it (#16)
+head -c 32 /dev/urandom >"$T/uds.key"
+chmod 600 "$T/uds.key"
+python3 - "$T/dcfg.json" "$SD" "$GV" "$T/uds.key" <<'PY'
 import json, sys
 c = json.load(open("systemd/radalign.json"))
+c["vehicle"] = {"vin": "WVWZZZ1KZAW000001", "radar_part": "4G0907561", "radar_serial": "SN-0042"}
 # the session plays at 1/4 speed (the target finder under TCG takes ~0.3 s a
 # revolution): the daemon sees a world 4x slower, so its windows in time are 4x
 c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 20, "collect_idle_s": 12,
                "bootstrap": 1000, "sensor_timeout_ms": 10000}
+c["daemon"]["uds"] = {"security_key_file": sys.argv[4]}
 c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
 if sys.argv[3]:   # the line by name on the chip gpio-sim made (.../CHIP/sim_gpio3/value)
     c["daemon"]["gpio"] = {"name": "RADALIGND_STATUS", "chip": sys.argv[3].split("/")[-3], "blink_ms": 400}
 json.dump(c, open(sys.argv[1], "w"))
+# the kill -9 loop below clears DTCs without unlocking: only the routine guarded
+c["daemon"]["uds"]["security"] = {"routine_control": True, "clear_dtc": False}
+json.dump(c, open(sys.argv[1].replace(".json", "-kill.json"), "w"))
 PY
 echo "daemon: config written (gpio ${GV:-none})"
 # the session (tests/vm/daemon_session.json), simulated on the host by run.sh:
@@ -90,6 +98,7 @@ grep -q "daemon.lidar_source is not set: LiDAR datagrams from any source are acc
 echo "daemon: radalignd ready; the tester starts"
 # the tester drives the workshop routine while the session plays live
 timeout 400 $PY tests/vm/uds_daemon.py --iface vcan0 --state-dir "$SD" ${GV:+--gpio-value "$GV"} \
+	--key "$T/uds.key" --vin WVWZZZ1KZAW000001 --part 4G0907561 --serial SN-0042 \
 	--sim "$R" simulate --live --from "$DS" --can vcan0 --udp 127.0.0.1:2368 --speed 0.25 --quiet \
 	>"$T/tester.log" 2>&1
 cat "$T/tester.log"
@@ -175,7 +184,7 @@ PY
 # dtc.json): after every kill the stored files parse and the result is the same
 cp "$SD/result.json" "$T/result.keep"
 for i in 1 2 3 4 5; do
-	"$D" --config "$T/dcfg.json" >"$T/dk.out" 2>"$T/dk.err" &
+	"$D" --config "$T/dcfg-kill.json" >"$T/dk.out" 2>"$T/dk.err" &
 	dp=$!
 	wait_ready "$T/dk.err" || bad "restart $i: $(tail -2 "$T/dk.err")"
 	$PY - <<'PY' &

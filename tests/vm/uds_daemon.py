@@ -6,11 +6,19 @@ tester: extended session, start the routine (mode workshop), then the
 simulated session plays live on vcan0 and UDP, the tester polls the routine
 until it completes and reads the result, the calibration, the state and the
 DTCs, then clears the DTCs (answered 0x78 first). The GPIO line is sampled
-from gpio-sim's sysfs while it runs. Prints "N passed, N failed".
+from gpio-sim's sysfs while it runs. With --key the daemon guards the
+routine and the clear with SecurityAccess: refused (0x33) until unlocked,
+a wrong key 0x35, no answer to 0x27 on the functional id, then unlocked
+with HMAC-SHA-256(key file, seed). After the routine the tester reads the
+identification DIDs and fetches report.json and report.html by
+RequestFileTransfer (readFile), TransferData and RequestTransferExit, with
+udsoncan's own client, and compares them byte for byte with the files in
+the state directory. Prints "N passed, N failed".
 
-usage: uds_daemon.py --iface vcan0 --state-dir DIR --sim CMD... [--gpio-value PATH]
+usage: uds_daemon.py --iface vcan0 --state-dir DIR --sim CMD... [--gpio-value PATH] [--key FILE]
+                     [--func 0x7DF] [--vin VIN --part P --serial S]
 """
-import argparse, json, math, struct, subprocess, sys, threading, time
+import argparse, glob, hashlib, hmac, json, math, os, struct, subprocess, sys, threading, time
 
 import isotp
 import udsoncan
@@ -84,6 +92,72 @@ def latency_report():
     check(worst <= UDS_BOUND_S, "every request answered (or 0x78) within %.0f ms: worst %.0f ms" % (UDS_BOUND_S * 1e3, worst * 1e3))
 
 
+def security_refused(c, a, key):
+    """Locked: the routine's start 0x33; a wrong key 0x35; 0x27 on the
+    functional id unanswered; then unlocked with the right key."""
+    try:
+        c.start_routine(RID, data=bytes([1]))
+        check(False, "the routine started without SecurityAccess")
+    except NegativeResponseException as e:
+        check(e.response.code == 0x33, "locked start: NRC 0x%02X, want 0x33 (securityAccessDenied)" % e.response.code)
+    seed = c.request_seed(1).service_data.seed
+    check(len(seed) == 16 and any(seed), "a 16-byte seed: %s" % seed.hex())
+    try:
+        c.send_key(2, bytes(32))
+        check(False, "a wrong key was accepted")
+    except NegativeResponseException as e:
+        check(e.response.code == 0x35, "wrong key: NRC 0x%02X, want 0x35 (invalidKey)" % e.response.code)
+    fa = isotp.Address(isotp.AddressingMode.Normal_11bits, txid=a.func, rxid=a.resp)
+    fs = isotp.socket()
+    fs.bind(a.iface, fa)
+    c.conn.empty_rxqueue()
+    fs.send(bytes([0x27, 0x01]))
+    r = c.conn.wait_frame(timeout=1.0)
+    check(r is None, "functional 27 01 unanswered: %s" % (r.hex() if r else None))
+    fs.close()
+    r = c.unlock_security_access(1)
+    check(r.positive, "unlocked with HMAC-SHA-256(key file, seed)")
+    seed = c.request_seed(1).service_data.seed
+    check(seed == bytes(16), "unlocked: a seed of zeros: %s" % seed.hex())
+
+
+def fetch(c, name):
+    """name by 0x38 readFile, 0x36 blocks (counter from 1, wrapping), 0x37."""
+    r = c.request_file_transfer(services.RequestFileTransfer.ModeOfOperation.ReadFile, name)
+    size, block = r.service_data.filesize.uncompressed, r.service_data.max_length
+    check(block == 0x0FFF and r.service_data.filesize.compressed == size, "0x38 %s: %d bytes, blocks of %d" % (name, size, block))
+    data, seq = b"", 1
+    while len(data) < size:
+        got = c.transfer_data(seq).service_data.parameter_records
+        if not got:
+            break
+        data += got
+        seq = (seq + 1) & 0xFF
+    c.request_transfer_exit()
+    return data
+
+
+def report_checks(c, a):
+    """The identification DIDs, and the newest routine's report fetched whole."""
+    d = c.read_data_by_identifier([0xF190, 0xF18C, 0xF187, 0xF189, 0xF195]).service_data.values
+    check(d[0xF190] == a.vin and d[0xF18C] == a.serial and d[0xF187] == a.part, "identification DIDs %s" % d)
+    check(d[0xF195] == "radalign " + d[0xF189], "F195 %r is 'radalign ' + F189 %r" % (d[0xF195], d[0xF189]))
+    dirs = sorted(glob.glob(a.state_dir + "/reports/routine-*"))
+    check(len(dirs) == 1, "one routine, one report directory: %s" % dirs)
+    for name in ("report.json", "report.html"):
+        t0 = time.time()
+        got = fetch(c, name)
+        want = open(os.path.join(dirs[-1], name), "rb").read() if dirs else b""
+        check(got == want, "%s fetched by 0x38: %d bytes, byte for byte the file's %d" % (name, len(got), len(want)))
+        print("tester: %s fetched, %d bytes in %.1f s" % (name, len(got), time.time() - t0))
+    for bad in ("../result.json", "result.json", "/report.json"):
+        try:
+            c.request_file_transfer(services.RequestFileTransfer.ModeOfOperation.ReadFile, bad)
+            check(False, "0x38 %r was served" % bad)
+        except NegativeResponseException as e:
+            check(e.response.code == 0x31, "0x38 %r: NRC 0x%02X, want 0x31" % (bad, e.response.code))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--iface", default="vcan0")
@@ -92,6 +166,11 @@ def main():
     ap.add_argument("--state-dir", required=True)
     ap.add_argument("--gpio-value")
     ap.add_argument("--timeout", type=float, default=240)
+    ap.add_argument("--key")
+    ap.add_argument("--func", type=lambda s: int(s, 0), default=0x7DF)
+    ap.add_argument("--vin", default="")
+    ap.add_argument("--part", default="")
+    ap.add_argument("--serial", default="")
     ap.add_argument("--sim", nargs=argparse.REMAINDER, required=True)
     a = ap.parse_args()
 
@@ -99,7 +178,11 @@ def main():
     conn = IsoTPSocketConnection(a.iface, addr)
     conn.tpsock.set_opts(txpad=0xCC)
     cfg = dict(udsoncan.configs.default_client_config)
-    cfg["data_identifiers"] = {0xA100: Raw(18), 0xA101: Raw(24), 0xA102: Raw(6), 0xF195: udsoncan.AsciiCodec(5)}
+    cfg["data_identifiers"] = {0xA100: Raw(18), 0xA101: Raw(24), 0xA102: Raw(6), 0xF195: udsoncan.AsciiCodec(14),
+                               0xF189: udsoncan.AsciiCodec(5), 0xF190: udsoncan.AsciiCodec(17),
+                               0xF18C: udsoncan.AsciiCodec(len(a.serial)), 0xF187: udsoncan.AsciiCodec(len(a.part))}
+    key = open(a.key, "rb").read() if a.key else None
+    cfg["security_algo"] = lambda level, seed, params: hmac.new(key, seed, hashlib.sha256).digest()
     cfg["request_timeout"] = 30
     cfg["p2_timeout"] = 10         # TCG on a loaded machine is slow: not the 50 ms P2 the daemon announces
     cfg["use_server_timing"] = False
@@ -128,6 +211,8 @@ def main():
             sim.kill()
             print("%d passed, %d failed" % (passed, failed))
             return 1
+        if key:
+            security_refused(c, a, key)
         r = c.start_routine(RID, data=bytes([1]))
         check(r.positive, "workshop routine started")
         try:
@@ -184,7 +269,7 @@ def main():
         cal = struct.unpack(">6i", d[0xA101])
         want = [res["calibration"][k] * 1e4 for k in range(3)] + [math.degrees(res["calibration"][k]) * 1e3 for k in range(3, 6)]
         check(all(abs(x - w) <= 0.5 for x, w in zip(cal, want)), "DID A101 calibration %s vs %s" % (cal, want))
-        check(d[0xF195].startswith("0."), "DID F195 version %r" % d[0xF195])
+        check(d[0xF195].startswith("radalign 0."), "DID F195 version %r" % d[0xF195])
         print("tester: FAIL pitch %+.2f roll %+.2f (sigma %.2f/%.2f), %d poses, %d drive revolutions" % (pitch / 100, roll / 100, sp / 100, sr / 100, npos, nground))
 
         r = c.get_dtc_by_status_mask(0x09)
@@ -209,6 +294,7 @@ def main():
         # the others cleared: no testFailed, confirmed or failed-since-clear bit (a
         # sensor test that has run again since may have cleared the not-completed bits)
         check(stored[0] == 0x2F and all(s & 0x29 == 0 for s in stored[1:]), "dtc.json after the clear: %s" % stored)
+        report_checks(c, a)
         c.conn.empty_rxqueue()
         c.conn.send(bytes([0x22, 0x12, 0x34]))
         resp = c.conn.wait_frame(timeout=5)
