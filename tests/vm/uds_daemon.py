@@ -257,6 +257,11 @@ def main():
         if last is None or last[0] != 2:
             print("%d passed, %d failed" % (passed, failed + 1))
             return 1
+        # the wait for the simulation's end sent no request: S3 took the
+        # session and its unlock; the clear below needs both again
+        check(c.change_session(3).positive, "extended session again")
+        if key:
+            check(c.unlock_security_access(1).positive, "unlocked again")
         res = json.load(open(a.state_dir + "/result.json"))
         d = c.read_data_by_identifier([0xA100, 0xA101, 0xF195]).service_data.values
         verdict, pitch, roll, sp, sr, npos, nground, t, validity = struct.unpack(">BhhHHHHIB", d[0xA100])
