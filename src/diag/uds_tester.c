@@ -5,7 +5,7 @@
 
 #include "diag/uds.h"
 #include "util/bytes.h"
-#include "util/hmac.h"
+#include "util/hmac_sha256.h"
 
 #include <errno.h>
 #include <math.h>

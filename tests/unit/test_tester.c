@@ -7,7 +7,7 @@
 #include "harness.h"
 
 #include "diag/uds_tester.h"
-#include "util/hmac.h"
+#include "util/hmac_sha256.h"
 
 #include <errno.h>
 #include <stdlib.h>
