@@ -88,7 +88,7 @@ mkdir -p "$T/state"
 	--start workshop --exit-when-done >/dev/null 2>"$T/d.err"
 rc=$?
 [ "$rc" = 4 ] && ok || bad "radalignd: exit status $rc, want 4"
-grep "the alignment routine failed" "$T/d.err" | grep -q "0 target poses registered, 7 needed.*the rough calibration far off (a corner radar's theta_z?); radalign check on a recording of the session tries theta_z every 45 deg" &&
+grep "the alignment routine failed" "$T/d.err" | grep -q "only 0 target poses were registered (at least 7 are needed).*the rough calibration far off (a corner radar's theta_z?); radalign check on a recording of the session tries theta_z every 45 deg" &&
 	ok || bad "radalignd: the reason: $(grep failed "$T/d.err")"
 
 # the configuration corrected as the warning says: one registration, the same poses
