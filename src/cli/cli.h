@@ -28,6 +28,10 @@ int ra_cli_parse_u64(const char *s, unsigned long long *v);
  * for --version (outside char range, clear of the subcommands' own codes),
  * and what it prints ("radalign VERSION" on stdout, status 0) */
 #define RA_CLI_OPT_VERSION 0x1000
+
+/* The schema of the JSON that solve, fim and dump print (each object, each
+ * line of dump's JSON Lines): a reader checks it as report.json's. */
+#define RA_CLI_JSON_SCHEMA 1
 int ra_cli_version(void);
 /* Progress on stderr. On a terminal, one line rewritten in place with a
  * carriage return, at most once a second; otherwise (a log, a pipe) one

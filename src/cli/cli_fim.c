@@ -175,6 +175,7 @@ int ra_cli_fim(int argc, char **argv)
 		cJSON *root = cJSON_CreateObject(), *sv = cJSON_CreateArray();
 		cJSON *dg = cJSON_CreateObject(), *cr = cJSON_CreateObject();
 		cJSON_AddStringToObject(root, "program", "radalign fim");
+		cJSON_AddNumberToObject(root, "schema_version", RA_CLI_JSON_SCHEMA);
 		cJSON_AddStringToObject(root, "version", RA_VERSION);
 		cJSON_AddStringToObject(root, "file", in);
 		cJSON_AddNumberToObject(root, "points", (double)set.n);

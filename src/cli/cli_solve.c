@@ -180,6 +180,7 @@ static int solve_error(const struct solve_args *a, int status, const char *fmt, 
 		return status;
 	cJSON *root = cJSON_CreateObject();
 	cJSON_AddStringToObject(root, "program", "radalign solve");
+	cJSON_AddNumberToObject(root, "schema_version", RA_CLI_JSON_SCHEMA);
 	cJSON_AddStringToObject(root, "version", RA_VERSION);
 	cJSON_AddStringToObject(root, "error", msg);
 	cJSON_AddNumberToObject(root, "exit_status", status);
@@ -586,6 +587,7 @@ static void print_json(const struct solve_args *a, const struct solve_run *s)
 				 &t->sw2};
 	cJSON *root = cJSON_CreateObject();
 	cJSON_AddStringToObject(root, "program", "radalign solve");
+	cJSON_AddNumberToObject(root, "schema_version", RA_CLI_JSON_SCHEMA);
 	cJSON_AddStringToObject(root, "version", RA_VERSION);
 	cJSON *in = cJSON_CreateObject();
 	cJSON_AddStringToObject(in, "file", a->in);

@@ -33,6 +33,7 @@ static void print_cycle(FILE *out, const struct ra_radar_cycle *c, bool json)
 {
 	if (json) {
 		cJSON *o = cJSON_CreateObject(), *arr = cJSON_CreateArray();
+		cJSON_AddNumberToObject(o, "schema_version", RA_CLI_JSON_SCHEMA);
 		cJSON_AddNumberToObject(o, "t", c->t_ns / 1e9);
 		cJSON_AddNumberToObject(o, "counter", c->counter);
 		cJSON_AddNumberToObject(o, "expected", c->expected);
@@ -117,6 +118,7 @@ static void print_summary(FILE *out, const struct ra_radar_decoder *d, const str
 	const struct ra_radar_stats *st = &d->stats;
 	if (json) {
 		cJSON *o = cJSON_CreateObject(), *sum = cJSON_CreateObject(), *rej = cJSON_CreateObject();
+		cJSON_AddNumberToObject(o, "schema_version", RA_CLI_JSON_SCHEMA);
 		cJSON_AddStringToObject(sum, "layout", d->codec.lay.name);
 		cJSON_AddNumberToObject(sum, "frames", (double)st->frames);
 		cJSON_AddNumberToObject(sum, "cycles", (double)st->cycles);

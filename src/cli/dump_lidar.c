@@ -82,6 +82,7 @@ static void report(struct dump *d, const struct rev *r, double end_us)
 	}
 	if (d->json) {
 		cJSON *o = cJSON_CreateObject();
+		cJSON_AddNumberToObject(o, "schema_version", RA_CLI_JSON_SCHEMA);
 		cJSON_AddNumberToObject(o, "revolution", (double)r->index);
 		cJSON_AddBoolToObject(o, "complete", rate_ok);
 		cJSON_AddNumberToObject(o, "t", r->t_rx_ns / 1e9);
@@ -176,6 +177,7 @@ static void summary(struct dump *d, const struct ra_velo_decoder *dec, const str
 	if (d->json) {
 		cJSON *o = cJSON_CreateObject(), *sum = cJSON_CreateObject(), *rej = cJSON_CreateObject(),
 		      *src = cJSON_CreateObject();
+		cJSON_AddNumberToObject(o, "schema_version", RA_CLI_JSON_SCHEMA);
 		cJSON_AddStringToObject(sum, "source", source);
 		cJSON_AddStringToObject(sum, "driver", s->ops->name);
 		cJSON_AddStringToObject(sum, "model", ra_velo_model_name(d->model_seen));

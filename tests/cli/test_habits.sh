@@ -118,5 +118,30 @@ for d in can dbc velodyne; do
 	ls "$ROOT/tests/data/$d"/LICENSE-* >/dev/null 2>&1 && ok || bad "tests/data/$d: no LICENSE-* beside the third-party data"
 done
 
+# --- schema_version in every JSON output (solve, fim, dump's every line), as report.json's
+has_schema() { # FILE: each non-empty line (or the whole file) a JSON object with schema_version 1
+	"${RA_PYTHON:-python3}" - "$1" <<'PY'
+import json, sys
+text = open(sys.argv[1]).read()
+try:
+    objs = [json.loads(text)]
+except ValueError:
+    objs = [json.loads(l) for l in text.splitlines() if l.strip()]
+sys.exit(0 if objs and all(isinstance(o, dict) and o.get("schema_version") == 1 for o in objs) else 1)
+PY
+}
+CSV=$ROOT/tests/data/demo-session.csv
+"$R" solve --in "$CSV" --json >"$T/solve.json" 2>/dev/null
+has_schema "$T/solve.json" && ok || bad "solve --json: no schema_version 1: $(head -c 200 "$T/solve.json")"
+"$R" solve --in "$T/none.csv" --json >"$T/solve-err.json" 2>/dev/null
+has_schema "$T/solve-err.json" && ok || bad "solve --json, an error: no schema_version 1: $(head -c 200 "$T/solve-err.json")"
+"$R" fim --in "$CSV" --sigma 0.05 --json >"$T/fim.json" 2>/dev/null
+has_schema "$T/fim.json" && ok || bad "fim --json: no schema_version 1: $(head -c 200 "$T/fim.json")"
+"$R" dump --can "$ROOT/tests/data/can/ars408_candump-2026-06-24_154259.log" --radar ars408-clusters --json \
+	>"$T/dcan.json" 2>/dev/null
+has_schema "$T/dcan.json" && ok || bad "dump --can --json: a line without schema_version 1: $(head -c 200 "$T/dcan.json")"
+"$R" dump --lidar "$T/s/lidar.pcap" --json >"$T/dlidar.json" 2>/dev/null
+has_schema "$T/dlidar.json" && ok || bad "dump --lidar --json: a line without schema_version 1: $(head -c 200 "$T/dlidar.json")"
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
