@@ -13,14 +13,7 @@
 #     own licences beside them.
 # usage: test_habits.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-R=$B/radalign
-D=$B/radalignd
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+. "$(dirname "$0")/lib.sh"
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 
 # --- help and version

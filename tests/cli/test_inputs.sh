@@ -9,14 +9,7 @@
 # statuses 0 PASS, 1 FAIL, 2 unusable input, 3 INCONCLUSIVE, 4 no result.
 # usage: test_inputs.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-R=$B/radalign
-D=$B/radalignd
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+. "$(dirname "$0")/lib.sh"
 CFG=systemd/radalign.json
 
 # a short session (2 poses: too few for a result, enough to be read)

@@ -11,14 +11,7 @@
 # registers once (tried 1, won 0).
 # usage: test_starts.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-R=$B/radalign
-D=$B/radalignd
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+. "$(dirname "$0")/lib.sh"
 
 python3 - "$T/corner.json" <<'PY'
 import json, sys
