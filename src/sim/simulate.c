@@ -12,6 +12,7 @@
 #include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
+#include <sys/stat.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -50,12 +51,23 @@ static void *lidar_chunk(void *arg)
 	return NULL;
 }
 
+/* A temporary of its own beside the final file: a random name created
+ * exclusively (never a planted file or link, never another run's), 0600
+ * until commit() gives it its final mode. */
 static FILE *open_tmp(const char *dir, const char *name, char *tmp, size_t len)
 {
-	snprintf(tmp, len, "%s/.%s.tmp", dir, name);
-	FILE *f = fopen(tmp, "wb");
-	if (f)
-		setvbuf(f, NULL, _IOFBF, 1 << 20);
+	if ((size_t)snprintf(tmp, len, "%s/.%s.XXXXXX.tmp", dir, name) >= len)
+		return NULL;
+	int fd = mkostemps(tmp, 4, O_CLOEXEC);
+	if (fd < 0)
+		return NULL;
+	FILE *f = fdopen(fd, "wb");
+	if (!f) {
+		close(fd);
+		unlink(tmp);
+		return NULL;
+	}
+	setvbuf(f, NULL, _IOFBF, 1 << 20);
 	return f;
 }
 
@@ -63,7 +75,7 @@ static int commit(FILE *f, const char *tmp, const char *dir, const char *name)
 {
 	char path[4096];
 	int rc = 0;
-	if (fflush(f) || fsync(fileno(f)))
+	if (fflush(f) || fchmod(fileno(f), 0644) || fsync(fileno(f)))
 		rc = -errno;
 	if (fclose(f) && !rc)
 		rc = -errno;

@@ -376,7 +376,24 @@ static void test_json_layout(void)
 	CHECK(!strcmp(s.radar_layout, "tests/data/layouts/srr208.json"), "kept as given: %s", s.radar_layout);
 	s.seed = 5;
 	mkdir("build-test-sim-j", 0777);
+	/* links planted at the names the temporaries once had: never followed */
+	f = fopen("build-test-sim-victim", "w");
+	CHECK(f && fputs("victim", f) >= 0 && fclose(f) == 0, "victim written");
+	static const char *const planted[] = {"build-test-sim-j/.radar.log.tmp", "build-test-sim-j/.lidar.pcap.tmp",
+					      "build-test-sim-j/.truth.json.tmp"};
+	for (int k = 0; k < 3; k++)
+		CHECK(symlink("../build-test-sim-victim", planted[k]) == 0, "%s planted", planted[k]);
 	CHECK(ra_simulate(&s, "build-test-sim-j", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	size_t lv;
+	char *v = slurp("build-test-sim-victim", &lv);
+	CHECK(v && lv == 6 && !memcmp(v, "victim", 6), "the planted links were not written through (%zu bytes)", lv);
+	free(v);
+	struct stat st;
+	CHECK(stat("build-test-sim-j/truth.json", &st) == 0 && (st.st_mode & 0777) == 0644, "truth.json's mode %o",
+	      (unsigned)(st.st_mode & 0777));
+	for (int k = 0; k < 3; k++)
+		unlink(planted[k]);
+	remove("build-test-sim-victim");
 	size_t la, lj;
 	char *a = slurp("build-test-sim-a/radar.log", &la), *j = slurp("build-test-sim-j/radar.log", &lj);
 	CHECK(a && j && la > 1000 && la == lj && !memcmp(a, j, la), "the JSON SRR208 writes the shipped one's radar.log");
