@@ -87,6 +87,10 @@ const char *ra_radar_layout_builtin_name(unsigned i); /* NULL past the end */
  * snprintf: the text is cut short when that is >= cap). */
 size_t ra_radar_layout_builtin_list(char *buf, size_t cap);
 
+/* The signal that carries field f (enum ra_field): in the detection message,
+ * else the first auxiliary message that has it; one of len 0 when none does. */
+const struct ra_can_signal *ra_radar_layout_field(const struct ra_radar_layout *l, int f);
+
 /* The step of each measured quantity as the layout encodes it (signal
  * factor; azimuth in rad), 0 where the layout does not carry it: range,
  * azimuth and RCS, and x/y for a Cartesian layout (the coarser of the two). */

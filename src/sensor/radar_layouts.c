@@ -195,12 +195,17 @@ size_t ra_radar_layout_builtin_list(char *buf, size_t cap)
 	return n;
 }
 
-/* A field's signal: in the detection message or else an auxiliary one. */
-static double field_step(const struct ra_radar_layout *l, int f)
+const struct ra_can_signal *ra_radar_layout_field(const struct ra_radar_layout *l, int f)
 {
 	const struct ra_can_signal *sg = &l->det.field[f];
 	for (unsigned a = 0; !sg->len && a < l->n_aux; a++)
 		sg = &l->aux[a].field[f];
+	return sg;
+}
+
+static double field_step(const struct ra_radar_layout *l, int f)
+{
+	const struct ra_can_signal *sg = ra_radar_layout_field(l, f);
 	return sg->len ? fabs(sg->factor) : 0.0;
 }
 

@@ -82,9 +82,7 @@ static unsigned poisson(struct ra_rng *g, double mean)
 /* Clamp a value into what its signal can carry (a radar saturates too). */
 static double clamp_signal(const struct ra_radar_layout *l, int f, double v)
 {
-	const struct ra_can_signal *sg = &l->det.field[f];
-	for (unsigned a = 0; !sg->len && a < l->n_aux; a++)
-		sg = &l->aux[a].field[f];
+	const struct ra_can_signal *sg = ra_radar_layout_field(l, f);
 	if (!sg->len)
 		return v;
 	double scale = f == RA_F_AZIMUTH ? l->azimuth_scale : 1.0;
