@@ -142,6 +142,9 @@ bool ra_core_collect_over(const struct ra_core *c);
 /* The collection's end as the data shows it: the last accepted pose's end
  * (0 when there is none). The job looks for the drive after it (drive.h). */
 double ra_core_collect_end(const struct ra_core *c);
+/* The floor as the LiDAR saw it last (NULL before any ground plane): the
+ * guidance's heights are above it. */
+const struct ra_ground_obs *ra_core_floor(const struct ra_core *c);
 
 /* Turn the camera on: its intrinsics and frame period (s) set the second
  * registrar (radar ← camera with cfg.camera.initial; window_s, lost_s and

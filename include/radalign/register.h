@@ -21,6 +21,7 @@
 #include <stdint.h>
 
 #include "radalign/corr.h"
+#include "radalign/ground.h"
 #include "radalign/lidar_target.h"
 #include "radalign/radar.h"
 #include "radalign/rcs_floor.h"
@@ -152,6 +153,12 @@ bool ra_reg_take_accepted(struct ra_registrar *r);
 
 /* Live guidance over the correspondences so far: the identifiability and
  * what to do next. */
+struct ra_guidance_pose {
+	double range_m;                  /* horizontal, from the radar */
+	double azimuth_deg;              /* from the radar's boresight, positive to the vehicle's left */
+	double height_m;                 /* the reflector above the floor (above the LiDAR when !floor_known) */
+};
+
 struct ra_guidance {
 	unsigned n;                      /* correspondences */
 	unsigned rank;                   /* step-1 FIM rank of 6 */
@@ -159,8 +166,26 @@ struct ra_guidance {
 	double crlb_deg[3];              /* step-1 CRLB σ of θz, θy, θx */
 	double crlb_step2_theta_y_deg;   /* step 2 (RCS) CRLB σ of θy */
 	double goal_theta_y_deg;
+	/* the judged quantities: the CRLB σ of the radar's pitch and roll
+	 * against the floor, from step 1 (p_x, p_y, θz) and step 2 (p_z, θy,
+	 * θx) as the verdict's σ without a bootstrap; INFINITY until both steps
+	 * are identifiable */
+	double pitch_sigma_deg, roll_sigma_deg, goal_sigma_deg;
+	bool floor_known;                /* heights are above the floor (else above the LiDAR) */
+	/* where the bounds were taken and the poses predicted: the two steps
+	 * solved on what was collected (estimated), else the rough calibration
+	 * and the assumed curve */
+	bool estimated;
+	double calib[RA_NCALIB], c0_dbsm, c2;
+	bool enough;                     /* both σ at or below the goal */
 	double progress;                 /* 0..1 towards the goal */
-	unsigned more_poses;             /* rough estimate of the poses still needed */
+	unsigned more_poses;             /* rough estimate of the poses still needed (σ ∝ 1/√N) */
+	/* the next pose: the candidate of the workspace that most reduces
+	 * σ_pitch² + σ_roll² (a greedy A-optimal choice), and the σ after it */
+	bool have_next;
+	struct ra_guidance_pose next;
+	double next_pitch_sigma_deg, next_roll_sigma_deg;
+	unsigned candidates;             /* workspace poses considered */
 	unsigned n_hints;
 	char hints[4][120];
 };
@@ -170,10 +195,31 @@ struct ra_guidance_opts {
 	double range_sigma_m;            /* for the step-1 FIM (0.05) */
 	double rcs_sigma_db;             /* for the step-2 FIM (0.7) */
 	double c0_dbsm, c2;              /* the RCS curve assumed */
+	double goal_sigma_deg;           /* pitch and roll σ goal (0.1) */
+	/* the workspace the next pose is chosen in (the vehicle's words: range
+	 * and azimuth from the radar, the reflector's height above the floor) */
+	double range_min_m, range_max_m; /* 2, 7 */
+	double azimuth_max_deg;          /* 40 */
+	double height_min_m, height_max_m; /* 0.15, 2 */
+	double lidar_elevation_max_deg;  /* poses the LiDAR sees within ±this (12) */
+	double rcs_drop_max_db;          /* poses the radar's beam leaves at most this below c0 (9) */
 };
 
 void ra_guidance_opts_default(struct ra_guidance_opts *o);
-void ra_guidance_compute(const struct ra_corr *c, size_t n, const double *calib, const struct ra_guidance_opts *o,
-			 struct ra_guidance *g);
+/* floor: the latest ground plane seen by the LiDAR (NULL: none yet; heights
+ * are then above the LiDAR and the floor taken as its x–y plane). */
+void ra_guidance_compute(const struct ra_corr *c, size_t n, const double *rough, const struct ra_guidance_opts *o,
+			 const struct ra_ground_obs *floor, struct ra_guidance *g);
+/* The judged σ for corr[0..n) (the part of ra_guidance_compute above):
+ * 0, or -EDOM when a step is not identifiable yet (σ then INFINITY). */
+int ra_guidance_sigma(const struct ra_corr *c, size_t n, const double *calib, const struct ra_guidance_opts *o,
+		      const struct ra_ground_obs *floor, double *pitch_sigma_deg, double *roll_sigma_deg);
+/* The correspondence a pose would give at calib: the reflector in the
+ * LiDAR frame and the radar's range, azimuth and RCS predicted, with the
+ * variances of like (the nearest in range of c[0..n), else o's noise). */
+/* "target at 4.0 m, 20 deg left, reflector at 1.20 m above the floor" */
+void ra_guidance_pose_text(const struct ra_guidance_pose *p, bool floor_known, char *buf, size_t len);
+void ra_guidance_pose_corr(const struct ra_guidance_pose *p, const double *calib, const struct ra_guidance_opts *o,
+			   const struct ra_ground_obs *floor, const struct ra_corr *c, size_t n, struct ra_corr *out);
 
 #endif

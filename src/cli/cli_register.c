@@ -45,13 +45,26 @@ static void guide(struct ra_core *c, const struct ra_reg_group *g, struct run *r
 	struct ra_guidance gd;
 	bool cam = sensor == RA_SENSOR_CAMERA;
 	ra_guidance_compute(cam ? c->cam_corr : c->corr, cam ? c->cam_reg.n_out : c->reg.n_out,
-			    cam ? c->cfg.camera.initial : c->cfg.reg.init, &c->cfg.guidance, &gd);
+			    cam ? c->cfg.camera.initial : c->cfg.reg.init, &c->cfg.guidance, ra_core_floor(c), &gd);
 	cJSON *o = cJSON_CreateObject();
 	cJSON_AddStringToObject(o, "sensor", cam ? "camera" : "lidar");
 	cJSON_AddNumberToObject(o, "t", g->t_end);
 	cJSON_AddNumberToObject(o, "correspondences", gd.n);
 	cJSON_AddNumberToObject(o, "fim_rank", gd.rank);
 	cJSON_AddNumberToObject(o, "crlb_step2_theta_y_deg", isfinite(gd.crlb_step2_theta_y_deg) ? gd.crlb_step2_theta_y_deg : -1);
+	cJSON_AddNumberToObject(o, "pitch_sigma_deg", isfinite(gd.pitch_sigma_deg) ? gd.pitch_sigma_deg : -1);
+	cJSON_AddNumberToObject(o, "roll_sigma_deg", isfinite(gd.roll_sigma_deg) ? gd.roll_sigma_deg : -1);
+	cJSON_AddNumberToObject(o, "goal_sigma_deg", gd.goal_sigma_deg);
+	cJSON_AddBoolToObject(o, "enough", gd.enough);
+	if (gd.have_next) {
+		cJSON *nx = cJSON_AddObjectToObject(o, "next_pose");
+		cJSON_AddNumberToObject(nx, "range_m", gd.next.range_m);
+		cJSON_AddNumberToObject(nx, "azimuth_deg", gd.next.azimuth_deg);
+		cJSON_AddNumberToObject(nx, "height_m", gd.next.height_m);
+		cJSON_AddStringToObject(nx, "height_above", gd.floor_known ? "floor" : "lidar");
+		cJSON_AddNumberToObject(nx, "pitch_sigma_deg", gd.next_pitch_sigma_deg);
+		cJSON_AddNumberToObject(nx, "roll_sigma_deg", gd.next_roll_sigma_deg);
+	}
 	cJSON_AddNumberToObject(o, "progress", gd.progress);
 	cJSON_AddNumberToObject(o, "more_poses", gd.more_poses);
 	cJSON *h = cJSON_CreateArray();
@@ -61,9 +74,18 @@ static void guide(struct ra_core *c, const struct ra_reg_group *g, struct run *r
 	cJSON_AddItemToArray(r->guidance, o);
 	if (r->quiet)
 		return;
-	fprintf(stderr, "%spose %u accepted (%u pairs, range %.2f m, azimuth %+.1f deg): FIM rank %u, theta_y CRLB %.3f deg "
-		"(goal %.3f), %.0f%%%s", cam ? "camera " : "", gd.n, g->pairs, g->range_mean, g->azimuth_mean / RA_DEG, gd.rank,
-		gd.crlb_step2_theta_y_deg, gd.goal_theta_y_deg, 100 * gd.progress, gd.n_hints ? "; " : "\n");
+	char next[120] = "";
+	if (gd.have_next)
+		ra_guidance_pose_text(&gd.next, gd.floor_known, next, sizeof next);
+	char sig[96];
+	if (isfinite(gd.pitch_sigma_deg))
+		snprintf(sig, sizeof sig, "pitch sigma %.3f, roll sigma %.3f deg (goal %.3f)", gd.pitch_sigma_deg,
+			 gd.roll_sigma_deg, gd.goal_sigma_deg);
+	else
+		snprintf(sig, sizeof sig, "pitch and roll not yet identifiable");
+	fprintf(stderr, "%spose %u accepted (%u pairs, range %.2f m, azimuth %+.1f deg): %s, %.0f%%; %s%s%s",
+		cam ? "camera " : "", gd.n, g->pairs, g->range_mean, g->azimuth_mean / RA_DEG, sig, 100 * gd.progress,
+		gd.enough ? "enough poses" : gd.have_next ? "next: " : "", next, gd.n_hints ? "; " : "\n");
 	for (unsigned i = 0; i < gd.n_hints; i++)
 		fprintf(stderr, "%s%s", gd.hints[i], i + 1 < gd.n_hints ? "; " : "\n");
 }

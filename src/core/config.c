@@ -461,8 +461,19 @@ static int guidance_section(const cJSON *j, struct ra_config *c, char *err, size
 					{"range_sigma_m", &o->range_sigma_m, 0.001, 2, 1},
 					{"rcs_sigma_db", &o->rcs_sigma_db, 0.01, 10, 1},
 					{"c0_dbsm", &o->c0_dbsm, -20, 50, 1},
-					{"c2", &o->c2, -5, 0, 1}};
-	return ra_json_numbers(j, "guidance", k, 5, NULL, err, len);
+					{"c2", &o->c2, -5, 0, 1},
+					{"goal_sigma_deg", &o->goal_sigma_deg, 0.001, 10, 1},
+					{"range_min_m", &o->range_min_m, 0.5, 50, 1},
+					{"range_max_m", &o->range_max_m, 0.5, 50, 1},
+					{"azimuth_max_deg", &o->azimuth_max_deg, 0, 80, 1},
+					{"height_min_m", &o->height_min_m, 0, 5, 1},
+					{"height_max_m", &o->height_max_m, 0, 5, 1},
+					{"lidar_elevation_max_deg", &o->lidar_elevation_max_deg, 3, 45, 1},
+					{"rcs_drop_max_db", &o->rcs_drop_max_db, 5.5, 40, 1}};
+	int rc = ra_json_numbers(j, "guidance", k, sizeof k / sizeof k[0], NULL, err, len);
+	if (!rc && (o->range_max_m < o->range_min_m || o->height_max_m < o->height_min_m))
+		return ra_json_bad(err, len, "guidance", "a maximum is below its minimum");
+	return rc;
 }
 
 /* A VIN as ISO 3779 writes it: 17 digits and capital letters, no I, O or Q

@@ -180,6 +180,11 @@ void ra_core_can(struct ra_core *c, const struct ra_can_frame *f)
 		radar_cycle(c);
 }
 
+const struct ra_ground_obs *ra_core_floor(const struct ra_core *c)
+{
+	return c->n_ground ? &c->ground[c->n_ground - 1] : NULL;
+}
+
 bool ra_core_collect_over(const struct ra_core *c)
 {
 	const struct ra_daemon_config *d = &c->cfg.daemon;

@@ -98,6 +98,12 @@ struct ra_scenario {
 
 /* The defaults: the paper's Continental case (radar pitched 4.8°, roll −0.8°),
  * an SRR208 at 20 Hz, an HDL-32E at 10 Hz, 17 heights, a 2-minute drive. */
+/* Target pose k of the session's fixed design (heights go up one by one; the
+ * positions at each height spread over range and azimuth by golden-ratio
+ * steps, jittered by the seed): the horizontal range and azimuth from the
+ * radar (degrees, positive to the left, around session.azimuth_center_deg)
+ * and the reflector's height above the ground. */
+void ra_sim_pose_design(const struct ra_scenario *s, unsigned k, double *range_m, double *azimuth_deg, double *height_m);
 void ra_scenario_default(struct ra_scenario *s);
 
 /* From JSON over the defaults. -EINVAL and "PATH: reason" in err. */

@@ -71,19 +71,25 @@ double ra_sim_ground_z(const struct ra_scenario *s, double x, double y)
  * radar (around session.azimuth_center_deg), reflector height above the ground. Heights go up one by one; the
  * positions at each height spread over range and azimuth (golden-ratio
  * steps, jittered by the seed). */
-static void pose_design(const struct ra_scenario *s, unsigned k, double *v)
+void ra_sim_pose_design(const struct ra_scenario *s, unsigned k, double *range_m, double *azimuth_deg, double *height_m)
 {
 	unsigned i = k / s->positions_per_height, j = k % s->positions_per_height;
 	struct ra_rng rng;
 	ra_rng_seed(&rng, s->seed * 7919u + k);
 	double f1 = fmod(0.618034 * j + 0.3719 * i + 0.15 * ra_rng_uniform(&rng), 1.0);
 	double f2 = fmod(0.381966 * j + 0.7071 * i + 0.15 * ra_rng_uniform(&rng), 1.0);
-	double r = s->range_min_m + (s->range_max_m - s->range_min_m) * f1;
-	double az = (s->azimuth_center_deg + s->azimuth_max_deg * (2.0 * f2 - 1.0)) * RA_DEG;
-	double h = s->heights > 1 ? s->height_min_m + (s->height_max_m - s->height_min_m) * i / (s->heights - 1)
-				 : s->height_min_m;
-	v[0] = s->radar_mount.pos[0] + r * cos(az);
-	v[1] = s->radar_mount.pos[1] + r * sin(az);
+	*range_m = s->range_min_m + (s->range_max_m - s->range_min_m) * f1;
+	*azimuth_deg = s->azimuth_center_deg + s->azimuth_max_deg * (2.0 * f2 - 1.0);
+	*height_m = s->heights > 1 ? s->height_min_m + (s->height_max_m - s->height_min_m) * i / (s->heights - 1)
+				   : s->height_min_m;
+}
+
+static void pose_design(const struct ra_scenario *s, unsigned k, double *v)
+{
+	double r, az, h;
+	ra_sim_pose_design(s, k, &r, &az, &h);
+	v[0] = s->radar_mount.pos[0] + r * cos(az * RA_DEG);
+	v[1] = s->radar_mount.pos[1] + r * sin(az * RA_DEG);
 	v[2] = h;
 }
 

@@ -23,6 +23,8 @@ static const struct {
 	{"   \n\n  {\"daemon\": 5", "not valid JSON at line 3, column "},
 	{"", "config: not valid JSON at line 1, column 1: the file ends there"},
 	{"{\"radar\": ", "not valid JSON at line 1, column 11: the file ends there"},
+	{"{\"guidance\": {\"range_min_m\": 6, \"range_max_m\": 3}}", "guidance: a maximum is below its minimum"},
+	{"{\"guidance\": {\"rcs_drop_max_db\": 3}}", "rcs_drop_max_db"},
 	{"{\"radar\": {\"layout\": \"srr208\"}", "not valid JSON at line 1, column "},
 	{"[1 2]", "not valid JSON at line 1, column 4: near '2]'"},
 	{"{'radar': {}}", "not valid JSON at line 1, column 3: near 'radar'"},
