@@ -9,6 +9,7 @@
 #include "diag/uds_tester.h"
 #include "output/atomic_file.h"
 #include "radalign/isotp.h"
+#include "radalign/register.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>
@@ -85,6 +86,7 @@ struct tctx {
 	bool tty;
 	/* the last progress shown */
 	int shown_state, shown_pct, shown_detail, shown_sensors, shown_phase;
+	char shown_guide[300];
 	cJSON *json;
 };
 
@@ -304,6 +306,27 @@ static int fail(struct tctx *x, const char *what, int rc)
 	return status;
 }
 
+/* The workshop guidance in words: hold still, the next pose, or enough. */
+static void guide_text(const struct ra_tester_guidance *g, char *buf, size_t len)
+{
+	char sig[80] = "";
+	if (isfinite(g->pitch_sigma_deg) && isfinite(g->roll_sigma_deg))
+		snprintf(sig, sizeof sig, " (pitch sigma %.2f, roll sigma %.2f deg; goal %.2f)", g->pitch_sigma_deg,
+			 g->roll_sigma_deg, g->goal_sigma_deg);
+	if (g->hold) {
+		snprintf(buf, len, "hold still: %u of %u radar pairs at this pose%s", g->pairs, g->pairs_needed, sig);
+	} else if (g->enough) {
+		snprintf(buf, len, "enough poses (%u)%s: take the target away and keep the vehicle still", g->poses, sig);
+	} else if (g->next) {
+		struct ra_guidance_pose p = {g->range_m, g->azimuth_deg, g->height_m};
+		char where[120];
+		ra_guidance_pose_text(&p, g->floor_known, where, sizeof where);
+		snprintf(buf, len, "pose %u: place the %s and hold it still%s", g->poses + 1, where, sig);
+	} else {
+		snprintf(buf, len, "pose %u: place the target and hold it still%s", g->poses + 1, sig);
+	}
+}
+
 /* --- progress: one line rewritten on a terminal, a line per change otherwise --- */
 static void on_progress(void *ctx, const struct ra_tester_progress *p)
 {
@@ -313,8 +336,13 @@ static void on_progress(void *ctx, const struct ra_tester_progress *p)
 	const struct ra_tester_state *st = &p->st;
 	int pct = p->phase == RA_TESTER_RUNNING ? p->rec.progress : 0;
 	const char *g = ra_tester_guidance(st);
+	char gbuf[240];
+	if (p->phase == RA_TESTER_RUNNING && p->guide.valid && (st->sensors & 3) == 3) {
+		guide_text(&p->guide, gbuf, sizeof gbuf);
+		g = gbuf;
+	}
 	const char *detail = ra_tester_detail_text(p->phase == RA_TESTER_RUNNING ? p->rec.detail : st->detail);
-	char line[300];
+	char line[320];
 	if (p->phase == RA_TESTER_WAIT_SENSORS)
 		snprintf(line, sizeof line, "waiting for the sensors (%.0f s): %s", p->elapsed_s, g);
 	else if (p->phase == RA_TESTER_STOPPING)
@@ -331,8 +359,9 @@ static void on_progress(void *ctx, const struct ra_tester_progress *p)
 		return;
 	}
 	if (pct == x->shown_pct && st->daemon_state == x->shown_state && (int)p->phase == x->shown_phase &&
-	    st->sensors == x->shown_sensors && (int)p->rec.detail == x->shown_detail)
+	    st->sensors == x->shown_sensors && (int)p->rec.detail == x->shown_detail && strcmp(g, x->shown_guide) == 0)
 		return;
+	snprintf(x->shown_guide, sizeof x->shown_guide, "%s", g);
 	x->shown_pct = pct, x->shown_state = st->daemon_state, x->shown_phase = (int)p->phase;
 	x->shown_sensors = st->sensors, x->shown_detail = p->rec.detail;
 	fprintf(stderr, "radalign tester: %3d%% %s%s\n", pct, line, p->phase == RA_TESTER_RUNNING ? g : "");

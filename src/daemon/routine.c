@@ -86,6 +86,49 @@ static void persist_dtc(struct ra_routine *r)
 static void solve_wait(struct ra_routine *r);
 static void end_collecting(struct ra_routine *r);
 
+/* Each accepted pose of a workshop routine: the guidance (core/guidance.c)
+ * the tester reads (DID 0xA103) and the log's line. It does not touch the
+ * core's data: the result is radalign check's with or without it. */
+static void on_pose(struct ra_core *c, const struct ra_reg_group *g, void *ctx)
+{
+	struct ra_routine *r = ctx;
+	ra_guidance_compute(c->corr, c->reg.n_out, c->cfg.reg.init, &c->cfg.guidance, ra_core_floor(c), &r->guide);
+	r->have_guide = true;
+	char next[120] = "";
+	if (r->guide.enough)
+		snprintf(next, sizeof next, "enough poses");
+	else if (r->guide.have_next)
+		ra_guidance_pose_text(&r->guide.next, r->guide.floor_known, next, sizeof next);
+	if (isfinite(r->guide.pitch_sigma_deg))
+		say(r, "pose %u accepted (%u radar pairs): pitch sigma %.2f, roll sigma %.2f deg (goal %.2f); next: %s",
+		    r->guide.n, g->pairs, r->guide.pitch_sigma_deg, r->guide.roll_sigma_deg, r->guide.goal_sigma_deg, next);
+	else
+		say(r, "pose %u accepted (%u radar pairs): not yet identifiable; next: %s", r->guide.n, g->pairs, next);
+}
+
+static void guide_status(const struct ra_routine *r, struct ra_uds_guidance *u)
+{
+	const struct ra_guidance *g = &r->guide;
+	const struct ra_registrar *reg = &r->core.reg;
+	memset(u, 0, sizeof *u);
+	u->valid = r->mode == RA_ROUTINE_WORKSHOP && r->state == RA_STATE_COLLECTING && ra_routine_running(r);
+	if (!u->valid)
+		return;
+	u->poses = (uint16_t)(reg->n_out > 65535 ? 65535 : reg->n_out);
+	/* "hold still": a rest has begun and has fewer radar pairs than a pose needs */
+	u->hold = reg->open && reg->g.pairs < reg->o.min_pairs;
+	u->pairs = (uint16_t)(reg->open ? (reg->g.pairs > 65535 ? 65535 : reg->g.pairs) : 0);
+	u->pairs_needed = (uint16_t)reg->o.min_pairs;
+	u->goal_sigma_deg = r->cfg.guidance.goal_sigma_deg;
+	u->pitch_sigma_deg = u->roll_sigma_deg = NAN;
+	if (!r->have_guide)
+		return;
+	u->pitch_sigma_deg = g->pitch_sigma_deg, u->roll_sigma_deg = g->roll_sigma_deg;
+	u->enough = g->enough, u->floor_known = g->floor_known, u->next = g->have_next && !g->enough;
+	u->more_poses = (uint16_t)(g->more_poses > 65535 ? 65535 : g->more_poses);
+	u->range_m = g->next.range_m, u->azimuth_deg = g->next.azimuth_deg, u->height_m = g->next.height_m;
+}
+
 int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const char *state_dir, double mono_now, char *err,
 		    size_t errlen)
 {
@@ -103,6 +146,8 @@ int ra_routine_init(struct ra_routine *r, const struct ra_config *cfg, const cha
 	if (rc)
 		return rc;
 	r->core_ready = true;
+	r->core.on_group = on_pose;
+	r->core.ctx = r;
 	/* the collection ends by the core's rule on the data clock, the one
 	 * radalign check seals at: the same recording, the same answer */
 	r->core.collect_rule = true;
@@ -308,6 +353,7 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 		return 0;
 	}
 	ra_core_reset(&r->core);
+	r->have_guide = false;
 	if (mode == RA_ROUTINE_WORKSHOP) {
 		enter(r, RA_STATE_COLLECTING);
 		say(r, "workshop routine started: place the target in front of the vehicle");
@@ -726,6 +772,7 @@ void ra_routine_uds_status(const struct ra_routine *r, double now, struct ra_uds
 	st->radar_ok = ra_routine_radar_ok(r, now);
 	st->lidar_ok = ra_routine_lidar_ok(r, now);
 	memcpy(st->dtc_status, r->dtc, sizeof st->dtc_status);
+	guide_status(r, &st->guide);
 }
 
 void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)

@@ -59,6 +59,10 @@ struct ra_routine {
 	enum ra_check_fail stop_why;
 	char stop_msg[600];
 
+	/* the guidance after the last accepted pose of a workshop routine */
+	bool have_guide;
+	struct ra_guidance guide;
+
 	bool have_result;
 	struct ra_stored_result result;
 	uint8_t dtc[RA_DTC_COUNT];

@@ -62,6 +62,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_DID_RESULT 0xA100         /* last result, 18 bytes (its validity last) */
 #define RA_UDS_DID_CALIBRATION 0xA101    /* calibration, 24 bytes */
 #define RA_UDS_DID_STATE 0xA102          /* state and progress, 6 bytes */
+#define RA_UDS_DID_GUIDANCE 0xA103       /* the workshop routine's guidance, 21 bytes */
 #define RA_UDS_DID_ACTIVE_SESSION 0xF186 /* ActiveDiagnosticSessionDataIdentifier, 1 byte */
 #define RA_UDS_DID_SW_VERSION 0xF195     /* systemSupplierECUSoftwareVersionNumber, ASCII */
 #define RA_UDS_DID_PART 0xF187           /* vehicleManufacturerSparePartNumber: vehicle.radar_part */
@@ -103,6 +104,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_RESULT_DID_LEN 18
 #define RA_UDS_CALIBRATION_DID_LEN 24
 #define RA_UDS_STATE_DID_LEN 6
+#define RA_UDS_GUIDANCE_DID_LEN 21
 #define RA_UDS_ROUTINE_RECORD_LEN 12 /* routineStatusRecord of requestRoutineResults */
 #define RA_UDS_IDENT_MAX 63        /* bytes of 0xF187, 0xF189, 0xF18C */
 
@@ -132,6 +134,15 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_NA_U16 0xFFFF
 #define RA_UDS_NA_I32 0x7FFFFFFF
 
+/* The workshop routine's live guidance (DID 0xA103, README "UDS"). */
+struct ra_uds_guidance {
+	bool valid;                 /* a workshop routine collecting poses */
+	bool next, hold, enough, floor_known;
+	uint16_t poses, pairs, pairs_needed, more_poses; /* pairs: of the rest being held */
+	double pitch_sigma_deg, roll_sigma_deg, goal_sigma_deg; /* NAN/INFINITY: not yet */
+	double range_m, azimuth_deg, height_m;                   /* the next pose */
+};
+
 struct ra_uds_status {          /* the daemon's view; the daemon refreshes it before each request */
 	uint8_t daemon_state;       /* enum ra_daemon_state (diag/daemon_state.h), as sent */
 	uint8_t routine_state, routine_mode, progress_pct, detail;
@@ -144,6 +155,7 @@ struct ra_uds_status {          /* the daemon's view; the daemon refreshes it be
 	uint32_t result_time;       /* unix seconds of the result */
 	bool radar_ok, lidar_ok;    /* sensors streaming now */
 	uint8_t dtc_status[RA_DTC_COUNT];
+	struct ra_uds_guidance guide;
 };
 
 struct ra_uds_ops {

@@ -142,6 +142,23 @@ void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_RO
 	put_verdict(out + 4, st, current, false);
 }
 
+static uint8_t *put_guidance(uint8_t *p, const struct ra_uds_guidance *g)
+{
+	bool v = g->valid, nx = v && g->next;
+	*p++ = (uint8_t)((v ? 1 : 0) | (nx ? 2 : 0) | (v && g->hold ? 4 : 0) | (v && g->enough ? 8 : 0) |
+			 (v && g->floor_known ? 16 : 0));
+	p = put16(p, v ? g->poses : 0);
+	p = put16(p, v ? g->pairs : 0);
+	p = put16(p, v ? g->pairs_needed : 0);
+	p = put16(p, centideg_u16(g->pitch_sigma_deg, v));
+	p = put16(p, centideg_u16(g->roll_sigma_deg, v));
+	p = put16(p, centideg_u16(g->goal_sigma_deg, v));
+	p = put16(p, nx ? (uint16_t)clamp_round(g->range_m * 100.0, 0, 65534) : RA_UDS_NA_U16);
+	p = put16(p, nx ? (uint16_t)(int16_t)clamp_round(g->azimuth_deg * 10.0, -32767, 32767) : RA_UDS_NA_I16);
+	p = put16(p, nx ? (uint16_t)clamp_round(g->height_m * 100.0, 0, 65534) : RA_UDS_NA_U16);
+	return put16(p, v ? g->more_poses : 0);
+}
+
 int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, size_t cap)
 {
 	const struct ra_uds_status *st = s->st;
@@ -170,6 +187,9 @@ int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, s
 		*p++ = st->progress_pct;
 		*p++ = st->detail;
 		*p++ = (uint8_t)((st->radar_ok ? 1 : 0) | (st->lidar_ok ? 2 : 0));
+		break;
+	case RA_UDS_DID_GUIDANCE:
+		p = put_guidance(p, &st->guide);
 		break;
 	case RA_UDS_DID_ACTIVE_SESSION:
 		*p++ = s->session;

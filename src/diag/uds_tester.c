@@ -202,6 +202,30 @@ int ra_tester_read_state(struct ra_tester *t, struct ra_tester_state *st)
 	return 0;
 }
 
+static double centi_u16(const uint8_t *p, double scale)
+{
+	unsigned v = ra_get_be16(p);
+	return v == RA_UDS_NA_U16 ? NAN : v / scale;
+}
+
+int ra_tester_read_guidance(struct ra_tester *t, struct ra_tester_guidance *g)
+{
+	memset(g, 0, sizeof *g);
+	int rc = read_did(t, RA_UDS_DID_GUIDANCE, RA_UDS_GUIDANCE_DID_LEN);
+	if (rc)
+		return rc;
+	const uint8_t *r = t->buf + 3;
+	unsigned az = ra_get_be16(r + 15);
+	*g = (struct ra_tester_guidance){.valid = r[0] & 1, .next = r[0] & 2, .hold = r[0] & 4, .enough = r[0] & 8,
+					 .floor_known = r[0] & 16, .poses = ra_get_be16(r + 1), .pairs = ra_get_be16(r + 3),
+					 .pairs_needed = ra_get_be16(r + 5), .pitch_sigma_deg = centi_u16(r + 7, 100),
+					 .roll_sigma_deg = centi_u16(r + 9, 100), .goal_sigma_deg = centi_u16(r + 11, 100),
+					 .range_m = centi_u16(r + 13, 100),
+					 .azimuth_deg = az == RA_UDS_NA_I16 ? NAN : (int16_t)az / 10.0,
+					 .height_m = centi_u16(r + 17, 100), .more_poses = ra_get_be16(r + 19)};
+	return 0;
+}
+
 int ra_tester_read_result(struct ra_tester *t, struct ra_tester_result *res)
 {
 	int rc = read_did(t, RA_UDS_DID_RESULT, RA_UDS_RESULT_DID_LEN);
@@ -287,8 +311,9 @@ static bool wait_ms(struct ra_tester *t, int ms)
 	return !(t->cancel && *t->cancel);
 }
 
-static void report(ra_tester_progress_fn fn, void *ctx, enum ra_tester_phase ph, const struct ra_tester_record *rec,
-		   const struct ra_tester_state *st, double elapsed)
+static void report_guided(ra_tester_progress_fn fn, void *ctx, enum ra_tester_phase ph,
+			  const struct ra_tester_record *rec, const struct ra_tester_state *st,
+			  const struct ra_tester_guidance *g, double elapsed)
 {
 	if (!fn)
 		return;
@@ -297,7 +322,15 @@ static void report(ra_tester_progress_fn fn, void *ctx, enum ra_tester_phase ph,
 		p.rec = *rec;
 	if (st)
 		p.st = *st;
+	if (g)
+		p.guide = *g;
 	fn(ctx, &p);
+}
+
+static void report(ra_tester_progress_fn fn, void *ctx, enum ra_tester_phase ph, const struct ra_tester_record *rec,
+		   const struct ra_tester_state *st, double elapsed)
+{
+	report_guided(fn, ctx, ph, rec, st, NULL, elapsed);
 }
 
 /* Before a start: both sensors streaming (DID 0xA102 byte 5), or the wait
@@ -330,8 +363,16 @@ static int poll_routine(struct ra_tester *t, ra_tester_progress_fn fn, void *ctx
 			rc = ra_tester_read_state(t, &st);
 		if (rc)
 			return rc;
+		struct ra_tester_guidance g = {0};
+		/* while poses are collected; a daemon without the guidance DID
+		 * refuses it (0x31): the routine goes on without */
+		if (st.daemon_state == 1 && (rc = ra_tester_read_guidance(t, &g))) {
+			if (rc != -EREMOTEIO)
+				return rc;
+			memset(&g, 0, sizeof g);
+		}
 		double el = t->io.now(t->io.ctx) - t0;
-		report(fn, ctx, RA_TESTER_RUNNING, rec, &st, el);
+		report_guided(fn, ctx, RA_TESTER_RUNNING, rec, &st, &g, el);
 		if (rec->state != RA_ROUTINE_RUNNING)
 			return 0;
 		if (el >= t->tm.run_timeout_s)

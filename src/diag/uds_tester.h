@@ -81,6 +81,13 @@ struct ra_tester_record {
 struct ra_tester_state {
 	uint8_t daemon_state, routine_state, mode, progress, detail, sensors;
 };
+/* DID 0xA103: the workshop routine's guidance (σ NAN when not available) */
+struct ra_tester_guidance {
+	bool valid, next, hold, enough, floor_known;
+	unsigned poses, pairs, pairs_needed, more_poses;
+	double pitch_sigma_deg, roll_sigma_deg, goal_sigma_deg;
+	double range_m, azimuth_deg, height_m;
+};
 /* DID 0xA100 */
 struct ra_tester_result {
 	uint8_t verdict, validity;
@@ -96,6 +103,8 @@ struct ra_tester_dtc {
 int ra_tester_results(struct ra_tester *t, struct ra_tester_record *rec);
 int ra_tester_read_state(struct ra_tester *t, struct ra_tester_state *st);
 int ra_tester_read_result(struct ra_tester *t, struct ra_tester_result *res);
+/* 0, or -EREMOTEIO with t->nrc 0x31 from a daemon without it */
+int ra_tester_read_guidance(struct ra_tester *t, struct ra_tester_guidance *g);
 /* 31 01 F0 A1 mode / 31 02 F0 A1, after unlocking when a key is given */
 int ra_tester_start(struct ra_tester *t, uint8_t mode);
 int ra_tester_stop(struct ra_tester *t);
@@ -114,6 +123,7 @@ struct ra_tester_progress {
 	enum ra_tester_phase phase;
 	struct ra_tester_record rec;
 	struct ra_tester_state st;
+	struct ra_tester_guidance guide; /* guide.valid: read while collecting poses */
 	double elapsed_s;
 };
 typedef void (*ra_tester_progress_fn)(void *ctx, const struct ra_tester_progress *p);

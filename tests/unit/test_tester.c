@@ -6,6 +6,7 @@
  * to its verdict, and the exit status of every outcome. */
 #include "harness.h"
 
+#include "diag/uds.h"
 #include "diag/uds_tester.h"
 #include "util/hmac_sha256.h"
 
@@ -503,6 +504,51 @@ static void test_file(void)
 	CHECK(ra_tester_file_read(&T, &fi, got, sizeof got) == -EBADMSG, "a block with another counter");
 }
 
+/* DID 0xA103 as the daemon writes it (ra_uds_did_read) and the tester reads it */
+static void test_guidance_did(void)
+{
+	struct ra_uds_status st;
+	struct ra_uds_server srv;
+	memset(&st, 0, sizeof st);
+	memset(&srv, 0, sizeof srv);
+	srv.st = &st;
+	st.guide = (struct ra_uds_guidance){.valid = true, .next = true, .floor_known = true, .poses = 7, .pairs = 3,
+					    .pairs_needed = 8, .more_poses = 12, .pitch_sigma_deg = 0.21,
+					    .roll_sigma_deg = 0.13, .goal_sigma_deg = 0.10, .range_m = 4.0,
+					    .azimuth_deg = -20.0, .height_m = 1.2};
+	uint8_t b[64];
+	int n = ra_uds_did_read(&srv, RA_UDS_DID_GUIDANCE, b, sizeof b);
+	CHECK(n == RA_UDS_GUIDANCE_DID_LEN, "21 bytes: %d", n);
+	CHECK(n == 21 && b[0] == 0x13 && b[13] == 0x01 && b[14] == 0x90 && b[15] == 0xFF && b[16] == 0x38,
+	      "flags %02X, range 400 cm, azimuth -200 (0.1 deg)", b[0]);
+	char hex[200] = "62 A1 03", *w = hex + strlen(hex);
+	for (int k = 0; k < n && k < 21; k++)
+		w += sprintf(w, " %02X", b[k]);
+	struct step s1[] = {{"22 A1 03", hex}, {"22 A1 03", "7F 22 31"}};
+	setup(s1, 2, NULL);
+	struct ra_tester_guidance g;
+	CHECK(ra_tester_read_guidance(&T, &g) == 0, "read");
+	CHECK(g.valid && g.next && !g.hold && !g.enough && g.floor_known && g.poses == 7 && g.pairs == 3 &&
+		      g.pairs_needed == 8 && g.more_poses == 12,
+	      "flags and counts");
+	CHECK_NEAR(g.pitch_sigma_deg, 0.21, 1e-9, "pitch sigma");
+	CHECK_NEAR(g.roll_sigma_deg, 0.13, 1e-9, "roll sigma");
+	CHECK_NEAR(g.range_m, 4.0, 1e-9, "range");
+	CHECK_NEAR(g.azimuth_deg, -20.0, 1e-9, "azimuth");
+	CHECK_NEAR(g.height_m, 1.2, 1e-9, "height");
+	CHECK(ra_tester_read_guidance(&T, &g) == -EREMOTEIO && T.nrc == 0x31 && !g.valid, "an older daemon: 0x31");
+	/* not collecting: valid clear, the σ and the pose not available */
+	st.guide.valid = false;
+	n = ra_uds_did_read(&srv, RA_UDS_DID_GUIDANCE, b, sizeof b);
+	CHECK(n == 21 && b[0] == 0 && b[7] == 0xFF && b[8] == 0xFF && b[13] == 0xFF && b[15] == 0x80,
+	      "not collecting: nothing claimed");
+	/* collecting, the pose not identifiable yet: σ not available */
+	st.guide = (struct ra_uds_guidance){.valid = true, .hold = true, .pairs = 2, .pairs_needed = 8,
+					    .pitch_sigma_deg = INFINITY, .roll_sigma_deg = NAN, .goal_sigma_deg = 0.1};
+	n = ra_uds_did_read(&srv, RA_UDS_DID_GUIDANCE, b, sizeof b);
+	CHECK(n == 21 && b[0] == 0x05 && b[7] == 0xFF && b[9] == 0xFF && b[13] == 0xFF, "hold still, σ not yet");
+}
+
 int main(void)
 {
 	test_timing();
@@ -513,5 +559,6 @@ int main(void)
 	test_words();
 	test_run();
 	test_file();
+	test_guidance_did();
 	return t_finish();
 }
