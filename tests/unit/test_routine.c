@@ -250,10 +250,20 @@ int main(void)
 	CHECK(ra_routine_radar_ok(&r, now) && ra_routine_lidar_ok(&r, now), "both sensors stream");
 	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, now) == 0, "workshop start");
 	CHECK(ra_routine_start(&r, RA_ROUTINE_WORKSHOP, now) == RA_UDS_NRC_CONDITIONS_NOT_CORRECT, "second start");
-	unsigned seen = 0;
+	unsigned seen = 0, guided = 0, held = 0, next_given = 0, after = 0;
 	bool threaded = false;
 	while (step(&d, &r, false, &tick)) {
 		seen |= 1u << r.state;
+		struct ra_uds_status gs;
+		ra_routine_uds_status(&r, last_mono, &gs);
+		/* the guidance DID while poses are collected, and only then */
+		if (r.state == RA_STATE_COLLECTING) {
+			guided += gs.guide.valid;
+			held += gs.guide.hold && gs.guide.pairs < gs.guide.pairs_needed;
+			next_given += gs.guide.next && gs.guide.poses > 0 && gs.guide.range_m >= 2 && gs.guide.range_m <= 7;
+		} else {
+			after += gs.guide.valid;
+		}
 		threaded |= r.state == RA_STATE_SOLVING && atomic_load(&r.solve_state) != RA_SOLVE_IDLE;
 		if (r.state == RA_STATE_SOLVING)
 			usleep(20); /* let the solver thread run while data goes on */
@@ -263,6 +273,11 @@ int main(void)
 	feed_close(&d);
 	CHECK((seen & 0x0e) == 0x0e, "collecting, solving and driving seen: %#x", seen);
 	CHECK(threaded, "the solve ran on the solver thread");
+	CHECK(guided > 0 && held > 0 && next_given > 0 && after == 0,
+	      "guidance while collecting: %u steps valid, %u holding still, %u with a next pose; %u after", guided, held,
+	      next_given, after);
+	CHECK(r.have_guide && r.guide.n >= 6 && isfinite(r.guide.pitch_sigma_deg) && r.guide.estimated,
+	      "the last pose's guidance: %u poses, pitch sigma %.2f", r.guide.n, r.guide.pitch_sigma_deg);
 	CHECK(r.rstate == RA_ROUTINE_COMPLETED && r.state == RA_STATE_DONE, "completed: rstate %u state %u detail %u (%s)",
 	      r.rstate, r.state, r.detail, ra_routine_last_message(&r));
 	CHECK(r.have_result && r.result.verdict == RA_VERDICT_FAIL, "FAIL (the radar is pitched 4.8 deg)");
