@@ -117,7 +117,7 @@ CLI_LIB := $(O)/libradalign-cli.a
 PROGS := $(O)/radalign $(O)/radalignd
 
 TEST_SUPPORT := $(O)/tests/unit/harness.o $(O)/tests/tools/simcorr.o $(O)/tests/tools/lidar_revs.o \
-		$(O)/tests/tools/truth_check.o $(O)/tests/tools/guided.o
+		$(O)/tests/tools/truth_check.o $(O)/tests/tools/guided.o $(O)/tests/tools/adjust_sim.o
 UNIT_SRCS := $(wildcard tests/unit/test_*.c)
 UNIT_TESTS := $(UNIT_SRCS:%.c=$(O)/%)
 FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
@@ -293,10 +293,16 @@ $(O)/bench/bench_guidance: tests/bench/bench_guidance.c $(O)/tests/tools/guided.
 	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -c $< -o $(O)/bench/bench_guidance.o
 	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_guidance.o $(O)/tests/tools/guided.o $(SIM_LIB) $(CAM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
 
+$(O)/bench/bench_adjust: tests/bench/bench_adjust.c $(O)/tests/tools/adjust_sim.o $(SIM_LIB) $(CAM_LIB) $(LIB)
+	@mkdir -p $(O)/bench
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -c $< -o $(O)/bench/bench_adjust.o
+	$(CXX) $(LDFLAGS_ALL) $(O)/bench/bench_adjust.o $(O)/tests/tools/adjust_sim.o $(SIM_LIB) $(CAM_LIB) $(LIB) $(LDLIBS_ALL) -o $@
+
 bench: deps-bench
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_solve $(O)/bench/bench_radar $(O)/bench/bench_lidar_target \
-	  $(O)/bench/bench_guidance
+	  $(O)/bench/bench_guidance $(O)/bench/bench_adjust
 	$(O)/bench/bench_guidance $${BENCH_GUIDANCE_SESSIONS:-40}
+	$(O)/bench/bench_adjust $${BENCH_ADJUST_SESSIONS:-100}
 	$(O)/bench/bench_solve
 	$(O)/bench/bench_radar
 	$(O)/bench/bench_lidar_target
