@@ -81,7 +81,10 @@ struct ra_adjust_reading {
 	double yaw_change_deg, yaw_sigma_deg;    /* since the check, positive: the boresight turned left */
 	double elevation_deg;                    /* the reflector off the boresight, from the RCS */
 	double held_s;                           /* in tolerance so far */
-	char screw[160];                         /* what to turn, or "" */
+	/* what to turn, one screw at a time (the pitch first): turns, > 0
+	 * clockwise, 0 for the other or for none; and in words, or "" */
+	double vertical_turns, horizontal_turns;
+	char screw[160];
 };
 
 /* 0, or -EINVAL when the reference cannot be used (no curve, no floor). */

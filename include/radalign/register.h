@@ -131,6 +131,11 @@ struct ra_registrar {
 	double rcs_min_seen;             /* the weakest return reported (dBsm) */
 	struct ra_rcs_floor_result floor; /* set by ra_reg_finish */
 	struct ra_reg_stats stats;
+	/* each radar detection paired with a fix (the live adjustment's input;
+	 * NULL: none): the cycle's time, the reflector (3D-sensor frame) and the
+	 * detection */
+	void (*on_pair)(void *ctx, double t, const double *reflector, double range_m, double azimuth_rad, double rcs_dbsm);
+	void *pair_ctx;
 };
 
 /* out/groups: caller arrays; when full, further groups are counted but not kept. */
@@ -142,6 +147,8 @@ double ra_reg_mean_var(double sd, double n, double q, double floor_var);
 
 int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_corr *out, size_t cap,
 		struct ra_reg_group *groups, size_t gcap);
+/* The calibration the gate predicts with (o.init), e.g. a checked one. */
+void ra_reg_set_init(struct ra_registrar *r, const double *calib);
 /* Feed in time order. A fix for every revolution, found or not. */
 void ra_reg_fix(struct ra_registrar *r, double t, const struct ra_lidar_target_fix *fix);
 void ra_reg_cycle(struct ra_registrar *r, const struct ra_radar_cycle *c);

@@ -38,6 +38,11 @@ static const char tester_help[] =
 	"  dtc             the DTCs (19 02 FF) with their names\n"
 	"  clear           clear the DTCs (14 FF FF FF)\n"
 	"  report --out DIR  fetch report.json and report.html (RequestFileTransfer) into DIR\n"
+	"  adjust [--no-recheck] [--out DIR]\n"
+	"                  after a FAIL: the live adjustment (routine mode 4) with the target at one\n"
+	"                  pose: the pitch against the floor and the yaw change at 2 Hz, the screw to\n"
+	"                  turn and which way; once both stay in tolerance for 3 s, the workshop\n"
+	"                  routine re-checks the mounting (its verdict is the exit status)\n"
 	"options:\n"
 	"  --can IFACE       the CAN interface (kernel ISO-TP)\n"
 	"  --request-id ID   the daemon's physical request id (default 0x7B0; above 0x7FF: 29-bit)\n"
@@ -48,10 +53,11 @@ static const char tester_help[] =
 	"  --run-timeout S   run: give up after this long (default 900)\n"
 	"  --json            one JSON object with the result on stdout\n"
 	"  --quiet           no progress\n"
+	"  --no-recheck      adjust: stop after the adjustment (exit 0 adjusted, 4 not)\n"
 	"exit status: 0 PASS, 1 FAIL, 3 INCONCLUSIVE, 4 no result (the routine did not complete or has no\n"
 	"  verdict), 2 usage, no answer, or a request refused (other commands: 0 done)\n";
 
-enum { O_CAN = 1, O_REQ, O_RESP, O_KEY, O_TIMEOUT, O_JSON, O_QUIET, O_MODE, O_OUT, O_SWAIT, O_RTIMEOUT, O_HELP };
+enum { O_CAN = 1, O_REQ, O_RESP, O_KEY, O_TIMEOUT, O_JSON, O_QUIET, O_MODE, O_OUT, O_SWAIT, O_RTIMEOUT, O_HELP, O_NORECHECK };
 static const struct option tester_opts[] = {
 	{"can", required_argument, 0, O_CAN},
 	{"request-id", required_argument, 0, O_REQ},
@@ -65,6 +71,7 @@ static const struct option tester_opts[] = {
 	{"mode", required_argument, 0, O_MODE},
 	{"out", required_argument, 0, O_OUT},
 	{"help", no_argument, 0, O_HELP},
+	{"no-recheck", no_argument, 0, O_NORECHECK},
 	{"version", no_argument, 0, RA_CLI_OPT_VERSION},
 	{0, 0, 0, 0}};
 
@@ -73,7 +80,7 @@ struct targs {
 	uint32_t req, resp;
 	int timeout_ms, mode;
 	double sensor_wait_s, run_timeout_s;
-	bool json, quiet;
+	bool json, quiet, no_recheck;
 };
 
 /* The session with its transport and what is shown. Large (the tester's
@@ -168,6 +175,7 @@ static int take_opt(int c, const char *arg, const char *word, struct targs *a, i
 	case O_OUT: a->out = arg; return 0;
 	case O_JSON: a->json = true; return 0;
 	case O_QUIET: a->quiet = true; return 0;
+	case O_NORECHECK: a->no_recheck = true; return 0;
 	case O_REQ:
 	case O_RESP:
 		if (!parse_id(arg, c == O_REQ ? &a->req : &a->resp))
@@ -217,9 +225,9 @@ static int parse_args(int argc, char **argv, struct targs *a, int *status)
 	while ((c = getopt_long(argc, argv, "h", tester_opts, NULL)) != -1)
 		if (take_opt(c == 'h' ? O_HELP : c, optarg, argv[optind - 1], a, status))
 			return 1;
-	static const char *const cmds[] = {"run", "status", "result", "dtc", "clear", "report"};
+	static const char *const cmds[] = {"run", "status", "result", "dtc", "clear", "report", "adjust"};
 	if (optind == argc) {
-		*status = ra_cli_usage_error("tester", "a command is needed: run, status, result, dtc, clear or report");
+		*status = ra_cli_usage_error("tester", "a command is needed: run, status, result, dtc, clear, report or adjust");
 		return 1;
 	}
 	if (optind != argc - 1) {
@@ -231,7 +239,8 @@ static int parse_args(int argc, char **argv, struct targs *a, int *status)
 	for (size_t k = 0; k < sizeof cmds / sizeof cmds[0]; k++)
 		known = known || !strcmp(a->cmd, cmds[k]);
 	if (!known)
-		*status = ra_cli_usage_error("tester", "unknown command '%s' (run, status, result, dtc, clear, report)", a->cmd);
+		*status = ra_cli_usage_error("tester", "unknown command '%s' (run, status, result, dtc, clear, report, adjust)",
+					     a->cmd);
 	else if (!a->can)
 		*status = ra_cli_usage_error("tester", "--can IFACE is needed");
 	else if (!strcmp(a->cmd, "report") && !a->out)
@@ -327,6 +336,35 @@ static void guide_text(const struct ra_tester_guidance *g, char *buf, size_t len
 	}
 }
 
+/* The live adjustment's reading in words. */
+static void adjust_text(const struct ra_tester_adjust *a, char *buf, size_t len)
+{
+	char place[120] = "";
+	if (isfinite(a->height_m))
+		snprintf(place, sizeof place, "the target %.1f m straight ahead, the reflector %.2f m above the floor",
+			 a->range_m, a->height_m);
+	else
+		snprintf(place, sizeof place, "the target %.1f m straight ahead", a->range_m);
+	char ang[120] = "";
+	if (isfinite(a->pitch_deg))
+		snprintf(ang, sizeof ang, "pitch %+.2f +- %.2f deg, yaw change %+.2f +- %.2f deg", a->pitch_deg,
+			 a->pitch_sigma_deg, a->yaw_change_deg, a->yaw_sigma_deg);
+	if (a->status == 0)
+		snprintf(buf, len, "waiting for the radar to see the reflector: %s", place);
+	else if (a->status == 2)
+		snprintf(buf, len, "the reflector is too near the boresight (%.1f deg): place %s", a->elevation_deg, place);
+	else if (a->status == 3 || a->status == 4)
+		snprintf(buf, len, "%s: in tolerance, hold still (%.1f s)", ang, a->held_s);
+	else if (a->vertical_turns != 0)
+		snprintf(buf, len, "%s: turn the vertical screw %s %.1f turns", ang,
+			 a->vertical_turns > 0 ? "clockwise" : "counter-clockwise", fabs(a->vertical_turns));
+	else if (a->horizontal_turns != 0)
+		snprintf(buf, len, "%s: turn the horizontal screw %s %.1f turns (back to the checked aim)", ang,
+			 a->horizontal_turns > 0 ? "clockwise" : "counter-clockwise", fabs(a->horizontal_turns));
+	else
+		snprintf(buf, len, "%s", ang);
+}
+
 /* --- progress: one line rewritten on a terminal, a line per change otherwise --- */
 static void on_progress(void *ctx, const struct ra_tester_progress *p)
 {
@@ -339,6 +377,9 @@ static void on_progress(void *ctx, const struct ra_tester_progress *p)
 	char gbuf[240];
 	if (p->phase == RA_TESTER_RUNNING && p->guide.valid && (st->sensors & 3) == 3) {
 		guide_text(&p->guide, gbuf, sizeof gbuf);
+		g = gbuf;
+	} else if (p->phase == RA_TESTER_RUNNING && p->adj.valid && (st->sensors & 3) == 3) {
+		adjust_text(&p->adj, gbuf, sizeof gbuf);
 		g = gbuf;
 	}
 	const char *detail = ra_tester_detail_text(p->phase == RA_TESTER_RUNNING ? p->rec.detail : st->detail);
@@ -510,22 +551,22 @@ static int cmd_report(struct tctx *x)
 	return st;
 }
 
-static int cmd_run(struct tctx *x)
+static int run_mode(struct tctx *x, int mode)
 {
 	struct ra_tester_record rec;
 	struct ra_tester_result res;
-	int rc = ra_tester_run(&x->t, (uint8_t)x->a->mode, on_progress, x, &rec, &res);
+	int rc = ra_tester_run(&x->t, (uint8_t)mode, on_progress, x, &rec, &res);
 	end_line(x);
 	if (rc)
 		return fail(x, "run", rc);
 	int status = ra_tester_exit_status(&rec);
 	const char *detail = ra_tester_detail_text(rec.detail);
 	if (!x->a->json)
-		printf("routine %s (%s)%s%s\n", ra_tester_routine_state_text(rec.state), ra_tester_mode_text((uint8_t)x->a->mode),
+		printf("routine %s (%s)%s%s\n", ra_tester_routine_state_text(rec.state), ra_tester_mode_text((uint8_t)mode),
 		       *detail ? ": " : "", detail);
 	if (x->json) {
 		cJSON_AddStringToObject(x->json, "routine", ra_tester_routine_state_text(rec.state));
-		cJSON_AddStringToObject(x->json, "mode", ra_tester_mode_text((uint8_t)x->a->mode));
+		cJSON_AddStringToObject(x->json, "mode", ra_tester_mode_text((uint8_t)mode));
 		cJSON_AddStringToObject(x->json, "detail", detail);
 	}
 	if (rec.state == 2)
@@ -539,6 +580,35 @@ static int cmd_run(struct tctx *x)
 		cmd_report(x);
 	ra_tester_session(&x->t, 0x01); /* leave the vehicle in its default session */
 	return status;
+}
+
+/* The adjustment (mode 4), then the workshop routine's re-check. */
+static int cmd_run(struct tctx *x)
+{
+	return run_mode(x, x->a->mode);
+}
+
+static int cmd_adjust(struct tctx *x)
+{
+	struct ra_tester_record rec;
+	struct ra_tester_result res;
+	int rc = ra_tester_run(&x->t, 4, on_progress, x, &rec, &res);
+	end_line(x);
+	if (rc)
+		return fail(x, "adjust", rc);
+	bool done = rec.state == 2;
+	if (!x->a->json)
+		printf("adjustment %s%s\n", ra_tester_routine_state_text(rec.state),
+		       done ? ": in tolerance" : "");
+	if (x->json)
+		cJSON_AddStringToObject(x->json, "adjustment", ra_tester_routine_state_text(rec.state));
+	if (!done || x->a->no_recheck) {
+		ra_tester_session(&x->t, 0x01);
+		return done ? RA_EXIT_OK : 4;
+	}
+	if (!x->a->json)
+		printf("re-check: the workshop routine\n");
+	return run_mode(x, 1);
 }
 
 static int cmd_status(struct tctx *x)
@@ -642,6 +712,8 @@ static int dispatch(struct tctx *x)
 		return show_dtcs(x);
 	if (!strcmp(c, "clear"))
 		return cmd_clear(x);
+	if (!strcmp(c, "adjust"))
+		return cmd_adjust(x);
 	return cmd_report(x);
 }
 

@@ -64,6 +64,12 @@ int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_c
 	return 0;
 }
 
+void ra_reg_set_init(struct ra_registrar *r, const double *calib)
+{
+	memcpy(r->o.init, calib, sizeof r->o.init);
+	ra_rot_build(calib[RA_TZ], calib[RA_TY], calib[RA_TX], &r->rot);
+}
+
 static double dist3(const double *a, const double *b)
 {
 	return sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
@@ -273,6 +279,8 @@ static void pair(struct ra_registrar *r, const struct ra_reg_pending *p, const s
 		goto reject;
 	}
 	r->stats.pairs++;
+	if (r->on_pair)
+		r->on_pair(r->pair_ctx, p->t, f->reflector, p->r[hit], p->az[hit], p->rcs[hit]);
 	r->stats.sum_offset_s += fabs(dt);
 	if (fabs(dt) > r->stats.max_offset_s)
 		r->stats.max_offset_s = fabs(dt);

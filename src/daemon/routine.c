@@ -14,6 +14,7 @@ static const char *const state_names[RA_STATE_COUNT] = {
 	[RA_STATE_IDLE] = "idle",       [RA_STATE_COLLECTING] = "collecting target poses",
 	[RA_STATE_SOLVING] = "solving", [RA_STATE_DRIVING] = "driving",
 	[RA_STATE_DONE] = "done",       [RA_STATE_FAULT] = "fault",
+	[RA_STATE_ADJUSTING] = "adjusting",
 };
 
 const char *ra_daemon_state_name(enum ra_daemon_state s)
@@ -234,7 +235,8 @@ static void drive_begin(struct ra_routine *r, double after);
 
 static bool collecting_data(const struct ra_routine *r)
 {
-	return r->state == RA_STATE_COLLECTING || r->state == RA_STATE_SOLVING || r->state == RA_STATE_DRIVING;
+	return r->state == RA_STATE_COLLECTING || r->state == RA_STATE_SOLVING || r->state == RA_STATE_DRIVING ||
+	       r->state == RA_STATE_ADJUSTING;
 }
 
 void ra_routine_can(struct ra_routine *r, const struct ra_can_frame *f, double mono_now)
@@ -324,14 +326,99 @@ static void drive_begin(struct ra_routine *r, double after)
 	r->drive_next = 0;
 }
 
+/* --- the live adjustment --- */
+
+static void adjust_pair(void *ctx, double t, const double *x, double range_m, double az, double rcs)
+{
+	struct ra_routine *r = ctx;
+	(void)range_m;
+	ra_adjust_pair(&r->adj, t, x, az, rcs);
+}
+
+/* From the stored workshop check: its calibration gates the pairs (the
+ * radar moves by degrees at most) and its curve reads the pitch. */
+static int adjust_begin(struct ra_routine *r)
+{
+	struct ra_adjust_ref ref;
+	struct ra_adjust_opts o;
+	memset(&ref, 0, sizeof ref);
+	memcpy(ref.calib, r->result.calib, sizeof r->result.calib);
+	ref.c0 = r->result.curve[0], ref.c2 = r->result.curve[1];
+	ref.up[2] = 1.0; /* the floor, once seen, places the target (adjust_place) */
+	ref.pitch_deg = r->result.pitch_deg, ref.pitch_sigma_deg = r->result.pitch_sigma_deg;
+	ra_adjust_opts_default(&o);
+	o.tolerance_deg = r->cfg.daemon.tolerance_deg, o.k_sigma = r->cfg.daemon.k_sigma;
+	o.azimuth_step_rad = r->core.reg.o.azimuth_step_rad;
+	if (ra_adjust_init(&r->adj, &ref, &o)) {
+		r->rstate = RA_ROUTINE_FAILED;
+		say_err(r, "adjustment not started: the stored RCS curve cannot read the pitch");
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	}
+	ra_reg_set_init(&r->core.reg, r->result.calib);
+	r->core.reg.on_pair = adjust_pair;
+	r->core.reg.pair_ctx = r;
+	memset(&r->adj_read, 0, sizeof r->adj_read);
+	r->adj_read.pitch_deg = r->adj_read.yaw_change_deg = NAN;
+	r->adj_range_m = 4.0, r->adj_height_m = NAN;
+	enter(r, RA_STATE_ADJUSTING);
+	say(r, "adjustment started: pitch %+.2f deg at the check; place the target %.0f m straight ahead", ref.pitch_deg,
+	    r->adj_range_m);
+	return 0;
+}
+
+/* Where the target goes, once the LiDAR has seen the floor. */
+static void adjust_place(struct ra_routine *r)
+{
+	const struct ra_ground_obs *f = ra_core_floor(&r->core);
+	if (!f || isfinite(r->adj_height_m))
+		return;
+	struct ra_adjust_ref ref = r->adj.ref;
+	for (int k = 0; k < 3; k++)
+		ref.up[k] = f->n[k];
+	ref.lidar_height_m = f->height;
+	double h;
+	if (ra_adjust_place(&ref, &r->adj.o, r->adj_range_m, &h) == 0) {
+		r->adj_height_m = h;
+		say(r, "adjustment: the target %.1f m straight ahead of the radar, the reflector %.2f m above the floor",
+		    r->adj_range_m, h);
+	}
+}
+
+static void adjust_tick(struct ra_routine *r)
+{
+	adjust_place(r);
+	struct ra_adjust_reading *a = &r->adj_read;
+	ra_adjust_read(&r->adj, r->t_data, a);
+	r->progress = a->status == RA_ADJUST_DONE	   ? 100
+		      : a->status == RA_ADJUST_IN_TOLERANCE ? (uint8_t)(50 + 49 * fmin(1.0, a->held_s / r->adj.o.hold_s))
+							    : 0;
+	if (a->status == RA_ADJUST_DONE) {
+		r->rstate = RA_ROUTINE_COMPLETED;
+		r->detail = RA_DETAIL_NONE;
+		enter(r, r->have_result ? RA_STATE_DONE : RA_STATE_IDLE);
+		say(r, "adjusted: pitch %+.2f +- %.2f deg, yaw change %+.2f deg; confirm with the workshop routine",
+		    a->pitch_deg, a->pitch_sigma_deg, a->yaw_change_deg);
+	} else if (r->t_data - r->t_state > r->cfg.daemon.collect_timeout_s) {
+		r->rstate = RA_ROUTINE_FAILED;
+		r->detail = RA_DETAIL_NONE;
+		enter(r, r->have_result ? RA_STATE_DONE : RA_STATE_IDLE);
+		say_err(r, "the adjustment did not reach the tolerance within %.0f s", r->cfg.daemon.collect_timeout_s);
+	}
+}
+
 int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 {
-	if (mode != RA_ROUTINE_WORKSHOP && mode != RA_ROUTINE_DRIVE_ONLY && mode != RA_ROUTINE_SELFTEST)
+	if (mode != RA_ROUTINE_WORKSHOP && mode != RA_ROUTINE_DRIVE_ONLY && mode != RA_ROUTINE_SELFTEST &&
+	    mode != RA_ROUTINE_ADJUST)
 		return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
 	if (ra_routine_running(r))
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
 	if (mode == RA_ROUTINE_DRIVE_ONLY && !(r->have_result && r->result.mode == RA_ROUTINE_WORKSHOP))
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT; /* no calibration to drive with */
+	if (mode == RA_ROUTINE_ADJUST && !(r->have_result && r->result.mode == RA_ROUTINE_WORKSHOP && r->result.has_curve)) {
+		say(r, "adjustment not started: it needs a workshop check's calibration and RCS curve");
+		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
+	}
 	if (mode != RA_ROUTINE_SELFTEST &&
 	    !(ra_routine_radar_ok(r, mono_now) && ra_routine_lidar_ok(r, mono_now)) && !r->replay)
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT; /* a sensor is missing */
@@ -354,6 +441,10 @@ int ra_routine_start(struct ra_routine *r, uint8_t mode, double mono_now)
 	}
 	ra_core_reset(&r->core);
 	r->have_guide = false;
+	/* the adjustment's registrar pairs for ever; the others seal by the rule */
+	r->core.collect_rule = mode != RA_ROUTINE_ADJUST;
+	if (mode == RA_ROUTINE_ADJUST)
+		return adjust_begin(r);
 	if (mode == RA_ROUTINE_WORKSHOP) {
 		enter(r, RA_STATE_COLLECTING);
 		say(r, "workshop routine started: place the target in front of the vehicle");
@@ -576,7 +667,16 @@ static void finish(struct ra_routine *r)
 	struct ra_stored_result *s = &r->result;
 	bool kept = r->mode == RA_ROUTINE_DRIVE_ONLY;
 	unsigned poses = kept ? s->n_poses : (unsigned)r->chk.n;
+	bool had_curve = s->has_curve;
+	double curve[2] = {s->curve[0], s->curve[1]};
 	memset(s, 0, sizeof *s);
+	/* the curve the workshop's step 2 fitted; a drive-only run keeps it */
+	if (kept) {
+		s->has_curve = had_curve, s->curve[0] = curve[0], s->curve[1] = curve[1];
+	} else {
+		s->has_curve = isfinite(r->chk.s2.curve[0]) && r->chk.s2.curve[1] < 0;
+		s->curve[0] = r->chk.s2.curve[0], s->curve[1] = r->chk.s2.curve[1];
+	}
 	s->mode = r->mode;
 	s->verdict = v->status;
 	s->pitch_deg = v->pitch_deg, s->roll_deg = v->roll_deg;
@@ -717,6 +817,9 @@ void ra_routine_tick(struct ra_routine *r, double now)
 	case RA_STATE_SOLVING:
 		solve(r);
 		break;
+	case RA_STATE_ADJUSTING:
+		adjust_tick(r);
+		break;
 	case RA_STATE_DRIVING: {
 		double f = r->drive.found ? (r->t_data - r->drive.from) / d->drive_s : 0;
 		unsigned base = r->mode == RA_ROUTINE_WORKSHOP ? 50 : 0, span = 100 - base;
@@ -743,6 +846,14 @@ void ra_routine_end_of_data(struct ra_routine *r, double now)
 		solve(r); /* replay: at once */
 	if (r->state == RA_STATE_DRIVING)
 		finish(r);
+	if (r->state == RA_STATE_ADJUSTING) {
+		adjust_tick(r);
+		if (ra_routine_running(r)) {
+			r->rstate = RA_ROUTINE_FAILED;
+			enter(r, r->have_result ? RA_STATE_DONE : RA_STATE_IDLE);
+			say_err(r, "the data ended before the adjustment reached the tolerance");
+		}
+	}
 	if (ra_routine_running(r) && r->mode == RA_ROUTINE_SELFTEST) {
 		r->t_state = now - 1e9; /* no more data will come: decide now */
 		self_test(r, now);
@@ -773,6 +884,18 @@ void ra_routine_uds_status(const struct ra_routine *r, double now, struct ra_uds
 	st->lidar_ok = ra_routine_lidar_ok(r, now);
 	memcpy(st->dtc_status, r->dtc, sizeof st->dtc_status);
 	guide_status(r, &st->guide);
+	struct ra_uds_adjust *a = &st->adjust;
+	memset(a, 0, sizeof *a);
+	a->valid = r->state == RA_STATE_ADJUSTING || (r->mode == RA_ROUTINE_ADJUST && r->rstate == RA_ROUTINE_COMPLETED);
+	if (a->valid) {
+		const struct ra_adjust_reading *q = &r->adj_read;
+		a->status = (uint8_t)q->status, a->pairs = q->pairs;
+		a->pitch_deg = q->pitch_deg, a->pitch_sigma_deg = q->pitch_sigma_deg;
+		a->yaw_change_deg = q->yaw_change_deg, a->yaw_sigma_deg = q->yaw_sigma_deg;
+		a->elevation_deg = q->elevation_deg, a->held_s = q->held_s;
+		a->range_m = r->adj_range_m, a->height_m = r->adj_height_m;
+		a->vertical_turns = q->vertical_turns, a->horizontal_turns = q->horizontal_turns;
+	}
 }
 
 void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)

@@ -9,6 +9,8 @@
 #define RADALIGN_ROUTINE_H
 
 #include <pthread.h>
+
+#include "radalign/adjust.h"
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <stdint.h>
@@ -58,6 +60,12 @@ struct ra_routine {
 	 * verdict, else the job's reason and message */
 	enum ra_check_fail stop_why;
 	char stop_msg[600];
+
+	/* the live adjustment (mode RA_ROUTINE_ADJUST): its estimator over the
+	 * registrar's pairs, the last reading, and where the target goes */
+	struct ra_adjust adj;
+	struct ra_adjust_reading adj_read;
+	double adj_range_m, adj_height_m; /* the height NAN until the floor is seen */
 
 	/* the guidance after the last accepted pose of a workshop routine */
 	bool have_guide;

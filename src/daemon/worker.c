@@ -227,12 +227,13 @@ out:
 	free(o);
 }
 
-/* Worker: a routine that computes (workshop, drive-only) has a report
+/* Worker: a routine that computes (workshop, drive-only; not the
+ * self-test, not the adjustment, which judge nothing) has a report
  * once it ends, with a verdict or the reason it stopped short. */
 static void rep_sync(struct ra_worker *w)
 {
 	const struct ra_routine *r = w->rt;
-	bool on = ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST;
+	bool on = ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST && r->mode != RA_ROUTINE_ADJUST;
 	if (!w->rep || on == w->rep_on)
 		return;
 	w->rep_on = on;
@@ -248,7 +249,7 @@ static void rec_sync(struct ra_worker *w)
 	if (!w->rec)
 		return;
 	const struct ra_routine *r = w->rt;
-	bool on = ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST;
+	bool on = ra_routine_running(r) && r->mode != RA_ROUTINE_SELFTEST && r->mode != RA_ROUTINE_ADJUST;
 	if (on == w->rec_on)
 		return;
 	w->rec_on = on;

@@ -13,6 +13,7 @@ enum ra_daemon_state {
 	RA_STATE_DRIVING = 3,
 	RA_STATE_DONE = 4,
 	RA_STATE_FAULT = 5,
+	RA_STATE_ADJUSTING = 6, /* the live adjustment (routine mode 4) */
 	RA_STATE_COUNT
 };
 

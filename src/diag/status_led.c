@@ -21,6 +21,7 @@ static enum mode mode_of(enum ra_daemon_state state, enum ra_verdict_status verd
 	case RA_STATE_COLLECTING:
 	case RA_STATE_SOLVING:
 	case RA_STATE_DRIVING:
+	case RA_STATE_ADJUSTING:
 		return BLINK;
 	case RA_STATE_FAULT:
 		return STEADY_OFF;

@@ -161,7 +161,7 @@ static int routine_control(struct ra_uds_server *s, const uint8_t *req, size_t n
 		/* a second start would silently throw the running one's data away */
 		if (state == RA_ROUTINE_RUNNING)
 			return RA_UDS_NRC_REQUEST_SEQUENCE_ERROR;
-		if (req[4] < RA_ROUTINE_WORKSHOP || req[4] > RA_ROUTINE_SELFTEST)
+		if (req[4] < RA_ROUTINE_WORKSHOP || req[4] > RA_ROUTINE_ADJUST)
 			return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
 		rc = s->ops.routine_start ? s->ops.routine_start(s->ops.ctx, req[4]) : RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
 		return ops_answer(rc);

@@ -36,7 +36,7 @@ enum ra_detail {
 };
 const char *ra_detail_text(enum ra_detail d); /* "target energy too low", ... */
 
-enum ra_routine_mode { RA_ROUTINE_WORKSHOP = 1, RA_ROUTINE_DRIVE_ONLY = 2, RA_ROUTINE_SELFTEST = 3 };
+enum ra_routine_mode { RA_ROUTINE_WORKSHOP = 1, RA_ROUTINE_DRIVE_ONLY = 2, RA_ROUTINE_SELFTEST = 3, RA_ROUTINE_ADJUST = 4 };
 enum ra_routine_state {
 	RA_ROUTINE_NOT_STARTED = 0,
 	RA_ROUTINE_RUNNING = 1,
@@ -63,6 +63,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_DID_CALIBRATION 0xA101    /* calibration, 24 bytes */
 #define RA_UDS_DID_STATE 0xA102          /* state and progress, 6 bytes */
 #define RA_UDS_DID_GUIDANCE 0xA103       /* the workshop routine's guidance, 21 bytes */
+#define RA_UDS_DID_ADJUST 0xA104         /* the live adjustment's reading, 22 bytes */
 #define RA_UDS_DID_ACTIVE_SESSION 0xF186 /* ActiveDiagnosticSessionDataIdentifier, 1 byte */
 #define RA_UDS_DID_SW_VERSION 0xF195     /* systemSupplierECUSoftwareVersionNumber, ASCII */
 #define RA_UDS_DID_PART 0xF187           /* vehicleManufacturerSparePartNumber: vehicle.radar_part */
@@ -105,6 +106,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_CALIBRATION_DID_LEN 24
 #define RA_UDS_STATE_DID_LEN 6
 #define RA_UDS_GUIDANCE_DID_LEN 21
+#define RA_UDS_ADJUST_DID_LEN 22
 #define RA_UDS_ROUTINE_RECORD_LEN 12 /* routineStatusRecord of requestRoutineResults */
 #define RA_UDS_IDENT_MAX 63        /* bytes of 0xF187, 0xF189, 0xF18C */
 
@@ -143,6 +145,16 @@ struct ra_uds_guidance {
 	double range_m, azimuth_deg, height_m;                   /* the next pose */
 };
 
+/* The live adjustment's reading (DID 0xA104, README "UDS"). */
+struct ra_uds_adjust {
+	bool valid;                 /* an adjustment running */
+	uint8_t status;             /* enum ra_adjust_status (radalign/adjust.h) */
+	unsigned pairs;
+	double pitch_deg, pitch_sigma_deg, yaw_change_deg, yaw_sigma_deg, elevation_deg, held_s;
+	double range_m, height_m;   /* where the target goes (height NAN: the floor not seen yet) */
+	double vertical_turns, horizontal_turns; /* signed: > 0 clockwise; 0 nothing to turn */
+};
+
 struct ra_uds_status {          /* the daemon's view; the daemon refreshes it before each request */
 	uint8_t daemon_state;       /* enum ra_daemon_state (diag/daemon_state.h), as sent */
 	uint8_t routine_state, routine_mode, progress_pct, detail;
@@ -156,6 +168,7 @@ struct ra_uds_status {          /* the daemon's view; the daemon refreshes it be
 	bool radar_ok, lidar_ok;    /* sensors streaming now */
 	uint8_t dtc_status[RA_DTC_COUNT];
 	struct ra_uds_guidance guide;
+	struct ra_uds_adjust adjust;
 };
 
 struct ra_uds_ops {

@@ -159,6 +159,30 @@ static uint8_t *put_guidance(uint8_t *p, const struct ra_uds_guidance *g)
 	return put16(p, v ? g->more_poses : 0);
 }
 
+static uint16_t fixed_i16(double scaled, bool valid)
+{
+	if (!valid || !isfinite(scaled))
+		return RA_UDS_NA_I16;
+	return (uint16_t)(int16_t)clamp_round(scaled, -32767.0, 32767.0);
+}
+
+static uint8_t *put_adjust(uint8_t *p, const struct ra_uds_adjust *a)
+{
+	bool v = a->valid;
+	*p++ = v ? a->status : 0xFF;
+	p = put16(p, centideg_i16(a->pitch_deg, v));
+	p = put16(p, centideg_u16(a->pitch_sigma_deg, v));
+	p = put16(p, centideg_i16(a->yaw_change_deg, v));
+	p = put16(p, centideg_u16(a->yaw_sigma_deg, v));
+	p = put16(p, centideg_i16(a->elevation_deg, v));
+	p = put16(p, v && isfinite(a->held_s) ? (uint16_t)clamp_round(a->held_s * 10.0, 0, 65534) : 0);
+	*p++ = (uint8_t)(v ? (a->pairs > 255 ? 255 : a->pairs) : 0);
+	p = put16(p, v && isfinite(a->range_m) ? (uint16_t)clamp_round(a->range_m * 100.0, 0, 65534) : RA_UDS_NA_U16);
+	p = put16(p, v && isfinite(a->height_m) ? (uint16_t)clamp_round(a->height_m * 100.0, 0, 65534) : RA_UDS_NA_U16);
+	p = put16(p, fixed_i16(a->vertical_turns * 10.0, v));
+	return put16(p, fixed_i16(a->horizontal_turns * 10.0, v));
+}
+
 int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, size_t cap)
 {
 	const struct ra_uds_status *st = s->st;
@@ -190,6 +214,9 @@ int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, s
 		break;
 	case RA_UDS_DID_GUIDANCE:
 		p = put_guidance(p, &st->guide);
+		break;
+	case RA_UDS_DID_ADJUST:
+		p = put_adjust(p, &st->adjust);
 		break;
 	case RA_UDS_DID_ACTIVE_SESSION:
 		*p++ = s->session;

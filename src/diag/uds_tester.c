@@ -226,6 +226,28 @@ int ra_tester_read_guidance(struct ra_tester *t, struct ra_tester_guidance *g)
 	return 0;
 }
 
+static double signed_16(const uint8_t *p, double scale)
+{
+	unsigned v = ra_get_be16(p);
+	return v == RA_UDS_NA_I16 ? NAN : (int16_t)v / scale;
+}
+
+int ra_tester_read_adjust(struct ra_tester *t, struct ra_tester_adjust *a)
+{
+	memset(a, 0, sizeof *a);
+	int rc = read_did(t, RA_UDS_DID_ADJUST, RA_UDS_ADJUST_DID_LEN);
+	if (rc)
+		return rc;
+	const uint8_t *r = t->buf + 3;
+	*a = (struct ra_tester_adjust){.valid = r[0] != 0xFF, .status = r[0], .pitch_deg = signed_16(r + 1, 100),
+				       .pitch_sigma_deg = centi_u16(r + 3, 100), .yaw_change_deg = signed_16(r + 5, 100),
+				       .yaw_sigma_deg = centi_u16(r + 7, 100), .elevation_deg = signed_16(r + 9, 100),
+				       .held_s = ra_get_be16(r + 11) / 10.0, .pairs = r[13],
+				       .range_m = centi_u16(r + 14, 100), .height_m = centi_u16(r + 16, 100),
+				       .vertical_turns = signed_16(r + 18, 10), .horizontal_turns = signed_16(r + 20, 10)};
+	return 0;
+}
+
 int ra_tester_read_result(struct ra_tester *t, struct ra_tester_result *res)
 {
 	int rc = read_did(t, RA_UDS_DID_RESULT, RA_UDS_RESULT_DID_LEN);
@@ -311,9 +333,8 @@ static bool wait_ms(struct ra_tester *t, int ms)
 	return !(t->cancel && *t->cancel);
 }
 
-static void report_guided(ra_tester_progress_fn fn, void *ctx, enum ra_tester_phase ph,
-			  const struct ra_tester_record *rec, const struct ra_tester_state *st,
-			  const struct ra_tester_guidance *g, double elapsed)
+static void report(ra_tester_progress_fn fn, void *ctx, enum ra_tester_phase ph, const struct ra_tester_record *rec,
+		   const struct ra_tester_state *st, double elapsed)
 {
 	if (!fn)
 		return;
@@ -322,15 +343,7 @@ static void report_guided(ra_tester_progress_fn fn, void *ctx, enum ra_tester_ph
 		p.rec = *rec;
 	if (st)
 		p.st = *st;
-	if (g)
-		p.guide = *g;
 	fn(ctx, &p);
-}
-
-static void report(ra_tester_progress_fn fn, void *ctx, enum ra_tester_phase ph, const struct ra_tester_record *rec,
-		   const struct ra_tester_state *st, double elapsed)
-{
-	report_guided(fn, ctx, ph, rec, st, NULL, elapsed);
 }
 
 /* Before a start: both sensors streaming (DID 0xA102 byte 5), or the wait
@@ -363,16 +376,24 @@ static int poll_routine(struct ra_tester *t, ra_tester_progress_fn fn, void *ctx
 			rc = ra_tester_read_state(t, &st);
 		if (rc)
 			return rc;
-		struct ra_tester_guidance g = {0};
-		/* while poses are collected; a daemon without the guidance DID
-		 * refuses it (0x31): the routine goes on without */
-		if (st.daemon_state == 1 && (rc = ra_tester_read_guidance(t, &g))) {
+		struct ra_tester_progress p = {.phase = RA_TESTER_RUNNING, .rec = *rec, .st = st};
+		/* while poses are collected (the guidance) or the radar adjusted (its
+		 * reading); a daemon without the DID refuses it (0x31): the routine
+		 * goes on without */
+		if (st.daemon_state == 1 && (rc = ra_tester_read_guidance(t, &p.guide))) {
 			if (rc != -EREMOTEIO)
 				return rc;
-			memset(&g, 0, sizeof g);
+			memset(&p.guide, 0, sizeof p.guide);
+		}
+		if (st.daemon_state == 6 && (rc = ra_tester_read_adjust(t, &p.adj))) {
+			if (rc != -EREMOTEIO)
+				return rc;
+			memset(&p.adj, 0, sizeof p.adj);
 		}
 		double el = t->io.now(t->io.ctx) - t0;
-		report_guided(fn, ctx, RA_TESTER_RUNNING, rec, &st, &g, el);
+		p.elapsed_s = el;
+		if (fn)
+			fn(ctx, &p);
 		if (rec->state != RA_ROUTINE_RUNNING)
 			return 0;
 		if (el >= t->tm.run_timeout_s)
@@ -537,8 +558,8 @@ const char *ra_tester_routine_state_text(uint8_t s)
 
 const char *ra_tester_daemon_state_text(uint8_t s)
 {
-	static const char *const n[] = {"idle", "collecting target poses", "solving", "driving", "done", "fault"};
-	return s < 6 ? n[s] : "unknown";
+	static const char *const n[] = {"idle", "collecting target poses", "solving", "driving", "done", "fault", "adjusting"};
+	return s < 7 ? n[s] : "unknown";
 }
 
 const char *ra_tester_verdict_text(uint8_t v)
@@ -554,8 +575,8 @@ const char *ra_tester_detail_text(uint8_t d)
 
 const char *ra_tester_mode_text(uint8_t m)
 {
-	static const char *const n[] = {"none", "workshop", "drive", "self-test"};
-	return m < 4 ? n[m] : "unknown";
+	static const char *const n[] = {"none", "workshop", "drive", "self-test", "adjust"};
+	return m < 5 ? n[m] : "unknown";
 }
 
 const char *ra_tester_guidance(const struct ra_tester_state *st)

@@ -88,6 +88,15 @@ struct ra_tester_guidance {
 	double pitch_sigma_deg, roll_sigma_deg, goal_sigma_deg;
 	double range_m, azimuth_deg, height_m;
 };
+/* DID 0xA104: the live adjustment's reading (NAN: not available) */
+struct ra_tester_adjust {
+	bool valid;                /* an adjustment running (or just done) */
+	uint8_t status;            /* 0 waiting, 1 live, 2 too flat, 3 in tolerance, 4 done */
+	unsigned pairs;
+	double pitch_deg, pitch_sigma_deg, yaw_change_deg, yaw_sigma_deg, elevation_deg, held_s;
+	double range_m, height_m;
+	double vertical_turns, horizontal_turns; /* > 0 clockwise */
+};
 /* DID 0xA100 */
 struct ra_tester_result {
 	uint8_t verdict, validity;
@@ -105,6 +114,7 @@ int ra_tester_read_state(struct ra_tester *t, struct ra_tester_state *st);
 int ra_tester_read_result(struct ra_tester *t, struct ra_tester_result *res);
 /* 0, or -EREMOTEIO with t->nrc 0x31 from a daemon without it */
 int ra_tester_read_guidance(struct ra_tester *t, struct ra_tester_guidance *g);
+int ra_tester_read_adjust(struct ra_tester *t, struct ra_tester_adjust *a);
 /* 31 01 F0 A1 mode / 31 02 F0 A1, after unlocking when a key is given */
 int ra_tester_start(struct ra_tester *t, uint8_t mode);
 int ra_tester_stop(struct ra_tester *t);
@@ -124,6 +134,7 @@ struct ra_tester_progress {
 	struct ra_tester_record rec;
 	struct ra_tester_state st;
 	struct ra_tester_guidance guide; /* guide.valid: read while collecting poses */
+	struct ra_tester_adjust adj;     /* adj.valid: read while adjusting */
 	double elapsed_s;
 };
 typedef void (*ra_tester_progress_fn)(void *ctx, const struct ra_tester_progress *p);

@@ -85,17 +85,20 @@ static void window_of(const struct ra_adjust *a, double now, struct window *w)
 
 /* What to turn, in the screws' words (a pitch > 0: the boresight is below
  * the horizon and must come up). */
-static void screw_text(const struct ra_adjust_opts *o, const struct ra_adjust_reading *r, bool pitch_ok, bool yaw_ok,
+static void screw_text(const struct ra_adjust_opts *o, struct ra_adjust_reading *r, bool pitch_ok, bool yaw_ok,
 		       char *buf, size_t len)
 {
 	buf[0] = 0;
+	r->vertical_turns = r->horizontal_turns = 0;
 	if (!pitch_ok) {
 		bool up = r->pitch_deg > 0, cw = up == o->vertical_clockwise_raises;
+		r->vertical_turns = (cw ? 1 : -1) * fabs(r->pitch_deg) / o->deg_per_turn_vertical;
 		snprintf(buf, len, "turn the vertical screw %s %.1f turns (boresight %s %.2f deg)",
 			 cw ? "clockwise" : "counter-clockwise", fabs(r->pitch_deg) / o->deg_per_turn_vertical,
 			 up ? "up" : "down", fabs(r->pitch_deg));
 	} else if (!yaw_ok) {
 		bool left = r->yaw_change_deg < 0, cw = left == o->horizontal_clockwise_left;
+		r->horizontal_turns = (cw ? 1 : -1) * fabs(r->yaw_change_deg) / o->deg_per_turn_horizontal;
 		snprintf(buf, len, "turn the horizontal screw %s %.1f turns (boresight %.2f deg to the %s, back to its "
 			 "checked aim)", cw ? "clockwise" : "counter-clockwise",
 			 fabs(r->yaw_change_deg) / o->deg_per_turn_horizontal, fabs(r->yaw_change_deg), left ? "left" : "right");

@@ -64,7 +64,10 @@ int ra_store_format_result(const struct ra_stored_result *r, char *buf, size_t c
 		put(&o, "%s%.17g", k ? ", " : "", r->cov6[k]);
 	/* a current result is written as older versions wrote it, byte for
 	 * byte (they knew no other state); only "previous" needs the key */
-	put(&o, "]%s}\n", r->validity == RA_RESULT_PREVIOUS ? ",\n \"validity\": \"previous\"" : "");
+	put(&o, "]");
+	if (r->has_curve)
+		put(&o, ",\n \"rcs_curve\": [%.17g, %.17g]", r->curve[0], r->curve[1]);
+	put(&o, "%s}\n", r->validity == RA_RESULT_PREVIOUS ? ",\n \"validity\": \"previous\"" : "");
 	return o.full ? -ENOSPC : (int)o.n;
 }
 
@@ -162,6 +165,12 @@ int ra_store_parse_result(const char *json, struct ra_stored_result *r, char *er
 	}
 	if (!rc)
 		rc = validity(root, &r->validity, err, errlen);
+	/* "rcs_curve": absent in the files of older versions */
+	r->has_curve = false;
+	if (!rc && cJSON_GetObjectItemCaseSensitive(root, "rcs_curve")) {
+		rc = array(root, "rcs_curve", r->curve, 2, 1e3, err, errlen);
+		r->has_curve = rc == 0;
+	}
 	cJSON_Delete(root);
 	if (rc)
 		return rc;

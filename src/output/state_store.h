@@ -28,6 +28,10 @@ struct ra_stored_result {
 	int64_t time;              /* unix seconds */
 	char correction[200];
 	enum ra_result_validity validity; /* CURRENT or PREVIOUS */
+	/* the RCS curve step 2 fitted, c0 (dBm²) and c2 (dBm²/deg²), for the
+	 * live adjustment; has_curve false in a file without "rcs_curve" */
+	bool has_curve;
+	double curve[2];
 };
 
 /* JSON text of r into buf; its length, or -ENOSPC. */

@@ -36,6 +36,7 @@ usage "unknown or incomplete option '--bogus'" --can vcan0 --bogus status
 usage "ISO-TP on nosuch0: " --can nosuch0 status
 "$R" tester --help >"$T/out" 2>&1
 for w in "run \[--mode workshop|drive|self-test\]" "status" "result" "dtc" "clear" "report --out DIR" "--key FILE" "--json" \
+	"adjust \[--no-recheck\]" "--no-recheck" \
 	"0 PASS, 1 FAIL, 3 INCONCLUSIVE, 4 no result"; do
 	grep -qE -- "$w" "$T/out" && ok || bad "tester --help lacks '$w'"
 done

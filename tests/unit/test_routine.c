@@ -5,6 +5,7 @@
  * live ones; then a radar that goes silent, a stop while solving, the
  * UDS refusals, the DTCs and the stored result. */
 #include "harness.h"
+#include "radalign/adjust.h"
 #include "radalign/can_drivers.h"
 #include "radalign/lidar_source.h"
 #include "daemon/routine.h"
@@ -293,7 +294,43 @@ int main(void)
 	struct ra_stored_result back;
 	CHECK(ra_store_read_result(state, &back, err, sizeof err) == 0 && !memcmp(&back, &r.result, sizeof back),
 	      "stored result = the one in memory: %s", err);
+	CHECK(back.has_curve && back.curve[1] < 0 && fabs(back.curve[0] - r.chk.s2.curve[0]) < 1e-12,
+	      "the step-2 curve stored: c0 %.2f, c2 %.4f", back.curve[0], back.curve[1]);
 	ra_routine_free(&r);
+
+	/* 1b. the live adjustment on the same session replayed (the radar does not
+	 * move): it reads the checked pitch back, names the screw that raises the
+	 * boresight, and the stored FAIL is no longer current while it runs */
+	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init 1b: %s", err);
+	feed_open(&d);
+	tick = 0;
+	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
+		;
+	CHECK(ra_routine_start(&r, RA_ROUTINE_ADJUST, last_mono) == 0 && r.state == RA_STATE_ADJUSTING, "adjust start");
+	CHECK(ra_store_read_result(state, &back, err, sizeof err) == 0 && back.validity == RA_RESULT_PREVIOUS,
+	      "adjusting: result.json says previous");
+	unsigned live = 0, near = 0, raise = 0, placed = 0;
+	double pitch = r.result.pitch_deg, sig = r.result.pitch_sigma_deg;
+	while (step(&d, &r, false, &tick) && ra_routine_running(&r)) {
+		struct ra_uds_status as;
+		ra_routine_uds_status(&r, last_mono, &as);
+		if (!as.adjust.valid || as.adjust.status != RA_ADJUST_LIVE)
+			continue;
+		live++;
+		near += fabs(as.adjust.pitch_deg - pitch) <= 3 * hypot(as.adjust.pitch_sigma_deg, sig);
+		raise += as.adjust.vertical_turns > 0;
+		placed += isfinite(as.adjust.height_m);
+	}
+	feed_close(&d);
+	CHECK(live > 100 && near >= 0.95 * live && raise == live && placed == live,
+	      "%u live readings: %u within 3 sigma of the checked pitch %.2f, %u clockwise, %u placed", live, near, pitch,
+	      raise, placed);
+	ra_routine_end_of_data(&r, last_mono);
+	CHECK(r.rstate == RA_ROUTINE_FAILED && r.state == RA_STATE_DONE, "the data ended unadjusted: failed (%u)", r.rstate);
+	ra_routine_free(&r);
+	/* the workshop's result as it was, for the parts below */
+	back.validity = RA_RESULT_CURRENT;
+	CHECK(ra_store_write_result(state, &back, err, sizeof err) == 0, "restore: %s", err);
 
 	/* 2. the radar goes silent during the routine: it fails, the state is fault */
 	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init 2: %s", err);

@@ -105,9 +105,11 @@ static void timer_walk(void)
 
 static void invalid(void)
 {
-	CHECK(value(6, RA_VERDICT_PASS, 0) == -EINVAL, "unknown state");
+	CHECK(value(RA_STATE_COUNT, RA_VERDICT_PASS, 0) == -EINVAL, "unknown state");
 	CHECK(value(-1, RA_VERDICT_PASS, 0) == -EINVAL, "negative state");
-	CHECK(isinf(next(6, RA_VERDICT_PASS, 0)), "unknown state: no timer");
+	CHECK(isinf(next(RA_STATE_COUNT, RA_VERDICT_PASS, 0)), "unknown state: no timer");
+	CHECK(value(RA_STATE_ADJUSTING, RA_VERDICT_FAIL, 0) == 1 && value(RA_STATE_ADJUSTING, RA_VERDICT_FAIL, 0.75) == 0,
+	      "adjusting blinks");
 	const double bad[] = {0, -1, NAN, INFINITY, 1e300};
 	for (int i = 0; i < 5; i++) {
 		CHECK(ra_status_led_value(RA_STATE_SOLVING, RA_VERDICT_NONE, 1, bad[i]) == -EINVAL,

@@ -549,6 +549,40 @@ static void test_guidance_did(void)
 	CHECK(n == 21 && b[0] == 0x05 && b[7] == 0xFF && b[9] == 0xFF && b[13] == 0xFF, "hold still, σ not yet");
 }
 
+/* DID 0xA104 as the daemon writes it and the tester reads it */
+static void test_adjust_did(void)
+{
+	struct ra_uds_status st;
+	struct ra_uds_server srv;
+	memset(&st, 0, sizeof st);
+	memset(&srv, 0, sizeof srv);
+	srv.st = &st;
+	st.adjust = (struct ra_uds_adjust){.valid = true, .status = 1, .pairs = 15, .pitch_deg = 2.31,
+					   .pitch_sigma_deg = 0.18, .yaw_change_deg = -0.42, .yaw_sigma_deg = 0.45,
+					   .elevation_deg = 7.5, .held_s = 0, .range_m = 4.0, .height_m = 0.85,
+					   .vertical_turns = 4.6, .horizontal_turns = 0};
+	uint8_t b[64];
+	int n = ra_uds_did_read(&srv, RA_UDS_DID_ADJUST, b, sizeof b);
+	CHECK(n == RA_UDS_ADJUST_DID_LEN && n == 22, "22 bytes: %d", n);
+	char hex[200] = "62 A1 04", *w = hex + strlen(hex);
+	for (int k = 0; k < n && k < 22; k++)
+		w += sprintf(w, " %02X", b[k]);
+	struct step s1[] = {{"22 A1 04", hex}};
+	setup(s1, 1, NULL);
+	struct ra_tester_adjust a;
+	CHECK(ra_tester_read_adjust(&T, &a) == 0 && a.valid && a.status == 1 && a.pairs == 15, "read");
+	CHECK_NEAR(a.pitch_deg, 2.31, 1e-9, "pitch");
+	CHECK_NEAR(a.pitch_sigma_deg, 0.18, 1e-9, "pitch sigma");
+	CHECK_NEAR(a.yaw_change_deg, -0.42, 1e-9, "yaw change");
+	CHECK_NEAR(a.elevation_deg, 7.5, 1e-9, "elevation");
+	CHECK_NEAR(a.height_m, 0.85, 1e-9, "height");
+	CHECK_NEAR(a.vertical_turns, 4.6, 1e-9, "vertical turns");
+	CHECK(a.horizontal_turns == 0, "no horizontal turn");
+	st.adjust.valid = false;
+	n = ra_uds_did_read(&srv, RA_UDS_DID_ADJUST, b, sizeof b);
+	CHECK(n == 22 && b[0] == 0xFF && b[1] == 0x80 && b[14] == 0xFF, "not adjusting: nothing claimed");
+}
+
 int main(void)
 {
 	test_timing();
@@ -560,5 +594,6 @@ int main(void)
 	test_run();
 	test_file();
 	test_guidance_did();
+	test_adjust_did();
 	return t_finish();
 }

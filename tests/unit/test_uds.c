@@ -287,7 +287,7 @@ static void test_routine(void)
 	EXPECT(FUNC, 0, "31 03 F0 A1", "7F 31 24");
 	/* modes */
 	EXPECT(PHYS, 0, "31 01 F0 A1 00", "7F 31 31");
-	EXPECT(PHYS, 0, "31 01 F0 A1 04", "7F 31 31");
+	EXPECT(PHYS, 0, "31 01 F0 A1 05", "7F 31 31"); /* 4: the adjustment */
 	EXPECT(PHYS, 0, "31 01 F0 A1 FF", "7F 31 31");
 	CHECK(fk.starts == 0, "refused starts never reach the daemon");
 	/* the daemon refuses */
@@ -409,7 +409,7 @@ static void test_read_data(void)
 	EXPECT(PHYS, 0, "22 A1 00 F1", "7F 22 13");
 	EXPECT(FUNC, 0, "22 A1", "7F 22 13");
 	EXPECT(PHYS, 0, "22 12 34", "7F 22 31");
-	EXPECT(PHYS, 0, "22 A1 03", "7F 22 31");
+	EXPECT(PHYS, 0, "22 A1 05", "7F 22 31"); /* A103, A104: guidance, adjustment */
 	EXPECT(PHYS, 0, "22 12 34 56 78", "7F 22 31");
 	EXPECT(FUNC, 0, "22 12 34", "");
 	/* more DIDs than allowed in one request */
