@@ -72,15 +72,27 @@ static void dtc(struct ra_routine *r, enum ra_dtc d, bool failed)
 	r->dtc_dirty |= r->dtc[d] != before;
 }
 
+/* dtc.json written: the failures before it, if any, end here. */
+static void dtc_stored(struct ra_routine *r)
+{
+	r->dtc_dirty = false;
+	if (r->dtc_store_fails)
+		say(r, "the DTCs are stored again (%lu writes had failed)", r->dtc_store_fails);
+	r->dtc_store_fails = 0;
+}
+
+/* A write that fails (a full or read-only state directory) is retried at
+ * every tick while the DTCs differ from dtc.json; it is said once, with its
+ * reason, not ten times a second (the DTCs are served from memory). */
 static void persist_dtc(struct ra_routine *r)
 {
 	char err[400];
 	if (!r->dtc_dirty)
 		return;
-	if (ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err))
-		say_err(r, "cannot store the DTCs: %s", err);
-	else
-		r->dtc_dirty = false;
+	if (!ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err))
+		dtc_stored(r);
+	else if (r->dtc_store_fails++ == 0)
+		say_err(r, "cannot store the DTCs: %s (retried; the DTCs are served from memory until then)", err);
 }
 
 static void solve_wait(struct ra_routine *r);
@@ -377,17 +389,23 @@ int ra_routine_clear_dtcs(struct ra_routine *r, uint32_t group, double mono_now)
 	int one = -1;
 	if (group != RA_DTC_GROUP_ALL && (one = ra_dtc_find(group)) < 0)
 		return RA_UDS_NRC_REQUEST_OUT_OF_RANGE;
+	uint8_t before[RA_DTC_COUNT];
+	memcpy(before, r->dtc, sizeof before);
+	bool dirty = r->dtc_dirty;
 	for (int k = 0; k < RA_DTC_COUNT; k++)
 		if (one < 0 || k == one)
 			ra_dtc_clear(&r->dtc[k]);
 	reevaluate(r, one, mono_now);
-	r->dtc_dirty = true;
 	char err[400];
 	if (ra_store_write_dtc(r->state_dir, r->dtc, RA_DTC_COUNT, err, sizeof err)) {
-		say_err(r, "cannot store the cleared DTCs: %s", err);
+		/* refused means not done: the DTCs stay as they were, in memory
+		 * too (a clear the tester was told failed must not show) */
+		memcpy(r->dtc, before, sizeof before);
+		r->dtc_dirty = dirty;
+		say_err(r, "cannot store the cleared DTCs, so none are cleared: %s", err);
 		return RA_UDS_NRC_CONDITIONS_NOT_CORRECT;
 	}
-	r->dtc_dirty = false;
+	dtc_stored(r);
 	unsigned again = ra_dtc_count_matching(r->dtc, RA_DTC_TF);
 	say(r, "DTCs cleared (%s); %u set again at once (their condition still holds)",
 	    one < 0 ? "all" : ra_dtc_name((enum ra_dtc)one), again);
@@ -514,6 +532,26 @@ static void solve_wait(struct ra_routine *r)
 	}
 }
 
+/* finish(): the new result could not be written. It is not adopted: what
+ * the status frame, the GPIO, the DIDs and the DTCs act on stays what is
+ * stored (the old result, previous since the start, or none), as after a
+ * restart; the routine fails with "storage error", and its verdict and
+ * angles are said in the log and the status line only. */
+static void unstored(struct ra_routine *r, struct ra_stored_result old, const char *why)
+{
+	const struct ra_stored_result *s = &r->result;
+	snprintf(r->unstored, sizeof r->unstored, "%s, pitch %+.2f, roll %+.2f deg, not stored", ra_verdict_name(s->verdict),
+		 s->pitch_deg, s->roll_deg);
+	say_err(r, "the result could not be stored: %s; the routine's %s (the stored result is kept)", why, r->unstored);
+	r->result = old;
+	r->rstate = RA_ROUTINE_FAILED;
+	r->detail = RA_DETAIL_STORAGE;
+	r->progress = 0;
+	r->stop_why = RA_CHECK_OK; /* the report still has the verdict the job found */
+	enter(r, r->have_result ? RA_STATE_DONE : RA_STATE_IDLE);
+	persist_dtc(r);
+}
+
 static void finish(struct ra_routine *r)
 {
 	struct ra_check_opts co;
@@ -527,7 +565,7 @@ static void finish(struct ra_routine *r)
 	}
 	r->stop_why = RA_CHECK_OK;
 	const struct ra_verdict *v = &r->chk.verdict;
-	struct ra_stored_result *s = &r->result;
+	struct ra_stored_result *s = &r->result, old = r->result;
 	bool kept = r->mode == RA_ROUTINE_DRIVE_ONLY;
 	unsigned poses = kept ? s->n_poses : (unsigned)r->chk.n;
 	memset(s, 0, sizeof *s);
@@ -550,13 +588,10 @@ static void finish(struct ra_routine *r)
 		s->mode = RA_ROUTINE_WORKSHOP;
 	char err2[400];
 	if (ra_store_write_result(r->state_dir, s, err2, sizeof err2)) {
-		r->have_result = true; /* in memory: the tester can still read it */
-		r->rstate = RA_ROUTINE_FAILED;
-		r->detail = RA_DETAIL_STORAGE;
-		enter(r, RA_STATE_DONE);
-		say_err(r, "the result could not be stored: %s", err2);
+		unstored(r, old, err2);
 		return;
 	}
+	r->unstored[0] = 0;
 	r->have_result = true;
 	r->rstate = RA_ROUTINE_COMPLETED;
 	r->detail = s->detail;
@@ -744,17 +779,20 @@ void ra_routine_describe(const struct ra_routine *r, char *buf, size_t len)
 				 r->cfg.daemon.drive_wait_s, r->progress);
 		break;
 	case RA_STATE_DONE:
-	case RA_STATE_IDLE:
+	case RA_STATE_IDLE: {
+		/* the detail, and a verdict that could not be stored, after what is stored */
+		char tail[300];
+		bool lost = r->detail == RA_DETAIL_STORAGE && r->unstored[0];
+		snprintf(tail, sizeof tail, "%s%s%s%s", r->detail ? "; " : "", r->detail ? ra_detail_text((enum ra_detail)r->detail) : "",
+			 lost ? ": " : "", lost ? r->unstored : "");
 		if (r->have_result)
-			snprintf(buf, len, "%s: %s%s, pitch %+.2f, roll %+.2f deg%s%s", ra_daemon_state_name(r->state),
+			snprintf(buf, len, "%s: %s%s, pitch %+.2f, roll %+.2f deg%s", ra_daemon_state_name(r->state),
 				 r->result.validity == RA_RESULT_PREVIOUS ? "previous result, re-check interrupted: " : "",
-				 ra_verdict_name(r->result.verdict),
-				 r->result.pitch_deg, r->result.roll_deg, r->detail ? "; " : "",
-				 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
+				 ra_verdict_name(r->result.verdict), r->result.pitch_deg, r->result.roll_deg, tail);
 		else
-			snprintf(buf, len, "%s: not calibrated%s%s", ra_daemon_state_name(r->state), r->detail ? "; " : "",
-				 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");
+			snprintf(buf, len, "%s: not calibrated%s", ra_daemon_state_name(r->state), tail);
 		break;
+	}
 	default:
 		snprintf(buf, len, "%s%s%s", ra_daemon_state_name(r->state), r->detail ? ": " : "",
 			 r->detail ? ra_detail_text((enum ra_detail)r->detail) : "");

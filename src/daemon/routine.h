@@ -63,6 +63,13 @@ struct ra_routine {
 	struct ra_stored_result result;
 	uint8_t dtc[RA_DTC_COUNT];
 	bool dtc_dirty;
+	/* dtc.json writes that failed in a row (a full or read-only state
+	 * directory): retried at each tick, logged at the first and when one
+	 * succeeds again, not every tick */
+	unsigned long dtc_store_fails;
+	/* the last routine's verdict that could not be stored ("" none): in the
+	 * status line only; the stored (old) result stays the one acted on */
+	char unstored[160];
 	/* the solver thread (live only) */
 	pthread_t solver;
 	atomic_int solve_state; /* RA_SOLVE_* */

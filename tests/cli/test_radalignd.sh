@@ -200,7 +200,7 @@ mkdir -p "$T/nostore/result.json"
 JOURNAL_STREAM=1 expect_rc 4 "workshop replay, result.json a directory" replay "$T/nostore" workshop
 grep -q "^<3>the result could not be stored: $T/nostore/result.json: is a directory" "$T/err" && ok ||
 	bad "the unstored verdict is not logged: $(cat "$T/err")"
-grep -q "status at the stop: done: FAIL, pitch .*the result could not be stored" "$T/err" && ok ||
+grep -q "status at the stop: idle: not calibrated; the result could not be stored (storage error): FAIL, pitch .*, not stored" "$T/err" && ok ||
 	bad "the unstored verdict is not in the status: $(cat "$T/err")"
 # a FIFO at result.json (nobody writes it): refused at once, logged, no hang
 mkdir -p "$T/fifo" && mkfifo "$T/fifo/result.json"

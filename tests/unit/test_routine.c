@@ -214,6 +214,105 @@ static void messages_queued(const struct ra_config *cfg)
 	CHECK(rmdir(dir) == 0, "only our files were left");
 }
 
+/* Takes the routine's waiting messages (as the worker does), counting
+ * those that start with what. */
+static unsigned take_msgs(struct ra_routine *r, const char *what)
+{
+	unsigned n = 0;
+	for (; r->msg_taken < r->msg_said; r->msg_taken++)
+		n += !strncmp(r->msg[r->msg_taken % RA_ROUTINE_MSGS], what, strlen(what));
+	return n;
+}
+
+/* A state directory where dtc.json cannot be written (a full or read-only
+ * one; here a directory in its place: as root, permissions do not stop a
+ * write): the failure is said once, not at every tick (issue 18: before,
+ * a line each 100 ms); writable again, the DTCs are stored and that said.
+ * A clear that cannot be stored is refused and clears nothing, in memory
+ * either (before: refused, yet the DTCs read back cleared). */
+static void dtc_store_fails(const struct ra_config *cfg)
+{
+	static struct ra_routine r;
+	char err[512], dir[] = DIR_ "/nodtc";
+	mkdir(dir, 0777);
+	unlink(DIR_ "/nodtc/result.json");
+	mkdir(DIR_ "/nodtc/dtc.json", 0777);
+	CHECK(ra_routine_init(&r, cfg, dir, 1000, err, sizeof err) == 0, "init: %s", err);
+	CHECK(take_msgs(&r, "cannot store the DTCs") == 1, "the failed write said at the start");
+	unsigned said = 0;
+	double t = 1000;
+	for (int k = 0; k < 50; k++, t += 0.1) { /* 5 s: past the sensors' timeout, nothing streams */
+		ra_routine_tick(&r, t);
+		said += take_msgs(&r, "cannot store the DTCs");
+	}
+	CHECK(r.dtc[RA_DTC_RADAR_MISSING] & RA_DTC_TF, "the radar missing, in memory: %#x", r.dtc[RA_DTC_RADAR_MISSING]);
+	CHECK(said == 0 && r.dtc_dirty, "50 ticks, the write failing: said %u more times (once is enough)", said);
+	/* a misalignment failed and passed since: confirmed, which a clear would reset */
+	ra_dtc_report(&r.dtc[RA_DTC_MISALIGNED], true);
+	ra_dtc_report(&r.dtc[RA_DTC_MISALIGNED], false);
+	uint8_t before[RA_DTC_COUNT];
+	memcpy(before, r.dtc, sizeof before);
+	CHECK(ra_routine_clear_dtcs(&r, RA_DTC_GROUP_ALL, t) == RA_UDS_NRC_CONDITIONS_NOT_CORRECT, "a clear that cannot be stored: 0x22");
+	CHECK(!memcmp(before, r.dtc, sizeof before), "refused: nothing cleared (misaligned %#x, was %#x)",
+	      r.dtc[RA_DTC_MISALIGNED], before[RA_DTC_MISALIGNED]);
+	take_msgs(&r, "");
+	rmdir(DIR_ "/nodtc/dtc.json");
+	ra_routine_tick(&r, t + 0.1);
+	CHECK(take_msgs(&r, "the DTCs are stored again") == 1 && !r.dtc_dirty, "writable again: stored, and said");
+	uint8_t back[RA_DTC_COUNT];
+	CHECK(ra_store_read_dtc(dir, back, RA_DTC_COUNT, err, sizeof err) == 0 && !memcmp(back, r.dtc, sizeof back),
+	      "dtc.json = the DTCs in memory: %s", err);
+	ra_routine_free(&r);
+	unlink(DIR_ "/nodtc/dtc.json");
+	CHECK(rmdir(dir) == 0, "only our files were left");
+}
+
+/* A drive-only re-check over a stored FAIL whose new result cannot be
+ * written (result.json replaced by a directory after the start): the
+ * routine fails with "storage error", and what is acted on stays what is
+ * stored, the old result, previous since the start (before: the unstored
+ * verdict was shown current, and a PASS would have lit the GPIO, until a
+ * restart showed the old one again). Its verdict is in the status line. */
+static void result_unstored(const struct ra_config *cfg)
+{
+	static struct ra_routine r;
+	static struct feed d;
+	char err[512], dir[] = DIR_ "/unstored";
+	mkdir(dir, 0777);
+	struct ra_stored_result res;
+	CHECK(ra_store_read_result(DIR_ "/state", &res, err, sizeof err) == 0, "a stored result to copy: %s", err);
+	res.verdict = RA_VERDICT_PASS;
+	res.validity = RA_RESULT_CURRENT;
+	CHECK(ra_store_write_result(dir, &res, err, sizeof err) == 0, "PASS written: %s", err);
+	CHECK(ra_routine_init(&r, cfg, dir, 1000, err, sizeof err) == 0, "init: %s", err);
+	feed_open(&d);
+	double tick = 0;
+	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
+		;
+	CHECK(ra_routine_start(&r, RA_ROUTINE_DRIVE_ONLY, last_mono) == 0, "drive-only start");
+	unlink(DIR_ "/unstored/result.json");
+	mkdir(DIR_ "/unstored/result.json", 0777);
+	while (step(&d, &r, false, &tick) && ra_routine_running(&r))
+		;
+	feed_close(&d);
+	CHECK(r.rstate == RA_ROUTINE_FAILED && r.detail == RA_DETAIL_STORAGE, "failed, storage error: rstate %u detail %u (%s)",
+	      r.rstate, r.detail, ra_routine_last_message(&r));
+	CHECK(r.have_result && ra_routine_validity(&r) == RA_RESULT_PREVIOUS && r.result.verdict == RA_VERDICT_PASS &&
+		      ra_routine_current_verdict(&r) == RA_VERDICT_NONE,
+	      "the stored PASS, previous, is what stands (validity %d, verdict %d)", ra_routine_validity(&r),
+	      r.result.verdict);
+	CHECK(ra_status_led_value(r.state, ra_routine_current_verdict(&r), last_mono, 1) == 0, "the line is off");
+	ra_routine_describe(&r, err, sizeof err);
+	CHECK(strstr(err, "storage error): FAIL, pitch") && strstr(err, "not stored"), "described: %s", err);
+	CHECK(strstr(ra_routine_last_message(&r), "the result could not be stored") != NULL ||
+		      take_msgs(&r, "the result could not be stored") == 1,
+	      "logged: %s", ra_routine_last_message(&r));
+	ra_routine_free(&r);
+	rmdir(DIR_ "/unstored/result.json");
+	unlink(DIR_ "/unstored/dtc.json");
+	CHECK(rmdir(dir) == 0, "only our files were left");
+}
+
 int main(void)
 {
 	static struct ra_scenario s;
@@ -355,5 +454,7 @@ int main(void)
 
 	previous_pass(&cfg);
 	clear_reevaluates(&cfg);
+	dtc_store_fails(&cfg);
+	result_unstored(&cfg);
 	return t_finish();
 }
