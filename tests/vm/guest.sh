@@ -116,7 +116,9 @@ for part in "$(dirname "$0")"/guest_*.sh; do
 	[ -f "$part" ] || continue
 	[ -n "$ONLY" ] && [ "${part##*/}" != "guest_$ONLY.sh" ] && continue
 	echo "== ${part##*/}"
+	part_t0=$SECONDS
 	. "$part"
+	echo "vm: part ${part##*/}: $((SECONDS - part_t0)) s"
 done
 
 echo "$pass passed, $fail failed"
