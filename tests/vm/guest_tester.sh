@@ -8,12 +8,14 @@
 # one serves says so and exits 2; report says what the daemon serves.
 TS=$T/tester-state
 mkdir -p "$TS"
-python3 - "$T/tcfg.json" "$TS" <<'PY'
+# SecurityAccess required (the default services: the routine and the clear)
+head -c 32 /dev/urandom >"$T/tkey" && chmod 600 "$T/tkey"
+python3 - "$T/tcfg.json" "$TS" "$T/tkey" <<'PY'
 import json, sys
 c = json.load(open("systemd/radalign.json"))
 # as guest_daemon.sh: the session plays at 1/4 speed, the daemon's windows 4x
 c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 20, "collect_idle_s": 12,
-               "bootstrap": 1000, "sensor_timeout_ms": 10000}
+               "bootstrap": 1000, "sensor_timeout_ms": 10000, "uds": {"security_key_file": sys.argv[3]}}
 c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
 json.dump(c, open(sys.argv[1], "w"))
 PY
@@ -37,10 +39,16 @@ rc=$?
 	bad "tester on unserved ids: exit $rc: $(cat "$T/tn.err")"
 
 # the workshop routine: the tester waits for the sensors, starts, polls, shows the verdict
+# without the key the start is refused (0x33, checked before the sensors) with
+# the sentence, exit 2; with it the routine runs
+timeout 120 "$R" tester --can vcan0 --timeout 2000 --sensor-wait 0 run --mode workshop >"$T/tk.out" 2>"$T/tk.err"
+rc=$?
+[ "$rc" = 2 ] && grep -q "this vehicle requires SecurityAccess: give --key FILE" "$T/tk.err" && ok ||
+	bad "tester run without the key: exit $rc: $(tail -2 "$T/tk.err")"
 "$R" simulate --live --from "$DS" --can vcan0 --udp 127.0.0.1:2368 --speed 0.25 --quiet >"$T/tsim.out" 2>&1 &
 simp=$!
 t0=$SECONDS
-timeout 420 "$R" tester --can vcan0 --timeout 2000 run --mode workshop --out "$T/trep" >"$T/tr.out" 2>"$T/tr.err"
+timeout 420 "$R" tester --can vcan0 --timeout 2000 --key "$T/tkey" run --mode workshop --out "$T/trep" >"$T/tr.out" 2>"$T/tr.err"
 rc=$?
 wait $simp
 echo "tester: run took $((SECONDS - t0)) s, exit status $rc"
@@ -58,6 +66,11 @@ grep -qE "^verdict: (PASS|FAIL|INCONCLUSIVE)$" "$T/tr.out" && grep -qE "^pitch [
 grep -q $'\r' "$T/tr.err" && bad "tester run, stderr to a file: a carriage return" || ok
 grep -q "collecting target poses" "$T/tr.err" && grep -q "driving" "$T/tr.err" && ok ||
 	bad "tester run: the progress never showed collecting and driving"
+# the guidance of DID 0xA103: the next pose in the vehicle's words, hold still
+grep -qE "place the target at [0-9.]+ m, ([0-9]+ deg (left|right)|straight ahead), reflector at [0-9.]+ m above" "$T/tr.err" &&
+	grep -q "hold still: [0-9]* of [0-9]* radar pairs" "$T/tr.err" && ok ||
+	bad "tester run: no next pose or hold-still guidance: $(grep -m2 collecting "$T/tr.err")"
+echo "tester: guidance, e.g.: $(grep -m1 'place the target at' "$T/tr.err" | sed 's/^radalign tester: *//')"
 n=$(grep -c '%' "$T/tr.err")
 [ "$(grep '%' "$T/tr.err" | sort | uniq -d | wc -l)" = 0 ] && [ "$n" -lt 400 ] && ok ||
 	bad "tester run: off a terminal a line per change only ($n lines, repeats: $(grep '%' "$T/tr.err" | sort | uniq -d | head -2))"
@@ -75,14 +88,13 @@ assert j["poses"] == r["n_poses"] and j["exit_status"] == rc == {0: 0, 1: 1, 2: 
 print("tester --json result:", json.dumps(j))
 PY
 "$R" tester --can vcan0 dtc >"$T/td2.out" 2>&1 && ok || bad "tester dtc: $(cat "$T/td2.out")"
-# the report: fetched, or the daemon does not serve files (yet) and says so
-if [ -f "$T/trep/report.json" ]; then
-	python3 -c 'import json, sys; json.load(open(sys.argv[1]))' "$T/trep/report.json" && ok || bad "tester: the fetched report.json does not parse"
+# the report: fetched by 0x38, byte for byte the newest routine's in the state directory
+newest=$(ls -d "$TS"/reports/routine-* 2>/dev/null | sort | tail -n 1)
+if [ -n "$newest" ] && cmp -s "$T/trep/report.json" "$newest/report.json" && cmp -s "$T/trep/report.html" "$newest/report.html"; then
+	ok
 	echo "tester: report fetched: $(ls -l "$T/trep" | tail -n +2 | awk '{print $5, $9}' | tr '\n' ' ')"
 else
-	grep -qE "does not support RequestFileTransfer yet|has no such report yet" "$T/tr.err" && ok ||
-		bad "tester: no report and no reason: $(tail -2 "$T/tr.err")"
-	echo "tester: report: $(grep -E "RequestFileTransfer|no such report" "$T/tr.err")"
+	bad "tester: the fetched report is not the daemon's ($newest): $(ls -l "$T/trep" 2>&1 | tail -2) $(tail -2 "$T/tr.err")"
 fi
 kill -TERM $tdp
 wait $tdp
