@@ -314,6 +314,63 @@ static void result_unstored(const struct ra_config *cfg)
 	CHECK(rmdir(dir) == 0, "only our files were left");
 }
 
+/* TSan (make check's tsan build) looks for races in the routine's hand-off
+ * to the solver thread, which part 1 runs; the replays that run on one
+ * thread only are left to the plain and ASan builds. */
+#if defined(__SANITIZE_THREAD__)
+#define UNDER_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define UNDER_TSAN 1
+#endif
+#endif
+#ifndef UNDER_TSAN
+#define UNDER_TSAN 0
+#endif
+
+/* 1b. the live adjustment on the same session replayed (the radar does not
+ * move): it reads the checked pitch back, names the screw that raises the
+ * boresight, and the stored FAIL is no longer current while it runs; the
+ * stored workshop result *back is rewritten as it was at the end */
+static void adjust_replay(const struct ra_config *cfg, const char *state, struct ra_stored_result *back)
+{
+	static struct ra_routine r;
+	static struct feed d;
+	char err[512];
+	if (UNDER_TSAN)
+		return;
+	CHECK(ra_routine_init(&r, cfg, state, 1000, err, sizeof err) == 0, "init 1b: %s", err);
+	feed_open(&d);
+	double tick = 0;
+	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
+		;
+	CHECK(ra_routine_start(&r, RA_ROUTINE_ADJUST, last_mono) == 0 && r.state == RA_STATE_ADJUSTING, "adjust start");
+	CHECK(ra_store_read_result(state, back, err, sizeof err) == 0 && back->validity == RA_RESULT_PREVIOUS,
+	      "adjusting: result.json says previous");
+	unsigned live = 0, near = 0, raise = 0, placed = 0;
+	double pitch = r.result.pitch_deg, sig = r.result.pitch_sigma_deg;
+	while (step(&d, &r, false, &tick) && ra_routine_running(&r)) {
+		struct ra_uds_status as;
+		ra_routine_uds_status(&r, last_mono, &as);
+		if (!as.adjust.valid || as.adjust.status != RA_ADJUST_LIVE)
+			continue;
+		live++;
+		near += fabs(as.adjust.pitch_deg - pitch) <= 3 * hypot(as.adjust.pitch_sigma_deg, sig);
+		raise += as.adjust.vertical_turns > 0;
+		placed += isfinite(as.adjust.height_m);
+	}
+	feed_close(&d);
+	CHECK(live > 100 && near >= 0.95 * live && raise == live && placed == live,
+	      "%u live readings: %u within 3 sigma of the checked pitch %.2f, %u clockwise, %u placed", live, near, pitch,
+	      raise, placed);
+	ra_routine_end_of_data(&r, last_mono);
+	CHECK(r.rstate == RA_ROUTINE_FAILED && r.state == RA_STATE_DONE, "the data ended unadjusted: failed (%u)", r.rstate);
+	ra_routine_free(&r);
+	/* the workshop's result as it was, for the parts below */
+	back->validity = RA_RESULT_CURRENT;
+	CHECK(ra_store_write_result(state, back, err, sizeof err) == 0, "restore: %s", err);
+}
+
 int main(void)
 {
 	static struct ra_scenario s;
@@ -397,39 +454,7 @@ int main(void)
 	      "the step-2 curve stored: c0 %.2f, c2 %.4f", back.curve[0], back.curve[1]);
 	ra_routine_free(&r);
 
-	/* 1b. the live adjustment on the same session replayed (the radar does not
-	 * move): it reads the checked pitch back, names the screw that raises the
-	 * boresight, and the stored FAIL is no longer current while it runs */
-	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init 1b: %s", err);
-	feed_open(&d);
-	tick = 0;
-	for (int k = 0; k < 1000 && step(&d, &r, false, &tick); k++)
-		;
-	CHECK(ra_routine_start(&r, RA_ROUTINE_ADJUST, last_mono) == 0 && r.state == RA_STATE_ADJUSTING, "adjust start");
-	CHECK(ra_store_read_result(state, &back, err, sizeof err) == 0 && back.validity == RA_RESULT_PREVIOUS,
-	      "adjusting: result.json says previous");
-	unsigned live = 0, near = 0, raise = 0, placed = 0;
-	double pitch = r.result.pitch_deg, sig = r.result.pitch_sigma_deg;
-	while (step(&d, &r, false, &tick) && ra_routine_running(&r)) {
-		struct ra_uds_status as;
-		ra_routine_uds_status(&r, last_mono, &as);
-		if (!as.adjust.valid || as.adjust.status != RA_ADJUST_LIVE)
-			continue;
-		live++;
-		near += fabs(as.adjust.pitch_deg - pitch) <= 3 * hypot(as.adjust.pitch_sigma_deg, sig);
-		raise += as.adjust.vertical_turns > 0;
-		placed += isfinite(as.adjust.height_m);
-	}
-	feed_close(&d);
-	CHECK(live > 100 && near >= 0.95 * live && raise == live && placed == live,
-	      "%u live readings: %u within 3 sigma of the checked pitch %.2f, %u clockwise, %u placed", live, near, pitch,
-	      raise, placed);
-	ra_routine_end_of_data(&r, last_mono);
-	CHECK(r.rstate == RA_ROUTINE_FAILED && r.state == RA_STATE_DONE, "the data ended unadjusted: failed (%u)", r.rstate);
-	ra_routine_free(&r);
-	/* the workshop's result as it was, for the parts below */
-	back.validity = RA_RESULT_CURRENT;
-	CHECK(ra_store_write_result(state, &back, err, sizeof err) == 0, "restore: %s", err);
+	adjust_replay(&cfg, state, &back);
 
 	/* 2. the radar goes silent during the routine: it fails, the state is fault */
 	CHECK(ra_routine_init(&r, &cfg, state, 1000, err, sizeof err) == 0, "init 2: %s", err);
@@ -507,6 +532,7 @@ int main(void)
 	previous_pass(&cfg);
 	clear_reevaluates(&cfg);
 	dtc_store_fails(&cfg);
-	result_unstored(&cfg);
+	if (!UNDER_TSAN) /* a drive-only replay on one thread */
+		result_unstored(&cfg);
 	return t_finish();
 }
