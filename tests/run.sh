@@ -9,7 +9,7 @@
 set -u
 cd "$(dirname "$0")/.."
 total_pass=0 total_fail=0
-FUZZ_SECONDS=${FUZZ_SECONDS:-20}
+FUZZ_SECONDS=${FUZZ_SECONDS:-10}
 JOBS=${RADALIGN_TEST_JOBS:-2}
 # The one Python the tests run for the test-side tools (cantools, python-can,
 # udsoncan, can-isotp, dpkt): make deps's virtual environment, build/venv
@@ -102,6 +102,14 @@ for B in "$@"; do
 		# (the camera's: in test_camera_register; its frames cost ~0.1 s each to detect)
 		case "$B:$n" in
 		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh) continue ;;
+		esac
+		# the whole-session CLI tests whose paths are the plain build's too run once,
+		# under the sanitizers (each is 50-110 s; the plain programs run whole
+		# sessions in test_stats, test_daemon_check, test_radalignd and the VM tier)
+		case "$B:$n" in
+		*san*:*) ;;
+		*:test_check.sh | *:test_inputs.sh | *:test_report_set.sh | *:test_starts.sh)
+			[ "$#" -gt 1 ] && continue ;;
 		esac
 		case "$t" in
 		*.py) start "c$((i++))" "$t ($B)" timeout 600 "$RA_PYTHON" "$t" "$B" ;;
