@@ -69,6 +69,12 @@ struct daemon {
 	unsigned long msg_dropped; /* v.msg_dropped logged so far */
 	bool uds_wait;             /* a UDS request waits on the worker's answer */
 	bool end_pushed;           /* replay: the end of data is in the ring */
+	/* a repeated replay (o.replay_repeat): the pass, the shift of its
+	 * stamps past the previous pass's last, the first pass's first stamp */
+	unsigned pass;
+	bool pass_pushed, have_first;
+	int64_t shift_ns, first_ns, last_ns;
+	struct ra_lidar_packet shifted; /* a packet restamped on its way to the ring */
 	bool inputs_taken;         /* replay: the sources' counters are in rt.core.inputs */
 	int status_fd;
 	bool status_on;            /* the status frame is sent (status_fd -1: lost, reopening) */
@@ -609,15 +615,37 @@ static void revive(struct daemon *d, double now)
 /* The feeder's sink: each item into the ring, stamped with its arrival on
  * the monotonic clock (the sensors' liveness). Live, a full ring drops the
  * item (counted); replay never offers more than the ring has room for. */
+static int64_t restamp(struct daemon *d, int64_t t)
+{
+	if (!d->have_first)
+		d->first_ns = t, d->have_first = true;
+	t += d->shift_ns;
+	if (t > d->last_ns)
+		d->last_ns = t;
+	return t;
+}
+
 static void to_ring_can(void *ctx, const struct ra_can_frame *f)
 {
 	struct daemon *d = ctx;
+	if (d->o.replay_repeat > 1) {
+		struct ra_can_frame c = *f;
+		c.t_ns = restamp(d, c.t_ns);
+		ra_worker_push_can(&d->w, &c, mono());
+		return;
+	}
 	ra_worker_push_can(&d->w, f, mono());
 }
 
 static void to_ring_lidar(void *ctx, const struct ra_lidar_packet *p)
 {
 	struct daemon *d = ctx;
+	if (d->o.replay_repeat > 1) {
+		memcpy(&d->shifted, p, offsetof(struct ra_lidar_packet, data) + p->len);
+		d->shifted.t_ns = restamp(d, p->t_ns);
+		ra_worker_push_lidar(&d->w, &d->shifted, mono());
+		return;
+	}
 	ra_worker_push_lidar(&d->w, p, mono());
 }
 
@@ -1063,6 +1091,46 @@ static void dispatch(struct daemon *d, const struct epoll_event *ev, int n)
 	}
 }
 
+static bool more_passes(const struct daemon *d)
+{
+	return d->rt.replay && d->o.replay_repeat > d->pass + 1;
+}
+
+/* A repeated replay's pass is over: the routine told (the pass's end in
+ * the ring), then, once it has ended, the recordings opened again with
+ * their stamps shifted past this pass's last, and the routine started
+ * again. The epoll timeout in ms, or -1 when the sources cannot reopen. */
+static int next_pass(struct daemon *d)
+{
+	if (!d->pass_pushed) {
+		d->pass_pushed = ra_worker_push_pass_end(&d->w);
+		ra_worker_kick(&d->w);
+		return 1;
+	}
+	/* the pass's end taken by the worker (the view is published after it),
+	 * and the routine over */
+	ra_worker_view(&d->w, &d->v);
+	if (d->v.passes_ended < d->pass + 1 || d->v.running)
+		return 5;
+	char err[400];
+	d->can.ops->close(&d->can);
+	d->lidar.ops->close(&d->lidar);
+	d->can_open = d->lidar_open = false;
+	ra_feed_free(&d->feed);
+	if (open_sources(d, err, sizeof err)) {
+		logf_(LOG_ERR, "replay pass %u: %s", d->pass + 2, err);
+		return -1;
+	}
+	d->shift_ns = d->last_ns + 1000000000LL - d->first_ns;
+	d->pass++;
+	d->pass_pushed = false;
+	int rc = 0;
+	int got = ra_worker_post(&d->w, RA_CMD_START, (uint32_t)d->o.start_mode, NULL, NULL, 10.0, &rc);
+	logf_(LOG_INFO, "replay pass %u of %u%s", d->pass + 1, d->o.replay_repeat,
+	      got > 0 && rc == 0 ? "" : ": the routine did not start");
+	return 0;
+}
+
 /* The loop, until a signal stops it or (with --exit-when-done, the
  * self-test, a replay) there is nothing left to do. 0, or the exit status. */
 static int run_loop(struct daemon *d)
@@ -1073,7 +1141,10 @@ static int run_loop(struct daemon *d)
 		int timeout = -1;
 		if (d->rt.replay && !d->end_pushed) {
 			timeout = pump_replay(d);
-			if (timeout < 0) { /* the end of data, in order behind the last item */
+			if (timeout < 0 && more_passes(d)) {
+				if ((timeout = next_pass(d)) < 0)
+					return RA_DAEMON_EXIT_FAILURE;
+			} else if (timeout < 0) { /* the end of data, in order behind the last item */
 				/* the replay's counters for the diagnosis: written once, here,
 				 * before the end item; the worker reads them only after it pops
 				 * that item (the ring's release and acquire order the two) */
@@ -1092,7 +1163,7 @@ static int run_loop(struct daemon *d)
 		ra_worker_view(&d->w, &d->v);
 		bool ended = d->v.ended;
 		if ((started || o->exit_when_done) && (o->self_test || o->exit_when_done) && !d->v.running &&
-		    (!d->rt.replay || ended || d->v.rstate != RA_ROUTINE_RUNNING))
+		    (!d->rt.replay || ended || d->v.rstate != RA_ROUTINE_RUNNING) && !more_passes(d))
 			break;
 		if (d->rt.replay && ended && !started)
 			break;

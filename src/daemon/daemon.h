@@ -19,6 +19,10 @@ struct ra_daemon_opts {
 	const char *replay_lidar;    /* a pcap instead of the UDP socket */
 	const char *record_dir;      /* record each routine's input here (NULL: daemon.record_dir, "" there: off) */
 	bool realtime;               /* replay at the recorded pace */
+	/* replay the recordings this many times (0, 1: once), the --start
+	 * routine again at each pass, the data's clock going on (each pass
+	 * shifted past the last): a soak of one process over many routines */
+	unsigned replay_repeat;
 	int start_mode;              /* start this routine at once (0: wait for a tester) */
 	bool exit_when_done;         /* stop once the started routine has ended */
 	bool self_test;              /* the boot self-test: start it, exit with its outcome */

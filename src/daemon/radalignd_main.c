@@ -7,6 +7,7 @@
 
 #include <getopt.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static const char help[] =
@@ -26,6 +27,8 @@ static const char help[] =
 	"  --replay-can LOG    read the radar from a candump -l log instead of the CAN interface\n"
 	"  --replay-lidar PCAP read the LiDAR from a pcap instead of UDP (both --replay options together)\n"
 	"  --realtime          replay at the recorded pace (default: as fast as possible)\n"
+	"  --replay-repeat N   replay the recordings N times in one process, the --start routine again at\n"
+	"                      each pass, the data's clock going on (a soak over many routines)\n"
 	"  --record DIR        record each routine's input under DIR/routine-<start>/ (radar.log, lidar.pcap,\n"
 	"                      result.json) for radalign check (default daemon.record_dir; none: off)\n"
 	"  --no-uds            do not serve UDS;  --no-status-frame: do not send the status frame\n"
@@ -42,7 +45,7 @@ int main(int argc, char **argv)
 		{"check-config", no_argument, 0, 'k'},     {"self-test", no_argument, 0, 't'},
 		{"start", required_argument, 0, 'S'},      {"exit-when-done", no_argument, 0, 'x'},
 		{"replay-can", required_argument, 0, 'r'}, {"replay-lidar", required_argument, 0, 'l'},
-		{"realtime", no_argument, 0, 'R'},         {"no-uds", no_argument, 0, 'U'},
+		{"realtime", no_argument, 0, 'R'},         {"replay-repeat", required_argument, 0, 'P'},         {"no-uds", no_argument, 0, 'U'},
 		{"no-status-frame", no_argument, 0, 'F'},  {"foreground", no_argument, 0, 'f'},
 		{"record", required_argument, 0, 'D'},
 		{"version", no_argument, 0, 'V'},          {"help", no_argument, 0, 'h'},
@@ -73,6 +76,16 @@ int main(int argc, char **argv)
 		case 'r': o.replay_can = optarg; break;
 		case 'l': o.replay_lidar = optarg; break;
 		case 'R': o.realtime = true; break;
+		case 'P': {
+			char *end;
+			unsigned long n = strtoul(optarg, &end, 10);
+			if (*optarg < '0' || *optarg > '9' || *end || n < 1 || n > 1000000) {
+				fprintf(stderr, "radalignd: --replay-repeat: expected 1 to 1000000 passes, got '%s'\n", optarg);
+				return RA_DAEMON_EXIT_CONFIG;
+			}
+			o.replay_repeat = (unsigned)n;
+			break;
+		}
 		case 'D': o.record_dir = optarg; break;
 		case 'U': o.no_uds = true; break;
 		case 'F': o.no_status_frame = true; break;
@@ -94,6 +107,10 @@ int main(int argc, char **argv)
 	}
 	if (o.realtime && !o.replay_can) {
 		fprintf(stderr, "radalignd: --realtime is for a replay\n");
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	if (o.replay_repeat > 1 && (!o.replay_can || (o.start_mode != RA_ROUTINE_WORKSHOP && o.start_mode != RA_ROUTINE_DRIVE_ONLY))) {
+		fprintf(stderr, "radalignd: --replay-repeat is for a replay with --start workshop or drive\n");
 		return RA_DAEMON_EXIT_CONFIG;
 	}
 	if (check) {

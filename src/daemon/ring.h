@@ -17,7 +17,9 @@
 #include "radalign/can_source.h"
 #include "radalign/lidar_source.h"
 
-enum ra_item_kind { RA_ITEM_CAN, RA_ITEM_LIDAR, RA_ITEM_END };
+/* RA_ITEM_PASS_END: the end of one pass of a repeated replay (the routine
+ * sees the end of data; the replay goes on) */
+enum ra_item_kind { RA_ITEM_CAN, RA_ITEM_LIDAR, RA_ITEM_END, RA_ITEM_PASS_END };
 
 struct ra_item {
 	uint8_t kind;  /* enum ra_item_kind */

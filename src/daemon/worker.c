@@ -94,6 +94,7 @@ static void publish(struct ra_worker *w)
 	v->mono_radar = r->mono_radar, v->mono_lidar = r->mono_lidar;
 	v->radar_cycles = r->radar_cycles, v->lidar_packets = r->lidar_packets;
 	v->ended = w->ended_w;
+	v->passes_ended = w->passes_w;
 	ra_routine_uds_status(r, now, &v->ust);
 	ra_routine_describe(r, v->describe, sizeof v->describe);
 	for (; r->msg_taken < r->msg_said; r->msg_taken++) {
@@ -325,7 +326,8 @@ static unsigned drain(struct ra_worker *w)
 	for (const struct ra_item *it; n < BATCH && (it = ra_ring_peek(&w->ring)); n++) {
 		uint8_t kind = it->kind; /* the slot is the loop's again once popped */
 		rec_sync(w);
-		if (kind != RA_ITEM_END)
+		bool data = kind == RA_ITEM_CAN || kind == RA_ITEM_LIDAR;
+		if (data)
 			rec_item(w, it);
 		if (kind == RA_ITEM_CAN)
 			ra_routine_can(r, &it->u.can, it->mono);
@@ -333,10 +335,11 @@ static unsigned drain(struct ra_worker *w)
 			ra_routine_lidar(r, &it->u.lidar, it->mono);
 		else {
 			ra_routine_end_of_data(r, ra_mono_s());
-			w->ended_w = true;
+			w->ended_w = kind == RA_ITEM_END;
+			w->passes_w += kind == RA_ITEM_PASS_END;
 		}
 		ra_ring_pop(&w->ring);
-		if (r->replay && kind != RA_ITEM_END && r->t_data >= w->data_tick) {
+		if (r->replay && data && r->t_data >= w->data_tick) {
 			w->data_tick = r->t_data + w->tick_s;
 			ra_routine_tick(r, ra_mono_s());
 		}
@@ -455,6 +458,16 @@ bool ra_worker_push_end(struct ra_worker *w)
 	if (!it)
 		return false;
 	it->kind = RA_ITEM_END;
+	ra_ring_push(&w->ring);
+	return true;
+}
+
+bool ra_worker_push_pass_end(struct ra_worker *w)
+{
+	struct ra_item *it = ra_ring_reserve(&w->ring);
+	if (!it)
+		return false;
+	it->kind = RA_ITEM_PASS_END;
 	ra_ring_push(&w->ring);
 	return true;
 }

@@ -42,6 +42,7 @@ struct ra_view {
 	enum ra_daemon_state state;
 	uint8_t rstate, mode, detail, progress;
 	bool running, have_result, ended; /* ended: the replay's end was taken */
+	unsigned passes_ended;            /* a repeated replay's pass ends taken */
 	enum ra_verdict_status verdict;   /* the current result's (a previous one's is NONE) */
 	enum ra_result_validity validity;
 	double pitch_deg, roll_deg;
@@ -81,6 +82,7 @@ struct ra_worker {
 
 	double next_tick, data_tick;
 	bool ended_w;
+	unsigned passes_w;
 
 	struct ra_recording *rec; /* NULL: no recording */
 	char rec_dir[256], rec_iface[16];
@@ -115,6 +117,8 @@ void ra_worker_free(struct ra_worker *w);
 bool ra_worker_push_can(struct ra_worker *w, const struct ra_can_frame *f, double mono);
 bool ra_worker_push_lidar(struct ra_worker *w, const struct ra_lidar_packet *p, double mono);
 bool ra_worker_push_end(struct ra_worker *w);
+/* A repeated replay's pass has ended (the routine sees the end of data). */
+bool ra_worker_push_pass_end(struct ra_worker *w);
 /* Loop: wake the worker after a batch of pushes. */
 void ra_worker_kick(struct ra_worker *w);
 void ra_worker_view(struct ra_worker *w, struct ra_view *v);

@@ -132,6 +132,28 @@ assert abs(r["pitch_deg"] - v["pitch_deg"]) < 1e-9 and abs(r["roll_deg"] - v["ro
 print("check: the same calibration (largest difference %.1e); pitch %.3f vs the daemon's %.3f" % (d, v["pitch_deg"], r["pitch_deg"]))
 PY
 
+# one process, three routines on the recording replayed three times (the data's
+# clock going on): each routine is the first's, result and report alike, so
+# nothing of one routine leaks into the next
+expect_rc 1 "three passes of the workshop replay" replay "$T/rep" workshop --replay-repeat 3
+[ "$(grep -c '^radalignd: FAIL: radar pitch' "$T/err")" = 3 ] && grep -q "replay pass 3 of 3" "$T/err" && ok ||
+	bad "three passes: $(grep -E 'pass|FAIL' "$T/err" | head -5)"
+python3 - "$T/fast/result.json" "$T/rep/result.json" "$T/rep/reports" <<'PY' && ok || bad "a later routine differs from the first"
+import glob, json, os, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+for k in ("verdict", "pitch_deg", "roll_deg", "pitch_sigma_deg", "roll_sigma_deg", "calibration", "n_poses", "n_ground"):
+    assert a[k] == b[k], (k, a[k], b[k])
+reps = sorted(glob.glob(os.path.join(sys.argv[3], "routine-*", "report.json")))
+assert len(reps) == 3, reps
+v = [json.load(open(r))["verdict"] for r in reps]
+for x in v[1:]:
+    assert (x["pitch_deg"], x["roll_deg"], x["status"]) == (v[0]["pitch_deg"], v[0]["roll_deg"], v[0]["status"]), (x, v[0])
+print("three passes: the same verdict %s, pitch %.6f, roll %.6f each time" % (v[0]["status"], v[0]["pitch_deg"], v[0]["roll_deg"]))
+PY
+expect_rc 2 "--replay-repeat without --start" "$D" --config "$T/cfg.json" --state-dir "$T/rep2" --replay-can "$S/radar.log" \
+	--replay-lidar "$S/lidar.pcap" --replay-repeat 2
+grep -q "replay-repeat is for a replay with --start workshop or drive" "$T/err" && ok || bad "--replay-repeat refusal: $(cat "$T/err")"
+
 # at the recorded pace: the same result, byte for byte
 expect_rc 1 "workshop replay at the recorded pace" replay "$T/paced" workshop --realtime
 cmp -s "$T/fast/result.json" "$T/paced/result.json" && ok || bad "paced and fast replay stored different results"
