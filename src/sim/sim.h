@@ -57,6 +57,26 @@ struct ra_sim_camera {
 	double noise_sigma;          /* Gaussian noise, grey levels of 255 */
 };
 
+/* Radar physics the estimator does not assume (issue #21; sim_physics.c,
+ * the scenario's "physics" section). Every member 0/false is off, and then
+ * a session is byte for byte what it was without them. */
+enum ra_sim_elev_pattern { RA_SIM_ELEV_QUADRATIC, RA_SIM_ELEV_SINC2 };
+enum ra_sim_aim { RA_SIM_AIM_LEVEL, RA_SIM_AIM_RADAR };
+struct ra_sim_physics {
+	double azimuth_gain_db;      /* two-way antenna gain at azimuth_edge_deg (≤ 0 dB), quadratic in dB */
+	double azimuth_edge_deg;     /* the nominal horizontal half field of view */
+	enum ra_sim_elev_pattern elevation;
+	bool directivity;            /* the trihedral's RCS loss off its axis */
+	double reflector_3db_deg;    /* off-axis angle of its −3 dB */
+	enum ra_sim_aim aim;         /* its axis level (aimed in azimuth) or aimed at the radar */
+	double aim_sigma_deg;        /* the technician's aiming error per pose, each axis */
+	bool multipath;              /* the two-ray floor reflection */
+	double frequency_ghz;
+	bool vertical_pol;           /* the radar's polarisation (horizontal unless set) */
+	double floor_rms_m;          /* the floor's micro-roughness (Ament's specular loss) */
+	double azimuth_scale_error;  /* reported azimuth = (1 + this)·true */
+};
+
 struct ra_scenario {
 	uint64_t seed;
 	double start_time_s;         /* epoch seconds of t = 0 */
@@ -94,6 +114,7 @@ struct ra_scenario {
 	double lidar_range_sigma_m;
 	double lidar_dropout;        /* probability a return is missing */
 	struct ra_sim_camera camera;
+	struct ra_sim_physics phys;
 };
 
 /* The defaults: the paper's Continental case (radar pitched 4.8°, roll −0.8°),

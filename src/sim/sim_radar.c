@@ -6,6 +6,7 @@
  * pattern applies to every return alike; a return weaker than the
  * detection threshold is not reported. */
 #include "sim/sim_sensors.h"
+#include "sim/sim_physics.h"
 #include "radalign/core.h"
 
 #include <math.h>
@@ -50,7 +51,7 @@ static bool observe(struct ra_sim_radar *r, const double *xr, double rcs_own, do
 	double az = atan2(xr[1], xr[0]), el = atan2(xr[2], hypot(xr[0], xr[1])) / RA_DEG;
 	if (rng < 0.3 || rng > 48.0 || fabs(az) > 75 * RA_DEG)
 		return false;
-	double rcs = rcs_own + s->rcs_c2 * el * el + s->rcs_sigma_db * ra_rng_normal(&r->rng);
+	double rcs = rcs_own + ra_sim_antenna_db(s, az, el) + s->rcs_sigma_db * ra_rng_normal(&r->rng);
 	if (rcs < s->detect_threshold_dbsm || ra_rng_uniform(&r->rng) > s->detect_probability)
 		return false;
 	memcpy(out->xr, xr, sizeof out->xr);
@@ -128,7 +129,7 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		hit->azimuth_rad = atan2(xr[1], xr[0]);
 		hit->elevation_deg = atan2(xr[2], hypot(xr[0], xr[1])) / RA_DEG;
 		hit->rcs_expected_dbsm = s->rcs_c2 * hit->elevation_deg * hit->elevation_deg + s->rcs_c0_dbsm;
-		if (observe(r, xr, s->rcs_c0_dbsm, 0.0, &rets[n])) {
+		if (observe(r, xr, s->rcs_c0_dbsm + ra_sim_target_db(r, st, xr), 0.0, &rets[n])) {
 			rets[n].target = true;
 			n++;
 		}
@@ -185,7 +186,7 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		memset(d, 0, sizeof *d);
 		d->key = c->n;
 		d->v[RA_F_RANGE] = rng + s->range_bias_m + s->range_sigma_m * ra_rng_normal(&r->rng);
-		d->v[RA_F_AZIMUTH] = atan2(x[1], x[0]) + s->azimuth_sigma_deg * RA_DEG * ra_rng_normal(&r->rng);
+		d->v[RA_F_AZIMUTH] = ra_sim_azimuth_reported(s, atan2(x[1], x[0])) + s->azimuth_sigma_deg * RA_DEG * ra_rng_normal(&r->rng);
 		d->v[RA_F_RCS] = rets[i].rcs;
 		d->v[RA_F_RANGE_RATE] = rets[i].rr;
 		d->v[RA_F_STATUS] = 1;

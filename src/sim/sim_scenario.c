@@ -7,6 +7,7 @@
 #include "radalign/core.h"
 #include "radalign/radar_layout.h"
 #include "sim/sim.h"
+#include "sim/sim_physics.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>
@@ -87,6 +88,7 @@ void ra_scenario_default(struct ra_scenario *s)
 	s->camera.rate_hz = 10.0;
 	s->camera.blur_px = 0.7;
 	s->camera.noise_sigma = 2.0;
+	ra_sim_physics_default(&s->phys);
 }
 
 static int mount(const cJSON *j, const char *path, struct ra_mount *m, char *err, size_t len)
@@ -347,6 +349,7 @@ static const struct {
 	{"ground", ground_section}, {"objects", objects_section}, {"people", people_section},
 	{"target", target_section}, {"session", session_section}, {"drive", drive_section},
 	{"radar", radar_section},   {"lidar", lidar_section},     {"camera", camera_section},
+	{"physics", ra_sim_physics_section},
 };
 #define N_SECTIONS (sizeof sections / sizeof sections[0])
 
