@@ -18,6 +18,10 @@ struct ra_calib_options {
 	struct ra_noise noise;  /* for items without variances (weighted fits) */
 	double c0_init;         /* step 2 start: target RCS at zero elevation, dBm² */
 	double c2_init;         /* step 2 start: curvature, dBm²/deg² */
+	/* step 2 also fits the azimuth term c_φ·φ² of the RCS curve (from 0):
+	 * a radar whose gain falls with azimuth (issue #21). ra_two_step
+	 * chooses it by the data (rcs_select there). */
+	bool rcs_azimuth;
 	struct ra_lm_options lm;
 	/* A cancel flag another thread may set (NULL: none): the bootstrap
 	 * reads it between its runs and stops early (no clock here: the caller
@@ -40,7 +44,7 @@ struct ra_step_result {
 	unsigned iterations;
 	unsigned n_params;
 	double calib[RA_NCALIB];  /* full calibration after this step */
-	double curve[2];          /* c0, c2 (step 2 only) */
+	double curve[3];          /* c0, c2, c_φ (step 2 only; c_φ 0 unless fitted) */
 	double cost;              /* ½ Σ residual² (whitened when weighted) */
 	double rms;               /* RMS of the unwhitened residual norm: m, or dB for step 2 */
 	size_t n_used;
@@ -81,7 +85,8 @@ int ra_step1_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const struct ra_calib_options *o, const double *init,
 		   struct ra_step_result *out);
 
-/* Step 2: RCS LM over [p_z, θy, θx, c0, c2], the rest fixed at step1->calib. */
+/* Step 2: RCS LM over [p_z, θy, θx, c0, c2] (and c_φ with o->rcs_azimuth),
+ * the rest fixed at step1->calib. */
 int ra_step2_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const struct ra_calib_options *o, const struct ra_step_result *step1,
 		   struct ra_step_result *out);

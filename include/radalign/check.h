@@ -99,6 +99,10 @@ struct ra_check_result {
 	/* step 1's start that won (ra_two_step_result.start, .starts, .start_tz) */
 	unsigned start, starts;
 	double start_tz;
+	/* step 2's curve by the data (ra_two_step_result.rcs_azimuth, .rcs_lr_chi2,
+	 * .rcs_lr_p, .rcs_aic): with the azimuth term or the paper's */
+	bool rcs_azimuth;
+	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
 	double drive_from;         /* the window's first revolution (NAN: no drive found) */
 	double drive_to;           /* the last revolution the ground's window took (NAN before ra_check_ground) */
 	struct ra_check_drive drive;

@@ -66,8 +66,16 @@ struct ra_vehicle_config {
 	char radar_part[64], radar_serial[64];
 };
 
+/* calibration.rcs_curve: step 2's RCS curve (issue #21) */
+enum ra_rcs_curve {
+	RA_RCS_CURVE_AUTO,    /* "auto": the azimuth term when the data ask for it (ra_two_step_opts.rcs_select) */
+	RA_RCS_CURVE_PAPER,   /* "paper": c0 + c2·ψ² */
+	RA_RCS_CURVE_AZIMUTH, /* "azimuth": c0 + c2·ψ² + c_φ·φ² always */
+};
+
 struct ra_config {
 	char radar_layout[256];   /* a shipped layout name or a layout JSON file */
+	enum ra_rcs_curve rcs_curve;
 	unsigned radar_sensor_id;
 	char lidar_model[16];     /* "auto", "hdl32e", "vlp16" */
 	struct ra_target target;

@@ -18,8 +18,11 @@ enum ra_model_kind {
 	RA_MODEL_POINT_POINT,  /* "MAN" baseline: radar point put at zero elevation, 3D */
 };
 
-/* Every quantity a model depends on: the calibration, then the RCS curve. */
-enum { RA_FULL_C0 = RA_NCALIB, RA_FULL_C2, RA_NFULL };
+/* Every quantity a model depends on: the calibration, then the RCS curve
+ * c2·ψ² + c0 and its optional azimuth term c_φ·φ² (φ the radar's azimuth in
+ * degrees; issue #21). c_φ counts only in a model that has it free: in any
+ * other it is 0 whatever full[] holds, the paper's curve. */
+enum { RA_FULL_C0 = RA_NCALIB, RA_FULL_C2, RA_FULL_CPHI, RA_NFULL };
 
 /* Radar noise used to whiten residuals of items without variances of their own. */
 struct ra_noise {

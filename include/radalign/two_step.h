@@ -60,7 +60,17 @@ struct ra_two_step_opts {
 	 * converged fit of lowest cost (a good fit before a poor one). Default
 	 * true. */
 	bool multi_start;
+	/* Step 2 chooses its RCS curve from the data (issue #21): it is also
+	 * fitted with the azimuth term c_φ·φ² (calib.rcs_azimuth), and that
+	 * curve is kept when the likelihood-ratio test of the two nested
+	 * weighted fits, Δχ² = χ²(paper's) − χ²(with c_φ) against χ²₁, rejects
+	 * the paper's curve at p < RA_RCS_SELECT_P. The FIM, the CRLB and the
+	 * result are then the fitted model's. Only for a weighted step 2 (an
+	 * unweighted fit has no χ² to test). Default false: the paper's curve. */
+	bool rcs_select;
 };
+
+#define RA_RCS_SELECT_P 0.01
 
 #define RA_TWO_STEP_MAX_REJECTED 16
 #define RA_TWO_STEP_STARTS 4
@@ -105,6 +115,10 @@ struct ra_two_step_result {
 	size_t rejected[RA_TWO_STEP_MAX_REJECTED]; /* rows the outlier test left out, in order */
 	double rejected_t[RA_TWO_STEP_MAX_REJECTED]; /* their statistic */
 	size_t n_rejected;
+	/* rcs_select: whether the azimuth term was kept, the test's Δχ² and
+	 * p-value, and both fits' AIC (χ² + 2·parameters; NaN when not tried) */
+	bool rcs_azimuth;
+	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
 };
 
 /* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared

@@ -159,6 +159,7 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 	canonical_angles(m, out->calib);
 	out->curve[0] = m->full[RA_FULL_C0];
 	out->curve[1] = m->full[RA_FULL_C2];
+	out->curve[2] = m->full[RA_FULL_CPHI];
 	out->cost = s->final_cost;
 	out->n_used = s->used_items;
 
@@ -175,7 +176,9 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 			double xr[3];
 			ra_transform_point_rot(&m->rot, m->full, c->x, xr);
 			double psi = ra_elevation_deg(xr);
-			e = c->rcs_dbsm - (m->full[RA_FULL_C2] * psi * psi + m->full[RA_FULL_C0]);
+			double phi = c->azimuth_rad * (180.0 / M_PI);
+			e = c->rcs_dbsm - (m->full[RA_FULL_C2] * psi * psi + m->full[RA_FULL_C0] +
+					   m->full[RA_FULL_CPHI] * phi * phi);
 		} else {
 			e = ra_reprojection_error(&m->rot, m->full, c);
 		}
@@ -242,16 +245,17 @@ int ra_step2_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const struct ra_calib_options *o, const struct ra_step_result *step1,
 		   struct ra_step_result *out)
 {
-	static const unsigned free5[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
+	static const unsigned free6[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2, RA_FULL_CPHI};
 	double full[RA_NFULL];
 	if (!corr || !o || !step1 || !out)
 		return -EINVAL;
-	if (count_used(n, mult) < RA_NSTEP2)
+	if (count_used(n, mult) < (size_t)(RA_NSTEP2 + o->rcs_azimuth))
 		return -ENODATA;
 	memcpy(full, step1->calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = o->c0_init;
 	full[RA_FULL_C2] = o->c2_init;
-	return run(RA_MODEL_RCS, corr, n, mult, o, o->weighted, full, free5, RA_NSTEP2, out);
+	full[RA_FULL_CPHI] = 0.0;
+	return run(RA_MODEL_RCS, corr, n, mult, o, o->weighted, full, free6, RA_NSTEP2 + o->rcs_azimuth, out);
 }
 
 int ra_baseline_2d(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,

@@ -40,6 +40,11 @@ int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
 		m->map[i] = free_idx[i];
 	}
 	memcpy(m->full, full, sizeof m->full);
+	bool cphi_free = false;
+	for (unsigned i = 0; i < n_free; i++)
+		cphi_free |= free_idx[i] == RA_FULL_CPHI;
+	if (!cphi_free)
+		m->full[RA_FULL_CPHI] = 0.0;
 	ra_rot_build(m->full[RA_TZ], m->full[RA_TY], m->full[RA_TX], &m->rot);
 	return 0;
 }
@@ -227,9 +232,13 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 				  rho / (rng * rng) * RA_RAD2DEG};
 		for (int a = 0; a < 3; a++)
 			g[0][a] = 2.0 * c2 * psi * dpsi[a];
-		r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0]);
+		/* the azimuth term on the radar's own azimuth: no derivative
+		 * with respect to the calibration (0 unless c_φ is free) */
+		double phi = c->azimuth_rad * RA_RAD2DEG;
+		r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0] + f[RA_FULL_CPHI] * phi * phi);
 		full[0][RA_FULL_C0] = -1.0;
 		full[0][RA_FULL_C2] = -psi * psi;
+		full[0][RA_FULL_CPHI] = -phi * phi;
 		break;
 	}
 	}

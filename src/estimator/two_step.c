@@ -111,13 +111,14 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	ra_fim_options_default(&fo);
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
+	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
 	fo.weighted = weighted;
 	fo.noise = o->calib.noise;
 	*sigma = NAN;
 	if (!weighted)
 		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)s->n_used, o->calib.range_offset ? 7 : 6,
 						    &fo.sigma)
-				   : residual_sigma(s->cost, (double)s->n_used, RA_NSTEP2, &fo.sigma);
+				   : residual_sigma(s->cost, (double)s->n_used, RA_NSTEP2 + fo.rcs_azimuth, &fo.sigma);
 	int rc = ra_fim_compute(corr, n, mult, full, &fo, f);
 	struct ra_ident_limits lim;
 	ra_ident_limits_default(&lim);
@@ -143,6 +144,7 @@ static void step_cov(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 	ra_fim_options_default(&fo);
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
+	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
 	fo.noise = o->calib.noise;
 	*rc = ra_sandwich_compute(corr, n, mult, full, &fo, sw);
 	memcpy(sigma, sw->sigma, sizeof sw->sigma);
@@ -158,6 +160,7 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	memcpy(full, r->s1.calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = r->step_rc[1] ? o->calib.c0_init : r->s2.curve[0];
 	full[RA_FULL_C2] = r->step_rc[1] ? o->calib.c2_init : r->s2.curve[1];
+	full[RA_FULL_CPHI] = r->step_rc[1] ? 0.0 : r->s2.curve[2];
 	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
 	/* step 1's p_z, θy, θx are held to the limits only when step 2 did not
 	 * refine them: otherwise their σ are step 2's, judged there */
@@ -173,6 +176,32 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	step_cov(corr, n, mult, o, 2, r->step2_weighted, full, &r->f2, &r->cov2, &r->sw2, &r->sw_rc[1], r->sigma_2);
 }
 
+/* The RCS curve by the data (o->rcs_select): step 2 again with c_φ free,
+ * kept when the likelihood-ratio test rejects the paper's curve. Both
+ * fits are weighted, so 2·cost is each one's χ²; the nested models differ
+ * by one parameter. */
+static void select_curve(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_calib_options *o2,
+			 struct ra_two_step_result *r)
+{
+	struct ra_calib_options oa = *o2;
+	struct ra_step_result a;
+	r->rcs_lr_chi2 = r->rcs_lr_p = r->rcs_aic[0] = r->rcs_aic[1] = NAN;
+	if (!o2->weighted || r->step_rc[1] || r->s2.status != RA_LM_CONVERGED)
+		return;
+	oa.rcs_azimuth = true;
+	if (ra_step2_solve(corr, n, mult, &oa, &r->s1, &a) || a.status != RA_LM_CONVERGED)
+		return;
+	double c0 = 2.0 * r->s2.cost, c1 = 2.0 * a.cost;
+	r->rcs_aic[0] = c0 + 2.0 * RA_NSTEP2;
+	r->rcs_aic[1] = c1 + 2.0 * (RA_NSTEP2 + 1);
+	r->rcs_lr_chi2 = c0 - c1;
+	r->rcs_lr_p = ra_chi2_sf(r->rcs_lr_chi2 > 0 ? r->rcs_lr_chi2 : 0.0, 1.0);
+	if (r->rcs_lr_p < RA_RCS_SELECT_P) {
+		r->s2 = a;
+		r->rcs_azimuth = true;
+	}
+}
+
 int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o_in,
 		struct ra_two_step_result *r)
 {
@@ -181,6 +210,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 		return -EINVAL;
 	memset(r, 0, sizeof *r);
 	r->sigma1 = r->sigma2 = NAN;
+	r->rcs_lr_chi2 = r->rcs_lr_p = r->rcs_aic[0] = r->rcs_aic[1] = NAN;
 	if (!corr || n == 0)
 		return -EINVAL;
 	if (!o_in)
@@ -197,14 +227,19 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	struct ra_calib_options o2 = o->calib;
 	r->step2_weighted = o2.weighted = o->calib.weighted && !o->step2_unweighted;
 	r->step_rc[1] = ra_step2_solve(corr, n, r->n_rejected ? o->mult : NULL, &o2, &r->s1, &r->s2);
+	r->rcs_azimuth = o2.rcs_azimuth;
+	if (o->rcs_select && !o2.rcs_azimuth)
+		select_curve(corr, n, r->n_rejected ? o->mult : NULL, &o2, r);
 	bool converged = r->s1.status == RA_LM_CONVERGED && !r->step_rc[1] && r->s2.status == RA_LM_CONVERGED;
 	if (o->require_convergence && !converged)
 		return r->step_rc[1] ? r->step_rc[1] : -EDOM;
 	/* 3. the final calibration */
 	ra_final_calibration(&r->s1, r->step_rc[1] ? NULL : &r->s2, r->calib);
-	/* 4. the information of each step and what it says */
+	/* 4. the information of each step and what it says, of the model fitted */
+	struct ra_two_step_opts of = *o;
+	of.calib.rcs_azimuth = r->rcs_azimuth;
 	if (o->fim)
-		both_fims(corr, n, o, r);
+		both_fims(corr, n, &of, r);
 	if (r->step_rc[1])
 		return r->step_rc[1];
 	return r->fim_rc[0] ? r->fim_rc[0] : r->fim_rc[1];

@@ -61,7 +61,12 @@ static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_conf
 	 * test, where the caller gave its scratch (n entries) */
 	o->mult = mult;
 	o->reject_outliers = mult != NULL;
+	/* a radar whose gain falls with azimuth: the curve's azimuth term when
+	 * the data ask for it (issue #21), and the bootstrap then fits it too */
+	o->rcs_select = cfg->rcs_curve == RA_RCS_CURVE_AUTO;
+	o->calib.rcs_azimuth = cfg->rcs_curve == RA_RCS_CURVE_AZIMUTH;
 	int rc = ra_two_step(corr, n, o, t);
+	o->calib.rcs_azimuth = t->rcs_azimuth;
 	*s1 = t->s1;
 	*s2 = t->s2;
 	if (rc == -EDOM || t->step_rc[0] || t->step_rc[1])
@@ -87,6 +92,10 @@ static int fit_findings(const struct ra_two_step_result *t, const uint32_t *mult
 	r->start = t->start;
 	r->starts = t->starts;
 	r->start_tz = t->start_tz;
+	r->rcs_azimuth = t->rcs_azimuth;
+	r->rcs_lr_chi2 = t->rcs_lr_chi2;
+	r->rcs_lr_p = t->rcs_lr_p;
+	memcpy(r->rcs_aic, t->rcs_aic, sizeof r->rcs_aic);
 	r->n_rejected = t->n_rejected;
 	memcpy(r->rejected, t->rejected, sizeof r->rejected);
 	const struct ra_step_result *p = t->s1.poor_fit ? &t->s1 : t->s2.poor_fit ? &t->s2 : NULL;

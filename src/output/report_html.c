@@ -145,8 +145,8 @@ static const char *fim_param_html(const struct ra_fim *f, unsigned k, double *sc
 	unsigned q = f->index[k];
 	bool angle = q >= RA_TZ && q <= RA_TX;
 	*scale = angle ? 1 / RA_DEG : 1;
-	*unit = angle ? "&deg;" : q == RA_FULL_C0 ? " dBm&sup2;" : q == RA_FULL_C2 ? " dBm&sup2;/deg&sup2;" : " m";
-	return q < RA_NCALIB ? html[q] : q == RA_FULL_C0 ? "c0" : "c2";
+	*unit = angle ? "&deg;" : q == RA_FULL_C0 ? " dBm&sup2;" : q >= RA_FULL_C2 ? " dBm&sup2;/deg&sup2;" : " m";
+	return q < RA_NCALIB ? html[q] : q == RA_FULL_C0 ? "c0" : q == RA_FULL_C2 ? "c2" : "c&phi;";
 }
 
 /* The identifiability verdict, near the top: rank, condition and the

@@ -322,6 +322,23 @@ static cJSON *seen_json(const struct ra_check_seen *s)
 	return o;
 }
 
+/* Step 2's curve as the data chose it (issue #21): the azimuth term's
+ * coefficient when kept, and the test between the two nested fits. */
+static cJSON *rcs_curve_json(const struct ra_check_result *r)
+{
+	cJSON *o = cJSON_CreateObject();
+	cJSON_AddStringToObject(o, "model", r->rcs_azimuth ? "c0 + c2*psi^2 + c_phi*phi^2" : "c0 + c2*psi^2");
+	if (r->rcs_azimuth)
+		cJSON_AddNumberToObject(o, "c_phi_dbsm_per_deg2", r->s2.curve[2]);
+	if (!isnan(r->rcs_lr_p)) {
+		cJSON_AddNumberToObject(o, "delta_chi2", r->rcs_lr_chi2);
+		cJSON_AddNumberToObject(o, "p_value", r->rcs_lr_p);
+		cJSON_AddNumberToObject(o, "aic_paper", r->rcs_aic[0]);
+		cJSON_AddNumberToObject(o, "aic_azimuth", r->rcs_aic[1]);
+	}
+	return o;
+}
+
 /* The verdict and everything it came from. */
 static void verdict_parts(cJSON *root, const struct ra_check_result *r)
 {
@@ -333,6 +350,7 @@ static void verdict_parts(cJSON *root, const struct ra_check_result *r)
 	cJSON_AddItemToObject(root, "calibration", steps_json(&r->s1, &r->s2, &r->f1, &r->f2, r->calib, sig,
 							      r->boot.used ? "bootstrap" : "crlb"));
 	cJSON_AddItemToObject(cJSON_GetObjectItem(root, "calibration"), "fit", ra_report_fit_json(r));
+	cJSON_AddItemToObject(cJSON_GetObjectItem(root, "calibration"), "rcs_curve", rcs_curve_json(r));
 	cJSON_AddItemToObject(root, "identifiability", ident_json(r));
 	cJSON_AddItemToObject(root, "bootstrap", bootstrap_json(r));
 	cJSON_AddItemToObject(root, "ground", ground_json(r));

@@ -114,8 +114,31 @@ def band(p, r):
     return "inside" if m <= PASS_BAND else "outside" if m > FAIL_BAND else "middle"
 
 
+def other_check(build, config, sdir, odir, bootstrap, row):
+    """radalign check with another config on the same session (--compare-config-set): its verdict, as a row."""
+    o = {k: row[k] for k in ("true_pitch", "true_roll", "poses_simulated", "sim_s", "name", "scenario_seed")}
+    t0 = time.monotonic()
+    c = subprocess.run([os.path.join(build, "radalign"), "check", "--quiet", "--config", config, "--can",
+                        os.path.join(sdir, "radar.log"), "--lidar", os.path.join(sdir, "lidar.pcap"), "--out", odir,
+                        "--bootstrap", str(bootstrap)], capture_output=True, text=True)
+    o["check_s"], o["exit"] = time.monotonic() - t0, c.returncode
+    try:
+        r = json.load(open(os.path.join(odir, "report.json")))
+        v = r["verdict"]
+        o.update(status=v["status"], pitch=v["pitch_deg"], roll=v["roll_deg"], pitch_sigma=v["pitch_sigma_deg"],
+                 roll_sigma=v["roll_sigma_deg"], poses=r["correspondences"])
+        o["pitch_err"], o["roll_err"] = o["pitch"] - o["true_pitch"], o["roll"] - o["true_roll"]
+        f = (r["calibration"].get("fit") or {}).get("step2") or {}
+        o["step2_chi2_dof"] = f["chi2"] / f["dof"] if f.get("chi2") is not None and f.get("dof") else ""
+    except (OSError, KeyError, ValueError):
+        o.update(status="ERROR", error=c.stderr.strip())
+    finally:
+        shutil.rmtree(odir, ignore_errors=True)
+    return o
+
+
 def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONFIG, keep=False, keep_json=None,
-                daemon=None, check=True):
+                daemon=None, check=True, other=None):
     """Simulate and check one session in work/name*; returns a dict (no files left unless keep;
     keep_json: a directory to copy truth.json and report.json into, as NAME-truth.json, NAME-report.json).
     daemon: a config for radalignd: the session also goes through the daemon, its row in row["daemon"]."""
@@ -147,6 +170,8 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
             if "pitch" in d:
                 d["pitch_err"], d["roll_err"] = d["pitch"] - d["true_pitch"], d["roll"] - d["true_roll"]
             row["daemon"] = d
+        if other:
+            row["other"] = other_check(build, other, sdir, os.path.join(work, name + "-other"), bootstrap, row)
         if not check:
             return row
         c = subprocess.run([radalign, "check", "--quiet", "--config", config, "--can", os.path.join(sdir, "radar.log"),
@@ -179,6 +204,10 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
         row["theta_x"], row["theta_y"], row["p_z"] = (cal["theta_x"]["value"], cal["theta_y"]["value"],
                                                       cal["p_z"]["value"])
         row["c0"], row["c2"] = r["calibration"]["rcs_c0_dbsm"], r["calibration"]["rcs_c2_dbsm_per_deg2"]
+        rc_ = r["calibration"].get("rcs_curve") or {}
+        row["rcs_azimuth"] = int("c_phi_dbsm_per_deg2" in rc_)
+        row["c_phi"] = rc_.get("c_phi_dbsm_per_deg2", "")
+        row["rcs_lr_p"] = rc_.get("p_value", "")
         row["poses"] = r["correspondences"]
         fit = r["calibration"].get("fit") or {}
         for st in ("step1", "step2"):  # the chi-square of each step over its dof (1 with honest variances)
@@ -269,11 +298,12 @@ def _job(a):
                       drive_s=args.drive, sets=sets, layout=args.layout)
     row = run_session(args.build, s, work, name="s%04d" % i, bootstrap=args.bootstrap, config=config,
                       keep_json=args.keep_json, daemon=args.daemon_config,
-                      check=args.through != "daemon")
+                      check=args.through != "daemon", other=args.other_config)
     row["session"] = i
     row["mount_pitch"], row["mount_roll"] = pitch, roll
-    if "daemon" in row:
-        row["daemon"].update(session=i, mount_pitch=pitch, mount_roll=roll)
+    for k in ("daemon", "other"):
+        if k in row:
+            row[k].update(session=i, mount_pitch=pitch, mount_roll=roll)
     return row
 
 
@@ -381,7 +411,7 @@ FIELDS = ["session", "scenario_seed", "mount_pitch", "mount_roll", "true_pitch",
           "c0", "c2", "poses", "poses_simulated", "identifiability", "boot_used", "ground_used", "ground_outliers",
           "ground_tilt_lidar_deg", "ground_nx_lidar_deg", "ground_ny_lidar_deg", "pitch_err_calib",
           "roll_err_calib", "pitch_err_ground", "roll_err_ground", "recompute_dev", "theta_z_err", "p_x_err", "p_y_err",
-          "step1_chi2_dof", "step2_chi2_dof", "sim_s", "check_s", "error"]
+          "step1_chi2_dof", "step2_chi2_dof", "rcs_azimuth", "c_phi", "rcs_lr_p", "sim_s", "check_s", "error"]
 
 
 def read_csv(paths):
@@ -418,6 +448,10 @@ def main():
     ap.add_argument("--layout")
     ap.add_argument("--through", choices=("check", "daemon", "both"), default="check",
                     help="run the sessions through radalign check (default), radalignd's replay, or both")
+    ap.add_argument("--compare-config-set", action="append", default=[], metavar="KEY=JSON",
+                    type=lambda a: (a.split("=", 1)[0], json.loads(a.split("=", 1)[1])),
+                    help="also run radalign check with the config changed so (its rows in CSV-other.csv), "
+                         "e.g. calibration.rcs_curve=\"paper\"")
     ap.add_argument("--keep-json", metavar="DIR", help="keep each session's truth.json, report.json and scenario here")
     ap.add_argument("--set", action="append", default=[], type=lambda a: (a.split("=", 1)[0], json.loads(a.split("=", 1)[1])))
     args = ap.parse_args()
@@ -441,6 +475,13 @@ def main():
         config = os.path.join(work, "config.json")
         json.dump(cfg, open(config, "w"))
     args.daemon_config = daemon_config(work, config, args.bootstrap) if args.through != "check" else None
+    args.other_config = None
+    if args.compare_config_set:
+        cfg = json.load(open(config))
+        for k, v in args.compare_config_set:
+            set_key(cfg, k, v)
+        args.other_config = os.path.join(work, "config-other.json")
+        json.dump(cfg, open(args.other_config, "w"))
     csv_path = args.csv or os.path.join(tempfile.mkdtemp(prefix="radalign-stats-csv-"), "sessions.csv")
     print("bench_stats: %d sessions, %d at a time, work in %s, CSV %s" % (args.sessions, args.jobs, work, csv_path),
           flush=True)
@@ -448,6 +489,11 @@ def main():
     t0 = time.monotonic()
     jobs = [(i, args, work, config) for i in range(args.first, args.first + args.sessions)]
     dcsv = csv_path if args.through == "daemon" else csv_path[:-4] + "-daemon.csv"
+    ocsv = open(csv_path[:-4] + "-other.csv", "w", newline="") if args.other_config else None
+    wo = csv.DictWriter(ocsv, fieldnames=FIELDS, extrasaction="ignore") if ocsv else None
+    if wo:
+        wo.writeheader()
+    orows = []
     try:
         with open(csv_path, "w", newline="") as f, open(dcsv, "a", newline="") as fd:
             w = csv.DictWriter(f, fieldnames=FIELDS, extrasaction="ignore")
@@ -466,6 +512,11 @@ def main():
                     if "daemon" in row:
                         drows.append(row["daemon"])
                         wd.writerow(row["daemon"])
+                    if "other" in row:
+                        row["other"]["band"] = row.get("band", "")
+                        orows.append(row["other"])
+                        wo.writerow(row["other"])
+                        ocsv.flush()
                     f.flush()
                     fd.flush()
                     el = time.monotonic() - t0
