@@ -22,6 +22,10 @@ struct ra_calib_options {
 	 * a radar whose gain falls with azimuth (issue #21). ra_two_step
 	 * chooses it by the data (rcs_select there). */
 	bool rcs_azimuth;
+	/* Per item (n entries, dB²; NULL: none), added to each item's RCS
+	 * variance in step 2's weighting: the robust weights ra_two_step gives
+	 * rests far off the curve (a floor-multipath null, issue #21). */
+	const double *rcs_extra_var;
 	struct ra_lm_options lm;
 	/* A cancel flag another thread may set (NULL: none): the bootstrap
 	 * reads it between its runs and stops early (no clock here: the caller

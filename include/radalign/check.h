@@ -80,6 +80,7 @@ struct ra_check_result {
 	double *samples;           /* boot.runs × RA_BOOT_SAMPLE_LEN, or NULL */
 	unsigned char *boot_rejected; /* boot.runs flags: an outlier left out, or NULL */
 	uint32_t *scratch;         /* n entries: the bootstrap's multiplicities, the MAN selection */
+	double *rcs_extra;         /* n entries: step 2's robust added RCS variances (the kept rows' first) */
 	double calib[RA_NCALIB], cov6[36];
 	struct ra_ground_result ground;
 	int ground_rc;
@@ -103,6 +104,10 @@ struct ra_check_result {
 	 * .rcs_lr_p, .rcs_aic): with the azimuth term or the paper's */
 	bool rcs_azimuth;
 	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
+	/* step 2's robust weights (ra_two_step_result.rcs_robust, .rcs_tau2, .rcs_downweighted) */
+	bool rcs_robust;
+	double rcs_tau2;
+	size_t rcs_downweighted;
 	double drive_from;         /* the window's first revolution (NAN: no drive found) */
 	double drive_to;           /* the last revolution the ground's window took (NAN before ra_check_ground) */
 	struct ra_check_drive drive;

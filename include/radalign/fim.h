@@ -25,6 +25,7 @@ struct ra_fim_options {
 	enum ra_translation translation; /* step 1 only */
 	bool range_offset;        /* step 1 with Δr */
 	bool rcs_azimuth;         /* step 2 with the curve's azimuth term c_φ (the fitted model's) */
+	const double *rcs_extra_var; /* step 2: per-item RCS variance added (the fit's robust weights), or NULL */
 	bool weighted;            /* Q from the radar covariance (items' or noise), plus J_x·Σ_x·J_xᵀ where items give x_cov */
 	struct ra_noise noise;
 	double sigma;             /* unweighted: Q = σ²·I (m for step 1, dB for step 2) */

@@ -37,6 +37,7 @@ struct ra_model {
 	size_t n;
 	bool weighted;                  /* whitened by the radar's and, when given, the 3D point's covariance */
 	struct ra_noise noise;
+	const double *rcs_extra_var;    /* per item, added to the RCS variance when weighted (NULL: none) */
 	unsigned n_free;
 	unsigned map[RA_LM_MAX_PARAMS]; /* solver index → RA_* / RA_FULL_* index */
 	double full[RA_NFULL];          /* current values of everything */

@@ -66,9 +66,20 @@ struct ra_two_step_opts {
 	 * weighted fits, Δχ² = χ²(paper's) − χ²(with c_φ) against χ²₁, rejects
 	 * the paper's curve at p < RA_RCS_SELECT_P. The FIM, the CRLB and the
 	 * result are then the fitted model's. Only for a weighted step 2 (an
-	 * unweighted fit has no χ² to test). Default false: the paper's curve. */
+	 * unweighted fit has no χ² to test). Default false: the paper's curve.
+	 * With rcs_extra (n entries of the caller's scratch) it also weighs the
+	 * rests robustly when step 2's χ² test rejects the stated variances
+	 * (p < RA_RCS_SELECT_P): an extra variance τ² common to the rests, from
+	 * the median of their squared residuals, and a Cauchy weight per rest
+	 * (c = RA_RCS_CAUCHY_C), iterated; rcs_extra ends as each rest's added
+	 * variance (0 where nothing was added), what calib.rcs_extra_var takes
+	 * for the bootstrap. A rest at a floor-multipath null then counts for
+	 * little instead of pulling the curve (issue #21). */
 	bool rcs_select;
+	double *rcs_extra;
 };
+
+#define RA_RCS_CAUCHY_C 2.385
 
 #define RA_RCS_SELECT_P 0.01
 
@@ -119,6 +130,11 @@ struct ra_two_step_result {
 	 * p-value, and both fits' AIC (χ² + 2·parameters; NaN when not tried) */
 	bool rcs_azimuth;
 	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
+	/* the robust weights: whether they were used, τ² (dB²), and how many
+	 * rests ended with less than half their stated weight */
+	bool rcs_robust;
+	double rcs_tau2;
+	size_t rcs_downweighted;
 };
 
 /* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared

@@ -203,6 +203,8 @@ static int run(enum ra_model_kind kind, const struct ra_corr *corr, size_t n,
 		return rc;
 	m.weighted = weighted;
 	m.noise = o->noise;
+	if (kind == RA_MODEL_RCS)
+		m.rcs_extra_var = o->rcs_extra_var;
 	ra_model_problem(&m, mult, &p);
 	ra_model_get_x(&m, x);
 	rc = ra_lm_solve(&p, &o->lm, x, &s);

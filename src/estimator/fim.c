@@ -87,6 +87,8 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		return rc;
 	m.weighted = o->weighted;
 	m.noise = o->noise;
+	if (o->step == 2)
+		m.rcs_extra_var = o->rcs_extra_var;
 	ra_model_problem(&m, mult, &p);
 	ra_model_get_x(&m, x);
 	rc = ra_lm_normal_equations(&p, x, out->F, NULL, &cost);

@@ -265,6 +265,8 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 						   g[k][2] * m->rot.r[6 + b];
 		if (m->kind == RA_MODEL_RCS) {
 			double v = c->rcs_var > 0 ? c->rcs_var : m->noise.rcs_sigma * m->noise.rcs_sigma;
+			if (m->rcs_extra_var)
+				v += m->rcs_extra_var[item];
 			/* through the elevation and the curve's slope 2·c2·ψ */
 			if (eiv)
 				v += quad3(gx[0], c->x_cov, gx[0]);

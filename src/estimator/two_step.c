@@ -3,6 +3,7 @@
 #include "radalign/two_step.h"
 #include "radalign/bootstrap.h"
 #include "radalign/rotation.h"
+#include "util/units.h"
 
 #include <errno.h>
 #include <math.h>
@@ -112,6 +113,7 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
 	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
+	fo.rcs_extra_var = step == 2 ? o->calib.rcs_extra_var : NULL;
 	fo.weighted = weighted;
 	fo.noise = o->calib.noise;
 	*sigma = NAN;
@@ -176,6 +178,110 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	step_cov(corr, n, mult, o, 2, r->step2_weighted, full, &r->f2, &r->cov2, &r->sw2, &r->sw_rc[1], r->sigma_2);
 }
 
+/* Step 2's plain RCS residual of item c at s, and the item's stated
+ * variance *v. */
+static double rcs_residual(const struct ra_corr *c, const struct ra_calib_options *o, const struct ra_step_result *s,
+			   double *v)
+{
+	double xr[3];
+	ra_transform_point(s->calib, c->x, xr);
+	double psi = ra_elevation_deg(xr), phi = c->azimuth_rad * RA_RAD2DEG;
+	*v = c->rcs_var > 0 ? c->rcs_var : o->noise.rcs_sigma * o->noise.rcs_sigma;
+	return c->rcs_dbsm - (s->curve[1] * psi * psi + s->curve[0] + s->curve[2] * phi * phi);
+}
+
+/* The k-th smallest of a[0..n) (a is reordered). */
+static double kth(double *a, size_t n, size_t k)
+{
+	size_t lo = 0, hi = n - 1;
+	while (lo < hi) {
+		double p = a[(lo + hi) / 2];
+		size_t i = lo, j = hi;
+		while (i <= j) {
+			while (a[i] < p)
+				i++;
+			while (a[j] > p)
+				j--;
+			if (i <= j) {
+				double t = a[i];
+				a[i] = a[j], a[j] = t;
+				i++;
+				if (j == 0)
+					break;
+				j--;
+			}
+		}
+		if (k <= j)
+			hi = j;
+		else if (k >= i)
+			lo = i;
+		else
+			break;
+	}
+	return a[k];
+}
+
+/* Median over the rests left in of e²/(v + τ²), in scratch u. */
+static double median_u(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_calib_options *o,
+		       const struct ra_step_result *s, double tau2, double *u)
+{
+	size_t k = 0;
+	for (size_t i = 0; i < n; i++) {
+		double v, e;
+		if (mult && !mult[i])
+			continue;
+		e = rcs_residual(&corr[i], o, s, &v);
+		u[k++] = e * e / (v + tau2);
+	}
+	return k ? kth(u, k, k / 2) : NAN;
+}
+
+/* One round of the robust weights at s: τ² so that the median of e²/(v+τ²)
+ * is χ²₁'s (0.4549), then each rest's added variance for its Cauchy weight. */
+static double robust_round(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+			   const struct ra_calib_options *o, const struct ra_step_result *s, double *extra)
+{
+	const double med = 0.454936423119573;
+	double lo = 0.0, hi = 100.0, tau2 = 0.0;
+	if (median_u(corr, n, mult, o, s, 0.0, extra) > med) {
+		for (int it = 0; it < 60; it++) {
+			tau2 = 0.5 * (lo + hi);
+			if (median_u(corr, n, mult, o, s, tau2, extra) > med)
+				lo = tau2;
+			else
+				hi = tau2;
+		}
+	}
+	for (size_t i = 0; i < n; i++) {
+		double v, e = rcs_residual(&corr[i], o, s, &v);
+		double u = e * e / (v + tau2);
+		extra[i] = mult && !mult[i] ? 0.0 : (v + tau2) * (1.0 + u / (RA_RCS_CAUCHY_C * RA_RCS_CAUCHY_C)) - v;
+	}
+	return tau2;
+}
+
+/* Step 2 again under robust weights (o2->rcs_extra_var set to extra), four
+ * rounds from step 1; r->s2 ends the last fit. */
+static void robust_step2(const struct ra_corr *corr, size_t n, const uint32_t *mult, struct ra_calib_options *o2,
+			 double *extra, struct ra_two_step_result *r)
+{
+	for (int round = 0; round < 4; round++) {
+		struct ra_step_result s;
+		r->rcs_tau2 = robust_round(corr, n, mult, o2, &r->s2, extra);
+		o2->rcs_extra_var = extra;
+		if (ra_step2_solve(corr, n, mult, o2, &r->s1, &s) || s.status != RA_LM_CONVERGED)
+			break;
+		r->s2 = s;
+	}
+	r->rcs_robust = true;
+	r->rcs_downweighted = 0;
+	for (size_t i = 0; i < n; i++) {
+		double v;
+		rcs_residual(&corr[i], o2, &r->s2, &v);
+		r->rcs_downweighted += (!mult || mult[i]) && extra[i] > v + 2 * r->rcs_tau2;
+	}
+}
+
 /* The RCS curve by the data (o->rcs_select): step 2 again with c_φ free,
  * kept when the likelihood-ratio test rejects the paper's curve. Both
  * fits are weighted, so 2·cost is each one's χ²; the nested models differ
@@ -228,8 +334,16 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	r->step2_weighted = o2.weighted = o->calib.weighted && !o->step2_unweighted;
 	r->step_rc[1] = ra_step2_solve(corr, n, r->n_rejected ? o->mult : NULL, &o2, &r->s1, &r->s2);
 	r->rcs_azimuth = o2.rcs_azimuth;
+	const uint32_t *m2 = r->n_rejected ? o->mult : NULL;
+	/* the curve first (a gain falling with azimuth is a model error, not
+	 * scatter), then the weights if the chosen curve still fits worse than
+	 * the stated variances allow */
 	if (o->rcs_select && !o2.rcs_azimuth)
-		select_curve(corr, n, r->n_rejected ? o->mult : NULL, &o2, r);
+		select_curve(corr, n, m2, &o2, r);
+	o2.rcs_azimuth = r->rcs_azimuth;
+	if (o->rcs_select && o->rcs_extra && o2.weighted && !r->step_rc[1] && r->s2.status == RA_LM_CONVERGED &&
+	    r->s2.p_value < RA_RCS_SELECT_P)
+		robust_step2(corr, n, m2, &o2, o->rcs_extra, r);
 	bool converged = r->s1.status == RA_LM_CONVERGED && !r->step_rc[1] && r->s2.status == RA_LM_CONVERGED;
 	if (o->require_convergence && !converged)
 		return r->step_rc[1] ? r->step_rc[1] : -EDOM;
@@ -238,6 +352,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	/* 4. the information of each step and what it says, of the model fitted */
 	struct ra_two_step_opts of = *o;
 	of.calib.rcs_azimuth = r->rcs_azimuth;
+	of.calib.rcs_extra_var = o2.rcs_extra_var;
 	if (o->fim)
 		both_fims(corr, n, &of, r);
 	if (r->step_rc[1])

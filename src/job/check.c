@@ -52,6 +52,7 @@ static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_conf
 		      char *msg, size_t msglen)
 {
 	uint32_t *mult = o->mult;
+	double *extra = o->rcs_extra;
 	ra_two_step_opts_default(o);
 	o->calib.weighted = true;
 	o->calib.c0_init = ra_reflector_rcs_dbsm(cfg->target.reflector_edge_m, 24e9);
@@ -64,9 +65,12 @@ static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_conf
 	/* a radar whose gain falls with azimuth: the curve's azimuth term when
 	 * the data ask for it (issue #21), and the bootstrap then fits it too */
 	o->rcs_select = cfg->rcs_curve == RA_RCS_CURVE_AUTO;
+	o->rcs_extra = extra;
 	o->calib.rcs_azimuth = cfg->rcs_curve == RA_RCS_CURVE_AZIMUTH;
 	int rc = ra_two_step(corr, n, o, t);
 	o->calib.rcs_azimuth = t->rcs_azimuth;
+	/* the bootstrap weighs each rest as step 2 ended (its robust weights) */
+	o->calib.rcs_extra_var = t->rcs_robust ? extra : NULL;
 	*s1 = t->s1;
 	*s2 = t->s2;
 	if (rc == -EDOM || t->step_rc[0] || t->step_rc[1])
@@ -96,6 +100,9 @@ static int fit_findings(const struct ra_two_step_result *t, const uint32_t *mult
 	r->rcs_lr_chi2 = t->rcs_lr_chi2;
 	r->rcs_lr_p = t->rcs_lr_p;
 	memcpy(r->rcs_aic, t->rcs_aic, sizeof r->rcs_aic);
+	r->rcs_robust = t->rcs_robust;
+	r->rcs_tau2 = t->rcs_tau2;
+	r->rcs_downweighted = t->rcs_downweighted;
 	r->n_rejected = t->n_rejected;
 	memcpy(r->rejected, t->rejected, sizeof r->rejected);
 	const struct ra_step_result *p = t->s1.poor_fit ? &t->s1 : t->s2.poor_fit ? &t->s2 : NULL;
@@ -110,8 +117,10 @@ static int fit_findings(const struct ra_two_step_result *t, const uint32_t *mult
 		return -ENOMEM;
 	size_t k = 0;
 	for (size_t i = 0; i < r->n; i++)
-		if (mult[i])
+		if (mult[i]) {
+			r->rcs_extra[k] = r->rcs_extra[i]; /* k ≤ i: in place, as the bootstrap indexes kept */
 			r->kept[k++] = r->corr[i];
+		}
 	return 0;
 }
 
@@ -136,13 +145,14 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 	/* the outlier test's rows, the bootstrap's multiplicities, then the
 	 * MAN baseline's selection: the result's own, so two checks can run at once */
 	r->scratch = calloc(r->n ? r->n : 1, sizeof *r->scratch);
+	r->rcs_extra = calloc(r->n ? r->n : 1, sizeof *r->rcs_extra);
 	struct ra_two_step_result *t = malloc(sizeof *t);
-	if (!r->scratch || !t) {
+	if (!r->scratch || !r->rcs_extra || !t) {
 		free(t);
 		snprintf(err, errlen, "no memory for the scratch of %zu target poses", r->n);
 		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 	}
-	struct ra_two_step_opts o = {.mult = r->scratch};
+	struct ra_two_step_opts o = {.mult = r->scratch, .rcs_extra = r->rcs_extra};
 	int rc = both_steps(r->corr, r->n, cfg, cfg->reg.init, &o, t, &r->s1, &r->s2, r->calib, &r->f1, &r->f2, &r->id1,
 			    r->ident_msg, sizeof r->ident_msg);
 	int frc = rc ? 0 : fit_findings(t, r->scratch, r);
@@ -501,6 +511,8 @@ void ra_check_result_free(struct ra_check_result *r)
 	r->boot_rejected = NULL;
 	free(r->scratch);
 	r->scratch = NULL;
+	free(r->rcs_extra);
+	r->rcs_extra = NULL;
 	free(r->kept);
 	r->kept = NULL;
 	free(r->boot_pitch_roll);

@@ -336,6 +336,11 @@ static cJSON *rcs_curve_json(const struct ra_check_result *r)
 		cJSON_AddNumberToObject(o, "aic_paper", r->rcs_aic[0]);
 		cJSON_AddNumberToObject(o, "aic_azimuth", r->rcs_aic[1]);
 	}
+	cJSON_AddBoolToObject(o, "robust_weights", r->rcs_robust);
+	if (r->rcs_robust) {
+		cJSON_AddNumberToObject(o, "extra_variance_db2", r->rcs_tau2);
+		cJSON_AddNumberToObject(o, "rests_downweighted", (double)r->rcs_downweighted);
+	}
 	return o;
 }
 

@@ -36,6 +36,9 @@ CONDITIONS = [
      ["physics.multipath=1"]),
     ("biases", "range bias +0.1 m, azimuth scale error +2%",
      ["radar.range_bias_m=0.1", "physics.azimuth_scale_error=0.02"]),
+    ("dry", "all of the above but the multipath (a floor that does not reflect)",
+     ["physics.azimuth_gain_db=-3", 'physics.elevation_pattern="sinc2"', "physics.reflector_directivity=1",
+      "radar.range_bias_m=0.1", "physics.azimuth_scale_error=0.02"]),
     ("all", "all of the above together",
      ["physics.azimuth_gain_db=-3", 'physics.elevation_pattern="sinc2"', "physics.reflector_directivity=1",
       "physics.multipath=1", "radar.range_bias_m=0.1", "physics.azimuth_scale_error=0.02"]),
@@ -125,7 +128,8 @@ def main():
     out = a.out or os.path.join(a.build, "bench", "physics")
     os.makedirs(out, exist_ok=True)
     # the combined case and the model first: they matter most when a run is cut short
-    order = sorted(CONDITIONS, key=lambda c: (c[0] not in ("all", "model"), c[0] != "all"))
+    first = ["all", "model", "dry", "azimuth_gain", "multipath"]
+    order = sorted(CONDITIONS, key=lambda c: first.index(c[0]) if c[0] in first else len(first))
     for name, _, sets in order:
         if a.only and name not in a.only:
             continue
