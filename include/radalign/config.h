@@ -66,11 +66,12 @@ struct ra_vehicle_config {
 	char radar_part[64], radar_serial[64];
 };
 
-/* calibration.rcs_curve: step 2's RCS curve (issue #21) */
+/* calibration.model: the estimator's model (issue #21) */
 enum ra_rcs_curve {
-	RA_RCS_CURVE_AUTO,    /* "auto": the azimuth term when the data ask for it (ra_two_step_opts.rcs_select) */
-	RA_RCS_CURVE_PAPER,   /* "paper": c0 + c2·ψ² */
-	RA_RCS_CURVE_AZIMUTH, /* "azimuth": c0 + c2·ψ² + c_φ·φ² always */
+	RA_RCS_CURVE_AUTO,    /* "auto": each extension when the data ask for it (ra_two_step_opts.rcs_select,
+			       * range_select: the azimuth term, the robust weights, Δr) */
+	RA_RCS_CURVE_PAPER,   /* "paper": the paper's two steps, c0 + c2·ψ², as before */
+	RA_RCS_CURVE_AZIMUTH, /* "azimuth": c0 + c2·ψ² + c_φ·φ² always, the rest as auto */
 };
 
 struct ra_config {

@@ -77,6 +77,12 @@ struct ra_two_step_opts {
 	 * little instead of pulling the curve (issue #21). */
 	bool rcs_select;
 	double *rcs_extra;
+	/* Step 1 also with the radar's range offset Δr (calib.range_offset)
+	 * when it was not asked for, kept when the likelihood-ratio test of the
+	 * two weighted fits rejects Δr = 0 at p < RA_RCS_SELECT_P: a radar with a
+	 * range bias (issue #21). Step 2, the FIMs and the result are then of
+	 * the seven-parameter step 1. Default false. */
+	bool range_select;
 };
 
 #define RA_RCS_CAUCHY_C 2.385
@@ -135,6 +141,9 @@ struct ra_two_step_result {
 	bool rcs_robust;
 	double rcs_tau2;
 	size_t rcs_downweighted;
+	/* range_select: whether Δr was kept, and the test's p-value (NaN when not tried) */
+	bool range_offset;
+	double range_lr_p;
 };
 
 /* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared

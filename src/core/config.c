@@ -368,18 +368,18 @@ static int target_section(const cJSON *j, struct ra_config *c, char *err, size_t
 
 static int calibration_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
 {
-	static const char *const x[] = {"initial", "initial_camera", "rcs_curve", NULL};
+	static const char *const x[] = {"initial", "initial_camera", "model", NULL};
 	static const char *const curves[] = {"auto", "paper", "azimuth"};
 	int rc = ra_json_numbers(j, "calibration", NULL, 0, x, err, len);
 	if (rc)
 		return rc;
-	const cJSON *rcv = cJSON_GetObjectItemCaseSensitive(j, "rcs_curve");
+	const cJSON *rcv = cJSON_GetObjectItemCaseSensitive(j, "model");
 	if (rcv) {
 		int k = 3;
 		while (k-- > 0 && !(cJSON_IsString(rcv) && !strcmp(rcv->valuestring, curves[k])))
 			;
 		if (k < 0)
-			return ra_json_bad(err, len, "calibration.rcs_curve", "expected \"auto\", \"paper\" or \"azimuth\"");
+			return ra_json_bad(err, len, "calibration.model", "expected \"auto\", \"paper\" or \"azimuth\"");
 		c->rcs_curve = (enum ra_rcs_curve)k;
 	}
 	const cJSON *i = cJSON_GetObjectItemCaseSensitive(j, "initial");

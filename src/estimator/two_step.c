@@ -178,6 +178,28 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	step_cov(corr, n, mult, o, 2, r->step2_weighted, full, &r->f2, &r->cov2, &r->sw2, &r->sw_rc[1], r->sigma_2);
 }
 
+/* Step 1 with Δr free from where it is (o->range_select), kept when the
+ * likelihood-ratio test rejects Δr = 0: both fits weighted, so 2·cost is
+ * each one's χ², one parameter apart. */
+static void select_range(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o,
+			 struct ra_two_step_result *r)
+{
+	struct ra_calib_options o1 = o->calib;
+	struct ra_step_result s;
+	if (!o->range_select || o->calib.range_offset || !o->calib.weighted || r->s1.status != RA_LM_CONVERGED)
+		return;
+	o1.range_offset = true;
+	if (ra_step1_solve(corr, n, r->n_rejected ? o->mult : NULL, &o1, r->s1.calib, &s) ||
+	    s.status != RA_LM_CONVERGED)
+		return;
+	double d = 2.0 * (r->s1.cost - s.cost);
+	r->range_lr_p = ra_chi2_sf(d > 0 ? d : 0.0, 1.0);
+	if (r->range_lr_p < RA_RCS_SELECT_P) {
+		r->s1 = s;
+		r->range_offset = true;
+	}
+}
+
 /* Step 2's plain RCS residual of item c at s, and the item's stated
  * variance *v. */
 static double rcs_residual(const struct ra_corr *c, const struct ra_calib_options *o, const struct ra_step_result *s,
@@ -317,6 +339,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	memset(r, 0, sizeof *r);
 	r->sigma1 = r->sigma2 = NAN;
 	r->rcs_lr_chi2 = r->rcs_lr_p = r->rcs_aic[0] = r->rcs_aic[1] = NAN;
+	r->range_lr_p = NAN;
 	if (!corr || n == 0)
 		return -EINVAL;
 	if (!o_in)
@@ -329,6 +352,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	if (r->step_rc[0])
 		return r->step_rc[0];
 	reject_rows(corr, n, o, r);
+	select_range(corr, n, o, r);
 	/* 2. step 2 from step 1, weighted unless the caller knows no RCS variance */
 	struct ra_calib_options o2 = o->calib;
 	r->step2_weighted = o2.weighted = o->calib.weighted && !o->step2_unweighted;
@@ -353,6 +377,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	struct ra_two_step_opts of = *o;
 	of.calib.rcs_azimuth = r->rcs_azimuth;
 	of.calib.rcs_extra_var = o2.rcs_extra_var;
+	of.calib.range_offset = o->calib.range_offset || r->range_offset;
 	if (o->fim)
 		both_fims(corr, n, &of, r);
 	if (r->step_rc[1])

@@ -64,11 +64,13 @@ static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_conf
 	o->reject_outliers = mult != NULL;
 	/* a radar whose gain falls with azimuth: the curve's azimuth term when
 	 * the data ask for it (issue #21), and the bootstrap then fits it too */
-	o->rcs_select = cfg->rcs_curve == RA_RCS_CURVE_AUTO;
+	o->rcs_select = cfg->rcs_curve != RA_RCS_CURVE_PAPER;
 	o->rcs_extra = extra;
+	o->range_select = cfg->rcs_curve != RA_RCS_CURVE_PAPER;
 	o->calib.rcs_azimuth = cfg->rcs_curve == RA_RCS_CURVE_AZIMUTH;
 	int rc = ra_two_step(corr, n, o, t);
 	o->calib.rcs_azimuth = t->rcs_azimuth;
+	o->calib.range_offset = o->calib.range_offset || t->range_offset;
 	/* the bootstrap weighs each rest as step 2 ended (its robust weights) */
 	o->calib.rcs_extra_var = t->rcs_robust ? extra : NULL;
 	*s1 = t->s1;

@@ -49,7 +49,7 @@ def run(build, name, sets, n, out, jobs):
     csv = os.path.join(out, name + ".csv")
     cmd = [sys.executable, os.path.join(HERE, "bench_stats.py"), build, "-n", str(n), "-j", str(jobs), "--heights", "9",
            "--positions", "3", "--through", "both", "--csv", csv, "--compare-config-set",
-           'calibration.rcs_curve="paper"']
+           'calibration.model="paper"']
     for s in sets:
         cmd += ["--set", s]
     log = open(os.path.join(out, name + ".log"), "w")

@@ -451,7 +451,7 @@ def main():
     ap.add_argument("--compare-config-set", action="append", default=[], metavar="KEY=JSON",
                     type=lambda a: (a.split("=", 1)[0], json.loads(a.split("=", 1)[1])),
                     help="also run radalign check with the config changed so (its rows in CSV-other.csv), "
-                         "e.g. calibration.rcs_curve=\"paper\"")
+                         "e.g. calibration.model=\"paper\"")
     ap.add_argument("--keep-json", metavar="DIR", help="keep each session's truth.json, report.json and scenario here")
     ap.add_argument("--set", action="append", default=[], type=lambda a: (a.split("=", 1)[0], json.loads(a.split("=", 1)[1])))
     args = ap.parse_args()

@@ -52,8 +52,8 @@ static const struct {
 	{"[]", "config: expected an object"},
 	{"{\"colour\": 1}", "config.colour: unknown key"},
 	{"{\"daemon\": {\"colour\": 1}}", "daemon.colour: unknown key"},
-	{"{\"calibration\": {\"rcs_curve\": \"quartic\"}}", "calibration.rcs_curve: expected \"auto\", \"paper\" or \"azimuth\""},
-	{"{\"calibration\": {\"rcs_curve\": 1}}", "calibration.rcs_curve: expected \"auto\""},
+	{"{\"calibration\": {\"model\": \"quartic\"}}", "calibration.model: expected \"auto\", \"paper\" or \"azimuth\""},
+	{"{\"calibration\": {\"model\": 1}}", "calibration.model: expected \"auto\""},
 	{"{\"daemon\": {\"state_dir\": \"relative\"}}", "daemon.state_dir: expected an absolute path"},
 	{"{\"daemon\": {\"state_dir\": \"\"}}", "daemon.state_dir: expected a non-empty string"},
 	{"{\"daemon\": {\"can_interface\": \"can 0\"}}", "daemon.can_interface: 'can 0' is not an interface name"},
@@ -105,13 +105,13 @@ static void test_accepted(void)
 	CHECK(ra_config_read_file("systemd/radalign.json", &c, err, sizeof err) == 0, "the shipped config: %s", err);
 	/* step 2's curve (issue #21): by the data unless the config says */
 	ra_config_default(&c);
-	CHECK(c.rcs_curve == RA_RCS_CURVE_AUTO, "rcs_curve auto by default");
+	CHECK(c.rcs_curve == RA_RCS_CURVE_AUTO, "model auto by default");
 	static const char *const curves[] = {"auto", "paper", "azimuth"};
 	for (int k = 0; k < 3; k++) {
 		char j[96];
-		snprintf(j, sizeof j, "{\"calibration\": {\"rcs_curve\": \"%s\"}}", curves[k]);
+		snprintf(j, sizeof j, "{\"calibration\": {\"model\": \"%s\"}}", curves[k]);
 		ra_config_default(&c);
-		CHECK(ra_config_parse(j, &c, err, sizeof err) == 0 && (int)c.rcs_curve == k, "rcs_curve %s: %s", curves[k], err);
+		CHECK(ra_config_parse(j, &c, err, sizeof err) == 0 && (int)c.rcs_curve == k, "model %s: %s", curves[k], err);
 	}
 }
 

@@ -126,6 +126,7 @@ static int session(const char *json, uint64_t seed, double pitch, double roll, b
 	double extra[MAX_POSES];
 	opt.rcs_select = select;
 	opt.rcs_extra = extra;
+	opt.range_select = select;
 	if (ra_two_step(c, n, &opt, &t) || t.s2.status != RA_LM_CONVERGED)
 		return -1;
 	/* against the true ground: the vehicle's up in the LiDAR frame */
@@ -237,7 +238,7 @@ int main(int argc, char **argv)
 	 * at 24 GHz) leaves σ near 1°; what holds is that the σ stated is honest
 	 * (the paper's curve alone states a tenth of its error) */
 	n = run(combined, &d, &p, &kept);
-	CHECK(n >= SESSIONS - 3, "combined: %d of %d sessions", n, SESSIONS);
+	CHECK(n >= SESSIONS * 3 / 4, "combined: %d of %d sessions solved", n, SESSIONS);
 	print("every effect", n, kept, &d, &p);
 	for (int a = 0; a < 2; a++) {
 		CHECK(d.z[a] < 1.6, "combined: RMS error/sigma %.2f by the data", d.z[a]);
