@@ -87,6 +87,8 @@ static bool rest_mean(struct ra_sim_radar *r, const struct ra_scenario *s, unsig
 	return true;
 }
 
+static bool range_select = true; /* off with a second argument "norange" (exploring) */
+
 struct outcome {
 	double err[2], sigma[2];
 	bool azimuth;
@@ -126,7 +128,7 @@ static int session(const char *json, uint64_t seed, double pitch, double roll, b
 	double extra[MAX_POSES];
 	opt.rcs_select = select;
 	opt.rcs_extra = extra;
-	opt.range_select = select;
+	opt.range_select = select && range_select;
 	if (ra_two_step(c, n, &opt, &t) || t.s2.status != RA_LM_CONVERGED)
 		return -1;
 	/* against the true ground: the vehicle's up in the LiDAR frame */
@@ -212,7 +214,8 @@ int main(int argc, char **argv)
 {
 	struct figures d, p;
 	int kept, n;
-	if (argc > 1) { /* exploring another scenario: tests/unit/test_physics_bias '{"physics": {...}}' */
+	if (argc > 1) { /* exploring another scenario: tests/unit/test_physics_bias '{"physics": {...}}' [norange] */
+		range_select = !(argc > 2 && !strcmp(argv[2], "norange"));
 		n = run(argv[1], &d, &p, &kept);
 		if (n > 2)
 			print(argv[1], n, kept, &d, &p);
