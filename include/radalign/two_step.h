@@ -60,7 +60,34 @@ struct ra_two_step_opts {
 	 * converged fit of lowest cost (a good fit before a poor one). Default
 	 * true. */
 	bool multi_start;
+	/* Step 2 chooses its RCS curve from the data (issue #21): it is also
+	 * fitted with the azimuth term c_φ·φ² (calib.rcs_azimuth), and that
+	 * curve is kept when the likelihood-ratio test of the two nested
+	 * weighted fits, Δχ² = χ²(paper's) − χ²(with c_φ) against χ²₁, rejects
+	 * the paper's curve at p < RA_RCS_SELECT_P. The FIM, the CRLB and the
+	 * result are then the fitted model's. Only for a weighted step 2 (an
+	 * unweighted fit has no χ² to test). Default false: the paper's curve.
+	 * With rcs_extra (n entries of the caller's scratch) it also weighs the
+	 * rests robustly when step 2's χ² test rejects the stated variances
+	 * (p < RA_RCS_SELECT_P): an extra variance τ² common to the rests, from
+	 * the median of their squared residuals, and a Cauchy weight per rest
+	 * (c = RA_RCS_CAUCHY_C), iterated; rcs_extra ends as each rest's added
+	 * variance (0 where nothing was added), what calib.rcs_extra_var takes
+	 * for the bootstrap. A rest at a floor-multipath null then counts for
+	 * little instead of pulling the curve (issue #21). */
+	bool rcs_select;
+	double *rcs_extra;
+	/* Step 1 also with the radar's range offset Δr (calib.range_offset)
+	 * when it was not asked for, kept when the likelihood-ratio test of the
+	 * two weighted fits rejects Δr = 0 at p < RA_RCS_SELECT_P: a radar with a
+	 * range bias (issue #21). Step 2, the FIMs and the result are then of
+	 * the seven-parameter step 1. Default false. */
+	bool range_select;
 };
+
+#define RA_RCS_CAUCHY_C 2.385
+
+#define RA_RCS_SELECT_P 0.01
 
 #define RA_TWO_STEP_MAX_REJECTED 16
 #define RA_TWO_STEP_STARTS 4
@@ -105,6 +132,18 @@ struct ra_two_step_result {
 	size_t rejected[RA_TWO_STEP_MAX_REJECTED]; /* rows the outlier test left out, in order */
 	double rejected_t[RA_TWO_STEP_MAX_REJECTED]; /* their statistic */
 	size_t n_rejected;
+	/* rcs_select: whether the azimuth term was kept, the test's Δχ² and
+	 * p-value, and both fits' AIC (χ² + 2·parameters; NaN when not tried) */
+	bool rcs_azimuth;
+	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
+	/* the robust weights: whether they were used, τ² (dB²), and how many
+	 * rests ended with less than half their stated weight */
+	bool rcs_robust;
+	double rcs_tau2;
+	size_t rcs_downweighted;
+	/* range_select: whether Δr was kept, and the test's p-value (NaN when not tried) */
+	bool range_offset;
+	double range_lr_p;
 };
 
 /* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared
