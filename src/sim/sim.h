@@ -57,6 +57,24 @@ struct ra_sim_camera {
 	double noise_sigma;          /* Gaussian noise, grey levels of 255 */
 };
 
+/* The drive's path: the workshop's circle (3 m radius, the default) or a
+ * straight line (the yaw's drive: the radar's Doppler needs one). */
+enum ra_sim_drive_path { RA_SIM_PATH_CIRCLE = 0, RA_SIM_PATH_STRAIGHT };
+
+/* The radar's Doppler during the drive (sim_doppler.c; off unless the
+ * scenario's "doppler" section enables it, so older sessions stay byte for
+ * byte what they were): every return gets the radial velocity the vehicle's
+ * motion gives it, the static world adds returns over the field of view,
+ * a few moving objects and multipath ghosts are the outliers. */
+struct ra_sim_doppler {
+	bool enabled;
+	double static_per_cycle;     /* mean static-world returns per cycle, drive only */
+	unsigned movers;             /* moving objects (other traffic) */
+	double mover_speed_mps;      /* their mean speed */
+	double ghost_probability;    /* per static return: a ghost at twice range and range rate */
+	double range_rate_sigma_mps; /* the radar's velocity noise before its quantisation */
+};
+
 struct ra_scenario {
 	uint64_t seed;
 	double start_time_s;         /* epoch seconds of t = 0 */
@@ -76,6 +94,12 @@ struct ra_scenario {
 	double rest_s, move_s;
 	/* the drive */
 	double drive_s, drive_speed_mps, drive_pitch_deg, drive_roll_deg, drive_period_s;
+	enum ra_sim_drive_path drive_path;
+	double drive_heading_deg;    /* the straight drive's direction of travel in the world (0: +x) */
+	/* the thrust line (the direction the vehicle drives) against the body's
+	 * x axis, positive to the left: a misaligned rear axle */
+	double thrust_angle_deg;
+	struct ra_sim_doppler doppler;
 	/* sensors */
 	struct ra_mount radar_mount, lidar_mount;
 	char radar_layout[256];      /* a shipped layout name or a layout JSON file (as the config's) */

@@ -33,6 +33,7 @@ int ra_sim_radar_init(struct ra_sim_radar *r, const struct ra_scenario *s, char 
 	ra_mount_pose(&s->lidar_mount, &m);
 	ra_pose_inverse(&m, &r->lidar_from_vehicle);
 	ra_rng_seed(&r->rng, s->seed * 2654435761u + 17);
+	ra_sim_doppler_init(r);
 	return 0;
 }
 
@@ -157,7 +158,7 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		p[1] = b->center[1] + sz * u[0] + cz * u[1];
 		p[2] = b->center[2] + u[2];
 		to_radar(r, st, p, pr);
-		if (observe(r, pr, b->rcs_dbsm + 3.0 * ra_rng_normal(&r->rng), 0.0, &rets[n]))
+		if (observe(r, pr, b->rcs_dbsm + 3.0 * ra_rng_normal(&r->rng), ra_sim_doppler_ego(r, t, st, p), &rets[n]))
 			n++;
 	}
 	for (unsigned i = 0; i < s->n_people && n < 60; i++) {
@@ -169,9 +170,14 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		to_radar(r, st, p2, qr);
 		double r1 = sqrt(pr[0] * pr[0] + pr[1] * pr[1] + pr[2] * pr[2]);
 		double r2 = sqrt(qr[0] * qr[0] + qr[1] * qr[1] + qr[2] * qr[2]);
-		if (observe(r, pr, 2.0, (r2 - r1) / 0.05, &rets[n]))
+		if (observe(r, pr, 2.0, (r2 - r1) / 0.05 + ra_sim_doppler_ego(r, t, st, p), &rets[n]))
 			n++;
 	}
+	struct ra_sim_dop_return dop[RA_SIM_DOP_MAX]; /* the drive's Doppler world (sim_doppler.c) */
+	unsigned nd = ra_sim_doppler_returns(r, t, st, dop, RA_SIM_DOP_MAX);
+	for (unsigned i = 0; i < nd && n < 60; i++)
+		if (observe(r, dop[i].xr, dop[i].rcs_own_dbsm, dop[i].range_rate, &rets[n]))
+			n++;
 	if (ra_rng_uniform(&r->rng) < s->cycle_drop_probability)
 		return 1;
 
@@ -192,6 +198,8 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		d->v[RA_F_QUALITY] = 1;
 		d->has = (1u << RA_F_RANGE) | (1u << RA_F_AZIMUTH) | (1u << RA_F_RCS) | (1u << RA_F_RANGE_RATE) |
 			 (1u << RA_F_STATUS) | (1u << RA_F_QUALITY);
+		if (s->doppler.enabled) /* a Cartesian layout's velocity (ARS408): the radial one */
+			ra_sim_doppler_cartesian(d);
 		for (int f = 0; f < RA_NFIELDS; f++)
 			if (d->has & (1u << f))
 				d->v[f] = clamp_signal(l, f, d->v[f]);

@@ -56,6 +56,11 @@ void ra_scenario_default(struct ra_scenario *s)
 	s->drive_pitch_deg = 0.4;
 	s->drive_roll_deg = 0.4;
 	s->drive_period_s = 2.7;
+	s->doppler.static_per_cycle = 20.0;
+	s->doppler.movers = 3;
+	s->doppler.mover_speed_mps = 8.0;
+	s->doppler.ghost_probability = 0.03;
+	s->doppler.range_rate_sigma_mps = 0.02;
 	s->radar_mount = (struct ra_mount){{0.60, 0.0, 0.45}, -0.8, 4.8, 0.0};
 	s->lidar_mount = (struct ra_mount){{0.55, -0.13, 0.66}, 0.0, 0.0, -90.0};
 	strcpy(s->radar_layout, "srr208");
@@ -266,8 +271,45 @@ static int drive_section(const cJSON *j, struct ra_scenario *s, char *err, size_
 					 {"speed_mps", &s->drive_speed_mps, 0, 30, 1},
 					 {"pitch_deg", &s->drive_pitch_deg, 0, 10, 1},
 					 {"roll_deg", &s->drive_roll_deg, 0, 10, 1},
-					 {"period_s", &s->drive_period_s, 0.2, 60, 1}};
-	return ra_json_numbers(j, "drive", dk, 5, NULL, err, len);
+					 {"period_s", &s->drive_period_s, 0.2, 60, 1},
+					 {"heading_deg", &s->drive_heading_deg, -180, 180, 1},
+					 {"thrust_angle_deg", &s->thrust_angle_deg, -5, 5, 1}};
+	static const char *const dx[] = {"path", NULL};
+	int rc = ra_json_numbers(j, "drive", dk, 7, dx, err, len);
+	if (rc)
+		return rc;
+	const cJSON *p = cJSON_GetObjectItemCaseSensitive(j, "path");
+	if (!p)
+		return 0;
+	if (cJSON_IsString(p) && !strcmp(p->valuestring, "circle"))
+		s->drive_path = RA_SIM_PATH_CIRCLE;
+	else if (cJSON_IsString(p) && !strcmp(p->valuestring, "straight"))
+		s->drive_path = RA_SIM_PATH_STRAIGHT;
+	else
+		return ra_json_bad(err, len, "drive.path", "expected \"circle\" or \"straight\"");
+	return 0;
+}
+
+/* The radar's Doppler during the drive (sim.h's ra_sim_doppler). */
+static int doppler_section(const cJSON *j, struct ra_scenario *s, char *err, size_t len)
+{
+	struct ra_sim_doppler *d = &s->doppler;
+	double on = 1, movers = d->movers;
+	const struct ra_json_num k[] = {{"enabled", &on, 0, 1, 1},
+					{"static_per_cycle", &d->static_per_cycle, 0, 40, 1},
+					{"movers", &movers, 0, 8, 1},
+					{"mover_speed_mps", &d->mover_speed_mps, 0, 40, 1},
+					{"ghost_probability", &d->ghost_probability, 0, 1, 1},
+					{"range_rate_sigma_mps", &d->range_rate_sigma_mps, 0, 2, 1}};
+	static const char *const ints[] = {"enabled", "movers", NULL};
+	int rc = ra_json_numbers(j, "doppler", k, 6, NULL, err, len);
+	if (!rc)
+		rc = ra_json_integers(j, "doppler", ints, err, len);
+	if (rc)
+		return rc;
+	d->enabled = on != 0;
+	d->movers = (unsigned)movers;
+	return 0;
 }
 
 /* radar.layout: a shipped name or a layout JSON file (relative to the
@@ -347,6 +389,7 @@ static const struct {
 	{"ground", ground_section}, {"objects", objects_section}, {"people", people_section},
 	{"target", target_section}, {"session", session_section}, {"drive", drive_section},
 	{"radar", radar_section},   {"lidar", lidar_section},     {"camera", camera_section},
+	{"doppler", doppler_section},
 };
 #define N_SECTIONS (sizeof sections / sizeof sections[0])
 

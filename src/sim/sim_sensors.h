@@ -24,6 +24,11 @@ struct ra_sim_radar {
 	struct ra_pose lidar_from_vehicle;
 	struct ra_rng rng;
 	uint32_t counter;
+	/* the Doppler's own noise (sim_doppler.c): the rest of the radar's
+	 * draws stay as they were with it off */
+	struct ra_rng dop_rng;
+	double dop_t;                /* the cycle whose radar velocity dop_v holds (NAN: none) */
+	double dop_v[3];             /* the radar's velocity in the world at dop_t */
 };
 
 int ra_sim_radar_init(struct ra_sim_radar *r, const struct ra_scenario *s, char *err, size_t errlen);
@@ -31,6 +36,25 @@ int ra_sim_radar_init(struct ra_sim_radar *r, const struct ra_scenario *s, char 
  * hit. Returns 0, or 1 when the cycle is dropped (nothing sent). */
 int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_state *st,
 		       const struct ra_sim_scene *sc, struct ra_radar_cycle *c, struct ra_sim_target_hit *hit);
+
+/* The Doppler (sim_doppler.c), called from the radar model. */
+#define RA_SIM_DOP_MAX 48
+struct ra_sim_dop_return {
+	double xr[3];          /* radar frame */
+	double rcs_own_dbsm;   /* before the antenna pattern */
+	double range_rate;     /* m/s, positive receding */
+};
+void ra_sim_doppler_init(struct ra_sim_radar *r);
+/* The radial velocity the radar's own motion gives a static world point xw
+ * (plus the velocity noise), 0 when the Doppler is off or the vehicle stands. */
+double ra_sim_doppler_ego(struct ra_sim_radar *r, double t, const struct ra_sim_state *st, const double *xw);
+/* The drive's static world, moving objects and ghosts at t: up to max
+ * candidates into out (their count); 0 when the Doppler is off. */
+/* vx, vy of a detection from its range rate and azimuth (the radial
+ * velocity along the line of sight), for layouts that carry them. */
+void ra_sim_doppler_cartesian(struct ra_detection *d);
+unsigned ra_sim_doppler_returns(struct ra_sim_radar *r, double t, const struct ra_sim_state *st,
+				struct ra_sim_dop_return *out, unsigned max);
 
 struct ra_sim_lidar {
 	const struct ra_scenario *s;

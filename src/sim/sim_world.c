@@ -132,10 +132,19 @@ void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state 
 		return;
 	}
 	if (t <= ra_sim_duration(s) && s->drive_s > 0) {
-		/* the drive: a circle of 3 m radius around (5, 0), rocking gently */
+		/* the drive: a circle of 3 m radius around (5, 0), or a straight line from
+		 * where the vehicle stood (drive.path), rocking gently */
 		double td = t - n * per, R = 3.0, w = s->drive_speed_mps / R, a = w * td;
 		double x = 5.0 + R * sin(a), y = -R * cos(a) + 0.0;
-		double yaw = a; /* tangent of the circle */
+		/* the vehicle moves along its thrust line: the body is turned from
+		 * the direction of travel (the tangent) by the thrust angle */
+		double yaw = a - s->thrust_angle_deg * RA_DEG;
+		if (s->drive_path == RA_SIM_PATH_STRAIGHT) {
+			double h = s->drive_heading_deg * RA_DEG;
+			x = s->drive_speed_mps * td * cos(h);
+			y = s->drive_speed_mps * td * sin(h);
+			yaw = h - s->thrust_angle_deg * RA_DEG;
+		}
 		/* lying on the plane z = tan(slope)·x: the vehicle's z axis, Rz(yaw)·Ry(pitch)·Rx(roll)·e_z
 		 * = Rz(yaw)·(sin(pitch)·cos(roll), −sin(roll), cos(pitch)·cos(roll)), must be the
 		 * plane's normal n = (−sin(slope), 0, cos(slope)), i.e. Rz(−yaw)·n =

@@ -291,6 +291,8 @@ static int lidar_pass(struct sim_run *w)
 	return rc;
 }
 
+static void truth_yaw(const struct ra_scenario *s, cJSON *truth);
+
 /* truth.json's head: the session, the true calibration, the RCS curve, the
  * radar's misalignment against the ground and both mounts. */
 static void truth_head(const struct sim_run *w, cJSON *truth)
@@ -326,10 +328,41 @@ static void truth_head(const struct sim_run *w, cJSON *truth)
 	cJSON_AddNumberToObject(mis, "roll_deg", atan2(n_r[1], n_r[2]) / RA_DEG);
 	cJSON_AddItemToObject(mis, "ground_normal_radar", vec3(n_r));
 	cJSON_AddItemToObject(truth, "radar_misalignment", mis);
+	truth_yaw(s, truth);
 	cJSON *mounts = cJSON_CreateObject();
 	cJSON_AddItemToObject(mounts, "radar", mount_json(&s->radar_mount));
 	cJSON_AddItemToObject(mounts, "lidar", mount_json(&s->lidar_mount));
 	cJSON_AddItemToObject(truth, "mounts", mounts);
+}
+
+/* The radar's yaw against a direction d of the vehicle frame: minus the
+ * azimuth at which the radar sees d (the Doppler's ψ in
+ * v_r = −v·cos(φ + ψ); positive: the boresight left of d). */
+static double yaw_against(const struct ra_scenario *s, const double *d)
+{
+	struct ra_pose vr;
+	ra_mount_pose(&s->radar_mount, &vr);
+	double x = vr.R[0] * d[0] + vr.R[3] * d[1] + vr.R[6] * d[2];
+	double y = vr.R[1] * d[0] + vr.R[4] * d[1] + vr.R[7] * d[2];
+	return -atan2(y, x) / RA_DEG;
+}
+
+/* truth.json's yaw: the thrust angle and the radar's yaw against the thrust
+ * line (what the Doppler measures) and against the body's x axis; only for
+ * sessions that use the yaw's options, so older sessions keep their bytes. */
+static void truth_yaw(const struct ra_scenario *s, cJSON *truth)
+{
+	if (!s->doppler.enabled && s->drive_path == RA_SIM_PATH_CIRCLE && s->thrust_angle_deg == 0)
+		return;
+	double tau = s->thrust_angle_deg * RA_DEG, thrust[3] = {cos(tau), sin(tau), 0}, body[3] = {1, 0, 0};
+	cJSON *y = cJSON_CreateObject();
+	cJSON_AddNumberToObject(y, "thrust_angle_deg", s->thrust_angle_deg);
+	cJSON_AddNumberToObject(y, "yaw_thrust_deg", yaw_against(s, thrust));
+	cJSON_AddNumberToObject(y, "yaw_body_deg", yaw_against(s, body));
+	cJSON_AddStringToObject(y, "drive_path", s->drive_path == RA_SIM_PATH_STRAIGHT ? "straight" : "circle");
+	cJSON_AddNumberToObject(y, "drive_speed_mps", s->drive_speed_mps);
+	cJSON_AddBoolToObject(y, "doppler", s->doppler.enabled);
+	cJSON_AddItemToObject(truth, "radar_yaw", y);
 }
 
 /* Each target pose: its times, and the reflector where the sensors see it
