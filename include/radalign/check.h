@@ -21,6 +21,7 @@
 #include "radalign/reg_starts.h"
 #include "radalign/two_step.h"
 #include "radalign/verdict.h"
+#include "radalign/yaw.h"
 
 /* The radar ← camera calibration (radalign check --camera): both steps on
  * the camera's correspondences, σ from the CRLB of each step. The verdict
@@ -86,6 +87,8 @@ struct ra_check_result {
 	struct ra_misalign mis, mis_man;
 	struct ra_misalign mis_all; /* mis with boot_all's covariance (what the outliers would do) */
 	struct ra_verdict verdict, verdict_man;
+	/* the radar's yaw against the thrust line (yaw.h); in the verdict when measured */
+	struct ra_yaw_result yaw;
 	char input_reason[400];    /* the degraded input that made the verdict INCONCLUSIVE, "" none */
 	/* a step's χ² test failed (ra_step_result.poor_fit): why the verdict is
 	 * INCONCLUSIVE, "" none */

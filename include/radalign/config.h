@@ -66,6 +66,19 @@ struct ra_vehicle_config {
 	char radar_part[64], radar_serial[64];
 };
 
+/* The yaw's check ("check"): the radar's yaw against the thrust line from
+ * its Doppler during the drive (job/yaw.c). */
+struct ra_yaw_config {
+	double tolerance_deg;        /* check.yaw_tolerance_deg (1) */
+	bool required;               /* check.yaw_required: a yaw not measured makes the verdict INCONCLUSIVE (false) */
+	double min_speed_mps;        /* a slower drive is too slow (1.0) */
+	double min_distance_m;       /* a shorter drive is too short (20) */
+	double max_turn_deg_per_m;   /* the LiDAR's turn: a drive that turns more is not straight (3) */
+	double max_segment_shift_deg; /* the radar's: a quarter of the drive whose yaw departs more (0.1) */
+	double range_rate_noise_mps; /* the noise beside the layout's quantisation (0.03) */
+	double azimuth_noise_deg;    /* the same for the azimuth (0.5) */
+};
+
 struct ra_config {
 	char radar_layout[256];   /* a shipped layout name or a layout JSON file */
 	unsigned radar_sensor_id;
@@ -77,6 +90,7 @@ struct ra_config {
 	struct ra_camera_config camera;
 	struct ra_daemon_config daemon;
 	struct ra_vehicle_config vehicle;
+	struct ra_yaw_config yaw;
 };
 
 void ra_config_default(struct ra_config *c);

@@ -16,6 +16,7 @@
 #include "radalign/camera_target.h"
 #include "radalign/can_source.h"
 #include "radalign/config.h"
+#include "radalign/doppler_yaw.h"
 #include "radalign/inputs.h"
 #include "radalign/tally.h"
 #include "radalign/ground.h"
@@ -29,6 +30,9 @@
 #define RA_CORE_MAX_GROUPS 8192
 #define RA_CORE_REV_POINTS 120000
 #define RA_CORE_MAX_GROUND 72000 /* revolutions kept for the ground (2 h at 10 Hz) */
+/* radar detections with a radial velocity kept after the seal, for the
+ * yaw (job/yaw.c): 3 MB, over 2 minutes of 40 detections at 20 Hz */
+#define RA_CORE_MAX_DOP 131072
 
 struct ra_core_stats {
 	unsigned long revolutions, targets_found, radar_cycles, lidar_packets, lidar_refused, can_refused;
@@ -82,6 +86,12 @@ struct ra_core {
 	struct ra_reg_group *groups;
 	struct ra_ground_obs *ground;
 	size_t n_ground;
+	/* the drive's radar detections that carry a radial velocity (after the
+	 * seal, in time order; none when the layout has no velocity) */
+	bool dop_layout;           /* the layout carries range rate or vx/vy */
+	struct ra_dop_det *dop;
+	size_t n_dop;
+	unsigned long dop_dropped; /* beyond RA_CORE_MAX_DOP */
 	/* the last RA_SCENE_LAG + 1 revolutions' range images, a ring (the
 	 * drive's motion evidence): scene[scene_cur] is the latest, scene_n how
 	 * many were made since the reset */

@@ -16,6 +16,8 @@ struct ra_ground_obs {
 	float height;   /* the sensor above the plane, m */
 	float change;   /* the motion evidence: the share of the static scene changed
 			 * since the previous revolution (scene_change.h); NAN unknown */
+	float turn;     /* the sensor's turn since the revolution RA_SCENE_LAG before, deg
+			 * (ra_scene_turn; positive counter-clockwise); NAN unknown */
 	uint8_t target; /* the target was found in this revolution */
 };
 

@@ -37,4 +37,14 @@ void ra_scene_image_build(const struct ra_lidar_pt *pts, size_t n, struct ra_sce
  * few centimetres of noise). NAN when fewer than 100 cells are in both. */
 double ra_scene_change(const struct ra_scene_image *a, const struct ra_scene_image *b);
 
+/* How far the sensor turned about its z axis from a to b, in degrees
+ * (positive: counter-clockwise seen from above, a left turn for an upright
+ * sensor): the whole-cell azimuth shift of b that matches a best (within
+ * ±RA_SCENE_TURN_MAX_BINS), refined between cells by a parabola. The yaw's
+ * straightness test (job/yaw.c): distant walls and objects turn with the
+ * vehicle, the flat ground matches at any shift. NAN when fewer than 100
+ * cells are in both or no shift stands out. */
+#define RA_SCENE_TURN_MAX_BINS 10
+double ra_scene_turn(const struct ra_scene_image *a, const struct ra_scene_image *b);
+
 #endif

@@ -321,6 +321,20 @@ static enum ra_check_fail solve(struct check_run *run, char *err, size_t errlen)
 	return RA_CHECK_OK;
 }
 
+/* The yaw's line: measured (with its verdict and correction), or why not. */
+static void print_yaw(const struct ra_yaw_result *y)
+{
+	if (y->measured)
+		printf("  yaw %s: %+.2f +- %.2f deg against the thrust line (tolerance +-%.1f deg; %.2f m/s over %.0f m, "
+		       "%zu of %zu detections static); %s.\n", ra_verdict_name(y->status), y->yaw_deg, y->sigma_deg,
+		       y->tolerance_deg, y->speed_mps, y->distance_m, y->used, y->detections,
+		       y->status == RA_VERDICT_PASS ? "no correction" : y->correction);
+	else if (y->status == RA_VERDICT_INCONCLUSIVE)
+		printf("  yaw INCONCLUSIVE: %s. %s\n", y->reason, y->advice);
+	else
+		printf("  %s.\n", y->reason);
+}
+
 /* The terminal's lines for a verdict; its exit status. */
 static int print_verdict(const struct check_run *run)
 {
@@ -329,6 +343,7 @@ static int print_verdict(const struct check_run *run)
 	printf("%s: radar pitch %+.2f +- %.2f deg, roll %+.2f +- %.2f deg (tolerance +-%.1f deg)\n", ra_verdict_name(v->status),
 	       v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg, run->a->tol);
 	printf("  %s\n  Correction: %s.\n", v->advice, v->correction);
+	print_yaw(&r->yaw);
 	if (r->input_reason[0])
 		printf("  Inconclusive because of the input: %s\n", r->input_reason);
 	if (run->start.won)

@@ -38,6 +38,9 @@ void ra_config_default(struct ra_config *c)
 	d->sensor_timeout_s = 1.0;
 	d->tolerance_deg = 1.0;
 	d->k_sigma = 2.0;
+	c->yaw = (struct ra_yaw_config){.tolerance_deg = 1.0, .min_speed_mps = 1.0, .min_distance_m = 20.0,
+					.max_turn_deg_per_m = 3.0,
+					.max_segment_shift_deg = 0.1, .range_rate_noise_mps = 0.03, .azimuth_noise_deg = 0.5};
 	d->drive_s = 120;
 	d->min_drive_s = 10;
 	d->drive_wait_s = 120;
@@ -497,6 +500,30 @@ static int vehicle_section(const cJSON *j, struct ra_config *c, char *err, size_
 	return rc;
 }
 
+/* "check": the yaw's tolerance and what a drive must be for it. */
+static int check_section(const cJSON *j, struct ra_config *c, char *err, size_t len)
+{
+	struct ra_yaw_config *y = &c->yaw;
+	const struct ra_json_num k[] = {{"yaw_tolerance_deg", &y->tolerance_deg, 0.01, 45, 1},
+					{"yaw_min_speed_mps", &y->min_speed_mps, 0.1, 50, 1},
+					{"yaw_min_distance_m", &y->min_distance_m, 1, 10000, 1},
+					{"yaw_max_turn_deg_per_m", &y->max_turn_deg_per_m, 0.001, 100, 1},
+					{"yaw_max_segment_shift_deg", &y->max_segment_shift_deg, 0.001, 10, 1},
+					{"yaw_range_rate_noise_mps", &y->range_rate_noise_mps, 0.001, 2, 1},
+					{"yaw_azimuth_noise_deg", &y->azimuth_noise_deg, 0, 10, 1}};
+	static const char *const x[] = {"yaw_required", NULL};
+	int rc = ra_json_numbers(j, "check", k, sizeof k / sizeof k[0], x, err, len);
+	const cJSON *b = cJSON_GetObjectItemCaseSensitive(j, "yaw_required");
+	if (!rc && b) {
+		if (!cJSON_IsBool(b)) {
+			snprintf(err, len, "check.yaw_required: expected true or false");
+			return -EINVAL;
+		}
+		y->required = cJSON_IsTrue(b);
+	}
+	return rc;
+}
+
 static int daemon_section_of(const cJSON *j, struct ra_config *c, char *err, size_t len)
 {
 	return daemon_section(j, &c->daemon, err, len);
@@ -517,6 +544,7 @@ static const struct {
 	{"guidance", guidance_section},
 	{"daemon", daemon_section_of},
 	{"vehicle", vehicle_section},
+	{"check", check_section},
 };
 #define N_SECTIONS (sizeof sections / sizeof sections[0])
 

@@ -70,8 +70,11 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 	c->groups = calloc(RA_CORE_MAX_GROUPS, sizeof *c->groups);
 	c->ground = calloc(RA_CORE_MAX_GROUND, sizeof *c->ground);
 	c->scene = calloc(RA_SCENE_LAG + 1, sizeof *c->scene);
+	c->dop_layout = ra_radar_layout_field(lay, RA_F_RANGE_RATE)->len ||
+			(ra_radar_layout_field(lay, RA_F_VX)->len && ra_radar_layout_field(lay, RA_F_VY)->len);
+	c->dop = c->dop_layout ? calloc(RA_CORE_MAX_DOP, sizeof *c->dop) : NULL;
 	int frc = ra_lidar_target_ctx_new(RA_CORE_REV_POINTS, &c->finder);
-	if (!c->cloud || !c->corr || !c->groups || !c->ground || !c->scene || frc) {
+	if (!c->cloud || !c->corr || !c->groups || !c->ground || !c->scene || (c->dop_layout && !c->dop) || frc) {
 		ra_core_free(c);
 		snprintf(err, len, "out of memory");
 		return -ENOMEM;
@@ -88,6 +91,8 @@ void ra_core_reset(struct ra_core *c)
 	c->n_cloud = 0;
 	c->rev_open = false;
 	c->n_ground = 0;
+	c->n_dop = 0;
+	c->dop_dropped = 0;
 	c->scene_n = 0;
 	memset(&c->stats, 0, sizeof c->stats);
 	memset(&c->inputs, 0, sizeof c->inputs);
@@ -124,6 +129,8 @@ void ra_core_free(struct ra_core *c)
 	free(c->ground);
 	free(c->scene);
 	c->scene = NULL;
+	free(c->dop);
+	c->dop = NULL;
 	free(c->image);
 	free(c->cam_corr);
 	free(c->cam_groups);
@@ -149,12 +156,32 @@ static void after(struct ra_core *c)
 		c->on_group(c, g, c->ctx);
 }
 
-/* A decoded radar cycle to both registrars, until the seal. */
+/* After the seal: the cycle's detections with a radial velocity, for the yaw. */
+static void keep_doppler(struct ra_core *c)
+{
+	const uint32_t need = (1u << RA_F_AZIMUTH) | (1u << RA_F_RANGE_RATE);
+	for (uint32_t i = 0; i < c->cycle.n; i++) {
+		const struct ra_detection *d = &c->cycle.det[i];
+		if ((d->has & need) != need)
+			continue;
+		if (c->n_dop >= RA_CORE_MAX_DOP) {
+			c->dop_dropped++;
+			continue;
+		}
+		c->dop[c->n_dop++] = (struct ra_dop_det){.t = c->cycle.t_ns / 1e9, .azimuth = d->v[RA_F_AZIMUTH],
+							 .range_rate = d->v[RA_F_RANGE_RATE]};
+	}
+}
+
+/* A decoded radar cycle to both registrars, until the seal; after it, to the yaw. */
 static void radar_cycle(struct ra_core *c)
 {
 	c->stats.radar_cycles++;
-	if (c->sealed)
+	if (c->sealed) {
+		if (c->dop_layout)
+			keep_doppler(c);
 		return;
+	}
 	ra_reg_cycle(&c->reg, &c->cycle);
 	if (c->camera)
 		ra_reg_cycle(&c->cam_reg, &c->cycle);
@@ -202,12 +229,14 @@ double ra_core_collect_end(const struct ra_core *c)
 /* The revolution's range image against the one RA_SCENE_LAG before: the
  * share of the scene that changed (NAN for the first RA_SCENE_LAG
  * revolutions after a reset). The ring's oldest slot is the new one's. */
-static double scene_change(struct ra_core *c)
+static double scene_change(struct ra_core *c, double *turn)
 {
 	int64_t t0 = ra_mono_ns();
 	unsigned cur = (c->scene_cur + 1) % (RA_SCENE_LAG + 1), old = (cur + 1) % (RA_SCENE_LAG + 1);
 	ra_scene_image_build(c->cloud, c->n_cloud, &c->scene[cur]);
 	double ch = c->scene_n >= RA_SCENE_LAG ? ra_scene_change(&c->scene[old], &c->scene[cur]) : NAN;
+	/* the turn matters for the drive only (the yaw's straightness) */
+	*turn = c->scene_n >= RA_SCENE_LAG && c->ground_only ? ra_scene_turn(&c->scene[old], &c->scene[cur]) : NAN;
 	c->scene_cur = cur;
 	c->scene_n++;
 	double us = (double)(ra_mono_ns() - t0) / 1e3;
@@ -234,7 +263,8 @@ static void revolution(struct ra_core *c)
 	c->stats.targets_found += fix.status == RA_LT_FOUND;
 	double tm = 0.5 * (c->rev_t0 + c->rev_t1);
 	c->t_rev = tm;
-	double change = scene_change(c);
+	double turn;
+	double change = scene_change(c, &turn);
 	if (fix.ground_valid && c->n_ground < RA_CORE_MAX_GROUND) {
 		struct ra_ground_obs *g = &c->ground[c->n_ground++];
 		g->t = tm;
@@ -243,6 +273,7 @@ static void revolution(struct ra_core *c)
 		g->share = (float)fix.ground_share;
 		g->height = (float)fix.ground_d;
 		g->change = (float)change;
+		g->turn = (float)turn;
 		g->target = fix.status == RA_LT_FOUND;
 	}
 	if (c->sealed)

@@ -421,6 +421,10 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 	ra_verdict_decide(&r->mis, opt->tolerance_deg, opt->k_sigma, &r->verdict);
 	poor_fit(r);
 	degraded_input(core, r);
+	/* the yaw: the radar's own Doppler over the same drive, independent of the calibration */
+	if (ra_check_yaw(core, r->drive_from, r->drive_to, opt->k_sigma, &core->cfg.yaw, &r->yaw))
+		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+	ra_yaw_join(&r->verdict, &r->yaw, core->cfg.yaw.required);
 	if (r->man_rc == 0 && r->n) {
 		ra_misalign_compute(r->ground.n, r->ground.cov, r->man.calib, NULL, &r->mis_man);
 		ra_verdict_decide(&r->mis_man, opt->tolerance_deg, opt->k_sigma, &r->verdict_man);

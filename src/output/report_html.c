@@ -484,6 +484,7 @@ static void seen_table(struct ra_svg_buf *b, const struct ra_check_seen *s)
 static void verdict_page(struct ra_svg_buf *b, const struct ra_check_result *r)
 {
 	verdict_box(b, r);
+	ra_report_yaw_html(b, &r->yaw);
 	ident_box(b, r);
 	calibration_table(b, r);
 	runs_paragraphs(b, r);

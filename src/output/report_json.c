@@ -336,6 +336,7 @@ static void verdict_parts(cJSON *root, const struct ra_check_result *r)
 	cJSON_AddItemToObject(root, "identifiability", ident_json(r));
 	cJSON_AddItemToObject(root, "bootstrap", bootstrap_json(r));
 	cJSON_AddItemToObject(root, "ground", ground_json(r));
+	cJSON_AddItemToObject(root, "yaw", ra_report_yaw_json(&r->yaw));
 }
 
 /* A run that stopped short: no `verdict` at all (a reader looking for one

@@ -56,6 +56,11 @@ struct cJSON *ra_report_fit_json(const struct ra_check_result *r);
  * warning (or null); NULL when the run never read its recordings. */
 struct cJSON *ra_report_reg_start_json(const struct ra_check_result *r);
 
+/* report.json's `yaw` and report.html's yaw box with its figure (report_yaw.c). */
+struct cJSON *ra_report_yaw_json(const struct ra_yaw_result *y);
+struct ra_svg_buf;
+void ra_report_yaw_html(struct ra_svg_buf *b, const struct ra_yaw_result *y);
+
 /* dir/report.json and dir/report.html, each written atomically. -errno and err. */
 int ra_report_write_json(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);
 int ra_report_write_html(const struct ra_check_result *r, const char *dir, char *err, size_t errlen);

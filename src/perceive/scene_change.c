@@ -53,3 +53,48 @@ double ra_scene_change(const struct ra_scene_image *a, const struct ra_scene_ima
 	}
 	return both >= MIN_CELLS ? (double)changed / both : NAN;
 }
+
+/* The share of the cells in both that match when b is shifted by s bins. */
+static double match_share(const struct ra_scene_image *a, const struct ra_scene_image *b, int s, unsigned *both_out)
+{
+	unsigned both = 0, same = 0;
+	for (unsigned ring = 0; ring < RA_SCENE_RINGS; ring++) {
+		const uint16_t *ra = &a->range_cm[ring * RA_SCENE_AZ_BINS], *rb = &b->range_cm[ring * RA_SCENE_AZ_BINS];
+		for (int j = 0; j < RA_SCENE_AZ_BINS; j++) {
+			unsigned x = ra[j], y = rb[(j + s + RA_SCENE_AZ_BINS) % RA_SCENE_AZ_BINS];
+			if (!x || !y)
+				continue;
+			both++;
+			unsigned d = x > y ? x - y : y - x;
+			same += d * 50 <= 500 + (x < y ? x : y);
+		}
+	}
+	*both_out = both;
+	return both ? (double)same / both : 0.0;
+}
+
+double ra_scene_turn(const struct ra_scene_image *a, const struct ra_scene_image *b)
+{
+	double sc[2 * RA_SCENE_TURN_MAX_BINS + 1];
+	int best = 0;
+	double lo = 1.0;
+	for (int s = -RA_SCENE_TURN_MAX_BINS; s <= RA_SCENE_TURN_MAX_BINS; s++) {
+		unsigned both;
+		double m = match_share(a, b, s, &both);
+		if (both < MIN_CELLS)
+			return NAN;
+		sc[s + RA_SCENE_TURN_MAX_BINS] = m;
+		if (m > sc[best + RA_SCENE_TURN_MAX_BINS] || s == -RA_SCENE_TURN_MAX_BINS)
+			best = s;
+		lo = fmin(lo, m);
+	}
+	double top = sc[best + RA_SCENE_TURN_MAX_BINS];
+	/* a scene with nothing but flat ground matches everywhere alike */
+	if (top - lo < 0.01 || best == -RA_SCENE_TURN_MAX_BINS || best == RA_SCENE_TURN_MAX_BINS)
+		return NAN;
+	double m1 = sc[best - 1 + RA_SCENE_TURN_MAX_BINS], p1 = sc[best + 1 + RA_SCENE_TURN_MAX_BINS];
+	double den = m1 - 2 * top + p1, frac = den < 0 ? 0.5 * (m1 - p1) / den : 0.0;
+	/* b's cell j + s holds what a saw in cell j: the scene moved up in the
+	 * (clockwise) laser azimuth, so the sensor turned counter-clockwise */
+	return (best + frac) * 360.0 / RA_SCENE_AZ_BINS;
+}

@@ -335,30 +335,23 @@ static void truth_head(const struct sim_run *w, cJSON *truth)
 	cJSON_AddItemToObject(truth, "mounts", mounts);
 }
 
-/* The radar's yaw against a direction d of the vehicle frame: minus the
- * azimuth at which the radar sees d (the Doppler's ψ in
- * v_r = −v·cos(φ + ψ); positive: the boresight left of d). */
-static double yaw_against(const struct ra_scenario *s, const double *d)
-{
-	struct ra_pose vr;
-	ra_mount_pose(&s->radar_mount, &vr);
-	double x = vr.R[0] * d[0] + vr.R[3] * d[1] + vr.R[6] * d[2];
-	double y = vr.R[1] * d[0] + vr.R[4] * d[1] + vr.R[7] * d[2];
-	return -atan2(y, x) / RA_DEG;
-}
-
 /* truth.json's yaw: the thrust angle and the radar's yaw against the thrust
- * line (what the Doppler measures) and against the body's x axis; only for
+ * line (positive: the boresight left of it) and against the body's x axis; only for
  * sessions that use the yaw's options, so older sessions keep their bytes. */
 static void truth_yaw(const struct ra_scenario *s, cJSON *truth)
 {
 	if (!s->doppler.enabled && s->drive_path == RA_SIM_PATH_CIRCLE && s->thrust_angle_deg == 0)
 		return;
-	double tau = s->thrust_angle_deg * RA_DEG, thrust[3] = {cos(tau), sin(tau), 0}, body[3] = {1, 0, 0};
+	/* the boresight's heading on the vehicle's ground plane (what the
+	 * Doppler of a level static world measures: a pitched and rolled
+	 * radar's own azimuth plane is not the ground's) */
+	struct ra_pose vr;
+	ra_mount_pose(&s->radar_mount, &vr);
+	double body = atan2(vr.R[3], vr.R[0]) / RA_DEG, thrust = body - s->thrust_angle_deg;
 	cJSON *y = cJSON_CreateObject();
 	cJSON_AddNumberToObject(y, "thrust_angle_deg", s->thrust_angle_deg);
-	cJSON_AddNumberToObject(y, "yaw_thrust_deg", yaw_against(s, thrust));
-	cJSON_AddNumberToObject(y, "yaw_body_deg", yaw_against(s, body));
+	cJSON_AddNumberToObject(y, "yaw_thrust_deg", atan2(sin(thrust * RA_DEG), cos(thrust * RA_DEG)) / RA_DEG);
+	cJSON_AddNumberToObject(y, "yaw_body_deg", body);
 	cJSON_AddStringToObject(y, "drive_path", s->drive_path == RA_SIM_PATH_STRAIGHT ? "straight" : "circle");
 	cJSON_AddNumberToObject(y, "drive_speed_mps", s->drive_speed_mps);
 	cJSON_AddBoolToObject(y, "doppler", s->doppler.enabled);
