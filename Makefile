@@ -297,6 +297,7 @@ bench: deps-bench
 	python3 tests/bench/bench_lean.py $(O)
 	python3 tests/bench/bench_daemon.py $(O) $${BENCH_DAEMON_SECONDS:-600}
 	python3 tests/bench/bench_stats.py $(O) --sessions $${BENCH_STATS_SESSIONS:-200}
+	python3 tests/bench/bench_yaw.py $(O) --sessions $${BENCH_YAW_SESSIONS:-200}
 	@$(MAKE) --no-print-directory bench-velodyne
 	@$(MAKE) --no-print-directory bench-camera
 

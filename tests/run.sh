@@ -101,7 +101,7 @@ for B in "$@"; do
 		# under the sanitizers in test_check and test_radalignd, at a fraction of the time
 		# (the camera's: in test_camera_register; its frames cost ~0.1 s each to detect)
 		case "$B:$n" in
-		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh) continue ;;
+		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh | *san*:test_yaw.py) continue ;;
 		esac
 		case "$t" in
 		*.py) start "c$((i++))" "$t ($B)" timeout 600 "$RA_PYTHON" "$t" "$B" ;;

@@ -48,6 +48,10 @@ static const struct {
 	{"{\"daemon\": {\"min_poses\": 3}}", "daemon.min_poses: 3 is out of range [7, "},
 	{"{\"daemon\": {\"min_poses\": 1e400}}", "daemon.min_poses: inf is out of range"},
 	{"{\"daemon\": {\"lidar_port\": 0}}", "daemon.lidar_port: 0 is out of range [1, 65535]"},
+	/* the yaw's (check section) */
+	{"{\"check\": {\"yaw_tolerance_deg\": 0}}", "check.yaw_tolerance_deg: 0 is out of range [0.01, 45]"},
+	{"{\"check\": {\"yaw_required\": 1}}", "check.yaw_required: expected true or false"},
+	{"{\"check\": {\"yaw_tolerence_deg\": 1}}", "check.yaw_tolerence_deg: unknown key"},
 	/* the shape, the keys, the strings */
 	{"[]", "config: expected an object"},
 	{"{\"colour\": 1}", "config.colour: unknown key"},

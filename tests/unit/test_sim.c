@@ -10,6 +10,7 @@
 #include "radalign/lidar_source.h"
 #include "radalign/radar.h"
 #include "sim/sim.h"
+#include "sim/sim_sensors.h"
 #include "radalign/velodyne.h"
 
 #include <cjson/cJSON.h>
@@ -60,6 +61,10 @@ static void test_errors(void)
 		{"{\"objects\": [{\"center_m\": [1, 2, 3], \"size_m\": [1, 0, 1]}]}", "objects[0].size_m: sizes must be positive"},
 		{"{\"target\": {\"pattern_cols\": 12}}", "target: a 4x12 pattern"},
 		{"{\"lidar\": {\"model\": \"vlp16\"}}", "lidar.model: only \"hdl32e\" is simulated"},
+		{"{\"drive\": {\"path\": \"zigzag\"}}", "drive.path: expected \"circle\" or \"straight\""},
+		{"{\"drive\": {\"thrust_angle_deg\": 9}}", "drive.thrust_angle_deg: 9 is out of range [-5, 5]"},
+		{"{\"doppler\": {\"movers\": 2.5}}", "doppler.movers: expected an integer, not 2.5"},
+		{"{\"doppler\": {\"speed\": 2}}", "doppler.speed: unknown key"},
 	};
 	for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
 		struct ra_scenario s;
@@ -409,9 +414,48 @@ static void test_json_layout(void)
 	remove("build-test-sim-badlayout.json");
 }
 
+/* The Doppler's physics: on a straight drive a static point straight along
+ * the thrust line closes at the speed, one abeam of it not at all; the body
+ * is turned from the direction of travel by the thrust angle; with the
+ * Doppler off nothing changes. */
+static void test_doppler(void)
+{
+	struct ra_scenario s;
+	ra_scenario_default(&s);
+	s.n_people = 0;
+	s.drive_path = RA_SIM_PATH_STRAIGHT;
+	s.drive_heading_deg = 30;
+	s.drive_speed_mps = 2.5;
+	s.drive_pitch_deg = s.drive_roll_deg = 0;
+	s.thrust_angle_deg = 0.3;
+	s.doppler.enabled = true;
+	s.doppler.range_rate_sigma_mps = 0;
+	struct ra_sim_radar r;
+	char err[256];
+	CHECK(ra_sim_radar_init(&r, &s, err, sizeof err) == 0, "radar: %s", err);
+	double t = ra_sim_pose_count(&s) * (s.move_s + s.rest_s) + 5.0, o[3];
+	struct ra_sim_state st;
+	ra_sim_state_at(&s, t, &st);
+	CHECK(st.phase == RA_SIM_DRIVE, "driving at %.1f s", t);
+	double body = atan2(st.vehicle.R[3], st.vehicle.R[0]) * 180 / M_PI;
+	CHECK_NEAR(body, 30 - 0.3, 1e-9, "the body's heading: travel minus the thrust angle");
+	ra_pose_apply(&st.vehicle, s.radar_mount.pos, o);
+	double h = 30 * M_PI / 180, ahead[3] = {o[0] + 20 * cos(h), o[1] + 20 * sin(h), o[2]};
+	double abeam[3] = {o[0] - 20 * sin(h), o[1] + 20 * cos(h), o[2]};
+	CHECK_NEAR(ra_sim_doppler_ego(&r, t, &st, ahead), -2.5, 1e-6, "ahead along the thrust line");
+	CHECK_NEAR(ra_sim_doppler_ego(&r, t, &st, abeam), 0.0, 1e-6, "abeam");
+	struct ra_sim_dop_return d[RA_SIM_DOP_MAX];
+	unsigned n = ra_sim_doppler_returns(&r, t, &st, d, RA_SIM_DOP_MAX);
+	CHECK(n > 5 && n <= RA_SIM_DOP_MAX, "static world and movers: %u", n);
+	s.doppler.enabled = false;
+	CHECK(ra_sim_doppler_ego(&r, t, &st, ahead) == 0.0 && ra_sim_doppler_returns(&r, t, &st, d, RA_SIM_DOP_MAX) == 0,
+	      "off: nothing");
+}
+
 int main(void)
 {
 	test_errors();
+	test_doppler();
 	test_bundled();
 	test_slope_drive();
 	test_determinism();
