@@ -243,6 +243,16 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 		inconclusive(y, "too_few_detections", "Drive straight where the radar sees the roadside.");
 		return 0;
 	}
+	/* a radar that saw no motion at all: too slow, not a failed fit */
+	size_t still = 0;
+	for (size_t i = i0; i < i1; i++)
+		still += fabs(core->dop[i].range_rate) < 0.1;
+	if (still > y->detections * 8 / 10) {
+		snprintf(y->reason, sizeof y->reason, "too slow: the radar saw no motion (%zu of %zu radial velocities below "
+			 "0.1 m/s)", still, y->detections);
+		inconclusive(y, "too_slow", "Drive faster, straight ahead.");
+		return 0;
+	}
 	int rc = fit(core, core->dop + i0, y->detections, c, y);
 	if (rc)
 		return rc < 0 ? rc : 0;
