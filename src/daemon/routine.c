@@ -569,6 +569,12 @@ static void finish(struct ra_routine *r)
 	say(r, "%s: radar pitch %+.2f +- %.2f deg, roll %+.2f +- %.2f deg (tolerance +-%.1f deg); %s",
 	    ra_verdict_name(v->status), v->pitch_deg, v->pitch_sigma_deg, v->roll_deg, v->roll_sigma_deg,
 	    v->tolerance_deg, v->status == RA_VERDICT_INCONCLUSIVE ? v->advice : v->correction);
+	const struct ra_yaw_result *y = &r->chk.yaw;
+	if (y->measured)
+		say(r, "yaw %s: %+.2f +- %.2f deg against the thrust line (tolerance +-%.1f deg); %s",
+		    ra_verdict_name(y->status), y->yaw_deg, y->sigma_deg, y->tolerance_deg, y->correction);
+	else
+		say(r, "yaw %s: %s", y->status == RA_VERDICT_NONE ? "not measured" : "INCONCLUSIVE", y->reason);
 }
 
 static void end_collecting(struct ra_routine *r)

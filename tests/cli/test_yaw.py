@@ -6,7 +6,8 @@ radar so that pitch and roll PASS):
 
 - a straight drive with the radar yawed 2 deg and a 0.2 deg thrust angle: yaw within
   4 sigma + 0.05 deg of truth.json's yaw against the thrust line, yaw FAIL, the
-  correction says turn it right, and the verdict is FAIL through the yaw; with
+  correction says turn it right, and the verdict is FAIL through the yaw; radalignd's
+  routine on the recording gives the same yaw section; with
   check.yaw_tolerance_deg 3 the yaw and the verdict PASS; with a layout file without
   range_rate "yaw not measured (layout has no radial velocity)" and the verdict PASS;
 - a circle (a turn), a drive at 0.6 m/s (too slow) and one of 15 m (too short): the yaw
@@ -15,6 +16,7 @@ radar so that pitch and roll PASS):
 
 usage: test_yaw.py BUILD_DIR        (ends "N passed, N failed")
 """
+import glob
 import json
 import os
 import subprocess
@@ -76,6 +78,16 @@ def main():
         check(rep["verdict"]["status"] == "FAIL", "verdict %s (pitch/roll level, the yaw 1.8 deg)" % rep["verdict"]["status"])
         check(y["fit"]["rejected"] > 0 and y["fit"]["used"] > 1000, "fit %s" % y["fit"])
         check(1.5 < y["drive"]["speed_mps"] < 2.5 and y["drive"]["distance_m"] > 30, "drive %s" % y["drive"])
+        # radalignd's routine on the same recording: the same yaw, to the bit (one core)
+        d = os.path.join(tmp, "straight")
+        os.makedirs(os.path.join(d, "state"))
+        dr = subprocess.run([os.path.join(build, "radalignd"), "--config", os.path.join(ROOT, "systemd/radalign.json"),
+                             "--state-dir", os.path.join(d, "state"), "--replay-can", os.path.join(d, "radar.log"),
+                             "--replay-lidar", os.path.join(d, "lidar.pcap"), "--start", "workshop",
+                             "--exit-when-done"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        reports = glob.glob(os.path.join(d, "state", "reports", "routine-*", "report.json"))
+        dy = json.load(open(reports[0]))["yaw"] if len(reports) == 1 else {}
+        check(dy == y and "yaw FAIL: " in dr.stderr, "radalignd's yaw %s (%s)" % (dy.get("yaw_deg"), dr.stderr[-300:]))
         r, rep = recheck(build, tmp, "straight", {"check": {"yaw_tolerance_deg": 3}})
         check(rep["yaw"]["status"] == "PASS" and rep["verdict"]["status"] == "PASS" and r.returncode == 0,
               "tolerance 3: yaw %s verdict %s exit %d" % (rep["yaw"]["status"], rep["verdict"]["status"], r.returncode))
