@@ -30,8 +30,8 @@
 #define RA_CORE_MAX_GROUPS 8192
 #define RA_CORE_REV_POINTS 120000
 #define RA_CORE_MAX_GROUND 72000 /* revolutions kept for the ground (2 h at 10 Hz) */
-/* radar detections with a radial velocity kept after the seal, for the
- * yaw (job/yaw.c): 3 MB, over 2 minutes of 40 detections at 20 Hz */
+/* radar detections with a radial velocity kept (the latest), for the yaw
+ * (job/yaw.c): 3 MB, over 2 minutes of 40 detections at 20 Hz */
 #define RA_CORE_MAX_DOP 131072
 
 struct ra_core_stats {
@@ -86,12 +86,13 @@ struct ra_core {
 	struct ra_reg_group *groups;
 	struct ra_ground_obs *ground;
 	size_t n_ground;
-	/* the drive's radar detections that carry a radial velocity (after the
-	 * seal, in time order; none when the layout has no velocity) */
+	/* the latest radar detections that carry a radial velocity, for the
+	 * yaw over the drive: a ring in time order from dop[dop_first], n_dop of
+	 * them (none when the layout has no velocity) */
 	bool dop_layout;           /* the layout carries range rate or vx/vy */
 	struct ra_dop_det *dop;
-	size_t n_dop;
-	unsigned long dop_dropped; /* beyond RA_CORE_MAX_DOP */
+	size_t n_dop, dop_first;
+	unsigned long dop_dropped; /* the oldest, overwritten */
 	/* the last RA_SCENE_LAG + 1 revolutions' range images, a ring (the
 	 * drive's motion evidence): scene[scene_cur] is the latest, scene_n how
 	 * many were made since the reset */

@@ -91,7 +91,7 @@ void ra_core_reset(struct ra_core *c)
 	c->n_cloud = 0;
 	c->rev_open = false;
 	c->n_ground = 0;
-	c->n_dop = 0;
+	c->n_dop = c->dop_first = 0;
 	c->dop_dropped = 0;
 	c->scene_n = 0;
 	memset(&c->stats, 0, sizeof c->stats);
@@ -156,7 +156,9 @@ static void after(struct ra_core *c)
 		c->on_group(c, g, c->ctx);
 }
 
-/* After the seal: the cycle's detections with a radial velocity, for the yaw. */
+/* The cycle's detections with a radial velocity, for the yaw: a ring of the
+ * latest RA_CORE_MAX_DOP (the drive comes last), from before the seal too,
+ * as the drive may begin before the collection ends. */
 static void keep_doppler(struct ra_core *c)
 {
 	const uint32_t need = (1u << RA_F_AZIMUTH) | (1u << RA_F_RANGE_RATE);
@@ -164,12 +166,15 @@ static void keep_doppler(struct ra_core *c)
 		const struct ra_detection *d = &c->cycle.det[i];
 		if ((d->has & need) != need)
 			continue;
-		if (c->n_dop >= RA_CORE_MAX_DOP) {
-			c->dop_dropped++;
-			continue;
-		}
-		c->dop[c->n_dop++] = (struct ra_dop_det){.t = c->cycle.t_ns / 1e9, .azimuth = d->v[RA_F_AZIMUTH],
-							 .range_rate = d->v[RA_F_RANGE_RATE]};
+		if (c->n_dop >= RA_CORE_MAX_DOP)
+			c->dop_dropped++; /* the oldest, overwritten */
+		c->dop[(c->dop_first + c->n_dop) % RA_CORE_MAX_DOP] =
+			(struct ra_dop_det){.t = c->cycle.t_ns / 1e9, .azimuth = d->v[RA_F_AZIMUTH],
+					    .range_rate = d->v[RA_F_RANGE_RATE]};
+		if (c->n_dop < RA_CORE_MAX_DOP)
+			c->n_dop++;
+		else
+			c->dop_first = (c->dop_first + 1) % RA_CORE_MAX_DOP;
 	}
 }
 
@@ -177,11 +182,10 @@ static void keep_doppler(struct ra_core *c)
 static void radar_cycle(struct ra_core *c)
 {
 	c->stats.radar_cycles++;
-	if (c->sealed) {
-		if (c->dop_layout)
-			keep_doppler(c);
+	if (c->dop_layout)
+		keep_doppler(c);
+	if (c->sealed)
 		return;
-	}
 	ra_reg_cycle(&c->reg, &c->cycle);
 	if (c->camera)
 		ra_reg_cycle(&c->cam_reg, &c->cycle);

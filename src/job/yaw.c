@@ -228,14 +228,16 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 		inconclusive(y, "no_drive", "Drive straight ahead after the target poses.");
 		return 0;
 	}
-	/* the window's detections: the store is in time order */
-	size_t i0 = 0, i1;
-	while (i0 < core->n_dop && core->dop[i0].t < from)
-		i0++;
-	for (i1 = i0; i1 < core->n_dop && core->dop[i1].t <= to; i1++)
-		;
-	y->detections = i1 - i0;
-	y->dropped = core->dop_dropped;
+	/* the window's detections, out of the core's ring (in time order) */
+	const struct ra_dop_det *ring = core->dop;
+	size_t n = 0;
+	for (size_t i = 0; i < core->n_dop; i++) {
+		double t = ring[(core->dop_first + i) % RA_CORE_MAX_DOP].t;
+		n += t >= from && t <= to;
+	}
+	y->detections = n;
+	/* overwritten detections matter only when the window reaches before the oldest kept */
+	y->dropped = core->n_dop && ring[core->dop_first].t > from ? core->dop_dropped : 0;
 	y->duration_s = to - from;
 	if (y->detections < MIN_DETECTIONS) {
 		snprintf(y->reason, sizeof y->reason, "too few radar detections with a radial velocity during the drive "
@@ -243,17 +245,27 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 		inconclusive(y, "too_few_detections", "Drive straight where the radar sees the roadside.");
 		return 0;
 	}
-	/* a radar that saw no motion at all: too slow, not a failed fit */
-	size_t still = 0;
-	for (size_t i = i0; i < i1; i++)
-		still += fabs(core->dop[i].range_rate) < 0.1;
+	struct ra_dop_det *d = malloc(sizeof *d * n);
+	if (!d)
+		return -ENOMEM;
+	size_t m = 0, still = 0;
+	for (size_t i = 0; i < core->n_dop; i++) {
+		const struct ra_dop_det *e = &ring[(core->dop_first + i) % RA_CORE_MAX_DOP];
+		if (e->t >= from && e->t <= to) {
+			d[m++] = *e;
+			/* a radar that saw no motion at all: too slow, not a failed fit */
+			still += fabs(e->range_rate) < 0.1;
+		}
+	}
 	if (still > y->detections * 8 / 10) {
 		snprintf(y->reason, sizeof y->reason, "too slow: the radar saw no motion (%zu of %zu radial velocities below "
 			 "0.1 m/s)", still, y->detections);
 		inconclusive(y, "too_slow", "Drive faster, straight ahead.");
+		free(d);
 		return 0;
 	}
-	int rc = fit(core, core->dop + i0, y->detections, c, y);
+	int rc = fit(core, d, n, c, y);
+	free(d);
 	if (rc)
 		return rc < 0 ? rc : 0;
 	y->distance_m = y->speed_mps * y->duration_s;
