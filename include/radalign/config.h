@@ -77,6 +77,7 @@ struct ra_yaw_config {
 	double max_segment_shift_deg; /* the radar's: a quarter of the drive whose yaw departs more (0.1) */
 	double range_rate_noise_mps; /* the noise beside the layout's quantisation (0.03) */
 	double azimuth_noise_deg;    /* the same for the azimuth (0.5) */
+	double sigma_floor_deg;      /* added to the CRLB's σ in quadrature (0.035, bench_yaw) */
 };
 
 struct ra_config {

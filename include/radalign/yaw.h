@@ -29,7 +29,7 @@ struct ra_yaw_result {
 				     * "no_fit", "too_slow", "too_short", "turn", "backwards", "no_straightness" */
 	char reason[240];           /* in words, with the numbers */
 	double yaw_deg, sigma_deg;  /* against the thrust line, positive: boresight left of it */
-	double crlb_sigma_deg;      /* the fit's CRLB (sigma_deg is it scaled by the fit's χ² when above 1) */
+	double crlb_sigma_deg;      /* the fit's CRLB (sigma_deg: it scaled by the fit's χ² when above 1, ⊕ the config's floor) */
 	double speed_mps, speed_sigma_mps;
 	double from, to, duration_s, distance_m;
 	double turn_deg_per_m;      /* RMS over 2-s stretches of the LiDAR's heading rate over the speed */

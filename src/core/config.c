@@ -40,7 +40,8 @@ void ra_config_default(struct ra_config *c)
 	d->k_sigma = 2.0;
 	c->yaw = (struct ra_yaw_config){.tolerance_deg = 1.0, .min_speed_mps = 1.0, .min_distance_m = 20.0,
 					.max_turn_deg_per_m = 3.0,
-					.max_segment_shift_deg = 0.1, .range_rate_noise_mps = 0.03, .azimuth_noise_deg = 0.5};
+					.max_segment_shift_deg = 0.1, .range_rate_noise_mps = 0.03, .azimuth_noise_deg = 0.5,
+					.sigma_floor_deg = 0.035};
 	d->drive_s = 120;
 	d->min_drive_s = 10;
 	d->drive_wait_s = 120;
@@ -510,7 +511,8 @@ static int check_section(const cJSON *j, struct ra_config *c, char *err, size_t 
 					{"yaw_max_turn_deg_per_m", &y->max_turn_deg_per_m, 0.001, 100, 1},
 					{"yaw_max_segment_shift_deg", &y->max_segment_shift_deg, 0.001, 10, 1},
 					{"yaw_range_rate_noise_mps", &y->range_rate_noise_mps, 0.001, 2, 1},
-					{"yaw_azimuth_noise_deg", &y->azimuth_noise_deg, 0, 10, 1}};
+					{"yaw_azimuth_noise_deg", &y->azimuth_noise_deg, 0, 10, 1},
+					{"yaw_sigma_floor_deg", &y->sigma_floor_deg, 0, 5, 1}};
 	static const char *const x[] = {"yaw_required", NULL};
 	int rc = ra_json_numbers(j, "check", k, sizeof k / sizeof k[0], x, err, len);
 	const cJSON *b = cJSON_GetObjectItemCaseSensitive(j, "yaw_required");

@@ -197,8 +197,11 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 	y->yaw_deg = f.psi / RA_DEG;
 	y->crlb_sigma_deg = f.sigma_psi / RA_DEG;
 	double dof = f.used > 2 ? (double)(f.used - 2) : 1.0;
-	/* a fit noisier than the model says widens σ by its own scatter */
-	y->sigma_deg = y->crlb_sigma_deg * sqrt(fmax(1.0, f.chi2 / dof));
+	/* a fit noisier than the model says widens σ by its own scatter; the
+	 * floor is what no detection's noise holds: the vehicle's rocking (its
+	 * roll rate moves the radar sideways), the static world's elevation */
+	double s2 = y->crlb_sigma_deg * sqrt(fmax(1.0, f.chi2 / dof));
+	y->sigma_deg = sqrt(s2 * s2 + c->sigma_floor_deg * c->sigma_floor_deg);
 	y->speed_mps = f.v;
 	y->speed_sigma_mps = f.sigma_v;
 	y->used = f.used;

@@ -56,6 +56,7 @@ def summary(rows):
     s = {"sessions": len(rows), "measured": len(got),
          "rms_error_deg": math.sqrt(sum(e * e for e in err) / len(err)) if err else float("nan"),
          "max_abs_error_deg": max(abs(e) for e in err) if err else float("nan"),
+         "mean_error_deg": sum(err) / len(err) if err else float("nan"),
          "rms_z": math.sqrt(sum(v * v for v in z) / len(z)) if z else float("nan"),
          "mean_sigma_deg": sum(r["sigma"] for r in got) / len(got) if got else float("nan"),
          "pass_outside_1.2": sum(1 for r in rows if r["status"] == "PASS" and abs(r["truth"]) > 1.2),
