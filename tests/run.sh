@@ -101,7 +101,7 @@ for B in "$@"; do
 		# under the sanitizers in test_check and test_radalignd, at a fraction of the time
 		# (the camera's: in test_camera_register; its frames cost ~0.1 s each to detect)
 		case "$B:$n" in
-		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh) continue ;;
+		*san*:test_stats.py | *san*:test_report_html.py | *san*:test_camera.sh | *san*:test_yaw.py) continue ;;
 		esac
 		# the whole-session CLI tests whose paths are the plain build's too run once,
 		# under the sanitizers (each is 50-110 s; the plain programs run whole

@@ -291,6 +291,8 @@ static int lidar_pass(struct sim_run *w)
 	return rc;
 }
 
+static void truth_yaw(const struct ra_scenario *s, cJSON *truth);
+
 /* truth.json's head: the session, the true calibration, the RCS curve, the
  * radar's misalignment against the ground and both mounts. */
 static void truth_head(const struct sim_run *w, cJSON *truth)
@@ -326,10 +328,34 @@ static void truth_head(const struct sim_run *w, cJSON *truth)
 	cJSON_AddNumberToObject(mis, "roll_deg", atan2(n_r[1], n_r[2]) / RA_DEG);
 	cJSON_AddItemToObject(mis, "ground_normal_radar", vec3(n_r));
 	cJSON_AddItemToObject(truth, "radar_misalignment", mis);
+	truth_yaw(s, truth);
 	cJSON *mounts = cJSON_CreateObject();
 	cJSON_AddItemToObject(mounts, "radar", mount_json(&s->radar_mount));
 	cJSON_AddItemToObject(mounts, "lidar", mount_json(&s->lidar_mount));
 	cJSON_AddItemToObject(truth, "mounts", mounts);
+}
+
+/* truth.json's yaw: the thrust angle and the radar's yaw against the thrust
+ * line (positive: the boresight left of it) and against the body's x axis; only for
+ * sessions that use the yaw's options, so older sessions keep their bytes. */
+static void truth_yaw(const struct ra_scenario *s, cJSON *truth)
+{
+	if (!s->doppler.enabled && s->drive_path == RA_SIM_PATH_CIRCLE && s->thrust_angle_deg == 0)
+		return;
+	/* the boresight's heading on the vehicle's ground plane (what the
+	 * Doppler of a level static world measures: a pitched and rolled
+	 * radar's own azimuth plane is not the ground's) */
+	struct ra_pose vr;
+	ra_mount_pose(&s->radar_mount, &vr);
+	double body = atan2(vr.R[3], vr.R[0]) / RA_DEG, thrust = body - s->thrust_angle_deg;
+	cJSON *y = cJSON_CreateObject();
+	cJSON_AddNumberToObject(y, "thrust_angle_deg", s->thrust_angle_deg);
+	cJSON_AddNumberToObject(y, "yaw_thrust_deg", atan2(sin(thrust * RA_DEG), cos(thrust * RA_DEG)) / RA_DEG);
+	cJSON_AddNumberToObject(y, "yaw_body_deg", body);
+	cJSON_AddStringToObject(y, "drive_path", s->drive_path == RA_SIM_PATH_STRAIGHT ? "straight" : "circle");
+	cJSON_AddNumberToObject(y, "drive_speed_mps", s->drive_speed_mps);
+	cJSON_AddBoolToObject(y, "doppler", s->doppler.enabled);
+	cJSON_AddItemToObject(truth, "radar_yaw", y);
 }
 
 /* Each target pose: its times, and the reflector where the sensors see it
