@@ -399,4 +399,4 @@ bench-camera:
 	@$(MAKE) --no-print-directory all $(O)/bench/bench_camera
 	$(O)/bench/bench_camera
 
--include $(wildcard $(O)/src/*/*.d $(O)/drivers/*.d $(O)/tests/*/*.d $(O)/fuzz/obj/*/*.d $(O)/fuzz/obj/*/*/*.d)
+-include $(wildcard $(O)/src/*/*.d $(O)/drivers/*.d $(O)/tests/*/*.d $(O)/bench/*.d $(O)/fuzz/obj/*/*.d $(O)/fuzz/obj/*/*/*.d)

@@ -137,10 +137,16 @@ struct ra_velo_geom {
 	double dist_m, vert_offset_m, horiz_offset_m;
 };
 
+/* The decoder's state and its tables (by model: index 0, AUTO, unused).
+ * Everything a point needs but its raw bytes and the block's azimuth is
+ * precomputed here, so the packet path has no trig and no division. */
 struct ra_velo_decoder {
 	enum ra_velo_model model;       /* forced, or RA_VELO_MODEL_AUTO */
 	double dist_lsb_m[3];           /* by model */
-	struct ra_velo_geom geom[3][RA_VELO_MAX_LASERS]; /* by model, by laser */
+	struct ra_velo_geom geom[3][RA_VELO_CHANNELS]; /* by model, by channel (its laser's) */
+	bool plain[3];                  /* by model: no rotational or offset correction in the calibration */
+	double fire_us[3][2][RA_VELO_BLOCKS][RA_VELO_CHANNELS]; /* by model, dual: ra_velo_firing_offset_us */
+	double vlp_frac[RA_VELO_CHANNELS]; /* VLP-16 channel k's share of the step to the next firing */
 	bool have_prev;
 	uint16_t prev_azimuth;          /* last block's azimuth, across packets */
 	struct ra_velo_autodet autodet; /* model AUTO only */

@@ -36,12 +36,29 @@ static const double vlp16_vert[16] = {
 static double trig[RA_VELO_AZIMUTH_UNITS][2];
 static once_flag trig_once = ONCE_FLAG_INIT;
 
+/* HDL-32E laser k fires k·1.152 µs into a 46.08 µs firing, k/40 of the way
+ * to the next block: its azimuth is the block's + round(step·k/40) in whole
+ * 0.01°, ties to even (VeloView's golden frame 8 point 1 has a tie that must
+ * go down). Tabled for the steps a spinning sensor gives (0.64° a block is
+ * 38 Hz; 5–20 Hz is 0.08–0.33°), computed for any other. */
+#define HDL_STEP_TAB 64
+static uint16_t hdl_off[HDL_STEP_TAB][RA_VELO_CHANNELS];
+
+static unsigned hdl_offset(unsigned step, unsigned k)
+{
+	unsigned q = step * k, ai = q / 40, rem = q % 40;
+	return ai + (2 * rem > 40 || (2 * rem == 40 && (ai & 1)));
+}
+
 static void trig_fill(void)
 {
 	for (int i = 0; i < RA_VELO_AZIMUTH_UNITS; i++) {
 		trig[i][0] = cos(i * CENTIDEG_RAD);
 		trig[i][1] = sin(i * CENTIDEG_RAD);
 	}
+	for (unsigned st = 0; st < HDL_STEP_TAB; st++)
+		for (unsigned k = 0; k < RA_VELO_CHANNELS; k++)
+			hdl_off[st][k] = (uint16_t)hdl_offset(st, k);
 }
 
 unsigned ra_velo_lasers(enum ra_velo_model m)
@@ -132,11 +149,15 @@ static int calib_valid(const struct ra_velo_calib *c, unsigned lasers)
 	return 1;
 }
 
+/* Channel k's constants from laser ra_velo_ring(m, k)'s calibration. plain:
+ * no rotational or offset correction, where every term emit_full adds for
+ * them is an exact zero, so emit_plain gives the same point to the bit. */
 static void geom_from(struct ra_velo_decoder *d, enum ra_velo_model m, const struct ra_velo_calib *c)
 {
 	d->dist_lsb_m[m] = c->dist_lsb_m;
-	for (unsigned k = 0; k < ra_velo_lasers(m); k++) {
-		const struct ra_velo_laser_calib *l = &c->laser[k];
+	d->plain[m] = true;
+	for (unsigned k = 0; k < RA_VELO_CHANNELS; k++) {
+		const struct ra_velo_laser_calib *l = &c->laser[ra_velo_ring(m, k)];
 		struct ra_velo_geom *g = &d->geom[m][k];
 		g->cos_vert = cos(l->vert_deg * (M_PI / 180));
 		g->sin_vert = sin(l->vert_deg * (M_PI / 180));
@@ -145,7 +166,20 @@ static void geom_from(struct ra_velo_decoder *d, enum ra_velo_model m, const str
 		g->dist_m = l->dist_m;
 		g->vert_offset_m = l->vert_offset_m;
 		g->horiz_offset_m = l->horiz_offset_m;
+		d->plain[m] &= l->rot_deg == 0 && l->vert_offset_m == 0 && l->horiz_offset_m == 0;
 	}
+}
+
+/* The tables that depend on the model's timing only. */
+static void timing_tables(struct ra_velo_decoder *d)
+{
+	for (enum ra_velo_model m = RA_VELO_HDL32E; m <= RA_VELO_VLP16; m++)
+		for (int dual = 0; dual < 2; dual++)
+			for (unsigned i = 0; i < RA_VELO_BLOCKS; i++)
+				for (unsigned k = 0; k < RA_VELO_CHANNELS; k++)
+					d->fire_us[m][dual][i][k] = ra_velo_firing_offset_us(m, dual, i, k);
+	for (unsigned k = 0; k < RA_VELO_CHANNELS; k++)
+		d->vlp_frac[k] = ((k / 16) * VLP_SEQUENCE_US + (k % 16) * VLP_LASER_US) / VLP_FIRING_US;
 }
 
 void ra_velo_decoder_init(struct ra_velo_decoder *d, enum ra_velo_model model)
@@ -158,6 +192,7 @@ void ra_velo_decoder_init(struct ra_velo_decoder *d, enum ra_velo_model model)
 		ra_velo_calib_default(&c, m);
 		geom_from(d, m, &c);
 	}
+	timing_tables(d);
 }
 
 int ra_velo_decoder_set_calib(struct ra_velo_decoder *d, enum ra_velo_model m,
@@ -314,17 +349,109 @@ static inline void trig_at(double a, double *c, double *s)
 	*s = trig[i][1] * ce + trig[i][0] * se;
 }
 
-static inline void emit(struct ra_velo_point *p, const struct ra_velo_geom *g, double lsb, unsigned raw,
-			double ca, double sa)
+/* One point with the calibration's corrections (VeloView's model): the
+ * azimuth less the laser's rotational correction, the offsets. */
+static inline void emit_full(struct ra_velo_point *p, const struct ra_velo_geom *g, double r, double ca, double sa)
 {
-	double r = raw * lsb + g->dist_m;
-	/* azimuth minus the laser's rotational correction */
 	double c = ca * g->cos_rot + sa * g->sin_rot, s = sa * g->cos_rot - ca * g->sin_rot;
 	double xy = r * g->cos_vert - g->vert_offset_m * g->sin_vert;
 	p->x = (float)(xy * s - g->horiz_offset_m * c);
 	p->y = (float)(xy * c + g->horiz_offset_m * s);
 	p->z = (float)(r * g->sin_vert + g->vert_offset_m * g->cos_vert);
-	p->distance = (float)r;
+}
+
+/* The same without those corrections (struct ra_velo_decoder.plain). */
+static inline void emit_plain(struct ra_velo_point *p, const struct ra_velo_geom *g, double r, double ca, double sa)
+{
+	double xy = r * g->cos_vert;
+	p->x = (float)(xy * sa);
+	p->y = (float)(xy * ca);
+	p->z = (float)(r * g->sin_vert);
+}
+
+/* What the points of one block share. */
+struct block_ctx {
+	const uint8_t *b;          /* its first return */
+	unsigned az, step;         /* azimuth and the rotation to the next firing, 0.01° */
+	const struct ra_velo_geom *geom;
+	const double *fire_us;     /* the channels' firing offsets */
+	double ts, lsb;
+	uint8_t ret, block;
+};
+
+/* One block's returns into p (its first free point), the empty ones (raw
+ * distance 0) dropped. Every channel is written and the count advanced by
+ * whether it had a return: no branch to mispredict, and p has room for the
+ * whole packet (ra_velo_decode's cap). Returns the points kept. The
+ * always-inline bodies are specialised by model and plain at their four
+ * call sites. */
+static inline __attribute__((always_inline)) unsigned block_points(const struct block_ctx *x, struct ra_velo_point *p,
+								   enum ra_velo_model m, bool plain,
+								   const double *vlp_frac)
+{
+	const uint8_t *b = x->b;
+	uint16_t off[RA_VELO_CHANNELS];
+	const uint16_t *o = off;
+	if (m == RA_VELO_HDL32E) {
+		if (x->step < HDL_STEP_TAB)
+			o = hdl_off[x->step];
+		else
+			for (unsigned k = 0; k < RA_VELO_CHANNELS; k++)
+				off[k] = (uint16_t)hdl_offset(x->step, k);
+	}
+	unsigned n = 0;
+	for (unsigned k = 0; k < RA_VELO_CHANNELS; k++, b += 3) {
+		const unsigned raw = ra_get_le16(b);
+		struct ra_velo_point *q = &p[n];
+		double ca, sa, a;
+		if (m == RA_VELO_HDL32E) {
+			unsigned ai = x->az + o[k];
+			ai -= ai >= RA_VELO_AZIMUTH_UNITS ? RA_VELO_AZIMUTH_UNITS : 0;
+			ca = trig[ai][0];
+			sa = trig[ai][1];
+			a = ai;
+		} else {
+			a = x->az + x->step * vlp_frac[k];
+			if (a >= RA_VELO_AZIMUTH_UNITS)
+				a -= RA_VELO_AZIMUTH_UNITS;
+			trig_at(a, &ca, &sa);
+		}
+		const struct ra_velo_geom *g = &x->geom[k];
+		double r = raw * x->lsb + g->dist_m;
+		if (plain)
+			emit_plain(q, g, r, ca, sa);
+		else
+			emit_full(q, g, r, ca, sa);
+		q->distance = (float)r;
+		q->azimuth = (float)(a * 0.01); /* the same float as a / 100 (checked for every 0.01°) */
+		q->time_us = x->ts + x->fire_us[k];
+		q->intensity = b[2];
+		q->ring = (uint8_t)(m == RA_VELO_VLP16 ? k % 16 : k);
+		q->ret = x->ret;
+		q->block = x->block;
+		n += raw != 0;
+	}
+	return n;
+}
+
+static unsigned hdl_plain(const struct block_ctx *x, struct ra_velo_point *p)
+{
+	return block_points(x, p, RA_VELO_HDL32E, true, NULL);
+}
+
+static unsigned hdl_full(const struct block_ctx *x, struct ra_velo_point *p)
+{
+	return block_points(x, p, RA_VELO_HDL32E, false, NULL);
+}
+
+static unsigned vlp_plain(const struct block_ctx *x, struct ra_velo_point *p, const double *frac)
+{
+	return block_points(x, p, RA_VELO_VLP16, true, frac);
+}
+
+static unsigned vlp_full(const struct block_ctx *x, struct ra_velo_point *p, const double *frac)
+{
+	return block_points(x, p, RA_VELO_VLP16, false, frac);
 }
 
 int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
@@ -398,53 +525,23 @@ int ra_velo_decode(struct ra_velo_decoder *d, const uint8_t *buf, size_t len,
 		info->azimuth[i] = az[i];
 	}
 
-	const double ts = info->timestamp_us, lsb = d->dist_lsb_m[m];
-	const struct ra_velo_geom *geom = d->geom[m];
-	unsigned n = 0, zeros = 0;
+	struct block_ctx x = {.geom = d->geom[m], .ts = info->timestamp_us, .lsb = d->dist_lsb_m[m]};
+	const bool plain = d->plain[m];
+	unsigned n = 0;
 	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
-		const uint8_t *b = buf + 100 * i + 4;
-		const uint8_t ret = dual ? (i % 2 ? RA_VELO_RET_STRONGEST : RA_VELO_RET_LAST) : mode;
+		x.b = buf + 100 * i + 4;
+		x.az = az[i];
+		x.step = delta[i];
+		x.fire_us = d->fire_us[m][dual][i];
+		x.ret = dual ? (i % 2 ? RA_VELO_RET_STRONGEST : RA_VELO_RET_LAST) : mode;
+		x.block = (uint8_t)i;
 		info->block_start[i] = (uint16_t)n;
-		for (unsigned k = 0; k < RA_VELO_CHANNELS; k++, b += 3) {
-			unsigned raw = ra_get_le16(b);
-			if (raw == 0) {
-				zeros++;
-				continue;
-			}
-			struct ra_velo_point *p = &pts[n++];
-			double ca, sa, a;
-			unsigned ring;
-			if (m == RA_VELO_HDL32E) {
-				/* laser k fires k·1.152 µs into a 46.08 µs firing,
-				 * k/40 of the way to the next block; rounded to the
-				 * sensor's 0.01°, ties to even (VeloView's golden
-				 * frame 8 point 1 has a tie that must go down) */
-				unsigned q = delta[i] * k, ai = q / 40, rem = q % 40;
-				ai += 2 * rem > 40 || (2 * rem == 40 && (ai & 1));
-				ai += az[i];
-				if (ai >= RA_VELO_AZIMUTH_UNITS)
-					ai -= RA_VELO_AZIMUTH_UNITS;
-				ca = trig[ai][0];
-				sa = trig[ai][1];
-				a = ai;
-				ring = k;
-			} else {
-				unsigned seq = k / 16;
-				ring = k % 16;
-				a = az[i] + delta[i] * ((seq * VLP_SEQUENCE_US + ring * VLP_LASER_US) / VLP_FIRING_US);
-				if (a >= RA_VELO_AZIMUTH_UNITS)
-					a -= RA_VELO_AZIMUTH_UNITS;
-				trig_at(a, &ca, &sa);
-			}
-			emit(p, &geom[ring], lsb, raw, ca, sa);
-			p->intensity = b[2];
-			p->ring = (uint8_t)ring;
-			p->ret = ret;
-			p->block = (uint8_t)i;
-			p->azimuth = (float)(a / 100);
-			p->time_us = ts + ra_velo_firing_offset_us(m, dual, (unsigned)i, k);
-		}
+		if (m == RA_VELO_HDL32E)
+			n += plain ? hdl_plain(&x, pts + n) : hdl_full(&x, pts + n);
+		else
+			n += plain ? vlp_plain(&x, pts + n, d->vlp_frac) : vlp_full(&x, pts + n, d->vlp_frac);
 	}
+	const unsigned zeros = RA_VELO_MAX_POINTS - n;
 	info->block_start[RA_VELO_BLOCKS] = (uint16_t)n;
 	info->n_points = (uint16_t)n;
 	d->stats.packets++;

@@ -2,8 +2,12 @@
 /* Velodyne decode throughput on one core: the monterey capture's 2702
  * HDL-32E data packets decoded from memory (packets/s, points/s, and the
  * allocations our code makes while doing it, counted through the linker's
- * --wrap), then the same packets read from a pcap file by our replay and by
- * PCL's HDLGrabber, with the points of every revolution compared. */
+ * --wrap) against a plain reference decoder in this file, then the same
+ * packets read from a pcap file by our replay and by PCL's HDLGrabber, with
+ * the points of every revolution compared.
+ *
+ * --count N [ours|ref]: decode the packets N times and nothing else, for an
+ * instruction count (valgrind --tool=callgrind, qemu's -plugin insn). */
 #include "radalign/lidar_source.h"
 #include "radalign/velodyne.h"
 
@@ -43,10 +47,81 @@ static int npkts;
 static struct ra_velo_decoder dec;
 static struct ra_velo_point pts[RA_VELO_MAX_POINTS];
 
+/* The reference: the plainest HDL-32E decoder that gives every point its
+ * place, written here for the comparison. It keeps what most open decoders
+ * emit (x, y, z, intensity, ring and the firing time, as float) and drops
+ * what ours adds: no calibration beyond the built-in elevations, no auto
+ * model, no azimuth or distance per point, no revolution marks. The laser's
+ * azimuth is interpolated as ours does (whole 0.01°, rounded), its cos/sin
+ * read from a float table. */
+struct ref_point {
+	float x, y, z, intensity;
+	uint16_t ring;
+	float time_us; /* after the packet's timestamp */
+};
+
+static float ref_cos[RA_VELO_AZIMUTH_UNITS], ref_sin[RA_VELO_AZIMUTH_UNITS];
+static float ref_cv[32], ref_sv[32];
+static struct ref_point ref_pts[RA_VELO_MAX_POINTS];
+
+static void ref_init(void)
+{
+	for (int i = 0; i < RA_VELO_AZIMUTH_UNITS; i++) {
+		ref_cos[i] = (float)cos(i * M_PI / 18000);
+		ref_sin[i] = (float)sin(i * M_PI / 18000);
+	}
+	for (unsigned k = 0; k < 32; k++) {
+		double e = ra_velo_elevation_deg(RA_VELO_HDL32E, k) * M_PI / 180;
+		ref_cv[k] = (float)cos(e);
+		ref_sv[k] = (float)sin(e);
+	}
+}
+
+__attribute__((noinline)) static int ref_decode(const uint8_t *b, size_t len, struct ref_point *out)
+{
+	if (len != RA_VELO_PACKET_LEN)
+		return -1;
+	int n = 0;
+	for (int i = 0; i < RA_VELO_BLOCKS; i++) {
+		const uint8_t *blk = b + 100 * i;
+		if (blk[0] != 0xff || blk[1] != 0xee)
+			return -1;
+		/* the step to the next block; the last block's from the one before */
+		const uint8_t *lo = i < 11 ? blk : blk - 100;
+		unsigned az = blk[2] | blk[3] << 8;
+		unsigned step = ((unsigned)(lo[102] | lo[103] << 8) + 36000 - (unsigned)(lo[2] | lo[3] << 8)) % 36000;
+		for (unsigned k = 0; k < 32; k++) {
+			const uint8_t *c = blk + 4 + 3 * k;
+			unsigned raw = c[0] | c[1] << 8;
+			if (!raw)
+				continue;
+			unsigned a = az + (step * k + 20) / 40;
+			if (a >= 36000)
+				a -= 36000;
+			float r = raw * 0.002f, xy = r * ref_cv[k];
+			struct ref_point *p = &out[n++];
+			p->x = xy * ref_sin[a];
+			p->y = xy * ref_cos[a];
+			p->z = r * ref_sv[k];
+			p->intensity = c[2];
+			p->ring = (uint16_t)k;
+			p->time_us = i * 46.08f + k * 1.152f;
+		}
+	}
+	return n;
+}
+
 static double now_s(void)
 {
 	struct timespec t;
 	clock_gettime(CLOCK_MONOTONIC, &t);
+	return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
+static double cpu_s(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
 	return t.tv_sec + t.tv_nsec * 1e-9;
 }
 
@@ -147,7 +222,24 @@ static double our_pcap_run(const char *path, unsigned long *packets)
 	return now_s() - t0;
 }
 
-int main(void)
+/* --count N [ours|ref]: only the decoding, for an instruction count */
+static int count_only(int passes, const char *which)
+{
+	struct ra_velo_packet_info info;
+	unsigned long sink = 0;
+	int ours = strcmp(which, "ref") != 0;
+	ref_init();
+	ra_velo_decoder_init(&dec, RA_VELO_MODEL_AUTO);
+	for (int p = 0; p < passes; p++)
+		for (int i = 0; i < npkts; i++)
+			sink += (unsigned long)(ours ? ra_velo_decode(&dec, pkt[i], RA_VELO_PACKET_LEN, pts, RA_VELO_MAX_POINTS,
+								      &info)
+						     : ref_decode(pkt[i], RA_VELO_PACKET_LEN, ref_pts));
+	printf("%s: %d packets x %d passes decoded, %lu points\n", ours ? "ours" : "ref", npkts, passes, sink);
+	return 0;
+}
+
+int main(int argc, char **argv)
 {
 	cpu_set_t one;
 	CPU_ZERO(&one);
@@ -157,6 +249,8 @@ int main(void)
 		fprintf(stderr, "bench_velodyne: cannot read %s (run from the repository root)\n", CAPTURE);
 		return 1;
 	}
+	if (argc >= 3 && !strcmp(argv[1], "--count"))
+		return count_only(atoi(argv[2]), argc >= 4 ? argv[3] : "ours");
 
 	/* allocations while decoding: the counter itself is checked first */
 	unsigned long before = allocs;
@@ -172,25 +266,57 @@ int main(void)
 	unsigned long decode_allocs = allocs - before;
 	int our_revs = cur + 1;
 
-	/* throughput: median of BATCHES batches of PASSES passes */
-	double t[BATCHES];
+	/* the reference gives the same points: to float rounding, and 0.01° where
+	 * an interpolation tie rounds up there and to even in ours (< 2 cm at 100 m) */
+	ref_init();
+	double ref_worst = 0;
+	long ref_n = 0, our_n = 0;
+	ra_velo_decoder_init(&dec, RA_VELO_MODEL_AUTO);
+	for (int i = 0; i < npkts; i++) {
+		struct ra_velo_packet_info info;
+		int a = ra_velo_decode(&dec, pkt[i], RA_VELO_PACKET_LEN, pts, RA_VELO_MAX_POINTS, &info);
+		int b = ref_decode(pkt[i], RA_VELO_PACKET_LEN, ref_pts);
+		our_n += a, ref_n += b;
+		for (int k = 0; k < a && a == b; k++)
+			ref_worst = fmax(ref_worst, fmax(fabs(pts[k].x - ref_pts[k].x),
+							 fmax(fabs(pts[k].y - ref_pts[k].y), fabs(pts[k].z - ref_pts[k].z))));
+	}
+
+	/* throughput in CPU time (the machine is shared): BATCHES batches of
+	 * PASSES passes, ours and the reference in turn */
+	double t[BATCHES], tr[BATCHES];
 	struct ra_velo_packet_info info;
 	volatile unsigned long sink = 0;
 	for (int b = 0; b < BATCHES; b++) {
 		ra_velo_decoder_init(&dec, RA_VELO_MODEL_AUTO);
-		double t0 = now_s();
+		double t0 = cpu_s();
 		for (int p = 0; p < PASSES; p++)
 			for (int i = 0; i < npkts; i++)
 				sink += (unsigned long)ra_velo_decode(&dec, pkt[i], RA_VELO_PACKET_LEN, pts,
 								      RA_VELO_MAX_POINTS, &info);
-		t[b] = now_s() - t0;
+		t[b] = cpu_s() - t0;
+		t0 = cpu_s();
+		for (int p = 0; p < PASSES; p++)
+			for (int i = 0; i < npkts; i++)
+				sink += (unsigned long)ref_decode(pkt[i], RA_VELO_PACKET_LEN, ref_pts);
+		tr[b] = cpu_s() - t0;
 	}
-	double tb = median(t, BATCHES);
+	double best = t[0], rbest = tr[0];
+	for (int b = 1; b < BATCHES; b++)
+		best = fmin(best, t[b]), rbest = fmin(rbest, tr[b]);
+	double tb = median(t, BATCHES), rb = median(tr, BATCHES);
 	double pps = npkts * (double)PASSES / tb, ptps = points * (double)PASSES / tb;
 	printf("Velodyne decode, %s: %d HDL-32E data packets, %lu points, %d revolutions\n", CAPTURE, npkts, points,
 	       our_revs);
-	printf("  in memory, one core:   %10.0f packets/s  %12.0f points/s  (%.2f us/packet; median of %d x %d passes)\n",
-	       pps, ptps, 1e6 / pps, BATCHES, PASSES);
+	printf("  in memory, one core:   %10.0f packets/s  %12.0f points/s  (%.2f us/packet; CPU time, median of %d x %d "
+	       "passes; best %.2f us)\n",
+	       pps, ptps, 1e6 / pps, BATCHES, PASSES, 1e6 * best / (npkts * (double)PASSES));
+	printf("  plain reference decoder (xyz, intensity, ring, time): %10.0f packets/s (%.2f us/packet; best %.2f us); "
+	       "same points: %s (%ld, %ld; xyz within %.2g m)\n",
+	       npkts * (double)PASSES / rb, 1e6 * rb / (npkts * (double)PASSES), 1e6 * rbest / (npkts * (double)PASSES),
+	       ref_n == our_n && ref_worst < 0.02 ? "yes" : "NO", our_n, ref_n, ref_worst);
+	printf("  ratio ours / reference speed: %.2f x median, %.2f x best (target >= 0.8 x: %s)\n", rb / tb,
+	       rbest / best, rb / tb >= 0.8 ? "met" : "NOT met");
 	printf("  allocations while decoding %d packets: %lu%s\n", npkts, decode_allocs,
 	       wrapped ? "" : " (the allocator wrapper is not active: not counted)");
 	printf("  target >= 100000 packets/s: %s\n", pps >= 1e5 ? "met" : "NOT met");
