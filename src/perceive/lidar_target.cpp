@@ -63,20 +63,36 @@ template <typename T> struct Buf {
 	const T &operator[](size_t i) const { return p[i]; }
 };
 
-// A point in the clustering, sorted by its grid cell.
-struct CellPt {
+// A point of the clustering by its grid cell; sorted by cell, then by its
+// place in the rest (so each cell's points are in the revolution's order).
+struct CellKey {
 	uint64_t key;
-	float x, y, z;
-	int roi; // index into the region of interest
+	uint32_t i; // index into the rest points
 };
 
-// An occupied grid cell: its points are sorted[start, end); those before
-// free are in a cluster already, so a search scans [free, end) only.
+// An occupied grid cell: its points are [start, end) of the sorted arrays;
+// those before free are in a cluster already, so a search scans [free, end)
+// only.
 struct Cell {
 	uint64_t key;
 	uint32_t start, end, free;
-	int32_t nb[9]; // per (dx, dy): the first cell at or after (x+dx, y+dy, z−1), −1 before computed
+	uint32_t nl; // its occupied neighbours (itself included) are x.nblist[nl, nl + nn)
+	int32_t nn;  // −1 before they are looked up
+	float lo[3], hi[3]; // the box around its points
 };
+
+// The squared distance from (x, y, z) to a cell's box, in the arithmetic of
+// the clustering's point test and never above that test's value for any
+// point in the box (each term is at most the point's |dx|, and float
+// rounding is monotonic), so a cell whose box is out of reach holds no
+// neighbour.
+float box_dist2(const Cell &c, float x, float y, float z)
+{
+	const float ex = std::max(std::max(c.lo[0] - x, x - c.hi[0]), 0.0f);
+	const float ey = std::max(std::max(c.lo[1] - y, y - c.hi[1]), 0.0f);
+	const float ez = std::max(std::max(c.lo[2] - z, z - c.hi[2]), 0.0f);
+	return ex * ex + ey * ey + ez * ez;
+}
 
 struct QPt {
 	float x, y, z;
@@ -95,8 +111,12 @@ struct ra_lidar_target_ctx {
 	Buf<uint32_t> roi_src; // their index in the revolution
 	Cloud sparse;          // every 8th of them, for the ground's RANSAC
 	Buf<int> rest;         // roi points off the ground
-	Buf<CellPt> sorted;
+	Buf<CellKey> sorted, unsorted;
+	Buf<uint32_t> hist;    // the counting sort's, HIST_CELLS
+	Buf<float> sx, sy, sz; // the rest points by cell, as sorted
+	Buf<int> sroi;         // and their roi indices
 	Buf<Cell> cells;
+	Buf<uint32_t> nblist;  // the cells' neighbour lists, 27 at most each
 	Buf<QPt> queue;        // the clustering's breadth-first queue
 	Buf<int> clustered;    // roi indices, cluster after cluster
 	Buf<Cluster> clusters;
@@ -110,77 +130,160 @@ struct ra_lidar_target_ctx {
 namespace {
 
 const int CELL_OFF = 1 << 20; // cell coordinates in 21 bits each
+// The counting sort's cells: the box around the rest points, in cells, when
+// it has at most this many (1-8 m at 0.3 m, 4 m high, is 54 x 54 x 14 =
+// 41k); a larger box (a larger range or a finer tolerance) is sorted by
+// comparison, to the same order.
+const size_t HIST_CELLS = 1u << 17;
 
 uint64_t cell_key(int ix, int iy, int iz)
 {
 	return ((uint64_t)(ix + CELL_OFF) << 42) | ((uint64_t)(iy + CELL_OFF) << 21) | (uint64_t)(iz + CELL_OFF);
 }
 
-// Euclidean clustering of the rest points, as PCL's EuclideanClusterExtraction
-// defines it: the connected components of "closer than tol", kept when their
-// size is in [min_size, max_size], largest first. On a grid of cells tol on a
-// side, a point's neighbours lie in the 3x3x3 cells around its own; with the
-// key's z lowest, each (dx, dy) column of three is one run of sorted cells.
-// Returns the number of clusters.
-size_t cluster(ra_lidar_target_ctx &x, size_t m, double tol, uint32_t min_size, uint32_t max_size)
+bool key_less(const CellKey &a, const CellKey &b)
+{
+	return a.key < b.key || (a.key == b.key && a.i < b.i);
+}
+
+// x.unsorted[0..m) into x.sorted by (key, i). A stable counting sort on the
+// cell's index within the points' box: linear, without the comparison
+// sort's data-decided branches (std::sort by key alone took a fifth of the
+// clustering in the slowest revolutions, falling back to its heap sort on
+// the scan's order, and left each cell's points in an order of its own,
+// which the RANSAC's samples then depended on).
+void sort_cells(ra_lidar_target_ctx &x, size_t m)
+{
+	const uint64_t F = (1ull << 21) - 1;
+	uint64_t lo[3] = {F, F, F}, hi[3] = {0, 0, 0};
+	for (size_t i = 0; i < m; i++)
+		for (int d = 0; d < 3; d++) {
+			const uint64_t c = x.unsorted[i].key >> (42 - 21 * d) & F;
+			lo[d] = std::min(lo[d], c), hi[d] = std::max(hi[d], c);
+		}
+	const uint64_t n1 = hi[1] - lo[1] + 1, n2 = hi[2] - lo[2] + 1;
+	if (m == 0 || (hi[0] - lo[0] + 1) * n1 * n2 > HIST_CELLS) {
+		std::copy(&x.unsorted[0], &x.unsorted[0] + m, &x.sorted[0]);
+		std::sort(&x.sorted[0], &x.sorted[0] + m, key_less); // in place (std::stable_sort would allocate)
+		return;
+	}
+	const size_t cells = (size_t)((hi[0] - lo[0] + 1) * n1 * n2);
+	auto dense = [&](uint64_t k) {
+		return (size_t)((((k >> 42 & F) - lo[0]) * n1 + ((k >> 21 & F) - lo[1])) * n2 + ((k & F) - lo[2]));
+	};
+	uint32_t *h = &x.hist[0];
+	std::fill(h, h + cells, 0u);
+	for (size_t i = 0; i < m; i++)
+		h[dense(x.unsorted[i].key)]++;
+	uint32_t at = 0;
+	for (size_t c = 0; c < cells; c++) {
+		const uint32_t k = h[c];
+		h[c] = at;
+		at += k;
+	}
+	for (size_t i = 0; i < m; i++)
+		x.sorted[h[dense(x.unsorted[i].key)]++] = x.unsorted[i];
+}
+
+// The rest points sorted by grid cell into x.sx/sy/sz/sroi and the occupied
+// cells into x.cells, each with the box around its points. Returns the cells.
+size_t grid(ra_lidar_target_ctx &x, size_t m, double tol)
 {
 	const double inv = 1.0 / tol;
-	const float tol2 = (float)(tol * tol);
 	for (size_t i = 0; i < m; i++) {
 		const pcl::PointXYZ &p = x.roi[x.rest[i]];
-		CellPt &q = x.sorted[i];
-		q.key = cell_key((int)std::floor(p.x * inv), (int)std::floor(p.y * inv), (int)std::floor(p.z * inv));
-		q.x = p.x, q.y = p.y, q.z = p.z;
-		q.roi = x.rest[i];
+		x.unsorted[i] = CellKey{cell_key((int)std::floor(p.x * inv), (int)std::floor(p.y * inv), (int)std::floor(p.z * inv)),
+					(uint32_t)i};
 	}
-	// std::sort sorts in place (std::stable_sort would allocate)
-	std::sort(&x.sorted[0], &x.sorted[0] + m, [](const CellPt &a, const CellPt &b) { return a.key < b.key; });
+	sort_cells(x, m);
 	size_t nc = 0;
 	for (size_t i = 0; i < m; i++) {
+		const int r = x.rest[x.sorted[i].i];
+		const pcl::PointXYZ &q = x.roi[r];
+		x.sx[i] = q.x, x.sy[i] = q.y, x.sz[i] = q.z, x.sroi[i] = r;
 		if (nc == 0 || x.cells[nc - 1].key != x.sorted[i].key) {
 			Cell &c = x.cells[nc++];
 			c.key = x.sorted[i].key;
 			c.start = c.free = (uint32_t)i;
-			c.nb[0] = -1;
+			c.nn = -1;
+			c.lo[0] = c.hi[0] = q.x, c.lo[1] = c.hi[1] = q.y, c.lo[2] = c.hi[2] = q.z;
 		}
-		x.cells[nc - 1].end = (uint32_t)i + 1;
+		Cell &c = x.cells[nc - 1];
+		c.end = (uint32_t)i + 1;
+		c.lo[0] = std::min(c.lo[0], q.x), c.hi[0] = std::max(c.hi[0], q.x);
+		c.lo[1] = std::min(c.lo[1], q.y), c.hi[1] = std::max(c.hi[1], q.y);
+		c.lo[2] = std::min(c.lo[2], q.z), c.hi[2] = std::max(c.hi[2], q.z);
 	}
+	return nc;
+}
+
+// The occupied cells of the 3x3x3 around cell c into its list (Cell.nl),
+// once: column by column ((dx, dy) from (−1, −1)), each a run of sorted
+// cells (z lowest in the key). nl is the list's end so far.
+void neighbours(ra_lidar_target_ctx &x, Cell &c, size_t nc, uint32_t &nl)
+{
+	if (c.nn >= 0)
+		return;
+	c.nl = nl;
+	for (int dx = -1; dx <= 1; dx++)
+		for (int dy = -1; dy <= 1; dy++) {
+			const uint64_t col = c.key + (uint64_t)((int64_t)dx * (1ll << 42) + (int64_t)dy * (1ll << 21));
+			const Cell *e = std::lower_bound(&x.cells[0], &x.cells[0] + nc, col - 1,
+							 [](const Cell &a, uint64_t v) { return a.key < v; });
+			for (size_t ci = (size_t)(e - &x.cells[0]); ci < nc && x.cells[ci].key <= col + 1; ci++)
+				x.nblist[nl++] = (uint32_t)ci;
+		}
+	c.nn = (int32_t)(nl - c.nl);
+}
+
+// The free points of cell ci within tol of p join the cluster: onto the
+// queue, and swapped to the cell's front. Returns the queue's new length.
+size_t claim(ra_lidar_target_ctx &x, Cell &nb, uint32_t ci, const QPt &p, float tol2, size_t nq)
+{
+	float *sx = &x.sx[0], *sy = &x.sy[0], *sz = &x.sz[0];
+	int *sroi = &x.sroi[0];
+	for (uint32_t i = nb.free; i < nb.end; i++) {
+		const float dx = sx[i] - p.x, dy = sy[i] - p.y, dz = sz[i] - p.z;
+		if (dx * dx + dy * dy + dz * dz > tol2)
+			continue;
+		x.queue[nq] = QPt{sx[i], sy[i], sz[i], ci};
+		x.clustered[nq++] = sroi[i];
+		const uint32_t f = nb.free++;
+		std::swap(sx[i], sx[f]), std::swap(sy[i], sy[f]), std::swap(sz[i], sz[f]), std::swap(sroi[i], sroi[f]);
+	}
+	return nq;
+}
+
+// Euclidean clustering of the rest points, as PCL's EuclideanClusterExtraction
+// defines it: the connected components of "closer than tol", kept when their
+// size is in [min_size, max_size], largest first. On a grid of cells tol on a
+// side, a point's neighbours lie in the 3x3x3 cells around its own (each
+// cell's occupied ones listed once, neighbours()); a cell whose box is out
+// of reach is passed by. Returns the number of clusters.
+size_t cluster(ra_lidar_target_ctx &x, size_t m, double tol, uint32_t min_size, uint32_t max_size)
+{
+	const float tol2 = (float)(tol * tol);
+	// a box further than this is out of reach: a hair beyond tol², so a few
+	// ulps of rounding (or a fused multiply-add) cannot drop a neighbour
+	const float reach2 = tol2 * 1.0001f;
+	const size_t nc = grid(x, m, tol);
 	size_t nq = 0, ncl = 0;
+	uint32_t nl = 0;
 	for (size_t c0 = 0; c0 < nc; c0++) {
 		while (x.cells[c0].free < x.cells[c0].end) {
 			// a new cluster from the first free point of this cell
-			Cell &s = x.cells[c0];
-			const CellPt &q = x.sorted[s.free++];
+			const uint32_t s = x.cells[c0].free++;
 			const size_t first = nq;
-			x.queue[nq] = QPt{q.x, q.y, q.z, (uint32_t)c0};
-			x.clustered[nq++] = q.roi;
+			x.queue[nq] = QPt{x.sx[s], x.sy[s], x.sz[s], (uint32_t)c0};
+			x.clustered[nq++] = x.sroi[s];
 			for (size_t h = first; h < nq; h++) {
 				const QPt p = x.queue[h];
 				Cell &pc = x.cells[p.cell];
-				if (pc.nb[0] < 0) {
-					for (int dx = -1, j = 0; dx <= 1; dx++)
-						for (int dy = -1; dy <= 1; dy++, j++) {
-							uint64_t k = pc.key + (uint64_t)((int64_t)dx * (1ll << 42) + (int64_t)dy * (1ll << 21) - 1);
-							const Cell *e = std::lower_bound(&x.cells[0], &x.cells[0] + nc, k,
-									[](const Cell &c, uint64_t v) { return c.key < v; });
-							pc.nb[j] = (int32_t)(e - &x.cells[0]);
-						}
-				}
-				for (int j = 0; j < 9; j++) {
-					const uint64_t last =
-					    pc.key + (uint64_t)((int64_t)(j / 3 - 1) * (1ll << 42) + (int64_t)(j % 3 - 1) * (1ll << 21) + 1);
-					for (size_t ci = (size_t)pc.nb[j]; ci < nc && x.cells[ci].key <= last; ci++) {
-						Cell &nb = x.cells[ci];
-						for (uint32_t i = nb.free; i < nb.end; i++) {
-							CellPt &r = x.sorted[i];
-							float dx = r.x - p.x, dy = r.y - p.y, dz = r.z - p.z;
-							if (dx * dx + dy * dy + dz * dz > tol2)
-								continue;
-							x.queue[nq] = QPt{r.x, r.y, r.z, (uint32_t)ci};
-							x.clustered[nq++] = r.roi;
-							std::swap(r, x.sorted[nb.free++]);
-						}
-					}
+				neighbours(x, pc, nc, nl);
+				for (const uint32_t *ci = &x.nblist[pc.nl], *end = ci + pc.nn; ci < end; ci++) {
+					Cell &nb = x.cells[*ci];
+					if (nb.free < nb.end && !(box_dist2(nb, p.x, p.y, p.z) > reach2))
+						nq = claim(x, nb, *ci, p, tol2, nq);
 				}
 			}
 			uint32_t size = (uint32_t)(nq - first);
@@ -546,7 +649,14 @@ int ra_lidar_target_ctx_new(size_t max_points, struct ra_lidar_target_ctx **out)
 		x->sparse.reserve(max_points / 8 + 1);
 		x->rest.init(max_points);
 		x->sorted.init(max_points);
+		x->unsorted.init(max_points);
+		x->hist.init(HIST_CELLS);
+		x->sx.init(max_points);
+		x->sy.init(max_points);
+		x->sz.init(max_points);
+		x->sroi.init(max_points);
 		x->cells.init(max_points);
+		x->nblist.init(27 * max_points);
 		x->queue.init(max_points);
 		x->clustered.init(max_points);
 		x->clusters.init(max_points);

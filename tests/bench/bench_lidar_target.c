@@ -4,7 +4,10 @@
  * the finder's time per revolution (target ≤ 10 ms); then the time on the
  * bundled workshop session with its drive (what `radalign register` reports
  * there), once as it comes and as the best of 3 runs per revolution, which
- * leaves out what other load on a shared machine adds. */
+ * leaves out what other load on a shared machine adds; the best of 3 also
+ * in the thread's CPU time, which leaves out the time other programs held
+ * the core (on 2 cores shared by many, a revolution that is preempted in
+ * all 3 runs is common, and a preemption is ~10 ms). */
 #include "lidar_revs.h"
 
 #include "radalign/lidar_target.h"
@@ -17,6 +20,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
+
+static double cpu_s(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+	return t.tv_sec + t.tv_nsec * 1e-9;
+}
 
 struct ctx {
 	struct ra_lidar_target_ctx *finder;
@@ -67,20 +78,21 @@ static void on_rev(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg
 struct timing {
 	struct ra_lidar_target_ctx *finder;
 	struct ra_target target;
-	double first_sum, first_max, best_sum, best_max;
+	double first_sum, first_max, best_sum, best_max, cpu_sum, cpu_max, cpu_max_t0, t_first;
 	unsigned revs, found;
 };
 
 static void on_rev_timed(const struct ra_lidar_pt *pts, size_t n, double t0, void *arg)
 {
-	(void)t0;
 	struct timing *c = arg;
 	struct ra_lidar_target_fix fix;
-	double best = 1e9;
+	double best = 1e9, cbest = 1e9;
 	for (int k = 0; k < 3; k++) {
-		double t = ra_mono_s();
+		double t = ra_mono_s(), ct = cpu_s();
 		ra_lidar_target_find(c->finder, pts, n, &c->target, NULL, &fix);
 		t = ra_mono_s() - t;
+		ct = cpu_s() - ct;
+		cbest = ct < cbest ? ct : cbest;
 		if (k == 0) {
 			c->first_sum += t;
 			c->first_max = t > c->first_max ? t : c->first_max;
@@ -89,6 +101,13 @@ static void on_rev_timed(const struct ra_lidar_pt *pts, size_t n, double t0, voi
 	}
 	c->best_sum += best;
 	c->best_max = best > c->best_max ? best : c->best_max;
+	if (!c->revs)
+		c->t_first = t0;
+	c->cpu_sum += cbest;
+	if (cbest > c->cpu_max) {
+		c->cpu_max = cbest;
+		c->cpu_max_t0 = t0 - c->t_first;
+	}
 	c->found += fix.status == RA_LT_FOUND;
 	c->revs++;
 }
@@ -112,6 +131,8 @@ static int bundled(struct ra_lidar_target_ctx *finder)
 	       "per revolution; best of 3 runs each: %.2f ms mean, %.2f ms worst\n",
 	       c.revs, c.found, 1e3 * c.first_sum / (c.revs ? c.revs : 1), 1e3 * c.first_max,
 	       1e3 * c.best_sum / (c.revs ? c.revs : 1), 1e3 * c.best_max);
+	printf("  best of 3 in CPU time: %.2f ms mean, %.2f ms worst (%.1f s into the session; target <= 5 ms: %s)\n",
+	       1e3 * c.cpu_sum / (c.revs ? c.revs : 1), 1e3 * c.cpu_max, c.cpu_max_t0, c.cpu_max <= 5e-3 ? "met" : "NOT met");
 	snprintf(path, sizeof path, "rm -rf %s", dir);
 	return system(path) ? 1 : 0;
 }
@@ -155,7 +176,7 @@ int main(void)
 	       cJSON_GetArraySize(c.poses), c.rest, c.found);
 	for (int b = 0; b < 5; b++)
 		if (c.n[b])
-			printf("  %d-%d m: %4u fixes, reflector error RMS %.1f mm, worst %.1f mm (target <= 15 mm RMS)\n", b + 2,
+			printf("  %d-%d m: %4u fixes, reflector error RMS %.2f mm, worst %.1f mm (target <= 15 mm RMS)\n", b + 2,
 			       b + 3, c.n[b], 1e3 * sqrt(c.se[b] / c.n[b]), 1e3 * c.worst[b]);
 	printf("  time per revolution: %.2f ms mean, %.2f ms worst over %u revolutions (target <= 10 ms)\n",
 	       1e3 * c.t_sum / c.revs, 1e3 * c.t_max, c.revs);
