@@ -47,7 +47,9 @@ static double expected_azimuth(enum ra_velo_model m, bool dual, unsigned block, 
 	return az + step * (((channel / 16) * 55.296 + (channel % 16) * 2.304) / 110.592);
 }
 
-static void round_trip(enum ra_velo_model m, bool dual, uint64_t seed)
+/* step: the block azimuth step in 0.01° (3 more at random), 0 for the
+ * model's usual (0.20° HDL-32E, 0.80° VLP-16) */
+static void round_trip(enum ra_velo_model m, bool dual, uint64_t seed, unsigned step_units)
 {
 	static struct ra_velo_decoder d;
 	struct ra_velo_raw r, back;
@@ -55,12 +57,13 @@ static void round_trip(enum ra_velo_model m, bool dual, uint64_t seed)
 	struct ra_rng g;
 	const char *name = ra_velo_model_name(m);
 	uint8_t product = m == RA_VELO_HDL32E ? RA_VELO_PRODUCT_HDL32E : RA_VELO_PRODUCT_VLP16;
-	unsigned step = m == RA_VELO_HDL32E ? 20 : 80;
+	unsigned step = step_units ? step_units : m == RA_VELO_HDL32E ? 20 : 80;
 	long mismatched = 0, points = 0, checked = 0;
 	double worst_dir = 0, worst_el = 0, worst_t = 0;
 
 	ra_rng_seed(&g, seed);
-	ra_velo_decoder_init(&d, RA_VELO_MODEL_AUTO);
+	/* a step the auto model takes for the other model's: the model forced */
+	ra_velo_decoder_init(&d, step_units ? m : RA_VELO_MODEL_AUTO);
 	for (int rep = 0; rep < 50; rep++) {
 		unsigned start = (unsigned)ra_rng_below(&g, RA_VELO_AZIMUTH_UNITS);
 		unsigned st = step + (unsigned)ra_rng_below(&g, 3); /* 0.20-0.22° or 0.80-0.82° */
@@ -220,10 +223,14 @@ static void test_gap(void)
 
 int main(void)
 {
-	round_trip(RA_VELO_HDL32E, false, 1);
-	round_trip(RA_VELO_HDL32E, true, 2);
-	round_trip(RA_VELO_VLP16, false, 3);
-	round_trip(RA_VELO_VLP16, true, 4);
+	round_trip(RA_VELO_HDL32E, false, 1, 0);
+	round_trip(RA_VELO_HDL32E, true, 2, 0);
+	round_trip(RA_VELO_VLP16, false, 3, 0);
+	round_trip(RA_VELO_VLP16, true, 4, 0);
+	/* the HDL-32E's tabled azimuth offsets end at a step of 0.63°; beyond
+	 * (a sensor spinning at over 38 Hz, or a lost block) they are computed */
+	round_trip(RA_VELO_HDL32E, false, 5, 62);
+	round_trip(RA_VELO_HDL32E, false, 6, 150);
 	test_encoder_edges();
 	test_revolutions();
 	test_gap();
