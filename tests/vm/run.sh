@@ -6,7 +6,12 @@
 # inside with the host's binaries: real SocketCAN for our drivers and real
 # can-utils as the peers. Facts: ../shared/rig/NOTES.md. gpio-sim, which
 # Debian's kernel lacks, is built for the guest by tests/vm/gpiosim.sh.
+# A second boot, with the same kernel and modules, has systemd as PID 1 and
+# the units as make install puts them (tests/vm/systemd/boot.sh); both
+# boots' results are counted together.
 # usage: tests/vm/run.sh BUILD_DIR        (prints "N passed, N failed")
+#   RADALIGN_VM_ONLY=NAME: the first boot runs only tests/vm/guest_NAME.sh and
+#   the systemd boot is left out; RADALIGN_VM_ONLY=systemd: the systemd boot only
 set -euo pipefail
 B=$(realpath "${1:?build dir}")
 ROOT=$(realpath "$(dirname "$0")/../..")
@@ -62,6 +67,9 @@ while read -r m; do
 	n=$((n + 1))
 	cp "$m" "$I/modules/$(printf %02d $n)-$(basename "$m")"
 done <"$CACHE/modules.list"
+# the first boot: busybox's init, tests/vm/guest.sh in a chroot; it sets
+# mp and mf to its passed and failed
+main_boot() {
 cat >"$I/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox --install -s /bin
@@ -126,14 +134,22 @@ echo "vm: guest ran $(($(date +%s) - start)) s (kernel $KVER)"
 if [ ! -f "$B/vm-guest.status" ]; then
 	echo "vm: the guest did not finish; console:"
 	tail -n 30 "$CACHE/console.log"
-	echo "0 passed, 1 failed"
-	exit 1
+	mp=0 mf=1
+	return
 fi
 st=$(cat "$B/vm-guest.status")
 last=$(tail -n 1 "$B/vm-guest.log")
 if ! [[ $last =~ ^([0-9]+)\ passed,\ ([0-9]+)\ failed$ ]] || [ ! -d "$B/vm-rec" ]; then
-	cat "$B/vm-guest.log"
-	exit "$st"
+	# a part on its own (RADALIGN_VM_ONLY), or a guest that ended early
+	head -n -1 "$B/vm-guest.log"
+	if [[ $last =~ ^([0-9]+)\ passed,\ ([0-9]+)\ failed$ ]]; then
+		mp=${BASH_REMATCH[1]} mf=${BASH_REMATCH[2]}
+		[ "$st" = 0 ] || [ "$mf" != 0 ] || mf=1
+	else
+		echo "$last"
+		mp=0 mf=1
+	fi
+	return
 fi
 gp=${BASH_REMATCH[1]} gf=${BASH_REMATCH[2]}
 head -n -1 "$B/vm-guest.log"
@@ -156,5 +172,25 @@ else
 	gf=$((gf + 1))
 	echo "FAIL: radalign check on the live recording: $(tail -n 3 "$V/check.err")"
 fi
-echo "$gp passed, $gf failed"
-[ "$st" = 0 ] && [ "$gf" = 0 ]
+mp=$gp mf=$gf
+[ "$st" = 0 ] || [ "$gf" != 0 ] || mf=1
+}
+
+mp=0 mf=0 sp=0 sf=0
+ONLY=${RADALIGN_VM_ONLY:-}
+if [ "$ONLY" != systemd ]; then main_boot; fi
+# the second boot: systemd as PID 1 (its own initramfs, the same kernel and modules)
+if [ -z "$ONLY" ] || [ "$ONLY" = systemd ]; then
+	out=$("$ROOT/tests/vm/systemd/boot.sh" "$B" "$K/vmlinux" "$CACHE/modules.list" "$CACHE" 2>&1) || true
+	last=$(tail -n 1 <<<"$out")
+	if [[ $last =~ ^([0-9]+)\ passed,\ ([0-9]+)\ failed$ ]]; then
+		sp=${BASH_REMATCH[1]} sf=${BASH_REMATCH[2]}
+		head -n -1 <<<"$out"
+	else
+		sp=0 sf=1
+		echo "$out"
+	fi
+	echo "vm: systemd boot: $sp passed, $sf failed"
+fi
+echo "$((mp + sp)) passed, $((mf + sf)) failed"
+[ $((mf + sf)) = 0 ]
