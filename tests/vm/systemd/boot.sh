@@ -93,7 +93,11 @@ mount -t proc proc /proc
 mount -t sysfs sys /sys
 mount -t devtmpfs dev /dev
 for m in /modules/*.ko; do insmod \$m || echo "vm: insmod \$m failed"; done
-mount -t 9p -o trans=virtio,version=9p2000.L,ro host /mnt/host
+# the host's root read-only and cached (systemd reads hundreds of unit files
+# from it at boot, each a round trip to qemu without a cache); the build
+# share below uncached, as run.sh mounts it: what the guest writes there is
+# what the host reads
+mount -t 9p -o trans=virtio,version=9p2000.L,ro,cache=loose,msize=262144 host /mnt/host
 mount -t tmpfs tmpfs /mnt/rw
 mkdir -p /mnt/rw/upper /mnt/rw/work /mnt/build
 # the layer from the build share, a mount of its own: overlayfs refuses a
@@ -122,7 +126,7 @@ if [ -w /dev/kvm ] && grep -qE 'vmx|svm' /proc/cpuinfo; then ACCEL="-accel kvm -
 start=$(date +%s.%N)
 timeout 600 qemu-system-x86_64 $ACCEL -smp 2 -m 1024 -nographic -no-reboot -nodefaults -serial stdio \
 	-kernel "$VMLINUX" -initrd "$CACHE/initramfs-sd.cpio.gz" \
-	-append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3 systemd.show_status=0 systemd.log_target=kmsg systemd.unit=multi-user.target" \
+	-append "console=ttyS0 rdinit=/init panic=-1 quiet loglevel=3 systemd.show_status=0 systemd.unit=multi-user.target" \
 	-virtfs local,path=/,mount_tag=host,security_model=none,readonly=on,multidevs=remap \
 	-virtfs local,path="$B",mount_tag=build,security_model=none,multidevs=remap \
 	>"$CACHE/console-sd.log" 2>&1 || true

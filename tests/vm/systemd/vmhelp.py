@@ -11,7 +11,9 @@ guest's python3 is the host's).
   gpiowatch VALUE_FILE OUT       log "MONOTONIC_US VALUE" at each change of VALUE_FILE
   sensors VALUE_FILE OUT FILE SRC DST PORT DELAY
                                  gpiowatch and lidar in one process (one start-up of
-                                 Python, seconds under TCG)
+                                 Python, seconds under TCG); and send on request: the
+                                 triples written to OUT.send-request, then
+                                 OUT.send-done when they are sent
 """
 import json
 import os
@@ -103,10 +105,15 @@ def notify_ready():
     s.sendto(b"READY=1", "\0" + a[1:] if a[0] == "@" else a)
 
 
-def gpiowatch(value, out):
+def gpiowatch(value, out, requests=None):
     last = None
     with open(out, "a") as o:
         while True:
+            if requests and os.path.exists(requests[1]):
+                req = requests[1]
+                with open(req) as f:
+                    send(requests[0], requests[2], f.read().split())
+                os.rename(req, out + ".send-done")
             with open(value) as f:
                 v = f.read().strip()
             if v != last:
@@ -131,7 +138,7 @@ def main(a):
         gpiowatch(a[1], a[2])
     elif a[0] == "sensors":
         threading.Thread(target=lidar, args=(a[3], a[4], a[5], int(a[6]), float(a[7])), daemon=True).start()
-        gpiowatch(a[1], a[2])
+        gpiowatch(a[1], a[2], (a[3], a[2] + ".send-request", int(a[6])))
     else:
         sys.exit(__doc__)
 
