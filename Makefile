@@ -309,6 +309,7 @@ bench: deps-bench
 	tests/bench/bench_sim.sh $(O)
 	python3 tests/bench/bench_lean.py $(O)
 	python3 tests/bench/bench_daemon.py $(O) $${BENCH_DAEMON_SECONDS:-600}
+	python3 tests/bench/bench_soak.py $(O) $${BENCH_SOAK_SECONDS:-1800}
 	python3 tests/bench/bench_stats.py $(O) --sessions $${BENCH_STATS_SESSIONS:-200}
 	python3 tests/bench/bench_physics.py $(O) --sessions $${BENCH_PHYSICS_SESSIONS:-20}
 	python3 tests/bench/bench_yaw.py $(O) --sessions $${BENCH_YAW_SESSIONS:-200}
