@@ -489,9 +489,36 @@ static void show_angles(struct tctx *x, uint8_t verdict, double p, double r, dou
 	}
 }
 
+/* The stored result's yaw (DID 0xA105; a daemon without it refuses: nothing
+ * is said), which can be what made the verdict FAIL. */
+static void show_yaw(struct tctx *x)
+{
+	struct ra_tester_yaw y;
+	if (ra_tester_read_yaw(&x->t, &y) || y.verdict == 0xFF)
+		return;
+	char line[160];
+	if (y.verdict == 0xFE)
+		snprintf(line, sizeof line, "yaw not measured (the layout has no radial velocity)");
+	else if (isfinite(y.yaw_deg))
+		snprintf(line, sizeof line, "yaw %s: %+.2f +- %.2f deg against the thrust line (positive: boresight left of it)",
+			 ra_tester_verdict_text(y.verdict), y.yaw_deg, y.sigma_deg);
+	else
+		snprintf(line, sizeof line, "yaw INCONCLUSIVE: the drive could not give it (a turn, too slow or too short)");
+	if (!x->a->json)
+		printf("%s\n", line);
+	if (x->json) {
+		cJSON *o = cJSON_AddObjectToObject(x->json, "yaw");
+		cJSON_AddStringToObject(o, "verdict", y.verdict == 0xFE ? "not measured" : ra_tester_verdict_text(y.verdict));
+		cJSON_AddItemToObject(o, "yaw_deg", num(y.yaw_deg));
+		cJSON_AddItemToObject(o, "sigma_deg", num(y.sigma_deg));
+	}
+}
+
 static void show_result(struct tctx *x, const struct ra_tester_result *res)
 {
 	show_angles(x, res->verdict, res->pitch_deg, res->roll_deg, res->pitch_sigma_deg, res->roll_sigma_deg);
+	if (res->verdict != 0xFF)
+		show_yaw(x);
 	static const char *const val[] = {"current", "previous (a re-check is running or was interrupted)"};
 	const char *v = res->validity < 2 ? val[res->validity] : "none";
 	if (!x->a->json && res->verdict != 0xFF)

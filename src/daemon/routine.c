@@ -708,6 +708,13 @@ static void finish(struct ra_routine *r)
 	bool had_curve = s->has_curve;
 	double curve[2] = {s->curve[0], s->curve[1]};
 	memset(s, 0, sizeof *s);
+	/* the yaw of this drive (a drive-only run measures it too) */
+	const struct ra_yaw_result *yw = &r->chk.yaw;
+	s->has_yaw = yw->layout_has_velocity;
+	s->yaw_measured = yw->measured;
+	s->yaw_status = !s->has_yaw ? RA_VERDICT_PASS : yw->measured ? yw->status : RA_VERDICT_INCONCLUSIVE;
+	s->yaw_deg = yw->measured ? yw->yaw_deg : 0; /* 0 when not measured, as result.json reads back */
+	s->yaw_sigma_deg = yw->measured ? yw->sigma_deg : 0;
 	/* the curve the workshop's step 2 fitted; a drive-only run keeps it */
 	if (kept) {
 		s->has_curve = had_curve, s->curve[0] = curve[0], s->curve[1] = curve[1];
@@ -925,6 +932,10 @@ void ra_routine_uds_status(const struct ra_routine *r, double now, struct ra_uds
 	st->lidar_ok = ra_routine_lidar_ok(r, now);
 	memcpy(st->dtc_status, r->dtc, sizeof st->dtc_status);
 	guide_status(r, &st->guide);
+	st->has_yaw = r->have_result && r->result.has_yaw;
+	st->yaw_status = r->result.yaw_status;
+	st->yaw_deg = st->has_yaw && r->result.yaw_measured ? r->result.yaw_deg : NAN;
+	st->yaw_sigma_deg = st->has_yaw && r->result.yaw_measured ? r->result.yaw_sigma_deg : NAN;
 	struct ra_uds_adjust *a = &st->adjust;
 	memset(a, 0, sizeof *a);
 	a->valid = r->state == RA_STATE_ADJUSTING || (r->mode == RA_ROUTINE_ADJUST && r->rstate == RA_ROUTINE_COMPLETED);

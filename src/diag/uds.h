@@ -64,6 +64,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_DID_STATE 0xA102          /* state and progress, 6 bytes */
 #define RA_UDS_DID_GUIDANCE 0xA103       /* the workshop routine's guidance, 21 bytes */
 #define RA_UDS_DID_ADJUST 0xA104         /* the live adjustment's reading, 22 bytes */
+#define RA_UDS_DID_YAW 0xA105            /* the stored result's yaw against the thrust line, 5 bytes */
 #define RA_UDS_DID_ACTIVE_SESSION 0xF186 /* ActiveDiagnosticSessionDataIdentifier, 1 byte */
 #define RA_UDS_DID_SW_VERSION 0xF195     /* systemSupplierECUSoftwareVersionNumber, ASCII */
 #define RA_UDS_DID_PART 0xF187           /* vehicleManufacturerSparePartNumber: vehicle.radar_part */
@@ -107,6 +108,7 @@ int ra_verdict_from_uds_byte(uint8_t b, enum ra_verdict_status *v);
 #define RA_UDS_STATE_DID_LEN 6
 #define RA_UDS_GUIDANCE_DID_LEN 21
 #define RA_UDS_ADJUST_DID_LEN 22
+#define RA_UDS_YAW_DID_LEN 5
 #define RA_UDS_ROUTINE_RECORD_LEN 12 /* routineStatusRecord of requestRoutineResults */
 #define RA_UDS_IDENT_MAX 63        /* bytes of 0xF187, 0xF189, 0xF18C */
 
@@ -169,6 +171,11 @@ struct ra_uds_status {          /* the daemon's view; the daemon refreshes it be
 	uint8_t dtc_status[RA_DTC_COUNT];
 	struct ra_uds_guidance guide;
 	struct ra_uds_adjust adjust;
+	/* the stored result's yaw (DID 0xA105): has_yaw false for a layout
+	 * without a radial velocity; NAN angles when not measured */
+	bool has_yaw;
+	enum ra_verdict_status yaw_status;
+	double yaw_deg, yaw_sigma_deg;
 };
 
 struct ra_uds_ops {

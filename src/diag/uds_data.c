@@ -218,6 +218,15 @@ int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, s
 	case RA_UDS_DID_ADJUST:
 		p = put_adjust(p, &st->adjust);
 		break;
+	case RA_UDS_DID_YAW: {
+		/* the verdict byte as the result's (0xFF no result), 0xFE: the layout
+		 * gives no radial velocity; the angles "not available" unless measured */
+		bool r = st->have_result && st->has_yaw;
+		*p++ = !st->have_result ? 0xFF : !st->has_yaw ? 0xFE : ra_verdict_uds_byte(st->yaw_status);
+		p = put16(p, centideg_i16(st->yaw_deg, r));
+		p = put16(p, centideg_u16(st->yaw_sigma_deg, r));
+		break;
+	}
 	case RA_UDS_DID_ACTIVE_SESSION:
 		*p++ = s->session;
 		break;

@@ -248,6 +248,17 @@ int ra_tester_read_adjust(struct ra_tester *t, struct ra_tester_adjust *a)
 	return 0;
 }
 
+int ra_tester_read_yaw(struct ra_tester *t, struct ra_tester_yaw *y)
+{
+	y->verdict = 0xFF, y->yaw_deg = y->sigma_deg = NAN;
+	int rc = read_did(t, RA_UDS_DID_YAW, RA_UDS_YAW_DID_LEN);
+	if (rc)
+		return rc;
+	const uint8_t *r = t->buf + 3;
+	*y = (struct ra_tester_yaw){.verdict = r[0], .yaw_deg = signed_16(r + 1, 100), .sigma_deg = centi_u16(r + 3, 100)};
+	return 0;
+}
+
 int ra_tester_read_result(struct ra_tester *t, struct ra_tester_result *res)
 {
 	int rc = read_did(t, RA_UDS_DID_RESULT, RA_UDS_RESULT_DID_LEN);

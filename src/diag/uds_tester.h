@@ -97,6 +97,11 @@ struct ra_tester_adjust {
 	double range_m, height_m;
 	double vertical_turns, horizontal_turns; /* > 0 clockwise */
 };
+/* DID 0xA105: the stored result's yaw against the thrust line */
+struct ra_tester_yaw {
+	uint8_t verdict;           /* 0 PASS, 1 FAIL, 2 INCONCLUSIVE, 0xFE not measured (no radial velocity), 0xFF no result */
+	double yaw_deg, sigma_deg; /* NAN: not measured */
+};
 /* DID 0xA100 */
 struct ra_tester_result {
 	uint8_t verdict, validity;
@@ -115,6 +120,7 @@ int ra_tester_read_result(struct ra_tester *t, struct ra_tester_result *res);
 /* 0, or -EREMOTEIO with t->nrc 0x31 from a daemon without it */
 int ra_tester_read_guidance(struct ra_tester *t, struct ra_tester_guidance *g);
 int ra_tester_read_adjust(struct ra_tester *t, struct ra_tester_adjust *a);
+int ra_tester_read_yaw(struct ra_tester *t, struct ra_tester_yaw *y);
 /* 31 01 F0 A1 mode / 31 02 F0 A1, after unlocking when a key is given */
 int ra_tester_start(struct ra_tester *t, uint8_t mode);
 int ra_tester_stop(struct ra_tester *t);

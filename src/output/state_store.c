@@ -67,8 +67,42 @@ int ra_store_format_result(const struct ra_stored_result *r, char *buf, size_t c
 	put(&o, "]");
 	if (r->has_curve)
 		put(&o, ",\n \"rcs_curve\": [%.17g, %.17g]", r->curve[0], r->curve[1]);
+	if (r->has_yaw && r->yaw_measured)
+		put(&o, ",\n \"yaw\": {\"status\": %d, \"yaw_deg\": %.17g, \"sigma_deg\": %.17g}", (int)r->yaw_status,
+		    r->yaw_deg, r->yaw_sigma_deg);
+	else if (r->has_yaw)
+		put(&o, ",\n \"yaw\": {\"status\": %d}", (int)r->yaw_status);
 	put(&o, "%s}\n", r->validity == RA_RESULT_PREVIOUS ? ",\n \"validity\": \"previous\"" : "");
 	return o.full ? -ENOSPC : (int)o.n;
+}
+
+static int number(const cJSON *root, const char *key, double lo, double hi, double *v, char *err, size_t errlen);
+
+/* "yaw": absent in the files of older versions and for a layout without a
+ * radial velocity; {"status"} alone when the drive could not give it */
+static int yaw_of(const cJSON *root, struct ra_stored_result *r, char *err, size_t errlen)
+{
+	const cJSON *y = cJSON_GetObjectItemCaseSensitive(root, "yaw");
+	r->has_yaw = r->yaw_measured = false;
+	r->yaw_status = RA_VERDICT_PASS;
+	r->yaw_deg = r->yaw_sigma_deg = 0; /* as a result in memory without them */
+	if (!y)
+		return 0;
+	double st;
+	int rc = cJSON_IsObject(y) ? number(y, "status", RA_VERDICT_PASS, RA_VERDICT_INCONCLUSIVE, &st, err, errlen) : -EINVAL;
+	if (rc) {
+		snprintf(err, errlen, "yaw: expected an object with a status 0, 1 or 2");
+		return -EINVAL;
+	}
+	r->has_yaw = true;
+	r->yaw_status = (enum ra_verdict_status)st;
+	if (!cJSON_GetObjectItemCaseSensitive(y, "yaw_deg"))
+		return 0;
+	r->yaw_measured = true;
+	if ((rc = number(y, "yaw_deg", -180, 180, &r->yaw_deg, err, errlen)) ||
+	    (rc = number(y, "sigma_deg", 0, 180, &r->yaw_sigma_deg, err, errlen)))
+		return rc;
+	return 0;
 }
 
 static int number(const cJSON *root, const char *key, double lo, double hi, double *v, char *err, size_t errlen)
@@ -165,6 +199,8 @@ int ra_store_parse_result(const char *json, struct ra_stored_result *r, char *er
 	}
 	if (!rc)
 		rc = validity(root, &r->validity, err, errlen);
+	if (!rc)
+		rc = yaw_of(root, r, err, errlen);
 	/* "rcs_curve": absent in the files of older versions */
 	r->has_curve = false;
 	if (!rc && cJSON_GetObjectItemCaseSensitive(root, "rcs_curve")) {

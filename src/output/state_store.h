@@ -32,6 +32,12 @@ struct ra_stored_result {
 	 * live adjustment; has_curve false in a file without "rcs_curve" */
 	bool has_curve;
 	double curve[2];
+	/* the yaw against the thrust line (job/yaw.h), when the layout has a
+	 * radial velocity: its verdict (INCONCLUSIVE when the drive could not
+	 * give it; "yaw" in result.json), and the angle and σ when measured */
+	bool has_yaw, yaw_measured;  /* the angles 0 unless yaw_measured */
+	enum ra_verdict_status yaw_status;
+	double yaw_deg, yaw_sigma_deg;
 };
 
 /* JSON text of r into buf; its length, or -ENOSPC. */

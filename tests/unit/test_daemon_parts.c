@@ -261,6 +261,22 @@ static void test_store(void)
 	CHECK(ra_store_read_result(dir, &b, err, sizeof err) == 0, "read back: %s", err);
 	CHECK(!memcmp(&a, &b, sizeof a), "round trip is exact");
 	CHECK(count_temps(dir) == 0, "no temporary left");
+	/* the yaw and the curve, measured or not, read back as written */
+	struct ra_stored_result y = a;
+	y.has_curve = true, y.curve[0] = 18.25, y.curve[1] = -0.0833;
+	y.has_yaw = y.yaw_measured = true, y.yaw_status = RA_VERDICT_FAIL, y.yaw_deg = 1.3, y.yaw_sigma_deg = 0.04;
+	char yt[8192];
+	CHECK(ra_store_format_result(&y, yt, sizeof yt) > 0 && ra_store_parse_result(yt, &b, err, sizeof err) == 0 &&
+		      !memcmp(&y, &b, sizeof y),
+	      "yaw and curve round trip: %s", err);
+	y.yaw_measured = false, y.yaw_status = RA_VERDICT_INCONCLUSIVE, y.yaw_deg = y.yaw_sigma_deg = 0;
+	CHECK(ra_store_format_result(&y, yt, sizeof yt) > 0 && ra_store_parse_result(yt, &b, err, sizeof err) == 0 &&
+		      !memcmp(&y, &b, sizeof y) && strstr(yt, "\"yaw\": {\"status\": 2}"),
+	      "an unmeasured yaw: its status only: %s", err);
+	char *at = strstr(yt, "{\"status\": 2}");
+	if (at)
+		memcpy(at, "3            ", 13); /* "yaw": 3 */
+	CHECK(at && ra_store_parse_result(yt, &b, err, sizeof err) == -EINVAL && strstr(err, "yaw"), "a bad yaw: %s", err);
 
 	/* every truncation of the file is refused with a reason, never half-read */
 	char text[8192], path[600];

@@ -583,6 +583,38 @@ static void test_adjust_did(void)
 	CHECK(n == 22 && b[0] == 0xFF && b[1] == 0x80 && b[14] == 0xFF, "not adjusting: nothing claimed");
 }
 
+/* DID 0xA105: the stored result's yaw, as the daemon writes it and the tester reads it */
+static void test_yaw_did(void)
+{
+	struct ra_uds_status st;
+	struct ra_uds_server srv;
+	memset(&st, 0, sizeof st);
+	memset(&srv, 0, sizeof srv);
+	srv.st = &st;
+	st.have_result = true, st.has_yaw = true, st.yaw_status = RA_VERDICT_FAIL, st.yaw_deg = 1.3, st.yaw_sigma_deg = 0.04;
+	uint8_t b[16];
+	int n = ra_uds_did_read(&srv, RA_UDS_DID_YAW, b, sizeof b);
+	CHECK(n == RA_UDS_YAW_DID_LEN && b[0] == 0x01 && b[1] == 0x00 && b[2] == 0x82 && b[3] == 0 && b[4] == 4,
+	      "FAIL, +1.30, sigma 0.04: %d bytes %02X %02X%02X", n, b[0], b[1], b[2]);
+	char hex[64] = "62 A1 05", *w = hex + strlen(hex);
+	for (int k = 0; k < n && k < 5; k++)
+		w += sprintf(w, " %02X", b[k]);
+	st.has_yaw = false;
+	uint8_t c[16];
+	int m = ra_uds_did_read(&srv, RA_UDS_DID_YAW, c, sizeof c);
+	CHECK(m == 5 && c[0] == 0xFE && c[1] == 0x80 && c[3] == 0xFF, "no radial velocity: FE, not available");
+	st.have_result = false;
+	m = ra_uds_did_read(&srv, RA_UDS_DID_YAW, c, sizeof c);
+	CHECK(m == 5 && c[0] == 0xFF, "no result: FF");
+	struct step s1[] = {{"22 A1 05", hex}, {"22 A1 05", "7F 22 31"}};
+	setup(s1, 2, NULL);
+	struct ra_tester_yaw y;
+	CHECK(ra_tester_read_yaw(&T, &y) == 0 && y.verdict == 1, "read: %02X", y.verdict);
+	CHECK_NEAR(y.yaw_deg, 1.3, 1e-9, "yaw");
+	CHECK_NEAR(y.sigma_deg, 0.04, 1e-9, "sigma");
+	CHECK(ra_tester_read_yaw(&T, &y) == -EREMOTEIO && y.verdict == 0xFF && isnan(y.yaw_deg), "an older daemon: 0x31");
+}
+
 int main(void)
 {
 	test_timing();
@@ -595,5 +627,6 @@ int main(void)
 	test_file();
 	test_guidance_did();
 	test_adjust_did();
+	test_yaw_did();
 	return t_finish();
 }

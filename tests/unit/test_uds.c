@@ -409,7 +409,7 @@ static void test_read_data(void)
 	EXPECT(PHYS, 0, "22 A1 00 F1", "7F 22 13");
 	EXPECT(FUNC, 0, "22 A1", "7F 22 13");
 	EXPECT(PHYS, 0, "22 12 34", "7F 22 31");
-	EXPECT(PHYS, 0, "22 A1 05", "7F 22 31"); /* A103, A104: guidance, adjustment */
+	EXPECT(PHYS, 0, "22 A1 06", "7F 22 31"); /* A103-A105: guidance, adjustment, yaw */
 	EXPECT(PHYS, 0, "22 12 34 56 78", "7F 22 31");
 	EXPECT(FUNC, 0, "22 12 34", "");
 	/* more DIDs than allowed in one request */
