@@ -538,7 +538,9 @@ def kill_loop(run, a):
     seen, notes = {}, []
     # the replay turns' kills: one at random in each quarter of its run, the
     # last reaching past its end (so the new result's write is met)
-    spans = [(0.3, 0.5), (0.5, 0.7), (0.7, 0.9), (0.9, 1.1)]
+    # (None: the replay left to end, so the new result's write is met even when
+    # the machine's load stretches the replay beyond the time measured above)
+    spans = [(0.3, 0.5), (0.5, 0.7), (0.7, 0.9), None]
     rnd.shuffle(spans)
     say("kill: the drive-only replay takes %.1f s" % full)
     for i in range(20):
@@ -569,7 +571,13 @@ def kill_loop(run, a):
             # killed before the new one is written it must stay, after it the new
             shutil.copy(a.state_seed, sk + "/result.json")
             p = start_daemon(a, a.kcfg, sk, log, replay)
-            time.sleep(rnd.uniform(*spans[i // 5]) * full)
+            if spans[i // 5] is None:
+                try:
+                    p.wait(timeout=20 * full + 30)
+                except subprocess.TimeoutExpired:
+                    pass
+            else:
+                time.sleep(rnd.uniform(*spans[i // 5]) * full)
         alive = p.poll() is None
         if alive:
             os.kill(p.pid, signal.SIGKILL)

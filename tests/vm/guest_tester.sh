@@ -72,8 +72,10 @@ grep -qE "place the target at [0-9.]+ m, ([0-9]+ deg (left|right)|straight ahead
 	bad "tester run: no next pose or hold-still guidance: $(grep -m2 collecting "$T/tr.err")"
 echo "tester: guidance, e.g.: $(grep -m1 'place the target at' "$T/tr.err" | sed 's/^radalign tester: *//')"
 n=$(grep -c '%' "$T/tr.err")
-[ "$(grep '%' "$T/tr.err" | sort | uniq -d | wc -l)" = 0 ] && [ "$n" -lt 400 ] && ok ||
-	bad "tester run: off a terminal a line per change only ($n lines, repeats: $(grep '%' "$T/tr.err" | sort | uniq -d | head -2))"
+# (a line may come back later: the guidance says "hold still" and then the next pose
+# again; never twice in a row)
+[ "$(grep '%' "$T/tr.err" | uniq -d | wc -l)" = 0 ] && [ "$n" -lt 400 ] && ok ||
+	bad "tester run: off a terminal a line per change only ($n lines, repeats: $(grep '%' "$T/tr.err" | uniq -d | head -2))"
 
 # the result as scripts read it, against the stored result
 "$R" tester --can vcan0 --json result >"$T/tj.out" 2>"$T/tj.err"
