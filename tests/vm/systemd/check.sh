@@ -111,14 +111,19 @@ uid=$(id -u radalign) gid=$(id -g radalign)
 # /var/tmp, and the API file systems the unit leaves (/dev for the GPIO chip
 # under DevicePolicy=closed, /proc under ProtectProc=invisible, the private
 # IPC namespace's /dev/mqueue); nothing shared with the rest of the system
-rw=$(awk '$6 ~ /^rw(,|$)/ {print $5}' "/proc/$pid/mountinfo" | grep -vxE '/var/lib/radalign|/tmp|/var/tmp|/dev|/dev/pts|/dev/mqueue|/proc' | tr '\n' ' ')
+# The tier's own shares (the checkout and the build directory, 9p) are not
+# the product's: a checkout under /tmp lists them beneath the daemon's
+# private /tmp, which hides them (the write probe below tries them too).
+ROOT=$(cd "$HERE/../../.." && pwd) BA=$(cd "$B" && pwd)
+rw=$(awk '$6 ~ /^rw(,|$)/ {print $5}' "/proc/$pid/mountinfo" | grep -vxE '/var/lib/radalign|/tmp|/var/tmp|/dev|/dev/pts|/dev/mqueue|/proc' |
+	grep -vxF -e "$ROOT" -e "$BA" | tr '\n' ' ')
 [ -z "$rw" ] && ok || bad "sandbox: radalignd can write these mounts: $rw"
 # as the daemon's user in the daemon's namespaces: a file in each place its
 # permissions let it write (and a few they do not); seen from outside, only
 # the state directory's may exist
 probe=.radalign-probe-$$
 places="/ /etc /etc/radalign /usr/local/sbin /var/lib /var/lib/radalign /var/lib/radalign-elsewhere /var/log /var/cache
-	/root /home /run /run/lock /run/user /dev /dev/shm /dev/mqueue /tmp /var/tmp /srv /opt $B"
+	/root /home /run /run/lock /run/user /dev /dev/shm /dev/mqueue /tmp /var/tmp /srv /opt $B $ROOT"
 inside=$(nsenter -t "$pid" -U -m -S "$uid" -G "$gid" -- /bin/sh -c \
 	'p=$1; shift; for d; do [ -d "$d" ] && true >"$d/$p" && echo "$d"; done; true' sh "$probe" $places 2>"$S/nsenter.err")
 seen=
