@@ -84,7 +84,7 @@ double ra_scene_turn(const struct ra_scene_image *a, const struct ra_scene_image
 		if (both < MIN_CELLS)
 			return NAN;
 		sc[s + RA_SCENE_TURN_MAX_BINS] = m;
-		if (m > sc[best + RA_SCENE_TURN_MAX_BINS] || s == -RA_SCENE_TURN_MAX_BINS)
+		if (s == -RA_SCENE_TURN_MAX_BINS || m > sc[best + RA_SCENE_TURN_MAX_BINS]) /* the first shift: nothing to compare yet */
 			best = s;
 		lo = fmin(lo, m);
 	}
