@@ -61,6 +61,8 @@ with tempfile.TemporaryDirectory(prefix="radalign-bench-soak.") as T:
             cpu, rss, fds = proc(p.pid)
         except (FileNotFoundError, ProcessLookupError):
             break
+        if not rss:
+            break  # exiting: its last figures are not the soak's
         now = time.time()
         rows.append((now - t0, cpu, rss, fds, (cpu - last[0]) / (now - last[1])))
         last = (cpu, now)
