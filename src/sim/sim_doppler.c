@@ -79,25 +79,6 @@ double ra_sim_doppler_ego(struct ra_sim_radar *r, double t, const struct ra_sim_
 	return range_rate(r, t, st, xw, NULL);
 }
 
-static void world_to_radar(const struct ra_sim_radar *r, const struct ra_sim_state *st, const double *xw, double *xr)
-{
-	struct ra_pose wv, rw;
-	ra_pose_inverse(&st->vehicle, &wv);
-	ra_pose_compose(&r->radar_from_vehicle, &wv, &rw);
-	ra_pose_apply(&rw, xw, xr);
-}
-
-static unsigned poisson(struct ra_rng *g, double mean)
-{
-	double l = exp(-mean), p = 1.0;
-	unsigned k = 0;
-	do {
-		k++;
-		p *= ra_rng_uniform(g);
-	} while (p > l && k < 200);
-	return k - 1;
-}
-
 /* A static point of the world in the radar's view: 3–45 m away, ±70° about
  * the boresight, 0.1–1.5 m above the ground. */
 static void static_point(struct ra_sim_radar *r, const struct ra_sim_state *st, double *xw, double *rcs)
@@ -139,12 +120,12 @@ unsigned ra_sim_doppler_returns(struct ra_sim_radar *r, double t, const struct r
 	const struct ra_sim_doppler *d = &s->doppler;
 	if (!d->enabled || st->phase != RA_SIM_DRIVE)
 		return 0;
-	unsigned n = 0, k = poisson(&r->dop_rng, d->static_per_cycle);
+	unsigned n = 0, k = ra_sim_poisson(&r->dop_rng, d->static_per_cycle);
 	for (unsigned i = 0; i < k && n < max; i++) {
 		double xw[3], rcs;
 		static_point(r, st, xw, &rcs);
 		struct ra_sim_dop_return *o = &out[n++];
-		world_to_radar(r, st, xw, o->xr);
+		ra_sim_to_radar(r, st, xw, o->xr);
 		o->rcs_own_dbsm = rcs;
 		o->range_rate = range_rate(r, t, st, xw, NULL);
 		/* a multipath ghost (radar – object – vehicle – object): twice the
@@ -162,7 +143,7 @@ unsigned ra_sim_doppler_returns(struct ra_sim_radar *r, double t, const struct r
 		double xw[3], vw[3];
 		mover_at(s, i, td, xw, vw);
 		struct ra_sim_dop_return *o = &out[n++];
-		world_to_radar(r, st, xw, o->xr);
+		ra_sim_to_radar(r, st, xw, o->xr);
 		o->rcs_own_dbsm = 12.0;
 		o->range_rate = range_rate(r, t, st, xw, vw);
 	}

@@ -62,7 +62,7 @@ static bool observe(struct ra_sim_radar *r, const double *xr, double rcs_own, do
 	return true;
 }
 
-static void to_radar(const struct ra_sim_radar *r, const struct ra_sim_state *st, const double *xw, double *xr)
+void ra_sim_to_radar(const struct ra_sim_radar *r, const struct ra_sim_state *st, const double *xw, double *xr)
 {
 	struct ra_pose wv, rw;
 	ra_pose_inverse(&st->vehicle, &wv);
@@ -70,7 +70,7 @@ static void to_radar(const struct ra_sim_radar *r, const struct ra_sim_state *st
 	ra_pose_apply(&rw, xw, xr);
 }
 
-static unsigned poisson(struct ra_rng *g, double mean)
+unsigned ra_sim_poisson(struct ra_rng *g, double mean)
 {
 	double l = exp(-mean), p = 1.0;
 	unsigned k = 0;
@@ -119,7 +119,7 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 
 	if (sc->target_present) {
 		double xr[3];
-		to_radar(r, st, st->target_pos, xr);
+		ra_sim_to_radar(r, st, st->target_pos, xr);
 		hit->present = true;
 		memcpy(hit->reflector_radar, xr, sizeof xr);
 		struct ra_pose wv, lw;
@@ -143,13 +143,13 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		/* the stand, where the radar can see it (Delphi) */
 		if (s->stand_visible && hit->range_m < s->stand_visible_range_m) {
 			double p[3] = {sc->stand_base[0], sc->stand_base[1], sc->stand_base[2] + 0.3}, pr[3];
-			to_radar(r, st, p, pr);
+			ra_sim_to_radar(r, st, p, pr);
 			if (observe(r, pr, s->target.stand_rcs_dbsm + 12.0, 0.0, &rets[n]))
 				n++;
 		}
 	}
 	/* clutter: points on the walls and objects */
-	unsigned k = s->n_boxes ? poisson(&r->rng, s->clutter_per_cycle) : 0;
+	unsigned k = s->n_boxes ? ra_sim_poisson(&r->rng, s->clutter_per_cycle) : 0;
 	for (unsigned i = 0; i < k && n < 60; i++) {
 		const struct ra_sim_box *b = &s->box[ra_rng_below(&r->rng, s->n_boxes)];
 		double u[3], p[3], cz = cos(b->yaw_deg * RA_DEG), sz = sin(b->yaw_deg * RA_DEG), pr[3];
@@ -158,7 +158,7 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		p[0] = b->center[0] + cz * u[0] - sz * u[1];
 		p[1] = b->center[1] + sz * u[0] + cz * u[1];
 		p[2] = b->center[2] + u[2];
-		to_radar(r, st, p, pr);
+		ra_sim_to_radar(r, st, p, pr);
 		if (observe(r, pr, b->rcs_dbsm + 3.0 * ra_rng_normal(&r->rng), ra_sim_doppler_ego(r, t, st, p), &rets[n]))
 			n++;
 	}
@@ -167,8 +167,8 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		double q[2], pr[3], qr[3];
 		ra_sim_person_at(&s->person[i], t + 0.05, q);
 		double p2[3] = {q[0], q[1], p[2]};
-		to_radar(r, st, p, pr);
-		to_radar(r, st, p2, qr);
+		ra_sim_to_radar(r, st, p, pr);
+		ra_sim_to_radar(r, st, p2, qr);
 		double r1 = sqrt(pr[0] * pr[0] + pr[1] * pr[1] + pr[2] * pr[2]);
 		double r2 = sqrt(qr[0] * qr[0] + qr[1] * qr[1] + qr[2] * qr[2]);
 		if (observe(r, pr, 2.0, (r2 - r1) / 0.05 + ra_sim_doppler_ego(r, t, st, p), &rets[n]))

@@ -44,6 +44,10 @@ struct ra_sim_dop_return {
 	double rcs_own_dbsm;   /* before the antenna pattern */
 	double range_rate;     /* m/s, positive receding */
 };
+/* A world point in the radar's frame at the vehicle's pose st. */
+void ra_sim_to_radar(const struct ra_sim_radar *r, const struct ra_sim_state *st, const double *xw, double *xr);
+/* A Poisson draw of the given mean (Knuth's product of uniforms; at most 199). */
+unsigned ra_sim_poisson(struct ra_rng *g, double mean);
 void ra_sim_doppler_init(struct ra_sim_radar *r);
 /* The radial velocity the radar's own motion gives a static world point xw
  * (plus the velocity noise), 0 when the Doppler is off or the vehicle stands. */
