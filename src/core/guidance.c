@@ -71,8 +71,10 @@ static int step2_slot(unsigned q)
 	}
 }
 
+/* The information of c[0..n) at full; with g, also the step-wise CRLB of
+ * the angles from the same two FIMs (rank, condition, θ's bounds). */
 static int info_of(const struct ra_corr *c, size_t n, const double *full, const struct ra_guidance_opts *o,
-		   struct info *in)
+		   struct info *in, struct ra_guidance *g)
 {
 	struct ra_fim_options fo;
 	struct ra_fim f;
@@ -80,23 +82,31 @@ static int info_of(const struct ra_corr *c, size_t n, const double *full, const 
 	if (!n)
 		return 0;
 	fim_opts(o, 1, &fo);
-	int rc = ra_fim_compute(c, n, NULL, full, &fo, &f);
-	if (rc)
-		return rc;
-	for (unsigned a = 0; a < f.n_params; a++)
-		for (unsigned b = 0; b < f.n_params; b++)
-			if (f.index[a] < 6 && f.index[b] < 6)
-				in->f1[f.index[a] * 6 + f.index[b]] = f.F[a * f.n_params + b];
-	fim_opts(o, 2, &fo);
-	if ((rc = ra_fim_compute(c, n, NULL, full, &fo, &f)))
-		return rc;
-	for (unsigned a = 0; a < f.n_params; a++)
-		for (unsigned b = 0; b < f.n_params; b++) {
-			int sa = step2_slot(f.index[a]), sb = step2_slot(f.index[b]);
-			if (sa >= 0 && sb >= 0)
-				in->f2[sa * 5 + sb] = f.F[a * f.n_params + b];
+	int rc1 = ra_fim_compute(c, n, NULL, full, &fo, &f);
+	if (!rc1) {
+		for (unsigned a = 0; a < f.n_params; a++)
+			for (unsigned b = 0; b < f.n_params; b++)
+				if (f.index[a] < 6 && f.index[b] < 6)
+					in->f1[f.index[a] * 6 + f.index[b]] = f.F[a * f.n_params + b];
+		if (g) {
+			g->rank = f.rank;
+			g->condition = f.condition;
+			for (int k = 0; k < 3; k++)
+				g->crlb_deg[k] = f.crlb_sigma[RA_TZ + k] / RA_DEG;
 		}
-	return 0;
+	}
+	fim_opts(o, 2, &fo);
+	int rc2 = ra_fim_compute(c, n, NULL, full, &fo, &f);
+	if (g)
+		g->crlb_step2_theta_y_deg = !rc2 && f.invertible ? f.crlb_sigma[1] / RA_DEG : INFINITY;
+	if (!rc2)
+		for (unsigned a = 0; a < f.n_params; a++)
+			for (unsigned b = 0; b < f.n_params; b++) {
+				int sa = step2_slot(f.index[a]), sb = step2_slot(f.index[b]);
+				if (sa >= 0 && sb >= 0)
+					in->f2[sa * 5 + sb] = f.F[a * f.n_params + b];
+			}
+	return rc1 ? rc1 : rc2;
 }
 
 /* The floor's upward normal in the LiDAR frame and the LiDAR's height above it. */
@@ -185,7 +195,7 @@ int ra_guidance_sigma(const struct ra_corr *c, size_t n, const double *calib, co
 	*pitch_sigma_deg = *roll_sigma_deg = INFINITY;
 	full_of(calib, o, full);
 	floor_of(floor, up, &h);
-	int rc = info_of(c, n, full, o, &in);
+	int rc = info_of(c, n, full, o, &in, NULL);
 	if (!rc)
 		rc = judged(&in, calib, up, 0.0, pitch_sigma_deg, roll_sigma_deg);
 	if (rc)
@@ -295,7 +305,7 @@ static void next_pose(const struct ra_corr *c, size_t n, const double *calib, co
 				struct ra_corr pc;
 				struct info add;
 				ra_guidance_pose_corr(&p, calib, o, floor, c, n, &pc);
-				if (!usable(&pc, o) || info_of(&pc, 1, full, o, &add))
+				if (!usable(&pc, o) || info_of(&pc, 1, full, o, &add, NULL))
 					continue;
 				g->candidates++;
 				for (int a = 0; a < 36; a++)
@@ -335,26 +345,6 @@ static void coverage_hints(const struct ra_corr *c, size_t n, const double *cali
 		hint(g, "nothing beyond %.0f deg to the left: move the target to the radar's left side", 20.0);
 	if (r_max - r_min < 2.0)
 		hint(g, "all poses within 2 m of range: spread them between %.0f and 7 m", 2.0);
-}
-
-/* The step-wise CRLB of the angles (the FIMs' own inverses). */
-static void step_bounds(const struct ra_corr *c, size_t n, const double *full, const struct ra_guidance_opts *o,
-			struct ra_guidance *g)
-{
-	struct ra_fim_options fo;
-	struct ra_fim f;
-	fim_opts(o, 1, &fo);
-	if (ra_fim_compute(c, n, NULL, full, &fo, &f) == 0) {
-		g->rank = f.rank;
-		g->condition = f.condition;
-		for (int k = 0; k < 3; k++)
-			g->crlb_deg[k] = f.crlb_sigma[RA_TZ + k] / RA_DEG;
-	}
-	fim_opts(o, 2, &fo);
-	if (ra_fim_compute(c, n, NULL, full, &fo, &f) == 0 && f.invertible)
-		g->crlb_step2_theta_y_deg = f.crlb_sigma[1] / RA_DEG;
-	else
-		g->crlb_step2_theta_y_deg = INFINITY;
 }
 
 /* Once both steps are identifiable at the rough calibration, the two steps
@@ -416,9 +406,8 @@ void ra_guidance_compute(const struct ra_corr *c, size_t n, const double *rough,
 		hint(g, "no target pose accepted yet: place the target %.0f m in front of the radar and keep it still", 4);
 	else
 		coverage_hints(c, n, calib, g);
-	if (n)
-		step_bounds(c, n, full, o, g);
-	if (info_of(c, n, full, o, &have) || judged(&have, calib, up, 0.0, &g->pitch_sigma_deg, &g->roll_sigma_deg))
+	/* one pair of FIMs for the step-wise bounds and the judged σ */
+	if (info_of(c, n, full, o, &have, g) || judged(&have, calib, up, 0.0, &g->pitch_sigma_deg, &g->roll_sigma_deg))
 		g->pitch_sigma_deg = g->roll_sigma_deg = INFINITY;
 	double worst = fmax(g->pitch_sigma_deg, g->roll_sigma_deg);
 	if (isfinite(worst) && worst > 0) {
