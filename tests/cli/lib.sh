@@ -10,3 +10,10 @@ trap 'rm -rf "$T"' EXIT
 pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+# The simulator that makes a test's input sessions: under a sanitizer build
+# (BUILD/san, BUILD/tsan) the plain build's beside it, when there is one. The
+# sessions are the tests' input, not what they test (the simulator's own paths
+# run under the sanitizers in test_sim, test_sim_physics and test_cli), and
+# under ThreadSanitizer one session took 67 s to simulate against 3 s.
+SIM=$R
+case "$B" in */san | */tsan) [ -x "${B%/*}/radalign" ] && SIM=${B%/*}/radalign ;; esac

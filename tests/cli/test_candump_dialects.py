@@ -18,18 +18,11 @@ import sys
 import tempfile
 
 import can
+from tally import Tally
 
 BUILD = sys.argv[1]
-passed = failed = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL:", what, file=sys.stderr)
+TALLY = Tally()
+check = TALLY.check
 
 
 def srr208_messages(t0=1700000000.0):
@@ -161,8 +154,7 @@ def main():
     check("3 bad log lines (1 no_timestamp, 1 bad_direction, 1 can_xl; first at line 2 (no_timestamp), "
           "4 (bad_direction), 5 (can_xl))" in p.stdout, f"text summary names the lines: {p.stdout[-300:]}")
 
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed else 0
+    return TALLY.done()
 
 
 sys.exit(main())

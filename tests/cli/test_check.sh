@@ -5,13 +5,7 @@
 # JSON has its schema and the HTML its plots; bad invocations are refused.
 # usage: test_check.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-R=$B/radalign
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+. "$(dirname "$0")/lib.sh"
 
 scenario() { # NAME PITCH ROLL
 	python3 - "$T/$1.json" "$2" "$3" <<'PY'
@@ -29,7 +23,7 @@ for case in "tilted 4.8 -0.8 1 FAIL" "level 0.2 0.1 0 PASS"; do
 	set -- $case
 	name=$1 want_rc=$4 want=$5
 	scenario "$name" "$2" "$3"
-	"$R" simulate --quiet --scenario "$T/$name.json" --out "$T/$name" || bad "$name: simulate"
+	"$SIM" simulate --quiet --scenario "$T/$name.json" --out "$T/$name" || bad "$name: simulate"
 	# the level case with the vehicle's keys in the config and the operator given
 	cfg=systemd/radalign.json hdr=()
 	if [ "$name" = level ]; then
@@ -139,7 +133,7 @@ json.dump(s, open(sys.argv[1], "w"))
 PY
 }
 still_and_parked still 0 0 1.4
-"$R" simulate --quiet --scenario "$T/still.json" --out "$T/still" || bad "still: simulate"
+"$SIM" simulate --quiet --scenario "$T/still.json" --out "$T/still" || bad "still: simulate"
 "$R" check --quiet --config systemd/radalign.json --can "$T/still/radar.log" --lidar "$T/still/lidar.pcap" \
 	--out "$T/still-out" --bootstrap 0 >"$T/still.txt" 2>"$T/still.err"
 rc=$?
@@ -148,7 +142,7 @@ grep -q "no drive found: [0-9]* revolutions after the target poses, [0-9]* movin
 	bad "still: $(cat "$T/still.err")"
 rm -f "$T/still/lidar.pcap"
 still_and_parked parked 1.5 0.4 2.0
-"$R" simulate --quiet --scenario "$T/parked.json" --out "$T/parked" || bad "parked: simulate"
+"$SIM" simulate --quiet --scenario "$T/parked.json" --out "$T/parked" || bad "parked: simulate"
 "$R" check --quiet --config systemd/radalign.json --can "$T/parked/radar.log" --lidar "$T/parked/lidar.pcap" \
 	--out "$T/parked-out" --bootstrap 0 >"$T/parked.txt" 2>"$T/parked.err" || bad "parked: $(cat "$T/parked.err")"
 python3 - "$T/parked-out/report.json" "$T/parked/truth.json" <<'PY' && ok || bad "parked: the parked time in the drive"

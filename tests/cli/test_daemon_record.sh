@@ -10,14 +10,7 @@
 # The live case is the VM tier's (tests/vm/run.sh).
 # usage: test_daemon_record.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-D=$B/radalignd
-R=$B/radalign
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+. "$(dirname "$0")/lib.sh"
 CFG=systemd/radalign.json
 
 S=$T/sess
@@ -25,7 +18,7 @@ S=$T/sess
 # of motion; the VM plays its 10 s at a quarter of the pace, so the daemon sees 40 s)
 python3 -c 'import json, sys; s = json.load(open("tests/vm/daemon_session.json")); s["drive"]["duration_s"] = 14
 json.dump(s, open(sys.argv[1], "w"))' "$T/sess.json"
-"$R" simulate --quiet --scenario "$T/sess.json" --out "$S" || bad "simulate"
+"$SIM" simulate --quiet --scenario "$T/sess.json" --out "$S" || bad "simulate"
 replay() { # STATE_DIR EXTRA...
 	local sd=$1
 	shift

@@ -20,7 +20,7 @@ s["session"].update({"heights": 2, "positions_per_height": 1})
 s["drive"]["duration_s"] = 2
 json.dump(s, open(sys.argv[1], "w"))
 PY
-"$R" simulate --quiet --scenario "$T/small.json" --out "$T/s" || bad "simulate"
+"$SIM" simulate --quiet --scenario "$T/small.json" --out "$T/s" || bad "simulate"
 S=$T/s
 fmt() { python3 -c "print(f'{int(\"$1\"):,}')"; } # 7068 -> 7,068
 frames=$(fmt "$(grep -c '#' "$S/radar.log")")
@@ -145,7 +145,7 @@ s["session"].update({"heights": 9, "positions_per_height": 2, "height_min_m": 0.
 s["drive"]["duration_s"] = 20
 json.dump(s, open(sys.argv[1], "w"))
 PY
-"$R" simulate --quiet --scenario "$T/full.json" --out "$T/f" || bad "simulate the full session"
+"$SIM" simulate --quiet --scenario "$T/full.json" --out "$T/f" || bad "simulate the full session"
 F=$T/f
 awk 'NR % 500 == 7 {print "this is not a candump line"} {print}' "$F/radar.log" >"$T/few-garbage.log"
 awk 'NR % 50 == 7 {print "(garbage) can0 XYZ#"} {print}' "$F/radar.log" >"$T/much-garbage.log"

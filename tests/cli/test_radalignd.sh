@@ -11,14 +11,10 @@
 # and a good config, SIGTERM. The live interfaces are tested in tests/vm.
 # usage: test_radalignd.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-D=$B/radalignd
-R=$B/radalign
-T=$(mktemp -d)
+. "$(dirname "$0")/lib.sh"
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+UNDER_TSAN=0
+case "$B" in *tsan) UNDER_TSAN=1 ;; esac
 expect_rc() { # WANT WHAT CMD...
 	local want=$1 what=$2
 	shift 2
@@ -87,7 +83,7 @@ s["session"].update({"heights": 5, "positions_per_height": 2, "height_min_m": 0.
 s["drive"]["duration_s"] = 6
 json.dump(s, open(sys.argv[1], "w"))
 PY
-"$R" simulate --quiet --scenario "$T/small.json" --out "$T/small" || bad "simulate"
+"$SIM" simulate --quiet --scenario "$T/small.json" --out "$T/small" || bad "simulate"
 S=$T/small
 replay() { # STATE_DIR MODE [more options]
 	local dir=$1 mode=$2
@@ -217,6 +213,8 @@ JOURNAL_STREAM=1 expect_rc 4 "self-test, corrupt result.json and dtc.json" "$D" 
 for m in "the stored result is unusable" "the stored DTCs are unusable" "cannot store the DTCs: $T/errs/dtc.json"; do
 	grep -q "^<3>$m" "$T/err" && ok || bad "not logged as an error: '$m': $(cat "$T/err")"
 done
+# (file logic, not threads: not under ThreadSanitizer, where a routine costs ~40 s)
+if [ "$UNDER_TSAN" = 0 ]; then
 # a verdict that cannot be stored: logged, and in the status
 mkdir -p "$T/nostore/result.json"
 JOURNAL_STREAM=1 expect_rc 4 "workshop replay, result.json a directory" replay "$T/nostore" workshop
@@ -224,6 +222,7 @@ grep -q "^<3>the result could not be stored: $T/nostore/result.json: is a direct
 	bad "the unstored verdict is not logged: $(cat "$T/err")"
 grep -q "status at the stop: idle: not calibrated; the result could not be stored (storage error): FAIL, pitch .*, not stored" "$T/err" && ok ||
 	bad "the unstored verdict is not in the status: $(cat "$T/err")"
+fi
 # a FIFO at result.json (nobody writes it): refused at once, logged, no hang
 mkdir -p "$T/fifo" && mkfifo "$T/fifo/result.json"
 expect_rc 4 "self-test, result.json a FIFO" timeout 20 "$D" --config "$T/cfg.json" --state-dir "$T/fifo" \
@@ -337,17 +336,29 @@ c["daemon"]["min_poses"] = 500
 json.dump(c, open(sys.argv[1] + "/short.json", "w"))
 PY
 mkdir -p "$T/keep" "$T/keep0" "$T/short"
+# (the reports' rotation needs routines that leave a report, not a verdict:
+# a session of two poses, each routine a fraction of the small one's)
+python3 - "$T/tiny.json" <<'PY'
+import json, sys
+s = json.load(open("tests/data/scenarios/workshop.json"))
+s["session"].update({"heights": 2, "positions_per_height": 1, "rest_s": 1.5, "move_s": 0.7})
+s["drive"]["duration_s"] = 2
+json.dump(s, open(sys.argv[1], "w"))
+PY
+"$SIM" simulate --quiet --scenario "$T/tiny.json" --out "$T/tiny" || bad "simulate the tiny session"
 for i in 1 2 3; do
-	"$D" --config "$T/keep2.json" --state-dir "$T/keep" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
+	"$D" --config "$T/keep2.json" --state-dir "$T/keep" --replay-can "$T/tiny/radar.log" --replay-lidar "$T/tiny/lidar.pcap" \
 		--start workshop --exit-when-done >/dev/null 2>"$T/err"
 	[ "$i" = 1 ] && first=$(ls "$T/keep/reports")
 done
 n=$(ls -d "$T/keep"/reports/routine-* 2>/dev/null | wc -l)
 [ "$n" = 2 ] && ok || bad "reports_keep 2 after 3 routines: $n kept"
 [ -n "$first" ] && [ ! -e "$T/keep/reports/$first" ] && ok || bad "the oldest report ($first) was not the one removed"
-"$D" --config "$T/keep0.json" --state-dir "$T/keep0" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
+"$D" --config "$T/keep0.json" --state-dir "$T/keep0" --replay-can "$T/tiny/radar.log" --replay-lidar "$T/tiny/lidar.pcap" \
 	--start workshop --exit-when-done >/dev/null 2>"$T/err"
 [ ! -e "$T/keep0/reports" ] && ok || bad "reports_keep 0 wrote a report"
+# (report logic, not threads: not under ThreadSanitizer, where a routine costs ~40 s)
+if [ "$UNDER_TSAN" = 0 ]; then
 # a routine that stops short leaves the reason, as radalign check's report does
 expect_rc 4 "workshop replay with too few poses" "$D" --config "$T/short.json" --state-dir "$T/short" \
 	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --start workshop --exit-when-done
@@ -360,6 +371,7 @@ for k in ("result", "reason", "message", "next_step", "seen", "inputs", "corresp
     assert c.get(k) == d.get(k), (k, c.get(k), d.get(k))
 print("a short routine's report: %s: %s" % (d["reason"], d["message"]))
 PY
+fi
 
 # daemon.uds.security_key_file: read at start, a regular file only its owner may use
 printf 'the workshop secret' >"$T/key"

@@ -20,19 +20,11 @@ import tempfile
 import cantools
 
 from radar_dbc import SRR208_DBC
+from tally import Tally
 
 BUILD = sys.argv[1]
-passed = failed = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL:", what, file=sys.stderr)
-
+TALLY = Tally()
+check = TALLY.check
 
 
 ARS408_DBC = """VERSION ""
@@ -296,5 +288,4 @@ with tempfile.TemporaryDirectory() as tmp:
             case(tmp, rng)
         except Exception as e:  # a broken case is a failure, not a crash of the suite
             check(False, "%s raised %r" % (case.__name__, e))
-print("%d passed, %d failed" % (passed, failed))
-sys.exit(1 if failed else 0)
+sys.exit(TALLY.done())

@@ -43,26 +43,17 @@ import sys
 import tempfile
 import time
 import zlib
+from tally import Tally
 
-passed = failed = 0
+TALLY = Tally()
+check = TALLY.check
 T0 = time.monotonic()
 VIEW_W, VIEW_H = 1000, 1400
 
 
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL:", what, file=sys.stderr)
-    return bool(cond)
-
-
 def done():
     print("(%.1f s)" % (time.monotonic() - T0))
-    print("%d passed, %d failed" % (passed, failed))
-    sys.exit(1 if failed else 0)
+    sys.exit(TALLY.done())
 
 
 # ---------------------------------------------------------------- PNG ----
@@ -859,7 +850,7 @@ def main():
         report_made = html is None
         if report_made:
             html = make_report(build, tmp)
-            if failed:
+            if TALLY.failed:
                 done()
         rj = os.path.join(os.path.dirname(os.path.abspath(html)), "report.json")
         rep = json.load(open(rj)) if os.path.exists(rj) else None

@@ -15,15 +15,9 @@
 #  and a run whose configuration cannot be used leaves its own report too.
 # usage: test_report_set.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-R=$B/radalign
+. "$(dirname "$0")/lib.sh"
 PRE= # a prefix to the check's command line (env VAR=... to inject a failure)
 SHIM=$B/tests/tools/fail_rename.so # built by make's tests target
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
 [ -f "$SHIM" ] || bad "$SHIM is missing (make tests)"
 
 python3 - "$T/level.json" <<'PY'
@@ -35,7 +29,7 @@ s["radar"]["mount"]["pitch_deg"] = 0.2
 s["radar"]["mount"]["roll_deg"] = 0.1
 json.dump(s, open(sys.argv[1], "w"))
 PY
-"$R" simulate --quiet --scenario "$T/level.json" --out "$T/s" || bad "simulate"
+"$SIM" simulate --quiet --scenario "$T/level.json" --out "$T/s" || bad "simulate"
 head -n 40 "$T/s/radar.log" >"$T/short.log"
 
 check() { # OUT [CAN] : radalign check into OUT; its exit status in $rc

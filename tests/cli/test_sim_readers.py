@@ -22,19 +22,11 @@ import cantools
 import dpkt
 
 from radar_dbc import SRR208_DBC
+from tally import Tally
 
 BUILD = sys.argv[1]
-passed = failed = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL:", what, file=sys.stderr)
-
+TALLY = Tally()
+check = TALLY.check
 
 
 SCENARIO = {"seed": 9, "session": {"heights": 3, "positions_per_height": 2, "height_min_m": 0.3,
@@ -112,5 +104,4 @@ with tempfile.TemporaryDirectory() as tmp:
     check(found == len(truth["target_detections"]) and found > 20,
           "truth detections found by python-can: %d of %d" % (found, len(truth["target_detections"])))
 
-print("%d passed, %d failed" % (passed, failed))
-sys.exit(1 if failed else 0)
+sys.exit(TALLY.done())

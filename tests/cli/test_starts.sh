@@ -22,7 +22,7 @@ s["drive"]["duration_s"] = 15
 s["radar"]["mount"].update({"yaw_deg": -45, "pitch_deg": 0.3})
 json.dump(s, open(sys.argv[1], "w"))
 PY
-"$R" simulate --quiet --scenario "$T/corner.json" --out "$T/s" || bad "simulate"
+"$SIM" simulate --quiet --scenario "$T/corner.json" --out "$T/s" || bad "simulate"
 S=$T/s
 
 # radalign check with the shipped configuration

@@ -23,6 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "bench"))
 import bench_stats as bs  # noqa: E402
+from tally import Tally  # noqa: E402  (tests/cli/tally.py)
 
 # small sessions, as tests/cli/test_check.sh: 9 heights x 2 (0.3-1.4 m), a 20 s drive
 SMALL = dict(heights=9, positions=2, hmin=0.3, hmax=1.4, drive_s=20.0)
@@ -55,16 +56,8 @@ BAD = [
     ("radar-blind", 0.2, 0.1, 614, dict(drive_s=10.0), [("radar.rcs_c0_dbsm", -10.0)], "target poses"),
 ]
 
-passed = failed = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL: " + what)
+TALLY = Tally(sys.stdout)
+check = TALLY.check
 
 
 def good_session(build, work, case):
@@ -94,9 +87,8 @@ def fmt(row):
 def main():
     build = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else "build")
     if not os.access(os.path.join(build, "radalign"), os.X_OK):
-        print("test_stats: %s/radalign is not built" % build)
-        print("0 passed, 1 failed")
-        return 1
+        check(False, "test_stats: %s/radalign is not built" % build)
+        return TALLY.done()
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="radalign-test-stats-") as work, ThreadPoolExecutor(2) as pool:
         futs = [pool.submit(good_session, build, work, c) for c in GOOD]
@@ -151,8 +143,7 @@ def main():
             check(err.startswith("radalign check: ") and (reason is None or reason in err),
                   "%s: the reason should mention '%s': %r" % (name, reason, err))
     print("test_stats: %.0f s" % (time.monotonic() - t0))
-    print("%d passed, %d failed" % (passed, failed))
-    return 1 if failed else 0
+    return TALLY.done()
 
 
 if __name__ == "__main__":

@@ -24,19 +24,12 @@ import os
 import re
 import subprocess
 import sys
+from tally import Tally
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 WINGS = {"sensor", "perceive", "core", "estimator", "job", "output", "diag", "daemon", "cli", "sim", "util"}
-passed = failed = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL:", what)
+TALLY = Tally(sys.stdout)
+check = TALLY.check
 
 
 def blank(text):
@@ -178,8 +171,7 @@ def main():
     rule_public()
     rule_layout()
     rule_link(build)
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed else 0
+    return TALLY.done()
 
 
 if __name__ == "__main__":
