@@ -133,6 +133,24 @@ static int load_config(const char *path, struct ra_config *cfg, char *err, size_
 	return ra_daemon_check_config(path, cfg, err, errlen);
 }
 
+/* The yaw frame goes on daemon.status_frame.id + 1 (diag/status_frame.h):
+ * that id must exist in the status frame's format and be no UDS id. */
+static int check_yaw_frame_id(const char *path, const struct ra_daemon_config *c, char *err, size_t errlen)
+{
+	uint32_t y, sid = c->status_id & RA_CAN_ID_MASK;
+	if (ra_yaw_frame_id(c->status_id, &y)) {
+		snprintf(err, errlen, "%.300s: daemon.status_frame.id: 0x%X is the last %s id: the yaw frame needs the next (id + 1)",
+			 path, (unsigned)sid, (c->status_id & RA_CAN_EFF) ? "29-bit" : "11-bit");
+		return -EINVAL;
+	}
+	if (y == c->uds_req || y == c->uds_resp || y == c->uds_func) {
+		snprintf(err, errlen, "%.300s: daemon.status_frame.id: 0x%X: the yaw frame's id 0x%X (id + 1) is also a UDS id",
+			 path, (unsigned)sid, (unsigned)(y & RA_CAN_ID_MASK));
+		return -EINVAL;
+	}
+	return 0;
+}
+
 /* Start-up, SIGHUP and --check-config all come here, so --check-config
  * passes exactly what start-up accepts: the file, the radar layout it
  * names, and the decoder for that layout and sensor id (the routine's core
@@ -155,7 +173,7 @@ int ra_daemon_check_config(const char *path, struct ra_config *cfg, char *err, s
 			 cfg->radar_sensor_id, e);
 	free(lay);
 	free(dec);
-	return rc;
+	return rc ? rc : check_yaw_frame_id(path, &cfg->daemon, err, errlen);
 }
 
 /* UDS hooks: the worker answers. What it cannot answer within UDS_WAIT_S
@@ -268,35 +286,18 @@ static int open_status_socket(struct daemon *d, char *err, size_t errlen)
 	return 0;
 }
 
-static void send_status(struct daemon *d, double now)
+/* One frame on the status socket: 0, or -errno (logged here). */
+static int write_frame(struct daemon *d, uint32_t id, const uint8_t data[RA_STATUS_FRAME_LEN])
 {
-	if (d->status_fd < 0)
-		return;
-	const struct ra_view *v = &d->v;
-	struct ra_status_frame s = {
-		.state = v->state,
-		.verdict = v->verdict,
-		.radar_ok = ra_view_radar_ok(v, now),
-		.lidar_ok = ra_view_lidar_ok(v, now),
-		.progress = v->progress,
-		.have_angles = v->have_result,
-		.pitch_deg = v->pitch_deg,
-		.roll_deg = v->roll_deg,
-		.detail = v->detail,
-		.counter = d->counter++,
-		.result_state = v->validity,
-	};
 	struct can_frame f;
 	memset(&f, 0, sizeof f);
-	f.can_id = d->cfg.daemon.status_id & RA_CAN_ID_MASK;
-	if (d->cfg.daemon.status_id & RA_CAN_EFF)
+	f.can_id = id & RA_CAN_ID_MASK;
+	if (id & RA_CAN_EFF)
 		f.can_id |= CAN_EFF_FLAG;
 	f.can_dlc = RA_STATUS_FRAME_LEN;
-	ra_status_frame_encode(&s, f.data);
-	if (write(d->status_fd, &f, sizeof f) == (ssize_t)sizeof f) {
-		d->status_sent++;
-		return;
-	}
+	memcpy(f.data, data, RA_STATUS_FRAME_LEN);
+	if (write(d->status_fd, &f, sizeof f) == (ssize_t)sizeof f)
+		return 0;
 	int e = errno;
 	if (e == ENXIO || e == ENODEV) {
 		/* the interface went away: the socket is unbound for good */
@@ -306,6 +307,23 @@ static void send_status(struct daemon *d, double now)
 	} else if (d->status_errors++ == 0) {
 		logf_(LOG_WARN, "status frame: %s (further errors counted, not logged)", strerror(e));
 	}
+	return -e;
+}
+
+/* The status frame, then the yaw frame on the next id (diag/status_frame.h),
+ * both with this period's alive counter. status_sent counts the periods. */
+static void send_status(struct daemon *d, double now)
+{
+	if (d->status_fd < 0)
+		return;
+	uint8_t st[RA_STATUS_FRAME_LEN], yaw[RA_STATUS_FRAME_LEN];
+	ra_view_frames(&d->v, now, d->counter++, st, yaw);
+	if (write_frame(d, d->cfg.daemon.status_id, st))
+		return;
+	d->status_sent++;
+	uint32_t yid;
+	if (!ra_yaw_frame_id(d->cfg.daemon.status_id, &yid)) /* checked with the configuration */
+		write_frame(d, yid, yaw);
 }
 
 static void set_gpio(struct daemon *d, double now)

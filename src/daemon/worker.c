@@ -74,6 +74,29 @@ bool ra_view_lidar_ok(const struct ra_view *v, double now)
 	return v->replay ? v->lidar_packets > 0 : now - v->mono_lidar <= v->sensor_timeout_s;
 }
 
+void ra_view_frames(const struct ra_view *v, double now, uint8_t counter, uint8_t status[RA_STATUS_FRAME_LEN],
+		    uint8_t yaw[RA_STATUS_FRAME_LEN])
+{
+	struct ra_status_frame s = {
+		.state = v->state,
+		.verdict = v->verdict,
+		.radar_ok = ra_view_radar_ok(v, now),
+		.lidar_ok = ra_view_lidar_ok(v, now),
+		.progress = v->progress,
+		.have_angles = v->have_result,
+		.pitch_deg = v->pitch_deg,
+		.roll_deg = v->roll_deg,
+		.detail = v->detail,
+		.counter = counter & 0x0f,
+		.result_state = v->validity,
+	};
+	ra_status_frame_encode(&s, status);
+	struct ra_yaw_frame y;
+	ra_yaw_frame_from_status(&v->ust, &y);
+	y.counter = s.counter;
+	ra_yaw_frame_encode(&y, yaw);
+}
+
 /* Worker (or the loop before the start and after the join): the routine
  * into w->view. */
 static void publish(struct ra_worker *w)

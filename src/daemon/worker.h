@@ -32,6 +32,7 @@
 
 #include "daemon/reports.h"
 #include "daemon/ring.h"
+#include "diag/status_frame.h"
 #include "daemon/routine.h"
 #include "output/recording.h"
 
@@ -132,5 +133,10 @@ int ra_worker_answer(struct ra_worker *w, int *rc);
 
 bool ra_view_radar_ok(const struct ra_view *v, double mono_now);
 bool ra_view_lidar_ok(const struct ra_view *v, double mono_now);
+/* Loop: the period's two CAN frames from the view, the status frame and the
+ * yaw frame (diag/status_frame.h), both with the alive counter given (its
+ * low 4 bits). */
+void ra_view_frames(const struct ra_view *v, double mono_now, uint8_t counter, uint8_t status[RA_STATUS_FRAME_LEN],
+		    uint8_t yaw[RA_STATUS_FRAME_LEN]);
 
 #endif

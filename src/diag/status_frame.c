@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 /* See status_frame.h. */
 #include "diag/status_frame.h"
+#include "diag/uds.h"
+#include "radalign/can_source.h"
 #include "util/bytes.h"
 
 #include <errno.h>
@@ -85,5 +87,66 @@ int ra_status_frame_decode(const uint8_t *d, size_t len, struct ra_status_frame 
 	s->detail = d[6];
 	s->counter = d[7] & 0x0f;
 	s->result_state = (enum ra_result_validity)((d[7] >> 4) & 3u);
+	return 0;
+}
+
+/* 0.01 deg as uint16 (a sigma), saturated to 655.34; 0xFFFF not available */
+static uint16_t centi_u16(double deg, bool have)
+{
+	if (!have || !isfinite(deg) || deg < 0)
+		return RA_UDS_NA_U16;
+	double v = round(deg * 100.0);
+	return (uint16_t)(v > 65534.0 ? 65534.0 : v);
+}
+
+void ra_yaw_frame_from_status(const struct ra_uds_status *st, struct ra_yaw_frame *y)
+{
+	bool yaw = st->have_result && st->has_yaw, measured = yaw && isfinite(st->yaw_deg);
+	memset(y, 0, sizeof *y);
+	y->status = !st->have_result ? RA_YAW_FRAME_NO_RESULT
+		    : !yaw	     ? RA_YAW_FRAME_NOT_MEASURED
+		    : measured	     ? RA_YAW_FRAME_MEASURED
+				     : RA_YAW_FRAME_INCONCLUSIVE;
+	y->result_state = st->have_result ? st->validity : RA_RESULT_NONE;
+	/* as the status frame's Verdict: a previous result's is never shown */
+	y->verdict = yaw && y->result_state == RA_RESULT_CURRENT ? st->yaw_status : RA_VERDICT_NONE;
+	y->yaw_deg = measured ? st->yaw_deg : NAN;
+	y->sigma_deg = measured ? st->yaw_sigma_deg : NAN;
+}
+
+void ra_yaw_frame_encode(const struct ra_yaw_frame *y, uint8_t out[RA_STATUS_FRAME_LEN])
+{
+	memset(out, 0, RA_STATUS_FRAME_LEN);
+	bool m = y->status == RA_YAW_FRAME_MEASURED;
+	put16(out, centi(y->yaw_deg, m));
+	ra_put_le16(out + 2, centi_u16(y->sigma_deg, m));
+	out[4] = (uint8_t)(((unsigned)y->status & 3u) | ra_verdict_frame_value(y->verdict) << 2);
+	unsigned rs = y->result_state <= RA_RESULT_NONE ? (unsigned)y->result_state : RA_RESULT_NONE;
+	out[7] = (uint8_t)((y->counter & 0x0f) | rs << 4);
+}
+
+int ra_yaw_frame_decode(const uint8_t *d, size_t len, struct ra_yaw_frame *y)
+{
+	if (len != RA_STATUS_FRAME_LEN || ((d[7] >> 4) & 3u) > RA_RESULT_NONE)
+		return -EINVAL;
+	memset(y, 0, sizeof *y);
+	if (ra_verdict_from_frame_value((d[4] >> 2) & 3u, &y->verdict))
+		return -EINVAL;
+	y->status = (enum ra_yaw_frame_status)(d[4] & 3u);
+	int16_t a = get16(d);
+	uint16_t s = ra_get_le16(d + 2);
+	y->yaw_deg = a != RA_STATUS_NO_ANGLE ? a / 100.0 : NAN;
+	y->sigma_deg = s != RA_UDS_NA_U16 ? s / 100.0 : NAN;
+	y->counter = d[7] & 0x0f;
+	y->result_state = (enum ra_result_validity)((d[7] >> 4) & 3u);
+	return 0;
+}
+
+int ra_yaw_frame_id(uint32_t status_id, uint32_t *yaw_id)
+{
+	uint32_t id = (status_id & RA_CAN_ID_MASK) + 1;
+	if (id > ((status_id & RA_CAN_EFF) ? RA_CAN_ID_MASK : 0x7FFu))
+		return -EINVAL;
+	*yaw_id = id | (status_id & RA_CAN_EFF);
 	return 0;
 }

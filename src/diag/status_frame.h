@@ -13,7 +13,22 @@
  *           2 none), bits 6-7 zero
  * The verdict is the current result's: none while the result is previous, so
  * a receiver that knows nothing of the result state never takes an old PASS
- * for a new one; pitch and roll are the stored result's, current or previous. */
+ * for a new one; pitch and roll are the stored result's, current or previous.
+ *
+ * The yaw frame follows the status frame in every period, on the next id
+ * (daemon.status_frame.id + 1, in the same 11- or 29-bit format; the DBC's
+ * RadalignYaw): the status frame has two spare bits, and its signals keep
+ * their places so every decoder of it goes on working. 8 bytes:
+ *   byte 0-1 yaw against the thrust line, int16, 0.01°, positive: the
+ *            boresight left of the thrust line (as DID 0xA105); -32768 not
+ *            available (not measured, or no result)
+ *   byte 2-3 its σ, uint16, 0.01°, saturated to 655.34; 0xFFFF not available
+ *   byte 4   bits 0-1 yaw status (enum ra_yaw_frame_status), bits 2-3 the
+ *            current result's yaw verdict (ra_verdict_frame_value: none while
+ *            the result is previous, or without a yaw), bits 4-7 zero
+ *   byte 5-6 zero (reserved: the LiDAR path's yaw)
+ *   byte 7   bits 0-3 alive counter, bits 4-5 result state: the status
+ *            frame's, at the same places, so a receiver can pair the two */
 #ifndef RADALIGN_STATUS_FRAME_H
 #define RADALIGN_STATUS_FRAME_H
 
@@ -38,6 +53,37 @@ struct ra_status_frame {
 	uint8_t counter;    /* 0..15 */
 	enum ra_result_validity result_state; /* RA_RESULT_NONE without a result */
 };
+
+/* The YawStatus signal's value (the DBC's VAL_ table); on the wire. */
+enum ra_yaw_frame_status {
+	RA_YAW_FRAME_MEASURED = 0,     /* yaw and σ carried; the verdict is the k-σ rule's */
+	RA_YAW_FRAME_INCONCLUSIVE = 1, /* the drive could not give it (a turn, too slow, too short ...) */
+	RA_YAW_FRAME_NOT_MEASURED = 2, /* the layout has no radial velocity (or the result predates the yaw) */
+	RA_YAW_FRAME_NO_RESULT = 3,
+};
+
+struct ra_yaw_frame {
+	enum ra_yaw_frame_status status;
+	enum ra_verdict_status verdict;       /* the current result's yaw verdict, else RA_VERDICT_NONE */
+	double yaw_deg, sigma_deg;            /* NaN: not available (sent only when measured) */
+	uint8_t counter;                      /* 0..15 */
+	enum ra_result_validity result_state; /* RA_RESULT_NONE without a result */
+};
+
+/* The yaw frame's id: the status frame's id + 1, in its format (the
+ * RA_CAN_EFF flag kept); 0 (-EINVAL) when that is no identifier of the
+ * format (an 11-bit 0x7FF, a 29-bit 0x1FFFFFFF). */
+int ra_yaw_frame_id(uint32_t status_id, uint32_t *yaw_id);
+
+struct ra_uds_status;
+/* The yaw frame of the stored result as the tester sees it: the fields of
+ * DID 0xA105 (diag/uds.h), so the frame and the DID never disagree. The
+ * counter is left 0. */
+void ra_yaw_frame_from_status(const struct ra_uds_status *st, struct ra_yaw_frame *y);
+void ra_yaw_frame_encode(const struct ra_yaw_frame *y, uint8_t out[RA_STATUS_FRAME_LEN]);
+/* -EINVAL for a frame that is not 8 bytes or has a result state of 3; the
+ * reserved bits are not looked at, so a later sender may use them. */
+int ra_yaw_frame_decode(const uint8_t *data, size_t len, struct ra_yaw_frame *y);
 
 /* The Verdict signal's value (the DBC's VAL_ table): 0 PASS, 1 FAIL,
  * 2 INCONCLUSIVE, 3 none; a value outside the enum is sent as none. */

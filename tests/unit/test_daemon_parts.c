@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 /* The daemon's small parts: its config section, the state store and the
- * atomic file, the status frame, sd_notify. */
+ * atomic file, the status frame and the yaw frame, sd_notify. */
 #include "harness.h"
 #include "output/atomic_file.h"
 #include "util/file.h"
@@ -9,6 +9,8 @@
 #include "daemon/sd_notify.h"
 #include "output/state_store.h"
 #include "diag/status_frame.h"
+#include "diag/uds.h"
+#include "daemon/daemon.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -400,6 +402,97 @@ static void test_status_frame(void)
 	CHECK(ra_status_frame_decode(d, 8, &b) == -EINVAL, "bad state");
 }
 
+/* The yaw frame (diag/status_frame.h): its bytes, what it says of each
+ * kind of stored result (as DID 0xA105 does), its id. */
+static void test_yaw_frame(void)
+{
+	struct ra_uds_status st = {.have_result = true, .validity = RA_RESULT_CURRENT, .has_yaw = true,
+				   .yaw_status = RA_VERDICT_FAIL, .yaw_deg = 1.246, .yaw_sigma_deg = 0.0412};
+	struct ra_yaw_frame y, b;
+	uint8_t d[8];
+	ra_yaw_frame_from_status(&st, &y);
+	y.counter = 21;
+	ra_yaw_frame_encode(&y, d);
+	const uint8_t want[8] = {0x7D, 0x00, 0x04, 0x00, 0x04, 0, 0, 0x05};
+	CHECK(!memcmp(d, want, 8), "yaw encoding %02x %02x %02x %02x %02x %02x %02x %02x", d[0], d[1], d[2], d[3], d[4],
+	      d[5], d[6], d[7]);
+	CHECK(ra_yaw_frame_decode(d, 8, &b) == 0 && b.status == RA_YAW_FRAME_MEASURED && b.verdict == RA_VERDICT_FAIL &&
+		      fabs(b.yaw_deg - 1.25) < 1e-9 && fabs(b.sigma_deg - 0.04) < 1e-9 && b.counter == 5 &&
+		      b.result_state == RA_RESULT_CURRENT,
+	      "yaw decode");
+	st.yaw_deg = -2.994, st.yaw_sigma_deg = 1e6, st.yaw_status = RA_VERDICT_PASS;
+	ra_yaw_frame_from_status(&st, &y);
+	ra_yaw_frame_encode(&y, d);
+	CHECK(d[0] == 0xD5 && d[1] == 0xFE && d[2] == 0xFE && d[3] == 0xFF && d[4] == 0x00, "negative yaw, sigma saturated");
+	/* a previous result: the angle stays, the verdict is none (never an old PASS) */
+	st.validity = RA_RESULT_PREVIOUS;
+	ra_yaw_frame_from_status(&st, &y);
+	ra_yaw_frame_encode(&y, d);
+	CHECK(d[0] == 0xD5 && ((d[4] >> 2) & 3) == 3 && ((d[7] >> 4) & 3) == RA_RESULT_PREVIOUS, "previous: %02x %02x",
+	      d[4], d[7]);
+	/* the drive could not give it: no angle, INCONCLUSIVE */
+	st.validity = RA_RESULT_CURRENT, st.yaw_status = RA_VERDICT_INCONCLUSIVE, st.yaw_deg = st.yaw_sigma_deg = NAN;
+	ra_yaw_frame_from_status(&st, &y);
+	ra_yaw_frame_encode(&y, d);
+	CHECK(d[0] == 0x00 && d[1] == 0x80 && d[2] == 0xFF && d[3] == 0xFF && d[4] == (1 | 2 << 2), "inconclusive: %02x",
+	      d[4]);
+	/* no radial velocity (has_yaw false: its yaw_status is meaningless) */
+	st.has_yaw = false, st.yaw_status = RA_VERDICT_PASS, st.yaw_deg = 0.5, st.yaw_sigma_deg = 0.1;
+	ra_yaw_frame_from_status(&st, &y);
+	ra_yaw_frame_encode(&y, d);
+	CHECK(d[1] == 0x80 && d[3] == 0xFF && d[4] == (2 | 3 << 2), "not measured: %02x", d[4]);
+	st.have_result = false, st.has_yaw = true;
+	ra_yaw_frame_from_status(&st, &y);
+	ra_yaw_frame_encode(&y, d);
+	CHECK(d[1] == 0x80 && d[4] == (3 | 3 << 2) && ((d[7] >> 4) & 3) == RA_RESULT_NONE, "no result: %02x %02x", d[4],
+	      d[7]);
+	CHECK(ra_yaw_frame_decode(d, 7, &b) == -EINVAL, "yaw: short");
+	d[7] = 0x30;
+	CHECK(ra_yaw_frame_decode(d, 8, &b) == -EINVAL, "yaw: result state 3");
+	d[7] = 0, d[5] = 0xAB; /* reserved bits: a later sender's, not an error */
+	CHECK(ra_yaw_frame_decode(d, 8, &b) == 0, "yaw: reserved bits ignored");
+
+	uint32_t id = 0;
+	CHECK(ra_yaw_frame_id(0x5A0, &id) == 0 && id == 0x5A1, "yaw id 0x%X", (unsigned)id);
+	CHECK(ra_yaw_frame_id(0x7FF, &id) == -EINVAL, "no 11-bit id after 0x7FF");
+	CHECK(ra_yaw_frame_id(0x7FF | RA_CAN_EFF, &id) == 0 && id == (0x800 | RA_CAN_EFF), "29-bit 0x7FF + 1");
+	CHECK(ra_yaw_frame_id(0x1FFFFFFF | RA_CAN_EFF, &id) == -EINVAL, "no 29-bit id after 0x1FFFFFFF");
+}
+
+/* radalignd's configuration check (start-up, SIGHUP, --check-config): the
+ * yaw frame's id (status id + 1) must exist and be no UDS id. */
+static void test_yaw_frame_config(void)
+{
+	static const struct {
+		const char *daemon, *want; /* want NULL: valid */
+	} cases[] = {
+		{"{\"status_frame\": {\"id\": \"0x5A0\"}}", NULL},
+		{"{\"status_frame\": {\"id\": \"0x7AF\"}}", "the yaw frame's id 0x7B0 (id + 1) is also a UDS id"},
+		{"{\"status_frame\": {\"id\": \"0x7DE\"}}", "the yaw frame's id 0x7DF (id + 1) is also a UDS id"},
+		{"{\"status_frame\": {\"id\": \"0x7FF\"}}", "0x7FF is the last 11-bit id"},
+		{"{\"status_frame\": {\"id\": \"0x1FFFFFFF\"}}", "0x1FFFFFFF is the last 29-bit id"},
+		{"{\"status_frame\": {\"id\": \"0x18FF10AA\"}}", NULL},
+	};
+	char path[] = "/tmp/radalign-yawid-XXXXXX";
+	int fd = mkstemp(path);
+	CHECK(fd >= 0, "mkstemp");
+	close(fd);
+	for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+		FILE *f = fopen(path, "w");
+		fprintf(f, "{\"radar\": {\"layout\": \"srr208\"}, \"daemon\": %s}", cases[k].daemon);
+		fclose(f);
+		static struct ra_config c;
+		char err[600] = "";
+		int rc = ra_daemon_check_config(path, &c, err, sizeof err);
+		if (cases[k].want)
+			CHECK(rc == -EINVAL && strstr(err, cases[k].want) && strstr(err, "daemon.status_frame.id"),
+			      "%s: %d %s", cases[k].daemon, rc, err);
+		else
+			CHECK(rc == 0, "%s: %s", cases[k].daemon, err);
+	}
+	unlink(path);
+}
+
 static void test_notify(void)
 {
 	char path[108];
@@ -443,6 +536,8 @@ int main(void)
 	test_kill_mid_write();
 	test_atomic();
 	test_status_frame();
+	test_yaw_frame();
+	test_yaw_frame_config();
 	test_notify();
 	return t_finish();
 }
