@@ -3,30 +3,107 @@
 # The yaw's statistics (issue 17, the radar path): simulated sessions with the
 # radar's yaw uniform in +-3 deg and the thrust angle in +-0.3 deg
 # (tests/data/scenarios/yaw.json, a straight drive with the Doppler), each
-# through `radalign check` (bootstrap 0): the yaw's RMS error against
+# through `radalign check` (bootstrap 0) and through the vehicle's program,
+# `radalignd --replay-can radar.log --replay-lidar lidar.pcap --start workshop
+# --exit-when-done` (daemon.bootstrap 0): for each, the yaw's RMS error against
 # truth.json's radar_yaw.yaw_thrust_deg, RMS(error/sigma), PASS outside
-# +-1.2 deg and FAIL inside +-0.8 deg (the tolerance is 1 deg), and how many
-# were INCONCLUSIVE. usage: bench_yaw.py BUILD [--sessions N] [--seed S]
-import json, math, os, random, subprocess, sys, tempfile, time
+# +-1.2 deg and FAIL inside +-0.8 deg (the tolerance is 1 deg), how many were
+# INCONCLUSIVE; and how far the daemon's yaw is from check's on the same
+# recording (its report's yaw section and its result.json's yaw: one code
+# path, so they must be equal).
+# usage: bench_yaw.py BUILD [--sessions N] [--seed S] [--through check|daemon|both] [--jobs J]
+import glob, json, math, multiprocessing, os, random, shutil, subprocess, sys, tempfile, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CONFIG = os.path.join(ROOT, "systemd/radalign.json")
+# result.json's yaw status (enum ra_verdict_status), as report.json names it
+STATUS = ["PASS", "FAIL", "INCONCLUSIVE"]
 
 
-def run_session(build, tmp, name, scen, check_args=()):
-    """Simulate scen into tmp/name and check it: (truth, report)."""
+def simulate(build, tmp, name, scen):
+    """Simulate scen into tmp/name: (its directory, truth)."""
     d = os.path.join(tmp, name)
     os.makedirs(d, exist_ok=True)
     sf = os.path.join(d, "scenario.json")
     with open(sf, "w") as f:
         json.dump(scen, f)
     subprocess.run([os.path.join(build, "radalign"), "simulate", "--quiet", "--scenario", sf, "--out", d], check=True)
-    subprocess.run([os.path.join(build, "radalign"), "check", "--quiet", "--config",
-                    os.path.join(ROOT, "systemd/radalign.json"), "--can", os.path.join(d, "radar.log"),
-                    "--lidar", os.path.join(d, "lidar.pcap"), "--out", os.path.join(d, "out"),
-                    "--bootstrap", "0", *check_args], stdout=subprocess.DEVNULL)
-    truth = json.load(open(os.path.join(d, "truth.json")))
-    report = json.load(open(os.path.join(d, "out", "report.json")))
-    return truth, report
+    return d, json.load(open(os.path.join(d, "truth.json")))
+
+
+def check_session(build, d, check_args=()):
+    """radalign check on the session in d: its report."""
+    subprocess.run([os.path.join(build, "radalign"), "check", "--quiet", "--config", CONFIG, "--can",
+                    os.path.join(d, "radar.log"), "--lidar", os.path.join(d, "lidar.pcap"), "--out",
+                    os.path.join(d, "out"), "--bootstrap", "0", *check_args], stdout=subprocess.DEVNULL)
+    return json.load(open(os.path.join(d, "out", "report.json")))
+
+
+def run_session(build, tmp, name, scen, check_args=()):
+    """Simulate scen into tmp/name and check it: (truth, report)."""
+    d, truth = simulate(build, tmp, name, scen)
+    return truth, check_session(build, d, check_args)
+
+
+def daemon_config(tmp):
+    """The shipped config with daemon.bootstrap 0, as check's --bootstrap 0."""
+    cfg = json.load(open(CONFIG))
+    cfg.setdefault("daemon", {})["bootstrap"] = 0
+    path = os.path.join(tmp, "config-daemon.json")
+    with open(path, "w") as f:
+        json.dump(cfg, f)
+    return path
+
+
+def daemon_session(build, d, config, state=None):
+    """radalignd's workshop routine replayed on the session in d, its state
+    directory state (default d/state): (its report's yaw section or None,
+    result.json's yaw or None, result.json, stderr)."""
+    state = state or os.path.join(d, "state")
+    os.makedirs(state, exist_ok=True)
+    r = subprocess.run([os.path.join(build, "radalignd"), "--config", config, "--state-dir", state,
+                        "--replay-can", os.path.join(d, "radar.log"), "--replay-lidar", os.path.join(d, "lidar.pcap"),
+                        "--start", "workshop", "--exit-when-done"], stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True)
+    reports = glob.glob(os.path.join(state, "reports", "routine-*", "report.json"))
+    ry = json.load(open(reports[0])).get("yaw") if len(reports) == 1 else None
+    res = os.path.join(state, "result.json")
+    result = json.load(open(res)) if os.path.exists(res) else None
+    return ry, (result or {}).get("yaw"), result, r.stderr
+
+
+def row_of(truth, y):
+    """A row from a report's yaw section (None: no report)."""
+    y = y or {}
+    return {"truth": truth, "yaw": y.get("yaw_deg"), "sigma": y.get("yaw_sigma_deg"), "status": y.get("status"),
+            "reason": y.get("reason")}
+
+
+def _session(a):
+    build, seed, i, yaw, thrust, through, config = a
+    s = base()
+    s["seed"] = seed * 1000 + i
+    s["radar"]["mount"]["yaw_deg"] = yaw
+    s["drive"]["thrust_angle_deg"] = thrust
+    tmp = tempfile.mkdtemp(prefix="bench_yaw-")
+    try:  # one session at a time on disk: a session's pcap is ~155 MB
+        d, truth = simulate(build, tmp, "s%03d" % i, s)
+        t = truth["radar_yaw"]["yaw_thrust_deg"]
+        out = {"i": i}
+        check_yaw = None
+        if through != "daemon":
+            check_yaw = check_session(build, d).get("yaw")
+            out["check"] = row_of(t, check_yaw)
+        if through != "check":
+            ry, jy, _, err = daemon_session(build, d, config)
+            out["daemon"] = row_of(t, ry)
+            out["daemon"]["result_yaw"] = jy
+            out["daemon"]["error"] = err.strip()[-300:] if ry is None else ""
+            if through == "both":
+                out["same_section"] = ry == check_yaw
+        return out
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def base():
@@ -34,19 +111,33 @@ def base():
         return json.load(f)
 
 
-def sessions(build, n, seed, tmp):
+def sessions(build, n, seed, tmp, through="check", jobs=1, progress=False):
+    """n sessions (the yaw and thrust angle drawn from seed, in order, so a run
+    of n is a prefix of a run of more): a list of {i, check, daemon, ...}."""
     rng = random.Random(seed)
-    rows = []
-    for i in range(n):
-        s = base()
-        s["seed"] = seed * 1000 + i
-        s["radar"]["mount"]["yaw_deg"] = rng.uniform(-3, 3)
-        s["drive"]["thrust_angle_deg"] = rng.uniform(-0.3, 0.3)
-        truth, rep = run_session(build, tmp, "s%03d" % i, s)
-        y = rep.get("yaw", {})
-        rows.append({"truth": truth["radar_yaw"]["yaw_thrust_deg"], "yaw": y.get("yaw_deg"),
-                     "sigma": y.get("yaw_sigma_deg"), "status": y.get("status"), "reason": y.get("reason")})
-    return rows
+    draws = [(rng.uniform(-3, 3), rng.uniform(-0.3, 0.3)) for _ in range(n)]
+    config = daemon_config(tmp) if through != "check" else None
+    args = [(build, seed, i, y, th, through, config) for i, (y, th) in enumerate(draws)]
+    out = []
+    with multiprocessing.Pool(jobs) if jobs > 1 else _Serial() as p:
+        for o in p.imap_unordered(_session, args):
+            if progress:  # one line a session, so a run cut short still tells
+                print("bench_yaw: session " + json.dumps(o), flush=True)
+            out.append(o)
+    return sorted(out, key=lambda r: r["i"])
+
+
+class _Serial:
+    """multiprocessing.Pool's imap_unordered, in this process."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *a):
+        return False
+
+    def imap_unordered(self, f, xs):
+        return map(f, xs)
 
 
 def summary(rows):
@@ -59,28 +150,86 @@ def summary(rows):
          "mean_error_deg": sum(err) / len(err) if err else float("nan"),
          "rms_z": math.sqrt(sum(v * v for v in z) / len(z)) if z else float("nan"),
          "mean_sigma_deg": sum(r["sigma"] for r in got) / len(got) if got else float("nan"),
+         "pass": sum(1 for r in rows if r["status"] == "PASS"),
+         "fail": sum(1 for r in rows if r["status"] == "FAIL"),
+         "inconclusive": sum(1 for r in rows if r["status"] == "INCONCLUSIVE"),
          "pass_outside_1.2": sum(1 for r in rows if r["status"] == "PASS" and abs(r["truth"]) > 1.2),
          "fail_inside_0.8": sum(1 for r in rows if r["status"] == "FAIL" and abs(r["truth"]) < 0.8),
-         "inconclusive": sum(1 for r in rows if r["status"] == "INCONCLUSIVE"),
          "not_measured": len(rows) - len(got)}
     return s
 
 
+def compare(out):
+    """The daemon against check on the same recordings: the largest
+    differences of the reports' yaw and sigma (both printed by cJSON), of
+    result.json's (printed %.17g: exact) from check's report, and the sessions
+    whose verdicts or whole yaw sections differ. cJSON prints a number with 15
+    digits when that reads back within DBL_EPSILON of it (relative), so a
+    report.json number can be 1 ulp off the double: result.json against a
+    report is compared relatively."""
+    dy = ds = dj = rel = 0.0
+    verdicts = sections = missing = 0
+    for o in out:
+        c, d = o["check"], o["daemon"]
+        jy = d.get("result_yaw") or {}
+        if c["yaw"] is None or d["yaw"] is None:
+            missing += (c["yaw"] is None) != (d["yaw"] is None)
+        elif "yaw_deg" not in jy:
+            missing += 1  # measured, but result.json does not hold it
+        else:
+            dy = max(dy, abs(c["yaw"] - d["yaw"]))
+            ds = max(ds, abs(c["sigma"] - d["sigma"]))
+            for a, b in ((c["yaw"], jy["yaw_deg"]), (c["sigma"], jy["sigma_deg"])):
+                dj = max(dj, abs(a - b))
+                rel = max(rel, abs(a - b) / max(abs(a), abs(b), 1e-300))
+        stored = STATUS[jy["status"]] if jy.get("status") in (0, 1, 2) else None
+        verdicts += c["status"] != d["status"] or (c["status"] in STATUS and stored != c["status"])
+        sections += not o.get("same_section")
+    return {"max_abs_yaw_check_minus_daemon_deg": dy, "max_abs_sigma_check_minus_daemon_deg": ds,
+            "max_abs_check_report_minus_result_json_deg": dj, "max_rel_check_report_minus_result_json": rel,
+            "verdicts_differ": verdicts,
+            "yaw_sections_differ": sections, "measured_by_one_only": missing}
+
+
+def criteria(s, n):
+    return [s["measured"] == n, s["rms_error_deg"] <= 0.1, 0.8 <= s["rms_z"] <= 1.25,
+            s["pass_outside_1.2"] == 0, s["fail_inside_0.8"] == 0]
+
+
 def main():
-    build = sys.argv[1] if len(sys.argv) > 1 else "build"
-    n, seed = 200, 1
+    build = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else "build"
+    n, seed, through, jobs = 200, 1, "both", 1
     if "--sessions" in sys.argv:
         n = int(sys.argv[sys.argv.index("--sessions") + 1])
     if "--seed" in sys.argv:
         seed = int(sys.argv[sys.argv.index("--seed") + 1])
+    if "--through" in sys.argv:
+        through = sys.argv[sys.argv.index("--through") + 1]
+        assert through in ("check", "daemon", "both"), through
+    if "--jobs" in sys.argv:
+        jobs = int(sys.argv[sys.argv.index("--jobs") + 1])
     t0 = time.time()
     with tempfile.TemporaryDirectory() as tmp:
-        rows = sessions(build, n, seed, tmp)
-    s = summary(rows)
-    s["seconds"] = round(time.time() - t0, 1)
-    print("bench_yaw: " + json.dumps(s))
-    ok = [s["measured"] == n, s["rms_error_deg"] <= 0.1, 0.8 <= s["rms_z"] <= 1.25,
-          s["pass_outside_1.2"] == 0, s["fail_inside_0.8"] == 0]
+        out = sessions(build, n, seed, tmp, through, jobs, progress=True)
+    ok = []
+    for lab, key in (("radalign check", "check"), ("radalignd", "daemon")):
+        if key not in out[0]:
+            continue
+        s = summary([o[key] for o in out])
+        print("bench_yaw: %s: %s" % (lab, json.dumps(s)))
+        ok += criteria(s, n)
+    if through == "both":
+        c = compare(out)
+        print("bench_yaw: radalignd against radalign check: " + json.dumps(c))
+        for o in out:
+            if not o.get("same_section"):
+                print("  session %d: check %s %s, radalignd %s %s %s" % (
+                    o["i"], o["check"]["status"], o["check"]["yaw"], o["daemon"]["status"], o["daemon"]["yaw"],
+                    o["daemon"].get("error", "")))
+        ok += [c["max_abs_yaw_check_minus_daemon_deg"] == 0, c["max_abs_sigma_check_minus_daemon_deg"] == 0,
+               c["max_rel_check_report_minus_result_json"] <= sys.float_info.epsilon,
+               c["verdicts_differ"] == 0, c["yaw_sections_differ"] == 0, c["measured_by_one_only"] == 0]
+    print("bench_yaw: %d sessions, seed %d, through %s, %.0f s" % (n, seed, through, time.time() - t0))
     print("%d passed, %d failed" % (sum(ok), len(ok) - sum(ok)))
 
 

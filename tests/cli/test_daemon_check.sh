@@ -6,6 +6,14 @@
 # floor corrects some rests (report.json's rcs_floor.corrected > 0; asserted):
 # that correction is applied when the registrar is sealed, which the daemon
 # once skipped. Both programs use the shipped configuration unchanged.
+# Then the yaw against the thrust line (issue 17; plain build only, as
+# tests/cli/test_yaw.py): three short yaw sessions (a yaw in tolerance, one
+# out of it, a turn) and a layout without a radial velocity, each through
+# radalign check and radalignd's replay: the report's yaw section the same,
+# result.json's yaw check's, and the two CAN frames radalignd sends over its
+# state directory (gen_status_frames --state: the daemon's own view and
+# encoders) decoded by cantools from the shipped DBC against result.json.
+# tests/bench/bench_yaw.py (make bench) is the long version.
 # usage: test_daemon_check.sh BUILD_DIR
 set -u
 B=${1:?build dir}
@@ -86,6 +94,123 @@ PY
 	ls "$S/state"/reports/routine-*/report.html >/dev/null 2>&1 && ok || bad "seed $seed: no report.html"
 	rm -f "$S/lidar.pcap" # 300 MB each
 done
+
+case "$B" in
+*san*) ;;
+*)
+	out=$("${RA_PYTHON:-python3}" - "$B" "$T" <<'PY'
+import json, os, subprocess, sys
+sys.path.insert(0, "tests/bench")
+import bench_yaw as by
+import cantools
+
+B, T = sys.argv[1], sys.argv[2]
+db = cantools.database.load_file("systemd/radalign-status.dbc", strict=True)
+tool = os.path.join(B, "tests", "tools", "gen_status_frames")
+passed = failed = 0
+
+
+def check(cond, what):
+    global passed, failed
+    passed += bool(cond)
+    failed += not cond
+    if not cond:
+        print("FAIL: yaw: " + what, file=sys.stderr)
+    return cond
+
+
+def centi(x):
+    return int(round(x * 100))
+
+
+def frames(state, config, res, name):
+    """radalignd's two frames over state, decoded, against its result.json res."""
+    got = subprocess.run([tool, "--state", state, "--config", config], capture_output=True, text=True)
+    fr = dict(l.split() for l in got.stdout.splitlines() if l.strip())
+    if not check(got.returncode == 0 and set(fr) == {"status", "yaw"}, "%s: gen_status_frames: %s" % (name, got.stderr)):
+        return None
+    st = db.decode_message("RadalignStatus", bytes.fromhex(fr["status"]), decode_choices=False, scaling=False)
+    yw = db.decode_message("RadalignYaw", bytes.fromhex(fr["yaw"]), decode_choices=False, scaling=False)
+    check(st["Verdict"] == res["verdict"] and st["Pitch"] == centi(res["pitch_deg"]) and
+          st["Roll"] == centi(res["roll_deg"]) and st["ResultState"] == 0, "%s: status frame %s, result %s" % (name, st, res))
+    y = res.get("yaw")
+    if y is None:
+        want = {"YawStatus": 2, "YawVerdict": 3, "Yaw": -32768, "YawSigma": 65535}
+    elif "yaw_deg" in y:
+        want = {"YawStatus": 0, "YawVerdict": y["status"], "Yaw": centi(y["yaw_deg"]), "YawSigma": centi(y["sigma_deg"])}
+    else:
+        want = {"YawStatus": 1, "YawVerdict": y["status"], "Yaw": -32768, "YawSigma": 65535}
+    want.update(YawResultState=0, YawAliveCounter=st["AliveCounter"])
+    check(yw == want, "%s: yaw frame %s, want %s (result.json yaw %s)" % (name, yw, want, y))
+    return yw
+
+
+cfg = by.daemon_config(T)
+rows = []
+for name, seed, yaw, thrust, drive, want in (("in-tolerance", 101, 0.3, 0.1, {}, "PASS"),
+                                             ("misaligned", 102, -1.8, -0.2, {}, "FAIL"),
+                                             ("turn", 103, 1.0, 0.0, {"path": "circle", "speed_mps": 1.5}, "INCONCLUSIVE")):
+    s = by.base()
+    s["seed"] = seed
+    s["session"]["heights"] = 6
+    s["radar"]["mount"].update({"pitch_deg": 0.2, "roll_deg": 0.1, "yaw_deg": yaw})
+    s["drive"].update({"duration_s": 14, "thrust_angle_deg": thrust}, **drive)
+    d, truth = by.simulate(B, T, "yaw-" + name, s)
+    cy = by.check_session(B, d)["yaw"]
+    ry, jy, res, err = by.daemon_session(B, d, cfg)
+    t = truth["radar_yaw"]["yaw_thrust_deg"]
+    check(cy["status"] == want, "%s: check's yaw %s, want %s (%s)" % (name, cy["status"], want, cy.get("reason")))
+    check(ry == cy, "%s: radalignd's report yaw section differs from check's: %s" % (name, err[-300:]))
+    check(res is not None and jy is not None and by.STATUS[jy["status"]] == cy["status"],
+          "%s: result.json's yaw %s, check's %s" % (name, jy, cy["status"]))
+    jy = jy or {}
+    if cy["measured"]:
+        check(abs(cy["yaw_deg"] - t) <= 4 * cy["yaw_sigma_deg"] + 0.05, "%s: yaw %.3f, truth %.3f" % (name, cy["yaw_deg"], t))
+        # report.json is cJSON's print (15 digits when they read back within
+        # DBL_EPSILON of the double), result.json %.17g: equal within 1 ulp
+        d_yaw = max(abs(cy["yaw_deg"] - jy.get("yaw_deg", 1e9)) / abs(cy["yaw_deg"]),
+                    abs(cy["yaw_sigma_deg"] - jy.get("sigma_deg", 1e9)) / cy["yaw_sigma_deg"])
+        check(d_yaw <= sys.float_info.epsilon, "%s: result.json's yaw %s against check's %s" % (name, jy, cy))
+    else:
+        check("yaw_deg" not in jy, "%s: result.json holds an unmeasured yaw: %s" % (name, jy))
+    yw = frames(os.path.join(d, "state"), cfg, res, name) if res else None
+    rows.append("yaw %s: check %s %s, radalignd %s, frame YawStatus %s YawVerdict %s Yaw %s" % (
+        name, cy["status"], cy.get("yaw_deg"), ry and ry.get("yaw_deg"), yw and yw["YawStatus"],
+        yw and yw["YawVerdict"], yw and yw["Yaw"]))
+    if name != "in-tolerance":
+        os.remove(os.path.join(d, "lidar.pcap"))
+
+# a layout without a radial velocity: no yaw in result.json, the frame says not measured
+lay = json.load(open("tests/data/layouts/srr208.json"))
+del lay["detection"]["fields"]["range_rate"]
+lf = os.path.join(T, "no-velocity.json")
+json.dump(lay, open(lf, "w"))
+c = json.load(open(cfg))
+c["radar"]["layout"] = lf
+cf = os.path.join(T, "config-no-velocity.json")
+json.dump(c, open(cf, "w"))
+d = os.path.join(T, "yaw-in-tolerance")
+ry, jy, res, err = by.daemon_session(B, d, cf, os.path.join(d, "state-nv"))
+check(res is not None and "yaw" not in res and ry and ry.get("status") == "not_measured",
+      "no radial velocity: result %s, report %s: %s" % (res and res.get("yaw"), ry and ry.get("status"), err[-300:]))
+yw = frames(os.path.join(d, "state-nv"), cf, res, "no radial velocity") if res else None
+rows.append("yaw no radial velocity: radalignd %s, frame YawStatus %s YawVerdict %s" % (
+    ry and ry.get("status"), yw and yw["YawStatus"], yw and yw["YawVerdict"]))
+os.remove(os.path.join(d, "lidar.pcap"))
+print("\n".join(rows))
+print("yaw: %d %d" % (passed, failed))
+PY
+)
+	echo "$out" | grep -v '^yaw: [0-9]* [0-9]*$'
+	n=$(echo "$out" | sed -n 's/^yaw: \([0-9]*\) \([0-9]*\)$/\1 \2/p')
+	if [ -n "$n" ]; then
+		pass=$((pass + ${n% *}))
+		fail=$((fail + ${n#* }))
+	else
+		bad "the yaw sessions did not finish"
+	fi
+	;;
+esac
 
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
