@@ -12,6 +12,7 @@
 # recording (its report's yaw section and its result.json's yaw: one code
 # path, so they must be equal).
 # usage: bench_yaw.py BUILD [--sessions N] [--seed S] [--through check|daemon|both] [--jobs J]
+#        bench_yaw.py --summarise LOG   (the sessions a run printed, e.g. one cut short)
 import glob, json, math, multiprocessing, os, random, shutil, subprocess, sys, tempfile, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -209,8 +210,15 @@ def main():
     if "--jobs" in sys.argv:
         jobs = int(sys.argv[sys.argv.index("--jobs") + 1])
     t0 = time.time()
-    with tempfile.TemporaryDirectory() as tmp:
-        out = sessions(build, n, seed, tmp, through, jobs, progress=True)
+    if "--summarise" in sys.argv:
+        pre = "bench_yaw: session "
+        with open(sys.argv[sys.argv.index("--summarise") + 1]) as f:
+            out = sorted((json.loads(l[len(pre):]) for l in f if l.startswith(pre)), key=lambda r: r["i"])
+        n = len(out)
+        through = "both" if "check" in out[0] and "daemon" in out[0] else "daemon" if "daemon" in out[0] else "check"
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            out = sessions(build, n, seed, tmp, through, jobs, progress=True)
     ok = []
     for lab, key in (("radalign check", "check"), ("radalignd", "daemon")):
         if key not in out[0]:
@@ -229,7 +237,9 @@ def main():
         ok += [c["max_abs_yaw_check_minus_daemon_deg"] == 0, c["max_abs_sigma_check_minus_daemon_deg"] == 0,
                c["max_rel_check_report_minus_result_json"] <= sys.float_info.epsilon,
                c["verdicts_differ"] == 0, c["yaw_sections_differ"] == 0, c["measured_by_one_only"] == 0]
-    print("bench_yaw: %d sessions, seed %d, through %s, %.0f s" % (n, seed, through, time.time() - t0))
+    print("bench_yaw: %d sessions (%s), seed %d, through %s, %.0f s" % (
+        n, "the first %d" % n if n and out[-1]["i"] == n - 1 else "numbers %s" % [o["i"] for o in out],
+        seed, through, time.time() - t0))
     print("%d passed, %d failed" % (sum(ok), len(ok) - sum(ok)))
 
 
