@@ -86,6 +86,9 @@ struct ra_yaw_config {
 	double range_rate_noise_mps; /* the noise beside the layout's quantisation (0.03) */
 	double azimuth_noise_deg;    /* the same for the azimuth (0.5) */
 	double sigma_floor_deg;      /* added to the CRLB's σ in quadrature (0.035, bench_yaw) */
+	bool lidar;                  /* check.yaw_lidar: the LiDAR path too (scan matching over the drive; true) */
+	double lidar_sigma_floor_deg; /* check.yaw_lidar_sigma_floor_deg: added to the direction's σ (0.03) */
+	double paths_k_sigma;        /* check.yaw_paths_k_sigma: the paths disagree beyond this many σ of their difference (3) */
 };
 
 struct ra_config {

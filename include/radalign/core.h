@@ -21,6 +21,7 @@
 #include "radalign/tally.h"
 #include "radalign/ground.h"
 #include "radalign/lidar_source.h"
+#include "radalign/lidar_yaw.h"
 #include "radalign/radar.h"
 #include "radalign/register.h"
 #include "radalign/scene_change.h"
@@ -33,12 +34,20 @@
 /* radar detections with a radial velocity kept (the latest), for the yaw
  * (job/yaw.c): 3 MB, over 2 minutes of 40 detections at 20 Hz */
 #define RA_CORE_MAX_DOP 131072
+/* the LiDAR path of the yaw (lidar_yaw.h): a keyframe every this many
+ * revolutions of the drive (half a second at 10 Hz: 1 m at 2 m/s, well
+ * above the matcher's noise, well within its reach) and the motions
+ * between them kept (an hour of keyframes) */
+#define RA_CORE_LYAW_EVERY 5
+#define RA_CORE_MAX_LYAW 7200
 
 struct ra_core_stats {
 	unsigned long revolutions, targets_found, radar_cycles, lidar_packets, lidar_refused, can_refused;
 	unsigned long lt_status[8]; /* revolutions by ra_lidar_target_status */
 	double find_ms_max, find_ms_sum;
 	double scene_us_max, scene_us_sum; /* the scene-change evidence's cost per revolution */
+	double lyaw_us_max, lyaw_us_sum;   /* the LiDAR path's scan and match per keyframe */
+	unsigned long lyaw_keyframes;
 	unsigned long bad_log_lines;
 	/* what the radar decoder could not use, by identifier (RA_CAN_EFF
 	 * kept): the ids a wrong layout or sensor id would show */
@@ -98,6 +107,17 @@ struct ra_core {
 	 * many were made since the reset */
 	struct ra_scene_image *scene;
 	unsigned scene_cur, scene_n;
+	/* the LiDAR path of the yaw during the drive (after the seal): two scans
+	 * (the last keyframe and the new one), the matcher's memory, and the
+	 * motions between keyframes in time order (NULL when check.yaw_lidar is
+	 * off) */
+	struct ra_lyaw_ctx *lyaw_ctx;
+	struct ra_lyaw_scan *lyaw_scan;
+	unsigned lyaw_cur;
+	bool lyaw_have;             /* lyaw_scan[lyaw_cur] is a keyframe */
+	unsigned long lyaw_rev;     /* the drive's revolutions with a ground plane, for the keyframes' rhythm */
+	struct ra_lyaw_motion *lyaw;
+	size_t n_lyaw;
 	struct ra_core_stats stats;
 	/* the sources' counters, filled by the file runner (or the daemon) at
 	 * the end of the recordings; the diagnosis and the report read them */

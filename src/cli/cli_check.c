@@ -321,14 +321,35 @@ static enum ra_check_fail solve(struct check_run *run, char *err, size_t errlen)
 	return RA_CHECK_OK;
 }
 
-/* The yaw's line: measured (with its verdict and correction), or why not. */
+/* One path's words for the yaw's line: its yaw and what it stood on, or
+ * why it was not measured ("" when it could not run and says nothing). */
+static void yaw_path_words(const struct ra_yaw_result *y, bool lidar, char *b, size_t n)
+{
+	const struct ra_yaw_path *p = lidar ? &y->lidar : &y->radar;
+	const char *who = lidar ? "LiDAR" : "radar";
+	if (p->measured && lidar)
+		snprintf(b, n, "LiDAR %+.2f +- %.2f deg, %zu of %zu keyframe pairs", p->yaw_deg, p->sigma_deg, y->lid.used,
+			 y->lid.pairs);
+	else if (p->measured)
+		snprintf(b, n, "radar %+.2f +- %.2f deg, %.2f m/s over %.0f m, %zu of %zu detections static", p->yaw_deg,
+			 p->sigma_deg, y->speed_mps, y->distance_m, y->used, y->detections);
+	else if (p->attempted || !lidar)
+		snprintf(b, n, "%s not measured: %s", who, p->reason);
+	else
+		b[0] = 0;
+}
+
+/* The yaw's line: measured (with its verdict, both paths and the
+ * correction), or why not. */
 static void print_yaw(const struct ra_yaw_result *y)
 {
+	char r[320], l[320];
+	yaw_path_words(y, false, r, sizeof r);
+	yaw_path_words(y, true, l, sizeof l);
 	if (y->measured)
-		printf("  yaw %s: %+.2f +- %.2f deg against the thrust line (tolerance +-%.1f deg; %.2f m/s over %.0f m, "
-		       "%zu of %zu detections static); %s.\n", ra_verdict_name(y->status), y->yaw_deg, y->sigma_deg,
-		       y->tolerance_deg, y->speed_mps, y->distance_m, y->used, y->detections,
-		       y->status == RA_VERDICT_PASS ? "no correction" : y->correction);
+		printf("  yaw %s: %+.2f +- %.2f deg against the thrust line (tolerance +-%.1f deg; %s%s%s; judged: %s); %s.\n",
+		       ra_verdict_name(y->status), y->yaw_deg, y->sigma_deg, y->tolerance_deg, r, l[0] ? "; " : "", l,
+		       y->judged, y->status == RA_VERDICT_PASS ? "no correction" : y->correction);
 	else if (y->status == RA_VERDICT_INCONCLUSIVE)
 		printf("  yaw INCONCLUSIVE: %s. %s\n", y->reason, y->advice);
 	else

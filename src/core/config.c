@@ -41,7 +41,8 @@ void ra_config_default(struct ra_config *c)
 	c->yaw = (struct ra_yaw_config){.tolerance_deg = 1.0, .min_speed_mps = 1.0, .min_distance_m = 20.0,
 					.max_turn_deg_per_m = 3.0,
 					.max_segment_shift_deg = 0.1, .range_rate_noise_mps = 0.03, .azimuth_noise_deg = 0.5,
-					.sigma_floor_deg = 0.035};
+					.sigma_floor_deg = 0.035, .lidar = true, .lidar_sigma_floor_deg = 0.03,
+					.paths_k_sigma = 3.0};
 	d->drive_s = 120;
 	d->min_drive_s = 10;
 	d->drive_wait_s = 120;
@@ -533,16 +534,22 @@ static int check_section(const cJSON *j, struct ra_config *c, char *err, size_t 
 					{"yaw_max_segment_shift_deg", &y->max_segment_shift_deg, 0.001, 10, 1},
 					{"yaw_range_rate_noise_mps", &y->range_rate_noise_mps, 0.001, 2, 1},
 					{"yaw_azimuth_noise_deg", &y->azimuth_noise_deg, 0, 10, 1},
-					{"yaw_sigma_floor_deg", &y->sigma_floor_deg, 0, 5, 1}};
-	static const char *const x[] = {"yaw_required", NULL};
+					{"yaw_sigma_floor_deg", &y->sigma_floor_deg, 0, 5, 1},
+					{"yaw_lidar_sigma_floor_deg", &y->lidar_sigma_floor_deg, 0, 5, 1},
+					{"yaw_paths_k_sigma", &y->paths_k_sigma, 1, 10, 1}};
+	static const char *const x[] = {"yaw_required", "yaw_lidar", NULL};
 	int rc = ra_json_numbers(j, "check", k, sizeof k / sizeof k[0], x, err, len);
-	const cJSON *b = cJSON_GetObjectItemCaseSensitive(j, "yaw_required");
-	if (!rc && b) {
+	const char *bk[] = {"check.yaw_required", "check.yaw_lidar"};
+	bool *bv[] = {&y->required, &y->lidar};
+	for (int i = 0; !rc && i < 2; i++) {
+		const cJSON *b = cJSON_GetObjectItemCaseSensitive(j, bk[i] + 6);
+		if (!b)
+			continue;
 		if (!cJSON_IsBool(b)) {
-			snprintf(err, len, "check.yaw_required: expected true or false");
+			snprintf(err, len, "%s: expected true or false", bk[i]);
 			return -EINVAL;
 		}
-		y->required = cJSON_IsTrue(b);
+		*bv[i] = cJSON_IsTrue(b);
 	}
 	return rc;
 }

@@ -73,8 +73,13 @@ int ra_core_init(struct ra_core *c, const struct ra_config *cfg, const struct ra
 	c->dop_layout = ra_radar_layout_field(lay, RA_F_RANGE_RATE)->len ||
 			(ra_radar_layout_field(lay, RA_F_VX)->len && ra_radar_layout_field(lay, RA_F_VY)->len);
 	c->dop = c->dop_layout ? calloc(RA_CORE_MAX_DOP, sizeof *c->dop) : NULL;
+	bool ly = cfg->yaw.lidar;
+	c->lyaw_ctx = ly ? calloc(1, sizeof *c->lyaw_ctx) : NULL;
+	c->lyaw_scan = ly ? calloc(2, sizeof *c->lyaw_scan) : NULL;
+	c->lyaw = ly ? calloc(RA_CORE_MAX_LYAW, sizeof *c->lyaw) : NULL;
 	int frc = ra_lidar_target_ctx_new(RA_CORE_REV_POINTS, &c->finder);
-	if (!c->cloud || !c->corr || !c->groups || !c->ground || !c->scene || (c->dop_layout && !c->dop) || frc) {
+	if (!c->cloud || !c->corr || !c->groups || !c->ground || !c->scene || (c->dop_layout && !c->dop) || frc ||
+	    (ly && (!c->lyaw_ctx || !c->lyaw_scan || !c->lyaw))) {
 		ra_core_free(c);
 		snprintf(err, len, "out of memory");
 		return -ENOMEM;
@@ -94,6 +99,9 @@ void ra_core_reset(struct ra_core *c)
 	c->n_dop = c->dop_first = 0;
 	c->dop_dropped = 0;
 	c->scene_n = 0;
+	c->lyaw_have = false;
+	c->lyaw_rev = 0;
+	c->n_lyaw = 0;
 	memset(&c->stats, 0, sizeof c->stats);
 	memset(&c->inputs, 0, sizeof c->inputs);
 	c->inputs.linktype = -1;
@@ -129,6 +137,12 @@ void ra_core_free(struct ra_core *c)
 	free(c->ground);
 	free(c->scene);
 	c->scene = NULL;
+	free(c->lyaw_ctx);
+	free(c->lyaw_scan);
+	free(c->lyaw);
+	c->lyaw_ctx = NULL;
+	c->lyaw_scan = NULL;
+	c->lyaw = NULL;
 	free(c->dop);
 	c->dop = NULL;
 	free(c->image);
@@ -255,6 +269,38 @@ static double scene_change(struct ra_core *c, double *turn)
 	return ch;
 }
 
+/* The LiDAR path of the yaw (lidar_yaw.h): during the drive every
+ * RA_CORE_LYAW_EVERY-th revolution with a ground plane is a keyframe, its
+ * scan matched against the keyframe before it (guessed from the motion
+ * before, as the vehicle keeps its speed), and the motion kept. A failed
+ * match is kept too (the fit counts it) and the new scan goes on as the
+ * keyframe. Bounded: one scan of the revolution's points, one ICP of at
+ * most RA_LYAW_MAX_PTS points. */
+static void lidar_motion(struct ra_core *c, double t, const struct ra_lidar_target_fix *fix)
+{
+	if (!c->lyaw_ctx || !c->ground_only || !fix->ground_valid || c->lyaw_rev++ % RA_CORE_LYAW_EVERY)
+		return;
+	int64_t t0 = ra_mono_ns();
+	unsigned nxt = c->lyaw_cur ^ 1u;
+	ra_lyaw_scan_build(c->lyaw_ctx, c->cloud, c->n_cloud, fix->ground_normal, fix->ground_d, t, &c->lyaw_scan[nxt]);
+	if (c->lyaw_have && c->n_lyaw < RA_CORE_MAX_LYAW) {
+		const struct ra_lyaw_motion *last = NULL;
+		for (size_t i = c->n_lyaw; i-- > 0 && i + 4 > c->n_lyaw && !last;)
+			if (c->lyaw[i].ok)
+				last = &c->lyaw[i];
+		double guess[3] = {last ? last->tx : 0, last ? last->ty : 0, last ? last->th : 0};
+		(void)ra_lyaw_match(c->lyaw_ctx, &c->lyaw_scan[c->lyaw_cur], &c->lyaw_scan[nxt], last ? guess : NULL,
+				    &c->lyaw[c->n_lyaw++]);
+	}
+	c->lyaw_cur = nxt;
+	c->lyaw_have = true;
+	double us = (double)(ra_mono_ns() - t0) / 1e3;
+	c->stats.lyaw_keyframes++;
+	c->stats.lyaw_us_sum += us;
+	if (us > c->stats.lyaw_us_max)
+		c->stats.lyaw_us_max = us;
+}
+
 /* A revolution is complete: find the target and hand the fix on. */
 static void revolution(struct ra_core *c)
 {
@@ -285,6 +331,7 @@ static void revolution(struct ra_core *c)
 		g->turn = (float)turn;
 		g->target = fix.status == RA_LT_FOUND;
 	}
+	lidar_motion(c, tm, &fix);
 	if (c->sealed)
 		return;
 	ra_reg_fix(&c->reg, tm, &fix);

@@ -442,8 +442,11 @@ int ra_check_ground(const struct ra_core *core, const struct ra_check_opts *opt,
 	ra_verdict_decide(&r->mis, opt->tolerance_deg, opt->k_sigma, &r->verdict);
 	poor_fit(r);
 	degraded_input(core, r);
-	/* the yaw: the radar's own Doppler over the same drive, independent of the calibration */
-	if (ra_check_yaw(core, r->drive_from, r->drive_to, opt->k_sigma, &core->cfg.yaw, &r->yaw))
+	/* the yaw over the same drive: the radar's own Doppler (the calibration's
+	 * ground normal only takes it to the ground plane) and the LiDAR's motion
+	 * through the calibration */
+	const struct ra_yaw_calib yc = {r->calib, r->cov6, r->ground.n};
+	if (ra_check_yaw(core, r->drive_from, r->drive_to, opt->k_sigma, &core->cfg.yaw, &yc, &r->yaw))
 		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 	ra_yaw_join(&r->verdict, &r->yaw, core->cfg.yaw.required);
 	if (r->man_rc == 0 && r->n) {

@@ -2,6 +2,9 @@
 /* The radar's yaw against the thrust line over the drive (radalign/yaw.h). */
 #include "radalign/yaw.h"
 #include "radalign/core.h"
+#include "radalign/lidar_yaw.h"
+#include "radalign/rotation.h"
+#include "radalign/corr.h"
 #include "radalign/radar_layout.h"
 
 #include <errno.h>
@@ -79,38 +82,45 @@ static void straightness(const struct ra_core *core, double from, double to, dou
 	y->heading_change_deg = tot / (double)m / span * (to - from);
 }
 
-static void inconclusive(struct ra_yaw_result *y, const char *code, const char *advice)
+static void inconclusive(struct ra_yaw_path *p, const char *code, const char *advice)
 {
-	y->status = RA_VERDICT_INCONCLUSIVE;
-	y->reason_code = code;
-	snprintf(y->advice, sizeof y->advice, "%s", advice);
+	p->measured = false;
+	p->reason_code = code;
+	snprintf(p->advice, sizeof p->advice, "%s", advice);
 }
 
-/* The drive's tests, in the order a technician fixes them. */
-static bool drive_fit(const struct ra_yaw_config *c, struct ra_yaw_result *y)
+/* The drive's tests, in the order a technician fixes them, on one path's
+ * own measure of the drive (yaw, speed, distance, turn; shift the
+ * largest quarter's departure, stretches how many 2-s stretches had a turn). */
+struct drive_seen {
+	double yaw_deg, speed_mps, distance_m, turn_deg_per_m, heading_change_deg, segment_shift_deg;
+	unsigned turn_stretches;
+	const char *straightness; /* what the path's straightness is: "the LiDAR saw nothing to turn against" */
+};
+
+static bool drive_fit(const struct ra_yaw_config *c, const struct drive_seen *d, struct ra_yaw_path *p)
 {
-	if (fabs(y->yaw_deg) > 90) {
-		snprintf(y->reason, sizeof y->reason, "the vehicle drove backwards");
-		inconclusive(y, "backwards", "Drive forwards, straight ahead.");
-	} else if (y->speed_mps < c->min_speed_mps) {
-		snprintf(y->reason, sizeof y->reason, "too slow: %.2f m/s (at least %.1f m/s)", y->speed_mps, c->min_speed_mps);
-		inconclusive(y, "too_slow", "Drive faster, straight ahead.");
-	} else if (y->distance_m < c->min_distance_m) {
-		snprintf(y->reason, sizeof y->reason, "too short: %.1f m driven (at least %.0f m)", y->distance_m,
+	if (fabs(d->yaw_deg) > 90) {
+		snprintf(p->reason, sizeof p->reason, "the vehicle drove backwards");
+		inconclusive(p, "backwards", "Drive forwards, straight ahead.");
+	} else if (!(d->speed_mps >= c->min_speed_mps)) {
+		snprintf(p->reason, sizeof p->reason, "too slow: %.2f m/s (at least %.1f m/s)", d->speed_mps, c->min_speed_mps);
+		inconclusive(p, "too_slow", "Drive faster, straight ahead.");
+	} else if (d->distance_m < c->min_distance_m) {
+		snprintf(p->reason, sizeof p->reason, "too short: %.1f m driven (at least %.0f m)", d->distance_m,
 			 c->min_distance_m);
-		inconclusive(y, "too_short", "Drive further, straight ahead.");
-	} else if (!y->turn_stretches) {
-		snprintf(y->reason, sizeof y->reason, "the drive's straightness was not measured (the LiDAR saw nothing "
-			 "to turn against)");
-		inconclusive(y, "no_straightness", "Drive straight where the LiDAR sees walls or parked objects.");
-	} else if (y->segment_shift_deg > c->max_segment_shift_deg) {
-		snprintf(y->reason, sizeof y->reason, "a turn: the direction of travel at the radar moved by %.2f deg beyond "
-			 "3 sigma in a part of the drive (at most %.2f deg)", y->segment_shift_deg, c->max_segment_shift_deg);
-		inconclusive(y, "turn", "Drive straight ahead, without steering, for the whole drive.");
-	} else if (y->turn_deg_per_m > c->max_turn_deg_per_m) {
-		snprintf(y->reason, sizeof y->reason, "a turn: the heading changed %.2f deg/m (at most %.2f deg/m; net %+.1f deg "
-			 "over %.0f m)", y->turn_deg_per_m, c->max_turn_deg_per_m, y->heading_change_deg, y->distance_m);
-		inconclusive(y, "turn", "Drive straight ahead, without steering, for the whole drive.");
+		inconclusive(p, "too_short", "Drive further, straight ahead.");
+	} else if (!d->turn_stretches) {
+		snprintf(p->reason, sizeof p->reason, "the drive's straightness was not measured (%s)", d->straightness);
+		inconclusive(p, "no_straightness", "Drive straight where the LiDAR sees walls or parked objects.");
+	} else if (d->segment_shift_deg > c->max_segment_shift_deg) {
+		snprintf(p->reason, sizeof p->reason, "a turn: the direction of travel moved by %.2f deg beyond 3 sigma in a "
+			 "part of the drive (at most %.2f deg)", d->segment_shift_deg, c->max_segment_shift_deg);
+		inconclusive(p, "turn", "Drive straight ahead, without steering, for the whole drive.");
+	} else if (d->turn_deg_per_m > c->max_turn_deg_per_m) {
+		snprintf(p->reason, sizeof p->reason, "a turn: the heading changed %.2f deg/m (at most %.2f deg/m; net %+.1f deg "
+			 "over %.0f m)", d->turn_deg_per_m, c->max_turn_deg_per_m, d->heading_change_deg, d->distance_m);
+		inconclusive(p, "turn", "Drive straight ahead, without steering, for the whole drive.");
 	} else
 		return true;
 	return false;
@@ -171,9 +181,22 @@ static void segments(const struct ra_dop_det *d, size_t n, const struct ra_dop_o
 	ra_dop_fit(d, n, o, in, &whole); /* the flags as the whole fit left them, for the figure */
 }
 
-/* The fit over the window's detections into y. */
+/* The Doppler's ψ, on the radar's azimuth plane, to the ground plane's
+ * yaw with the calibration's ground normal (none: as it is). */
+static double radar_ground_yaw(double psi, const struct ra_yaw_calib *cal)
+{
+	if (!cal || !cal->calib || !cal->ground_n)
+		return psi;
+	struct ra_rot R;
+	ra_rot_build(cal->calib[RA_TZ], cal->calib[RA_TY], cal->calib[RA_TX], &R);
+	double nr[3];
+	ra_mat3_apply(R.r, cal->ground_n, nr);
+	return ra_lyaw_ground_yaw_from_azimuth(-psi, nr);
+}
+
+/* The fit over the window's detections into y (the radar path). 1: no fit. */
 static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n, const struct ra_yaw_config *c,
-	       struct ra_yaw_result *y)
+	       const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
 {
 	struct ra_dop_opts o;
 	noise_model(&core->radar.codec.lay, c, &o);
@@ -189,19 +212,20 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 	figure(d, n, rc ? NULL : in, y);
 	free(in);
 	if (rc) {
-		snprintf(y->reason, sizeof y->reason, "no fit of the radar's stationary world (%zu detections%s)", n,
+		snprintf(y->radar.reason, sizeof y->radar.reason, "no fit of the radar's stationary world (%zu detections%s)", n,
 			 rc == -EDOM ? ": they span too little azimuth" : ": no consistent speed");
-		inconclusive(y, "no_fit", "Drive straight where the radar sees the roadside on both sides.");
+		inconclusive(&y->radar, "no_fit", "Drive straight where the radar sees the roadside on both sides.");
 		return 1;
 	}
-	y->yaw_deg = f.psi / RA_DEG;
+	y->radar_azimuth_yaw_deg = f.psi / RA_DEG;
+	y->radar.yaw_deg = radar_ground_yaw(f.psi, cal) / RA_DEG;
 	y->crlb_sigma_deg = f.sigma_psi / RA_DEG;
 	double dof = f.used > 2 ? (double)(f.used - 2) : 1.0;
 	/* a fit noisier than the model says widens σ by its own scatter; the
 	 * floor is what no detection's noise holds: the vehicle's rocking (its
 	 * roll rate moves the radar sideways), the static world's elevation */
 	double s2 = y->crlb_sigma_deg * sqrt(fmax(1.0, f.chi2 / dof));
-	y->sigma_deg = sqrt(s2 * s2 + c->sigma_floor_deg * c->sigma_floor_deg);
+	y->radar.sigma_deg = sqrt(s2 * s2 + c->sigma_floor_deg * c->sigma_floor_deg);
 	y->speed_mps = f.v;
 	y->speed_sigma_mps = f.sigma_v;
 	y->used = f.used;
@@ -211,76 +235,217 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 	return 0;
 }
 
+/* The window's detections, out of the core's ring (in time order), into a
+ * fresh array (*out, the caller frees); their count. */
+static size_t window_detections(const struct ra_core *core, double from, double to, struct ra_dop_det **out,
+				size_t *still)
+{
+	const struct ra_dop_det *ring = core->dop;
+	size_t n = 0, m = 0;
+	for (size_t i = 0; i < core->n_dop; i++) {
+		double t = ring[(core->dop_first + i) % RA_CORE_MAX_DOP].t;
+		n += t >= from && t <= to;
+	}
+	*out = malloc(sizeof **out * (n ? n : 1));
+	*still = 0;
+	if (!*out)
+		return 0;
+	for (size_t i = 0; i < core->n_dop; i++) {
+		const struct ra_dop_det *e = &ring[(core->dop_first + i) % RA_CORE_MAX_DOP];
+		if (e->t >= from && e->t <= to) {
+			(*out)[m++] = *e;
+			/* a radar that saw no motion at all: too slow, not a failed fit */
+			*still += fabs(e->range_rate) < 0.1;
+		}
+	}
+	return n;
+}
+
+/* The radar path: its Doppler over the window, then the drive's tests. */
+static int radar_path(const struct ra_core *core, double from, double to, const struct ra_yaw_config *c,
+		      const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
+{
+	struct ra_yaw_path *p = &y->radar;
+	p->attempted = true;
+	struct ra_dop_det *d;
+	size_t still, n = window_detections(core, from, to, &d, &still);
+	if (!d)
+		return -ENOMEM;
+	y->detections = n;
+	/* overwritten detections matter only when the window reaches before the oldest kept */
+	y->dropped = core->n_dop && core->dop[core->dop_first].t > from ? core->dop_dropped : 0;
+	int rc = 0;
+	if (n < MIN_DETECTIONS) {
+		snprintf(p->reason, sizeof p->reason, "too few radar detections with a radial velocity during the drive "
+			 "(%zu, at least %d)", n, MIN_DETECTIONS);
+		inconclusive(p, "too_few_detections", "Drive straight where the radar sees the roadside.");
+	} else if (still > n * 8 / 10) {
+		snprintf(p->reason, sizeof p->reason, "too slow: the radar saw no motion (%zu of %zu radial velocities below "
+			 "0.1 m/s)", still, n);
+		inconclusive(p, "too_slow", "Drive faster, straight ahead.");
+	} else if ((rc = fit(core, d, n, c, cal, y)) == 0) {
+		y->distance_m = y->speed_mps * y->duration_s;
+		straightness(core, from, to, y->speed_mps, y);
+		struct drive_seen ds = {y->radar.yaw_deg, y->speed_mps, y->distance_m, y->turn_deg_per_m,
+					y->heading_change_deg, y->segment_shift_deg, y->turn_stretches,
+					"the LiDAR saw nothing to turn against"};
+		p->measured = drive_fit(c, &ds, p);
+	}
+	free(d);
+	if (!p->measured)
+		p->yaw_deg = p->sigma_deg = NAN;
+	return rc < 0 ? rc : 0;
+}
+
+/* The LiDAR path's fit into y->lid; false (p says why) when there is none. */
+static bool lidar_fit(const struct ra_core *core, double from, double to, const struct ra_yaw_config *c,
+		      const struct ra_yaw_calib *cal, struct ra_yaw_result *y, double *scratch)
+{
+	struct ra_yaw_path *p = &y->lidar;
+	struct ra_yaw_lidar *l = &y->lid;
+	struct ra_lyaw_fit f;
+	int rc = ra_lyaw_fit(core->lyaw, core->n_lyaw, from, to, scratch, &f);
+	l->pairs = f.pairs, l->used = f.used, l->rejected = f.rejected, l->failed = f.failed;
+	l->keyframes = f.pairs ? f.pairs + 1 : 0;
+	if (rc) {
+		snprintf(p->reason, sizeof p->reason, "the LiDAR's revolutions did not match: %zu of %zu keyframe pairs "
+			 "matched (at least 6)", f.pairs - f.failed, f.pairs);
+		inconclusive(p, "no_scan_match", "Drive straight where the LiDAR sees walls, posts or parked objects "
+			     "on both sides.");
+		return false;
+	}
+	double floor = c->lidar_sigma_floor_deg * RA_DEG;
+	l->direction_deg = f.beta / RA_DEG;
+	l->scatter_sigma_deg = f.sigma_beta / RA_DEG;
+	l->direction_sigma_deg = sqrt(f.sigma_beta * f.sigma_beta + floor * floor) / RA_DEG;
+	l->speed_mps = f.speed_mps, l->distance_m = f.distance_m, l->duration_s = f.duration_s;
+	l->lateral_rms_m = f.lateral_rms_m;
+	l->heading_change_deg = f.heading_change_deg, l->turn_deg_per_m = f.turn_deg_per_m;
+	l->turn_stretches = f.turn_stretches, l->segment_shift_deg = f.segment_shift_deg;
+	double sc;
+	p->yaw_deg = ra_lyaw_radar_yaw(f.beta, cal->ground_n, cal->calib, cal->cov6, &sc) / RA_DEG;
+	l->calib_sigma_deg = sc / RA_DEG;
+	p->sigma_deg = hypot(l->direction_sigma_deg, l->calib_sigma_deg);
+	for (unsigned k = 0; k < RA_YAW_SEGMENTS; k++)
+		l->segment_yaw_deg[k] = isfinite(f.segment_beta[k])
+					? ra_lyaw_radar_yaw(f.segment_beta[k], cal->ground_n, cal->calib, NULL, NULL) / RA_DEG
+					: NAN;
+	return true;
+}
+
+/* The LiDAR path: the motions between the drive's keyframes, then the
+ * drive's tests on the LiDAR's own measure of it. */
+static int lidar_path(const struct ra_core *core, double from, double to, const struct ra_yaw_config *c,
+		      const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
+{
+	struct ra_yaw_path *p = &y->lidar;
+	p->yaw_deg = p->sigma_deg = NAN;
+	if (!c->lidar || !core->lyaw) {
+		p->reason_code = "off";
+		snprintf(p->reason, sizeof p->reason, "the LiDAR path is off (check.yaw_lidar)");
+		return 0;
+	}
+	if (!cal || !cal->calib || !cal->ground_n) {
+		p->reason_code = "no_calibration";
+		snprintf(p->reason, sizeof p->reason, "no LiDAR-radar calibration to carry the LiDAR's motion");
+		return 0;
+	}
+	p->attempted = true;
+	double *scratch = malloc(sizeof *scratch * (core->n_lyaw ? core->n_lyaw : 1));
+	if (!scratch)
+		return -ENOMEM;
+	bool ok = lidar_fit(core, from, to, c, cal, y, scratch);
+	free(scratch);
+	if (!ok)
+		return 0;
+	const struct ra_yaw_lidar *l = &y->lid;
+	struct drive_seen ds = {p->yaw_deg, l->speed_mps, l->distance_m, l->turn_deg_per_m, l->heading_change_deg,
+				l->segment_shift_deg, l->turn_stretches, "too few matched revolutions in any 2-s stretch"};
+	p->measured = drive_fit(c, &ds, p);
+	if (!p->measured)
+		p->yaw_deg = p->sigma_deg = NAN;
+	return 0;
+}
+
+/* The judged yaw from the paths: both agreeing, their inverse-variance
+ * mean; both disagreeing, a fault; one, that one; none, why not. */
+static void combine(const struct ra_yaw_config *c, struct ra_yaw_result *y)
+{
+	const struct ra_yaw_path *r = &y->radar, *l = &y->lidar;
+	y->difference_deg = y->difference_sigma_deg = y->combined_yaw_deg = y->combined_sigma_deg = NAN;
+	y->judged = "";
+	if (r->measured && l->measured) {
+		y->difference_deg = l->yaw_deg - r->yaw_deg;
+		y->difference_sigma_deg = hypot(l->sigma_deg, r->sigma_deg);
+		double wr = 1 / (r->sigma_deg * r->sigma_deg), wl = 1 / (l->sigma_deg * l->sigma_deg);
+		y->combined_yaw_deg = (wr * r->yaw_deg + wl * l->yaw_deg) / (wr + wl);
+		y->combined_sigma_deg = sqrt(1 / (wr + wl));
+		if (fabs(y->difference_deg) > c->paths_k_sigma * y->difference_sigma_deg) {
+			y->status = RA_VERDICT_INCONCLUSIVE;
+			y->reason_code = "paths_disagree";
+			snprintf(y->reason, sizeof y->reason, "the radar's Doppler (%+.2f +- %.2f deg) and the LiDAR's motion "
+				 "(%+.2f +- %.2f deg) disagree by %+.2f deg, beyond %.0f sigma (%.2f deg)", r->yaw_deg,
+				 r->sigma_deg, l->yaw_deg, l->sigma_deg, y->difference_deg, c->paths_k_sigma,
+				 c->paths_k_sigma * y->difference_sigma_deg);
+			snprintf(y->advice, sizeof y->advice, "Check the LiDAR-radar calibration (its theta_z turns the LiDAR's "
+				 "path) and the radar's Doppler, then check again.");
+			return;
+		}
+		y->judged = "combined";
+		y->yaw_deg = y->combined_yaw_deg, y->sigma_deg = y->combined_sigma_deg;
+	} else if (r->measured || l->measured) {
+		y->judged = r->measured ? "radar" : "lidar";
+		y->yaw_deg = r->measured ? r->yaw_deg : l->yaw_deg;
+		y->sigma_deg = r->measured ? r->sigma_deg : l->sigma_deg;
+	} else {
+		const struct ra_yaw_path *w = r->attempted || !l->attempted ? r : l;
+		y->status = r->attempted || l->attempted ? RA_VERDICT_INCONCLUSIVE : RA_VERDICT_NONE;
+		y->reason_code = w->reason_code;
+		snprintf(y->reason, sizeof y->reason, "%s", w->reason);
+		snprintf(y->advice, sizeof y->advice, "%s", w->advice);
+		return;
+	}
+	judge(y);
+}
+
 int ra_check_yaw(const struct ra_core *core, double from, double to, double k_sigma, const struct ra_yaw_config *c,
-		 struct ra_yaw_result *y)
+		 const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
 {
 	memset(y, 0, sizeof *y);
 	y->tolerance_deg = c->tolerance_deg;
 	y->k_sigma = k_sigma;
 	y->from = from, y->to = to;
-	y->yaw_deg = y->sigma_deg = y->speed_mps = y->turn_deg_per_m = NAN;
+	y->yaw_deg = y->sigma_deg = y->speed_mps = y->turn_deg_per_m = y->radar_azimuth_yaw_deg = NAN;
+	y->radar.yaw_deg = y->radar.sigma_deg = y->lidar.yaw_deg = y->lidar.sigma_deg = NAN;
 	y->status = RA_VERDICT_NONE;
 	y->layout_has_velocity = core->dop_layout;
-	if (!core->dop_layout) {
-		y->reason_code = "no_radial_velocity";
-		snprintf(y->reason, sizeof y->reason, "yaw not measured (layout has no radial velocity)");
-		return 0;
-	}
-	if (!(to > from)) {
-		snprintf(y->reason, sizeof y->reason, "no drive to measure the yaw on");
-		inconclusive(y, "no_drive", "Drive straight ahead after the target poses.");
-		return 0;
-	}
-	/* the window's detections, out of the core's ring (in time order) */
-	const struct ra_dop_det *ring = core->dop;
-	size_t n = 0;
-	for (size_t i = 0; i < core->n_dop; i++) {
-		double t = ring[(core->dop_first + i) % RA_CORE_MAX_DOP].t;
-		n += t >= from && t <= to;
-	}
-	y->detections = n;
-	/* overwritten detections matter only when the window reaches before the oldest kept */
-	y->dropped = core->n_dop && ring[core->dop_first].t > from ? core->dop_dropped : 0;
 	y->duration_s = to - from;
-	if (y->detections < MIN_DETECTIONS) {
-		snprintf(y->reason, sizeof y->reason, "too few radar detections with a radial velocity during the drive "
-			 "(%zu, at least %d)", y->detections, MIN_DETECTIONS);
-		inconclusive(y, "too_few_detections", "Drive straight where the radar sees the roadside.");
+	if (!(to > from)) {
+		y->status = RA_VERDICT_INCONCLUSIVE;
+		y->reason_code = y->radar.reason_code = y->lidar.reason_code = "no_drive";
+		snprintf(y->reason, sizeof y->reason, "no drive to measure the yaw on");
+		snprintf(y->advice, sizeof y->advice, "Drive straight ahead after the target poses.");
+		y->judged = "";
 		return 0;
 	}
-	struct ra_dop_det *d = malloc(sizeof *d * n);
-	if (!d)
-		return -ENOMEM;
-	size_t m = 0, still = 0;
-	for (size_t i = 0; i < core->n_dop; i++) {
-		const struct ra_dop_det *e = &ring[(core->dop_first + i) % RA_CORE_MAX_DOP];
-		if (e->t >= from && e->t <= to) {
-			d[m++] = *e;
-			/* a radar that saw no motion at all: too slow, not a failed fit */
-			still += fabs(e->range_rate) < 0.1;
-		}
+	int rc = 0;
+	if (core->dop_layout)
+		rc = radar_path(core, from, to, c, cal, y);
+	else {
+		y->radar.reason_code = "no_radial_velocity";
+		snprintf(y->radar.reason, sizeof y->radar.reason, "yaw not measured (layout has no radial velocity)");
 	}
-	if (still > y->detections * 8 / 10) {
-		snprintf(y->reason, sizeof y->reason, "too slow: the radar saw no motion (%zu of %zu radial velocities below "
-			 "0.1 m/s)", still, y->detections);
-		inconclusive(y, "too_slow", "Drive faster, straight ahead.");
-		free(d);
-		return 0;
-	}
-	int rc = fit(core, d, n, c, y);
-	free(d);
+	if (!rc)
+		rc = lidar_path(core, from, to, c, cal, y);
 	if (rc)
-		return rc < 0 ? rc : 0;
-	y->distance_m = y->speed_mps * y->duration_s;
-	straightness(core, from, to, y->speed_mps, y);
-	if (drive_fit(c, y))
-		judge(y);
+		return rc;
+	combine(c, y);
 	return 0;
 }
 
 void ra_yaw_join(struct ra_verdict *v, const struct ra_yaw_result *y, bool required)
 {
-	if (!y->measured && !(required && y->layout_has_velocity))
+	if (!y->measured && !(required && (y->radar.attempted || y->lidar.attempted)))
 		return;
 	enum ra_verdict_status a = v->status, b = y->status == RA_VERDICT_NONE ? RA_VERDICT_INCONCLUSIVE : y->status;
 	if (a == RA_VERDICT_FAIL || b == RA_VERDICT_FAIL)

@@ -6,7 +6,9 @@
 
 #include <cjson/cJSON.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #define out ra_svg_printf
 
@@ -16,6 +18,69 @@ static void num(cJSON *o, const char *key, double v)
 		cJSON_AddNumberToObject(o, key, v);
 	else
 		cJSON_AddNullToObject(o, key);
+}
+
+static void path_json(cJSON *o, const struct ra_yaw_path *p)
+{
+	cJSON_AddBoolToObject(o, "attempted", p->attempted);
+	cJSON_AddBoolToObject(o, "measured", p->measured);
+	if (p->reason_code && p->reason_code[0]) {
+		cJSON_AddStringToObject(o, "reason", p->reason_code);
+		cJSON_AddStringToObject(o, "message", p->reason);
+	} else {
+		cJSON_AddNullToObject(o, "reason");
+	}
+	num(o, "yaw_deg", p->yaw_deg);
+	num(o, "sigma_deg", p->sigma_deg);
+}
+
+/* The LiDAR path: its outcome and the scan matching's numbers. */
+static cJSON *lidar_json(const struct ra_yaw_result *y)
+{
+	const struct ra_yaw_lidar *l = &y->lid;
+	cJSON *o = cJSON_CreateObject();
+	path_json(o, &y->lidar);
+	cJSON_AddNumberToObject(o, "keyframes", (double)l->keyframes);
+	cJSON_AddNumberToObject(o, "pairs", (double)l->pairs);
+	cJSON_AddNumberToObject(o, "used", (double)l->used);
+	cJSON_AddNumberToObject(o, "rejected", (double)l->rejected);
+	cJSON_AddNumberToObject(o, "failed", (double)l->failed);
+	num(o, "direction_deg", l->direction_deg);
+	num(o, "direction_sigma_deg", l->direction_sigma_deg);
+	num(o, "scatter_sigma_deg", l->scatter_sigma_deg);
+	num(o, "calibration_sigma_deg", l->calib_sigma_deg);
+	num(o, "speed_mps", l->speed_mps);
+	num(o, "distance_m", l->distance_m);
+	num(o, "duration_s", l->duration_s);
+	num(o, "lateral_rms_m", l->lateral_rms_m);
+	num(o, "heading_change_deg", l->heading_change_deg);
+	num(o, "turn_deg_per_m", l->turn_deg_per_m);
+	cJSON_AddNumberToObject(o, "turn_stretches", l->turn_stretches);
+	num(o, "segment_shift_deg", l->segment_shift_deg);
+	cJSON *seg = cJSON_AddArrayToObject(o, "segment_yaw_deg");
+	for (int k = 0; k < RA_YAW_SEGMENTS; k++)
+		cJSON_AddItemToArray(seg, isfinite(l->segment_yaw_deg[k]) ? cJSON_CreateNumber(l->segment_yaw_deg[k])
+									   : cJSON_CreateNull());
+	cJSON_AddStringToObject(o, "model", "planar point-to-line ICP between keyframes every 5 revolutions, points "
+				"0.25-2.5 m above the ground plane in 0.2 m cells; direction from the summed translations, "
+				"sigma from their lateral scatter (+) the floor (+) the calibration's angles");
+	return o;
+}
+
+/* Both paths, their difference and their combination. */
+static void paths_json(cJSON *o, const struct ra_yaw_result *y)
+{
+	cJSON_AddStringToObject(o, "judged", y->judged ? y->judged : "");
+	cJSON *r = cJSON_AddObjectToObject(o, "radar");
+	path_json(r, &y->radar);
+	num(r, "azimuth_plane_yaw_deg", y->radar_azimuth_yaw_deg);
+	cJSON_AddItemToObject(o, "lidar", lidar_json(y));
+	num(o, "difference_deg", y->difference_deg);
+	num(o, "difference_sigma_deg", y->difference_sigma_deg);
+	cJSON *c = cJSON_AddObjectToObject(o, "combined");
+	num(c, "yaw_deg", y->combined_yaw_deg);
+	num(c, "sigma_deg", y->combined_sigma_deg);
+	cJSON_AddStringToObject(c, "method", "inverse-variance weighted mean of the radar and LiDAR paths");
 }
 
 cJSON *ra_report_yaw_json(const struct ra_yaw_result *y)
@@ -64,6 +129,7 @@ cJSON *ra_report_yaw_json(const struct ra_yaw_result *y)
 	num(f, "range_rate_sigma_mps", y->rr_sigma_mps);
 	num(f, "azimuth_sigma_deg", y->az_sigma_deg);
 	cJSON_AddStringToObject(f, "model", "v_r = -v cos(azimuth + yaw), RANSAC then weighted LM, CRLB sigma");
+	paths_json(o, y);
 	return o;
 }
 
@@ -98,9 +164,40 @@ static void yaw_figure(struct ra_svg_buf *b, const struct ra_yaw_result *y)
 	free(buf);
 }
 
+static void path_row(struct ra_svg_buf *b, const char *who, const struct ra_yaw_path *p, const char *what)
+{
+	if (p->measured)
+		out(b, "<tr><td>%s</td><td>%+.3f&deg;</td><td>%.3f&deg;</td><td>%s</td></tr>", who, p->yaw_deg, p->sigma_deg,
+		    what);
+	else
+		out(b, "<tr><td>%s</td><td colspan='2'>not measured</td><td>%s</td></tr>", who, p->reason);
+}
+
+/* The two paths side by side, their difference and what was judged. */
+static void paths_html(struct ra_svg_buf *b, const struct ra_yaw_result *y)
+{
+	char w[200];
+	const struct ra_yaw_lidar *l = &y->lid;
+	out(b, "<table id='yaw-paths'><tr><th>path</th><th>yaw</th><th>&sigma;</th><th>on</th></tr>");
+	snprintf(w, sizeof w, "%zu static detections (on the radar's azimuth plane %+.3f&deg;)", y->used,
+		 y->radar_azimuth_yaw_deg);
+	path_row(b, "radar Doppler", &y->radar, w);
+	snprintf(w, sizeof w, "%zu of %zu keyframe pairs over %.0f m; direction &sigma; %.3f&deg;, calibration's %.3f&deg;",
+		 l->used, l->pairs, l->distance_m, l->direction_sigma_deg, l->calib_sigma_deg);
+	path_row(b, "LiDAR motion", &y->lidar, w);
+	if (isfinite(y->difference_deg))
+		out(b, "<tr><td>LiDAR &minus; radar</td><td>%+.3f&deg;</td><td>%.3f&deg;</td><td>%s</td></tr>",
+		    y->difference_deg, y->difference_sigma_deg,
+		    y->reason_code && !strcmp(y->reason_code, "paths_disagree") ? "disagree" : "agree");
+	if (isfinite(y->combined_yaw_deg))
+		out(b, "<tr><td>combined</td><td>%+.3f&deg;</td><td>%.3f&deg;</td><td>inverse-variance mean</td></tr>",
+		    y->combined_yaw_deg, y->combined_sigma_deg);
+	out(b, "</table><p>Judged: %s.</p>", y->judged && y->judged[0] ? y->judged : "none");
+}
+
 void ra_report_yaw_html(struct ra_svg_buf *b, const struct ra_yaw_result *y)
 {
-	out(b, "<div class='box' id='yaw'><h2>Yaw against the thrust line (radar Doppler)</h2>");
+	out(b, "<div class='box' id='yaw'><h2>Yaw against the thrust line (radar Doppler, LiDAR motion)</h2>");
 	if (y->measured)
 		out(b, "<p><b>%s</b>: yaw <b>%+.2f&deg; &plusmn; %.2f&deg;</b> against a tolerance of &plusmn;%.1f&deg; (decided at "
 		       "%.0f&sigma;). %s</p><p id='yaw-correction'>Correction: %s.</p>",
@@ -115,6 +212,7 @@ void ra_report_yaw_html(struct ra_svg_buf *b, const struct ra_yaw_result *y)
 		       "%.2f&deg;).</p>",
 		    y->duration_s, y->speed_mps, y->distance_m, y->turn_deg_per_m, y->turn_stretches, y->segment_shift_deg,
 		    y->detections, y->used, y->rejected, y->rms_mps, y->rr_sigma_mps, y->az_sigma_deg);
+	paths_html(b, y);
 	out(b, "</div>\n");
 	if (y->n_fig) {
 		out(b, "<div class='figs'>");
