@@ -107,7 +107,7 @@ struct ra_core {
 	 * many were made since the reset */
 	struct ra_scene_image *scene;
 	unsigned scene_cur, scene_n;
-	/* the LiDAR path of the yaw during the drive (after the seal): two scans
+	/* the LiDAR path of the yaw (the drive's window is the job's): two scans
 	 * (the last keyframe and the new one), the matcher's memory, and the
 	 * motions between keyframes in time order (NULL when check.yaw_lidar is
 	 * off) */

@@ -108,7 +108,8 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 		 const struct ra_yaw_calib *cal, struct ra_yaw_result *y);
 
 /* The verdict with the yaw's: when the yaw was measured (or is required and
- * was not), FAIL if either is, PASS if both are, INCONCLUSIVE otherwise.
+ * was not, or its paths disagree), FAIL if either is, PASS if both are,
+ * INCONCLUSIVE otherwise.
  * A yaw not measured for the layout leaves the verdict as it was. */
 void ra_yaw_join(struct ra_verdict *v, const struct ra_yaw_result *y, bool required);
 

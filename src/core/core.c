@@ -269,8 +269,10 @@ static double scene_change(struct ra_core *c, double *turn)
 	return ch;
 }
 
-/* The LiDAR path of the yaw (lidar_yaw.h): during the drive every
- * RA_CORE_LYAW_EVERY-th revolution with a ground plane is a keyframe, its
+/* The LiDAR path of the yaw (lidar_yaw.h): every RA_CORE_LYAW_EVERY-th
+ * revolution with a ground plane is a keyframe (from the first, not from
+ * the seal: the drive may begin before the collection's end is decided, and
+ * the job takes the drive's window out of them), its
  * scan matched against the keyframe before it (guessed from the motion
  * before, as the vehicle keeps its speed), and the motion kept. A failed
  * match is kept too (the fit counts it) and the new scan goes on as the
@@ -278,7 +280,7 @@ static double scene_change(struct ra_core *c, double *turn)
  * most RA_LYAW_MAX_PTS points. */
 static void lidar_motion(struct ra_core *c, double t, const struct ra_lidar_target_fix *fix)
 {
-	if (!c->lyaw_ctx || !c->ground_only || !fix->ground_valid || c->lyaw_rev++ % RA_CORE_LYAW_EVERY)
+	if (!c->lyaw_ctx || !fix->ground_valid || c->lyaw_rev++ % RA_CORE_LYAW_EVERY)
 		return;
 	int64_t t0 = ra_mono_ns();
 	unsigned nxt = c->lyaw_cur ^ 1u;

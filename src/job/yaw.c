@@ -445,7 +445,10 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 
 void ra_yaw_join(struct ra_verdict *v, const struct ra_yaw_result *y, bool required)
 {
-	if (!y->measured && !(required && (y->radar.attempted || y->lidar.attempted)))
+	/* two paths that disagree are a fault of the calibration or the radar,
+	 * which pitch and roll stand on too: it joins whether or not required */
+	bool fault = y->reason_code && !strcmp(y->reason_code, "paths_disagree");
+	if (!y->measured && !fault && !(required && (y->radar.attempted || y->lidar.attempted)))
 		return;
 	enum ra_verdict_status a = v->status, b = y->status == RA_VERDICT_NONE ? RA_VERDICT_INCONCLUSIVE : y->status;
 	if (a == RA_VERDICT_FAIL || b == RA_VERDICT_FAIL)

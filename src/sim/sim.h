@@ -119,6 +119,10 @@ struct ra_scenario {
 	/* the thrust line (the direction the vehicle drives) against the body's
 	 * x axis, positive to the left: a misaligned rear axle */
 	double thrust_angle_deg;
+	/* the LiDAR turned on its mount by this about the vehicle's vertical
+	 * during the drive only (a knocked bracket after the calibration): the
+	 * LiDAR path of the yaw off by as much, for its fault test (0) */
+	double drive_lidar_yaw_deg;
 	struct ra_sim_doppler doppler;
 	/* sensors */
 	struct ra_mount radar_mount, lidar_mount;

@@ -15,6 +15,9 @@ void ra_sim_lidar_init(struct ra_sim_lidar *l, const struct ra_scenario *s)
 	memset(l, 0, sizeof *l);
 	l->s = s;
 	ra_mount_pose(&s->lidar_mount, &l->lidar_in_vehicle);
+	struct ra_mount turned = s->lidar_mount;
+	turned.yaw_deg += s->drive_lidar_yaw_deg;
+	ra_mount_pose(&turned, &l->lidar_in_vehicle_drive);
 	for (unsigned b = 0; b < RA_VELO_BLOCKS; b++)
 		for (unsigned ch = 0; ch < RA_VELO_CHANNELS; ch++)
 			l->offset_s[b][ch] = ra_velo_firing_offset_us(RA_VELO_HDL32E, false, b, ch) * 1e-6;
@@ -34,7 +37,8 @@ void ra_sim_lidar_packet(const struct ra_sim_lidar *l, uint64_t index, double t,
 	struct ra_rng rng;
 	ra_rng_seed(&rng, (s->seed * 40503u + 3) ^ (index * 0x9e3779b97f4a7c15ull));
 	struct ra_pose wl;
-	ra_pose_compose(&st->vehicle, &l->lidar_in_vehicle, &wl);
+	bool turned = s->drive_lidar_yaw_deg != 0 && st->phase == RA_SIM_DRIVE;
+	ra_pose_compose(&st->vehicle, turned ? &l->lidar_in_vehicle_drive : &l->lidar_in_vehicle, &wl);
 	ra_sim_raycast_from(sc, wl.t);
 	memset(raw, 0, sizeof *raw);
 	raw->return_mode = RA_VELO_RET_STRONGEST;

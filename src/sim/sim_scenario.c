@@ -275,9 +275,10 @@ static int drive_section(const cJSON *j, struct ra_scenario *s, char *err, size_
 					 {"roll_deg", &s->drive_roll_deg, 0, 10, 1},
 					 {"period_s", &s->drive_period_s, 0.2, 60, 1},
 					 {"heading_deg", &s->drive_heading_deg, -180, 180, 1},
-					 {"thrust_angle_deg", &s->thrust_angle_deg, -5, 5, 1}};
+					 {"thrust_angle_deg", &s->thrust_angle_deg, -5, 5, 1},
+					 {"lidar_yaw_deg", &s->drive_lidar_yaw_deg, -10, 10, 1}};
 	static const char *const dx[] = {"path", NULL};
-	int rc = ra_json_numbers(j, "drive", dk, 7, dx, err, len);
+	int rc = ra_json_numbers(j, "drive", dk, sizeof dk / sizeof dk[0], dx, err, len);
 	if (rc)
 		return rc;
 	const cJSON *p = cJSON_GetObjectItemCaseSensitive(j, "path");

@@ -63,6 +63,7 @@ unsigned ra_sim_doppler_returns(struct ra_sim_radar *r, double t, const struct r
 struct ra_sim_lidar {
 	const struct ra_scenario *s;
 	struct ra_pose lidar_in_vehicle;
+	struct ra_pose lidar_in_vehicle_drive; /* turned by drive.lidar_yaw_deg */
 	double elev_cos[32], elev_sin[32];
 	double offset_s[RA_VELO_BLOCKS][RA_VELO_CHANNELS]; /* firing times within a packet */
 };

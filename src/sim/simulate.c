@@ -355,6 +355,8 @@ static void truth_yaw(const struct ra_scenario *s, cJSON *truth)
 	cJSON_AddStringToObject(y, "drive_path", s->drive_path == RA_SIM_PATH_STRAIGHT ? "straight" : "circle");
 	cJSON_AddNumberToObject(y, "drive_speed_mps", s->drive_speed_mps);
 	cJSON_AddBoolToObject(y, "doppler", s->doppler.enabled);
+	if (s->drive_lidar_yaw_deg != 0)
+		cJSON_AddNumberToObject(y, "drive_lidar_yaw_deg", s->drive_lidar_yaw_deg);
 	cJSON_AddItemToObject(truth, "radar_yaw", y);
 }
 

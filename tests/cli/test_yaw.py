@@ -1,15 +1,24 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: Apache-2.0
 """The yaw's short test for make check (the statistics are tests/bench/bench_yaw.py,
-make bench). Four small simulated sessions (tests/data/scenarios/yaw.json, a level
+make bench). Five small simulated sessions (tests/data/scenarios/yaw.json, a level
 radar so that pitch and roll PASS):
 
-- a straight drive with the radar yawed 2 deg and a 0.2 deg thrust angle: yaw within
-  4 sigma + 0.05 deg of truth.json's yaw against the thrust line, yaw FAIL, the
-  correction says turn it right, and the verdict is FAIL through the yaw; radalignd's
-  routine on the recording gives the same yaw section; with
-  check.yaw_tolerance_deg 3 the yaw and the verdict PASS; with a layout file without
-  range_rate "yaw not measured (layout has no radial velocity)" and the verdict PASS;
+- a straight drive with the radar yawed 2 deg and a 0.2 deg thrust angle: both paths
+  (the radar's Doppler, the LiDAR's motion through the calibration) measured, each
+  within 4 sigma + 0.05 deg of truth.json's yaw against the thrust line, their
+  difference within 3 sigma, the combination judged (within 4 sigma + 0.05 deg, its
+  sigma below either path's), yaw FAIL, the correction says turn it right, and the
+  verdict is FAIL through the yaw; radalignd's routine on the recording gives the same
+  yaw section (daemon.bootstrap 0, so that the calibration's covariance is check's
+  --bootstrap 0 one); with check.yaw_tolerance_deg 3 the yaw and the verdict PASS;
+  with a layout file without range_rate the LiDAR path alone judged (FAIL), and with
+  check.yaw_lidar false too "yaw not measured (layout has no radial velocity)" and
+  the verdict PASS;
+- the same drive with the LiDAR knocked 2 deg on its mount after the calibration
+  (drive.lidar_yaw_deg): the LiDAR path off by 2 deg, the paths disagree beyond 3
+  sigma, the yaw INCONCLUSIVE "paths_disagree" and so the verdict (exit 3), not
+  averaged away;
 - a circle (a turn), a drive at 0.6 m/s (too slow) and one of 15 m (too short): the yaw
   INCONCLUSIVE with that reason, the verdict pitch and roll's (PASS), and INCONCLUSIVE
   with check.yaw_required.
@@ -48,13 +57,25 @@ def scenario(seed, **drive):
     return s
 
 
-def recheck(build, tmp, name, cfg):
-    """The session name checked again with the config cfg (a dict over the shipped one)."""
+def config(tmp, name, cfg):
+    """The shipped config with cfg (a dict of sections) over it, as a file."""
     base = json.load(open(os.path.join(ROOT, "systemd/radalign.json")))
     for k, v in cfg.items():
         base.setdefault(k, {}).update(v)
     cf = os.path.join(tmp, name + "-cfg.json")
     json.dump(base, open(cf, "w"))
+    return cf
+
+
+def near(p, t, extra=0.05):
+    """A path's (or the result's) yaw within 4 sigma + extra of t."""
+    y, s = p.get("yaw_deg"), p.get("sigma_deg", p.get("yaw_sigma_deg"))
+    return y is not None and s is not None and abs(y - t) <= 4 * s + extra
+
+
+def recheck(build, tmp, name, cfg):
+    """The session name checked again with the config cfg (a dict over the shipped one)."""
+    cf = config(tmp, name, cfg)
     d = os.path.join(tmp, name)
     out = os.path.join(d, "out2")
     r = subprocess.run([os.path.join(build, "radalign"), "check", "--quiet", "--config", cf, "--can",
@@ -78,10 +99,24 @@ def main():
         check(rep["verdict"]["status"] == "FAIL", "verdict %s (pitch/roll level, the yaw 1.8 deg)" % rep["verdict"]["status"])
         check(y["fit"]["rejected"] > 0 and y["fit"]["used"] > 1000, "fit %s" % y["fit"])
         check(1.5 < y["drive"]["speed_mps"] < 2.5 and y["drive"]["distance_m"] > 30, "drive %s" % y["drive"])
+        rp, lp = y.get("radar", {}), y.get("lidar", {})
+        check(rp.get("measured") and lp.get("measured") and y.get("judged") == "combined",
+              "both paths: radar %s lidar %s judged %s" % (rp, lp.get("message"), y.get("judged")))
+        check(near(rp, t) and near(lp, t), "paths against truth %.3f: radar %s +- %s, LiDAR %s +- %s" % (
+            t, rp.get("yaw_deg"), rp.get("sigma_deg"), lp.get("yaw_deg"), lp.get("sigma_deg")))
+        check(y.get("difference_deg") is not None and abs(y["difference_deg"]) <= 3 * y["difference_sigma_deg"],
+              "difference %s +- %s" % (y.get("difference_deg"), y.get("difference_sigma_deg")))
+        c = y.get("combined", {})
+        check(c.get("yaw_deg") == y["yaw_deg"] and c.get("sigma_deg") == y["yaw_sigma_deg"]
+              and y["yaw_sigma_deg"] < min(rp["sigma_deg"], lp["sigma_deg"]), "combined %s, judged %s +- %s" % (
+                  c, y["yaw_deg"], y["yaw_sigma_deg"]))
+        check(lp.get("pairs", 0) >= 30 and lp.get("used", 0) >= 30 and abs(lp.get("speed_mps", 0) - 2) < 0.1
+              and abs(lp.get("heading_change_deg", 9)) < 0.5, "LiDAR's drive %s" % lp)
         # radalignd's routine on the same recording: the same yaw, to the bit (one core)
         d = os.path.join(tmp, "straight")
         os.makedirs(os.path.join(d, "state"))
-        dr = subprocess.run([os.path.join(build, "radalignd"), "--config", os.path.join(ROOT, "systemd/radalign.json"),
+        dcf = config(tmp, "daemon", {"daemon": {"bootstrap": 0}})
+        dr = subprocess.run([os.path.join(build, "radalignd"), "--config", dcf,
                              "--state-dir", os.path.join(d, "state"), "--replay-can", os.path.join(d, "radar.log"),
                              "--replay-lidar", os.path.join(d, "lidar.pcap"), "--start", "workshop",
                              "--exit-when-done"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -98,9 +133,29 @@ def main():
         lf = os.path.join(tmp, "no-velocity.json")
         json.dump(lay, open(lf, "w"))
         r, rep = recheck(build, tmp, "straight", {"radar": {"layout": lf}})
+        y = rep["yaw"]
+        check(y["status"] == "FAIL" and y.get("judged") == "lidar" and y["radar"]["reason"] == "no_radial_velocity"
+              and near(y, t) and rep["verdict"]["status"] == "FAIL"
+              and "radar not measured: yaw not measured (layout has no radial velocity)" in r.stdout,
+              "no velocity, the LiDAR alone: %s %s %s %s" % (y["status"], y.get("judged"), rep["verdict"]["status"],
+                                                           r.stdout))
+        r, rep = recheck(build, tmp, "straight", {"radar": {"layout": lf}, "check": {"yaw_lidar": False}})
         check(rep["yaw"]["status"] == "not_measured" and rep["verdict"]["status"] == "PASS"
               and "yaw not measured (layout has no radial velocity)" in r.stdout,
-              "no velocity: %s %s %s" % (rep["yaw"]["status"], rep["verdict"]["status"], r.stdout))
+              "no velocity, no LiDAR path: %s %s %s" % (rep["yaw"]["status"], rep["verdict"]["status"], r.stdout))
+        # the LiDAR knocked after the calibration: a fault, not an average
+        s["drive"]["lidar_yaw_deg"] = 2.0
+        truth, rep = by.run_session(build, tmp, "knocked", s)
+        y = rep["yaw"]
+        check(y["status"] == "INCONCLUSIVE" and y["reason"] == "paths_disagree" and "disagree" in y.get("message", "")
+              and not y["measured"] and y["yaw_deg"] is None,
+              "knocked LiDAR: %s %s %s" % (y["status"], y["reason"], y.get("message")))
+        check(near(y["radar"], t) and near(y["lidar"], t + 2.0) and abs(y["difference_deg"]) > 3 * y["difference_sigma_deg"],
+              "knocked: radar %s, LiDAR %s (truth %.2f, +2), difference %s +- %s" % (
+                  y["radar"]["yaw_deg"], y["lidar"]["yaw_deg"], t, y["difference_deg"], y["difference_sigma_deg"]))
+        r, rep = recheck(build, tmp, "knocked", {})
+        check(rep["verdict"]["status"] == "INCONCLUSIVE" and r.returncode == 3 and "disagree" in r.stdout,
+              "knocked: verdict %s exit %d %s" % (rep["verdict"]["status"], r.returncode, r.stdout))
         for name, drive, reason in (("circle", {"path": "circle", "speed_mps": 1.5}, "turn"),
                                     ("slow", {"speed_mps": 0.6}, "too_slow"),
                                     ("short", {"duration_s": 11, "speed_mps": 1.3}, "too_short")):
@@ -108,6 +163,9 @@ def main():
             y = rep.get("yaw", {})
             check(y.get("status") == "INCONCLUSIVE" and y.get("reason") == reason and y.get("message"),
                   "%s: yaw %s %s %s" % (name, y.get("status"), y.get("reason"), y.get("message")))
+            lp = y.get("lidar", {})
+            check(lp.get("attempted") and not lp.get("measured") and (lp.get("reason") == reason or name == "circle"),
+                  "%s: the LiDAR path %s %s" % (name, lp.get("reason"), lp.get("message")))
             check(rep.get("verdict", {}).get("status") == "PASS", "%s: verdict %s" % (name, rep.get("verdict")))
             r, rep = recheck(build, tmp, name, {"check": {"yaw_required": True}})
             check(rep["verdict"]["status"] == "INCONCLUSIVE" and r.returncode == 3,
