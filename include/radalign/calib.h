@@ -27,6 +27,18 @@ struct ra_calib_options {
 	 * rests far off the curve (a floor-multipath null, issue #21). */
 	const double *rcs_extra_var;
 	struct ra_lm_options lm;
+	/* Scratch of n entries for what each correspondence contributes to
+	 * every pass of a solve unchanged (NULL: none): each step fills it once
+	 * (the bootstrap once for all its runs) and its passes read the radar
+	 * azimuth's cos and sin, and a weighted fit's whitening, instead of
+	 * making them again for every item in every pass. The same results
+	 * bit for bit; without it a solve is slower (issue #20). */
+	struct ra_corr_const *consts;
+	/* The steps on the per-item path: the model's eval called once per item
+	 * with every derivative made, instead of the model's specialised pass.
+	 * What that pass is checked against (tests, bench_solve): the same
+	 * results bit for bit, about three times slower. Default false. */
+	bool per_item;
 	/* A cancel flag another thread may set (NULL: none): the bootstrap
 	 * reads it between its runs and stops early (no clock here: the caller
 	 * decides when). */

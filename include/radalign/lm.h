@@ -48,6 +48,12 @@ struct ra_lm_problem {
 	/* Residual of one item (r[resid_dim]) and, when J is not NULL, its
 	 * Jacobian dr/dx (resid_dim × n_params, row-major). Negative errno to fail. */
 	int (*eval)(const void *ctx, size_t item, const double *x, double *r, double *J);
+	/* Optional: a whole pass at once (after prepare), the items' sums
+	 * Σ m_i·|r_i|² into *sum and, when jtj is not NULL, JᵀJ's upper
+	 * triangle and Jᵀr added into jtj and jtr, bit for bit what the loop
+	 * over eval would give: a model's specialised loop (no call per item).
+	 * NULL: the loop over eval. Negative errno to fail. */
+	int (*pass)(void *ctx, const uint32_t *multiplicity, double *jtj, double *jtr, double *sum);
 	void *ctx;
 };
 

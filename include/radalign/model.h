@@ -31,6 +31,26 @@ struct ra_noise {
 	double rcs_sigma;     /* dB */
 };
 
+/* What one correspondence contributes to every pass of a solve that does
+ * not change while it runs: the radar azimuth's cos and sin, and for a
+ * weighted fit of an item without x_cov its whitening (step 1's W, step
+ * 2's 1/σ). The solvers fill it (ra_corr_consts_fill) in memory the caller
+ * gives (ra_calib_options.consts); a caller only provides the entries. */
+struct ra_corr_const {
+	double cs, sn;   /* cos, sin of the radar azimuth */
+	double w1[4];    /* step 1: W, row-major (weighted, no x_cov) */
+	double w2;       /* step 2: 1/σ (weighted, no x_cov), or σ² before x_cov's share (with x_cov) */
+	int rc1, rc2;    /* 0, or the -errno a weighted step's whitening gives the item */
+	int eiv;         /* x_cov given: the weights depend on the estimate, made each pass */
+};
+
+/* Fill t[0..n) for corr[0..n) and one model kind (point–circle: cs, sn,
+ * w1, rc1; RCS: w2, rc2), weighted or not, with the noise for items
+ * without variances and step 2's added variances rcs_extra_var[0..n)
+ * (NULL: none). */
+void ra_corr_consts_fill(const struct ra_corr *corr, size_t n, enum ra_model_kind kind, bool weighted,
+			 const struct ra_noise *noise, const double *rcs_extra_var, struct ra_corr_const *t);
+
 struct ra_model {
 	enum ra_model_kind kind;
 	const struct ra_corr *corr;
@@ -42,6 +62,12 @@ struct ra_model {
 	unsigned map[RA_LM_MAX_PARAMS]; /* solver index → RA_* / RA_FULL_* index */
 	double full[RA_NFULL];          /* current values of everything */
 	struct ra_rot rot;              /* rotation of full[] */
+	/* n entries filled by ra_corr_consts_fill for this kind and weighting,
+	 * or NULL: each pass makes them for a block of items at a time */
+	const struct ra_corr_const *consts;
+	/* which specialised pass ra_model_problem gives (set by ra_model_init
+	 * from kind and free quantities; 0: none, the loop over eval) */
+	unsigned pass_kind;
 };
 
 /* Set up a model over corr[0..n) with start values full[RA_NFULL] and the

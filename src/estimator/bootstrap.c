@@ -4,6 +4,7 @@
  * Welford's update so nothing but the caller's scratch is needed. */
 #include "radalign/bootstrap.h"
 #include "radalign/rotation.h"
+#include "estimator/calib_priv.h"
 #include "util/rng.h"
 #include "util/sort.h"
 
@@ -59,6 +60,8 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 	ra_rng_seed(&rng, seed);
 	double ref6[RA_NCALIB];
 	ra_final_calibration(step1, step2, ref6);
+	/* the runs differ only in multiplicities: the constants once for all */
+	ra_calib_consts_fill(corr, n, o);
 
 	for (unsigned run = 0; run < runs; run++) {
 		if (o->cancel && atomic_load_explicit(o->cancel, memory_order_relaxed))
@@ -69,7 +72,7 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 		for (size_t k = 0; k < n; k++)
 			mult[ra_rng_below(&rng, n)]++;
 
-		int rc = ra_step1_solve(corr, n, mult, o, step1->calib, &r1);
+		int rc = ra_step1_solve_filled(corr, n, mult, o, step1->calib, &r1);
 		int ok = rc == 0 && r1.status == RA_LM_CONVERGED;
 		if (ok && step2) {
 			/* step 2 starts from its own full-data curve, like its estimate */
@@ -80,7 +83,7 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 			s1.calib[RA_PZ] = step2->calib[RA_PZ];
 			s1.calib[RA_TY] = step2->calib[RA_TY];
 			s1.calib[RA_TX] = step2->calib[RA_TX];
-			rc = ra_step2_solve(corr, n, mult, &o2, &s1, &r2);
+			rc = ra_step2_solve_filled(corr, n, mult, &o2, &s1, &r2);
 			ok = rc == 0 && r2.status == RA_LM_CONVERGED;
 		}
 		if (!ok) {

@@ -2,6 +2,8 @@
 /* The two calibration steps and the baselines, each an LM over one model. */
 #include "radalign/calib.h"
 #include "radalign/rotation.h"
+#include "estimator/calib_priv.h"
+#include "estimator/model_priv.h"
 
 #include <errno.h>
 #include <math.h>
@@ -116,7 +118,8 @@ double ra_chi2_sf(double x, double dof)
 /* Σ whitened residual² at m's estimate over the items mult leaves in: the
  * weighted cost, or for an unweighted fit its residual against the stated
  * noise (NaN when an item has none). */
-static double stated_chi2(const struct ra_model *m, const struct ra_lm_summary *s, const uint32_t *mult)
+static double stated_chi2(const struct ra_model *m, const struct ra_lm_summary *s, const uint32_t *mult,
+			  bool per_item)
 {
 	if (m->weighted)
 		return 2.0 * s->final_cost;
@@ -124,13 +127,16 @@ static double stated_chi2(const struct ra_model *m, const struct ra_lm_summary *
 	struct ra_lm_problem p;
 	double x[RA_LM_MAX_PARAMS], cost;
 	w.weighted = true;
+	w.consts = NULL; /* filled unweighted: no whitening in it */
 	ra_model_problem(&w, mult, &p);
+	if (per_item)
+		p.pass = NULL;
 	ra_model_get_x(&w, x);
 	return ra_lm_normal_equations(&p, x, NULL, NULL, &cost) ? NAN : 2.0 * cost;
 }
 
 /* The goodness-of-fit fields of a step's result (the two steps' models). */
-static void fit_test(const struct ra_model *m, const struct ra_lm_summary *s, const uint32_t *mult,
+static void fit_test(const struct ra_model *m, const struct ra_lm_summary *s, const uint32_t *mult, bool per_item,
 		     struct ra_step_result *out)
 {
 	out->chi2 = out->dof = out->p_value = NAN;
@@ -138,7 +144,7 @@ static void fit_test(const struct ra_model *m, const struct ra_lm_summary *s, co
 	if (m->kind != RA_MODEL_POINT_CIRCLE && m->kind != RA_MODEL_RCS)
 		return;
 	double dof = (double)ra_model_resid_dim(m->kind) * (double)s->used_items - (double)m->n_free;
-	double chi2 = stated_chi2(m, s, mult);
+	double chi2 = stated_chi2(m, s, mult, per_item);
 	if (!(dof > 0) || !isfinite(chi2))
 		return;
 	out->chi2 = chi2;
@@ -149,7 +155,7 @@ static void fit_test(const struct ra_model *m, const struct ra_lm_summary *s, co
 
 /* Fill the result from a finished LM run over model m. */
 static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
-		   const uint32_t *mult, struct ra_step_result *out)
+		   const uint32_t *mult, bool per_item, struct ra_step_result *out)
 {
 	out->status = s->status;
 	out->stop = s->stop;
@@ -179,6 +185,8 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 			double phi = c->azimuth_rad * (180.0 / M_PI);
 			e = c->rcs_dbsm - (m->full[RA_FULL_C2] * psi * psi + m->full[RA_FULL_C0] +
 					   m->full[RA_FULL_CPHI] * phi * phi);
+		} else if (m->consts) {
+			e = ra_model_reprojection_error(&m->rot, m->full, c, m->consts[i].cs, m->consts[i].sn);
 		} else {
 			e = ra_reprojection_error(&m->rot, m->full, c);
 		}
@@ -186,9 +194,25 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 		cnt += w;
 	}
 	out->rms = cnt ? sqrt(sum / (double)cnt) : NAN;
-	fit_test(m, s, mult, out);
+	fit_test(m, s, mult, per_item, out);
 }
 
+/* The per-correspondence constants of one step's model in o->consts. */
+static void fill_consts(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,
+			enum ra_model_kind kind, bool weighted)
+{
+	if (o->consts && !o->per_item && (kind == RA_MODEL_POINT_CIRCLE || kind == RA_MODEL_RCS))
+		ra_corr_consts_fill(corr, n, kind, weighted, &o->noise, kind == RA_MODEL_RCS ? o->rcs_extra_var : NULL,
+				    o->consts);
+}
+
+void ra_calib_consts_fill(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o)
+{
+	fill_consts(corr, n, o, RA_MODEL_POINT_CIRCLE, o->weighted);
+	fill_consts(corr, n, o, RA_MODEL_RCS, o->weighted);
+}
+
+/* One LM over model kind, o->consts filled for it when given. */
 static int run(enum ra_model_kind kind, const struct ra_corr *corr, size_t n,
 	       const uint32_t *mult, const struct ra_calib_options *o, bool weighted,
 	       const double *full, const unsigned *free_idx, unsigned n_free,
@@ -206,12 +230,16 @@ static int run(enum ra_model_kind kind, const struct ra_corr *corr, size_t n,
 	if (kind == RA_MODEL_RCS)
 		m.rcs_extra_var = o->rcs_extra_var;
 	ra_model_problem(&m, mult, &p);
+	if (o->per_item)
+		p.pass = NULL;
+	else if (kind == RA_MODEL_POINT_CIRCLE || kind == RA_MODEL_RCS)
+		m.consts = o->consts;
 	ra_model_get_x(&m, x);
 	rc = ra_lm_solve(&p, &o->lm, x, &s);
 	if (rc)
 		return rc;
 	ra_model_set_x(&m, x);
-	finish(&m, &s, mult, out);
+	finish(&m, &s, mult, o->per_item, out);
 	return 0;
 }
 
@@ -226,6 +254,14 @@ static size_t count_used(size_t n, const uint32_t *mult)
 int ra_step1_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const struct ra_calib_options *o, const double *init,
 		   struct ra_step_result *out)
+{
+	if (corr && o && init && out)
+		fill_consts(corr, n, o, RA_MODEL_POINT_CIRCLE, o->weighted);
+	return ra_step1_solve_filled(corr, n, mult, o, init, out);
+}
+
+int ra_step1_solve_filled(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+			  const struct ra_calib_options *o, const double *init, struct ra_step_result *out)
 {
 	static const unsigned free6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
 	double full[RA_NFULL] = {0};
@@ -246,6 +282,15 @@ int ra_step1_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 int ra_step2_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const struct ra_calib_options *o, const struct ra_step_result *step1,
 		   struct ra_step_result *out)
+{
+	if (corr && o && step1 && out)
+		fill_consts(corr, n, o, RA_MODEL_RCS, o->weighted);
+	return ra_step2_solve_filled(corr, n, mult, o, step1, out);
+}
+
+int ra_step2_solve_filled(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+			  const struct ra_calib_options *o, const struct ra_step_result *step1,
+			  struct ra_step_result *out)
 {
 	static const unsigned free6[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2, RA_FULL_CPHI};
 	double full[RA_NFULL];

@@ -5,6 +5,7 @@
  * solver stays allocation-free and exception-free by construction. */
 #include "radalign/lm.h"
 #include "radalign/linalg.h"
+#include "estimator/lm_priv.h"
 
 #include <errno.h>
 #include <math.h>
@@ -48,43 +49,18 @@ void ra_lm_options_default(struct ra_lm_options *o)
 	o->converged_shift = 0.2;
 }
 
-/* One item's contribution to JᵀJ (upper triangle) and Jᵀr. Always inlined
- * and called with constant sizes below, so each model gets unrolled loops. */
-static inline __attribute__((always_inline)) void
-accumulate(unsigned np, unsigned m, const double *J, const double *r, double w,
-	   double *jtj, double *jtr)
-{
-	for (unsigned a = 0; a < np; a++) {
-		double s = 0.0;
-		for (unsigned k = 0; k < m; k++)
-			s += J[k * np + a] * r[k];
-		jtr[a] += w * s;
-		for (unsigned b = a; b < np; b++) {
-			double t = 0.0;
-			for (unsigned k = 0; k < m; k++)
-				t += J[k * np + a] * J[k * np + b];
-			jtj[a * np + b] += w * t;
-		}
-	}
-}
-
-int ra_lm_normal_equations(const struct ra_lm_problem *p, const double *x,
-			   double *jtj_out, double *jtr_out, double *cost)
+/* The loop over eval: one call per item. */
+static int item_loop(const struct ra_lm_problem *p, const double *x, double *jtj, double *jtr, double *sum)
 {
 	const unsigned np = p->n_params, m = p->resid_dim;
 	double r[RA_LM_MAX_RESID], J[RA_LM_MAX_RESID * RA_LM_MAX_PARAMS];
-	double jtj[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS] = {0}, jtr[RA_LM_MAX_PARAMS] = {0};
-	const int want_j = jtj_out || jtr_out;
+	const int want_j = jtj != NULL;
 	double c = 0.0;
-	int rc;
-
-	if (p->prepare && (rc = p->prepare(p->ctx, x)) < 0)
-		return rc;
 	for (size_t i = 0; i < p->n_items; i++) {
 		double w = p->multiplicity ? (double)p->multiplicity[i] : 1.0;
 		if (w == 0.0)
 			continue;
-		rc = p->eval(p->ctx, i, x, r, want_j ? J : NULL);
+		int rc = p->eval(p->ctx, i, x, r, want_j ? J : NULL);
 		if (rc < 0)
 			return rc;
 		for (unsigned k = 0; k < m; k++)
@@ -92,14 +68,36 @@ int ra_lm_normal_equations(const struct ra_lm_problem *p, const double *x,
 		if (!want_j)
 			continue;
 		switch (np * 4 + m) {
-		case 6 * 4 + 2: accumulate(6, 2, J, r, w, jtj, jtr); break;
-		case 7 * 4 + 2: accumulate(7, 2, J, r, w, jtj, jtr); break;
-		case 5 * 4 + 1: accumulate(5, 1, J, r, w, jtj, jtr); break;
-		case 3 * 4 + 2: accumulate(3, 2, J, r, w, jtj, jtr); break;
-		case 6 * 4 + 3: accumulate(6, 3, J, r, w, jtj, jtr); break;
-		default: accumulate(np, m, J, r, w, jtj, jtr); break;
+		case 6 * 4 + 2: ra_lm_accumulate(6, 2, J, r, w, jtj, jtr); break;
+		case 7 * 4 + 2: ra_lm_accumulate(7, 2, J, r, w, jtj, jtr); break;
+		case 5 * 4 + 1: ra_lm_accumulate(5, 1, J, r, w, jtj, jtr); break;
+		case 3 * 4 + 2: ra_lm_accumulate(3, 2, J, r, w, jtj, jtr); break;
+		case 6 * 4 + 3: ra_lm_accumulate(6, 3, J, r, w, jtj, jtr); break;
+		default: ra_lm_accumulate(np, m, J, r, w, jtj, jtr); break;
 		}
 	}
+	*sum = c;
+	return 0;
+}
+
+int ra_lm_normal_equations(const struct ra_lm_problem *p, const double *x,
+			   double *jtj_out, double *jtr_out, double *cost)
+{
+	const unsigned np = p->n_params;
+	double jtj[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS] = {0}, jtr[RA_LM_MAX_PARAMS] = {0};
+	const int want_j = jtj_out || jtr_out;
+	double c = 0.0;
+	int rc;
+
+	if (p->prepare && (rc = p->prepare(p->ctx, x)) < 0)
+		return rc;
+	/* the model's own pass when it has one: the same sums, no call per item */
+	if (p->pass)
+		rc = p->pass(p->ctx, p->multiplicity, want_j ? jtj : NULL, want_j ? jtr : NULL, &c);
+	else
+		rc = item_loop(p, x, want_j ? jtj : NULL, want_j ? jtr : NULL, &c);
+	if (rc < 0)
+		return rc;
 	for (unsigned a = 0; a < np; a++)
 		for (unsigned b = 0; b < a; b++)
 			jtj[a * np + b] = jtj[b * np + a];

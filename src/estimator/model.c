@@ -1,8 +1,12 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 /* Residuals and analytic Jacobians. Each evaluation computes the derivative
  * with respect to every quantity (calibration and curve) and then picks the
- * free ones: one code path serves step 1, step 2, the baselines and the FIM. */
+ * free ones: one code path serves step 1, step 2, the baselines and the FIM.
+ * The two steps' free sets also have a specialised pass (model_pass.c) that
+ * gives the same sums bit for bit, faster; this per-item path is what it is
+ * tested against. */
 #include "radalign/model.h"
+#include "estimator/model_priv.h"
 
 #include <errno.h>
 #include <math.h>
@@ -20,6 +24,23 @@ unsigned ra_model_resid_dim(enum ra_model_kind kind)
 	case RA_MODEL_POINT_POINT: return 3;
 	}
 	return 0;
+}
+
+/* The specialised pass for the two steps' free sets, in the solvers' order. */
+static unsigned pass_kind(enum ra_model_kind kind, const unsigned *free_idx, unsigned n_free)
+{
+	static const unsigned pc[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
+	static const unsigned rcs[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2, RA_FULL_CPHI};
+	const unsigned *want = kind == RA_MODEL_POINT_CIRCLE ? pc : kind == RA_MODEL_RCS ? rcs : NULL;
+	unsigned lo = kind == RA_MODEL_POINT_CIRCLE ? 6 : 5;
+	if (!want || n_free < lo || n_free > lo + 1)
+		return RA_PASS_NONE;
+	for (unsigned i = 0; i < n_free; i++)
+		if (free_idx[i] != want[i])
+			return RA_PASS_NONE;
+	if (kind == RA_MODEL_POINT_CIRCLE)
+		return n_free == 6 ? RA_PASS_PC6 : RA_PASS_PC7;
+	return n_free == 5 ? RA_PASS_RCS5 : RA_PASS_RCS6;
 }
 
 int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
@@ -46,6 +67,7 @@ int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
 	if (!cphi_free)
 		m->full[RA_FULL_CPHI] = 0.0;
 	ra_rot_build(m->full[RA_TZ], m->full[RA_TY], m->full[RA_TX], &m->rot);
+	m->pass_kind = pass_kind(kind, free_idx, n_free);
 	return 0;
 }
 
@@ -89,6 +111,12 @@ double ra_elevation_deg(const double *xr)
 
 double ra_reprojection_error(const struct ra_rot *rot, const double *calib, const struct ra_corr *c)
 {
+	return ra_model_reprojection_error(rot, calib, c, cos(c->azimuth_rad), sin(c->azimuth_rad));
+}
+
+double ra_model_reprojection_error(const struct ra_rot *rot, const double *calib, const struct ra_corr *c, double cs,
+				   double sn)
+{
 	double xr[3];
 	ra_transform_point_rot(rot, calib, c->x, xr);
 	double rho = hypot(xr[0], xr[1]);
@@ -96,12 +124,12 @@ double ra_reprojection_error(const struct ra_rot *rot, const double *calib, cons
 		return NAN;
 	double s = sqrt(rho * rho + xr[2] * xr[2]) / rho;
 	double mr = c->range_m - calib[RA_DR];
-	double ex = mr * cos(c->azimuth_rad) - s * xr[0];
-	double ey = mr * sin(c->azimuth_rad) - s * xr[1];
+	double ex = mr * cs - s * xr[0];
+	double ey = mr * sn - s * xr[1];
 	return hypot(ex, ey);
 }
 
-static bool has_x_cov(const struct ra_corr *c)
+bool ra_model_has_x_cov(const struct ra_corr *c)
 {
 	for (int k = 0; k < 9; k++)
 		if (c->x_cov[k] != 0.0)
@@ -110,7 +138,7 @@ static bool has_x_cov(const struct ra_corr *c)
 }
 
 /* u·Σ·vᵀ for 3-vectors u, v and Σ 3×3 row-major */
-static double quad3(const double *u, const double *S, const double *v)
+double ra_model_quad3(const double *u, const double *S, const double *v)
 {
 	double q = 0.0;
 	for (int a = 0; a < 3; a++)
@@ -127,13 +155,13 @@ static double quad3(const double *u, const double *S, const double *v)
  * 2×2, so WᵀW is its inverse; without Σ_x, L = diag(σ_r, r·σ_φ) as before.
  * The 2×2 is kept whole (not its diagonal): a depth error along the camera's
  * ray moves the residual radially and tangentially together. */
-static int whitening(const struct ra_model *m, const struct ra_corr *c, const double gx[2][3], double W[4])
+int ra_model_whitening(const struct ra_noise *noise, const struct ra_corr *c, double cs, double sn,
+		       const double gx[2][3], double W[4])
 {
-	double vr = c->range_var > 0 ? c->range_var : m->noise.range_sigma * m->noise.range_sigma;
-	double va = c->azimuth_var > 0 ? c->azimuth_var : m->noise.azimuth_sigma * m->noise.azimuth_sigma;
+	double vr = c->range_var > 0 ? c->range_var : noise->range_sigma * noise->range_sigma;
+	double va = c->azimuth_var > 0 ? c->azimuth_var : noise->azimuth_sigma * noise->azimuth_sigma;
 	if (!(vr > 0) || !(va > 0) || !(c->range_m > 0))
 		return -EINVAL;
-	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
 	double a = vr, b = 0.0, d = c->range_m * c->range_m * va; /* [[a, b], [b, d]] */
 	if (gx) {
 		/* the residual's x_s-gradient along the radial and tangential axes */
@@ -142,9 +170,9 @@ static int whitening(const struct ra_model *m, const struct ra_corr *c, const do
 			ur[k] = cs * gx[0][k] + sn * gx[1][k];
 			ut[k] = -sn * gx[0][k] + cs * gx[1][k];
 		}
-		a += quad3(ur, c->x_cov, ur);
-		b += quad3(ur, c->x_cov, ut);
-		d += quad3(ut, c->x_cov, ut);
+		a += ra_model_quad3(ur, c->x_cov, ur);
+		b += ra_model_quad3(ur, c->x_cov, ut);
+		d += ra_model_quad3(ut, c->x_cov, ut);
 	}
 	double l11 = sqrt(a), l21 = b / l11, e = d - l21 * l21;
 	if (!(e > 0))
@@ -157,6 +185,14 @@ static int whitening(const struct ra_model *m, const struct ra_corr *c, const do
 	W[2] = i21 * cs - sn / l22;
 	W[3] = i21 * sn + cs / l22;
 	return 0;
+}
+
+double ra_model_rcs_var(const struct ra_noise *noise, const struct ra_corr *c, const double *extra, size_t item)
+{
+	double v = c->rcs_var > 0 ? c->rcs_var : noise->rcs_sigma * noise->rcs_sigma;
+	if (extra)
+		v += extra[item];
+	return v;
 }
 
 static int eval(const void *ctx, size_t item, const double *x, double *r, double *J)
@@ -257,19 +293,17 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 		/* gx[k] = d prediction_k / d x_s = g[k]·R: how the 3D point's error
 		 * moves residual k (the sign does not matter for a variance) */
 		double gx[RA_LM_MAX_RESID][3];
-		bool eiv = has_x_cov(c);
+		bool eiv = ra_model_has_x_cov(c);
 		if (eiv)
 			for (unsigned k = 0; k < dim; k++)
 				for (int b = 0; b < 3; b++)
 					gx[k][b] = g[k][0] * m->rot.r[b] + g[k][1] * m->rot.r[3 + b] +
 						   g[k][2] * m->rot.r[6 + b];
 		if (m->kind == RA_MODEL_RCS) {
-			double v = c->rcs_var > 0 ? c->rcs_var : m->noise.rcs_sigma * m->noise.rcs_sigma;
-			if (m->rcs_extra_var)
-				v += m->rcs_extra_var[item];
+			double v = ra_model_rcs_var(&m->noise, c, m->rcs_extra_var, item);
 			/* through the elevation and the curve's slope 2·c2·ψ */
 			if (eiv)
-				v += quad3(gx[0], c->x_cov, gx[0]);
+				v += ra_model_quad3(gx[0], c->x_cov, gx[0]);
 			if (!(v > 0))
 				return -EINVAL;
 			double w = 1.0 / sqrt(v);
@@ -278,7 +312,7 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 				full[0][j] *= w;
 		} else if (dim == 2) {
 			double W[4];
-			int rc = whitening(m, c, eiv ? (const double(*)[3])gx : NULL, W);
+			int rc = ra_model_whitening(&m->noise, c, cs, sn, eiv ? (const double(*)[3])gx : NULL, W);
 			if (rc)
 				return rc;
 			double r0 = r[0], r1 = r[1];
@@ -309,5 +343,6 @@ void ra_model_problem(struct ra_model *m, const uint32_t *multiplicity,
 	p->multiplicity = multiplicity;
 	p->prepare = prepare;
 	p->eval = eval;
+	p->pass = m->pass_kind ? ra_model_pass : NULL;
 	p->ctx = m;
 }
