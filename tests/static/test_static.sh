@@ -44,7 +44,9 @@ analyse() { # FILE: the analyzer's warnings as "FILE FUNCTION OPTION: line: text
 	LC_ALL=C "$CC" -fanalyzer -std=c11 -Wall -Wextra -O2 -Iinclude -Isrc -D_GNU_SOURCE $PKGF -c "$f" -o /dev/null 2>"$out.raw"
 	echo $? >"$out.rc"
 	awk -v f="$f" '
-		/: In function / { fn = $0; sub(/.*In function ./, "", fn); sub(/.:$/, "", fn) }
+		# "FILE: In function F:", or for code inlined into another
+		# function "In function F," on a line of its own: F is the key
+		/(^|: )In function / { fn = $0; sub(/.*In function ./, "", fn); sub(/.[:,]$/, "", fn) }
 		/: warning: / && match($0, /\[-W[a-z0-9-]+\]$/) {
 			opt = substr($0, RSTART + 1, RLENGTH - 2); print f " " fn " " opt ": " $0 }' "$out.raw" | sort -u >"$out"
 }
