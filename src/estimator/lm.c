@@ -173,7 +173,7 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 	double A[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], g[RA_LM_MAX_PARAMS];
 	double An[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], gn[RA_LM_MAX_PARAMS];
 	double L[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], h[RA_LM_MAX_PARAMS];
-	double xn[RA_LM_MAX_PARAMS], D[RA_LM_MAX_PARAMS];
+	double xn[RA_LM_MAX_PARAMS], D[RA_LM_MAX_PARAMS] = {0}; /* {0}: -fanalyzer loses the loop bound */
 	double cost, cost_n, mu, nu = 2.0;
 
 	if (!p || !x || !sum || !p->eval || np == 0 || np > RA_LM_MAX_PARAMS ||

@@ -155,8 +155,8 @@ double ra_model_quad3(const double *u, const double *S, const double *v)
  * 2×2, so WᵀW is its inverse; without Σ_x, L = diag(σ_r, r·σ_φ) as before.
  * The 2×2 is kept whole (not its diagonal): a depth error along the camera's
  * ray moves the residual radially and tangentially together. */
-int ra_model_whitening(const struct ra_noise *noise, const struct ra_corr *c, double cs, double sn,
-		       const double gx[2][3], double W[4])
+static int whitening(const struct ra_noise *noise, const struct ra_corr *c, double cs, double sn,
+		     const double gx[2][3], double W[4])
 {
 	double vr = c->range_var > 0 ? c->range_var : noise->range_sigma * noise->range_sigma;
 	double va = c->azimuth_var > 0 ? c->azimuth_var : noise->azimuth_sigma * noise->azimuth_sigma;
@@ -185,6 +185,12 @@ int ra_model_whitening(const struct ra_noise *noise, const struct ra_corr *c, do
 	W[2] = i21 * cs - sn / l22;
 	W[3] = i21 * sn + cs / l22;
 	return 0;
+}
+
+int ra_model_whitening(const struct ra_noise *noise, const struct ra_corr *c, double cs, double sn,
+		       const double gx[2][3], double W[4])
+{
+	return whitening(noise, c, cs, sn, gx, W);
 }
 
 double ra_model_rcs_var(const struct ra_noise *noise, const struct ra_corr *c, const double *extra, size_t item)
@@ -312,7 +318,7 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 				full[0][j] *= w;
 		} else if (dim == 2) {
 			double W[4];
-			int rc = ra_model_whitening(&m->noise, c, cs, sn, eiv ? (const double(*)[3])gx : NULL, W);
+			int rc = whitening(&m->noise, c, cs, sn, eiv ? (const double(*)[3])gx : NULL, W);
 			if (rc)
 				return rc;
 			double r0 = r[0], r1 = r[1];

@@ -6,12 +6,17 @@
  * with every selection, the FIMs, a bootstrap) solved now and compared value
  * by value with tests/data/solver/reference.txt, parameters to 1e-10.
  * `test_solver_equal --write FILE` writes that file (it was written by the
- * solver of commit c1d1d74, before the change). */
+ * solver of commit c1d1d74, before the change). Every case runs three
+ * ways: the specialised passes without and with the constants scratch
+ * (ra_calib_options.consts) and the per-item path (per_item). Then each
+ * pass against the loop over eval directly: the same JᵀJ, Jᵀr and cost bit
+ * for bit at random estimates, and the same errors. */
 #include "harness.h"
 #include "simcorr.h"
 
 #include "radalign/bootstrap.h"
 #include "radalign/calib.h"
+#include "radalign/model.h"
 #include "radalign/two_step.h"
 
 #include <errno.h>
@@ -34,6 +39,15 @@ struct rec {
 static FILE *out_file;
 static FILE *ref_file;
 static double worst_diff;
+/* how the cases are solved: 0 passes, 1 passes with the constants scratch, 2 per item */
+static int mode;
+static struct ra_corr_const consts[MAXN];
+
+static void set_mode(struct ra_calib_options *o)
+{
+	o->consts = mode == 1 ? consts : NULL;
+	o->per_item = mode == 2;
+}
 
 static void put_i(struct rec *r, long v) { r->iv[r->ni++] = v; }
 static void put_v(struct rec *r, const double *v, int n)
@@ -149,6 +163,9 @@ static void steps_case(const char *name, const struct scen *s, const struct ra_c
 	struct ra_step_result s1, s2;
 	struct rec r = {0};
 	make(s, c);
+	struct ra_calib_options om = *o;
+	set_mode(&om);
+	o = &om;
 	if (resample) {
 		struct ra_rng rng;
 		ra_rng_seed(&rng, s->seed + 100);
@@ -184,6 +201,7 @@ static void pipeline_case(const char *name, const struct scen *s, int model, boo
 	o.range_select = model == 0;
 	o.rcs_extra = extra;
 	o.calib.rcs_azimuth = model == 2;
+	set_mode(&o.calib);
 	snprintf(r.name, sizeof r.name, "%s/%llu", name, (unsigned long long)s->seed);
 	int rc = ra_two_step(c, s->n, &o, &t);
 	put_i(&r, rc);
@@ -280,6 +298,117 @@ static void all_cases(void)
 	}
 }
 
+/* The normal equations of m at its estimate by the model's pass (with the
+ * constants table k, or NULL) and by the loop over eval. */
+static int both_sums(struct ra_model *m, const uint32_t *mult, struct ra_corr_const *k, bool want_j, double *A,
+		     double *g, double *cost, double *A2, double *g2, double *cost2, int *rc2)
+{
+	struct ra_lm_problem p;
+	double x[RA_LM_MAX_PARAMS];
+	ra_model_problem(m, mult, &p);
+	ra_model_get_x(m, x);
+	if (!p.pass)
+		return -ENOSYS;
+	if (k)
+		ra_corr_consts_fill(m->corr, m->n, m->kind, m->weighted, &m->noise, m->rcs_extra_var, k);
+	m->consts = k;
+	int rc = ra_lm_normal_equations(&p, x, want_j ? A : NULL, want_j ? g : NULL, cost);
+	m->consts = NULL;
+	p.pass = NULL;
+	*rc2 = ra_lm_normal_equations(&p, x, want_j ? A2 : NULL, want_j ? g2 : NULL, cost2);
+	return rc;
+}
+
+static void test_pass_vs_eval(void)
+{
+	static const unsigned pc[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
+	static const unsigned rcs[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2, RA_FULL_CPHI};
+	struct ra_corr c[MAXN];
+	uint32_t mult[MAXN];
+	double extra[MAXN];
+	struct ra_rng rng;
+	unsigned compared = 0;
+	ra_rng_seed(&rng, 77);
+	for (int trial = 0; trial < 48; trial++) {
+		struct scen sc = {.seed = 500 + trial, .n = 37 + trial, .variances = trial % 3 != 0, .xcov = trial % 4 == 1};
+		make(&sc, c);
+		for (size_t i = 0; i < sc.n; i++) {
+			mult[i] = (uint32_t)ra_rng_below(&rng, 3);
+			extra[i] = ra_rng_uniform(&rng);
+		}
+		double full[RA_NFULL];
+		for (int k = 0; k < RA_NFULL; k++)
+			full[k] = 0.2 * (ra_rng_uniform(&rng) - 0.5);
+		full[RA_FULL_C0] = 18.0;
+		full[RA_FULL_C2] = -0.08;
+		for (int kind = 0; kind < 2; kind++)
+			for (unsigned extra_p = 0; extra_p < 2; extra_p++)
+				for (int variant = 0; variant < 8; variant++) {
+					struct ra_model m;
+					bool weighted = variant & 1, use_mult = variant & 2, table = variant & 4;
+					unsigned nf = (kind ? 5 : 6) + extra_p;
+					ra_model_init(&m, kind ? RA_MODEL_RCS : RA_MODEL_POINT_CIRCLE, c, sc.n, full,
+						      kind ? rcs : pc, nf);
+					m.weighted = weighted;
+					m.noise = (struct ra_noise){0.04, 0.4 * DEG, 0.6};
+					m.rcs_extra_var = kind && trial % 2 ? extra : NULL;
+					double A[64], g[8], cost, A2[64], g2[8], cost2;
+					int rc2, rc = both_sums(&m, use_mult ? mult : NULL, table ? consts : NULL, trial % 5 != 4,
+								A, g, &cost, A2, g2, &cost2, &rc2);
+					CHECK(rc == rc2, "trial %d kind %d np %u variant %d: rc %d vs %d", trial, kind, nf, variant,
+					      rc, rc2);
+					if (rc || rc2)
+						continue;
+					bool same = memcmp(&cost, &cost2, sizeof cost) == 0;
+					if (trial % 5 != 4)
+						same = same && memcmp(A, A2, sizeof(double) * nf * nf) == 0 &&
+						       memcmp(g, g2, sizeof(double) * nf) == 0;
+					CHECK(same, "trial %d kind %d np %u variant %d: the pass's sums are not eval's bit for bit",
+					      trial, kind, nf, variant);
+					compared++;
+				}
+	}
+	CHECK(compared > 600, "only %u comparisons", compared);
+}
+
+/* An item the model cannot evaluate (on the radar's axis: ρ = 0; a
+ * variance that is not positive) fails the pass as it fails eval, unless
+ * its multiplicity leaves it out. */
+static void test_pass_errors(void)
+{
+	static const unsigned pc[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX};
+	static const unsigned rcs[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
+	struct ra_corr c[40];
+	uint32_t mult[40];
+	struct scen sc = {.seed = 9, .n = 40, .variances = true};
+	for (int bad = 0; bad < 2; bad++)
+		for (int kind = 0; kind < 2; kind++)
+			for (int at = 0; at < 3; at++) {
+				size_t idx = at == 0 ? 0 : at == 1 ? 17 : 39;
+				make(&sc, c);
+				if (bad == 0) {
+					c[idx].x[0] = c[idx].x[1] = 0.0; /* on the axis at the identity */
+				} else {
+					c[idx].range_var = c[idx].azimuth_var = c[idx].rcs_var = -1.0;
+				}
+				double full[RA_NFULL] = {0, 0, 0, 0, 0, 0, 0, 18.0, -0.08, 0};
+				struct ra_model m;
+				ra_model_init(&m, kind ? RA_MODEL_RCS : RA_MODEL_POINT_CIRCLE, c, sc.n, full, kind ? rcs : pc,
+					      kind ? 5 : 6);
+				m.weighted = bad == 1;
+				double A[64], g[8], cost, A2[64], g2[8], cost2;
+				int rc2, rc = both_sums(&m, NULL, consts, true, A, g, &cost, A2, g2, &cost2, &rc2);
+				CHECK(rc == rc2 && rc == (bad ? -EINVAL : -EDOM), "bad %d kind %d at %zu: %d vs eval's %d", bad,
+				      kind, idx, rc, rc2);
+				for (size_t i = 0; i < sc.n; i++)
+					mult[i] = i != idx;
+				rc = both_sums(&m, mult, NULL, true, A, g, &cost, A2, g2, &cost2, &rc2);
+				size_t nn = kind ? 25 : 36;
+				CHECK(rc == 0 && rc2 == 0 && memcmp(A, A2, sizeof(double) * nn) == 0,
+				      "bad %d kind %d at %zu left out: %d, %d", bad, kind, idx, rc, rc2);
+			}
+}
+
 int main(int argc, char **argv)
 {
 	if (argc == 3 && strcmp(argv[1], "--write") == 0) {
@@ -291,12 +420,18 @@ int main(int argc, char **argv)
 	}
 	ref_file = fopen(FIXTURE, "r");
 	CHECK(ref_file != NULL, "open %s", FIXTURE);
-	if (ref_file) {
+	for (mode = 0; ref_file && mode < 3; mode++) {
+		rewind(ref_file);
+		worst_diff = 0;
 		all_cases();
 		struct rec extra;
 		CHECK(read_rec(&extra) == -ENOENT, "the fixture has more cases than the test");
-		fclose(ref_file);
-		printf("largest difference from the frozen results: %.3g\n", worst_diff);
+		printf("%s: largest difference from the frozen results %.3g\n",
+		       mode == 0 ? "passes" : mode == 1 ? "passes with the constants" : "per item", worst_diff);
 	}
+	if (ref_file)
+		fclose(ref_file);
+	test_pass_vs_eval();
+	test_pass_errors();
 	return t_finish();
 }
