@@ -64,6 +64,7 @@ struct ra_yaw_calib {
 
 struct ra_yaw_result {
 	bool layout_has_velocity;   /* false: the radar path cannot run ("layout has no radial velocity") */
+	bool lidar_on;              /* the LiDAR path can run (check.yaw_lidar, the core keeps the motions) */
 	bool measured;              /* the judged yaw: a path (or both, agreeing) measured; status is the k-σ rule's */
 	enum ra_verdict_status status; /* NONE when no path could run, INCONCLUSIVE when none measured or they disagree */
 	const char *reason_code;    /* "" measured; "no_radial_velocity" (and no LiDAR path), "paths_disagree", or

@@ -710,7 +710,9 @@ static void finish(struct ra_routine *r)
 	memset(s, 0, sizeof *s);
 	/* the yaw of this drive (a drive-only run measures it too) */
 	const struct ra_yaw_result *yw = &r->chk.yaw;
-	s->has_yaw = yw->layout_has_velocity;
+	/* a yaw is stored when either path can run: a layout without a radial
+	 * velocity still has the LiDAR's (the report's yaw says which judged) */
+	s->has_yaw = yw->layout_has_velocity || yw->lidar_on;
 	s->yaw_measured = yw->measured;
 	s->yaw_status = !s->has_yaw ? RA_VERDICT_PASS : yw->measured ? yw->status : RA_VERDICT_INCONCLUSIVE;
 	s->yaw_deg = yw->measured ? yw->yaw_deg : 0; /* 0 when not measured, as result.json reads back */

@@ -419,6 +419,7 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 	y->radar.yaw_deg = y->radar.sigma_deg = y->lidar.yaw_deg = y->lidar.sigma_deg = NAN;
 	y->status = RA_VERDICT_NONE;
 	y->layout_has_velocity = core->dop_layout;
+	y->lidar_on = c->lidar && core->lyaw;
 	y->duration_s = to - from;
 	if (!(to > from)) {
 		y->status = RA_VERDICT_INCONCLUSIVE;

@@ -180,22 +180,34 @@ for name, seed, yaw, thrust, drive, want in (("in-tolerance", 101, 0.3, 0.1, {},
     if name != "in-tolerance":
         os.remove(os.path.join(d, "lidar.pcap"))
 
-# a layout without a radial velocity: no yaw in result.json, the frame says not measured
+# a layout without a radial velocity: the LiDAR's path alone judges the yaw,
+# and result.json holds it as the report says; with the LiDAR path off too, no
+# yaw in result.json and the frame says not measured
 lay = json.load(open("tests/data/layouts/srr208.json"))
 del lay["detection"]["fields"]["range_rate"]
 lf = os.path.join(T, "no-velocity.json")
 json.dump(lay, open(lf, "w"))
-c = json.load(open(cfg))
-c["radar"]["layout"] = lf
-cf = os.path.join(T, "config-no-velocity.json")
-json.dump(c, open(cf, "w"))
 d = os.path.join(T, "yaw-in-tolerance")
-ry, jy, res, err = by.daemon_session(B, d, cf, os.path.join(d, "state-nv"))
-check(res is not None and "yaw" not in res and ry and ry.get("status") == "not_measured",
-      "no radial velocity: result %s, report %s: %s" % (res and res.get("yaw"), ry and ry.get("status"), err[-300:]))
-yw = frames(os.path.join(d, "state-nv"), cf, res, "no radial velocity") if res else None
-rows.append("yaw no radial velocity: radalignd %s, frame YawStatus %s YawVerdict %s" % (
-    ry and ry.get("status"), yw and yw["YawStatus"], yw and yw["YawVerdict"]))
+for lidar in (True, False):
+    c = json.load(open(cfg))
+    c["radar"]["layout"] = lf
+    c.setdefault("check", {})["yaw_lidar"] = lidar
+    tag = "no radial velocity, LiDAR path %s" % ("on" if lidar else "off")
+    cf = os.path.join(T, "config-nv-%d.json" % lidar)
+    json.dump(c, open(cf, "w"))
+    st = os.path.join(d, "state-nv-%d" % lidar)
+    ry, jy, res, err = by.daemon_session(B, d, cf, st)
+    if lidar:
+        check(res is not None and jy is not None and ry and ry.get("judged") == "lidar" and
+              by.STATUS[jy["status"]] == ry.get("status") and ("yaw_deg" in jy) == bool(ry.get("measured")),
+              "%s: result %s, report %s judged %s: %s" % (tag, jy, ry and ry.get("status"), ry and ry.get("judged"),
+                                                          err[-300:]))
+    else:
+        check(res is not None and "yaw" not in res and ry and ry.get("status") == "not_measured",
+              "%s: result %s, report %s: %s" % (tag, res and res.get("yaw"), ry and ry.get("status"), err[-300:]))
+    yw = frames(st, cf, res, tag) if res else None
+    rows.append("yaw %s: radalignd %s, frame YawStatus %s YawVerdict %s" % (
+        tag, ry and ry.get("status"), yw and yw["YawStatus"], yw and yw["YawVerdict"]))
 os.remove(os.path.join(d, "lidar.pcap"))
 print("\n".join(rows))
 print("yaw: %d %d" % (passed, failed))
