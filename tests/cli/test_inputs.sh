@@ -222,7 +222,7 @@ assert a["seen"] == b["seen"], (a["seen"], b["seen"])
 PY
 # the shipped configuration names the LiDAR (daemon.lidar_source 192.168.1.201):
 # the copy from .200 is refused, and counted by source in the report's inputs
-n=$(python3 -c 'import dpkt, sys; print(sum(1 for _ in dpkt.pcap.Reader(open(sys.argv[1], "rb"))))' "$S/lidar.pcap")
+n=$("${RA_PYTHON:-python3}" -c 'import dpkt, sys; print(sum(1 for _ in dpkt.pcap.Reader(open(sys.argv[1], "rb"))))' "$S/lidar.pcap")
 check shipped 4 "$S/radar.log" "$T/two.pcap"
 python3 - "$T/shipped-out/report.json" "$T/orig-out/report.json" "$n" <<'PY' && ok || bad "shipped config: the other source not counted in inputs"
 import json, sys
