@@ -28,23 +28,36 @@ if [ -f "$LOG" ]; then
 	sleep 1
 	kill -INT $p1 $p2 $p3 2>/dev/null
 	wait $p1 $p2 $p3 2>/dev/null
+	logs=()
 	for f in "$CD"/l/candump-*.log "$CD"/lx/candump-*.log "$CD/Lx.log"; do
 		[ -s "$f" ] || { bad "candump wrote no log at $f"; continue; }
 		echo "   $(basename "$(dirname "$f")")/$(basename "$f"): $(wc -l <"$f") lines, e.g. $(grep -m1 '##\|#' "$f")"
 		"$R" dump --can "$f" --radar srr208 --json >"$f.json" 2>"$f.err"
-		python3 - "$CD/file.json" "$f.json" <<'PY' && ok || bad "$f: decoded differently from the played log: $(tail -3 "$f.err")"
+		logs+=("$f")
+	done
+	# one Python for the three (a Python start costs seconds under TCG): a
+	# line "ok LOG" for each log that decodes as the played one
+	python3 - "$CD/file.json" "${logs[@]}" >"$CD/check.out" 2>&1 <<'PY'
 import json, sys
 f = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
-lv = [json.loads(l) for l in open(sys.argv[2]) if l.strip()]
-cyc = [c for c in lv if "detections" in c]
-summ = [c["summary"] for c in lv if "summary" in c][0]
 strip = lambda cs: [(c["counter"], c["complete"], [(d["key"], d["range_m"], d["azimuth_deg"], d["rcs_dbsm"]) for d in c["detections"]]) for c in cs]
-assert strip(f) == strip(cyc), (len(f), len(cyc), summ)
-assert summ.get("bad_lines") == 0, summ
-# cangen sent 5 CAN FD and 5 29-bit frames: counted by kind
-assert summ["rejected"]["can_fd"] == 5 and summ["rejected"]["frame_type"] == 5, summ
-print("   summary: frames", summ["frames"], "cycles", summ["cycles"], "rejected", summ["rejected"])
+for log in sys.argv[2:]:
+    try:
+        lv = [json.loads(l) for l in open(log + ".json") if l.strip()]
+        cyc = [c for c in lv if "detections" in c]
+        summ = [c["summary"] for c in lv if "summary" in c][0]
+        assert strip(f) == strip(cyc), (len(f), len(cyc), summ)
+        assert summ.get("bad_lines") == 0, summ
+        # cangen sent 5 CAN FD and 5 29-bit frames: counted by kind
+        assert summ["rejected"]["can_fd"] == 5 and summ["rejected"]["frame_type"] == 5, summ
+        print("   summary: frames", summ["frames"], "cycles", summ["cycles"], "rejected", summ["rejected"])
+        print("ok", log)
+    except Exception as e:
+        print("   differs:", log, repr(e)[:300])
 PY
+	grep -v '^ok ' "$CD/check.out"
+	for f in "${logs[@]}"; do
+		grep -qxF "ok $f" "$CD/check.out" && ok || bad "$f: decoded differently from the played log: $(tail -3 "$f.err")"
 	done
 else
 	bad "no $LOG to play"

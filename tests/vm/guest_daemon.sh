@@ -4,6 +4,8 @@
 # and a gpio-sim line, with python udsoncan as the tester, candump +
 # cantools reading the status frames, and kill -9 in the middle of writes.
 PY=${RA_PYTHON:-python3}
+vt() { echo "vm: daemon: $* at $((SECONDS - part_t0)) s"; }
+cpu() { awk '{n = 0; for (i = 2; i <= 8; i++) n += $i; print n - $5}' /proc/stat | head -n 1; }
 D=$B/radalignd
 SD=$T/daemon-state
 mkdir -p "$SD"
@@ -33,8 +35,13 @@ c = json.load(open("systemd/radalign.json"))
 c["vehicle"] = {"vin": "WVWZZZ1KZAW000001", "radar_part": "4G0907561", "radar_serial": "SN-0042"}
 # the session plays at 1/4 speed (the target finder under TCG takes ~0.3 s a
 # revolution): the daemon sees a world 4x slower, so its windows in time are 4x
+# The sensor timeout outlasts the checks after the routine (DTCs, the clear,
+# the report's fetch: 17 s at load 10), which may begin as the session ends
+# (the daemon, behind under load, completes the routine on the data's clock):
+# at 10 s the radar and LiDAR were reported missing before the clear and the
+# last status frame at load 9-10
 c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 20, "collect_idle_s": 12,
-               "bootstrap": 1000, "sensor_timeout_ms": 10000}
+               "bootstrap": 1000, "sensor_timeout_ms": 30000}
 c["daemon"]["uds"] = {"security_key_file": sys.argv[4]}
 c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
 if sys.argv[3]:   # the line by name on the chip gpio-sim made (.../CHIP/sim_gpio3/value)
@@ -43,12 +50,16 @@ json.dump(c, open(sys.argv[1], "w"))
 # the kill -9 loop below clears DTCs without unlocking: only the routine guarded
 c["daemon"]["uds"]["security"] = {"routine_control": True, "clear_dtc": False}
 json.dump(c, open(sys.argv[1].replace(".json", "-kill.json"), "w"))
+# the self-test with nothing streaming waits the sensor timeout: the default 1 s
+c["daemon"]["sensor_timeout_ms"] = 1000
+json.dump(c, open(sys.argv[1].replace(".json", "-st.json"), "w"))
 PY
+vt "config"
 echo "daemon: config written (gpio ${GV:-none})"
-# the session (tests/vm/daemon_session.json), simulated on the host by run.sh:
+# the session (tests/vm/routine_session.json), simulated on the host by run.sh:
 # generating it under TCG takes a minute
-DS=$B/vm-dsess
-[ -f "$DS/lidar.pcap" ] || { bad "no $DS: run.sh simulates it"; "$R" simulate --quiet --scenario tests/vm/daemon_session.json --out "$DS"; }
+DS=$B/vm-rsess
+[ -f "$DS/lidar.pcap" ] || { bad "no $DS: run.sh simulates it"; "$R" simulate --quiet --scenario tests/vm/routine_session.json --out "$DS"; }
 
 echo "daemon: session: $(ls "$DS" 2>&1 | tr '\n' ' ')"
 wait_ready() { for _ in $(seq 300); do grep -q "radalignd [0-9.]*: radar on vcan0" "$1" 2>/dev/null && return 0; sleep 0.2; done; return 1; }
@@ -60,7 +71,9 @@ cdp=$!
 mkdir -p "$T/rec"
 "$D" --config "$T/dcfg.json" --record "$T/rec" >"$T/d1.out" 2>"$T/d1.err" &
 dp=$!
+t=$SECONDS
 wait_ready "$T/d1.err" && ok || bad "radalignd did not start: $(tail -3 "$T/d1.err")"
+echo "vm: daemon: start-up $((SECONDS - t)) s"
 if [ -n "$GV" ]; then
 	gpioinfo 2>/dev/null | grep -q '"RADALIGND_STATUS" *"radalignd" *output' && ok || bad "gpioinfo: $(gpioinfo 2>&1 | grep RADAR)"
 fi
@@ -97,11 +110,13 @@ grep -q "daemon.lidar_source is not set: LiDAR datagrams from any source are acc
 	bad "no warning for an unset daemon.lidar_source: $(head -3 "$T/d1.err")"
 echo "daemon: radalignd ready; the tester starts"
 # the tester drives the workshop routine while the session plays live
+t=$SECONDS c0=$(cpu)
 timeout 400 $PY tests/vm/uds_daemon.py --iface vcan0 --state-dir "$SD" ${GV:+--gpio-value "$GV"} \
 	--key "$T/uds.key" --vin WVWZZZ1KZAW000001 --part 4G0907561 --serial SN-0042 \
 	--sim "$R" simulate --live --from "$DS" --can vcan0 --udp 127.0.0.1:2368 --speed 0.25 --quiet \
 	>"$T/tester.log" 2>&1
 cat "$T/tester.log"
+echo "vm: daemon: uds_daemon.py $((SECONDS - t)) s, guest busy $(( ($(cpu) - c0) / (SECONDS - t) )) % (of 200), radalignd cpu $(awk '{print ($14 + $15) / 100}' /proc/$dp/stat) s"
 line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$T/tester.log" | tail -n 1)
 p=${line%% passed*} f=${line#*, }
 f=${f%% failed}
@@ -120,6 +135,8 @@ wrong=$(grep -oE "stopping: .*LiDAR datagrams refused: [0-9]+ of the wrong size"
 echo "daemon: LiDAR datagrams of the wrong size refused: ${wrong:-none}"
 kill -INT $cdp 2>/dev/null
 wait $cdp 2>/dev/null
+vt "stopped"
+grep stopping "$T/d1.err"
 grep -E "routine|FAIL|PASS|calibrated" "$T/d1.err" | head -5
 
 # the live routine's recording: one routine, its three files, its result the
@@ -140,85 +157,105 @@ else
 	bad "the live routine's recording: $(ls -R "$T/rec" 2>&1 | tr '\n' ' ')"
 fi
 
-# the status frames, decoded with cantools from the shipped DBC
-python3 - "$T/status.log" "$SD/result.json" <<'PY' && ok || bad "status frames"
-import json, sys, cantools
-db = cantools.database.load_file("systemd/radalign-status.dbc")
-res = json.load(open(sys.argv[2]))
-frames = []
-for l in open(sys.argv[1]):
-    p = l.split()
-    if len(p) < 3:
-        continue
-    t = float(p[0].strip("()"))
-    cid, data = p[2].split("#")
-    frames.append((t, int(cid, 16), bytes.fromhex(data)))
-assert len(frames) > 50, len(frames)
-dec = [db.decode_message(cid, d, decode_choices=False) for _, cid, d in frames]
-gaps = sorted(b[0] - a[0] for a, b in zip(frames, frames[1:]))
-med = gaps[len(gaps) // 2]
-assert 0.05 < med < 0.3, med                      # 100 ms, loosely (TCG)
-states = {m["State"] for m in dec}
-assert {1, 3, 4} <= states, states
-last = dec[-1]
-assert last["State"] == 4 and last["Verdict"] == 1, last
-assert abs(last["Pitch"] - res["pitch_deg"]) < 0.006 and abs(last["Roll"] - res["roll_deg"]) < 0.006, (last, res["pitch_deg"])
-# the status frame keeps its period in every state: the largest gap per state
-# (natively <= 2 periods; under TCG the bound below; before the core worker,
-# #13: 1.95 s while collecting, 2.69 s during the DTC clear's write)
-import os
-bound = float(os.environ.get("RA_VM_GAP_BOUND_S", "0.35"))
-names = {0: "idle", 1: "collecting", 2: "solving", 3: "driving", 4: "done", 5: "fault"}
-per = {}
-for (a, _, _), (b, _, _), m in zip(frames, frames[1:], dec[1:]):
-    per.setdefault(names.get(m["State"], "?"), []).append(b - a)
-for k, v in sorted(per.items()):
-    print("vm: status frame %-11s %4d gaps, max %4.0f ms" % (k, len(v), max(v) * 1e3))
-assert max(gaps) <= bound, "status frames stalled %.0f ms (bound %.0f ms)" % (max(gaps) * 1e3, bound * 1e3)
-counters = [m["AliveCounter"] for m in dec]
-assert all((b - a) % 16 == 1 for a, b in zip(counters, counters[1:])), "alive counter skips"
-print("status frames: %d, median period %.0f ms, states %s, last %s" % (len(frames), med * 1e3, sorted(states), last))
-PY
+vt "recording handed over"
+# the status frames, decoded with cantools from the shipped DBC on the host
+# (tests/vm/status_frames.py, run by run.sh: importing cantools here took
+# 15-90 s under TCG), against the stored result
+rm -rf "$B/vm-status" && mkdir -p "$B/vm-status" && cp "$T/status.log" "$B/vm-status/status.log" &&
+	cp "$SD/result.json" "$B/vm-status/result.json" && echo "$RA_VM_GAP_BOUND_S" >"$B/vm-status/gap_bound" && ok ||
+	bad "the status frames could not be handed to the host"
 
 # kill -9 while the daemon writes (each ClearDiagnosticInformation fsyncs
-# dtc.json): after every kill the stored files parse and the result is the same
+# dtc.json): after every kill the stored files parse and the result is the
+# same. One Python runs the five restarts (a Python start costs seconds under
+# TCG; before, one flooder started per restart was often killed with the
+# daemon before it had sent anything): its client floods each new daemon
+# with clears, and each kill comes at a random point after the first clear
+# was answered.
 cp "$SD/result.json" "$T/result.keep"
-for i in 1 2 3 4 5; do
-	"$D" --config "$T/dcfg-kill.json" >"$T/dk.out" 2>"$T/dk.err" &
-	dp=$!
-	wait_ready "$T/dk.err" || bad "restart $i: $(tail -2 "$T/dk.err")"
-	$PY - <<'PY' &
-import socket, time
-s = socket.socket(socket.AF_CAN, socket.SOCK_DGRAM, socket.CAN_ISOTP)
-s.bind(("vcan0", 0x7B8, 0x7B0))
-s.settimeout(0.5)
-s.send(bytes([0x10, 0x03]))
-t0 = time.time()
-while time.time() - t0 < 20:
+t=$SECONDS
+$PY - "$D" "$T/dcfg-kill.json" "$SD" "$T/result.keep" "$T/dk" >"$T/kills.log" 2>&1 <<'PY'
+import json, random, re, signal, socket, subprocess, sys, threading, time
+daemon, cfg, sd, keep, log = sys.argv[1:6]
+passed = failed = 0
+answered, stop = [0], []
+
+
+def check(cond, what):
+    global passed, failed
+    passed, failed = passed + bool(cond), failed + (not cond)
+    if not cond:
+        print("FAIL:", what)
+
+
+def flood():
+    """10 03 to each new daemon, then 14 FF FF FF as fast as it answers."""
+    s = socket.socket(socket.AF_CAN, socket.SOCK_DGRAM, socket.CAN_ISOTP)
+    s.bind(("vcan0", 0x7B8, 0x7B0))
+    s.settimeout(0.5)
+    session = False
+    while not stop:
+        try:
+            if not session:
+                s.send(bytes([0x10, 0x03]))
+                session = s.recv(64)[:1] == b"\x50"
+                continue
+            s.send(bytes([0x14, 0xFF, 0xFF, 0xFF]))
+            r = s.recv(64)
+            while r[:1] == b"\x7f" and r[2:3] == b"\x78":
+                r = s.recv(64)
+            if r[:1] == b"\x54":
+                answered[0] += 1
+            else:
+                session = False
+        except OSError:   # the daemon killed, the next one not up yet
+            session = False
+            time.sleep(0.02)
+
+
+threading.Thread(target=flood, daemon=True).start()
+want = open(keep, "rb").read()
+for i in range(1, 6):
+    t0 = time.monotonic()
+    with open("%s%d.err" % (log, i), "w") as e:
+        p = subprocess.Popen([daemon, "--config", cfg], stdout=subprocess.DEVNULL, stderr=e)
+    ready = False
+    while not ready and time.monotonic() - t0 < 60 and p.poll() is None:
+        time.sleep(0.05)
+        ready = re.search(r"radalignd [0-9.]+: radar on vcan0", open("%s%d.err" % (log, i)).read()) is not None
+    check(ready, "restart %d: %s" % (i, open("%s%d.err" % (log, i)).read()[-200:]))
+    t1, n0 = time.monotonic(), answered[0]
+    while answered[0] == n0 and time.monotonic() - t1 < 20 and p.poll() is None:
+        time.sleep(0.01)
+    check(answered[0] > n0, "restart %d: no clear answered" % i)
+    time.sleep(random.uniform(0, 0.5))
+    n1 = answered[0]
+    p.send_signal(signal.SIGKILL)
+    p.wait()
     try:
-        s.send(bytes([0x14, 0xFF, 0xFF, 0xFF]))
-        s.recv(64)
-    except OSError:
-        pass
+        ok = json.load(open(sd + "/dtc.json"))["schema_version"] == 1 and open(sd + "/result.json", "rb").read() == want
+    except (OSError, ValueError, KeyError) as ex:
+        ok = False
+    check(ok, "after kill -9 number %d the stored files are broken" % i)
+    print("vm: daemon: kill %d: ready %.1f s after the start, killed %.1f s later, after %d clears answered" %
+          (i, t1 - t0, time.monotonic() - t1, n1 - n0))
+stop.append(1)
+print("%d passed, %d failed" % (passed, failed))
 PY
-	sp=$!
-	sleep "0.$((RANDOM % 9 + 1))"
-	kill -9 $dp
-	wait $dp 2>/dev/null
-	kill $sp 2>/dev/null
-	wait $sp 2>/dev/null
-	python3 - "$SD" "$T/result.keep" <<'PY' && ok || bad "after kill -9 number $i the stored files are broken"
-import json, sys
-d = sys.argv[1]
-assert json.load(open(d + "/dtc.json"))["schema_version"] == 1
-assert open(d + "/result.json").read() == open(sys.argv[2]).read()
-PY
-done
+cat "$T/kills.log"
+line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$T/kills.log" | tail -n 1)
+p=${line%% passed*} f=${line#*, }
+f=${f%% failed}
+[ -n "$line" ] || { p=0 f=1; echo "the kill -9 loop: no result line"; }
+pass=$((pass + p)) fail=$((fail + f))
 ls -a "$SD"
+echo "vm: daemon: 5 kills $((SECONDS - t)) s"
+t=$SECONDS
 # the restart after the kills reads the result back
-"$D" --config "$T/dcfg.json" --self-test >"$T/st.out" 2>"$T/st.err"
+"$D" --config "$T/dcfg-st.json" --self-test >"$T/st.out" 2>"$T/st.err"
 rc=$?
 [ "$rc" = 2 ] && ok || bad "self-test with no sensor streaming (unusable input): exit status $rc, want 2: $(tail -2 "$T/st.err")"
+echo "vm: daemon: self-test $((SECONDS - t)) s"
 grep -q "self-test: radar data missing" "$T/st.err" && ok || bad "self-test says: $(tail -2 "$T/st.err")"
 if [ -d "$GS/radalignd" ]; then
 	echo 0 >$GS/radalignd/live

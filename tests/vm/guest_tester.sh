@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # Sourced by guest.sh inside the VM: `radalign tester`, our own tester over
 # the kernel's ISO-TP, drives a whole workshop routine against radalignd on
-# vcan0 while the simulated session (tests/vm/daemon_session.json) plays
+# vcan0 while the simulated session (tests/vm/routine_session.json) plays
 # live; its exit status is the stored verdict's (radalign check's mapping),
 # its output names the verdict, the angles with sigma and the DTCs; result,
 # status and dtc agree with the daemon's stored result; a tester on ids no
@@ -19,7 +19,7 @@ c["daemon"] = {"can_interface": "vcan0", "state_dir": sys.argv[2], "drive_s": 20
 c["registration"].update({"window_s": 0.24, "lost_s": 2.0})
 json.dump(c, open(sys.argv[1], "w"))
 PY
-DS=$B/vm-dsess
+DS=$B/vm-rsess
 ip link set lo up
 "$B/radalignd" --config "$T/tcfg.json" >"$T/td.out" 2>"$T/td.err" &
 tdp=$!
@@ -50,15 +50,34 @@ simp=$!
 t0=$SECONDS
 timeout 420 "$R" tester --can vcan0 --timeout 2000 --key "$T/tkey" run --mode workshop --out "$T/trep" >"$T/tr.out" 2>"$T/tr.err"
 rc=$?
-wait $simp
 echo "tester: run took $((SECONDS - t0)) s, exit status $rc"
 cat "$T/tr.out"
 grep -v '^radalign tester: *[0-9]*% ' "$T/tr.err" | head -5
 echo "tester: $(grep -c '%' "$T/tr.err") progress lines, e.g.:"
 grep '%' "$T/tr.err" | awk 'NR == 1 || /driving/ && !d++ || /100%/' | head -4
-want=$(python3 -c 'import json, sys
-r = json.load(open(sys.argv[1]))
-print({0: 0, 1: 1, 2: 3}.get(r.get("verdict"), 4))' "$TS/result.json" 2>/dev/null || echo none)
+# the result as scripts read it, against the stored result (asked while the
+# session's last seconds still play: the tester is done before the drive is)
+"$R" tester --can vcan0 --json result >"$T/tj.out" 2>"$T/tj.err"
+jrc=$?
+"$R" tester --can vcan0 dtc >"$T/td2.out" 2>&1 && ok || bad "tester dtc: $(cat "$T/td2.out")"
+# one Python (seconds each under TCG): the stored verdict's exit status, and
+# tester --json result against the stored result
+want=$(python3 - "$T/tj.out" "$TS/result.json" "$jrc" 2>"$T/tj.py" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[2]))
+print({0: 0, 1: 1, 2: 3}.get(r.get("verdict"), 4))
+j, rc = json.load(open(sys.argv[1])), int(sys.argv[3])
+names = {0: "PASS", 1: "FAIL", 2: "INCONCLUSIVE"}
+assert j["verdict"] == names[r["verdict"]], (j, r["verdict"])
+assert abs(j["pitch_deg"] - r["pitch_deg"]) <= 0.006 and abs(j["roll_deg"] - r["roll_deg"]) <= 0.006, j
+assert j["poses"] == r["n_poses"] and j["exit_status"] == rc == {0: 0, 1: 1, 2: 3}[r["verdict"]], j
+print("tester --json result:", json.dumps(j))
+PY
+)
+[ "$?" = 0 ] && ok || bad "tester --json result: $(cat "$T/tj.out" "$T/tj.err" "$T/tj.py")"
+echo "$want" | tail -n +2
+want=$(echo "$want" | head -n 1)
+[ -n "$want" ] || want=none
 [ "$rc" = "$want" ] && ok || bad "tester run: exit status $rc, the stored verdict's is $want"
 grep -qE "^verdict: (PASS|FAIL|INCONCLUSIVE)$" "$T/tr.out" && grep -qE "^pitch [-+][0-9.]+ \+- [0-9.]+ deg, roll [-+][0-9.]+ \+- [0-9.]+ deg" "$T/tr.out" &&
 	ok || bad "tester run: no verdict and angles with sigma in its output"
@@ -77,19 +96,6 @@ n=$(grep -c '%' "$T/tr.err")
 [ "$(grep '%' "$T/tr.err" | uniq -d | wc -l)" = 0 ] && [ "$n" -lt 400 ] && ok ||
 	bad "tester run: off a terminal a line per change only ($n lines, repeats: $(grep '%' "$T/tr.err" | uniq -d | head -2))"
 
-# the result as scripts read it, against the stored result
-"$R" tester --can vcan0 --json result >"$T/tj.out" 2>"$T/tj.err"
-rc=$?
-python3 - "$T/tj.out" "$TS/result.json" "$rc" <<'PY' && ok || bad "tester --json result: $(cat "$T/tj.out" "$T/tj.err")"
-import json, sys
-j, r, rc = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), int(sys.argv[3])
-names = {0: "PASS", 1: "FAIL", 2: "INCONCLUSIVE"}
-assert j["verdict"] == names[r["verdict"]], (j, r["verdict"])
-assert abs(j["pitch_deg"] - r["pitch_deg"]) <= 0.006 and abs(j["roll_deg"] - r["roll_deg"]) <= 0.006, j
-assert j["poses"] == r["n_poses"] and j["exit_status"] == rc == {0: 0, 1: 1, 2: 3}[r["verdict"]], j
-print("tester --json result:", json.dumps(j))
-PY
-"$R" tester --can vcan0 dtc >"$T/td2.out" 2>&1 && ok || bad "tester dtc: $(cat "$T/td2.out")"
 # the report: fetched by 0x38, byte for byte the newest routine's in the state directory
 newest=$(ls -d "$TS"/reports/routine-* 2>/dev/null | sort | tail -n 1)
 if [ -n "$newest" ] && cmp -s "$T/trep/report.json" "$newest/report.json" && cmp -s "$T/trep/report.html" "$newest/report.html"; then
@@ -98,5 +104,7 @@ if [ -n "$newest" ] && cmp -s "$T/trep/report.json" "$newest/report.json" && cmp
 else
 	bad "tester: the fetched report is not the daemon's ($newest): $(ls -l "$T/trep" 2>&1 | tail -2) $(tail -2 "$T/tr.err")"
 fi
+wait $simp
+echo "tester: the session ended $((SECONDS - t0)) s after the run's start"
 kill -TERM $tdp
 wait $tdp

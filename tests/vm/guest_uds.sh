@@ -49,7 +49,9 @@ else
 	up=$!
 	for _ in $(seq 100); do grep -q "listening on vcan0" "$T/uds_serve.err" 2>/dev/null && break; sleep 0.2; done
 	grep -q "listening on vcan0" "$T/uds_serve.err" && ok || bad "uds_serve never listened: $(cat "$T/uds_serve.err")"
-	PY=$(uds_python)
+	# the test Python (guest.sh puts it first on the PATH) has them: make
+	# test-deps; probing costs a Python start (seconds under TCG)
+	if [ -s "$B/vm-python" ]; then PY=python3; else PY=$(uds_python); fi
 	if [ -z "$PY" ]; then
 		bad "no python3 with udsoncan and can-isotp (make deps)"
 	else

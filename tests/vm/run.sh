@@ -110,8 +110,11 @@ chmod +x "$I/init"
 "${RA_PYTHON:-python3}" -c 'import sys; print(sys.executable)' >"$B/vm-python"
 printf '%s' "${RADALIGN_VM_ONLY:-}" >"$B/vm-only"
 
-# the session guest_daemon.sh plays live to radalignd: simulated here, in seconds
-rm -rf "$B/vm-dsess" "$B/vm-rec"
+# the sessions: the one guest_daemon.sh and guest_tester.sh play live to
+# radalignd, and the longer one guest_faults.sh takes its sensors from;
+# simulated here, in seconds
+rm -rf "$B/vm-dsess" "$B/vm-rsess" "$B/vm-rec" "$B/vm-status"
+"$B/radalign" simulate --quiet --scenario "$ROOT/tests/vm/routine_session.json" --out "$B/vm-rsess"
 "$B/radalign" simulate --quiet --scenario "$ROOT/tests/vm/daemon_session.json" --out "$B/vm-dsess"
 
 # the radar log the guest replays onto vcan0 with canplayer
@@ -139,25 +142,45 @@ if [ ! -f "$B/vm-guest.status" ]; then
 fi
 st=$(cat "$B/vm-guest.status")
 last=$(tail -n 1 "$B/vm-guest.log")
-if ! [[ $last =~ ^([0-9]+)\ passed,\ ([0-9]+)\ failed$ ]] || [ ! -d "$B/vm-rec" ]; then
-	# a part on its own (RADALIGN_VM_ONLY), or a guest that ended early
-	head -n -1 "$B/vm-guest.log"
-	if [[ $last =~ ^([0-9]+)\ passed,\ ([0-9]+)\ failed$ ]]; then
-		mp=${BASH_REMATCH[1]} mf=${BASH_REMATCH[2]}
-		[ "$st" = 0 ] || [ "$mf" != 0 ] || mf=1
-	else
-		echo "$last"
-		mp=0 mf=1
-	fi
+head -n -1 "$B/vm-guest.log"
+if ! [[ $last =~ ^([0-9]+)\ passed,\ ([0-9]+)\ failed$ ]]; then
+	# a guest that ended early
+	echo "$last"
+	mp=0 mf=1
 	return
 fi
 gp=${BASH_REMATCH[1]} gf=${BASH_REMATCH[2]}
-head -n -1 "$B/vm-guest.log"
+# guest_daemon.sh's results, checked here on the host (natively) when it ran
+case "${RADALIGN_VM_ONLY:-daemon}" in daemon) host_checks ;; esac
+mp=$gp mf=$gf
+[ "$st" = 0 ] || [ "$gf" != 0 ] || mf=1
+}
+
+# guest_daemon.sh's live routine, checked on the host; adds to gp and gf
+host_checks() {
+# The status frames candump recorded, decoded by cantools (the test Python's)
+if [ -f "$B/vm-status/status.log" ]; then
+	if (cd "$ROOT" && "${RA_PYTHON:-python3}" tests/vm/status_frames.py "$B/vm-status/status.log" "$B/vm-status/result.json" \
+		"$(cat "$B/vm-status/gap_bound")"); then
+		gp=$((gp + 1))
+	else
+		gf=$((gf + 1))
+		echo "FAIL: status frames"
+	fi
+else
+	gf=$((gf + 1))
+	echo "FAIL: guest_daemon.sh handed over no status frames"
+fi
 # The live routine's recording (guest_daemon.sh): radalign check on it, here
 # on the host, with the daemon's configuration and bootstrap, gives the live
 # result to 1e-9 (#13: live stamps are arrival times, so only the recording
 # of what the daemon fed its core can be compared)
 V=$B/vm-rec
+if [ ! -f "$V/config.json" ]; then
+	gf=$((gf + 1))
+	echo "FAIL: guest_daemon.sh handed over no recording"
+	return
+fi
 boot=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["daemon"].get("bootstrap", 200))' "$V/config.json")
 cat "$V/daemon.log" 2>/dev/null | sed 's/^/vm: daemon: /'
 echo "vm: recording: radar.log $(grep -c . "$V/radar.log") lines, lidar.pcap $(stat -c %s "$V/lidar.pcap") bytes"
@@ -172,8 +195,6 @@ else
 	gf=$((gf + 1))
 	echo "FAIL: radalign check on the live recording: $(tail -n 3 "$V/check.err")"
 fi
-mp=$gp mf=$gf
-[ "$st" = 0 ] || [ "$gf" != 0 ] || mf=1
 }
 
 mp=0 mf=0 sp=0 sf=0

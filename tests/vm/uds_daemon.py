@@ -243,8 +243,7 @@ def main():
                 time.sleep(0.5)
             if rec[0] in (2, 3, 4):
                 break
-        sim.wait(timeout=60)
-        check(sim.returncode == 0, "simulate --live exit status %s" % sim.returncode)
+        print("vm: the routine ended %.0f s after its start" % (time.time() - t0))
         check(last is not None and last[0] == 2, "routine completed: record %s (state, progress, detail, verdict...)" % (last.hex() if last else None))
         check(last is not None and last[1] == 100, "progress 100%")
         check({1, 3} <= states, "saw collecting and driving: %s" % sorted(states))
@@ -255,10 +254,13 @@ def main():
             check(v == "0", "status line off after a FAIL: %s" % v)
 
         if last is None or last[0] != 2:
+            sim.kill()
             print("%d passed, %d failed" % (passed, failed + 1))
             return 1
-        # the wait for the simulation's end sent no request: S3 took the
-        # session and its unlock; the clear below needs both again
+        # the checks below run while the session's last seconds (the drive
+        # beyond the daemon's window) still play, so the sensors stream
+        # through the DTC clear; the clear needs the session and the unlock
+        # (again, had S3 taken them)
         check(c.change_session(3).positive, "extended session again")
         if key:
             check(c.unlock_security_access(1).positive, "unlocked again")
@@ -306,6 +308,9 @@ def main():
         check(resp == bytes([0x7F, 0x22, 0x31]), "unknown DID: %s, want 7f2231" % (resp.hex() if resp else None))
         r = c.change_session(1)
         check(r.positive, "back to the default session")
+        sim.wait(timeout=120)
+        check(sim.returncode == 0, "simulate --live exit status %s" % sim.returncode)
+        print("vm: the session ended %.0f s after the routine's start" % (time.time() - t0))
     print("%d passed, %d failed" % (passed, failed))
     return 0 if failed == 0 else 1
 
