@@ -22,9 +22,15 @@
 #include "radalign/lidar_target.h"
 
 #define RA_LYAW_MAX_PTS 4096   /* a scan's cells after thinning (further cells are left out) */
-#define RA_LYAW_VOXEL_M 0.2    /* the thinning's cell */
-#define RA_LYAW_RANGE_M 40.0   /* the half-width of the area a scan keeps (and of the matcher's grid) */
-#define RA_LYAW_NN_CELL_M 0.5  /* the matcher's neighbour grid */
+/* The lengths in whole millimetres, so the grids' sizes can be checked in
+ * integer constant expressions (clang refuses floating ones in _Static_assert);
+ * the metre values are the same doubles as the literals 0.2, 40.0, 0.5. */
+#define RA_LYAW_VOXEL_MM 200      /* the thinning's cell */
+#define RA_LYAW_RANGE_MM 40000    /* the half-width of the area a scan keeps (and of the matcher's grid) */
+#define RA_LYAW_NN_CELL_MM 500    /* the matcher's neighbour grid */
+#define RA_LYAW_VOXEL_M (RA_LYAW_VOXEL_MM / 1000.0)
+#define RA_LYAW_RANGE_M (RA_LYAW_RANGE_MM / 1000.0)
+#define RA_LYAW_NN_CELL_M (RA_LYAW_NN_CELL_MM / 1000.0)
 #define RA_LYAW_NN_SIDE 160    /* 2·RANGE / NN_CELL */
 #define RA_LYAW_VOX_SIDE 400   /* 2·RANGE / VOXEL */
 #define RA_LYAW_SEGMENTS 4

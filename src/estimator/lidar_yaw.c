@@ -20,8 +20,8 @@
 #define MIN_MATCHED 60
 #define MAX_AXIS_SIGMA_M 0.05
 
-_Static_assert(RA_LYAW_NN_SIDE * RA_LYAW_NN_CELL_M >= 2 * RA_LYAW_RANGE_M, "the neighbour grid covers the scan");
-_Static_assert(RA_LYAW_VOX_SIDE * RA_LYAW_VOXEL_M >= 2 * RA_LYAW_RANGE_M - 1e-9, "the voxel grid covers the scan");
+_Static_assert(RA_LYAW_NN_SIDE * RA_LYAW_NN_CELL_MM >= 2 * RA_LYAW_RANGE_MM, "the neighbour grid covers the scan");
+_Static_assert(RA_LYAW_VOX_SIDE * RA_LYAW_VOXEL_MM >= 2 * RA_LYAW_RANGE_MM, "the voxel grid covers the scan");
 _Static_assert(RA_LYAW_MAX_PTS < 65535, "point indices fit uint16_t");
 
 static double dot3(const double *a, const double *b)
