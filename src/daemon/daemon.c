@@ -377,7 +377,7 @@ static void uds_answered(struct daemon *d)
 {
 	static uint8_t resp[RA_UDS_MAX_MSG];
 	int rc;
-	if (!d->uds_wait || !ra_worker_answer(&d->w, &rc))
+	if (!ra_worker_woken(&d->w, d->uds_wait, &rc))
 		return;
 	d->uds_wait = false;
 	uds_status(d, mono());

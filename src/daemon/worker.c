@@ -545,3 +545,8 @@ int ra_worker_answer(struct ra_worker *w, int *rc)
 	}
 	return done;
 }
+
+int ra_worker_woken(struct ra_worker *w, bool want_answer, int *rc)
+{
+	return want_answer ? ra_worker_answer(w, rc) : 0;
+}
