@@ -327,15 +327,18 @@ static bool take_cmd(struct ra_worker *w)
 	int rc = run_cmd(w, cmd, arg, call, ctx); /* outside the lock: a clear writes to storage */
 	rec_sync(w);
 	publish(w);
+	/* the wake-up is counted before the answer can be seen: a loop that
+	 * takes the answer (ra_worker_post) and then reads the eventfd finds
+	 * it there, never a count written after its read that nobody takes */
+	uint64_t one = 1;
 	pthread_mutex_lock(&w->mu);
 	w->cmd_rc = rc;
 	w->cmd_done = true;
-	pthread_cond_signal(&w->answered);
-	pthread_mutex_unlock(&w->mu);
-	uint64_t one = 1;
 	if (write(w->efd, &one, sizeof one) < 0) {
 		/* the counter is full: the loop has a wake-up pending anyway */
 	}
+	pthread_cond_signal(&w->answered);
+	pthread_mutex_unlock(&w->mu);
 	return true;
 }
 
@@ -548,5 +551,13 @@ int ra_worker_answer(struct ra_worker *w, int *rc)
 
 int ra_worker_woken(struct ra_worker *w, bool want_answer, int *rc)
 {
+	/* the count taken first, wanted or not: the loop's epoll is
+	 * level-triggered, and a count left there would make every epoll_wait
+	 * return at once until the next answer (issue 18). An answer given
+	 * after this read writes a new count: the next round sees it. */
+	uint64_t x;
+	if (read(w->efd, &x, sizeof x) < 0) {
+		/* empty: an answer taken by ra_worker_post read it already */
+	}
 	return want_answer ? ra_worker_answer(w, rc) : 0;
 }

@@ -130,8 +130,9 @@ int ra_worker_post(struct ra_worker *w, int cmd, uint32_t arg, void (*call)(void
 		   int *rc);
 /* Loop: the pending command's answer, once there (1 with *rc), else 0. */
 int ra_worker_answer(struct ra_worker *w, int *rc);
-/* Loop: efd is readable (its epoll event). With want_answer, the pending
- * command's answer as ra_worker_answer gives it; else 0. */
+/* Loop: efd is readable (its epoll event): its count taken, always, so a
+ * level-triggered epoll does not wake again for it. With want_answer, the
+ * pending command's answer as ra_worker_answer gives it; else 0. */
 int ra_worker_woken(struct ra_worker *w, bool want_answer, int *rc);
 
 bool ra_view_radar_ok(const struct ra_view *v, double mono_now);
