@@ -124,7 +124,7 @@ FUZZ_SRCS := $(wildcard tests/fuzz/fuzz_*.c)
 
 # the daemon's tests that run under ThreadSanitizer (tests/run.sh runs only
 # these, and tests/cli/test_radalignd.sh, in a build directory named *tsan*)
-TSAN_UNITS := $(patsubst %,$(O)/tests/unit/%,test_routine test_daemon_parts test_feed test_check_job test_ring)
+TSAN_UNITS := $(patsubst %,$(O)/tests/unit/%,test_routine test_daemon_parts test_feed test_check_job test_ring test_worker)
 
 .SECONDARY:
 .PHONY: tsan-tests all tests deps build-deps test-deps deps-bench demo check check-build bench install clean fuzz-build fuzz check-vm

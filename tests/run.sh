@@ -67,7 +67,7 @@ record() { # NAME LOGFILE STATUS SECONDS
 tsan_only() { # BUILD_DIR TEST
 	case "$1" in *tsan*) ;; *) return 1 ;; esac
 	case "$(basename "$2")" in
-	test_routine | test_daemon_parts | test_feed | test_check_job | test_ring | test_radalignd.sh) return 1 ;;
+	test_routine | test_daemon_parts | test_feed | test_check_job | test_ring | test_worker | test_radalignd.sh) return 1 ;;
 	esac
 	return 0
 }
