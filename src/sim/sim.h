@@ -77,9 +77,10 @@ struct ra_sim_physics {
 	double azimuth_scale_error;  /* reported azimuth = (1 + this)·true */
 };
 
-/* The drive's path: the workshop's circle (3 m radius, the default) or a
- * straight line (the yaw's drive: the radar's Doppler needs one). */
-enum ra_sim_drive_path { RA_SIM_PATH_CIRCLE = 0, RA_SIM_PATH_STRAIGHT };
+/* The drive's path: the workshop's circle (3 m radius, the default), a
+ * straight line (the yaw's drive: the radar's Doppler needs one) or an arc
+ * of drive_radius_m (a gentle curve the yaw's drive tests must catch). */
+enum ra_sim_drive_path { RA_SIM_PATH_CIRCLE = 0, RA_SIM_PATH_STRAIGHT, RA_SIM_PATH_ARC };
 
 /* The radar's Doppler during the drive (sim_doppler.c; off unless the
  * scenario's "doppler" section enables it, so older sessions stay byte for
@@ -115,7 +116,8 @@ struct ra_scenario {
 	/* the drive */
 	double drive_s, drive_speed_mps, drive_pitch_deg, drive_roll_deg, drive_period_s;
 	enum ra_sim_drive_path drive_path;
-	double drive_heading_deg;    /* the straight drive's direction of travel in the world (0: +x) */
+	double drive_heading_deg;    /* the straight drive's (the arc's first) direction of travel in the world (0: +x) */
+	double drive_radius_m;       /* the arc's radius at the vehicle's origin, positive turning left (arc only) */
 	/* the thrust line (the direction the vehicle drives) against the body's
 	 * x axis, positive to the left: a misaligned rear axle */
 	double thrust_angle_deg;

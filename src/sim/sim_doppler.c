@@ -100,7 +100,7 @@ static void mover_at(const struct ra_scenario *s, unsigned i, double td, double 
 {
 	struct ra_rng g;
 	ra_rng_seed(&g, s->seed * 7001u + 31u * i + 5u);
-	double h = s->drive_path == RA_SIM_PATH_STRAIGHT ? s->drive_heading_deg * RA_DEG : 0.0;
+	double h = s->drive_path != RA_SIM_PATH_CIRCLE ? s->drive_heading_deg * RA_DEG : 0.0;
 	double dir[2] = {cos(h), sin(h)}, side[2] = {-sin(h), cos(h)};
 	double ahead = 12.0 + 10.0 * i + 6.0 * ra_rng_uniform(&g);
 	double lateral = (i % 2 ? 3.5 : -3.5) * (1.0 + 0.5 * ra_rng_uniform(&g));

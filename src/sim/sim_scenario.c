@@ -276,20 +276,27 @@ static int drive_section(const cJSON *j, struct ra_scenario *s, char *err, size_
 					 {"period_s", &s->drive_period_s, 0.2, 60, 1},
 					 {"heading_deg", &s->drive_heading_deg, -180, 180, 1},
 					 {"thrust_angle_deg", &s->thrust_angle_deg, -5, 5, 1},
-					 {"lidar_yaw_deg", &s->drive_lidar_yaw_deg, -10, 10, 1}};
+					 {"lidar_yaw_deg", &s->drive_lidar_yaw_deg, -10, 10, 1},
+					 {"radius_m", &s->drive_radius_m, -1e6, 1e6, 1}};
 	static const char *const dx[] = {"path", NULL};
 	int rc = ra_json_numbers(j, "drive", dk, sizeof dk / sizeof dk[0], dx, err, len);
 	if (rc)
 		return rc;
 	const cJSON *p = cJSON_GetObjectItemCaseSensitive(j, "path");
-	if (!p)
-		return 0;
-	if (cJSON_IsString(p) && !strcmp(p->valuestring, "circle"))
-		s->drive_path = RA_SIM_PATH_CIRCLE;
-	else if (cJSON_IsString(p) && !strcmp(p->valuestring, "straight"))
-		s->drive_path = RA_SIM_PATH_STRAIGHT;
-	else
-		return ra_json_bad(err, len, "drive.path", "expected \"circle\" or \"straight\"");
+	static const char *const names[] = {"circle", "straight", "arc"};
+	if (p) {
+		unsigned k = 0;
+		while (k < 3 && !(cJSON_IsString(p) && !strcmp(p->valuestring, names[k])))
+			k++;
+		if (k == 3)
+			return ra_json_bad(err, len, "drive.path", "expected \"circle\", \"straight\" or \"arc\"");
+		s->drive_path = (enum ra_sim_drive_path)k;
+	}
+	/* a radius no path reads would be a scenario that does not say what it drives */
+	if (s->drive_path == RA_SIM_PATH_ARC && !(fabs(s->drive_radius_m) >= 1))
+		return ra_json_bad(err, len, "drive.radius_m", "an arc needs a radius of at least 1 m (signed: positive left)");
+	if (s->drive_path != RA_SIM_PATH_ARC && s->drive_radius_m != 0)
+		return ra_json_bad(err, len, "drive.radius_m", "only the \"arc\" path has a radius");
 	return 0;
 }
 

@@ -100,6 +100,19 @@ static void vehicle_static(const struct ra_scenario *s, struct ra_pose *p)
 	ra_mount_pose(&m, p);
 }
 
+/* The arc: the vehicle's origin (the rear axle's centre, where the thrust
+ * line meets the instant centre's perpendicular) on a circle of
+ * drive_radius_m from where it stood, heading drive_heading_deg at first
+ * and turning by s/R after s metres; the body turned from the tangent by
+ * the thrust angle. Its radar, ahead of the origin, moves with v + ω × r. */
+static void arc_at(const struct ra_scenario *s, double td, double *x, double *y, double *yaw)
+{
+	double h = s->drive_heading_deg * RA_DEG, k = 1.0 / s->drive_radius_m, d = s->drive_speed_mps * td;
+	*x = (sin(h + k * d) - sin(h)) / k;
+	*y = (cos(h) - cos(h + k * d)) / k;
+	*yaw = h + k * d - s->thrust_angle_deg * RA_DEG;
+}
+
 void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state *st)
 {
 	unsigned n = ra_sim_pose_count(s);
@@ -138,8 +151,8 @@ void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state 
 		return;
 	}
 	if (t <= ra_sim_duration(s) && s->drive_s > 0) {
-		/* the drive: a circle of 3 m radius around (5, 0), or a straight line from
-		 * where the vehicle stood (drive.path), rocking gently */
+		/* the drive: a circle of 3 m radius around (5, 0), or a straight line or
+		 * an arc from where the vehicle stood (drive.path), rocking gently */
 		double td = t - n * per, R = 3.0, w = s->drive_speed_mps / R, a = w * td;
 		double x = 5.0 + R * sin(a), y = -R * cos(a) + 0.0;
 		/* the vehicle moves along its thrust line: the body is turned from
@@ -150,7 +163,8 @@ void ra_sim_state_at(const struct ra_scenario *s, double t, struct ra_sim_state 
 			x = s->drive_speed_mps * td * cos(h);
 			y = s->drive_speed_mps * td * sin(h);
 			yaw = h - s->thrust_angle_deg * RA_DEG;
-		}
+		} else if (s->drive_path == RA_SIM_PATH_ARC)
+			arc_at(s, td, &x, &y, &yaw);
 		/* lying on the plane z = tan(slope)·x: the vehicle's z axis, Rz(yaw)·Ry(pitch)·Rx(roll)·e_z
 		 * = Rz(yaw)·(sin(pitch)·cos(roll), −sin(roll), cos(pitch)·cos(roll)), must be the
 		 * plane's normal n = (−sin(slope), 0, cos(slope)), i.e. Rz(−yaw)·n =

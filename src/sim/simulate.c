@@ -352,7 +352,10 @@ static void truth_yaw(const struct ra_scenario *s, cJSON *truth)
 	cJSON_AddNumberToObject(y, "thrust_angle_deg", s->thrust_angle_deg);
 	cJSON_AddNumberToObject(y, "yaw_thrust_deg", atan2(sin(thrust * RA_DEG), cos(thrust * RA_DEG)) / RA_DEG);
 	cJSON_AddNumberToObject(y, "yaw_body_deg", body);
-	cJSON_AddStringToObject(y, "drive_path", s->drive_path == RA_SIM_PATH_STRAIGHT ? "straight" : "circle");
+	static const char *const path[] = {"circle", "straight", "arc"};
+	cJSON_AddStringToObject(y, "drive_path", path[s->drive_path]);
+	if (s->drive_path == RA_SIM_PATH_ARC)
+		cJSON_AddNumberToObject(y, "drive_radius_m", s->drive_radius_m);
 	cJSON_AddNumberToObject(y, "drive_speed_mps", s->drive_speed_mps);
 	cJSON_AddBoolToObject(y, "doppler", s->doppler.enabled);
 	if (s->drive_lidar_yaw_deg != 0)

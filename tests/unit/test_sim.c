@@ -61,7 +61,9 @@ static void test_errors(void)
 		{"{\"objects\": [{\"center_m\": [1, 2, 3], \"size_m\": [1, 0, 1]}]}", "objects[0].size_m: sizes must be positive"},
 		{"{\"target\": {\"pattern_cols\": 12}}", "target: a 4x12 pattern"},
 		{"{\"lidar\": {\"model\": \"vlp16\"}}", "lidar.model: only \"hdl32e\" is simulated"},
-		{"{\"drive\": {\"path\": \"zigzag\"}}", "drive.path: expected \"circle\" or \"straight\""},
+		{"{\"drive\": {\"path\": \"zigzag\"}}", "drive.path: expected \"circle\", \"straight\" or \"arc\""},
+		{"{\"drive\": {\"path\": \"arc\"}}", "drive.radius_m: an arc needs a radius of at least 1 m"},
+		{"{\"drive\": {\"path\": \"straight\", \"radius_m\": 300}}", "drive.radius_m: only the \"arc\" path"},
 		{"{\"drive\": {\"thrust_angle_deg\": 9}}", "drive.thrust_angle_deg: 9 is out of range [-5, 5]"},
 		{"{\"doppler\": {\"movers\": 2.5}}", "doppler.movers: expected an integer, not 2.5"},
 		{"{\"doppler\": {\"speed\": 2}}", "doppler.speed: unknown key"},
@@ -452,10 +454,40 @@ static void test_doppler(void)
 	      "off: nothing");
 }
 
+/* The arc: after s metres the heading has turned by s/R (left for R > 0)
+ * and the vehicle's origin is on the circle; the radar, L ahead of it,
+ * moves with v + ω × r, atan(L/R) left of the thrust line, at v·√(1 + (L/R)²). */
+static void test_arc(void)
+{
+	struct ra_scenario s;
+	ra_scenario_default(&s);
+	char err[256] = "";
+	CHECK(ra_scenario_from_json("{\"drive\": {\"path\": \"arc\", \"radius_m\": 50, \"heading_deg\": 30, "
+				    "\"speed_mps\": 2.5, \"pitch_deg\": 0, \"roll_deg\": 0}, "
+				    "\"doppler\": {\"enabled\": 1, \"range_rate_sigma_mps\": 0}}",
+				    &s, err, sizeof err) == 0, "the arc's scenario: %s", err);
+	s.n_people = 0;
+	struct ra_sim_radar r;
+	CHECK(ra_sim_radar_init(&r, &s, err, sizeof err) == 0, "radar: %s", err);
+	double t0 = ra_sim_pose_count(&s) * (s.move_s + s.rest_s), t = t0 + 8.0, R = 50, L = s.radar_mount.pos[0];
+	struct ra_sim_state st;
+	ra_sim_state_at(&s, t, &st);
+	double h = 30 * M_PI / 180 + 2.5 * 8.0 / R, o[3];
+	CHECK_NEAR(atan2(st.vehicle.R[3], st.vehicle.R[0]), h, 1e-9, "the heading turned by s/R");
+	CHECK_NEAR(hypot(st.vehicle.t[0] - (-R * sin(30 * M_PI / 180)), st.vehicle.t[1] - R * cos(30 * M_PI / 180)), R, 1e-9,
+		   "the origin on the circle about its centre, R to the left of the start");
+	ra_pose_apply(&st.vehicle, s.radar_mount.pos, o);
+	double a = h + atan(L / R), along[3] = {o[0] + 20 * cos(a), o[1] + 20 * sin(a), o[2]};
+	double across[3] = {o[0] - 20 * sin(a), o[1] + 20 * cos(a), o[2]};
+	CHECK_NEAR(ra_sim_doppler_ego(&r, t, &st, along), -2.5 * hypot(1, L / R), 1e-5, "along the radar's velocity");
+	CHECK_NEAR(ra_sim_doppler_ego(&r, t, &st, across), 0.0, 1e-5, "across it");
+}
+
 int main(void)
 {
 	test_errors();
 	test_doppler();
+	test_arc();
 	test_bundled();
 	test_slope_drive();
 	test_determinism();
