@@ -82,6 +82,12 @@ struct ra_yaw_config {
 	double min_speed_mps;        /* a slower drive is too slow (1.0) */
 	double min_distance_m;       /* a shorter drive is too short (20) */
 	double max_turn_deg_per_m;   /* the LiDAR's turn: a drive that turns more is not straight (3) */
+	/* a curve of curvature κ turns the radar's velocity off the thrust line by
+	 * atan(L·κ): L the radar's distance ahead of the rear axle, taken long
+	 * (check.yaw_axle_distance_m, 4: a front radar of a long passenger car),
+	 * and a scan-matched curve that could do more than this share of the
+	 * tolerance is a turn (check.yaw_max_curve_bias_share, 0.25) */
+	double axle_distance_m, max_curve_bias_share;
 	double max_segment_shift_deg; /* the radar's: a quarter of the drive whose yaw departs more (0.1) */
 	double range_rate_noise_mps; /* the noise beside the layout's quantisation (0.03) */
 	double azimuth_noise_deg;    /* the same for the azimuth (0.5) */

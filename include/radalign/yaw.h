@@ -86,6 +86,12 @@ struct ra_yaw_result {
 	double turn_deg_per_m;      /* RMS over 2-s stretches of the LiDAR's heading rate over the speed */
 	double heading_change_deg;  /* the net turn over the window */
 	unsigned turn_stretches;    /* 2-s stretches with a turn measured */
+	/* whose the three above are: "lidar_scan_match" (the LiDAR path's fit,
+	 * fine enough for a gentle curve) or "range_images" (ground.h's turn,
+	 * ~0.5 deg/m on a straight drive: only a sharp turn shows) */
+	const char *straightness_source;
+	double curve_bias_deg;      /* scan-matched: the yaw a curve that sharp could give (NAN: range images) */
+	double max_curve_bias_deg;  /* the most allowed: check.yaw_max_curve_bias_share of the tolerance */
 	double segment_yaw_deg[RA_YAW_SEGMENTS]; /* each quarter of the drive fitted alone (NAN: no fit) */
 	double segment_shift_deg;   /* the largest quarter's departure beyond its 3 σ */
 	size_t detections, used, rejected;

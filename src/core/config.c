@@ -39,7 +39,7 @@ void ra_config_default(struct ra_config *c)
 	d->tolerance_deg = 1.0;
 	d->k_sigma = 2.0;
 	c->yaw = (struct ra_yaw_config){.tolerance_deg = 1.0, .min_speed_mps = 1.0, .min_distance_m = 20.0,
-					.max_turn_deg_per_m = 3.0,
+					.max_turn_deg_per_m = 3.0, .axle_distance_m = 4.0, .max_curve_bias_share = 0.25,
 					.max_segment_shift_deg = 0.1, .range_rate_noise_mps = 0.03, .azimuth_noise_deg = 0.5,
 					.sigma_floor_deg = 0.035, .lidar = true, .lidar_sigma_floor_deg = 0.03,
 					.paths_k_sigma = 3.0};
@@ -531,6 +531,8 @@ static int check_section(const cJSON *j, struct ra_config *c, char *err, size_t 
 					{"yaw_min_speed_mps", &y->min_speed_mps, 0.1, 50, 1},
 					{"yaw_min_distance_m", &y->min_distance_m, 1, 10000, 1},
 					{"yaw_max_turn_deg_per_m", &y->max_turn_deg_per_m, 0.001, 100, 1},
+					{"yaw_axle_distance_m", &y->axle_distance_m, 0, 20, 1},
+					{"yaw_max_curve_bias_share", &y->max_curve_bias_share, 0.01, 1, 1},
 					{"yaw_max_segment_shift_deg", &y->max_segment_shift_deg, 0.001, 10, 1},
 					{"yaw_range_rate_noise_mps", &y->range_rate_noise_mps, 0.001, 2, 1},
 					{"yaw_azimuth_noise_deg", &y->azimuth_noise_deg, 0, 10, 1},

@@ -42,10 +42,21 @@ static void noise_model(const struct ra_radar_layout *l, const struct ra_yaw_con
 	o->az_sigma = sqrt(az * az / 12 + an * an);
 }
 
-/* The drive's straightness from the LiDAR's turns: each revolution's turn
- * over RA_SCENE_LAG revolutions as a rate, averaged over 2-s stretches;
- * the RMS of the stretches' rate over the speed (deg/m) and the net turn. */
-static void straightness(const struct ra_core *core, double from, double to, double v, struct ra_yaw_result *y)
+/* A curve of turn rate κ (deg/m) turns the radar's velocity off the
+ * thrust line by atan(L·κ), L its distance ahead of the rear axle (whose
+ * centre moves along the thrust line): the most a measured curve could
+ * bias the yaw by, with the config's long L (deg). */
+static double curve_bias_deg(const struct ra_yaw_config *c, double turn_deg_per_m)
+{
+	return atan(c->axle_distance_m * turn_deg_per_m * RA_DEG) / RA_DEG;
+}
+
+/* The drive's straightness from the range images' turns: each revolution's
+ * turn over RA_SCENE_LAG revolutions as a rate, averaged over 2-s
+ * stretches; the RMS of the stretches' rate over the speed (deg/m) and the
+ * net turn. */
+static void range_image_straightness(const struct ra_core *core, double from, double to, double v,
+				     struct ra_yaw_result *y)
 {
 	double sum[64] = {0}, cnt[64] = {0}, tot = 0, t0 = NAN, t1 = NAN;
 	size_t m = 0, nrev = 0;
@@ -82,6 +93,26 @@ static void straightness(const struct ra_core *core, double from, double to, dou
 	y->heading_change_deg = tot / (double)m / span * (to - from);
 }
 
+/* The drive's straightness: the LiDAR path's scan matching when it matched
+ * (0.001 deg/m on a straight drive, so a gentle curve shows), else the
+ * range images' (~0.5 deg/m on a straight drive: only a sharp turn shows). */
+static void straightness(const struct ra_core *core, double from, double to, double v, const struct ra_yaw_config *c,
+			 struct ra_yaw_result *y)
+{
+	y->curve_bias_deg = NAN;
+	y->max_curve_bias_deg = c->max_curve_bias_share * c->tolerance_deg;
+	if (y->lid.turn_stretches) {
+		y->straightness_source = "lidar_scan_match";
+		y->turn_deg_per_m = y->lid.turn_deg_per_m;
+		y->heading_change_deg = y->lid.heading_change_deg;
+		y->turn_stretches = y->lid.turn_stretches;
+		y->curve_bias_deg = curve_bias_deg(c, y->turn_deg_per_m);
+		return;
+	}
+	y->straightness_source = "range_images";
+	range_image_straightness(core, from, to, v, y);
+}
+
 static void inconclusive(struct ra_yaw_path *p, const char *code, const char *advice)
 {
 	p->measured = false;
@@ -96,6 +127,7 @@ struct drive_seen {
 	double yaw_deg, speed_mps, distance_m, turn_deg_per_m, heading_change_deg, segment_shift_deg;
 	unsigned turn_stretches;
 	const char *straightness; /* what the path's straightness is: "the LiDAR saw nothing to turn against" */
+	bool scan_matched;        /* the turn is the scan matching's, fine enough to test a curve's bias */
 };
 
 static bool drive_fit(const struct ra_yaw_config *c, const struct drive_seen *d, struct ra_yaw_path *p)
@@ -120,6 +152,12 @@ static bool drive_fit(const struct ra_yaw_config *c, const struct drive_seen *d,
 	} else if (d->turn_deg_per_m > c->max_turn_deg_per_m) {
 		snprintf(p->reason, sizeof p->reason, "a turn: the heading changed %.2f deg/m (at most %.2f deg/m; net %+.1f deg "
 			 "over %.0f m)", d->turn_deg_per_m, c->max_turn_deg_per_m, d->heading_change_deg, d->distance_m);
+		inconclusive(p, "turn", "Drive straight ahead, without steering, for the whole drive.");
+	} else if (d->scan_matched && curve_bias_deg(c, d->turn_deg_per_m) > c->max_curve_bias_share * c->tolerance_deg) {
+		snprintf(p->reason, sizeof p->reason, "a curve: the heading turned %.3f deg/m (radius %.0f m, net %+.1f deg over "
+			 "%.0f m), which could bias the yaw by %.2f deg, the radar %.1f m ahead of the rear axle (at most %.2f deg)",
+			 d->turn_deg_per_m, 1 / (d->turn_deg_per_m * RA_DEG), d->heading_change_deg, d->distance_m,
+			 curve_bias_deg(c, d->turn_deg_per_m), c->axle_distance_m, c->max_curve_bias_share * c->tolerance_deg);
 		inconclusive(p, "turn", "Drive straight ahead, without steering, for the whole drive.");
 	} else
 		return true;
@@ -285,10 +323,10 @@ static int radar_path(const struct ra_core *core, double from, double to, const 
 		inconclusive(p, "too_slow", "Drive faster, straight ahead.");
 	} else if ((rc = fit(core, d, n, c, cal, y)) == 0) {
 		y->distance_m = y->speed_mps * y->duration_s;
-		straightness(core, from, to, y->speed_mps, y);
+		straightness(core, from, to, y->speed_mps, c, y);
 		struct drive_seen ds = {y->radar.yaw_deg, y->speed_mps, y->distance_m, y->turn_deg_per_m,
 					y->heading_change_deg, y->segment_shift_deg, y->turn_stretches,
-					"the LiDAR saw nothing to turn against"};
+					"the LiDAR saw nothing to turn against", y->lid.turn_stretches > 0};
 		p->measured = drive_fit(c, &ds, p);
 	}
 	free(d);
@@ -360,7 +398,7 @@ static int lidar_path(const struct ra_core *core, double from, double to, const 
 		return 0;
 	const struct ra_yaw_lidar *l = &y->lid;
 	struct drive_seen ds = {p->yaw_deg, l->speed_mps, l->distance_m, l->turn_deg_per_m, l->heading_change_deg,
-				l->segment_shift_deg, l->turn_stretches, "too few matched revolutions in any 2-s stretch"};
+				l->segment_shift_deg, l->turn_stretches, "too few matched revolutions in any 2-s stretch", true};
 	p->measured = drive_fit(c, &ds, p);
 	if (!p->measured)
 		p->yaw_deg = p->sigma_deg = NAN;
@@ -416,6 +454,7 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 	y->k_sigma = k_sigma;
 	y->from = from, y->to = to;
 	y->yaw_deg = y->sigma_deg = y->speed_mps = y->turn_deg_per_m = y->radar_azimuth_yaw_deg = NAN;
+	y->curve_bias_deg = y->max_curve_bias_deg = NAN;
 	y->radar.yaw_deg = y->radar.sigma_deg = y->lidar.yaw_deg = y->lidar.sigma_deg = NAN;
 	y->status = RA_VERDICT_NONE;
 	y->layout_has_velocity = core->dop_layout;
@@ -429,15 +468,15 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 		y->judged = "";
 		return 0;
 	}
-	int rc = 0;
-	if (core->dop_layout)
+	/* the LiDAR path first: its scan matching is the radar path's measure of
+	 * the drive's straightness when it matched */
+	int rc = lidar_path(core, from, to, c, cal, y);
+	if (!rc && core->dop_layout)
 		rc = radar_path(core, from, to, c, cal, y);
-	else {
+	else if (!rc) {
 		y->radar.reason_code = "no_radial_velocity";
 		snprintf(y->radar.reason, sizeof y->radar.reason, "yaw not measured (layout has no radial velocity)");
 	}
-	if (!rc)
-		rc = lidar_path(core, from, to, c, cal, y);
 	if (rc)
 		return rc;
 	combine(c, y);

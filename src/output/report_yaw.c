@@ -114,6 +114,12 @@ cJSON *ra_report_yaw_json(const struct ra_yaw_result *y)
 	num(d, "turn_deg_per_m", y->turn_deg_per_m);
 	num(d, "heading_change_deg", y->heading_change_deg);
 	cJSON_AddNumberToObject(d, "turn_stretches", y->turn_stretches);
+	if (y->straightness_source)
+		cJSON_AddStringToObject(d, "straightness_source", y->straightness_source);
+	else
+		cJSON_AddNullToObject(d, "straightness_source");
+	num(d, "curve_bias_deg", y->curve_bias_deg);
+	num(d, "max_curve_bias_deg", y->max_curve_bias_deg);
 	num(d, "segment_shift_deg", y->segment_shift_deg);
 	cJSON *seg = cJSON_AddArrayToObject(d, "segment_yaw_deg");
 	for (int k = 0; k < RA_YAW_SEGMENTS; k++)

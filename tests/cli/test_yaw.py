@@ -19,9 +19,13 @@ radar so that pitch and roll PASS):
   (drive.lidar_yaw_deg): the LiDAR path off by 2 deg, the paths disagree beyond 3
   sigma, the yaw INCONCLUSIVE "paths_disagree" and so the verdict (exit 3), not
   averaged away;
-- a circle (a turn), a drive at 0.6 m/s (too slow) and one of 15 m (too short): the yaw
-  INCONCLUSIVE with that reason, the verdict pitch and roll's (PASS), and INCONCLUSIVE
-  with check.yaw_required.
+- a circle (a turn), an arc of 300 m radius (a curve that could bias the yaw by 0.76
+  deg with the radar 4 m ahead of the rear axle: only the LiDAR's scan matching sees
+  it, and both paths are held to it), a drive at 0.6 m/s (too slow) and one of 15 m
+  (too short): the yaw INCONCLUSIVE with that reason, the verdict pitch and roll's
+  (PASS), and INCONCLUSIVE with check.yaw_required;
+- the straight drive's straightness from the scan matching, and with check.yaw_lidar
+  false from the range images, the radar path still measured.
 
 usage: test_yaw.py BUILD_DIR        (ends "N passed, N failed")
 """
@@ -112,6 +116,10 @@ def main():
                   c, y["yaw_deg"], y["yaw_sigma_deg"]))
         check(lp.get("pairs", 0) >= 30 and lp.get("used", 0) >= 30 and abs(lp.get("speed_mps", 0) - 2) < 0.1
               and abs(lp.get("heading_change_deg", 9)) < 0.5, "LiDAR's drive %s" % lp)
+        dv = y["drive"]
+        check(dv.get("straightness_source") == "lidar_scan_match" and dv.get("turn_deg_per_m") == lp.get("turn_deg_per_m")
+              and dv.get("curve_bias_deg") is not None and dv["curve_bias_deg"] < dv.get("max_curve_bias_deg", 0),
+              "straight: the drive's straightness from the scan matching %s" % dv)
         # radalignd's routine on the same recording: the same yaw, to the bit (one core)
         d = os.path.join(tmp, "straight")
         os.makedirs(os.path.join(d, "state"))
@@ -139,6 +147,12 @@ def main():
               and "radar not measured: yaw not measured (layout has no radial velocity)" in r.stdout,
               "no velocity, the LiDAR alone: %s %s %s %s" % (y["status"], y.get("judged"), rep["verdict"]["status"],
                                                            r.stdout))
+        # the LiDAR path off: the radar path's straightness from the range images, still measured
+        r, rep = recheck(build, tmp, "straight", {"check": {"yaw_lidar": False}})
+        y = rep["yaw"]
+        check(y["drive"].get("straightness_source") == "range_images" and y["drive"].get("curve_bias_deg") is None
+              and y["radar"]["measured"] and y.get("judged") == "radar" and near(y, t),
+              "the LiDAR path off: %s, judged %s %s" % (y["drive"], y.get("judged"), y.get("yaw_deg")))
         r, rep = recheck(build, tmp, "straight", {"radar": {"layout": lf}, "check": {"yaw_lidar": False}})
         check(rep["yaw"]["status"] == "not_measured" and rep["verdict"]["status"] == "PASS"
               and "yaw not measured (layout has no radial velocity)" in r.stdout,
@@ -157,6 +171,7 @@ def main():
         check(rep["verdict"]["status"] == "INCONCLUSIVE" and r.returncode == 3 and "disagree" in r.stdout,
               "knocked: verdict %s exit %d %s" % (rep["verdict"]["status"], r.returncode, r.stdout))
         for name, drive, reason in (("circle", {"path": "circle", "speed_mps": 1.5}, "turn"),
+                                    ("arc", {"path": "arc", "radius_m": 300}, "turn"),
                                     ("slow", {"speed_mps": 0.6}, "too_slow"),
                                     ("short", {"duration_s": 11, "speed_mps": 1.3}, "too_short")):
             truth, rep = by.run_session(build, tmp, name, scenario(43, **drive))
@@ -167,6 +182,12 @@ def main():
             check(lp.get("attempted") and not lp.get("measured") and (lp.get("reason") == reason or name == "circle"),
                   "%s: the LiDAR path %s %s" % (name, lp.get("reason"), lp.get("message")))
             check(rep.get("verdict", {}).get("status") == "PASS", "%s: verdict %s" % (name, rep.get("verdict")))
+            if name == "arc":  # a gentle curve: only the scan matching sees it, both paths held to it
+                rp = y.get("radar", {})
+                check(rp.get("reason") == "turn" and "a curve" in rp.get("message", "") and "a curve" in lp.get("message", "")
+                      and y["drive"].get("straightness_source") == "lidar_scan_match"
+                      and y["drive"]["curve_bias_deg"] > y["drive"]["max_curve_bias_deg"],
+                      "arc: radar %s, LiDAR %s, drive %s" % (rp.get("message"), lp.get("message"), y.get("drive")))
             r, rep = recheck(build, tmp, name, {"check": {"yaw_required": True}})
             check(rep["verdict"]["status"] == "INCONCLUSIVE" and r.returncode == 3,
                   "%s required: %s exit %d" % (name, rep["verdict"]["status"], r.returncode))

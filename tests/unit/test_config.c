@@ -54,6 +54,8 @@ static const struct {
 	{"{\"check\": {\"yaw_tolerance_deg\": 0}}", "check.yaw_tolerance_deg: 0 is out of range [0.01, 45]"},
 	{"{\"check\": {\"yaw_required\": 1}}", "check.yaw_required: expected true or false"},
 	{"{\"check\": {\"yaw_tolerence_deg\": 1}}", "check.yaw_tolerence_deg: unknown key"},
+	{"{\"check\": {\"yaw_axle_distance_m\": 25}}", "check.yaw_axle_distance_m: 25 is out of range [0, 20]"},
+	{"{\"check\": {\"yaw_max_curve_bias_share\": 0}}", "check.yaw_max_curve_bias_share: 0 is out of range [0.01, 1]"},
 	/* the shape, the keys, the strings */
 	{"[]", "config: expected an object"},
 	{"{\"colour\": 1}", "config.colour: unknown key"},
