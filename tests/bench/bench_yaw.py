@@ -11,7 +11,16 @@
 # INCONCLUSIVE; and how far the daemon's yaw is from check's on the same
 # recording (its report's yaw section and its result.json's yaw: one code
 # path, so they must be equal).
+# With --arcs: the base scenario driven on arcs (drive.path "arc") of radius
+# 100, 300, 1000 and 3000 m, both ways, and straight: per drive the radar
+# path's yaw error, the Doppler's shift from the straight drive's against
+# -atan(L/R) (L the simulated radar's distance ahead of the vehicle's
+# origin), what the drive's and the LiDAR's turn read, which judged the
+# straightness, and the yaw's status; it asserts that the straight drive
+# and the 3000 m arcs are measured and the 100 and 300 m arcs INCONCLUSIVE
+# "turn" (with the shipped config: a curve beyond 0.0625 deg/m is a turn).
 # usage: bench_yaw.py BUILD [--sessions N] [--seed S] [--through check|daemon|both] [--jobs J]
+#        bench_yaw.py BUILD --arcs [--jobs J]
 #        bench_yaw.py --summarise LOG   (the sessions a run printed, e.g. one cut short)
 import glob, json, math, multiprocessing, os, random, shutil, subprocess, sys, tempfile, time
 
@@ -197,8 +206,53 @@ def criteria(s, n):
             s["pass_outside_1.2"] == 0, s["fail_inside_0.8"] == 0]
 
 
+ARC_RADII = [None, 100, -100, 300, -300, 1000, -1000, 3000, -3000]
+
+
+def _arc(a):
+    build, r = a
+    s = base()
+    if r is not None:
+        s["drive"].update({"path": "arc", "radius_m": r})
+    tmp = tempfile.mkdtemp(prefix="bench_yaw-arc-")
+    try:
+        truth, rep = run_session(build, tmp, "arc", s)
+        y = rep["yaw"]
+        rd = y["radar"]
+        return {"radius_m": r, "lever_m": s["radar"]["mount"]["position_m"][0],
+                "radar_error_deg": rd["yaw_deg"] - truth["radar_yaw"]["yaw_thrust_deg"] if rd["measured"] else None,
+                "doppler_psi_deg": rd.get("azimuth_plane_yaw_deg"), "radar_reason": rd.get("reason"),
+                "drive_turn_deg_per_m": y["drive"]["turn_deg_per_m"], "lidar_turn_deg_per_m": y["lidar"]["turn_deg_per_m"],
+                "lidar_heading_change_deg": y["lidar"]["heading_change_deg"],
+                "straightness_source": y["drive"].get("straightness_source"),
+                "curve_bias_deg": y["drive"].get("curve_bias_deg"), "status": y["status"], "reason": y["reason"]}
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def arcs(build, jobs):
+    """The arcs' table (see the top) and its checks."""
+    with multiprocessing.Pool(jobs) if jobs > 1 else _Serial() as p:
+        rows = list(p.imap_unordered(_arc, [(build, r) for r in ARC_RADII]))
+    rows.sort(key=lambda o: ARC_RADII.index(o["radius_m"]))
+    psi0 = rows[0]["doppler_psi_deg"]
+    for o in rows:
+        r = o["radius_m"]
+        o["doppler_shift_deg"] = o["doppler_psi_deg"] - psi0 if o["doppler_psi_deg"] is not None else None
+        o["predicted_shift_deg"] = -math.degrees(math.atan(o["lever_m"] / r)) if r else 0.0
+        print("bench_yaw: arc " + json.dumps(o), flush=True)
+    by = {o["radius_m"]: o for o in rows}
+    ok = [by[None]["status"] != "INCONCLUSIVE", by[3000]["status"] != "INCONCLUSIVE",
+          by[-3000]["status"] != "INCONCLUSIVE"]
+    ok += [by[r]["status"] == "INCONCLUSIVE" and by[r]["reason"] == "turn" for r in (100, -100, 300, -300)]
+    print("%d passed, %d failed" % (sum(ok), len(ok) - sum(ok)))
+
+
 def main():
     build = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else "build"
+    if "--arcs" in sys.argv:
+        jobs = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv else 1
+        return arcs(build, jobs)
     n, seed, through, jobs = 200, 1, "both", 1
     if "--sessions" in sys.argv:
         n = int(sys.argv[sys.argv.index("--sessions") + 1])
