@@ -23,6 +23,7 @@ struct ra_dop_det {
 	double t;         /* epoch s (the caller's; the fit does not use it) */
 	double azimuth;   /* rad, positive to the left */
 	double range_rate;/* m/s, positive receding */
+	double range;     /* m (0 or NAN: unknown); only the tilt's systematic uses it */
 };
 
 struct ra_dop_opts {
@@ -58,5 +59,16 @@ double ra_dop_sigma(const struct ra_dop_opts *o, double psi, double v, double az
  * information matrix is singular (all detections at one azimuth). */
 int ra_dop_fit(const struct ra_dop_det *d, size_t n, const struct ra_dop_opts *o, unsigned char *inlier,
 	       struct ra_dop_fit *out);
+
+/* The ψ the fit above would give (its model's weighted least squares over
+ * the inlier flags, at speed v) for the exact range rates of a stationary
+ * world seen by a 2D radar whose azimuth plane is tilted: travel along the
+ * unit dir and the ground's unit normal up, both in the radar's frame, and
+ * each detection's point dh metres above the radar (its elevation
+ * asin(dh / range), 0 where the range is unknown), its elevation in the
+ * radar's frame what that and its azimuth make it. NAN when the sums are
+ * singular. The tilt's bias (job/yaw.c) is this minus the ground's ψ. */
+double ra_dop_tilted_psi(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+			 double v, const double dir[3], const double up[3], double dh);
 
 #endif

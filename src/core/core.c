@@ -182,9 +182,12 @@ static void keep_doppler(struct ra_core *c)
 			continue;
 		if (c->n_dop >= RA_CORE_MAX_DOP)
 			c->dop_dropped++; /* the oldest, overwritten */
+		const uint32_t xy = (1u << RA_F_X) | (1u << RA_F_Y);
+		double r = d->has & (1u << RA_F_RANGE) ? d->v[RA_F_RANGE]
+			   : (d->has & xy) == xy ? hypot(d->v[RA_F_X], d->v[RA_F_Y]) : NAN;
 		c->dop[(c->dop_first + c->n_dop) % RA_CORE_MAX_DOP] =
 			(struct ra_dop_det){.t = c->cycle.t_ns / 1e9, .azimuth = d->v[RA_F_AZIMUTH],
-					    .range_rate = d->v[RA_F_RANGE_RATE]};
+					    .range_rate = d->v[RA_F_RANGE_RATE], .range = r};
 		if (c->n_dop < RA_CORE_MAX_DOP)
 			c->n_dop++;
 		else

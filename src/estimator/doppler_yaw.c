@@ -232,3 +232,33 @@ int ra_dop_fit(const struct ra_dop_det *d, size_t n, const struct ra_dop_opts *o
 	normalise(&psi, &v);
 	return finish(d, n, inlier, o, psi, v, out);
 }
+
+/* The elevation e in the radar's frame of the direction at azimuth az whose
+ * elevation over the ground (normal up) is el: up·u(az, e) = sin el, i.e.
+ * A·cos e + B·sin e = sin el, the root near el. */
+static double radar_elevation(const double up[3], double az, double el)
+{
+	double A = up[0] * cos(az) + up[1] * sin(az), B = up[2], R = hypot(A, B), s = sin(el) / R;
+	return atan2(B, A) - acos(s > 1 ? 1 : s < -1 ? -1 : s);
+}
+
+double ra_dop_tilted_psi(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+			 double v, const double dir[3], const double up[3], double dh)
+{
+	/* v_r = −a·cos φ − b·sin φ, linear in (a, b): the fit's minimum in closed form */
+	double psi0 = atan2(-dir[1], dir[0]), Scc = 0, Scs = 0, Sss = 0, Sc = 0, Ss = 0;
+	for (size_t i = 0; i < n; i++) {
+		if (!in[i])
+			continue;
+		double r = d[i].range, el = r > 0 && isfinite(r) ? asin(fmax(-1, fmin(1, dh / r))) : 0;
+		double az = d[i].azimuth, e = radar_elevation(up, az, el), c = cos(az), s = sin(az);
+		double rr = -v * (dir[0] * cos(e) * c + dir[1] * cos(e) * s + dir[2] * sin(e));
+		double sg = ra_dop_sigma(o, psi0, v, az), w = 1 / (sg * sg);
+		Scc += w * c * c, Scs += w * c * s, Sss += w * s * s, Sc += w * c * rr, Ss += w * s * rr;
+	}
+	double det = Scc * Sss - Scs * Scs;
+	if (!(det > 0))
+		return NAN;
+	double a = -(Sss * Sc - Scs * Ss) / det, b = -(Scc * Ss - Scs * Sc) / det;
+	return atan2(-b, a);
+}

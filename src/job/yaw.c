@@ -181,17 +181,75 @@ static void segments(const struct ra_dop_det *d, size_t n, const struct ra_dop_o
 	ra_dop_fit(d, n, o, in, &whole); /* the flags as the whole fit left them, for the figure */
 }
 
-/* The Doppler's ψ, on the radar's azimuth plane, to the ground plane's
- * yaw with the calibration's ground normal (none: as it is). */
-static double radar_ground_yaw(double psi, const struct ra_yaw_calib *cal)
+/* The tilted radar (issue 17). Its Doppler's ψ is on its own azimuth
+ * plane; the truth is the boresight's heading on the ground plane. To
+ * second order in the radar's pitch θ and roll ρ (radar frame: x forward,
+ * y left, z up; positive θ the nose down), with φ and e a detection's
+ * azimuth and elevation in the radar's frame, ε its elevation over the
+ * ground plane through the radar and the travel along the vehicle's x:
+ *   the travel in the radar's frame      d ≈ (1, θρ, θ)  (azimuth θρ)
+ *   a 2D radar's range rate              v_r = −v·[cos e (cos φ + θρ sin φ) + θ sin e]
+ *   the point's elevation                sin e ≈ sin ε + θ cos φ − ρ sin φ
+ * so θ·sin e brings −θρ sin φ, cancelling the travel's own θρ sin φ: a
+ * world at the radar's height (ε = 0) gives the fit ψ ≈ 0 − θρ·k with
+ *   k = ⟨sin²φ cos²φ⟩ / ⟨sin²φ⟩  (the fit's weights; ≈ 0.41 over ±70°)
+ * from cos e ≈ 1 − (θ cos φ − ρ sin φ)²/2, while the projection of the
+ * azimuth θρ onto the ground adds θρ: the ground-plane yaw is off by
+ * (1 − k)·θρ, the azimuth plane's by −k·θρ. A world above or below the
+ * radar (ε ≠ 0) adds, first order in roll alone,
+ *   cos e ≈ cos ε + ρ sin ε sin φ  →  ψ off by ≈ −ρ·⟨sin ε⟩·⟨sin²φ cos φ⟩/⟨sin²φ⟩ (≈ −0.6 ρ⟨sin ε⟩)
+ * and with azimuths more on one side, θ·⟨sin ε⟩ through the asymmetry:
+ * these the radar cannot know (it does not measure e). So: the ground's
+ * yaw is the one whose exact range rates, for a world at the radar's
+ * height, the fit would take to the measured ψ (ra_dop_tilted_psi, at the
+ * fit's own azimuths and weights: no k assumed); σ gains the change a
+ * world TILT_WORLD_M above or below the radar would make (the detections'
+ * ranges give ε). An upright radar gets neither (both vanish with θ, ρ). */
+#define TILT_WORLD_M 0.5
+#define TILT_ITER 4
+
+/* The unit direction on the ground plane (normal n, radar frame) whose
+ * projection on the azimuth plane has azimuth az. */
+static void ground_dir(double az, const double n[3], double d[3])
 {
+	d[0] = cos(az), d[1] = sin(az), d[2] = -(n[0] * d[0] + n[1] * d[1]) / n[2];
+	double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+	for (int k = 0; k < 3; k++)
+		d[k] /= l;
+}
+
+/* The radar path's ground-plane yaw from the fit f, into y (radar.yaw_deg,
+ * the projection's and the tilt's terms); without a calibration, the
+ * azimuth plane's. */
+static void radar_ground_yaw(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+			     const struct ra_dop_fit *f, const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
+{
+	y->radar.yaw_deg = y->radar_projected_yaw_deg = f->psi / RA_DEG;
+	y->radar_tilt_correction_deg = y->radar_tilt_sigma_deg = 0;
 	if (!cal || !cal->calib || !cal->ground_n)
-		return psi;
+		return;
 	struct ra_rot R;
 	ra_rot_build(cal->calib[RA_TZ], cal->calib[RA_TY], cal->calib[RA_TX], &R);
-	double nr[3];
+	double nr[3], dir[3], az = -f->psi;
 	ra_mat3_apply(R.r, cal->ground_n, nr);
-	return ra_lyaw_ground_yaw_from_azimuth(-psi, nr);
+	ground_dir(az, nr, dir);
+	double proj = ra_lyaw_ground_yaw(dir, nr);
+	y->radar_projected_yaw_deg = proj / RA_DEG;
+	/* the fit's ψ is ≈ −az plus a bias that barely moves with az: unit-slope steps */
+	for (int it = 0; it < TILT_ITER; it++) {
+		double p = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, 0.0);
+		if (!isfinite(p))
+			return;
+		az += atan2(sin(p - f->psi), cos(p - f->psi));
+		ground_dir(az, nr, dir);
+	}
+	double yaw = ra_lyaw_ground_yaw(dir, nr), p0 = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, 0.0);
+	double up = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, TILT_WORLD_M);
+	double down = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, -TILT_WORLD_M);
+	y->radar.yaw_deg = yaw / RA_DEG;
+	y->radar_tilt_correction_deg = atan2(sin(yaw - proj), cos(yaw - proj)) / RA_DEG;
+	if (isfinite(up) && isfinite(down))
+		y->radar_tilt_sigma_deg = fmax(fabs(up - p0), fabs(down - p0)) / RA_DEG;
 }
 
 /* The fit over the window's detections into y (the radar path). 1: no fit. */
@@ -207,8 +265,10 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 		return -ENOMEM;
 	struct ra_dop_fit f;
 	int rc = ra_dop_fit(d, n, &o, in, &f);
-	if (!rc)
+	if (!rc) {
 		segments(d, n, &o, in, y);
+		radar_ground_yaw(d, n, in, &o, &f, cal, y);
+	}
 	figure(d, n, rc ? NULL : in, y);
 	free(in);
 	if (rc) {
@@ -218,14 +278,14 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 		return 1;
 	}
 	y->radar_azimuth_yaw_deg = f.psi / RA_DEG;
-	y->radar.yaw_deg = radar_ground_yaw(f.psi, cal) / RA_DEG;
 	y->crlb_sigma_deg = f.sigma_psi / RA_DEG;
 	double dof = f.used > 2 ? (double)(f.used - 2) : 1.0;
 	/* a fit noisier than the model says widens σ by its own scatter; the
 	 * floor is what no detection's noise holds: the vehicle's rocking (its
 	 * roll rate moves the radar sideways), the static world's elevation */
 	double s2 = y->crlb_sigma_deg * sqrt(fmax(1.0, f.chi2 / dof));
-	y->radar.sigma_deg = sqrt(s2 * s2 + c->sigma_floor_deg * c->sigma_floor_deg);
+	double st = y->radar_tilt_sigma_deg;
+	y->radar.sigma_deg = sqrt(s2 * s2 + c->sigma_floor_deg * c->sigma_floor_deg + st * st);
 	y->speed_mps = f.v;
 	y->speed_sigma_mps = f.sigma_v;
 	y->used = f.used;
@@ -416,6 +476,7 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 	y->k_sigma = k_sigma;
 	y->from = from, y->to = to;
 	y->yaw_deg = y->sigma_deg = y->speed_mps = y->turn_deg_per_m = y->radar_azimuth_yaw_deg = NAN;
+	y->radar_projected_yaw_deg = y->radar_tilt_correction_deg = y->radar_tilt_sigma_deg = NAN;
 	y->radar.yaw_deg = y->radar.sigma_deg = y->lidar.yaw_deg = y->lidar.sigma_deg = NAN;
 	y->status = RA_VERDICT_NONE;
 	y->layout_has_velocity = core->dop_layout;

@@ -74,6 +74,14 @@ static void paths_json(cJSON *o, const struct ra_yaw_result *y)
 	cJSON *r = cJSON_AddObjectToObject(o, "radar");
 	path_json(r, &y->radar);
 	num(r, "azimuth_plane_yaw_deg", y->radar_azimuth_yaw_deg);
+	num(r, "projected_yaw_deg", y->radar_projected_yaw_deg);
+	num(r, "tilt_correction_deg", y->radar_tilt_correction_deg);
+	num(r, "tilt_sigma_deg", y->radar_tilt_sigma_deg);
+	if (isfinite(y->radar_azimuth_yaw_deg))
+		cJSON_AddStringToObject(r, "tilt_model", "the azimuth plane's psi taken to the ground plane with the "
+					"calibration's ground normal, then corrected for the elevations the 2D radar does not "
+					"measure (a static world at the radar's height); tilt_sigma_deg, in sigma_deg, is the "
+					"change for a world 0.5 m above or below the radar");
 	cJSON_AddItemToObject(o, "lidar", lidar_json(y));
 	num(o, "difference_deg", y->difference_deg);
 	num(o, "difference_sigma_deg", y->difference_sigma_deg);
@@ -179,8 +187,13 @@ static void paths_html(struct ra_svg_buf *b, const struct ra_yaw_result *y)
 	char w[200];
 	const struct ra_yaw_lidar *l = &y->lid;
 	out(b, "<table id='yaw-paths'><tr><th>path</th><th>yaw</th><th>&sigma;</th><th>on</th></tr>");
-	snprintf(w, sizeof w, "%zu static detections (on the radar's azimuth plane %+.3f&deg;)", y->used,
-		 y->radar_azimuth_yaw_deg);
+	if (isfinite(y->radar_tilt_sigma_deg) && y->radar_tilt_sigma_deg >= 0.0005)
+		snprintf(w, sizeof w, "%zu static detections (on the radar's azimuth plane %+.3f&deg;; the tilt's "
+			 "unmeasured elevations %+.3f&deg;, &sigma; %.3f&deg; of it)", y->used, y->radar_azimuth_yaw_deg,
+			 y->radar_tilt_correction_deg, y->radar_tilt_sigma_deg);
+	else
+		snprintf(w, sizeof w, "%zu static detections (on the radar's azimuth plane %+.3f&deg;)", y->used,
+			 y->radar_azimuth_yaw_deg);
 	path_row(b, "radar Doppler", &y->radar, w);
 	snprintf(w, sizeof w, "%zu of %zu keyframe pairs over %.0f m; direction &sigma; %.3f&deg;, calibration's %.3f&deg;",
 		 l->used, l->pairs, l->distance_m, l->direction_sigma_deg, l->calib_sigma_deg);

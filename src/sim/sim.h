@@ -93,6 +93,11 @@ struct ra_sim_doppler {
 	double mover_speed_mps;      /* their mean speed */
 	double ghost_probability;    /* per static return: a ghost at twice range and range rate */
 	double range_rate_sigma_mps; /* the radar's velocity noise before its quantisation */
+	/* the static world's extent (a world to test the yaw's tilt terms on:
+	 * tall walls or low kerbs, near or far, more on one side) */
+	double static_height_m[2];   /* above the ground, uniform (0.1, 1.5) */
+	double static_range_m[2];    /* from the radar, uniform (3, 45) */
+	double static_left_share;    /* of the 140-deg span left of the boresight (0.5) */
 };
 
 struct ra_scenario {

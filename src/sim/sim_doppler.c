@@ -79,17 +79,21 @@ double ra_sim_doppler_ego(struct ra_sim_radar *r, double t, const struct ra_sim_
 	return range_rate(r, t, st, xw, NULL);
 }
 
-/* A static point of the world in the radar's view: 3–45 m away, ±70° about
- * the boresight, 0.1–1.5 m above the ground. */
+/* A static point of the world in the radar's view: by default 3–45 m
+ * away, ±70° about the boresight, 0.1–1.5 m above the ground (the same
+ * draws as before the extent was an option). */
 static void static_point(struct ra_sim_radar *r, const struct ra_sim_state *st, double *xw, double *rcs)
 {
 	const struct ra_scenario *s = r->s;
+	const struct ra_sim_doppler *d = &s->doppler;
 	struct ra_rng *g = &r->dop_rng;
-	double rng = 3.0 + 42.0 * ra_rng_uniform(g);
-	double az = s->radar_mount.yaw_deg * RA_DEG + (ra_rng_uniform(g) - 0.5) * 140.0 * RA_DEG;
+	double rng = d->static_range_m[0] + (d->static_range_m[1] - d->static_range_m[0]) * ra_rng_uniform(g);
+	double az = s->radar_mount.yaw_deg * RA_DEG +
+		    (ra_rng_uniform(g) - (1.0 - d->static_left_share)) * 140.0 * RA_DEG;
 	double v[3] = {s->radar_mount.pos[0] + rng * cos(az), s->radar_mount.pos[1] + rng * sin(az), 0.0};
 	ra_pose_apply(&st->vehicle, v, xw);
-	xw[2] = ra_sim_ground_z(s, xw[0], xw[1]) + 0.1 + 1.4 * ra_rng_uniform(g);
+	xw[2] = ra_sim_ground_z(s, xw[0], xw[1]) + d->static_height_m[0] +
+		(d->static_height_m[1] - d->static_height_m[0]) * ra_rng_uniform(g);
 	*rcs = 5.0 + 15.0 * ra_rng_uniform(g);
 }
 

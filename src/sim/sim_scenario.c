@@ -62,6 +62,9 @@ void ra_scenario_default(struct ra_scenario *s)
 	s->doppler.mover_speed_mps = 8.0;
 	s->doppler.ghost_probability = 0.03;
 	s->doppler.range_rate_sigma_mps = 0.02;
+	s->doppler.static_height_m[0] = 0.1, s->doppler.static_height_m[1] = 1.5;
+	s->doppler.static_range_m[0] = 3.0, s->doppler.static_range_m[1] = 45.0;
+	s->doppler.static_left_share = 0.5;
 	s->radar_mount = (struct ra_mount){{0.60, 0.0, 0.45}, -0.8, 4.8, 0.0};
 	s->lidar_mount = (struct ra_mount){{0.55, -0.13, 0.66}, 0.0, 0.0, -90.0};
 	strcpy(s->radar_layout, "srr208");
@@ -303,13 +306,20 @@ static int doppler_section(const cJSON *j, struct ra_scenario *s, char *err, siz
 					{"movers", &movers, 0, 8, 1},
 					{"mover_speed_mps", &d->mover_speed_mps, 0, 40, 1},
 					{"ghost_probability", &d->ghost_probability, 0, 1, 1},
-					{"range_rate_sigma_mps", &d->range_rate_sigma_mps, 0, 2, 1}};
+					{"range_rate_sigma_mps", &d->range_rate_sigma_mps, 0, 2, 1},
+					{"static_height_min_m", &d->static_height_m[0], 0, 20, 1},
+					{"static_height_max_m", &d->static_height_m[1], 0, 20, 1},
+					{"static_range_min_m", &d->static_range_m[0], 1, 45, 1},
+					{"static_range_max_m", &d->static_range_m[1], 1, 45, 1},
+					{"static_left_share", &d->static_left_share, 0, 1, 1}};
 	static const char *const ints[] = {"enabled", "movers", NULL};
-	int rc = ra_json_numbers(j, "doppler", k, 6, NULL, err, len);
+	int rc = ra_json_numbers(j, "doppler", k, sizeof k / sizeof k[0], NULL, err, len);
 	if (!rc)
 		rc = ra_json_integers(j, "doppler", ints, err, len);
 	if (rc)
 		return rc;
+	if (d->static_height_m[1] < d->static_height_m[0] || d->static_range_m[1] < d->static_range_m[0])
+		return ra_json_bad(err, len, "doppler.static_height_max_m", "a maximum below its minimum");
 	d->enabled = on != 0;
 	d->movers = (unsigned)movers;
 	return 0;

@@ -19,6 +19,11 @@ radar so that pitch and roll PASS):
   (drive.lidar_yaw_deg): the LiDAR path off by 2 deg, the paths disagree beyond 3
   sigma, the yaw INCONCLUSIVE "paths_disagree" and so the verdict (exit 3), not
   averaged away;
+- two radars pitched and rolled (pitch +5 and -5, roll 4 deg; issue 17): the radar
+  path's ground-plane yaw within 2.5 sigma and 0.08 deg of truth (the projection of
+  the azimuth plane's psi alone is off by a part of roll x tan(pitch), the
+  elevations the 2D radar does not measure), its tilt term against roll x tan(pitch)
+  and in its sigma; the level radar above has neither;
 - a circle (a turn), a drive at 0.6 m/s (too slow) and one of 15 m (too short): the yaw
   INCONCLUSIVE with that reason, the verdict pitch and roll's (PASS), and INCONCLUSIVE
   with check.yaw_required.
@@ -27,6 +32,7 @@ usage: test_yaw.py BUILD_DIR        (ends "N passed, N failed")
 """
 import glob
 import json
+import math
 import os
 import subprocess
 import sys
@@ -84,6 +90,24 @@ def recheck(build, tmp, name, cfg):
     return r, json.load(open(os.path.join(out, "report.json")))
 
 
+def tilted(build, tmp):
+    """Two radars pitched and rolled: the radar path's yaw on the ground plane."""
+    for k, (pitch, roll) in enumerate(((5.0, 4.0), (-5.0, 4.0))):
+        s = scenario(61 + k)
+        s["radar"]["mount"].update({"pitch_deg": pitch, "roll_deg": roll, "yaw_deg": 1.0 - k})
+        truth, rep = by.run_session(build, tmp, "tilted%d" % k, s)
+        t, rp = truth["radar_yaw"]["yaw_thrust_deg"], rep["yaw"].get("radar", {})
+        y, sg = rp.get("yaw_deg"), rp.get("sigma_deg")
+        check(y is not None and sg and abs(y - t) <= min(2.5 * sg, 0.08),
+              "pitch %+.0f roll %+.0f: radar path %s +- %s against truth %.3f (azimuth plane %s)" % (
+                  pitch, roll, y, sg, t, rp.get("azimuth_plane_yaw_deg")))
+        rt = math.degrees(math.atan(math.tan(math.radians(roll)) * math.tan(math.radians(pitch))))
+        tc, ts = rp.get("tilt_correction_deg"), rp.get("tilt_sigma_deg")
+        check(tc is not None and ts is not None and -0.9 < tc / rt < -0.3 and 0 < ts < sg,
+              "pitch %+.0f roll %+.0f: tilt term %s (roll x tan(pitch) %.3f), its sigma %s of %s" % (
+                  pitch, roll, tc, rt, ts, sg))
+
+
 def main():
     build = sys.argv[1] if len(sys.argv) > 1 else "build"
     with tempfile.TemporaryDirectory() as tmp:
@@ -110,6 +134,8 @@ def main():
         check(c.get("yaw_deg") == y["yaw_deg"] and c.get("sigma_deg") == y["yaw_sigma_deg"]
               and y["yaw_sigma_deg"] < min(rp["sigma_deg"], lp["sigma_deg"]), "combined %s, judged %s +- %s" % (
                   c, y["yaw_deg"], y["yaw_sigma_deg"]))
+        check(abs(rp.get("tilt_correction_deg", 1)) < 0.005 and rp.get("tilt_sigma_deg", 1) < 0.005,
+              "level radar: tilt term %s, sigma %s" % (rp.get("tilt_correction_deg"), rp.get("tilt_sigma_deg")))
         check(lp.get("pairs", 0) >= 30 and lp.get("used", 0) >= 30 and abs(lp.get("speed_mps", 0) - 2) < 0.1
               and abs(lp.get("heading_change_deg", 9)) < 0.5, "LiDAR's drive %s" % lp)
         # radalignd's routine on the same recording: the same yaw, to the bit (one core)
@@ -143,6 +169,7 @@ def main():
         check(rep["yaw"]["status"] == "not_measured" and rep["verdict"]["status"] == "PASS"
               and "yaw not measured (layout has no radial velocity)" in r.stdout,
               "no velocity, no LiDAR path: %s %s %s" % (rep["yaw"]["status"], rep["verdict"]["status"], r.stdout))
+        tilted(build, tmp)
         # the LiDAR knocked after the calibration: a fault, not an average
         s["drive"]["lidar_yaw_deg"] = 2.0
         truth, rep = by.run_session(build, tmp, "knocked", s)

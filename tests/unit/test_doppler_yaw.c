@@ -1,8 +1,9 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 /* The Doppler yaw estimator (radalign/doppler_yaw.h): the model's Jacobian
  * against finite differences, the fit on synthetic static worlds with
- * moving objects and ghosts, its σ against the spread over many trials, and
- * the refusals. */
+ * moving objects and ghosts, its σ against the spread over many trials, the
+ * refusals, and a tilted radar's bias (ra_dop_tilted_psi) against job/yaw.c's
+ * derivation. */
 #include "harness.h"
 #include "radalign/doppler_yaw.h"
 #include "util/rng.h"
@@ -118,7 +119,7 @@ static void test_sigma(void)
 		for (size_t i = 0; i < n; i++) {
 			double az_true = (ra_rng_uniform(&g) - 0.5) * 140 * DEG;
 			double rr = ra_dop_model(psi, 2.0, az_true, NULL) + o.rr_sigma * ra_rng_normal(&g);
-			det[i] = (struct ra_dop_det){0, az_true + o.az_sigma * ra_rng_normal(&g), rr};
+			det[i] = (struct ra_dop_det){0, az_true + o.az_sigma * ra_rng_normal(&g), rr, 0};
 		}
 		struct ra_dop_fit f;
 		o.seed = (uint64_t)k + 1;
@@ -143,7 +144,7 @@ static void test_refusals(void)
 	CHECK(ra_dop_fit(det, 5, &o, in, &f) == -ENODATA, "too few");
 	/* all at one azimuth: no pair tells ψ from v */
 	for (size_t i = 0; i < 100; i++)
-		det[i] = (struct ra_dop_det){0, 0.3, -1.5};
+		det[i] = (struct ra_dop_det){0, 0.3, -1.5, 0};
 	int rc = ra_dop_fit(det, 100, &o, in, &f);
 	CHECK(rc == -ENODATA || rc == -EDOM, "one azimuth: %d", rc);
 	/* standing: every v_r 0; the fit finds nothing, or a speed that the
@@ -151,13 +152,13 @@ static void test_refusals(void)
 	struct ra_rng g;
 	ra_rng_seed(&g, 3);
 	for (size_t i = 0; i < 200; i++)
-		det[i] = (struct ra_dop_det){0, (ra_rng_uniform(&g) - 0.5) * 2, 0.01 * ra_rng_normal(&g)};
+		det[i] = (struct ra_dop_det){0, (ra_rng_uniform(&g) - 0.5) * 2, 0.01 * ra_rng_normal(&g), 0};
 	rc = ra_dop_fit(det, 200, &o, in, &f);
 	CHECK(rc == -ENODATA || (rc == 0 && f.v < 0.3), "standing still: rc %d v %g", rc, f.v);
 	/* driving backwards is a forward speed with ψ turned by 180° */
 	for (size_t i = 0; i < 200; i++) {
 		double az = (ra_rng_uniform(&g) - 0.5) * 2;
-		det[i] = (struct ra_dop_det){0, az, -ra_dop_model(0.01, 1.5, az, NULL)};
+		det[i] = (struct ra_dop_det){0, az, -ra_dop_model(0.01, 1.5, az, NULL), 0};
 	}
 	rc = ra_dop_fit(det, 200, &o, in, &f);
 	CHECK(rc == 0 && f.v > 0 && fabs(fabs(f.psi) - M_PI) < 0.05, "backwards: rc %d psi %g v %g", rc, f.psi, f.v);
@@ -180,6 +181,44 @@ static void test_deterministic(void)
 	CHECK_NEAR(a.psi / DEG, -1.1, 5 * a.sigma_psi / DEG + 0.02, "psi with 2 deg azimuth steps");
 }
 
+/* The travel (1, 0, 0) and the ground's normal (0, 0, 1) of the vehicle in
+ * the frame of a radar pitched θ (nose down) and rolled ρ (R = Ry(θ)·Rx(ρ)). */
+static void tilted_frame(double th, double rho, double dir[3], double up[3])
+{
+	dir[0] = cos(th), dir[1] = sin(th) * sin(rho), dir[2] = sin(th) * cos(rho);
+	up[0] = -sin(th), up[1] = sin(rho) * cos(th), up[2] = cos(rho) * cos(th);
+}
+
+/* Upright: the exact model's ψ back. Tilted, a world at the radar's
+ * height: −k·θρ with k = Σ sin²φ cos²φ / Σ sin²φ (0.408 over ±70°, equal
+ * weights), not the −θρ of the travel's own azimuth. Rolled alone, a world
+ * above the radar (sin ε = dh / r): −ρ·sin ε·Σ sin²φ cos φ / Σ sin²φ. */
+static void test_tilted(void)
+{
+	const size_t n = 1401;
+	double s2 = 0, s2c2 = 0, s2c = 0;
+	for (size_t i = 0; i < n; i++) {
+		double az = (-70 + 140.0 * (double)i / (double)(n - 1)) * DEG, s = sin(az), c = cos(az);
+		det[i] = (struct ra_dop_det){.azimuth = az, .range_rate = 0, .range = 10};
+		in[i] = 1;
+		s2 += s * s, s2c2 += s * s * c * c, s2c += s * s * c;
+	}
+	struct ra_dop_opts o;
+	ra_dop_opts_default(&o);
+	o.az_sigma = 0; /* equal weights */
+	double dir[3] = {cos(-1.5 * DEG), sin(-1.5 * DEG), 0}, up[3] = {0, 0, 1};
+	CHECK_NEAR(ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0) / DEG, 1.5, 1e-9, "upright: the model's psi");
+	double th = 6 * DEG, rho = 4 * DEG, k = s2c2 / s2;
+	CHECK_NEAR(k, 0.408, 0.002, "k over +-70 deg");
+	tilted_frame(th, rho, dir, up);
+	double p = ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0);
+	CHECK(fabs(p / (-k * th * rho) - 1) < 0.05, "pitch 6 roll 4, a world at the radar's height: psi %.4f deg", p / DEG);
+	tilted_frame(0, rho, dir, up);
+	p = ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0.5);
+	CHECK(fabs(p / (-rho * 0.05 * s2c / s2) - 1) < 0.05, "roll 4, a world 0.5 m above at 10 m: psi %.4f deg", p / DEG);
+	CHECK_NEAR(ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0), 0, 1e-12, "roll alone, at the radar's height");
+}
+
 int main(void)
 {
 	test_jacobian();
@@ -187,5 +226,6 @@ int main(void)
 	test_sigma();
 	test_refusals();
 	test_deterministic();
+	test_tilted();
 	return t_finish();
 }
