@@ -67,8 +67,19 @@ int ra_dop_fit(const struct ra_dop_det *d, size_t n, const struct ra_dop_opts *o
  * each detection's point dh metres above the radar (its elevation
  * asin(dh / range), 0 where the range is unknown), its elevation in the
  * radar's frame what that and its azimuth make it. NAN when the sums are
- * singular. The tilt's bias (job/yaw.c) is this minus the ground's ψ. */
+ * singular. The tilt's bias (job/yaw.c) is this minus the ground's ψ. A
+ * first scratch of n doubles and offset (both may be NULL): the constant
+ * of those range rates' fit on (1, cos φ, sin φ), as ra_dop_offset. */
 double ra_dop_tilted_psi(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
-			 double v, const double dir[3], const double up[3], double dh);
+			 double v, const double dir[3], const double up[3], double dh, double *scratch, double *offset);
+
+/* The constant of a weighted least-squares fit of the inliers' range rates
+ * on (1, cos φ, sin φ), the weights at (psi, v), and its σ from the
+ * weights; scratch: n doubles. ra_dop_tilted_psi gives the same constant of
+ * its modelled range rates (offset; scratch n doubles, both may be NULL):
+ * a pitched radar's static world above or below it reads as one (v·θ·sin ε).
+ * 0, or -EDOM when singular. */
+int ra_dop_offset(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+		  double psi, double v, double *scratch, double *offset, double *sigma);
 
 #endif

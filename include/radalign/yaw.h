@@ -79,7 +79,9 @@ struct ra_yaw_result {
 	double radar_projected_yaw_deg; /* that ψ's direction projected on the ground plane (before issue 17's tilt term) */
 	double radar_tilt_correction_deg; /* radar.yaw_deg − the projection: the unmeasured elevations of a tilted
 					   * radar's detections (a world at its height); 0 without a calibration */
-	double radar_tilt_sigma_deg;  /* in radar.sigma_deg: its change for a world 0.5 m above or below the radar */
+	double radar_tilt_sigma_deg;  /* in radar.sigma_deg: its change for the world's height ± its σ */
+	double radar_world_height_m, radar_world_height_sigma_m; /* the static world over the radar: the prior
+					   * 0 ± 0.5 m with, for a pitched radar, the range rates' constant */
 	double difference_deg, difference_sigma_deg; /* LiDAR − radar, when both measured (NAN otherwise) */
 	double combined_yaw_deg, combined_sigma_deg; /* their inverse-variance mean (NAN: not both) */
 	/* the radar path's own numbers follow (the report's fit and drive) */

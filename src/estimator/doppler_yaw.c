@@ -242,8 +242,52 @@ static double radar_elevation(const double up[3], double az, double el)
 	return atan2(B, A) - acos(s > 1 ? 1 : s < -1 ? -1 : s);
 }
 
+/* Weighted least squares of rr on (1, cos φ, sin φ) over the inliers, the
+ * weights at (psi0, v): x and, if inv is given, the normal matrix's inverse.
+ * false when singular. */
+static bool lsq3(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+		 double psi0, double v, const double *rr, double x[3], double inv[9])
+{
+	double H[9] = {0}, g[3] = {0};
+	for (size_t i = 0; i < n; i++) {
+		if (!in[i])
+			continue;
+		double sg = ra_dop_sigma(o, psi0, v, d[i].azimuth), w = 1 / (sg * sg);
+		double J[3] = {1, cos(d[i].azimuth), sin(d[i].azimuth)};
+		for (int a = 0; a < 3; a++) {
+			g[a] += w * J[a] * rr[i];
+			for (int b = 0; b < 3; b++)
+				H[a * 3 + b] += w * J[a] * J[b];
+		}
+	}
+	double c[9] = {H[4] * H[8] - H[5] * H[7], H[2] * H[7] - H[1] * H[8], H[1] * H[5] - H[2] * H[4],
+		       H[5] * H[6] - H[3] * H[8], H[0] * H[8] - H[2] * H[6], H[2] * H[3] - H[0] * H[5],
+		       H[3] * H[7] - H[4] * H[6], H[1] * H[6] - H[0] * H[7], H[0] * H[4] - H[1] * H[3]};
+	double det = H[0] * c[0] + H[1] * c[3] + H[2] * c[6];
+	if (!(fabs(det) > 0))
+		return false;
+	for (int a = 0; a < 3; a++)
+		x[a] = (c[a * 3] * g[0] + c[a * 3 + 1] * g[1] + c[a * 3 + 2] * g[2]) / det;
+	for (int k = 0; inv && k < 9; k++)
+		inv[k] = c[k] / det;
+	return true;
+}
+
+int ra_dop_offset(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+		  double psi, double v, double *scratch, double *offset, double *sigma)
+{
+	for (size_t i = 0; i < n; i++)
+		scratch[i] = d[i].range_rate;
+	double x[3], inv[9];
+	if (!lsq3(d, n, in, o, psi, v, scratch, x, inv))
+		return -EDOM;
+	*offset = x[0];
+	*sigma = sqrt(fmax(0, inv[0]));
+	return 0;
+}
+
 double ra_dop_tilted_psi(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
-			 double v, const double dir[3], const double up[3], double dh)
+			 double v, const double dir[3], const double up[3], double dh, double *scratch, double *offset)
 {
 	/* v_r = −a·cos φ − b·sin φ, linear in (a, b): the fit's minimum in closed form */
 	double psi0 = atan2(-dir[1], dir[0]), Scc = 0, Scs = 0, Sss = 0, Sc = 0, Ss = 0;
@@ -253,12 +297,16 @@ double ra_dop_tilted_psi(const struct ra_dop_det *d, size_t n, const unsigned ch
 		double r = d[i].range, el = r > 0 && isfinite(r) ? asin(fmax(-1, fmin(1, dh / r))) : 0;
 		double az = d[i].azimuth, e = radar_elevation(up, az, el), c = cos(az), s = sin(az);
 		double rr = -v * (dir[0] * cos(e) * c + dir[1] * cos(e) * s + dir[2] * sin(e));
+		if (scratch)
+			scratch[i] = rr;
 		double sg = ra_dop_sigma(o, psi0, v, az), w = 1 / (sg * sg);
 		Scc += w * c * c, Scs += w * c * s, Sss += w * s * s, Sc += w * c * rr, Ss += w * s * rr;
 	}
 	double det = Scc * Sss - Scs * Scs;
 	if (!(det > 0))
 		return NAN;
-	double a = -(Sss * Sc - Scs * Ss) / det, b = -(Scc * Ss - Scs * Sc) / det;
+	double a = -(Sss * Sc - Scs * Ss) / det, b = -(Scc * Ss - Scs * Sc) / det, x[3];
+	if (scratch && offset)
+		*offset = lsq3(d, n, in, o, psi0, v, scratch, x, NULL) ? x[0] : NAN;
 	return atan2(-b, a);
 }

@@ -199,12 +199,19 @@ static void segments(const struct ra_dop_det *d, size_t n, const struct ra_dop_o
  * radar (ε ≠ 0) adds, first order in roll alone,
  *   cos e ≈ cos ε + ρ sin ε sin φ  →  ψ off by ≈ −ρ·⟨sin ε⟩·⟨sin²φ cos φ⟩/⟨sin²φ⟩ (≈ −0.6 ρ⟨sin ε⟩)
  * and with azimuths more on one side, θ·⟨sin ε⟩ through the asymmetry:
- * these the radar cannot know (it does not measure e). So: the ground's
- * yaw is the one whose exact range rates, for a world at the radar's
- * height, the fit would take to the measured ψ (ra_dop_tilted_psi, at the
- * fit's own azimuths and weights: no k assumed); σ gains the change a
- * world TILT_WORLD_M above or below the radar would make (the detections'
- * ranges give ε). An upright radar gets neither (both vanish with θ, ρ). */
+ * these the radar does not measure (it has no e). One handle on ⟨sin ε⟩
+ * is left: a constant in v_r, which the fit's model has no term for: θ·sin e
+ * gives −v·θ·sin ε, cos e ≈ cos ε − θ sin ε cos φ gives v·θ·sin ε·cos²φ
+ * (on (1, cos φ) over ±70°: constant −0.47), together ≈ −1.5·v·θ·⟨sin ε⟩
+ * beside θ²'s own (on (1, cos φ, sin φ) told apart from the speed by the
+ * spread of cos φ; test_doppler_yaw). So: the world's height dh over the radar is the prior
+ * 0 ± TILT_WORLD_M (a world at the radar's height; ε from the detections'
+ * ranges) with, for a pitched radar, that constant's reading of it
+ * (world_height); the ground's yaw is the one whose exact range rates for
+ * that world the fit would take to the measured ψ (ra_dop_tilted_psi, at
+ * the fit's own azimuths and weights: no k assumed); σ gains the change
+ * for dh ± its σ. An upright radar gets neither (both vanish with θ, ρ);
+ * a radar whose range rate has an offset of its own reads it as height. */
 #define TILT_WORLD_M 0.5
 #define TILT_ITER 4
 
@@ -218,38 +225,93 @@ static void ground_dir(double az, const double n[3], double d[3])
 		d[k] /= l;
 }
 
+/* What the tilt's terms need: the detections, the fit, the ground's
+ * normal in the radar's frame, n doubles of scratch. */
+struct tilt {
+	const struct ra_dop_det *d;
+	size_t n;
+	const unsigned char *in;
+	const struct ra_dop_opts *o;
+	const struct ra_dop_fit *f;
+	double nr[3], *scratch;
+};
+
+static double tilted_psi(const struct tilt *t, const double dir[3], double dh, double *offset)
+{
+	return ra_dop_tilted_psi(t->d, t->n, t->in, t->o, t->f->v, dir, t->nr, dh, offset ? t->scratch : NULL, offset);
+}
+
+/* The ground direction (azimuth *az on the azimuth plane, dir) that a world
+ * dh above the radar takes to the fit's ψ. The fit's ψ is ≈ −az plus a
+ * bias that barely moves with az: unit-slope steps. */
+static bool solve_dir(const struct tilt *t, double dh, double *az, double dir[3])
+{
+	for (int it = 0; it < TILT_ITER; it++) {
+		double p = tilted_psi(t, dir, dh, NULL);
+		if (!isfinite(p))
+			return false;
+		*az += atan2(sin(p - t->f->psi), cos(p - t->f->psi));
+		ground_dir(*az, t->nr, dir);
+	}
+	return true;
+}
+
+/* The static world's height over the radar: the prior 0 ± TILT_WORLD_M
+ * and, for a pitched radar, what the range rates' constant says of it
+ * (v·θ·sin ε; its σ from the fit's, scaled by its χ²): their
+ * inverse-variance mean, into *dh ± *sdh. */
+static void world_height(const struct tilt *t, const double dir[3], double *dh, double *sdh)
+{
+	double c0, cp, cm, c, sc;
+	*dh = 0, *sdh = TILT_WORLD_M;
+	tilted_psi(t, dir, 0, &c0);
+	tilted_psi(t, dir, TILT_WORLD_M, &cp);
+	tilted_psi(t, dir, -TILT_WORLD_M, &cm);
+	double g = (cp - cm) / (2 * TILT_WORLD_M);
+	if (ra_dop_offset(t->d, t->n, t->in, t->o, t->f->psi, t->f->v, t->scratch, &c, &sc) || !isfinite(g) ||
+	    !(fabs(g) > 0) || !isfinite(c0))
+		return;
+	double dof = t->f->used > 3 ? (double)(t->f->used - 3) : 1.0;
+	sc *= sqrt(fmax(1.0, t->f->chi2 / dof));
+	double w0 = 1 / (TILT_WORLD_M * TILT_WORLD_M), w1 = g * g / (sc * sc);
+	*dh = w1 * (c - c0) / g / (w0 + w1);
+	*sdh = 1 / sqrt(w0 + w1);
+}
+
 /* The radar path's ground-plane yaw from the fit f, into y (radar.yaw_deg,
  * the projection's and the tilt's terms); without a calibration, the
- * azimuth plane's. */
-static void radar_ground_yaw(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
-			     const struct ra_dop_fit *f, const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
+ * azimuth plane's. -ENOMEM only. */
+static int radar_ground_yaw(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+			    const struct ra_dop_fit *f, const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
 {
 	y->radar.yaw_deg = y->radar_projected_yaw_deg = f->psi / RA_DEG;
 	y->radar_tilt_correction_deg = y->radar_tilt_sigma_deg = 0;
 	if (!cal || !cal->calib || !cal->ground_n)
-		return;
+		return 0;
+	struct tilt t = {d, n, in, o, f, {0}, malloc(sizeof(double) * (n ? n : 1))};
+	if (!t.scratch)
+		return -ENOMEM;
 	struct ra_rot R;
 	ra_rot_build(cal->calib[RA_TZ], cal->calib[RA_TY], cal->calib[RA_TX], &R);
-	double nr[3], dir[3], az = -f->psi;
-	ra_mat3_apply(R.r, cal->ground_n, nr);
-	ground_dir(az, nr, dir);
-	double proj = ra_lyaw_ground_yaw(dir, nr);
+	ra_mat3_apply(R.r, cal->ground_n, t.nr);
+	double dir[3], az = -f->psi, dh, sdh;
+	ground_dir(az, t.nr, dir);
+	double proj = ra_lyaw_ground_yaw(dir, t.nr);
 	y->radar_projected_yaw_deg = proj / RA_DEG;
-	/* the fit's ψ is ≈ −az plus a bias that barely moves with az: unit-slope steps */
-	for (int it = 0; it < TILT_ITER; it++) {
-		double p = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, 0.0);
-		if (!isfinite(p))
-			return;
-		az += atan2(sin(p - f->psi), cos(p - f->psi));
-		ground_dir(az, nr, dir);
+	if (solve_dir(&t, 0, &az, dir)) {
+		world_height(&t, dir, &dh, &sdh);
+		if (dh != 0)
+			solve_dir(&t, dh, &az, dir);
+		double yaw = ra_lyaw_ground_yaw(dir, t.nr), p0 = tilted_psi(&t, dir, dh, NULL);
+		double up = tilted_psi(&t, dir, dh + sdh, NULL), down = tilted_psi(&t, dir, dh - sdh, NULL);
+		y->radar.yaw_deg = yaw / RA_DEG;
+		y->radar_tilt_correction_deg = atan2(sin(yaw - proj), cos(yaw - proj)) / RA_DEG;
+		if (isfinite(up) && isfinite(down))
+			y->radar_tilt_sigma_deg = fmax(fabs(up - p0), fabs(down - p0)) / RA_DEG;
+		y->radar_world_height_m = dh, y->radar_world_height_sigma_m = sdh;
 	}
-	double yaw = ra_lyaw_ground_yaw(dir, nr), p0 = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, 0.0);
-	double up = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, TILT_WORLD_M);
-	double down = ra_dop_tilted_psi(d, n, in, o, f->v, dir, nr, -TILT_WORLD_M);
-	y->radar.yaw_deg = yaw / RA_DEG;
-	y->radar_tilt_correction_deg = atan2(sin(yaw - proj), cos(yaw - proj)) / RA_DEG;
-	if (isfinite(up) && isfinite(down))
-		y->radar_tilt_sigma_deg = fmax(fabs(up - p0), fabs(down - p0)) / RA_DEG;
+	free(t.scratch);
+	return 0;
 }
 
 /* The fit over the window's detections into y (the radar path). 1: no fit. */
@@ -265,12 +327,15 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 		return -ENOMEM;
 	struct ra_dop_fit f;
 	int rc = ra_dop_fit(d, n, &o, in, &f);
+	int mem = 0;
 	if (!rc) {
 		segments(d, n, &o, in, y);
-		radar_ground_yaw(d, n, in, &o, &f, cal, y);
+		mem = radar_ground_yaw(d, n, in, &o, &f, cal, y);
 	}
 	figure(d, n, rc ? NULL : in, y);
 	free(in);
+	if (mem)
+		return mem;
 	if (rc) {
 		snprintf(y->radar.reason, sizeof y->radar.reason, "no fit of the radar's stationary world (%zu detections%s)", n,
 			 rc == -EDOM ? ": they span too little azimuth" : ": no consistent speed");
@@ -477,6 +542,7 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 	y->from = from, y->to = to;
 	y->yaw_deg = y->sigma_deg = y->speed_mps = y->turn_deg_per_m = y->radar_azimuth_yaw_deg = NAN;
 	y->radar_projected_yaw_deg = y->radar_tilt_correction_deg = y->radar_tilt_sigma_deg = NAN;
+	y->radar_world_height_m = y->radar_world_height_sigma_m = NAN;
 	y->radar.yaw_deg = y->radar.sigma_deg = y->lidar.yaw_deg = y->lidar.sigma_deg = NAN;
 	y->status = RA_VERDICT_NONE;
 	y->layout_has_velocity = core->dop_layout;

@@ -77,11 +77,14 @@ static void paths_json(cJSON *o, const struct ra_yaw_result *y)
 	num(r, "projected_yaw_deg", y->radar_projected_yaw_deg);
 	num(r, "tilt_correction_deg", y->radar_tilt_correction_deg);
 	num(r, "tilt_sigma_deg", y->radar_tilt_sigma_deg);
+	num(r, "world_height_m", y->radar_world_height_m);
+	num(r, "world_height_sigma_m", y->radar_world_height_sigma_m);
 	if (isfinite(y->radar_azimuth_yaw_deg))
 		cJSON_AddStringToObject(r, "tilt_model", "the azimuth plane's psi taken to the ground plane with the "
 					"calibration's ground normal, then corrected for the elevations the 2D radar does not "
-					"measure (a static world at the radar's height); tilt_sigma_deg, in sigma_deg, is the "
-					"change for a world 0.5 m above or below the radar");
+					"measure: a static world world_height_m above the radar (the prior 0 +- 0.5 m with, "
+					"for a pitched radar, the range rates' constant, about -1.5*v*pitch*sin(elevation)); "
+					"tilt_sigma_deg, in sigma_deg, is the change for that height +- its sigma");
 	cJSON_AddItemToObject(o, "lidar", lidar_json(y));
 	num(o, "difference_deg", y->difference_deg);
 	num(o, "difference_sigma_deg", y->difference_sigma_deg);

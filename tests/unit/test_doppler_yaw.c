@@ -207,16 +207,35 @@ static void test_tilted(void)
 	ra_dop_opts_default(&o);
 	o.az_sigma = 0; /* equal weights */
 	double dir[3] = {cos(-1.5 * DEG), sin(-1.5 * DEG), 0}, up[3] = {0, 0, 1};
-	CHECK_NEAR(ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0) / DEG, 1.5, 1e-9, "upright: the model's psi");
+	CHECK_NEAR(ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0, NULL, NULL) / DEG, 1.5, 1e-9, "upright: the model's psi");
 	double th = 6 * DEG, rho = 4 * DEG, k = s2c2 / s2;
 	CHECK_NEAR(k, 0.408, 0.002, "k over +-70 deg");
 	tilted_frame(th, rho, dir, up);
-	double p = ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0);
+	double p = ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0, NULL, NULL);
 	CHECK(fabs(p / (-k * th * rho) - 1) < 0.05, "pitch 6 roll 4, a world at the radar's height: psi %.4f deg", p / DEG);
 	tilted_frame(0, rho, dir, up);
-	p = ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0.5);
+	p = ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0.5, NULL, NULL);
 	CHECK(fabs(p / (-rho * 0.05 * s2c / s2) - 1) < 0.05, "roll 4, a world 0.5 m above at 10 m: psi %.4f deg", p / DEG);
-	CHECK_NEAR(ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0), 0, 1e-12, "roll alone, at the radar's height");
+	CHECK_NEAR(ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0, NULL, NULL), 0, 1e-12, "roll alone, at the radar's height");
+	/* pitched, a world above: the range rates' constant gains −v·θ·sin ε·(1 − a): θ·sin e's own, and
+	 * cos e ≈ cos ε − θ sin ε cos φ's v·θ·sin ε·cos²φ, whose fit on (1, cos φ) has the constant a */
+	static double scratch[MAXN];
+	double c = NAN, c2 = NAN, sc = NAN, m1 = 0, m2 = 0, m3 = 0;
+	for (size_t i = 0; i < n; i++) {
+		double x = cos(det[i].azimuth);
+		m1 += x / (double)n, m2 += x * x / (double)n, m3 += x * x * x / (double)n;
+	}
+	double bb = (m3 - m1 * m2) / (m2 - m1 * m1), aa = m2 - bb * m1;
+	double c0 = NAN;
+	tilted_frame(th, 0, dir, up);
+	ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0, scratch, &c0); /* θ²'s own: cos³φ in cos e·cos φ */
+	ra_dop_tilted_psi(det, n, in, &o, 2.0, dir, up, 0.5, scratch, &c);
+	CHECK(fabs((c - c0) / (-2.0 * sin(th) * 0.05 * (1 - aa)) - 1) < 0.02, "pitch 6, a world 0.5 m above at 10 m: "
+	      "offset %.5f m/s less %.5f (a %.3f)", c, c0, aa);
+	for (size_t i = 0; i < n; i++)
+		det[i].range_rate = scratch[i];
+	CHECK(ra_dop_offset(det, n, in, &o, 0, 2.0, scratch, &c2, &sc) == 0 && fabs(c2 - c) < 1e-9 && sc > 0,
+	      "the offset read back: %.5f (%.5f), sigma %g", c2, c, sc);
 }
 
 int main(void)
