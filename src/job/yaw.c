@@ -206,7 +206,7 @@ static void segments(const struct ra_dop_det *d, size_t n, const struct ra_dop_o
  * beside θ²'s own (on (1, cos φ, sin φ) told apart from the speed by the
  * spread of cos φ; test_doppler_yaw). So: the world's height dh over the radar is the prior
  * 0 ± TILT_WORLD_M (a world at the radar's height; ε from the detections'
- * ranges) with, for a pitched radar, that constant's reading of it
+ * ranges) with, for a radar pitched 1° or more, that constant's reading of it
  * (world_height); the ground's yaw is the one whose exact range rates for
  * that world the fit would take to the measured ψ (ra_dop_tilted_psi, at
  * the fit's own azimuths and weights: no k assumed); σ gains the change
@@ -214,6 +214,7 @@ static void segments(const struct ra_dop_det *d, size_t n, const struct ra_dop_o
  * a radar whose range rate has an offset of its own reads it as height. */
 #define TILT_WORLD_M 0.5
 #define TILT_ITER 4
+#define TILT_MIN_PITCH_DEG 1.0 /* the world's height read from the constant from this pitch on */
 
 /* The unit direction on the ground plane (normal n, radar frame) whose
  * projection on the azimuth plane has azimuth az. */
@@ -257,8 +258,8 @@ static bool solve_dir(const struct tilt *t, double dh, double *az, double dir[3]
 }
 
 /* The static world's height over the radar: the prior 0 ± TILT_WORLD_M
- * and, for a pitched radar, what the range rates' constant says of it
- * (v·θ·sin ε; its σ from the fit's, scaled by its χ²): their
+ * and, for a radar pitched TILT_MIN_PITCH_DEG or more, what the range rates' constant says of it
+ * (≈ −1.5·v·θ·sin ε; its σ from the fit's, scaled by its χ²): their
  * inverse-variance mean, into *dh ± *sdh. */
 static void world_height(const struct tilt *t, const double dir[3], double *dh, double *sdh)
 {
@@ -268,6 +269,10 @@ static void world_height(const struct tilt *t, const double dir[3], double *dh, 
 	tilted_psi(t, dir, TILT_WORLD_M, &cp);
 	tilted_psi(t, dir, -TILT_WORLD_M, &cm);
 	double g = (cp - cm) / (2 * TILT_WORLD_M);
+	/* pitched less: the constant's slope is roll's with azimuths more on one
+	 * side, which the antenna's elevation pattern shares (sessions: read 3 σ off) */
+	if (fabs(t->nr[0]) < sin(TILT_MIN_PITCH_DEG * RA_DEG))
+		return;
 	if (ra_dop_offset(t->d, t->n, t->in, t->o, t->f->psi, t->f->v, t->scratch, &c, &sc) || !isfinite(g) ||
 	    !(fabs(g) > 0) || !isfinite(c0))
 		return;

@@ -83,7 +83,7 @@ static void paths_json(cJSON *o, const struct ra_yaw_result *y)
 		cJSON_AddStringToObject(r, "tilt_model", "the azimuth plane's psi taken to the ground plane with the "
 					"calibration's ground normal, then corrected for the elevations the 2D radar does not "
 					"measure: a static world world_height_m above the radar (the prior 0 +- 0.5 m with, "
-					"for a pitched radar, the range rates' constant, about -1.5*v*pitch*sin(elevation)); "
+					"for a radar pitched 1 deg or more, the range rates' constant, about -1.5*v*pitch*sin(elevation)); "
 					"tilt_sigma_deg, in sigma_deg, is the change for that height +- its sigma");
 	cJSON_AddItemToObject(o, "lidar", lidar_json(y));
 	num(o, "difference_deg", y->difference_deg);
