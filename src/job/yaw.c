@@ -219,17 +219,142 @@ static void segments(const struct ra_dop_det *d, size_t n, const struct ra_dop_o
 	ra_dop_fit(d, n, o, in, &whole); /* the flags as the whole fit left them, for the figure */
 }
 
-/* The Doppler's ψ, on the radar's azimuth plane, to the ground plane's
- * yaw with the calibration's ground normal (none: as it is). */
-static double radar_ground_yaw(double psi, const struct ra_yaw_calib *cal)
+/* The tilted radar (issue 17). Its Doppler's ψ is on its own azimuth
+ * plane; the truth is the boresight's heading on the ground plane. To
+ * second order in the radar's pitch θ and roll ρ (radar frame: x forward,
+ * y left, z up; positive θ the nose down), with φ and e a detection's
+ * azimuth and elevation in the radar's frame, ε its elevation over the
+ * ground plane through the radar and the travel along the vehicle's x:
+ *   the travel in the radar's frame      d ≈ (1, θρ, θ)  (azimuth θρ)
+ *   a 2D radar's range rate              v_r = −v·[cos e (cos φ + θρ sin φ) + θ sin e]
+ *   the point's elevation                sin e ≈ sin ε + θ cos φ − ρ sin φ
+ * so θ·sin e brings −θρ sin φ, cancelling the travel's own θρ sin φ: a
+ * world at the radar's height (ε = 0) gives the fit ψ ≈ 0 − θρ·k with
+ *   k = ⟨sin²φ cos²φ⟩ / ⟨sin²φ⟩  (the fit's weights; ≈ 0.41 over ±70°)
+ * from cos e ≈ 1 − (θ cos φ − ρ sin φ)²/2, while the projection of the
+ * azimuth θρ onto the ground adds θρ: the ground-plane yaw is off by
+ * (1 − k)·θρ, the azimuth plane's by −k·θρ. A world above or below the
+ * radar (ε ≠ 0) adds, first order in roll alone,
+ *   cos e ≈ cos ε + ρ sin ε sin φ  →  ψ off by ≈ −ρ·⟨sin ε⟩·⟨sin²φ cos φ⟩/⟨sin²φ⟩ (≈ −0.6 ρ⟨sin ε⟩)
+ * and with azimuths more on one side, θ·⟨sin ε⟩ through the asymmetry:
+ * these the radar does not measure (it has no e). One handle on ⟨sin ε⟩
+ * is left: a constant in v_r, which the fit's model has no term for: θ·sin e
+ * gives −v·θ·sin ε, cos e ≈ cos ε − θ sin ε cos φ gives v·θ·sin ε·cos²φ
+ * (on (1, cos φ) over ±70°: constant −0.47), together ≈ −1.5·v·θ·⟨sin ε⟩
+ * beside θ²'s own (on (1, cos φ, sin φ) told apart from the speed by the
+ * spread of cos φ; test_doppler_yaw). So: the world's height dh over the radar is the prior
+ * 0 ± TILT_WORLD_M (a world at the radar's height; ε from the detections'
+ * ranges) with, for a radar pitched 1° or more, that constant's reading of it
+ * (world_height); the ground's yaw is the one whose exact range rates for
+ * that world the fit would take to the measured ψ (ra_dop_tilted_psi, at
+ * the fit's own azimuths and weights: no k assumed); σ gains the change
+ * for dh ± its σ. An upright radar gets neither (both vanish with θ, ρ);
+ * a radar whose range rate has an offset of its own reads it as height. */
+#define TILT_WORLD_M 0.5
+#define TILT_ITER 4
+#define TILT_MIN_PITCH_DEG 1.0 /* the world's height read from the constant from this pitch on */
+
+/* The unit direction on the ground plane (normal n, radar frame) whose
+ * projection on the azimuth plane has azimuth az. */
+static void ground_dir(double az, const double n[3], double d[3])
 {
+	d[0] = cos(az), d[1] = sin(az), d[2] = -(n[0] * d[0] + n[1] * d[1]) / n[2];
+	double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+	for (int k = 0; k < 3; k++)
+		d[k] /= l;
+}
+
+/* What the tilt's terms need: the detections, the fit, the ground's
+ * normal in the radar's frame, n doubles of scratch. */
+struct tilt {
+	const struct ra_dop_det *d;
+	size_t n;
+	const unsigned char *in;
+	const struct ra_dop_opts *o;
+	const struct ra_dop_fit *f;
+	double nr[3], *scratch;
+};
+
+static double tilted_psi(const struct tilt *t, const double dir[3], double dh, double *offset)
+{
+	return ra_dop_tilted_psi(t->d, t->n, t->in, t->o, t->f->v, dir, t->nr, dh, offset ? t->scratch : NULL, offset);
+}
+
+/* The ground direction (azimuth *az on the azimuth plane, dir) that a world
+ * dh above the radar takes to the fit's ψ. The fit's ψ is ≈ −az plus a
+ * bias that barely moves with az: unit-slope steps. */
+static bool solve_dir(const struct tilt *t, double dh, double *az, double dir[3])
+{
+	for (int it = 0; it < TILT_ITER; it++) {
+		double p = tilted_psi(t, dir, dh, NULL);
+		if (!isfinite(p))
+			return false;
+		*az += atan2(sin(p - t->f->psi), cos(p - t->f->psi));
+		ground_dir(*az, t->nr, dir);
+	}
+	return true;
+}
+
+/* The static world's height over the radar: the prior 0 ± TILT_WORLD_M
+ * and, for a radar pitched TILT_MIN_PITCH_DEG or more, what the range rates' constant says of it
+ * (≈ −1.5·v·θ·sin ε; its σ from the fit's, scaled by its χ²): their
+ * inverse-variance mean, into *dh ± *sdh. */
+static void world_height(const struct tilt *t, const double dir[3], double *dh, double *sdh)
+{
+	double c0, cp, cm, c, sc;
+	*dh = 0, *sdh = TILT_WORLD_M;
+	tilted_psi(t, dir, 0, &c0);
+	tilted_psi(t, dir, TILT_WORLD_M, &cp);
+	tilted_psi(t, dir, -TILT_WORLD_M, &cm);
+	double g = (cp - cm) / (2 * TILT_WORLD_M);
+	/* pitched less: the constant's slope is roll's with azimuths more on one
+	 * side, which the antenna's elevation pattern shares (sessions: read 3 σ off) */
+	if (fabs(t->nr[0]) < sin(TILT_MIN_PITCH_DEG * RA_DEG))
+		return;
+	if (ra_dop_offset(t->d, t->n, t->in, t->o, t->f->psi, t->f->v, t->scratch, &c, &sc) || !isfinite(g) ||
+	    !(fabs(g) > 0) || !isfinite(c0))
+		return;
+	double dof = t->f->used > 3 ? (double)(t->f->used - 3) : 1.0;
+	sc *= sqrt(fmax(1.0, t->f->chi2 / dof));
+	double w0 = 1 / (TILT_WORLD_M * TILT_WORLD_M), w1 = g * g / (sc * sc);
+	*dh = w1 * (c - c0) / g / (w0 + w1);
+	*sdh = 1 / sqrt(w0 + w1);
+}
+
+/* The radar path's ground-plane yaw from the fit f, into y (radar.yaw_deg,
+ * the projection's and the tilt's terms); without a calibration, the
+ * azimuth plane's. -ENOMEM only. */
+static int radar_ground_yaw(const struct ra_dop_det *d, size_t n, const unsigned char *in, const struct ra_dop_opts *o,
+			    const struct ra_dop_fit *f, const struct ra_yaw_calib *cal, struct ra_yaw_result *y)
+{
+	y->radar.yaw_deg = y->radar_projected_yaw_deg = f->psi / RA_DEG;
+	y->radar_tilt_correction_deg = y->radar_tilt_sigma_deg = 0;
 	if (!cal || !cal->calib || !cal->ground_n)
-		return psi;
+		return 0;
+	struct tilt t = {d, n, in, o, f, {0}, malloc(sizeof(double) * (n ? n : 1))};
+	if (!t.scratch)
+		return -ENOMEM;
 	struct ra_rot R;
 	ra_rot_build(cal->calib[RA_TZ], cal->calib[RA_TY], cal->calib[RA_TX], &R);
-	double nr[3];
-	ra_mat3_apply(R.r, cal->ground_n, nr);
-	return ra_lyaw_ground_yaw_from_azimuth(-psi, nr);
+	ra_mat3_apply(R.r, cal->ground_n, t.nr);
+	double dir[3], az = -f->psi, dh, sdh;
+	ground_dir(az, t.nr, dir);
+	double proj = ra_lyaw_ground_yaw(dir, t.nr);
+	y->radar_projected_yaw_deg = proj / RA_DEG;
+	if (solve_dir(&t, 0, &az, dir)) {
+		world_height(&t, dir, &dh, &sdh);
+		if (dh != 0)
+			solve_dir(&t, dh, &az, dir);
+		double yaw = ra_lyaw_ground_yaw(dir, t.nr), p0 = tilted_psi(&t, dir, dh, NULL);
+		double up = tilted_psi(&t, dir, dh + sdh, NULL), down = tilted_psi(&t, dir, dh - sdh, NULL);
+		y->radar.yaw_deg = yaw / RA_DEG;
+		y->radar_tilt_correction_deg = atan2(sin(yaw - proj), cos(yaw - proj)) / RA_DEG;
+		if (isfinite(up) && isfinite(down))
+			y->radar_tilt_sigma_deg = fmax(fabs(up - p0), fabs(down - p0)) / RA_DEG;
+		y->radar_world_height_m = dh, y->radar_world_height_sigma_m = sdh;
+	}
+	free(t.scratch);
+	return 0;
 }
 
 /* The fit over the window's detections into y (the radar path). 1: no fit. */
@@ -245,10 +370,15 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 		return -ENOMEM;
 	struct ra_dop_fit f;
 	int rc = ra_dop_fit(d, n, &o, in, &f);
-	if (!rc)
+	int mem = 0;
+	if (!rc) {
 		segments(d, n, &o, in, y);
+		mem = radar_ground_yaw(d, n, in, &o, &f, cal, y);
+	}
 	figure(d, n, rc ? NULL : in, y);
 	free(in);
+	if (mem)
+		return mem;
 	if (rc) {
 		snprintf(y->radar.reason, sizeof y->radar.reason, "no fit of the radar's stationary world (%zu detections%s)", n,
 			 rc == -EDOM ? ": they span too little azimuth" : ": no consistent speed");
@@ -256,14 +386,14 @@ static int fit(const struct ra_core *core, const struct ra_dop_det *d, size_t n,
 		return 1;
 	}
 	y->radar_azimuth_yaw_deg = f.psi / RA_DEG;
-	y->radar.yaw_deg = radar_ground_yaw(f.psi, cal) / RA_DEG;
 	y->crlb_sigma_deg = f.sigma_psi / RA_DEG;
 	double dof = f.used > 2 ? (double)(f.used - 2) : 1.0;
 	/* a fit noisier than the model says widens σ by its own scatter; the
 	 * floor is what no detection's noise holds: the vehicle's rocking (its
 	 * roll rate moves the radar sideways), the static world's elevation */
 	double s2 = y->crlb_sigma_deg * sqrt(fmax(1.0, f.chi2 / dof));
-	y->radar.sigma_deg = sqrt(s2 * s2 + c->sigma_floor_deg * c->sigma_floor_deg);
+	double st = y->radar_tilt_sigma_deg;
+	y->radar.sigma_deg = sqrt(s2 * s2 + c->sigma_floor_deg * c->sigma_floor_deg + st * st);
 	y->speed_mps = f.v;
 	y->speed_sigma_mps = f.sigma_v;
 	y->used = f.used;
@@ -455,6 +585,8 @@ int ra_check_yaw(const struct ra_core *core, double from, double to, double k_si
 	y->from = from, y->to = to;
 	y->yaw_deg = y->sigma_deg = y->speed_mps = y->turn_deg_per_m = y->radar_azimuth_yaw_deg = NAN;
 	y->curve_bias_deg = y->max_curve_bias_deg = NAN;
+	y->radar_projected_yaw_deg = y->radar_tilt_correction_deg = y->radar_tilt_sigma_deg = NAN;
+	y->radar_world_height_m = y->radar_world_height_sigma_m = NAN;
 	y->radar.yaw_deg = y->radar.sigma_deg = y->lidar.yaw_deg = y->lidar.sigma_deg = NAN;
 	y->status = RA_VERDICT_NONE;
 	y->layout_has_velocity = core->dop_layout;
