@@ -20,16 +20,30 @@ static void num(cJSON *o, const char *key, double v)
 		cJSON_AddNullToObject(o, key);
 }
 
+/* A yaw's or a path's reason: its code and message, or null when it has none. */
+static void reason_json(cJSON *o, const char *code, const char *message)
+{
+	if (code && code[0]) {
+		cJSON_AddStringToObject(o, "reason", code);
+		cJSON_AddStringToObject(o, "message", message);
+	} else {
+		cJSON_AddNullToObject(o, "reason");
+	}
+}
+
+/* The drive's four quarters' yaw, null where a quarter had too little. */
+static void segments_json(cJSON *o, const double *seg_deg)
+{
+	cJSON *seg = cJSON_AddArrayToObject(o, "segment_yaw_deg");
+	for (int k = 0; k < RA_YAW_SEGMENTS; k++)
+		cJSON_AddItemToArray(seg, isfinite(seg_deg[k]) ? cJSON_CreateNumber(seg_deg[k]) : cJSON_CreateNull());
+}
+
 static void path_json(cJSON *o, const struct ra_yaw_path *p)
 {
 	cJSON_AddBoolToObject(o, "attempted", p->attempted);
 	cJSON_AddBoolToObject(o, "measured", p->measured);
-	if (p->reason_code && p->reason_code[0]) {
-		cJSON_AddStringToObject(o, "reason", p->reason_code);
-		cJSON_AddStringToObject(o, "message", p->reason);
-	} else {
-		cJSON_AddNullToObject(o, "reason");
-	}
+	reason_json(o, p->reason_code, p->reason);
 	num(o, "yaw_deg", p->yaw_deg);
 	num(o, "sigma_deg", p->sigma_deg);
 }
@@ -57,10 +71,7 @@ static cJSON *lidar_json(const struct ra_yaw_result *y)
 	num(o, "turn_deg_per_m", l->turn_deg_per_m);
 	cJSON_AddNumberToObject(o, "turn_stretches", l->turn_stretches);
 	num(o, "segment_shift_deg", l->segment_shift_deg);
-	cJSON *seg = cJSON_AddArrayToObject(o, "segment_yaw_deg");
-	for (int k = 0; k < RA_YAW_SEGMENTS; k++)
-		cJSON_AddItemToArray(seg, isfinite(l->segment_yaw_deg[k]) ? cJSON_CreateNumber(l->segment_yaw_deg[k])
-									   : cJSON_CreateNull());
+	segments_json(o, l->segment_yaw_deg);
 	cJSON_AddStringToObject(o, "model", "planar point-to-line ICP between keyframes every 5 revolutions, points "
 				"0.25-2.5 m above the ground plane in 0.2 m cells; direction from the summed translations, "
 				"sigma from their lateral scatter (+) the floor (+) the calibration's angles");
@@ -100,12 +111,7 @@ cJSON *ra_report_yaw_json(const struct ra_yaw_result *y)
 	cJSON_AddBoolToObject(o, "measured", y->measured);
 	cJSON_AddStringToObject(o, "status", y->status == RA_VERDICT_NONE ? "not_measured" : ra_verdict_name(y->status));
 	cJSON_AddStringToObject(o, "reference", "thrust line");
-	if (y->reason_code && y->reason_code[0]) {
-		cJSON_AddStringToObject(o, "reason", y->reason_code);
-		cJSON_AddStringToObject(o, "message", y->reason);
-	} else {
-		cJSON_AddNullToObject(o, "reason");
-	}
+	reason_json(o, y->reason_code, y->reason);
 	num(o, "yaw_deg", y->yaw_deg);
 	num(o, "yaw_sigma_deg", y->sigma_deg);
 	num(o, "crlb_sigma_deg", y->crlb_sigma_deg);
@@ -132,10 +138,7 @@ cJSON *ra_report_yaw_json(const struct ra_yaw_result *y)
 	num(d, "curve_bias_deg", y->curve_bias_deg);
 	num(d, "max_curve_bias_deg", y->max_curve_bias_deg);
 	num(d, "segment_shift_deg", y->segment_shift_deg);
-	cJSON *seg = cJSON_AddArrayToObject(d, "segment_yaw_deg");
-	for (int k = 0; k < RA_YAW_SEGMENTS; k++)
-		cJSON_AddItemToArray(seg, isfinite(y->segment_yaw_deg[k]) ? cJSON_CreateNumber(y->segment_yaw_deg[k])
-									   : cJSON_CreateNull());
+	segments_json(d, y->segment_yaw_deg);
 	cJSON *f = cJSON_AddObjectToObject(o, "fit");
 	cJSON_AddNumberToObject(f, "detections", (double)y->detections);
 	cJSON_AddNumberToObject(f, "used", (double)y->used);
