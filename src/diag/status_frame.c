@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: Apache-2.0 */
 /* See status_frame.h. */
 #include "diag/status_frame.h"
+#include "diag/centideg.h"
 #include "diag/uds.h"
 #include "radalign/can_source.h"
 #include "util/bytes.h"
@@ -90,15 +91,6 @@ int ra_status_frame_decode(const uint8_t *d, size_t len, struct ra_status_frame 
 	return 0;
 }
 
-/* 0.01 deg as uint16 (a sigma), saturated to 655.34; 0xFFFF not available */
-static uint16_t centi_u16(double deg, bool have)
-{
-	if (!have || !isfinite(deg) || deg < 0)
-		return RA_UDS_NA_U16;
-	double v = round(deg * 100.0);
-	return (uint16_t)(v > 65534.0 ? 65534.0 : v);
-}
-
 void ra_yaw_frame_from_status(const struct ra_uds_status *st, struct ra_yaw_frame *y)
 {
 	bool yaw = st->have_result && st->has_yaw, measured = yaw && isfinite(st->yaw_deg);
@@ -119,7 +111,7 @@ void ra_yaw_frame_encode(const struct ra_yaw_frame *y, uint8_t out[RA_STATUS_FRA
 	memset(out, 0, RA_STATUS_FRAME_LEN);
 	bool m = y->status == RA_YAW_FRAME_MEASURED;
 	put16(out, centi(y->yaw_deg, m));
-	ra_put_le16(out + 2, centi_u16(y->sigma_deg, m));
+	ra_put_le16(out + 2, ra_centideg_u16(y->sigma_deg, m));
 	out[4] = (uint8_t)(((unsigned)y->status & 3u) | ra_verdict_frame_value(y->verdict) << 2);
 	unsigned rs = y->result_state <= RA_RESULT_NONE ? (unsigned)y->result_state : RA_RESULT_NONE;
 	out[7] = (uint8_t)((y->counter & 0x0f) | rs << 4);

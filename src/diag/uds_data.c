@@ -4,6 +4,7 @@
  * that is not a number, or a result that does not exist yet, reads as the
  * type's "not available" pattern rather than as a plausible 0. */
 #include "diag/uds.h"
+#include "diag/centideg.h"
 #include "diag/status_frame.h"
 #include "util/bytes.h"
 
@@ -52,13 +53,6 @@ static uint16_t centideg_i16(double deg, bool valid)
 	return (uint16_t)(int16_t)clamp_round(deg * 100.0, -32767.0, 32767.0);
 }
 
-/* 0.01° as uint16 (a σ); 0xFFFF is "not available" */
-static uint16_t centideg_u16(double deg, bool valid)
-{
-	if (!valid || !isfinite(deg) || deg < 0)
-		return RA_UDS_NA_U16;
-	return (uint16_t)clamp_round(deg * 100.0, 0.0, 65534.0);
-}
 
 static uint32_t fixed_i32(double scaled)
 {
@@ -127,8 +121,8 @@ static uint8_t *put_verdict(uint8_t *p, const struct ra_uds_status *st, bool r, 
 		*p++ = r ? verdict_byte(st) : 0xFF;
 	p = put16(p, centideg_i16(st->pitch_deg, r));
 	p = put16(p, centideg_i16(st->roll_deg, r));
-	p = put16(p, centideg_u16(st->pitch_sigma_deg, r));
-	return put16(p, centideg_u16(st->roll_sigma_deg, r));
+	p = put16(p, ra_centideg_u16(st->pitch_sigma_deg, r));
+	return put16(p, ra_centideg_u16(st->roll_sigma_deg, r));
 }
 
 void ra_uds_routine_record(const struct ra_uds_status *st, uint8_t out[RA_UDS_ROUTINE_RECORD_LEN])
@@ -150,9 +144,9 @@ static uint8_t *put_guidance(uint8_t *p, const struct ra_uds_guidance *g)
 	p = put16(p, v ? g->poses : 0);
 	p = put16(p, v ? g->pairs : 0);
 	p = put16(p, v ? g->pairs_needed : 0);
-	p = put16(p, centideg_u16(g->pitch_sigma_deg, v));
-	p = put16(p, centideg_u16(g->roll_sigma_deg, v));
-	p = put16(p, centideg_u16(g->goal_sigma_deg, v));
+	p = put16(p, ra_centideg_u16(g->pitch_sigma_deg, v));
+	p = put16(p, ra_centideg_u16(g->roll_sigma_deg, v));
+	p = put16(p, ra_centideg_u16(g->goal_sigma_deg, v));
 	p = put16(p, nx ? (uint16_t)clamp_round(g->range_m * 100.0, 0, 65534) : RA_UDS_NA_U16);
 	p = put16(p, nx ? (uint16_t)(int16_t)clamp_round(g->azimuth_deg * 10.0, -32767, 32767) : RA_UDS_NA_I16);
 	p = put16(p, nx ? (uint16_t)clamp_round(g->height_m * 100.0, 0, 65534) : RA_UDS_NA_U16);
@@ -171,9 +165,9 @@ static uint8_t *put_adjust(uint8_t *p, const struct ra_uds_adjust *a)
 	bool v = a->valid;
 	*p++ = v ? a->status : 0xFF;
 	p = put16(p, centideg_i16(a->pitch_deg, v));
-	p = put16(p, centideg_u16(a->pitch_sigma_deg, v));
+	p = put16(p, ra_centideg_u16(a->pitch_sigma_deg, v));
 	p = put16(p, centideg_i16(a->yaw_change_deg, v));
-	p = put16(p, centideg_u16(a->yaw_sigma_deg, v));
+	p = put16(p, ra_centideg_u16(a->yaw_sigma_deg, v));
 	p = put16(p, centideg_i16(a->elevation_deg, v));
 	p = put16(p, v && isfinite(a->held_s) ? (uint16_t)clamp_round(a->held_s * 10.0, 0, 65534) : 0);
 	*p++ = (uint8_t)(v ? (a->pairs > 255 ? 255 : a->pairs) : 0);
@@ -224,7 +218,7 @@ int ra_uds_did_read(const struct ra_uds_server *s, uint16_t did, uint8_t *out, s
 		bool r = st->have_result && st->has_yaw;
 		*p++ = !st->have_result ? 0xFF : !st->has_yaw ? 0xFE : ra_verdict_uds_byte(st->yaw_status);
 		p = put16(p, centideg_i16(st->yaw_deg, r));
-		p = put16(p, centideg_u16(st->yaw_sigma_deg, r));
+		p = put16(p, ra_centideg_u16(st->yaw_sigma_deg, r));
 		break;
 	}
 	case RA_UDS_DID_ACTIVE_SESSION:
