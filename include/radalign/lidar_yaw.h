@@ -109,11 +109,12 @@ int ra_lyaw_fit(const struct ra_lyaw_motion *m, size_t n, double from, double to
  * ground plane, positive when the boresight is left of d (rad). */
 double ra_lyaw_ground_yaw(const double d[3], const double n[3]);
 
-/* The same for a direction of travel given by its azimuth in the radar's
- * own x–y plane (the Doppler's ψ is minus it): the direction on the ground
- * plane with that azimuth. A pitched and rolled radar's azimuth plane is not
- * the ground's: the two differ by about roll·tan(pitch). */
-double ra_lyaw_ground_yaw_from_azimuth(double azimuth, const double n[3]);
+/* A direction of travel given by its azimuth in the radar's own x–y plane
+ * (the Doppler's ψ is minus it): the unit direction d on the ground plane
+ * (normal n, radar frame) with that azimuth, for ra_lyaw_ground_yaw. A
+ * pitched and rolled radar's azimuth plane is not the ground's: the two
+ * yaws differ by about roll·tan(pitch). */
+void ra_lyaw_ground_dir(double azimuth, const double n[3], double d[3]);
 
 /* The LiDAR path's yaw: the direction beta in the basis of the LiDAR's
  * ground normal n_l through the calibration calib ([p, θz, θy, θx], rad)

@@ -424,11 +424,12 @@ double ra_lyaw_ground_yaw(const double d[3], const double n[3])
 	return atan2(dot3(n, c), dot3(d, b));
 }
 
-double ra_lyaw_ground_yaw_from_azimuth(double az, const double n[3])
+void ra_lyaw_ground_dir(double az, const double n[3], double d[3])
 {
-	double d[3] = {cos(az), sin(az), 0};
-	d[2] = -(n[0] * d[0] + n[1] * d[1]) / n[2];
-	return ra_lyaw_ground_yaw(d, n);
+	d[0] = cos(az), d[1] = sin(az), d[2] = -(n[0] * d[0] + n[1] * d[1]) / n[2];
+	double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+	for (int k = 0; k < 3; k++)
+		d[k] /= l;
 }
 
 static double yaw_at(const double dl[3], const double nl[3], double tz, double ty, double tx)

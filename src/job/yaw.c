@@ -254,16 +254,6 @@ static void segments(const struct ra_dop_det *d, size_t n, const struct ra_dop_o
 #define TILT_ITER 4
 #define TILT_MIN_PITCH_DEG 1.0 /* the world's height read from the constant from this pitch on */
 
-/* The unit direction on the ground plane (normal n, radar frame) whose
- * projection on the azimuth plane has azimuth az. */
-static void ground_dir(double az, const double n[3], double d[3])
-{
-	d[0] = cos(az), d[1] = sin(az), d[2] = -(n[0] * d[0] + n[1] * d[1]) / n[2];
-	double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-	for (int k = 0; k < 3; k++)
-		d[k] /= l;
-}
-
 /* What the tilt's terms need: the detections, the fit, the ground's
  * normal in the radar's frame, n doubles of scratch. */
 struct tilt {
@@ -290,7 +280,7 @@ static bool solve_dir(const struct tilt *t, double dh, double *az, double dir[3]
 		if (!isfinite(p))
 			return false;
 		*az += atan2(sin(p - t->f->psi), cos(p - t->f->psi));
-		ground_dir(*az, t->nr, dir);
+		ra_lyaw_ground_dir(*az, t->nr, dir);
 	}
 	return true;
 }
@@ -338,7 +328,7 @@ static int radar_ground_yaw(const struct ra_dop_det *d, size_t n, const unsigned
 	ra_rot_build(cal->calib[RA_TZ], cal->calib[RA_TY], cal->calib[RA_TX], &R);
 	ra_mat3_apply(R.r, cal->ground_n, t.nr);
 	double dir[3], az = -f->psi, dh, sdh;
-	ground_dir(az, t.nr, dir);
+	ra_lyaw_ground_dir(az, t.nr, dir);
 	double proj = ra_lyaw_ground_yaw(dir, t.nr);
 	y->radar_projected_yaw_deg = proj / RA_DEG;
 	if (solve_dir(&t, 0, &az, dir)) {

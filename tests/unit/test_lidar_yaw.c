@@ -208,7 +208,9 @@ static void test_geometry(void)
 		CHECK_NEAR(ra_lyaw_ground_yaw(dr, nr), psi - tau, 1e-12, "ground yaw");
 		/* the Doppler's azimuth of travel, on the radar's own x–y plane */
 		double az = atan2(dr[1], dr[0]);
-		CHECK_NEAR(ra_lyaw_ground_yaw_from_azimuth(az, nr), psi - tau, 1e-12, "ground yaw from the azimuth");
+		double gd[3];
+		ra_lyaw_ground_dir(az, nr, gd);
+		CHECK_NEAR(ra_lyaw_ground_yaw(gd, nr), psi - tau, 1e-12, "ground yaw from the azimuth");
 		worst_az = fmax(worst_az, fabs(-az - (psi - tau)));
 		/* a LiDAR mounted Rz(−90°) and tilted a little: calib = radar ← LiDAR */
 		double lz = -M_PI / 2 + (ra_rng_uniform(&g) - 0.5) * 0.1, ly = 0.01, lx = -0.02;
