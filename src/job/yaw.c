@@ -293,14 +293,15 @@ static void world_height(const struct tilt *t, const double dir[3], double *dh, 
 {
 	double c0, cp, cm, c, sc;
 	*dh = 0, *sdh = TILT_WORLD_M;
+	/* pitched less: the constant's slope is roll's with azimuths more on one
+	 * side, which the antenna's elevation pattern shares (sessions: read 3 σ
+	 * off); the prior alone, before the three passes over the detections */
+	if (fabs(t->nr[0]) < sin(TILT_MIN_PITCH_DEG * RA_DEG))
+		return;
 	tilted_psi(t, dir, 0, &c0);
 	tilted_psi(t, dir, TILT_WORLD_M, &cp);
 	tilted_psi(t, dir, -TILT_WORLD_M, &cm);
 	double g = (cp - cm) / (2 * TILT_WORLD_M);
-	/* pitched less: the constant's slope is roll's with azimuths more on one
-	 * side, which the antenna's elevation pattern shares (sessions: read 3 σ off) */
-	if (fabs(t->nr[0]) < sin(TILT_MIN_PITCH_DEG * RA_DEG))
-		return;
 	if (ra_dop_offset(t->d, t->n, t->in, t->o, t->f->psi, t->f->v, t->scratch, &c, &sc) || !isfinite(g) ||
 	    !(fabs(g) > 0) || !isfinite(c0))
 		return;
