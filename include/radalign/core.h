@@ -46,8 +46,6 @@ struct ra_core_stats {
 	unsigned long lt_status[8]; /* revolutions by ra_lidar_target_status */
 	double find_ms_max, find_ms_sum;
 	double scene_us_max, scene_us_sum; /* the scene-change evidence's cost per revolution */
-	double lyaw_us_max, lyaw_us_sum;   /* the LiDAR path's scan and match per keyframe */
-	unsigned long lyaw_keyframes;
 	unsigned long bad_log_lines;
 	/* what the radar decoder could not use, by identifier (RA_CAN_EFF
 	 * kept): the ids a wrong layout or sensor id would show */

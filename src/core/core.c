@@ -285,7 +285,6 @@ static void lidar_motion(struct ra_core *c, double t, const struct ra_lidar_targ
 {
 	if (!c->lyaw_ctx || !fix->ground_valid || c->lyaw_rev++ % RA_CORE_LYAW_EVERY)
 		return;
-	int64_t t0 = ra_mono_ns();
 	unsigned nxt = c->lyaw_cur ^ 1u;
 	ra_lyaw_scan_build(c->lyaw_ctx, c->cloud, c->n_cloud, fix->ground_normal, fix->ground_d, t, &c->lyaw_scan[nxt]);
 	if (c->lyaw_have && c->n_lyaw < RA_CORE_MAX_LYAW) {
@@ -299,11 +298,6 @@ static void lidar_motion(struct ra_core *c, double t, const struct ra_lidar_targ
 	}
 	c->lyaw_cur = nxt;
 	c->lyaw_have = true;
-	double us = (double)(ra_mono_ns() - t0) / 1e3;
-	c->stats.lyaw_keyframes++;
-	c->stats.lyaw_us_sum += us;
-	if (us > c->stats.lyaw_us_max)
-		c->stats.lyaw_us_max = us;
 }
 
 /* A revolution is complete: find the target and hand the fix on. */
