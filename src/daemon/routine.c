@@ -619,12 +619,11 @@ static void solve_apply(struct ra_routine *r)
 		bool few = r->solve_why == RA_CHECK_TOO_FEW_POSES;
 		if (few)
 			far_off_hint(r, r->solve_err, sizeof r->solve_err);
-		fail(r, few ? why_few(r) : RA_DETAIL_NOT_CONVERGED, r->solve_err);
+		enum ra_detail d = few ? why_few(r)
+				       : r->solve_why == RA_CHECK_NOT_IDENTIFIABLE ? RA_DETAIL_NOT_IDENTIFIABLE
+										     : RA_DETAIL_NOT_CONVERGED;
+		fail(r, d, r->solve_err);
 		r->stop_why = r->solve_why; /* the job's own reason, as radalign check reports it */
-		return;
-	}
-	if (r->chk.id1 != RA_IDENT_OK) {
-		fail(r, RA_DETAIL_NOT_IDENTIFIABLE, r->chk.ident_msg);
 		return;
 	}
 	enter(r, RA_STATE_DRIVING);

@@ -168,6 +168,13 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		snprintf(err, errlen, "no memory for the %zu target poses kept", r->n - r->n_rejected);
 		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
 	}
+	/* a calibration with a direction the poses do not pin (FIM rank short)
+	 * has no angle to judge: no result, in radalign check and radalignd alike
+	 * (a weak one goes on: its σ makes the verdict INCONCLUSIVE where it must) */
+	if (r->id1 == RA_IDENT_NONE) {
+		snprintf(err, errlen, "%s", r->ident_msg);
+		return fail(why, RA_CHECK_NOT_IDENTIFIABLE, -EDOM);
+	}
 	/* the bootstrap and the baselines without the rows left out */
 	const struct ra_corr *kc = r->kept ? r->kept : r->corr;
 	size_t kn = r->n - r->n_rejected;

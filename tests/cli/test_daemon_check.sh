@@ -99,7 +99,7 @@ case "$B" in
 *san*) ;;
 *)
 	out=$("${RA_PYTHON:-python3}" - "$B" "$T" <<'PY'
-import json, os, subprocess, sys
+import glob, json, os, subprocess, sys
 sys.path.insert(0, "tests/bench")
 import bench_yaw as by
 import cantools
@@ -208,6 +208,34 @@ for lidar in (True, False):
     yw = frames(st, cf, res, tag) if res else None
     rows.append("yaw %s: radalignd %s, frame YawStatus %s YawVerdict %s" % (
         tag, ry and ry.get("status"), yw and yw["YawStatus"], yw and yw["YawVerdict"]))
+os.remove(os.path.join(d, "lidar.pcap"))
+
+# poses that leave the calibration not identifiable (bench_yaw's session 38 of
+# seed 1: 7 poses, FIM rank 5 of 6, c0 unresolved): no result from either
+# program, for the same reason, and the daemon's routine report is check's.
+# Before, check judged its garbage calibration (pitch -47.7 deg, INCONCLUSIVE)
+# while radalignd's routine failed, so their reports differed.
+s = by.base()
+s["seed"] = 1038
+s["radar"]["mount"]["yaw_deg"] = -0.6384018817325163
+s["drive"]["thrust_angle_deg"] = -0.1977904818865912
+d, truth = by.simulate(B, T, "yaw-not-identifiable", s)
+c = by.check_session(B, d)
+ry, jy, res, err = by.daemon_session(B, d, cfg)
+reps = glob.glob(os.path.join(d, "state", "reports", "routine-*", "report.json"))
+dr = json.load(open(reps[0])) if len(reps) == 1 else {}
+check(c.get("result") == "none" and c.get("reason") == "not_identifiable",
+      "not identifiable: check's result %s reason %s verdict %s" % (c.get("result"), c.get("reason"),
+                                                                   c.get("verdict", {}).get("status")))
+check(res is None and "not identifiable" in err, "not identifiable: radalignd: %s" % err[-300:])
+# inputs and seen say what each program read: the routine stops reading at
+# its failure, check reads the recordings to their end (the drive too)
+same = {k: c.get(k) == dr.get(k) for k in set(c) | set(dr) if k not in ("run_id", "program", "header", "inputs", "seen")}
+same["keys"] = set(c) == set(dr)
+check(dr and all(same.values()), "not identifiable: the daemon's report differs from check's in %s" %
+      sorted(k for k, v in same.items() if not v))
+rows.append("not identifiable: check %s (%s), radalignd's report %s (%s)" % (
+    c.get("result"), c.get("reason"), dr.get("result"), dr.get("reason")))
 os.remove(os.path.join(d, "lidar.pcap"))
 print("\n".join(rows))
 print("yaw: %d %d" % (passed, failed))
