@@ -181,6 +181,62 @@ assert any(w["beyond_limit"] and "cut short" in w["text"] for w in j["inputs"]["
 PY
 grep -q "class='beyond-limit'" "$T/cut-out/report.html" && ok || bad "cut capture: report.html shows no warning"
 
+# a capture from another tool: pcapng (Wireshark's and dumpcap's default
+# format) with nanosecond timestamps, the same records: the same answer as
+# the classic pcap, in radalign check and in radalignd's replay
+python3 - "$F/lidar.pcap" "$T/f.pcapng" <<'PY'
+import struct, sys
+src = open(sys.argv[1], "rb").read()
+nano = src[:4] == b"\x4d\x3c\xb2\xa1"
+assert nano or src[:4] == b"\xd4\xc3\xb2\xa1", src[:4]
+
+
+def block(kind, body):
+    body += b"\0" * (-len(body) % 4)
+    return struct.pack("<II", kind, 12 + len(body)) + body + struct.pack("<I", 12 + len(body))
+
+
+def opt(code, val):
+    return struct.pack("<HH", code, len(val)) + val + b"\0" * (-len(val) % 4)
+
+
+# section header (byte-order magic, version 1.0, length unknown), one
+# interface with if_tsresol 9 (ns), then one enhanced packet block per record
+out = bytearray(block(0x0A0D0D0A, struct.pack("<IHHq", 0x1A2B3C4D, 1, 0, -1) + opt(4, b"test_inputs") + opt(0, b"")))
+out += block(1, struct.pack("<HHI", struct.unpack("<I", src[20:24])[0], 0, 65535) + opt(9, b"\x09") + opt(0, b""))
+o = 24
+while o + 16 <= len(src):
+    sec, frac, cap, wire = struct.unpack("<IIII", src[o:o + 16])
+    ns = sec * 10**9 + (frac if nano else frac * 1000)
+    out += block(6, struct.pack("<IIIII", 0, ns >> 32, ns & 0xFFFFFFFF, cap, wire) + src[o + 16:o + 16 + cap])
+    o += 16 + cap
+open(sys.argv[2], "wb").write(out)
+PY
+check fpcap 1 "$F/radar.log" "$F/lidar.pcap"
+check fpng 1 "$F/radar.log" "$T/f.pcapng"
+python3 - "$T/fpcap-out/report.json" "$T/fpng-out/report.json" <<'PY' && ok || bad "pcapng: not the classic pcap's answer"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:])
+for k in ("verdict", "calibration", "seen", "correspondences"):
+    assert a[k] == b[k], (k, a[k], b[k])
+la, lb = a["inputs"]["lidar_data"], b["inputs"]["lidar_data"]
+assert la["data_packets"] == lb["data_packets"] > 0 and la["link_type"] == lb["link_type"], (la, lb)
+assert lb["records_malformed"] == 0 and not lb["truncated_file"], lb
+PY
+mkdir -p "$T/stng"
+"$D" --config "$CFG" --state-dir "$T/stng" --replay-can "$F/radar.log" --replay-lidar "$T/f.pcapng" \
+	--start workshop --exit-when-done >/dev/null 2>"$T/dng.err"
+[ -f "$T/stng/result.json" ] && python3 - "$T/stng/result.json" "$T/fpcap-out/report.json" <<'PY' && ok || bad "pcapng: radalignd's replay differs: $(tail -n 3 "$T/dng.err")"
+import json, sys
+r, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+v = c["verdict"]
+assert r["n_poses"] == c["correspondences"], (r["n_poses"], c["correspondences"])
+assert ["PASS", "FAIL", "INCONCLUSIVE"][r["verdict"]] == v["status"], (r["verdict"], v["status"])
+# the daemon's bootstrap is 200, check's here 0: the angles are the calibration's, not the sigmas
+assert abs(r["pitch_deg"] - v["pitch_deg"]) < 1e-9 and abs(r["roll_deg"] - v["roll_deg"]) < 1e-9, (r, v)
+PY
+rm -f "$T/f.pcapng"
+
 # two LiDARs in one capture (#14): each datagram again from a second source 50 us
 # later. Without daemon.lidar_source: refused with both sources and their counts
 # (before: merged into one stream at twice the rate); with it: the answer of the
