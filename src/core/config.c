@@ -41,7 +41,7 @@ void ra_config_default(struct ra_config *c)
 	c->yaw = (struct ra_yaw_config){.tolerance_deg = 1.0, .min_speed_mps = 1.0, .min_distance_m = 20.0,
 					.max_turn_deg_per_m = 3.0, .axle_distance_m = 4.0, .max_curve_bias_share = 0.25,
 					.max_segment_shift_deg = 0.1, .range_rate_noise_mps = 0.03, .azimuth_noise_deg = 0.5,
-					.sigma_floor_deg = 0.035, .lidar = true, .lidar_sigma_floor_deg = 0.03,
+					.sigma_floor_deg = 0.01, .lidar = true, .lidar_sigma_floor_deg = 0.03,
 					.paths_k_sigma = 3.0};
 	d->drive_s = 120;
 	d->min_drive_s = 10;

@@ -19,9 +19,25 @@
 # straightness, and the yaw's status; it asserts that the straight drive
 # and the 3000 m arcs are measured and the 100 and 300 m arcs INCONCLUSIVE
 # "turn" (with the shipped config: a curve beyond 0.0625 deg/m is a turn).
-# usage: bench_yaw.py BUILD [--sessions N] [--seed S] [--through check|daemon|both] [--jobs J]
+# Each path is tabulated too: the radar's Doppler alone, the LiDAR's alone
+# (each judged by the same k-sigma rule as the yaw) and what the report
+# judged (their combination when both are measured).
+# With --worlds: the radar also pitched uniformly in +-6 deg and rolled in
+# +-5 deg, and the radar's static world cycling through five (WORLDS: the
+# default, low, tall, near with 70 % on the left, far with 35 %), drawn from
+# a second stream so the plain run's draws are unchanged.
+# With --floor F: check.yaw_sigma_floor_deg F for both programs (default: the
+# shipped config's). --refloor F1,F2,... (with --summarise): the radar path's
+# sigma, the paths' test and combination and each verdict recomputed for
+# other floors (sigma^2 - floor^2 + F^2: the floor is added in quadrature),
+# to choose the floor from one run.
+# usage: bench_yaw.py BUILD [--sessions N] [--seed S] [--through check|daemon|both] [--jobs J] [--worlds]
+#                     [--floor F] [--bootstrap B]
+# --bootstrap B: the calibration's bootstrap runs in both programs (default 0,
+# the CRLB; the shipped default is 200, which the LiDAR path's sigma, through
+# the calibration's theta_z, depends on).
 #        bench_yaw.py BUILD --arcs [--jobs J]
-#        bench_yaw.py --summarise LOG   (the sessions a run printed, e.g. one cut short)
+#        bench_yaw.py --summarise LOG [--refloor F1,F2,...]   (the sessions a run printed, e.g. one cut short)
 import glob, json, math, multiprocessing, os, random, shutil, subprocess, sys, tempfile, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -41,11 +57,11 @@ def simulate(build, tmp, name, scen):
     return d, json.load(open(os.path.join(d, "truth.json")))
 
 
-def check_session(build, d, check_args=()):
+def check_session(build, d, check_args=(), config=CONFIG, bootstrap=0):
     """radalign check on the session in d: its report."""
-    subprocess.run([os.path.join(build, "radalign"), "check", "--quiet", "--config", CONFIG, "--can",
+    subprocess.run([os.path.join(build, "radalign"), "check", "--quiet", "--config", config, "--can",
                     os.path.join(d, "radar.log"), "--lidar", os.path.join(d, "lidar.pcap"), "--out",
-                    os.path.join(d, "out"), "--bootstrap", "0", *check_args], stdout=subprocess.DEVNULL)
+                    os.path.join(d, "out"), "--bootstrap", str(bootstrap), *check_args], stdout=subprocess.DEVNULL)
     return json.load(open(os.path.join(d, "out", "report.json")))
 
 
@@ -55,10 +71,13 @@ def run_session(build, tmp, name, scen, check_args=()):
     return truth, check_session(build, d, check_args)
 
 
-def daemon_config(tmp):
-    """The shipped config with daemon.bootstrap 0, as check's --bootstrap 0."""
+def daemon_config(tmp, floor=None, bootstrap=0):
+    """The shipped config with daemon.bootstrap bootstrap, as check's
+    --bootstrap (and check.yaw_sigma_floor_deg floor when given)."""
     cfg = json.load(open(CONFIG))
-    cfg.setdefault("daemon", {})["bootstrap"] = 0
+    cfg.setdefault("daemon", {})["bootstrap"] = bootstrap
+    if floor is not None:
+        cfg.setdefault("check", {})["yaw_sigma_floor_deg"] = floor
     path = os.path.join(tmp, "config-daemon.json")
     with open(path, "w") as f:
         json.dump(cfg, f)
@@ -82,31 +101,55 @@ def daemon_session(build, d, config, state=None):
     return ry, (result or {}).get("yaw"), result, r.stderr
 
 
-def row_of(truth, y):
-    """A row from a report's yaw section (None: no report)."""
+def _path(p):
+    p = p or {}
+    return {"yaw": p.get("yaw_deg") if p.get("measured") else None, "sigma": p.get("sigma_deg"),
+            "reason": p.get("reason")}
+
+
+def row_of(truth, y, floor=None):
+    """A row from a report's yaw section (None: no report): what it judged,
+    and each path."""
     y = y or {}
-    return {"truth": truth, "yaw": y.get("yaw_deg"), "sigma": y.get("yaw_sigma_deg"), "status": y.get("status"),
-            "reason": y.get("reason")}
+    r = {"truth": truth, "yaw": y.get("yaw_deg"), "sigma": y.get("yaw_sigma_deg"), "status": y.get("status"),
+         "reason": y.get("reason"), "judged": y.get("judged"), "k_sigma": y.get("k_sigma"),
+         "tolerance": y.get("tolerance_deg"), "floor": floor, "radar": _path(y.get("radar")),
+         "lidar": _path(y.get("lidar"))}
+    r["radar"]["tilt_sigma"] = (y.get("radar") or {}).get("tilt_sigma_deg")
+    return r
+
+
+# The radar's static world (the simulator's doppler.static_*), --worlds
+WORLDS = [("default", {}),
+          ("low", {"static_height_min_m": 0.1, "static_height_max_m": 0.6}),
+          ("tall", {"static_height_min_m": 0.5, "static_height_max_m": 3.0}),
+          ("near-left", {"static_range_min_m": 3, "static_range_max_m": 15, "static_left_share": 0.7}),
+          ("far-right", {"static_range_min_m": 15, "static_range_max_m": 45, "static_left_share": 0.35})]
 
 
 def _session(a):
-    build, seed, i, yaw, thrust, through, config = a
+    build, seed, i, yaw, thrust, through, config, world, boot = a
     s = base()
     s["seed"] = seed * 1000 + i
     s["radar"]["mount"]["yaw_deg"] = yaw
     s["drive"]["thrust_angle_deg"] = thrust
+    if world:
+        name, pitch, roll = world
+        s["radar"]["mount"].update({"pitch_deg": pitch, "roll_deg": roll})
+        s["doppler"].update(dict(WORLDS)[name])
+    floor = json.load(open(config)).get("check", {}).get("yaw_sigma_floor_deg")
     tmp = tempfile.mkdtemp(prefix="bench_yaw-")
     try:  # one session at a time on disk: a session's pcap is ~155 MB
         d, truth = simulate(build, tmp, "s%03d" % i, s)
         t = truth["radar_yaw"]["yaw_thrust_deg"]
-        out = {"i": i}
+        out = {"i": i, "world": world}
         check_yaw = None
         if through != "daemon":
-            check_yaw = check_session(build, d).get("yaw")
-            out["check"] = row_of(t, check_yaw)
+            check_yaw = check_session(build, d, config=config if floor is not None else CONFIG, bootstrap=boot).get("yaw")
+            out["check"] = row_of(t, check_yaw, floor)
         if through != "check":
             ry, jy, _, err = daemon_session(build, d, config)
-            out["daemon"] = row_of(t, ry)
+            out["daemon"] = row_of(t, ry, floor)
             out["daemon"]["result_yaw"] = jy
             out["daemon"]["error"] = err.strip()[-300:] if ry is None else ""
             if through == "both":
@@ -121,13 +164,16 @@ def base():
         return json.load(f)
 
 
-def sessions(build, n, seed, tmp, through="check", jobs=1, progress=False):
+def sessions(build, n, seed, tmp, through="check", jobs=1, progress=False, worlds=False, floor=None, bootstrap=0):
     """n sessions (the yaw and thrust angle drawn from seed, in order, so a run
     of n is a prefix of a run of more): a list of {i, check, daemon, ...}."""
     rng = random.Random(seed)
     draws = [(rng.uniform(-3, 3), rng.uniform(-0.3, 0.3)) for _ in range(n)]
-    config = daemon_config(tmp) if through != "check" else None
-    args = [(build, seed, i, y, th, through, config) for i, (y, th) in enumerate(draws)]
+    wrng = random.Random(seed + 7919)
+    tilts = [(WORLDS[i % len(WORLDS)][0], wrng.uniform(-6, 6), wrng.uniform(-5, 5)) for i in range(n)]
+    config = daemon_config(tmp, floor, bootstrap)
+    args = [(build, seed, i, y, th, through, config, tilts[i] if worlds else None, bootstrap)
+            for i, (y, th) in enumerate(draws)]
     out = []
     with multiprocessing.Pool(jobs) if jobs > 1 else _Serial() as p:
         for o in p.imap_unordered(_session, args):
@@ -167,6 +213,51 @@ def summary(rows):
          "fail_inside_0.8": sum(1 for r in rows if r["status"] == "FAIL" and abs(r["truth"]) < 0.8),
          "not_measured": len(rows) - len(got)}
     return s
+
+
+# config.c's defaults for what the shipped config leaves out
+DEFAULT_FLOOR_DEG, PATHS_K_SIGMA = 0.01, 3.0
+# the drive's reasons: no path is judged whatever it measured
+_YAW_REASONS = (None, "paths_disagree")
+
+
+def _verdict(y, sigma, k, tol):
+    a, s = abs(y), k * sigma
+    return "FAIL" if a - s > tol else "PASS" if a + s <= tol else "INCONCLUSIVE"
+
+
+def path_rows(rows, path, refloor=None):
+    """Rows of one path ("radar", "lidar"; "judged": the report's), each
+    path judged by the yaw's k-sigma rule; with refloor the radar path's
+    floor replaced (and the combination redone) as the program would."""
+    out = []
+    for r in rows:
+        k, tol = r.get("k_sigma") or 2.0, r.get("tolerance") or 1.0
+        rd, ld = dict(r.get("radar") or {}), dict(r.get("lidar") or {})
+        if refloor is not None and rd.get("yaw") is not None:
+            f0 = DEFAULT_FLOOR_DEG if r.get("floor") is None else r["floor"]
+            rd["sigma"] = math.sqrt(max(rd["sigma"] ** 2 - f0 ** 2, 0.0) + refloor ** 2)
+        judgeable = r.get("reason") in _YAW_REASONS and r.get("status") is not None
+        if path in ("radar", "lidar"):
+            p = rd if path == "radar" else ld
+            y, sg = p.get("yaw"), p.get("sigma")
+            st = _verdict(y, sg, k, tol) if judgeable and y is not None else r.get("status") and "INCONCLUSIVE"
+        elif refloor is None:
+            y, sg, st = r["yaw"], r["sigma"], r["status"]
+        elif not judgeable:
+            y, sg, st = None, None, r.get("status")
+        elif rd.get("yaw") is not None and ld.get("yaw") is not None:
+            d, sd = rd["yaw"] - ld["yaw"], math.hypot(rd["sigma"], ld["sigma"])
+            wr, wl = rd["sigma"] ** -2, ld["sigma"] ** -2
+            y, sg = (rd["yaw"] * wr + ld["yaw"] * wl) / (wr + wl), (wr + wl) ** -0.5
+            st = "INCONCLUSIVE" if abs(d) > PATHS_K_SIGMA * sd else _verdict(y, sg, k, tol)
+            y, sg = (None, None) if st == "INCONCLUSIVE" and abs(d) > PATHS_K_SIGMA * sd else (y, sg)
+        else:
+            p = rd if rd.get("yaw") is not None else ld
+            y, sg = p.get("yaw"), p.get("sigma")
+            st = _verdict(y, sg, k, tol) if y is not None else "INCONCLUSIVE"
+        out.append({"truth": r["truth"], "yaw": y, "sigma": sg, "status": st})
+    return out
 
 
 def compare(out):
@@ -263,6 +354,9 @@ def main():
         assert through in ("check", "daemon", "both"), through
     if "--jobs" in sys.argv:
         jobs = int(sys.argv[sys.argv.index("--jobs") + 1])
+    floor = float(sys.argv[sys.argv.index("--floor") + 1]) if "--floor" in sys.argv else None
+    boot = int(sys.argv[sys.argv.index("--bootstrap") + 1]) if "--bootstrap" in sys.argv else 0
+    refloor = [float(f) for f in sys.argv[sys.argv.index("--refloor") + 1].split(",")] if "--refloor" in sys.argv else []
     t0 = time.time()
     if "--summarise" in sys.argv:
         pre = "bench_yaw: session "
@@ -272,7 +366,8 @@ def main():
         through = "both" if "check" in out[0] and "daemon" in out[0] else "daemon" if "daemon" in out[0] else "check"
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            out = sessions(build, n, seed, tmp, through, jobs, progress=True)
+            out = sessions(build, n, seed, tmp, through, jobs, progress=True, worlds="--worlds" in sys.argv, floor=floor,
+                           bootstrap=boot)
     ok = []
     for lab, key in (("radalign check", "check"), ("radalignd", "daemon")):
         if key not in out[0]:
@@ -280,6 +375,14 @@ def main():
         s = summary([o[key] for o in out])
         print("bench_yaw: %s: %s" % (lab, json.dumps(s)))
         ok += criteria(s, n)
+        for path in ("radar", "lidar"):
+            ps = summary(path_rows([o[key] for o in out], path))
+            print("bench_yaw: %s, the %s path alone: %s" % (lab, path, json.dumps(ps)))
+            ok += criteria(ps, n)[1:]  # a path may not measure every session
+        for f in refloor:
+            for path in ("radar", "judged"):
+                ps = summary(path_rows([o[key] for o in out], path, f))
+                print("bench_yaw: %s, floor %.4g deg, %s: %s" % (lab, f, path, json.dumps(ps)))
     if through == "both":
         c = compare(out)
         print("bench_yaw: radalignd against radalign check: " + json.dumps(c))
