@@ -313,6 +313,7 @@ bench: deps-bench
 	python3 tests/bench/bench_stats.py $(O) --sessions $${BENCH_STATS_SESSIONS:-200}
 	python3 tests/bench/bench_physics.py $(O) --sessions $${BENCH_PHYSICS_SESSIONS:-20}
 	python3 tests/bench/bench_yaw.py $(O) --sessions $${BENCH_YAW_SESSIONS:-200}
+	python3 tests/bench/bench_yaw.py $(O) --sessions $${BENCH_YAW_WORLD_SESSIONS:-100} --worlds --bootstrap 200
 	@$(MAKE) --no-print-directory bench-velodyne
 	@$(MAKE) --no-print-directory bench-camera
 
