@@ -29,7 +29,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { SESSIONS = 40, MAX_POSES = 64 };
+/* make check's count; --sessions N (up to MAX_SESSIONS) for the README's table */
+enum { SESSIONS = 40, MAX_SESSIONS = 1000, MAX_POSES = 64 };
+static int sessions = SESSIONS;
 
 static const char model[] = "{\"session\": {\"heights\": 9, \"positions_per_height\": 3}}";
 static const char dry[] =
@@ -91,7 +93,7 @@ static bool range_select = true; /* off with a second argument "norange" (explor
 
 struct outcome {
 	double err[2], sigma[2];
-	bool azimuth;
+	bool azimuth, range;
 };
 
 /* One session (its seed and the radar's pitch/roll) through the two steps. */
@@ -149,13 +151,14 @@ static int session(const char *json, uint64_t seed, double pitch, double roll, b
 	o->sigma[0] = m.pitch_sigma / RA_DEG;
 	o->sigma[1] = m.roll_sigma / RA_DEG;
 	o->azimuth = t.rcs_azimuth;
+	o->range = t.range_offset;
 	return 0;
 }
 
 /* Bias (mean error), its standard error, the median σ and RMS(error/σ). */
 static void summary(const struct outcome *o, int n, int a, double *bias, double *se, double *sigma, double *z)
 {
-	double m = 0, v = 0, zz = 0, s[SESSIONS];
+	double m = 0, v = 0, zz = 0, s[MAX_SESSIONS];
 	for (int i = 0; i < n; i++)
 		m += o[i].err[a] / n;
 	for (int i = 0; i < n; i++) {
@@ -176,21 +179,24 @@ static void summary(const struct outcome *o, int n, int a, double *bias, double 
  * and roll [1]. Returns the sessions solved. */
 struct figures {
 	double b[2], se[2], sig[2], z[2];
+	int range_kept; /* sessions where the data kept Δr (by the data only) */
 };
 
 static int run(const char *json, struct figures *data, struct figures *paper, int *kept)
 {
-	static struct outcome by_data[SESSIONS], by_paper[SESSIONS];
+	static struct outcome by_data[MAX_SESSIONS], by_paper[MAX_SESSIONS];
 	struct ra_rng g;
 	int n = 0;
 	*kept = 0;
+	data->range_kept = paper->range_kept = 0;
 	ra_rng_seed(&g, 2026);
-	for (int i = 0; i < SESSIONS; i++) {
+	for (int i = 0; i < sessions; i++) {
 		double pitch = 6 * ra_rng_uniform(&g) - 3, roll = 6 * ra_rng_uniform(&g) - 3;
 		if (session(json, 1000 + i, pitch, roll, true, &by_data[n]) ||
 		    session(json, 1000 + i, pitch, roll, false, &by_paper[n]))
 			continue;
 		*kept += by_data[n].azimuth;
+		data->range_kept += by_data[n].range;
 		n++;
 	}
 	for (int a = 0; a < 2 && n > 2; a++) {
@@ -210,15 +216,84 @@ static void print(const char *what, int n, int kept, const struct figures *d, co
 		       p->z[a]);
 }
 
+/* The README's table (issue #21): each effect alone over the same 27-pose
+ * session, every effect but multipath, and every effect (test's combined
+ * case: targets from 0.15 m, where the floor's multipath is strongest). */
+#define BASE "\"session\": {\"heights\": 9, \"positions_per_height\": 3}"
+static const struct condition {
+	const char *name, *json;
+} conditions[] = {
+	{"none (the estimator's model)", model},
+	{"azimuth gain -3 dB at +-75 deg", "{" BASE ", \"physics\": {\"azimuth_gain_db\": -3}}"},
+	{"sinc2 elevation pattern", "{" BASE ", \"physics\": {\"elevation_pattern\": \"sinc2\"}}"},
+	{"trihedral directivity, 3 deg aim error", "{" BASE ", \"physics\": {\"reflector_directivity\": 1}}"},
+	{"multipath, concrete, 24 GHz, horizontal", "{" BASE ", \"physics\": {\"multipath\": 1}}"},
+	{"multipath at 77 GHz", "{" BASE ", \"physics\": {\"multipath\": 1, \"frequency_ghz\": 77}}"},
+	{"multipath, vertical polarisation",
+	 "{" BASE ", \"physics\": {\"multipath\": 1, \"polarisation\": \"vertical\"}}"},
+	{"range bias 0.1 m", "{" BASE ", \"radar\": {\"range_bias_m\": 0.1}}"},
+	{"azimuth scale error +2 %", "{" BASE ", \"physics\": {\"azimuth_scale_error\": 0.02}}"},
+	{"every effect but multipath", dry},
+	{"every effect", combined},
+};
+
+/* One markdown row: the paper's curve, then the data's (auto) with σ. */
+static void table_row(const char *name, int n, int kept, const struct figures *d, const struct figures *p)
+{
+	printf("| %s (%d solved) | %+.3f ± %.3f, z %.2f / %+.3f ± %.3f, z %.2f | "
+	       "%+.3f ± %.3f (σ %.3f), z %.2f / %+.3f ± %.3f (σ %.3f), z %.2f | %d/%d, Δr %d/%d | %s |\n",
+	       name, n, p->b[0], p->se[0], p->z[0], p->b[1], p->se[1], p->z[1], d->b[0], d->se[0], d->sig[0],
+	       d->z[0], d->b[1], d->se[1], d->sig[1], d->z[1], kept, n, d->range_kept, n,
+	       fabs(d->b[0]) < d->sig[0] / 3 && fabs(d->b[1]) < d->sig[1] / 3 ? "yes" : "no");
+}
+
+static void table(void)
+{
+	printf("| effect (sessions solved of %d) | paper: pitch / roll, bias ± se, z = RMS(error/σ) | "
+	       "auto: pitch / roll | auto kept c_φ, Δr | auto's |bias| < σ/3 (both) |\n|---|---|---|---|---|\n",
+	       sessions);
+	for (size_t k = 0; k < sizeof conditions / sizeof conditions[0]; k++) {
+		struct figures d, p;
+		int kept, n = run(conditions[k].json, &d, &p, &kept);
+		if (n > 2)
+			table_row(conditions[k].name, n, kept, &d, &p);
+		else
+			printf("| %s | %d solved | | | |\n", conditions[k].name, n);
+	}
+}
+
+/* tests/unit/test_physics_bias [--sessions N] [--table | JSON [norange]]:
+ * without JSON or --table, the make check test. */
+static int options(int argc, char **argv, int *next)
+{
+	int i = 1;
+	if (i + 1 < argc && !strcmp(argv[i], "--sessions")) {
+		sessions = atoi(argv[i + 1]);
+		if (sessions < 3 || sessions > MAX_SESSIONS) {
+			fprintf(stderr, "--sessions: 3 to %d\n", MAX_SESSIONS);
+			return -1;
+		}
+		i += 2;
+	}
+	*next = i;
+	return 0;
+}
+
 int main(int argc, char **argv)
 {
 	struct figures d, p;
-	int kept, n;
-	if (argc > 1) { /* exploring another scenario: tests/unit/test_physics_bias '{"physics": {...}}' [norange] */
-		range_select = !(argc > 2 && !strcmp(argv[2], "norange"));
-		n = run(argv[1], &d, &p, &kept);
+	int kept, n, a0;
+	if (options(argc, argv, &a0))
+		return 2;
+	if (a0 < argc && !strcmp(argv[a0], "--table")) {
+		table();
+		return 0;
+	}
+	if (a0 < argc) { /* exploring another scenario: '{"physics": {...}}' [norange] */
+		range_select = !(a0 + 1 < argc && !strcmp(argv[a0 + 1], "norange"));
+		n = run(argv[a0], &d, &p, &kept);
 		if (n > 2)
-			print(argv[1], n, kept, &d, &p);
+			print(argv[a0], n, kept, &d, &p);
 		return 0;
 	}
 	/* the paper's own model: nothing to correct, and nothing is */
