@@ -22,6 +22,10 @@ struct ra_calib_options {
 	 * a radar whose gain falls with azimuth (issue #21). ra_two_step
 	 * chooses it by the data (rcs_select there). */
 	bool rcs_azimuth;
+	/* step 2 also fits the quartic elevation term c4·(ψ/10°)⁴ (from 0): an
+	 * antenna's main lobe that is not quadratic in dB (a sinc² pattern,
+	 * issue #21). ra_two_step chooses it by the data as it does c_φ. */
+	bool rcs_psi4;
 	/* Per item (n entries, dB²; NULL: none), added to each item's RCS
 	 * variance in step 2's weighting: the robust weights ra_two_step gives
 	 * rests far off the curve (a floor-multipath null, issue #21). */
@@ -60,7 +64,7 @@ struct ra_step_result {
 	unsigned iterations;
 	unsigned n_params;
 	double calib[RA_NCALIB];  /* full calibration after this step */
-	double curve[3];          /* c0, c2, c_φ (step 2 only; c_φ 0 unless fitted) */
+	double curve[4];          /* c0, c2, c_φ, c4 (step 2 only; c_φ, c4 0 unless fitted) */
 	double cost;              /* ½ Σ residual² (whitened when weighted) */
 	double rms;               /* RMS of the unwhitened residual norm: m, or dB for step 2 */
 	size_t n_used;

@@ -107,6 +107,10 @@ struct ra_check_result {
 	 * .rcs_lr_p, .rcs_aic): with the azimuth term or the paper's */
 	bool rcs_azimuth;
 	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
+	/* the quartic elevation term c4 (ra_two_step_result.rcs_psi4,
+	 * .psi4_lr_chi2, .psi4_lr_p) */
+	bool rcs_psi4;
+	double psi4_lr_chi2, psi4_lr_p;
 	/* step 2's robust weights (ra_two_step_result.rcs_robust, .rcs_tau2, .rcs_downweighted) */
 	bool rcs_robust;
 	double rcs_tau2;

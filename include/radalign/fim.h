@@ -25,6 +25,7 @@ struct ra_fim_options {
 	enum ra_translation translation; /* step 1 only */
 	bool range_offset;        /* step 1 with Δr */
 	bool rcs_azimuth;         /* step 2 with the curve's azimuth term c_φ (the fitted model's) */
+	bool rcs_psi4;            /* step 2 with the curve's quartic elevation term c4 (the fitted model's) */
 	const double *rcs_extra_var; /* step 2: per-item RCS variance added (the fit's robust weights), or NULL */
 	bool weighted;            /* Q from the radar covariance (items' or noise), plus J_x·Σ_x·J_xᵀ where items give x_cov */
 	struct ra_noise noise;

@@ -19,10 +19,20 @@ enum ra_model_kind {
 };
 
 /* Every quantity a model depends on: the calibration, then the RCS curve
- * c2·ψ² + c0 and its optional azimuth term c_φ·φ² (φ the radar's azimuth in
- * degrees; issue #21). c_φ counts only in a model that has it free: in any
- * other it is 0 whatever full[] holds, the paper's curve. */
-enum { RA_FULL_C0 = RA_NCALIB, RA_FULL_C2, RA_FULL_CPHI, RA_NFULL };
+ * c2·ψ² + c0, its optional azimuth term c_φ·φ² (φ the radar's azimuth in
+ * degrees) and its optional quartic elevation term c4·(ψ/RA_C4_REF_DEG)⁴
+ * (issue #21: an antenna's main lobe is quadratic in dB only near
+ * boresight; c4 is that term's dB at 10°, so its column is of the size of
+ * c0's and the FIM's rank test is not swamped by ψ⁴). c_φ and c4 count
+ * only in a model that has them free: in any other they are 0 whatever
+ * full[] holds, the paper's curve. */
+enum { RA_FULL_C0 = RA_NCALIB, RA_FULL_C2, RA_FULL_CPHI, RA_FULL_C4, RA_NFULL };
+#define RA_C4_REF_DEG 10.0
+
+/* Step 2's free quantities, in the solvers' and the FIM's order: p_z, θy,
+ * θx, c0, c2, then c_φ (azimuth) and c4 (psi4) when fitted. Fills idx (at
+ * least RA_NSTEP2 + 2 entries) and returns the count. */
+unsigned ra_model_rcs_free(bool azimuth, bool psi4, unsigned *idx);
 
 /* Radar noise used to whiten residuals of items without variances of their own. */
 struct ra_noise {

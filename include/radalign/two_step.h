@@ -74,7 +74,11 @@ struct ra_two_step_opts {
 	 * (c = RA_RCS_CAUCHY_C), iterated; rcs_extra ends as each rest's added
 	 * variance (0 where nothing was added), what calib.rcs_extra_var takes
 	 * for the bootstrap. A rest at a floor-multipath null then counts for
-	 * little instead of pulling the curve (issue #21). */
+	 * little instead of pulling the curve (issue #21). After c_φ's test
+	 * (and before the robust weights) the curve as chosen is also fitted
+	 * with the quartic elevation term c4·(ψ/10°)⁴ (calib.rcs_psi4), kept by
+	 * the same test one parameter apart: an antenna pattern that is not
+	 * quadratic in dB (a sinc² main lobe). */
 	bool rcs_select;
 	double *rcs_extra;
 	/* Step 1 also with the radar's range offset Δr (calib.range_offset)
@@ -136,6 +140,10 @@ struct ra_two_step_result {
 	 * p-value, and both fits' AIC (χ² + 2·parameters; NaN when not tried) */
 	bool rcs_azimuth;
 	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
+	/* rcs_select: whether the quartic term c4 was kept, and its test's Δχ²
+	 * and p-value against the curve without it (NaN when not tried) */
+	bool rcs_psi4;
+	double psi4_lr_chi2, psi4_lr_p;
 	/* the robust weights: whether they were used, τ² (dB²), and how many
 	 * rests ended with less than half their stated weight */
 	bool rcs_robust;

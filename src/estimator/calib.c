@@ -166,6 +166,7 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 	out->curve[0] = m->full[RA_FULL_C0];
 	out->curve[1] = m->full[RA_FULL_C2];
 	out->curve[2] = m->full[RA_FULL_CPHI];
+	out->curve[3] = m->full[RA_FULL_C4];
 	out->cost = s->final_cost;
 	out->n_used = s->used_items;
 
@@ -182,9 +183,9 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 			double xr[3];
 			ra_transform_point_rot(&m->rot, m->full, c->x, xr);
 			double psi = ra_elevation_deg(xr);
-			double phi = c->azimuth_rad * (180.0 / M_PI);
+			double phi = c->azimuth_rad * (180.0 / M_PI), q = psi / RA_C4_REF_DEG;
 			e = c->rcs_dbsm - (m->full[RA_FULL_C2] * psi * psi + m->full[RA_FULL_C0] +
-					   m->full[RA_FULL_CPHI] * phi * phi);
+					   m->full[RA_FULL_CPHI] * phi * phi + m->full[RA_FULL_C4] * (q * q * q * q));
 		} else if (m->consts) {
 			e = ra_model_reprojection_error(&m->rot, m->full, c, m->consts[i].cs, m->consts[i].sn);
 		} else {
@@ -292,17 +293,19 @@ int ra_step2_solve_filled(const struct ra_corr *corr, size_t n, const uint32_t *
 			  const struct ra_calib_options *o, const struct ra_step_result *step1,
 			  struct ra_step_result *out)
 {
-	static const unsigned free6[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2, RA_FULL_CPHI};
+	unsigned idx[RA_NSTEP2 + 2];
 	double full[RA_NFULL];
 	if (!corr || !o || !step1 || !out)
 		return -EINVAL;
-	if (count_used(n, mult) < (size_t)(RA_NSTEP2 + o->rcs_azimuth))
+	unsigned np = ra_model_rcs_free(o->rcs_azimuth, o->rcs_psi4, idx);
+	if (count_used(n, mult) < (size_t)np)
 		return -ENODATA;
 	memcpy(full, step1->calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = o->c0_init;
 	full[RA_FULL_C2] = o->c2_init;
 	full[RA_FULL_CPHI] = 0.0;
-	return run(RA_MODEL_RCS, corr, n, mult, o, o->weighted, full, free6, RA_NSTEP2 + o->rcs_azimuth, out);
+	full[RA_FULL_C4] = 0.0;
+	return run(RA_MODEL_RCS, corr, n, mult, o, o->weighted, full, idx, np, out);
 }
 
 int ra_baseline_2d(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,
@@ -385,6 +388,7 @@ int ra_step1_worst_item(const struct ra_corr *corr, size_t n, const uint32_t *mu
 	memcpy(full, res->calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = res->curve[0];
 	full[RA_FULL_C2] = res->curve[1];
+	full[RA_FULL_CPHI] = full[RA_FULL_C4] = 0.0; /* not step 1's */
 	unsigned np = o->range_offset ? 7 : 6;
 	int rc = ra_model_init(&m, RA_MODEL_POINT_CIRCLE, corr, n, full, free6, np);
 	if (rc)

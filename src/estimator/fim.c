@@ -30,6 +30,8 @@ const char *ra_fim_param_name(const struct ra_fim *f, unsigned k)
 		return "c2";
 	if (q == RA_FULL_CPHI)
 		return "c_phi";
+	if (q == RA_FULL_C4)
+		return "c4";
 	return ra_calib_name(q);
 }
 
@@ -47,7 +49,7 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const double *full_in, const struct ra_fim_options *o, struct ra_fim *out)
 {
 	static const unsigned step1_idx[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
-	static const unsigned step2_idx[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2, RA_FULL_CPHI};
+	unsigned step2_idx[RA_NSTEP2 + 2];
 	struct ra_model m;
 	struct ra_lm_problem p;
 	double full[RA_NFULL], x[RA_FIM_MAX], cost;
@@ -79,7 +81,7 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		np = o->range_offset ? 7 : 6;
 	} else {
 		idx = step2_idx;
-		np = RA_NSTEP2 + o->rcs_azimuth;
+		np = ra_model_rcs_free(o->rcs_azimuth, o->rcs_psi4, step2_idx);
 	}
 	rc = ra_model_init(&m, o->step == 1 ? RA_MODEL_POINT_CIRCLE : RA_MODEL_RCS,
 			   corr, n, full, idx, np);
@@ -243,7 +245,7 @@ int ra_sandwich_compute(const struct ra_corr *corr, size_t n, const uint32_t *mu
 			const struct ra_fim_options *o, struct ra_sandwich *out)
 {
 	static const unsigned step1_idx[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
-	static const unsigned step2_idx[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2, RA_FULL_CPHI};
+	unsigned step2_idx[RA_NSTEP2 + 2];
 	struct ra_model m;
 	struct ra_lm_problem p;
 	double x[RA_FIM_MAX], A[RA_FIM_MAX * RA_FIM_MAX], B[RA_FIM_MAX * RA_FIM_MAX], Ai[RA_FIM_MAX * RA_FIM_MAX];
@@ -251,7 +253,8 @@ int ra_sandwich_compute(const struct ra_corr *corr, size_t n, const uint32_t *mu
 	if (!corr || !full || !o || !out || (o->step != 1 && o->step != 2) || o->translation != RA_TRANSLATION_RADAR)
 		return -EINVAL;
 	memset(out, 0, sizeof *out);
-	unsigned np = o->step == 2 ? RA_NSTEP2 + o->rcs_azimuth : o->range_offset ? 7 : 6;
+	unsigned np2 = ra_model_rcs_free(o->rcs_azimuth, o->rcs_psi4, step2_idx);
+	unsigned np = o->step == 2 ? np2 : o->range_offset ? 7 : 6;
 	int rc = ra_model_init(&m, o->step == 1 ? RA_MODEL_POINT_CIRCLE : RA_MODEL_RCS, corr, n, full,
 			       o->step == 1 ? step1_idx : step2_idx, np);
 	if (rc)

@@ -43,6 +43,19 @@ static unsigned pass_kind(enum ra_model_kind kind, const unsigned *free_idx, uns
 	return n_free == 5 ? RA_PASS_RCS5 : RA_PASS_RCS6;
 }
 
+unsigned ra_model_rcs_free(bool azimuth, bool psi4, unsigned *idx)
+{
+	static const unsigned base[] = {RA_PZ, RA_TY, RA_TX, RA_FULL_C0, RA_FULL_C2};
+	unsigned n = 0;
+	for (; n < RA_NSTEP2; n++)
+		idx[n] = base[n];
+	if (azimuth)
+		idx[n++] = RA_FULL_CPHI;
+	if (psi4)
+		idx[n++] = RA_FULL_C4;
+	return n;
+}
+
 int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
 		  const struct ra_corr *corr, size_t n, const double *full,
 		  const unsigned *free_idx, unsigned n_free)
@@ -61,11 +74,15 @@ int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
 		m->map[i] = free_idx[i];
 	}
 	memcpy(m->full, full, sizeof m->full);
-	bool cphi_free = false;
-	for (unsigned i = 0; i < n_free; i++)
+	bool cphi_free = false, c4_free = false;
+	for (unsigned i = 0; i < n_free; i++) {
 		cphi_free |= free_idx[i] == RA_FULL_CPHI;
+		c4_free |= free_idx[i] == RA_FULL_C4;
+	}
 	if (!cphi_free)
 		m->full[RA_FULL_CPHI] = 0.0;
+	if (!c4_free)
+		m->full[RA_FULL_C4] = 0.0;
 	ra_rot_build(m->full[RA_TZ], m->full[RA_TY], m->full[RA_TX], &m->rot);
 	m->pass_kind = pass_kind(kind, free_idx, n_free);
 	return 0;
@@ -272,15 +289,19 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 		double dpsi[3] = {-xr[0] * xr[2] / (rho * rng * rng) * RA_RAD2DEG,
 				  -xr[1] * xr[2] / (rho * rng * rng) * RA_RAD2DEG,
 				  rho / (rng * rng) * RA_RAD2DEG};
+		/* the quartic term (0 unless c4 is free: then each sum below
+		 * gains an exact +0 and the paper's curve is bit for bit as it was) */
+		double q = psi / RA_C4_REF_DEG, q4 = q * q * q * q, dq4 = 4.0 * q * q * q / RA_C4_REF_DEG;
 		for (int a = 0; a < 3; a++)
-			g[0][a] = 2.0 * c2 * psi * dpsi[a];
+			g[0][a] = (2.0 * c2 * psi + f[RA_FULL_C4] * dq4) * dpsi[a];
 		/* the azimuth term on the radar's own azimuth: no derivative
 		 * with respect to the calibration (0 unless c_φ is free) */
 		double phi = c->azimuth_rad * RA_RAD2DEG;
-		r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0] + f[RA_FULL_CPHI] * phi * phi);
+		r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0] + f[RA_FULL_CPHI] * phi * phi + f[RA_FULL_C4] * q4);
 		full[0][RA_FULL_C0] = -1.0;
 		full[0][RA_FULL_C2] = -psi * psi;
 		full[0][RA_FULL_CPHI] = -phi * phi;
+		full[0][RA_FULL_C4] = -q4;
 		break;
 	}
 	}

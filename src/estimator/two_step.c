@@ -113,6 +113,7 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
 	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
+	fo.rcs_psi4 = step == 2 && o->calib.rcs_psi4;
 	fo.rcs_extra_var = step == 2 ? o->calib.rcs_extra_var : NULL;
 	fo.weighted = weighted;
 	fo.noise = o->calib.noise;
@@ -120,7 +121,8 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	if (!weighted)
 		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)s->n_used, o->calib.range_offset ? 7 : 6,
 						    &fo.sigma)
-				   : residual_sigma(s->cost, (double)s->n_used, RA_NSTEP2 + fo.rcs_azimuth, &fo.sigma);
+				   : residual_sigma(s->cost, (double)s->n_used,
+						    RA_NSTEP2 + fo.rcs_azimuth + fo.rcs_psi4, &fo.sigma);
 	int rc = ra_fim_compute(corr, n, mult, full, &fo, f);
 	struct ra_ident_limits lim;
 	ra_ident_limits_default(&lim);
@@ -147,6 +149,7 @@ static void step_cov(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
 	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
+	fo.rcs_psi4 = step == 2 && o->calib.rcs_psi4;
 	fo.noise = o->calib.noise;
 	*rc = ra_sandwich_compute(corr, n, mult, full, &fo, sw);
 	memcpy(sigma, sw->sigma, sizeof sw->sigma);
@@ -163,6 +166,7 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	full[RA_FULL_C0] = r->step_rc[1] ? o->calib.c0_init : r->s2.curve[0];
 	full[RA_FULL_C2] = r->step_rc[1] ? o->calib.c2_init : r->s2.curve[1];
 	full[RA_FULL_CPHI] = r->step_rc[1] ? 0.0 : r->s2.curve[2];
+	full[RA_FULL_C4] = r->step_rc[1] ? 0.0 : r->s2.curve[3];
 	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
 	/* step 1's p_z, θy, θx are held to the limits only when step 2 did not
 	 * refine them: otherwise their σ are step 2's, judged there */
@@ -207,9 +211,9 @@ static double rcs_residual(const struct ra_corr *c, const struct ra_calib_option
 {
 	double xr[3];
 	ra_transform_point(s->calib, c->x, xr);
-	double psi = ra_elevation_deg(xr), phi = c->azimuth_rad * RA_RAD2DEG;
+	double psi = ra_elevation_deg(xr), phi = c->azimuth_rad * RA_RAD2DEG, q = psi / RA_C4_REF_DEG;
 	*v = c->rcs_var > 0 ? c->rcs_var : o->noise.rcs_sigma * o->noise.rcs_sigma;
-	return c->rcs_dbsm - (s->curve[1] * psi * psi + s->curve[0] + s->curve[2] * phi * phi);
+	return c->rcs_dbsm - (s->curve[1] * psi * psi + s->curve[0] + s->curve[2] * phi * phi + s->curve[3] * (q * q * q * q));
 }
 
 /* The k-th smallest of a[0..n) (a is reordered). */
@@ -330,6 +334,53 @@ static void select_curve(const struct ra_corr *corr, size_t n, const uint32_t *m
 	}
 }
 
+/* Whether the weighted step-2 FIM of fit a under options o has full rank. */
+static bool step2_full_rank(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+			    const struct ra_calib_options *o, const struct ra_step_result *a)
+{
+	struct ra_fim_options fo;
+	struct ra_fim f;
+	double full[RA_NFULL];
+	ra_fim_options_default(&fo);
+	fo.step = 2;
+	fo.rcs_azimuth = o->rcs_azimuth;
+	fo.rcs_psi4 = o->rcs_psi4;
+	fo.rcs_extra_var = o->rcs_extra_var;
+	fo.weighted = true;
+	fo.noise = o->noise;
+	memcpy(full, a->calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = a->curve[0];
+	full[RA_FULL_C2] = a->curve[1];
+	full[RA_FULL_CPHI] = a->curve[2];
+	full[RA_FULL_C4] = a->curve[3];
+	return ra_fim_compute(corr, n, mult, full, &fo, &f) == 0 && f.rank == f.n_params;
+}
+
+/* The quartic elevation term by the data, after c_φ's test: step 2 again
+ * with c4 free over the curve chosen so far, kept when the same test
+ * rejects c4 = 0 (the nested weighted fits one parameter apart) and the
+ * fit's FIM has full rank: over a narrow band of elevations (low targets
+ * in a floor's multipath) c4 is not told from c2 and c0, and a term the
+ * data cannot resolve would leave no CRLB. */
+static void select_psi4(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_calib_options *o2,
+			struct ra_two_step_result *r)
+{
+	struct ra_calib_options oq = *o2;
+	struct ra_step_result a;
+	if (!o2->weighted || r->step_rc[1] || r->s2.status != RA_LM_CONVERGED)
+		return;
+	oq.rcs_azimuth = r->rcs_azimuth;
+	oq.rcs_psi4 = true;
+	if (ra_step2_solve(corr, n, mult, &oq, &r->s1, &a) || a.status != RA_LM_CONVERGED)
+		return;
+	r->psi4_lr_chi2 = 2.0 * (r->s2.cost - a.cost);
+	r->psi4_lr_p = ra_chi2_sf(r->psi4_lr_chi2 > 0 ? r->psi4_lr_chi2 : 0.0, 1.0);
+	if (r->psi4_lr_p < RA_RCS_SELECT_P && !(a.p_value < RA_RCS_SELECT_P) && step2_full_rank(corr, n, mult, &oq, &a)) {
+		r->s2 = a;
+		r->rcs_psi4 = true;
+	}
+}
+
 int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o_in,
 		struct ra_two_step_result *r)
 {
@@ -339,6 +390,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	memset(r, 0, sizeof *r);
 	r->sigma1 = r->sigma2 = NAN;
 	r->rcs_lr_chi2 = r->rcs_lr_p = r->rcs_aic[0] = r->rcs_aic[1] = NAN;
+	r->psi4_lr_chi2 = r->psi4_lr_p = NAN;
 	r->range_lr_p = NAN;
 	if (!corr || n == 0)
 		return -EINVAL;
@@ -358,13 +410,17 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	r->step2_weighted = o2.weighted = o->calib.weighted && !o->step2_unweighted;
 	r->step_rc[1] = ra_step2_solve(corr, n, r->n_rejected ? o->mult : NULL, &o2, &r->s1, &r->s2);
 	r->rcs_azimuth = o2.rcs_azimuth;
+	r->rcs_psi4 = o2.rcs_psi4;
 	const uint32_t *m2 = r->n_rejected ? o->mult : NULL;
 	/* the curve first (a gain falling with azimuth is a model error, not
 	 * scatter), then the weights if the chosen curve still fits worse than
 	 * the stated variances allow */
 	if (o->rcs_select && !o2.rcs_azimuth)
 		select_curve(corr, n, m2, &o2, r);
+	if (o->rcs_select && !o2.rcs_psi4)
+		select_psi4(corr, n, m2, &o2, r);
 	o2.rcs_azimuth = r->rcs_azimuth;
+	o2.rcs_psi4 = r->rcs_psi4;
 	if (o->rcs_select && o->rcs_extra && o2.weighted && !r->step_rc[1] && r->s2.status == RA_LM_CONVERGED &&
 	    r->s2.p_value < RA_RCS_SELECT_P)
 		robust_step2(corr, n, m2, &o2, o->rcs_extra, r);
@@ -376,6 +432,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	/* 4. the information of each step and what it says, of the model fitted */
 	struct ra_two_step_opts of = *o;
 	of.calib.rcs_azimuth = r->rcs_azimuth;
+	of.calib.rcs_psi4 = r->rcs_psi4;
 	of.calib.rcs_extra_var = o2.rcs_extra_var;
 	of.calib.range_offset = o->calib.range_offset || r->range_offset;
 	if (o->fim)

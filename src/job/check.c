@@ -70,6 +70,7 @@ static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_conf
 	o->calib.rcs_azimuth = cfg->rcs_curve == RA_RCS_CURVE_AZIMUTH;
 	int rc = ra_two_step(corr, n, o, t);
 	o->calib.rcs_azimuth = t->rcs_azimuth;
+	o->calib.rcs_psi4 = t->rcs_psi4;
 	o->calib.range_offset = o->calib.range_offset || t->range_offset;
 	/* the bootstrap weighs each rest as step 2 ended (its robust weights) */
 	o->calib.rcs_extra_var = t->rcs_robust ? extra : NULL;
@@ -102,6 +103,9 @@ static int fit_findings(const struct ra_two_step_result *t, const uint32_t *mult
 	r->rcs_lr_chi2 = t->rcs_lr_chi2;
 	r->rcs_lr_p = t->rcs_lr_p;
 	memcpy(r->rcs_aic, t->rcs_aic, sizeof r->rcs_aic);
+	r->rcs_psi4 = t->rcs_psi4;
+	r->psi4_lr_chi2 = t->psi4_lr_chi2;
+	r->psi4_lr_p = t->psi4_lr_p;
 	r->rcs_robust = t->rcs_robust;
 	r->rcs_tau2 = t->rcs_tau2;
 	r->rcs_downweighted = t->rcs_downweighted;

@@ -203,8 +203,11 @@ static void calibration_table(struct ra_svg_buf *b, const struct ra_check_result
 			out(b, "<td>&ndash;</td><td>&ndash;</td>");
 		out(b, "<td>%.4f</td><td>%.4f</td></tr>", r->calib[k] * sc, sig[k] * sc);
 	}
-	out(b, "</table><p>RCS curve after step 2: %.2f dBm&sup2; %+.4f dBm&sup2;/deg&sup2; &middot; &psi;&sup2;. "
-	       "%zu correspondences.</p>", r->s2.curve[0], r->s2.curve[1], r->n);
+	out(b, "</table><p>RCS curve after step 2: %.2f dBm&sup2; %+.4f dBm&sup2;/deg&sup2; &middot; &psi;&sup2;",
+	    r->s2.curve[0], r->s2.curve[1]);
+	if (r->rcs_psi4) /* the quartic term only when the data kept it */
+		out(b, " %+.3f dB &middot; (&psi;/10&deg;)&#8308;", r->s2.curve[3]);
+	out(b, ". %zu correspondences.</p>", r->n);
 }
 
 /* The bootstrap's runs and the ground's revolutions, as the job counted them. */

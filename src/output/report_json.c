@@ -323,13 +323,22 @@ static cJSON *seen_json(const struct ra_check_seen *s)
 }
 
 /* Step 2's curve as the data chose it (issue #21): the azimuth term's
- * coefficient when kept, and the test between the two nested fits. */
+ * coefficient when kept, and the test between the two nested fits; the
+ * quartic elevation term and its test only when kept (a report without
+ * it stays as it was). */
 static cJSON *rcs_curve_json(const struct ra_check_result *r)
 {
+	static const char *const model[2][2] = {{"c0 + c2*psi^2", "c0 + c2*psi^2 + c4*(psi/10)^4"},
+						 {"c0 + c2*psi^2 + c_phi*phi^2", "c0 + c2*psi^2 + c_phi*phi^2 + c4*(psi/10)^4"}};
 	cJSON *o = cJSON_CreateObject();
-	cJSON_AddStringToObject(o, "model", r->rcs_azimuth ? "c0 + c2*psi^2 + c_phi*phi^2" : "c0 + c2*psi^2");
+	cJSON_AddStringToObject(o, "model", model[r->rcs_azimuth][r->rcs_psi4]);
 	if (r->rcs_azimuth)
 		cJSON_AddNumberToObject(o, "c_phi_dbsm_per_deg2", r->s2.curve[2]);
+	if (r->rcs_psi4) {
+		cJSON_AddNumberToObject(o, "c4_db_at_10deg", r->s2.curve[3]);
+		cJSON_AddNumberToObject(o, "c4_delta_chi2", r->psi4_lr_chi2);
+		cJSON_AddNumberToObject(o, "c4_p_value", r->psi4_lr_p);
+	}
 	if (!isnan(r->rcs_lr_p)) {
 		cJSON_AddNumberToObject(o, "delta_chi2", r->rcs_lr_chi2);
 		cJSON_AddNumberToObject(o, "p_value", r->rcs_lr_p);

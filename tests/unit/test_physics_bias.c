@@ -9,7 +9,10 @@
  * and roll against the true ground (the LiDAR's mount) must be unbiased
  * to a third of their CRLB σ with the curve chosen by the data; with the
  * paper's curve alone they are not (the azimuth gain pulls them), which is
- * what shows the test can fail. The LiDAR finder, the registration's gates
+ * what shows the test can fail. The sinc² pattern alone: the quartic term
+ * c4 by the data takes its pitch bias under σ/3 (the paper's curve leaves
+ * it over). `--sessions N --table` prints the README's table of every
+ * effect alone and together. The LiDAR finder, the registration's gates
  * and the detection-floor correction are not in this loop (poses seen in
  * fewer than 90% of their cycles are left out instead): bench_physics.py
  * runs the whole programs. */
@@ -38,6 +41,8 @@ static const char dry[] =
 	"{\"session\": {\"heights\": 9, \"positions_per_height\": 3}, \"radar\": {\"range_bias_m\": 0.1},"
 	" \"physics\": {\"azimuth_gain_db\": -3, \"elevation_pattern\": \"sinc2\", \"reflector_directivity\": 1,"
 	" \"azimuth_scale_error\": 0.02}}";
+static const char sinc2[] = "{\"session\": {\"heights\": 9, \"positions_per_height\": 3},"
+			    " \"physics\": {\"elevation_pattern\": \"sinc2\"}}";
 static const char combined[] =
 	"{\"session\": {\"heights\": 9, \"positions_per_height\": 3, \"height_min_m\": 0.15, \"height_max_m\": 2.0},"
 	" \"radar\": {\"range_bias_m\": 0.1},"
@@ -93,7 +98,7 @@ static bool range_select = true; /* off with a second argument "norange" (explor
 
 struct outcome {
 	double err[2], sigma[2];
-	bool azimuth, range;
+	bool azimuth, range, psi4;
 };
 
 /* One session (its seed and the radar's pitch/roll) through the two steps. */
@@ -152,6 +157,7 @@ static int session(const char *json, uint64_t seed, double pitch, double roll, b
 	o->sigma[1] = m.roll_sigma / RA_DEG;
 	o->azimuth = t.rcs_azimuth;
 	o->range = t.range_offset;
+	o->psi4 = t.rcs_psi4;
 	return 0;
 }
 
@@ -179,7 +185,7 @@ static void summary(const struct outcome *o, int n, int a, double *bias, double 
  * and roll [1]. Returns the sessions solved. */
 struct figures {
 	double b[2], se[2], sig[2], z[2];
-	int range_kept; /* sessions where the data kept Δr (by the data only) */
+	int range_kept, psi4_kept; /* sessions where the data kept Δr, c4 (by the data only) */
 };
 
 static int run(const char *json, struct figures *data, struct figures *paper, int *kept)
@@ -188,7 +194,7 @@ static int run(const char *json, struct figures *data, struct figures *paper, in
 	struct ra_rng g;
 	int n = 0;
 	*kept = 0;
-	data->range_kept = paper->range_kept = 0;
+	data->range_kept = paper->range_kept = data->psi4_kept = paper->psi4_kept = 0;
 	ra_rng_seed(&g, 2026);
 	for (int i = 0; i < sessions; i++) {
 		double pitch = 6 * ra_rng_uniform(&g) - 3, roll = 6 * ra_rng_uniform(&g) - 3;
@@ -197,6 +203,7 @@ static int run(const char *json, struct figures *data, struct figures *paper, in
 			continue;
 		*kept += by_data[n].azimuth;
 		data->range_kept += by_data[n].range;
+		data->psi4_kept += by_data[n].psi4;
 		n++;
 	}
 	for (int a = 0; a < 2 && n > 2; a++) {
@@ -210,9 +217,9 @@ static void print(const char *what, int n, int kept, const struct figures *d, co
 {
 	static const char *const name[2] = {"pitch", "roll"};
 	for (int a = 0; a < 2; a++)
-		printf("%s, %d sessions (c_phi kept in %d), %s: by the data bias %+.4f (se %.4f) deg, sigma %.4f, "
+		printf("%s, %d sessions (c_phi kept in %d, c4 in %d), %s: by the data bias %+.4f (se %.4f) deg, sigma %.4f, "
 		       "RMS e/sigma %.2f; paper's curve bias %+.4f (se %.4f), sigma %.4f, RMS e/sigma %.2f\n",
-		       what, n, kept, name[a], d->b[a], d->se[a], d->sig[a], d->z[a], p->b[a], p->se[a], p->sig[a],
+		       what, n, kept, d->psi4_kept, name[a], d->b[a], d->se[a], d->sig[a], d->z[a], p->b[a], p->se[a], p->sig[a],
 		       p->z[a]);
 }
 
@@ -241,16 +248,16 @@ static const struct condition {
 static void table_row(const char *name, int n, int kept, const struct figures *d, const struct figures *p)
 {
 	printf("| %s (%d solved) | %+.3f ± %.3f, z %.2f / %+.3f ± %.3f, z %.2f | "
-	       "%+.3f ± %.3f (σ %.3f), z %.2f / %+.3f ± %.3f (σ %.3f), z %.2f | %d/%d, Δr %d/%d | %s |\n",
+	       "%+.3f ± %.3f (σ %.3f), z %.2f / %+.3f ± %.3f (σ %.3f), z %.2f | %d/%d, c4 %d, Δr %d | %s |\n",
 	       name, n, p->b[0], p->se[0], p->z[0], p->b[1], p->se[1], p->z[1], d->b[0], d->se[0], d->sig[0],
-	       d->z[0], d->b[1], d->se[1], d->sig[1], d->z[1], kept, n, d->range_kept, n,
+	       d->z[0], d->b[1], d->se[1], d->sig[1], d->z[1], kept, n, d->psi4_kept, d->range_kept,
 	       fabs(d->b[0]) < d->sig[0] / 3 && fabs(d->b[1]) < d->sig[1] / 3 ? "yes" : "no");
 }
 
 static void table(void)
 {
 	printf("| effect (sessions solved of %d) | paper: pitch / roll, bias ± se, z = RMS(error/σ) | "
-	       "auto: pitch / roll | auto kept c_φ, Δr | auto's |bias| < σ/3 (both) |\n|---|---|---|---|---|\n",
+	       "auto: pitch / roll | auto kept c_φ, c4, Δr | auto's |bias| < σ/3 (both) |\n|---|---|---|---|---|\n",
 	       sessions);
 	for (size_t k = 0; k < sizeof conditions / sizeof conditions[0]; k++) {
 		struct figures d, p;
@@ -303,7 +310,19 @@ int main(int argc, char **argv)
 	for (int a = 0; a < 2; a++)
 		CHECK(fabs(d.b[a]) < d.sig[a] / 3 && d.z[a] < 1.5, "model: bias %+.4f, sigma %.4f, z %.2f", d.b[a],
 		      d.sig[a], d.z[a]);
-	CHECK(kept <= 2, "model: the azimuth term kept in %d", kept);
+	CHECK(kept <= 2 && d.psi4_kept <= 3, "model: the azimuth term kept in %d, c4 in %d (a 1%% test)", kept,
+	      d.psi4_kept);
+	/* a sinc² main lobe: the quartic term by the data takes the paper's
+	 * curve's pitch bias (0.08°, over σ/3) under σ/3 */
+	n = run(sinc2, &d, &p, &kept);
+	CHECK(n >= SESSIONS - 1, "sinc2: %d of %d sessions", n, SESSIONS);
+	print("sinc2 elevation pattern", n, kept, &d, &p);
+	CHECK(d.psi4_kept >= SESSIONS * 3 / 4, "sinc2: c4 kept in %d", d.psi4_kept);
+	for (int a = 0; a < 2; a++)
+		CHECK(fabs(d.b[a]) < d.sig[a] / 3 && d.z[a] < 1.5, "sinc2: bias %+.4f under sigma/3 = %.4f, z %.2f",
+		      d.b[a], d.sig[a] / 3, d.z[a]);
+	CHECK(fabs(p.b[0]) > p.sig[0] / 3, "sinc2: the paper's curve alone biased: %+.4f, sigma/3 %.4f", p.b[0],
+	      p.sig[0] / 3);
 	/* every effect but the floor's multipath: unbiased to a third of σ by
 	 * the data, biased and overconfident with the paper's curve alone */
 	n = run(dry, &d, &p, &kept);
