@@ -14,6 +14,10 @@
 
 struct ra_calib_options {
 	bool range_offset;      /* step 1 also estimates Δr (7th parameter) */
+	/* step 1 also estimates the radar's azimuth scale error k_φ (reported
+	 * azimuth = (1 + k_φ)·true, from 0; issue #21), after Δr when both.
+	 * ra_two_step chooses it by the data (range_select there). */
+	bool azimuth_scale;
 	bool weighted;          /* whiten residuals by the radar's covariance (+ the 3D point's, x_cov) */
 	struct ra_noise noise;  /* for items without variances (weighted fits) */
 	double c0_init;         /* step 2 start: target RCS at zero elevation, dBm² */
@@ -65,6 +69,7 @@ struct ra_step_result {
 	unsigned n_params;
 	double calib[RA_NCALIB];  /* full calibration after this step */
 	double curve[4];          /* c0, c2, c_φ, c4 (step 2 only; c_φ, c4 0 unless fitted) */
+	double azimuth_scale;     /* k_φ (step 1 only; 0 unless fitted) */
 	double cost;              /* ½ Σ residual² (whitened when weighted) */
 	double rms;               /* RMS of the unwhitened residual norm: m, or dB for step 2 */
 	size_t n_used;

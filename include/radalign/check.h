@@ -111,6 +111,10 @@ struct ra_check_result {
 	 * .psi4_lr_chi2, .psi4_lr_p) */
 	bool rcs_psi4;
 	double psi4_lr_chi2, psi4_lr_p;
+	/* step 1's azimuth scale error k_φ by the data (ra_two_step_result
+	 * .azimuth_scale, .scale_lr_p; its value s1.azimuth_scale) */
+	bool azimuth_scale;
+	double scale_lr_p;
 	/* step 2's robust weights (ra_two_step_result.rcs_robust, .rcs_tau2, .rcs_downweighted) */
 	bool rcs_robust;
 	double rcs_tau2;

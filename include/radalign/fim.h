@@ -24,6 +24,7 @@ struct ra_fim_options {
 	int step;                 /* 1 or 2 */
 	enum ra_translation translation; /* step 1 only */
 	bool range_offset;        /* step 1 with Δr */
+	bool azimuth_scale;       /* step 1 with the azimuth scale error k_φ (the fitted model's) */
 	bool rcs_azimuth;         /* step 2 with the curve's azimuth term c_φ (the fitted model's) */
 	bool rcs_psi4;            /* step 2 with the curve's quartic elevation term c4 (the fitted model's) */
 	const double *rcs_extra_var; /* step 2: per-item RCS variance added (the fit's robust weights), or NULL */

@@ -25,14 +25,19 @@ enum ra_model_kind {
  * boresight; c4 is that term's dB at 10°, so its column is of the size of
  * c0's and the FIM's rank test is not swamped by ψ⁴). c_φ and c4 count
  * only in a model that has them free: in any other they are 0 whatever
- * full[] holds, the paper's curve. */
-enum { RA_FULL_C0 = RA_NCALIB, RA_FULL_C2, RA_FULL_CPHI, RA_FULL_C4, RA_NFULL };
+ * full[] holds, the paper's curve. Last the radar's azimuth scale error
+ * k_φ (reported azimuth = (1 + k_φ)·true; issue #21), in step 1's models
+ * only when free, 0 (the azimuth as reported) otherwise. */
+enum { RA_FULL_C0 = RA_NCALIB, RA_FULL_C2, RA_FULL_CPHI, RA_FULL_C4, RA_FULL_KPHI, RA_NFULL };
 #define RA_C4_REF_DEG 10.0
 
 /* Step 2's free quantities, in the solvers' and the FIM's order: p_z, θy,
  * θx, c0, c2, then c_φ (azimuth) and c4 (psi4) when fitted. Fills idx (at
  * least RA_NSTEP2 + 2 entries) and returns the count. */
 unsigned ra_model_rcs_free(bool azimuth, bool psi4, unsigned *idx);
+/* Step 1's: p, θ, then Δr (range_offset) and k_φ (azimuth_scale) when
+ * fitted; idx holds at least 8 entries. */
+unsigned ra_model_pc_free(bool range_offset, bool azimuth_scale, unsigned *idx);
 
 /* Radar noise used to whiten residuals of items without variances of their own. */
 struct ra_noise {

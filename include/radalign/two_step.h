@@ -85,7 +85,12 @@ struct ra_two_step_opts {
 	 * when it was not asked for, kept when the likelihood-ratio test of the
 	 * two weighted fits rejects Δr = 0 at p < RA_RCS_SELECT_P: a radar with a
 	 * range bias (issue #21). Step 2, the FIMs and the result are then of
-	 * the seven-parameter step 1. Default false. */
+	 * the seven-parameter step 1. Then the same for the radar's azimuth
+	 * scale error k_φ (calib.azimuth_scale) over step 1 as chosen; when k_φ
+	 * is kept and Δr was kept by the data, Δr is tested again beside k_φ
+	 * and dropped when the test no longer rejects Δr = 0 (a scale error
+	 * alone also makes Δr look needed: a forward shift of p with Δr mimics
+	 * it, and moves the elevations step 2 sees). Default false. */
 	bool range_select;
 };
 
@@ -149,9 +154,13 @@ struct ra_two_step_result {
 	bool rcs_robust;
 	double rcs_tau2;
 	size_t rcs_downweighted;
-	/* range_select: whether Δr was kept, and the test's p-value (NaN when not tried) */
+	/* range_select: whether Δr was kept, and the test's p-value (NaN when
+	 * not tried; beside k_φ when k_φ was kept); whether k_φ was kept (its
+	 * value s1.azimuth_scale) and its test's p-value */
 	bool range_offset;
 	double range_lr_p;
+	bool azimuth_scale;
+	double scale_lr_p;
 };
 
 /* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared

@@ -167,6 +167,7 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 	out->curve[1] = m->full[RA_FULL_C2];
 	out->curve[2] = m->full[RA_FULL_CPHI];
 	out->curve[3] = m->full[RA_FULL_C4];
+	out->azimuth_scale = m->full[RA_FULL_KPHI];
 	out->cost = s->final_cost;
 	out->n_used = s->used_items;
 
@@ -186,6 +187,9 @@ static void finish(const struct ra_model *m, const struct ra_lm_summary *s,
 			double phi = c->azimuth_rad * (180.0 / M_PI), q = psi / RA_C4_REF_DEG;
 			e = c->rcs_dbsm - (m->full[RA_FULL_C2] * psi * psi + m->full[RA_FULL_C0] +
 					   m->full[RA_FULL_CPHI] * phi * phi + m->full[RA_FULL_C4] * (q * q * q * q));
+		} else if (m->full[RA_FULL_KPHI] != 0.0) { /* the azimuth under k_φ, as the model has it */
+			double az = c->azimuth_rad / (1.0 + m->full[RA_FULL_KPHI]);
+			e = ra_model_reprojection_error(&m->rot, m->full, c, cos(az), sin(az));
 		} else if (m->consts) {
 			e = ra_model_reprojection_error(&m->rot, m->full, c, m->consts[i].cs, m->consts[i].sn);
 		} else {
@@ -264,11 +268,11 @@ int ra_step1_solve(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 int ra_step1_solve_filled(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 			  const struct ra_calib_options *o, const double *init, struct ra_step_result *out)
 {
-	static const unsigned free6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
+	unsigned free6[8];
 	double full[RA_NFULL] = {0};
 	if (!corr || !o || !init || !out)
 		return -EINVAL;
-	unsigned np = o->range_offset ? 7 : 6;
+	unsigned np = ra_model_pc_free(o->range_offset, o->azimuth_scale, free6);
 	/* 2 residuals per distinct point: at least ceil(np/2) of them */
 	if (2 * count_used(n, mult) < np)
 		return -ENODATA;
@@ -379,7 +383,7 @@ static int largest_residual(const struct ra_model *m, const uint32_t *mult, size
 int ra_step1_worst_item(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 			const struct ra_calib_options *o, const struct ra_step_result *res, size_t *idx, double *t)
 {
-	static const unsigned free6[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
+	unsigned free6[8];
 	double full[RA_NFULL], smax, sum;
 	size_t used;
 	struct ra_model m;
@@ -389,7 +393,8 @@ int ra_step1_worst_item(const struct ra_corr *corr, size_t n, const uint32_t *mu
 	full[RA_FULL_C0] = res->curve[0];
 	full[RA_FULL_C2] = res->curve[1];
 	full[RA_FULL_CPHI] = full[RA_FULL_C4] = 0.0; /* not step 1's */
-	unsigned np = o->range_offset ? 7 : 6;
+	full[RA_FULL_KPHI] = o->azimuth_scale ? res->azimuth_scale : 0.0;
+	unsigned np = ra_model_pc_free(o->range_offset, o->azimuth_scale, free6);
 	int rc = ra_model_init(&m, RA_MODEL_POINT_CIRCLE, corr, n, full, free6, np);
 	if (rc)
 		return rc;

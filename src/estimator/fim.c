@@ -32,6 +32,8 @@ const char *ra_fim_param_name(const struct ra_fim *f, unsigned k)
 		return "c_phi";
 	if (q == RA_FULL_C4)
 		return "c4";
+	if (q == RA_FULL_KPHI)
+		return "k_phi";
 	return ra_calib_name(q);
 }
 
@@ -48,8 +50,7 @@ const char *ra_ident_name(enum ra_ident v)
 int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const double *full_in, const struct ra_fim_options *o, struct ra_fim *out)
 {
-	static const unsigned step1_idx[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
-	unsigned step2_idx[RA_NSTEP2 + 2];
+	unsigned step1_idx[8], step2_idx[RA_NSTEP2 + 2];
 	struct ra_model m;
 	struct ra_lm_problem p;
 	double full[RA_NFULL], x[RA_FIM_MAX], cost;
@@ -78,7 +79,7 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 
 	if (o->step == 1) {
 		idx = step1_idx;
-		np = o->range_offset ? 7 : 6;
+		np = ra_model_pc_free(o->range_offset, o->azimuth_scale, step1_idx);
 	} else {
 		idx = step2_idx;
 		np = ra_model_rcs_free(o->rcs_azimuth, o->rcs_psi4, step2_idx);
@@ -244,8 +245,7 @@ static int sandwich_terms(const struct ra_lm_problem *p, const double *x, const 
 int ra_sandwich_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult, const double *full,
 			const struct ra_fim_options *o, struct ra_sandwich *out)
 {
-	static const unsigned step1_idx[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX, RA_DR};
-	unsigned step2_idx[RA_NSTEP2 + 2];
+	unsigned step1_idx[8], step2_idx[RA_NSTEP2 + 2];
 	struct ra_model m;
 	struct ra_lm_problem p;
 	double x[RA_FIM_MAX], A[RA_FIM_MAX * RA_FIM_MAX], B[RA_FIM_MAX * RA_FIM_MAX], Ai[RA_FIM_MAX * RA_FIM_MAX];
@@ -254,7 +254,8 @@ int ra_sandwich_compute(const struct ra_corr *corr, size_t n, const uint32_t *mu
 		return -EINVAL;
 	memset(out, 0, sizeof *out);
 	unsigned np2 = ra_model_rcs_free(o->rcs_azimuth, o->rcs_psi4, step2_idx);
-	unsigned np = o->step == 2 ? np2 : o->range_offset ? 7 : 6;
+	unsigned np1 = ra_model_pc_free(o->range_offset, o->azimuth_scale, step1_idx);
+	unsigned np = o->step == 2 ? np2 : np1;
 	int rc = ra_model_init(&m, o->step == 1 ? RA_MODEL_POINT_CIRCLE : RA_MODEL_RCS, corr, n, full,
 			       o->step == 1 ? step1_idx : step2_idx, np);
 	if (rc)

@@ -56,6 +56,19 @@ unsigned ra_model_rcs_free(bool azimuth, bool psi4, unsigned *idx)
 	return n;
 }
 
+unsigned ra_model_pc_free(bool range_offset, bool azimuth_scale, unsigned *idx)
+{
+	static const unsigned base[] = {RA_PX, RA_PY, RA_PZ, RA_TZ, RA_TY, RA_TX};
+	unsigned n = 0;
+	for (; n < 6; n++)
+		idx[n] = base[n];
+	if (range_offset)
+		idx[n++] = RA_DR;
+	if (azimuth_scale)
+		idx[n++] = RA_FULL_KPHI;
+	return n;
+}
+
 int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
 		  const struct ra_corr *corr, size_t n, const double *full,
 		  const unsigned *free_idx, unsigned n_free)
@@ -74,11 +87,14 @@ int ra_model_init(struct ra_model *m, enum ra_model_kind kind,
 		m->map[i] = free_idx[i];
 	}
 	memcpy(m->full, full, sizeof m->full);
-	bool cphi_free = false, c4_free = false;
+	bool cphi_free = false, c4_free = false, kphi_free = false;
 	for (unsigned i = 0; i < n_free; i++) {
 		cphi_free |= free_idx[i] == RA_FULL_CPHI;
 		c4_free |= free_idx[i] == RA_FULL_C4;
+		kphi_free |= free_idx[i] == RA_FULL_KPHI;
 	}
+	if (!kphi_free)
+		m->full[RA_FULL_KPHI] = 0.0;
 	if (!cphi_free)
 		m->full[RA_FULL_CPHI] = 0.0;
 	if (!c4_free)
@@ -241,7 +257,12 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 	double rho2 = xr[0] * xr[0] + xr[1] * xr[1];
 	double rho = sqrt(rho2);
 	double rng = sqrt(rho2 + xr[2] * xr[2]);
-	double cs = cos(c->azimuth_rad), sn = sin(c->azimuth_rad);
+	/* the true azimuth under the scale error k_φ (exactly the reported one
+	 * when k_φ is 0, as it is unless free); daz: its derivative in k_φ. The
+	 * whitening stays on the reported azimuth (cs0, sn0): the noise's
+	 * directions, not a function of the estimate */
+	double kp = 1.0 + f[RA_FULL_KPHI], az = c->azimuth_rad / kp, daz = -az / kp;
+	double cs = cos(az), sn = sin(az), cs0 = cos(c->azimuth_rad), sn0 = sin(c->azimuth_rad);
 	double mr = c->range_m - f[RA_DR];
 
 	switch (m->kind) {
@@ -306,6 +327,8 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 	}
 	}
 
+	if (m->kind != RA_MODEL_RCS) /* the measured point's (mr·cos, mr·sin) under k_φ */
+		full[0][RA_FULL_KPHI] = -mr * sn * daz, full[1][RA_FULL_KPHI] = mr * cs * daz;
 	if (J) {
 		for (unsigned k = 0; k < dim; k++) {
 			for (int a = 0; a < 3; a++)
@@ -339,7 +362,7 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 				full[0][j] *= w;
 		} else if (dim == 2) {
 			double W[4];
-			int rc = whitening(&m->noise, c, cs, sn, eiv ? (const double(*)[3])gx : NULL, W);
+			int rc = whitening(&m->noise, c, cs0, sn0, eiv ? (const double(*)[3])gx : NULL, W);
 			if (rc)
 				return rc;
 			double r0 = r[0], r1 = r[1];

@@ -112,6 +112,7 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	ra_fim_options_default(&fo);
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
+	fo.azimuth_scale = step == 1 && o->calib.azimuth_scale;
 	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
 	fo.rcs_psi4 = step == 2 && o->calib.rcs_psi4;
 	fo.rcs_extra_var = step == 2 ? o->calib.rcs_extra_var : NULL;
@@ -119,8 +120,8 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	fo.noise = o->calib.noise;
 	*sigma = NAN;
 	if (!weighted)
-		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)s->n_used, o->calib.range_offset ? 7 : 6,
-						    &fo.sigma)
+		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)s->n_used,
+						    6 + o->calib.range_offset + o->calib.azimuth_scale, &fo.sigma)
 				   : residual_sigma(s->cost, (double)s->n_used,
 						    RA_NSTEP2 + fo.rcs_azimuth + fo.rcs_psi4, &fo.sigma);
 	int rc = ra_fim_compute(corr, n, mult, full, &fo, f);
@@ -148,6 +149,7 @@ static void step_cov(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 	ra_fim_options_default(&fo);
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
+	fo.azimuth_scale = step == 1 && o->calib.azimuth_scale;
 	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
 	fo.rcs_psi4 = step == 2 && o->calib.rcs_psi4;
 	fo.noise = o->calib.noise;
@@ -167,6 +169,7 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	full[RA_FULL_C2] = r->step_rc[1] ? o->calib.c2_init : r->s2.curve[1];
 	full[RA_FULL_CPHI] = r->step_rc[1] ? 0.0 : r->s2.curve[2];
 	full[RA_FULL_C4] = r->step_rc[1] ? 0.0 : r->s2.curve[3];
+	full[RA_FULL_KPHI] = r->s1.azimuth_scale;
 	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
 	/* step 1's p_z, θy, θx are held to the limits only when step 2 did not
 	 * refine them: otherwise their σ are step 2's, judged there */
@@ -201,6 +204,48 @@ static void select_range(const struct ra_corr *corr, size_t n, const struct ra_t
 	if (r->range_lr_p < RA_RCS_SELECT_P) {
 		r->s1 = s;
 		r->range_offset = true;
+	}
+}
+
+/* The likelihood-ratio test's p-value of a one-parameter extension whose
+ * weighted fit costs `with` against `without`. */
+static double lr_p(double without, double with)
+{
+	double d = 2.0 * (without - with);
+	return ra_chi2_sf(d > 0 ? d : 0.0, 1.0);
+}
+
+/* Step 1 with k_φ free over step 1 as chosen (o->range_select), kept by
+ * the same test; then Δr, when the data kept it, again beside k_φ. */
+static void select_scale(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o,
+			 struct ra_two_step_result *r)
+{
+	struct ra_calib_options o1 = o->calib;
+	struct ra_step_result s, t;
+	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
+	if (!o->range_select || o->calib.azimuth_scale || !o->calib.weighted || r->s1.status != RA_LM_CONVERGED)
+		return;
+	o1.range_offset = o->calib.range_offset || r->range_offset;
+	o1.azimuth_scale = true;
+	if (ra_step1_solve(corr, n, mult, &o1, r->s1.calib, &s) || s.status != RA_LM_CONVERGED)
+		return;
+	r->scale_lr_p = lr_p(r->s1.cost, s.cost);
+	if (!(r->scale_lr_p < RA_RCS_SELECT_P))
+		return;
+	r->s1 = s;
+	r->azimuth_scale = true;
+	if (!r->range_offset)
+		return;
+	o1.range_offset = false;
+	double init[RA_NCALIB];
+	memcpy(init, s.calib, sizeof init);
+	init[RA_DR] = 0.0;
+	if (ra_step1_solve(corr, n, mult, &o1, init, &t) || t.status != RA_LM_CONVERGED)
+		return;
+	r->range_lr_p = lr_p(t.cost, s.cost);
+	if (!(r->range_lr_p < RA_RCS_SELECT_P)) {
+		r->s1 = t;
+		r->range_offset = false;
 	}
 }
 
@@ -391,7 +436,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	r->sigma1 = r->sigma2 = NAN;
 	r->rcs_lr_chi2 = r->rcs_lr_p = r->rcs_aic[0] = r->rcs_aic[1] = NAN;
 	r->psi4_lr_chi2 = r->psi4_lr_p = NAN;
-	r->range_lr_p = NAN;
+	r->range_lr_p = r->scale_lr_p = NAN;
 	if (!corr || n == 0)
 		return -EINVAL;
 	if (!o_in)
@@ -405,6 +450,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 		return r->step_rc[0];
 	reject_rows(corr, n, o, r);
 	select_range(corr, n, o, r);
+	select_scale(corr, n, o, r);
 	/* 2. step 2 from step 1, weighted unless the caller knows no RCS variance */
 	struct ra_calib_options o2 = o->calib;
 	r->step2_weighted = o2.weighted = o->calib.weighted && !o->step2_unweighted;
@@ -435,6 +481,7 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	of.calib.rcs_psi4 = r->rcs_psi4;
 	of.calib.rcs_extra_var = o2.rcs_extra_var;
 	of.calib.range_offset = o->calib.range_offset || r->range_offset;
+	of.calib.azimuth_scale = o->calib.azimuth_scale || r->azimuth_scale;
 	if (o->fim)
 		both_fims(corr, n, &of, r);
 	if (r->step_rc[1])

@@ -71,6 +71,7 @@ static int both_steps(const struct ra_corr *corr, size_t n, const struct ra_conf
 	int rc = ra_two_step(corr, n, o, t);
 	o->calib.rcs_azimuth = t->rcs_azimuth;
 	o->calib.rcs_psi4 = t->rcs_psi4;
+	o->calib.azimuth_scale = o->calib.azimuth_scale || t->azimuth_scale;
 	o->calib.range_offset = o->calib.range_offset || t->range_offset;
 	/* the bootstrap weighs each rest as step 2 ended (its robust weights) */
 	o->calib.rcs_extra_var = t->rcs_robust ? extra : NULL;
@@ -106,6 +107,8 @@ static int fit_findings(const struct ra_two_step_result *t, const uint32_t *mult
 	r->rcs_psi4 = t->rcs_psi4;
 	r->psi4_lr_chi2 = t->psi4_lr_chi2;
 	r->psi4_lr_p = t->psi4_lr_p;
+	r->azimuth_scale = t->azimuth_scale;
+	r->scale_lr_p = t->scale_lr_p;
 	r->rcs_robust = t->rcs_robust;
 	r->rcs_tau2 = t->rcs_tau2;
 	r->rcs_downweighted = t->rcs_downweighted;

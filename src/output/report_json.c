@@ -365,6 +365,12 @@ static void verdict_parts(cJSON *root, const struct ra_check_result *r)
 							      r->boot.used ? "bootstrap" : "crlb"));
 	cJSON_AddItemToObject(cJSON_GetObjectItem(root, "calibration"), "fit", ra_report_fit_json(r));
 	cJSON_AddItemToObject(cJSON_GetObjectItem(root, "calibration"), "rcs_curve", rcs_curve_json(r));
+	if (r->azimuth_scale) { /* only when the data kept it: a report without it stays as it was */
+		cJSON *k = cJSON_CreateObject();
+		cJSON_AddNumberToObject(k, "k_phi", r->s1.azimuth_scale);
+		cJSON_AddNumberToObject(k, "p_value", r->scale_lr_p);
+		cJSON_AddItemToObject(cJSON_GetObjectItem(root, "calibration"), "azimuth_scale", k);
+	}
 	cJSON_AddItemToObject(root, "identifiability", ident_json(r));
 	cJSON_AddItemToObject(root, "bootstrap", bootstrap_json(r));
 	cJSON_AddItemToObject(root, "ground", ground_json(r));

@@ -76,6 +76,10 @@ def figures(rows):
         f[a + "_slope"] = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else float("nan")
     az = [r.get("rcs_azimuth") for r in ok if r.get("rcs_azimuth") in (0, 1, 0.0, 1.0)]
     f["cphi"] = "%d/%d" % (sum(int(x) for x in az), len(az)) if az else "–"
+    # the quartic term and the azimuth scale (columns of newer runs only)
+    for key, col in (("c4", "rcs_psi4"), ("kphi", "azimuth_scale")):
+        v = [r.get(col) for r in ok if r.get(col) in (0, 1, 0.0, 1.0)]
+        f[key] = "%d/%d" % (sum(int(x) for x in v), len(v)) if v else "–"
     c2 = sorted(r["step2_chi2_dof"] for r in ok if isinstance(r.get("step2_chi2_dof"), float))
     f["chi2"] = c2[len(c2) // 2] if c2 else float("nan")
     f["verdicts"] = "/".join(str(sum(r.get("status") == k for r in rows)) for k in ("PASS", "FAIL", "INCONCLUSIVE"))
@@ -89,7 +93,7 @@ def figures(rows):
 def table(out):
     print("| condition | program | sessions | pitch bias (±se) | pitch RMS | roll bias (±se) | roll RMS | "
           "median σ pitch/roll | RMS error/σ pitch/roll | |bias| < σ/3 | error slope vs truth pitch/roll | "
-          "step-2 χ²/dof median | c_φ kept | PASS/FAIL/INCONCL. | wrong |")
+          "step-2 χ²/dof median | c_φ / c4 / k_φ kept | PASS/FAIL/INCONCL. | wrong |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, what, _ in CONDITIONS:
         for prog, suffix in (("check, paper's curve", "-other.csv"), ("check", ".csv"), ("radalignd", "-daemon.csv")):
@@ -105,7 +109,8 @@ def table(out):
                       name if suffix == "-other.csv" else "", prog, f["ok"], f["pitch_bias"], f["pitch_se"], f["pitch_rms"],
                       f["roll_bias"], f["roll_se"], f["roll_rms"], f["pitch_sigma"], f["roll_sigma"], f["pitch_z"],
                       f["roll_z"], "yes" if under else "NO", f["pitch_slope"], f["roll_slope"],
-                      "%.2f" % f["chi2"] if not math.isnan(f["chi2"]) else "–", f["cphi"] if prog == "check" else "–",
+                      "%.2f" % f["chi2"] if not math.isnan(f["chi2"]) else "–",
+                      "%s / %s / %s" % (f["cphi"], f["c4"], f["kphi"]) if prog == "check" else "–",
                       f["verdicts"], f["wrong"]))
     for name, what, sets in CONDITIONS:
         print("- %s: %s (%s)" % (name, what, " ".join("--set " + s for s in sets) or "no --set"))

@@ -206,6 +206,8 @@ def run_session(build, scenario, work, name="s", bootstrap=100, config=BASE_CONF
         row["c0"], row["c2"] = r["calibration"]["rcs_c0_dbsm"], r["calibration"]["rcs_c2_dbsm_per_deg2"]
         rc_ = r["calibration"].get("rcs_curve") or {}
         row["rcs_azimuth"] = int("c_phi_dbsm_per_deg2" in rc_)
+        row["rcs_psi4"] = int("c4_db_at_10deg" in rc_)
+        row["azimuth_scale"] = int("azimuth_scale" in r["calibration"])
         row["c_phi"] = rc_.get("c_phi_dbsm_per_deg2", "")
         row["rcs_lr_p"] = rc_.get("p_value", "")
         row["poses"] = r["correspondences"]
@@ -411,7 +413,8 @@ FIELDS = ["session", "scenario_seed", "mount_pitch", "mount_roll", "true_pitch",
           "c0", "c2", "poses", "poses_simulated", "identifiability", "boot_used", "ground_used", "ground_outliers",
           "ground_tilt_lidar_deg", "ground_nx_lidar_deg", "ground_ny_lidar_deg", "pitch_err_calib",
           "roll_err_calib", "pitch_err_ground", "roll_err_ground", "recompute_dev", "theta_z_err", "p_x_err", "p_y_err",
-          "step1_chi2_dof", "step2_chi2_dof", "rcs_azimuth", "c_phi", "rcs_lr_p", "sim_s", "check_s", "error"]
+          "step1_chi2_dof", "step2_chi2_dof", "rcs_azimuth", "c_phi", "rcs_lr_p", "rcs_psi4", "azimuth_scale", "sim_s",
+          "check_s", "error"]
 
 
 def read_csv(paths):

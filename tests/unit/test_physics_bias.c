@@ -11,7 +11,8 @@
  * paper's curve alone they are not (the azimuth gain pulls them), which is
  * what shows the test can fail. The sinc² pattern alone: the quartic term
  * c4 by the data takes its pitch bias under σ/3 (the paper's curve leaves
- * it over). `--sessions N --table` prints the README's table of every
+ * it over); a 2 % azimuth scale error: k_φ by the data keeps its bias
+ * under σ/3 (Δr alone took it for a range offset). `--sessions N --table` prints the README's table of every
  * effect alone and together. The LiDAR finder, the registration's gates
  * and the detection-floor correction are not in this loop (poses seen in
  * fewer than 90% of their cycles are left out instead): bench_physics.py
@@ -43,6 +44,8 @@ static const char dry[] =
 	" \"azimuth_scale_error\": 0.02}}";
 static const char sinc2[] = "{\"session\": {\"heights\": 9, \"positions_per_height\": 3},"
 			    " \"physics\": {\"elevation_pattern\": \"sinc2\"}}";
+static const char scale[] = "{\"session\": {\"heights\": 9, \"positions_per_height\": 3},"
+			    " \"physics\": {\"azimuth_scale_error\": 0.02}}";
 static const char combined[] =
 	"{\"session\": {\"heights\": 9, \"positions_per_height\": 3, \"height_min_m\": 0.15, \"height_max_m\": 2.0},"
 	" \"radar\": {\"range_bias_m\": 0.1},"
@@ -98,7 +101,7 @@ static bool range_select = true; /* off with a second argument "norange" (explor
 
 struct outcome {
 	double err[2], sigma[2];
-	bool azimuth, range, psi4;
+	bool azimuth, range, psi4, scale;
 };
 
 /* One session (its seed and the radar's pitch/roll) through the two steps. */
@@ -158,6 +161,7 @@ static int session(const char *json, uint64_t seed, double pitch, double roll, b
 	o->azimuth = t.rcs_azimuth;
 	o->range = t.range_offset;
 	o->psi4 = t.rcs_psi4;
+	o->scale = t.azimuth_scale;
 	return 0;
 }
 
@@ -185,7 +189,7 @@ static void summary(const struct outcome *o, int n, int a, double *bias, double 
  * and roll [1]. Returns the sessions solved. */
 struct figures {
 	double b[2], se[2], sig[2], z[2];
-	int range_kept, psi4_kept; /* sessions where the data kept Δr, c4 (by the data only) */
+	int range_kept, psi4_kept, scale_kept; /* sessions where the data kept Δr, c4, k_φ (by the data only) */
 };
 
 static int run(const char *json, struct figures *data, struct figures *paper, int *kept)
@@ -195,6 +199,7 @@ static int run(const char *json, struct figures *data, struct figures *paper, in
 	int n = 0;
 	*kept = 0;
 	data->range_kept = paper->range_kept = data->psi4_kept = paper->psi4_kept = 0;
+	data->scale_kept = paper->scale_kept = 0;
 	ra_rng_seed(&g, 2026);
 	for (int i = 0; i < sessions; i++) {
 		double pitch = 6 * ra_rng_uniform(&g) - 3, roll = 6 * ra_rng_uniform(&g) - 3;
@@ -204,6 +209,7 @@ static int run(const char *json, struct figures *data, struct figures *paper, in
 		*kept += by_data[n].azimuth;
 		data->range_kept += by_data[n].range;
 		data->psi4_kept += by_data[n].psi4;
+		data->scale_kept += by_data[n].scale;
 		n++;
 	}
 	for (int a = 0; a < 2 && n > 2; a++) {
@@ -248,16 +254,16 @@ static const struct condition {
 static void table_row(const char *name, int n, int kept, const struct figures *d, const struct figures *p)
 {
 	printf("| %s (%d solved) | %+.3f ± %.3f, z %.2f / %+.3f ± %.3f, z %.2f | "
-	       "%+.3f ± %.3f (σ %.3f), z %.2f / %+.3f ± %.3f (σ %.3f), z %.2f | %d/%d, c4 %d, Δr %d | %s |\n",
+	       "%+.3f ± %.3f (σ %.3f), z %.2f / %+.3f ± %.3f (σ %.3f), z %.2f | %d/%d, c4 %d, Δr %d, k_φ %d | %s |\n",
 	       name, n, p->b[0], p->se[0], p->z[0], p->b[1], p->se[1], p->z[1], d->b[0], d->se[0], d->sig[0],
-	       d->z[0], d->b[1], d->se[1], d->sig[1], d->z[1], kept, n, d->psi4_kept, d->range_kept,
+	       d->z[0], d->b[1], d->se[1], d->sig[1], d->z[1], kept, n, d->psi4_kept, d->range_kept, d->scale_kept,
 	       fabs(d->b[0]) < d->sig[0] / 3 && fabs(d->b[1]) < d->sig[1] / 3 ? "yes" : "no");
 }
 
 static void table(void)
 {
 	printf("| effect (sessions solved of %d) | paper: pitch / roll, bias ± se, z = RMS(error/σ) | "
-	       "auto: pitch / roll | auto kept c_φ, c4, Δr | auto's |bias| < σ/3 (both) |\n|---|---|---|---|---|\n",
+	       "auto: pitch / roll | auto kept c_φ, c4, Δr, k_φ | auto's |bias| < σ/3 (both) |\n|---|---|---|---|---|\n",
 	       sessions);
 	for (size_t k = 0; k < sizeof conditions / sizeof conditions[0]; k++) {
 		struct figures d, p;
@@ -323,6 +329,15 @@ int main(int argc, char **argv)
 		      d.b[a], d.sig[a] / 3, d.z[a]);
 	CHECK(fabs(p.b[0]) > p.sig[0] / 3, "sinc2: the paper's curve alone biased: %+.4f, sigma/3 %.4f", p.b[0],
 	      p.sig[0] / 3);
+	/* a 2 % azimuth scale error: k_φ by the data (Δr alone took it for a
+	 * range offset, +0.064° in pitch, over σ/3) */
+	n = run(scale, &d, &p, &kept);
+	CHECK(n >= SESSIONS - 1, "scale: %d of %d sessions", n, SESSIONS);
+	print("azimuth scale error", n, kept, &d, &p);
+	CHECK(d.scale_kept >= SESSIONS * 3 / 4 && d.range_kept <= SESSIONS / 5, "scale: k_phi kept in %d, delta r in %d",
+	      d.scale_kept, d.range_kept);
+	for (int a = 0; a < 2; a++)
+		CHECK(fabs(d.b[a]) < d.sig[a] / 3, "scale: bias %+.4f under sigma/3 = %.4f", d.b[a], d.sig[a] / 3);
 	/* every effect but the floor's multipath: unbiased to a third of σ by
 	 * the data, biased and overconfident with the paper's curve alone */
 	n = run(dry, &d, &p, &kept);
