@@ -168,7 +168,8 @@ struct ra_guidance_pose {
 
 struct ra_guidance {
 	unsigned n;                      /* correspondences */
-	unsigned rank;                   /* step-1 FIM rank of 6 */
+	unsigned rank;                   /* step-1 FIM rank of n_params1 */
+	unsigned n_params1;              /* 6, or 7–8 with the fitted model's Δr, k_φ */
 	double condition;
 	double crlb_deg[3];              /* step-1 CRLB σ of θz, θy, θx */
 	double crlb_step2_theta_y_deg;   /* step 2 (RCS) CRLB σ of θy */
@@ -184,6 +185,10 @@ struct ra_guidance {
 	 * and the assumed curve */
 	bool estimated;
 	double calib[RA_NCALIB], c0_dbsm, c2;
+	/* the model the bounds are of: the extensions the data kept
+	 * (select_model), their values (Δr is calib's) */
+	bool range_offset, azimuth_scale, rcs_azimuth, rcs_psi4;
+	double k_phi, c_phi, c4;
 	bool enough;                     /* both σ at or below the goal */
 	double progress;                 /* 0..1 towards the goal */
 	unsigned more_poses;             /* rough estimate of the poses still needed (σ ∝ 1/√N) */
@@ -210,6 +215,16 @@ struct ra_guidance_opts {
 	double height_min_m, height_max_m; /* 0.15, 2 */
 	double lidar_elevation_max_deg;  /* poses the LiDAR sees within ±this (12) */
 	double rcs_drop_max_db;          /* poses the radar's beam leaves at most this below c0 (9) */
+	/* The two steps' extensions chosen by the data once the guidance solves
+	 * them (calibration.model other than "paper"; set by the configuration,
+	 * default false: the paper's model), as radalign check will fit them:
+	 * the bounds are then of that model (issue #21). */
+	bool select_model;
+	/* The model the bounds are of: what the data kept (ra_guidance_compute
+	 * sets them on its fitted copy; false and 0 in a configuration): Δr
+	 * (its value the calibration's), k_φ, c_φ, c4. */
+	bool range_offset, azimuth_scale, rcs_azimuth, rcs_psi4;
+	double k_phi, c_phi, c4;
 };
 
 void ra_guidance_opts_default(struct ra_guidance_opts *o);

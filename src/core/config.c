@@ -30,6 +30,7 @@ void ra_config_default(struct ra_config *c)
 	ra_reg_opts_default(&c->reg);
 	ra_lidar_target_opts_default(&c->lidar_target);
 	ra_guidance_opts_default(&c->guidance);
+	c->guidance.select_model = c->rcs_curve != RA_RCS_CURVE_PAPER;
 	ra_camera_target_opts_default(&c->camera.target);
 	struct ra_daemon_config *d = &c->daemon;
 	strcpy(d->can_interface, "can0");
@@ -593,6 +594,8 @@ static int config_root(const cJSON *root, struct ra_config *c, char *err, size_t
 		if (j)
 			rc = sections[i].read(j, c, err, len);
 	}
+	/* the guidance bounds the model radalign check will fit */
+	c->guidance.select_model = c->rcs_curve != RA_RCS_CURVE_PAPER;
 	return rc;
 }
 

@@ -2,13 +2,16 @@
 /* Live guidance: after each accepted group, how identifiable the
  * calibration is with what has been collected, and where the target should
  * go next. The FIM is taken at the rough calibration; the step-2 bound uses
- * the assumed RCS curve. */
+ * the assumed RCS curve. Once the two steps are solved on what was
+ * collected, at their estimate and of their model: with select_model the
+ * extensions the data kept (Δr, k_φ, c_φ, c4), as radalign check fits them. */
 #include "radalign/calib.h"
 #include "radalign/fim.h"
 #include "radalign/linalg.h"
 #include "radalign/misalign.h"
 #include "radalign/model.h"
 #include "radalign/register.h"
+#include "radalign/two_step.h"
 
 #include <errno.h>
 #include <math.h>
@@ -31,6 +34,9 @@ void ra_guidance_opts_default(struct ra_guidance_opts *o)
 	o->lidar_elevation_max_deg = 12.0;
 	/* −9 dB: ±10° for the default curve, the rests the sessions keep above the floor */
 	o->rcs_drop_max_db = 9.0;
+	o->select_model = false;
+	o->range_offset = o->azimuth_scale = o->rcs_azimuth = o->rcs_psi4 = false;
+	o->k_phi = o->c_phi = o->c4 = 0.0;
 }
 
 static void hint(struct ra_guidance *g, const char *fmt, double a)
@@ -45,6 +51,10 @@ static void fim_opts(const struct ra_guidance_opts *o, int step, struct ra_fim_o
 	 * the options' noise where an item has none */
 	ra_fim_options_default(fo);
 	fo->step = step;
+	fo->range_offset = step == 1 && o->range_offset;
+	fo->azimuth_scale = step == 1 && o->azimuth_scale;
+	fo->rcs_azimuth = step == 2 && o->rcs_azimuth;
+	fo->rcs_psi4 = step == 2 && o->rcs_psi4;
 	fo->weighted = true;
 	fo->noise.range_sigma = o->range_sigma_m;
 	fo->noise.azimuth_sigma = o->range_sigma_m / 5.0; /* the same at 5 m */
@@ -52,24 +62,15 @@ static void fim_opts(const struct ra_guidance_opts *o, int step, struct ra_fim_o
 	fo->sigma = o->range_sigma_m;
 }
 
-/* The information in a fixed order: step 1 over the six calibration
- * parameters, step 2 over p_z, θy, θx, c0, c2. The FIM is a sum over the
- * items, so a candidate pose's adds to what was collected. */
+/* The information in the FIMs' order: step 1 over the six calibration
+ * parameters (then Δr, k_φ when fitted), step 2 over p_z, θy, θx, c0, c2
+ * (then c_φ, c4). The FIM is a sum over the items, so a candidate pose's
+ * adds to what was collected; the judged σ come from the inverse of the
+ * whole, so the extensions' uncertainty is in them. */
 struct info {
-	double f1[36], f2[25];
+	double f1[RA_FIM_MAX * RA_FIM_MAX], f2[RA_FIM_MAX * RA_FIM_MAX];
+	unsigned n1, n2, idx2[RA_FIM_MAX];
 };
-
-static int step2_slot(unsigned q)
-{
-	switch (q) {
-	case RA_PZ: return 0;
-	case RA_TY: return 1;
-	case RA_TX: return 2;
-	case RA_FULL_C0: return 3;
-	case RA_FULL_C2: return 4;
-	default: return -1;
-	}
-}
 
 /* The information of c[0..n) at full; with g, also the step-wise CRLB of
  * the angles from the same two FIMs (rank, condition, θ's bounds). */
@@ -78,16 +79,18 @@ static int info_of(const struct ra_corr *c, size_t n, const double *full, const 
 {
 	struct ra_fim_options fo;
 	struct ra_fim f;
+	unsigned idx[RA_FIM_MAX];
 	memset(in, 0, sizeof *in);
+	in->n1 = ra_model_pc_free(o->range_offset, o->azimuth_scale, idx);
+	in->n2 = ra_model_rcs_free(o->rcs_azimuth, o->rcs_psi4, in->idx2);
+	if (g)
+		g->n_params1 = in->n1;
 	if (!n)
 		return 0;
 	fim_opts(o, 1, &fo);
 	int rc1 = ra_fim_compute(c, n, NULL, full, &fo, &f);
 	if (!rc1) {
-		for (unsigned a = 0; a < f.n_params; a++)
-			for (unsigned b = 0; b < f.n_params; b++)
-				if (f.index[a] < 6 && f.index[b] < 6)
-					in->f1[f.index[a] * 6 + f.index[b]] = f.F[a * f.n_params + b];
+		memcpy(in->f1, f.F, sizeof(double) * f.n_params * f.n_params);
 		if (g) {
 			g->rank = f.rank;
 			g->condition = f.condition;
@@ -100,12 +103,7 @@ static int info_of(const struct ra_corr *c, size_t n, const double *full, const 
 	if (g)
 		g->crlb_step2_theta_y_deg = !rc2 && f.invertible ? f.crlb_sigma[1] / RA_DEG : INFINITY;
 	if (!rc2)
-		for (unsigned a = 0; a < f.n_params; a++)
-			for (unsigned b = 0; b < f.n_params; b++) {
-				int sa = step2_slot(f.index[a]), sb = step2_slot(f.index[b]);
-				if (sa >= 0 && sb >= 0)
-					in->f2[sa * 5 + sb] = f.F[a * f.n_params + b];
-			}
+		memcpy(in->f2, f.F, sizeof(double) * f.n_params * f.n_params);
 	return rc1 ? rc1 : rc2;
 }
 
@@ -131,44 +129,51 @@ static void floor_of(const struct ra_ground_obs *floor, double *up, double *h)
  * first, 0 for none) as the verdict propagates them without a bootstrap:
  * p_x, p_y, θz from step 1, p_z, θy, θx from step 2. */
 /* The information with a prior of prior·(1 m, 1°, 1 dB, 0.01 dB/deg²)⁻² on
- * the diagonal. */
+ * the diagonal (Δr 1 m, k_φ 1, c_φ as c2, c4 1 dB). */
 static void with_prior(const struct info *in, double prior, double *a1, double *a2)
 {
-	memcpy(a1, in->f1, sizeof in->f1);
-	memcpy(a2, in->f2, sizeof in->f2);
-	for (int k = 0; k < 6; k++)
-		a1[k * 7] += prior * (k < 3 ? 1.0 : 1.0 / (RA_DEG * RA_DEG));
-	for (int k = 0; k < 5; k++)
-		a2[k * 6] += prior * (k == 0 ? 1.0 : k < 3 ? 1.0 / (RA_DEG * RA_DEG) : k == 3 ? 1.0 : 1e4);
+	unsigned n1 = in->n1, n2 = in->n2;
+	memcpy(a1, in->f1, sizeof(double) * n1 * n1);
+	memcpy(a2, in->f2, sizeof(double) * n2 * n2);
+	for (unsigned k = 0; k < n1; k++)
+		a1[k * (n1 + 1)] += prior * (k >= 3 && k < 6 ? 1.0 / (RA_DEG * RA_DEG) : 1.0);
+	for (unsigned k = 0; k < n2; k++) {
+		unsigned q = in->idx2[k];
+		a2[k * (n2 + 1)] += prior * (q == RA_TY || q == RA_TX ? 1.0 / (RA_DEG * RA_DEG)
+					     : q == RA_FULL_C2 || q == RA_FULL_CPHI ? 1e4 : 1.0);
+	}
 }
 
 /* log det of both steps' information under the prior: the D-optimal score
  * while a step is not identifiable yet (−INFINITY when not positive). */
 static double log_det(const struct info *in, double prior)
 {
-	double a1[36], a2[25], s = 0;
+	double a1[RA_FIM_MAX * RA_FIM_MAX], a2[RA_FIM_MAX * RA_FIM_MAX], s = 0;
 	with_prior(in, prior, a1, a2);
-	if (ra_la_cholesky(a1, 6) || ra_la_cholesky(a2, 5))
+	if (ra_la_cholesky(a1, in->n1) || ra_la_cholesky(a2, in->n2))
 		return -INFINITY;
-	for (int k = 0; k < 6; k++)
-		s += 2.0 * log(a1[k * 7]);
-	for (int k = 0; k < 5; k++)
-		s += 2.0 * log(a2[k * 6]);
+	for (unsigned k = 0; k < in->n1; k++)
+		s += 2.0 * log(a1[k * (in->n1 + 1)]);
+	for (unsigned k = 0; k < in->n2; k++)
+		s += 2.0 * log(a2[k * (in->n2 + 1)]);
 	return s;
 }
 
 static int judged(const struct info *in, const double *calib, const double *up, double prior, double *sp, double *sr)
 {
-	double a1[36], a2[25], c1[36], c2[25], cov6[36] = {0};
+	double a1[RA_FIM_MAX * RA_FIM_MAX], a2[RA_FIM_MAX * RA_FIM_MAX], cov6[36] = {0};
+	double c1[RA_FIM_MAX * RA_FIM_MAX], c2[RA_FIM_MAX * RA_FIM_MAX];
+	unsigned n1 = in->n1, n2 = in->n2;
 	with_prior(in, prior, a1, a2);
 	*sp = *sr = INFINITY;
-	if (ra_la_spd_inverse(a1, 6, c1) || ra_la_spd_inverse(a2, 5, c2))
+	if (ra_la_spd_inverse(a1, n1, c1) || ra_la_spd_inverse(a2, n2, c2))
 		return -EDOM;
+	/* the FIMs' first six and first three are p, θ and p_z, θy, θx */
 	const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
 	for (int a = 0; a < 3; a++)
 		for (int b = 0; b < 3; b++) {
-			cov6[strong[a] * 6 + strong[b]] = c1[strong[a] * 6 + strong[b]];
-			cov6[weak[a] * 6 + weak[b]] = c2[a * 5 + b];
+			cov6[strong[a] * 6 + strong[b]] = c1[strong[a] * n1 + strong[b]];
+			cov6[weak[a] * 6 + weak[b]] = c2[a * n2 + b];
 		}
 	struct ra_misalign m;
 	if (ra_misalign_compute(up, NULL, calib, cov6, &m))
@@ -185,6 +190,9 @@ static void full_of(const double *calib, const struct ra_guidance_opts *o, doubl
 	memcpy(full, calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = o->c0_dbsm;
 	full[RA_FULL_C2] = o->c2;
+	full[RA_FULL_CPHI] = o->c_phi;
+	full[RA_FULL_C4] = o->c4;
+	full[RA_FULL_KPHI] = o->k_phi;
 }
 
 int ra_guidance_sigma(const struct ra_corr *c, size_t n, const double *calib, const struct ra_guidance_opts *o,
@@ -241,10 +249,10 @@ void ra_guidance_pose_corr(const struct ra_guidance_pose *p, const double *calib
 	memset(out, 0, sizeof *out);
 	pose_point(p, calib, up, h, out->x);
 	ra_transform_point(calib, out->x, xr);
-	out->range_m = sqrt(xr[0] * xr[0] + xr[1] * xr[1] + xr[2] * xr[2]);
-	out->azimuth_rad = atan2(xr[1], xr[0]);
-	double el = ra_elevation_deg(xr);
-	out->rcs_dbsm = o->c0_dbsm + o->c2 * el * el;
+	out->range_m = sqrt(xr[0] * xr[0] + xr[1] * xr[1] + xr[2] * xr[2]) + (o->range_offset ? calib[RA_DR] : 0.0);
+	out->azimuth_rad = atan2(xr[1], xr[0]) * (1.0 + o->k_phi);
+	double el = ra_elevation_deg(xr), phi = out->azimuth_rad / RA_DEG, q = el / RA_C4_REF_DEG;
+	out->rcs_dbsm = o->c0_dbsm + o->c2 * el * el + o->c_phi * phi * phi + o->c4 * q * q * q * q;
 	out->sensor = n ? c[0].sensor : RA_SENSOR_LIDAR;
 	/* a rest like the nearest one collected: its variances and its point's */
 	size_t best = n;
@@ -308,9 +316,9 @@ static void next_pose(const struct ra_corr *c, size_t n, const double *calib, co
 				if (!usable(&pc, o) || info_of(&pc, 1, full, o, &add, NULL))
 					continue;
 				g->candidates++;
-				for (int a = 0; a < 36; a++)
+				for (unsigned a = 0; a < have->n1 * have->n1; a++)
 					add.f1[a] += have->f1[a];
-				for (int a = 0; a < 25; a++)
+				for (unsigned a = 0; a < have->n2 * have->n2; a++)
 					add.f2[a] += have->f2[a];
 				double sp, sr, v = score(&add, calib, up, d_optimal, &sp, &sr);
 				if (!(v < best))
@@ -347,6 +355,29 @@ static void coverage_hints(const struct ra_corr *c, size_t n, const double *cali
 		hint(g, "all poses within 2 m of range: spread them between %.0f and 7 m", 2.0);
 }
 
+/* The two steps with their extensions by the data (o->select_model), as
+ * radalign check runs them (ra_two_step's tests; no robust weights: they
+ * change the weights, not the model): the model kept goes into fitted. */
+static bool fitted_model(const struct ra_corr *c, size_t n, const double *rough, const struct ra_calib_options *co,
+			 struct ra_step_result *s1, struct ra_step_result *s2, struct ra_guidance_opts *fitted)
+{
+	struct ra_two_step_opts t;
+	struct ra_two_step_result r;
+	ra_two_step_opts_default(&t);
+	t.calib = *co;
+	memcpy(t.init, rough, sizeof t.init);
+	t.multi_start = false;
+	t.fim = false;
+	t.rcs_select = t.range_select = true;
+	if (ra_two_step(c, n, &t, &r) || r.s1.status != RA_LM_CONVERGED || r.s2.status != RA_LM_CONVERGED)
+		return false;
+	*s1 = r.s1, *s2 = r.s2;
+	fitted->range_offset = r.range_offset, fitted->azimuth_scale = r.azimuth_scale;
+	fitted->rcs_azimuth = r.rcs_azimuth, fitted->rcs_psi4 = r.rcs_psi4;
+	fitted->k_phi = r.s1.azimuth_scale, fitted->c_phi = r.s2.curve[2], fitted->c4 = r.s2.curve[3];
+	return true;
+}
+
 /* Once both steps are identifiable at the rough calibration, the two steps
  * solved on what was collected (weighted, from the rough calibration): the
  * next poses are predicted, and the bounds taken, at that estimate and its
@@ -363,16 +394,20 @@ static bool current_estimate(const struct ra_corr *c, size_t n, const double *ro
 	co.noise.azimuth_sigma = o->range_sigma_m / 5.0;
 	co.noise.rcs_sigma = o->rcs_sigma_db;
 	co.c0_init = o->c0_dbsm, co.c2_init = o->c2;
-	if (ra_step1_solve(c, n, NULL, &co, rough, &s1) || s1.status != RA_LM_CONVERGED ||
-	    ra_step2_solve(c, n, NULL, &co, &s1, &s2) || s2.status != RA_LM_CONVERGED)
+	*fitted = *o;
+	if (o->select_model) {
+		if (!fitted_model(c, n, rough, &co, &s1, &s2, fitted))
+			return false;
+	} else if (ra_step1_solve(c, n, NULL, &co, rough, &s1) || s1.status != RA_LM_CONVERGED ||
+		   ra_step2_solve(c, n, NULL, &co, &s1, &s2) || s2.status != RA_LM_CONVERGED) {
 		return false;
+	}
 	for (int k = RA_TZ; k <= RA_TX; k++)
 		if (!(fabs(s2.calib[k] - rough[k]) < 10.0 * RA_DEG))
 			return false;
 	if (!(s2.curve[1] < 0) || !isfinite(s2.curve[0]))
 		return false;
 	memcpy(calib, s2.calib, sizeof(double) * RA_NCALIB);
-	*fitted = *o;
 	fitted->c0_dbsm = s2.curve[0], fitted->c2 = s2.curve[1];
 	return true;
 }
@@ -402,6 +437,9 @@ void ra_guidance_compute(const struct ra_corr *c, size_t n, const double *rough,
 	}
 	memcpy(g->calib, calib, sizeof calib);
 	g->c0_dbsm = o->c0_dbsm, g->c2 = o->c2;
+	g->range_offset = o->range_offset, g->azimuth_scale = o->azimuth_scale;
+	g->rcs_azimuth = o->rcs_azimuth, g->rcs_psi4 = o->rcs_psi4;
+	g->k_phi = o->k_phi, g->c_phi = o->c_phi, g->c4 = o->c4;
 	if (n == 0)
 		hint(g, "no target pose accepted yet: place the target %.0f m in front of the radar and keep it still", 4);
 	else
@@ -419,8 +457,12 @@ void ra_guidance_compute(const struct ra_corr *c, size_t n, const double *rough,
 	}
 	if (!g->enough)
 		next_pose(c, n, calib, o, floor, &have, g);
-	if (n && g->rank < 6)
-		hint(g, "not yet identifiable (FIM rank %.0f of 6): add poses at other heights and azimuths", g->rank);
+	if (n && g->rank < g->n_params1) {
+		char f[120];
+		snprintf(f, sizeof f, "not yet identifiable (FIM rank %%.0f of %u): add poses at other heights and azimuths",
+			 g->n_params1);
+		hint(g, f, g->rank);
+	}
 }
 
 void ra_guidance_pose_text(const struct ra_guidance_pose *p, bool floor_known, char *buf, size_t len)

@@ -130,6 +130,83 @@ static void test_next_is_greedy_best(void)
 	CHECK(tried >= 10 && worse == tried, "%u of %u random poses leave at least the chosen one's σ²", worse, tried);
 }
 
+/* The rests of a session over the workspace, their RCS with an antenna
+ * gain falling with azimuth (c_φ·φ², −3 dB at ±40°) when cphi. */
+static unsigned azimuth_rests(const struct guided_session *s, bool cphi, struct ra_corr *c, unsigned max)
+{
+	struct ra_rng rng;
+	unsigned n = 0;
+	ra_rng_seed(&rng, 21);
+	for (unsigned k = 0; k < 60 && n < max; k++) {
+		struct ra_guidance_pose p = {2.0 + 0.09 * k, -40 + (80.0 / 59) * k, 0.2 + 0.03 * (k % 40)};
+		n += guided_rest(s, &p, &rng, c, n, &c[n]);
+	}
+	for (unsigned i = 0; cphi && i < n; i++) {
+		double phi = c[i].azimuth_rad / DEG;
+		c[i].rcs_dbsm += -3.0 / (40.0 * 40.0) * phi * phi;
+	}
+	return n;
+}
+
+/* With select_model the guidance bounds the model the data chose, as
+ * radalign check fits it: with an azimuth gain c_φ is kept and the σ are
+ * of the six-parameter step 2 (the verdict's propagation of that FIM),
+ * larger than the paper's model claims; on the paper's own model nothing
+ * is kept and the guidance is the paper's, byte for byte. */
+static void test_fitted_model(void)
+{
+	struct guided_session s;
+	struct ra_corr c[60];
+	struct ra_guidance paper, fit, plain;
+	guided_setup(7, &s);
+	unsigned n = azimuth_rests(&s, true, c, 60);
+	CHECK(n >= 30, "%u rests", n);
+	ra_guidance_compute(c, n, s.rough, &s.o, &s.floor, &paper);
+	struct ra_guidance_opts o = s.o;
+	o.select_model = true;
+	ra_guidance_compute(c, n, s.rough, &o, &s.floor, &fit);
+	CHECK(fit.estimated && fit.rcs_azimuth && fabs(fit.c_phi + 3.0 / 1600) < 0.3 * 3.0 / 1600,
+	      "c_phi kept: %d, %.5f", fit.rcs_azimuth, fit.c_phi);
+	CHECK(paper.estimated && !paper.rcs_azimuth, "the paper's model without select_model");
+	/* the σ: the fitted model's FIMs, inverted whole, through the verdict's propagation */
+	double full[RA_NFULL] = {0};
+	memcpy(full, fit.calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = fit.c0_dbsm, full[RA_FULL_C2] = fit.c2, full[RA_FULL_CPHI] = fit.c_phi;
+	full[RA_FULL_C4] = fit.c4, full[RA_FULL_KPHI] = fit.k_phi;
+	struct ra_fim_options fo;
+	struct ra_fim f1, f2;
+	ra_fim_options_default(&fo);
+	fo.weighted = true;
+	fo.noise.range_sigma = s.o.range_sigma_m, fo.noise.azimuth_sigma = s.o.range_sigma_m / 5;
+	fo.noise.rcs_sigma = s.o.rcs_sigma_db;
+	fo.range_offset = fit.range_offset, fo.azimuth_scale = fit.azimuth_scale;
+	CHECK(ra_fim_compute(c, n, NULL, full, &fo, &f1) == 0 && f1.invertible, "step 1 FIM");
+	fo.step = 2, fo.range_offset = fo.azimuth_scale = false;
+	fo.rcs_azimuth = fit.rcs_azimuth, fo.rcs_psi4 = fit.rcs_psi4;
+	CHECK(ra_fim_compute(c, n, NULL, full, &fo, &f2) == 0 && f2.invertible && f2.n_params == 5u + fit.rcs_azimuth +
+	      fit.rcs_psi4, "step 2 FIM of %u parameters", f2.n_params);
+	double cov6[36] = {0};
+	const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++) {
+			cov6[strong[a] * 6 + strong[b]] = f1.crlb[strong[a] * f1.n_params + strong[b]];
+			cov6[weak[a] * 6 + weak[b]] = f2.crlb[a * f2.n_params + b];
+		}
+	struct ra_misalign m;
+	double up[3] = {s.floor.n[0], s.floor.n[1], s.floor.n[2]};
+	CHECK(ra_misalign_compute(up, NULL, fit.calib, cov6, &m) == 0, "propagates");
+	CHECK_NEAR(fit.pitch_sigma_deg, m.pitch_sigma / DEG, 1e-6 * fit.pitch_sigma_deg, "pitch σ of the fitted model");
+	CHECK_NEAR(fit.roll_sigma_deg, m.roll_sigma / DEG, 1e-6 * fit.roll_sigma_deg, "roll σ of the fitted model");
+	CHECK(fit.pitch_sigma_deg > 1.05 * paper.pitch_sigma_deg, "c_phi's share: pitch σ %.4f against the paper's %.4f",
+	      fit.pitch_sigma_deg, paper.pitch_sigma_deg);
+	/* on the paper's model: nothing kept, the paper's guidance exactly */
+	n = azimuth_rests(&s, false, c, 60);
+	ra_guidance_compute(c, n, s.rough, &s.o, &s.floor, &plain);
+	ra_guidance_compute(c, n, s.rough, &o, &s.floor, &fit);
+	CHECK(!fit.rcs_azimuth && !fit.rcs_psi4 && !fit.range_offset && !fit.azimuth_scale, "in model: nothing kept");
+	CHECK(memcmp(&fit, &plain, sizeof fit) == 0, "in model: the paper's guidance byte for byte");
+}
+
 /* Following the guidance reaches what the fixed 17 × 2 grid reaches with
  * fewer poses, session after session (the bench has 20+ and more figures). */
 static void test_guided_beats_grid(void)
@@ -174,6 +251,7 @@ static void test_enough(void)
 
 int main(void)
 {
+	test_fitted_model();
 	test_pose_words();
 	test_sigma_matches_propagation();
 	test_next_is_greedy_best();
