@@ -398,15 +398,18 @@ static bool step2_full_rank(const struct ra_corr *corr, size_t n, const uint32_t
 	full[RA_FULL_C2] = a->curve[1];
 	full[RA_FULL_CPHI] = a->curve[2];
 	full[RA_FULL_C4] = a->curve[3];
+	full[RA_FULL_KPHI] = 0.0; /* not step 2's */
 	return ra_fim_compute(corr, n, mult, full, &fo, &f) == 0 && f.rank == f.n_params;
 }
 
 /* The quartic elevation term by the data, after c_φ's test: step 2 again
  * with c4 free over the curve chosen so far, kept when the same test
- * rejects c4 = 0 (the nested weighted fits one parameter apart) and the
- * fit's FIM has full rank: over a narrow band of elevations (low targets
- * in a floor's multipath) c4 is not told from c2 and c0, and a term the
- * data cannot resolve would leave no CRLB. */
+ * rejects c4 = 0 (the nested weighted fits one parameter apart), the fit
+ * with it passes the χ² test (a curve the data still reject is not a
+ * smoother pattern: with a floor's multipath c4 only narrowed σ, the error
+ * unchanged, and the robust weights are what answers there) and its FIM
+ * has full rank (over a narrow band of elevations c4 is not told from c2
+ * and c0, and a term the data cannot resolve would leave no CRLB). */
 static void select_psi4(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_calib_options *o2,
 			struct ra_two_step_result *r)
 {
