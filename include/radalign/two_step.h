@@ -74,14 +74,23 @@ struct ra_two_step_opts {
 	 * (c = RA_RCS_CAUCHY_C), iterated; rcs_extra ends as each rest's added
 	 * variance (0 where nothing was added), what calib.rcs_extra_var takes
 	 * for the bootstrap. A rest at a floor-multipath null then counts for
-	 * little instead of pulling the curve (issue #21). */
+	 * little instead of pulling the curve (issue #21). After c_φ's test
+	 * (and before the robust weights) the curve as chosen is also fitted
+	 * with the quartic elevation term c4·(ψ/10°)⁴ (calib.rcs_psi4), kept by
+	 * the same test one parameter apart: an antenna pattern that is not
+	 * quadratic in dB (a sinc² main lobe). */
 	bool rcs_select;
 	double *rcs_extra;
 	/* Step 1 also with the radar's range offset Δr (calib.range_offset)
 	 * when it was not asked for, kept when the likelihood-ratio test of the
 	 * two weighted fits rejects Δr = 0 at p < RA_RCS_SELECT_P: a radar with a
 	 * range bias (issue #21). Step 2, the FIMs and the result are then of
-	 * the seven-parameter step 1. Default false. */
+	 * the seven-parameter step 1. Then the same for the radar's azimuth
+	 * scale error k_φ (calib.azimuth_scale) over step 1 as chosen; when k_φ
+	 * is kept and Δr was kept by the data, Δr is tested again beside k_φ
+	 * and dropped when the test no longer rejects Δr = 0 (a scale error
+	 * alone also makes Δr look needed: a forward shift of p with Δr mimics
+	 * it, and moves the elevations step 2 sees). Default false. */
 	bool range_select;
 };
 
@@ -136,14 +145,22 @@ struct ra_two_step_result {
 	 * p-value, and both fits' AIC (χ² + 2·parameters; NaN when not tried) */
 	bool rcs_azimuth;
 	double rcs_lr_chi2, rcs_lr_p, rcs_aic[2];
+	/* rcs_select: whether the quartic term c4 was kept, and its test's Δχ²
+	 * and p-value against the curve without it (NaN when not tried) */
+	bool rcs_psi4;
+	double psi4_lr_chi2, psi4_lr_p;
 	/* the robust weights: whether they were used, τ² (dB²), and how many
 	 * rests ended with less than half their stated weight */
 	bool rcs_robust;
 	double rcs_tau2;
 	size_t rcs_downweighted;
-	/* range_select: whether Δr was kept, and the test's p-value (NaN when not tried) */
+	/* range_select: whether Δr was kept, and the test's p-value (NaN when
+	 * not tried; beside k_φ when k_φ was kept); whether k_φ was kept (its
+	 * value s1.azimuth_scale) and its test's p-value */
 	bool range_offset;
 	double range_lr_p;
+	bool azimuth_scale;
+	double scale_lr_p;
 };
 
 /* Both steps over corr[0..n) with o (NULL: the defaults) into r (cleared

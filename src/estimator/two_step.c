@@ -112,15 +112,18 @@ static int step_fim(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	ra_fim_options_default(&fo);
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
+	fo.azimuth_scale = step == 1 && o->calib.azimuth_scale;
 	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
+	fo.rcs_psi4 = step == 2 && o->calib.rcs_psi4;
 	fo.rcs_extra_var = step == 2 ? o->calib.rcs_extra_var : NULL;
 	fo.weighted = weighted;
 	fo.noise = o->calib.noise;
 	*sigma = NAN;
 	if (!weighted)
-		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)s->n_used, o->calib.range_offset ? 7 : 6,
-						    &fo.sigma)
-				   : residual_sigma(s->cost, (double)s->n_used, RA_NSTEP2 + fo.rcs_azimuth, &fo.sigma);
+		*sigma = step == 1 ? residual_sigma(s->cost, 2.0 * (double)s->n_used,
+						    6 + o->calib.range_offset + o->calib.azimuth_scale, &fo.sigma)
+				   : residual_sigma(s->cost, (double)s->n_used,
+						    RA_NSTEP2 + fo.rcs_azimuth + fo.rcs_psi4, &fo.sigma);
 	int rc = ra_fim_compute(corr, n, mult, full, &fo, f);
 	struct ra_ident_limits lim;
 	ra_ident_limits_default(&lim);
@@ -146,7 +149,9 @@ static void step_cov(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 	ra_fim_options_default(&fo);
 	fo.step = step;
 	fo.range_offset = o->calib.range_offset;
+	fo.azimuth_scale = step == 1 && o->calib.azimuth_scale;
 	fo.rcs_azimuth = step == 2 && o->calib.rcs_azimuth;
+	fo.rcs_psi4 = step == 2 && o->calib.rcs_psi4;
 	fo.noise = o->calib.noise;
 	*rc = ra_sandwich_compute(corr, n, mult, full, &fo, sw);
 	memcpy(sigma, sw->sigma, sizeof sw->sigma);
@@ -163,6 +168,8 @@ static void both_fims(const struct ra_corr *corr, size_t n, const struct ra_two_
 	full[RA_FULL_C0] = r->step_rc[1] ? o->calib.c0_init : r->s2.curve[0];
 	full[RA_FULL_C2] = r->step_rc[1] ? o->calib.c2_init : r->s2.curve[1];
 	full[RA_FULL_CPHI] = r->step_rc[1] ? 0.0 : r->s2.curve[2];
+	full[RA_FULL_C4] = r->step_rc[1] ? 0.0 : r->s2.curve[3];
+	full[RA_FULL_KPHI] = r->s1.azimuth_scale;
 	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
 	/* step 1's p_z, θy, θx are held to the limits only when step 2 did not
 	 * refine them: otherwise their σ are step 2's, judged there */
@@ -200,6 +207,48 @@ static void select_range(const struct ra_corr *corr, size_t n, const struct ra_t
 	}
 }
 
+/* The likelihood-ratio test's p-value of a one-parameter extension whose
+ * weighted fit costs `with` against `without`. */
+static double lr_p(double without, double with)
+{
+	double d = 2.0 * (without - with);
+	return ra_chi2_sf(d > 0 ? d : 0.0, 1.0);
+}
+
+/* Step 1 with k_φ free over step 1 as chosen (o->range_select), kept by
+ * the same test; then Δr, when the data kept it, again beside k_φ. */
+static void select_scale(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o,
+			 struct ra_two_step_result *r)
+{
+	struct ra_calib_options o1 = o->calib;
+	struct ra_step_result s, t;
+	const uint32_t *mult = r->n_rejected ? o->mult : NULL;
+	if (!o->range_select || o->calib.azimuth_scale || !o->calib.weighted || r->s1.status != RA_LM_CONVERGED)
+		return;
+	o1.range_offset = o->calib.range_offset || r->range_offset;
+	o1.azimuth_scale = true;
+	if (ra_step1_solve(corr, n, mult, &o1, r->s1.calib, &s) || s.status != RA_LM_CONVERGED)
+		return;
+	r->scale_lr_p = lr_p(r->s1.cost, s.cost);
+	if (!(r->scale_lr_p < RA_RCS_SELECT_P))
+		return;
+	r->s1 = s;
+	r->azimuth_scale = true;
+	if (!r->range_offset)
+		return;
+	o1.range_offset = false;
+	double init[RA_NCALIB];
+	memcpy(init, s.calib, sizeof init);
+	init[RA_DR] = 0.0;
+	if (ra_step1_solve(corr, n, mult, &o1, init, &t) || t.status != RA_LM_CONVERGED)
+		return;
+	r->range_lr_p = lr_p(t.cost, s.cost);
+	if (!(r->range_lr_p < RA_RCS_SELECT_P)) {
+		r->s1 = t;
+		r->range_offset = false;
+	}
+}
+
 /* Step 2's plain RCS residual of item c at s, and the item's stated
  * variance *v. */
 static double rcs_residual(const struct ra_corr *c, const struct ra_calib_options *o, const struct ra_step_result *s,
@@ -207,9 +256,9 @@ static double rcs_residual(const struct ra_corr *c, const struct ra_calib_option
 {
 	double xr[3];
 	ra_transform_point(s->calib, c->x, xr);
-	double psi = ra_elevation_deg(xr), phi = c->azimuth_rad * RA_RAD2DEG;
+	double psi = ra_elevation_deg(xr), phi = c->azimuth_rad * RA_RAD2DEG, q = psi / RA_C4_REF_DEG;
 	*v = c->rcs_var > 0 ? c->rcs_var : o->noise.rcs_sigma * o->noise.rcs_sigma;
-	return c->rcs_dbsm - (s->curve[1] * psi * psi + s->curve[0] + s->curve[2] * phi * phi);
+	return c->rcs_dbsm - (s->curve[1] * psi * psi + s->curve[0] + s->curve[2] * phi * phi + s->curve[3] * (q * q * q * q));
 }
 
 /* The k-th smallest of a[0..n) (a is reordered). */
@@ -330,6 +379,56 @@ static void select_curve(const struct ra_corr *corr, size_t n, const uint32_t *m
 	}
 }
 
+/* Whether the weighted step-2 FIM of fit a under options o has full rank. */
+static bool step2_full_rank(const struct ra_corr *corr, size_t n, const uint32_t *mult,
+			    const struct ra_calib_options *o, const struct ra_step_result *a)
+{
+	struct ra_fim_options fo;
+	struct ra_fim f;
+	double full[RA_NFULL];
+	ra_fim_options_default(&fo);
+	fo.step = 2;
+	fo.rcs_azimuth = o->rcs_azimuth;
+	fo.rcs_psi4 = o->rcs_psi4;
+	fo.rcs_extra_var = o->rcs_extra_var;
+	fo.weighted = true;
+	fo.noise = o->noise;
+	memcpy(full, a->calib, sizeof(double) * RA_NCALIB);
+	full[RA_FULL_C0] = a->curve[0];
+	full[RA_FULL_C2] = a->curve[1];
+	full[RA_FULL_CPHI] = a->curve[2];
+	full[RA_FULL_C4] = a->curve[3];
+	full[RA_FULL_KPHI] = 0.0; /* not step 2's */
+	return ra_fim_compute(corr, n, mult, full, &fo, &f) == 0 && f.rank == f.n_params;
+}
+
+/* The quartic elevation term by the data, after c_φ's test: step 2 again
+ * with c4 free over the curve chosen so far, kept when the same test
+ * rejects c4 = 0 (the nested weighted fits one parameter apart), the fit
+ * with it passes the χ² test (a curve the data still reject is not a
+ * smoother pattern: with a floor's multipath c4 only narrowed σ, the error
+ * unchanged, and the robust weights are what answers there) and its FIM
+ * has full rank (over a narrow band of elevations c4 is not told from c2
+ * and c0, and a term the data cannot resolve would leave no CRLB). */
+static void select_psi4(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_calib_options *o2,
+			struct ra_two_step_result *r)
+{
+	struct ra_calib_options oq = *o2;
+	struct ra_step_result a;
+	if (!o2->weighted || r->step_rc[1] || r->s2.status != RA_LM_CONVERGED)
+		return;
+	oq.rcs_azimuth = r->rcs_azimuth;
+	oq.rcs_psi4 = true;
+	if (ra_step2_solve(corr, n, mult, &oq, &r->s1, &a) || a.status != RA_LM_CONVERGED)
+		return;
+	r->psi4_lr_chi2 = 2.0 * (r->s2.cost - a.cost);
+	r->psi4_lr_p = ra_chi2_sf(r->psi4_lr_chi2 > 0 ? r->psi4_lr_chi2 : 0.0, 1.0);
+	if (r->psi4_lr_p < RA_RCS_SELECT_P && !(a.p_value < RA_RCS_SELECT_P) && step2_full_rank(corr, n, mult, &oq, &a)) {
+		r->s2 = a;
+		r->rcs_psi4 = true;
+	}
+}
+
 int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_opts *o_in,
 		struct ra_two_step_result *r)
 {
@@ -339,7 +438,8 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	memset(r, 0, sizeof *r);
 	r->sigma1 = r->sigma2 = NAN;
 	r->rcs_lr_chi2 = r->rcs_lr_p = r->rcs_aic[0] = r->rcs_aic[1] = NAN;
-	r->range_lr_p = NAN;
+	r->psi4_lr_chi2 = r->psi4_lr_p = NAN;
+	r->range_lr_p = r->scale_lr_p = NAN;
 	if (!corr || n == 0)
 		return -EINVAL;
 	if (!o_in)
@@ -353,18 +453,23 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 		return r->step_rc[0];
 	reject_rows(corr, n, o, r);
 	select_range(corr, n, o, r);
+	select_scale(corr, n, o, r);
 	/* 2. step 2 from step 1, weighted unless the caller knows no RCS variance */
 	struct ra_calib_options o2 = o->calib;
 	r->step2_weighted = o2.weighted = o->calib.weighted && !o->step2_unweighted;
 	r->step_rc[1] = ra_step2_solve(corr, n, r->n_rejected ? o->mult : NULL, &o2, &r->s1, &r->s2);
 	r->rcs_azimuth = o2.rcs_azimuth;
+	r->rcs_psi4 = o2.rcs_psi4;
 	const uint32_t *m2 = r->n_rejected ? o->mult : NULL;
 	/* the curve first (a gain falling with azimuth is a model error, not
 	 * scatter), then the weights if the chosen curve still fits worse than
 	 * the stated variances allow */
 	if (o->rcs_select && !o2.rcs_azimuth)
 		select_curve(corr, n, m2, &o2, r);
+	if (o->rcs_select && !o2.rcs_psi4)
+		select_psi4(corr, n, m2, &o2, r);
 	o2.rcs_azimuth = r->rcs_azimuth;
+	o2.rcs_psi4 = r->rcs_psi4;
 	if (o->rcs_select && o->rcs_extra && o2.weighted && !r->step_rc[1] && r->s2.status == RA_LM_CONVERGED &&
 	    r->s2.p_value < RA_RCS_SELECT_P)
 		robust_step2(corr, n, m2, &o2, o->rcs_extra, r);
@@ -376,8 +481,10 @@ int ra_two_step(const struct ra_corr *corr, size_t n, const struct ra_two_step_o
 	/* 4. the information of each step and what it says, of the model fitted */
 	struct ra_two_step_opts of = *o;
 	of.calib.rcs_azimuth = r->rcs_azimuth;
+	of.calib.rcs_psi4 = r->rcs_psi4;
 	of.calib.rcs_extra_var = o2.rcs_extra_var;
 	of.calib.range_offset = o->calib.range_offset || r->range_offset;
+	of.calib.azimuth_scale = o->calib.azimuth_scale || r->azimuth_scale;
 	if (o->fim)
 		both_fims(corr, n, &of, r);
 	if (r->step_rc[1])

@@ -9,7 +9,11 @@
  * and roll against the true ground (the LiDAR's mount) must be unbiased
  * to a third of their CRLB σ with the curve chosen by the data; with the
  * paper's curve alone they are not (the azimuth gain pulls them), which is
- * what shows the test can fail. The LiDAR finder, the registration's gates
+ * what shows the test can fail. The sinc² pattern alone: the quartic term
+ * c4 by the data takes its pitch bias under σ/3 (the paper's curve leaves
+ * it over); a 2 % azimuth scale error: k_φ by the data keeps its bias
+ * under σ/3 (Δr alone took it for a range offset). `--sessions N --table` prints the README's table of every
+ * effect alone and together. The LiDAR finder, the registration's gates
  * and the detection-floor correction are not in this loop (poses seen in
  * fewer than 90% of their cycles are left out instead): bench_physics.py
  * runs the whole programs. */
@@ -29,13 +33,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { SESSIONS = 40, MAX_POSES = 64 };
+/* make check's count; --sessions N (up to MAX_SESSIONS) for the README's table */
+enum { SESSIONS = 40, MAX_SESSIONS = 1000, MAX_POSES = 64 };
+static int sessions = SESSIONS;
 
 static const char model[] = "{\"session\": {\"heights\": 9, \"positions_per_height\": 3}}";
 static const char dry[] =
 	"{\"session\": {\"heights\": 9, \"positions_per_height\": 3}, \"radar\": {\"range_bias_m\": 0.1},"
 	" \"physics\": {\"azimuth_gain_db\": -3, \"elevation_pattern\": \"sinc2\", \"reflector_directivity\": 1,"
 	" \"azimuth_scale_error\": 0.02}}";
+static const char sinc2[] = "{\"session\": {\"heights\": 9, \"positions_per_height\": 3},"
+			    " \"physics\": {\"elevation_pattern\": \"sinc2\"}}";
+static const char scale[] = "{\"session\": {\"heights\": 9, \"positions_per_height\": 3},"
+			    " \"physics\": {\"azimuth_scale_error\": 0.02}}";
 static const char combined[] =
 	"{\"session\": {\"heights\": 9, \"positions_per_height\": 3, \"height_min_m\": 0.15, \"height_max_m\": 2.0},"
 	" \"radar\": {\"range_bias_m\": 0.1},"
@@ -91,7 +101,7 @@ static bool range_select = true; /* off with a second argument "norange" (explor
 
 struct outcome {
 	double err[2], sigma[2];
-	bool azimuth;
+	bool azimuth, range, psi4, scale;
 };
 
 /* One session (its seed and the radar's pitch/roll) through the two steps. */
@@ -149,13 +159,16 @@ static int session(const char *json, uint64_t seed, double pitch, double roll, b
 	o->sigma[0] = m.pitch_sigma / RA_DEG;
 	o->sigma[1] = m.roll_sigma / RA_DEG;
 	o->azimuth = t.rcs_azimuth;
+	o->range = t.range_offset;
+	o->psi4 = t.rcs_psi4;
+	o->scale = t.azimuth_scale;
 	return 0;
 }
 
 /* Bias (mean error), its standard error, the median σ and RMS(error/σ). */
 static void summary(const struct outcome *o, int n, int a, double *bias, double *se, double *sigma, double *z)
 {
-	double m = 0, v = 0, zz = 0, s[SESSIONS];
+	double m = 0, v = 0, zz = 0, s[MAX_SESSIONS];
 	for (int i = 0; i < n; i++)
 		m += o[i].err[a] / n;
 	for (int i = 0; i < n; i++) {
@@ -176,21 +189,27 @@ static void summary(const struct outcome *o, int n, int a, double *bias, double 
  * and roll [1]. Returns the sessions solved. */
 struct figures {
 	double b[2], se[2], sig[2], z[2];
+	int range_kept, psi4_kept, scale_kept; /* sessions where the data kept Δr, c4, k_φ (by the data only) */
 };
 
 static int run(const char *json, struct figures *data, struct figures *paper, int *kept)
 {
-	static struct outcome by_data[SESSIONS], by_paper[SESSIONS];
+	static struct outcome by_data[MAX_SESSIONS], by_paper[MAX_SESSIONS];
 	struct ra_rng g;
 	int n = 0;
 	*kept = 0;
+	data->range_kept = paper->range_kept = data->psi4_kept = paper->psi4_kept = 0;
+	data->scale_kept = paper->scale_kept = 0;
 	ra_rng_seed(&g, 2026);
-	for (int i = 0; i < SESSIONS; i++) {
+	for (int i = 0; i < sessions; i++) {
 		double pitch = 6 * ra_rng_uniform(&g) - 3, roll = 6 * ra_rng_uniform(&g) - 3;
 		if (session(json, 1000 + i, pitch, roll, true, &by_data[n]) ||
 		    session(json, 1000 + i, pitch, roll, false, &by_paper[n]))
 			continue;
 		*kept += by_data[n].azimuth;
+		data->range_kept += by_data[n].range;
+		data->psi4_kept += by_data[n].psi4;
+		data->scale_kept += by_data[n].scale;
 		n++;
 	}
 	for (int a = 0; a < 2 && n > 2; a++) {
@@ -204,21 +223,90 @@ static void print(const char *what, int n, int kept, const struct figures *d, co
 {
 	static const char *const name[2] = {"pitch", "roll"};
 	for (int a = 0; a < 2; a++)
-		printf("%s, %d sessions (c_phi kept in %d), %s: by the data bias %+.4f (se %.4f) deg, sigma %.4f, "
+		printf("%s, %d sessions (c_phi kept in %d, c4 in %d), %s: by the data bias %+.4f (se %.4f) deg, sigma %.4f, "
 		       "RMS e/sigma %.2f; paper's curve bias %+.4f (se %.4f), sigma %.4f, RMS e/sigma %.2f\n",
-		       what, n, kept, name[a], d->b[a], d->se[a], d->sig[a], d->z[a], p->b[a], p->se[a], p->sig[a],
+		       what, n, kept, d->psi4_kept, name[a], d->b[a], d->se[a], d->sig[a], d->z[a], p->b[a], p->se[a], p->sig[a],
 		       p->z[a]);
+}
+
+/* The README's table (issue #21): each effect alone over the same 27-pose
+ * session, every effect but multipath, and every effect (test's combined
+ * case: targets from 0.15 m, where the floor's multipath is strongest). */
+#define BASE "\"session\": {\"heights\": 9, \"positions_per_height\": 3}"
+static const struct condition {
+	const char *name, *json;
+} conditions[] = {
+	{"none (the estimator's model)", model},
+	{"azimuth gain -3 dB at +-75 deg", "{" BASE ", \"physics\": {\"azimuth_gain_db\": -3}}"},
+	{"sinc2 elevation pattern", "{" BASE ", \"physics\": {\"elevation_pattern\": \"sinc2\"}}"},
+	{"trihedral directivity, 3 deg aim error", "{" BASE ", \"physics\": {\"reflector_directivity\": 1}}"},
+	{"multipath, concrete, 24 GHz, horizontal", "{" BASE ", \"physics\": {\"multipath\": 1}}"},
+	{"multipath at 77 GHz", "{" BASE ", \"physics\": {\"multipath\": 1, \"frequency_ghz\": 77}}"},
+	{"multipath, vertical polarisation",
+	 "{" BASE ", \"physics\": {\"multipath\": 1, \"polarisation\": \"vertical\"}}"},
+	{"range bias 0.1 m", "{" BASE ", \"radar\": {\"range_bias_m\": 0.1}}"},
+	{"azimuth scale error +2 %", "{" BASE ", \"physics\": {\"azimuth_scale_error\": 0.02}}"},
+	{"every effect but multipath", dry},
+	{"every effect", combined},
+};
+
+/* One markdown row: the paper's curve, then the data's (auto) with σ. */
+static void table_row(const char *name, int n, int kept, const struct figures *d, const struct figures *p)
+{
+	printf("| %s (%d solved) | %+.3f ± %.3f, z %.2f / %+.3f ± %.3f, z %.2f | "
+	       "%+.3f ± %.3f (σ %.3f), z %.2f / %+.3f ± %.3f (σ %.3f), z %.2f | %d/%d, c4 %d, Δr %d, k_φ %d | %s |\n",
+	       name, n, p->b[0], p->se[0], p->z[0], p->b[1], p->se[1], p->z[1], d->b[0], d->se[0], d->sig[0],
+	       d->z[0], d->b[1], d->se[1], d->sig[1], d->z[1], kept, n, d->psi4_kept, d->range_kept, d->scale_kept,
+	       fabs(d->b[0]) < d->sig[0] / 3 && fabs(d->b[1]) < d->sig[1] / 3 ? "yes" : "no");
+}
+
+static void table(void)
+{
+	printf("| effect (sessions solved of %d) | paper: pitch / roll, bias ± se, z = RMS(error/σ) | "
+	       "auto: pitch / roll | auto kept c_φ, c4, Δr, k_φ | auto's |bias| < σ/3 (both) |\n|---|---|---|---|---|\n",
+	       sessions);
+	for (size_t k = 0; k < sizeof conditions / sizeof conditions[0]; k++) {
+		struct figures d, p;
+		int kept, n = run(conditions[k].json, &d, &p, &kept);
+		if (n > 2)
+			table_row(conditions[k].name, n, kept, &d, &p);
+		else
+			printf("| %s | %d solved | | | |\n", conditions[k].name, n);
+	}
+}
+
+/* tests/unit/test_physics_bias [--sessions N] [--table | JSON [norange]]:
+ * without JSON or --table, the make check test. */
+static int options(int argc, char **argv, int *next)
+{
+	int i = 1;
+	if (i + 1 < argc && !strcmp(argv[i], "--sessions")) {
+		sessions = atoi(argv[i + 1]);
+		if (sessions < 3 || sessions > MAX_SESSIONS) {
+			fprintf(stderr, "--sessions: 3 to %d\n", MAX_SESSIONS);
+			return -1;
+		}
+		i += 2;
+	}
+	*next = i;
+	return 0;
 }
 
 int main(int argc, char **argv)
 {
 	struct figures d, p;
-	int kept, n;
-	if (argc > 1) { /* exploring another scenario: tests/unit/test_physics_bias '{"physics": {...}}' [norange] */
-		range_select = !(argc > 2 && !strcmp(argv[2], "norange"));
-		n = run(argv[1], &d, &p, &kept);
+	int kept, n, a0;
+	if (options(argc, argv, &a0))
+		return 2;
+	if (a0 < argc && !strcmp(argv[a0], "--table")) {
+		table();
+		return 0;
+	}
+	if (a0 < argc) { /* exploring another scenario: '{"physics": {...}}' [norange] */
+		range_select = !(a0 + 1 < argc && !strcmp(argv[a0 + 1], "norange"));
+		n = run(argv[a0], &d, &p, &kept);
 		if (n > 2)
-			print(argv[1], n, kept, &d, &p);
+			print(argv[a0], n, kept, &d, &p);
 		return 0;
 	}
 	/* the paper's own model: nothing to correct, and nothing is */
@@ -228,7 +316,28 @@ int main(int argc, char **argv)
 	for (int a = 0; a < 2; a++)
 		CHECK(fabs(d.b[a]) < d.sig[a] / 3 && d.z[a] < 1.5, "model: bias %+.4f, sigma %.4f, z %.2f", d.b[a],
 		      d.sig[a], d.z[a]);
-	CHECK(kept <= 2, "model: the azimuth term kept in %d", kept);
+	CHECK(kept <= 2 && d.psi4_kept <= 3, "model: the azimuth term kept in %d, c4 in %d (a 1%% test)", kept,
+	      d.psi4_kept);
+	/* a sinc² main lobe: the quartic term by the data takes the paper's
+	 * curve's pitch bias (0.08°, over σ/3) under σ/3 */
+	n = run(sinc2, &d, &p, &kept);
+	CHECK(n >= SESSIONS - 1, "sinc2: %d of %d sessions", n, SESSIONS);
+	print("sinc2 elevation pattern", n, kept, &d, &p);
+	CHECK(d.psi4_kept >= SESSIONS * 3 / 4, "sinc2: c4 kept in %d", d.psi4_kept);
+	for (int a = 0; a < 2; a++)
+		CHECK(fabs(d.b[a]) < d.sig[a] / 3 && d.z[a] < 1.5, "sinc2: bias %+.4f under sigma/3 = %.4f, z %.2f",
+		      d.b[a], d.sig[a] / 3, d.z[a]);
+	CHECK(fabs(p.b[0]) > p.sig[0] / 3, "sinc2: the paper's curve alone biased: %+.4f, sigma/3 %.4f", p.b[0],
+	      p.sig[0] / 3);
+	/* a 2 % azimuth scale error: k_φ by the data (Δr alone took it for a
+	 * range offset, +0.064° in pitch, over σ/3) */
+	n = run(scale, &d, &p, &kept);
+	CHECK(n >= SESSIONS - 1, "scale: %d of %d sessions", n, SESSIONS);
+	print("azimuth scale error", n, kept, &d, &p);
+	CHECK(d.scale_kept >= SESSIONS * 3 / 4 && d.range_kept <= SESSIONS / 5, "scale: k_phi kept in %d, delta r in %d",
+	      d.scale_kept, d.range_kept);
+	for (int a = 0; a < 2; a++)
+		CHECK(fabs(d.b[a]) < d.sig[a] / 3, "scale: bias %+.4f under sigma/3 = %.4f", d.b[a], d.sig[a] / 3);
 	/* every effect but the floor's multipath: unbiased to a third of σ by
 	 * the data, biased and overconfident with the paper's curve alone */
 	n = run(dry, &d, &p, &kept);
