@@ -234,6 +234,50 @@ double ra_model_rcs_var(const struct ra_noise *noise, const struct ra_corr *c, c
 	return v;
 }
 
+/* eval's weighted residuals: r and, when jac, full[dim][RA_NFULL] whitened
+ * by the item's noise (the RCS's 1/σ; step 1's W on the reported azimuth's
+ * cs0, sn0), with the 3D point's covariance through g when it has one. */
+static int eval_whiten(const struct ra_model *m, const struct ra_corr *c, size_t item, unsigned dim,
+		       const double (*g)[3], double cs0, double sn0, bool jac, double *r,
+		       double (*full)[RA_NFULL])
+{
+	/* gx[k] = d prediction_k / d x_s = g[k]·R: how the 3D point's error
+	 * moves residual k (the sign does not matter for a variance) */
+	double gx[RA_LM_MAX_RESID][3];
+	bool eiv = ra_model_has_x_cov(c);
+	if (eiv)
+		for (unsigned k = 0; k < dim; k++)
+			for (int b = 0; b < 3; b++)
+				gx[k][b] = g[k][0] * m->rot.r[b] + g[k][1] * m->rot.r[3 + b] +
+					   g[k][2] * m->rot.r[6 + b];
+	if (m->kind == RA_MODEL_RCS) {
+		double v = ra_model_rcs_var(&m->noise, c, m->rcs_extra_var, item);
+		/* through the elevation and the curve's slope 2·c2·ψ */
+		if (eiv)
+			v += ra_model_quad3(gx[0], c->x_cov, gx[0]);
+		if (!(v > 0))
+			return -EINVAL;
+		double w = 1.0 / sqrt(v);
+		r[0] *= w;
+		for (unsigned j = 0; jac && j < RA_NFULL; j++)
+			full[0][j] *= w;
+	} else if (dim == 2) {
+		double W[4];
+		int rc = whitening(&m->noise, c, cs0, sn0, eiv ? (const double(*)[3])gx : NULL, W);
+		if (rc)
+			return rc;
+		double r0 = r[0], r1 = r[1];
+		r[0] = W[0] * r0 + W[1] * r1;
+		r[1] = W[2] * r0 + W[3] * r1;
+		for (unsigned j = 0; jac && j < RA_NFULL; j++) {
+			double a = full[0][j], b = full[1][j];
+			full[0][j] = W[0] * a + W[1] * b;
+			full[1][j] = W[2] * a + W[3] * b;
+		}
+	}
+	return 0;
+}
+
 static int eval(const void *ctx, size_t item, const double *x, double *r, double *J)
 {
 	const struct ra_model *m = ctx;
@@ -340,40 +384,9 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 	}
 
 	if (m->weighted) {
-		/* gx[k] = d prediction_k / d x_s = g[k]·R: how the 3D point's error
-		 * moves residual k (the sign does not matter for a variance) */
-		double gx[RA_LM_MAX_RESID][3];
-		bool eiv = ra_model_has_x_cov(c);
-		if (eiv)
-			for (unsigned k = 0; k < dim; k++)
-				for (int b = 0; b < 3; b++)
-					gx[k][b] = g[k][0] * m->rot.r[b] + g[k][1] * m->rot.r[3 + b] +
-						   g[k][2] * m->rot.r[6 + b];
-		if (m->kind == RA_MODEL_RCS) {
-			double v = ra_model_rcs_var(&m->noise, c, m->rcs_extra_var, item);
-			/* through the elevation and the curve's slope 2·c2·ψ */
-			if (eiv)
-				v += ra_model_quad3(gx[0], c->x_cov, gx[0]);
-			if (!(v > 0))
-				return -EINVAL;
-			double w = 1.0 / sqrt(v);
-			r[0] *= w;
-			for (unsigned j = 0; J && j < RA_NFULL; j++)
-				full[0][j] *= w;
-		} else if (dim == 2) {
-			double W[4];
-			int rc = whitening(&m->noise, c, cs0, sn0, eiv ? (const double(*)[3])gx : NULL, W);
-			if (rc)
-				return rc;
-			double r0 = r[0], r1 = r[1];
-			r[0] = W[0] * r0 + W[1] * r1;
-			r[1] = W[2] * r0 + W[3] * r1;
-			for (unsigned j = 0; J && j < RA_NFULL; j++) {
-				double a = full[0][j], b = full[1][j];
-				full[0][j] = W[0] * a + W[1] * b;
-				full[1][j] = W[2] * a + W[3] * b;
-			}
-		}
+		int rc = eval_whiten(m, c, item, dim, (const double(*)[3])g, cs0, sn0, J != NULL, r, full);
+		if (rc)
+			return rc;
 	}
 
 	if (J)
