@@ -253,11 +253,14 @@ demo: build-deps
 
 tsan-tests: $(PROGS) $(TSAN_UNITS)
 
+# make check's builds two jobs at a time (the machines' cores) unless make was
+# given -j itself: a bare `make check` compiled them one file at a time
+CHECK_J = $(if $(findstring -j,$(MAKEFLAGS))$(findstring jobserver,$(MAKEFLAGS)),,-j2)
 check-build:
-	@$(MAKE) --no-print-directory O=$(O) tests
-	@$(MAKE) --no-print-directory O=$(O)/san SAN=1 tests
-	@$(MAKE) --no-print-directory O=$(O)/tsan TSAN=1 tsan-tests
-	@$(MAKE) --no-print-directory O=$(O) fuzz-build
+	@$(MAKE) --no-print-directory $(CHECK_J) O=$(O) tests
+	@$(MAKE) --no-print-directory $(CHECK_J) O=$(O)/san SAN=1 tests
+	@$(MAKE) --no-print-directory $(CHECK_J) O=$(O)/tsan TSAN=1 tsan-tests
+	@$(MAKE) --no-print-directory $(CHECK_J) O=$(O) fuzz-build
 
 check: deps
 	@$(MAKE) --no-print-directory check-build
