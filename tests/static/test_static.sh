@@ -18,18 +18,42 @@ pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
 
+# The analysers' output is cached in BUILD_DIR/static-cache under the SHA-256
+# of everything it depends on: cppcheck's version, options, list and every file
+# under src/, drivers/ and include/; for -fanalyzer, per C file, the compiler's
+# version, the flags and the file preprocessed with its comments (-E -C: every
+# byte the analyzer reads, the headers' included). What has not changed is not
+# analysed again (-fanalyzer ~1 s a file, 103 files; cppcheck ~10 s); a changed
+# file, header, flag or tool is. Entries are renamed into place, so runs beside
+# each other share them.
+CACHE=${1:+$1/static-cache}
+[ -n "$CACHE" ] && ! mkdir -p "$CACHE" 2>/dev/null && CACHE=
+
 # --- cppcheck: every finding it prints is one the list does not suppress
 if command -v cppcheck >/dev/null; then
 	t0=$(date +%s%N)
-	cppcheck -q -j "$JOBS" --std=c11 --enable=warning,portability -Iinclude -Isrc -D_GNU_SOURCE \
-		--suppressions-list=tests/static/cppcheck.supp --template='{file}:{line}: {severity}: {id}: {message}' \
-		src drivers >"$T/cppcheck.out" 2>&1
-	rc=$?
+	CPPOPTS=(--std=c11 --enable=warning,portability -Iinclude -Isrc -D_GNU_SOURCE
+		--suppressions-list=tests/static/cppcheck.supp --template='{file}:{line}: {severity}: {id}: {message}')
+	ckey= hit=
+	if [ -n "$CACHE" ]; then
+		ckey=cppcheck-$({ cppcheck --version; printf '%s\n' "${CPPOPTS[@]}"; find src drivers include tests/static/cppcheck.supp -type f |
+			LC_ALL=C sort | while read -r f; do echo "== $f"; cat "$f"; done; } | sha256sum | cut -c1-64)
+	fi
+	if [ -n "$ckey" ] && [ -f "$CACHE/$ckey.rc" ]; then
+		cp "$CACHE/$ckey.out" "$T/cppcheck.out" && rc=$(cat "$CACHE/$ckey.rc") && hit=" (unchanged since a run before: from $CACHE)"
+	else
+		cppcheck -q -j "$JOBS" "${CPPOPTS[@]}" src drivers >"$T/cppcheck.out" 2>&1
+		rc=$?
+		if [ -n "$ckey" ]; then
+			cp "$T/cppcheck.out" "$CACHE/$ckey.out.$$" && mv -f "$CACHE/$ckey.out.$$" "$CACHE/$ckey.out" &&
+				echo "$rc" >"$CACHE/$ckey.rc.$$" && mv -f "$CACHE/$ckey.rc.$$" "$CACHE/$ckey.rc"
+		fi
+	fi
 	secs=$(awk -v a="$t0" -v b="$(date +%s%N)" 'BEGIN {print (b - a) / 1e9}')
 	n=$(grep -cE '^[^ ]+:[0-9]+: ' "$T/cppcheck.out")
 	[ "$rc" = 0 ] && [ "$n" = 0 ] && ok || { bad "cppcheck: $n findings (exit status $rc):"; cat "$T/cppcheck.out" >&2; }
-	printf 'static: cppcheck %s: %d findings beyond tests/static/cppcheck.supp, %.1f s\n' \
-		"$(cppcheck --version | sed 's/^Cppcheck //')" "$n" "$secs"
+	printf 'static: cppcheck %s%s: %d findings beyond tests/static/cppcheck.supp, %.1f s\n' \
+		"$(cppcheck --version | sed 's/^Cppcheck //')" "$hit" "$n" "$secs"
 else
 	bad "cppcheck is not installed (Debian package cppcheck; make deps installs it)"
 fi
@@ -37,12 +61,26 @@ fi
 # --- gcc -fanalyzer: each C file compiled with the build's flags, analysed
 PKGF=$(pkg-config --cflags libcjson libpcap libsocketcan libgpiod 2>/dev/null)
 pkg-config --atleast-version=2 libgpiod 2>/dev/null && PKGF="$PKGF -DRA_GPIOD_V2"
-export CC PKGF T
+AFLAGS="-std=c11 -Wall -Wextra -O2 -Iinclude -Isrc -D_GNU_SOURCE $PKGF"
+CCV=$(LC_ALL=C "$CC" -v 2>&1 | tail -n 1)
+export CC PKGF T CACHE AFLAGS CCV
 analyse() { # FILE: the analyzer's warnings as "FILE FUNCTION OPTION: line: text", in T/NAME.an
-	local f=$1 out
+	local f=$1 out key=
 	out=$T/$(tr / _ <<<"$f").an
-	LC_ALL=C "$CC" -fanalyzer -std=c11 -Wall -Wextra -O2 -Iinclude -Isrc -D_GNU_SOURCE $PKGF -c "$f" -o /dev/null 2>"$out.raw"
-	echo $? >"$out.rc"
+	if [ -n "$CACHE" ]; then
+		key=$({ echo "$CCV"; echo "-fanalyzer $AFLAGS $f"; LC_ALL=C "$CC" -E -C $AFLAGS "$f"; } 2>&1 | sha256sum | cut -c1-64)
+	fi
+	if [ -n "$key" ] && [ -f "$CACHE/$key.rc" ]; then
+		cp "$CACHE/$key.raw" "$out.raw" && cp "$CACHE/$key.rc" "$out.rc" && touch "$out.cached"
+	else
+		LC_ALL=C "$CC" -fanalyzer $AFLAGS -c "$f" -o /dev/null 2>"$out.raw"
+		echo $? >"$out.rc"
+		# the output first, then the status that marks the entry complete
+		if [ -n "$key" ] && [ "$(cat "$out.rc")" = 0 ]; then
+			cp "$out.raw" "$CACHE/$key.raw.$$" && mv -f "$CACHE/$key.raw.$$" "$CACHE/$key.raw" &&
+				cp "$out.rc" "$CACHE/$key.rc.$$" && mv -f "$CACHE/$key.rc.$$" "$CACHE/$key.rc"
+		fi
+	fi
 	awk -v f="$f" '
 		# "FILE: In function F:", or for code inlined into another
 		# function "In function F," on a line of its own: F is the key
@@ -72,7 +110,7 @@ for f in $files; do
 	found=$((found + new))
 	[ "$new" = 0 ] && ok || bad "$f: $new -fanalyzer findings not in tests/static/analyzer.supp"
 done
-printf 'static: gcc -fanalyzer on %d C files: %d findings beyond tests/static/analyzer.supp (%d reviewed ones), %.1f s\n' \
-	"$(wc -w <<<"$files")" "$found" "$suppressed" "$secs"
+printf 'static: gcc -fanalyzer on %d C files (%d unchanged since a run before: from %s): %d findings beyond tests/static/analyzer.supp (%d reviewed ones), %.1f s\n' \
+	"$(wc -w <<<"$files")" "$(ls "$T"/*.cached 2>/dev/null | wc -l)" "${CACHE:-no cache}" "$found" "$suppressed" "$secs"
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
