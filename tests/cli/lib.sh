@@ -15,5 +15,10 @@ bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
 # sessions are the tests' input, not what they test (the simulator's own paths
 # run under the sanitizers in test_sim, test_sim_physics and test_cli), and
 # under ThreadSanitizer one session took 67 s to simulate against 3 s.
-SIM=$R
-case "$B" in */san | */tsan) [ -x "${B%/*}/radalign" ] && SIM=${B%/*}/radalign ;; esac
+# It runs through tests/tools/simcache.sh: a session is simulated once per
+# simulator and scenario, beside that radalign (BUILD/simcache), not once per
+# test and build.
+RA_SIM_BIN=$R
+case "$B" in */san | */tsan) [ -x "${B%/*}/radalign" ] && RA_SIM_BIN=${B%/*}/radalign ;; esac
+export RA_SIM_BIN
+SIM=$(dirname "${BASH_SOURCE[0]}")/../tools/simcache.sh
