@@ -30,17 +30,6 @@ CONFIG = os.path.join(ROOT, "systemd/radalign.json")
 STATUS = ["PASS", "FAIL", "INCONCLUSIVE"]
 
 
-def simulator(build):
-    """The radalign that simulates: under a sanitizer build (BUILD/san, BUILD/tsan)
-    the plain build's beside it, as tests/cli/lib.sh's SIM (the sessions are the
-    input, not what is tested; under ASan a session took ~3x as long)."""
-    b = os.path.normpath(build)
-    plain = os.path.join(os.path.dirname(b), "radalign")
-    if os.path.basename(b) in ("san", "tsan") and os.access(plain, os.X_OK):
-        return plain
-    return os.path.join(build, "radalign")
-
-
 def simulate(build, tmp, name, scen):
     """Simulate scen into tmp/name: (its directory, truth)."""
     d = os.path.join(tmp, name)
@@ -48,7 +37,7 @@ def simulate(build, tmp, name, scen):
     sf = os.path.join(d, "scenario.json")
     with open(sf, "w") as f:
         json.dump(scen, f)
-    subprocess.run([simulator(build), "simulate", "--quiet", "--scenario", sf, "--out", d], check=True)
+    subprocess.run([os.path.join(build, "radalign"), "simulate", "--quiet", "--scenario", sf, "--out", d], check=True)
     return d, json.load(open(os.path.join(d, "truth.json")))
 
 
