@@ -43,7 +43,7 @@ if sys.argv[3] != "-":
     s["drive"]["duration_s"] = float(sys.argv[3])
 json.dump(s, open(sys.argv[1], "w"))
 PY
-	"$R" simulate --quiet --scenario "$T/scn.json" --seed "$seed" --out "$S" || { bad "seed $seed: simulate"; continue; }
+	"$SIM" simulate --quiet --scenario "$T/scn.json" --seed "$seed" --out "$S" || { bad "seed $seed: simulate"; continue; }
 	"$R" check --quiet --config systemd/radalign.json --can "$S/radar.log" --lidar "$S/lidar.pcap" \
 		--out "$S/check" >"$S/check.txt" 2>"$S/check.err"
 	[ -f "$S/check/report.json" ] && ok || bad "seed $seed: check wrote no report: $(cat "$S/check.err")"
