@@ -16,14 +16,7 @@
 # tests/bench/bench_yaw.py (make bench) is the long version.
 # usage: test_daemon_check.sh BUILD_DIR
 set -u
-B=${1:?build dir}
-D=$B/radalignd
-R=$B/radalign
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-pass=0 fail=0
-ok() { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+. "$(dirname "$0")/lib.sh"
 
 # SEED:PITCH:DRIVE (the demo scenario; "-" keeps its 4.8 deg pitch and its
 # 40 s drive). Seed 2 unchanged is the demo session itself (make demo); the
