@@ -306,7 +306,9 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 	 * whitening stays on the reported azimuth (cs0, sn0): the noise's
 	 * directions, not a function of the estimate */
 	double kp = 1.0 + f[RA_FULL_KPHI], az = c->azimuth_rad / kp, daz = -az / kp;
-	double cs = cos(az), sn = sin(az), cs0 = cos(c->azimuth_rad), sn0 = sin(c->azimuth_rad);
+	double cs = cos(az), sn = sin(az), cs0 = cs, sn0 = sn;
+	if (kp != 1.0) /* az/1.0 is the reported azimuth exactly: its cos, sin once */
+		cs0 = cos(c->azimuth_rad), sn0 = sin(c->azimuth_rad);
 	double mr = c->range_m - f[RA_DR];
 
 	switch (m->kind) {
