@@ -250,8 +250,10 @@ def path_rows(rows, path, refloor=None):
             d, sd = rd["yaw"] - ld["yaw"], math.hypot(rd["sigma"], ld["sigma"])
             wr, wl = rd["sigma"] ** -2, ld["sigma"] ** -2
             y, sg = (rd["yaw"] * wr + ld["yaw"] * wl) / (wr + wl), (wr + wl) ** -0.5
-            st = "INCONCLUSIVE" if abs(d) > PATHS_K_SIGMA * sd else _verdict(y, sg, k, tol)
-            y, sg = (None, None) if st == "INCONCLUSIVE" and abs(d) > PATHS_K_SIGMA * sd else (y, sg)
+            if abs(d) > PATHS_K_SIGMA * sd:  # paths_disagree: no yaw judged
+                y, sg, st = None, None, "INCONCLUSIVE"
+            else:
+                st = _verdict(y, sg, k, tol)
         else:
             p = rd if rd.get("yaw") is not None else ld
             y, sg = p.get("yaw"), p.get("sigma")
