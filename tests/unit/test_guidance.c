@@ -40,6 +40,36 @@ static void test_pose_words(void)
 	CHECK(strstr(t, "15 deg right") && strstr(t, "above the LiDAR"), "%s", t);
 }
 
+/* The verdict's σ for FIMs at full over c[0..n): step 1 with Δr and k_φ
+ * as ext[0], ext[1], step 2 with c_φ and c4 as ext[2], ext[3], their CRLB
+ * (p_x, p_y, θz from step 1; p_z, θy, θx from step 2) propagated through
+ * ra_misalign_compute at calib and the floor's up. *n2: step 2's parameter
+ * count. The FIMs' and the propagation's success are checked here. */
+static void verdict_sigma(const struct ra_corr *c, size_t n, const double *full, const struct ra_guidance_opts *go,
+			  const bool ext[4], const double *up, const double *calib, struct ra_misalign *m, unsigned *n2)
+{
+	struct ra_fim_options fo;
+	struct ra_fim f1, f2;
+	ra_fim_options_default(&fo);
+	fo.weighted = true;
+	fo.noise.range_sigma = go->range_sigma_m, fo.noise.azimuth_sigma = go->range_sigma_m / 5;
+	fo.noise.rcs_sigma = go->rcs_sigma_db;
+	fo.range_offset = ext[0], fo.azimuth_scale = ext[1];
+	CHECK(ra_fim_compute(c, n, NULL, full, &fo, &f1) == 0 && f1.invertible, "step 1 FIM");
+	fo.step = 2, fo.range_offset = fo.azimuth_scale = false;
+	fo.rcs_azimuth = ext[2], fo.rcs_psi4 = ext[3];
+	CHECK(ra_fim_compute(c, n, NULL, full, &fo, &f2) == 0 && f2.invertible, "step 2 FIM");
+	*n2 = f2.n_params;
+	double cov6[36] = {0};
+	const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++) {
+			cov6[strong[a] * 6 + strong[b]] = f1.crlb[strong[a] * f1.n_params + strong[b]];
+			cov6[weak[a] * 6 + weak[b]] = f2.crlb[a * f2.n_params + b];
+		}
+	CHECK(ra_misalign_compute(up, NULL, calib, cov6, m) == 0, "propagates");
+}
+
 /* The judged σ is the verdict's propagation: step 1's p_x, p_y, θz and
  * step 2's p_z, θy, θx CRLB through ra_misalign_compute. */
 static void test_sigma_matches_propagation(void)
@@ -58,25 +88,11 @@ static void test_sigma_matches_propagation(void)
 	double full[RA_NFULL] = {0};
 	memcpy(full, s.truth, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = s.o.c0_dbsm, full[RA_FULL_C2] = s.o.c2;
-	struct ra_fim_options fo;
-	struct ra_fim f1, f2;
-	ra_fim_options_default(&fo);
-	fo.weighted = true;
-	fo.noise.range_sigma = s.o.range_sigma_m, fo.noise.azimuth_sigma = s.o.range_sigma_m / 5;
-	fo.noise.rcs_sigma = s.o.rcs_sigma_db;
-	CHECK(ra_fim_compute(c, 30, NULL, full, &fo, &f1) == 0 && f1.invertible, "step 1 FIM");
-	fo.step = 2;
-	CHECK(ra_fim_compute(c, 30, NULL, full, &fo, &f2) == 0 && f2.invertible, "step 2 FIM");
-	double cov6[36] = {0};
-	const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
-	for (int a = 0; a < 3; a++)
-		for (int b = 0; b < 3; b++) {
-			cov6[strong[a] * 6 + strong[b]] = f1.crlb[strong[a] * f1.n_params + strong[b]];
-			cov6[weak[a] * 6 + weak[b]] = f2.crlb[a * f2.n_params + b];
-		}
+	const bool paper[4] = {false, false, false, false};
 	double up[3] = {0, 0, 1};
 	struct ra_misalign m;
-	CHECK(ra_misalign_compute(up, NULL, s.truth, cov6, &m) == 0, "propagates");
+	unsigned n2;
+	verdict_sigma(c, 30, full, &s.o, paper, up, s.truth, &m, &n2);
 	CHECK_NEAR(sp, m.pitch_sigma / DEG, 1e-9 * sp, "pitch σ as the verdict's");
 	CHECK_NEAR(sr, m.roll_sigma / DEG, 1e-9 * sr, "roll σ as the verdict's");
 	CHECK(ra_guidance_sigma(c, 3, s.truth, &s.o, &s.floor, &sp, &sr) == -EDOM && isinf(sp) && isinf(sr),
@@ -173,28 +189,12 @@ static void test_fitted_model(void)
 	memcpy(full, fit.calib, sizeof(double) * RA_NCALIB);
 	full[RA_FULL_C0] = fit.c0_dbsm, full[RA_FULL_C2] = fit.c2, full[RA_FULL_CPHI] = fit.c_phi;
 	full[RA_FULL_C4] = fit.c4, full[RA_FULL_KPHI] = fit.k_phi;
-	struct ra_fim_options fo;
-	struct ra_fim f1, f2;
-	ra_fim_options_default(&fo);
-	fo.weighted = true;
-	fo.noise.range_sigma = s.o.range_sigma_m, fo.noise.azimuth_sigma = s.o.range_sigma_m / 5;
-	fo.noise.rcs_sigma = s.o.rcs_sigma_db;
-	fo.range_offset = fit.range_offset, fo.azimuth_scale = fit.azimuth_scale;
-	CHECK(ra_fim_compute(c, n, NULL, full, &fo, &f1) == 0 && f1.invertible, "step 1 FIM");
-	fo.step = 2, fo.range_offset = fo.azimuth_scale = false;
-	fo.rcs_azimuth = fit.rcs_azimuth, fo.rcs_psi4 = fit.rcs_psi4;
-	CHECK(ra_fim_compute(c, n, NULL, full, &fo, &f2) == 0 && f2.invertible && f2.n_params == 5u + fit.rcs_azimuth +
-	      fit.rcs_psi4, "step 2 FIM of %u parameters", f2.n_params);
-	double cov6[36] = {0};
-	const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
-	for (int a = 0; a < 3; a++)
-		for (int b = 0; b < 3; b++) {
-			cov6[strong[a] * 6 + strong[b]] = f1.crlb[strong[a] * f1.n_params + strong[b]];
-			cov6[weak[a] * 6 + weak[b]] = f2.crlb[a * f2.n_params + b];
-		}
-	struct ra_misalign m;
+	const bool ext[4] = {fit.range_offset, fit.azimuth_scale, fit.rcs_azimuth, fit.rcs_psi4};
 	double up[3] = {s.floor.n[0], s.floor.n[1], s.floor.n[2]};
-	CHECK(ra_misalign_compute(up, NULL, fit.calib, cov6, &m) == 0, "propagates");
+	struct ra_misalign m;
+	unsigned n2;
+	verdict_sigma(c, n, full, &s.o, ext, up, fit.calib, &m, &n2);
+	CHECK(n2 == 5u + fit.rcs_azimuth + fit.rcs_psi4, "step 2 FIM of %u parameters", n2);
 	CHECK_NEAR(fit.pitch_sigma_deg, m.pitch_sigma / DEG, 1e-6 * fit.pitch_sigma_deg, "pitch σ of the fitted model");
 	CHECK_NEAR(fit.roll_sigma_deg, m.roll_sigma / DEG, 1e-6 * fit.roll_sigma_deg, "roll σ of the fitted model");
 	CHECK(fit.pitch_sigma_deg > 1.05 * paper.pitch_sigma_deg, "c_phi's share: pitch σ %.4f against the paper's %.4f",
