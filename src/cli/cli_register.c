@@ -231,6 +231,95 @@ static int outcome(struct ra_core *core, size_t n, bool cam_none, int rc, const 
 	return RA_EXIT_OK;
 }
 
+/* The correspondences, as radalign solve reads them: the LiDAR's, then the
+ * camera's; NULL when out of memory. */
+static char *corr_csv(const struct ra_core *core, const struct run *run)
+{
+	size_t n_cam = core->camera ? core->cam_reg.n_out : 0, n_all = core->reg.n_out + n_cam;
+	size_t cap = 512 + n_all * RA_CORR_CSV_ROW_MAX, used = 0;
+	char *csv = malloc(cap);
+	if (!csv)
+		return NULL;
+	used += (size_t)snprintf(csv + used, cap - used,
+				 "# radalign register %s: %zu correspondences (%zu lidar, %zu camera) from %s, %s and %s\n"
+				 RA_CORR_CSV_HEADER,
+				 RA_VERSION, n_all, core->reg.n_out, n_cam, run->can, run->lidar ? run->lidar : "no lidar",
+				 run->camera ? run->camera : "no camera");
+	ra_corr_csv_rows(csv, &used, cap, core->corr, core->reg.n_out);
+	if (n_cam)
+		ra_corr_csv_rows(csv, &used, cap, core->cam_corr, n_cam);
+	return csv;
+}
+
+/* registration.json's stats: what the session held and what was refused. */
+static cJSON *session_stats_json(const struct ra_core *core)
+{
+	cJSON *st = cJSON_CreateObject(), *rej = cJSON_CreateObject(), *lt = cJSON_CreateObject();
+	cJSON_AddNumberToObject(st, "radar_cycles", core->stats.radar_cycles);
+	cJSON_AddNumberToObject(st, "lidar_packets", core->stats.lidar_packets);
+	cJSON_AddNumberToObject(st, "revolutions", core->stats.revolutions);
+	cJSON_AddNumberToObject(st, "target_found", core->stats.targets_found);
+	reg_stats_json(st, &core->reg.stats);
+	cJSON_AddNumberToObject(st, "find_ms_mean",
+				core->stats.revolutions ? core->stats.find_ms_sum / core->stats.revolutions : 0);
+	cJSON_AddNumberToObject(st, "find_ms_max", core->stats.find_ms_max);
+	cJSON_AddNumberToObject(st, "radar_frames_refused", core->stats.can_refused);
+	cJSON_AddNumberToObject(st, "lidar_packets_refused", core->stats.lidar_refused);
+	cJSON_AddNumberToObject(st, "bad_log_lines", (double)core->stats.bad_log_lines);
+	for (int k = 0; k < RA_NPAIR_REJECT; k++)
+		cJSON_AddNumberToObject(rej, ra_reg_pair_reject_name(k), (double)core->reg.stats.rejects[k]);
+	cJSON_AddItemToObject(st, "cycles_not_paired", rej);
+	for (int k = 0; k < 7; k++)
+		cJSON_AddNumberToObject(lt, ra_lidar_target_status_name(k), core->stats.lt_status[k]);
+	cJSON_AddItemToObject(st, "revolutions_by_target_status", lt);
+	cJSON_AddItemToObject(st, "rcs_floor", ra_report_rcs_floor_json(&core->reg.floor));
+	return st;
+}
+
+/* registration.json; it takes over run->guidance. */
+static cJSON *registration_json(struct ra_core *core, struct run *run, const struct ra_reg_start *start)
+{
+	cJSON *root = cJSON_CreateObject(), *inp = cJSON_CreateObject();
+	cJSON_AddStringToObject(root, "program", "radalign register");
+	cJSON_AddStringToObject(root, "version", RA_VERSION);
+	cJSON_AddItemToObject(root, "stats", session_stats_json(core));
+	cJSON_AddItemToObject(root, "start", ra_report_start_json(start));
+	ra_report_inputs_add(inp, core);
+	cJSON_AddItemToObject(root, "inputs", inp);
+	cJSON_AddItemToObject(root, "groups", groups_json(core->groups, core->reg.n_groups));
+	if (core->camera)
+		cJSON_AddItemToObject(root, "camera", camera_json(core, run->camera));
+	cJSON_AddItemToObject(root, "guidance", run->guidance);
+	return root;
+}
+
+/* The camera's line on stderr and, when it gave nothing, why: true when it
+ * gave correspondences. */
+static bool camera_summary(const struct ra_core *core, size_t n_cam)
+{
+	const struct ra_core_camera_stats *cs = &core->cam_stats;
+	unsigned long det = cs->frames - cs->status[RA_CAM_UNREADABLE] - cs->status[RA_CAM_WRONG_SIZE];
+	fprintf(stderr, "radalign register: %zu camera correspondences from %lu frames (target found in %lu, %lu "
+		"unreadable, %lu of the wrong size; %.0f ms mean, %.0f ms worst to detect) and %lu radar cycles; "
+		"%llu pairs in %llu rest groups\n", n_cam, cs->frames, cs->found, cs->status[RA_CAM_UNREADABLE],
+		cs->status[RA_CAM_WRONG_SIZE], det ? cs->detect_ms_sum / det : 0, cs->detect_ms_max,
+		core->stats.radar_cycles, (unsigned long long)core->cam_reg.stats.pairs,
+		(unsigned long long)core->cam_reg.stats.accepted);
+	if (cs->found == 0) {
+		fprintf(stderr, "radalign register: the camera never saw the target in %lu frames (%lu without the "
+			"pattern, %lu not believable, %lu unreadable)%s%s\n", cs->frames, cs->status[RA_CAM_NOT_FOUND],
+			cs->status[RA_CAM_NOT_BELIEVABLE], cs->status[RA_CAM_UNREADABLE] + cs->status[RA_CAM_WRONG_SIZE],
+			cs->last_reason[0] ? "; last: " : "", cs->last_reason);
+		return false;
+	}
+	if (n_cam == 0) {
+		fprintf(stderr, "radalign register: no camera correspondence: the camera saw the target but never at "
+			"rest together with one radar detection in the gate (is calibration.initial_camera right?)\n");
+		return false;
+	}
+	return true;
+}
+
 int ra_cli_register(int argc, char **argv)
 {
 	static const struct option opts[] = {{"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'r'},
@@ -276,6 +365,7 @@ int ra_cli_register(int argc, char **argv)
 	}
 	if (mkdir(out, 0777) && errno != EEXIST) {
 		fprintf(stderr, "radalign register: %s: %s\n", out, strerror(errno));
+		ra_core_free(&core);
 		return RA_EXIT_USAGE;
 	}
 	run.guidance = cJSON_CreateArray();
@@ -293,88 +383,26 @@ int ra_cli_register(int argc, char **argv)
 		ra_core_free(&core);
 		return RA_EXIT_USAGE;
 	}
-	uint64_t bad_lines = core.stats.bad_log_lines;
-
-	/* the correspondences, as radalign solve reads them: the LiDAR's, then the camera's */
 	size_t n_cam = core.camera ? core.cam_reg.n_out : 0, n_all = core.reg.n_out + n_cam;
-	size_t cap = 512 + n_all * RA_CORR_CSV_ROW_MAX, used = 0;
-	char *csv = malloc(cap);
+	char *csv = corr_csv(&core, &run);
 	if (!csv) {
+		cJSON_Delete(run.guidance);
 		ra_core_free(&core);
 		return RA_EXIT_NO_RESULT;
 	}
-	used += (size_t)snprintf(csv + used, cap - used,
-				 "# radalign register %s: %zu correspondences (%zu lidar, %zu camera) from %s, %s and %s\n"
-				 RA_CORR_CSV_HEADER,
-				 RA_VERSION, n_all, core.reg.n_out, n_cam, can, lidar ? lidar : "no lidar",
-				 camera ? camera : "no camera");
-	ra_corr_csv_rows(csv, &used, cap, core.corr, core.reg.n_out);
-	if (n_cam)
-		ra_corr_csv_rows(csv, &used, cap, core.cam_corr, n_cam);
-	/* and what happened */
-	cJSON *root = cJSON_CreateObject(), *st = cJSON_CreateObject(), *rej = cJSON_CreateObject();
-	cJSON_AddStringToObject(root, "program", "radalign register");
-	cJSON_AddStringToObject(root, "version", RA_VERSION);
-	cJSON_AddNumberToObject(st, "radar_cycles", core.stats.radar_cycles);
-	cJSON_AddNumberToObject(st, "lidar_packets", core.stats.lidar_packets);
-	cJSON_AddNumberToObject(st, "revolutions", core.stats.revolutions);
-	cJSON_AddNumberToObject(st, "target_found", core.stats.targets_found);
-	reg_stats_json(st, &core.reg.stats);
-	cJSON_AddNumberToObject(st, "find_ms_mean", core.stats.revolutions ? core.stats.find_ms_sum / core.stats.revolutions : 0);
-	cJSON_AddNumberToObject(st, "find_ms_max", core.stats.find_ms_max);
-	cJSON_AddNumberToObject(st, "radar_frames_refused", core.stats.can_refused);
-	cJSON_AddNumberToObject(st, "lidar_packets_refused", core.stats.lidar_refused);
-	cJSON_AddNumberToObject(st, "bad_log_lines", (double)bad_lines);
-	for (int k = 0; k < RA_NPAIR_REJECT; k++)
-		cJSON_AddNumberToObject(rej, ra_reg_pair_reject_name(k), (double)core.reg.stats.rejects[k]);
-	cJSON_AddItemToObject(st, "cycles_not_paired", rej);
-	cJSON *lt = cJSON_CreateObject();
-	for (int k = 0; k < 7; k++)
-		cJSON_AddNumberToObject(lt, ra_lidar_target_status_name(k), core.stats.lt_status[k]);
-	cJSON_AddItemToObject(st, "revolutions_by_target_status", lt);
-	cJSON_AddItemToObject(st, "rcs_floor", ra_report_rcs_floor_json(&core.reg.floor));
-	cJSON_AddItemToObject(root, "stats", st);
-	cJSON_AddItemToObject(root, "start", ra_report_start_json(&start));
-	cJSON *inp = cJSON_CreateObject();
-	ra_report_inputs_add(inp, &core);
-	cJSON_AddItemToObject(root, "inputs", inp);
-	cJSON_AddItemToObject(root, "groups", groups_json(core.groups, core.reg.n_groups));
-	if (core.camera)
-		cJSON_AddItemToObject(root, "camera", camera_json(&core, camera));
-	cJSON_AddItemToObject(root, "guidance", run.guidance);
+	cJSON *root = registration_json(&core, &run, &start);
 	char *js = cJSON_Print(root);
 	rc = ra_write_atomic(out, "correspondences.csv", csv, strlen(csv), err, sizeof err);
 	if (!rc)
 		rc = ra_write_atomic(out, "registration.json", js ? js : "{}", js ? strlen(js) : 2, err, sizeof err);
 	free(js);
 	free(csv);
-	cJSON_Delete(root);
+	cJSON_Delete(root); /* and run.guidance with it */
 	if (lidar)
 		fprintf(stderr, "radalign register: %zu correspondences from %lu revolutions (target found in %lu) and %lu "
 			"radar cycles; %llu pairs in %llu rest groups\n", core.reg.n_out, core.stats.revolutions,
 			core.stats.targets_found, core.stats.radar_cycles, (unsigned long long)core.reg.stats.pairs,
 			(unsigned long long)core.reg.stats.accepted);
-	bool cam_none = false;
-	if (core.camera) {
-		const struct ra_core_camera_stats *cs = &core.cam_stats;
-		unsigned long det = cs->frames - cs->status[RA_CAM_UNREADABLE] - cs->status[RA_CAM_WRONG_SIZE];
-		fprintf(stderr, "radalign register: %zu camera correspondences from %lu frames (target found in %lu, %lu "
-			"unreadable, %lu of the wrong size; %.0f ms mean, %.0f ms worst to detect) and %lu radar cycles; "
-			"%llu pairs in %llu rest groups\n", n_cam, cs->frames, cs->found, cs->status[RA_CAM_UNREADABLE],
-			cs->status[RA_CAM_WRONG_SIZE], det ? cs->detect_ms_sum / det : 0, cs->detect_ms_max,
-			core.stats.radar_cycles, (unsigned long long)core.cam_reg.stats.pairs,
-			(unsigned long long)core.cam_reg.stats.accepted);
-		if (cs->found == 0) {
-			fprintf(stderr, "radalign register: the camera never saw the target in %lu frames (%lu without the "
-				"pattern, %lu not believable, %lu unreadable)%s%s\n", cs->frames, cs->status[RA_CAM_NOT_FOUND],
-				cs->status[RA_CAM_NOT_BELIEVABLE], cs->status[RA_CAM_UNREADABLE] + cs->status[RA_CAM_WRONG_SIZE],
-				cs->last_reason[0] ? "; last: " : "", cs->last_reason);
-			cam_none = true;
-		} else if (n_cam == 0) {
-			fprintf(stderr, "radalign register: no camera correspondence: the camera saw the target but never at "
-				"rest together with one radar detection in the gate (is calibration.initial_camera right?)\n");
-			cam_none = true;
-		}
-	}
+	bool cam_none = core.camera && !camera_summary(&core, n_cam);
 	return outcome(&core, n_all, cam_none && !lidar, rc, err);
 }
