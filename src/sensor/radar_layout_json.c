@@ -136,21 +136,10 @@ static int choice(struct ctx *c, const cJSON *root, const char *key, const char 
 	return BAD(c, "%s: expected %s", key, list);
 }
 
-int ra_radar_layout_from_json(const char *json, struct ra_radar_layout *l, char *err, size_t errlen)
+/* Every key of the layout object is one the format has (a typo is an error,
+ * not a default silently taken). */
+static int known_keys(struct ctx *c, const cJSON *root)
 {
-	struct ctx c = {err, errlen};
-	int rc = 0, v;
-	memset(l, 0, sizeof *l);
-	l->keep_field = -1;
-	cJSON *root = cJSON_Parse(json);
-	if (!root) {
-		const char *at = cJSON_GetErrorPtr();
-		return BAD(&c, "not valid JSON near '%.20s'", at ? at : "");
-	}
-	if (!cJSON_IsObject(root)) {
-		rc = BAD(&c, "a layout is a JSON object");
-		goto out;
-	}
 	static const char *const known[] = {"name", "sensor_id_stride", "coordinates", "azimuth_unit",
 					    "azimuth_positive", "count_mode", "header", "detection", "aux",
 					    "keep", "other_ids", "comment"};
@@ -158,124 +147,154 @@ int ra_radar_layout_from_json(const char *json, struct ra_radar_layout *l, char 
 		size_t i;
 		for (i = 0; i < sizeof known / sizeof known[0] && strcmp(k->string, known[i]); i++)
 			;
-		if (i == sizeof known / sizeof known[0]) {
-			rc = BAD(&c, "%s: unknown key", k->string);
-			goto out;
-		}
+		if (i == sizeof known / sizeof known[0])
+			return BAD(c, "%s: unknown key", k->string);
 	}
+	return 0;
+}
+
+/* name, sensor_id_stride and the four choices. */
+static int parse_top(struct ctx *c, const cJSON *root, struct ra_radar_layout *l)
+{
+	static const char *const coords[] = {"polar", "cartesian"}, *const units[] = {"deg", "rad"},
+				  *const sides[] = {"left", "right"}, *const modes[] = {"header", "fixed"};
+	int rc, v;
 	const cJSON *name = cJSON_GetObjectItemCaseSensitive(root, "name");
-	if (!cJSON_IsString(name) || !name->valuestring[0] || strlen(name->valuestring) >= RA_LAYOUT_NAME_MAX) {
-		rc = BAD(&c, "name: expected a non-empty string of at most %d characters", RA_LAYOUT_NAME_MAX - 1);
-		goto out;
-	}
+	if (!cJSON_IsString(name) || !name->valuestring[0] || strlen(name->valuestring) >= RA_LAYOUT_NAME_MAX)
+		return BAD(c, "name: expected a non-empty string of at most %d characters", RA_LAYOUT_NAME_MAX - 1);
 	strcpy(l->name, name->valuestring);
 	const cJSON *stride = cJSON_GetObjectItemCaseSensitive(root, "sensor_id_stride");
 	if (stride) {
-		if (!cJSON_IsNumber(stride) || stride->valuedouble < 0 || stride->valuedouble > 0x100) {
-			rc = BAD(&c, "sensor_id_stride: expected 0..256");
-			goto out;
-		}
+		if (!cJSON_IsNumber(stride) || stride->valuedouble < 0 || stride->valuedouble > 0x100)
+			return BAD(c, "sensor_id_stride: expected 0..256");
 		l->id_stride_per_sensor = (uint32_t)stride->valuedouble;
 	}
-	static const char *const coords[] = {"polar", "cartesian"}, *const units[] = {"deg", "rad"},
-				  *const sides[] = {"left", "right"}, *const modes[] = {"header", "fixed"};
-	if ((rc = choice(&c, root, "coordinates", coords, 2, 0, &v)))
-		goto out;
+	if ((rc = choice(c, root, "coordinates", coords, 2, 0, &v)))
+		return rc;
 	l->cartesian = v == 1;
-	if ((rc = choice(&c, root, "azimuth_unit", units, 2, 0, &v)))
-		goto out;
+	if ((rc = choice(c, root, "azimuth_unit", units, 2, 0, &v)))
+		return rc;
 	l->azimuth_scale = v ? 1.0 : M_PI / 180.0;
-	if ((rc = choice(&c, root, "azimuth_positive", sides, 2, 0, &v)))
-		goto out;
+	if ((rc = choice(c, root, "azimuth_positive", sides, 2, 0, &v)))
+		return rc;
 	if (v)
 		l->azimuth_scale = -l->azimuth_scale;
-	if ((rc = choice(&c, root, "count_mode", modes, 2, 0, &v)))
-		goto out;
+	if ((rc = choice(c, root, "count_mode", modes, 2, 0, &v)))
+		return rc;
 	l->count_mode = v ? RA_COUNT_FIXED : RA_COUNT_HEADER;
+	return 0;
+}
 
+/* header: {id, count (a signal or a list of them), counter}. */
+static int parse_header(struct ctx *c, const cJSON *root, struct ra_radar_layout *l)
+{
+	int rc;
 	const cJSON *h = cJSON_GetObjectItemCaseSensitive(root, "header");
-	if (!cJSON_IsObject(h)) {
-		rc = BAD(&c, "header: expected an object with id, count and counter");
-		goto out;
-	}
-	if ((rc = get_id(&c, cJSON_GetObjectItemCaseSensitive(h, "id"), "header.id", &l->header_id)))
-		goto out;
+	if (!cJSON_IsObject(h))
+		return BAD(c, "header: expected an object with id, count and counter");
+	if ((rc = get_id(c, cJSON_GetObjectItemCaseSensitive(h, "id"), "header.id", &l->header_id)))
+		return rc;
 	const cJSON *cnt = cJSON_GetObjectItemCaseSensitive(h, "count");
 	if (cnt) {
 		if (cJSON_IsString(cnt)) {
-			if ((rc = get_signal(&c, cnt, "header.count", &l->count[0])))
-				goto out;
+			if ((rc = get_signal(c, cnt, "header.count", &l->count[0])))
+				return rc;
 		} else if (cJSON_IsArray(cnt) && cJSON_GetArraySize(cnt) >= 1 &&
 			   cJSON_GetArraySize(cnt) <= RA_LAYOUT_MAX_COUNT) {
 			for (int i = 0; i < cJSON_GetArraySize(cnt); i++) {
 				char p[32];
 				snprintf(p, sizeof p, "header.count[%d]", i);
-				if ((rc = get_signal(&c, cJSON_GetArrayItem(cnt, i), p, &l->count[i])))
-					goto out;
+				if ((rc = get_signal(c, cJSON_GetArrayItem(cnt, i), p, &l->count[i])))
+					return rc;
 			}
 		} else {
-			rc = BAD(&c, "header.count: expected a signal or a list of up to %d signals", RA_LAYOUT_MAX_COUNT);
-			goto out;
+			return BAD(c, "header.count: expected a signal or a list of up to %d signals", RA_LAYOUT_MAX_COUNT);
 		}
 	}
 	const cJSON *ctr = cJSON_GetObjectItemCaseSensitive(h, "counter");
-	if (ctr && (rc = get_signal(&c, ctr, "header.counter", &l->counter)))
-		goto out;
+	if (ctr && (rc = get_signal(c, ctr, "header.counter", &l->counter)))
+		return rc;
+	return 0;
+}
 
-	if ((rc = get_message(&c, cJSON_GetObjectItemCaseSensitive(root, "detection"), "detection", &l->det, false)))
-		goto out;
+/* aux: a list of messages beside the detection. */
+static int parse_aux(struct ctx *c, const cJSON *root, struct ra_radar_layout *l)
+{
+	int rc;
 	const cJSON *aux = cJSON_GetObjectItemCaseSensitive(root, "aux");
-	if (aux) {
-		if (!cJSON_IsArray(aux) || cJSON_GetArraySize(aux) > RA_LAYOUT_MAX_AUX) {
-			rc = BAD(&c, "aux: expected a list of at most %d messages", RA_LAYOUT_MAX_AUX);
-			goto out;
-		}
-		for (int i = 0; i < cJSON_GetArraySize(aux); i++) {
-			char p[32];
-			snprintf(p, sizeof p, "aux[%d]", i);
-			if ((rc = get_message(&c, cJSON_GetArrayItem(aux, i), p, &l->aux[i], true)))
-				goto out;
-			l->n_aux++;
-		}
+	if (!aux)
+		return 0;
+	if (!cJSON_IsArray(aux) || cJSON_GetArraySize(aux) > RA_LAYOUT_MAX_AUX)
+		return BAD(c, "aux: expected a list of at most %d messages", RA_LAYOUT_MAX_AUX);
+	for (int i = 0; i < cJSON_GetArraySize(aux); i++) {
+		char p[32];
+		snprintf(p, sizeof p, "aux[%d]", i);
+		if ((rc = get_message(c, cJSON_GetArrayItem(aux, i), p, &l->aux[i], true)))
+			return rc;
+		l->n_aux++;
 	}
+	return 0;
+}
+
+/* keep: {field, drop: [values]}: detections whose field has one of the
+ * values are dropped. */
+static int parse_keep(struct ctx *c, const cJSON *root, struct ra_radar_layout *l)
+{
 	const cJSON *keep = cJSON_GetObjectItemCaseSensitive(root, "keep");
-	if (keep) {
-		const cJSON *f = cJSON_GetObjectItemCaseSensitive(keep, "field");
-		const cJSON *drop = cJSON_GetObjectItemCaseSensitive(keep, "drop");
-		if (!cJSON_IsString(f) || field_index(f->valuestring) < 0) {
-			rc = BAD(&c, "keep.field: expected a field name");
-			goto out;
-		}
-		if (!cJSON_IsArray(drop) || cJSON_GetArraySize(drop) < 1 || cJSON_GetArraySize(drop) > 4) {
-			rc = BAD(&c, "keep.drop: expected a list of 1..4 values to drop");
-			goto out;
-		}
-		l->keep_field = field_index(f->valuestring);
-		for (int i = 0; i < cJSON_GetArraySize(drop); i++) {
-			const cJSON *d = cJSON_GetArrayItem(drop, i);
-			if (!cJSON_IsNumber(d)) {
-				rc = BAD(&c, "keep.drop[%d]: expected a number", i);
-				goto out;
-			}
-			l->drop_values[l->n_drop++] = d->valuedouble;
-		}
+	if (!keep)
+		return 0;
+	const cJSON *f = cJSON_GetObjectItemCaseSensitive(keep, "field");
+	const cJSON *drop = cJSON_GetObjectItemCaseSensitive(keep, "drop");
+	if (!cJSON_IsString(f) || field_index(f->valuestring) < 0)
+		return BAD(c, "keep.field: expected a field name");
+	if (!cJSON_IsArray(drop) || cJSON_GetArraySize(drop) < 1 || cJSON_GetArraySize(drop) > 4)
+		return BAD(c, "keep.drop: expected a list of 1..4 values to drop");
+	l->keep_field = field_index(f->valuestring);
+	for (int i = 0; i < cJSON_GetArraySize(drop); i++) {
+		const cJSON *d = cJSON_GetArrayItem(drop, i);
+		if (!cJSON_IsNumber(d))
+			return BAD(c, "keep.drop[%d]: expected a number", i);
+		l->drop_values[l->n_drop++] = d->valuedouble;
 	}
+	return 0;
+}
+
+/* other_ids: the radar's other messages, counted, not rejected as unknown. */
+static int parse_other(struct ctx *c, const cJSON *root, struct ra_radar_layout *l)
+{
+	int rc;
 	const cJSON *other = cJSON_GetObjectItemCaseSensitive(root, "other_ids");
-	if (other) {
-		if (!cJSON_IsArray(other) || cJSON_GetArraySize(other) > RA_LAYOUT_MAX_OTHER) {
-			rc = BAD(&c, "other_ids: expected a list of at most %d IDs", RA_LAYOUT_MAX_OTHER);
-			goto out;
-		}
-		for (int i = 0; i < cJSON_GetArraySize(other); i++) {
-			char p[32];
-			snprintf(p, sizeof p, "other_ids[%d]", i);
-			if ((rc = get_id(&c, cJSON_GetArrayItem(other, i), p, &l->other_ids[l->n_other])))
-				goto out;
-			l->n_other++;
-		}
+	if (!other)
+		return 0;
+	if (!cJSON_IsArray(other) || cJSON_GetArraySize(other) > RA_LAYOUT_MAX_OTHER)
+		return BAD(c, "other_ids: expected a list of at most %d IDs", RA_LAYOUT_MAX_OTHER);
+	for (int i = 0; i < cJSON_GetArraySize(other); i++) {
+		char p[32];
+		snprintf(p, sizeof p, "other_ids[%d]", i);
+		if ((rc = get_id(c, cJSON_GetArrayItem(other, i), p, &l->other_ids[l->n_other])))
+			return rc;
+		l->n_other++;
 	}
-	rc = ra_radar_layout_finish(l, err, errlen);
-out:
+	return 0;
+}
+
+int ra_radar_layout_from_json(const char *json, struct ra_radar_layout *l, char *err, size_t errlen)
+{
+	struct ctx c = {err, errlen};
+	int rc;
+	memset(l, 0, sizeof *l);
+	l->keep_field = -1;
+	cJSON *root = cJSON_Parse(json);
+	if (!root) {
+		const char *at = cJSON_GetErrorPtr();
+		return BAD(&c, "not valid JSON near '%.20s'", at ? at : "");
+	}
+	if (!cJSON_IsObject(root))
+		rc = BAD(&c, "a layout is a JSON object");
+	else if (!(rc = known_keys(&c, root)) && !(rc = parse_top(&c, root, l)) && !(rc = parse_header(&c, root, l)) &&
+		 !(rc = get_message(&c, cJSON_GetObjectItemCaseSensitive(root, "detection"), "detection", &l->det, false)) &&
+		 !(rc = parse_aux(&c, root, l)) && !(rc = parse_keep(&c, root, l)) && !(rc = parse_other(&c, root, l)))
+		rc = ra_radar_layout_finish(l, err, errlen);
 	cJSON_Delete(root);
 	return rc;
 }
