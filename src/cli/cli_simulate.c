@@ -4,9 +4,12 @@
 #include "sim/sim.h"
 
 #include <errno.h>
+#include <ftw.h>
+#include <limits.h>
 #include <signal.h>
 #include <unistd.h>
 #include <getopt.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -59,38 +62,62 @@ static int read_scenario(const char *path, struct ra_scenario *s)
 	return rc ? -1 : 0;
 }
 
-int ra_cli_simulate(int argc, char **argv)
+/* What the command line asked for. */
+struct sim_args {
+	const char *scen, *out, *can, *udp, *from;
+	double speed;
+	bool live, have_seed, quiet;
+	unsigned long long seed;
+};
+
+static const struct option sim_opts[] = {
+	{"scenario", required_argument, 0, 's'}, {"out", required_argument, 0, 'o'},
+	{"seed", required_argument, 0, 'e'},     {"quiet", no_argument, 0, 'q'},
+	{"help", no_argument, 0, 'h'},           {"version", no_argument, 0, RA_CLI_OPT_VERSION},
+	{"live", no_argument, 0, 'l'},           {"can", required_argument, 0, 'c'},
+	{"udp", required_argument, 0, 'u'},      {"from", required_argument, 0, 'f'},
+	{"speed", required_argument, 0, 'p'},    {0, 0, 0, 0}};
+
+/* The options' combinations that mean nothing: 0, or the usage error. */
+static int sim_combinations(const struct sim_args *a)
 {
-	static const struct option opts[] = {{"scenario", required_argument, 0, 's'}, {"out", required_argument, 0, 'o'},
-					     {"seed", required_argument, 0, 'e'},     {"quiet", no_argument, 0, 'q'},
-					     {"help", no_argument, 0, 'h'}, {"version", no_argument, 0, RA_CLI_OPT_VERSION},          {"live", no_argument, 0, 'l'},
-					     {"can", required_argument, 0, 'c'},     {"udp", required_argument, 0, 'u'},
-					     {"from", required_argument, 0, 'f'},     {"speed", required_argument, 0, 'p'},
-					     {0, 0, 0, 0}};
-	const char *scen = NULL, *out = NULL, *can = NULL, *udp = NULL, *from = NULL;
-	double speed = 1.0;
-	bool live = false;
-	unsigned long long seed = 0;
-	bool have_seed = false, quiet = false;
+	if (a->live && !a->can && !a->udp)
+		return ra_cli_usage_error("simulate", "--live needs --can IFACE and/or --udp HOST:PORT");
+	if (!a->live && (a->can || a->udp))
+		return ra_cli_usage_error("simulate", "--can and --udp go with --live");
+	if (a->speed != 1.0 && !a->live)
+		return ra_cli_usage_error("simulate", "--speed goes with --live");
+	if (a->from && (!a->live || a->scen || a->out || a->have_seed))
+		return ra_cli_usage_error("simulate", "--from DIR goes with --live, without --scenario, --out or --seed");
+	if (!a->out && !a->live)
+		return ra_cli_usage_error("simulate", "--out DIR is required");
+	return 0;
+}
+
+/* The command line into a: -1 to go on, else the exit code. */
+static int sim_parse(int argc, char **argv, struct sim_args *a)
+{
 	int c;
+	memset(a, 0, sizeof *a);
+	a->speed = 1.0;
 	optind = 1;
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+	while ((c = getopt_long(argc, argv, "h", sim_opts, NULL)) != -1) {
 		switch (c) {
-		case 's': scen = optarg; break;
-		case 'o': out = optarg; break;
+		case 's': a->scen = optarg; break;
+		case 'o': a->out = optarg; break;
 		case 'e':
-			if (ra_cli_parse_u64(optarg, &seed))
+			if (ra_cli_parse_u64(optarg, &a->seed))
 				return ra_cli_usage_error("simulate", "--seed: expected a non-negative integer, got '%s'", optarg);
-			have_seed = true;
+			a->have_seed = true;
 			break;
-		case 'q': quiet = true; break;
-		case 'l': live = true; break;
-		case 'c': can = optarg; break;
-		case 'u': udp = optarg; break;
-		case 'f': from = optarg; break;
+		case 'q': a->quiet = true; break;
+		case 'l': a->live = true; break;
+		case 'c': a->can = optarg; break;
+		case 'u': a->udp = optarg; break;
+		case 'f': a->from = optarg; break;
 		case 'p':
-			if (ra_cli_parse_double(optarg, &speed) || !(speed >= 0.01 && speed <= 100))
+			if (ra_cli_parse_double(optarg, &a->speed) || !(a->speed >= 0.01 && a->speed <= 100))
 				return ra_cli_usage_error("simulate", "--speed: expected 0.01 to 100, got '%s'", optarg);
 			break;
 		case 'h': fputs(sim_help, stdout); return RA_EXIT_OK;
@@ -100,82 +127,93 @@ int ra_cli_simulate(int argc, char **argv)
 	}
 	if (optind < argc)
 		return ra_cli_usage_error("simulate", "unexpected argument '%s'", argv[optind]);
-	if (live && !can && !udp)
-		return ra_cli_usage_error("simulate", "--live needs --can IFACE and/or --udp HOST:PORT");
-	if (!live && (can || udp))
-		return ra_cli_usage_error("simulate", "--can and --udp go with --live");
-	if (speed != 1.0 && !live)
-		return ra_cli_usage_error("simulate", "--speed goes with --live");
-	if (from && (!live || scen || out || have_seed))
-		return ra_cli_usage_error("simulate", "--from DIR goes with --live, without --scenario, --out or --seed");
+	int rc = sim_combinations(a);
+	return rc ? rc : -1;
+}
+
+/* Streams the session in dir in real time; the exit code. */
+static int sim_stream(const struct sim_args *a, const char *dir, int fail_code)
+{
 	unsigned long frames, packets;
 	char err[512];
-	if (from) {
-		signal(SIGINT, on_signal);
-		signal(SIGTERM, on_signal);
-		int rc = ra_sim_live(from, can, udp, speed, &stop_live, &frames, &packets, err, sizeof err);
-		if (rc) {
-			fprintf(stderr, "radalign simulate: %s\n", err);
-			return RA_EXIT_FAIL;
-		}
-		if (!quiet)
-			fprintf(stderr, "radalign simulate: streamed %lu CAN frames and %lu LiDAR datagrams from %s\n", frames,
-				packets, from);
-		return RA_EXIT_OK;
+	signal(SIGINT, on_signal);
+	signal(SIGTERM, on_signal);
+	if (!a->quiet && !a->from)
+		fprintf(stderr, "radalign simulate: streaming in real time%s%s%s%s\n", a->can ? " to " : "",
+			a->can ? a->can : "", a->udp ? " and to udp " : "", a->udp ? a->udp : "");
+	int rc = ra_sim_live(dir, a->can, a->udp, a->speed, &stop_live, &frames, &packets, err, sizeof err);
+	if (rc) {
+		fprintf(stderr, "radalign simulate: %s\n", err);
+		return fail_code;
 	}
-	char tmpdir[] = "/tmp/radalign-live.XXXXXX";
-	if (!out && live) {
+	if (!a->quiet && a->from)
+		fprintf(stderr, "radalign simulate: streamed %lu CAN frames and %lu LiDAR datagrams from %s\n", frames,
+			packets, dir);
+	else if (!a->quiet)
+		fprintf(stderr, "radalign simulate: sent %lu CAN frames and %lu LiDAR datagrams\n", frames, packets);
+	return RA_EXIT_OK;
+}
+
+/* rm -r of one entry of the temporary session (nftw, depth first, not
+ * following symbolic links: only what the simulator wrote in the directory
+ * mkdtemp made goes). */
+static int remove_entry(const char *path, const struct stat *st, int flag, struct FTW *ftw)
+{
+	(void)st, (void)flag, (void)ftw;
+	remove(path);
+	return 0;
+}
+
+/* Generates the session into a->out (a temporary directory for --live
+ * without --out, removed afterwards, whatever the simulator wrote in it:
+ * the camera's frames too) and streams it with --live. */
+static int sim_generate(const struct sim_args *a)
+{
+	struct ra_scenario s;
+	char err[512], tmpdir[PATH_MAX];
+	const char *out = a->out;
+	ra_scenario_default(&s);
+	if (a->scen && read_scenario(a->scen, &s))
+		return RA_EXIT_USAGE;
+	if (a->have_seed)
+		s.seed = a->seed;
+	if (!out) { /* --live alone: in TMPDIR, as a user's other tools put theirs */
+		const char *td = getenv("TMPDIR");
+		snprintf(tmpdir, sizeof tmpdir, "%s/radalign-live.XXXXXX", td && td[0] ? td : "/tmp");
 		if (!mkdtemp(tmpdir)) {
-			fprintf(stderr, "radalign simulate: cannot make a temporary directory: %s\n", strerror(errno));
+			fprintf(stderr, "radalign simulate: cannot make a temporary directory in %s: %s\n",
+				td && td[0] ? td : "/tmp", strerror(errno));
 			return RA_EXIT_FAIL;
 		}
 		out = tmpdir;
-	}
-	if (!out)
-		return ra_cli_usage_error("simulate", "--out DIR is required");
-
-	struct ra_scenario s;
-	ra_scenario_default(&s);
-	if (scen && read_scenario(scen, &s))
-		return RA_EXIT_USAGE;
-	if (have_seed)
-		s.seed = seed;
-	if (mkdir(out, 0777) && errno != EEXIST) {
+	} else if (mkdir(out, 0777) && errno != EEXIST) {
 		fprintf(stderr, "radalign simulate: %s: %s\n", out, strerror(errno));
 		return RA_EXIT_USAGE;
 	}
 	struct ra_cli_progress pr;
 	ra_cli_progress_init(&pr, "radalign simulate");
-	int rc = ra_simulate(&s, out, quiet ? NULL : progress, &pr, err, sizeof err);
+	int rc = ra_simulate(&s, out, a->quiet ? NULL : progress, &pr, err, sizeof err);
 	if (rc) {
 		fprintf(stderr, "radalign simulate: %s\n", err);
-		return RA_EXIT_FAIL;
+		rc = RA_EXIT_FAIL;
+	} else {
+		if (!a->quiet)
+			fprintf(stderr, "radalign simulate: %.0f s session (%u target poses, %.0f s drive) written to %s\n",
+				ra_sim_duration(&s), ra_sim_pose_count(&s), s.drive_s, out);
+		rc = a->live ? sim_stream(a, out, RA_EXIT_USAGE) : RA_EXIT_OK;
 	}
-	if (!quiet)
-		fprintf(stderr, "radalign simulate: %.0f s session (%u target poses, %.0f s drive) written to %s\n",
-			ra_sim_duration(&s), ra_sim_pose_count(&s), s.drive_s, out);
-	if (!live)
-		return RA_EXIT_OK;
-	signal(SIGINT, on_signal);
-	signal(SIGTERM, on_signal);
-	if (!quiet)
-		fprintf(stderr, "radalign simulate: streaming in real time%s%s%s%s\n", can ? " to " : "", can ? can : "",
-			udp ? " and to udp " : "", udp ? udp : "");
-	rc = ra_sim_live(out, can, udp, speed, &stop_live, &frames, &packets, err, sizeof err);
-	if (out == tmpdir) {
-		char p[512];
-		const char *names[] = {"radar.log", "lidar.pcap", "truth.json"};
-		for (int i = 0; i < 3; i++) {
-			snprintf(p, sizeof p, "%s/%s", tmpdir, names[i]);
-			unlink(p);
-		}
-		rmdir(tmpdir);
-	}
-	if (rc) {
-		fprintf(stderr, "radalign simulate: %s\n", err);
-		return RA_EXIT_USAGE;
-	}
-	if (!quiet)
-		fprintf(stderr, "radalign simulate: sent %lu CAN frames and %lu LiDAR datagrams\n", frames, packets);
-	return RA_EXIT_OK;
+	if (out == tmpdir)
+		nftw(tmpdir, remove_entry, 16, FTW_DEPTH | FTW_PHYS);
+	return rc;
+}
+
+int ra_cli_simulate(int argc, char **argv)
+{
+	struct sim_args a;
+	int rc = sim_parse(argc, argv, &a);
+	if (rc >= 0)
+		return rc;
+	if (a.from)
+		return sim_stream(&a, a.from, RA_EXIT_FAIL);
+	return sim_generate(&a);
 }

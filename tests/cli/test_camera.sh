@@ -124,5 +124,24 @@ CFG=$T/nocam.json reg "$T/c4"; rc=$?
 "$R" register --config $C --can "$T/s/radar.log" --out "$T/x" 2>"$T/err"
 [ $? = 2 ] && grep -q "lidar or --camera" "$T/err" && ok || bad "neither sensor: $(cat "$T/err")"
 
+# simulate --live without --out: the session is made in a temporary directory
+# under TMPDIR and all of it (the camera's frames too) is gone afterwards; it
+# used /tmp whatever TMPDIR said and left the camera's frames there
+python3 - "$T/s.json" "$T/short.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["session"].update({"heights": 2, "positions_per_height": 2})
+s["drive"]["duration_s"] = 3
+json.dump(s, open(sys.argv[2], "w"))
+PY
+mkdir "$T/tmpd"
+before=$(ls -d /tmp/radalign-live.* 2>/dev/null | sort)
+TMPDIR=$T/tmpd "$R" simulate --quiet --scenario "$T/short.json" --live --udp 127.0.0.1:9 --speed 100 2>"$T/live.err"
+rc=$?
+after=$(ls -d /tmp/radalign-live.* 2>/dev/null | sort)
+left=$(find "$T/tmpd" -mindepth 1 | head -3)
+[ $rc = 0 ] && [ -z "$left" ] && [ "$before" = "$after" ] && ok ||
+	bad "simulate --live: exit $rc, left in TMPDIR: '$left', new in /tmp: '$(comm -13 <(echo "$before") <(echo "$after"))' $(cat "$T/live.err")"
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
