@@ -165,16 +165,128 @@ static double scaled_min_eigen(const double *a, unsigned n, double tol)
 	return ev[n - 1];
 }
 
+/* The solver's working set: the normal equations at x (A, g, cost) and at
+ * the trial point (An, gn), the damped factor L and the step h. */
+struct lm_state {
+	unsigned np;
+	double A[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], g[RA_LM_MAX_PARAMS];
+	double An[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], gn[RA_LM_MAX_PARAMS];
+	double L[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], h[RA_LM_MAX_PARAMS];
+	double xn[RA_LM_MAX_PARAMS], D[RA_LM_MAX_PARAMS];
+	double cost, mu, nu, maxdiag;
+};
+
+/* The gradient test, each component relative to its curvature and the cost. */
+static bool gradient_converged(const struct lm_state *s, const struct ra_lm_options *opt)
+{
+	const unsigned np = s->np;
+	double gmax = 0.0;
+	for (unsigned i = 0; i < np; i++) {
+		double scale = sqrt(fmax(s->A[i * np + i], 1e-300) * fmax(2.0 * s->cost, 1e-300));
+		gmax = fmax(gmax, fabs(s->g[i]) / scale);
+	}
+	return gmax <= opt->gradient_tol || s->cost == 0.0;
+}
+
+/* The damped step h and the trial point xn; -1 when the damped matrix is not
+ * positive definite. Marquardt scaling with the diagonal clamped, so a
+ * parameter with no information still gets a finite, damped step. */
+static int damped_step(struct lm_state *s, const double *x)
+{
+	const unsigned np = s->np;
+	for (unsigned i = 0; i < np; i++)
+		s->D[i] = fmin(fmax(s->A[i * np + i], s->maxdiag * 1e-12 + 1e-300), 1e32);
+	memcpy(s->L, s->A, sizeof(double) * np * np);
+	for (unsigned i = 0; i < np; i++)
+		s->L[i * np + i] += s->mu * s->D[i];
+	if (ra_la_cholesky(s->L, np))
+		return -1;
+	for (unsigned i = 0; i < np; i++)
+		s->h[i] = -s->g[i];
+	ra_la_cholesky_solve(s->L, np, s->h);
+	for (unsigned i = 0; i < np; i++)
+		s->xn[i] = x[i] + s->h[i];
+	return 0;
+}
+
+/* The step's size is under the tolerance relative to x. */
+static bool step_converged(const struct lm_state *s, const double *x, const struct ra_lm_options *opt)
+{
+	double hn = 0.0, xnorm = 0.0;
+	for (unsigned i = 0; i < s->np; i++) {
+		hn += s->h[i] * s->h[i];
+		xnorm += x[i] * x[i];
+	}
+	hn = sqrt(hn);
+	xnorm = sqrt(xnorm);
+	return hn <= opt->step_tol * (xnorm + opt->step_tol);
+}
+
+/* Evaluates the trial point and takes it when it lowers the cost (the gain
+ * ratio's damping update), else raises the damping. Returns the stop, or
+ * RA_LM_STOP_ITERATIONS to go on. */
+static int try_step(const struct ra_lm_problem *p, const struct ra_lm_options *opt, struct lm_state *s, double *x)
+{
+	const unsigned np = s->np;
+	double cost_n;
+	int rc = ra_lm_normal_equations(p, s->xn, s->An, s->gn, &cost_n);
+	double predicted = 0.0;
+	for (unsigned i = 0; i < np; i++)
+		predicted += s->h[i] * (s->mu * s->D[i] * s->h[i] - s->g[i]);
+	predicted *= 0.5;
+	double rho = (rc == 0 && predicted > 0.0) ? (s->cost - cost_n) / predicted : -1.0;
+	if (rho > 0.0) {
+		double decrease = s->cost - cost_n;
+		memcpy(x, s->xn, sizeof(double) * np);
+		memcpy(s->A, s->An, sizeof(double) * np * np);
+		memcpy(s->g, s->gn, sizeof(double) * np);
+		double old = s->cost;
+		s->cost = cost_n;
+		double t = 2.0 * rho - 1.0;
+		s->mu *= fmax(1.0 / 3.0, 1.0 - t * t * t);
+		s->nu = 2.0;
+		return decrease <= opt->cost_tol * old ? RA_LM_STOP_COST : RA_LM_STOP_ITERATIONS;
+	}
+	s->mu *= s->nu;
+	s->nu *= 2.0;
+	/* no step reduces the cost: a minimum to rounding, if the gradient
+	 * agrees (the caller's last test) */
+	return !isfinite(s->mu) || s->mu > 1e32 ? RA_LM_STOP_NO_DECREASE : RA_LM_STOP_ITERATIONS;
+}
+
+/* The iterations from x; sum's status, stop and iteration count. */
+static void iterate(const struct ra_lm_problem *p, const struct ra_lm_options *opt, struct lm_state *s, double *x,
+		    struct ra_lm_summary *sum)
+{
+	sum->status = RA_LM_MAX_ITERATIONS;
+	sum->stop = RA_LM_STOP_ITERATIONS;
+	for (unsigned it = 0; it < opt->max_iterations; it++) {
+		sum->iterations = it + 1;
+		int stop = RA_LM_STOP_ITERATIONS;
+		if (gradient_converged(s, opt))
+			stop = RA_LM_STOP_GRADIENT;
+		else if (damped_step(s, x)) {
+			s->mu *= s->nu;
+			s->nu *= 2.0;
+			continue;
+		} else if (step_converged(s, x, opt))
+			stop = RA_LM_STOP_STEP;
+		else
+			stop = try_step(p, opt, s, x);
+		if (stop != RA_LM_STOP_ITERATIONS) {
+			sum->status = RA_LM_CONVERGED;
+			sum->stop = stop;
+			return;
+		}
+	}
+}
+
 int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 		double *x, struct ra_lm_summary *sum)
 {
 	struct ra_lm_options def;
-	const unsigned np = p ? p->n_params : 0;
-	double A[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], g[RA_LM_MAX_PARAMS];
-	double An[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], gn[RA_LM_MAX_PARAMS];
-	double L[RA_LM_MAX_PARAMS * RA_LM_MAX_PARAMS], h[RA_LM_MAX_PARAMS];
-	double xn[RA_LM_MAX_PARAMS], D[RA_LM_MAX_PARAMS] = {0}; /* {0}: -fanalyzer loses the loop bound */
-	double cost, cost_n, mu, nu = 2.0;
+	struct lm_state s = {.np = p ? p->n_params : 0, .nu = 2.0};
+	const unsigned np = s.np;
 
 	if (!p || !x || !sum || !p->eval || np == 0 || np > RA_LM_MAX_PARAMS ||
 	    p->resid_dim == 0 || p->resid_dim > RA_LM_MAX_RESID)
@@ -188,105 +300,28 @@ int ra_lm_solve(const struct ra_lm_problem *p, const struct ra_lm_options *opt,
 	for (size_t i = 0; i < p->n_items; i++)
 		sum->used_items += p->multiplicity ? p->multiplicity[i] : 1;
 
-	if (ra_lm_normal_equations(p, x, A, g, &cost) < 0) {
+	if (ra_lm_normal_equations(p, x, s.A, s.g, &s.cost) < 0) {
 		sum->status = RA_LM_DIVERGED;
 		sum->stop = RA_LM_STOP_EVALUATION;
 		sum->final_cost = NAN;
 		sum->gn_shift = NAN;
 		return 0;
 	}
-	sum->initial_cost = cost;
-	double maxdiag = 0.0;
+	sum->initial_cost = s.cost;
 	for (unsigned i = 0; i < np; i++)
-		maxdiag = fmax(maxdiag, A[i * np + i]);
-	mu = 1e-4;
-	sum->status = RA_LM_MAX_ITERATIONS;
-	sum->stop = RA_LM_STOP_ITERATIONS;
+		s.maxdiag = fmax(s.maxdiag, s.A[i * np + i]);
+	s.mu = 1e-4;
+	iterate(p, opt, &s, x, sum);
 
-	for (unsigned it = 0; it < opt->max_iterations; it++) {
-		sum->iterations = it + 1;
-		/* gradient test, each component relative to its curvature and the cost */
-		double gmax = 0.0;
-		for (unsigned i = 0; i < np; i++) {
-			double scale = sqrt(fmax(A[i * np + i], 1e-300) * fmax(2.0 * cost, 1e-300));
-			gmax = fmax(gmax, fabs(g[i]) / scale);
-		}
-		if (gmax <= opt->gradient_tol || cost == 0.0) {
-			sum->status = RA_LM_CONVERGED;
-			sum->stop = RA_LM_STOP_GRADIENT;
-			break;
-		}
-		/* Marquardt scaling with the diagonal clamped, so a parameter with
-		 * no information still gets a finite, damped step */
-		for (unsigned i = 0; i < np; i++)
-			D[i] = fmin(fmax(A[i * np + i], maxdiag * 1e-12 + 1e-300), 1e32);
-		memcpy(L, A, sizeof(double) * np * np);
-		for (unsigned i = 0; i < np; i++)
-			L[i * np + i] += mu * D[i];
-		if (ra_la_cholesky(L, np)) {
-			mu *= nu;
-			nu *= 2.0;
-			continue;
-		}
-		for (unsigned i = 0; i < np; i++)
-			h[i] = -g[i];
-		ra_la_cholesky_solve(L, np, h);
-
-		double hn = 0.0, xnorm = 0.0;
-		for (unsigned i = 0; i < np; i++) {
-			hn += h[i] * h[i];
-			xnorm += x[i] * x[i];
-			xn[i] = x[i] + h[i];
-		}
-		hn = sqrt(hn);
-		xnorm = sqrt(xnorm);
-		if (hn <= opt->step_tol * (xnorm + opt->step_tol)) {
-			sum->status = RA_LM_CONVERGED;
-			sum->stop = RA_LM_STOP_STEP;
-			break;
-		}
-		int rc = ra_lm_normal_equations(p, xn, An, gn, &cost_n);
-		double predicted = 0.0;
-		for (unsigned i = 0; i < np; i++)
-			predicted += h[i] * (mu * D[i] * h[i] - g[i]);
-		predicted *= 0.5;
-		double rho = (rc == 0 && predicted > 0.0) ? (cost - cost_n) / predicted : -1.0;
-		if (rho > 0.0) {
-			double decrease = cost - cost_n;
-			memcpy(x, xn, sizeof(double) * np);
-			memcpy(A, An, sizeof(double) * np * np);
-			memcpy(g, gn, sizeof(double) * np);
-			double old = cost;
-			cost = cost_n;
-			double t = 2.0 * rho - 1.0;
-			mu *= fmax(1.0 / 3.0, 1.0 - t * t * t);
-			nu = 2.0;
-			if (decrease <= opt->cost_tol * old) {
-				sum->status = RA_LM_CONVERGED;
-				sum->stop = RA_LM_STOP_COST;
-				break;
-			}
-		} else {
-			mu *= nu;
-			nu *= 2.0;
-			if (!isfinite(mu) || mu > 1e32) {
-				/* no step reduces the cost: a minimum to rounding, if
-				 * the gradient agrees (below) */
-				sum->status = RA_LM_CONVERGED;
-				sum->stop = RA_LM_STOP_NO_DECREASE;
-				break;
-			}
-		}
-	}
 	double m = (double)sum->used_items * p->resid_dim;
-	if (!small_gradient(A, g, x, np, cost, m, opt, &sum->gn_shift) && sum->status == RA_LM_CONVERGED)
+	if (!small_gradient(s.A, s.g, x, np, s.cost, m, opt, &sum->gn_shift) && sum->status == RA_LM_CONVERGED)
 		sum->status = RA_LM_STALLED;
 	for (unsigned i = 0; i < np; i++)
-		if (!isfinite(x[i]) || !isfinite(cost))
+		if (!isfinite(x[i]) || !isfinite(s.cost))
 			sum->status = RA_LM_DIVERGED;
-	sum->final_cost = cost;
-	memcpy(sum->jtj, A, sizeof(double) * np * np);
-	if (sum->status != RA_LM_DIVERGED && scaled_min_eigen(A, np, opt->rank_tol) < opt->rank_tol)
+	sum->final_cost = s.cost;
+	memcpy(sum->jtj, s.A, sizeof(double) * np * np);
+	if (sum->status != RA_LM_DIVERGED && scaled_min_eigen(s.A, np, opt->rank_tol) < opt->rank_tol)
 		sum->status = RA_LM_RANK_DEFICIENT;
 	return 0;
 }
