@@ -278,19 +278,94 @@ static int eval_whiten(const struct ra_model *m, const struct ra_corr *c, size_t
 	return 0;
 }
 
+/* One item's point in the radar frame and its distances. */
+struct eval_geom {
+	double xr[3], rho2, rho, rng;
+};
+
+/* The point–circle residual (measured − predicted) and g = d(prediction)/d(x_r). */
+static int eval_point_circle(const struct eval_geom *e, double mr, double cs, double sn, double *r,
+			     double g[][3], double full[][RA_NFULL])
+{
+	const double *xr = e->xr;
+	if (!(e->rho > 0))
+		return -EDOM;
+	/* prediction q = s·(x, y) with s = |x_r|/ρ: the point rotated down onto
+	 * the radar plane along its range circle */
+	double s = e->rng / e->rho;
+	double k = -xr[2] * xr[2] / (e->rng * e->rho2 * e->rho);
+	double ds[3] = {xr[0] * k, xr[1] * k, xr[2] / (e->rng * e->rho)};
+	for (int a = 0; a < 3; a++) {
+		g[0][a] = xr[0] * ds[a] + (a == 0 ? s : 0.0);
+		g[1][a] = xr[1] * ds[a] + (a == 1 ? s : 0.0);
+	}
+	r[0] = mr * cs - s * xr[0];
+	r[1] = mr * sn - s * xr[1];
+	full[0][RA_DR] = -cs;
+	full[1][RA_DR] = -sn;
+	return 0;
+}
+
+/* The RCS residual against the curve at the item's elevation ψ (and its
+ * reported azimuth, for c_φ). */
+static int eval_rcs(const struct eval_geom *e, const struct ra_corr *c, const double *f, double *r,
+		    double g[][3], double full[][RA_NFULL])
+{
+	const double *xr = e->xr;
+	double rho = e->rho, rng = e->rng;
+	if (!(rho > 0))
+		return -EDOM;
+	double psi = atan2(xr[2], rho) * RA_RAD2DEG;
+	double c2 = f[RA_FULL_C2];
+	/* dψ/dx_r in degrees per metre */
+	double dpsi[3] = {-xr[0] * xr[2] / (rho * rng * rng) * RA_RAD2DEG,
+			  -xr[1] * xr[2] / (rho * rng * rng) * RA_RAD2DEG, rho / (rng * rng) * RA_RAD2DEG};
+	/* the quartic term (0 unless c4 is free: then each sum below gains an
+	 * exact +0 and the paper's curve is bit for bit as it was) */
+	double q = psi / RA_C4_REF_DEG, q4 = q * q * q * q, dq4 = 4.0 * q * q * q / RA_C4_REF_DEG;
+	for (int a = 0; a < 3; a++)
+		g[0][a] = (2.0 * c2 * psi + f[RA_FULL_C4] * dq4) * dpsi[a];
+	/* the azimuth term on the radar's own azimuth: no derivative with
+	 * respect to the calibration (0 unless c_φ is free) */
+	double phi = c->azimuth_rad * RA_RAD2DEG;
+	r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0] + f[RA_FULL_CPHI] * phi * phi + f[RA_FULL_C4] * q4);
+	full[0][RA_FULL_C0] = -1.0;
+	full[0][RA_FULL_C2] = -psi * psi;
+	full[0][RA_FULL_CPHI] = -phi * phi;
+	full[0][RA_FULL_C4] = -q4;
+	return 0;
+}
+
+/* The planar and point–point residuals: the prediction is x_r itself. */
+static void eval_direct(const struct eval_geom *e, enum ra_model_kind kind, double mr, double cs, double sn,
+			double *r, double g[][3], double full[][RA_NFULL])
+{
+	unsigned n = kind == RA_MODEL_POINT_POINT ? 3 : 2;
+	for (unsigned a = 0; a < n; a++)
+		g[a][a] = 1.0;
+	r[0] = mr * cs - e->xr[0];
+	r[1] = mr * sn - e->xr[1];
+	if (kind == RA_MODEL_POINT_POINT)
+		r[2] = -e->xr[2];
+	full[0][RA_DR] = -cs;
+	full[1][RA_DR] = -sn;
+}
+
 static int eval(const void *ctx, size_t item, const double *x, double *r, double *J)
 {
 	const struct ra_model *m = ctx;
 	const struct ra_corr *c = &m->corr[item];
 	const double *f = m->full;
-	double xr[3], dx[3][3]; /* dx[j]: d x_r / d θ_j (z, y, x) */
+	struct eval_geom e;
+	double dx[3][3]; /* dx[j]: d x_r / d θ_j (z, y, x) */
 	double full[RA_LM_MAX_RESID][RA_NFULL];
 	unsigned dim = ra_model_resid_dim(m->kind);
+	int rc = 0;
 	(void)x;
 
-	ra_mat3_apply(m->rot.r, c->x, xr);
+	ra_mat3_apply(m->rot.r, c->x, e.xr);
 	for (int k = 0; k < 3; k++)
-		xr[k] += f[RA_PX + k];
+		e.xr[k] += f[RA_PX + k];
 	for (int j = 0; j < 3; j++)
 		ra_mat3_apply(m->rot.d[j], c->x, dx[j]);
 	memset(full, 0, sizeof full);
@@ -298,9 +373,9 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 	/* g[k][a] = d(prediction_k)/d(x_r[a]); the residual is measured − predicted */
 	double g[RA_LM_MAX_RESID][3];
 	memset(g, 0, sizeof g);
-	double rho2 = xr[0] * xr[0] + xr[1] * xr[1];
-	double rho = sqrt(rho2);
-	double rng = sqrt(rho2 + xr[2] * xr[2]);
+	e.rho2 = e.xr[0] * e.xr[0] + e.xr[1] * e.xr[1];
+	e.rho = sqrt(e.rho2);
+	e.rng = sqrt(e.rho2 + e.xr[2] * e.xr[2]);
 	/* the true azimuth under the scale error k_φ (exactly the reported one
 	 * when k_φ is 0, as it is unless free); daz: its derivative in k_φ. The
 	 * whitening stays on the reported azimuth (cs0, sn0): the noise's
@@ -311,67 +386,14 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 		cs0 = cos(c->azimuth_rad), sn0 = sin(c->azimuth_rad);
 	double mr = c->range_m - f[RA_DR];
 
-	switch (m->kind) {
-	case RA_MODEL_POINT_CIRCLE: {
-		if (!(rho > 0))
-			return -EDOM;
-		/* prediction q = s·(x, y) with s = |x_r|/ρ: the point rotated down
-		 * onto the radar plane along its range circle */
-		double s = rng / rho;
-		double k = -xr[2] * xr[2] / (rng * rho2 * rho);
-		double ds[3] = {xr[0] * k, xr[1] * k, xr[2] / (rng * rho)};
-		for (int a = 0; a < 3; a++) {
-			g[0][a] = xr[0] * ds[a] + (a == 0 ? s : 0.0);
-			g[1][a] = xr[1] * ds[a] + (a == 1 ? s : 0.0);
-		}
-		r[0] = mr * cs - s * xr[0];
-		r[1] = mr * sn - s * xr[1];
-		full[0][RA_DR] = -cs;
-		full[1][RA_DR] = -sn;
-		break;
-	}
-	case RA_MODEL_PLANAR:
-		g[0][0] = 1.0;
-		g[1][1] = 1.0;
-		r[0] = mr * cs - xr[0];
-		r[1] = mr * sn - xr[1];
-		full[0][RA_DR] = -cs;
-		full[1][RA_DR] = -sn;
-		break;
-	case RA_MODEL_POINT_POINT:
-		for (int a = 0; a < 3; a++)
-			g[a][a] = 1.0;
-		r[0] = mr * cs - xr[0];
-		r[1] = mr * sn - xr[1];
-		r[2] = -xr[2];
-		full[0][RA_DR] = -cs;
-		full[1][RA_DR] = -sn;
-		break;
-	case RA_MODEL_RCS: {
-		if (!(rho > 0))
-			return -EDOM;
-		double psi = atan2(xr[2], rho) * RA_RAD2DEG;
-		double c2 = f[RA_FULL_C2];
-		/* dψ/dx_r in degrees per metre */
-		double dpsi[3] = {-xr[0] * xr[2] / (rho * rng * rng) * RA_RAD2DEG,
-				  -xr[1] * xr[2] / (rho * rng * rng) * RA_RAD2DEG,
-				  rho / (rng * rng) * RA_RAD2DEG};
-		/* the quartic term (0 unless c4 is free: then each sum below
-		 * gains an exact +0 and the paper's curve is bit for bit as it was) */
-		double q = psi / RA_C4_REF_DEG, q4 = q * q * q * q, dq4 = 4.0 * q * q * q / RA_C4_REF_DEG;
-		for (int a = 0; a < 3; a++)
-			g[0][a] = (2.0 * c2 * psi + f[RA_FULL_C4] * dq4) * dpsi[a];
-		/* the azimuth term on the radar's own azimuth: no derivative
-		 * with respect to the calibration (0 unless c_φ is free) */
-		double phi = c->azimuth_rad * RA_RAD2DEG;
-		r[0] = c->rcs_dbsm - (c2 * psi * psi + f[RA_FULL_C0] + f[RA_FULL_CPHI] * phi * phi + f[RA_FULL_C4] * q4);
-		full[0][RA_FULL_C0] = -1.0;
-		full[0][RA_FULL_C2] = -psi * psi;
-		full[0][RA_FULL_CPHI] = -phi * phi;
-		full[0][RA_FULL_C4] = -q4;
-		break;
-	}
-	}
+	if (m->kind == RA_MODEL_POINT_CIRCLE)
+		rc = eval_point_circle(&e, mr, cs, sn, r, g, full);
+	else if (m->kind == RA_MODEL_RCS)
+		rc = eval_rcs(&e, c, f, r, g, full);
+	else
+		eval_direct(&e, m->kind, mr, cs, sn, r, g, full);
+	if (rc)
+		return rc;
 
 	if (m->kind != RA_MODEL_RCS) /* the measured point's (mr·cos, mr·sin) under k_φ */
 		full[0][RA_FULL_KPHI] = -mr * sn * daz, full[1][RA_FULL_KPHI] = mr * cs * daz;
@@ -380,13 +402,12 @@ static int eval(const void *ctx, size_t item, const double *x, double *r, double
 			for (int a = 0; a < 3; a++)
 				full[k][RA_PX + a] = -g[k][a];
 			for (int j = 0; j < 3; j++)
-				full[k][RA_TZ + j] = -(g[k][0] * dx[j][0] + g[k][1] * dx[j][1] +
-						       g[k][2] * dx[j][2]);
+				full[k][RA_TZ + j] = -(g[k][0] * dx[j][0] + g[k][1] * dx[j][1] + g[k][2] * dx[j][2]);
 		}
 	}
 
 	if (m->weighted) {
-		int rc = eval_whiten(m, c, item, dim, (const double(*)[3])g, cs0, sn0, J != NULL, r, full);
+		rc = eval_whiten(m, c, item, dim, (const double(*)[3])g, cs0, sn0, J != NULL, r, full);
 		if (rc)
 			return rc;
 	}
