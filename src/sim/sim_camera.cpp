@@ -27,8 +27,10 @@ extern "C" {
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <dirent.h>
+#include <fcntl.h>
 #include <exception>
 #include <new>
 #include <string>
@@ -600,11 +602,19 @@ extern "C" int ra_sim_camera_render(struct ra_sim_camera_renderer *r, double t, 
 
 /* ---- the session's files and truth ---- */
 
+/* A new file in the session's own temporary directory: O_EXCL and
+ * O_NOFOLLOW, so nothing planted there is written through. */
 static int write_file(const std::string &path, const void *data, size_t n)
 {
-	FILE *f = fopen(path.c_str(), "wb");
-	if (!f)
+	int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+	if (fd < 0)
 		return -errno;
+	FILE *f = fdopen(fd, "wb");
+	if (!f) {
+		int e = errno;
+		close(fd);
+		return -e;
+	}
 	int rc = 0;
 	if (fwrite(data, 1, n, f) != n || fflush(f) || fsync(fileno(f)))
 		rc = errno ? -errno : -EIO;
@@ -614,19 +624,27 @@ static int write_file(const std::string &path, const void *data, size_t n)
 }
 
 /* Remove a camera directory this simulator wrote: only its own files, so a
- * directory holding anything else is left alone (rmdir fails). */
+ * directory holding anything else is left alone (rmdir fails). A symbolic
+ * link in its place is not followed (O_NOFOLLOW: ELOOP), so no file
+ * elsewhere is removed through it. */
 static int remove_camera_dir(const std::string &d)
 {
-	DIR *dp = opendir(d.c_str());
-	if (!dp)
+	int fd = open(d.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+	if (fd < 0)
 		return errno == ENOENT ? 0 : -errno;
+	DIR *dp = fdopendir(fd);
+	if (!dp) {
+		int e = errno;
+		close(fd);
+		return -e;
+	}
 	while (struct dirent *e = readdir(dp)) {
 		const char *n = e->d_name;
 		size_t l = strlen(n);
 		bool ours = !strcmp(n, "frames.csv") || !strcmp(n, "intrinsics.json") ||
 			    (!strncmp(n, "frame_", 6) && l > 4 && !strcmp(n + l - 4, ".png"));
 		if (ours)
-			unlink((d + "/" + n).c_str());
+			unlinkat(fd, n, 0);
 	}
 	closedir(dp);
 	return rmdir(d.c_str()) ? -errno : 0;
@@ -661,128 +679,168 @@ static bool project(const ra_sim_camera &c, const double *x, double *uv)
 	return true;
 }
 
+/* intrinsics.json: what a calibration of this camera would give. */
+static int write_intrinsics(const ra_sim_camera &c, const std::string &tmp, char *err, size_t len)
+{
+	cJSON *in = cJSON_CreateObject();
+	cJSON_AddNumberToObject(in, "width", c.width);
+	cJSON_AddNumberToObject(in, "height", c.height);
+	cJSON_AddNumberToObject(in, "fx", c.fx);
+	cJSON_AddNumberToObject(in, "fy", c.fy);
+	cJSON_AddNumberToObject(in, "cx", c.cx);
+	cJSON_AddNumberToObject(in, "cy", c.cy);
+	cJSON_AddNumberToObject(in, "k1", c.k1);
+	cJSON_AddNumberToObject(in, "k2", c.k2);
+	cJSON_AddStringToObject(in, "distortion_model", "radial: x_d = x (1 + k1 r^2 + k2 r^4)");
+	cJSON_AddNumberToObject(in, "rate_hz", c.rate_hz);
+	char *text = cJSON_Print(in);
+	cJSON_Delete(in);
+	if (!text)
+		throw std::bad_alloc();
+	std::string js = std::string(text) + "\n";
+	free(text);
+	int rc = write_file(tmp + "/intrinsics.json", js.data(), js.size());
+	if (rc)
+		snprintf(err, len, "%s/intrinsics.json: %s", tmp.c_str(), strerror(-rc));
+	return rc;
+}
+
+/* The frames while the target session runs (not during the drive), and
+ * frames.csv; *n: how many. */
+static int write_frames(const struct ra_scenario *s, ra_sim_camera_renderer *r, const std::string &tmp,
+			unsigned long *n, char *err, size_t len)
+{
+	const ra_sim_camera &c = s->camera;
+	const double session = ra_sim_pose_count(s) * (s->move_s + s->rest_s);
+	std::vector<uint8_t> px((size_t)c.width * c.height), png;
+	std::string csv = "t,file\n";
+	const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 1};
+	int rc = 0;
+	*n = 0;
+	for (double t = 0; t < session; t = ++*n / c.rate_hz) {
+		if ((rc = ra_sim_camera_render(r, t, *n, px.data(), c.width, err, len)))
+			return rc;
+		cv::Mat m((int)c.height, (int)c.width, CV_8U, px.data());
+		if (!cv::imencode(".png", m, png, params)) {
+			snprintf(err, len, "camera frame %lu: PNG encoding failed", *n);
+			return -EIO;
+		}
+		char name[32], line[64];
+		snprintf(name, sizeof name, "frame_%06lu.png", *n);
+		if ((rc = write_file(tmp + "/" + name, png.data(), png.size()))) {
+			snprintf(err, len, "%s/%s: %s", tmp.c_str(), name, strerror(-rc));
+			return rc;
+		}
+		snprintf(line, sizeof line, "%.6f,%s\n", s->start_time_s + t, name);
+		csv += line;
+	}
+	if ((rc = write_file(tmp + "/frames.csv", csv.data(), csv.size())))
+		snprintf(err, len, "%s/frames.csv: %s", tmp.c_str(), strerror(-rc));
+	return rc;
+}
+
+/* The whole target pattern inside the image at the camera pose cw, 3 pixels
+ * clear of its edges (occlusion is not considered). */
+static bool pattern_in_frame(const ra_sim_camera &c, const ra_target &tg, const ra_sim_scene &sc, const ra_pose &cw)
+{
+	double hw = tg.pattern_cols * tg.square_m / 2, hh = tg.pattern_rows * tg.square_m / 2;
+	for (int q = 0; q < 4; q++) {
+		double pt[3] = {tg.triangle_offset_x, q & 1 ? hw : -hw, tg.triangle_center_z + (q & 2 ? hh : -hh)};
+		double w[3], xc[3], uv[2];
+		ra_pose_apply(&sc.target, pt, w);
+		ra_pose_apply(&cw, w, xc);
+		if (!(project(c, xc, uv) && uv[0] >= 3 && uv[1] >= 3 && uv[0] <= c.width - 4.0 && uv[1] <= c.height - 4.0))
+			return false;
+	}
+	return true;
+}
+
+/* The camera's part of truth.json: its calibration, mount, frame count,
+ * and each pose's reflector in the camera frame. */
+static void camera_truth(const struct ra_scenario *s, cJSON *truth, unsigned long n)
+{
+	const ra_sim_camera &c = s->camera;
+	cJSON_AddItemToObject(truth, "radar_from_camera", radar_from_camera(s));
+	cJSON *mounts = cJSON_GetObjectItemCaseSensitive(truth, "mounts");
+	if (mounts) {
+		cJSON *m = cJSON_CreateObject();
+		cJSON_AddItemToObject(m, "position_m", cJSON_CreateDoubleArray(c.mount.pos, 3));
+		cJSON_AddNumberToObject(m, "roll_deg", c.mount.roll_deg);
+		cJSON_AddNumberToObject(m, "pitch_deg", c.mount.pitch_deg);
+		cJSON_AddNumberToObject(m, "yaw_deg", c.mount.yaw_deg);
+		cJSON_AddItemToObject(mounts, "camera", m);
+	}
+	cJSON *counts = cJSON_GetObjectItemCaseSensitive(truth, "counts");
+	if (counts)
+		cJSON_AddNumberToObject(counts, "camera_frames", (double)n);
+	cJSON *poses = cJSON_GetObjectItemCaseSensitive(truth, "target_poses");
+	const double per = s->move_s + s->rest_s;
+	for (unsigned k = 0; k < ra_sim_pose_count(s); k++) {
+		cJSON *p = cJSON_GetArrayItem(poses, (int)k);
+		if (!p)
+			break;
+		ra_sim_state st;
+		ra_sim_scene sc;
+		double tr = k * per + s->move_s, x[3];
+		ra_sim_state_at(s, tr, &st);
+		ra_sim_scene_at(s, tr, &st, &sc);
+		ra_pose cw;
+		ra_sim_camera_from_world(s, &st, &cw);
+		ra_pose_apply(&cw, st.target_pos, x);
+		cJSON_AddItemToObject(p, "reflector_camera_m", cJSON_CreateDoubleArray(x, 3));
+		cJSON_AddBoolToObject(p, "camera_pattern_in_frame", pattern_in_frame(c, s->target, sc, cw));
+	}
+}
+
+/* DIR/camera from the frames in tmp, replacing one this simulator wrote. */
+static int publish(const std::string &tmp, const std::string &fin, char *err, size_t len)
+{
+	int rc;
+	if ((rc = remove_camera_dir(fin))) {
+		if (rc == -ENOTDIR || rc == -ELOOP)
+			snprintf(err, len, "%s: not a directory (a symbolic link or a file): left alone, not replaced",
+				 fin.c_str());
+		else
+			snprintf(err, len, "%s: cannot replace it (%s)", fin.c_str(), strerror(-rc));
+		return rc;
+	}
+	if (chmod(tmp.c_str(), 0755) || rename(tmp.c_str(), fin.c_str())) {
+		rc = -errno;
+		snprintf(err, len, "%s: %s", fin.c_str(), strerror(errno));
+	}
+	return rc;
+}
+
 extern "C" int ra_sim_camera_session(const struct ra_scenario *s, const char *dir, struct cJSON *truth, char *err,
 				     size_t len)
 {
 	ra_sim_camera_renderer *r = nullptr;
+	std::string tmp;
 	try {
-		const ra_sim_camera &c = s->camera;
-		std::string tmp = std::string(dir) + "/.camera.tmp", fin = std::string(dir) + "/camera";
-		int rc = remove_camera_dir(tmp);
-		if (rc || mkdir(tmp.c_str(), 0777)) {
-			snprintf(err, len, "%s: cannot make it: %s", tmp.c_str(), strerror(rc ? -rc : errno));
-			return rc ? rc : -errno;
+		/* the frames go to a new directory of a random name (mkdtemp: no
+		 * fixed name to plant), renamed to DIR/camera when complete */
+		std::string tpl = std::string(dir) + "/.camera.XXXXXX";
+		std::vector<char> t(tpl.begin(), tpl.end());
+		t.push_back('\0');
+		if (!mkdtemp(t.data())) {
+			snprintf(err, len, "%s/.camera.XXXXXX: cannot make it: %s", dir, strerror(errno));
+			return -errno;
 		}
-		if ((rc = ra_sim_camera_open(s, &r, err, len)))
-			return rc;
-
-		/* intrinsics.json: what a calibration of this camera would give */
-		cJSON *in = cJSON_CreateObject();
-		cJSON_AddNumberToObject(in, "width", c.width);
-		cJSON_AddNumberToObject(in, "height", c.height);
-		cJSON_AddNumberToObject(in, "fx", c.fx);
-		cJSON_AddNumberToObject(in, "fy", c.fy);
-		cJSON_AddNumberToObject(in, "cx", c.cx);
-		cJSON_AddNumberToObject(in, "cy", c.cy);
-		cJSON_AddNumberToObject(in, "k1", c.k1);
-		cJSON_AddNumberToObject(in, "k2", c.k2);
-		cJSON_AddStringToObject(in, "distortion_model", "radial: x_d = x (1 + k1 r^2 + k2 r^4)");
-		cJSON_AddNumberToObject(in, "rate_hz", c.rate_hz);
-		char *text = cJSON_Print(in);
-		cJSON_Delete(in);
-		if (!text)
-			throw std::bad_alloc();
-		std::string js = std::string(text) + "\n";
-		free(text);
-		if ((rc = write_file(tmp + "/intrinsics.json", js.data(), js.size()))) {
-			snprintf(err, len, "%s/intrinsics.json: %s", tmp.c_str(), strerror(-rc));
-			ra_sim_camera_close(r);
-			return rc;
-		}
-
-		/* the frames while the target session runs (not during the drive) */
-		const double session = ra_sim_pose_count(s) * (s->move_s + s->rest_s);
-		std::vector<uint8_t> px((size_t)c.width * c.height), png;
-		std::string csv = "t,file\n";
-		const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 1};
+		tmp = t.data();
+		std::string fin = std::string(dir) + "/camera";
 		unsigned long n = 0;
-		for (double t = 0; t < session; t = ++n / c.rate_hz) {
-			if ((rc = ra_sim_camera_render(r, t, n, px.data(), c.width, err, len)))
-				break;
-			cv::Mat m((int)c.height, (int)c.width, CV_8U, px.data());
-			if (!cv::imencode(".png", m, png, params)) {
-				snprintf(err, len, "camera frame %lu: PNG encoding failed", n);
-				rc = -EIO;
-				break;
-			}
-			char name[32], line[64];
-			snprintf(name, sizeof name, "frame_%06lu.png", n);
-			if ((rc = write_file(tmp + "/" + name, png.data(), png.size()))) {
-				snprintf(err, len, "%s/%s: %s", tmp.c_str(), name, strerror(-rc));
-				break;
-			}
-			snprintf(line, sizeof line, "%.6f,%s\n", s->start_time_s + t, name);
-			csv += line;
-		}
+		int rc = ra_sim_camera_open(s, &r, err, len);
+		if (!rc && !(rc = write_intrinsics(s->camera, tmp, err, len)))
+			rc = write_frames(s, r, tmp, &n, err, len);
 		ra_sim_camera_close(r);
 		r = nullptr;
-		if (!rc && (rc = write_file(tmp + "/frames.csv", csv.data(), csv.size())))
-			snprintf(err, len, "%s/frames.csv: %s", tmp.c_str(), strerror(-rc));
-		if (!rc && (rc = remove_camera_dir(fin)))
-			snprintf(err, len, "%s: cannot replace it (%s)", fin.c_str(), strerror(-rc));
-		if (!rc && rename(tmp.c_str(), fin.c_str())) {
-			rc = -errno;
-			snprintf(err, len, "%s: %s", fin.c_str(), strerror(errno));
-		}
+		if (!rc)
+			rc = publish(tmp, fin, err, len);
 		if (rc) {
 			remove_camera_dir(tmp);
 			return rc;
 		}
-
-		/* the truth */
-		cJSON_AddItemToObject(truth, "radar_from_camera", radar_from_camera(s));
-		cJSON *mounts = cJSON_GetObjectItemCaseSensitive(truth, "mounts");
-		if (mounts) {
-			cJSON *m = cJSON_CreateObject();
-			cJSON_AddItemToObject(m, "position_m", cJSON_CreateDoubleArray(c.mount.pos, 3));
-			cJSON_AddNumberToObject(m, "roll_deg", c.mount.roll_deg);
-			cJSON_AddNumberToObject(m, "pitch_deg", c.mount.pitch_deg);
-			cJSON_AddNumberToObject(m, "yaw_deg", c.mount.yaw_deg);
-			cJSON_AddItemToObject(mounts, "camera", m);
-		}
-		cJSON *counts = cJSON_GetObjectItemCaseSensitive(truth, "counts");
-		if (counts)
-			cJSON_AddNumberToObject(counts, "camera_frames", (double)n);
-		cJSON *poses = cJSON_GetObjectItemCaseSensitive(truth, "target_poses");
-		const double per = s->move_s + s->rest_s;
-		const ra_target &tg = s->target;
-		for (unsigned k = 0; k < ra_sim_pose_count(s); k++) {
-			cJSON *p = cJSON_GetArrayItem(poses, (int)k);
-			if (!p)
-				break;
-			ra_sim_state st;
-			ra_sim_scene sc;
-			double tr = k * per + s->move_s, x[3];
-			ra_sim_state_at(s, tr, &st);
-			ra_sim_scene_at(s, tr, &st, &sc);
-			ra_pose cw;
-			ra_sim_camera_from_world(s, &st, &cw);
-			ra_pose_apply(&cw, st.target_pos, x);
-			cJSON_AddItemToObject(p, "reflector_camera_m", cJSON_CreateDoubleArray(x, 3));
-			/* the whole pattern inside the image, 3 pixels clear of its
-			 * edges (occlusion is not considered) */
-			bool in = true;
-			double hw = tg.pattern_cols * tg.square_m / 2, hh = tg.pattern_rows * tg.square_m / 2;
-			for (int q = 0; q < 4 && in; q++) {
-				double pt[3] = {tg.triangle_offset_x, q & 1 ? hw : -hw, tg.triangle_center_z + (q & 2 ? hh : -hh)};
-				double w[3], xc[3], uv[2];
-				ra_pose_apply(&sc.target, pt, w);
-				ra_pose_apply(&cw, w, xc);
-				in = project(c, xc, uv) && uv[0] >= 3 && uv[1] >= 3 && uv[0] <= c.width - 4.0 &&
-				     uv[1] <= c.height - 4.0;
-			}
-			cJSON_AddBoolToObject(p, "camera_pattern_in_frame", in);
-		}
+		camera_truth(s, truth, n);
 		return 0;
 	} catch (const std::bad_alloc &) {
 		snprintf(err, len, "camera: out of memory");
@@ -792,5 +850,7 @@ extern "C" int ra_sim_camera_session(const struct ra_scenario *s, const char *di
 		snprintf(err, len, "camera: unexpected failure");
 	}
 	ra_sim_camera_close(r);
+	if (!tmp.empty())
+		remove_camera_dir(tmp);
 	return -EIO;
 }

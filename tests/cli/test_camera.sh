@@ -143,5 +143,17 @@ left=$(find "$T/tmpd" -mindepth 1 | head -3)
 [ $rc = 0 ] && [ -z "$left" ] && [ "$before" = "$after" ] && ok ||
 	bad "simulate --live: exit $rc, left in TMPDIR: '$left', new in /tmp: '$(comm -13 <(echo "$before") <(echo "$after"))' $(cat "$T/live.err")"
 
+# a symbolic link planted as DIR/camera: nothing removed through it (the
+# frames it points at stay), the session refused with the reason, no
+# temporary directory left behind
+mkdir -p "$T/victim" "$T/planted"
+echo keep >"$T/victim/frame_000000.png"
+ln -s "$T/victim" "$T/planted/camera"
+"$R" simulate --quiet --scenario "$T/short.json" --out "$T/planted" 2>"$T/planted.err"
+rc=$?
+[ $rc != 0 ] && [ -f "$T/victim/frame_000000.png" ] && grep -q "camera: not a directory" "$T/planted.err" &&
+	[ -z "$(find "$T/planted" -name '.camera*')" ] && ok ||
+	bad "planted camera link: exit $rc, victim: $(ls "$T/victim"), $(cat "$T/planted.err"), $(ls -a "$T/planted")"
+
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
