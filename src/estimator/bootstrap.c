@@ -43,18 +43,103 @@ static void angles_near(double *calib, const double *ref)
 		calib[k] = near_ref(calib[k], ref[k]);
 }
 
+/* The runs' running means and sums of squared deviations (Welford): step 1's
+ * calibration, step 2's parameters, and the final six with their covariance. */
+struct boot_acc {
+	double m1[RA_NCALIB], q1[RA_NCALIB];
+	double m2[RA_NSTEP2], q2[RA_NSTEP2];
+	double m6[6], c6[36];
+};
+
+/* One resampled run, steps 1 and 2 from the full-data estimates: true when
+ * both converged. */
+static bool one_run(const struct ra_corr *corr, size_t n, const uint32_t *mult, const struct ra_calib_options *o,
+		    const struct ra_step_result *step1, const struct ra_step_result *step2, struct ra_step_result *r1,
+		    struct ra_step_result *r2)
+{
+	int rc = ra_step1_solve_filled(corr, n, mult, o, step1->calib, r1);
+	bool ok = rc == 0 && r1->status == RA_LM_CONVERGED;
+	if (ok && step2) {
+		/* step 2 starts from its own full-data curve, like its estimate */
+		struct ra_calib_options o2 = *o;
+		o2.c0_init = step2->curve[0];
+		o2.c2_init = step2->curve[1];
+		struct ra_step_result s1 = *r1;
+		s1.calib[RA_PZ] = step2->calib[RA_PZ];
+		s1.calib[RA_TY] = step2->calib[RA_TY];
+		s1.calib[RA_TX] = step2->calib[RA_TX];
+		rc = ra_step2_solve_filled(corr, n, mult, &o2, &s1, r2);
+		ok = rc == 0 && r2->status == RA_LM_CONVERGED;
+	}
+	return ok;
+}
+
+/* The used-th run into the sums; s2v: its step-2 parameters (0 without step 2). */
+static void accumulate(struct boot_acc *a, unsigned used, const struct ra_step_result *r1,
+		       const struct ra_step_result *r2, const double *ref6, double *s2v)
+{
+	double inv = 1.0 / used;
+	for (unsigned k = 0; k < RA_NCALIB; k++) {
+		double d = r1->calib[k] - a->m1[k];
+		a->m1[k] += d * inv;
+		a->q1[k] += d * (r1->calib[k] - a->m1[k]);
+	}
+	if (r2) {
+		s2v[RA_S2_PZ] = r2->calib[RA_PZ];
+		s2v[RA_S2_TY] = r2->calib[RA_TY];
+		s2v[RA_S2_TX] = r2->calib[RA_TX];
+		s2v[RA_S2_C0] = r2->curve[0];
+		s2v[RA_S2_C2] = r2->curve[1];
+		for (unsigned k = 0; k < RA_NSTEP2; k++) {
+			double d = s2v[k] - a->m2[k];
+			a->m2[k] += d * inv;
+			a->q2[k] += d * (s2v[k] - a->m2[k]);
+		}
+	}
+	double fin[RA_NCALIB], d6[6];
+	ra_final_calibration(r1, r2, fin);
+	angles_near(fin, ref6);
+	for (unsigned k = 0; k < 6; k++) {
+		d6[k] = fin[k] - a->m6[k];
+		a->m6[k] += d6[k] * inv;
+	}
+	for (unsigned i = 0; i < 6; i++)
+		for (unsigned j = 0; j < 6; j++)
+			a->c6[i * 6 + j] += d6[i] * (fin[j] - a->m6[j]);
+}
+
+/* The statistics from the sums. */
+static void finish(struct boot_acc *a, bool has2, struct ra_bootstrap_result *out)
+{
+	double den = out->used > 1 ? (double)(out->used - 1) : NAN;
+	/* the means canonical again (runs near ±180° can average past it) */
+	for (unsigned k = RA_TZ; k <= RA_TX; k++)
+		a->m1[k] = ra_angle_wrap(a->m1[k]);
+	a->m2[RA_S2_TY] = ra_angle_wrap(a->m2[RA_S2_TY]);
+	a->m2[RA_S2_TX] = ra_angle_wrap(a->m2[RA_S2_TX]);
+	for (unsigned k = 0; k < RA_NCALIB; k++) {
+		out->step1[k].mean = out->used ? a->m1[k] : NAN;
+		out->step1[k].var = a->q1[k] / den;
+	}
+	for (unsigned k = 0; k < RA_NSTEP2; k++) {
+		out->step2[k].mean = has2 && out->used ? a->m2[k] : NAN;
+		out->step2[k].var = has2 ? a->q2[k] / den : NAN;
+	}
+	for (unsigned k = 0; k < 36; k++)
+		out->cov6[k] = a->c6[k] / den;
+}
+
 int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_options *o,
 		 const struct ra_step_result *step1, const struct ra_step_result *step2,
 		 unsigned runs, uint64_t seed, uint32_t *mult, double *samples,
 		 struct ra_bootstrap_result *out)
 {
 	struct ra_rng rng;
-	double m1[RA_NCALIB] = {0}, q1[RA_NCALIB] = {0};
-	double m2[RA_NSTEP2] = {0}, q2[RA_NSTEP2] = {0};
-	double m6[6] = {0}, c6[36] = {0};
+	struct boot_acc acc;
 
 	if (!corr || !o || !step1 || !mult || !out || n == 0 || runs == 0)
 		return -EINVAL;
+	memset(&acc, 0, sizeof acc);
 	memset(out, 0, sizeof *out);
 	out->runs = runs;
 	ra_rng_seed(&rng, seed);
@@ -71,82 +156,24 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 		memset(mult, 0, sizeof(uint32_t) * n);
 		for (size_t k = 0; k < n; k++)
 			mult[ra_rng_below(&rng, n)]++;
-
-		int rc = ra_step1_solve_filled(corr, n, mult, o, step1->calib, &r1);
-		int ok = rc == 0 && r1.status == RA_LM_CONVERGED;
-		if (ok && step2) {
-			/* step 2 starts from its own full-data curve, like its estimate */
-			struct ra_calib_options o2 = *o;
-			o2.c0_init = step2->curve[0];
-			o2.c2_init = step2->curve[1];
-			struct ra_step_result s1 = r1;
-			s1.calib[RA_PZ] = step2->calib[RA_PZ];
-			s1.calib[RA_TY] = step2->calib[RA_TY];
-			s1.calib[RA_TX] = step2->calib[RA_TX];
-			rc = ra_step2_solve_filled(corr, n, mult, &o2, &s1, &r2);
-			ok = rc == 0 && r2.status == RA_LM_CONVERGED;
-		}
-		if (!ok) {
+		if (!one_run(corr, n, mult, o, step1, step2, &r1, &r2)) {
 			out->failed++;
 			for (unsigned k = 0; row && k < RA_BOOT_SAMPLE_LEN; k++)
 				row[k] = NAN;
 			continue;
 		}
 		out->used++;
-		double inv = 1.0 / out->used;
 		angles_near(r1.calib, step1->calib);
 		if (step2)
 			angles_near(r2.calib, step2->calib);
-		for (unsigned k = 0; k < RA_NCALIB; k++) {
-			double d = r1.calib[k] - m1[k];
-			m1[k] += d * inv;
-			q1[k] += d * (r1.calib[k] - m1[k]);
-		}
 		double s2v[RA_NSTEP2] = {0};
-		if (step2) {
-			s2v[RA_S2_PZ] = r2.calib[RA_PZ];
-			s2v[RA_S2_TY] = r2.calib[RA_TY];
-			s2v[RA_S2_TX] = r2.calib[RA_TX];
-			s2v[RA_S2_C0] = r2.curve[0];
-			s2v[RA_S2_C2] = r2.curve[1];
-			for (unsigned k = 0; k < RA_NSTEP2; k++) {
-				double d = s2v[k] - m2[k];
-				m2[k] += d * inv;
-				q2[k] += d * (s2v[k] - m2[k]);
-			}
-		}
-		double fin[RA_NCALIB];
-		ra_final_calibration(&r1, step2 ? &r2 : NULL, fin);
-		angles_near(fin, ref6);
-		double d6[6];
-		for (unsigned k = 0; k < 6; k++) {
-			d6[k] = fin[k] - m6[k];
-			m6[k] += d6[k] * inv;
-		}
-		for (unsigned a = 0; a < 6; a++)
-			for (unsigned b = 0; b < 6; b++)
-				c6[a * 6 + b] += d6[a] * (fin[b] - m6[b]);
+		accumulate(&acc, out->used, &r1, step2 ? &r2 : NULL, ref6, s2v);
 		if (row) {
 			memcpy(row, r1.calib, sizeof(double) * RA_NCALIB);
 			memcpy(row + RA_NCALIB, s2v, sizeof s2v);
 		}
 	}
-	double den = out->used > 1 ? (double)(out->used - 1) : NAN;
-	/* the means canonical again (runs near ±180° can average past it) */
-	for (unsigned k = RA_TZ; k <= RA_TX; k++)
-		m1[k] = ra_angle_wrap(m1[k]);
-	m2[RA_S2_TY] = ra_angle_wrap(m2[RA_S2_TY]);
-	m2[RA_S2_TX] = ra_angle_wrap(m2[RA_S2_TX]);
-	for (unsigned k = 0; k < RA_NCALIB; k++) {
-		out->step1[k].mean = out->used ? m1[k] : NAN;
-		out->step1[k].var = q1[k] / den;
-	}
-	for (unsigned k = 0; k < RA_NSTEP2; k++) {
-		out->step2[k].mean = step2 && out->used ? m2[k] : NAN;
-		out->step2[k].var = step2 ? q2[k] / den : NAN;
-	}
-	for (unsigned k = 0; k < 36; k++)
-		out->cov6[k] = c6[k] / den;
+	finish(&acc, step2 != NULL, out);
 	return 0;
 }
 
