@@ -47,6 +47,60 @@ const char *ra_ident_name(enum ra_ident v)
 	return "?";
 }
 
+/* The FIM in the radar-frame translation taken to the 3D sensor's frame by
+ * the chain rule through p = −R(θ)·p': F' = Tᵀ·F·T. */
+static void to_sensor_translation(const struct ra_rot *rot, const double *pprime, unsigned np, double *F)
+{
+	double T[RA_FIM_MAX * RA_FIM_MAX] = {0}, Fp[RA_FIM_MAX * RA_FIM_MAX];
+	for (unsigned i = 0; i < np; i++)
+		T[i * np + i] = 1.0;
+	for (int a = 0; a < 3; a++) {
+		for (int b = 0; b < 3; b++)
+			T[a * np + b] = -rot->r[a * 3 + b];
+		for (int j = 0; j < 3; j++) {
+			double d[3];
+			ra_mat3_apply(rot->d[j], pprime, d);
+			T[a * np + RA_TZ + j] = -d[a];
+		}
+	}
+	ra_la_congruence(T, F, np, Fp);
+	memcpy(F, Fp, sizeof Fp);
+}
+
+/* From out->F: its eigenvalues, rank, null directions' weights, condition
+ * number and, when it is invertible, the CRLB. */
+static int analyse(struct ra_fim *out, unsigned np, double rank_rtol)
+{
+	double vecs[RA_FIM_MAX * RA_FIM_MAX];
+	int rc = ra_la_sym_eigen(out->F, np, out->sv, vecs);
+	if (rc)
+		return rc;
+	for (unsigned i = 0; i < np; i++) {
+		if (out->sv[i] < 0.0) /* PSD by construction: negatives are rounding */
+			out->sv[i] = 0.0;
+		out->diag[i] = out->F[i * np + i];
+	}
+	out->rank_tol = rank_rtol * out->sv[0];
+	out->rank = 0;
+	for (unsigned i = 0; i < np; i++)
+		out->rank += out->sv[i] > out->rank_tol;
+	for (unsigned j = out->rank < np ? out->rank : np - 1; j < np; j++)
+		for (unsigned i = 0; i < np; i++)
+			out->null_weight[i] += vecs[i * np + j] * vecs[i * np + j];
+	out->condition = out->sv[np - 1] > 0 ? out->sv[0] / out->sv[np - 1] : INFINITY;
+	out->invertible = out->rank == np && ra_la_spd_inverse(out->F, np, out->crlb) == 0;
+	for (unsigned i = 0; i < np; i++) {
+		if (!out->invertible) {
+			for (unsigned j = 0; j < np; j++)
+				out->crlb[i * np + j] = NAN;
+			out->crlb_sigma[i] = INFINITY;
+		} else {
+			out->crlb_sigma[i] = sqrt(fmax(out->crlb[i * np + i], 0.0));
+		}
+	}
+	return 0;
+}
+
 int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 		   const double *full_in, const struct ra_fim_options *o, struct ra_fim *out)
 {
@@ -100,54 +154,11 @@ int ra_fim_compute(const struct ra_corr *corr, size_t n, const uint32_t *mult,
 	if (!o->weighted)
 		for (unsigned i = 0; i < np * np; i++)
 			out->F[i] /= o->sigma * o->sigma;
-
-	if (o->translation == RA_TRANSLATION_SENSOR) {
-		/* chain rule through p = −R(θ)·p': F' = Tᵀ·F·T */
-		double T[RA_FIM_MAX * RA_FIM_MAX] = {0}, Fp[RA_FIM_MAX * RA_FIM_MAX];
-		for (unsigned i = 0; i < np; i++)
-			T[i * np + i] = 1.0;
-		for (int a = 0; a < 3; a++) {
-			for (int b = 0; b < 3; b++)
-				T[a * np + b] = -rot.r[a * 3 + b];
-			for (int j = 0; j < 3; j++) {
-				double d[3];
-				ra_mat3_apply(rot.d[j], pprime, d);
-				T[a * np + RA_TZ + j] = -d[a];
-			}
-		}
-		ra_la_congruence(T, out->F, np, Fp);
-		memcpy(out->F, Fp, sizeof Fp);
-	}
-
+	if (o->translation == RA_TRANSLATION_SENSOR)
+		to_sensor_translation(&rot, pprime, np, out->F);
 	out->n_params = np;
 	memcpy(out->index, idx, sizeof(unsigned) * np);
-	double vecs[RA_FIM_MAX * RA_FIM_MAX];
-	if ((rc = ra_la_sym_eigen(out->F, np, out->sv, vecs)))
-		return rc;
-	for (unsigned i = 0; i < np; i++) {
-		if (out->sv[i] < 0.0) /* PSD by construction: negatives are rounding */
-			out->sv[i] = 0.0;
-		out->diag[i] = out->F[i * np + i];
-	}
-	out->rank_tol = o->rank_rtol * out->sv[0];
-	out->rank = 0;
-	for (unsigned i = 0; i < np; i++)
-		out->rank += out->sv[i] > out->rank_tol;
-	for (unsigned j = out->rank < np ? out->rank : np - 1; j < np; j++)
-		for (unsigned i = 0; i < np; i++)
-			out->null_weight[i] += vecs[i * np + j] * vecs[i * np + j];
-	out->condition = out->sv[np - 1] > 0 ? out->sv[0] / out->sv[np - 1] : INFINITY;
-	out->invertible = out->rank == np && ra_la_spd_inverse(out->F, np, out->crlb) == 0;
-	for (unsigned i = 0; i < np; i++) {
-		if (!out->invertible) {
-			for (unsigned j = 0; j < np; j++)
-				out->crlb[i * np + j] = NAN;
-			out->crlb_sigma[i] = INFINITY;
-		} else {
-			out->crlb_sigma[i] = sqrt(fmax(out->crlb[i * np + i], 0.0));
-		}
-	}
-	return 0;
+	return analyse(out, np, o->rank_rtol);
 }
 
 /* The plain residual of item i at the model's estimate and its Jacobian. */
