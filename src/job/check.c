@@ -133,6 +133,53 @@ static int fit_findings(const struct ra_two_step_result *t, const uint32_t *mult
 	return 0;
 }
 
+/* The bootstrap of the calibration on the kept rows kc (kn of them), its
+ * outlying runs left out by the stated rule: 0, or fail()'s return. */
+static int bootstrap(struct ra_check_result *r, const struct ra_check_opts *opt, const struct ra_corr *kc, size_t kn,
+		     struct ra_calib_options *co, enum ra_check_fail *why, char *err, size_t errlen)
+{
+	r->samples = calloc((size_t)opt->bootstrap * RA_BOOT_SAMPLE_LEN, sizeof(double));
+	if (!r->samples) {
+		snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
+		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+	}
+	co->cancel = opt->cancel;
+	if (ra_bootstrap(kc, kn, co, &r->s1, &r->s2, opt->bootstrap, opt->seed, r->scratch, r->samples, &r->boot) ==
+	    -ECANCELED) {
+		snprintf(err, errlen, "the solve was canceled during the bootstrap");
+		return fail(why, RA_CHECK_CANCELED, -ECANCELED);
+	}
+	r->boot_all = r->boot;
+	/* runs degrees away from the rest (resamples that lost the poses pinning an
+	 * angle) would set the σ of the verdict: left out by a stated rule, counted */
+	r->boot_rejected = calloc(opt->bootstrap, 1);
+	double *scratch = calloc(opt->bootstrap, sizeof(double));
+	if (!r->boot_rejected || !scratch) {
+		free(scratch);
+		snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
+		return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
+	}
+	ra_bootstrap_reject(r->samples, RA_BOOT_OUTLIER_K, r->boot_rejected, scratch, &r->boot);
+	free(scratch);
+	return 0;
+}
+
+/* The calibration's covariance: the bootstrap's when more than 10 runs
+ * counted, else each step's CRLB (step 1: p_x, p_y, θz; step 2: p_z, θy, θx). */
+static void covariance(struct ra_check_result *r)
+{
+	if (r->boot.used > 10) {
+		memcpy(r->cov6, r->boot.cov6, sizeof r->cov6);
+		return;
+	}
+	const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++) {
+			r->cov6[strong[a] * 6 + strong[b]] = r->f1.crlb[strong[a] * r->f1.n_params + strong[b]];
+			r->cov6[weak[a] * 6 + weak[b]] = r->f2.crlb[a * r->f2.n_params + b];
+		}
+}
+
 int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, const struct ra_check_opts *opt,
 		       struct ra_check_result *r, enum ra_check_fail *why, char *err, size_t errlen)
 {
@@ -191,41 +238,9 @@ int ra_check_calibrate(const struct ra_core *core, const struct ra_config *cfg, 
 		return fail(why, RA_CHECK_CANCELED, -ECANCELED);
 	}
 	/* the calibration's covariance: bootstrap, or the CRLB of each step */
-	if (opt->bootstrap) {
-		r->samples = calloc((size_t)opt->bootstrap * RA_BOOT_SAMPLE_LEN, sizeof(double));
-		if (!r->samples) {
-			snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
-			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
-		}
-		o.calib.cancel = opt->cancel;
-		if (ra_bootstrap(kc, kn, &o.calib, &r->s1, &r->s2, opt->bootstrap, opt->seed, r->scratch,
-				 r->samples, &r->boot) == -ECANCELED) {
-			snprintf(err, errlen, "the solve was canceled during the bootstrap");
-			return fail(why, RA_CHECK_CANCELED, -ECANCELED);
-		}
-		r->boot_all = r->boot;
-		/* runs degrees away from the rest (resamples that lost the poses pinning an
-		 * angle) would set the σ of the verdict: left out by a stated rule, counted */
-		r->boot_rejected = calloc(opt->bootstrap, 1);
-		double *scratch = calloc(opt->bootstrap, sizeof(double));
-		if (!r->boot_rejected || !scratch) {
-			free(scratch);
-			snprintf(err, errlen, "no memory for %u bootstrap runs", opt->bootstrap);
-			return fail(why, RA_CHECK_NO_MEMORY, -ENOMEM);
-		}
-		ra_bootstrap_reject(r->samples, RA_BOOT_OUTLIER_K, r->boot_rejected, scratch, &r->boot);
-		free(scratch);
-	}
-	if (r->boot.used > 10) {
-		memcpy(r->cov6, r->boot.cov6, sizeof r->cov6);
-	} else {
-		const unsigned strong[3] = {RA_PX, RA_PY, RA_TZ}, weak[3] = {RA_PZ, RA_TY, RA_TX};
-		for (int a = 0; a < 3; a++)
-			for (int b = 0; b < 3; b++) {
-				r->cov6[strong[a] * 6 + strong[b]] = r->f1.crlb[strong[a] * r->f1.n_params + strong[b]];
-				r->cov6[weak[a] * 6 + weak[b]] = r->f2.crlb[a * r->f2.n_params + b];
-			}
-	}
+	if (opt->bootstrap && (rc = bootstrap(r, opt, kc, kn, &o.calib, why, err, errlen)))
+		return rc;
+	covariance(r);
 	/* the baselines */
 	ra_baseline_2d(kc, kn, &o.calib, cfg->reg.init, &r->b2d);
 	r->man_rc = ra_baseline_man(kc, kn, o.calib.c0_init - 2.5, &o.calib, cfg->reg.init, r->scratch, &r->man);
