@@ -107,48 +107,51 @@ static int by_range(const void *a, const void *b)
 	return ra < rb ? -1 : ra > rb;
 }
 
-int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_state *st,
-		       const struct ra_sim_scene *sc, struct ra_radar_cycle *c, struct ra_sim_target_hit *hit)
+/* The target's return, its multipath ghost and the stand (where the radar
+ * sees it), with the truth of the hit; the returns' count. */
+static unsigned target_returns(struct ra_sim_radar *r, const struct ra_sim_state *st, const struct ra_sim_scene *sc,
+			       struct ra_sim_target_hit *hit, struct ret *rets)
 {
 	const struct ra_scenario *s = r->s;
-	struct ret rets[64];
 	unsigned n = 0;
-	memset(hit, 0, sizeof *hit);
-	memset(c, 0, offsetof(struct ra_radar_cycle, det));
-	c->counter = r->counter++;
-
-	if (sc->target_present) {
-		double xr[3];
-		ra_sim_to_radar(r, st, st->target_pos, xr);
-		hit->present = true;
-		memcpy(hit->reflector_radar, xr, sizeof xr);
-		struct ra_pose wv, lw;
-		ra_pose_inverse(&st->vehicle, &wv);
-		ra_pose_compose(&r->lidar_from_vehicle, &wv, &lw);
-		ra_pose_apply(&lw, st->target_pos, hit->reflector_lidar);
-		hit->range_m = sqrt(xr[0] * xr[0] + xr[1] * xr[1] + xr[2] * xr[2]);
-		hit->azimuth_rad = atan2(xr[1], xr[0]);
-		hit->elevation_deg = atan2(xr[2], hypot(xr[0], xr[1])) / RA_DEG;
-		hit->rcs_expected_dbsm = s->rcs_c2 * hit->elevation_deg * hit->elevation_deg + s->rcs_c0_dbsm;
-		if (observe(r, xr, s->rcs_c0_dbsm + ra_sim_target_db(r, st, xr), 0.0, &rets[n])) {
-			rets[n].target = true;
-			n++;
-		}
-		/* a multipath ghost: same direction, twice the range, much weaker */
-		if (ra_rng_uniform(&r->rng) < s->ghost_probability) {
-			double g[3] = {2 * xr[0], 2 * xr[1], 2 * xr[2]};
-			if (observe(r, g, s->rcs_c0_dbsm - 12.0, 0.0, &rets[n]))
-				n++;
-		}
-		/* the stand, where the radar can see it (Delphi) */
-		if (s->stand_visible && hit->range_m < s->stand_visible_range_m) {
-			double p[3] = {sc->stand_base[0], sc->stand_base[1], sc->stand_base[2] + 0.3}, pr[3];
-			ra_sim_to_radar(r, st, p, pr);
-			if (observe(r, pr, s->target.stand_rcs_dbsm + 12.0, 0.0, &rets[n]))
-				n++;
-		}
+	double xr[3];
+	ra_sim_to_radar(r, st, st->target_pos, xr);
+	hit->present = true;
+	memcpy(hit->reflector_radar, xr, sizeof xr);
+	struct ra_pose wv, lw;
+	ra_pose_inverse(&st->vehicle, &wv);
+	ra_pose_compose(&r->lidar_from_vehicle, &wv, &lw);
+	ra_pose_apply(&lw, st->target_pos, hit->reflector_lidar);
+	hit->range_m = sqrt(xr[0] * xr[0] + xr[1] * xr[1] + xr[2] * xr[2]);
+	hit->azimuth_rad = atan2(xr[1], xr[0]);
+	hit->elevation_deg = atan2(xr[2], hypot(xr[0], xr[1])) / RA_DEG;
+	hit->rcs_expected_dbsm = s->rcs_c2 * hit->elevation_deg * hit->elevation_deg + s->rcs_c0_dbsm;
+	if (observe(r, xr, s->rcs_c0_dbsm + ra_sim_target_db(r, st, xr), 0.0, &rets[n])) {
+		rets[n].target = true;
+		n++;
 	}
-	/* clutter: points on the walls and objects */
+	/* a multipath ghost: same direction, twice the range, much weaker */
+	if (ra_rng_uniform(&r->rng) < s->ghost_probability) {
+		double g[3] = {2 * xr[0], 2 * xr[1], 2 * xr[2]};
+		if (observe(r, g, s->rcs_c0_dbsm - 12.0, 0.0, &rets[n]))
+			n++;
+	}
+	/* the stand, where the radar can see it (Delphi) */
+	if (s->stand_visible && hit->range_m < s->stand_visible_range_m) {
+		double p[3] = {sc->stand_base[0], sc->stand_base[1], sc->stand_base[2] + 0.3}, pr[3];
+		ra_sim_to_radar(r, st, p, pr);
+		if (observe(r, pr, s->target.stand_rcs_dbsm + 12.0, 0.0, &rets[n]))
+			n++;
+	}
+	return n;
+}
+
+/* Clutter on the walls and objects, the people walking, and the drive's
+ * Doppler world after the n returns so far (at most 60): the new count. */
+static unsigned world_returns(struct ra_sim_radar *r, double t, const struct ra_sim_state *st,
+			      const struct ra_sim_scene *sc, struct ret *rets, unsigned n)
+{
+	const struct ra_scenario *s = r->s;
 	unsigned k = s->n_boxes ? ra_sim_poisson(&r->rng, s->clutter_per_cycle) : 0;
 	for (unsigned i = 0; i < k && n < 60; i++) {
 		const struct ra_sim_box *b = &s->box[ra_rng_below(&r->rng, s->n_boxes)];
@@ -179,9 +182,15 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 	for (unsigned i = 0; i < nd && n < 60; i++)
 		if (observe(r, dop[i].xr, dop[i].rcs_own_dbsm, dop[i].range_rate, &rets[n]))
 			n++;
-	if (ra_rng_uniform(&r->rng) < s->cycle_drop_probability)
-		return 1;
+	return n;
+}
 
+/* The returns, nearest first, as the radar reports them: noise, the
+ * layout's slots and signal ranges. */
+static void report_returns(struct ra_sim_radar *r, struct ret *rets, unsigned n, struct ra_radar_cycle *c,
+			   struct ra_sim_target_hit *hit)
+{
+	const struct ra_scenario *s = r->s;
 	qsort(rets, n, sizeof rets[0], by_range);
 	const struct ra_radar_layout *l = &r->codec.lay;
 	unsigned slots = l->count_mode == RA_COUNT_FIXED ? l->det.id_last - l->det.id_first + 1 : RA_RADAR_MAX_DET;
@@ -211,5 +220,23 @@ int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_sta
 		}
 		c->n++;
 	}
+}
+
+int ra_sim_radar_cycle(struct ra_sim_radar *r, double t, const struct ra_sim_state *st,
+		       const struct ra_sim_scene *sc, struct ra_radar_cycle *c, struct ra_sim_target_hit *hit)
+{
+	struct ret rets[64];
+	unsigned n = 0;
+	memset(hit, 0, sizeof *hit);
+	memset(c, 0, offsetof(struct ra_radar_cycle, det));
+	c->counter = r->counter++;
+	/* the order of the random draws is the session's bytes: target, world,
+	 * the cycle's drop, then the noise of what is reported */
+	if (sc->target_present)
+		n = target_returns(r, st, sc, hit, rets);
+	n = world_returns(r, t, st, sc, rets, n);
+	if (ra_rng_uniform(&r->rng) < r->s->cycle_drop_probability)
+		return 1;
+	report_returns(r, rets, n, c, hit);
 	return 0;
 }
