@@ -38,57 +38,85 @@ static const char help[] =
 	"  calibration) or could not start, 2 a bad configuration or option, or unusable input (a sensor\n"
 	"  missing, a wrong radar.layout or sensor id, no Velodyne data)\n";
 
-int main(int argc, char **argv)
+static const struct option opts[] = {
+	{"config", required_argument, 0, 'c'},     {"state-dir", required_argument, 0, 's'},
+	{"check-config", no_argument, 0, 'k'},     {"self-test", no_argument, 0, 't'},
+	{"start", required_argument, 0, 'S'},      {"exit-when-done", no_argument, 0, 'x'},
+	{"replay-can", required_argument, 0, 'r'}, {"replay-lidar", required_argument, 0, 'l'},
+	{"realtime", no_argument, 0, 'R'},         {"replay-repeat", required_argument, 0, 'P'},
+	{"no-uds", no_argument, 0, 'U'},           {"no-status-frame", no_argument, 0, 'F'},
+	{"foreground", no_argument, 0, 'f'},       {"record", required_argument, 0, 'D'},
+	{"version", no_argument, 0, 'V'},          {"help", no_argument, 0, 'h'},
+	{0, 0, 0, 0}};
+
+/* An option with a value to check into o: 0, or the exit status. */
+static int valued_option(int c, struct ra_daemon_opts *o)
 {
-	static const struct option opts[] = {
-		{"config", required_argument, 0, 'c'},     {"state-dir", required_argument, 0, 's'},
-		{"check-config", no_argument, 0, 'k'},     {"self-test", no_argument, 0, 't'},
-		{"start", required_argument, 0, 'S'},      {"exit-when-done", no_argument, 0, 'x'},
-		{"replay-can", required_argument, 0, 'r'}, {"replay-lidar", required_argument, 0, 'l'},
-		{"realtime", no_argument, 0, 'R'},         {"replay-repeat", required_argument, 0, 'P'},         {"no-uds", no_argument, 0, 'U'},
-		{"no-status-frame", no_argument, 0, 'F'},  {"foreground", no_argument, 0, 'f'},
-		{"record", required_argument, 0, 'D'},
-		{"version", no_argument, 0, 'V'},          {"help", no_argument, 0, 'h'},
-		{0, 0, 0, 0}};
-	struct ra_daemon_opts o = {.config_path = "/etc/radalign/radalign.json"};
-	bool check = false;
-	int c;
+	if (c == 'S') {
+		if (!strcmp(optarg, "workshop"))
+			o->start_mode = RA_ROUTINE_WORKSHOP;
+		else if (!strcmp(optarg, "drive"))
+			o->start_mode = RA_ROUTINE_DRIVE_ONLY;
+		else if (!strcmp(optarg, "self-test"))
+			o->start_mode = RA_ROUTINE_SELFTEST;
+		else {
+			fprintf(stderr, "radalignd: --start: expected workshop, drive or self-test, got '%s'\n", optarg);
+			return RA_DAEMON_EXIT_CONFIG;
+		}
+		return 0;
+	}
+	/* 'P': --replay-repeat */
+	char *end;
+	unsigned long n = strtoul(optarg, &end, 10);
+	if (*optarg < '0' || *optarg > '9' || *end || n < 1 || n > 1000000) {
+		fprintf(stderr, "radalignd: --replay-repeat: expected 1 to 1000000 passes, got '%s'\n", optarg);
+		return RA_DAEMON_EXIT_CONFIG;
+	}
+	o->replay_repeat = (unsigned)n;
+	return 0;
+}
+
+/* The options that go only with others: 0, or the exit status. */
+static int combinations(const struct ra_daemon_opts *o)
+{
+	const char *why = NULL;
+	if (!o->replay_can != !o->replay_lidar)
+		why = "--replay-can and --replay-lidar go together";
+	else if (o->realtime && !o->replay_can)
+		why = "--realtime is for a replay";
+	else if (o->replay_repeat > 1 &&
+		 (!o->replay_can || (o->start_mode != RA_ROUTINE_WORKSHOP && o->start_mode != RA_ROUTINE_DRIVE_ONLY)))
+		why = "--replay-repeat is for a replay with --start workshop or drive";
+	if (!why)
+		return 0;
+	fprintf(stderr, "radalignd: %s\n", why);
+	return RA_DAEMON_EXIT_CONFIG;
+}
+
+/* The command line into o: -1 to go on, else the exit status; *check for
+ * --check-config. */
+static int parse(int argc, char **argv, struct ra_daemon_opts *o, bool *check)
+{
+	int c, rc;
 	opterr = 0;
 	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (c) {
-		case 'c': o.config_path = optarg; break;
-		case 's': o.state_dir = optarg; break;
-		case 'k': check = true; break;
-		case 't': o.self_test = true; break;
+		case 'c': o->config_path = optarg; break;
+		case 's': o->state_dir = optarg; break;
+		case 'k': *check = true; break;
+		case 't': o->self_test = true; break;
 		case 'S':
-			if (!strcmp(optarg, "workshop"))
-				o.start_mode = RA_ROUTINE_WORKSHOP;
-			else if (!strcmp(optarg, "drive"))
-				o.start_mode = RA_ROUTINE_DRIVE_ONLY;
-			else if (!strcmp(optarg, "self-test"))
-				o.start_mode = RA_ROUTINE_SELFTEST;
-			else {
-				fprintf(stderr, "radalignd: --start: expected workshop, drive or self-test, got '%s'\n", optarg);
-				return RA_DAEMON_EXIT_CONFIG;
-			}
+		case 'P':
+			if ((rc = valued_option(c, o)))
+				return rc;
 			break;
-		case 'x': o.exit_when_done = true; break;
-		case 'r': o.replay_can = optarg; break;
-		case 'l': o.replay_lidar = optarg; break;
-		case 'R': o.realtime = true; break;
-		case 'P': {
-			char *end;
-			unsigned long n = strtoul(optarg, &end, 10);
-			if (*optarg < '0' || *optarg > '9' || *end || n < 1 || n > 1000000) {
-				fprintf(stderr, "radalignd: --replay-repeat: expected 1 to 1000000 passes, got '%s'\n", optarg);
-				return RA_DAEMON_EXIT_CONFIG;
-			}
-			o.replay_repeat = (unsigned)n;
-			break;
-		}
-		case 'D': o.record_dir = optarg; break;
-		case 'U': o.no_uds = true; break;
-		case 'F': o.no_status_frame = true; break;
+		case 'x': o->exit_when_done = true; break;
+		case 'r': o->replay_can = optarg; break;
+		case 'l': o->replay_lidar = optarg; break;
+		case 'R': o->realtime = true; break;
+		case 'D': o->record_dir = optarg; break;
+		case 'U': o->no_uds = true; break;
+		case 'F': o->no_status_frame = true; break;
 		case 'f': break;
 		case 'V': printf("radalignd %s\n", RA_VERSION); return 0;
 		case 'h': fputs(help, stdout); return 0;
@@ -101,18 +129,17 @@ int main(int argc, char **argv)
 		fprintf(stderr, "radalignd: unexpected argument '%s'\n", argv[optind]);
 		return RA_DAEMON_EXIT_CONFIG;
 	}
-	if (!o.replay_can != !o.replay_lidar) {
-		fprintf(stderr, "radalignd: --replay-can and --replay-lidar go together\n");
-		return RA_DAEMON_EXIT_CONFIG;
-	}
-	if (o.realtime && !o.replay_can) {
-		fprintf(stderr, "radalignd: --realtime is for a replay\n");
-		return RA_DAEMON_EXIT_CONFIG;
-	}
-	if (o.replay_repeat > 1 && (!o.replay_can || (o.start_mode != RA_ROUTINE_WORKSHOP && o.start_mode != RA_ROUTINE_DRIVE_ONLY))) {
-		fprintf(stderr, "radalignd: --replay-repeat is for a replay with --start workshop or drive\n");
-		return RA_DAEMON_EXIT_CONFIG;
-	}
+	rc = combinations(o);
+	return rc ? rc : -1;
+}
+
+int main(int argc, char **argv)
+{
+	struct ra_daemon_opts o = {.config_path = "/etc/radalign/radalign.json"};
+	bool check = false;
+	int rc = parse(argc, argv, &o, &check);
+	if (rc >= 0)
+		return rc;
 	if (check) {
 		static struct ra_config cfg;
 		char err[800];
