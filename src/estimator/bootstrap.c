@@ -74,31 +74,21 @@ static bool one_run(const struct ra_corr *corr, size_t n, const uint32_t *mult, 
 	return ok;
 }
 
-/* The used-th run into the sums; s2v: its step-2 parameters (0 without step 2). */
-static void accumulate(struct boot_acc *a, unsigned used, const struct ra_step_result *r1,
-		       const struct ra_step_result *r2, const double *ref6, double *s2v)
+/* The used-th run into the sums: its step-1 calibration c1, step-2
+ * parameters s2v (NULL without step 2) and final six fin. */
+static void acc_add(struct boot_acc *a, unsigned used, const double *c1, const double *s2v, const double *fin)
 {
-	double inv = 1.0 / used;
+	double inv = 1.0 / used, d6[6];
 	for (unsigned k = 0; k < RA_NCALIB; k++) {
-		double d = r1->calib[k] - a->m1[k];
+		double d = c1[k] - a->m1[k];
 		a->m1[k] += d * inv;
-		a->q1[k] += d * (r1->calib[k] - a->m1[k]);
+		a->q1[k] += d * (c1[k] - a->m1[k]);
 	}
-	if (r2) {
-		s2v[RA_S2_PZ] = r2->calib[RA_PZ];
-		s2v[RA_S2_TY] = r2->calib[RA_TY];
-		s2v[RA_S2_TX] = r2->calib[RA_TX];
-		s2v[RA_S2_C0] = r2->curve[0];
-		s2v[RA_S2_C2] = r2->curve[1];
-		for (unsigned k = 0; k < RA_NSTEP2; k++) {
-			double d = s2v[k] - a->m2[k];
-			a->m2[k] += d * inv;
-			a->q2[k] += d * (s2v[k] - a->m2[k]);
-		}
+	for (unsigned k = 0; s2v && k < RA_NSTEP2; k++) {
+		double d = s2v[k] - a->m2[k];
+		a->m2[k] += d * inv;
+		a->q2[k] += d * (s2v[k] - a->m2[k]);
 	}
-	double fin[RA_NCALIB], d6[6];
-	ra_final_calibration(r1, r2, fin);
-	angles_near(fin, ref6);
 	for (unsigned k = 0; k < 6; k++) {
 		d6[k] = fin[k] - a->m6[k];
 		a->m6[k] += d6[k] * inv;
@@ -106,6 +96,16 @@ static void accumulate(struct boot_acc *a, unsigned used, const struct ra_step_r
 	for (unsigned i = 0; i < 6; i++)
 		for (unsigned j = 0; j < 6; j++)
 			a->c6[i * 6 + j] += d6[i] * (fin[j] - a->m6[j]);
+}
+
+/* A run's step-2 parameters in the sample row's order. */
+static void step2_values(const struct ra_step_result *r2, double *s2v)
+{
+	s2v[RA_S2_PZ] = r2->calib[RA_PZ];
+	s2v[RA_S2_TY] = r2->calib[RA_TY];
+	s2v[RA_S2_TX] = r2->calib[RA_TX];
+	s2v[RA_S2_C0] = r2->curve[0];
+	s2v[RA_S2_C2] = r2->curve[1];
 }
 
 /* The statistics from the sums. */
@@ -166,8 +166,12 @@ int ra_bootstrap(const struct ra_corr *corr, size_t n, const struct ra_calib_opt
 		angles_near(r1.calib, step1->calib);
 		if (step2)
 			angles_near(r2.calib, step2->calib);
-		double s2v[RA_NSTEP2] = {0};
-		accumulate(&acc, out->used, &r1, step2 ? &r2 : NULL, ref6, s2v);
+		double s2v[RA_NSTEP2] = {0}, fin[RA_NCALIB];
+		if (step2)
+			step2_values(&r2, s2v);
+		ra_final_calibration(&r1, step2 ? &r2 : NULL, fin);
+		angles_near(fin, ref6);
+		acc_add(&acc, out->used, r1.calib, step2 ? s2v : NULL, fin);
 		if (row) {
 			memcpy(row, r1.calib, sizeof(double) * RA_NCALIB);
 			memcpy(row + RA_NCALIB, s2v, sizeof s2v);
@@ -195,15 +199,11 @@ static void final_of_row(const double *row, bool has2, double *fin)
 	fin[RA_TX] = row[RA_NCALIB + RA_S2_TX];
 }
 
-int ra_bootstrap_reject(const double *samples, double k, unsigned char *rejected, double *scratch,
-			struct ra_bootstrap_result *out)
+/* Each of the final six's median over the finite runs and the limit
+ * k·1.4826·MAD about it (infinite with fewer than 3 runs or no spread). */
+static void robust_limits(const double *samples, unsigned runs, bool has2, double k, double *scratch, double *med,
+			  double *lim)
 {
-	if (!samples || !scratch || !out || !(k > 0))
-		return -EINVAL;
-	unsigned runs = out->runs;
-	/* ra_bootstrap leaves step 2's means NaN when it ran step 1 only */
-	bool has2 = isfinite(out->step2[RA_S2_TY].mean);
-	double med[6], lim[6];
 	for (unsigned p = 0; p < 6; p++) {
 		size_t m = 0;
 		for (unsigned run = 0; run < runs; run++) {
@@ -223,11 +223,22 @@ int ra_bootstrap_reject(const double *samples, double k, unsigned char *rejected
 		double mad = median_of(scratch, m);
 		lim[p] = mad > 0 ? k * 1.4826 * mad : INFINITY;
 	}
+}
+
+int ra_bootstrap_reject(const double *samples, double k, unsigned char *rejected, double *scratch,
+			struct ra_bootstrap_result *out)
+{
+	if (!samples || !scratch || !out || !(k > 0))
+		return -EINVAL;
+	unsigned runs = out->runs;
+	/* ra_bootstrap leaves step 2's means NaN when it ran step 1 only */
+	bool has2 = isfinite(out->step2[RA_S2_TY].mean);
+	double med[6], lim[6];
+	robust_limits(samples, runs, has2, k, scratch, med, lim);
 
 	/* again over the runs kept: the same Welford updates as ra_bootstrap */
-	double m1[RA_NCALIB] = {0}, q1[RA_NCALIB] = {0};
-	double m2[RA_NSTEP2] = {0}, q2[RA_NSTEP2] = {0};
-	double m6[6] = {0}, c6[36] = {0};
+	struct boot_acc acc;
+	memset(&acc, 0, sizeof acc);
 	unsigned used = 0, nrej = 0;
 	for (unsigned run = 0; run < runs; run++) {
 		const double *row = samples + (size_t)run * RA_BOOT_SAMPLE_LEN;
@@ -244,43 +255,10 @@ int ra_bootstrap_reject(const double *samples, double k, unsigned char *rejected
 			nrej++;
 			continue;
 		}
-		used++;
-		double inv = 1.0 / used;
-		for (unsigned j = 0; j < RA_NCALIB; j++) {
-			double d = row[j] - m1[j];
-			m1[j] += d * inv;
-			q1[j] += d * (row[j] - m1[j]);
-		}
-		for (unsigned j = 0; j < RA_NSTEP2; j++) {
-			double v = row[RA_NCALIB + j], d = v - m2[j];
-			m2[j] += d * inv;
-			q2[j] += d * (v - m2[j]);
-		}
-		double d6[6];
-		for (unsigned a = 0; a < 6; a++) {
-			d6[a] = fin[a] - m6[a];
-			m6[a] += d6[a] * inv;
-		}
-		for (unsigned a = 0; a < 6; a++)
-			for (unsigned b = 0; b < 6; b++)
-				c6[a * 6 + b] += d6[a] * (fin[b] - m6[b]);
+		acc_add(&acc, ++used, row, row + RA_NCALIB, fin);
 	}
 	out->used = used;
 	out->rejected = nrej;
-	double den = used > 1 ? (double)(used - 1) : NAN;
-	for (unsigned j = RA_TZ; j <= RA_TX; j++)
-		m1[j] = ra_angle_wrap(m1[j]);
-	m2[RA_S2_TY] = ra_angle_wrap(m2[RA_S2_TY]);
-	m2[RA_S2_TX] = ra_angle_wrap(m2[RA_S2_TX]);
-	for (unsigned j = 0; j < RA_NCALIB; j++) {
-		out->step1[j].mean = used ? m1[j] : NAN;
-		out->step1[j].var = q1[j] / den;
-	}
-	for (unsigned j = 0; j < RA_NSTEP2; j++) {
-		out->step2[j].mean = has2 && used ? m2[j] : NAN;
-		out->step2[j].var = has2 ? q2[j] / den : NAN;
-	}
-	for (unsigned j = 0; j < 36; j++)
-		out->cov6[j] = c6[j] / den;
+	finish(&acc, has2, out);
 	return (int)nrej;
 }
