@@ -168,6 +168,69 @@ static bool model_doubted(const struct ra_velo_decoder *dec)
 	       (v->model_pending || v->model_conflict || v->product_mismatch);
 }
 
+/* The summary as one JSON line. */
+static void summary_json(struct dump *d, const struct ra_velo_decoder *dec, const struct ra_lidar_source *s,
+			 const char *source, const char *err, double mean)
+{
+	const struct ra_velo_stats *v = &dec->stats;
+	const struct ra_lidar_stats *l = &s->stats;
+	cJSON *o = cJSON_CreateObject(), *sum = cJSON_CreateObject(), *rej = cJSON_CreateObject(),
+	      *src = cJSON_CreateObject();
+	cJSON_AddNumberToObject(o, "schema_version", RA_CLI_JSON_SCHEMA);
+	cJSON_AddStringToObject(sum, "source", source);
+	cJSON_AddStringToObject(sum, "driver", s->ops->name);
+	cJSON_AddStringToObject(sum, "model", ra_velo_model_name(d->model_seen));
+	cJSON_AddStringToObject(sum, "return_mode", ra_velo_return_name(d->mode_seen));
+	cJSON_AddNumberToObject(sum, "data_packets", (double)d->data);
+	cJSON_AddNumberToObject(sum, "position_packets", (double)d->position);
+	cJSON_AddNumberToObject(sum, "other_packets", (double)d->other);
+	cJSON_AddNumberToObject(sum, "points", (double)v->points);
+	cJSON_AddNumberToObject(sum, "no_returns", (double)v->no_returns);
+	cJSON_AddNumberToObject(sum, "revolutions", (double)d->revolutions);
+	cJSON_AddNumberToObject(sum, "complete_revolutions", (double)d->complete);
+	if (d->complete)
+		cJSON_AddNumberToObject(sum, "mean_rate_hz", mean);
+	else
+		cJSON_AddNullToObject(sum, "mean_rate_hz");
+	cJSON_AddNumberToObject(sum, "lost_packets", (double)l->lost);
+	cJSON_AddNumberToObject(rej, "bad_length", (double)v->bad_length);
+	cJSON_AddNumberToObject(rej, "unknown_product", (double)v->unknown_product);
+	cJSON_AddNumberToObject(rej, "bad_return_mode", (double)v->bad_return_mode);
+	cJSON_AddNumberToObject(rej, "bad_flag", (double)v->bad_flag);
+	cJSON_AddNumberToObject(rej, "bad_azimuth", (double)v->bad_azimuth);
+	/* the auto model's doubts, only when there were any (keeps the
+	 * usual summary as it was) */
+	if (v->model_pending)
+		cJSON_AddNumberToObject(rej, "model_pending", (double)v->model_pending);
+	if (v->model_conflict)
+		cJSON_AddNumberToObject(rej, "model_conflict", (double)v->model_conflict);
+	if (v->product_mismatch)
+		cJSON_AddNumberToObject(sum, "product_mismatch", (double)v->product_mismatch);
+	if (model_doubted(dec))
+		cJSON_AddStringToObject(sum, "model_note", dec->autodet.note);
+	cJSON_AddItemToObject(sum, "rejected", rej);
+	cJSON_AddNumberToObject(src, "reordered", (double)l->reordered);
+	cJSON_AddNumberToObject(src, "kernel_drops", (double)l->kernel_drops);
+	cJSON_AddNumberToObject(src, "filtered", (double)l->filtered);
+	cJSON_AddNumberToObject(src, "not_udp", (double)l->not_udp);
+	cJSON_AddNumberToObject(src, "fragments", (double)l->fragments);
+	cJSON_AddNumberToObject(src, "truncated", (double)l->truncated);
+	cJSON_AddNumberToObject(src, "malformed", (double)l->malformed);
+	cJSON_AddNumberToObject(src, "bad_records", (double)l->bad_records);
+	cJSON_AddNumberToObject(src, "errors", (double)l->errors);
+	cJSON_AddItemToObject(sum, "skipped", src);
+	if (d->nmea[0])
+		cJSON_AddStringToObject(sum, "last_nmea", d->nmea);
+	if (err)
+		cJSON_AddStringToObject(sum, "read_error", err);
+	cJSON_AddItemToObject(o, "summary", sum);
+	char *t = cJSON_PrintUnformatted(o);
+	if (t)
+		fprintf(d->out, "%s\n", t);
+	free(t);
+	cJSON_Delete(o);
+}
+
 static void summary(struct dump *d, const struct ra_velo_decoder *dec, const struct ra_lidar_source *s,
 		    const char *source, const char *err)
 {
@@ -175,61 +238,7 @@ static void summary(struct dump *d, const struct ra_velo_decoder *dec, const str
 	const struct ra_lidar_stats *l = &s->stats;
 	double mean = d->complete ? d->rate_sum / (double)d->complete : 0;
 	if (d->json) {
-		cJSON *o = cJSON_CreateObject(), *sum = cJSON_CreateObject(), *rej = cJSON_CreateObject(),
-		      *src = cJSON_CreateObject();
-		cJSON_AddNumberToObject(o, "schema_version", RA_CLI_JSON_SCHEMA);
-		cJSON_AddStringToObject(sum, "source", source);
-		cJSON_AddStringToObject(sum, "driver", s->ops->name);
-		cJSON_AddStringToObject(sum, "model", ra_velo_model_name(d->model_seen));
-		cJSON_AddStringToObject(sum, "return_mode", ra_velo_return_name(d->mode_seen));
-		cJSON_AddNumberToObject(sum, "data_packets", (double)d->data);
-		cJSON_AddNumberToObject(sum, "position_packets", (double)d->position);
-		cJSON_AddNumberToObject(sum, "other_packets", (double)d->other);
-		cJSON_AddNumberToObject(sum, "points", (double)v->points);
-		cJSON_AddNumberToObject(sum, "no_returns", (double)v->no_returns);
-		cJSON_AddNumberToObject(sum, "revolutions", (double)d->revolutions);
-		cJSON_AddNumberToObject(sum, "complete_revolutions", (double)d->complete);
-		if (d->complete)
-			cJSON_AddNumberToObject(sum, "mean_rate_hz", mean);
-		else
-			cJSON_AddNullToObject(sum, "mean_rate_hz");
-		cJSON_AddNumberToObject(sum, "lost_packets", (double)l->lost);
-		cJSON_AddNumberToObject(rej, "bad_length", (double)v->bad_length);
-		cJSON_AddNumberToObject(rej, "unknown_product", (double)v->unknown_product);
-		cJSON_AddNumberToObject(rej, "bad_return_mode", (double)v->bad_return_mode);
-		cJSON_AddNumberToObject(rej, "bad_flag", (double)v->bad_flag);
-		cJSON_AddNumberToObject(rej, "bad_azimuth", (double)v->bad_azimuth);
-		/* the auto model's doubts, only when there were any (keeps the
-		 * usual summary as it was) */
-		if (v->model_pending)
-			cJSON_AddNumberToObject(rej, "model_pending", (double)v->model_pending);
-		if (v->model_conflict)
-			cJSON_AddNumberToObject(rej, "model_conflict", (double)v->model_conflict);
-		if (v->product_mismatch)
-			cJSON_AddNumberToObject(sum, "product_mismatch", (double)v->product_mismatch);
-		if (model_doubted(dec))
-			cJSON_AddStringToObject(sum, "model_note", dec->autodet.note);
-		cJSON_AddItemToObject(sum, "rejected", rej);
-		cJSON_AddNumberToObject(src, "reordered", (double)l->reordered);
-		cJSON_AddNumberToObject(src, "kernel_drops", (double)l->kernel_drops);
-		cJSON_AddNumberToObject(src, "filtered", (double)l->filtered);
-		cJSON_AddNumberToObject(src, "not_udp", (double)l->not_udp);
-		cJSON_AddNumberToObject(src, "fragments", (double)l->fragments);
-		cJSON_AddNumberToObject(src, "truncated", (double)l->truncated);
-		cJSON_AddNumberToObject(src, "malformed", (double)l->malformed);
-		cJSON_AddNumberToObject(src, "bad_records", (double)l->bad_records);
-		cJSON_AddNumberToObject(src, "errors", (double)l->errors);
-		cJSON_AddItemToObject(sum, "skipped", src);
-		if (d->nmea[0])
-			cJSON_AddStringToObject(sum, "last_nmea", d->nmea);
-		if (err)
-			cJSON_AddStringToObject(sum, "read_error", err);
-		cJSON_AddItemToObject(o, "summary", sum);
-		char *t = cJSON_PrintUnformatted(o);
-		if (t)
-			fprintf(d->out, "%s\n", t);
-		free(t);
-		cJSON_Delete(o);
+		summary_json(d, dec, s, source, err, mean);
 		return;
 	}
 	fprintf(d->out, "summary (%s, %s, %s): %" PRIu64 " data packets, %" PRIu64 " position, %" PRIu64
