@@ -255,75 +255,62 @@ static void add_coverage(cv::Mat &cov, const std::vector<cv::Point2d> &P, cv::Re
 }
 
 /* The scene's surfaces as world polygons. */
-static void scene_polys(const ra_scenario *s, const ra_sim_scene &sc, const cv::Vec3d &cam, std::vector<Poly> &out)
+/* A box's faces turned to the camera, shaded by their direction. */
+static void box_polys(const ra_sim_box &bx, const ra_pose &box_inv, const cv::Vec3d &cam, int &group,
+		      std::vector<Poly> &out)
 {
-	int group = 0;
-	/* the ground: the sloped plane (its roughness is too small to see) */
-	{
-		double k = sc.ground_k, R = 150;
-		Poly g{{}, GROUND, 1e9, group++};
+	ra_pose inv;
+	ra_pose_inverse(&box_inv, &inv); /* box frame → world */
+	const double *z = bx.size;
+	double base = 30 + 0.9 * bx.intensity;
+	static const int axis_sign[6][2] = {{0, 1}, {0, -1}, {1, 1}, {1, -1}, {2, 1}, {2, -1}};
+	for (const auto &as : axis_sign) {
+		int a = as[0], sg = as[1], u = (a + 1) % 3, v = (a + 2) % 3;
+		double nl[3] = {0, 0, 0}, cl[3] = {0, 0, 0}, nw[3], cw[3], zero[3] = {0, 0, 0}, ow[3];
+		nl[a] = sg;
+		cl[a] = sg * z[a] / 2;
+		apply(inv, nl, nw);
+		apply(inv, zero, ow);
+		apply(inv, cl, cw);
+		cv::Vec3d n(nw[0] - ow[0], nw[1] - ow[1], nw[2] - ow[2]), c(cw[0], cw[1], cw[2]);
+		if (n.dot(cam - c) <= 0)
+			continue;
+		Poly f{{}, base * (0.78 + 0.2 * n[2] + 0.08 * n[0] - 0.05 * n[1]), cv::norm(c - cam), group++};
+		static const int su[4] = {-1, 1, 1, -1}, sv[4] = {-1, -1, 1, 1};
 		for (int i = 0; i < 4; i++) {
-			double x = cam[0] + (i == 1 || i == 2 ? R : -R), y = cam[1] + (i >= 2 ? R : -R);
-			g.p.push_back(cv::Vec3d(x, y, k * x));
+			double pl[3];
+			pl[a] = cl[a];
+			pl[u] = su[i] * z[u] / 2;
+			pl[v] = sv[i] * z[v] / 2;
+			double pw[3];
+			apply(inv, pl, pw);
+			f.p.push_back(cv::Vec3d(pw[0], pw[1], pw[2]));
 		}
-		out.push_back(g);
+		out.push_back(f);
 	}
-	/* boxes: the faces turned to the camera, shaded by their direction */
-	for (unsigned b = 0; b < s->n_boxes; b++) {
-		const ra_sim_box &bx = s->box[b];
-		ra_pose inv;
-		ra_pose_inverse(&sc.box_inv[b], &inv); /* box frame → world */
-		const double *z = bx.size;
-		double base = 30 + 0.9 * bx.intensity;
-		static const int axis_sign[6][2] = {{0, 1}, {0, -1}, {1, 1}, {1, -1}, {2, 1}, {2, -1}};
-		for (const auto &as : axis_sign) {
-			int a = as[0], sg = as[1], u = (a + 1) % 3, v = (a + 2) % 3;
-			double nl[3] = {0, 0, 0}, cl[3] = {0, 0, 0}, nw[3], cw[3], zero[3] = {0, 0, 0}, ow[3];
-			nl[a] = sg;
-			cl[a] = sg * z[a] / 2;
-			apply(inv, nl, nw);
-			apply(inv, zero, ow);
-			apply(inv, cl, cw);
-			cv::Vec3d n(nw[0] - ow[0], nw[1] - ow[1], nw[2] - ow[2]), c(cw[0], cw[1], cw[2]);
-			if (n.dot(cam - c) <= 0)
-				continue;
-			Poly f{{}, base * (0.78 + 0.2 * n[2] + 0.08 * n[0] - 0.05 * n[1]), cv::norm(c - cam), group++};
-			static const int su[4] = {-1, 1, 1, -1}, sv[4] = {-1, -1, 1, 1};
-			for (int i = 0; i < 4; i++) {
-				double pl[3];
-				pl[a] = cl[a];
-				pl[u] = su[i] * z[u] / 2;
-				pl[v] = sv[i] * z[v] / 2;
-				double pw[3];
-				apply(inv, pl, pw);
-				f.p.push_back(cv::Vec3d(pw[0], pw[1], pw[2]));
-			}
-			out.push_back(f);
-		}
-	}
-	/* an upright post (person, stand) as a quad facing the camera */
-	auto post = [&](double x, double y, double r, double z0, double z1, double grey) {
-		cv::Vec3d d(x - cam[0], y - cam[1], 0);
-		double l = std::hypot(d[0], d[1]);
-		if (l < 1e-6 || z1 <= z0)
-			return;
-		cv::Vec3d side(-d[1] / l * r, d[0] / l * r, 0);
-		cv::Vec3d c(x, y, (z0 + z1) / 2);
-		Poly q{{}, grey, cv::norm(c - cam), group++};
-		q.p = {cv::Vec3d(x, y, z0) - side, cv::Vec3d(x, y, z0) + side, cv::Vec3d(x, y, z1) + side,
-		       cv::Vec3d(x, y, z1) - side};
-		out.push_back(q);
-	};
-	for (unsigned i = 0; i < s->n_people; i++) {
-		double z0 = ra_sim_ground_z(s, sc.people[i][0], sc.people[i][1]);
-		post(sc.people[i][0], sc.people[i][1], 0.22, z0, z0 + 1.75, PERSON);
-	}
-	if (!sc.target_present)
+}
+
+/* An upright post (person, stand) as a quad facing the camera. */
+static void post_poly(const cv::Vec3d &cam, double x, double y, double r, double z0, double z1, double grey,
+		      int &group, std::vector<Poly> &out)
+{
+	cv::Vec3d d(x - cam[0], y - cam[1], 0);
+	double l = std::hypot(d[0], d[1]);
+	if (l < 1e-6 || z1 <= z0)
 		return;
-	post(sc.stand_base[0], sc.stand_base[1], s->target.stand_radius_m, sc.stand_base[2], sc.stand_top_z, STAND);
-	/* the triangle, then its black squares on it (the same group, in order);
-	 * its back is plain styrofoam */
-	const ra_target &t = s->target;
+	cv::Vec3d side(-d[1] / l * r, d[0] / l * r, 0);
+	cv::Vec3d c(x, y, (z0 + z1) / 2);
+	Poly q{{}, grey, cv::norm(c - cam), group++};
+	q.p = {cv::Vec3d(x, y, z0) - side, cv::Vec3d(x, y, z0) + side, cv::Vec3d(x, y, z1) + side,
+	       cv::Vec3d(x, y, z1) - side};
+	out.push_back(q);
+}
+
+/* The triangle, then its black squares on it (the same group, in order);
+ * its back is plain styrofoam. */
+static void target_polys(const ra_target &t, const ra_sim_scene &sc, const cv::Vec3d &cam, int &group,
+			 std::vector<Poly> &out)
+{
 	cv::Vec3d n(sc.tri_n[0], sc.tri_n[1], sc.tri_n[2]), c(sc.tri_center[0], sc.tri_center[1], sc.tri_center[2]);
 	bool front = n.dot(cam - c) > 0;
 	double depth = cv::norm(c - cam);
@@ -352,6 +339,30 @@ static void scene_polys(const ra_scenario *s, const ra_sim_scene &sc, const cv::
 			}
 			out.push_back(q);
 		}
+}
+
+static void scene_polys(const ra_scenario *s, const ra_sim_scene &sc, const cv::Vec3d &cam, std::vector<Poly> &out)
+{
+	int group = 0;
+	/* the ground: the sloped plane (its roughness is too small to see) */
+	double k = sc.ground_k, R = 150;
+	Poly g{{}, GROUND, 1e9, group++};
+	for (int i = 0; i < 4; i++) {
+		double x = cam[0] + (i == 1 || i == 2 ? R : -R), y = cam[1] + (i >= 2 ? R : -R);
+		g.p.push_back(cv::Vec3d(x, y, k * x));
+	}
+	out.push_back(g);
+	for (unsigned b = 0; b < s->n_boxes; b++)
+		box_polys(s->box[b], sc.box_inv[b], cam, group, out);
+	for (unsigned i = 0; i < s->n_people; i++) {
+		double z0 = ra_sim_ground_z(s, sc.people[i][0], sc.people[i][1]);
+		post_poly(cam, sc.people[i][0], sc.people[i][1], 0.22, z0, z0 + 1.75, PERSON, group, out);
+	}
+	if (!sc.target_present)
+		return;
+	post_poly(cam, sc.stand_base[0], sc.stand_base[1], s->target.stand_radius_m, sc.stand_base[2], sc.stand_top_z,
+		  STAND, group, out);
+	target_polys(s->target, sc, cam, group, out);
 }
 
 /* A frame's view: the camera's pose, and the view's bounds as planes
