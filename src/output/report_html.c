@@ -205,7 +205,9 @@ static void calibration_table(struct ra_svg_buf *b, const struct ra_check_result
 	}
 	out(b, "</table><p>RCS curve after step 2: %.2f dBm&sup2; %+.4f dBm&sup2;/deg&sup2; &middot; &psi;&sup2;",
 	    r->s2.curve[0], r->s2.curve[1]);
-	if (r->rcs_psi4) /* the quartic term only when the data kept it */
+	if (r->rcs_azimuth) /* the azimuth and quartic terms only when the data kept them */
+		out(b, " %+.5f dBm&sup2;/deg&sup2; &middot; &phi;&sup2;", r->s2.curve[2]);
+	if (r->rcs_psi4)
 		out(b, " %+.3f dB &middot; (&psi;/10&deg;)&#8308;", r->s2.curve[3]);
 	out(b, ". %zu correspondences.</p>", r->n);
 }
@@ -256,17 +258,19 @@ static void camera_html(struct ra_svg_buf *b, const struct ra_check_result *r)
 struct fig_data {
 	size_t n;
 	double *e1, *e2, *e3, *el1, *el2, *rcs, *az, *elr;
+	double *rcs2; /* the RCS less step 2's azimuth term c_φ·φ² (the RCS when it was not fitted) */
 };
 
 static int fig_data_fill(struct fig_data *d, const struct ra_check_result *r)
 {
 	size_t n = r->n;
 	d->n = n;
-	d->e1 = calloc(n * 8 + 1, sizeof(double));
+	d->e1 = calloc(n * 9 + 1, sizeof(double));
 	if (!d->e1)
 		return -ENOMEM;
 	d->e2 = d->e1 + n, d->e3 = d->e2 + n, d->el1 = d->e3 + n, d->el2 = d->el1 + n, d->rcs = d->el2 + n,
-	d->az = d->rcs + n, d->elr = d->az + n;
+	d->az = d->rcs + n, d->elr = d->az + n, d->rcs2 = d->elr + n;
+	double cphi = r->rcs_azimuth ? r->s2.curve[2] : 0.0;
 	struct ra_rot r1, r2, r3;
 	ra_rot_build(r->s1.calib[RA_TZ], r->s1.calib[RA_TY], r->s1.calib[RA_TX], &r1);
 	ra_rot_build(r->calib[RA_TZ], r->calib[RA_TY], r->calib[RA_TX], &r2);
@@ -283,6 +287,8 @@ static int fig_data_fill(struct fig_data *d, const struct ra_check_result *r)
 		d->elr[i] = d->el2[i];
 		d->az[i] = atan2(xr[1], xr[0]) / RA_DEG;
 		d->rcs[i] = r->corr[i].rcs_dbsm;
+		double phi = r->corr[i].azimuth_rad / RA_DEG; /* the reported azimuth, as step 2's term takes it */
+		d->rcs2[i] = d->rcs[i] - cphi * phi * phi;
 	}
 	return 0;
 }
@@ -415,10 +421,14 @@ static void figures(struct ra_svg_buf *b, const struct ra_check_result *r)
 				     {d.e3, NULL, n, "#2ca02c", "2D baseline"}};
 	ra_svg_histogram(b, &(struct ra_svg_hist){"Reprojection error", "error [m]", 20, true, "correspondence", " m"}, h,
 			 3);
-	struct ra_svg_series sc[2] = {{d.el1, d.rcs, n, "#1f77b4", "after step 1"},
-				      {d.el2, d.rcs, n, "#d62728", "after step 2"}};
+	/* step 2's points and curve as its model has them: less the azimuth
+	 * term and with the quartic term when the data kept them */
+	struct ra_svg_series sc[2] = {
+		{d.el1, d.rcs, n, "#1f77b4", "after step 1"},
+		{d.el2, d.rcs2, n, "#d62728", r->rcs_azimuth ? "after step 2, less c&phi;&middot;&phi;&sup2;" : "after step 2"}};
 	/* after step 1: the curve fitted to the step-1 elevations; after step 2: the one step 2 estimated */
-	double curves[4] = {0, 0, r->s2.curve[0], r->s2.curve[1]};
+	double c4 = r->rcs_psi4 ? r->s2.curve[3] / pow(RA_C4_REF_DEG, 4) : 0.0;
+	double curves[6] = {0, 0, 0, r->s2.curve[0], r->s2.curve[1], c4};
 	fit_curve(d.el1, d.rcs, n, &curves[0], &curves[1]);
 	ra_svg_scatter(b, &(struct ra_svg_scatter){.title = "RCS against elevation", .xlabel = "elevation [deg]",
 						   .ylabel = "RCS [dBm&#178;]", .curves = curves, .ncurves = 2},

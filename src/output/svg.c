@@ -336,14 +336,15 @@ static void scatter_points(struct ra_svg_buf *b, const struct ra_svg_scatter *p,
 	}
 }
 
-/* The curves c2·x² + c0, in the series' colours, where they are in view. */
+/* The curves c0 + c2·x² + c4·x⁴, in the series' colours, where they are in view. */
 static void scatter_curves(struct ra_svg_buf *b, const struct ra_svg_scatter *p, const struct ra_svg_series *s, int ns,
 			   const double v[4])
 {
 	for (int k = 0; k < p->ncurves && k < ns; k++) {
 		out(b, "<polyline fill='none' stroke='%s' stroke-width='1.5' points='", s[k].color);
 		for (int i = 0; i <= 40; i++) {
-			double x = v[0] + (v[1] - v[0]) * i / 40, y = p->curves[2 * k + 1] * x * x + p->curves[2 * k];
+			const double *c = p->curves + 3 * k;
+			double x = v[0] + (v[1] - v[0]) * i / 40, x2 = x * x, y = c[2] * x2 * x2 + c[1] * x * x + c[0];
 			if (y >= v[2] && y <= v[3])
 				out(b, "%.1f,%.1f ", sx(x, v[0], v[1]), sy(y, v[2], v[3]));
 		}

@@ -52,8 +52,8 @@ struct ra_svg_hist {
 };
 void ra_svg_histogram(struct ra_svg_buf *b, const struct ra_svg_hist *h, const struct ra_svg_series *s, int ns);
 
-/* A scatter of ns series. curves: ncurves pairs (c0, c2), the curve
- * y = c2·x² + c0 drawn in series k's colour (NULL: none). color_by: a value
+/* A scatter of ns series. curves: ncurves triples (c0, c2, c4), the curve
+ * y = c0 + c2·x² + c4·x⁴ drawn in series k's colour (NULL: none). color_by: a value
  * per point of series 0 coloured on a blue-to-red ramp, its range in the
  * legend followed by color_unit (NULL: the series' colour). box: a
  * rectangle x0 x1 y0 y1 drawn dashed and kept in view (NULL: none). */

@@ -136,8 +136,74 @@ static void run_set(const char *dir)
 	      "run ids %s, %s", a, b);
 }
 
+/* The RCS figure's step-2 polyline (the second curve) of dir/report.html,
+ * copied into out; empty when absent. */
+static void rcs_curve_of(const char *dir, char *out, size_t len, char *para, size_t plen)
+{
+	char path[300];
+	out[0] = para[0] = 0;
+	snprintf(path, sizeof path, "%s/report.html", dir);
+	char *h = slurp(path);
+	const char *f = h ? strstr(h, "RCS against elevation") : NULL;
+	const char *p1 = f ? strstr(f, "<polyline") : NULL, *p2 = p1 ? strstr(p1 + 1, "<polyline") : NULL;
+	const char *e = p2 ? strstr(p2, "/>") : NULL;
+	if (e)
+		snprintf(out, len, "%.*s", (int)(e - p2), p2);
+	const char *c = h ? strstr(h, "RCS curve after step 2:") : NULL, *ce = c ? strstr(c, "</p>") : NULL;
+	if (ce)
+		snprintf(para, plen, "%.*s", (int)(ce - c), c);
+	free(h);
+}
+
+/* report.html draws step 2's curve as fitted: with the quartic term c4 when
+ * the data kept it (it drew c0 + c2·ψ² only), its step-2 points less the
+ * azimuth term c_φ·φ² when that was kept, and names both terms. */
+static void rcs_figure_terms(void)
+{
+	enum { N = 30 };
+	static struct ra_corr c[N];
+	struct sim_opts so;
+	struct ra_rng rng;
+	sim_default(&so);
+	ra_rng_seed(&rng, 5);
+	sim_generate(&so, &rng, c, N);
+	static struct ra_check_result r;
+	struct ra_calib_options o;
+	ra_calib_options_default(&o);
+	r.config = "test.json", r.can = "radar.log", r.lidar = "lidar.pcap";
+	r.corr = c, r.n = N;
+	CHECK(ra_step1_solve(c, N, NULL, &o, so.truth, &r.s1) == 0 && ra_step2_solve(c, N, NULL, &o, &r.s1, &r.s2) == 0,
+	      "the two steps");
+	ra_final_calibration(&r.s1, &r.s2, r.calib);
+	r.b2d = r.s1;
+	r.man_rc = -1;
+	char dir[] = "/tmp/radalign-test-rcsfig-XXXXXX", err[256] = "", plain[4096], kept[4096], unkept[4096];
+	char pp[512], pk[512], pu[512], cmd[300];
+	CHECK(mkdtemp(dir) != NULL, "temporary directory");
+	CHECK(ra_report_write(&r, dir, err, sizeof err) == 0, "report written: %s", err);
+	rcs_curve_of(dir, plain, sizeof plain, pp, sizeof pp);
+	r.s2.curve[2] = -0.001, r.s2.curve[3] = 1.5; /* fitted values the data did not keep: not drawn */
+	CHECK(ra_report_write(&r, dir, err, sizeof err) == 0, "report written: %s", err);
+	rcs_curve_of(dir, unkept, sizeof unkept, pu, sizeof pu);
+	r.rcs_psi4 = r.rcs_azimuth = true;
+	CHECK(ra_report_write(&r, dir, err, sizeof err) == 0, "report written: %s", err);
+	rcs_curve_of(dir, kept, sizeof kept, pk, sizeof pk);
+	CHECK(plain[0] && !strcmp(plain, unkept), "terms not kept: the curve c0 + c2*psi^2 as before");
+	CHECK(kept[0] && strcmp(kept, plain), "a kept c4: the step-2 curve drawn with it");
+	CHECK(!strstr(pu, "&phi;") && strstr(pk, "&phi;&sup2;") && strstr(pk, "&#8308;"),
+	      "the paragraph names c_phi and c4 when kept: '%s'", pk);
+	snprintf(cmd, sizeof cmd, "%s/report.html", dir);
+	char *h = slurp(cmd);
+	CHECK(h && strstr(h, "after step 2, less c&phi;&middot;&phi;&sup2;"), "the step-2 points' legend says the azimuth term is taken off");
+	free(h);
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	if (system(cmd))
+		fprintf(stderr, "could not remove %s\n", dir);
+}
+
 int main(void)
 {
+	rcs_figure_terms();
 	enum { N = 40 };
 	static struct ra_corr c[N];
 	struct sim_opts so;
