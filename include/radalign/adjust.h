@@ -6,8 +6,10 @@
  *
  * The yaw change is the reflector's azimuth against the azimuth the checked
  * calibration predicts for where the LiDAR sees it. The pitch comes from
- * the RCS through the curve the check fitted, c0 + c2·ψ²: the reflector's
- * elevation off the boresight is ψ = sign(ψ_ref)·√((RCS − c0)/c2), and the
+ * the RCS through the curve the check fitted, c0 + c2·ψ² (with the terms
+ * c_φ·φ² and c4·(ψ/10°)⁴ when its step 2 kept them): the reflector's
+ * elevation off the boresight is ψ = sign(ψ_ref)·√((RCS − c0)/c2) (the root
+ * of the quartic nearest it with c4), and the
  * pitch now is the checked pitch plus ψ − ψ_ref (a boresight turned down
  * raises the reflector in the radar's view). The calibration's own angle
  * errors enter the checked pitch and ψ_ref alike and cancel; the curve's
@@ -27,6 +29,8 @@
 struct ra_adjust_ref {
 	double calib[RA_NCALIB];  /* the checked calibration (m, rad) */
 	double c0, c2;            /* its fitted RCS curve (dBm², dBm²/deg²) */
+	double c_phi, c4;         /* its azimuth and quartic terms when step 2 kept them, else 0:
+				   * + c_φ·φ² (φ the reported azimuth, deg) + c4·(ψ/10°)⁴ */
 	double up[3];             /* the floor's upward unit normal, LiDAR frame */
 	double lidar_height_m;    /* the LiDAR above the floor */
 	double pitch_deg, pitch_sigma_deg; /* the checked pitch against the floor */

@@ -356,6 +356,7 @@ static int adjust_begin(struct ra_routine *r)
 	memset(&ref, 0, sizeof ref);
 	memcpy(ref.calib, r->result.calib, sizeof r->result.calib);
 	ref.c0 = r->result.curve[0], ref.c2 = r->result.curve[1];
+	ref.c_phi = r->result.curve[2], ref.c4 = r->result.curve[3];
 	ref.up[2] = 1.0; /* the floor, once seen, places the target (adjust_place) */
 	ref.pitch_deg = r->result.pitch_deg, ref.pitch_sigma_deg = r->result.pitch_sigma_deg;
 	ra_adjust_opts_default(&o);
@@ -705,7 +706,8 @@ static void finish(struct ra_routine *r)
 	bool kept = r->mode == RA_ROUTINE_DRIVE_ONLY;
 	unsigned poses = kept ? s->n_poses : (unsigned)r->chk.n;
 	bool had_curve = s->has_curve;
-	double curve[2] = {s->curve[0], s->curve[1]};
+	double curve[4];
+	memcpy(curve, s->curve, sizeof curve);
 	memset(s, 0, sizeof *s);
 	/* the yaw of this drive (a drive-only run measures it too) */
 	const struct ra_yaw_result *yw = &r->chk.yaw;
@@ -718,10 +720,15 @@ static void finish(struct ra_routine *r)
 	s->yaw_sigma_deg = yw->measured ? yw->sigma_deg : 0;
 	/* the curve the workshop's step 2 fitted; a drive-only run keeps it */
 	if (kept) {
-		s->has_curve = had_curve, s->curve[0] = curve[0], s->curve[1] = curve[1];
+		s->has_curve = had_curve;
+		memcpy(s->curve, curve, sizeof curve);
 	} else {
+		/* the terms only when the data kept them (their fitted values are
+		 * 0 otherwise: the paper's curve, and its file as before) */
 		s->has_curve = isfinite(r->chk.s2.curve[0]) && r->chk.s2.curve[1] < 0;
 		s->curve[0] = r->chk.s2.curve[0], s->curve[1] = r->chk.s2.curve[1];
+		s->curve[2] = r->chk.rcs_azimuth ? r->chk.s2.curve[2] : 0.0;
+		s->curve[3] = r->chk.rcs_psi4 ? r->chk.s2.curve[3] : 0.0;
 	}
 	s->mode = r->mode;
 	s->verdict = v->status;

@@ -34,7 +34,7 @@ int ra_adjust_init(struct ra_adjust *a, const struct ra_adjust_ref *ref, const s
 {
 	memset(a, 0, sizeof *a);
 	double len = sqrt(ref->up[0] * ref->up[0] + ref->up[1] * ref->up[1] + ref->up[2] * ref->up[2]);
-	if (!(ref->c2 < 0) || !isfinite(ref->c0) || !(len > 0.5) || !isfinite(ref->pitch_deg) ||
+	if (!(ref->c2 < 0) || !isfinite(ref->c0) || !isfinite(ref->c_phi) || !isfinite(ref->c4) || !(len > 0.5) || !isfinite(ref->pitch_deg) ||
 	    !(o->window_s > 0) || !(o->deg_per_turn_vertical > 0) || !(o->deg_per_turn_horizontal > 0))
 		return -EINVAL;
 	a->o = *o;
@@ -61,6 +61,7 @@ void ra_adjust_pair(struct ra_adjust *a, double t, const double *x, double azimu
 struct window {
 	unsigned n;
 	double dphi, dphi2, rcs, rcs2, psi_ref;
+	double az; /* the reported azimuth's mean (rad), for the curve's c_φ·φ² */
 };
 
 static void window_of(const struct ra_adjust *a, double now, struct window *w)
@@ -77,10 +78,28 @@ static void window_of(const struct ra_adjust *a, double now, struct window *w)
 		w->dphi += d, w->dphi2 += d * d;
 		w->rcs += p->rcs_dbsm, w->rcs2 += p->rcs_dbsm * p->rcs_dbsm;
 		w->psi_ref += ra_elevation_deg(xr);
+		w->az += p->azimuth_rad;
 	}
 	if (w->n) {
 		w->dphi /= w->n, w->dphi2 /= w->n, w->rcs /= w->n, w->rcs2 /= w->n, w->psi_ref /= w->n;
+		w->az /= w->n;
 	}
+}
+
+/* ψ² from the window's mean RCS through the stored curve: (RCS − c0)/c2 for
+ * the paper's curve; with the azimuth term the RCS less c_φ·φ², and with
+ * the quartic term the root of (c4/10⁴)·u² + c2·u + c0 − RCS = 0 that goes
+ * to the quadratic's as c4 → 0 (no real root: the peak's, u = −c2/(2a)). */
+static double psi_squared(const struct ra_adjust_ref *ref, double rcs, double az_rad)
+{
+	double phi = az_rad / RA_DEG, y = rcs - ref->c_phi * phi * phi;
+	if (ref->c4 == 0.0)
+		return (y - ref->c0) / ref->c2;
+	double a = ref->c4 / (RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG), b = ref->c2,
+	       c = ref->c0 - y, disc = b * b - 4.0 * a * c;
+	if (disc < 0)
+		return -b / (2.0 * a);
+	return -2.0 * c / (b - sqrt(disc)); /* b < 0: no cancellation */
 }
 
 /* What to turn, in the screws' words (a pitch > 0: the boresight is below
@@ -125,7 +144,7 @@ void ra_adjust_read(struct ra_adjust *a, double now, struct ra_adjust_reading *r
 	double var_rcs = fmax(sd_rcs, a->o.rcs_sigma_db) * fmax(sd_rcs, a->o.rcs_sigma_db) / n;
 	r->yaw_change_deg = -w.dphi / RA_DEG; /* the boresight turned left: the reflector appears further right */
 	r->yaw_sigma_deg = sqrt(var_phi) / RA_DEG;
-	double q = (w.rcs - a->ref.c0) / a->ref.c2, side = w.psi_ref >= 0 ? 1.0 : -1.0;
+	double q = psi_squared(&a->ref, w.rcs, w.az), side = w.psi_ref >= 0 ? 1.0 : -1.0;
 	double psi = side * sqrt(fmax(q, 0.0));
 	r->elevation_deg = psi;
 	if (fabs(psi) < a->o.min_elevation_deg || fabs(w.psi_ref) < a->o.min_elevation_deg) {
@@ -133,7 +152,9 @@ void ra_adjust_read(struct ra_adjust *a, double now, struct ra_adjust_reading *r
 		a->in_tol_since = NAN;
 		return;
 	}
-	double slope = fabs(2.0 * a->ref.c2 * psi); /* dB a degree */
+	/* dB a degree: the curve's slope at ψ */
+	double c4 = a->ref.c4 / (RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG);
+	double slope = fabs(2.0 * a->ref.c2 * psi + 4.0 * c4 * psi * psi * psi);
 	r->pitch_change_deg = psi - w.psi_ref;
 	r->pitch_deg = a->ref.pitch_deg + r->pitch_change_deg;
 	r->pitch_sigma_deg = sqrt(var_rcs / (slope * slope) + a->ref.pitch_sigma_deg * a->ref.pitch_sigma_deg);

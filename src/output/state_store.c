@@ -67,6 +67,8 @@ int ra_store_format_result(const struct ra_stored_result *r, char *buf, size_t c
 	put(&o, "]");
 	if (r->has_curve)
 		put(&o, ",\n \"rcs_curve\": [%.17g, %.17g]", r->curve[0], r->curve[1]);
+	if (r->has_curve && (r->curve[2] != 0 || r->curve[3] != 0)) /* the paper's curve: the file as before */
+		put(&o, ",\n \"rcs_curve_terms\": [%.17g, %.17g]", r->curve[2], r->curve[3]);
 	if (r->has_yaw && r->yaw_measured)
 		put(&o, ",\n \"yaw\": {\"status\": %d, \"yaw_deg\": %.17g, \"sigma_deg\": %.17g}", (int)r->yaw_status,
 		    r->yaw_deg, r->yaw_sigma_deg);
@@ -207,6 +209,9 @@ int ra_store_parse_result(const char *json, struct ra_stored_result *r, char *er
 		rc = array(root, "rcs_curve", r->curve, 2, 1e3, err, errlen);
 		r->has_curve = rc == 0;
 	}
+	/* "rcs_curve_terms" [c_phi, c4]: absent for the paper's curve and in older files */
+	if (!rc && r->has_curve && cJSON_GetObjectItemCaseSensitive(root, "rcs_curve_terms"))
+		rc = array(root, "rcs_curve_terms", r->curve + 2, 2, 1e3, err, errlen);
 	cJSON_Delete(root);
 	if (rc)
 		return rc;

@@ -28,10 +28,12 @@ struct ra_stored_result {
 	int64_t time;              /* unix seconds */
 	char correction[200];
 	enum ra_result_validity validity; /* CURRENT or PREVIOUS */
-	/* the RCS curve step 2 fitted, c0 (dBm²) and c2 (dBm²/deg²), for the
-	 * live adjustment; has_curve false in a file without "rcs_curve" */
+	/* the RCS curve step 2 fitted, c0 (dBm²) and c2 (dBm²/deg²), then its
+	 * azimuth and quartic terms c_φ, c4 (0 unless step 2 kept them), for
+	 * the live adjustment; has_curve false in a file without "rcs_curve",
+	 * the terms 0 in one without "rcs_curve_terms" */
 	bool has_curve;
-	double curve[2];
+	double curve[4];
 	/* the yaw against the thrust line (job/yaw.h), when the layout has a
 	 * radial velocity: its verdict (INCONCLUSIVE when the drive could not
 	 * give it; "yaw" in result.json), and the angle and σ when measured */

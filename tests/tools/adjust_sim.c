@@ -48,7 +48,7 @@ void adjust_sim_setup(struct adjust_sim *s, double pitch_deg, double roll_deg, d
 	for (int k = 0; k < 3; k++)
 		s->checked[RA_PX + k] = -p[k];
 	memcpy(s->now, s->checked, sizeof s->now);
-	s->c0 = 18.5, s->c2 = -3.0 / 36.0;
+	s->c0 = 18.5, s->c2 = -3.0 / 36.0, s->c_phi = s->c4 = 0;
 	s->rcs_sd = 0.7, s->az_sd = 0.5 * DEG, s->az_step = 2.0 * DEG;
 	s->rate_hz = 15.0;
 }
@@ -57,7 +57,7 @@ void adjust_sim_ref(const struct adjust_sim *s, double pitch_sigma_deg, struct r
 {
 	memset(ref, 0, sizeof *ref);
 	memcpy(ref->calib, s->checked, sizeof ref->calib);
-	ref->c0 = s->c0, ref->c2 = s->c2;
+	ref->c0 = s->c0, ref->c2 = s->c2, ref->c_phi = s->c_phi, ref->c4 = s->c4;
 	memcpy(ref->up, s->up, sizeof ref->up);
 	ref->lidar_height_m = s->lidar_height_m;
 	struct ra_misalign mm;
@@ -113,7 +113,9 @@ void adjust_sim_feed(struct adjust_sim *s, struct ra_adjust *a, double seconds, 
 		if (s->az_step > 0)
 			az = s->az_step * round(az / s->az_step);
 		double el = ra_elevation_deg(xr);
-		double rcs = s->c0 + s->c2 * el * el + s->rcs_sd * ra_rng_normal(rng);
+		double q = el / 10.0, phi = az / DEG;
+		double rcs = s->c0 + s->c2 * el * el + s->c4 * q * q * q * q + s->c_phi * phi * phi +
+			     s->rcs_sd * ra_rng_normal(rng);
 		double lx[3];
 		for (int k = 0; k < 3; k++)
 			lx[k] = s->x[k] + 0.002 * ra_rng_normal(rng); /* the LiDAR's fix */

@@ -13,6 +13,7 @@ struct adjust_sim {
 	double checked[RA_NCALIB];  /* the mounting at the check */
 	double now[RA_NCALIB];      /* after the turns so far */
 	double c0, c2;              /* the radar's true curve */
+	double c_phi, c4;           /* its azimuth and quartic terms (0: the paper's curve) */
 	double up[3], lidar_height_m;
 	double x[3];                /* the reflector, LiDAR frame */
 	double rcs_sd, az_sd, az_step;

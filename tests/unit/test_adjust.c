@@ -137,10 +137,56 @@ static void test_screws_and_done(void)
 	CHECK(r.status == RA_ADJUST_WAITING && r.pairs == 0 && isnan(r.pitch_deg), "no pairs: waiting");
 }
 
+/* A check whose step 2 kept the azimuth and quartic terms (a sinc²-like
+ * pattern, a gain falling with azimuth): the pitch read through the whole
+ * stored curve is the truth's within 3σ; through c0 + c2·ψ² alone (what the
+ * adjustment read before) it is off by more than its σ. The reflector sits
+ * 15° to the side, where c_φ·φ² is 0.45 dB. */
+static void test_full_curve(void)
+{
+	struct adjust_sim s;
+	struct ra_adjust_ref ref;
+	struct ra_adjust_opts o;
+	struct ra_adjust a, plain;
+	struct ra_adjust_reading r, rp;
+	struct ra_rng rng;
+	ra_rng_seed(&rng, 21);
+	ra_adjust_opts_default(&o);
+	o.azimuth_step_rad = 0; /* a radar with a fine azimuth: the pitch is the question */
+	unsigned within = 0, off = 0, runs = 0;
+	double bias = 0;
+	for (int k = 0; k < 20; k++) {
+		double p0 = 1.5 + 2.0 * ra_rng_uniform(&rng);
+		adjust_sim_setup(&s, p0, 0, 0);
+		s.az_step = 0, s.c_phi = -0.002, s.c4 = -1.2;
+		adjust_sim_ref(&s, 0.02, &ref);
+		place(&s, &ref, &o, 4.0);
+		s.x[1] = (s.x[0] - 2.2) * tan(15 * DEG);
+		CHECK(ra_adjust_init(&a, &ref, &o) == 0, "init");
+		adjust_sim_turn(&s, -0.5 * p0, 0);
+		adjust_sim_feed(&s, &a, 2.0, &rng);
+		plain = a;
+		plain.ref.c_phi = plain.ref.c4 = 0;
+		ra_adjust_read(&a, s.t, &r);
+		ra_adjust_read(&plain, s.t, &rp);
+		double tp = adjust_sim_pitch(&s);
+		runs++;
+		within += fabs(r.pitch_deg - tp) <= 3 * r.pitch_sigma_deg;
+		off += fabs(rp.pitch_deg - tp) > rp.pitch_sigma_deg;
+		bias += (rp.pitch_deg - tp) / 20;
+	}
+	printf("full curve: %u of %u within 3 sigma; c0 + c2 psi^2 alone: %u off by more than sigma, mean %+.3f deg\n",
+	       within, runs, off, bias);
+	CHECK(within >= runs - 1, "the whole curve: %u of %u readings within 3 sigma", within, runs);
+	CHECK(off >= runs - 2, "c0 + c2 psi^2 alone: %u of %u readings off by more than their sigma (mean %+.2f deg)", off,
+	      runs, bias);
+}
+
 int main(void)
 {
 	test_place();
 	test_reads_the_turns();
 	test_screws_and_done();
+	test_full_curve();
 	return t_finish();
 }

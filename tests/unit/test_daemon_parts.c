@@ -275,6 +275,14 @@ static void test_store(void)
 	CHECK(ra_store_format_result(&y, yt, sizeof yt) > 0 && ra_store_parse_result(yt, &b, err, sizeof err) == 0 &&
 		      !memcmp(&y, &b, sizeof y) && strstr(yt, "\"yaw\": {\"status\": 2}"),
 	      "an unmeasured yaw: its status only: %s", err);
+	/* the curve's kept terms: written only when there are any, read back */
+	CHECK(!strstr(yt, "rcs_curve_terms"), "the paper's curve: no terms key (the file as before)");
+	y.curve[2] = -0.0021, y.curve[3] = -1.25;
+	CHECK(ra_store_format_result(&y, yt, sizeof yt) > 0 && strstr(yt, "\"rcs_curve_terms\": [-0.002") &&
+		      ra_store_parse_result(yt, &b, err, sizeof err) == 0 && !memcmp(&y, &b, sizeof y),
+	      "c_phi and c4 round trip: %s", err);
+	y.curve[2] = y.curve[3] = 0;
+	CHECK(ra_store_format_result(&y, yt, sizeof yt) > 0, "format");
 	char *at = strstr(yt, "{\"status\": 2}");
 	if (at)
 		memcpy(at, "3            ", 13); /* "yaw": 3 */
