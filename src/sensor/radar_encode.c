@@ -44,12 +44,102 @@ static struct ra_can_frame *next(struct ra_can_frame *frames, size_t max, size_t
 	return f;
 }
 
+/* Where a cycle's frames go: the output and how many are in it. */
+struct enc {
+	const struct ra_radar_layout *l;
+	uint32_t off;
+	struct ra_can_frame *frames;
+	size_t max, n;
+	int64_t t_ns;
+};
+
+/* The header's count spread over the count signals (near, then far), then
+ * one detection message per detection. */
+static int encode_counted(struct enc *e, struct ra_can_frame *hdr, const struct ra_detection *det, uint32_t nd)
+{
+	const struct ra_radar_layout *l = e->l;
+	struct ra_can_frame *f;
+	double left = nd;
+	int rc;
+	for (int k = 0; k < RA_LAYOUT_MAX_COUNT && l->count[k].len; k++) {
+		double cap = ldexp(1.0, l->count[k].len) - 1.0;
+		double here = left < cap ? left : cap;
+		if ((rc = ra_can_signal_set(&l->count[k], hdr->data, here)))
+			return rc;
+		left -= here;
+	}
+	if (left > 0)
+		return -ERANGE;
+	for (uint32_t i = 0; i < nd; i++) {
+		if (!(f = next(e->frames, e->max, &e->n, l->det.id_first + e->off, l->det.min_len, e->t_ns)))
+			return -ENOSPC;
+		if ((rc = ra_can_signal_set(&l->det.key, f->data, det[i].key)) ||
+		    (rc = put_fields(l, &l->det, 0, &det[i], f->data)))
+			return rc;
+	}
+	return 0;
+}
+
+/* Every slot is sent; an empty one carries the layout's drop value. */
+static int encode_slots(struct enc *e, const struct ra_detection *det, uint32_t nd)
+{
+	const struct ra_radar_layout *l = e->l;
+	uint32_t slots = l->det.id_last - l->det.id_first + 1;
+	int rc;
+	for (uint32_t s = 0; s < slots; s++) {
+		struct ra_can_frame *f = next(e->frames, e->max, &e->n, l->det.id_first + s + e->off, l->det.min_len, e->t_ns);
+		if (!f)
+			return -ENOSPC;
+		const struct ra_detection *d = NULL;
+		for (uint32_t i = 0; i < nd && !d; i++)
+			if (det[i].key == s)
+				d = &det[i];
+		if (d) {
+			if ((rc = put_fields(l, &l->det, 0, d, f->data)))
+				return rc;
+		} else if (l->keep_field >= 0 && l->n_drop &&
+			   (rc = ra_can_signal_set(&l->det.field[l->keep_field], f->data, l->drop_values[0]))) {
+			return rc;
+		}
+	}
+	return 0;
+}
+
+/* An aux message: one per detection, or (slotted) groups of m->slots. */
+static int encode_aux(struct enc *e, const struct ra_layout_msg *m, const struct ra_detection *det, uint32_t nd)
+{
+	const struct ra_radar_layout *l = e->l;
+	struct ra_can_frame *f;
+	int rc;
+	if (!m->slots) {
+		for (uint32_t i = 0; i < nd; i++) {
+			if (!(f = next(e->frames, e->max, &e->n, m->id_first + e->off, m->min_len, e->t_ns)))
+				return -ENOSPC;
+			if ((rc = ra_can_signal_set(&m->key, f->data, det[i].key)) ||
+			    (rc = put_fields(l, m, 0, &det[i], f->data)))
+				return rc;
+		}
+		return 0;
+	}
+	uint32_t slots = l->count_mode == RA_COUNT_FIXED ? l->det.id_last - l->det.id_first + 1 : RA_RADAR_MAX_DET;
+	for (uint32_t g = 0; g * m->stride < slots; g++) {
+		if (!(f = next(e->frames, e->max, &e->n, m->id_first + e->off, 8, e->t_ns)))
+			return -ENOSPC;
+		if ((rc = ra_can_signal_set(&m->group, f->data, g)))
+			return rc;
+		for (unsigned k = 0; k < m->slots; k++)
+			for (uint32_t i = 0; i < nd; i++)
+				if (det[i].key == g * m->stride + k && (rc = put_fields(l, m, m->slot_bits * k, &det[i], f->data)))
+					return rc;
+	}
+	return 0;
+}
+
 int ra_radar_encode(const struct ra_radar_codec *codec, const struct ra_radar_cycle *c,
 		    struct ra_can_frame *frames, size_t max)
 {
 	const struct ra_radar_layout *l = &codec->lay;
-	const uint32_t off = codec->id_offset;
-	size_t n = 0;
+	struct enc e = {.l = l, .off = codec->id_offset, .frames = frames, .max = max, .t_ns = c->t_ns};
 	int rc;
 	struct ra_can_frame *f;
 
@@ -64,73 +154,16 @@ int ra_radar_encode(const struct ra_radar_codec *codec, const struct ra_radar_cy
 			return -ERANGE;
 	}
 
-	if (!(f = next(frames, max, &n, l->header_id + off, l->header_min_len, c->t_ns)))
+	if (!(f = next(frames, max, &e.n, l->header_id + e.off, l->header_min_len, c->t_ns)))
 		return -ENOSPC;
 	if (l->counter.len && (rc = ra_can_signal_set(&l->counter, f->data,
 						      fmod((double)c->counter, ldexp(1.0, l->counter.len)))))
 		return rc;
-	if (l->count_mode == RA_COUNT_HEADER) {
-		/* spread the count over the count signals (near, then far) */
-		double left = c->n;
-		for (int k = 0; k < RA_LAYOUT_MAX_COUNT && l->count[k].len; k++) {
-			double cap = ldexp(1.0, l->count[k].len) - 1.0;
-			double here = left < cap ? left : cap;
-			if ((rc = ra_can_signal_set(&l->count[k], f->data, here)))
-				return rc;
-			left -= here;
-		}
-		if (left > 0)
-			return -ERANGE;
-		for (uint32_t i = 0; i < c->n; i++) {
-			if (!(f = next(frames, max, &n, l->det.id_first + off, l->det.min_len, c->t_ns)))
-				return -ENOSPC;
-			if ((rc = ra_can_signal_set(&l->det.key, f->data, det[i].key)) ||
-			    (rc = put_fields(l, &l->det, 0, &det[i], f->data)))
-				return rc;
-		}
-	} else {
-		/* every slot is sent; an empty one carries the layout's drop value */
-		uint32_t slots = l->det.id_last - l->det.id_first + 1;
-		for (uint32_t s = 0; s < slots; s++) {
-			if (!(f = next(frames, max, &n, l->det.id_first + s + off, l->det.min_len, c->t_ns)))
-				return -ENOSPC;
-			const struct ra_detection *d = NULL;
-			for (uint32_t i = 0; i < c->n && !d; i++)
-				if (det[i].key == s)
-					d = &det[i];
-			if (d) {
-				if ((rc = put_fields(l, &l->det, 0, d, f->data)))
-					return rc;
-			} else if (l->keep_field >= 0 && l->n_drop &&
-				   (rc = ra_can_signal_set(&l->det.field[l->keep_field], f->data, l->drop_values[0]))) {
-				return rc;
-			}
-		}
-	}
-
-	for (unsigned a = 0; a < l->n_aux; a++) {
-		const struct ra_layout_msg *m = &l->aux[a];
-		if (!m->slots) {
-			for (uint32_t i = 0; i < c->n; i++) {
-				if (!(f = next(frames, max, &n, m->id_first + off, m->min_len, c->t_ns)))
-					return -ENOSPC;
-				if ((rc = ra_can_signal_set(&m->key, f->data, det[i].key)) ||
-				    (rc = put_fields(l, m, 0, &det[i], f->data)))
-					return rc;
-			}
-			continue;
-		}
-		uint32_t slots = l->count_mode == RA_COUNT_FIXED ? l->det.id_last - l->det.id_first + 1 : RA_RADAR_MAX_DET;
-		for (uint32_t g = 0; g * m->stride < slots; g++) {
-			if (!(f = next(frames, max, &n, m->id_first + off, 8, c->t_ns)))
-				return -ENOSPC;
-			if ((rc = ra_can_signal_set(&m->group, f->data, g)))
-				return rc;
-			for (unsigned k = 0; k < m->slots; k++)
-				for (uint32_t i = 0; i < c->n; i++)
-					if (det[i].key == g * m->stride + k && (rc = put_fields(l, m, m->slot_bits * k, &det[i], f->data)))
-						return rc;
-		}
-	}
-	return (int)n;
+	rc = l->count_mode == RA_COUNT_HEADER ? encode_counted(&e, f, det, c->n) : encode_slots(&e, det, c->n);
+	if (rc)
+		return rc;
+	for (unsigned a = 0; a < l->n_aux; a++)
+		if ((rc = encode_aux(&e, &l->aux[a], det, c->n)))
+			return rc;
+	return (int)e.n;
 }
