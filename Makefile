@@ -140,8 +140,8 @@ $(O)/%.o: %.c
 
 # the tests' own headers (harness, tools) only on the tests' objects
 $(O)/tests/%.o: tests/%.c
-	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -Itests/unit -c $< -o $@
+	@mkdir -p $(dir $@) $(O)/tests/unit
+	$(CC) $(CPPFLAGS_ALL) $(CFLAGS_ALL) -Itests/tools -Itests/unit -DT_TMP_DIR='"$(O)/tests/unit/"' -c $< -o $@
 
 $(O)/%.o: %.cpp
 	@mkdir -p $(dir $@)

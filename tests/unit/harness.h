@@ -9,6 +9,16 @@
 
 extern int t_passed, t_failed;
 
+/* Where a test writes its files: T_TMP "name", inside the build directory
+ * of this very build (the Makefile gives T_TMP_DIR: O/tests/unit/), so the
+ * plain, ASan and TSan runs of one test, which may run at once, never share
+ * a file, and nothing is written into the source tree. */
+#ifndef T_TMP_DIR
+#define T_TMP_DIR "build/tests/unit/"
+#endif
+#define T_TMP_NAME "t-"
+#define T_TMP T_TMP_DIR T_TMP_NAME
+
 #define CHECK(cond, ...)                                                   \
 	do {                                                               \
 		if (cond) {                                                \

@@ -22,7 +22,7 @@
 #include <sys/stat.h>
 
 #define DEG (M_PI / 180.0)
-#define DIR "build-test-camreg"
+#define DIR T_TMP "camreg"
 
 /* 5 Hz frames (half the simulator's default) and 640 x 360 pixels (a
  * quarter of its default) keep the test short (detection time goes with the

@@ -19,7 +19,7 @@
 #include <time.h>
 
 #define DEG (M_PI / 180.0)
-#define DIR "build-test-camera"
+#define DIR T_TMP "camera"
 #define MAX_FRAMES 512
 
 /* 15 poses at 2–7 m in front of the camera, 4 frames a second */
@@ -178,7 +178,7 @@ static void test_session(void)
 		if (!cJSON_IsTrue(inf))
 			continue;
 		b->in_frame++;
-		char path[160];
+		char path[600];
 		unsigned w, h;
 		snprintf(path, sizeof path, DIR "/camera/%s", fr[f].file);
 		if (ra_camera_image_read(path, img, sizeof img, &w, &h, err, sizeof err)) {

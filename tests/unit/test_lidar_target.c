@@ -141,7 +141,7 @@ static void test_tilted(double level_bias)
 	struct ra_scenario s;
 	static struct ctx c;
 	int revs;
-	cJSON *truth = run_session(tilt, "build-test-lt-tilt", &s, &c, &revs);
+	cJSON *truth = run_session(tilt, T_TMP "lt-tilt", &s, &c, &revs);
 	if (!truth)
 		return;
 	double b = lateral_bias(&c, cJSON_GetArraySize(c.poses));
@@ -151,7 +151,7 @@ static void test_tilted(double level_bias)
 	CHECK(b < 1.2e-3 && b < level_bias + 0.6e-3, "the rests' mean lateral error %.2f mm", 1e3 * b);
 	ra_lidar_target_ctx_free(c.finder);
 	cJSON_Delete(truth);
-	if (system("rm -rf build-test-lt-tilt"))
+	if (system("rm -rf " T_TMP "lt-tilt"))
 		fprintf(stderr, "could not clean up\n");
 }
 
@@ -160,7 +160,7 @@ int main(void)
 	struct ra_scenario s;
 	static struct ctx c;
 	int revs;
-	cJSON *truth = run_session(scen, "build-test-lt", &s, &c, &revs);
+	cJSON *truth = run_session(scen, T_TMP "lt", &s, &c, &revs);
 	if (!truth)
 		return t_finish();
 	/* the poses the LiDAR can see: at least two of its lasers cross the
@@ -219,7 +219,7 @@ int main(void)
 	CHECK(ra_lidar_target_ctx_new(0, &bad) == -EINVAL && bad == NULL, "a context for no points");
 	ra_lidar_target_ctx_free(c.finder);
 	cJSON_Delete(truth);
-	if (system("rm -rf build-test-lt"))
+	if (system("rm -rf " T_TMP "lt"))
 		fprintf(stderr, "could not clean up\n");
 	return t_finish();
 }

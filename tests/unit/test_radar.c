@@ -402,7 +402,7 @@ static void test_real_log(void)
 static void test_replay_pacing(void)
 {
 	/* real-time replay holds frames until their time; fast replay does not */
-	FILE *f = fopen("build-test-pace.log", "w");
+	FILE *f = fopen(T_TMP "pace.log", "w");
 	CHECK(f != NULL, "tmp");
 	if (!f)
 		return;
@@ -411,7 +411,7 @@ static void test_replay_pacing(void)
 	struct ra_can_source s;
 	struct ra_candump_opts o = {.realtime = true};
 	struct ra_can_frame fr;
-	CHECK(ra_candump_open(&s, "build-test-pace.log", &o) == 0, "open");
+	CHECK(ra_candump_open(&s, T_TMP "pace.log", &o) == 0, "open");
 	CHECK(s.ops->read(&s, &fr) == 0 && fr.data[0] == 1, "first frame at once");
 	CHECK(s.ops->read(&s, &fr) == -EAGAIN, "second frame not due yet");
 	int64_t due = s.ops->next_due_ns(&s);
@@ -421,13 +421,13 @@ static void test_replay_pacing(void)
 	CHECK(s.ops->read(&s, &fr) == 0 && fr.data[0] == 2 && fr.t_ns == 100050000000LL, "second frame, recorded time");
 	s.ops->close(&s);
 	o.realtime = false;
-	CHECK(ra_candump_open(&s, "build-test-pace.log", &o) == 0, "open");
+	CHECK(ra_candump_open(&s, T_TMP "pace.log", &o) == 0, "open");
 	int n = 0;
 	while (s.ops->read(&s, &fr) == 0)
 		n++;
 	CHECK(n == 3 && s.stats.bad_lines == 1, "fast: %d frames, %llu bad lines", n, (unsigned long long)s.stats.bad_lines);
 	s.ops->close(&s);
-	remove("build-test-pace.log");
+	remove(T_TMP "pace.log");
 }
 
 /* The table of shipped layouts is the one source of their names: each name

@@ -19,7 +19,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define DIR_ "build-test-routine"
+#define DIR_ T_TMP "routine"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define RA_TEST_SLOW 1

@@ -92,16 +92,16 @@ static int run(const char *dir, uint64_t seed, struct ra_scenario *s)
 static void test_determinism(void)
 {
 	struct ra_scenario s;
-	run("build-test-sim-a", 5, &s);
-	run("build-test-sim-b", 5, &s);
-	run("build-test-sim-c", 6, &s);
+	run(T_TMP "sim-a", 5, &s);
+	run(T_TMP "sim-b", 5, &s);
+	run(T_TMP "sim-c", 6, &s);
 	const char *files[] = {"radar.log", "lidar.pcap", "truth.json"};
 	for (int i = 0; i < 3; i++) {
-		char pa[64], pb[64], pc[64];
+		char pa[512], pb[512], pc[512];
 		size_t la, lb, lc;
-		snprintf(pa, sizeof pa, "build-test-sim-a/%s", files[i]);
-		snprintf(pb, sizeof pb, "build-test-sim-b/%s", files[i]);
-		snprintf(pc, sizeof pc, "build-test-sim-c/%s", files[i]);
+		snprintf(pa, sizeof pa, T_TMP "sim-a/%s", files[i]);
+		snprintf(pb, sizeof pb, T_TMP "sim-b/%s", files[i]);
+		snprintf(pc, sizeof pc, T_TMP "sim-c/%s", files[i]);
 		char *a = slurp(pa, &la), *b = slurp(pb, &lb), *c = slurp(pc, &lc);
 		CHECK(a && b && c, "%s written", files[i]);
 		if (a && b && c) {
@@ -138,12 +138,12 @@ static void *concurrent_sim(void *arg)
 	return NULL;
 }
 
-/* dir/name has the bytes of build-test-sim-a/name (test_determinism's, seed 5 alone). */
+/* dir/name has the bytes of T_TMP "sim-a"/name (test_determinism's, seed 5 alone). */
 static bool same_as_alone(const char *dir, const char *name)
 {
-	char pa[64], pd[64];
+	char pa[512], pd[512];
 	size_t la, ld;
-	snprintf(pa, sizeof pa, "build-test-sim-a/%s", name);
+	snprintf(pa, sizeof pa, T_TMP "sim-a/%s", name);
 	snprintf(pd, sizeof pd, "%s/%s", dir, name);
 	char *a = slurp(pa, &la), *d = slurp(pd, &ld);
 	bool same = a && d && la == ld && memcmp(a, d, la) == 0;
@@ -158,7 +158,7 @@ static void test_reentrant(void)
 	for (int round = 0; round < 5; round++) {
 		pthread_barrier_t go;
 		pthread_barrier_init(&go, NULL, 2);
-		struct concurrent_run c[2] = {{"build-test-sim-d", &go, 0}, {"build-test-sim-e", &go, 0}};
+		struct concurrent_run c[2] = {{T_TMP "sim-d", &go, 0}, {T_TMP "sim-e", &go, 0}};
 		pthread_t th;
 		if (pthread_create(&th, NULL, concurrent_sim, &c[0])) {
 			pthread_barrier_destroy(&go);
@@ -181,7 +181,7 @@ static void test_reentrant(void)
 static void test_radar_truth(void)
 {
 	size_t len;
-	char *text = slurp("build-test-sim-a/truth.json", &len);
+	char *text = slurp(T_TMP "sim-a/truth.json", &len);
 	cJSON *truth = text ? cJSON_Parse(text) : NULL;
 	free(text);
 	CHECK(truth != NULL, "truth.json parses");
@@ -197,7 +197,7 @@ static void test_radar_truth(void)
 	struct ra_candump_opts o = {0};
 	struct ra_can_frame f;
 	char err[128];
-	CHECK(ra_candump_open(&src, "build-test-sim-a/radar.log", &o) == 0, "open radar.log");
+	CHECK(ra_candump_open(&src, T_TMP "sim-a/radar.log", &o) == 0, "open radar.log");
 	CHECK(ra_radar_decoder_init(&dec, ra_radar_layout_builtin("srr208"), 0, err, sizeof err) == 0, "%s", err);
 	int i = 0, found = 0, cycles = 0, incomplete = 0;
 	double worst_r = 0, worst_a = 0;
@@ -265,7 +265,7 @@ static void test_radar_truth(void)
 static void test_lidar_truth(void)
 {
 	size_t len;
-	char *text = slurp("build-test-sim-a/truth.json", &len), err[256];
+	char *text = slurp(T_TMP "sim-a/truth.json", &len), err[256];
 	cJSON *truth = text ? cJSON_Parse(text) : NULL;
 	free(text);
 	if (!truth)
@@ -285,7 +285,7 @@ static void test_lidar_truth(void)
 	static struct ra_velo_point pts[RA_VELO_MAX_POINTS];
 	static struct ra_lidar_packet p;
 	struct ra_velo_packet_info info;
-	CHECK(ra_pcap_open(&src, "build-test-sim-a/lidar.pcap", &po, err, sizeof err) == 0, "open pcap: %s", err);
+	CHECK(ra_pcap_open(&src, T_TMP "sim-a/lidar.pcap", &po, err, sizeof err) == 0, "open pcap: %s", err);
 	ra_velo_decoder_init(&dec, RA_VELO_MODEL_AUTO);
 	unsigned long packets = 0, near = 0, revs = 0, bad = 0;
 	double sum_off = 0;
@@ -371,7 +371,7 @@ static void test_bundled(void)
  * the shipped name; a broken file is refused naming the file and the path. */
 static void test_json_layout(void)
 {
-	FILE *f = fopen("build-test-sim-badlayout.json", "w");
+	FILE *f = fopen(T_TMP "sim-badlayout.json", "w");
 	CHECK(f && fputs("{\"name\": \"x\", \"colour\": 1}", f) >= 0 && fclose(f) == 0, "bad layout file written");
 
 	struct ra_scenario s;
@@ -382,38 +382,38 @@ static void test_json_layout(void)
 	      "a layout file: %s", err);
 	CHECK(!strcmp(s.radar_layout, "tests/data/layouts/srr208.json"), "kept as given: %s", s.radar_layout);
 	s.seed = 5;
-	mkdir("build-test-sim-j", 0777);
+	mkdir(T_TMP "sim-j", 0777);
 	/* links planted at the names the temporaries once had: never followed */
-	f = fopen("build-test-sim-victim", "w");
+	f = fopen(T_TMP "sim-victim", "w");
 	CHECK(f && fputs("victim", f) >= 0 && fclose(f) == 0, "victim written");
-	static const char *const planted[] = {"build-test-sim-j/.radar.log.tmp", "build-test-sim-j/.lidar.pcap.tmp",
-					      "build-test-sim-j/.truth.json.tmp"};
+	static const char *const planted[] = {T_TMP "sim-j/.radar.log.tmp", T_TMP "sim-j/.lidar.pcap.tmp",
+					      T_TMP "sim-j/.truth.json.tmp"};
 	for (int k = 0; k < 3; k++)
-		CHECK(symlink("../build-test-sim-victim", planted[k]) == 0, "%s planted", planted[k]);
-	CHECK(ra_simulate(&s, "build-test-sim-j", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+		CHECK(symlink("../" T_TMP_NAME "sim-victim", planted[k]) == 0, "%s planted", planted[k]);
+	CHECK(ra_simulate(&s, T_TMP "sim-j", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
 	size_t lv;
-	char *v = slurp("build-test-sim-victim", &lv);
+	char *v = slurp(T_TMP "sim-victim", &lv);
 	CHECK(v && lv == 6 && !memcmp(v, "victim", 6), "the planted links were not written through (%zu bytes)", lv);
 	free(v);
 	struct stat st;
-	CHECK(stat("build-test-sim-j/truth.json", &st) == 0 && (st.st_mode & 0777) == 0644, "truth.json's mode %o",
+	CHECK(stat(T_TMP "sim-j/truth.json", &st) == 0 && (st.st_mode & 0777) == 0644, "truth.json's mode %o",
 	      (unsigned)(st.st_mode & 0777));
 	for (int k = 0; k < 3; k++)
 		unlink(planted[k]);
-	remove("build-test-sim-victim");
+	remove(T_TMP "sim-victim");
 	size_t la, lj;
-	char *a = slurp("build-test-sim-a/radar.log", &la), *j = slurp("build-test-sim-j/radar.log", &lj);
+	char *a = slurp(T_TMP "sim-a/radar.log", &la), *j = slurp(T_TMP "sim-j/radar.log", &lj);
 	CHECK(a && j && la > 1000 && la == lj && !memcmp(a, j, la), "the JSON SRR208 writes the shipped one's radar.log");
 	free(a), free(j);
 
 	err[0] = 0;
-	CHECK(ra_scenario_from_json("{\"radar\": {\"layout\": \"build-test-sim-badlayout.json\"}}", &s, err, sizeof err) ==
+	CHECK(ra_scenario_from_json("{\"radar\": {\"layout\": \"" T_TMP "sim-badlayout.json\"}}", &s, err, sizeof err) ==
 		      -EINVAL, "a broken layout file refused");
-	CHECK(strstr(err, "radar.layout: build-test-sim-badlayout.json: colour: unknown key") != NULL, "%s", err);
+	CHECK(strstr(err, "radar.layout: " T_TMP "sim-badlayout.json: colour: unknown key") != NULL, "%s", err);
 	err[0] = 0;
 	CHECK(ra_scenario_from_json("{\"radar\": {\"layout\": 3}}", &s, err, sizeof err) == -EINVAL, "a number refused");
 	CHECK(strstr(err, "radar.layout: expected a shipped layout (srr208, ") != NULL, "%s", err);
-	remove("build-test-sim-badlayout.json");
+	remove(T_TMP "sim-badlayout.json");
 }
 
 /* The Doppler's physics: on a straight drive a static point straight along
@@ -495,10 +495,10 @@ int main(void)
 	test_json_layout();
 	test_radar_truth();
 	test_lidar_truth();
-	static const char *const dirs[] = {"build-test-sim-a", "build-test-sim-b", "build-test-sim-c", "build-test-sim-d",
-					   "build-test-sim-e", "build-test-sim-j", NULL};
+	static const char *const dirs[] = {T_TMP "sim-a", T_TMP "sim-b", T_TMP "sim-c", T_TMP "sim-d",
+					   T_TMP "sim-e", T_TMP "sim-j", NULL};
 	for (const char *const *d = dirs; *d; d++) {
-		char cmd[128];
+		char cmd[600];
 		snprintf(cmd, sizeof cmd, "rm -rf %s", *d);
 		if (system(cmd))
 			fprintf(stderr, "could not remove %s\n", *d);

@@ -62,7 +62,7 @@ static void simulate(const char *dir, const char *extra)
 /* 0 same bytes, 1 different, -1 missing */
 static int compare(const char *a_dir, const char *b_dir, const char *file)
 {
-	char pa[96], pb[96];
+	char pa[512], pb[512];
 	size_t la = 0, lb = 0;
 	snprintf(pa, sizeof pa, "%s/%s", a_dir, file);
 	snprintf(pb, sizeof pb, "%s/%s", b_dir, file);
@@ -77,20 +77,20 @@ static int compare(const char *a_dir, const char *b_dir, const char *file)
 static void test_off_is_identical(void)
 {
 	static const char *const files[] = {"radar.log", "lidar.pcap", "truth.json"};
-	simulate("build-test-phys-none", "");
-	simulate("build-test-phys-off",
+	simulate(T_TMP "phys-none", "");
+	simulate(T_TMP "phys-off",
 		 ", \"physics\": {\"azimuth_gain_db\": 0, \"elevation_pattern\": \"quadratic\", \"reflector_directivity\": 0,"
 		 " \"multipath\": 0, \"azimuth_scale_error\": 0, \"aim_sigma_deg\": 5, \"frequency_ghz\": 77}");
 	for (int i = 0; i < 3; i++)
-		CHECK(compare("build-test-phys-none", "build-test-phys-off", files[i]) == 0, "%s: off is as before", files[i]);
+		CHECK(compare(T_TMP "phys-none", T_TMP "phys-off", files[i]) == 0, "%s: off is as before", files[i]);
 	static const char *const on[] = {
 		", \"physics\": {\"azimuth_gain_db\": -3}", ", \"physics\": {\"elevation_pattern\": \"sinc2\"}",
 		", \"physics\": {\"reflector_directivity\": 1}", ", \"physics\": {\"multipath\": 1}",
 		", \"physics\": {\"azimuth_scale_error\": 0.02}"};
 	for (size_t k = 0; k < sizeof on / sizeof on[0]; k++) {
-		simulate("build-test-phys-on", on[k]);
-		CHECK(compare("build-test-phys-none", "build-test-phys-on", "radar.log") == 1, "%s changes the radar", on[k]);
-		CHECK(compare("build-test-phys-none", "build-test-phys-on", "lidar.pcap") == 0, "%s: the LiDAR as before",
+		simulate(T_TMP "phys-on", on[k]);
+		CHECK(compare(T_TMP "phys-none", T_TMP "phys-on", "radar.log") == 1, "%s changes the radar", on[k]);
+		CHECK(compare(T_TMP "phys-none", T_TMP "phys-on", "lidar.pcap") == 0, "%s: the LiDAR as before",
 		      on[k]);
 	}
 }
@@ -230,7 +230,7 @@ int main(void)
 	test_multipath();
 	test_refusals();
 	test_off_is_identical();
-	if (system("rm -rf build-test-phys-none build-test-phys-off build-test-phys-on"))
+	if (system("rm -rf " T_TMP "phys-none " T_TMP "phys-off " T_TMP "phys-on"))
 		fprintf(stderr, "could not remove the test's sessions\n");
 	return t_finish();
 }

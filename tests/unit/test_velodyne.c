@@ -278,7 +278,7 @@ static void test_auto_model(const char *vlp, const char *vlp_test)
 	CHECK(golden_case("vlp-16 auto", vlp, vlp_test, RA_VELO_MODEL_AUTO, NULL, 1901, false) == 1,
 	      "vlp-16 auto: only frame 0's count differs");
 
-	const char *z = "build-test-vlp16-zeroed.pcap";
+	const char *z = T_TMP "vlp16-zeroed.pcap";
 	CHECK(zero_factory_bytes(vlp, z) == 1902, "zeroed copy written");
 	CHECK(golden_case("vlp-16 zeroed, auto", z, vlp_test, RA_VELO_MODEL_AUTO, NULL, 1902, true) == 0,
 	      "vlp-16 with factory bytes 0 (early firmware), auto: VLP-16, reproduces VeloView");

@@ -18,7 +18,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define DIR_ "build-test-worker"
+#define DIR_ T_TMP "worker"
 
 static void noop(void *ctx)
 {
