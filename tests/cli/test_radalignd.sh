@@ -15,6 +15,16 @@ set -u
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$T"' EXIT
 UNDER_TSAN=0
 case "$B" in *tsan) UNDER_TSAN=1 ;; esac
+# radalign check, the reference the daemon's routine is compared with: under
+# ThreadSanitizer the plain build's beside it (check runs no threads of its
+# own, its memory is checked under ASan in BUILD/san; under TSan it took 15 s
+# of CPU against 0.7 s, and its report is the plain one's byte for byte)
+RC=$R
+[ "$UNDER_TSAN" = 1 ] && [ -x "${B%/*}/radalign" ] && RC=${B%/*}/radalign
+# the routines one process runs on the replayed recording: under TSan two (the
+# second is the one that shows a routine's leftovers; each costs ~22 s of CPU)
+REPEAT=3
+[ "$UNDER_TSAN" = 1 ] && REPEAT=2
 expect_rc() { # WANT WHAT CMD...
 	local want=$1 what=$2
 	shift 2
@@ -115,7 +125,7 @@ PY
 ls -a "$T/fast" | grep -q '\.tmp$' && bad "a temporary file was left" || ok
 
 # the same as radalign check on the same recording (same core, same estimator)
-"$R" check --quiet --config "$T/cfg.json" --can "$S/radar.log" --lidar "$S/lidar.pcap" --out "$T/check" --bootstrap 50 >/dev/null 2>&1
+"$RC" check --quiet --config "$T/cfg.json" --can "$S/radar.log" --lidar "$S/lidar.pcap" --out "$T/check" --bootstrap 50 >/dev/null 2>&1
 python3 - "$T/fast/result.json" "$T/check/report.json" <<'PY' && ok || bad "radalignd and radalign check differ"
 import json, math, sys
 r, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
@@ -128,23 +138,23 @@ assert abs(r["pitch_deg"] - v["pitch_deg"]) < 1e-9 and abs(r["roll_deg"] - v["ro
 print("check: the same calibration (largest difference %.1e); pitch %.3f vs the daemon's %.3f" % (d, v["pitch_deg"], r["pitch_deg"]))
 PY
 
-# one process, three routines on the recording replayed three times (the data's
-# clock going on): each routine is the first's, result and report alike, so
-# nothing of one routine leaks into the next
-expect_rc 1 "three passes of the workshop replay" replay "$T/rep" workshop --replay-repeat 3
-[ "$(grep -c '^radalignd: FAIL: radar pitch' "$T/err")" = 3 ] && grep -q "replay pass 3 of 3" "$T/err" && ok ||
-	bad "three passes: $(grep -E 'pass|FAIL' "$T/err" | head -5)"
-python3 - "$T/fast/result.json" "$T/rep/result.json" "$T/rep/reports" <<'PY' && ok || bad "a later routine differs from the first"
+# one process, three routines (REPEAT) on the recording replayed three times
+# (the data's clock going on): each routine is the first's, result and report
+# alike, so nothing of one routine leaks into the next
+expect_rc 1 "$REPEAT passes of the workshop replay" replay "$T/rep" workshop --replay-repeat "$REPEAT"
+[ "$(grep -c '^radalignd: FAIL: radar pitch' "$T/err")" = "$REPEAT" ] && grep -q "replay pass $REPEAT of $REPEAT" "$T/err" && ok ||
+	bad "$REPEAT passes: $(grep -E 'pass|FAIL' "$T/err" | head -5)"
+python3 - "$T/fast/result.json" "$T/rep/result.json" "$T/rep/reports" "$REPEAT" <<'PY' && ok || bad "a later routine differs from the first"
 import glob, json, os, sys
 a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 for k in ("verdict", "pitch_deg", "roll_deg", "pitch_sigma_deg", "roll_sigma_deg", "calibration", "n_poses", "n_ground"):
     assert a[k] == b[k], (k, a[k], b[k])
 reps = sorted(glob.glob(os.path.join(sys.argv[3], "routine-*", "report.json")))
-assert len(reps) == 3, reps
+assert len(reps) == int(sys.argv[4]), reps
 v = [json.load(open(r))["verdict"] for r in reps]
 for x in v[1:]:
     assert (x["pitch_deg"], x["roll_deg"], x["status"]) == (v[0]["pitch_deg"], v[0]["roll_deg"], v[0]["status"]), (x, v[0])
-print("three passes: the same verdict %s, pitch %.6f, roll %.6f each time" % (v[0]["status"], v[0]["pitch_deg"], v[0]["roll_deg"]))
+print("%s passes: the same verdict %s, pitch %.6f, roll %.6f each time" % (sys.argv[4], v[0]["status"], v[0]["pitch_deg"], v[0]["roll_deg"]))
 PY
 expect_rc 2 "--replay-repeat without --start" "$D" --config "$T/cfg.json" --state-dir "$T/rep2" --replay-can "$S/radar.log" \
 	--replay-lidar "$S/lidar.pcap" --replay-repeat 2
@@ -336,6 +346,10 @@ c["daemon"]["min_poses"] = 500
 json.dump(c, open(sys.argv[1] + "/short.json", "w"))
 PY
 mkdir -p "$T/keep" "$T/keep0" "$T/short"
+# (report logic, not threads: not under ThreadSanitizer, where a routine costs
+# ~22 s of CPU, and even the tiny session's four cost more than the rest of
+# the test's file logic)
+if [ "$UNDER_TSAN" = 0 ]; then
 # (the reports' rotation needs routines that leave a report, not a verdict:
 # a session of two poses, each routine a fraction of the small one's)
 python3 - "$T/tiny.json" <<'PY'
@@ -357,8 +371,6 @@ n=$(ls -d "$T/keep"/reports/routine-* 2>/dev/null | wc -l)
 "$D" --config "$T/keep0.json" --state-dir "$T/keep0" --replay-can "$T/tiny/radar.log" --replay-lidar "$T/tiny/lidar.pcap" \
 	--start workshop --exit-when-done >/dev/null 2>"$T/err"
 [ ! -e "$T/keep0/reports" ] && ok || bad "reports_keep 0 wrote a report"
-# (report logic, not threads: not under ThreadSanitizer, where a routine costs ~40 s)
-if [ "$UNDER_TSAN" = 0 ]; then
 # a routine that stops short leaves the reason, as radalign check's report does
 expect_rc 4 "workshop replay with too few poses" "$D" --config "$T/short.json" --state-dir "$T/short" \
 	--replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" --start workshop --exit-when-done
