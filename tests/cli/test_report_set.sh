@@ -3,7 +3,8 @@
 # radalign check's files in --out are one run's set (output/run_set.h): each
 # carries the run's id, the previous run's are removed first (report.json,
 # the marker, before the others) and report.json is written last. Shown:
-#  (a) a passing check, then a failing one (its CAN log cut to a few frames)
+#  (a) a passing check, then a failing one (its CAN log cut to a few frames,
+#      its capture to 2 s)
 #      into the same --out: no file says PASS afterwards, report.json has
 #      the reason (result "none", no verdict) and every file the second id;
 #  (b) a run that dies between its files (a file's rename made to fail
@@ -30,10 +31,28 @@ s["radar"]["mount"]["roll_deg"] = 0.1
 json.dump(s, open(sys.argv[1], "w"))
 PY
 "$SIM" simulate --quiet --scenario "$T/level.json" --out "$T/s" || bad "simulate"
+# the failing run's input: the CAN log cut to its first 40 frames (0.6 s) and
+# the capture to its first 2 s, whole records (too few poses: the session is
+# registered again from 8 starts, each a pass over the capture; over the whole
+# one that run cost 54 s of CPU under ASan, 7 times the passing run's)
 head -n 40 "$T/s/radar.log" >"$T/short.log"
+python3 - "$T/s/lidar.pcap" "$T/short.pcap" <<'PY'
+import struct, sys
+with open(sys.argv[1], "rb") as f, open(sys.argv[2], "wb") as out:
+    h = f.read(24)
+    E = "<" if h[:4] in (b"\xd4\xc3\xb2\xa1", b"\x4d\x3c\xb2\xa1") else ">"
+    out.write(h)
+    t0 = None
+    while len(r := f.read(16)) == 16:
+        ts, _, cap, _ = struct.unpack(E + "IIII", r)
+        t0 = ts if t0 is None else t0
+        if ts >= t0 + 2:
+            break
+        out.write(r + f.read(cap))
+PY
 
-check() { # OUT [CAN] : radalign check into OUT; its exit status in $rc
-	$PRE "$R" check --quiet --config systemd/radalign.json --can "${2:-$T/s/radar.log}" --lidar "$T/s/lidar.pcap" \
+check() { # OUT [CAN PCAP] : radalign check into OUT; its exit status in $rc
+	$PRE "$R" check --quiet --config systemd/radalign.json --can "${2:-$T/s/radar.log}" --lidar "${3:-$T/s/lidar.pcap}" \
 		--out "$1" --bootstrap 0 >"$T/stdout" 2>"$T/stderr"
 	rc=$?
 }
@@ -79,7 +98,7 @@ assert r["seen"]["drive_revolutions"] > 0 and r["seen"]["range_min_m"] <= r["see
 cp -a "$T/out" "$T/pass1"
 
 # (a) then a failing check into the same --out: nothing of the first run is left looking current
-check "$T/out" "$T/short.log"
+check "$T/out" "$T/short.log" "$T/short.pcap"
 [ "$rc" = 4 ] && ok || bad "short check: exit $rc, want 4 (no result) ($(cat "$T/stderr"))"
 s2=$(reader "$T/out")
 python3 -c 'import json, sys; s = json.loads(sys.argv[1]); id1 = sys.argv[2]
