@@ -212,9 +212,12 @@ while o + 16 <= len(src):
     o += 16 + cap
 open(sys.argv[2], "wb").write(out)
 PY
-check fpcap 1 "$F/radar.log" "$F/lidar.pcap"
-check fpng 1 "$F/radar.log" "$T/f.pcapng"
-python3 - "$T/fpcap-out/report.json" "$T/fpng-out/report.json" <<'PY' && ok || bad "pcapng: not the classic pcap's answer"
+# (the classic pcap's answer is the few-garbage run's above, not one more
+# check of the whole session: radalign check on pcapng reads the same CAN log;
+# radalignd's replay the clean one, whose frames are the same, the 13 lines
+# skipped within the limit)
+check fpng 1 "$T/few-garbage.log" "$T/f.pcapng"
+python3 - "$T/fewgarb-out/report.json" "$T/fpng-out/report.json" <<'PY' && ok || bad "pcapng: not the classic pcap's answer"
 import json, sys
 a, b = (json.load(open(f)) for f in sys.argv[1:])
 for k in ("verdict", "calibration", "seen", "correspondences"):
@@ -226,7 +229,7 @@ PY
 mkdir -p "$T/stng"
 "$D" --config "$CFG" --state-dir "$T/stng" --replay-can "$F/radar.log" --replay-lidar "$T/f.pcapng" \
 	--start workshop --exit-when-done >/dev/null 2>"$T/dng.err"
-[ -f "$T/stng/result.json" ] && python3 - "$T/stng/result.json" "$T/fpcap-out/report.json" <<'PY' && ok || bad "pcapng: radalignd's replay differs: $(tail -n 3 "$T/dng.err")"
+[ -f "$T/stng/result.json" ] && python3 - "$T/stng/result.json" "$T/fewgarb-out/report.json" <<'PY' && ok || bad "pcapng: radalignd's replay differs: $(tail -n 3 "$T/dng.err")"
 import json, sys
 r, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 v = c["verdict"]
@@ -241,7 +244,28 @@ rm -f "$T/f.pcapng"
 # later. Without daemon.lidar_source: refused with both sources and their counts
 # (before: merged into one stream at twice the rate); with it: the answer of the
 # capture with the one LiDAR, and the other source counted as left out
-python3 - "$S/lidar.pcap" "$T/two.pcap" <<'PY'
+# (on the short session's first 2 s, its CAN log and capture cut alike: too
+# few poses, so check registers it again from 8 starts, each a pass over the
+# capture; over the whole one each of these checks cost as much as a check of
+# the full session)
+C=$T/c2
+mkdir -p "$C"
+awk 'NR == 1 {t0 = substr($1, 2) + 0} substr($1, 2) + 0 < t0 + 2' "$S/radar.log" >"$C/radar.log"
+python3 - "$S/lidar.pcap" "$C/lidar.pcap" <<'PY'
+import struct, sys
+with open(sys.argv[1], "rb") as f, open(sys.argv[2], "wb") as out:
+    h = f.read(24)
+    E = "<" if h[:4] in (b"\xd4\xc3\xb2\xa1", b"\x4d\x3c\xb2\xa1") else ">"
+    out.write(h)
+    t0 = None
+    while len(r := f.read(16)) == 16:
+        ts, _, cap, _ = struct.unpack(E + "IIII", r)
+        t0 = ts if t0 is None else t0
+        if ts >= t0 + 2:
+            break
+        out.write(r + f.read(cap))
+PY
+python3 - "$C/lidar.pcap" "$T/two.pcap" <<'PY'
 import struct, sys
 src = open(sys.argv[1], "rb").read()
 out = bytearray(src[:24])
@@ -263,14 +287,14 @@ while o + 16 <= len(src):
 open(sys.argv[2], "wb").write(out)
 PY
 cfg_with "$T/any.json" "c['daemon'].pop('lidar_source')"
-check two 2 "$S/radar.log" "$T/two.pcap" "$T/any.json"
+check two 2 "$C/radar.log" "$T/two.pcap" "$T/any.json"
 has two "UDP datagrams to port 2368 from 2 sources ("
 has two "two LiDARs in one capture; set daemon.lidar_source"
 src=$(grep -o "from 2 sources ([0-9.]*" "$T/two.err" | grep -o "[0-9.]*$")
 [ -n "$src" ] && ok || bad "two: no source address in: $(cat "$T/two.err")"
 cfg_with "$T/src.json" "c['daemon']['lidar_source'] = '$src'"
-check one 4 "$S/radar.log" "$T/two.pcap" "$T/src.json"
-check orig 4 "$S/radar.log" "$S/lidar.pcap" "$T/src.json"
+check one 4 "$C/radar.log" "$T/two.pcap" "$T/src.json"
+check orig 4 "$C/radar.log" "$C/lidar.pcap" "$T/src.json"
 python3 - "$T/one-out/report.json" "$T/orig-out/report.json" <<'PY' && ok || bad "lidar_source: not the one LiDAR's answer"
 import json, sys
 a, b = (json.load(open(f)) for f in sys.argv[1:])
@@ -278,8 +302,8 @@ assert a["seen"] == b["seen"], (a["seen"], b["seen"])
 PY
 # the shipped configuration names the LiDAR (daemon.lidar_source 192.168.1.201):
 # the copy from .200 is refused, and counted by source in the report's inputs
-n=$("${RA_PYTHON:-python3}" -c 'import dpkt, sys; print(sum(1 for _ in dpkt.pcap.Reader(open(sys.argv[1], "rb"))))' "$S/lidar.pcap")
-check shipped 4 "$S/radar.log" "$T/two.pcap"
+n=$("${RA_PYTHON:-python3}" -c 'import dpkt, sys; print(sum(1 for _ in dpkt.pcap.Reader(open(sys.argv[1], "rb"))))' "$C/lidar.pcap")
+check shipped 4 "$C/radar.log" "$T/two.pcap"
 python3 - "$T/shipped-out/report.json" "$T/orig-out/report.json" "$n" <<'PY' && ok || bad "shipped config: the other source not counted in inputs"
 import json, sys
 a, b = (json.load(open(f)) for f in sys.argv[1:3])
@@ -292,7 +316,7 @@ assert a["seen"] == b["seen"], (a["seen"], b["seen"])
 PY
 # radalignd's replay: the refusal logged once and counted in the stop line
 mkdir -p "$T/st3"
-"$D" --config "$CFG" --state-dir "$T/st3" --replay-can "$S/radar.log" --replay-lidar "$T/two.pcap" \
+"$D" --config "$CFG" --state-dir "$T/st3" --replay-can "$C/radar.log" --replay-lidar "$T/two.pcap" \
 	--start workshop --exit-when-done >/dev/null 2>"$T/d3.err"
 has d3 "LiDAR: a datagram from 192.168.1.200 refused: daemon.lidar_source is 192.168.1.201"
 has d3 "LiDAR datagrams refused: $n from other sources (most from 192.168.1.200)"
