@@ -251,20 +251,7 @@ rm -f "$T/f.pcapng"
 C=$T/c2
 mkdir -p "$C"
 awk 'NR == 1 {t0 = substr($1, 2) + 0} substr($1, 2) + 0 < t0 + 2' "$S/radar.log" >"$C/radar.log"
-python3 - "$S/lidar.pcap" "$C/lidar.pcap" <<'PY'
-import struct, sys
-with open(sys.argv[1], "rb") as f, open(sys.argv[2], "wb") as out:
-    h = f.read(24)
-    E = "<" if h[:4] in (b"\xd4\xc3\xb2\xa1", b"\x4d\x3c\xb2\xa1") else ">"
-    out.write(h)
-    t0 = None
-    while len(r := f.read(16)) == 16:
-        ts, _, cap, _ = struct.unpack(E + "IIII", r)
-        t0 = ts if t0 is None else t0
-        if ts >= t0 + 2:
-            break
-        out.write(r + f.read(cap))
-PY
+python3 "$(dirname "$0")/../tools/cut_pcap.py" "$S/lidar.pcap" "$C/lidar.pcap" 2
 python3 - "$C/lidar.pcap" "$T/two.pcap" <<'PY'
 import struct, sys
 src = open(sys.argv[1], "rb").read()

@@ -36,20 +36,7 @@ PY
 # registered again from 8 starts, each a pass over the capture; over the whole
 # one that run cost 54 s of CPU under ASan, 7 times the passing run's)
 head -n 40 "$T/s/radar.log" >"$T/short.log"
-python3 - "$T/s/lidar.pcap" "$T/short.pcap" <<'PY'
-import struct, sys
-with open(sys.argv[1], "rb") as f, open(sys.argv[2], "wb") as out:
-    h = f.read(24)
-    E = "<" if h[:4] in (b"\xd4\xc3\xb2\xa1", b"\x4d\x3c\xb2\xa1") else ">"
-    out.write(h)
-    t0 = None
-    while len(r := f.read(16)) == 16:
-        ts, _, cap, _ = struct.unpack(E + "IIII", r)
-        t0 = ts if t0 is None else t0
-        if ts >= t0 + 2:
-            break
-        out.write(r + f.read(cap))
-PY
+python3 "$(dirname "$0")/../tools/cut_pcap.py" "$T/s/lidar.pcap" "$T/short.pcap" 2
 
 check() { # OUT [CAN PCAP] : radalign check into OUT; its exit status in $rc
 	$PRE "$R" check --quiet --config systemd/radalign.json --can "${2:-$T/s/radar.log}" --lidar "${3:-$T/s/lidar.pcap}" \
