@@ -45,6 +45,9 @@ import time
 import zlib
 from tally import Tally
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tools"))
+import cut_pcap  # noqa: E402  (tests/tools/cut_pcap.py)
+
 TALLY = Tally()
 check = TALLY.check
 T0 = time.monotonic()
@@ -718,15 +721,18 @@ SHORT_JS = r"""
 
 
 def check_short_report(br, build, tmp):
-    """A run that stops short (its CAN log cut to 40 lines: too few poses)
-    into the --out of the report above: its report.html shows the reason
-    where the verdict would be, on page 1, with what was seen, and nothing
-    of the earlier run's verdict."""
+    """A run that stops short (its CAN log cut to 40 lines, its capture to
+    2 s: too few poses) into the --out of the report above: its report.html
+    shows the reason where the verdict would be, on page 1, with what was
+    seen, and nothing of the earlier run's verdict. (With too few poses check
+    registers the session again from 8 starts, a pass over the capture each:
+    over the whole capture that was most of this test's time.)"""
     first = json.load(open(tmp + "/out/report.json"))
     with open(tmp + "/session/radar.log") as f, open(tmp + "/short.log", "w") as g:
         g.writelines(l for _, l in zip(range(40), f))
+    cut_pcap.cut(tmp + "/session/lidar.pcap", tmp + "/short.pcap", 2)
     r = subprocess.run([build + "/radalign", "check", "--quiet", "--config", tmp + "/radalign.json",
-                        "--can", tmp + "/short.log", "--lidar", tmp + "/session/lidar.pcap",
+                        "--can", tmp + "/short.log", "--lidar", tmp + "/short.pcap",
                         "--out", tmp + "/out", "--bootstrap", "0"], capture_output=True, text=True, timeout=300)
     html = tmp + "/out/report.html"
     rep = json.load(open(tmp + "/out/report.json")) if os.path.exists(tmp + "/out/report.json") else {}
