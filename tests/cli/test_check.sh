@@ -109,8 +109,12 @@ printf '{"vehicle": {"colour": "red"}}' >"$T/badkey.json"
 "$R" check --config systemd/radalign.json --can "$T/level/radar.log" --lidar "$T/level/lidar.pcap" --out "$T/x" \
 	--operator "$(printf 'a\tb')" 2>"$T/e6"
 [ $? = 2 ] && grep -q "\-\-operator" "$T/e6" && ok || bad "operator with a control character: $(cat "$T/e6")"
-# --vehicle overrides the config's VIN (no bootstrap: quicker)
-"$R" check --quiet --config "$T/vehicle.json" --can "$T/level/radar.log" --lidar "$T/level/lidar.pcap" --out "$T/v" \
+# --vehicle overrides the config's VIN: in the header of any report, so on
+# the level session's first 40 CAN frames and 2 s of capture (a report of too
+# few poses; the whole session cost a whole check more)
+head -n 40 "$T/level/radar.log" >"$T/short.log"
+python3 "$(dirname "$0")/../tools/cut_pcap.py" "$T/level/lidar.pcap" "$T/short.pcap" 2
+"$R" check --quiet --config "$T/vehicle.json" --can "$T/short.log" --lidar "$T/short.pcap" --out "$T/v" \
 	--bootstrap 0 --vehicle "fleet 17" >/dev/null 2>"$T/e7"
 python3 -c 'import json, sys; h = json.load(open(sys.argv[1]))["header"]; assert h["vehicle"] == "fleet 17", h' \
 	"$T/v/report.json" && ok || bad "--vehicle: $(cat "$T/e7")"
