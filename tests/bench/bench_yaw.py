@@ -32,10 +32,22 @@
 # other floors (sigma^2 - floor^2 + F^2: the floor is added in quadrature),
 # to choose the floor from one run.
 # usage: bench_yaw.py BUILD [--sessions N] [--seed S] [--through check|daemon|both] [--jobs J] [--worlds]
-#                     [--floor F] [--bootstrap B]
+#                     [--floor F] [--bootstrap B] [--poses yaw|workshop]
 # --bootstrap B: the calibration's bootstrap runs in both programs (default 0,
 # the CRLB; the shipped default is 200, which the LiDAR path's sigma, through
 # the calibration's theta_z, depends on).
+# --poses workshop: the session part (the pose grid, the rest and move times)
+# from tests/data/scenarios/workshop.json (17 heights x 4 positions, 4 s
+# rests) instead of yaw.json's 8 x 2 with 2 s rests, the drive, Doppler and
+# radar kept: the calibration (and so the LiDAR path's theta_z) a workshop
+# would get. The radar does not see the target at the top heights (its RCS
+# falls off with the elevation), so the last pose it saw is ~110 s before
+# the drive: both programs get daemon.drive_wait_s WORKSHOP_DRIVE_WAIT_S so
+# the drive is found (the shipped 120 s leaves ~10 s of it in the window).
+# Each row carries the calibration's theta_z error against truth.json and
+# its sigma, and the LiDAR path's direction of travel against the truth
+# (the thrust angle less the LiDAR's mount yaw), so the LiDAR path's error
+# can be split into the calibration's and the scan matching's.
 #        bench_yaw.py BUILD --arcs [--jobs J]
 #        bench_yaw.py --summarise LOG [--refloor F1,F2,...]   (the sessions a run printed, e.g. one cut short)
 import glob, json, math, multiprocessing, os, random, shutil, subprocess, sys, tempfile, time
@@ -71,11 +83,14 @@ def run_session(build, tmp, name, scen, check_args=()):
     return truth, check_session(build, d, check_args)
 
 
-def daemon_config(tmp, floor=None, bootstrap=0):
+def daemon_config(tmp, floor=None, bootstrap=0, drive_wait_s=None):
     """The shipped config with daemon.bootstrap bootstrap, as check's
-    --bootstrap (and check.yaw_sigma_floor_deg floor when given)."""
+    --bootstrap (and check.yaw_sigma_floor_deg floor, daemon.drive_wait_s
+    drive_wait_s when given)."""
     cfg = json.load(open(CONFIG))
     cfg.setdefault("daemon", {})["bootstrap"] = bootstrap
+    if drive_wait_s is not None:
+        cfg["daemon"]["drive_wait_s"] = drive_wait_s
     if floor is not None:
         cfg.setdefault("check", {})["yaw_sigma_floor_deg"] = floor
     path = os.path.join(tmp, "config-daemon.json")
@@ -94,11 +109,16 @@ def daemon_session(build, d, config, state=None):
                         "--replay-can", os.path.join(d, "radar.log"), "--replay-lidar", os.path.join(d, "lidar.pcap"),
                         "--start", "workshop", "--exit-when-done"], stdout=subprocess.DEVNULL,
                        stderr=subprocess.PIPE, text=True)
-    reports = glob.glob(os.path.join(state, "reports", "routine-*", "report.json"))
-    ry = json.load(open(reports[0])).get("yaw") if len(reports) == 1 else None
+    ry = (routine_report(state) or {}).get("yaw")
     res = os.path.join(state, "result.json")
     result = json.load(open(res)) if os.path.exists(res) else None
     return ry, (result or {}).get("yaw"), result, r.stderr
+
+
+def routine_report(state):
+    """The daemon's routine report.json in its state directory, or None."""
+    reports = glob.glob(os.path.join(state, "reports", "routine-*", "report.json"))
+    return json.load(open(reports[0])) if len(reports) == 1 else None
 
 
 def _path(p):
@@ -119,6 +139,31 @@ def row_of(truth, y, floor=None):
     return r
 
 
+def lidar_truth(truth):
+    """What the LiDAR path's two parts should read: the calibration's theta_z
+    (truth.json's radar_from_lidar) and the direction of travel in the LiDAR
+    frame (the thrust angle against the body's x axis less the LiDAR's mount
+    yaw; its mount is level in the scenarios)."""
+    return {"theta_z": truth["radar_from_lidar"]["theta_z"],
+            "direction": truth["radar_yaw"]["thrust_angle_deg"] - truth["mounts"]["lidar"]["yaw_deg"]}
+
+
+def add_sources(row, rep, lt):
+    """Into row (row_of's): the calibration's theta_z error and sigma
+    (report.json's calibration.final) and the LiDAR path's direction of
+    travel error and its parts of sigma, from the whole report rep."""
+    tz = (((rep or {}).get("calibration") or {}).get("final") or {}).get("theta_z") or {}
+    lid = ((rep or {}).get("yaw") or {}).get("lidar") or {}
+    d = lid.get("direction_deg") if lid.get("measured") else None
+    row["calib"] = {"theta_z_error": tz["value"] - lt["theta_z"] if "value" in tz else None,
+                    "theta_z_sigma": tz.get("sigma"), "sigma_source": (rep or {}).get("calibration", {}).get(
+                        "sigma_source"), "poses": ((rep or {}).get("seen") or {}).get("target_poses")}
+    row["lidar"].update({"direction_error": (d - lt["direction"] + 180) % 360 - 180 if d is not None else None,
+                         "direction_sigma": lid.get("direction_sigma_deg"),
+                         "calibration_sigma": lid.get("calibration_sigma_deg")})
+    return row
+
+
 # The radar's static world (the simulator's doppler.static_*), --worlds
 WORLDS = [("default", {}),
           ("low", {"static_height_min_m": 0.1, "static_height_max_m": 0.6}),
@@ -128,8 +173,10 @@ WORLDS = [("default", {}),
 
 
 def _session(a):
-    build, seed, i, yaw, thrust, through, config, world, boot = a
+    build, seed, i, yaw, thrust, through, config, world, boot, poses = a
     s = base()
+    if poses == "workshop":
+        s["session"] = workshop_session()
     s["seed"] = seed * 1000 + i
     s["radar"]["mount"]["yaw_deg"] = yaw
     s["drive"]["thrust_angle_deg"] = thrust
@@ -141,15 +188,18 @@ def _session(a):
     tmp = tempfile.mkdtemp(prefix="bench_yaw-")
     try:  # one session at a time on disk: a session's pcap is ~155 MB
         d, truth = simulate(build, tmp, "s%03d" % i, s)
-        t = truth["radar_yaw"]["yaw_thrust_deg"]
+        t, lt = truth["radar_yaw"]["yaw_thrust_deg"], lidar_truth(truth)
         out = {"i": i, "world": world}
         check_yaw = None
         if through != "daemon":
-            check_yaw = check_session(build, d, config=config if floor is not None else CONFIG, bootstrap=boot).get("yaw")
-            out["check"] = row_of(t, check_yaw, floor)
+            # the shipped config unless the run changed it (the floor, the drive's wait)
+            own = floor is not None or poses == "workshop"
+            rep = check_session(build, d, config=config if own else CONFIG, bootstrap=boot)
+            check_yaw = rep.get("yaw")
+            out["check"] = add_sources(row_of(t, check_yaw, floor), rep, lt)
         if through != "check":
             ry, jy, _, err = daemon_session(build, d, config)
-            out["daemon"] = row_of(t, ry, floor)
+            out["daemon"] = add_sources(row_of(t, ry, floor), routine_report(os.path.join(d, "state")), lt)
             out["daemon"]["result_yaw"] = jy
             out["daemon"]["error"] = err.strip()[-300:] if ry is None else ""
             if through == "both":
@@ -164,15 +214,27 @@ def base():
         return json.load(f)
 
 
-def sessions(build, n, seed, tmp, through="check", jobs=1, progress=False, worlds=False, floor=None, bootstrap=0):
+# --poses workshop: the drive is found up to this long after the last pose the
+# radar saw (see the top; the shipped daemon.drive_wait_s is 120)
+WORKSHOP_DRIVE_WAIT_S = 300
+
+
+def workshop_session():
+    """The bundled workshop's session part (its poses and times), --poses workshop."""
+    with open(os.path.join(ROOT, "tests/data/scenarios/workshop.json")) as f:
+        return json.load(f)["session"]
+
+
+def sessions(build, n, seed, tmp, through="check", jobs=1, progress=False, worlds=False, floor=None, bootstrap=0,
+             poses="yaw"):
     """n sessions (the yaw and thrust angle drawn from seed, in order, so a run
     of n is a prefix of a run of more): a list of {i, check, daemon, ...}."""
     rng = random.Random(seed)
     draws = [(rng.uniform(-3, 3), rng.uniform(-0.3, 0.3)) for _ in range(n)]
     wrng = random.Random(seed + 7919)
     tilts = [(WORLDS[i % len(WORLDS)][0], wrng.uniform(-6, 6), wrng.uniform(-5, 5)) for i in range(n)]
-    config = daemon_config(tmp, floor, bootstrap)
-    args = [(build, seed, i, y, th, through, config, tilts[i] if worlds else None, bootstrap)
+    config = daemon_config(tmp, floor, bootstrap, WORKSHOP_DRIVE_WAIT_S if poses == "workshop" else None)
+    args = [(build, seed, i, y, th, through, config, tilts[i] if worlds else None, bootstrap, poses)
             for i, (y, th) in enumerate(draws)]
     out = []
     with multiprocessing.Pool(jobs) if jobs > 1 else _Serial() as p:
@@ -260,6 +322,39 @@ def path_rows(rows, path, refloor=None):
             st = _verdict(y, sg, k, tol) if y is not None else "INCONCLUSIVE"
         out.append({"truth": r["truth"], "yaw": y, "sigma": sg, "status": st})
     return out
+
+
+def _rms(xs):
+    return math.sqrt(sum(x * x for x in xs) / len(xs)) if xs else float("nan")
+
+
+def lidar_sources(rows):
+    """The LiDAR path's error split into its two parts over the rows that
+    measured it and carry them (add_sources): the calibration's theta_z
+    error and the direction of travel's (the scan matching's). The path's
+    yaw is the direction turned by theta_z into the radar frame, so to first
+    order its error is -(direction error + theta_z error); what is left is
+    the calibration's tilt (theta_y, theta_x) through the ground plane."""
+    got = [r for r in rows if (r.get("lidar") or {}).get("yaw") is not None
+           and (r.get("calib") or {}).get("theta_z_error") is not None
+           and r["lidar"].get("direction_error") is not None]
+    if not got:
+        return None
+    tz = [r["calib"]["theta_z_error"] for r in got]
+    dr = [r["lidar"]["direction_error"] for r in got]
+    err = [r["lidar"]["yaw"] - r["truth"] for r in got]
+    tzs = [r["calib"]["theta_z_sigma"] for r in got]
+    drs = [r["lidar"]["direction_sigma"] for r in got]
+    return {"measured": len(got), "lidar_rms_error_deg": _rms(err),
+            "theta_z_rms_error_deg": _rms(tz), "theta_z_max_abs_error_deg": max(abs(v) for v in tz),
+            "theta_z_mean_sigma_deg": sum(tzs) / len(tzs),
+            "theta_z_rms_z": _rms([e / sg for e, sg in zip(tz, tzs) if sg]),
+            "direction_rms_error_deg": _rms(dr), "direction_max_abs_error_deg": max(abs(v) for v in dr),
+            "direction_mean_sigma_deg": sum(drs) / len(drs),
+            "direction_rms_z": _rms([e / sg for e, sg in zip(dr, drs) if sg]),
+            "rest_rms_deg": _rms([e + a + b for e, a, b in zip(err, tz, dr)]),
+            "mean_calibration_sigma_deg": sum(r["lidar"]["calibration_sigma"] for r in got) / len(got),
+            "mean_poses": sum(r["calib"]["poses"] or 0 for r in got) / len(got)}
 
 
 def compare(out):
@@ -358,6 +453,8 @@ def main():
         jobs = int(sys.argv[sys.argv.index("--jobs") + 1])
     floor = float(sys.argv[sys.argv.index("--floor") + 1]) if "--floor" in sys.argv else None
     boot = int(sys.argv[sys.argv.index("--bootstrap") + 1]) if "--bootstrap" in sys.argv else 0
+    poses = sys.argv[sys.argv.index("--poses") + 1] if "--poses" in sys.argv else "yaw"
+    assert poses in ("yaw", "workshop"), poses
     refloor = [float(f) for f in sys.argv[sys.argv.index("--refloor") + 1].split(",")] if "--refloor" in sys.argv else []
     t0 = time.time()
     if "--summarise" in sys.argv:
@@ -369,7 +466,7 @@ def main():
     else:
         with tempfile.TemporaryDirectory() as tmp:
             out = sessions(build, n, seed, tmp, through, jobs, progress=True, worlds="--worlds" in sys.argv, floor=floor,
-                           bootstrap=boot)
+                           bootstrap=boot, poses=poses)
     ok = []
     for lab, key in (("radalign check", "check"), ("radalignd", "daemon")):
         if key not in out[0]:
@@ -381,6 +478,9 @@ def main():
             ps = summary(path_rows([o[key] for o in out], path))
             print("bench_yaw: %s, the %s path alone: %s" % (lab, path, json.dumps(ps)))
             ok += criteria(ps, n)[1:]  # a path may not measure every session
+        src = lidar_sources([o[key] for o in out])
+        if src:
+            print("bench_yaw: %s, the LiDAR path's parts: %s" % (lab, json.dumps(src)))
         for f in refloor:
             for path in ("radar", "judged"):
                 ps = summary(path_rows([o[key] for o in out], path, f))
@@ -396,9 +496,9 @@ def main():
         ok += [c["max_abs_yaw_check_minus_daemon_deg"] == 0, c["max_abs_sigma_check_minus_daemon_deg"] == 0,
                c["max_rel_check_report_minus_result_json"] <= sys.float_info.epsilon,
                c["verdicts_differ"] == 0, c["yaw_sections_differ"] == 0, c["measured_by_one_only"] == 0]
-    print("bench_yaw: %d sessions (%s), seed %d, through %s, %.0f s" % (
+    print("bench_yaw: %d sessions (%s), seed %d, through %s, poses %s, %.0f s" % (
         n, "the first %d" % n if n and out[-1]["i"] == n - 1 else "numbers %s" % [o["i"] for o in out],
-        seed, through, time.time() - t0))
+        seed, through, poses, time.time() - t0))
     print("%d passed, %d failed" % (sum(ok), len(ok) - sum(ok)))
 
 
