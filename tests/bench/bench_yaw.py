@@ -32,7 +32,9 @@
 # other floors (sigma^2 - floor^2 + F^2: the floor is added in quadrature),
 # to choose the floor from one run.
 # usage: bench_yaw.py BUILD [--sessions N] [--seed S] [--through check|daemon|both] [--jobs J] [--worlds]
-#                     [--floor F] [--bootstrap B] [--poses yaw|workshop]
+#                     [--floor F] [--bootstrap B] [--poses yaw|workshop] [--skip K]
+# --skip K: sessions K to N-1 only (the same draws), so a long run can be
+# split over processes and its logs joined for --summarise.
 # --bootstrap B: the calibration's bootstrap runs in both programs (default 0,
 # the CRLB; the shipped default is 200, which the LiDAR path's sigma, through
 # the calibration's theta_z, depends on).
@@ -226,7 +228,7 @@ def workshop_session():
 
 
 def sessions(build, n, seed, tmp, through="check", jobs=1, progress=False, worlds=False, floor=None, bootstrap=0,
-             poses="yaw"):
+             poses="yaw", skip=0):
     """n sessions (the yaw and thrust angle drawn from seed, in order, so a run
     of n is a prefix of a run of more): a list of {i, check, daemon, ...}."""
     rng = random.Random(seed)
@@ -235,7 +237,7 @@ def sessions(build, n, seed, tmp, through="check", jobs=1, progress=False, world
     tilts = [(WORLDS[i % len(WORLDS)][0], wrng.uniform(-6, 6), wrng.uniform(-5, 5)) for i in range(n)]
     config = daemon_config(tmp, floor, bootstrap, WORKSHOP_DRIVE_WAIT_S if poses == "workshop" else None)
     args = [(build, seed, i, y, th, through, config, tilts[i] if worlds else None, bootstrap, poses)
-            for i, (y, th) in enumerate(draws)]
+            for i, (y, th) in enumerate(draws)][skip:]
     out = []
     with multiprocessing.Pool(jobs) if jobs > 1 else _Serial() as p:
         for o in p.imap_unordered(_session, args):
@@ -454,6 +456,7 @@ def main():
     floor = float(sys.argv[sys.argv.index("--floor") + 1]) if "--floor" in sys.argv else None
     boot = int(sys.argv[sys.argv.index("--bootstrap") + 1]) if "--bootstrap" in sys.argv else 0
     poses = sys.argv[sys.argv.index("--poses") + 1] if "--poses" in sys.argv else "yaw"
+    skip = int(sys.argv[sys.argv.index("--skip") + 1]) if "--skip" in sys.argv else 0
     assert poses in ("yaw", "workshop"), poses
     refloor = [float(f) for f in sys.argv[sys.argv.index("--refloor") + 1].split(",")] if "--refloor" in sys.argv else []
     t0 = time.time()
@@ -466,7 +469,7 @@ def main():
     else:
         with tempfile.TemporaryDirectory() as tmp:
             out = sessions(build, n, seed, tmp, through, jobs, progress=True, worlds="--worlds" in sys.argv, floor=floor,
-                           bootstrap=boot, poses=poses)
+                           bootstrap=boot, poses=poses, skip=skip)
     ok = []
     for lab, key in (("radalign check", "check"), ("radalignd", "daemon")):
         if key not in out[0]:
