@@ -464,7 +464,7 @@ def main():
         pre = "bench_yaw: session "
         with open(sys.argv[sys.argv.index("--summarise") + 1]) as f:
             out = sorted((json.loads(l[len(pre):]) for l in f if l.startswith(pre)), key=lambda r: r["i"])
-        n = len(out)
+        n = len(out)  # the pose set is not in the rows: --poses says it for the summary line
         through = "both" if "check" in out[0] and "daemon" in out[0] else "daemon" if "daemon" in out[0] else "check"
     else:
         with tempfile.TemporaryDirectory() as tmp:
