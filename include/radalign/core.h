@@ -140,7 +140,8 @@ struct ra_core {
 	bool sealed;         /* ra_core_seal ran: the registrars take no more input */
 	bool clock_started;
 	double t_begin, t_now; /* the first and the latest LiDAR packet (epoch s) */
-	double t_last_pose;  /* the last accepted pose's end (t_begin before the first) */
+	double t_last_pose;  /* the last rest's end, a pose the radar saw or not (t_begin before the first) */
+	size_t groups_seen;  /* the registrar's groups looked at for t_last_pose */
 	double t_rev;        /* the last completed revolution's mid-time (its ground's time) */
 	/* called after each accepted rest group (may be NULL) */
 	void (*on_group)(struct ra_core *c, const struct ra_reg_group *g, void *ctx);
@@ -164,12 +165,14 @@ void ra_core_finish(struct ra_core *c);
  * the drive. Nobody solves before it. Idempotent. */
 void ra_core_seal(struct ra_core *c);
 /* The collection's end, the daemon's rule on the data clock: cfg.daemon's
- * collect_idle_s after the last accepted pose once min_poses are registered,
+ * collect_idle_s after the last rest (a pose the LiDAR held at rest, the
+ * radar seeing it or not) once min_poses are registered,
  * or collect_timeout_s after the first packet. (The end of data ends it too:
  * ra_core_finish.) */
 bool ra_core_collect_over(const struct ra_core *c);
-/* The collection's end as the data shows it: the last accepted pose's end
- * (0 when there is none). The job looks for the drive after it (drive.h). */
+/* The collection's end as the data shows it: the last rest's end, a pose the
+ * radar saw or not (the top of a session above a pitched radar's beam), 0
+ * when there is none. The job looks for the drive after it (drive.h). */
 double ra_core_collect_end(const struct ra_core *c);
 /* The floor as the LiDAR saw it last (NULL before any ground plane): the
  * guidance's heights are above it. */

@@ -93,6 +93,7 @@ void ra_core_reset(struct ra_core *c)
 {
 	c->sealed = c->ground_only = c->clock_started = false;
 	c->t_begin = c->t_now = c->t_last_pose = c->t_rev = 0;
+	c->groups_seen = 0;
 	c->n_cloud = 0;
 	c->rev_open = false;
 	c->n_ground = 0;
@@ -160,12 +161,24 @@ void ra_core_free(struct ra_core *c)
 	c->groups = NULL;
 }
 
+/* A rest the LiDAR held: a pose, whether or not the radar saw it (a group
+ * the target was moving through is not). */
+static bool is_rest(const struct ra_reg_group *g)
+{
+	return g->status != RA_GROUP_MOVING;
+}
+
 static void after(struct ra_core *c)
 {
+	/* the collection lasts while the technician places the target, also
+	 * where the radar does not see it (above its beam): the idle time and
+	 * the drive's search count from the last rest, not the last accepted one */
+	for (; c->groups_seen < c->reg.n_groups; c->groups_seen++)
+		if (is_rest(&c->groups[c->groups_seen]) && c->groups[c->groups_seen].t_end > c->t_last_pose)
+			c->t_last_pose = c->groups[c->groups_seen].t_end;
 	if (!ra_reg_take_accepted(&c->reg))
 		return;
 	const struct ra_reg_group *g = &c->groups[c->reg.n_groups ? c->reg.n_groups - 1 : 0];
-	c->t_last_pose = g->t_end;
 	if (c->on_group)
 		c->on_group(c, g, c->ctx);
 }
@@ -247,7 +260,7 @@ double ra_core_collect_end(const struct ra_core *c)
 {
 	double last = 0;
 	for (size_t i = 0; i < c->reg.n_groups; i++)
-		if (c->groups[i].status == RA_GROUP_ACCEPTED && c->groups[i].t_end > last)
+		if (is_rest(&c->groups[i]) && c->groups[i].t_end > last)
 			last = c->groups[i].t_end;
 	return last;
 }
