@@ -52,6 +52,12 @@ struct ra_reg_opts {
 	 * their count. xy_step_m is a Cartesian layout's (range and azimuth
 	 * then get theirs from it at the rest's range). */
 	double range_step_m, azimuth_step_rad, rcs_step_db, xy_step_m;
+	/* How far from its time a fix may have seen the target (s): a LiDAR
+	 * revolution's fix is stamped with its middle and sees the target at
+	 * its azimuth, so up to half a revolution off (the core sets it each
+	 * revolution). A cycle joins a rest only that far inside its fixes.
+	 * 0: the fix's time is the sighting's (pairing by the nearest fix). */
+	double sighting_s;
 };
 
 void ra_reg_opts_default(struct ra_reg_opts *o);
@@ -130,6 +136,13 @@ struct ra_registrar {
 	bool just_accepted;
 	double rcs_min_seen;             /* the weakest return reported (dBsm) */
 	struct ra_rcs_floor_result floor; /* set by ra_reg_finish */
+	/* The radar's range and azimuth noise pooled over the accepted rests
+	 * (NAN with fewer than 3), which the quantiser's part of their
+	 * variances then takes (set by ra_reg_finish; register.c, restate_vars) */
+	struct {
+		double range_sigma_m, azimuth_sigma_rad;
+		unsigned pooled;
+	} noise;
 	struct ra_reg_stats stats;
 	/* each radar detection paired with a fix (the live adjustment's input;
 	 * NULL: none): the cycle's time, the reflector (3D-sensor frame) and the
@@ -144,6 +157,10 @@ struct ra_registrar {
  * 1/n (floor_var is the least variance of one reading), the quantiser's
  * error of the mean does not, as it is the same for every reading of the rest. */
 double ra_reg_mean_var(double sd, double n, double q, double floor_var);
+/* The same with the noise σ behind the readings given (the quantiser's
+ * common part depends on σ, not on sd): ra_reg_finish gives the σ pooled
+ * over the session's rests. */
+double ra_reg_mean_var_sigma(double sd, double n, double q, double floor_var, double sigma);
 
 int ra_reg_init(struct ra_registrar *r, const struct ra_reg_opts *o, struct ra_corr *out, size_t cap,
 		struct ra_reg_group *groups, size_t gcap);

@@ -333,6 +333,7 @@ static void revolution(struct ra_core *c)
 	lidar_motion(c, tm, &fix);
 	if (c->sealed)
 		return;
+	c->reg.o.sighting_s = 0.5 * (c->rev_t1 - c->rev_t0); /* the target is seen within the revolution */
 	ra_reg_fix(&c->reg, tm, &fix);
 	after(c);
 }

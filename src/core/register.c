@@ -136,26 +136,135 @@ static double quantised_mean_ms(double q, double sigma)
 	return q * q / (2.0 * M_PI * M_PI) * sum;
 }
 
+double ra_reg_mean_var_sigma(double sd, double n, double q, double floor_var, double sigma)
+{
+	return fmax(sd * sd, floor_var) / n + quantised_mean_ms(q, sigma);
+}
+
 /* (register.h) σ comes from the sd by Sheppard's correction (s² − q²/12),
  * which under-states it when the noise is small against the step and so
- * over-states the common part, the safe side. */
+ * over-states the common part, the safe side. One rest cannot do better;
+ * ra_reg_finish restates the registrar's rests with a σ pooled over them. */
 double ra_reg_mean_var(double sd, double n, double q, double floor_var)
 {
 	double sigma2 = fmax(sd * sd - q * q / 12.0, 0.0);
-	return fmax(sd * sd, floor_var) / n + quantised_mean_ms(q, sqrt(sigma2));
+	return ra_reg_mean_var_sigma(sd, n, q, floor_var, sqrt(sigma2));
 }
 
-/* The variances of an accepted rest's radar means (rad² for the azimuth). */
+/* The steps of a rest's range (q[0], m) and azimuth (q[1], rad): a
+ * Cartesian layout's x/y step, seen at the rest's range, or the layout's. */
+static void group_steps(const struct ra_reg_opts *o, const struct ra_reg_group *g, double q[2])
+{
+	q[0] = o->range_step_m, q[1] = o->azimuth_step_rad;
+	if (o->xy_step_m > 0 && g->range_mean > 0) {
+		q[0] = o->xy_step_m;
+		q[1] = o->xy_step_m / g->range_mean;
+	}
+}
+
+/* the least variance of one reading: range (m²), azimuth (rad²), RCS (dB²) */
+static const double floor_vars[3] = {1e-4, 1e-5, 1e-2};
+
+/* The variances of an accepted rest's radar means (rad² for the azimuth),
+ * each rest by itself (ra_reg_mean_var): what a rest states until the
+ * registrar is finished. */
 static void mean_vars(const struct ra_reg_opts *o, const struct ra_reg_group *g, struct ra_corr *c)
 {
-	double n = g->pairs, qr = o->range_step_m, qa = o->azimuth_step_rad;
-	if (o->xy_step_m > 0 && g->range_mean > 0) { /* Cartesian: steps in x and y, seen at this range */
-		qr = o->xy_step_m;
-		qa = o->xy_step_m / g->range_mean;
+	double n = g->pairs, q[2];
+	group_steps(o, g, q);
+	c->range_var = ra_reg_mean_var(g->range_sd, n, q[0], floor_vars[0]);
+	c->azimuth_var = ra_reg_mean_var(g->azimuth_sd, n, q[1], floor_vars[1]);
+	c->rcs_var = ra_reg_mean_var(g->rcs_sd, n, o->rcs_step_db, floor_vars[2]);
+}
+
+/* A rest the noise is pooled over: accepted, with a correspondence and a spread. */
+static bool pools(const struct ra_registrar *r, const struct ra_reg_group *g)
+{
+	return g->status == RA_GROUP_ACCEPTED && g->corr_index >= 0 && (size_t)g->corr_index < r->n_out &&
+	       g->pairs >= 2;
+}
+
+/* Σ (n−1)·(σ² + q²/12 − qms(q, σ) − s²) over the pooled rests, of range
+ * (k 0) or azimuth (k 1): what the readings' variance should be with noise
+ * σ, averaged over where the truth falls between two steps, less what it is. */
+static double pool_gap(const struct ra_registrar *r, int k, double sigma)
+{
+	double gap = 0.0;
+	for (size_t i = 0; i < r->n_groups; i++) {
+		const struct ra_reg_group *g = &r->groups[i];
+		if (!pools(r, g))
+			continue;
+		double q[2], sd = k ? g->azimuth_sd : g->range_sd;
+		group_steps(&r->o, g, q);
+		gap += (g->pairs - 1.0) * (sigma * sigma + q[k] * q[k] / 12.0 - quantised_mean_ms(q[k], sigma) - sd * sd);
 	}
-	c->range_var = ra_reg_mean_var(g->range_sd, n, qr, 1e-4);
-	c->azimuth_var = ra_reg_mean_var(g->azimuth_sd, n, qa, 1e-5);
-	c->rcs_var = ra_reg_mean_var(g->rcs_sd, n, o->rcs_step_db, 1e-2);
+	return gap;
+}
+
+/* The noise σ of range (k 0) or azimuth (k 1), pooled over the rests.
+ * A quantised reading's variance depends on where the truth falls between
+ * two steps: at σ = q/4 it is 0.05·q² with the truth on a step and 0.25·q²
+ * half-way, while its mean over that place is σ² + q²/12 − qms(q, σ) (the
+ * quantiser's error is uncorrelated with the noise when the place is
+ * uniform; its part common to a rest's readings, qms, is not in their
+ * variance). So one rest's s² tells where its truth falls more than it
+ * tells σ, and qms(q, σ) falls steeply with σ (by e^(−19.7·Δσ/q) at
+ * q/4): from one rest's Sheppard σ it is q²/12 for a rest whose truth is
+ * on a step, where its error is nil, and nearly 0 half-way, where it is
+ * also nil, and over-states its mean over the rests 3- to 5-fold (the
+ * SRR208: 0.05 m noise on 0.2 m steps, 0.5° on 2°). The rests share the radar's
+ * noise; their s² averaged over them is that mean (weighted by n − 1, as
+ * each s² is unbiased), which this solves for σ: the gap rises with σ
+ * (qms falls), from ≤ 0 at 0 to ≥ 0 at the pooled sd. */
+static double pooled_sigma(const struct ra_registrar *r, int k)
+{
+	double num = 0.0, den = 0.0;
+	for (size_t i = 0; i < r->n_groups; i++) {
+		const struct ra_reg_group *g = &r->groups[i];
+		double sd = k ? g->azimuth_sd : g->range_sd;
+		if (pools(r, g))
+			num += (g->pairs - 1.0) * sd * sd, den += g->pairs - 1.0;
+	}
+	double lo = 0.0, hi = den > 0 ? sqrt(num / den) : 0.0;
+	for (int it = 0; it < 60 && hi - lo > 1e-9 * hi; it++) {
+		double mid = 0.5 * (lo + hi);
+		if (pool_gap(r, k, mid) < 0)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	return 0.5 * (lo + hi);
+}
+
+/* With the session's rests all in: each rest's range and azimuth variance
+ * again, its own readings' variance over n (the noise averages out) and the
+ * quantiser's common part from the pooled σ, so that the variances stated
+ * are the mean square errors of the rests about the truth (test_register:
+ * ~1 at every σ/q; each rest by itself states 1.2 to 5 times too much at
+ * σ ≤ q/3). Fewer than MIN_POOLED rests keep their own (the safe side). */
+#define MIN_POOLED 3
+static void restate_vars(struct ra_registrar *r)
+{
+	unsigned n = 0;
+	for (size_t i = 0; i < r->n_groups; i++)
+		n += pools(r, &r->groups[i]);
+	r->noise.pooled = n;
+	r->noise.range_sigma_m = r->noise.azimuth_sigma_rad = NAN;
+	if (n < MIN_POOLED)
+		return;
+	r->noise.range_sigma_m = pooled_sigma(r, 0);
+	r->noise.azimuth_sigma_rad = pooled_sigma(r, 1);
+	for (size_t i = 0; i < r->n_groups; i++) {
+		const struct ra_reg_group *g = &r->groups[i];
+		if (!pools(r, g))
+			continue;
+		double q[2];
+		group_steps(&r->o, g, q);
+		struct ra_corr *c = &r->out[g->corr_index];
+		c->range_var = ra_reg_mean_var_sigma(g->range_sd, g->pairs, q[0], floor_vars[0], r->noise.range_sigma_m);
+		c->azimuth_var =
+			ra_reg_mean_var_sigma(g->azimuth_sd, g->pairs, q[1], floor_vars[1], r->noise.azimuth_sigma_rad);
+	}
 }
 
 static void close_group(struct ra_registrar *r)
@@ -230,6 +339,25 @@ static void open_group(struct ra_registrar *r, double t, const struct ra_lidar_t
 	r->s_r = r->s_r2 = r->s_a = r->s_a2 = r->s_c = r->s_c2 = 0;
 }
 
+/* A fix saw the target up to sighting_s before or after its time (a
+ * LiDAR's at its azimuth in the revolution, stamped with the revolution's
+ * middle), so a cycle just outside the rest's first and last fixes (or
+ * just inside them) may see the target moving while its nearest fix shows
+ * it at rest: one such cycle of ~80 moves a rest's mean by 1/80 of 0.1–0.3
+ * m and 1–6° (simulated SRR208 sessions, 2026-12-22) and its readings'
+ * variance by 15 %. A cycle is of the rest when a fix of the rest sighted
+ * the target at least sighting_s before it (the group began that long
+ * before) and one at least that long after it (the last fix, of the rest);
+ * resolve waits for that one. */
+static bool within_rest(const struct ra_registrar *r, double t)
+{
+	double h = r->o.sighting_s;
+	if (!(h > 0))
+		return true;
+	return r->g.t_start <= t - h && r->have_last && r->t_last >= t + h && r->last.status == RA_LT_FOUND &&
+	       dist3(r->last.reflector, r->anchor) <= r->o.still_m;
+}
+
 /* Pair one radar cycle with a fix (found) and add it to the open group. */
 static void pair(struct ra_registrar *r, const struct ra_reg_pending *p, const struct ra_lidar_target_fix *f,
 		 double dt)
@@ -238,6 +366,8 @@ static void pair(struct ra_registrar *r, const struct ra_reg_pending *p, const s
 	struct ra_reg_group *g = r->open ? &r->g : NULL;
 	/* a cycle nearest to a fix that has left the rest belongs to no group */
 	if (g && f->status == RA_LT_FOUND && dist3(f->reflector, r->anchor) > r->o.still_m)
+		g = NULL;
+	if (g && !within_rest(r, p->t))
 		g = NULL;
 	if (g)
 		g->cycles++;
@@ -303,7 +433,7 @@ static void resolve(struct ra_registrar *r, bool all)
 	unsigned keep = 0;
 	for (unsigned i = 0; i < r->n_pend; i++) {
 		const struct ra_reg_pending *p = &r->pend[i];
-		if (!all && (!r->have_last || r->t_last < p->t)) {
+		if (!all && (!r->have_last || r->t_last < p->t + fmax(r->o.sighting_s, 0.0))) {
 			r->pend[keep++] = *p;
 			continue;
 		}
@@ -385,6 +515,7 @@ void ra_reg_finish(struct ra_registrar *r)
 {
 	resolve(r, true);
 	close_group(r);
+	restate_vars(r);
 	/* what the pairing never sees: below the radar's floor, or below the
 	 * configured RCS threshold */
 	double floor = NAN;
