@@ -76,6 +76,163 @@ static void test_mean_var(void)
 	CHECK(ra_reg_mean_var(0.1, 50, 0, 0) == 0.1 * 0.1 / 50, "no step: the variance of a mean of independent readings");
 }
 
+static unsigned long long xs_state = 0x9E3779B97F4A7C15ull;
+
+static double uni(void)
+{
+	xs_state ^= xs_state << 13, xs_state ^= xs_state >> 7, xs_state ^= xs_state << 17;
+	return (double)(xs_state >> 11) / 9007199254740992.0;
+}
+
+static double gauss(void)
+{
+	double g = 0; /* Irwin–Hall(12) − 6 */
+	for (int u = 0; u < 12; u++)
+		g += uni();
+	return g - 6.0;
+}
+
+/* One synthetic session through the registrar itself: `rests` rests of 4 s
+ * at known points on the radar plane (identity calibration), LiDAR fixes
+ * at 10 Hz exactly there, radar cycles at 20 Hz with Gaussian noise read
+ * through the SRR208's steps (0.2 m, 2°) and noise (0.05 m, 0.5°): σ = q/4.
+ * Adds each accepted rest's squared errors and stated variances. */
+static void synthetic_session(double sums[2][2], unsigned *rests_out)
+{
+	static struct ra_corr out[64];
+	static struct ra_reg_group groups[128];
+	struct ra_reg_opts o;
+	ra_reg_opts_default(&o);
+	o.range_step_m = 0.2, o.azimuth_step_rad = 2 * DEG;
+	static struct ra_registrar r;
+	CHECK(ra_reg_init(&r, &o, out, 64, groups, 128) == 0, "registrar");
+	static struct ra_radar_cycle c;
+	const int rests = 24;
+	double truth[24][2];
+	for (int k = 0; k < rests; k++) {
+		double R = 2 + 5 * uni(), phi = (-35 + 70 * uni()) * DEG, t0 = 10.0 * k;
+		truth[k][0] = R, truth[k][1] = phi;
+		struct ra_lidar_target_fix f;
+		memset(&f, 0, sizeof f);
+		f.status = RA_LT_FOUND;
+		f.reflector[0] = R * cos(phi), f.reflector[1] = R * sin(phi);
+		for (int a = 0; a < 3; a++)
+			f.cov[a * 4] = 1e-8;
+		for (int i = 0; i < 80; i++) {
+			double t = t0 + 0.05 * i;
+			memset(&c, 0, sizeof c);
+			c.t_ns = (int64_t)llround(t * 1e9);
+			c.n = 1;
+			c.det[0].has = (1u << RA_F_RANGE) | (1u << RA_F_AZIMUTH) | (1u << RA_F_RCS);
+			c.det[0].v[RA_F_RANGE] = 0.2 * floor((R + 0.05 * gauss()) / 0.2 + 0.5);
+			c.det[0].v[RA_F_AZIMUTH] = 2 * DEG * floor((phi + 0.5 * DEG * gauss()) / (2 * DEG) + 0.5);
+			c.det[0].v[RA_F_RCS] = 10.0;
+			ra_reg_cycle(&r, &c);
+			if (i % 2 == 0)
+				ra_reg_fix(&r, t + 0.001, &f);
+		}
+		f.status = RA_LT_NOTHING; /* carried away: the rest ends */
+		ra_reg_fix(&r, t0 + 5.0, &f);
+	}
+	ra_reg_finish(&r);
+	for (size_t g = 0; g < r.n_groups; g++) {
+		const struct ra_reg_group *gr = &groups[g];
+		if (gr->status != RA_GROUP_ACCEPTED || gr->corr_index < 0)
+			continue;
+		int k = (int)llround(gr->t_start / 10.0);
+		const struct ra_corr *cc = &out[gr->corr_index];
+		double e[2] = {cc->range_m - truth[k][0], cc->azimuth_rad - truth[k][1]}, v[2] = {cc->range_var, cc->azimuth_var};
+		for (int j = 0; j < 2; j++)
+			sums[j][0] += e[j] * e[j], sums[j][1] += v[j];
+		(*rests_out)++;
+	}
+}
+
+/* The registrar's stated range and azimuth variances against the errors of
+ * its rest means over many synthetic sessions: mean error² over mean
+ * variance ~1 for each. Each rest by itself (the Sheppard-corrected σ in
+ * the quantiser's part) gives 0.17 and 0.18, with the weights of a fit
+ * wrong by up to 5 times from rest to rest (step 1's χ²/dof ~0.5 in whole
+ * sessions); the σ pooled over the rests 0.81 and 0.92 (the pooled σ's own
+ * scatter from session to session, ~10 %, leaves the mean quantiser's
+ * part a little over: qms is convex in σ). */
+static void test_pooled_vars(void)
+{
+	double sums[2][2] = {{0}};
+	unsigned rests = 0;
+	for (int s = 0; s < 60; s++)
+		synthetic_session(sums, &rests);
+	double rr = sums[0][0] / sums[0][1], ra = sums[1][0] / sums[1][1];
+	printf("synthetic sessions (sigma = step/4): %u rests, mean err^2 / mean stated variance: range %.2f, azimuth %.2f\n",
+	       rests, rr, ra);
+	CHECK(rests >= 60 * 23, "rests accepted: %u", rests);
+	CHECK(rr > 0.75 && rr < 1.25, "range: mean err^2 / mean variance %.2f", rr);
+	CHECK(ra > 0.75 && ra < 1.25, "azimuth: mean err^2 / mean variance %.2f", ra);
+}
+
+/* A LiDAR fix is stamped with its revolution's middle and sees the target
+ * earlier or later: here 0.04 s before its stamp. Each rest ends with the
+ * target carried away at 2 m/s; the radar reads it without noise, so a
+ * rest's mean is exact unless a cycle of the move joined it. With
+ * sighting_s, half the revolution, none does; without, one per rest does
+ * and moves its mean by ~1 mm. */
+static double moving_rest_error(double sighting_s)
+{
+	static struct ra_corr out[16];
+	static struct ra_reg_group groups[256]; /* each revolution of a move is a group too */
+	static struct ra_registrar r;
+	static struct ra_radar_cycle c;
+	struct ra_reg_opts o;
+	ra_reg_opts_default(&o);
+	o.sighting_s = sighting_s;
+	CHECK(ra_reg_init(&r, &o, out, 16, groups, 256) == 0, "registrar");
+	double worst = 0, R0[8];
+	for (int k = 0; k < 8; k++) {
+		double t0 = 10.0 * k, t_end = t0 + 4.0;
+		R0[k] = 3.0 + 0.37 * k;
+		for (int i = 0; i < 120; i++) { /* 4 s at rest, then 2 s carried away */
+			double t = t0 + 0.05 * i, seen = t - 0.04;
+			double Rc = R0[k] + (t > t_end ? 2.0 * (t - t_end) : 0), Rf = R0[k] + (seen > t_end ? 2.0 * (seen - t_end) : 0);
+			memset(&c, 0, sizeof c);
+			c.t_ns = (int64_t)llround(t * 1e9);
+			c.n = 1;
+			c.det[0].has = (1u << RA_F_RANGE) | (1u << RA_F_AZIMUTH) | (1u << RA_F_RCS);
+			c.det[0].v[RA_F_RANGE] = Rc, c.det[0].v[RA_F_RCS] = 10.0;
+			ra_reg_cycle(&r, &c);
+			if (i % 2 == 1) {
+				struct ra_lidar_target_fix f;
+				memset(&f, 0, sizeof f);
+				f.reflector[0] = Rf;
+				for (int a = 0; a < 3; a++)
+					f.cov[a * 4] = 1e-8;
+				ra_reg_fix(&r, t, &f);
+			}
+		}
+	}
+	ra_reg_finish(&r);
+	unsigned n = 0;
+	for (size_t g = 0; g < r.n_groups; g++) {
+		const struct ra_reg_group *gr = &groups[g];
+		if (gr->status != RA_GROUP_ACCEPTED || gr->corr_index < 0)
+			continue;
+		int k = (int)floor(gr->t_start / 10.0 + 1e-9);
+		worst = fmax(worst, fabs(out[gr->corr_index].range_m - R0[k]));
+		n++;
+	}
+	CHECK(n == 8, "rests accepted: %u of 8", n);
+	return worst;
+}
+
+static void test_moving_cycles(void)
+{
+	double with = moving_rest_error(0.05), without = moving_rest_error(0);
+	printf("rests whose fixes see the target 0.04 s off their time: worst range error of a mean %.2g m "
+	       "(a cycle joins only half a revolution inside the fixes), %.2g m (by the nearest fix alone)\n",
+	       with, without);
+	CHECK(with < 1e-5, "no cycle of the move in a rest: %.3g m", with);
+	CHECK(without > 5e-4, "by the nearest fix, a cycle of the move joins: %.3g m", without);
+}
+
 static void run_core(struct ra_core *core, const struct ra_config *cfg, const char *dir)
 {
 	static struct ra_radar_layout lay;
@@ -94,6 +251,8 @@ int main(void)
 	static struct ra_core core;
 	char err[512];
 	test_mean_var();
+	test_pooled_vars();
+	test_moving_cycles();
 	ra_scenario_default(&s);
 	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
 	mkdir("build-test-reg", 0777);
