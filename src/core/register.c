@@ -250,7 +250,13 @@ static void restate_vars(struct ra_registrar *r)
 		n += pools(r, &r->groups[i]);
 	r->noise.pooled = n;
 	r->noise.range_sigma_m = r->noise.azimuth_sigma_rad = NAN;
-	if (n < MIN_POOLED)
+	/* A Cartesian layout quantises x and y, each dithered by a mix of the
+	 * range and the azimuth noise that changes with the rest's place (at
+	 * 2 m the azimuth's is a third of the range's): one σ for range and
+	 * one for azimuth does not hold, and restated so the ARS408's range
+	 * came out 1.7× under-stated (bench_rest_var.py, 2 sessions). Its rests
+	 * keep their own variances (over-stated ~3×, the safe side). */
+	if (n < MIN_POOLED || r->o.xy_step_m > 0)
 		return;
 	r->noise.range_sigma_m = pooled_sigma(r, 0);
 	r->noise.azimuth_sigma_rad = pooled_sigma(r, 1);
