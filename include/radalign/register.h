@@ -137,7 +137,7 @@ struct ra_registrar {
 	double rcs_min_seen;             /* the weakest return reported (dBsm) */
 	struct ra_rcs_floor_result floor; /* set by ra_reg_finish */
 	/* The radar's range and azimuth noise pooled over the accepted rests
-	 * (NAN with fewer than 3), which the quantiser's part of their
+	 * (NAN with fewer than 3, or a Cartesian layout), which the quantiser's part of their
 	 * variances then takes (set by ra_reg_finish; register.c, restate_vars) */
 	struct {
 		double range_sigma_m, azimuth_sigma_rad;
