@@ -239,9 +239,12 @@ static double pooled_sigma(const struct ra_registrar *r, int k)
 /* With the session's rests all in: each rest's range and azimuth variance
  * again, its own readings' variance over n (the noise averages out) and the
  * quantiser's common part from the pooled σ, so that the variances stated
- * are the mean square errors of the rests about the truth (test_register:
- * ~1 at every σ/q; each rest by itself states 1.2 to 5 times too much at
- * σ ≤ q/3). Fewer than MIN_POOLED rests keep their own (the safe side). */
+ * are the mean square errors of the rests about the truth (test_register,
+ * σ = q/4: mean error² over mean variance 0.81 and 0.92; each rest by
+ * itself 0.17 and 0.18, and 0.2–0.6 over σ/q 0.1–0.3 in a Monte Carlo).
+ * Fewer than MIN_POOLED rests keep their own (the safe side). Bounded: two
+ * bisections of ≤ 60 passes over the stored groups, a few terms of qms
+ * each (~25 ms at RA_CORE_MAX_CORR rests), once, when sealed. */
 #define MIN_POOLED 3
 static void restate_vars(struct ra_registrar *r)
 {
