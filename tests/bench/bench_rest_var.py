@@ -12,9 +12,10 @@ honest variance gives err^2/var of mean 1; the LiDAR position also as its
 Mahalanobis distance over 3 with the full covariance.
 
 Printed per condition and component: the mean of err^2/var (with its standard
-error), the median, and mean(err^2)/mean(var); also the radar terms split as
-the registrar makes them (sd^2/n, the quantisation term with the
-Sheppard-corrected sigma) next to the same terms from the simulator's true sigma.
+error), the median, and mean(err^2)/mean(var); also the radar terms: sd^2/n,
+the quantisation term as each rest would state it by itself (its own
+Sheppard-corrected sigma; the registrar now pools sigma over the rests) and from
+the simulator's true sigma.
 
 usage: bench_rest_var.py BUILD [--sessions N] [--seed S] [--layout NAME ...]
                          [--set KEY=JSON ...] [--heights H] [--positions P] [--csv FILE]
@@ -150,7 +151,8 @@ def summarise(rows, args_set, scen_sigma):
             noise = [float(r[comp + "_sd"]) ** 2 / float(r["pairs"]) for r in rs]
             quant = [quantised_mean_ms(q, math.sqrt(max(float(r[comp + "_sd"]) ** 2 - q * q / 12, 0))) for r in rs]
             sd2 = sum(float(r[comp + "_sd"]) ** 2 for r in rs) / len(rs)
-            print("  %-8s stated: sd^2/n %.3g + quantisation %.3g (mean); true sigma %.3g: q term %.3g; mean sd^2 %.3g"
+            print("  %-8s sd^2/n %.3g; the q term from each rest's own Sheppard sigma %.3g (mean); from the true sigma %.3g:"
+                  " %.3g; mean sd^2 %.3g"
                   " (sigma^2 + q^2/12 = %.3g); mean err^2 %.3g" % (
                       comp, sum(noise) / len(rs), sum(quant) / len(rs), s, quantised_mean_ms(q, s), sd2,
                       s * s + q * q / 12, sum(float(r[comp + "_err"]) ** 2 for r in rs) / len(rs)))
