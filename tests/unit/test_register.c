@@ -255,19 +255,19 @@ int main(void)
 	test_moving_cycles();
 	ra_scenario_default(&s);
 	CHECK(ra_scenario_from_json(scen, &s, err, sizeof err) == 0, "%s", err);
-	mkdir("build-test-reg", 0777);
-	CHECK(ra_simulate(&s, "build-test-reg", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
+	mkdir(T_TMP "reg", 0777);
+	CHECK(ra_simulate(&s, T_TMP "reg", NULL, NULL, err, sizeof err) == 0, "simulate: %s", err);
 	ra_config_default(&cfg);
 	CHECK(ra_config_read_file("systemd/radalign.json", &cfg, err, sizeof err) == 0, "default config: %s", err);
 	cfg.target = s.target;
-	run_core(&core, &cfg, "build-test-reg");
+	run_core(&core, &cfg, T_TMP "reg");
 	/* the steps of the layout reach the registrar: SRR208 0.2 m, 2 deg, 0.5 dB */
 	CHECK(fabs(core.reg.o.range_step_m - 0.2) < 1e-12 && fabs(core.reg.o.azimuth_step_rad - 2 * DEG) < 1e-12 &&
 		      fabs(core.reg.o.rcs_step_db - 0.5) < 1e-12 && core.reg.o.xy_step_m == 0,
 	      "steps %g m, %g deg, %g dB", core.reg.o.range_step_m, core.reg.o.azimuth_step_rad / DEG,
 	      core.reg.o.rcs_step_db);
 
-	cJSON *truth = cJSON_Parse(slurp("build-test-reg/truth.json"));
+	cJSON *truth = cJSON_Parse(slurp(T_TMP "reg/truth.json"));
 	CHECK(truth != NULL, "truth");
 	if (!truth)
 		return t_finish();
@@ -350,14 +350,14 @@ int main(void)
 	struct ra_config bad = cfg;
 	bad.target.height_m = 1.6;
 	bad.target.base_m = 1.8;
-	run_core(&c2, &bad, "build-test-reg");
+	run_core(&c2, &bad, T_TMP "reg");
 	CHECK(c2.reg.n_out == 0 && c2.stats.targets_found == 0, "a wrong target description finds nothing: %zu",
 	      c2.reg.n_out);
 	CHECK(c2.stats.lt_status[RA_LT_WRONG_SIZE] + c2.stats.lt_status[RA_LT_OCCLUDED] > 0, "with reasons");
 	ra_core_free(&c2);
 	bad = cfg;
 	bad.reg.gate_m = 4.0;
-	run_core(&c2, &bad, "build-test-reg");
+	run_core(&c2, &bad, T_TMP "reg");
 	CHECK(c2.reg.stats.rejects[RA_PAIR_TWO_IN_GATE] > 0, "two candidates in a wide gate: %llu",
 	      (unsigned long long)c2.reg.stats.rejects[RA_PAIR_TWO_IN_GATE]);
 	ra_core_free(&c2);
@@ -390,7 +390,7 @@ int main(void)
 	}
 	ra_core_free(&core);
 	cJSON_Delete(truth);
-	if (system("rm -rf build-test-reg"))
+	if (system("rm -rf " T_TMP "reg"))
 		fprintf(stderr, "cleanup failed\n");
 	return t_finish();
 }
