@@ -203,15 +203,16 @@ for lidar in (True, False):
         tag, ry and ry.get("status"), yw and yw["YawStatus"], yw and yw["YawVerdict"]))
 os.remove(os.path.join(d, "lidar.pcap"))
 
-# poses that leave the calibration not identifiable (bench_yaw's session 38 of
-# seed 1: 7 poses, FIM rank 5 of 6, c0 unresolved): no result from either
-# program, for the same reason, and the daemon's routine report is check's.
-# Before, check judged its garbage calibration (pitch -47.7 deg, INCONCLUSIVE)
-# while radalignd's routine failed, so their reports differed.
+# poses that leave the calibration not identifiable (all 8 at one height: a
+# plane, so p_z, theta_y and theta_x are unresolved, FIM rank 3 of 6): no
+# result from either program, for the same reason, and the daemon's routine
+# report is check's. Before, check judged such a garbage calibration (bench_yaw's
+# session 38 of seed 1 then: pitch -47.7 deg, INCONCLUSIVE) while radalignd's
+# routine failed, so their reports differed. (That session's 7 poses are
+# identifiable since the rests' variances are honest: a chosen plane, not a
+# found one, keeps the case.)
 s = by.base()
-s["seed"] = 1038
-s["radar"]["mount"]["yaw_deg"] = -0.6384018817325163
-s["drive"]["thrust_angle_deg"] = -0.1977904818865912
+s["session"].update({"heights": 1, "positions_per_height": 8, "height_min_m": 0.6, "height_max_m": 0.6})
 d, truth = by.simulate(B, T, "yaw-not-identifiable", s)
 c = by.check_session(B, d)
 ry, jy, res, err = by.daemon_session(B, d, cfg)

@@ -12,7 +12,7 @@ out, so a word in a comment or a message does not count:
     into a file the code opened are not printing);
   - no function-local static buffer in library code (everything but cli/ and
     daemon/): gpsd's rule, it makes a function non-reentrant;
-  - no function longer than 150 lines anywhere in src/ or drivers/;
+  - no function longer than 100 lines anywhere in src/ or drivers/ (the team splits past ~80);
   - include/radalign/ (the public API) includes no wing's private header;
   - every file of src/ sits in a wing, and feed.c is the only file that merges
     the sources by time (the only caller of a source's read op besides the
@@ -127,7 +127,7 @@ def rule_length():
     longest = (0, "")
     for path, code in sources("src", "drivers", exts=(".c", ".cpp")):
         for name, first, n in functions(code):
-            check(n <= 150, f"{path}:{first}: {name} is {n} lines (at most 150)")
+            check(n <= 100, f"{path}:{first}: {name} is {n} lines (at most 100)")
             longest = max(longest, (n, f"{path}:{name}"))
     print(f"the longest function: {longest[1]}, {longest[0]} lines")
 
