@@ -64,26 +64,8 @@ assert r["n_poses"] == c["correspondences"] and r["n_ground"] == c["ground"]["us
 PY
 	# the daemon's report (STATE_DIR/reports/routine-*/) is radalign check's on
 	# the same files: only the run's id, the program and the times differ
-	python3 - "$S/check/report.json" "$S/state"/reports/routine-*/report.json <<'PY' && ok || bad "seed $seed: the daemon's report.json differs from radalign check's"
-import json, sys
-assert len(sys.argv) == 3, "one routine, one report: %s" % sys.argv[2:]
-c, d = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-differ = []
-def walk(x, y, p):
-    if isinstance(x, dict) and isinstance(y, dict):
-        for k in sorted(set(x) | set(y)):
-            if k not in x or k not in y:
-                differ.append(p + k)
-            else:
-                walk(x[k], y[k], p + k + ".")
-    elif x != y:
-        differ.append(p[:-1])
-walk(c, d, "")
-allowed = {"run_id", "program", "header.time_utc", "header.time_local"}
-assert d["program"] == "radalignd" and c["program"] == "radalign check", (d["program"], c["program"])
-assert set(differ) <= allowed, sorted(set(differ) - allowed)
-print("the daemon's report.json is radalign check's but for %s" % ", ".join(sorted(differ)))
-PY
+	python3 tests/tools/same_report.py "$S/check/report.json" "$S/state"/reports/routine-*/report.json && ok ||
+		bad "seed $seed: the daemon's report.json differs from radalign check's"
 	ls "$S/state"/reports/routine-*/report.html >/dev/null 2>&1 && ok || bad "seed $seed: no report.html"
 	rm -f "$S/lidar.pcap" # 300 MB each
 done

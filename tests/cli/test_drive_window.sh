@@ -51,22 +51,7 @@ case $rc in 0 | 1 | 3) ok ;; *) bad "check: exit status $rc" ;; esac
 mkdir -p "$T/state"
 "$D" --config "$T/cfg.json" --state-dir "$T/state" --replay-can "$S/radar.log" --replay-lidar "$S/lidar.pcap" \
 	--start workshop --exit-when-done >"$T/d.out" 2>"$T/d.err"
-python3 - "$T/check/report.json" "$T/state"/reports/routine-*/report.json <<'PY' && ok || bad "radalignd: $(tail -c 400 "$T/d.err")"
-import json, sys
-c, d = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-differ = []
-def walk(x, y, p):
-    if isinstance(x, dict) and isinstance(y, dict):
-        for k in sorted(set(x) | set(y)):
-            if k not in x or k not in y:
-                differ.append(p + k)
-            else:
-                walk(x[k], y[k], p + k + ".")
-    elif x != y:
-        differ.append(p[:-1])
-walk(c, d, "")
-assert set(differ) <= {"run_id", "program", "header.time_utc", "header.time_local"}, differ
-print("radalignd's report is radalign check's")
-PY
+python3 tests/tools/same_report.py "$T/check/report.json" "$T/state"/reports/routine-*/report.json && ok ||
+	bad "radalignd: $(tail -c 400 "$T/d.err")"
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ]
