@@ -136,6 +136,21 @@ static void run_set(const char *dir)
 	      "run ids %s, %s", a, b);
 }
 
+/* A check's result on the correspondences c: both steps solved from the
+ * truth, the 2D baseline step 1's, no MAN baseline. */
+static void solved_result(struct ra_check_result *r, struct ra_corr *c, size_t n, const struct sim_opts *so)
+{
+	struct ra_calib_options o;
+	ra_calib_options_default(&o);
+	r->config = "test.json", r->can = "radar.log", r->lidar = "lidar.pcap";
+	r->corr = c, r->n = n;
+	CHECK(ra_step1_solve(c, n, NULL, &o, so->truth, &r->s1) == 0, "step 1");
+	CHECK(ra_step2_solve(c, n, NULL, &o, &r->s1, &r->s2) == 0, "step 2");
+	ra_final_calibration(&r->s1, &r->s2, r->calib);
+	r->b2d = r->s1;
+	r->man_rc = -1;
+}
+
 /* The RCS figure's step-2 polyline (the second curve) of dir/report.html,
  * copied into out; empty when absent. */
 static void rcs_curve_of(const char *dir, char *out, size_t len, char *para, size_t plen)
@@ -168,15 +183,7 @@ static void rcs_figure_terms(void)
 	ra_rng_seed(&rng, 5);
 	sim_generate(&so, &rng, c, N);
 	static struct ra_check_result r;
-	struct ra_calib_options o;
-	ra_calib_options_default(&o);
-	r.config = "test.json", r.can = "radar.log", r.lidar = "lidar.pcap";
-	r.corr = c, r.n = N;
-	CHECK(ra_step1_solve(c, N, NULL, &o, so.truth, &r.s1) == 0 && ra_step2_solve(c, N, NULL, &o, &r.s1, &r.s2) == 0,
-	      "the two steps");
-	ra_final_calibration(&r.s1, &r.s2, r.calib);
-	r.b2d = r.s1;
-	r.man_rc = -1;
+	solved_result(&r, c, N, &so);
 	char dir[] = "/tmp/radalign-test-rcsfig-XXXXXX", err[256] = "", plain[4096], kept[4096], unkept[4096];
 	char pp[512], pk[512], pu[512], cmd[300];
 	CHECK(mkdtemp(dir) != NULL, "temporary directory");
@@ -216,15 +223,7 @@ int main(void)
 	sim_generate(&so, &rng, c, N);
 
 	static struct ra_check_result r;
-	struct ra_calib_options o;
-	ra_calib_options_default(&o);
-	r.config = "test.json", r.can = "radar.log", r.lidar = "lidar.pcap";
-	r.corr = c, r.n = N;
-	CHECK(ra_step1_solve(c, N, NULL, &o, so.truth, &r.s1) == 0, "step 1");
-	CHECK(ra_step2_solve(c, N, NULL, &o, &r.s1, &r.s2) == 0, "step 2");
-	ra_final_calibration(&r.s1, &r.s2, r.calib);
-	r.b2d = r.s1;
-	r.man_rc = -1;
+	solved_result(&r, c, N, &so);
 
 	/* the runs: θy within ±0.3° of the estimate, one at −3° (a degenerate resample) */
 	r.samples = calloc(RUNS * RA_BOOT_SAMPLE_LEN, sizeof(double));
