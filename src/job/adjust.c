@@ -86,6 +86,12 @@ static void window_of(const struct ra_adjust *a, double now, struct window *w)
 	}
 }
 
+/* The stored c4 per deg⁴: the curve's quartic term is c4·(ψ/RA_C4_REF_DEG)⁴. */
+static double c4_per_deg4(const struct ra_adjust_ref *ref)
+{
+	return ref->c4 / (RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG);
+}
+
 /* ψ² from the window's mean RCS through the stored curve: (RCS − c0)/c2 for
  * the paper's curve; with the azimuth term the RCS less c_φ·φ², and with
  * the quartic term the root of (c4/10⁴)·u² + c2·u + c0 − RCS = 0 that goes
@@ -95,7 +101,7 @@ static double psi_squared(const struct ra_adjust_ref *ref, double rcs, double az
 	double phi = az_rad / RA_DEG, y = rcs - ref->c_phi * phi * phi;
 	if (ref->c4 == 0.0)
 		return (y - ref->c0) / ref->c2;
-	double a = ref->c4 / (RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG), b = ref->c2,
+	double a = c4_per_deg4(ref), b = ref->c2,
 	       c = ref->c0 - y, disc = b * b - 4.0 * a * c;
 	if (disc < 0)
 		return -b / (2.0 * a);
@@ -153,7 +159,7 @@ void ra_adjust_read(struct ra_adjust *a, double now, struct ra_adjust_reading *r
 		return;
 	}
 	/* dB a degree: the curve's slope at ψ */
-	double c4 = a->ref.c4 / (RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG * RA_C4_REF_DEG);
+	double c4 = c4_per_deg4(&a->ref);
 	double slope = fabs(2.0 * a->ref.c2 * psi + 4.0 * c4 * psi * psi * psi);
 	r->pitch_change_deg = psi - w.psi_ref;
 	r->pitch_deg = a->ref.pitch_deg + r->pitch_change_deg;
